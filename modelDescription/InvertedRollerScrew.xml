@@ -1,0 +1,36 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- Inverted planetary roller screw (seeds 001/002): the nut is driven, the screw translates
+     without rotating, gears on the screw mesh with the roller gears, a cage holds the rollers. -->
+<Fmu modelIdentifier="InvertedRollerScrew" mechanism="inverted"
+     modelName="Inverted planetary roller screw"
+     description="Inverted planetary roller screw mechanism (nut driven, screw translates): rigid-body kinematics of seed 001/002's design with a lumped axial compliance, drive port in speed or torque causality, load port">
+  <DefaultExperiment startTime="0" stopTime="0.2" stepSize="1e-4"/>
+  <Use group="Drive" prefix="drive."/>
+  <Use group="Load" prefix="load."/>
+  <Use group="Ramp" prefix="ramp."/>
+  <Use group="Solver" prefix="solver."/>
+  <Use group="Transmission" prefix=""/>
+  <Use group="Energy" prefix="energy."/>
+  <Use group="Stage" prefix="" field="stage"/>
+  <!-- Baseline of seeds 001/002: 1200 rpm nut speed, 20 kN screw load, ramped over the first
+       nut revolution (0.1 s at 1200 rpm), three nut revolutions in all (0.2 s). -->
+  <Set name="drive.speedCommand" start="1200 rpm"/>
+  <Set name="drive.inertia" start="2e-4"/>
+  <Set name="load.force" start="-20 kN"/>
+  <Set name="load.mass" start="5"/>
+  <Set name="ramp.duration" start="0.1"/>
+  <!-- seed 001 Table 1 -->
+  <Set name="screwPitchDiameter" start="22.5 mm"/>
+  <Set name="rollerPitchDiameter" start="7.5 mm"/>
+  <Set name="pitch" start="1.5 mm"/>
+  <Set name="screwStarts" start="3"/>
+  <Set name="nutStarts" start="3"/>
+  <Set name="flankAngle" start="45 deg"/>
+  <Set name="gearModule" start="0.5 mm"/>
+  <Set name="rollerGearTeeth" start="15"/>
+  <Set name="matingGearTeeth" start="45" description="Teeth of each gear on the screw (module times teeth = screw pitch diameter)"/>
+  <Set name="rollerCount" start="9"/>
+  <Set name="lead" initial="pitch nutStarts" description="Lead n_n P: screw travel per nut revolution (seed 001 Eq. for v_sz)"/>
+  <Set name="axialStiffness" start="3e8"/>
+  <Set name="axialDamping" start="7.7e3"/>
+</Fmu>

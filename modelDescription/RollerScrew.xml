@@ -1,0 +1,36 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- Standard planetary roller screw (seed 000): the screw is driven, the nut translates, ring
+     gears in the nut mesh with the roller gears, a carrier holds the rollers. -->
+<Fmu modelIdentifier="RollerScrew" mechanism="standard"
+     modelName="Standard planetary roller screw"
+     description="Standard planetary roller screw mechanism (screw driven, nut translates): rigid-body kinematics of seed 000's design with a lumped axial compliance, drive port in speed or torque causality, load port">
+  <DefaultExperiment startTime="0" stopTime="0.2" stepSize="1e-4"/>
+  <Use group="Drive" prefix="drive."/>
+  <Use group="Load" prefix="load."/>
+  <Use group="Ramp" prefix="ramp."/>
+  <Use group="Solver" prefix="solver."/>
+  <Use group="Transmission" prefix=""/>
+  <Use group="Energy" prefix="energy."/>
+  <Use group="Stage" prefix="" field="stage"/>
+  <!-- Baseline operating point (our choice; seed 000 states no speed or load):
+       the inverted design's 1200 rpm and 20 kN resisting load. -->
+  <Set name="drive.speedCommand" start="1200 rpm"/>
+  <Set name="drive.inertia" start="2e-4"/>
+  <Set name="load.force" start="-20 kN"/>
+  <Set name="load.mass" start="5"/>
+  <Set name="ramp.duration" start="0.1"/>
+  <!-- seed 000 design table -->
+  <Set name="screwPitchDiameter" start="25 mm"/>
+  <Set name="rollerPitchDiameter" start="10 mm"/>
+  <Set name="pitch" start="2.5 mm"/>
+  <Set name="screwStarts" start="5"/>
+  <Set name="nutStarts" start="5"/>
+  <Set name="flankAngle" start="45 deg"/>
+  <Set name="gearModule" start="0.5 mm"/>
+  <Set name="rollerGearTeeth" start="20"/>
+  <Set name="matingGearTeeth" start="90" description="Teeth of each ring gear in the nut (module times teeth = nut pitch diameter)"/>
+  <Set name="rollerCount" start="9"/>
+  <Set name="lead" description="Lead n_s P: nut travel per screw revolution (seed 003 Eq. for v_N)"/>
+  <Set name="axialStiffness" start="4e8"/>
+  <Set name="axialDamping" start="9e3"/>
+</Fmu>

@@ -1,0 +1,55 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- Two-stage planetary roller screw (seed 003): the primary screw is driven; its hexagonal end
+     turns the secondary hollow screw; the primary nut pushes the secondary hollow screw through a
+     thrust bearing; the secondary nut is fixed to the push rod (the translating member). -->
+<Fmu modelIdentifier="TwoStageRollerScrew" mechanism="two-stage"
+     modelName="Two-stage planetary roller screw"
+     description="Two-stage planetary roller screw assembly (primary screw driven, push rod translates at the sum of both stages): rigid-body kinematics of seed 003's design with a lumped axial compliance per stage, drive port in speed or torque causality, load port">
+  <DefaultExperiment startTime="0" stopTime="2.7" stepSize="1e-3"/>
+  <Use group="Drive" prefix="drive."/>
+  <Use group="Load" prefix="load."/>
+  <Use group="Ramp" prefix="ramp."/>
+  <Use group="Solver" prefix="solver."/>
+  <Use group="Transmission" prefix=""/>
+  <Use group="Energy" prefix="energy."/>
+  <Use group="Intermediate" prefix="intermediate."/>
+  <Use group="Stage" prefix="stage1." field="stage1"/>
+  <Use group="Stage" prefix="stage2." field="stage2"/>
+  <!-- Baseline of seed 003: primary screw at 800 deg/s. The load is our choice (seed 003 gives
+       none for its simulation): 100 kN resisting. Ramp over the first screw revolution
+       (0.9 s at 800 deg/s), three revolutions in all (2.7 s). -->
+  <Set name="drive.speedCommand" start="800 deg/s"/>
+  <Set name="drive.inertia" start="0.6"/>
+  <Set name="load.force" start="-100 kN"/>
+  <Set name="load.mass" start="100" description="Mass of the secondary nut, push rod and payload (must be positive)"/>
+  <Set name="ramp.duration" start="0.9"/>
+  <Set name="transmissionError" description="Transmission error of the push rod: load.position minus rigidPosition"/>
+  <!-- seed 003 Table 1, stage 1 -->
+  <Set name="stage1.screwPitchDiameter" start="99 mm"/>
+  <Set name="stage1.rollerPitchDiameter" start="33 mm"/>
+  <Set name="stage1.pitch" start="4 mm"/>
+  <Set name="stage1.screwStarts" start="5"/>
+  <Set name="stage1.nutStarts" start="5"/>
+  <Set name="stage1.flankAngle" start="45 deg"/>
+  <Set name="stage1.gearModule" start="1 mm" description="Module of the synchronizing gears (seed 003 gives none; 1 mm assumed)"/>
+  <Set name="stage1.rollerGearTeeth" start="33"/>
+  <Set name="stage1.matingGearTeeth" start="165" description="Teeth of each ring gear in the primary nut"/>
+  <Set name="stage1.rollerCount" start="11"/>
+  <Set name="stage1.lead" description="Lead n_s P of stage 1: primary nut travel per primary screw revolution"/>
+  <Set name="stage1.axialStiffness" start="1.5e9"/>
+  <Set name="stage1.axialDamping" start="9.5e4"/>
+  <!-- seed 003 Table 1, stage 2 -->
+  <Set name="stage2.screwPitchDiameter" start="150 mm"/>
+  <Set name="stage2.rollerPitchDiameter" start="50 mm"/>
+  <Set name="stage2.pitch" start="4 mm"/>
+  <Set name="stage2.screwStarts" start="5"/>
+  <Set name="stage2.nutStarts" start="5"/>
+  <Set name="stage2.flankAngle" start="45 deg"/>
+  <Set name="stage2.gearModule" start="1 mm" description="Module of the synchronizing gears (seed 003 gives none; 1 mm assumed)"/>
+  <Set name="stage2.rollerGearTeeth" start="50"/>
+  <Set name="stage2.matingGearTeeth" start="250" description="Teeth of each ring gear in the secondary nut"/>
+  <Set name="stage2.rollerCount" start="10"/>
+  <Set name="stage2.lead" description="Lead n_s P of stage 2: secondary nut travel relative to the secondary hollow screw per revolution"/>
+  <Set name="stage2.axialStiffness" start="2.5e9"/>
+  <Set name="stage2.axialDamping" start="1e5"/>
+</Fmu>

@@ -1,0 +1,184 @@
+//! Equations of the axial drive train: the drive (angle, speed) turns one or two roller screw
+//! stages in series; each stage is a lumped axial spring-damper between the rigid-body
+//! position its kinematics dictates and the member it moves.
+//!
+//! Stage i (1-based) of lead L_i moves member i; member 0 is the fixed frame:
+//!   u_i  = x_{i-1} + L_i phi / (2 pi) - x_i                  (compliance deflection)
+//!   F_i  = k_i u_i + c_i u_i'                                (thread axial force on member i)
+//!   m_i x_i'' = F_i - F_{i+1},   m_S x_S'' = F_S + r(t) F_ext  (S = last stage, the load)
+//!   T_m  = sum_i L_i F_i / (2 pi)                            (torque the threads take, ideal)
+//!   speed-driven:  phi' = r(t) omega_cmd
+//!   torque-driven: J omega' = r(t) T_cmd - T_m
+//! The single stage is the rigid kinematics of seeds 001/003 plus compliance; the two-stage
+//! chain is seed 003's superposition (push rod = primary nut travel + secondary stage travel).
+//! Energy: drive work + load work = dissipated + stored (the last three states integrate the
+//! powers alongside the motion).
+
+use crate::integrator::OdeSystem;
+use crate::model::ramp::ramp_factor;
+use std::f64::consts::PI;
+
+/// Most stages in series (the two-stage PRSM).
+pub const MAX_STAGES: usize = 2;
+
+/// Parameters and held inputs of the drive train over one communication step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DriveTrain {
+    pub stages: usize,
+    /// Lead of each stage [m/rev].
+    pub lead: [f64; MAX_STAGES],
+    /// Lumped axial stiffness [N/m] and damping [N s/m] of each stage.
+    pub stiffness: [f64; MAX_STAGES],
+    pub damping: [f64; MAX_STAGES],
+    /// Mass moved by each stage [kg]; the last is the payload.
+    pub mass: [f64; MAX_STAGES],
+    /// Drive-side inertia [kg m^2] (torque-driven only).
+    pub inertia: f64,
+    pub torque_driven: bool,
+    pub speed_command: f64,
+    pub torque_command: f64,
+    pub external_force: f64,
+    pub start_time: f64,
+    pub ramp_duration: f64,
+}
+
+/// Indices into the state vector.
+pub const PHI: usize = 0;
+pub const OMEGA: usize = 1;
+pub const fn x(i: usize) -> usize {
+    2 + 2 * i
+}
+pub const fn v(i: usize) -> usize {
+    3 + 2 * i
+}
+pub const fn drive_work(stages: usize) -> usize {
+    2 + 2 * stages
+}
+pub const fn load_work(stages: usize) -> usize {
+    3 + 2 * stages
+}
+pub const fn dissipated(stages: usize) -> usize {
+    4 + 2 * stages
+}
+
+/// Everything the outputs need at one instant.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Snapshot {
+    pub ramp: f64,
+    pub drive_speed: f64,
+    pub drive_torque: f64,
+    pub deflection: [f64; MAX_STAGES],
+    pub thread_force: [f64; MAX_STAGES],
+    pub rigid_position: f64,
+    pub stored_energy: f64,
+}
+
+impl DriveTrain {
+    pub fn ramp(&self, t: f64) -> f64 {
+        ramp_factor(t - self.start_time, self.ramp_duration)
+    }
+
+    fn drive_speed(&self, t: f64, y: &[f64]) -> f64 {
+        if self.torque_driven {
+            y[OMEGA]
+        } else {
+            self.ramp(t) * self.speed_command
+        }
+    }
+
+    /// Deflections, deflection rates and forces of the stages.
+    fn stage_forces(
+        &self,
+        y: &[f64],
+        omega: f64,
+    ) -> ([f64; MAX_STAGES], [f64; MAX_STAGES], [f64; MAX_STAGES]) {
+        let (mut u, mut ud, mut f) = ([0.0; MAX_STAGES], [0.0; MAX_STAGES], [0.0; MAX_STAGES]);
+        let (mut x_prev, mut v_prev) = (0.0, 0.0);
+        for i in 0..self.stages {
+            let turn = self.lead[i] / (2.0 * PI);
+            u[i] = x_prev + turn * y[PHI] - y[x(i)];
+            ud[i] = v_prev + turn * omega - y[v(i)];
+            f[i] = self.stiffness[i] * u[i] + self.damping[i] * ud[i];
+            x_prev = y[x(i)];
+            v_prev = y[v(i)];
+        }
+        (u, ud, f)
+    }
+
+    pub fn snapshot(&self, t: f64, y: &[f64]) -> Snapshot {
+        let omega = self.drive_speed(t, y);
+        let (u, _, f) = self.stage_forces(y, omega);
+        let mut s = Snapshot {
+            ramp: self.ramp(t),
+            drive_speed: omega,
+            ..Default::default()
+        };
+        for i in 0..self.stages {
+            s.deflection[i] = u[i];
+            s.thread_force[i] = f[i];
+            s.drive_torque += self.lead[i] * f[i] / (2.0 * PI);
+            s.rigid_position += self.lead[i] * y[PHI] / (2.0 * PI);
+            s.stored_energy +=
+                0.5 * self.stiffness[i] * u[i] * u[i] + 0.5 * self.mass[i] * y[v(i)] * y[v(i)];
+        }
+        if self.torque_driven {
+            s.stored_energy += 0.5 * self.inertia * omega * omega;
+        }
+        s
+    }
+
+    /// State at static equilibrium under the ramped load at time t, at drive angle zero:
+    /// every stage carries -r F_ext, the drive turns at its commanded (or given) speed.
+    pub fn equilibrium(&self, t: f64, omega0: f64, y: &mut [f64]) {
+        y[..self.dim()].iter_mut().for_each(|e| *e = 0.0);
+        y[OMEGA] = omega0;
+        let omega = self.drive_speed(t, y);
+        y[OMEGA] = omega;
+        let force = -self.ramp(t) * self.external_force;
+        let mut x_prev = 0.0;
+        for i in 0..self.stages {
+            // F_i = k u_i = force with the members at rest relative to the rigid motion.
+            let xi = x_prev - force / self.stiffness[i];
+            y[x(i)] = xi;
+            y[v(i)] = omega * (0..=i).map(|j| self.lead[j]).sum::<f64>() / (2.0 * PI);
+            x_prev = xi;
+        }
+    }
+}
+
+impl OdeSystem for DriveTrain {
+    fn dim(&self) -> usize {
+        5 + 2 * self.stages
+    }
+
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let r = self.ramp(t);
+        let omega = self.drive_speed(t, y);
+        let (_, ud, f) = self.stage_forces(y, omega);
+        let s = self.stages;
+        let mut torque = 0.0;
+        let mut dissipation = 0.0;
+        for i in 0..s {
+            let next = if i + 1 < s {
+                f[i + 1]
+            } else {
+                -r * self.external_force
+            };
+            dy[x(i)] = y[v(i)];
+            dy[v(i)] = (f[i] - next) / self.mass[i];
+            torque += self.lead[i] * f[i] / (2.0 * PI);
+            dissipation += self.damping[i] * ud[i] * ud[i];
+        }
+        dy[PHI] = omega;
+        let drive_power = if self.torque_driven {
+            dy[OMEGA] = (r * self.torque_command - torque) / self.inertia;
+            r * self.torque_command * omega
+        } else {
+            dy[OMEGA] = 0.0;
+            torque * omega
+        };
+        dy[drive_work(s)] = drive_power;
+        dy[load_work(s)] = r * self.external_force * y[v(s - 1)];
+        dy[dissipated(s)] = dissipation;
+    }
+}

@@ -1,0 +1,186 @@
+//! The three mechanisms: which member is driven, which translates, their leads and roller
+//! kinematics (formulas in [`super::kinematics`]).
+
+use super::kinematics::{self, RollerSpeeds};
+use super::{drivetrain, Mechanism, Note};
+use crate::generated::{groups, inverted_roller_screw, roller_screw, two_stage_roller_screw};
+
+macro_rules! common_groups {
+    () => {
+        fn drive(&self) -> &groups::Drive {
+            &self.drive
+        }
+        fn drive_mut(&mut self) -> &mut groups::Drive {
+            &mut self.drive
+        }
+        fn load(&self) -> &groups::Load {
+            &self.load
+        }
+        fn load_mut(&mut self) -> &mut groups::Load {
+            &mut self.load
+        }
+        fn ramp(&self) -> &groups::Ramp {
+            &self.ramp
+        }
+        fn ramp_mut(&mut self) -> &mut groups::Ramp {
+            &mut self.ramp
+        }
+        fn solver(&self) -> &groups::Solver {
+            &self.solver
+        }
+        fn solver_mut(&mut self) -> &mut groups::Solver {
+            &mut self.solver
+        }
+        fn transmission_mut(&mut self) -> &mut groups::Transmission {
+            &mut self.transmission
+        }
+        fn energy_mut(&mut self) -> &mut groups::Energy {
+            &mut self.energy
+        }
+    };
+}
+
+/// Standard PRSM: the nut's helix should equal the roller's (n_n / d_n = n_r / d_r,
+/// physics.md); seed 000's design does not meet this (5 starts on 45 mm against 1 on 10 mm).
+fn standard_helix_note(prefix: &str, s: &groups::Stage, notes: &mut Vec<Note>) {
+    let nut = kinematics::helix_angle(s.nut_starts, s.pitch, s.nut_pitch_diameter_value());
+    let roller = kinematics::helix_angle(s.roller_starts, s.pitch, s.roller_pitch_diameter);
+    if (nut / roller - 1.0).abs() > 1e-3 {
+        notes.push(Note::Info(format!(
+            "{prefix}nut helix angle {:.3} deg differs from the roller helix angle {:.3} deg: a real nut and roller would slip or the rollers migrate; the rigid kinematics assume neither",
+            nut.to_degrees(),
+            roller.to_degrees()
+        )));
+    }
+}
+
+impl groups::Stage {
+    /// d_n from the assembly condition (not the stored calculated parameter, which may not
+    /// be updated yet during checks).
+    pub fn nut_pitch_diameter_value(&self) -> f64 {
+        kinematics::nut_pitch_diameter(self.screw_pitch_diameter, self.roller_pitch_diameter)
+    }
+}
+
+impl Mechanism for roller_screw::Values {
+    const STAGES: usize = 1;
+    common_groups!();
+    fn stage(&self, _i: usize) -> &groups::Stage {
+        &self.stage
+    }
+    fn stage_mut(&mut self, _i: usize) -> &mut groups::Stage {
+        &mut self.stage
+    }
+    fn stage_lead(&self, _i: usize) -> f64 {
+        // Screw driven, nut translates: v_N = omega_s n_s P / (2 pi) (seed 003).
+        kinematics::lead(self.stage.screw_starts, self.stage.pitch)
+    }
+    fn roller_speeds(&self, _i: usize, drive_speed: f64) -> RollerSpeeds {
+        kinematics::standard_roller_speeds(
+            drive_speed,
+            self.stage.screw_pitch_diameter,
+            self.stage.roller_pitch_diameter,
+        )
+    }
+    fn stage_mass(&self, _i: usize) -> f64 {
+        self.load.mass
+    }
+    fn mating_gear_pitch_diameter(&self, _i: usize) -> f64 {
+        self.stage.nut_pitch_diameter_value()
+    }
+    fn kinematic_notes(&self, _i: usize, notes: &mut Vec<Note>) {
+        standard_helix_note("", &self.stage, notes);
+    }
+}
+
+impl Mechanism for inverted_roller_screw::Values {
+    const STAGES: usize = 1;
+    common_groups!();
+    fn stage(&self, _i: usize) -> &groups::Stage {
+        &self.stage
+    }
+    fn stage_mut(&mut self, _i: usize) -> &mut groups::Stage {
+        &mut self.stage
+    }
+    fn stage_lead(&self, _i: usize) -> f64 {
+        // Nut driven, screw translates: v_sz = omega_n n_n P / (2 pi) (seed 001).
+        kinematics::lead(self.stage.nut_starts, self.stage.pitch)
+    }
+    fn roller_speeds(&self, _i: usize, drive_speed: f64) -> RollerSpeeds {
+        kinematics::inverted_roller_speeds(
+            drive_speed,
+            self.stage.screw_pitch_diameter,
+            self.stage.roller_pitch_diameter,
+        )
+    }
+    fn stage_mass(&self, _i: usize) -> f64 {
+        self.load.mass
+    }
+    fn mating_gear_pitch_diameter(&self, _i: usize) -> f64 {
+        self.stage.screw_pitch_diameter
+    }
+    fn kinematic_notes(&self, _i: usize, notes: &mut Vec<Note>) {
+        // Rollers do not move axially relative to the screw when the screw's helix equals the
+        // roller's (seed 002: "the screw and rollers have the same helix angle").
+        let s = &self.stage;
+        let screw = kinematics::helix_angle(s.screw_starts, s.pitch, s.screw_pitch_diameter);
+        let roller = kinematics::helix_angle(s.roller_starts, s.pitch, s.roller_pitch_diameter);
+        if (screw / roller - 1.0).abs() > 1e-3 {
+            notes.push(Note::Info(format!(
+                "screw helix angle {:.3} deg differs from the roller helix angle {:.3} deg",
+                screw.to_degrees(),
+                roller.to_degrees()
+            )));
+        }
+    }
+}
+
+impl Mechanism for two_stage_roller_screw::Values {
+    const STAGES: usize = 2;
+    common_groups!();
+    fn stage(&self, i: usize) -> &groups::Stage {
+        if i == 0 {
+            &self.stage1
+        } else {
+            &self.stage2
+        }
+    }
+    fn stage_mut(&mut self, i: usize) -> &mut groups::Stage {
+        if i == 0 {
+            &mut self.stage1
+        } else {
+            &mut self.stage2
+        }
+    }
+    fn stage_lead(&self, i: usize) -> f64 {
+        // Both screws turn at the primary screw speed (hexagonal profile), each stage a standard
+        // PRSM: v_N1 = v_N22 = omega_s n_s P / (2 pi), v_N2 = v_N1 + v_N22 (seed 003).
+        let s = self.stage(i);
+        kinematics::lead(s.screw_starts, s.pitch)
+    }
+    fn roller_speeds(&self, i: usize, drive_speed: f64) -> RollerSpeeds {
+        let s = self.stage(i);
+        kinematics::standard_roller_speeds(
+            drive_speed,
+            s.screw_pitch_diameter,
+            s.roller_pitch_diameter,
+        )
+    }
+    fn stage_mass(&self, i: usize) -> f64 {
+        if i == 0 {
+            self.intermediate.mass
+        } else {
+            self.load.mass
+        }
+    }
+    fn mating_gear_pitch_diameter(&self, i: usize) -> f64 {
+        self.stage(i).nut_pitch_diameter_value()
+    }
+    fn kinematic_notes(&self, i: usize, notes: &mut Vec<Note>) {
+        standard_helix_note(&format!("stage{}.", i + 1), self.stage(i), notes);
+    }
+    fn write_members(&mut self, y: &[f64]) {
+        self.intermediate.position = y[drivetrain::x(0)];
+        self.intermediate.velocity = y[drivetrain::v(0)];
+    }
+}

@@ -1,0 +1,428 @@
+//! The roller screw models, plain Rust with no FMI in sight: a [`Model`] holds its parameter,
+//! input and output values (the generated `Values` of one FMU), its state, and advances with
+//! [`Model::step`].
+//!
+//! Step order, written once:
+//! 1. hold the inputs over the step, build the [`drivetrain::DriveTrain`] from the values
+//!    (kinematics -> leads; geometry -> compliances; ramp);
+//! 2. integrate the drive train from t to exactly t + h ([`crate::integrator::Rk4`]);
+//! 3. compute the outputs at t + h from the state and the held inputs
+//!    ([`Model::update_outputs`]): drive, load, transmission error, roller speeds, forces,
+//!    energy account.
+
+pub mod drivetrain;
+pub mod kinematics;
+pub mod mechanisms;
+pub mod ramp;
+
+use crate::generated::groups;
+use crate::integrator::{Rk4, StepFailure, MAX_DIM};
+use crate::variables::{Causality, Store, VarType};
+use drivetrain::{DriveTrain, Snapshot, MAX_STAGES};
+use kinematics::RollerSpeeds;
+
+/// A message from parameter checks: information (logged under logEvents) or a warning.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Note {
+    Info(String),
+    Warning(String),
+}
+
+/// What a mechanism adds to the common drive train: its leads, roller kinematics and masses.
+/// Implemented for the generated `Values` of each FMU in [`mechanisms`].
+pub trait Mechanism: Store + Default + Clone + Send + 'static {
+    /// Stages in series (1, or 2 for the two-stage PRSM).
+    const STAGES: usize;
+    fn drive(&self) -> &groups::Drive;
+    fn drive_mut(&mut self) -> &mut groups::Drive;
+    fn load(&self) -> &groups::Load;
+    fn load_mut(&mut self) -> &mut groups::Load;
+    fn ramp(&self) -> &groups::Ramp;
+    fn ramp_mut(&mut self) -> &mut groups::Ramp;
+    fn solver(&self) -> &groups::Solver;
+    fn solver_mut(&mut self) -> &mut groups::Solver;
+    fn transmission_mut(&mut self) -> &mut groups::Transmission;
+    fn energy_mut(&mut self) -> &mut groups::Energy;
+    fn stage(&self, i: usize) -> &groups::Stage;
+    fn stage_mut(&mut self, i: usize) -> &mut groups::Stage;
+    /// Lead of stage i [m]: travel of its translating member per drive revolution.
+    fn stage_lead(&self, i: usize) -> f64;
+    /// Roller orbit and spin of stage i at the drive speed [rad/s].
+    fn roller_speeds(&self, i: usize, drive_speed: f64) -> RollerSpeeds;
+    /// Mass moved by stage i [kg].
+    fn stage_mass(&self, i: usize) -> f64;
+    /// Pitch diameter the mating gear should have (module x teeth): the nut's for ring gears,
+    /// the screw's for the inverted PRSM's screw gears.
+    fn mating_gear_pitch_diameter(&self, i: usize) -> f64;
+    /// Mechanism-specific kinematic consistency notes (helix angles).
+    fn kinematic_notes(&self, i: usize, notes: &mut Vec<Note>);
+    /// Outputs beyond the common ones (the two-stage intermediate member).
+    fn write_members(&mut self, _y: &[f64]) {}
+}
+
+/// A roller screw model: values, state, integrator.
+#[derive(Clone, Debug)]
+pub struct Model<V: Mechanism> {
+    pub values: V,
+    y: [f64; MAX_DIM],
+    time: f64,
+    start_time: f64,
+    stored_at_start: f64,
+    steps: u64,
+    rk: Rk4,
+}
+
+impl<V: Mechanism> Default for Model<V> {
+    fn default() -> Self {
+        Self {
+            values: V::default(),
+            y: [0.0; MAX_DIM],
+            time: 0.0,
+            start_time: 0.0,
+            stored_at_start: 0.0,
+            steps: 0,
+            rk: Rk4::default(),
+        }
+    }
+}
+
+fn positive(name: &str, x: f64) -> Result<(), String> {
+    if x.is_finite() && x > 0.0 {
+        Ok(())
+    } else {
+        Err(format!("{name} must be positive and finite, is {x}"))
+    }
+}
+
+impl<V: Mechanism> Model<V> {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Parameters to the drive train, inputs held.
+    pub fn drive_train(&self) -> DriveTrain {
+        let v = &self.values;
+        let mut d = DriveTrain {
+            stages: V::STAGES,
+            lead: [0.0; MAX_STAGES],
+            stiffness: [0.0; MAX_STAGES],
+            damping: [0.0; MAX_STAGES],
+            mass: [0.0; MAX_STAGES],
+            inertia: v.drive().inertia,
+            torque_driven: v.drive().torque_driven,
+            speed_command: v.drive().speed_command,
+            torque_command: v.drive().torque_command,
+            external_force: v.load().force,
+            start_time: self.start_time,
+            ramp_duration: v.ramp().duration,
+        };
+        for i in 0..V::STAGES {
+            d.lead[i] = v.stage_lead(i);
+            d.stiffness[i] = v.stage(i).axial_stiffness;
+            d.damping[i] = v.stage(i).axial_damping;
+            d.mass[i] = v.stage_mass(i);
+        }
+        d
+    }
+
+    /// Calculated parameters from the parameters.
+    pub fn update_calculated(&mut self) {
+        for i in 0..V::STAGES {
+            let lead = self.values.stage_lead(i);
+            let s = self.values.stage_mut(i);
+            s.nut_pitch_diameter =
+                kinematics::nut_pitch_diameter(s.screw_pitch_diameter, s.roller_pitch_diameter);
+            s.lead = lead;
+        }
+    }
+
+    /// Checks every parameter and input; Err names the first bad one. Notes report
+    /// questionable but legal designs.
+    pub fn validate(&self) -> Result<Vec<Note>, String> {
+        let v = &self.values;
+        for info in V::variables() {
+            if info.ty != VarType::Real || info.causality == Causality::Output {
+                continue;
+            }
+            let x = v.real(info.vr).unwrap_or(f64::NAN);
+            if !x.is_finite() {
+                return Err(format!("{} is not finite ({x})", info.name));
+            }
+        }
+        let mut notes = Vec::new();
+        positive("load.mass", v.load().mass)?;
+        positive("solver.maxStep", v.solver().max_step)?;
+        if v.ramp().duration < 0.0 {
+            return Err(format!(
+                "ramp.duration must not be negative, is {}",
+                v.ramp().duration
+            ));
+        }
+        if v.drive().torque_driven {
+            positive("drive.inertia (torque-driven)", v.drive().inertia)?;
+        }
+        for i in 0..V::STAGES {
+            let s = v.stage(i);
+            let p = if V::STAGES > 1 {
+                format!("stage{}.", i + 1)
+            } else {
+                String::new()
+            };
+            positive(&format!("{p}screwPitchDiameter"), s.screw_pitch_diameter)?;
+            positive(&format!("{p}rollerPitchDiameter"), s.roller_pitch_diameter)?;
+            positive(&format!("{p}pitch"), s.pitch)?;
+            positive(&format!("{p}gearModule"), s.gear_module)?;
+            positive(&format!("{p}axialStiffness"), s.axial_stiffness)?;
+            positive(&format!("{p}mass moved by this stage"), v.stage_mass(i))?;
+            if s.axial_damping < 0.0 {
+                return Err(format!(
+                    "{p}axialDamping must not be negative, is {}",
+                    s.axial_damping
+                ));
+            }
+            if !(s.flank_angle > 0.0 && s.flank_angle < 1.5) {
+                return Err(format!(
+                    "{p}flankAngle must lie in (0, 1.5) rad, is {}",
+                    s.flank_angle
+                ));
+            }
+            for (name, n) in [
+                ("screwStarts", s.screw_starts),
+                ("nutStarts", s.nut_starts),
+                ("rollerCount", s.roller_count),
+                ("rollerGearTeeth", s.roller_gear_teeth),
+                ("matingGearTeeth", s.mating_gear_teeth),
+            ] {
+                if n < 1 {
+                    return Err(format!("{p}{name} must be at least 1, is {n}"));
+                }
+            }
+            if s.roller_starts != 1 {
+                return Err(format!("{p}rollerStarts must be 1, is {}", s.roller_starts));
+            }
+            if s.pitch >= s.roller_pitch_diameter {
+                return Err(format!(
+                    "inconsistent geometry: {p}pitch {} m is not smaller than the roller pitch diameter {} m",
+                    s.pitch, s.roller_pitch_diameter
+                ));
+            }
+            if !kinematics::rollers_fit(
+                s.roller_count,
+                s.screw_pitch_diameter,
+                s.roller_pitch_diameter,
+                s.gear_module,
+            ) {
+                return Err(format!(
+                    "inconsistent geometry: {} rollers do not fit on the orbit of diameter {} m (roller gear tip circles of diameter {} m overlap)",
+                    s.roller_count,
+                    s.screw_pitch_diameter + s.roller_pitch_diameter,
+                    s.roller_pitch_diameter + 2.0 * s.gear_module
+                ));
+            }
+            let roller_gear = s.gear_module * s.roller_gear_teeth as f64;
+            if (roller_gear / s.roller_pitch_diameter - 1.0).abs() > 0.01 {
+                notes.push(Note::Warning(format!(
+                    "{p}roller gear pitch diameter {roller_gear} m (module x teeth) differs from the roller thread pitch diameter {} m by more than 1 %: the rollers would migrate axially (Jones and Velinsky 2012)",
+                    s.roller_pitch_diameter
+                )));
+            }
+            let mate = s.gear_module * s.mating_gear_teeth as f64;
+            let mate_thread = v.mating_gear_pitch_diameter(i);
+            if (mate / mate_thread - 1.0).abs() > 0.01 {
+                notes.push(Note::Warning(format!(
+                    "{p}mating gear pitch diameter {mate} m (module x teeth) differs from the thread pitch diameter {mate_thread} m it should match by more than 1 %"
+                )));
+            }
+            if s.mating_gear_teeth % s.roller_count != 0 {
+                notes.push(Note::Info(format!(
+                    "{p}{} rollers cannot be equally spaced on a gear of {} teeth with identical rollers",
+                    s.roller_count, s.mating_gear_teeth
+                )));
+            }
+            v.kinematic_notes(i, &mut notes);
+        }
+        Ok(notes)
+    }
+
+    /// Sets the state for a start at `start_time`: drive angle zero, static equilibrium under
+    /// the (ramped) load, then the outputs. Call after the parameters are final.
+    pub fn initialize(&mut self, start_time: f64) -> Result<Vec<Note>, String> {
+        let notes = self.validate()?;
+        self.start_time = start_time;
+        self.time = start_time;
+        self.steps = 0;
+        self.update_calculated();
+        let d = self.drive_train();
+        self.y = [0.0; MAX_DIM];
+        d.equilibrium(start_time, 0.0, &mut self.y);
+        self.stored_at_start = d.snapshot(start_time, &self.y).stored_energy;
+        self.update_outputs();
+        Ok(notes)
+    }
+
+    /// Advances from the current time to exactly `t_end` with the inputs held.
+    /// On failure the state is the last good one and the time is where it was reached.
+    pub fn step(&mut self, t_end: f64) -> Result<(), StepFailure> {
+        let d = self.drive_train();
+        let max_step = self.values.solver().max_step;
+        let result = self.rk.advance(&d, self.time, t_end, &mut self.y, max_step);
+        match result {
+            Ok(n) => {
+                self.steps += n;
+                self.time = t_end;
+            }
+            Err(e) => {
+                self.steps += e.substeps_done;
+                self.time = e.last_good_time;
+            }
+        }
+        self.update_outputs();
+        result.map(|_| ())
+    }
+
+    /// Outputs from the state at the current time and the current inputs.
+    pub fn update_outputs(&mut self) {
+        let d = self.drive_train();
+        let s: Snapshot = d.snapshot(self.time, &self.y);
+        let n = V::STAGES;
+        let y = self.y;
+        let v = &mut self.values;
+        let last = drivetrain::x(n - 1);
+        v.drive_mut().angle = y[drivetrain::PHI];
+        v.drive_mut().speed = s.drive_speed;
+        v.drive_mut().torque = s.drive_torque;
+        v.load_mut().position = y[last];
+        v.load_mut().velocity = y[last + 1];
+        v.ramp_mut().factor = s.ramp;
+        v.solver_mut().step_count = self.steps.min(i32::MAX as u64) as i32;
+        let t = v.transmission_mut();
+        t.rigid_position = s.rigid_position;
+        t.transmission_error = y[last] - s.rigid_position;
+        let e = v.energy_mut();
+        e.drive_work = y[drivetrain::drive_work(n)];
+        e.load_work = y[drivetrain::load_work(n)];
+        e.dissipated = y[drivetrain::dissipated(n)];
+        e.stored = s.stored_energy;
+        for i in 0..n {
+            let speeds = v.roller_speeds(i, s.drive_speed);
+            let st = v.stage_mut(i);
+            st.roller_orbit_speed = speeds.orbit;
+            st.roller_spin_speed = speeds.spin;
+            st.thread_axial_force = s.thread_force[i];
+            st.deflection = s.deflection[i];
+            // Normal load per roller and side from the axial load: Q = F_a / (n cos(beta) cos(lambda))
+            // (physics.md, Hertz: axial component Q cos(beta) cos(lambda)); equal load sharing.
+            let lambda =
+                kinematics::helix_angle(st.screw_starts, st.pitch, st.screw_pitch_diameter);
+            st.thread_contact_force = s.thread_force[i].abs()
+                / (st.roller_count.max(1) as f64 * st.flank_angle.cos() * lambda.cos());
+        }
+        v.write_members(&y);
+    }
+
+    /// Energy at the start, for the balance driveWork + loadWork = dissipated + stored - this.
+    pub fn stored_at_start(&self) -> f64 {
+        self.stored_at_start
+    }
+
+    /// Appends the complete model state (every variable and the internal state) to `out`.
+    pub fn save(&self, out: &mut Vec<u8>) {
+        let vars = V::variables();
+        out.extend_from_slice(&(vars.len() as u32).to_le_bytes());
+        for info in vars {
+            match info.ty {
+                VarType::Real => out.extend_from_slice(
+                    &self
+                        .values
+                        .real(info.vr)
+                        .unwrap_or(0.0)
+                        .to_bits()
+                        .to_le_bytes(),
+                ),
+                VarType::Integer => {
+                    out.extend_from_slice(&self.values.integer(info.vr).unwrap_or(0).to_le_bytes())
+                }
+                VarType::Boolean => out.push(self.values.boolean(info.vr).unwrap_or(false) as u8),
+            }
+        }
+        for x in self
+            .y
+            .iter()
+            .chain([self.time, self.start_time, self.stored_at_start].iter())
+        {
+            out.extend_from_slice(&x.to_bits().to_le_bytes());
+        }
+        out.extend_from_slice(&self.steps.to_le_bytes());
+    }
+
+    /// Restores a state written by [`Model::save`]; on error `self` is unchanged.
+    pub fn load(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
+        let mut m = self.clone();
+        let vars = V::variables();
+        let n = take_u32(bytes)? as usize;
+        if n != vars.len() {
+            return Err(format!(
+                "state holds {n} variables, this FMU has {}",
+                vars.len()
+            ));
+        }
+        for info in vars {
+            match info.ty {
+                VarType::Real => *m.values.real_mut(info.vr).ok_or("bad table")? = take_f64(bytes)?,
+                VarType::Integer => {
+                    *m.values.integer_mut(info.vr).ok_or("bad table")? = take_u32(bytes)? as i32
+                }
+                VarType::Boolean => {
+                    let b = take(bytes, 1)?[0];
+                    if b > 1 {
+                        return Err(format!("bad boolean {b} for {}", info.name));
+                    }
+                    *m.values.boolean_mut(info.vr).ok_or("bad table")? = b == 1;
+                }
+            }
+        }
+        for i in 0..MAX_DIM {
+            m.y[i] = take_f64(bytes)?;
+        }
+        m.time = take_f64(bytes)?;
+        m.start_time = take_f64(bytes)?;
+        m.stored_at_start = take_f64(bytes)?;
+        m.steps = u64::from_le_bytes(take(bytes, 8)?.try_into().unwrap());
+        if !m
+            .y
+            .iter()
+            .chain([m.time, m.start_time, m.stored_at_start].iter())
+            .all(|x| x.is_finite())
+        {
+            return Err("state holds non-finite values".into());
+        }
+        *self = m;
+        Ok(())
+    }
+}
+
+fn take<'a>(bytes: &mut &'a [u8], n: usize) -> Result<&'a [u8], String> {
+    if bytes.len() < n {
+        return Err("state is truncated".into());
+    }
+    let (a, b) = bytes.split_at(n);
+    *bytes = b;
+    Ok(a)
+}
+
+fn take_u32(bytes: &mut &[u8]) -> Result<u32, String> {
+    Ok(u32::from_le_bytes(take(bytes, 4)?.try_into().unwrap()))
+}
+
+fn take_f64(bytes: &mut &[u8]) -> Result<f64, String> {
+    Ok(f64::from_bits(u64::from_le_bytes(
+        take(bytes, 8)?.try_into().unwrap(),
+    )))
+}
+
+#[cfg(test)]
+mod tests;

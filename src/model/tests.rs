@@ -1,0 +1,229 @@
+//! Physics tests of the models: rigid limit, steady state against the seeds' formulas,
+//! energy balance, convergence as the step shrinks.
+
+use super::*;
+use crate::generated::{
+    inverted_roller_screw as inv, roller_screw as std_, two_stage_roller_screw as two,
+};
+use approx::assert_relative_eq;
+use std::f64::consts::PI;
+
+fn run<V: Mechanism>(m: &mut Model<V>, t_end: f64, h: f64) {
+    let mut k = 0u64;
+    while m.time() < t_end - 1e-12 {
+        k += 1;
+        let t = (k as f64 * h).min(t_end);
+        m.step(t).unwrap();
+    }
+}
+
+/// Time averages of drive speed, roller speeds and load velocity over [t_a, t_b].
+fn averages<V: Mechanism>(m: &mut Model<V>, t_a: f64, t_b: f64, h: f64) -> (f64, f64, f64, f64) {
+    run(m, t_a, h);
+    let (x0, phi0) = (m.values.load().position, m.values.drive().angle);
+    let (mut orbit, mut spin, mut n) = (0.0, 0.0, 0.0);
+    let mut k = 0u64;
+    while m.time() < t_b - 1e-12 {
+        k += 1;
+        m.step((t_a + k as f64 * h).min(t_b)).unwrap();
+        orbit += m.values.stage(0).roller_orbit_speed;
+        spin += m.values.stage(0).roller_spin_speed;
+        n += 1.0;
+    }
+    let dt = t_b - t_a;
+    (
+        (m.values.drive().angle - phi0) / dt,
+        orbit / n,
+        spin / n,
+        (m.values.load().position - x0) / dt,
+    )
+}
+
+#[test]
+fn inverted_steady_state_matches_seed001_formulas() {
+    let mut m = Model::<inv::Values>::new();
+    m.initialize(0.0).unwrap();
+    let wn = 1200.0 * 2.0 * PI / 60.0;
+    let (w, orbit, spin, v) = averages(&mut m, 0.1, 0.2, 1e-4);
+    assert_relative_eq!(w, wn, max_relative = 1e-9);
+    assert_relative_eq!(orbit, (3.0 + 2.0) / (2.0 * 4.0) * wn, max_relative = 1e-9);
+    assert_relative_eq!(spin, 3.0 * 5.0 / 8.0 * wn, max_relative = 1e-9);
+    // The compliance oscillation after the ramp decays; the mean speed is the kinematic one.
+    assert_relative_eq!(v, wn * 4.5e-3 / (2.0 * PI), max_relative = 2e-3);
+}
+
+#[test]
+fn rigid_limit_reproduces_kinematics_to_rounding() {
+    // Without load the springs carry only the payload's inertia; with a stiffness of 1e14 N/m
+    // the member follows the rigid position to rounding.
+    let mut m = Model::<inv::Values>::new();
+    m.values.load.force = 0.0;
+    m.values.stage.axial_stiffness = 1e14;
+    m.values.stage.axial_damping = 2.0 * (1e14f64 * 5.0).sqrt();
+    m.values.solver.max_step = 1e-8;
+    m.initialize(0.0).unwrap();
+    run(&mut m, 0.01, 1e-3);
+    m.values.ramp.duration = 0.0;
+    let rigid = m.values.transmission.rigid_position;
+    assert!(rigid > 0.0);
+    assert!(
+        m.values.transmission.transmission_error.abs() < 1e-12 * 1e3,
+        "{}",
+        m.values.transmission.transmission_error
+    );
+}
+
+#[test]
+fn static_deflection_equals_load_over_stiffness() {
+    let mut m = Model::<inv::Values>::new();
+    m.initialize(0.0).unwrap();
+    run(&mut m, 0.2, 1e-4);
+    let te = m.values.transmission.transmission_error;
+    let k = m.values.stage.axial_stiffness;
+    // Steady state: the spring carries the 20 kN load plus the damper's share c * 0 (v = v_rigid).
+    assert_relative_eq!(te, -20e3 / k, max_relative = 2e-2);
+    assert_relative_eq!(m.values.stage.thread_axial_force, 20e3, max_relative = 2e-2);
+    // Drive torque of an ideal screw: T = F L / (2 pi).
+    assert_relative_eq!(
+        m.values.drive.torque,
+        20e3 * 4.5e-3 / (2.0 * PI),
+        max_relative = 2e-2
+    );
+}
+
+fn energy_residual<V: Mechanism>(m: &mut Model<V>) -> f64 {
+    let e = m.values.clone();
+    let _ = e;
+    let s0 = m.stored_at_start();
+    let en = &m.values.clone();
+    let g = |vals: &V| -> (f64, f64, f64, f64) {
+        // read through the table to stay generic
+        let find = |name: &str| {
+            let info = V::variables().iter().find(|i| i.name == name).unwrap();
+            vals.real(info.vr).unwrap()
+        };
+        (
+            find("energy.driveWork"),
+            find("energy.loadWork"),
+            find("energy.dissipated"),
+            find("energy.stored"),
+        )
+    };
+    let (wd, wl, d, s) = g(en);
+    (wd + wl - d - (s - s0)) / wd.abs().max(1e-30)
+}
+
+#[test]
+fn energy_balance_closes_speed_and_torque_driven() {
+    let mut m = Model::<inv::Values>::new();
+    m.initialize(0.0).unwrap();
+    run(&mut m, 0.2, 1e-4);
+    let r = energy_residual(&mut m);
+    assert!(r.abs() < 1e-6, "speed-driven relative residual {r}");
+
+    let mut m = Model::<std_::Values>::new();
+    m.values.drive.torque_driven = true;
+    // Above the 20 kN load torque F L / (2 pi) = 39.8 N m (lead 12.5 mm): accelerates.
+    m.values.drive.torque_command = 50.0;
+    m.initialize(0.0).unwrap();
+    run(&mut m, 0.2, 1e-4);
+    assert!(
+        m.values.drive.speed > 10.0,
+        "accelerates: {}",
+        m.values.drive.speed
+    );
+    let r = energy_residual(&mut m);
+    assert!(r.abs() < 1e-6, "torque-driven relative residual {r}");
+
+    let mut m = Model::<two::Values>::new();
+    m.initialize(0.0).unwrap();
+    run(&mut m, 2.7, 1e-3);
+    let r = energy_residual(&mut m);
+    assert!(r.abs() < 1e-6, "two-stage relative residual {r}");
+}
+
+#[test]
+fn two_stage_output_speed_is_sum_of_stages() {
+    let mut m = Model::<two::Values>::new();
+    m.initialize(0.0).unwrap();
+    let ws = 800f64.to_radians();
+    run(&mut m, 0.9, 1e-3);
+    let (x0, x10) = (m.values.load.position, m.values.intermediate.position);
+    run(&mut m, 2.7, 1e-3);
+    let v2 = (m.values.load.position - x0) / 1.8;
+    let v1 = (m.values.intermediate.position - x10) / 1.8;
+    assert_relative_eq!(v1 * 1e3, 44.444_444_444_444_44, max_relative = 1e-3); // seed 003 Table 2
+    assert_relative_eq!(v2 * 1e3, 88.888_888_888_888_9, max_relative = 1e-3);
+    assert_relative_eq!(
+        m.values.stage1.roller_orbit_speed.to_degrees(),
+        300.0,
+        max_relative = 1e-12
+    );
+    assert_relative_eq!(
+        m.values.stage2.roller_spin_speed.to_degrees(),
+        1500.0,
+        max_relative = 1e-12
+    );
+    let _ = ws;
+}
+
+#[test]
+fn converges_as_the_step_shrinks() {
+    let pos = |max_step: f64| {
+        let mut m = Model::<inv::Values>::new();
+        m.values.solver.max_step = max_step;
+        m.values.ramp.duration = 0.0;
+        m.values.load.force = 0.0;
+        m.initialize(0.0).unwrap();
+        // A 20 kN load step excites the compliance mode (w_n = sqrt(k / m) = 7746 rad/s).
+        m.values.load.force = -20e3;
+        run(&mut m, 1.5e-3, 5e-4);
+        m.values.transmission.transmission_error
+    };
+    // Steps near the stability limit (h w_n ~ 0.8 to 0.4), error against a fine reference.
+    let reference = pos(1e-6);
+    let (e1, e2) = ((pos(1e-4) - reference).abs(), (pos(5e-5) - reference).abs());
+    let order = (e1 / e2).log2();
+    assert!(
+        e2 > 0.0 && order > 3.5,
+        "errors {e1} {e2}: observed order {order}"
+    );
+}
+
+#[test]
+fn validation_refuses_bad_geometry() {
+    let mut m = Model::<inv::Values>::new();
+    m.values.stage.roller_count = 12;
+    assert!(m.initialize(0.0).unwrap_err().contains("do not fit"));
+    let mut m = Model::<inv::Values>::new();
+    m.values.stage.pitch = f64::NAN;
+    assert!(m.initialize(0.0).unwrap_err().contains("pitch"));
+    let mut m = Model::<std_::Values>::new();
+    m.values.drive.torque_driven = true;
+    m.values.drive.inertia = 0.0;
+    assert!(m.initialize(0.0).unwrap_err().contains("inertia"));
+    // Seed 000's design: the nut and roller helix angles differ (reported, not refused).
+    let mut m = Model::<std_::Values>::new();
+    let notes = m.initialize(0.0).unwrap();
+    assert!(
+        notes
+            .iter()
+            .any(|n| matches!(n, Note::Info(t) if t.contains("helix"))),
+        "{notes:?}"
+    );
+}
+
+#[test]
+fn save_and_load_continue_bit_identically() {
+    let mut a = Model::<two::Values>::new();
+    a.initialize(0.0).unwrap();
+    run(&mut a, 0.5, 1e-3);
+    let mut bytes = Vec::new();
+    a.save(&mut bytes);
+    let mut b = Model::<two::Values>::new();
+    b.load(&mut bytes.as_slice()).unwrap();
+    a.step(0.7).unwrap();
+    b.step(0.7).unwrap();
+    assert_eq!(a.values, b.values);
+    assert!(b.load(&mut &bytes[..bytes.len() - 3]).is_err());
+}
