@@ -460,6 +460,12 @@ fn main() {
             "        fn variables() -> &'static [VarInfo] {{ &VARIABLES }}"
         )
         .unwrap();
+        writeln!(rs, "        fn guid() -> &'static str {{ GUID }}").unwrap();
+        writeln!(
+            rs,
+            "        fn model_identifier() -> &'static str {{ MODEL_IDENTIFIER }}"
+        )
+        .unwrap();
         for (ty, rty) in [("Real", "f64"), ("Integer", "i32"), ("Boolean", "bool")] {
             let lower = ty.to_lowercase();
             writeln!(

@@ -55,6 +55,8 @@ pub struct DefaultExperiment {
 /// Value-reference access to an FMU's values; implemented by the generated code.
 pub trait Store {
     fn variables() -> &'static [VarInfo];
+    fn guid() -> &'static str;
+    fn model_identifier() -> &'static str;
     fn real(&self, vr: u32) -> Option<f64>;
     fn real_mut(&mut self, vr: u32) -> Option<&mut f64>;
     fn integer(&self, vr: u32) -> Option<i32>;
