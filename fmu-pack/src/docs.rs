@@ -1,0 +1,237 @@
+//! documentation/index.html of each FMU, generated from the same variable tables as the
+//! modelDescription.xml, plus the model's equations with their sources.
+
+use rollerscrew::generated::{
+    inverted_roller_screw as inv, roller_screw as std_, two_stage_roller_screw as two, GROUP_DOCS,
+};
+use rollerscrew::variables::{display_factor, Causality, DefaultExperiment, VarInfo, VarType};
+use std::fmt::Write;
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+fn shown(info: &VarInfo, si: &str) -> String {
+    if info.ty != VarType::Real || info.display_unit.is_empty() {
+        return si.to_string();
+    }
+    match (
+        si.parse::<f64>(),
+        display_factor(info.unit, info.display_unit),
+    ) {
+        (Ok(x), Some(f)) => format!("{si} ({} {})", fmt_sig(x * f), info.display_unit),
+        _ => si.to_string(),
+    }
+}
+
+fn fmt_sig(x: f64) -> String {
+    let s = format!("{:.6}", x);
+    let s = s.trim_end_matches('0').trim_end_matches('.').to_string();
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+const COMMON_EQUATIONS: &str = r#"
+<h2>Model</h2>
+<p>Step order, once per communication step: hold the inputs; build the drive train from the
+parameters (kinematics give each stage's lead, the compliance its stiffness and damping, the
+ramp its factor); integrate from <i>t</i> to exactly <i>t</i> + <i>h</i> with classical
+Runge-Kutta 4 in equal substeps no longer than <code>solver.maxStep</code>; compute the outputs.</p>
+<p>Stage <i>i</i> of lead <i>L<sub>i</sub></i> moves member <i>i</i> (member 0 is the frame):</p>
+<pre>
+u_i  = x_(i-1) + L_i phi / (2 pi) - x_i              compliance deflection
+F_i  = k_i u_i + c_i du_i/dt                         thread axial force (threadAxialForce)
+m_i x_i'' = F_i - F_(i+1),  m_S x_S'' = F_S + r(t) F_ext
+T    = sum_i L_i F_i / (2 pi)                        drive torque, ideal threads
+speed-driven:   phi' = r(t) omega_cmd
+torque-driven:  J omega' = r(t) T_cmd - T
+r(t) = s^2 (3 - 2 s), s = (t - t0) / ramp.duration  (cubic STEP, physics.md)
+</pre>
+<p>Start: drive angle zero, every stage in static equilibrium under the ramped load.
+Transmission error = load.position - rigidPosition, rigidPosition = sum_i L_i phi / (2 pi)
+(seed 001: simulated minus theoretical position). The compliance is lumped and linear in this
+version: the elastic thread model (tooth deformation, Hertz contact, load distribution over
+the threads) replaces it next. Energy account: driveWork + loadWork = dissipated + stored -
+stored(t0) holds to the integrator's accuracy.</p>
+<p>Thread contact force per roller: |F| / (n cos(beta) cos(lambda)) with equal load sharing over
+the n rollers, lambda = atan(n_s P / (pi d_s)) (physics.md, Hertz point contact: the axial
+component of a normal load Q is Q cos(beta) cos(lambda)).</p>
+<h3>Sign conventions</h3>
+<p>Positive drive angle and speed advance the translating member in +x. load.force is the
+external force on the translating member, positive in +x: a load resisting forward travel is
+negative (the default experiments apply a resisting load). drive.torque is the torque the
+mechanism takes at the drive, positive when the motor supplies power.</p>
+<h3>Roller count</h3>
+<p>The papers do not state it. The default is the largest count n that (a) fits: neighbouring
+roller gear tip circles (diameter d_r + 2m) do not overlap on the orbit of diameter d_s + d_r,
+i.e. (d_s + d_r) sin(pi/n) &gt; d_r + 2m; and (b) lets identical rollers be equally spaced on
+the gear they mesh with: its tooth count is divisible by n.</p>
+"#;
+
+fn mechanism_text(id: &str) -> &'static str {
+    match id {
+        "RollerScrew" => {
+            r#"
+<h2>Mechanism: standard planetary roller screw (seed 000)</h2>
+<p>The screw is driven, the nut translates with the rollers, ring gears in the nut mesh with the
+roller gears, a carrier holds the rollers. Kinematics (seed 003, single stage; physics.md):
+carrier omega_c = omega_s d_s / (2 (d_s + d_r)); roller spin relative to the carrier
+omega_R = (d_s + 2 d_r) / d_r omega_c; nut speed v = omega_s n_s P / (2 pi).</p>
+<p>Design of seed 000: d_s/d_r/d_n = 25/10/45 mm, P = 2.5 mm, starts 5/1/5, beta = 45 deg,
+module 0.5 mm (ring gears 90 teeth, roller gears 20): 9 rollers by the rule below (10 would
+overlap: 35 sin 18 deg = 10.8 mm &lt; 11 mm). Note: seed 000's nut and roller helix angles differ
+(5.05 deg against 4.55 deg; equal helices need n_n = d_n/d_r = 4.5 starts), so a real nut of
+this design would make the rollers slip or migrate axially; the rigid kinematics assume neither
+(logged under logEvents). Baseline operating point (our choice; seed 000 states none): 1200 rpm,
+20 kN resisting load.</p>
+"#
+        }
+        "InvertedRollerScrew" => {
+            r#"
+<h2>Mechanism: inverted planetary roller screw (seeds 001/002)</h2>
+<p>The nut is driven, the screw translates without rotating, gears on the screw mesh with the
+roller gears, a cage with journal holes holds the rollers. Kinematics (seeds 001/002,
+k_m = d_s/d_r): orbit omega_p = (k_m + 2) / (2 (k_m + 1)) omega_n; spin
+omega_r = k_m (k_m + 2) / (2 (k_m + 1)) omega_n; screw speed v_sz = omega_n n_n P / (2 pi).</p>
+<p>Design of seed 001 Table 1: 22.5/7.5/37.5 mm, P = 1.5 mm, starts 3/1/3, gears 45/15 teeth,
+module 0.5 mm: 9 rollers by the rule below (10 would fit but cannot be equally spaced on 45
+teeth). Seed 001's thread forces (about 3625 N per roller at 20 kN) suggest the paper used
+about 8 rollers (20 kN / (8 cos 45 deg) = 3536 N); with 9 our mean contact force is 3144 N.
+Baseline: 1200 rpm nut speed, 20 kN screw load ramped over the first nut revolution (0.1 s),
+three nut revolutions in all (0.2 s): theory omega_p = 78.54 rad/s, omega_r = 235.62 rad/s,
+v_sz = 90.00 mm/s (seed 001 Table 3 rounds them to 78.50, 235.50, 89.95).</p>
+"#
+        }
+        _ => {
+            r#"
+<h2>Mechanism: two-stage planetary roller screw (seed 003)</h2>
+<p>The primary screw is driven. Its hexagonal end turns the secondary hollow screw at the same
+speed and guides it axially; the primary nut pushes the secondary hollow screw through a thrust
+bearing; the secondary nut is fixed to the push rod. Both stages are standard PRSMs
+(omega_c = omega_s d_s / (2 (d_s + d_r)), omega_R = (d_s + 2 d_r)/d_r omega_c), and the push rod
+moves at the sum of both stages: v_N2 = v_N1 + v_N22 = omega_s n_s P / pi (seed 003).
+The drive train has two stages in series: stage 1 moves the intermediate member (primary nut,
+sleeve, secondary hollow screw: intermediate.mass), stage 2 the push rod (load.mass); the drive
+torque sums both stages' reactions (the hexagon carries stage 2's).</p>
+<p>Design of seed 003 Table 1: stage 1 99/33/165 mm, stage 2 150/50/250 mm, P = 4 mm, starts
+5/1/5, thread angle 90 deg. Seed 003 gives no gear module: 1 mm is assumed, giving 11 rollers in
+stage 1 (165 ring teeth) and 10 in stage 2 (250 teeth) by the rule below. Baseline: 800 deg/s
+(seed 003), 100 kN resisting load (our choice; seed 003 states none for its simulation), ramp
+over the first revolution (0.9 s), three revolutions (2.7 s). Theory (seed 003 Table 2):
+v_N1 = 44.44 mm/s, v_N2 = 88.89 mm/s, omega_c = 300 deg/s, omega_R = 1500 deg/s in both stages.</p>
+"#
+        }
+    }
+}
+
+pub fn index_html(id: &str, plots: &[String]) -> String {
+    let (name, desc, vars, exp): (&str, &str, &[VarInfo], DefaultExperiment) = match id {
+        "RollerScrew" => (
+            std_::MODEL_NAME,
+            std_::DESCRIPTION,
+            &std_::VARIABLES,
+            std_::DEFAULT_EXPERIMENT,
+        ),
+        "InvertedRollerScrew" => (
+            inv::MODEL_NAME,
+            inv::DESCRIPTION,
+            &inv::VARIABLES,
+            inv::DEFAULT_EXPERIMENT,
+        ),
+        _ => (
+            two::MODEL_NAME,
+            two::DESCRIPTION,
+            &two::VARIABLES,
+            two::DEFAULT_EXPERIMENT,
+        ),
+    };
+    let mut h = String::new();
+    write!(
+        h,
+        r#"<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{id}: {name}</title>
+<style>body{{font-family:sans-serif;max-width:70em;margin:2em auto;line-height:1.4}}
+table{{border-collapse:collapse;font-size:90%}}td,th{{border:1px solid #bbb;padding:2px 6px;vertical-align:top}}
+th{{background:#eee}}pre{{background:#f6f6f6;padding:.5em}}</style></head><body>
+<h1>{id}: {name}</h1>
+<p>{}</p>
+<p>FMI 2.0 Co-Simulation, one instance per importer call, many instances and threads allowed;
+FMU state get/set and serialization supported (bit-identical restore).</p>
+"#,
+        esc(desc)
+    )
+    .unwrap();
+    h.push_str(mechanism_text(id));
+    h.push_str(COMMON_EQUATIONS);
+    write!(
+        h,
+        "<h2>Default experiment</h2><p>start {} s, stop {} s, communication step {} s. With no inputs set, \
+         the start values of the inputs are the baseline operating point above, in speed-driven causality.</p>\n",
+        exp.start, exp.stop, exp.step
+    )
+    .unwrap();
+    for p in plots {
+        write!(
+            h,
+            "<p><img src=\"{0}\" alt=\"{0}\" style=\"max-width:100%\"></p>\n",
+            esc(p)
+        )
+        .unwrap();
+    }
+    h.push_str(
+        "<h2>Ports</h2><table><tr><th>port</th><th>speed-driven</th><th>torque-driven</th></tr>\n",
+    );
+    h.push_str("<tr><td>drive</td><td>in: drive.speedCommand; out: drive.torque, drive.angle, drive.speed</td><td>in: drive.torqueCommand; out: drive.angle, drive.speed (drive.inertia integrated)</td></tr>\n");
+    h.push_str("<tr><td>load</td><td colspan=2>in: load.force; out: load.position, load.velocity (load.mass)</td></tr></table>\n");
+    h.push_str("<h2>Variables</h2>\n");
+    for (group, doc) in GROUP_DOCS {
+        let rows: Vec<&VarInfo> = vars.iter().filter(|v| v.group == *group).collect();
+        if rows.is_empty() {
+            continue;
+        }
+        write!(h, "<h3>{group}</h3><p>{}</p>\n<table><tr><th>name</th><th>vr</th><th>causality</th><th>variability</th><th>type</th><th>unit</th><th>start</th><th>min</th><th>max</th><th>description</th></tr>\n", esc(doc)).unwrap();
+        for v in rows {
+            let unit = if v.display_unit.is_empty() {
+                v.unit.to_string()
+            } else {
+                format!("{} [{}]", v.unit, v.display_unit)
+            };
+            let start = v.start.map(|s| shown(v, s)).unwrap_or_else(|| {
+                if v.causality == Causality::Output || v.causality == Causality::CalculatedParameter
+                {
+                    "calculated".into()
+                } else {
+                    String::new()
+                }
+            });
+            let num = |x: Option<f64>| x.map(|x| format!("{x}")).unwrap_or_default();
+            write!(
+                h,
+                "<tr><td><code>{}</code></td><td>{}</td><td>{:?}</td><td>{:?}</td><td>{:?}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+                esc(v.name),
+                v.vr,
+                v.causality,
+                v.variability,
+                v.ty,
+                esc(&unit),
+                esc(&start),
+                num(v.min),
+                num(v.max),
+                esc(v.description)
+            )
+            .unwrap();
+        }
+        h.push_str("</table>\n");
+    }
+    h.push_str("<h2>Sources</h2><ul><li>seed 000: nonlinear dynamics of planetary roller screws under coupled excitation (standard PRSM design)</li>\
+<li>seeds 001/002: dynamic modelling of inverted planetary roller screws (kinematics, baseline, Tables 1 to 6)</li>\
+<li>seed 003: two-stage planetary roller screw (kinematics, Tables 1 and 2, strength and buckling)</li>\
+<li>reference/physics.md: collected formulas (kinematics, Hertz, STEP function)</li></ul>\n</body></html>\n");
+    h
+}
