@@ -1,0 +1,230 @@
+"""End-to-end tests of the three FMUs through fmpy: validation, default experiments against
+the seed formulas, FMU state round trip, torque-driven runs, input tables, binary hygiene."""
+
+import math
+import subprocess
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu, extract
+from fmpy.fmi2 import FMU2Slave
+from fmpy.validation import validate_fmu
+
+from conftest import FMU_NAMES
+
+RPM = 2 * math.pi / 60
+DEG = math.pi / 180
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_validation_finds_nothing(fmus, name):
+    # fmpy checks the XML against the FMI 2.0 XSD and the model structure rules.
+    assert validate_fmu(fmus[name]) == []
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_default_experiment_simulates(fmus, name):
+    md = read_model_description(fmus[name])
+    exp = md.defaultExperiment
+    r = simulate_fmu(fmus[name])
+    assert r["time"][-1] == pytest.approx(float(exp.stopTime), abs=1e-12)
+    for field in r.dtype.names:
+        assert np.all(np.isfinite(r[field])), field
+    # Ramp then hold: the drive ends at the baseline speed, the load has moved forward.
+    assert r["ramp.factor"][0] == 0.0 and r["ramp.factor"][-1] == 1.0
+    assert r["load.position"][-1] > 0
+
+
+def window(r, t0, t1):
+    return (r["time"] >= t0 - 1e-12) & (r["time"] <= t1 + 1e-12)
+
+
+def test_inverted_steady_state_against_seed001(fmus):
+    r = simulate_fmu(fmus["InvertedRollerScrew"], output_interval=1e-4)
+    w = window(r, 0.1, 0.2)
+    wn = 1200 * RPM
+    km = 22.5 / 7.5
+    orbit = np.mean(r["rollerOrbitSpeed"][w])
+    spin = np.mean(r["rollerSpinSpeed"][w])
+    t, x = r["time"][w], r["load.position"][w]
+    v = (x[-1] - x[0]) / (t[-1] - t[0])
+    # seed 001 Eqs.: omega_p = (k_m+2)/(2(k_m+1)) omega_n, omega_r = k_m omega_p, v = omega_n n_n P / 2 pi
+    assert orbit == pytest.approx((km + 2) / (2 * (km + 1)) * wn, rel=1e-9)
+    assert spin == pytest.approx(km * (km + 2) / (2 * (km + 1)) * wn, rel=1e-9)
+    assert v == pytest.approx(wn * 3 * 1.5e-3 / (2 * math.pi), rel=2e-3)
+    # Table 3 of seed 001 rounds the theory to 78.50 rad/s, 235.50 rad/s, 89.95 mm/s.
+    assert orbit == pytest.approx(78.50, rel=1e-3)
+    assert spin == pytest.approx(235.50, rel=1e-3)
+    assert v * 1e3 == pytest.approx(89.95, rel=1e-3)
+
+
+def test_two_stage_against_seed003_table2(fmus):
+    r = simulate_fmu(fmus["TwoStageRollerScrew"], output_interval=1e-3)
+    w = window(r, 0.9, 2.7)
+    t = r["time"][w]
+
+    def mean_speed(field):
+        x = r[field][w]
+        return (x[-1] - x[0]) / (t[-1] - t[0])
+
+    # Theoretical column of seed 003 Table 2 at 800 deg/s.
+    assert mean_speed("intermediate.position") * 1e3 == pytest.approx(44.44, rel=1e-3)
+    assert mean_speed("load.position") * 1e3 == pytest.approx(88.88, rel=1e-3)
+    for stage in ("stage1", "stage2"):
+        assert np.mean(r[f"{stage}.rollerOrbitSpeed"][w]) / DEG == pytest.approx(300.0, rel=1e-9)
+        assert np.mean(r[f"{stage}.rollerSpinSpeed"][w]) / DEG == pytest.approx(1500.0, rel=1e-9)
+
+
+def test_standard_kinematics(fmus):
+    r = simulate_fmu(fmus["RollerScrew"], output_interval=1e-4)
+    w = window(r, 0.1, 0.2)
+    ws = 1200 * RPM
+    # seed 003 single stage: omega_c = omega_s d_s / (2 (d_s + d_r)), omega_R = (d_s + 2 d_r)/d_r omega_c
+    oc = ws * 25 / (2 * 35)
+    assert np.mean(r["rollerOrbitSpeed"][w]) == pytest.approx(oc, rel=1e-9)
+    assert np.mean(r["rollerSpinSpeed"][w]) == pytest.approx(45 / 10 * oc, rel=1e-9)
+    t, x = r["time"][w], r["load.position"][w]
+    assert (x[-1] - x[0]) / (t[-1] - t[0]) == pytest.approx(ws * 5 * 2.5e-3 / (2 * math.pi), rel=2e-3)
+
+
+def test_static_load_and_torque_consistent(fmus):
+    r = simulate_fmu(fmus["InvertedRollerScrew"])
+    k = 3e8  # default axialStiffness of the inverted FMU [N/m]
+    assert r["transmissionError"][-1] == pytest.approx(-20e3 / k, rel=0.02)
+    assert r["threadAxialForce"][-1] == pytest.approx(20e3, rel=0.02)
+    assert r["drive.torque"][-1] == pytest.approx(20e3 * 4.5e-3 / (2 * math.pi), rel=0.02)
+    # Equal load sharing over 9 rollers: Q = F / (n cos(beta) cos(lambda)).
+    lam = math.atan(3 * 1.5 / (math.pi * 22.5))
+    assert r["threadContactForce"][-1] == pytest.approx(20e3 / (9 * math.cos(math.pi / 4) * math.cos(lam)), rel=0.02)
+
+
+def test_energy_balance(fmus):
+    for name in FMU_NAMES:
+        r = simulate_fmu(fmus[name])
+        residual = r["energy.driveWork"] + r["energy.loadWork"] - r["energy.dissipated"] - (r["energy.stored"] - r["energy.stored"][0])
+        assert np.max(np.abs(residual)) <= 1e-6 * np.max(np.abs(r["energy.driveWork"])), name
+
+
+def test_torque_driven_run(fmus):
+    # 20 N m against the 20 kN load torque of F L / 2 pi = 14.3 N m: the drive accelerates.
+    r = simulate_fmu(
+        fmus["InvertedRollerScrew"],
+        start_values={"drive.torqueDriven": True, "drive.torqueCommand": 20.0},
+    )
+    assert r["drive.speed"][-1] > 10.0
+    assert r["load.velocity"][-1] > 0.0
+    # Kinematics still hold at the speed the drive reached.
+    assert r["rollerOrbitSpeed"][-1] == pytest.approx(0.625 * r["drive.speed"][-1], rel=1e-12)
+    # And energy is conserved with the drive inertia's kinetic energy included.
+    res = r["energy.driveWork"] + r["energy.loadWork"] - r["energy.dissipated"] - (r["energy.stored"] - r["energy.stored"][0])
+    assert abs(res[-1]) <= 1e-6 * abs(r["energy.driveWork"][-1])
+
+
+def test_input_table(fmus):
+    # A speed step from 1200 rpm to 600 rpm at 0.15 s and a load change, as an fmpy input table.
+    t = np.array([0.0, 0.15, 0.15, 0.3])
+    inp = np.array(
+        list(zip(t, [1200 * RPM, 1200 * RPM, 600 * RPM, 600 * RPM], [-20e3, -20e3, -10e3, -10e3])),
+        dtype=[("time", np.float64), ("drive.speedCommand", np.float64), ("load.force", np.float64)],
+    )
+    r = simulate_fmu(fmus["InvertedRollerScrew"], stop_time=0.3, input=inp, output_interval=1e-3)
+    late = r["time"] > 0.2
+    assert np.allclose(r["drive.speed"][late], 600 * RPM, rtol=1e-12)
+    assert np.allclose(r["rollerOrbitSpeed"][late], 0.625 * 600 * RPM, rtol=1e-12)
+    assert r["threadAxialForce"][-1] == pytest.approx(10e3, rel=0.02)
+
+
+def _run(slave, t0, t1, dt, vrs):
+    out = []
+    n = round((t1 - t0) / dt)
+    for i in range(n):
+        t = t0 + i * dt
+        slave.doStep(currentCommunicationPoint=t, communicationStepSize=dt)
+        out.append(slave.getReal(vrs))
+    return np.array(out)
+
+
+def _slave(path, name):
+    md = read_model_description(path)
+    unzipdir = extract(path)
+    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+    s.instantiate()
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    vrs = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
+    return s, vrs
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_serialized_state_restores_bit_identically_in_fresh_instance(fmus, name):
+    a, vrs = _slave(fmus[name], "a")
+    stop = float(read_model_description(fmus[name]).defaultExperiment.stopTime)
+    dt = stop / 200
+    _run(a, 0.0, stop / 2, dt, vrs)
+    state = a.getFMUstate()
+    blob = a.serializeFMUstate(state)
+    a.freeFMUstate(state)
+    first = _run(a, stop / 2, stop, dt, vrs)
+
+    b, _ = _slave(fmus[name], "b")
+    restored = b.deSerializeFMUstate(blob)
+    b.setFMUstate(restored)
+    b.freeFMUstate(restored)
+    second = _run(b, stop / 2, stop, dt, vrs)
+    assert first.tobytes() == second.tobytes()  # bit for bit
+
+    # A corrupted blob is refused (checksum), a state of another FMU too.
+    bad = bytearray(blob)
+    bad[len(bad) // 2] ^= 0x01
+    with pytest.raises(Exception):
+        b.deSerializeFMUstate(bytes(bad))
+    for s in (a, b):
+        s.terminate()
+        s.freeInstance()
+
+
+def test_state_of_another_fmu_is_refused(fmus):
+    a, _ = _slave(fmus["InvertedRollerScrew"], "a")
+    blob = a.serializeFMUstate(a.getFMUstate())
+    b, _ = _slave(fmus["RollerScrew"], "b")
+    with pytest.raises(Exception):
+        b.deSerializeFMUstate(blob)
+
+
+def test_bad_parameter_is_refused_with_message(fmus):
+    messages = []
+
+    def logger(component_environment, instance_name, status, category, message):
+        messages.append((status, category.decode(), message.decode()))
+
+    with pytest.raises(Exception):
+        simulate_fmu(fmus["InvertedRollerScrew"], start_values={"rollerCount": 12}, logger=logger)
+    assert any(cat == "logStatusError" and "do not fit" in msg for _, cat, msg in messages), messages
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_binary_hygiene(fmus, name, tmp_path):
+    with zipfile.ZipFile(fmus[name]) as z:
+        names = z.namelist()
+        assert "modelDescription.xml" in names
+        assert f"binaries/linux64/{name}.so" in names
+        assert "documentation/index.html" in names
+        assert not any("\\" in n or n.startswith("./") or n.startswith("/") for n in names)
+        z.extract(f"binaries/linux64/{name}.so", tmp_path)
+        html = z.read("documentation/index.html").decode()
+    so = tmp_path / "binaries" / "linux64" / f"{name}.so"
+    ldd = subprocess.run(["ldd", str(so)], capture_output=True, text=True, check=True).stdout
+    libs = {line.split()[0] for line in ldd.splitlines() if line.strip()}
+    allowed = ("linux-vdso", "libc.so", "libm.so", "libgcc_s.so", "ld-linux", "/lib64/ld-linux")
+    assert all(any(lib.startswith(a) or a in lib for a in allowed) for lib in libs), libs
+    nm = subprocess.run(["nm", "-D", "--defined-only", str(so)], capture_output=True, text=True, check=True).stdout
+    exported = [line.split()[-1] for line in nm.splitlines() if line.split()[1] in "TtDdBbRr"]
+    assert exported and all(s.startswith("fmi2") for s in exported), [s for s in exported if not s.startswith("fmi2")]
+    assert len(exported) == 44  # every function of fmi2Functions.h
+    # The documentation lists every variable of the model description.
+    md = read_model_description(fmus[name])
+    for v in md.modelVariables:
+        assert f"<code>{v.name}</code>" in html, v.name
