@@ -1,0 +1,92 @@
+"""Runs each FMU's default experiment through fmpy and writes, per FMU, a CSV of every output
+and a PNG plot into the results folder.
+
+usage: python fmu-pack/experiments.py FMU_DIR RESULTS_DIR
+"""
+
+import math
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from fmpy import read_model_description, simulate_fmu  # noqa: E402
+from fmpy.util import write_csv  # noqa: E402
+
+NAMES = ["RollerScrew", "InvertedRollerScrew", "TwoStageRollerScrew"]
+RPM = 60 / (2 * math.pi)
+
+
+def stage_fields(r, field):
+    """(label, name) of a per-stage output: one stage, or stage1/stage2."""
+    if field in r.dtype.names:
+        return [("", field)]
+    return [(f"stage {i} ", f"stage{i}.{field}") for i in (1, 2) if f"stage{i}.{field}" in r.dtype.names]
+
+
+def plot(name, r):
+    t = r["time"]
+    fig, ax = plt.subplots(3, 2, figsize=(11, 8.5), sharex=True)
+    ax = ax.ravel()
+    ax[0].plot(t, r["drive.speed"] * RPM, label="drive")
+    for lbl, f in stage_fields(r, "rollerOrbitSpeed"):
+        ax[0].plot(t, r[f] * RPM, label=f"{lbl}roller orbit")
+    for lbl, f in stage_fields(r, "rollerSpinSpeed"):
+        ax[0].plot(t, r[f] * RPM, "--", label=f"{lbl}roller spin")
+    ax[0].set_ylabel("speed [rpm]")
+    ax[0].legend(fontsize=8)
+    ax[1].plot(t, r["load.position"] * 1e3, label="load (translating member)")
+    ax[1].plot(t, r["rigidPosition"] * 1e3, ":", label="rigid-body position")
+    if "intermediate.position" in r.dtype.names:
+        ax[1].plot(t, r["intermediate.position"] * 1e3, label="primary nut")
+    ax[1].set_ylabel("position [mm]")
+    ax[1].legend(fontsize=8)
+    ax[2].plot(t, r["transmissionError"] * 1e6)
+    ax[2].set_ylabel("transmission error [µm]")
+    for lbl, f in stage_fields(r, "threadAxialForce"):
+        ax[3].plot(t, r[f] * 1e-3, label=f"{lbl}thread axial force")
+    for lbl, f in stage_fields(r, "threadContactForce"):
+        ax[3].plot(t, r[f] * 1e-3, "--", label=f"{lbl}contact force per roller")
+    ax[3].set_ylabel("force [kN]")
+    ax[3].legend(fontsize=8)
+    ax[4].plot(t, r["drive.torque"])
+    ax[4].set_ylabel("drive torque [N m]")
+    ax[5].plot(t, r["energy.driveWork"], label="drive work")
+    ax[5].plot(t, -r["energy.loadWork"], label="work against the load")
+    ax[5].plot(t, r["energy.dissipated"], label="dissipated")
+    ax[5].set_ylabel("energy [J]")
+    ax[5].legend(fontsize=8)
+    for a in ax[4:]:
+        a.set_xlabel("time [s]")
+    for a in ax:
+        a.grid(True, alpha=0.3)
+    fig.suptitle(f"{name}: default experiment")
+    fig.tight_layout()
+    return fig
+
+
+def main():
+    fmu_dir, out = Path(sys.argv[1]), Path(sys.argv[2])
+    out.mkdir(parents=True, exist_ok=True)
+    for name in NAMES:
+        fmu = fmu_dir / f"{name}.fmu"
+        md = read_model_description(str(fmu))
+        stop = float(md.defaultExperiment.stopTime)
+        r = simulate_fmu(str(fmu), output_interval=stop / 2000)
+        write_csv(str(out / f"{name}.csv"), r)
+        fig = plot(name, r)
+        fig.savefig(out / f"{name}.png", dpi=110)
+        plt.close(fig)
+        last = {f: r[f][-1] for f in ("drive.speed", "load.position", "transmissionError", "drive.torque")}
+        print(
+            f"{name}: t = {r['time'][-1]:.3f} s, drive {last['drive.speed'] * RPM:.1f} rpm, "
+            f"position {last['load.position'] * 1e3:.3f} mm, TE {last['transmissionError'] * 1e6:.2f} um, "
+            f"torque {last['drive.torque']:.2f} N m -> {out / (name + '.csv')}, {out / (name + '.png')}"
+        )
+
+
+if __name__ == "__main__":
+    main()
