@@ -11,6 +11,7 @@
 //!    energy account.
 
 pub mod drivetrain;
+pub mod elastic;
 pub mod kinematics;
 pub mod mechanisms;
 pub mod ramp;
