@@ -219,6 +219,9 @@ impl Instance {
     pub fn warning(&self, msg: &str) {
         self.log(Status::Warning, CAT_WARNING, msg);
     }
+    pub fn discard(&self, msg: &str) {
+        self.log(Status::Discard, CAT_DISCARD, msg);
+    }
     pub fn event(&self, msg: &str) {
         self.log(Status::Ok, CAT_EVENTS, msg);
     }

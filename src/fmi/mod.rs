@@ -414,6 +414,18 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
 
 // ---- Co-Simulation ---------------------------------------------------------------------------
 
+/// A status kind this slave cannot deliver: fmi2Discard, not fmi2Error (FMI 2.0, 2.1.3 and
+/// 4.2.3: "If a status is required which cannot be retrieved by the slave it returns
+/// fmi2Discard"), so the instance stays usable.
+fn unavailable_status(inst: &mut Instance, func: &str, msg: &str) -> CallResult {
+    inst.require(
+        func,
+        &[Phase::StepComplete, Phase::StepFailed, Phase::Terminated],
+    )?;
+    inst.discard(msg);
+    Ok(Status::Discard)
+}
+
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     c: Fmi2Component,
@@ -462,13 +474,17 @@ pub unsafe extern "C" fn fmi2CancelStep(c: Fmi2Component) -> Status {
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetStatus(
     c: Fmi2Component,
-    _kind: c_int,
+    kind: c_int,
     _value: *mut Status,
 ) -> Status {
-    with_instance(c, "fmi2GetStatus", |_| {
-        Err(
-            "fmi2GetStatus: no fmi2DoStepStatus is ever pending (this FMU steps synchronously)"
-                .into(),
+    with_instance(c, "fmi2GetStatus", |inst| {
+        if kind != FMI2_DO_STEP_STATUS {
+            return Err(format!("fmi2GetStatus: status kind {kind} is not an fmi2Status status (fmi2DoStepStatus = 0)"));
+        }
+        unavailable_status(
+            inst,
+            "fmi2GetStatus",
+            "fmi2GetStatus: no fmi2DoStepStatus is ever pending (this FMU steps synchronously)",
         )
     })
 }
@@ -530,10 +546,15 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
     kind: c_int,
     _value: *mut Fmi2String,
 ) -> Status {
-    with_instance(c, "fmi2GetStringStatus", |_| {
-        Err(format!(
-            "fmi2GetStringStatus: status kind {kind}: no asynchronous step is ever pending"
-        ))
+    with_instance(c, "fmi2GetStringStatus", |inst| {
+        if kind != FMI2_PENDING_STATUS {
+            return Err(format!("fmi2GetStringStatus: status kind {kind} is not a String status (fmi2PendingStatus = 1)"));
+        }
+        unavailable_status(
+            inst,
+            "fmi2GetStringStatus",
+            "fmi2GetStringStatus: no fmi2PendingStatus: no asynchronous step is ever pending",
+        )
     })
 }
 
