@@ -1,0 +1,86 @@
+"""The three FMUs through a second, independent importer: the `fmi` crate from crates.io.
+
+tests/fmi-crate-importer is a standalone cargo project (not in the workspace) that parses
+modelDescription.xml with the fmi crate's strict FMI 2.0 schema, checks the description
+(fmiVersion, CoSimulation modelIdentifier vs binaries/linux64, ModelStructure/Outputs, units),
+runs the default experiment through the crate's Co-Simulation API reading every Real output
+each step, and checks one physics figure per FMU. It catches what fmpy tolerates.
+
+Building it needs Debian's libclang-dev (bindgen of the fmi crate); tests/run.sh installs it.
+"""
+
+import os
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+IMPORTER = ROOT / "tests" / "fmi-crate-importer"
+FMU_NAMES = ["RollerScrew", "InvertedRollerScrew", "TwoStageRollerScrew"]
+BUILD_TIMEOUT = 20 * 60  # first build compiles the fmi crate and bindgen: about a minute here
+RUN_TIMEOUT = 5 * 60
+
+
+def _tail(text: str, n: int = 60) -> str:
+    return "\n".join(text.splitlines()[-n:])
+
+
+@pytest.fixture(scope="module")
+def fmu_paths():
+    d = Path(os.environ.get("FMU_DIR", ROOT / "dist"))
+    paths = [d / f"{n}.fmu" for n in FMU_NAMES]
+    missing = [str(p) for p in paths if not p.is_file()]
+    if missing:
+        pytest.fail(
+            f"FMUs not built: {missing}; run `cargo run --release -q -p fmu-pack -- dist` "
+            "first (tests/run.sh does), or point FMU_DIR at the folder holding them"
+        )
+    return paths
+
+
+@pytest.fixture(scope="module")
+def importer():
+    """Build the importer once (module scope: this is its only user) and return its path."""
+    cargo = shutil.which("cargo")
+    if cargo is None:
+        pytest.skip("cargo is not on PATH: the fmi crate importer is a Rust program")
+    # Pin the target dir so the binary is where we look, whatever CARGO_TARGET_DIR or
+    # build.target-dir say elsewhere.
+    target = IMPORTER / "target"
+    env = dict(os.environ, CARGO_TARGET_DIR=str(target))
+    try:
+        r = subprocess.run(
+            [cargo, "build", "--release", "--manifest-path", str(IMPORTER / "Cargo.toml")],
+            cwd=ROOT,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=BUILD_TIMEOUT,
+        )
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"building the fmi crate importer took over {BUILD_TIMEOUT} s")
+    if r.returncode != 0:
+        hint = ""
+        if "libclang" in r.stderr:
+            hint = "\nbindgen needs libclang: apt-get install libclang-dev (tests/run.sh does)"
+        pytest.fail(f"building the fmi crate importer failed:\n{_tail(r.stderr)}{hint}")
+    exe = target / "release" / "fmi-crate-importer"
+    assert exe.is_file(), f"cargo build succeeded but {exe} is missing"
+    return exe
+
+
+def test_fmi_crate_imports_and_simulates_every_fmu(fmu_paths, importer):
+    r = subprocess.run(
+        [str(importer), *map(str, fmu_paths)],
+        capture_output=True,
+        text=True,
+        timeout=RUN_TIMEOUT,
+    )
+    report = f"stdout:\n{r.stdout}\nstderr:\n{_tail(r.stderr)}"
+    assert r.returncode == 0, f"the fmi crate importer found problems (exit {r.returncode})\n{report}"
+    ok = [m for m in map(re.compile(r"^ok (\S+) (\d+) steps$").match, r.stdout.splitlines()) if m]
+    assert [m.group(1) for m in ok] == FMU_NAMES, report
+    assert all(int(m.group(2)) > 0 for m in ok), report
