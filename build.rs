@@ -84,6 +84,9 @@ struct Var {
     inputs: Option<String>,
     #[serde(rename = "@initial")]
     initial: Option<String>,
+    /// Capacity of an array variable (the Rust field is `[T; array]`).
+    #[serde(rename = "@array")]
+    array: Option<usize>,
 }
 
 #[derive(Deserialize)]
@@ -122,6 +125,9 @@ struct Use {
     prefix: String,
     #[serde(rename = "@field")]
     field: Option<String>,
+    /// Elements of the group's array variables this FMU exposes (at most their capacity).
+    #[serde(rename = "@size")]
+    size: Option<usize>,
 }
 
 #[derive(Deserialize)]
@@ -134,6 +140,8 @@ struct Set {
     description: Option<String>,
     #[serde(rename = "@initial")]
     initial: Option<String>,
+    #[serde(rename = "@max")]
+    max: Option<String>,
 }
 
 /// One variable of one FMU after the group is placed and the FMU's settings applied.
@@ -143,7 +151,19 @@ struct Flat {
     group: String,
     field: String,
     prefix: String,
+    /// Element of an array variable (0-based).
+    index: Option<usize>,
     vr: u32,
+}
+
+impl Flat {
+    /// Rust place expression of this variable inside `Values`.
+    fn place(&self) -> String {
+        match self.index {
+            Some(k) => format!("{}.{}[{k}]", self.field, snake(&self.var.name)),
+            None => format!("{}.{}", self.field, snake(&self.var.name)),
+        }
+    }
 }
 
 fn snake(name: &str) -> String {
@@ -239,17 +259,28 @@ fn main() {
                 v.description, unit, v.causality, v.variability
             )
             .unwrap();
-            writeln!(rs, "        pub {}: {},", snake(&v.name), rust_type(&v.ty)).unwrap();
+            match v.array {
+                Some(n) => writeln!(
+                    rs,
+                    "        pub {}: [{}; {n}],",
+                    snake(&v.name),
+                    rust_type(&v.ty)
+                )
+                .unwrap(),
+                None => {
+                    writeln!(rs, "        pub {}: {},", snake(&v.name), rust_type(&v.ty)).unwrap()
+                }
+            }
         }
         writeln!(rs, "    }}\n    impl Default for {} {{\n        fn default() -> Self {{\n            Self {{", g.name).unwrap();
         for v in &g.vars {
-            writeln!(
-                rs,
-                "                {}: {},",
-                snake(&v.name),
-                rust_value(v, v.start.as_deref(), &common.units)
-            )
-            .unwrap();
+            let value = rust_value(v, v.start.as_deref(), &common.units);
+            match v.array {
+                Some(n) => {
+                    writeln!(rs, "                {}: [{value}; {n}],", snake(&v.name)).unwrap()
+                }
+                None => writeln!(rs, "                {}: {value},", snake(&v.name)).unwrap(),
+            }
         }
         writeln!(rs, "            }}\n        }}\n    }}").unwrap();
     }
@@ -283,14 +314,35 @@ fn main() {
                 .unwrap_or_else(|| panic!("{id}: no group {}", u.group));
             let field = u.field.clone().unwrap_or_else(|| snake(&u.group));
             for v in &g.vars {
-                flat.push(Flat {
-                    var: v.clone(),
-                    full_name: format!("{}{}", u.prefix, v.name),
-                    group: g.name.clone(),
-                    field: field.clone(),
-                    prefix: u.prefix.clone(),
-                    vr: 0,
-                });
+                let elements: Vec<Option<usize>> = match v.array {
+                    Some(cap) => {
+                        let n = u.size.unwrap_or_else(|| {
+                            panic!("{id}: group {} has arrays: give size=", g.name)
+                        });
+                        assert!(
+                            n >= 1 && n <= cap,
+                            "{id}: size {n} exceeds the capacity {cap} of {}",
+                            v.name
+                        );
+                        (0..n).map(Some).collect()
+                    }
+                    None => vec![None],
+                };
+                for index in elements {
+                    let full_name = match index {
+                        Some(k) => format!("{}{}[{}]", u.prefix, v.name, k + 1),
+                        None => format!("{}{}", u.prefix, v.name),
+                    };
+                    flat.push(Flat {
+                        var: v.clone(),
+                        full_name,
+                        group: g.name.clone(),
+                        field: field.clone(),
+                        prefix: u.prefix.clone(),
+                        index,
+                        vr: 0,
+                    });
+                }
             }
         }
         for s in &fmu.sets {
@@ -311,6 +363,9 @@ fn main() {
             }
             if let Some(i) = &s.initial {
                 f.var.initial = Some(i.clone());
+            }
+            if let Some(m) = &s.max {
+                f.var.max = Some(m.clone());
             }
         }
         for (i, f) in flat.iter_mut().enumerate() {
@@ -405,9 +460,8 @@ fn main() {
                 let f = flat.iter().find(|f| f.full_name == s.name).unwrap();
                 writeln!(
                     rs,
-                    "            v.{}.{} = {};",
-                    f.field,
-                    snake(&f.var.name),
+                    "            v.{} = {};",
+                    f.place(),
                     rust_value(&f.var, Some(st), &common.units)
                 )
                 .unwrap();
@@ -474,14 +528,7 @@ fn main() {
             )
             .unwrap();
             for f in flat.iter().filter(|f| f.var.ty == ty) {
-                writeln!(
-                    rs,
-                    "                {} => Some(self.{}.{}),",
-                    f.vr,
-                    f.field,
-                    snake(&f.var.name)
-                )
-                .unwrap();
+                writeln!(rs, "                {} => Some(self.{}),", f.vr, f.place()).unwrap();
             }
             writeln!(rs, "                _ => None,\n            }}\n        }}").unwrap();
             writeln!(
@@ -492,10 +539,9 @@ fn main() {
             for f in flat.iter().filter(|f| f.var.ty == ty) {
                 writeln!(
                     rs,
-                    "                {} => Some(&mut self.{}.{}),",
+                    "                {} => Some(&mut self.{}),",
                     f.vr,
-                    f.field,
-                    snake(&f.var.name)
+                    f.place()
                 )
                 .unwrap();
             }

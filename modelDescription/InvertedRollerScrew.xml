@@ -11,7 +11,9 @@
   <Use group="Solver" prefix="solver."/>
   <Use group="Transmission" prefix=""/>
   <Use group="Energy" prefix="energy."/>
-  <Use group="Stage" prefix="" field="stage"/>
+  <Use group="Material" prefix="material."/>
+  <Use group="Strength" prefix="strength."/>
+  <Use group="Stage" size="12" prefix="" field="stage"/>
   <!-- Baseline of seeds 001/002: 1200 rpm nut speed, 20 kN screw load, ramped over the first
        nut revolution (0.1 s at 1200 rpm), three nut revolutions in all (0.2 s). -->
   <Set name="drive.speedCommand" start="1200 rpm"/>
@@ -31,6 +33,11 @@
   <Set name="matingGearTeeth" start="45" description="Teeth of each gear on the screw (module times teeth = screw pitch diameter)"/>
   <Set name="rollerCount" start="9"/>
   <Set name="lead" initial="pitch nutStarts" description="Lead n_n P: screw travel per nut revolution (seed 001 Eq. for v_sz)"/>
-  <Set name="axialStiffness" start="3e8"/>
   <Set name="axialDamping" start="7.7e3"/>
+  <!-- Elastic threads and strength (assumptions where seeds 001/002 give nothing) -->
+  <Set name="engagedThreads" start="12" max="12"/>
+  <Set name="nutOuterDiameter" start="50 mm"/>
+  <Set name="screwLength" start="300 mm"/>
+  <Set name="maxLoad" start="60 kN"/>
+  <Set name="strength.endFactor" start="1"/>
 </Fmu>

@@ -11,7 +11,9 @@
   <Use group="Solver" prefix="solver."/>
   <Use group="Transmission" prefix=""/>
   <Use group="Energy" prefix="energy."/>
-  <Use group="Stage" prefix="" field="stage"/>
+  <Use group="Material" prefix="material."/>
+  <Use group="Strength" prefix="strength."/>
+  <Use group="Stage" size="12" prefix="" field="stage"/>
   <!-- Baseline operating point (our choice; seed 000 states no speed or load):
        the inverted design's 1200 rpm and 20 kN resisting load. -->
   <Set name="drive.speedCommand" start="1200 rpm"/>
@@ -31,6 +33,11 @@
   <Set name="matingGearTeeth" start="90" description="Teeth of each ring gear in the nut (module times teeth = nut pitch diameter)"/>
   <Set name="rollerCount" start="9"/>
   <Set name="lead" description="Lead n_s P: nut travel per screw revolution (seed 003 Eq. for v_N)"/>
-  <Set name="axialStiffness" start="4e8"/>
   <Set name="axialDamping" start="9e3"/>
+  <!-- Elastic threads and strength (assumptions where seed 000 gives nothing) -->
+  <Set name="engagedThreads" start="12" max="12"/>
+  <Set name="nutOuterDiameter" start="60 mm"/>
+  <Set name="screwLength" start="500 mm"/>
+  <Set name="maxLoad" start="60 kN"/>
+  <Set name="strength.endFactor" start="1"/>
 </Fmu>

@@ -12,9 +12,11 @@
   <Use group="Solver" prefix="solver."/>
   <Use group="Transmission" prefix=""/>
   <Use group="Energy" prefix="energy."/>
+  <Use group="Material" prefix="material."/>
+  <Use group="Strength" prefix="strength."/>
   <Use group="Intermediate" prefix="intermediate."/>
-  <Use group="Stage" prefix="stage1." field="stage1"/>
-  <Use group="Stage" prefix="stage2." field="stage2"/>
+  <Use group="Stage" size="40" prefix="stage1." field="stage1"/>
+  <Use group="Stage" size="79" prefix="stage2." field="stage2"/>
   <!-- Baseline of seed 003: primary screw at 800 deg/s. The load is our choice (seed 003 gives
        none for its simulation): 100 kN resisting. Ramp over the first screw revolution
        (0.9 s at 800 deg/s), three revolutions in all (2.7 s). -->
@@ -36,7 +38,6 @@
   <Set name="stage1.matingGearTeeth" start="165" description="Teeth of each ring gear in the primary nut"/>
   <Set name="stage1.rollerCount" start="11"/>
   <Set name="stage1.lead" description="Lead n_s P of stage 1: primary nut travel per primary screw revolution"/>
-  <Set name="stage1.axialStiffness" start="1.5e9"/>
   <Set name="stage1.axialDamping" start="9.5e4"/>
   <!-- seed 003 Table 1, stage 2 -->
   <Set name="stage2.screwPitchDiameter" start="150 mm"/>
@@ -50,6 +51,19 @@
   <Set name="stage2.matingGearTeeth" start="250" description="Teeth of each ring gear in the secondary nut"/>
   <Set name="stage2.rollerCount" start="10"/>
   <Set name="stage2.lead" description="Lead n_s P of stage 2: secondary nut travel relative to the secondary hollow screw per revolution"/>
-  <Set name="stage2.axialStiffness" start="2.5e9"/>
   <Set name="stage2.axialDamping" start="1e5"/>
+  <!-- Elastic threads: engaged threads = roller length / pitch (seed 003 Table 1: 160 and
+       317 mm); nut outer diameters assumed; the secondary screw is hollow with the primary
+       screw's pitch diameter as bore (seed 003's sigma_2). -->
+  <Set name="stage1.engagedThreads" start="40" max="40"/>
+  <Set name="stage1.nutOuterDiameter" start="220 mm"/>
+  <Set name="stage1.screwLength" start="1680 mm"/>
+  <Set name="stage1.maxLoad" start="300 kN"/>
+  <Set name="stage2.engagedThreads" start="79" max="79"/>
+  <Set name="stage2.nutOuterDiameter" start="330 mm"/>
+  <Set name="stage2.screwBore" start="99 mm"/>
+  <Set name="stage2.screwLength" start="1557 mm"/>
+  <Set name="stage2.maxLoad" start="300 kN"/>
+  <!-- Erection actuator under compression: fixed at the base, free at the push rod (seed 003). -->
+  <Set name="strength.endFactor" start="2"/>
 </Fmu>

@@ -42,6 +42,10 @@
     <Unit name="s" s="1">
       <Display name="ms" factor="1000"/>
     </Unit>
+    <Unit name="Pa" kg="1" m="-1" s="-2">
+      <Display name="MPa" factor="1e-6"/>
+      <Display name="GPa" factor="1e-9"/>
+    </Unit>
     <Unit name="1"/>
   </UnitDefinitions>
 
@@ -62,7 +66,7 @@
          inputs="speedCommand" initial="torqueDriven /ramp.duration"/>
     <Var name="torque" type="Real" unit="N.m" causality="output" variability="continuous"
          description="Torque the mechanism takes at the drive: the reaction torque a motor must supply when speed-driven"
-         inputs="speedCommand" initial="torqueDriven /ramp.duration /load.force @Stage"/>
+         inputs="speedCommand" initial="torqueDriven /ramp.duration /load.force @Stage @Material"/>
   </Group>
 
   <Group name="Load" doc="Load port: the translating member and the payload that moves with it.">
@@ -71,7 +75,7 @@
     <Var name="force" type="Real" unit="N" displayUnit="kN" causality="input" variability="continuous" start="0"
          description="External axial force on the translating member, positive in +x (a load that resists forward travel is negative), multiplied by ramp.factor"/>
     <Var name="position" type="Real" unit="m" displayUnit="mm" causality="output" variability="continuous" description="Axial position of the translating member"
-         inputs="" initial="force /ramp.duration @Stage"/>
+         inputs="" initial="force /ramp.duration @Stage @Material"/>
     <Var name="velocity" type="Real" unit="m/s" displayUnit="mm/s" causality="output" variability="continuous" description="Axial velocity of the translating member"
          inputs="" initial=""/>
   </Group>
@@ -95,7 +99,7 @@
     <Var name="rigidPosition" type="Real" unit="m" displayUnit="mm" causality="output" variability="continuous" description="Rigid-body position of the translating member from the drive angle (kinematic formula of the mechanism)"
          inputs="" initial=""/>
     <Var name="transmissionError" type="Real" unit="m" displayUnit="um" causality="output" variability="continuous" description="Transmission error: load.position minus rigidPosition (seed 001: simulated minus theoretical position)"
-         inputs="" initial="/load.force /ramp.duration @Stage"/>
+         inputs="" initial="/load.force /ramp.duration @Stage @Material"/>
   </Group>
 
   <Group name="Energy" doc="Energy account since initialization, integrated with the states: driveWork + loadWork = dissipated + (stored - stored at start).">
@@ -110,7 +114,7 @@
          inputs="" initial=""/>
     <Var name="stored" type="Real" unit="J" causality="output" variability="continuous"
          description="Kinetic energy of the masses (and of drive.inertia when torque-driven) plus elastic energy of the compliances"
-         inputs="" initial="/load.force /ramp.duration @Stage"/>
+         inputs="" initial="/load.force /ramp.duration @Stage @Material"/>
   </Group>
 
   <Group name="Stage" doc="One roller screw stage: thread and gear geometry, lumped axial compliance, and the per-stage outputs.">
@@ -140,10 +144,52 @@
          description="Teeth of the gear the roller gears mesh with"/>
     <Var name="lead" type="Real" unit="m" displayUnit="mm" causality="calculatedParameter" variability="fixed" description="Lead: travel of the translating member per revolution of the driven member"
          inputs="" initial="pitch screwStarts"/>
-    <Var name="axialStiffness" type="Real" unit="N/m" displayUnit="N/um" causality="parameter" variability="tunable" min="0"
-         start="4e8" description="Lumped axial stiffness of the stage between the rigid-body position and the translating member (must be positive)"/>
     <Var name="axialDamping" type="Real" unit="N.s/m" causality="parameter" variability="tunable" min="0"
-         start="1e4" description="Lumped axial damping of the stage, parallel to axialStiffness"/>
+         start="1e4" description="Axial damping of the stage's thread contacts, parallel to their elastic force"/>
+    <Var name="engagedThreads" type="Integer" causality="parameter" variability="fixed" min="1" max="80" start="12"
+         description="Engaged threads per roller and side (roller thread length / pitch)"/>
+    <Var name="dedendumRatio" type="Real" unit="1" causality="parameter" variability="fixed" min="0.05" max="0.45" start="0.23"
+         description="Tooth height from root to pitch line over the pitch, h_f / P (seed 003 Table 1: 0.20 to 0.24); the teeth are loaded at the pitch line where they are P/2 thick"/>
+    <Var name="nutOuterDiameter" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
+         start="60 mm" description="Outer diameter of the nut body (radial dilation of the nut teeth, nut axial compliance)"/>
+    <Var name="screwBore" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
+         start="0 mm" description="Bore of a hollow screw (0: solid)"/>
+    <Var name="screwLength" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
+         start="500 mm" description="Length of the screw as a column (buckling)"/>
+    <Var name="sameSideLoading" type="Boolean" causality="parameter" variability="fixed" start="true"
+         description="true: the screw's load and the nut's support act at the same end of the engagement (screw and nut bodies loaded in opposite senses, the uneven case); false: at opposite ends"/>
+    <Var name="threadRelief" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="0" max="1e-3"
+         start="0 um" description="Thread modification: extra axial clearance of the first nut-side thread at the loaded end, tapering linearly to zero over threadReliefThreads"/>
+    <Var name="threadReliefThreads" type="Integer" causality="parameter" variability="fixed" min="0" max="80" start="0"
+         description="Threads over which threadRelief tapers to zero (0: no relief)"/>
+    <Var name="pitchError" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="-1e-4" max="1e-4"
+         start="0 um" description="Lead error of the nut thread relative to the roller per thread: thread i gets (i - 1) pitchError more clearance (shifted so the tightest thread has none)"/>
+    <Var name="maxLoad" type="Real" unit="N" displayUnit="kN" causality="parameter" variability="fixed" min="0"
+         start="60 kN" description="Largest stage load of the precomputed force-deflection curve; beyond it the curve is extended with its last tangent stiffness (a warning is logged)"/>
+    <Var name="axialStiffness" type="Real" unit="N/m" displayUnit="N/um" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material"
+         description="Tangent axial stiffness of the stage's threads (all rollers, teeth, Hertz contacts and bodies) at the current thread load"/>
+    <Var name="nutThreadShare" array="80" type="Real" unit="1" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material"
+         description="Share of a roller's load carried by this nut-side thread, counted from the nut's supported end"/>
+    <Var name="screwThreadShare" array="80" type="Real" unit="1" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material"
+         description="Share of a roller's load carried by this screw-side thread, counted from the nut's supported end"/>
+    <Var name="maxContactPressure" type="Real" unit="Pa" displayUnit="MPa" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material"
+         description="Largest Hertz peak pressure over all thread contacts of the stage"/>
+    <Var name="rootStress" type="Real" unit="Pa" displayUnit="MPa" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material"
+         description="Largest tooth-root bending stress 6 W c / a^2 over screw, roller and nut teeth (smeared ring load W: a lower bound near a point contact)"/>
+    <Var name="coreStress" type="Real" unit="Pa" displayUnit="MPa" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material"
+         description="Axial stress of the screw core, 4 F / (pi (d_s^2 - bore^2)) with the pitch diameter (seed 003)"/>
+    <Var name="equivalentStress" type="Real" unit="Pa" displayUnit="MPa" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material"
+         description="Von Mises stress of the screw core at the root diameter from axial force and the stage's torque, sqrt(sigma^2 + 3 tau^2) (physics.md)"/>
+    <Var name="strengthSafetyFactor" type="Real" unit="1" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material"
+         description="material.yieldStrength / equivalentStress (large at no load)"/>
     <Var name="rollerOrbitSpeed" type="Real" unit="rad/s" displayUnit="rpm" causality="output" variability="continuous"
          description="Roller orbit (revolution) speed about the screw axis, rigid kinematics at the current drive speed"
          inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration screwPitchDiameter rollerPitchDiameter"/>
@@ -152,19 +198,50 @@
          inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration screwPitchDiameter rollerPitchDiameter"/>
     <Var name="threadAxialForce" type="Real" unit="N" displayUnit="kN" causality="output" variability="continuous"
          description="Axial force transmitted by the threads of this stage (compliance force), positive pushing the translating member in +x"
-         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage"/>
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material"/>
     <Var name="threadContactForce" type="Real" unit="N" displayUnit="kN" causality="output" variability="continuous"
          description="Mean normal thread contact force per roller and side, |threadAxialForce| / (rollerCount cos(beta) cos(lambda)), equal load sharing"
-         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage"/>
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material"/>
     <Var name="deflection" type="Real" unit="m" displayUnit="um" causality="output" variability="continuous" description="Axial deflection of the stage compliance"
-         inputs="" initial="/load.force /ramp.duration @Stage"/>
+         inputs="" initial="/load.force /ramp.duration @Stage @Material"/>
+  </Group>
+
+  <Group name="Material" doc="Material of screw, rollers and nut (one steel for all).">
+    <Var name="youngsModulus" type="Real" unit="Pa" displayUnit="GPa" causality="parameter" variability="fixed" min="1e9"
+         start="212e9" description="Young's modulus E"/>
+    <Var name="poissonRatio" type="Real" unit="1" causality="parameter" variability="fixed" min="0" max="0.49"
+         start="0.29" description="Poisson's ratio nu"/>
+    <Var name="yieldStrength" type="Real" unit="Pa" displayUnit="MPa" causality="parameter" variability="fixed" min="1e6"
+         start="930e6" description="Yield strength (42CrMo4 quenched and tempered), the short-column critical stress sigma_l of seed 003"/>
+    <Var name="bucklingA" type="Real" unit="Pa" displayUnit="MPa" causality="parameter" variability="fixed" min="0"
+         start="980.7e6" description="Intermediate-column constant a of sigma_c = a - b lambda (Cr-Mo steel, physics.md)"/>
+    <Var name="bucklingB" type="Real" unit="Pa" displayUnit="MPa" causality="parameter" variability="fixed" min="0"
+         start="5.296e6" description="Intermediate-column constant b of sigma_c = a - b lambda (Cr-Mo steel, physics.md)"/>
+    <Var name="proportionalSlenderness" type="Real" unit="1" causality="parameter" variability="fixed" min="1"
+         start="55" description="Slenderness lambda_p above which Euler's formula applies (Cr-Mo steel, physics.md)"/>
+  </Group>
+
+  <Group name="Strength" doc="Column buckling of the screw (seed 003): slenderness, critical stress over the short, intermediate and long ranges, critical load; the two-stage assembly as a stepped column.">
+    <Var name="endFactor" type="Real" unit="1" causality="parameter" variability="fixed" min="0.1" max="4"
+         start="1" description="Effective length factor mu_1 of the column's end conditions: pinned-pinned 1, fixed-free 2, fixed-pinned 0.7, fixed-fixed 0.5"/>
+    <Var name="requiredSafetyFactor" type="Real" unit="1" causality="parameter" variability="tunable" min="1"
+         start="1.5" description="Safety factor K below which a warning is logged (seed 003: [sigma] = sigma_max / K)"/>
+    <Var name="slenderness" type="Real" unit="1" causality="calculatedParameter" variability="fixed"
+         initial="endFactor @Stage @Material" description="Slenderness lambda = mu_1 mu_2 L / i of the column (i of the thinnest section, at its root diameter)"/>
+    <Var name="lengthFactorRatio" type="Real" unit="1" causality="calculatedParameter" variability="fixed"
+         initial="endFactor @Stage @Material" description="Coefficient mu_2 of the variable cross-section in F_c = pi^2 E I_1 / (mu_1 mu_2 L)^2 (seed 003; 1 for a uniform screw)"/>
+    <Var name="criticalLoad" type="Real" unit="N" displayUnit="kN" causality="calculatedParameter" variability="fixed"
+         initial="endFactor @Stage @Material" description="Critical axial load of the column: sigma_c A over the short, intermediate and long ranges (seed 003)"/>
+    <Var name="bucklingSafetyFactor" type="Real" unit="1" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force endFactor @Stage @Material"
+         description="criticalLoad over the current thread axial force (the load treated as compressive)"/>
   </Group>
 
   <Group name="Intermediate" doc="Two-stage PRSM: primary nut, sleeve, thrust bearing and secondary hollow screw, translating together.">
     <Var name="mass" type="Real" unit="kg" causality="parameter" variability="fixed" min="0" start="150"
          description="Mass of the primary nut, sleeve and secondary hollow screw (must be positive)"/>
     <Var name="position" type="Real" unit="m" displayUnit="mm" causality="output" variability="continuous" description="Axial position of the primary nut (and of the secondary hollow screw)"
-         inputs="" initial="/load.force /ramp.duration @Stage"/>
+         inputs="" initial="/load.force /ramp.duration @Stage @Material"/>
     <Var name="velocity" type="Real" unit="m/s" displayUnit="mm/s" causality="output" variability="continuous" description="Axial velocity of the primary nut"
          inputs="" initial=""/>
   </Group>

@@ -1024,15 +1024,18 @@ fn nan_and_out_of_range_values_are_refused_atomically() {
     assert_eq!(inst.real("drive.speedCommand").to_bits(), cmd.to_bits());
     assert_eq!(unsafe { fmi2SetFMUstate(inst.c, saved) }, Status::Ok);
 
-    // A tunable parameter that would make the model inconsistent: refused, restored.
-    let k = inst.real("axialStiffness");
-    assert_eq!(inst.set_real("axialStiffness", 0.0), Status::Error);
-    inst.log.expect_error(&["fmi2SetReal", "inconsistent"]);
-    assert_eq!(inst.real("axialStiffness").to_bits(), k.to_bits());
+    // A tunable parameter out of its range is refused and keeps its value; a valid tunable
+    // change is accepted and takes effect. (No tunable parameter can make the model
+    // inconsistent within its range today; Instance::set re-validates after every tunable
+    // change all the same.)
+    let c = inst.real("axialDamping");
+    assert_eq!(inst.set_real("axialDamping", -1.0), Status::Error);
+    inst.log
+        .expect_error(&["fmi2SetReal", "axialDamping", "minimum"]);
+    assert_eq!(inst.real("axialDamping").to_bits(), c.to_bits());
     assert_eq!(unsafe { fmi2SetFMUstate(inst.c, saved) }, Status::Ok);
-    // A valid tunable change is accepted and takes effect.
-    assert_eq!(inst.set_real("axialStiffness", 2.0 * k), Status::Ok);
-    assert_eq!(inst.real("axialStiffness"), 2.0 * k);
+    assert_eq!(inst.set_real("axialDamping", 2.0 * c), Status::Ok);
+    assert_eq!(inst.real("axialDamping"), 2.0 * c);
     inst.run(0.01, 2, 1e-3);
 
     // Integers above their maximum, below their minimum; reals below their minimum.

@@ -91,13 +91,39 @@ def test_standard_kinematics(fmus):
 
 def test_static_load_and_torque_consistent(fmus):
     r = simulate_fmu(fmus["InvertedRollerScrew"])
-    k = 3e8  # default axialStiffness of the inverted FMU [N/m]
-    assert r["transmissionError"][-1] == pytest.approx(-20e3 / k, rel=0.02)
-    assert r["threadAxialForce"][-1] == pytest.approx(20e3, rel=0.02)
-    assert r["drive.torque"][-1] == pytest.approx(20e3 * 4.5e-3 / (2 * math.pi), rel=0.02)
+    f, k, te = r["threadAxialForce"][-1], r["axialStiffness"][-1], r["transmissionError"][-1]
+    assert f == pytest.approx(20e3, rel=1e-3)
+    assert r["drive.torque"][-1] == pytest.approx(20e3 * 4.5e-3 / (2 * math.pi), rel=1e-3)
+    # The screw lags by the threads' deflection. For a curve F ~ u^p with 1 <= p <= 3/2
+    # (linear teeth and bodies, Hertz), u = p F / k_tangent.
+    assert te < 0 and 1.0 <= -te * k / f <= 1.5
     # Equal load sharing over 9 rollers: Q = F / (n cos(beta) cos(lambda)).
     lam = math.atan(3 * 1.5 / (math.pi * 22.5))
-    assert r["threadContactForce"][-1] == pytest.approx(20e3 / (9 * math.cos(math.pi / 4) * math.cos(lam)), rel=0.02)
+    assert r["threadContactForce"][-1] == pytest.approx(20e3 / (9 * math.cos(math.pi / 4) * math.cos(lam)), rel=1e-3)
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_thread_outputs_consistent_with_the_load(fmus, name):
+    md = read_model_description(fmus[name])
+    names = {v.name for v in md.modelVariables}
+    stages = ["stage1.", "stage2."] if "stage1.pitch" in names else [""]
+    base = -float(next(v.start for v in md.modelVariables if v.name == "load.force"))
+    res = {}
+    for load in (0.5 * base, base):
+        res[load] = simulate_fmu(fmus[name], start_values={"load.force": -load, "ramp.duration": 0.0}, stop_time=0.01)
+    lo, hi = res[0.5 * base], res[base]
+    for p in stages:
+        n = int(next(v.start for v in md.modelVariables if v.name == f"{p}engagedThreads"))
+        for side in ("nutThreadShare", "screwThreadShare"):
+            shares = np.array([hi[f"{p}{side}[{i}]"][-1] for i in range(1, n + 1)])
+            assert shares.sum() == pytest.approx(1.0, rel=1e-6) and np.all(shares >= 0)
+            assert shares[0] > 1.0 / n  # same-side loading: the supported end carries most
+        assert hi[f"{p}axialStiffness"][-1] > lo[f"{p}axialStiffness"][-1]  # stiffens with load
+        # Hertz: peak pressure ~ Q^(1/3), the shares change little with load.
+        ratio = hi[f"{p}maxContactPressure"][-1] / lo[f"{p}maxContactPressure"][-1]
+        assert ratio == pytest.approx(2 ** (1 / 3), rel=0.03)
+        assert hi[f"{p}coreStress"][-1] == pytest.approx(2 * lo[f"{p}coreStress"][-1], rel=1e-3)
+    assert hi["strength.bucklingSafetyFactor"][-1] == pytest.approx(0.5 * lo["strength.bucklingSafetyFactor"][-1], rel=1e-3)
 
 
 def test_energy_balance(fmus):

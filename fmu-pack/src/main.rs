@@ -1,11 +1,13 @@
 //! fmu-pack: builds the release library and writes one FMU per mechanism.
 //!
-//! Usage: `cargo run --release -p fmu-pack -- [OUT_DIR] [--no-build] [--assets DIR]`
+//! Usage: `cargo run --release -p fmu-pack -- [OUT_DIR] [--no-build] [--assets DIR]`, or
+//! `cargo run --release -p fmu-pack -- figures DIR` for the elastic thread figures (CSV).
 //! (OUT_DIR defaults to `dist`). Each `<modelIdentifier>.fmu` holds `modelDescription.xml`,
 //! `binaries/linux64/<modelIdentifier>.so` and `documentation/index.html`; PNG plots named
 //! `<modelIdentifier>*.png` found in the assets folder go into `documentation/` too.
 
 mod docs;
+mod figures;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -71,7 +73,12 @@ fn run() -> Result<(), String> {
     let mut out = PathBuf::from("dist");
     let mut build = true;
     let mut assets_dir: Option<PathBuf> = None;
-    let mut args = std::env::args().skip(1);
+    let mut args = std::env::args().skip(1).peekable();
+    if args.peek().map(String::as_str) == Some("figures") {
+        args.next();
+        let dir = PathBuf::from(args.next().unwrap_or_else(|| "results".into()));
+        return figures::run(&dir);
+    }
     while let Some(a) = args.next() {
         match a.as_str() {
             "--no-build" => build = false,

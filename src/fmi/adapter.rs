@@ -23,6 +23,7 @@ pub trait FmuModel: Send {
     fn update_outputs(&mut self);
     fn save(&self, out: &mut Vec<u8>);
     fn load(&mut self, bytes: &mut &[u8]) -> Result<(), String>;
+    fn take_notes(&mut self) -> Vec<Note>;
     fn clone_box(&self) -> Box<dyn FmuModel>;
     fn fresh(&self) -> Box<dyn FmuModel>;
 }
@@ -75,6 +76,9 @@ impl<V: Mechanism> FmuModel for Model<V> {
     }
     fn load(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
         Model::load(self, bytes)
+    }
+    fn take_notes(&mut self) -> Vec<Note> {
+        Model::take_notes(self)
     }
     fn clone_box(&self) -> Box<dyn FmuModel> {
         Box::new(self.clone())

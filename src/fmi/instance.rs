@@ -336,10 +336,11 @@ impl Instance {
 
     pub fn exit_initialization_mode(&mut self) -> CallResult {
         self.require("fmi2ExitInitializationMode", &[Phase::InitializationMode])?;
-        let notes = self
+        let mut notes = self
             .model
             .initialize(self.start_time)
             .map_err(|e| format!("initialization failed: {e}"))?;
+        notes.extend(self.model.take_notes());
         self.init_dirty = false;
         self.phase = Phase::StepComplete;
         let status = self.report_notes(&notes);
@@ -401,8 +402,12 @@ impl Instance {
                 ));
             }
         }
-        match self.model.step(t_end) {
-            Ok(()) => Ok(Status::Ok),
+        let result = self.model.step(t_end);
+        // Limits passed while running: logged warnings, never a failed step.
+        let notes = self.model.take_notes();
+        let noted = self.report_notes(&notes);
+        match result {
+            Ok(()) => Ok(noted),
             Err(f) => {
                 self.phase = Phase::StepFailed;
                 self.log(

@@ -4,7 +4,8 @@
 //!
 //! Stage i (1-based) of lead L_i moves member i; member 0 is the fixed frame:
 //!   u_i  = x_{i-1} + L_i phi / (2 pi) - x_i                  (compliance deflection)
-//!   F_i  = k_i u_i + c_i u_i'                                (thread axial force on member i)
+//!   F_i  = f_i(u_i) + c_i u_i'                               (thread axial force on member i;
+//!                                                             f_i the stage's elastic thread curve)
 //!   m_i x_i'' = F_i - F_{i+1},   m_S x_S'' = F_S + r(t) F_ext  (S = last stage, the load)
 //!   T_m  = sum_i L_i F_i / (2 pi)                            (torque the threads take, ideal)
 //!   speed-driven:  phi' = r(t) omega_cmd
@@ -16,6 +17,7 @@
 
 use crate::integrator::OdeSystem;
 use crate::model::ramp::ramp_factor;
+use crate::model::threads::SpringCurve;
 use std::f64::consts::PI;
 
 /// Most stages in series (the two-stage PRSM).
@@ -23,12 +25,12 @@ pub const MAX_STAGES: usize = 2;
 
 /// Parameters and held inputs of the drive train over one communication step.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DriveTrain {
+pub struct DriveTrain<'a> {
     pub stages: usize,
     /// Lead of each stage [m/rev].
     pub lead: [f64; MAX_STAGES],
-    /// Lumped axial stiffness [N/m] and damping [N s/m] of each stage.
-    pub stiffness: [f64; MAX_STAGES],
+    /// Force-deflection curve of each stage's threads [N(m)] and damping [N s/m].
+    pub curve: [&'a SpringCurve; MAX_STAGES],
     pub damping: [f64; MAX_STAGES],
     /// Mass moved by each stage [kg]; the last is the payload.
     pub mass: [f64; MAX_STAGES],
@@ -73,7 +75,7 @@ pub struct Snapshot {
     pub stored_energy: f64,
 }
 
-impl DriveTrain {
+impl DriveTrain<'_> {
     pub fn ramp(&self, t: f64) -> f64 {
         ramp_factor(t - self.start_time, self.ramp_duration)
     }
@@ -98,7 +100,7 @@ impl DriveTrain {
             let turn = self.lead[i] / (2.0 * PI);
             u[i] = x_prev + turn * y[PHI] - y[x(i)];
             ud[i] = v_prev + turn * omega - y[v(i)];
-            f[i] = self.stiffness[i] * u[i] + self.damping[i] * ud[i];
+            f[i] = self.curve[i].force(u[i]).0 + self.damping[i] * ud[i];
             x_prev = y[x(i)];
             v_prev = y[v(i)];
         }
@@ -118,8 +120,7 @@ impl DriveTrain {
             s.thread_force[i] = f[i];
             s.drive_torque += self.lead[i] * f[i] / (2.0 * PI);
             s.rigid_position += self.lead[i] * y[PHI] / (2.0 * PI);
-            s.stored_energy +=
-                0.5 * self.stiffness[i] * u[i] * u[i] + 0.5 * self.mass[i] * y[v(i)] * y[v(i)];
+            s.stored_energy += self.curve[i].energy(u[i]) + 0.5 * self.mass[i] * y[v(i)] * y[v(i)];
         }
         if self.torque_driven {
             s.stored_energy += 0.5 * self.inertia * omega * omega;
@@ -137,8 +138,8 @@ impl DriveTrain {
         let force = -self.ramp(t) * self.external_force;
         let mut x_prev = 0.0;
         for i in 0..self.stages {
-            // F_i = k u_i = force with the members at rest relative to the rigid motion.
-            let xi = x_prev - force / self.stiffness[i];
+            // f_i(u_i) = force with the members at rest relative to the rigid motion.
+            let xi = x_prev + self.lead[i] * y[PHI] / (2.0 * PI) - self.curve[i].deflection(force);
             y[x(i)] = xi;
             y[v(i)] = omega * (0..=i).map(|j| self.lead[j]).sum::<f64>() / (2.0 * PI);
             x_prev = xi;
@@ -146,7 +147,7 @@ impl DriveTrain {
     }
 }
 
-impl OdeSystem for DriveTrain {
+impl OdeSystem for DriveTrain<'_> {
     fn dim(&self) -> usize {
         5 + 2 * self.stages
     }

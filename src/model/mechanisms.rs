@@ -2,7 +2,7 @@
 //! kinematics (formulas in [`super::kinematics`]).
 
 use super::kinematics::{self, RollerSpeeds};
-use super::{drivetrain, Mechanism, Note};
+use super::{drivetrain, threads, Mechanism, Note};
 use crate::generated::{groups, inverted_roller_screw, roller_screw, two_stage_roller_screw};
 
 macro_rules! common_groups {
@@ -36,6 +36,15 @@ macro_rules! common_groups {
         }
         fn energy_mut(&mut self) -> &mut groups::Energy {
             &mut self.energy
+        }
+        fn material(&self) -> &groups::Material {
+            &self.material
+        }
+        fn strength(&self) -> &groups::Strength {
+            &self.strength
+        }
+        fn strength_mut(&mut self) -> &mut groups::Strength {
+            &mut self.strength
         }
     };
 }
@@ -182,5 +191,17 @@ impl Mechanism for two_stage_roller_screw::Values {
     fn write_members(&mut self, y: &[f64]) {
         self.intermediate.position = y[drivetrain::x(0)];
         self.intermediate.velocity = y[drivetrain::v(0)];
+    }
+    fn column_segments(&self) -> (Vec<threads::Segment>, bool) {
+        // Seed 003: the primary screw (stage 1) stands on the base, the secondary hollow screw
+        // (stage 2) carries the push rod: a stepped fixed-free column, thin part at the base.
+        let seg = |s: &groups::Stage| {
+            threads::Segment::tube(
+                s.screw_pitch_diameter - 2.0 * s.dedendum_ratio * s.pitch,
+                s.screw_bore,
+                s.screw_length,
+            )
+        };
+        (vec![seg(&self.stage1), seg(&self.stage2)], true)
     }
 }

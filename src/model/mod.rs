@@ -15,6 +15,7 @@ pub mod elastic;
 pub mod kinematics;
 pub mod mechanisms;
 pub mod ramp;
+pub mod threads;
 
 use crate::generated::groups;
 use crate::integrator::{Rk4, StepFailure, MAX_DIM};
@@ -44,6 +45,9 @@ pub trait Mechanism: Store + Default + Clone + Send + 'static {
     fn solver_mut(&mut self) -> &mut groups::Solver;
     fn transmission_mut(&mut self) -> &mut groups::Transmission;
     fn energy_mut(&mut self) -> &mut groups::Energy;
+    fn material(&self) -> &groups::Material;
+    fn strength(&self) -> &groups::Strength;
+    fn strength_mut(&mut self) -> &mut groups::Strength;
     fn stage(&self, i: usize) -> &groups::Stage;
     fn stage_mut(&mut self, i: usize) -> &mut groups::Stage;
     /// Lead of stage i [m]: travel of its translating member per drive revolution.
@@ -59,7 +63,25 @@ pub trait Mechanism: Store + Default + Clone + Send + 'static {
     fn kinematic_notes(&self, i: usize, notes: &mut Vec<Note>);
     /// Outputs beyond the common ones (the two-stage intermediate member).
     fn write_members(&mut self, _y: &[f64]) {}
+    /// The screw as a column: its segments from the fixed end (root-diameter tubes) and
+    /// whether it is the two-stage stepped fixed-free column.
+    fn column_segments(&self) -> (Vec<threads::Segment>, bool) {
+        let s = self.stage(0);
+        let root = s.screw_pitch_diameter - 2.0 * s.dedendum_ratio * s.pitch;
+        (
+            vec![threads::Segment::tube(root, s.screw_bore, s.screw_length)],
+            false,
+        )
+    }
 }
+
+/// Safety factors are capped here (no load gives no finite factor).
+pub const SAFETY_CAP: f64 = 1e6;
+
+/// Warnings raised once per crossing of a limit while running.
+const WARN_STRENGTH: usize = 0;
+const WARN_BUCKLING: usize = 1;
+const WARN_CURVE: usize = 2;
 
 /// A roller screw model: values, state, integrator.
 #[derive(Clone, Debug)]
@@ -71,6 +93,13 @@ pub struct Model<V: Mechanism> {
     stored_at_start: f64,
     steps: u64,
     rk: Rk4,
+    /// Elastic thread model of each stage, built at initialization from the parameters.
+    elastic: Vec<threads::StageElastic>,
+    /// Stands in for the thread curve before initialization.
+    fallback: threads::SpringCurve,
+    initialized: bool,
+    warned: [bool; 3],
+    notes: Vec<Note>,
 }
 
 impl<V: Mechanism> Default for Model<V> {
@@ -83,6 +112,11 @@ impl<V: Mechanism> Default for Model<V> {
             stored_at_start: 0.0,
             steps: 0,
             rk: Rk4::default(),
+            elastic: Vec::new(),
+            fallback: threads::SpringCurve::linear(1e9),
+            initialized: false,
+            warned: [false; 3],
+            notes: Vec::new(),
         }
     }
 }
@@ -104,13 +138,32 @@ impl<V: Mechanism> Model<V> {
         self.time
     }
 
+    /// The elastic thread model of each stage (empty before initialization).
+    pub fn elastic(&self) -> &[threads::StageElastic] {
+        &self.elastic
+    }
+
+    /// Warnings raised since the last call (limits passed while running).
+    pub fn take_notes(&mut self) -> Vec<Note> {
+        std::mem::take(&mut self.notes)
+    }
+
     /// Parameters to the drive train, inputs held.
-    pub fn drive_train(&self) -> DriveTrain {
-        let v = &self.values;
+    pub fn drive_train(&self) -> DriveTrain<'_> {
+        Self::train(&self.values, &self.elastic, &self.fallback, self.start_time)
+    }
+
+    /// The drive train from disjoint parts of the model (so the state can be borrowed mutably).
+    fn train<'a>(
+        v: &'a V,
+        elastic: &'a [threads::StageElastic],
+        fallback: &'a threads::SpringCurve,
+        start_time: f64,
+    ) -> DriveTrain<'a> {
         let mut d = DriveTrain {
             stages: V::STAGES,
             lead: [0.0; MAX_STAGES],
-            stiffness: [0.0; MAX_STAGES],
+            curve: [fallback; MAX_STAGES],
             damping: [0.0; MAX_STAGES],
             mass: [0.0; MAX_STAGES],
             inertia: v.drive().inertia,
@@ -118,12 +171,12 @@ impl<V: Mechanism> Model<V> {
             speed_command: v.drive().speed_command,
             torque_command: v.drive().torque_command,
             external_force: v.load().force,
-            start_time: self.start_time,
+            start_time,
             ramp_duration: v.ramp().duration,
         };
         for i in 0..V::STAGES {
             d.lead[i] = v.stage_lead(i);
-            d.stiffness[i] = v.stage(i).axial_stiffness;
+            d.curve[i] = elastic.get(i).map(|e| &e.curve).unwrap_or(fallback);
             d.damping[i] = v.stage(i).axial_damping;
             d.mass[i] = v.stage_mass(i);
         }
@@ -177,7 +230,9 @@ impl<V: Mechanism> Model<V> {
             positive(&format!("{p}rollerPitchDiameter"), s.roller_pitch_diameter)?;
             positive(&format!("{p}pitch"), s.pitch)?;
             positive(&format!("{p}gearModule"), s.gear_module)?;
-            positive(&format!("{p}axialStiffness"), s.axial_stiffness)?;
+            positive(&format!("{p}maxLoad"), s.max_load)?;
+            positive(&format!("{p}nutOuterDiameter"), s.nut_outer_diameter)?;
+            positive(&format!("{p}screwLength"), s.screw_length)?;
             positive(&format!("{p}mass moved by this stage"), v.stage_mass(i))?;
             if s.axial_damping < 0.0 {
                 return Err(format!(
@@ -253,22 +308,62 @@ impl<V: Mechanism> Model<V> {
     /// the (ramped) load, then the outputs. Call after the parameters are final.
     pub fn initialize(&mut self, start_time: f64) -> Result<Vec<Note>, String> {
         let notes = self.validate()?;
+        self.build_elastic()?;
         self.start_time = start_time;
         self.time = start_time;
         self.steps = 0;
+        self.warned = [false; 3];
+        self.notes.clear();
+        self.initialized = true;
         self.update_calculated();
-        let d = self.drive_train();
         self.y = [0.0; MAX_DIM];
+        let d = Self::train(&self.values, &self.elastic, &self.fallback, self.start_time);
         d.equilibrium(start_time, 0.0, &mut self.y);
         self.stored_at_start = d.snapshot(start_time, &self.y).stored_energy;
         self.update_outputs();
         Ok(notes)
     }
 
+    /// Builds each stage's thread model and the column's buckling figures.
+    fn build_elastic(&mut self) -> Result<(), String> {
+        let mut el = Vec::with_capacity(V::STAGES);
+        for i in 0..V::STAGES {
+            let p = if V::STAGES > 1 {
+                format!("stage{}: ", i + 1)
+            } else {
+                String::new()
+            };
+            el.push(
+                threads::StageElastic::build(self.values.stage(i), self.values.material())
+                    .map_err(|e| format!("{p}{e}"))?,
+            );
+        }
+        self.elastic = el;
+        let (segments, stepped) = self.values.column_segments();
+        let c = threads::column(
+            self.values.material(),
+            self.values.strength().end_factor,
+            &segments,
+            stepped,
+        );
+        let st = self.values.strength_mut();
+        st.slenderness = c.slenderness;
+        st.length_factor_ratio = c.length_factor_ratio;
+        st.critical_load = c.critical_load;
+        Ok(())
+    }
+
+    fn warn_once(&mut self, which: usize, active: bool, text: impl FnOnce() -> String) {
+        if active && !self.warned[which] {
+            self.notes.push(Note::Warning(text()));
+        }
+        self.warned[which] = active;
+    }
+
     /// Advances from the current time to exactly `t_end` with the inputs held.
     /// On failure the state is the last good one and the time is where it was reached.
     pub fn step(&mut self, t_end: f64) -> Result<(), StepFailure> {
-        let d = self.drive_train();
+        let d = Self::train(&self.values, &self.elastic, &self.fallback, self.start_time);
         let max_step = self.values.solver().max_step;
         let result = self.rk.advance(&d, self.time, t_end, &mut self.y, max_step);
         match result {
@@ -323,6 +418,51 @@ impl<V: Mechanism> Model<V> {
                 / (st.roller_count.max(1) as f64 * st.flank_angle.cos() * lambda.cos());
         }
         v.write_members(&y);
+        if self.elastic.len() != n {
+            return;
+        }
+        let mut min_strength = f64::INFINITY;
+        let mut max_force = 0.0f64;
+        for i in 0..n {
+            let el = &self.elastic[i];
+            let force = s.thread_force[i];
+            let torque = self.values.stage_lead(i) * force / (2.0 * std::f64::consts::PI);
+            let ts = el.state(force, s.deflection[i]);
+            let (core, equivalent) = el.core_stresses(force, torque);
+            let yield_strength = self.values.material().yield_strength;
+            let st = self.values.stage_mut(i);
+            let threads = (st.engaged_threads.max(0) as usize).min(st.nut_thread_share.len());
+            el.shares(
+                force,
+                &mut st.nut_thread_share[..threads],
+                &mut st.screw_thread_share[..threads],
+            );
+            st.axial_stiffness = ts.stiffness;
+            st.max_contact_pressure = ts.max_contact_pressure;
+            st.root_stress = ts.root_stress;
+            st.core_stress = core;
+            st.equivalent_stress = equivalent;
+            st.strength_safety_factor = (yield_strength / equivalent).min(SAFETY_CAP);
+            min_strength = min_strength.min(st.strength_safety_factor);
+            max_force = max_force.max(force.abs());
+        }
+        let critical = self.values.strength().critical_load;
+        let required = self.values.strength().required_safety_factor;
+        let buckling = (critical / max_force).min(SAFETY_CAP);
+        self.values.strength_mut().buckling_safety_factor = buckling;
+        let t = self.time;
+        self.warn_once(WARN_STRENGTH, min_strength < required, || {
+            format!("t = {t}: strength safety factor {min_strength:.3} of the screw core is below the required {required}")
+        });
+        self.warn_once(WARN_BUCKLING, buckling < required, || {
+            format!(
+                "t = {t}: buckling safety factor {buckling:.3} (critical load {critical:.4e} N, load {max_force:.4e} N) is below the required {required}"
+            )
+        });
+        let over = (0..n).any(|i| s.thread_force[i].abs() > self.elastic[i].curve.max_force());
+        self.warn_once(WARN_CURVE, over, || {
+            format!("t = {t}: a stage load passes its maxLoad; the thread curve is extended with its last tangent stiffness")
+        });
     }
 
     /// Energy at the start, for the balance driveWork + loadWork = dissipated + stored - this.
@@ -358,6 +498,10 @@ impl<V: Mechanism> Model<V> {
             out.extend_from_slice(&x.to_bits().to_le_bytes());
         }
         out.extend_from_slice(&self.steps.to_le_bytes());
+        out.push(self.initialized as u8);
+        for w in self.warned {
+            out.push(w as u8);
+        }
     }
 
     /// Restores a state written by [`Model::save`]; on error `self` is unchanged.
@@ -393,6 +537,24 @@ impl<V: Mechanism> Model<V> {
         m.start_time = take_f64(bytes)?;
         m.stored_at_start = take_f64(bytes)?;
         m.steps = u64::from_le_bytes(take(bytes, 8)?.try_into().unwrap());
+        let mut flag = |name: &str| -> Result<bool, String> {
+            match take(bytes, 1)?[0] {
+                0 => Ok(false),
+                1 => Ok(true),
+                b => Err(format!("bad {name} flag {b}")),
+            }
+        };
+        m.initialized = flag("initialized")?;
+        for w in 0..3 {
+            m.warned[w] = flag("warning")?;
+        }
+        m.notes.clear();
+        if m.initialized {
+            // The thread model is a function of the parameters: rebuilt, not stored.
+            m.validate()
+                .map_err(|e| format!("restored parameters are invalid: {e}"))?;
+            m.build_elastic()?;
+        }
         if !m
             .y
             .iter()

@@ -54,41 +54,140 @@ fn inverted_steady_state_matches_seed001_formulas() {
 
 #[test]
 fn rigid_limit_reproduces_kinematics_to_rounding() {
-    // Without load the springs carry only the payload's inertia; with a stiffness of 1e14 N/m
-    // the member follows the rigid position to rounding.
+    // The rigid-body part of every output is the kinematic formula to rounding.
     let mut m = Model::<inv::Values>::new();
-    m.values.load.force = 0.0;
-    m.values.stage.axial_stiffness = 1e14;
-    m.values.stage.axial_damping = 2.0 * (1e14f64 * 5.0).sqrt();
-    m.values.solver.max_step = 1e-8;
     m.initialize(0.0).unwrap();
-    run(&mut m, 0.01, 1e-3);
-    m.values.ramp.duration = 0.0;
-    let rigid = m.values.transmission.rigid_position;
-    assert!(rigid > 0.0);
-    assert!(
-        m.values.transmission.transmission_error.abs() < 1e-12 * 1e3,
-        "{}",
-        m.values.transmission.transmission_error
+    run(&mut m, 0.2, 1e-3);
+    let phi = m.values.drive.angle;
+    assert_relative_eq!(
+        m.values.transmission.rigid_position,
+        4.5e-3 * phi / (2.0 * PI),
+        max_relative = 1e-15
     );
+    assert_relative_eq!(
+        m.values.stage.roller_orbit_speed,
+        0.625 * m.values.drive.speed,
+        max_relative = 1e-15
+    );
+    // And the elastic part vanishes as the material stiffens: the static deflection under
+    // 20 kN falls like E^-1 (teeth, bodies) to E^-2/3 (Hertz).
+    let deflection = |e: f64| {
+        let mut m = Model::<inv::Values>::new();
+        m.values.material.youngs_modulus = e;
+        m.initialize(0.0).unwrap();
+        m.elastic()[0].curve.deflection(20e3)
+    };
+    let (d1, d2) = (deflection(212e9), deflection(212e12));
+    let ratio = d1 / d2;
+    assert!(
+        ratio > 1000f64.powf(2.0 / 3.0) * 0.99 && ratio < 1000.0 * 1.01,
+        "ratio {ratio}"
+    );
+    assert!(d2 < 0.01 * d1);
 }
 
 #[test]
-fn static_deflection_equals_load_over_stiffness() {
+fn static_deflection_is_the_thread_models() {
     let mut m = Model::<inv::Values>::new();
     m.initialize(0.0).unwrap();
     run(&mut m, 0.2, 1e-4);
     let te = m.values.transmission.transmission_error;
-    let k = m.values.stage.axial_stiffness;
-    // Steady state: the spring carries the 20 kN load plus the damper's share c * 0 (v = v_rigid).
-    assert_relative_eq!(te, -20e3 / k, max_relative = 2e-2);
-    assert_relative_eq!(m.values.stage.thread_axial_force, 20e3, max_relative = 2e-2);
+    let curve = &m.elastic()[0].curve;
+    // Steady state: the threads carry the 20 kN load; the damper carries nothing (v = v_rigid).
+    assert_relative_eq!(te, -curve.deflection(20e3), max_relative = 1e-3);
+    assert_relative_eq!(m.values.stage.thread_axial_force, 20e3, max_relative = 1e-3);
+    assert_relative_eq!(
+        m.values.stage.axial_stiffness,
+        curve.force(curve.deflection(20e3)).1,
+        max_relative = 1e-3
+    );
     // Drive torque of an ideal screw: T = F L / (2 pi).
     assert_relative_eq!(
         m.values.drive.torque,
         20e3 * 4.5e-3 / (2.0 * PI),
-        max_relative = 2e-2
+        max_relative = 1e-3
     );
+    // Load shares of the nut-side threads sum to one.
+    let n = m.values.stage.engaged_threads as usize;
+    assert_relative_eq!(
+        m.values.stage.nut_thread_share[..n].iter().sum::<f64>(),
+        1.0,
+        max_relative = 1e-6
+    );
+    assert_relative_eq!(
+        m.values.stage.screw_thread_share[..n].iter().sum::<f64>(),
+        1.0,
+        max_relative = 1e-6
+    );
+}
+
+#[test]
+fn stiffness_rises_with_load_and_lies_in_the_reported_range() {
+    // Published axial stiffness of roller screw nuts of 20 to 30 mm screws is of the order of
+    // a few hundred to about 1500 N/um (catalogue values); ours at 20 kN:
+    for k in [
+        {
+            let mut m = Model::<inv::Values>::new();
+            m.initialize(0.0).unwrap();
+            let c = &m.elastic()[0].curve;
+            (c.force(c.deflection(5e3)).1, c.force(c.deflection(20e3)).1)
+        },
+        {
+            let mut m = Model::<std_::Values>::new();
+            m.initialize(0.0).unwrap();
+            let c = &m.elastic()[0].curve;
+            (c.force(c.deflection(5e3)).1, c.force(c.deflection(20e3)).1)
+        },
+    ] {
+        assert!(k.1 > k.0, "stiffness must rise with load: {k:?}");
+        assert!(k.1 > 200e6 && k.1 < 2000e6, "{} N/um", k.1 * 1e-6);
+    }
+}
+
+#[test]
+fn column_and_strength_at_the_baseline() {
+    let mut m = Model::<two::Values>::new();
+    m.values.ramp.duration = 0.0;
+    m.initialize(0.0).unwrap();
+    m.step(1e-3).unwrap();
+    let st = &m.values.strength;
+    assert!(
+        st.slenderness > m.values.material.proportional_slenderness,
+        "a long column: Euler range"
+    );
+    assert!(st.length_factor_ratio > 0.5 && st.length_factor_ratio < 1.0);
+    assert_relative_eq!(
+        st.buckling_safety_factor,
+        st.critical_load / 100e3,
+        max_relative = 1e-2
+    );
+    // Seed 003's core stresses: sigma_1 = 4 F / (pi d01^2), sigma_2 = 4 F / (pi (d02^2 - d01^2)).
+    let f = m.values.stage1.thread_axial_force.abs();
+    assert_relative_eq!(
+        m.values.stage1.core_stress,
+        4.0 * f / (PI * 0.099f64.powi(2)),
+        max_relative = 1e-12
+    );
+    let f2 = m.values.stage2.thread_axial_force.abs();
+    assert_relative_eq!(
+        m.values.stage2.core_stress,
+        4.0 * f2 / (PI * (0.15f64.powi(2) - 0.099f64.powi(2))),
+        max_relative = 1e-12
+    );
+    // A load beyond the critical one is reported as a warning, never refused.
+    let mut m = Model::<two::Values>::new();
+    m.values.ramp.duration = 0.0;
+    m.values.load.force = -290e3;
+    m.initialize(0.0).unwrap();
+    m.step(1e-3).unwrap();
+    let notes = m.take_notes();
+    assert!(
+        notes
+            .iter()
+            .any(|n| matches!(n, Note::Warning(t) if t.contains("buckling"))),
+        "{notes:?}"
+    );
+    assert!(m.take_notes().is_empty(), "warned once, not every step");
 }
 
 fn energy_residual<V: Mechanism>(m: &mut Model<V>) -> f64 {
@@ -175,14 +274,17 @@ fn converges_as_the_step_shrinks() {
         m.values.ramp.duration = 0.0;
         m.values.load.force = 0.0;
         m.initialize(0.0).unwrap();
-        // A 20 kN load step excites the compliance mode (w_n = sqrt(k / m) = 7746 rad/s).
+        // A 20 kN load step excites the thread compliance mode (w_n = sqrt(k / m) ~ 14000 rad/s).
         m.values.load.force = -20e3;
         run(&mut m, 1.5e-3, 5e-4);
         m.values.transmission.transmission_error
     };
-    // Steps near the stability limit (h w_n ~ 0.8 to 0.4), error against a fine reference.
-    let reference = pos(1e-6);
-    let (e1, e2) = ((pos(1e-4) - reference).abs(), (pos(5e-5) - reference).abs());
+    // Error against a fine reference in the asymptotic range (h w_n ~ 0.4 to 0.2).
+    let reference = pos(1e-7);
+    let (e1, e2) = (
+        (pos(2.5e-5) - reference).abs(),
+        (pos(1.25e-5) - reference).abs(),
+    );
     let order = (e1 / e2).log2();
     assert!(
         e2 > 0.0 && order > 3.5,

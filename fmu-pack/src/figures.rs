@@ -1,0 +1,94 @@
+//! `fmu-pack figures DIR`: the elastic thread figures of each FMU's default design, computed
+//! with the library itself: stiffness against load, load share per thread at the baseline
+//! load, safety factors. Writes CSV files for the plots and prints a summary.
+
+use rollerscrew::generated::{
+    inverted_roller_screw as inv, roller_screw as std_, two_stage_roller_screw as two,
+};
+use rollerscrew::model::{Mechanism, Model};
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+fn one<V: Mechanism>(id: &str, dir: &Path) -> Result<String, String> {
+    let mut m = Model::<V>::new();
+    let t0 = Instant::now();
+    m.initialize(0.0)?;
+    let build = t0.elapsed().as_secs_f64();
+    let baseline = -m.values.load().force;
+    let mut summary = format!("{id}: thread model built in {:.3} s\n", build);
+    let mut stiff = String::from("stage,load_N,stiffness_N_per_m,deflection_m\n");
+    let mut share = String::from("stage,thread,nut_share,screw_share\n");
+    for (i, el) in m.elastic().iter().enumerate() {
+        let c = &el.curve;
+        for k in 0..c.u.len() {
+            writeln!(stiff, "{},{},{},{}", i + 1, c.f[k], c.s[k], c.u[k]).unwrap();
+        }
+        let n = m.values.stage(i).engaged_threads as usize;
+        let (mut nut, mut screw) = (vec![0.0; n], vec![0.0; n]);
+        el.shares(baseline, &mut nut, &mut screw);
+        for t in 0..n {
+            writeln!(share, "{},{},{},{}", i + 1, t + 1, nut[t], screw[t]).unwrap();
+        }
+        let u = c.deflection(baseline);
+        let state = el.state(baseline, u);
+        let k_half = c.force(c.deflection(0.5 * baseline)).1;
+        writeln!(
+            summary,
+            "  stage {}: at {:.1} kN: stiffness {:.0} N/um (at half load {:.0} N/um), deflection {:.2} um, first-thread share nut {:.3} screw {:.3} (even share {:.3}), peak Hertz pressure {:.0} MPa, root stress {:.0} MPa",
+            i + 1,
+            baseline * 1e-3,
+            state.stiffness * 1e-6,
+            k_half * 1e-6,
+            u * 1e6,
+            nut[0],
+            screw[0],
+            1.0 / n as f64,
+            state.max_contact_pressure * 1e-6,
+            state.root_stress * 1e-6
+        )
+        .unwrap();
+    }
+    std::fs::write(dir.join(format!("{id}_stiffness.csv")), stiff).map_err(|e| e.to_string())?;
+    std::fs::write(dir.join(format!("{id}_shares.csv")), share).map_err(|e| e.to_string())?;
+    // Strength and buckling at the baseline load, from a short run to steady state.
+    m.values.ramp_mut().duration = 0.0;
+    m.initialize(0.0)?;
+    m.step(1e-3).map_err(|e| format!("{e:?}"))?;
+    let st = m.values.strength();
+    writeln!(
+        summary,
+        "  column: slenderness {:.1}, mu2 {:.3}, critical load {:.1} kN, buckling safety factor {:.2} at {:.1} kN",
+        st.slenderness,
+        st.length_factor_ratio,
+        st.critical_load * 1e-3,
+        st.buckling_safety_factor,
+        baseline * 1e-3
+    )
+    .unwrap();
+    for i in 0..V::STAGES {
+        let s = m.values.stage(i);
+        writeln!(
+            summary,
+            "  stage {} screw core: seed-003 stress {:.1} MPa, von Mises {:.1} MPa, strength safety factor {:.2}",
+            i + 1,
+            s.core_stress * 1e-6,
+            s.equivalent_stress * 1e-6,
+            s.strength_safety_factor
+        )
+        .unwrap();
+    }
+    Ok(summary)
+}
+
+pub fn run(dir: &Path) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
+    for s in [
+        one::<std_::Values>("RollerScrew", dir)?,
+        one::<inv::Values>("InvertedRollerScrew", dir)?,
+        one::<two::Values>("TwoStageRollerScrew", dir)?,
+    ] {
+        print!("{s}");
+    }
+    Ok(())
+}

@@ -1,0 +1,548 @@
+//! From a stage's parameters to its elastic thread model: the force-deflection curve of the
+//! stage (all rollers), the load share of every thread along it, contact pressure and root
+//! stress (formulas in [`super::elastic`]), and strength and buckling of the screws
+//! (seed 003, physics.md).
+
+use super::elastic::{self, Body, ContactLaw, Hertz, Material, RollerSector, Tooth};
+use super::kinematics;
+use crate::generated::groups;
+use std::f64::consts::PI;
+
+/// Points of the precomputed force-deflection curve.
+pub const CURVE_POINTS: usize = 33;
+
+/// Odd-symmetric force-deflection curve F(u) of a stage: cubic Hermite through solved points
+/// (values and tangent stiffnesses), extended linearly beyond the last point. Both flanks
+/// obey the same law, so reversing the load mirrors the curve.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpringCurve {
+    pub u: Vec<f64>,
+    pub f: Vec<f64>,
+    pub s: Vec<f64>,
+    /// Elastic energy stored at each point [J].
+    pub e: Vec<f64>,
+}
+
+impl SpringCurve {
+    /// A linear spring (used before the thread model is built).
+    pub fn linear(k: f64) -> SpringCurve {
+        SpringCurve {
+            u: vec![0.0, 1.0],
+            f: vec![0.0, k],
+            s: vec![k, k],
+            e: vec![0.0, 0.5 * k],
+        }
+    }
+
+    fn with_energy(u: Vec<f64>, f: Vec<f64>, s: Vec<f64>) -> SpringCurve {
+        let mut e = vec![0.0; u.len()];
+        for k in 1..u.len() {
+            let h = u[k] - u[k - 1];
+            // Integral of the Hermite cubic over a whole segment.
+            e[k] = e[k - 1] + h * (0.5 * (f[k - 1] + f[k]) + h * (s[k - 1] - s[k]) / 12.0);
+        }
+        SpringCurve { u, f, s, e }
+    }
+
+    fn segment(&self, x: f64) -> usize {
+        match self
+            .u
+            .binary_search_by(|p| p.partial_cmp(&x).unwrap_or(std::cmp::Ordering::Less))
+        {
+            Ok(k) => k.min(self.u.len() - 2),
+            Err(k) => k.saturating_sub(1).min(self.u.len() - 2),
+        }
+    }
+
+    /// Force and tangent stiffness at deflection `x`.
+    pub fn force(&self, x: f64) -> (f64, f64) {
+        let a = x.abs();
+        let last = self.u.len() - 1;
+        let (f, s) = if a >= self.u[last] {
+            (
+                self.f[last] + self.s[last] * (a - self.u[last]),
+                self.s[last],
+            )
+        } else {
+            let k = self.segment(a);
+            let h = self.u[k + 1] - self.u[k];
+            let t = (a - self.u[k]) / h;
+            let (t2, t3) = (t * t, t * t * t);
+            let f = (2.0 * t3 - 3.0 * t2 + 1.0) * self.f[k]
+                + (t3 - 2.0 * t2 + t) * h * self.s[k]
+                + (-2.0 * t3 + 3.0 * t2) * self.f[k + 1]
+                + (t3 - t2) * h * self.s[k + 1];
+            let df = ((6.0 * t2 - 6.0 * t) * self.f[k]
+                + (3.0 * t2 - 4.0 * t + 1.0) * h * self.s[k]
+                + (-6.0 * t2 + 6.0 * t) * self.f[k + 1]
+                + (3.0 * t2 - 2.0 * t) * h * self.s[k + 1])
+                / h;
+            (f, df)
+        };
+        (f.copysign(x), s)
+    }
+
+    /// Elastic energy at deflection `x` (exact integral of [`SpringCurve::force`]).
+    pub fn energy(&self, x: f64) -> f64 {
+        let a = x.abs();
+        let last = self.u.len() - 1;
+        if a >= self.u[last] {
+            let d = a - self.u[last];
+            return self.e[last] + self.f[last] * d + 0.5 * self.s[last] * d * d;
+        }
+        let k = self.segment(a);
+        let h = self.u[k + 1] - self.u[k];
+        let t = (a - self.u[k]) / h;
+        let (t2, t3, t4) = (t * t, t * t * t, t * t * t * t);
+        self.e[k]
+            + h * ((t - t3 + 0.5 * t4) * self.f[k]
+                + (0.5 * t2 - 2.0 / 3.0 * t3 + 0.25 * t4) * h * self.s[k]
+                + (t3 - 0.5 * t4) * self.f[k + 1]
+                + (-t3 / 3.0 + 0.25 * t4) * h * self.s[k + 1])
+    }
+
+    /// Deflection at force `f` (inverse of [`SpringCurve::force`]).
+    pub fn deflection(&self, f: f64) -> f64 {
+        let a = f.abs();
+        let last = self.f.len() - 1;
+        if a >= self.f[last] {
+            return (self.u[last] + (a - self.f[last]) / self.s[last]).copysign(f);
+        }
+        let (mut lo, mut hi) = (0.0, self.u[last]);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if self.force(mid).0 < a {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+            if hi - lo <= 1e-16 * hi.max(1e-30) {
+                break;
+            }
+        }
+        (0.5 * (lo + hi)).copysign(f)
+    }
+
+    pub fn max_force(&self) -> f64 {
+        *self.f.last().unwrap()
+    }
+}
+
+/// The elastic model of one stage, built once from its parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StageElastic {
+    pub curve: SpringCurve,
+    /// Stage loads of the curve points and the thread shares at each [N], [-].
+    pub loads: Vec<f64>,
+    pub nut_shares: Vec<Vec<f64>>,
+    pub screw_shares: Vec<Vec<f64>>,
+    pub hertz_screw: Hertz,
+    pub hertz_nut: Hertz,
+    pub tooth: Tooth,
+    pub rollers: usize,
+    /// cos(beta) cos(lambda) of the screw and nut sides: axial to normal load.
+    pub screw_axial_to_normal: f64,
+    pub nut_axial_to_normal: f64,
+    pub screw_pitch_diameter: f64,
+    pub roller_pitch_diameter: f64,
+    pub nut_pitch_diameter: f64,
+    /// Screw core sections for the strength check [m^2], [m], [m].
+    pub core_area_pitch: f64,
+    pub root_diameter: f64,
+    pub bore: f64,
+}
+
+/// What the stage's threads do at one load.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ThreadState {
+    pub stiffness: f64,
+    pub max_contact_pressure: f64,
+    pub root_stress: f64,
+}
+
+pub fn material(m: &groups::Material) -> Material {
+    Material {
+        youngs_modulus: m.youngs_modulus,
+        poisson_ratio: m.poisson_ratio,
+    }
+}
+
+impl StageElastic {
+    /// Builds the thread model and its force-deflection curve (Newton solves of the load
+    /// distribution at [`CURVE_POINTS`] loads up to `maxLoad`).
+    pub fn build(s: &groups::Stage, mat: &groups::Material) -> Result<StageElastic, String> {
+        let m = material(mat);
+        let beta = s.flank_angle;
+        let (p, n_rollers) = (s.pitch, s.roller_count.max(1) as usize);
+        let (ds, dr) = (s.screw_pitch_diameter, s.roller_pitch_diameter);
+        let dn = kinematics::nut_pitch_diameter(ds, dr);
+        let hf = s.dedendum_ratio * p;
+        let tooth = Tooth::at_pitch_line(p, beta, hf);
+        if tooth.a >= p {
+            return Err(format!(
+                "dedendumRatio {} makes the tooth root {:.3e} m thicker than the pitch {p} m",
+                s.dedendum_ratio, tooth.a
+            ));
+        }
+        if s.screw_bore >= ds - 2.0 * hf {
+            return Err(format!(
+                "screwBore {} m is not smaller than the screw root diameter {} m",
+                s.screw_bore,
+                ds - 2.0 * hf
+            ));
+        }
+        if s.nut_outer_diameter <= dn + 2.0 * hf {
+            return Err(format!(
+                "nutOuterDiameter {} m is not larger than the nut root diameter {} m",
+                s.nut_outer_diameter,
+                dn + 2.0 * hf
+            ));
+        }
+        let threads = s.engaged_threads.max(1) as usize;
+        let teeth: f64 = tooth.compliances(&m).iter().sum();
+        let screw_body = if s.screw_bore > 0.0 {
+            Body::Hollow { bore: s.screw_bore }
+        } else {
+            Body::Solid
+        };
+        let radial = |body, d| elastic::radial_compliance(body, d, p, beta, &m);
+        // Axial tooth compliance per contact: lambda W with W = c Q / (pi D) (module doc).
+        let per_contact = |lambda: f64, contacts: f64, d: f64| lambda * contacts / (PI * d);
+        let screw_tooth = per_contact(teeth + radial(screw_body, ds), n_rollers as f64, ds);
+        let roller_tooth = per_contact(teeth + radial(Body::Solid, dr), 1.0, dr);
+        let nut_tooth = per_contact(
+            teeth
+                + radial(
+                    Body::Nut {
+                        outer_diameter: s.nut_outer_diameter,
+                    },
+                    dn,
+                ),
+            n_rollers as f64,
+            dn,
+        );
+        let e_prime = m.youngs_modulus / (1.0 - m.poisson_ratio * m.poisson_ratio);
+        let (sum_s, f_s) = elastic::screw_roller_curvature(ds / 2.0, dr / 2.0, beta);
+        let (sum_n, f_n) = elastic::nut_roller_curvature(dn / 2.0, dr / 2.0, beta);
+        let hertz_screw = Hertz::new(sum_s, f_s, e_prime);
+        let hertz_nut = Hertz::new(sum_n, f_n, e_prime);
+        let cs = beta.cos() * kinematics::helix_angle(s.screw_starts, p, ds).cos();
+        let cn = beta.cos() * kinematics::helix_angle(s.nut_starts, p, dn).cos();
+        // Axial Hertz approach: normal approach of Q / c, projected: C (Q / c)^(2/3) / c.
+        let hertz_axial = |h: &Hertz, c: f64| h.approach(1.0) * c.powf(-5.0 / 3.0);
+        let mut nut_gap = vec![0.0; threads];
+        for (i, g) in nut_gap.iter_mut().enumerate() {
+            let r = s.thread_relief_threads.max(0) as usize;
+            if i < r {
+                *g += s.thread_relief * (1.0 - i as f64 / r as f64);
+            }
+            *g += i as f64 * s.pitch_error;
+        }
+        let gmin = nut_gap.iter().cloned().fold(f64::INFINITY, f64::min);
+        nut_gap.iter_mut().for_each(|g| *g -= gmin);
+        let area = |d_out: f64, d_in: f64| PI / 4.0 * (d_out * d_out - d_in * d_in);
+        let e = m.youngs_modulus;
+        let sector = RollerSector {
+            threads,
+            screw_segment: e * area(ds - 2.0 * hf, s.screw_bore) / n_rollers as f64 / p,
+            roller_segment: e * area(dr - 2.0 * hf, 0.0) / p,
+            nut_segment: e * area(s.nut_outer_diameter, dn + 2.0 * hf) / n_rollers as f64 / p,
+            same_side: s.same_side_loading,
+            screw_contact: ContactLaw {
+                tooth: screw_tooth + roller_tooth,
+                hertz: hertz_axial(&hertz_screw, cs),
+            },
+            nut_contact: ContactLaw {
+                tooth: nut_tooth + roller_tooth,
+                hertz: hertz_axial(&hertz_nut, cn),
+            },
+            screw_gap: vec![0.0; threads],
+            nut_gap,
+        };
+        let f_max = s.max_load;
+        if !(f_max > 0.0) {
+            return Err(format!("maxLoad must be positive, is {f_max}"));
+        }
+        let mut u = vec![0.0];
+        let mut f = vec![0.0];
+        let mut k = vec![0.0];
+        let mut loads = vec![0.0];
+        let mut nut_shares = Vec::new();
+        let mut screw_shares = Vec::new();
+        let mut guess = None;
+        for j in 1..CURVE_POINTS {
+            // Denser near zero, where Hertz makes the curve bend most.
+            let load = f_max * (j as f64 / (CURVE_POINTS - 1) as f64).powi(2);
+            let per_roller = load / n_rollers as f64;
+            let (d, sol) = sector.solve(per_roller, guess.as_ref())?;
+            guess = Some(sol);
+            u.push(d.displacement);
+            f.push(load);
+            k.push(d.stiffness * n_rollers as f64);
+            loads.push(load);
+            nut_shares.push(
+                d.nut_side
+                    .iter()
+                    .map(|q| q / per_roller)
+                    .collect::<Vec<_>>(),
+            );
+            screw_shares.push(
+                d.screw_side
+                    .iter()
+                    .map(|q| q / per_roller)
+                    .collect::<Vec<_>>(),
+            );
+        }
+        // At zero load the shares are the limit of the smallest solved load.
+        nut_shares.insert(0, nut_shares[0].clone());
+        screw_shares.insert(0, screw_shares[0].clone());
+        Ok(StageElastic {
+            curve: SpringCurve::with_energy(u, f, k),
+            loads,
+            nut_shares,
+            screw_shares,
+            hertz_screw,
+            hertz_nut,
+            tooth,
+            rollers: n_rollers,
+            screw_axial_to_normal: cs,
+            nut_axial_to_normal: cn,
+            screw_pitch_diameter: ds,
+            roller_pitch_diameter: dr,
+            nut_pitch_diameter: dn,
+            core_area_pitch: area(ds, s.screw_bore),
+            root_diameter: ds - 2.0 * hf,
+            bore: s.screw_bore,
+        })
+    }
+
+    /// Interpolation weight of load `f` between curve points.
+    fn bracket(&self, f: f64) -> (usize, f64) {
+        let a = f.abs().min(*self.loads.last().unwrap());
+        let j = match self.loads.binary_search_by(|p| p.partial_cmp(&a).unwrap()) {
+            Ok(j) => j.min(self.loads.len() - 2),
+            Err(j) => j.saturating_sub(1).min(self.loads.len() - 2),
+        };
+        (j, (a - self.loads[j]) / (self.loads[j + 1] - self.loads[j]))
+    }
+
+    /// Thread shares at stage load `f`, written into the first elements of the outputs.
+    pub fn shares(&self, f: f64, nut: &mut [f64], screw: &mut [f64]) {
+        let (j, w) = self.bracket(f);
+        for (i, x) in nut.iter_mut().enumerate() {
+            *x = match (self.nut_shares[j].get(i), self.nut_shares[j + 1].get(i)) {
+                (Some(a), Some(b)) => a + w * (b - a),
+                _ => 0.0,
+            };
+        }
+        for (i, x) in screw.iter_mut().enumerate() {
+            *x = match (self.screw_shares[j].get(i), self.screw_shares[j + 1].get(i)) {
+                (Some(a), Some(b)) => a + w * (b - a),
+                _ => 0.0,
+            };
+        }
+    }
+
+    /// Stiffness, peak contact pressure and root stress at stage load `f`.
+    pub fn state(&self, f: f64, deflection: f64) -> ThreadState {
+        let (j, w) = self.bracket(f);
+        let max_share = |v: &[Vec<f64>]| {
+            let m0 = v[j].iter().cloned().fold(0.0, f64::max);
+            let m1 = v[j + 1].iter().cloned().fold(0.0, f64::max);
+            m0 + w * (m1 - m0)
+        };
+        let per_roller = f.abs() / self.rollers as f64;
+        let q_screw = max_share(&self.screw_shares) * per_roller;
+        let q_nut = max_share(&self.nut_shares) * per_roller;
+        let pressure = self
+            .hertz_screw
+            .peak_pressure(q_screw / self.screw_axial_to_normal)
+            .max(
+                self.hertz_nut
+                    .peak_pressure(q_nut / self.nut_axial_to_normal),
+            );
+        // Root bending of a tooth strip, sigma = 6 W c / a^2, W = contacts Q / (pi D).
+        let n = self.rollers as f64;
+        let w_line = (n * q_screw / (PI * self.screw_pitch_diameter))
+            .max(q_screw.max(q_nut) / (PI * self.roller_pitch_diameter))
+            .max(n * q_nut / (PI * self.nut_pitch_diameter));
+        ThreadState {
+            stiffness: self.curve.force(deflection).1,
+            max_contact_pressure: pressure,
+            root_stress: 6.0 * w_line * self.tooth.c / (self.tooth.a * self.tooth.a),
+        }
+    }
+
+    /// Core stress (seed 003, pitch diameter) and von Mises stress at the root with torque.
+    pub fn core_stresses(&self, force: f64, torque: f64) -> (f64, f64) {
+        let sigma_seed = force.abs() / self.core_area_pitch;
+        let (d, di) = (self.root_diameter, self.bore);
+        let area = PI / 4.0 * (d * d - di * di);
+        let polar = PI / 32.0 * (d.powi(4) - di.powi(4));
+        let sigma = force.abs() / area;
+        let tau = torque.abs() * (d / 2.0) / polar;
+        (sigma_seed, (sigma * sigma + 3.0 * tau * tau).sqrt())
+    }
+}
+
+/// Column buckling result.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Column {
+    pub slenderness: f64,
+    pub length_factor_ratio: f64,
+    pub critical_load: f64,
+}
+
+/// One column segment: second moment of area, area, length.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Segment {
+    pub inertia: f64,
+    pub area: f64,
+    pub length: f64,
+}
+
+impl Segment {
+    /// Tube (or rod, bore 0) of root diameter d.
+    pub fn tube(d: f64, bore: f64, length: f64) -> Segment {
+        Segment {
+            inertia: PI / 64.0 * (d.powi(4) - bore.powi(4)),
+            area: PI / 4.0 * (d * d - bore * bore),
+            length,
+        }
+    }
+}
+
+/// Euler load of a fixed-free stepped column (Timoshenko and Gere, Theory of Elastic
+/// Stability 2.9): segment 1 at the fixed end, segment 2 at the free end, load at the free
+/// end. With v = tip deflection - y: v'' + k_i^2 v = 0, v(0) = delta, v'(0) = 0, v(L) = 0, so
+/// cos(k1 l1) cos(k2 l2) - (k1 / k2) sin(k1 l1) sin(k2 l2) = 0, the smallest root.
+/// (physics.md writes it for the thick part at the fixed end as tan(k1 l1) tan(k2 l2) = k1/k2,
+/// the same equation with the segments' roles exchanged.)
+pub fn stepped_fixed_free_euler(e: f64, fixed: Segment, free: Segment) -> f64 {
+    let g = |p: f64| {
+        let (k1, k2) = (
+            (p / (e * fixed.inertia)).sqrt(),
+            (p / (e * free.inertia)).sqrt(),
+        );
+        (k1 * fixed.length).cos() * (k2 * free.length).cos()
+            - k1 / k2 * (k1 * fixed.length).sin() * (k2 * free.length).sin()
+    };
+    // Bracket the first sign change from the weaker uniform bound upwards.
+    let weakest = fixed.inertia.min(free.inertia);
+    let l = fixed.length + free.length;
+    let mut lo = 0.25 * PI * PI * e * weakest / (l * l) * 0.5;
+    let mut hi = lo;
+    while g(hi) > 0.0 {
+        lo = hi;
+        hi *= 1.05;
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if g(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// Critical load over the three ranges of seed 003: sigma_l (short), a - b lambda
+/// (intermediate), pi^2 E / lambda^2 (long), with lambda = mu_1 mu_2 L / i of the thinnest
+/// segment; mu_2 relates a stepped column's Euler load to the uniform one,
+/// F_c = pi^2 E I_1 / (mu_1 mu_2 L)^2 (seed 003).
+pub fn column(
+    mat: &groups::Material,
+    end_factor: f64,
+    segments: &[Segment],
+    fixed_free_stepped: bool,
+) -> Column {
+    let e = mat.youngs_modulus;
+    let thin =
+        segments.iter().cloned().fold(
+            segments[0],
+            |a, b| if b.inertia < a.inertia { b } else { a },
+        );
+    let total: f64 = segments.iter().map(|s| s.length).sum();
+    let mu2 = if segments.len() == 2 && fixed_free_stepped {
+        let p = stepped_fixed_free_euler(e, segments[0], segments[1]);
+        // Fixed-free uniform: pi^2 E I / (2 L)^2; mu_2 from F_c = pi^2 E I_1 / (mu_1 mu_2 L)^2.
+        PI / (end_factor * total) * (e * thin.inertia / p).sqrt()
+    } else {
+        1.0
+    };
+    let radius = (thin.inertia / thin.area).sqrt();
+    let lambda = end_factor * mu2 * total / radius;
+    let lambda_l = ((mat.buckling_a - mat.yield_strength) / mat.buckling_b).max(0.0);
+    let sigma = if lambda > mat.proportional_slenderness {
+        PI * PI * e / (lambda * lambda)
+    } else if lambda >= lambda_l {
+        mat.buckling_a - mat.buckling_b * lambda
+    } else {
+        mat.yield_strength
+    };
+    Column {
+        slenderness: lambda,
+        length_factor_ratio: mu2,
+        critical_load: sigma * thin.area,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn curve_is_consistent_force_energy_inverse() {
+        let c = SpringCurve::with_energy(
+            vec![0.0, 1.0, 2.0, 4.0],
+            vec![0.0, 1.0, 3.0, 8.0],
+            vec![0.0, 1.6, 2.2, 2.6],
+        );
+        for x in [0.3, 1.0, 1.7, 3.9, 5.0] {
+            let (f, s) = c.force(x);
+            assert_relative_eq!(c.force(-x).0, -f);
+            // tangent matches a finite difference, energy derivative is the force
+            let h = 1e-6;
+            assert_relative_eq!(
+                (c.force(x + h).0 - c.force(x - h).0) / (2.0 * h),
+                s,
+                max_relative = 1e-6
+            );
+            assert_relative_eq!(
+                (c.energy(x + h) - c.energy(x - h)) / (2.0 * h),
+                f,
+                max_relative = 1e-6
+            );
+            assert_relative_eq!(c.deflection(f), x, max_relative = 1e-9);
+        }
+        assert_relative_eq!(c.energy(0.0), 0.0);
+    }
+
+    #[test]
+    fn stepped_column_of_equal_segments_is_eulers() {
+        let e = 210e9;
+        let s = Segment::tube(0.05, 0.0, 0.8);
+        let p = stepped_fixed_free_euler(e, s, Segment { length: 1.2, ..s });
+        assert_relative_eq!(
+            p,
+            PI * PI * e * s.inertia / (4.0 * 2.0f64 * 2.0),
+            max_relative = 1e-9
+        );
+    }
+
+    #[test]
+    fn stepped_column_lies_between_its_uniform_bounds() {
+        let e = 210e9;
+        let (thin, thick) = (
+            Segment::tube(0.097, 0.0, 1.68),
+            Segment::tube(0.148, 0.099, 1.557),
+        );
+        let p = stepped_fixed_free_euler(e, thin, thick);
+        let l: f64 = 1.68 + 1.557;
+        let lower = PI * PI * e * thin.inertia / (4.0 * l * l);
+        let upper = PI * PI * e * thick.inertia / (4.0 * l * l);
+        assert!(p > lower && p < upper, "{lower} < {p} < {upper}");
+    }
+}
