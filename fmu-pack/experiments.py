@@ -68,6 +68,41 @@ def plot(name, r):
     return fig
 
 
+def plot_thread_figures(name, out):
+    """Stiffness against load and the load share per thread, from `fmu-pack figures`."""
+    stiff = np.genfromtxt(out / f"{name}_stiffness.csv", delimiter=",", names=True)
+    shares = np.genfromtxt(out / f"{name}_shares.csv", delimiter=",", names=True)
+    stages = sorted(set(int(s) for s in np.atleast_1d(stiff["stage"])))
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    for s in stages:
+        m = stiff["stage"] == s
+        ax.plot(stiff["load_N"][m] * 1e-3, stiff["stiffness_N_per_m"][m] * 1e-6, "o-", ms=3,
+                label=f"stage {s}" if len(stages) > 1 else "threads of all rollers")
+    ax.set_xlabel("axial load [kN]")
+    ax.set_ylabel("tangent axial stiffness [N/µm]")
+    ax.set_title(f"{name}: axial stiffness against load")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out / f"{name}_stiffness.png", dpi=110)
+    plt.close(fig)
+    fig, axes = plt.subplots(1, len(stages), figsize=(6.5 * len(stages), 4), squeeze=False)
+    for a, s in zip(axes[0], stages):
+        m = shares["stage"] == s
+        t = shares["thread"][m]
+        a.bar(t - 0.2, shares["nut_share"][m], 0.4, label="nut side")
+        a.bar(t + 0.2, shares["screw_share"][m], 0.4, label="screw side")
+        a.axhline(1.0 / len(t), color="k", lw=0.8, ls=":", label="even share")
+        a.set_xlabel("thread, from the nut's supported end")
+        a.set_ylabel("share of a roller's load")
+        a.set_title(f"{name}" + (f" stage {s}" if len(stages) > 1 else "") + ": load share per thread")
+        a.legend(fontsize=8)
+        a.grid(True, alpha=0.3, axis="y")
+    fig.tight_layout()
+    fig.savefig(out / f"{name}_shares.png", dpi=110)
+    plt.close(fig)
+
+
 def main():
     fmu_dir, out = Path(sys.argv[1]), Path(sys.argv[2])
     out.mkdir(parents=True, exist_ok=True)
@@ -80,6 +115,8 @@ def main():
         fig = plot(name, r)
         fig.savefig(out / f"{name}.png", dpi=110)
         plt.close(fig)
+        if (out / f"{name}_stiffness.csv").exists():
+            plot_thread_figures(name, out)
         last = {f: r[f][-1] for f in ("drive.speed", "load.position", "transmissionError", "drive.torque")}
         print(
             f"{name}: t = {r['time'][-1]:.3f} s, drive {last['drive.speed'] * RPM:.1f} rpm, "

@@ -40,13 +40,13 @@ fn fmt_sig(x: f64) -> String {
 const COMMON_EQUATIONS: &str = r#"
 <h2>Model</h2>
 <p>Step order, once per communication step: hold the inputs; build the drive train from the
-parameters (kinematics give each stage's lead, the compliance its stiffness and damping, the
+parameters (kinematics give each stage's lead, the elastic thread model its force-deflection curve, the
 ramp its factor); integrate from <i>t</i> to exactly <i>t</i> + <i>h</i> with classical
 Runge-Kutta 4 in equal substeps no longer than <code>solver.maxStep</code>; compute the outputs.</p>
 <p>Stage <i>i</i> of lead <i>L<sub>i</sub></i> moves member <i>i</i> (member 0 is the frame):</p>
 <pre>
 u_i  = x_(i-1) + L_i phi / (2 pi) - x_i              compliance deflection
-F_i  = k_i u_i + c_i du_i/dt                         thread axial force (threadAxialForce)
+F_i  = f_i(u_i) + c_i du_i/dt                        thread axial force (threadAxialForce)
 m_i x_i'' = F_i - F_(i+1),  m_S x_S'' = F_S + r(t) F_ext
 T    = sum_i L_i F_i / (2 pi)                        drive torque, ideal threads
 speed-driven:   phi' = r(t) omega_cmd
@@ -55,13 +55,56 @@ r(t) = s^2 (3 - 2 s), s = (t - t0) / ramp.duration  (cubic STEP, physics.md)
 </pre>
 <p>Start: drive angle zero, every stage in static equilibrium under the ramped load.
 Transmission error = load.position - rigidPosition, rigidPosition = sum_i L_i phi / (2 pi)
-(seed 001: simulated minus theoretical position). The compliance is lumped and linear in this
-version: the elastic thread model (tooth deformation, Hertz contact, load distribution over
-the threads) replaces it next. Energy account: driveWork + loadWork = dissipated + stored -
-stored(t0) holds to the integrator's accuracy.</p>
-<p>Thread contact force per roller: |F| / (n cos(beta) cos(lambda)) with equal load sharing over
-the n rollers, lambda = atan(n_s P / (pi d_s)) (physics.md, Hertz point contact: the axial
-component of a normal load Q is Q cos(beta) cos(lambda)).</p>
+(seed 001: simulated minus theoretical position). Energy account: driveWork + loadWork =
+dissipated + stored - stored(t0) holds to the integrator's accuracy.</p>
+<h3>Elastic threads (f_i)</h3>
+<p>Each stage's force-deflection curve f_i(u) comes from its threads, solved at
+initialization at 33 loads from zero to <code>maxLoad</code> and interpolated by cubic
+Hermite through the values and tangent stiffnesses (its energy integral is exact; both
+flanks follow the same law, so a reversed load mirrors the curve):</p>
+<ul>
+<li>Tooth deformation of screw, roller and nut teeth (physics.md after Yamamoto): bending,
+shear, root tilt, root shear, and the radial dilation of the nut (outer diameter
+<code>nutOuterDiameter</code>), of the solid or hollow screw (<code>screwBore</code>) and the solid
+roller. The tooth is loaded at the pitch line (thickness P/2) with dedendum
+<code>dedendumRatio</code> P: a = P/2 + 2 h_f tan(beta), b = P/2, c = h_f. Load convention: W is
+the load per unit circumferential length of a thread turn carrying c point contacts of load Q,
+W = c Q / (pi D) (c = roller count for screw and nut, 1 for a roller): Yamamoto's smeared ring.
+It is stiffer than a tooth under a point load, so tooth deflection and root stress are lower
+bounds. Seed 000's printed bending term differs from Yamamoto's by a factor of about four at
+physics.md's check point (its ln(b/a) for ln(a/b), (1 - mu)^2 for 1 - nu^2, and a term not
+homogeneous in c); we take it as a typo and use Yamamoto's.</li>
+<li>Hertz point contact on both flanks (physics.md after Harris): roller flank arc of radius
+r_r / sin(beta), straight screw and nut flanks; curvature sums sin(beta)(2/r_r + 1/r_s) and
+sin(beta)(2/r_r - 1/r_n); ellipticity from the exact complete elliptic integrals (AGM);
+approach, semi-axes, peak pressure 3Q/(2 pi a b). An axial load Q_a is the normal load
+Q_a / (cos(beta) cos(lambda)).</li>
+<li>Load distribution over the engaged threads of one roller (seed 000's compatibility
+loops, written as the equivalent bar-and-contact network): nodes at every thread for the
+screw, the roller and the nut; bars of one pitch between them (E A / P, screw and nut areas
+shared among the rollers); at each thread a screw-side and a nut-side contact of axial law
+w = tooth Q + hertz Q^(2/3), compression only (a contact opens rather than pull); the nut is
+supported at its first thread, the screw loaded at the same end (<code>sameSideLoading</code>,
+the uneven case) or the other. Solved by Newton with backtracking; optional thread relief
+(<code>threadRelief</code> over <code>threadReliefThreads</code>) and nut lead error
+(<code>pitchError</code>) enter as initial clearances. All rollers share the load equally.</li>
+<li>Outputs at the current load: tangent <code>axialStiffness</code>, the load share of each
+thread on each side (<code>nutThreadShare[i]</code>, <code>screwThreadShare[i]</code>, from the
+nut's supported end), the largest Hertz peak pressure, the largest tooth-root bending stress
+6 W c / a^2.</li>
+</ul>
+<h3>Strength and buckling (seed 003)</h3>
+<p>Core stress of each screw as seed 003 writes it, 4F / (pi d_0^2), and for the hollow
+secondary screw 4F / (pi (d_02^2 - d_01^2)) (its bore is the primary screw's pitch diameter);
+the von Mises stress at the root diameter with the stage's torque, sqrt(sigma^2 + 3 tau^2)
+(physics.md), and the safety factor against <code>material.yieldStrength</code>. Column: slenderness
+lambda = mu_1 mu_2 L / i with i of the thinnest section at its root diameter; critical stress
+sigma_l (lambda &lt; lambda_l = (a - sigma_l)/b), a - b lambda (up to lambda_p), pi^2 E / lambda^2
+beyond; critical load sigma_c A. The two-stage actuator is a stepped fixed-free column (primary
+screw at the base, secondary hollow screw towards the push rod): its Euler load from
+cos(k1 l1) cos(k2 l2) = (k1/k2) sin(k1 l1) sin(k2 l2) (Timoshenko and Gere 2.9), and mu_2 from
+seed 003's F_c = pi^2 E I_1 / (mu_1 mu_2 L)^2. A warning is logged once each time a safety
+factor falls below <code>strength.requiredSafetyFactor</code> or a load passes <code>maxLoad</code>.</p>
 <h3>Sign conventions</h3>
 <p>Positive drive angle and speed advance the translating member in +x. load.force is the
 external force on the translating member, positive in +x: a load resisting forward travel is
@@ -177,10 +220,20 @@ FMU state get/set and serialization supported (bit-identical restore).</p>
     )
     .unwrap();
     for p in plots {
-        write!(
-            h,
-            "<p><img src=\"{0}\" alt=\"{0}\" style=\"max-width:100%\"></p>\n",
+        let caption = if p.ends_with("_shares.png") {
+            "Load share of each engaged thread at the baseline load (default design)"
+        } else if p.ends_with("_stiffness.png") {
+            "Axial stiffness of the threads against load (default design)"
+        } else {
+            "Default experiment"
+        };
+        let img = format!(
+            "<img src=\"{}\" alt=\"{caption}\" style=\"max-width:100%\">",
             esc(p)
+        );
+        writeln!(
+            h,
+            "<figure>{img}<figcaption>{caption}</figcaption></figure>"
         )
         .unwrap();
     }
