@@ -110,7 +110,11 @@ fn fnv1a(data: &[u8]) -> u64 {
 
 impl Instance {
     /// fmi2Instantiate's checks; None after logging why (when a logger is given).
-    pub fn new(
+    ///
+    /// # Safety
+    /// `functions` is NULL or points to the importer's callback struct; the strings are NULL
+    /// or NUL-terminated (the FMI 2.0 calling contract).
+    pub unsafe fn new(
         name: Fmi2String,
         fmu_type: i32,
         guid: Fmi2String,
@@ -597,7 +601,7 @@ impl Instance {
         }
     }
 
-    fn registered(&self, p: Fmi2FmuState) -> Result<&mut Snapshot, String> {
+    fn registered(&mut self, p: Fmi2FmuState) -> Result<&mut Snapshot, String> {
         if p.is_null() || !self.states.contains(&(p as usize)) {
             return Err(
                 "the FMU state pointer was not created by this instance, or was freed".into(),

@@ -3,6 +3,13 @@
 //! Each export is thin: check the pointers, catch panics, hand over to [`Instance`], which
 //! owns the state machine, status and logging, and which drives the model. Model-Exchange
 //! functions and capabilities this FMU does not declare answer fmi2Error with a message.
+//!
+//! # Safety
+//! Every export follows the FMI 2.0 calling contract: a component is NULL or a pointer from
+//! fmi2Instantiate not yet freed, and every (pointer, length) pair is valid for that length.
+//! Within that contract nothing the importer passes can cause undefined behaviour: NULL
+//! pointers, bad lengths, unknown value references and stale FMU states are refused.
+#![allow(clippy::missing_safety_doc)] // the contract above, once for all exports
 
 pub mod adapter;
 pub mod instance;
