@@ -87,12 +87,23 @@
          inputs="" initial="duration"/>
   </Group>
 
-  <Group name="Solver" doc="Fixed-substep explicit integrator (classical Runge-Kutta 4) that lands exactly on every communication point.">
-    <Var name="maxStep" type="Real" unit="s" causality="parameter" variability="fixed" min="1e-9" start="2e-5"
-         description="Largest internal step; each communication step is split into equal substeps no longer than this"/>
-    <Var name="stepCount" type="Integer" causality="output" variability="discrete"
-         description="Internal integration steps taken since initialization"
-         inputs="" initial=""/>
+  <Group name="Solver" doc="Integrators, apart from the equations: adaptive Dormand-Prince 5(4) with error control (default), or classical Runge-Kutta 4 in equal substeps (the real-time profile, fixed cost per step). Both land exactly on every communication point.">
+    <Var name="method" type="Integer" causality="parameter" variability="fixed" min="0" max="1" start="0"
+         description="0: adaptive Dormand-Prince 5(4), error-controlled (default); 1: fixed-step Runge-Kutta 4, substeps of at most maxStep (real-time profile)"/>
+    <Var name="relativeTolerance" type="Real" unit="1" causality="parameter" variability="fixed" min="1e-12" max="0.1" start="1e-6"
+         description="Relative tolerance of the adaptive integrator (absolute: this times each state's scale: 1 rad, 1 rad/s, 1 um, 1 mm/s, 1 J); a tolerance given to fmi2SetupExperiment replaces it"/>
+    <Var name="maxStep" type="Real" unit="s" causality="parameter" variability="fixed" min="1e-9" start="1e-3"
+         description="Largest step of the adaptive integrator"/>
+    <Var name="fixedStep" type="Real" unit="s" causality="parameter" variability="fixed" min="1e-9" start="2e-5"
+         description="Largest substep of the fixed-step profile: each communication step is split into equal substeps no longer than this"/>
+    <Var name="stepCount" type="Integer" causality="output" variability="discrete" inputs="" initial=""
+         description="Internal integration steps taken (accepted) since initialization"/>
+    <Var name="rejectedSteps" type="Integer" causality="output" variability="discrete" inputs="" initial=""
+         description="Steps the adaptive integrator rejected since initialization"/>
+    <Var name="rhsEvaluations" type="Integer" causality="output" variability="discrete" inputs="" initial=""
+         description="Evaluations of the equations of motion since initialization"/>
+    <Var name="stepSize" type="Real" unit="s" causality="output" variability="discrete" inputs="" initial=""
+         description="Current step size of the integrator (the adaptive one's proposal)"/>
   </Group>
 
   <Group name="Transmission" doc="Transmission error of the translating member.">

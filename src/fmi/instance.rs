@@ -314,6 +314,23 @@ impl Instance {
         self.start_time = start;
         self.stop_time = stop_defined.then_some(stop);
         self.init_dirty = true;
+        if tolerance_defined {
+            // The importer's tolerance replaces the adaptive integrator's relative tolerance.
+            let tol = tolerance.clamp(1e-12, 0.1);
+            if let Some(info) = self
+                .model
+                .variables()
+                .iter()
+                .find(|v| v.name == "solver.relativeTolerance")
+            {
+                if let Some(p) = self.model.real_mut(info.vr) {
+                    *p = tol;
+                }
+            }
+            self.event(&format!(
+                "solver.relativeTolerance set to {tol:e} from fmi2SetupExperiment"
+            ));
+        }
         Ok(Status::Ok)
     }
 

@@ -15,7 +15,7 @@
 //! Energy: drive work + load work = dissipated + stored (the last three states integrate the
 //! powers alongside the motion).
 
-use crate::integrator::OdeSystem;
+use crate::integrator::{Nominal, OdeSystem};
 use crate::model::ramp::ramp_factor;
 use crate::model::threads::SpringCurve;
 use std::f64::consts::PI;
@@ -181,5 +181,22 @@ impl OdeSystem for DriveTrain<'_> {
         dy[drive_work(s)] = drive_power;
         dy[load_work(s)] = r * self.external_force * y[v(s - 1)];
         dy[dissipated(s)] = dissipation;
+    }
+}
+
+impl Nominal for DriveTrain<'_> {
+    /// Error scales: 1 rad, 1 rad/s, 1 um, 1 mm/s, 1 J.
+    fn nominal(&self, i: usize) -> f64 {
+        match i {
+            PHI | OMEGA => 1.0,
+            i if i < drive_work(self.stages) => {
+                if i % 2 == 0 {
+                    1e-6
+                } else {
+                    1e-3
+                }
+            }
+            _ => 1.0,
+        }
     }
 }

@@ -18,7 +18,7 @@ pub mod ramp;
 pub mod threads;
 
 use crate::generated::groups;
-use crate::integrator::{Rk4, StepFailure, MAX_DIM};
+use crate::integrator::{Dopri5, Rk4, StepFailure, Tolerance, MAX_DIM};
 use crate::variables::{Causality, Store, VarType};
 use drivetrain::{DriveTrain, Snapshot, MAX_STAGES};
 use kinematics::RollerSpeeds;
@@ -93,6 +93,7 @@ pub struct Model<V: Mechanism> {
     stored_at_start: f64,
     steps: u64,
     rk: Rk4,
+    dopri: Dopri5,
     /// Elastic thread model of each stage, built at initialization from the parameters.
     elastic: Vec<threads::StageElastic>,
     /// Stands in for the thread curve before initialization.
@@ -112,6 +113,7 @@ impl<V: Mechanism> Default for Model<V> {
             stored_at_start: 0.0,
             steps: 0,
             rk: Rk4::default(),
+            dopri: Dopri5::default(),
             elastic: Vec::new(),
             fallback: threads::SpringCurve::linear(1e9),
             initialized: false,
@@ -210,6 +212,7 @@ impl<V: Mechanism> Model<V> {
         let mut notes = Vec::new();
         positive("load.mass", v.load().mass)?;
         positive("solver.maxStep", v.solver().max_step)?;
+        positive("solver.fixedStep", v.solver().fixed_step)?;
         if v.ramp().duration < 0.0 {
             return Err(format!(
                 "ramp.duration must not be negative, is {}",
@@ -312,6 +315,7 @@ impl<V: Mechanism> Model<V> {
         self.start_time = start_time;
         self.time = start_time;
         self.steps = 0;
+        self.dopri = Dopri5::default();
         self.warned = [false; 3];
         self.notes.clear();
         self.initialized = true;
@@ -363,9 +367,22 @@ impl<V: Mechanism> Model<V> {
     /// Advances from the current time to exactly `t_end` with the inputs held.
     /// On failure the state is the last good one and the time is where it was reached.
     pub fn step(&mut self, t_end: f64) -> Result<(), StepFailure> {
+        if !(t_end > self.time) {
+            return Ok(()); // nothing to do: time only moves forward
+        }
         let d = Self::train(&self.values, &self.elastic, &self.fallback, self.start_time);
-        let max_step = self.values.solver().max_step;
-        let result = self.rk.advance(&d, self.time, t_end, &mut self.y, max_step);
+        let solver = self.values.solver();
+        let (max_step, adaptive) = (solver.max_step, solver.method == 0);
+        let tol = Tolerance {
+            relative: solver.relative_tolerance,
+            max_step,
+        };
+        let result = if adaptive {
+            self.dopri.advance(&d, self.time, t_end, &mut self.y, tol)
+        } else {
+            self.rk
+                .advance(&d, self.time, t_end, &mut self.y, solver.fixed_step)
+        };
         match result {
             Ok(n) => {
                 self.steps += n;
@@ -394,7 +411,23 @@ impl<V: Mechanism> Model<V> {
         v.load_mut().position = y[last];
         v.load_mut().velocity = y[last + 1];
         v.ramp_mut().factor = s.ramp;
-        v.solver_mut().step_count = self.steps.min(i32::MAX as u64) as i32;
+        let counters = self.dopri.counters;
+        let adaptive = v.solver().method == 0;
+        let sv = v.solver_mut();
+        sv.step_count = self.steps.min(i32::MAX as u64) as i32;
+        sv.rejected_steps = counters.rejected.min(i32::MAX as u64) as i32;
+        sv.rhs_evaluations = if adaptive {
+            counters.rhs_evaluations
+        } else {
+            4 * self.steps
+        }
+        .min(i32::MAX as u64) as i32;
+        sv.step_size = if adaptive {
+            self.dopri.step
+        } else {
+            // RK4's substep bound.
+            sv.fixed_step
+        };
         let t = v.transmission_mut();
         t.rigid_position = s.rigid_position;
         t.transmission_error = y[last] - s.rigid_position;
@@ -498,6 +531,16 @@ impl<V: Mechanism> Model<V> {
             out.extend_from_slice(&x.to_bits().to_le_bytes());
         }
         out.extend_from_slice(&self.steps.to_le_bytes());
+        for x in [self.dopri.step] {
+            out.extend_from_slice(&x.to_bits().to_le_bytes());
+        }
+        for c in [
+            self.dopri.counters.accepted,
+            self.dopri.counters.rejected,
+            self.dopri.counters.rhs_evaluations,
+        ] {
+            out.extend_from_slice(&c.to_le_bytes());
+        }
         out.push(self.initialized as u8);
         for w in self.warned {
             out.push(w as u8);
@@ -537,6 +580,16 @@ impl<V: Mechanism> Model<V> {
         m.start_time = take_f64(bytes)?;
         m.stored_at_start = take_f64(bytes)?;
         m.steps = u64::from_le_bytes(take(bytes, 8)?.try_into().unwrap());
+        m.dopri.step = take_f64(bytes)?;
+        let mut counter = || -> Result<u64, String> {
+            Ok(u64::from_le_bytes(take(bytes, 8)?.try_into().unwrap()))
+        };
+        m.dopri.counters.accepted = counter()?;
+        m.dopri.counters.rejected = counter()?;
+        m.dopri.counters.rhs_evaluations = counter()?;
+        if !(m.dopri.step.is_finite() && m.dopri.step >= 0.0) {
+            return Err("state holds an invalid step size".into());
+        }
         let mut flag = |name: &str| -> Result<bool, String> {
             match take(bytes, 1)?[0] {
                 0 => Ok(false),

@@ -8,8 +8,9 @@ use crate::generated::{
 use approx::assert_relative_eq;
 use std::f64::consts::PI;
 
+/// Communication steps of `h` from the current time to `t_end`, points at multiples of h.
 fn run<V: Mechanism>(m: &mut Model<V>, t_end: f64, h: f64) {
-    let mut k = 0u64;
+    let mut k = (m.time() / h).round() as u64;
     while m.time() < t_end - 1e-12 {
         k += 1;
         let t = (k as f64 * h).min(t_end);
@@ -270,7 +271,8 @@ fn two_stage_output_speed_is_sum_of_stages() {
 fn converges_as_the_step_shrinks() {
     let pos = |max_step: f64| {
         let mut m = Model::<inv::Values>::new();
-        m.values.solver.max_step = max_step;
+        m.values.solver.method = 1; // fixed-step RK4: the real-time profile
+        m.values.solver.fixed_step = max_step;
         m.values.ramp.duration = 0.0;
         m.values.load.force = 0.0;
         m.initialize(0.0).unwrap();
@@ -328,4 +330,42 @@ fn save_and_load_continue_bit_identically() {
     b.step(0.7).unwrap();
     assert_eq!(a.values, b.values);
     assert!(b.load(&mut &bytes[..bytes.len() - 3]).is_err());
+}
+
+#[test]
+fn adaptive_integrator_converges_as_the_tolerance_tightens() {
+    let te = |rtol: f64| {
+        let mut m = Model::<inv::Values>::new();
+        m.values.solver.relative_tolerance = rtol;
+        m.values.solver.max_step = 1.0;
+        m.values.ramp.duration = 0.0;
+        m.values.load.force = 0.0;
+        m.initialize(0.0).unwrap();
+        m.values.load.force = -20e3; // load step: rings the thread mode
+        run(&mut m, 2e-3, 5e-4);
+        (
+            m.values.transmission.transmission_error,
+            m.values.solver.rhs_evaluations,
+        )
+    };
+    let reference = {
+        let mut m = Model::<inv::Values>::new();
+        m.values.solver.method = 1;
+        m.values.solver.fixed_step = 1e-7;
+        m.values.ramp.duration = 0.0;
+        m.values.load.force = 0.0;
+        m.initialize(0.0).unwrap();
+        m.values.load.force = -20e3;
+        run(&mut m, 2e-3, 5e-4);
+        m.values.transmission.transmission_error
+    };
+    let (a, na) = te(1e-5);
+    let (b, nb) = te(1e-8);
+    let (ea, eb) = ((a - reference).abs(), (b - reference).abs());
+    assert!(eb < ea / 20.0, "errors {ea:e} at 1e-5, {eb:e} at 1e-8");
+    assert!(ea < 1e-3 * reference.abs(), "{ea:e} against {reference:e}");
+    assert!(
+        nb > na,
+        "tighter tolerance takes more evaluations: {na} {nb}"
+    );
 }
