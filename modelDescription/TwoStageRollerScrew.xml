@@ -25,6 +25,8 @@
   <Set name="load.force" start="-100 kN"/>
   <Set name="load.mass" start="100" description="Mass of the secondary nut, push rod and payload (must be positive)"/>
   <Set name="ramp.duration" start="0.9"/>
+  <!-- Slower thread modes than the single-stage designs: a longer real-time substep suffices. -->
+  <Set name="solver.fixedStep" start="5e-5"/>
   <Set name="transmissionError" description="Transmission error of the push rod: load.position minus rigidPosition"/>
   <!-- seed 003 Table 1, stage 1 -->
   <Set name="stage1.screwPitchDiameter" start="99 mm"/>
