@@ -101,6 +101,81 @@ pub struct Model<V: Mechanism> {
     initialized: bool,
     warned: [bool; 3],
     notes: Vec<Note>,
+    te: TeStats,
+}
+
+/// Transmission-error statistics over the communication points after the ramp.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct TeStats {
+    count: u64,
+    min: f64,
+    max: f64,
+    /// Integral of TE over the window [m s] and the window's length [s].
+    integral: f64,
+    span: f64,
+    last_time: f64,
+    last_value: f64,
+}
+
+impl TeStats {
+    fn add(&mut self, t: f64, te: f64) {
+        if self.count == 0 {
+            self.min = te;
+            self.max = te;
+        } else {
+            self.min = self.min.min(te);
+            self.max = self.max.max(te);
+            self.integral += 0.5 * (te + self.last_value) * (t - self.last_time);
+            self.span += t - self.last_time;
+        }
+        self.count += 1;
+        self.last_time = t;
+        self.last_value = te;
+    }
+
+    fn mean(&self) -> f64 {
+        if self.span > 0.0 {
+            self.integral / self.span
+        } else if self.count > 0 {
+            self.last_value
+        } else {
+            0.0
+        }
+    }
+
+    fn to_bytes(self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.count.to_le_bytes());
+        for x in [
+            self.min,
+            self.max,
+            self.integral,
+            self.span,
+            self.last_time,
+            self.last_value,
+        ] {
+            out.extend_from_slice(&x.to_bits().to_le_bytes());
+        }
+    }
+
+    fn from_bytes(bytes: &mut &[u8]) -> Result<TeStats, String> {
+        let count = u64::from_le_bytes(take(bytes, 8)?.try_into().unwrap());
+        let mut v = [0.0; 6];
+        for x in v.iter_mut() {
+            *x = take_f64(bytes)?;
+        }
+        if !v.iter().all(|x| x.is_finite()) {
+            return Err("state holds non-finite statistics".into());
+        }
+        Ok(TeStats {
+            count,
+            min: v[0],
+            max: v[1],
+            integral: v[2],
+            span: v[3],
+            last_time: v[4],
+            last_value: v[5],
+        })
+    }
 }
 
 impl<V: Mechanism> Default for Model<V> {
@@ -119,6 +194,7 @@ impl<V: Mechanism> Default for Model<V> {
             initialized: false,
             warned: [false; 3],
             notes: Vec::new(),
+            te: TeStats::default(),
         }
     }
 }
@@ -317,6 +393,7 @@ impl<V: Mechanism> Model<V> {
         self.steps = 0;
         self.dopri = Dopri5::default();
         self.warned = [false; 3];
+        self.te = TeStats::default();
         self.notes.clear();
         self.initialized = true;
         self.update_calculated();
@@ -387,6 +464,11 @@ impl<V: Mechanism> Model<V> {
             Ok(n) => {
                 self.steps += n;
                 self.time = t_end;
+                // Statistics over the steady window after the ramp, at communication points.
+                if self.time >= self.start_time + self.values.ramp().duration - 1e-12 {
+                    let te = self.y[drivetrain::x(V::STAGES - 1)] - self.values_rigid_position();
+                    self.te.add(self.time, te);
+                }
             }
             Err(e) => {
                 self.steps += e.substeps_done;
@@ -395,6 +477,14 @@ impl<V: Mechanism> Model<V> {
         }
         self.update_outputs();
         result.map(|_| ())
+    }
+
+    fn values_rigid_position(&self) -> f64 {
+        (0..V::STAGES)
+            .map(|i| self.values.stage_lead(i))
+            .sum::<f64>()
+            * self.y[drivetrain::PHI]
+            / (2.0 * std::f64::consts::PI)
     }
 
     /// Outputs from the state at the current time and the current inputs.
@@ -431,6 +521,19 @@ impl<V: Mechanism> Model<V> {
         let t = v.transmission_mut();
         t.rigid_position = s.rigid_position;
         t.transmission_error = y[last] - s.rigid_position;
+        let te = self.te;
+        let t = v.transmission_mut();
+        if te.count > 0 {
+            t.transmission_error_min = te.min;
+            t.transmission_error_max = te.max;
+            t.transmission_error_peak_to_peak = te.max - te.min;
+            t.transmission_error_mean = te.mean();
+        } else {
+            t.transmission_error_min = 0.0;
+            t.transmission_error_max = 0.0;
+            t.transmission_error_peak_to_peak = 0.0;
+            t.transmission_error_mean = 0.0;
+        }
         let e = v.energy_mut();
         e.drive_work = y[drivetrain::drive_work(n)];
         e.load_work = y[drivetrain::load_work(n)];
@@ -541,6 +644,7 @@ impl<V: Mechanism> Model<V> {
         ] {
             out.extend_from_slice(&c.to_le_bytes());
         }
+        self.te.to_bytes(out);
         out.push(self.initialized as u8);
         for w in self.warned {
             out.push(w as u8);
@@ -590,6 +694,7 @@ impl<V: Mechanism> Model<V> {
         if !(m.dopri.step.is_finite() && m.dopri.step >= 0.0) {
             return Err("state holds an invalid step size".into());
         }
+        m.te = TeStats::from_bytes(bytes)?;
         let mut flag = |name: &str| -> Result<bool, String> {
             match take(bytes, 1)?[0] {
                 0 => Ok(false),

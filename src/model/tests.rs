@@ -369,3 +369,37 @@ fn adaptive_integrator_converges_as_the_tolerance_tightens() {
         "tighter tolerance takes more evaluations: {na} {nb}"
     );
 }
+
+#[test]
+fn transmission_error_statistics_after_the_ramp() {
+    let mut m = Model::<inv::Values>::new();
+    m.initialize(0.0).unwrap();
+    run(&mut m, 0.05, 1e-3);
+    assert_eq!(
+        m.values.transmission.transmission_error_peak_to_peak, 0.0,
+        "nothing before the ramp ends"
+    );
+    // A load change after the ramp: the statistics follow TE at the communication points.
+    run(&mut m, 0.15, 1e-3);
+    let te_steady = m.values.transmission.transmission_error;
+    m.values.load.force = -10e3;
+    let mut seen = (f64::MAX, f64::MIN);
+    let mut k = 150;
+    while m.time() < 0.2 - 1e-12 {
+        k += 1;
+        m.step(k as f64 * 1e-3).unwrap();
+        let te = m.values.transmission.transmission_error;
+        seen = (seen.0.min(te), seen.1.max(te));
+    }
+    let t = &m.values.transmission;
+    assert_eq!(t.transmission_error_max, seen.1.max(te_steady));
+    assert!(t.transmission_error_min <= te_steady + 1e-15 && t.transmission_error_min <= seen.0);
+    assert_relative_eq!(
+        t.transmission_error_peak_to_peak,
+        t.transmission_error_max - t.transmission_error_min
+    );
+    assert!(
+        t.transmission_error_mean > t.transmission_error_min
+            && t.transmission_error_mean < t.transmission_error_max
+    );
+}
