@@ -10,8 +10,10 @@
 //!    ([`Model::update_outputs`]): drive, load, transmission error, roller speeds, forces,
 //!    energy account.
 
+pub mod contact;
 pub mod drivetrain;
 pub mod elastic;
+pub mod gear;
 pub mod kinematics;
 pub mod mechanisms;
 pub mod ramp;

@@ -2,17 +2,26 @@
 //! over the first nut revolution). We use the C1 cubic STEP of ADAMS/RecurDyn
 //! (physics.md, Penalty contact: STEP = h0 + (h1 - h0) z^2 (3 - 2 z)).
 
+/// ADAMS STEP(x, x0, h0, x1, h1) = h0 + (h1 - h0) z^2 (3 - 2 z), z = (x - x0)/(x1 - x0)
+/// clamped to [0, 1] (physics.md, Penalty contact and friction).
+pub fn step(x: f64, x0: f64, h0: f64, x1: f64, h1: f64) -> f64 {
+    if x <= x0 {
+        return h0;
+    }
+    if x >= x1 {
+        return h1;
+    }
+    let z = (x - x0) / (x1 - x0);
+    h0 + (h1 - h0) * z * z * (3.0 - 2.0 * z)
+}
+
 /// Ramp factor at `elapsed` seconds after the start, for a ramp of `duration` seconds.
 /// A duration of zero (or less) means no ramp.
 pub fn ramp_factor(elapsed: f64, duration: f64) -> f64 {
-    if duration <= 0.0 || elapsed >= duration {
+    if duration <= 0.0 {
         return 1.0;
     }
-    if elapsed <= 0.0 {
-        return 0.0;
-    }
-    let z = elapsed / duration;
-    z * z * (3.0 - 2.0 * z)
+    step(elapsed, 0.0, 0.0, duration, 1.0)
 }
 
 #[cfg(test)]
