@@ -183,6 +183,10 @@
          description="Threads over which threadRelief tapers to zero (0: no relief)"/>
     <Var name="pitchError" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="-1e-4" max="1e-4"
          start="0 um" description="Lead error of the nut thread relative to the roller per thread: thread i gets (i - 1) pitchError more clearance (shifted so the tightest thread has none)"/>
+    <Var name="nutThreadModification" array="80" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="-1e-4" max="1e-4"
+         start="0 um" description="Extra axial clearance of this nut-side thread contact (profile modification or measured pitch deviation), from the nut's supported end; added to threadRelief and pitchError"/>
+    <Var name="screwThreadModification" array="80" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="-1e-4" max="1e-4"
+         start="0 um" description="Extra axial clearance of this screw-side thread contact, from the nut's supported end"/>
     <Var name="maxLoad" type="Real" unit="N" displayUnit="kN" causality="parameter" variability="fixed" min="0"
          start="60 kN" description="Largest stage load of the precomputed force-deflection curve; beyond it the curve is extended with its last tangent stiffness (a warning is logged)"/>
     <Var name="axialStiffness" type="Real" unit="N/m" displayUnit="N/um" causality="output" variability="continuous"

@@ -126,6 +126,19 @@ def test_thread_outputs_consistent_with_the_load(fmus, name):
     assert hi["strength.bucklingSafetyFactor"][-1] == pytest.approx(0.5 * lo["strength.bucklingSafetyFactor"][-1], rel=1e-3)
 
 
+def test_thread_modification_parameter_unloads_its_thread(fmus):
+    common = {"ramp.duration": 0.0}
+    plain = simulate_fmu(fmus["InvertedRollerScrew"], start_values=common, stop_time=0.01)
+    relieved = simulate_fmu(
+        fmus["InvertedRollerScrew"], start_values={**common, "nutThreadModification[1]": 3e-6}, stop_time=0.01
+    )
+    assert relieved["nutThreadShare[1]"][-1] < 0.8 * plain["nutThreadShare[1]"][-1]
+    # The load moves to the other threads; the total is unchanged.
+    assert sum(relieved[f"nutThreadShare[{i}]"][-1] for i in range(1, 13)) == pytest.approx(1.0, rel=1e-6)
+    # A more compliant curve: the screw lags more under the same load.
+    assert relieved["transmissionError"][-1] < plain["transmissionError"][-1]
+
+
 def test_energy_balance(fmus):
     for name in FMU_NAMES:
         r = simulate_fmu(fmus[name])

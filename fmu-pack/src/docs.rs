@@ -86,8 +86,10 @@ shared among the rollers); at each thread a screw-side and a nut-side contact of
 w = tooth Q + hertz Q^(2/3), compression only (a contact opens rather than pull); the nut is
 supported at its first thread, the screw loaded at the same end (<code>sameSideLoading</code>,
 the uneven case) or the other. Solved by Newton with backtracking; optional thread relief
-(<code>threadRelief</code> over <code>threadReliefThreads</code>) and nut lead error
-(<code>pitchError</code>) enter as initial clearances. All rollers share the load equally.</li>
+(<code>threadRelief</code> over <code>threadReliefThreads</code>), nut lead error
+(<code>pitchError</code>) and per-thread modifications or measured deviations
+(<code>nutThreadModification[i]</code>, <code>screwThreadModification[i]</code>) enter as initial
+clearances; only their differences matter (the tightest contact of each side is the reference). All rollers share the load equally.</li>
 <li>Outputs at the current load: tangent <code>axialStiffness</code>, the load share of each
 thread on each side (<code>nutThreadShare[i]</code>, <code>screwThreadShare[i]</code>, from the
 nut's supported end), the largest Hertz peak pressure, the largest tooth-root bending stress

@@ -338,6 +338,13 @@ impl<V: Mechanism> Model<V> {
                     return Err(format!("{p}{name} must be at least 1, is {n}"));
                 }
             }
+            if s.engaged_threads as usize > s.nut_thread_share.len() {
+                return Err(format!(
+                    "{p}engagedThreads {} exceeds the model's {} threads",
+                    s.engaged_threads,
+                    s.nut_thread_share.len()
+                ));
+            }
             if s.roller_starts != 1 {
                 return Err(format!("{p}rollerStarts must be 1, is {}", s.roller_starts));
             }

@@ -403,3 +403,41 @@ fn transmission_error_statistics_after_the_ramp() {
             && t.transmission_error_mean < t.transmission_error_max
     );
 }
+
+#[test]
+fn per_thread_modification_moves_load_away_from_that_thread() {
+    let first_share = |relief: f64, screw: bool| {
+        let mut m = Model::<inv::Values>::new();
+        if screw {
+            m.values.stage.screw_thread_modification[0] = relief;
+        } else {
+            m.values.stage.nut_thread_modification[0] = relief;
+        }
+        m.initialize(0.0).unwrap();
+        let el = &m.elastic()[0];
+        let (mut nut, mut scr) = ([0.0; 12], [0.0; 12]);
+        el.shares(20e3, &mut nut, &mut scr);
+        if screw {
+            scr[0]
+        } else {
+            nut[0]
+        }
+    };
+    for screw in [false, true] {
+        let (plain, relieved) = (first_share(0.0, screw), first_share(3e-6, screw));
+        assert!(
+            relieved < 0.8 * plain,
+            "side screw={screw}: {plain} -> {relieved}"
+        );
+    }
+    // A negative modification of one thread is the same as a positive one of all the others.
+    let mut a = Model::<inv::Values>::new();
+    a.values.stage.nut_thread_modification[0] = -2e-6;
+    a.initialize(0.0).unwrap();
+    let mut b = Model::<inv::Values>::new();
+    for i in 1..12 {
+        b.values.stage.nut_thread_modification[i] = 2e-6;
+    }
+    b.initialize(0.0).unwrap();
+    assert_eq!(a.elastic()[0].nut_shares, b.elastic()[0].nut_shares);
+}

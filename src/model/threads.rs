@@ -238,8 +238,17 @@ impl StageElastic {
             }
             *g += i as f64 * s.pitch_error;
         }
-        let gmin = nut_gap.iter().cloned().fold(f64::INFINITY, f64::min);
-        nut_gap.iter_mut().for_each(|g| *g -= gmin);
+        for (i, g) in nut_gap.iter_mut().enumerate() {
+            *g += s.nut_thread_modification[i];
+        }
+        let mut screw_gap: Vec<f64> = (0..threads)
+            .map(|i| s.screw_thread_modification[i])
+            .collect();
+        // Only differences between threads matter: the tightest contact of each side has none.
+        for gaps in [&mut nut_gap, &mut screw_gap] {
+            let gmin = gaps.iter().cloned().fold(f64::INFINITY, f64::min);
+            gaps.iter_mut().for_each(|g| *g -= gmin);
+        }
         let area = |d_out: f64, d_in: f64| PI / 4.0 * (d_out * d_out - d_in * d_in);
         let e = m.youngs_modulus;
         let sector = RollerSector {
@@ -256,7 +265,7 @@ impl StageElastic {
                 tooth: nut_tooth + roller_tooth,
                 hertz: hertz_axial(&hertz_nut, cn),
             },
-            screw_gap: vec![0.0; threads],
+            screw_gap,
             nut_gap,
         };
         let f_max = s.max_load;
