@@ -70,13 +70,45 @@ pub struct Snapshot {
     stop_time: Option<f64>,
 }
 
-pub struct Instance {
-    magic: u64,
+/// The importer's logger with this instance's name and debug-logging settings.
+pub struct Log {
     name: CString,
     logger: Fmi2CallbackLogger,
     env: Fmi2ComponentEnvironment,
     logging_on: bool,
     categories: [bool; 5],
+}
+
+impl Log {
+    fn log(&self, status: Status, category: usize, msg: &str) {
+        let Some(logger) = self.logger else { return };
+        let debug = matches!(category, CAT_CALLS | CAT_EVENTS);
+        if debug && !(self.logging_on && self.categories[category]) {
+            return;
+        }
+        // The message is a printf format for the importer: escape '%'.
+        let text = CString::new(msg.replace('%', "%%").replace('\0', "")).unwrap_or_default();
+        let cat = CString::new(CATEGORIES[category]).unwrap();
+        // SAFETY: the importer's logger, called with valid NUL-terminated strings.
+        unsafe {
+            logger(
+                self.env,
+                self.name.as_ptr(),
+                status as i32,
+                cat.as_ptr(),
+                text.as_ptr(),
+            )
+        };
+    }
+
+    fn error(&self, msg: &str) {
+        self.log(Status::Error, CAT_ERROR, msg);
+    }
+}
+
+pub struct Instance {
+    magic: u64,
+    log: Log,
     pub phase: Phase,
     model: Box<dyn FmuModel>,
     start_time: f64,
@@ -127,47 +159,43 @@ impl Instance {
         // SAFETY: non-null pointer to the importer's callback struct (FMI contract).
         let f = unsafe { &*functions };
         let name_s = cstr_lossy(name).unwrap_or_default();
-        let mut inst = Box::new(Instance {
-            magic: INSTANCE_MAGIC,
+        let log = Log {
             name: CString::new(name_s.replace('\0', "")).unwrap_or_default(),
             logger: f.logger,
             env: f.component_environment,
             logging_on,
             categories: [true; 5],
+        };
+        if name.is_null() || name_s.is_empty() {
+            log.error("fmi2Instantiate: instanceName must be a non-empty string");
+            return None;
+        }
+        if fmu_type != FMI2_CO_SIMULATION {
+            log.error(&format!(
+                "fmi2Instantiate: fmuType {fmu_type} is not supported: this FMU implements Co-Simulation only (fmi2CoSimulation = 1)"
+            ));
+            return None;
+        }
+        let Some(guid_s) = cstr_lossy(guid) else {
+            log.error("fmi2Instantiate: fmuGUID is NULL");
+            return None;
+        };
+        let Some(model) = model_for_guid(&guid_s) else {
+            log.error(&format!(
+                "fmi2Instantiate: GUID {guid_s} matches none of this library's FMUs (RollerScrew, InvertedRollerScrew, TwoStageRollerScrew): the modelDescription.xml and binary do not belong together"
+            ));
+            return None;
+        };
+        let inst = Box::new(Instance {
+            magic: INSTANCE_MAGIC,
+            log,
             phase: Phase::Instantiated,
-            model: model_for_guid("")
-                .unwrap_or_else(|| model_for_guid(crate::generated::roller_screw::GUID).unwrap()),
+            model,
             start_time: 0.0,
             stop_time: None,
             init_dirty: true,
             states: HashSet::new(),
         });
-        if name.is_null() || name_s.is_empty() {
-            inst.error("fmi2Instantiate: instanceName must be a non-empty string");
-            return None;
-        }
-        if fmu_type != FMI2_CO_SIMULATION {
-            inst.error(&format!(
-                "fmi2Instantiate: fmuType {fmu_type} is not supported: this FMU implements Co-Simulation only (fmi2CoSimulation = 1)"
-            ));
-            return None;
-        }
-        let guid_s = match cstr_lossy(guid) {
-            Some(g) => g,
-            None => {
-                inst.error("fmi2Instantiate: fmuGUID is NULL");
-                return None;
-            }
-        };
-        match model_for_guid(&guid_s) {
-            Some(m) => inst.model = m,
-            None => {
-                inst.error(&format!(
-                    "fmi2Instantiate: GUID {guid_s} matches none of this library's FMUs (RollerScrew, InvertedRollerScrew, TwoStageRollerScrew): the modelDescription.xml and binary do not belong together"
-                ));
-                return None;
-            }
-        }
         inst.event(&format!(
             "instantiated {} ({guid_s})",
             inst.model.model_identifier()
@@ -197,24 +225,7 @@ impl Instance {
     // ---- logging -------------------------------------------------------------------------
 
     fn log(&self, status: Status, category: usize, msg: &str) {
-        let Some(logger) = self.logger else { return };
-        let debug = matches!(category, CAT_CALLS | CAT_EVENTS);
-        if debug && !(self.logging_on && self.categories[category]) {
-            return;
-        }
-        // The message is a printf format for the importer: escape '%'.
-        let text = CString::new(msg.replace('%', "%%").replace('\0', "")).unwrap_or_default();
-        let cat = CString::new(CATEGORIES[category]).unwrap();
-        // SAFETY: the importer's logger, called with valid NUL-terminated strings.
-        unsafe {
-            logger(
-                self.env,
-                self.name.as_ptr(),
-                status as i32,
-                cat.as_ptr(),
-                text.as_ptr(),
-            )
-        };
+        self.log.log(status, category, msg);
     }
 
     pub fn error(&self, msg: &str) {
@@ -230,7 +241,7 @@ impl Instance {
         self.log(Status::Ok, CAT_EVENTS, msg);
     }
     pub fn call(&self, msg: &str) {
-        if self.logging_on && self.categories[CAT_CALLS] {
+        if self.log.logging_on && self.log.categories[CAT_CALLS] {
             self.log(Status::Ok, CAT_CALLS, msg);
         }
     }
@@ -265,9 +276,9 @@ impl Instance {
     }
 
     pub fn set_debug_logging(&mut self, on: bool, cats: &[String]) -> CallResult {
-        self.logging_on = on;
+        self.log.logging_on = on;
         if cats.is_empty() {
-            self.categories = [true; 5];
+            self.log.categories = [true; 5];
             return Ok(Status::Ok);
         }
         let mut enabled = [false; 5];
@@ -278,7 +289,7 @@ impl Instance {
                 None => unknown.push(c.clone()),
             }
         }
-        self.categories = enabled;
+        self.log.categories = enabled;
         if unknown.is_empty() {
             Ok(Status::Ok)
         } else {
