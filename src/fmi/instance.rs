@@ -47,6 +47,23 @@ impl Phase {
     }
 }
 
+/// Where the standard's 4.2.4 table allows reading values, and restoring an FMU state.
+const READABLE: &[Phase] = &[
+    Phase::InitializationMode,
+    Phase::StepComplete,
+    Phase::StepFailed,
+    Phase::Terminated,
+    Phase::Error,
+];
+const RESTORABLE: &[Phase] = &[
+    Phase::Instantiated,
+    Phase::InitializationMode,
+    Phase::StepComplete,
+    Phase::StepFailed,
+    Phase::Terminated,
+    Phase::Error,
+];
+
 /// Log categories, in the order of modelDescription's LogCategories.
 pub const CATEGORIES: [&str; 5] = [
     "logStatusError",
@@ -493,16 +510,7 @@ impl Instance {
     }
 
     fn before_get(&mut self, func: &str) -> Result<(), String> {
-        self.require(
-            func,
-            &[
-                Phase::InitializationMode,
-                Phase::StepComplete,
-                Phase::StepFailed,
-                Phase::Terminated,
-                Phase::Error,
-            ],
-        )?;
+        self.require(func, READABLE)?;
         if self.phase == Phase::InitializationMode && self.init_dirty {
             // Initial unknowns from the values set so far; errors surface at exit.
             let _ = self.model.initialize(self.start_time);
@@ -667,17 +675,7 @@ impl Instance {
     }
 
     pub fn set_state(&mut self, state: Fmi2FmuState) -> CallResult {
-        self.require(
-            "fmi2SetFMUstate",
-            &[
-                Phase::Instantiated,
-                Phase::InitializationMode,
-                Phase::StepComplete,
-                Phase::StepFailed,
-                Phase::Terminated,
-                Phase::Error,
-            ],
-        )?;
+        self.require("fmi2SetFMUstate", RESTORABLE)?;
         let s = self.registered(state)?;
         let (model, phase, start, stop) = (s.model.clone_box(), s.phase, s.start_time, s.stop_time);
         if model.guid() != self.model.guid() {
