@@ -102,6 +102,41 @@ pub fn default_roller_count(
         .unwrap_or(1)
 }
 
+/// Rates of change of the axial thread approaches of one roller, for the roller-level
+/// dynamics (groundwork). A thread flank at space angle a of a member of lead L (signed by
+/// hand, right-hand positive) turned by theta lies at z + L (a - theta) / (2 pi); the roller's
+/// single-start flank at its inner (screw) and outer (nut) contacts both vary as
+/// P (alpha - psi) / (2 pi) with its orbit alpha and absolute spin psi. So
+///   u_s = z_S - z_r + [L_s (alpha - theta_S) - P (alpha - psi)] / (2 pi)   (screw side)
+///   u_n = z_r - z_N + [P (alpha - psi) - L_n (alpha - theta_N)] / (2 pi)   (nut side)
+/// and their rates for given speeds are returned (screw side, nut side) [m/s].
+pub struct ThreadRates {
+    pub screw_side: f64,
+    pub nut_side: f64,
+}
+
+#[allow(clippy::too_many_arguments)]
+pub fn thread_approach_rates(
+    signed_screw_lead: f64,
+    signed_nut_lead: f64,
+    pitch: f64,
+    screw_speed: f64,
+    nut_speed: f64,
+    orbit: f64,
+    spin: f64,
+    screw_axial: f64,
+    roller_axial: f64,
+    nut_axial: f64,
+) -> ThreadRates {
+    let tau = 2.0 * PI;
+    ThreadRates {
+        screw_side: screw_axial - roller_axial
+            + (signed_screw_lead * (orbit - screw_speed) - pitch * (orbit - spin)) / tau,
+        nut_side: roller_axial - nut_axial
+            + (pitch * (orbit - spin) - signed_nut_lead * (orbit - nut_speed)) / tau,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -165,5 +200,84 @@ mod tests {
         assert_eq!(default_roller_count(150e-3, 50e-3, 1e-3, 250), 10); // two-stage stage 2
         assert!(!rollers_fit(10, 25e-3, 10e-3, 0.5e-3));
         assert!(rollers_fit(10, 22.5e-3, 7.5e-3, 0.5e-3));
+    }
+
+    #[test]
+    fn thread_phases_reproduce_the_seeds_kinematics_with_the_right_hands() {
+        // Standard PRSM: screw turns, nut fixed, rollers travel with the nut. With all threads
+        // of one hand and n_n = d_n / d_r the nut side stays locked and the screw side gives
+        // the nut speed omega_s n_s P / (2 pi) for n_s = n_n.
+        let (p, ds, dr) = (2.5e-3, 25e-3, 25e-3 / 3.0);
+        let (k, ws) = (ds / dr, 100.0);
+        let (n_s, n_n) = (k + 2.0, k + 2.0); // 5 and 5 starts for d_s = 3 d_r
+        let s = standard_roller_speeds(ws, ds, dr);
+        let spin_abs = s.orbit - s.spin; // spin relative to the carrier is opposite to the orbit
+        let v_nut = -ws * n_s * p / (2.0 * PI);
+        let r = thread_approach_rates(
+            n_s * p,
+            n_n * p,
+            p,
+            ws,
+            0.0,
+            s.orbit,
+            spin_abs,
+            0.0,
+            v_nut,
+            v_nut,
+        );
+        assert!(
+            r.screw_side.abs() < 1e-15 && r.nut_side.abs() < 1e-15,
+            "{} {}",
+            r.screw_side,
+            r.nut_side
+        );
+        // Inverted PRSM (seed 001): nut turns, screw fixed in rotation, rollers travel with the
+        // screw. Locked screw side needs the roller of the opposite hand to screw and nut; the
+        // nut side then gives v_sz = omega_n n_n P / (2 pi) for n_s = n_n = d_s / d_r.
+        let (p, ds, dr) = (1.5e-3, 22.5e-3, 7.5e-3);
+        let wn = 125.0;
+        let s = inverted_roller_speeds(wn, ds, dr);
+        let spin_abs = s.orbit + s.spin;
+        let v_screw = wn * 3.0 * p / (2.0 * PI);
+        let r = thread_approach_rates(
+            -3.0 * p,
+            -3.0 * p,
+            p,
+            0.0,
+            wn,
+            s.orbit,
+            spin_abs,
+            v_screw,
+            v_screw,
+            0.0,
+        );
+        assert!(
+            r.screw_side.abs() < 1e-15 && r.nut_side.abs() < 1e-15,
+            "{} {}",
+            r.screw_side,
+            r.nut_side
+        );
+        // Seed 000's design (n_n = 5 on d_n / d_r = 4.5) cannot keep the nut side locked: the
+        // rollers would have to migrate along the nut at this rate (documented, and why the
+        // roller-level dynamics cannot take seed 000's table as printed).
+        let (p, ds, dr) = (2.5e-3, 25e-3, 10e-3);
+        let s = standard_roller_speeds(ws, ds, dr);
+        let r = thread_approach_rates(
+            5.0 * p,
+            5.0 * p,
+            p,
+            ws,
+            0.0,
+            s.orbit,
+            s.orbit - s.spin,
+            0.0,
+            0.0,
+            0.0,
+        );
+        assert!(
+            r.nut_side.abs() > 1e-3 * ws * p,
+            "nut-side drift {}",
+            r.nut_side
+        );
     }
 }
