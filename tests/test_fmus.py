@@ -3,6 +3,7 @@ the seed formulas, FMU state round trip, torque-driven runs, input tables, binar
 
 import math
 import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -35,6 +36,19 @@ def test_default_experiment_simulates(fmus, name):
     # Ramp then hold: the drive ends at the baseline speed, the load has moved forward.
     assert r["ramp.factor"][0] == 0.0 and r["ramp.factor"][-1] == 1.0
     assert r["load.position"][-1] > 0
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_fmpy_command_line_simulates_the_baseline(fmus, name, tmp_path):
+    # `fmpy simulate X.fmu` with no inputs runs the seed's baseline operating point.
+    out = tmp_path / "out.csv"
+    subprocess.run([sys.executable, "-m", "fmpy.cli", "simulate", fmus[name], "--output-file", str(out)], check=True, capture_output=True, timeout=300)
+    data = np.genfromtxt(out, delimiter=",", names=True)
+    md = read_model_description(fmus[name])
+    start = {v.name: float(v.start) for v in md.modelVariables if v.causality == "input"}
+    assert data["time"][-1] == pytest.approx(float(md.defaultExperiment.stopTime))
+    assert data["drivespeed"][-1] == pytest.approx(start["drive.speedCommand"], rel=1e-9)
+    assert data["threadAxialForce" if "threadAxialForce" in data.dtype.names else "stage2threadAxialForce"][-1] == pytest.approx(-start["load.force"], rel=2e-3)
 
 
 def window(r, t0, t1):
