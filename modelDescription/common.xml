@@ -77,7 +77,7 @@
     <Var name="position" type="Real" unit="m" displayUnit="mm" causality="output" variability="continuous" description="Axial position of the translating member"
          inputs="" initial="force /ramp.duration @Stage @Material"/>
     <Var name="velocity" type="Real" unit="m/s" displayUnit="mm/s" causality="output" variability="continuous" description="Axial velocity of the translating member"
-         inputs="" initial=""/>
+         inputs="" initial="/drive.speedCommand /drive.torqueDriven /ramp.duration @Stage"/>
   </Group>
 
   <Group name="Ramp" doc="Smooth start: drive command and load are multiplied by a C1 ramp (3s^2 - 2s^3, s = t/duration) from zero to one.">
@@ -102,7 +102,7 @@
          description="Steps the adaptive integrator rejected since initialization"/>
     <Var name="rhsEvaluations" type="Integer" causality="output" variability="discrete" inputs="" initial=""
          description="Evaluations of the equations of motion since initialization"/>
-    <Var name="stepSize" type="Real" unit="s" causality="output" variability="discrete" inputs="" initial=""
+    <Var name="stepSize" type="Real" unit="s" causality="output" variability="discrete" inputs="" initial="method fixedStep"
          description="Current step size of the integrator (the adaptive one's proposal)"/>
   </Group>
 
@@ -266,6 +266,6 @@
     <Var name="position" type="Real" unit="m" displayUnit="mm" causality="output" variability="continuous" description="Axial position of the primary nut (and of the secondary hollow screw)"
          inputs="" initial="/load.force /ramp.duration @Stage @Material"/>
     <Var name="velocity" type="Real" unit="m/s" displayUnit="mm/s" causality="output" variability="continuous" description="Axial velocity of the primary nut"
-         inputs="" initial=""/>
+         inputs="" initial="/drive.speedCommand /drive.torqueDriven /ramp.duration @Stage"/>
   </Group>
 </Tables>
