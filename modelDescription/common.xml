@@ -133,7 +133,7 @@
          inputs="" initial=""/>
     <Var name="stored" type="Real" unit="J" causality="output" variability="continuous"
          description="Kinetic energy of the masses (and of drive.inertia when torque-driven) plus elastic energy of the compliances"
-         inputs="" initial="/load.force /ramp.duration @Stage @Material"/>
+         inputs="" initial="/load.force /ramp.duration /drive.speedCommand /drive.torqueDriven /drive.inertia /load.mass @Stage @Material"/>
   </Group>
 
   <Group name="Stage" doc="One roller screw stage: thread and gear geometry, lumped axial compliance, and the per-stage outputs.">

@@ -1,0 +1,113 @@
+"""The declared ModelStructure is true: every initial unknown that changes when a known
+(input or parameter) is perturbed declares that known among its dependencies, and every
+output that changes when an input is set after initialization (with no step) declares that
+input in <Outputs>. Black-box, through fmpy's FMI 2.0 wrapper."""
+
+import math
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+from conftest import FMU_NAMES
+
+
+def candidates(v):
+    """Different legal values for a known, to try in order."""
+    if v.type == "Boolean":
+        return [not (v.start in ("true", "1", True))]
+    lo = float(v.min) if v.min is not None else -math.inf
+    hi = float(v.max) if v.max is not None else math.inf
+    if v.type == "Integer":
+        x = int(v.start)
+        return [y for y in (x + 1, x - 1) if lo <= y <= hi]
+    x = float(v.start)
+    ys = (x * 1.01, x * 0.99) if x != 0 else (1e-6, -1e-6)
+    return [y for y in ys if lo <= y <= hi]
+
+
+class Runner:
+    def __init__(self, path):
+        self.md = read_model_description(path)
+        self.slave = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=extract(path),
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName="structure",
+        )
+        self.slave.instantiate()
+        self.by_name = {v.name: v for v in self.md.modelVariables}
+
+    def set(self, v, x):
+        s = self.slave
+        {"Real": s.setReal, "Integer": s.setInteger, "Boolean": s.setBoolean}[v.type]([v.valueReference], [x])
+
+    def get(self, variables):
+        out = []
+        for v in variables:
+            f = {"Real": self.slave.getReal, "Integer": self.slave.getInteger, "Boolean": self.slave.getBoolean}[v.type]
+            out.append(float(f([v.valueReference])[0]))
+        return np.array(out)
+
+    def initial(self, values, unknowns):
+        self.slave.reset()  # also leaves the error state of a refused value
+        self.slave.setupExperiment(startTime=0.0)
+        for name, x in values.items():
+            self.set(self.by_name[name], x)
+        self.slave.enterInitializationMode()
+        self.slave.exitInitializationMode()
+        return self.get(unknowns)
+
+
+def changed(a, b):
+    return ~np.isclose(a, b, rtol=1e-12, atol=0.0)
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_initial_unknown_dependencies_are_complete(fmus, name):
+    r = Runner(fmus[name])
+    unknowns = [u.variable for u in r.md.initialUnknowns]
+    declared = {u.variable.name: {d.name for d in (u.dependencies or [])} for u in r.md.initialUnknowns}
+    knowns = [v for v in r.md.modelVariables if v.causality in ("input", "parameter")]
+    if name == "TwoStageRollerScrew":
+        # 240 per-thread modification parameters: the first of each array stands for the rest.
+        knowns = [v for v in knowns if "ThreadModification[" not in v.name or v.name.endswith("[1]")]
+    missing = []
+    for config in ({}, {"ramp.duration": 0.0}):
+        base = r.initial(config, unknowns)
+        for k in knowns:
+            if k.name in config:
+                continue
+            values = None
+            for x in candidates(k):
+                try:
+                    values = r.initial({**config, k.name: x}, unknowns)
+                    break
+                except Exception:
+                    continue  # that value makes the design inconsistent: try the other
+            if values is None:
+                continue
+            for u, c in zip(unknowns, changed(base, values)):
+                if c and k.name not in declared[u.name]:
+                    missing.append(f"{u.name} depends on {k.name} (config {config})")
+    assert not missing, "\n".join(missing[:40])
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_output_feedthrough_is_declared(fmus, name):
+    r = Runner(fmus[name])
+    outputs = [u.variable for u in r.md.outputs]
+    declared = {u.variable.name: {d.name for d in (u.dependencies or [])} for u in r.md.outputs}
+    inputs = [v for v in r.md.modelVariables if v.causality == "input"]
+    missing = []
+    base = r.initial({"ramp.duration": 0.0}, outputs)
+    for i in inputs:
+        r.initial({"ramp.duration": 0.0}, outputs)
+        # Set the input after initialization, read the outputs without a step.
+        r.set(i, float(i.start) * 1.01 + 1.0)
+        after = r.get(outputs)
+        for o, c in zip(outputs, changed(base, after)):
+            if c and i.name not in declared[o.name]:
+                missing.append(f"{o.name} feeds through from {i.name}")
+    assert not missing, "\n".join(missing)
