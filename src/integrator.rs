@@ -61,6 +61,7 @@ impl Rk4 {
     }
 
     /// Advance `y` from `t0` to exactly `t1`; returns the substeps taken.
+    #[allow(clippy::needless_range_loop)] // stage arrays indexed together
     pub fn advance<S: OdeSystem>(
         &mut self,
         sys: &S,
@@ -199,6 +200,7 @@ impl Default for Dopri5 {
 }
 
 impl Dopri5 {
+    #[allow(clippy::needless_range_loop)]
     fn norm<S: OdeSystem + Nominal>(
         sys: &S,
         n: usize,
@@ -217,6 +219,7 @@ impl Dopri5 {
     }
 
     /// Advance `y` from `t0` to exactly `t1` with local error control.
+    #[allow(clippy::needless_range_loop)] // stage arrays indexed together
     pub fn advance<S: OdeSystem + Nominal>(
         &mut self,
         sys: &S,

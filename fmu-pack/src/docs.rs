@@ -214,10 +214,10 @@ FMU state get/set and serialization supported (bit-identical restore).</p>
     .unwrap();
     h.push_str(mechanism_text(id));
     h.push_str(COMMON_EQUATIONS);
-    write!(
+    writeln!(
         h,
         "<h2>Default experiment</h2><p>start {} s, stop {} s, communication step {} s. With no inputs set, \
-         the start values of the inputs are the baseline operating point above, in speed-driven causality.</p>\n",
+         the start values of the inputs are the baseline operating point above, in speed-driven causality.</p>",
         exp.start, exp.stop, exp.step
     )
     .unwrap();
@@ -266,9 +266,9 @@ FMU state get/set and serialization supported (bit-identical restore).</p>
                 }
             });
             let num = |x: Option<f64>| x.map(|x| format!("{x}")).unwrap_or_default();
-            write!(
+            writeln!(
                 h,
-                "<tr><td><code>{}</code></td><td>{}</td><td>{:?}</td><td>{:?}</td><td>{:?}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+                "<tr><td><code>{}</code></td><td>{}</td><td>{:?}</td><td>{:?}</td><td>{:?}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
                 esc(v.name),
                 v.vr,
                 v.causality,

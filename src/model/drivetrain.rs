@@ -115,9 +115,10 @@ impl DriveTrain<'_> {
             drive_speed: omega,
             ..Default::default()
         };
-        for i in 0..self.stages {
-            s.deflection[i] = u[i];
-            s.thread_force[i] = f[i];
+        let n = self.stages;
+        s.deflection[..n].copy_from_slice(&u[..n]);
+        s.thread_force[..n].copy_from_slice(&f[..n]);
+        for i in 0..n {
             s.drive_torque += self.lead[i] * f[i] / (2.0 * PI);
             s.rigid_position += self.lead[i] * y[PHI] / (2.0 * PI);
             s.stored_energy += self.curve[i].energy(u[i]) + 0.5 * self.mass[i] * y[v(i)] * y[v(i)];

@@ -453,8 +453,9 @@ impl<V: Mechanism> Model<V> {
     /// Advances from the current time to exactly `t_end` with the inputs held.
     /// On failure the state is the last good one and the time is where it was reached.
     pub fn step(&mut self, t_end: f64) -> Result<(), StepFailure> {
-        if !(t_end > self.time) {
-            return Ok(()); // nothing to do: time only moves forward
+        // Time only moves forward (a NaN end time does nothing either).
+        if t_end.partial_cmp(&self.time) != Some(std::cmp::Ordering::Greater) {
+            return Ok(());
         }
         let d = Self::train(&self.values, &self.elastic, &self.fallback, self.start_time);
         let solver = self.values.solver();
@@ -643,9 +644,7 @@ impl<V: Mechanism> Model<V> {
             out.extend_from_slice(&x.to_bits().to_le_bytes());
         }
         out.extend_from_slice(&self.steps.to_le_bytes());
-        for x in [self.dopri.step] {
-            out.extend_from_slice(&x.to_bits().to_le_bytes());
-        }
+        out.extend_from_slice(&self.dopri.step.to_bits().to_le_bytes());
         for c in [
             self.dopri.counters.accepted,
             self.dopri.counters.rejected,

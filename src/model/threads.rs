@@ -269,7 +269,7 @@ impl StageElastic {
             nut_gap,
         };
         let f_max = s.max_load;
-        if !(f_max > 0.0) {
+        if f_max.is_nan() || f_max <= 0.0 {
             return Err(format!("maxLoad must be positive, is {f_max}"));
         }
         let mut u = vec![0.0];
