@@ -41,8 +41,11 @@ const COMMON_EQUATIONS: &str = r#"
 <h2>Model</h2>
 <p>Step order, once per communication step: hold the inputs; build the drive train from the
 parameters (kinematics give each stage's lead, the elastic thread model its force-deflection curve, the
-ramp its factor); integrate from <i>t</i> to exactly <i>t</i> + <i>h</i> with classical
-Runge-Kutta 4 in equal substeps no longer than <code>solver.maxStep</code>; compute the outputs.</p>
+ramp its factor); integrate from <i>t</i> to exactly <i>t</i> + <i>h</i>, by default with the
+adaptive, error-controlled Dormand-Prince 5(4) (<code>solver.relativeTolerance</code>, steps up to
+<code>solver.maxStep</code>), or with the real-time profile (<code>solver.method</code> = 1): classical
+Runge-Kutta 4 in equal substeps no longer than <code>solver.fixedStep</code>, a fixed cost per step;
+compute the outputs.</p>
 <p>Stage <i>i</i> of lead <i>L<sub>i</sub></i> moves member <i>i</i> (member 0 is the frame):</p>
 <pre>
 u_i  = x_(i-1) + L_i phi / (2 pi) - x_i              compliance deflection
