@@ -441,3 +441,25 @@ fn per_thread_modification_moves_load_away_from_that_thread() {
     b.initialize(0.0).unwrap();
     assert_eq!(a.elastic()[0].nut_shares, b.elastic()[0].nut_shares);
 }
+
+#[test]
+fn passing_max_load_is_warned_once_and_the_curve_extends() {
+    let mut m = Model::<inv::Values>::new();
+    m.values.ramp.duration = 0.0;
+    m.values.load.force = -80e3; // maxLoad is 60 kN
+    m.initialize(0.0).unwrap();
+    let notes = m.take_notes();
+    assert!(
+        notes
+            .iter()
+            .any(|n| matches!(n, Note::Warning(t) if t.contains("maxLoad"))),
+        "{notes:?}"
+    );
+    run(&mut m, 2e-3, 1e-3);
+    assert!(m.take_notes().is_empty());
+    // Beyond the last point the stiffness is the last tangent: the static deflection is linear.
+    let c = &m.elastic()[0].curve;
+    let (u60, k60) = (c.deflection(60e3), c.force(c.deflection(60e3)).1);
+    assert_relative_eq!(c.deflection(80e3), u60 + 20e3 / k60, max_relative = 1e-12);
+    assert!(m.values.stage.thread_axial_force.is_finite());
+}
