@@ -248,14 +248,27 @@ def test_state_of_another_fmu_is_refused(fmus):
 
 
 def test_bad_parameter_is_refused_with_message(fmus):
-    messages = []
-
-    def logger(component_environment, instance_name, status, category, message):
-        messages.append((status, category.decode(), message.decode()))
-
-    with pytest.raises(Exception):
-        simulate_fmu(fmus["InvertedRollerScrew"], start_values={"rollerCount": 12}, logger=logger)
-    assert any(cat == "logStatusError" and "do not fit" in msg for _, cat, msg in messages), messages
+    # Run in a child process: fmpy 0.3.32's native logger proxy keeps the last custom logger
+    # in a global, so after a simulate_fmu(logger=...) returns, any later message from any
+    # FMU in the same process calls a freed callback and crashes inside fmpy's logging.so
+    # (reproduced with fmpy's public API alone; not a fault of the FMU).
+    code = f"""
+import sys
+from fmpy import simulate_fmu
+messages = []
+def logger(env, name, status, category, message):
+    messages.append((category.decode(), message.decode()))
+try:
+    simulate_fmu({fmus["InvertedRollerScrew"]!r}, start_values={{"rollerCount": 12}}, logger=logger)
+    sys.exit("not refused")
+except Exception:
+    pass
+ok = any(c == "logStatusError" and "do not fit" in m for c, m in messages)
+print(messages)
+sys.exit(0 if ok else 1)
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
 
 
 @pytest.mark.parametrize("name", FMU_NAMES)
