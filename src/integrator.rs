@@ -255,9 +255,7 @@ impl Dopri5 {
                     self.tmp[i] = acc;
                 }
                 let ts = if s >= 5 { t + h } else { t + C[s] * h };
-                let (before, after) = self.k.split_at_mut(s);
-                let _ = before;
-                sys.rhs(ts, &self.tmp[..n], &mut after[0][..n]);
+                sys.rhs(ts, &self.tmp[..n], &mut self.k[s][..n]);
                 if s == 6 {
                     self.y_new[..n].copy_from_slice(&self.tmp[..n]);
                 }

@@ -191,26 +191,20 @@ fn column_and_strength_at_the_baseline() {
     assert!(m.take_notes().is_empty(), "warned once, not every step");
 }
 
+/// Relative residual of driveWork + loadWork = dissipated + (stored - stored at start),
+/// read through the variable table to stay generic over the mechanism.
 fn energy_residual<V: Mechanism>(m: &mut Model<V>) -> f64 {
-    let e = m.values.clone();
-    let _ = e;
-    let s0 = m.stored_at_start();
-    let en = &m.values.clone();
-    let g = |vals: &V| -> (f64, f64, f64, f64) {
-        // read through the table to stay generic
-        let find = |name: &str| {
-            let info = V::variables().iter().find(|i| i.name == name).unwrap();
-            vals.real(info.vr).unwrap()
-        };
-        (
-            find("energy.driveWork"),
-            find("energy.loadWork"),
-            find("energy.dissipated"),
-            find("energy.stored"),
-        )
+    let get = |name: &str| {
+        let info = V::variables().iter().find(|i| i.name == name).unwrap();
+        m.values.real(info.vr).unwrap()
     };
-    let (wd, wl, d, s) = g(en);
-    (wd + wl - d - (s - s0)) / wd.abs().max(1e-30)
+    let (wd, wl, d, s) = (
+        get("energy.driveWork"),
+        get("energy.loadWork"),
+        get("energy.dissipated"),
+        get("energy.stored"),
+    );
+    (wd + wl - d - (s - m.stored_at_start())) / wd.abs().max(1e-30)
 }
 
 #[test]
@@ -246,7 +240,6 @@ fn energy_balance_closes_speed_and_torque_driven() {
 fn two_stage_output_speed_is_sum_of_stages() {
     let mut m = Model::<two::Values>::new();
     m.initialize(0.0).unwrap();
-    let ws = 800f64.to_radians();
     run(&mut m, 0.9, 1e-3);
     let (x0, x10) = (m.values.load.position, m.values.intermediate.position);
     run(&mut m, 2.7, 1e-3);
@@ -264,7 +257,6 @@ fn two_stage_output_speed_is_sum_of_stages() {
         1500.0,
         max_relative = 1e-12
     );
-    let _ = ws;
 }
 
 #[test]
