@@ -87,9 +87,9 @@
          inputs="" initial="duration"/>
   </Group>
 
-  <Group name="Solver" doc="Integrators, apart from the equations: adaptive Dormand-Prince 5(4) with error control (default), or classical Runge-Kutta 4 in equal substeps (the real-time profile, fixed cost per step). Both land exactly on every communication point.">
-    <Var name="method" type="Integer" causality="parameter" variability="fixed" min="0" max="1" start="0"
-         description="0: adaptive Dormand-Prince 5(4), error-controlled (default); 1: fixed-step Runge-Kutta 4, substeps of at most maxStep (real-time profile)"/>
+  <Group name="Solver" doc="Integrators, apart from the equations: adaptive Dormand-Prince 5(4) with error control (default), classical Runge-Kutta 4 in equal substeps (the real-time profile, fixed cost per step), or the implicit, L-stable TR-BDF2 for stiff settings. All land exactly on every communication point.">
+    <Var name="method" type="Integer" causality="parameter" variability="fixed" min="0" max="2" start="0"
+         description="0: adaptive Dormand-Prince 5(4), error-controlled (default); 1: fixed-step Runge-Kutta 4, substeps of at most fixedStep (real-time profile); 2: adaptive implicit TR-BDF2, L-stable, for stiff settings"/>
     <Var name="relativeTolerance" type="Real" unit="1" causality="parameter" variability="fixed" min="1e-12" max="0.1" start="1e-6"
          description="Relative tolerance of the adaptive integrator (absolute: this times each state's scale: 1 rad, 1 rad/s, 1 um, 1 mm/s, 1 J); a tolerance given to fmi2SetupExperiment replaces it"/>
     <Var name="maxStep" type="Real" unit="s" causality="parameter" variability="fixed" min="1e-9" start="1e-3"

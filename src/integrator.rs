@@ -7,6 +7,9 @@
 //!   communication steps and is part of the model state.
 //! - [`Rk4`]: classical Runge-Kutta 4 in equal substeps no longer than `max_step`: the
 //!   real-time profile, with a fixed cost per communication step.
+//! - [`TrBdf2`]: the L-stable, error-controlled TR-BDF2 of Hosea and Shampine (Appl. Numer.
+//!   Math. 20, 1996; MATLAB's ode23tb) with a finite-difference Jacobian and an in-place LU,
+//!   for stiff equations (regularized friction, stiff contacts).
 
 /// Largest state dimension any model in this crate uses.
 pub const MAX_DIM: usize = 16;
@@ -313,6 +316,289 @@ impl Dopri5 {
     }
 }
 
+/// Dense LU with partial pivoting, in place (row-major n x n in `a`).
+#[allow(clippy::needless_range_loop)]
+fn lu_factor(a: &mut [f64], n: usize, piv: &mut [usize]) -> bool {
+    for k in 0..n {
+        let mut p = k;
+        let mut best = a[k * n + k].abs();
+        for i in k + 1..n {
+            let v = a[i * n + k].abs();
+            if v > best {
+                best = v;
+                p = i;
+            }
+        }
+        if best.is_nan() || best <= 0.0 || best.is_infinite() {
+            return false;
+        }
+        piv[k] = p;
+        if p != k {
+            for j in 0..n {
+                a.swap(k * n + j, p * n + j);
+            }
+        }
+        let d = a[k * n + k];
+        for i in k + 1..n {
+            let f = a[i * n + k] / d;
+            a[i * n + k] = f;
+            for j in k + 1..n {
+                a[i * n + j] -= f * a[k * n + j];
+            }
+        }
+    }
+    true
+}
+
+#[allow(clippy::needless_range_loop)]
+fn lu_solve(a: &[f64], n: usize, piv: &[usize], b: &mut [f64]) {
+    for k in 0..n {
+        b.swap(k, piv[k]);
+    }
+    for i in 0..n {
+        let mut s = b[i];
+        for j in 0..i {
+            s -= a[i * n + j] * b[j];
+        }
+        b[i] = s;
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for j in i + 1..n {
+            s -= a[i * n + j] * b[j];
+        }
+        b[i] = s / a[i * n + i];
+    }
+}
+
+/// TR-BDF2 (Hosea and Shampine 1996): a trapezoidal stage to t + 2d h, then BDF2 to t + h,
+/// d = 1 - 1/sqrt(2), w = sqrt(2)/4; both implicit stages share the iteration matrix
+/// I - d h J. Tableau c = (0, 2d, 1), A = ((0), (d, d), (w, w, d)), b = (w, w, d),
+/// embedded b^ = ((1 - w)/3, (3w + 1)/3, d/3). The error estimate is filtered by
+/// (I - d h J)^-1 so that it stays bounded on stiff components (Shampine).
+#[derive(Clone, Debug, Default)]
+pub struct TrBdf2 {
+    jac: Vec<f64>,
+    iter: Vec<f64>,
+    piv: Vec<usize>,
+    f: [[f64; MAX_DIM]; 3],
+    z: [f64; MAX_DIM],
+    base: [f64; MAX_DIM],
+    delta: [f64; MAX_DIM],
+    work: [f64; MAX_DIM],
+    /// Proposed next step (0: not started); part of the state.
+    pub step: f64,
+    pub counters: Counters,
+    /// Jacobian evaluations.
+    pub jacobians: u64,
+}
+
+const TRBDF2_D: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
+const TRBDF2_W: f64 = std::f64::consts::SQRT_2 / 4.0;
+
+impl TrBdf2 {
+    fn jacobian<S: OdeSystem>(&mut self, sys: &S, t: f64, y: &[f64], f0: &[f64]) {
+        let n = sys.dim();
+        if self.jac.len() != n * n {
+            self.jac = vec![0.0; n * n];
+            self.iter = vec![0.0; n * n];
+            self.piv = vec![0; n];
+        }
+        for j in 0..n {
+            self.work[..n].copy_from_slice(&y[..n]);
+            let h = 1e-7 * y[j].abs().max(1e-7);
+            self.work[j] += h;
+            let mut fj = [0.0; MAX_DIM];
+            sys.rhs(t, &self.work[..n], &mut fj[..n]);
+            for i in 0..n {
+                self.jac[i * n + j] = (fj[i] - f0[i]) / h;
+            }
+        }
+        self.counters.rhs_evaluations += n as u64;
+        self.jacobians += 1;
+    }
+
+    fn factor(&mut self, n: usize, dh: f64) -> bool {
+        for i in 0..n {
+            for j in 0..n {
+                self.iter[i * n + j] = if i == j { 1.0 } else { 0.0 } - dh * self.jac[i * n + j];
+            }
+        }
+        lu_factor(&mut self.iter, n, &mut self.piv)
+    }
+
+    /// Solves z = base + dh f(t, z) by simplified Newton from z; Ok(()) if converged.
+    fn stage<S: OdeSystem + Nominal>(
+        &mut self,
+        sys: &S,
+        t: f64,
+        dh: f64,
+        n: usize,
+        rtol: f64,
+        out: usize,
+    ) -> Result<(), ()> {
+        let mut prev = f64::INFINITY;
+        for _ in 0..8 {
+            sys.rhs(t, &self.z[..n], &mut self.f[out][..n]);
+            self.counters.rhs_evaluations += 1;
+            for i in 0..n {
+                self.delta[i] = self.base[i] + dh * self.f[out][i] - self.z[i];
+            }
+            lu_solve(&self.iter, n, &self.piv, &mut self.delta[..n]);
+            let mut norm = 0.0;
+            for i in 0..n {
+                self.z[i] += self.delta[i];
+                let sc = rtol * (sys.nominal(i) + self.z[i].abs());
+                norm += (self.delta[i] / sc).powi(2);
+            }
+            let norm = (norm / n as f64).sqrt();
+            if !norm.is_finite() || norm > 2.0 * prev {
+                return Err(());
+            }
+            if norm < 0.03 {
+                sys.rhs(t, &self.z[..n], &mut self.f[out][..n]);
+                self.counters.rhs_evaluations += 1;
+                return Ok(());
+            }
+            prev = norm;
+        }
+        Err(())
+    }
+
+    /// Advance `y` from `t0` to exactly `t1` with local error control.
+    #[allow(clippy::needless_range_loop)] // stage arrays indexed together
+    pub fn advance<S: OdeSystem + Nominal>(
+        &mut self,
+        sys: &S,
+        t0: f64,
+        t1: f64,
+        y: &mut [f64],
+        tol: Tolerance,
+    ) -> Result<u64, StepFailure> {
+        let n = sys.dim();
+        let (d, w) = (TRBDF2_D, TRBDF2_W);
+        let rtol = tol.relative;
+        let mut t = t0;
+        let mut h = if self.step > 0.0 {
+            self.step
+        } else {
+            (1e-3 * (t1 - t0)).min(tol.max_step)
+        };
+        let mut accepted = 0u64;
+        let mut failures = 0u32;
+        let mut f0 = [0.0; MAX_DIM];
+        sys.rhs(t, &y[..n], &mut f0[..n]);
+        self.counters.rhs_evaluations += 1;
+        self.jacobian(sys, t, y, &f0);
+        let mut fresh_jacobian = true;
+        let mut factored_h = f64::NAN;
+        while t < t1 {
+            h = h.min(tol.max_step);
+            let last = t + h >= t1 - 1e-15 * t1.abs().max(1e-3);
+            if last || t + h > t1 {
+                h = t1 - t;
+            }
+            if h != factored_h && !self.factor(n, d * h) {
+                return Err(StepFailure {
+                    last_good_time: t,
+                    substeps_done: accepted,
+                });
+            }
+            factored_h = h;
+            self.f[0][..n].copy_from_slice(&f0[..n]);
+            // Stage 2: trapezoid to t + 2 d h.
+            for i in 0..n {
+                self.base[i] = y[i] + d * h * self.f[0][i];
+                self.z[i] = y[i] + 2.0 * d * h * self.f[0][i];
+            }
+            let ok2 = self.stage(sys, t + 2.0 * d * h, d * h, n, rtol, 1);
+            // Stage 3: BDF2 to t + h.
+            let ok3 = ok2.and_then(|_| {
+                for i in 0..n {
+                    self.base[i] = y[i] + w * h * (self.f[0][i] + self.f[1][i]);
+                    self.z[i] = y[i] + h * self.f[0][i];
+                }
+                self.stage(sys, t + h, d * h, n, rtol, 2)
+            });
+            if ok3.is_err() {
+                self.counters.rejected += 1;
+                failures += 1;
+                if !fresh_jacobian {
+                    self.jacobian(sys, t, y, &f0);
+                    fresh_jacobian = true;
+                } else {
+                    h *= 0.25;
+                }
+                factored_h = f64::NAN;
+                if failures > 40 || h < 1e-15 * t.abs().max(1e-3) {
+                    return Err(StepFailure {
+                        last_good_time: t,
+                        substeps_done: accepted,
+                    });
+                }
+                continue;
+            }
+            // Error: h * sum (b - b^) f, filtered by the iteration matrix.
+            let e = [w - (1.0 - w) / 3.0, w - (3.0 * w + 1.0) / 3.0, d - d / 3.0];
+            for i in 0..n {
+                self.delta[i] =
+                    h * (e[0] * self.f[0][i] + e[1] * self.f[1][i] + e[2] * self.f[2][i]);
+            }
+            lu_solve(&self.iter, n, &self.piv, &mut self.delta[..n]);
+            let mut norm = 0.0;
+            for i in 0..n {
+                let sc = rtol * (sys.nominal(i) + y[i].abs().max(self.z[i].abs()));
+                norm += (self.delta[i] / sc).powi(2);
+            }
+            let err = (norm / n as f64).sqrt();
+            if err.is_finite() && err <= 1.0 {
+                y[..n].copy_from_slice(&self.z[..n]);
+                f0[..n].copy_from_slice(&self.f[2][..n]);
+                t = if last { t1 } else { t + h };
+                accepted += 1;
+                self.counters.accepted += 1;
+                failures = 0;
+                let fac = if err > 0.0 {
+                    0.9 * err.powf(-1.0 / 3.0)
+                } else {
+                    4.0
+                };
+                let proposal = h * fac.clamp(0.2, 4.0);
+                self.step = if last {
+                    proposal.max(self.step)
+                } else {
+                    proposal
+                };
+                h = self.step;
+                fresh_jacobian = false;
+                // Reuse the Jacobian while Newton converges; refresh it every 20 steps.
+                if accepted.is_multiple_of(20) && t < t1 {
+                    self.jacobian(sys, t, y, &f0);
+                    fresh_jacobian = true;
+                    factored_h = f64::NAN;
+                }
+            } else {
+                self.counters.rejected += 1;
+                failures += 1;
+                let fac = if err.is_finite() {
+                    (0.9 * err.powf(-1.0 / 3.0)).clamp(0.1, 0.9)
+                } else {
+                    0.1
+                };
+                h *= fac;
+                self.step = h;
+                if failures > 40 || h < 1e-15 * t.abs().max(1e-3) {
+                    return Err(StepFailure {
+                        last_good_time: t,
+                        substeps_done: accepted,
+                    });
+                }
+            }
+        }
+        Ok(accepted)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -479,5 +765,138 @@ mod tests {
         assert!(e.last_good_time <= 0.5 + 1e-12 && e.last_good_time > 0.3);
         assert!(y[0].is_finite());
         assert_relative_eq!(y[0], e.last_good_time, max_relative = 1e-12);
+    }
+}
+
+#[cfg(test)]
+mod stiff_tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    /// Prothero-Robinson: y' = -L (y - cos t) - sin t, exact y = cos t, stiff for large L.
+    struct Prothero(f64);
+    impl OdeSystem for Prothero {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+            dy[0] = -self.0 * (y[0] - t.cos()) - t.sin();
+        }
+    }
+    impl Nominal for Prothero {
+        fn nominal(&self, _i: usize) -> f64 {
+            1.0
+        }
+    }
+
+    #[test]
+    fn trbdf2_is_stable_and_accurate_on_a_very_stiff_problem() {
+        let mut y = [1.0];
+        let mut s = TrBdf2::default();
+        s.advance(
+            &Prothero(1e9),
+            0.0,
+            2.0,
+            &mut y,
+            Tolerance {
+                relative: 1e-6,
+                max_step: 1.0,
+            },
+        )
+        .unwrap();
+        assert_relative_eq!(y[0], 2f64.cos(), max_relative = 1e-5);
+        // An explicit method would need h < 3e-9: the implicit one takes a few hundred steps.
+        assert!(s.counters.accepted < 2000, "{:?}", s.counters);
+    }
+
+    #[test]
+    fn trbdf2_converges_at_second_order_with_the_tolerance() {
+        let err = |rtol: f64| {
+            let mut y = [1.0, 0.0];
+            let mut s = TrBdf2::default();
+            struct Osc;
+            impl OdeSystem for Osc {
+                fn dim(&self) -> usize {
+                    2
+                }
+                fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
+                    dy[0] = y[1];
+                    dy[1] = -100.0 * y[0];
+                }
+            }
+            impl Nominal for Osc {
+                fn nominal(&self, _i: usize) -> f64 {
+                    1.0
+                }
+            }
+            for k in 0..10 {
+                s.advance(
+                    &Osc,
+                    k as f64 * 0.1,
+                    (k + 1) as f64 * 0.1,
+                    &mut y,
+                    Tolerance {
+                        relative: rtol,
+                        max_step: 1.0,
+                    },
+                )
+                .unwrap();
+            }
+            (y[0] - 10f64.cos()).abs()
+        };
+        let (e1, e2) = (err(1e-4), err(1e-7));
+        assert!(e2 < e1 / 30.0 && e2 < 1e-4, "{e1:e} {e2:e}");
+    }
+
+    /// A block on a moving belt with seed 001's friction law: m x'' = -k x - mu(x' - v_belt) N.
+    /// mu's slope 225 s/m at zero slip makes it stiff: time constant m / (225 N) = 4.4e-7 s.
+    struct StickSlip;
+    impl OdeSystem for StickSlip {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
+            let f = crate::model::contact::Friction::seed001();
+            let (m, k, n, belt) = (1e-3, 1e3, 10.0, 0.01);
+            dy[0] = y[1];
+            dy[1] = (-k * y[0] - f.coefficient(y[1] - belt) * n) / m;
+        }
+    }
+    impl Nominal for StickSlip {
+        fn nominal(&self, i: usize) -> f64 {
+            if i == 0 {
+                1e-6
+            } else {
+                1e-3
+            }
+        }
+    }
+
+    #[test]
+    fn trbdf2_handles_regularized_stick_slip() {
+        let mut y = [0.0, 0.0];
+        let mut s = TrBdf2::default();
+        let tol = Tolerance {
+            relative: 1e-6,
+            max_step: 1e-3,
+        };
+        // The block sticks to the belt (x' = belt) until the spring pulls mu_s N, then slips.
+        s.advance(&StickSlip, 0.0, 0.1, &mut y, tol).unwrap();
+        assert!(y.iter().all(|v| v.is_finite()));
+        // Spring force never exceeds the static friction bound by more than the regularization allows.
+        assert!(1e3 * y[0].abs() <= 0.15 * 10.0 * 1.05, "x = {}", y[0]);
+        let explicit = {
+            let mut z = [0.0, 0.0];
+            Rk4::default()
+                .advance(&StickSlip, 0.0, 0.1, &mut z, 1e-8)
+                .unwrap();
+            z
+        };
+        assert_relative_eq!(y[0], explicit[0], max_relative = 1e-2, epsilon = 1e-6);
+        assert!(
+            s.counters.rhs_evaluations < 1_000_000 / 50,
+            "{:?}",
+            s.counters
+        );
     }
 }

@@ -20,7 +20,7 @@ pub mod ramp;
 pub mod threads;
 
 use crate::generated::groups;
-use crate::integrator::{Dopri5, Rk4, StepFailure, Tolerance, MAX_DIM};
+use crate::integrator::{Counters, Dopri5, Rk4, StepFailure, Tolerance, TrBdf2, MAX_DIM};
 use crate::variables::{Causality, Store, VarType};
 use drivetrain::{DriveTrain, Snapshot, MAX_STAGES};
 use kinematics::RollerSpeeds;
@@ -96,6 +96,7 @@ pub struct Model<V: Mechanism> {
     steps: u64,
     rk: Rk4,
     dopri: Dopri5,
+    implicit: TrBdf2,
     /// Elastic thread model of each stage, built at initialization from the parameters.
     elastic: Vec<threads::StageElastic>,
     /// Stands in for the thread curve before initialization.
@@ -191,6 +192,7 @@ impl<V: Mechanism> Default for Model<V> {
             steps: 0,
             rk: Rk4::default(),
             dopri: Dopri5::default(),
+            implicit: TrBdf2::default(),
             elastic: Vec::new(),
             fallback: threads::SpringCurve::linear(1e9),
             initialized: false,
@@ -401,6 +403,7 @@ impl<V: Mechanism> Model<V> {
         self.time = start_time;
         self.steps = 0;
         self.dopri = Dopri5::default();
+        self.implicit = TrBdf2::default();
         self.warned = [false; 3];
         self.te = TeStats::default();
         self.notes.clear();
@@ -459,16 +462,18 @@ impl<V: Mechanism> Model<V> {
         }
         let d = Self::train(&self.values, &self.elastic, &self.fallback, self.start_time);
         let solver = self.values.solver();
-        let (max_step, adaptive) = (solver.max_step, solver.method == 0);
         let tol = Tolerance {
             relative: solver.relative_tolerance,
-            max_step,
+            max_step: solver.max_step,
         };
-        let result = if adaptive {
-            self.dopri.advance(&d, self.time, t_end, &mut self.y, tol)
-        } else {
-            self.rk
-                .advance(&d, self.time, t_end, &mut self.y, solver.fixed_step)
+        let result = match solver.method {
+            0 => self.dopri.advance(&d, self.time, t_end, &mut self.y, tol),
+            2 => self
+                .implicit
+                .advance(&d, self.time, t_end, &mut self.y, tol),
+            _ => self
+                .rk
+                .advance(&d, self.time, t_end, &mut self.y, solver.fixed_step),
         };
         match result {
             Ok(n) => {
@@ -511,23 +516,25 @@ impl<V: Mechanism> Model<V> {
         v.load_mut().position = y[last];
         v.load_mut().velocity = y[last + 1];
         v.ramp_mut().factor = s.ramp;
-        let counters = self.dopri.counters;
-        let adaptive = v.solver().method == 0;
+        let method = v.solver().method;
+        let (counters, step) = match method {
+            0 => (self.dopri.counters, self.dopri.step),
+            2 => (self.implicit.counters, self.implicit.step),
+            // RK4: four evaluations per substep, the substep bound.
+            _ => (
+                Counters {
+                    accepted: self.steps,
+                    rejected: 0,
+                    rhs_evaluations: 4 * self.steps,
+                },
+                v.solver().fixed_step,
+            ),
+        };
         let sv = v.solver_mut();
         sv.step_count = self.steps.min(i32::MAX as u64) as i32;
         sv.rejected_steps = counters.rejected.min(i32::MAX as u64) as i32;
-        sv.rhs_evaluations = if adaptive {
-            counters.rhs_evaluations
-        } else {
-            4 * self.steps
-        }
-        .min(i32::MAX as u64) as i32;
-        sv.step_size = if adaptive {
-            self.dopri.step
-        } else {
-            // RK4's substep bound.
-            sv.fixed_step
-        };
+        sv.rhs_evaluations = counters.rhs_evaluations.min(i32::MAX as u64) as i32;
+        sv.step_size = step;
         let t = v.transmission_mut();
         t.rigid_position = s.rigid_position;
         t.transmission_error = y[last] - s.rigid_position;
@@ -644,13 +651,14 @@ impl<V: Mechanism> Model<V> {
             out.extend_from_slice(&x.to_bits().to_le_bytes());
         }
         out.extend_from_slice(&self.steps.to_le_bytes());
-        out.extend_from_slice(&self.dopri.step.to_bits().to_le_bytes());
-        for c in [
-            self.dopri.counters.accepted,
-            self.dopri.counters.rejected,
-            self.dopri.counters.rhs_evaluations,
+        for (step, c) in [
+            (self.dopri.step, self.dopri.counters),
+            (self.implicit.step, self.implicit.counters),
         ] {
-            out.extend_from_slice(&c.to_le_bytes());
+            out.extend_from_slice(&step.to_bits().to_le_bytes());
+            for x in [c.accepted, c.rejected, c.rhs_evaluations] {
+                out.extend_from_slice(&x.to_le_bytes());
+            }
         }
         self.te.to_bytes(out);
         out.push(self.initialized as u8);
@@ -692,15 +700,22 @@ impl<V: Mechanism> Model<V> {
         m.start_time = take_f64(bytes)?;
         m.stored_at_start = take_f64(bytes)?;
         m.steps = u64::from_le_bytes(take(bytes, 8)?.try_into().unwrap());
-        m.dopri.step = take_f64(bytes)?;
-        let mut counter = || -> Result<u64, String> {
-            Ok(u64::from_le_bytes(take(bytes, 8)?.try_into().unwrap()))
-        };
-        m.dopri.counters.accepted = counter()?;
-        m.dopri.counters.rejected = counter()?;
-        m.dopri.counters.rhs_evaluations = counter()?;
-        if !(m.dopri.step.is_finite() && m.dopri.step >= 0.0) {
-            return Err("state holds an invalid step size".into());
+        for which in 0..2 {
+            let step = take_f64(bytes)?;
+            if !(step.is_finite() && step >= 0.0) {
+                return Err("state holds an invalid step size".into());
+            }
+            let mut c = Counters::default();
+            for x in [&mut c.accepted, &mut c.rejected, &mut c.rhs_evaluations] {
+                *x = u64::from_le_bytes(take(bytes, 8)?.try_into().unwrap());
+            }
+            if which == 0 {
+                m.dopri.step = step;
+                m.dopri.counters = c;
+            } else {
+                m.implicit.step = step;
+                m.implicit.counters = c;
+            }
         }
         m.te = TeStats::from_bytes(bytes)?;
         let mut flag = |name: &str| -> Result<bool, String> {

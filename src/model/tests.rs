@@ -455,3 +455,38 @@ fn passing_max_load_is_warned_once_and_the_curve_extends() {
     assert_relative_eq!(c.deflection(80e3), u60 + 20e3 / k60, max_relative = 1e-12);
     assert!(m.values.stage.thread_axial_force.is_finite());
 }
+
+#[test]
+fn implicit_integrator_agrees_and_restores_bit_identically() {
+    let run_with = |method: i32| {
+        let mut m = Model::<inv::Values>::new();
+        m.values.solver.method = method;
+        m.values.solver.relative_tolerance = 1e-8;
+        m.initialize(0.0).unwrap();
+        run(&mut m, 0.12, 1e-3);
+        m
+    };
+    let (a, b) = (run_with(0), run_with(2));
+    // Both within their tolerance of the truth: the second-order implicit result drifts by a few
+    // nm over 0.12 s (thousands of steps at 1e-8 local tolerance); TE agrees to 0.1 %.
+    assert_relative_eq!(
+        a.values.load.position,
+        b.values.load.position,
+        max_relative = 1e-6
+    );
+    assert_relative_eq!(
+        a.values.transmission.transmission_error,
+        b.values.transmission.transmission_error,
+        max_relative = 1e-3
+    );
+    assert!(b.values.solver.step_count > 0);
+    // Save mid-run, continue both: identical to the bit (the Jacobian is rebuilt from the state).
+    let mut c = b.clone();
+    let mut bytes = Vec::new();
+    c.save(&mut bytes);
+    let mut d = Model::<inv::Values>::new();
+    d.load(&mut bytes.as_slice()).unwrap();
+    c.step(0.13).unwrap();
+    d.step(0.13).unwrap();
+    assert_eq!(c.values, d.values);
+}
