@@ -44,7 +44,9 @@ parameters (kinematics give each stage's lead, the elastic thread model its forc
 ramp its factor); integrate from <i>t</i> to exactly <i>t</i> + <i>h</i>, by default with the
 adaptive, error-controlled Dormand-Prince 5(4) (<code>solver.relativeTolerance</code>, steps up to
 <code>solver.maxStep</code>), or with the real-time profile (<code>solver.method</code> = 1): classical
-Runge-Kutta 4 in equal substeps no longer than <code>solver.fixedStep</code>, a fixed cost per step;
+Runge-Kutta 4 in equal substeps no longer than <code>solver.fixedStep</code>, a fixed cost per step,
+or (<code>solver.method</code> = 2) the implicit, L-stable TR-BDF2 of Hosea and Shampine for stiff
+settings;
 compute the outputs.</p>
 <p>Stage <i>i</i> of lead <i>L<sub>i</sub></i> moves member <i>i</i> (member 0 is the frame):</p>
 <pre>

@@ -119,7 +119,7 @@ fn main() {
         ),
     ];
     for (id, guid, vars, stop) in cases {
-        for (method, label) in [(0, "adaptive"), (1, "real-time")] {
+        for (method, label) in [(0, "adaptive"), (1, "real-time"), (2, "implicit")] {
             // Best of 5 against noise.
             let f = (0..5)
                 .map(|_| run(guid, vars, stop, method, 1e-3))
