@@ -605,7 +605,7 @@ mod tests {
     use approx::assert_relative_eq;
 
     /// Harmonic oscillator x'' = -w^2 x.
-    struct Osc(f64);
+    pub(super) struct Osc(pub(super) f64);
     impl OdeSystem for Osc {
         fn dim(&self) -> usize {
             2
@@ -814,31 +814,17 @@ mod stiff_tests {
         let err = |rtol: f64| {
             let mut y = [1.0, 0.0];
             let mut s = TrBdf2::default();
-            struct Osc;
-            impl OdeSystem for Osc {
-                fn dim(&self) -> usize {
-                    2
-                }
-                fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
-                    dy[0] = y[1];
-                    dy[1] = -100.0 * y[0];
-                }
-            }
-            impl Nominal for Osc {
-                fn nominal(&self, _i: usize) -> f64 {
-                    1.0
-                }
-            }
             for k in 0..10 {
+                let tol = Tolerance {
+                    relative: rtol,
+                    max_step: 1.0,
+                };
                 s.advance(
-                    &Osc,
+                    &super::tests::Osc(10.0),
                     k as f64 * 0.1,
                     (k + 1) as f64 * 0.1,
                     &mut y,
-                    Tolerance {
-                        relative: rtol,
-                        max_step: 1.0,
-                    },
+                    tol,
                 )
                 .unwrap();
             }
