@@ -152,7 +152,7 @@ omega_r = k_m (k_m + 2) / (2 (k_m + 1)) omega_n; screw speed v_sz = omega_n n_n 
 <p>Design of seed 001 Table 1: 22.5/7.5/37.5 mm, P = 1.5 mm, starts 3/1/3, gears 45/15 teeth,
 module 0.5 mm: 9 rollers by the rule below (10 would fit but cannot be equally spaced on 45
 teeth). Seed 001's thread forces (about 3625 N per roller at 20 kN) suggest the paper used
-about 8 rollers (20 kN / (8 cos 45 deg) = 3536 N); with 9 our mean contact force is 3144 N.
+about 8 rollers (20 kN / (8 cos 45 deg) = 3536 N); with 9 our mean contact force is 3149 N (helix angle included).
 Baseline: 1200 rpm nut speed, 20 kN screw load ramped over the first nut revolution (0.1 s),
 three nut revolutions in all (0.2 s): theory omega_p = 78.54 rad/s, omega_r = 235.62 rad/s,
 v_sz = 90.00 mm/s (seed 001 Table 3 rounds them to 78.50, 235.50, 89.95).</p>
