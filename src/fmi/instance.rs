@@ -594,33 +594,37 @@ impl Instance {
                 Phase::StepComplete,
             ],
         )?;
+        let mut tunes_parameter = false;
         for (i, &vr) in vrs.iter().enumerate() {
             let info = self.check_type(vr, ty)?;
             self.settable(info)?;
             if ty != VarType::Boolean {
                 Self::check_range(info, as_f64(vals[i]))?;
             }
+            tunes_parameter |= info.causality == Causality::Parameter;
         }
-        let backup = (self.phase == Phase::StepComplete).then(|| self.model.clone_box());
+        // Only a tunable parameter can make a running model inconsistent: keep a copy to
+        // restore then. Inputs (set every communication step) are range-checked above and
+        // cost no copy and no re-validation.
+        let running = self.phase == Phase::StepComplete;
+        let backup = (running && tunes_parameter).then(|| self.model.clone_box());
         for (i, &vr) in vrs.iter().enumerate() {
             if !write(self.model.as_mut(), vr, vals[i]) {
                 return Err(format!("value reference {vr} is not writable"));
             }
         }
-        match self.phase {
-            Phase::StepComplete => {
-                // Tunable parameters must keep the model consistent; inputs feed through.
+        if running {
+            if let Some(b) = backup {
                 if let Err(e) = self.model.validate() {
-                    if let Some(b) = backup {
-                        self.model = b;
-                    }
+                    self.model = b;
                     return Err(format!(
                         "rejected, the values would make the model inconsistent: {e}"
                     ));
                 }
-                self.model.update_outputs();
             }
-            _ => self.init_dirty = true,
+            self.model.update_outputs(); // direct feedthrough of inputs
+        } else {
+            self.init_dirty = true;
         }
         Ok(Status::Ok)
     }
