@@ -202,25 +202,89 @@ impl Default for Dopri5 {
     }
 }
 
-impl Dopri5 {
-    #[allow(clippy::needless_range_loop)]
-    fn norm<S: OdeSystem + Nominal>(
-        sys: &S,
-        n: usize,
-        err: &[f64],
-        y0: &[f64],
-        y1: &[f64],
-        rtol: f64,
-    ) -> f64 {
-        let mut sum = 0.0;
-        for i in 0..n {
-            let sc = rtol * (sys.nominal(i) + y0[i].abs().max(y1[i].abs()));
-            let e = err[i] / sc;
-            sum += e * e;
+/// Step-size control shared by the adaptive integrators (Hairer et al. II.4): the first step,
+/// the cut that makes the last step end exactly on t1, the weighted RMS error norm, and the
+/// new step after an accepted or rejected step for a method whose error is O(h^(1/exponent)).
+#[derive(Clone, Copy, Debug)]
+struct StepControl {
+    exponent: f64,
+    grow: f64,
+}
+
+/// Rejections in a row after which a step is given up.
+const MAX_REJECTIONS: u32 = 50;
+
+impl StepControl {
+    fn first(proposal: f64, t0: f64, t1: f64, max_step: f64) -> f64 {
+        if proposal > 0.0 {
+            proposal
+        } else {
+            (1e-3 * (t1 - t0)).min(max_step)
         }
-        (sum / n as f64).sqrt()
     }
 
+    /// The step to take from t, and whether it is the last: a step that would end within a
+    /// hair of t1, or past it, is cut to end exactly there (no sliver step follows).
+    fn clip(h: f64, t: f64, t1: f64, max_step: f64) -> (f64, bool) {
+        let h = h.min(max_step);
+        if t + h * (1.0 + 1e-9) >= t1 {
+            (t1 - t, true)
+        } else {
+            (h, false)
+        }
+    }
+
+    /// sqrt(mean((err_i / (rtol (nominal_i + max(|y0_i|, |y1_i|))))^2)).
+    fn norm<S: Nominal>(sys: &S, err: &[f64], y0: &[f64], y1: &[f64], rtol: f64) -> f64 {
+        let mut sum = 0.0;
+        for (i, e) in err.iter().enumerate() {
+            let sc = rtol * (sys.nominal(i) + y0[i].abs().max(y1[i].abs()));
+            sum += (e / sc).powi(2);
+        }
+        (sum / err.len() as f64).sqrt()
+    }
+
+    /// Next step after accepting h with error norm `err`; a cut last step says nothing about
+    /// the next one, so the larger of its proposal and the previous one is kept.
+    fn accepted(&self, h: f64, err: f64, last: bool, previous: f64) -> f64 {
+        let fac = if err > 0.0 {
+            0.9 * err.powf(-self.exponent)
+        } else {
+            self.grow
+        };
+        let proposal = h * fac.clamp(0.2, self.grow);
+        if last {
+            proposal.max(previous)
+        } else {
+            proposal
+        }
+    }
+
+    /// Step to retry with after rejecting h with error norm `err` (infinite: not finite).
+    fn rejected(&self, h: f64, err: f64) -> f64 {
+        let fac = if err.is_finite() {
+            (0.9 * err.powf(-self.exponent)).clamp(0.1, 0.9)
+        } else {
+            0.1
+        };
+        h * fac
+    }
+
+    fn give_up(h: f64, t: f64, rejections: u32) -> bool {
+        rejections > MAX_REJECTIONS || h < 1e-15 * t.abs().max(1e-3)
+    }
+}
+
+const DOPRI5_CONTROL: StepControl = StepControl {
+    exponent: 0.2,
+    grow: 5.0,
+};
+const TRBDF2_CONTROL: StepControl = StepControl {
+    exponent: 1.0 / 3.0,
+    grow: 4.0,
+};
+
+impl Dopri5 {
     /// Advance `y` from `t0` to exactly `t1` with local error control.
     #[allow(clippy::needless_range_loop)] // stage arrays indexed together
     pub fn advance<S: OdeSystem + Nominal>(
@@ -234,19 +298,12 @@ impl Dopri5 {
         let n = sys.dim();
         let rtol = tol.relative;
         let mut t = t0;
-        let mut h = if self.step > 0.0 {
-            self.step
-        } else {
-            (1e-3 * (t1 - t0)).min(tol.max_step)
-        };
+        let mut h = StepControl::first(self.step, t0, t1, tol.max_step);
         let mut accepted = 0u64;
         let mut fail_streak = 0u32;
         while t < t1 {
-            h = h.min(tol.max_step);
-            let last = t + h >= t1 - 1e-12 * t1.abs().max(1e-3) * 1e-3;
-            if last || t + h > t1 {
-                h = t1 - t;
-            }
+            let (hc, last) = StepControl::clip(h, t, t1, tol.max_step);
+            h = hc;
             // Stages.
             sys.rhs(t, &y[..n], &mut self.k[0][..n]);
             for s in 1..7 {
@@ -275,7 +332,7 @@ impl Dopri5 {
                 finite &= self.y_new[i].is_finite() && err[i].is_finite();
             }
             let en = if finite {
-                Self::norm(sys, n, &err, y, &self.y_new, rtol)
+                StepControl::norm(sys, &err[..n], y, &self.y_new, rtol)
             } else {
                 f64::INFINITY
             };
@@ -285,26 +342,14 @@ impl Dopri5 {
                 accepted += 1;
                 self.counters.accepted += 1;
                 fail_streak = 0;
-                let fac = if en > 0.0 { 0.9 * en.powf(-0.2) } else { 5.0 };
-                let proposal = h * fac.clamp(0.2, 5.0);
-                // The cut last step says nothing about the next one: keep the larger.
-                self.step = if last {
-                    proposal.max(self.step)
-                } else {
-                    proposal
-                };
+                self.step = DOPRI5_CONTROL.accepted(h, en, last, self.step);
                 h = self.step;
             } else {
                 self.counters.rejected += 1;
                 fail_streak += 1;
-                let fac = if en.is_finite() {
-                    (0.9 * en.powf(-0.2)).clamp(0.1, 0.9)
-                } else {
-                    0.1
-                };
-                h *= fac;
+                h = DOPRI5_CONTROL.rejected(h, en);
                 self.step = h;
-                if h < 1e-15 * t.abs().max(1e-3) || fail_streak > 60 {
+                if StepControl::give_up(h, t, fail_streak) {
                     return Err(StepFailure {
                         last_good_time: t,
                         substeps_done: accepted,
@@ -479,11 +524,7 @@ impl TrBdf2 {
         let (d, w) = (TRBDF2_D, TRBDF2_W);
         let rtol = tol.relative;
         let mut t = t0;
-        let mut h = if self.step > 0.0 {
-            self.step
-        } else {
-            (1e-3 * (t1 - t0)).min(tol.max_step)
-        };
+        let mut h = StepControl::first(self.step, t0, t1, tol.max_step);
         let mut accepted = 0u64;
         let mut failures = 0u32;
         let mut f0 = [0.0; MAX_DIM];
@@ -493,11 +534,8 @@ impl TrBdf2 {
         let mut fresh_jacobian = true;
         let mut factored_h = f64::NAN;
         while t < t1 {
-            h = h.min(tol.max_step);
-            let last = t + h >= t1 - 1e-15 * t1.abs().max(1e-3);
-            if last || t + h > t1 {
-                h = t1 - t;
-            }
+            let (hc, last) = StepControl::clip(h, t, t1, tol.max_step);
+            h = hc;
             if h != factored_h && !self.factor(n, d * h) {
                 return Err(StepFailure {
                     last_good_time: t,
@@ -530,7 +568,7 @@ impl TrBdf2 {
                     h *= 0.25;
                 }
                 factored_h = f64::NAN;
-                if failures > 40 || h < 1e-15 * t.abs().max(1e-3) {
+                if StepControl::give_up(h, t, failures) {
                     return Err(StepFailure {
                         last_good_time: t,
                         substeps_done: accepted,
@@ -545,12 +583,7 @@ impl TrBdf2 {
                     h * (e[0] * self.f[0][i] + e[1] * self.f[1][i] + e[2] * self.f[2][i]);
             }
             lu_solve(&self.iter, n, &self.piv, &mut self.delta[..n]);
-            let mut norm = 0.0;
-            for i in 0..n {
-                let sc = rtol * (sys.nominal(i) + y[i].abs().max(self.z[i].abs()));
-                norm += (self.delta[i] / sc).powi(2);
-            }
-            let err = (norm / n as f64).sqrt();
+            let err = StepControl::norm(sys, &self.delta[..n], y, &self.z, rtol);
             if err.is_finite() && err <= 1.0 {
                 y[..n].copy_from_slice(&self.z[..n]);
                 f0[..n].copy_from_slice(&self.f[2][..n]);
@@ -558,17 +591,7 @@ impl TrBdf2 {
                 accepted += 1;
                 self.counters.accepted += 1;
                 failures = 0;
-                let fac = if err > 0.0 {
-                    0.9 * err.powf(-1.0 / 3.0)
-                } else {
-                    4.0
-                };
-                let proposal = h * fac.clamp(0.2, 4.0);
-                self.step = if last {
-                    proposal.max(self.step)
-                } else {
-                    proposal
-                };
+                self.step = TRBDF2_CONTROL.accepted(h, err, last, self.step);
                 h = self.step;
                 fresh_jacobian = false;
                 // Reuse the Jacobian while Newton converges; refresh it every 20 steps.
@@ -580,14 +603,9 @@ impl TrBdf2 {
             } else {
                 self.counters.rejected += 1;
                 failures += 1;
-                let fac = if err.is_finite() {
-                    (0.9 * err.powf(-1.0 / 3.0)).clamp(0.1, 0.9)
-                } else {
-                    0.1
-                };
-                h *= fac;
+                h = TRBDF2_CONTROL.rejected(h, err);
                 self.step = h;
-                if failures > 40 || h < 1e-15 * t.abs().max(1e-3) {
+                if StepControl::give_up(h, t, failures) {
                     return Err(StepFailure {
                         last_good_time: t,
                         substeps_done: accepted,
