@@ -29,21 +29,22 @@ pub enum Phase {
 }
 
 impl Phase {
+    /// Every phase, in the order of their serialized codes.
+    const ALL: [Phase; 6] = [
+        Phase::Instantiated,
+        Phase::InitializationMode,
+        Phase::StepComplete,
+        Phase::StepFailed,
+        Phase::Terminated,
+        Phase::Error,
+    ];
+
     fn code(self) -> u8 {
         self as u8
     }
+
     fn from_code(c: u8) -> Option<Phase> {
-        use Phase::*;
-        [
-            Instantiated,
-            InitializationMode,
-            StepComplete,
-            StepFailed,
-            Terminated,
-            Error,
-        ]
-        .get(c as usize)
-        .copied()
+        Phase::ALL.get(c as usize).copied()
     }
 }
 
@@ -55,14 +56,7 @@ const READABLE: &[Phase] = &[
     Phase::Terminated,
     Phase::Error,
 ];
-const RESTORABLE: &[Phase] = &[
-    Phase::Instantiated,
-    Phase::InitializationMode,
-    Phase::StepComplete,
-    Phase::StepFailed,
-    Phase::Terminated,
-    Phase::Error,
-];
+const RESTORABLE: &[Phase] = &Phase::ALL; // restoring a saved state is allowed in every phase
 
 /// Log categories, in the order of modelDescription's LogCategories.
 pub const CATEGORIES: [&str; 5] = [
