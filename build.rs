@@ -160,10 +160,16 @@ impl Flat {
     /// Rust place expression of this variable inside `Values`.
     fn place(&self) -> String {
         match self.index {
-            Some(k) => format!("{}.{}[{k}]", self.field, snake(&self.var.name)),
-            None => format!("{}.{}", self.field, snake(&self.var.name)),
+            Some(k) => format!("{}.{}[{k}]", self.field, ident(&self.var.name)),
+            None => format!("{}.{}", self.field, ident(&self.var.name)),
         }
     }
+}
+
+/// Rust field of a variable: its name in snake case; a structured array name such as
+/// `roller[#].screwContactForce` becomes `roller_screw_contact_force`.
+fn ident(name: &str) -> String {
+    snake(&name.replace("[#]", "").replace('.', "_"))
 }
 
 fn snake(name: &str) -> String {
@@ -263,12 +269,12 @@ fn main() {
                 Some(n) => writeln!(
                     rs,
                     "        pub {}: [{}; {n}],",
-                    snake(&v.name),
+                    ident(&v.name),
                     rust_type(&v.ty)
                 )
                 .unwrap(),
                 None => {
-                    writeln!(rs, "        pub {}: {},", snake(&v.name), rust_type(&v.ty)).unwrap()
+                    writeln!(rs, "        pub {}: {},", ident(&v.name), rust_type(&v.ty)).unwrap()
                 }
             }
         }
@@ -277,9 +283,9 @@ fn main() {
             let value = rust_value(v, v.start.as_deref(), &common.units);
             match v.array {
                 Some(n) => {
-                    writeln!(rs, "                {}: [{value}; {n}],", snake(&v.name)).unwrap()
+                    writeln!(rs, "                {}: [{value}; {n}],", ident(&v.name)).unwrap()
                 }
-                None => writeln!(rs, "                {}: {value},", snake(&v.name)).unwrap(),
+                None => writeln!(rs, "                {}: {value},", ident(&v.name)).unwrap(),
             }
         }
         writeln!(rs, "            }}\n        }}\n    }}").unwrap();
@@ -330,6 +336,9 @@ fn main() {
                 };
                 for index in elements {
                     let full_name = match index {
+                        Some(k) if v.name.contains('#') => {
+                            format!("{}{}", u.prefix, v.name.replace('#', &(k + 1).to_string()))
+                        }
                         Some(k) => format!("{}{}[{}]", u.prefix, v.name, k + 1),
                         None => format!("{}{}", u.prefix, v.name),
                     };

@@ -13,6 +13,8 @@
   <Use group="Energy" prefix="energy."/>
   <Use group="Material" prefix="material."/>
   <Use group="Strength" prefix="strength."/>
+  <Use group="Dynamics" prefix="dynamics."/>
+  <Use group="Roller" size="9" prefix="" field="roller"/>
   <Use group="Stage" size="12" prefix="" field="stage"/>
   <!-- Baseline of seeds 001/002: 1200 rpm nut speed, 20 kN screw load, ramped over the first
        nut revolution (0.1 s at 1200 rpm), three nut revolutions in all (0.2 s). -->

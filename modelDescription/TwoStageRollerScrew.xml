@@ -14,6 +14,9 @@
   <Use group="Energy" prefix="energy."/>
   <Use group="Material" prefix="material."/>
   <Use group="Strength" prefix="strength."/>
+  <Use group="Dynamics" prefix="dynamics."/>
+  <Use group="Roller" size="11" prefix="stage1." field="roller1"/>
+  <Use group="Roller" size="10" prefix="stage2." field="roller2"/>
   <Use group="Intermediate" prefix="intermediate."/>
   <Use group="Stage" size="40" prefix="stage1." field="stage1"/>
   <Use group="Stage" size="79" prefix="stage2." field="stage2"/>
@@ -67,6 +70,15 @@
   <Set name="stage2.screwBore" start="99 mm"/>
   <Set name="stage2.screwLength" start="1557 mm"/>
   <Set name="stage2.maxLoad" start="300 kN"/>
+  <!-- Roller level (assumed: seed 003 gives no gear, journal or cage data). -->
+  <Set name="stage1.gearFaceWidth" start="10 mm"/>
+  <Set name="stage1.journalDiameter" start="25 mm"/>
+  <Set name="stage1.cageMass" start="0.5"/>
+  <Set name="stage1.cageInertia" start="2.2e-3"/>
+  <Set name="stage2.gearFaceWidth" start="10 mm"/>
+  <Set name="stage2.journalDiameter" start="40 mm"/>
+  <Set name="stage2.cageMass" start="0.8"/>
+  <Set name="stage2.cageInertia" start="8e-3"/>
   <!-- Erection actuator under compression: fixed at the base, free at the push rod (seed 003). -->
   <Set name="strength.endFactor" start="2"/>
 </Fmu>

@@ -46,6 +46,11 @@
       <Display name="MPa" factor="1e-6"/>
       <Display name="GPa" factor="1e-9"/>
     </Unit>
+    <Unit name="N/m2" kg="1" m="-1" s="-2">
+      <Display name="N/mm2" factor="1e-6"/>
+      <Display name="N/(mm.um)" factor="1e-9"/>
+    </Unit>
+    <Unit name="kg/m3" kg="1" m="-3"/>
     <Unit name="1"/>
   </UnitDefinitions>
 
@@ -129,13 +134,44 @@
          description="Work done by the external axial force on the translating member"
          inputs="" initial=""/>
     <Var name="dissipated" type="Real" unit="J" causality="output" variability="continuous"
-         description="Energy dissipated in the compliance dampers"
+         description="Energy dissipated: contact dampers, friction (thread creep, journals, washers) and gear mesh damping"
          inputs="" initial=""/>
+    <Var name="efficiency" type="Real" unit="1" causality="output" variability="discrete"
+         inputs="" initial=""
+         description="Mean efficiency over the window after the ramp: load work out over drive work in (forward drive; 0 before the ramp ends or without drive work)"/>
     <Var name="stored" type="Real" unit="J" causality="output" variability="continuous"
          description="Kinetic energy of the masses (and of drive.inertia when torque-driven) plus elastic energy of the compliances"
          inputs="" initial="/load.force /ramp.duration /drive.speedCommand /drive.torqueDriven /drive.inertia /load.mass @Stage @Material"/>
   </Group>
 
+  <Group name="Dynamics" doc="Roller-level dynamics (seeds 000, 001/002): which model runs, and the contact and friction laws of seed 001/002 Table 2 used by the journal-cage and cage-washer contacts (penalty law) and by all friction (velocity-dependent coefficient).">
+    <Var name="model" type="Integer" causality="parameter" variability="fixed" min="0" max="2" start="1"
+         description="0: lumped stage springs (issue 3 thread curves, no roller states: the cheapest, for hardware in the loop); 1: roller level with one representative roller per stage standing for all (default; exact when the rollers are identical and the mating gear's teeth are a multiple of the roller count, as in every default design); 2: roller level with every roller (needed when the rollers mesh out of phase; about 8 times the cost)"/>
+    <Var name="contactStiffness" type="Real" unit="N/m2" displayUnit="N/mm2" causality="parameter" variability="fixed" min="0"
+         start="1e5 N/mm2" description="Penalty stiffness k of f = k d^m1 + c d' |d'|^m2 d^m3 (seed 001 Table 2: 100,000 with m1 = 2, read as N/mm^2)"/>
+    <Var name="contactDamping" type="Real" unit="1" causality="parameter" variability="fixed" min="0"
+         start="10" description="Penalty damping c of the seed 001 law (Table 2: 10, in SI units of the law with its exponents)"/>
+    <Var name="stiffnessExponent" type="Real" unit="1" causality="parameter" variability="fixed" min="1" max="3"
+         start="2" description="Exponent m1 of the penetration in the elastic term (seed 001 Table 2)"/>
+    <Var name="dampingExponent" type="Real" unit="1" causality="parameter" variability="fixed" min="0" max="3"
+         start="1" description="Exponent m2 of the penetration rate in the damping term (seed 001 Table 2)"/>
+    <Var name="penetrationExponent" type="Real" unit="1" causality="parameter" variability="fixed" min="0" max="3"
+         start="2" description="Exponent m3 of the penetration in the damping term (seed 001 Table 2)"/>
+    <Var name="staticFriction" type="Real" unit="1" causality="parameter" variability="fixed" min="0" max="1"
+         start="0.15" description="Static friction coefficient mu_s (seed 001 Table 2)"/>
+    <Var name="dynamicFriction" type="Real" unit="1" causality="parameter" variability="fixed" min="0" max="1"
+         start="0.10" description="Dynamic friction coefficient mu_d (seed 001 Table 2)"/>
+    <Var name="staticVelocity" type="Real" unit="m/s" displayUnit="mm/s" causality="parameter" variability="fixed" min="1e-9"
+         start="1 mm/s" description="Static threshold velocity v_s (seed 001 Table 2)"/>
+    <Var name="dynamicVelocity" type="Real" unit="m/s" displayUnit="mm/s" causality="parameter" variability="fixed" min="1e-9"
+         start="1.5 mm/s" description="Dynamic threshold velocity v_d, above which mu = mu_d (seed 001 Table 2); must exceed staticVelocity"/>
+    <Var name="creepLength" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="1e-9"
+         start="10 um" description="Presliding length s0 of the thread contacts' friction: below sliding they act as a tangential spring of stiffness N / s0 (LuGre form with seed 001's mu(v) as the sliding limit)"/>
+    <Var name="creepDamping" type="Real" unit="s" causality="parameter" variability="fixed" min="0"
+         start="1e-6" description="Damping time of the thread contacts' tangential creep spring"/>
+    <Var name="meshTransition" type="Real" unit="1" causality="parameter" variability="fixed" min="1e-3" max="0.2"
+         start="0.05" description="Width of the single/double tooth-pair stiffness transitions, in mesh periods (a smooth square wave, so the mesh force is the gradient of its energy)"/>
+  </Group>
   <Group name="Stage" doc="One roller screw stage: thread and gear geometry, lumped axial compliance, and the per-stage outputs.">
     <Var name="screwPitchDiameter" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
          start="25 mm" description="Screw thread pitch diameter d_s"/>
@@ -187,6 +223,29 @@
          start="0 um" description="Extra axial clearance of this nut-side thread contact (profile modification or measured pitch deviation), from the nut's supported end; added to threadRelief and pitchError"/>
     <Var name="screwThreadModification" array="80" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="-1e-4" max="1e-4"
          start="0 um" description="Extra axial clearance of this screw-side thread contact, from the nut's supported end"/>
+    <Var name="gearFaceWidth" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
+         start="3 mm" description="Face width of each synchronizing gear (one at each roller end)"/>
+    <Var name="gearPressureAngle" type="Real" unit="rad" displayUnit="deg" causality="parameter" variability="fixed" min="0.17" max="0.61"
+         start="20 deg" description="Pressure angle of the synchronizing gears"/>
+    <Var name="gearBacklash" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="0" max="1e-3"
+         start="20 um" description="Total backlash of each roller gear mesh on the line of action"/>
+    <Var name="gearToothStiffness" type="Real" unit="N/m2" displayUnit="N/(mm.um)" causality="parameter" variability="fixed" min="0"
+         start="14 N/(mm.um)" description="Single tooth-pair mesh stiffness per face width (ISO 6336-1 typical c' = 14 N/(mm um)); the mesh stiffness alternates between one and two pairs as the contact ratio sets"/>
+    <Var name="gearDamping" type="Real" unit="N.s/m" causality="parameter" variability="fixed" min="0"
+         start="40" description="Damping of each gear mesh on the line of action while the teeth are in contact"/>
+    <Var name="journalDiameter" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
+         start="5 mm" description="Diameter of the roller journals running in the cage holes"/>
+    <Var name="journalClearance" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="0" max="1e-3"
+         start="20 um" description="Radial clearance of a journal in its cage hole"/>
+    <Var name="washerClearance" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="0" max="1e-2"
+         start="50 um" description="Axial clearance of the cage between the washers (spacers) on the member the rollers travel with, each side"/>
+    <Var name="cageMass" type="Real" unit="kg" causality="parameter" variability="fixed" min="0"
+         start="0.03" description="Mass of the cage (carrier) of this stage (must be positive)"/>
+    <Var name="cageInertia" type="Real" unit="kg.m2" causality="parameter" variability="fixed" min="0"
+         start="7e-6" description="Rotational inertia of the cage about the screw axis (must be positive)"/>
+    <Var name="rollerMass" type="Real" unit="kg" causality="calculatedParameter" variability="fixed"
+         inputs="" initial="rollerPitchDiameter pitch engagedThreads gearFaceWidth journalDiameter /material.density"
+         description="Mass of one roller: a steel cylinder of the pitch diameter over the threads and both gears, plus two journals one diameter long"/>
     <Var name="maxLoad" type="Real" unit="N" displayUnit="kN" causality="parameter" variability="fixed" min="0"
          start="60 kN" description="Largest stage load of the precomputed force-deflection curve; beyond it the curve is extended with its last tangent stiffness (a warning is logged)"/>
     <Var name="axialStiffness" type="Real" unit="N/m" displayUnit="N/um" causality="output" variability="continuous"
@@ -225,11 +284,48 @@
     <Var name="threadContactForce" type="Real" unit="N" displayUnit="kN" causality="output" variability="continuous"
          description="Mean normal thread contact force per roller and side, |threadAxialForce| / (rollerCount cos(beta) cos(lambda)), equal load sharing"
          inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material"/>
-    <Var name="deflection" type="Real" unit="m" displayUnit="um" causality="output" variability="continuous" description="Axial deflection of the stage compliance"
+    <Var name="screwContactForce" type="Real" unit="N" displayUnit="kN" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Normal thread contact force between one roller and the screw, mean over the rollers (seed 001 F_rs)"/>
+    <Var name="nutContactForce" type="Real" unit="N" displayUnit="kN" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Normal thread contact force between one roller and the nut, mean over the rollers (seed 001 F_rn)"/>
+    <Var name="gearForceLeft" type="Real" unit="N" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Tooth force of the gear mesh at the left roller end (towards -x) on the line of action, mean over the rollers; the sign tells the flank (positive: the flank that drives the roller forward)"/>
+    <Var name="gearForceRight" type="Real" unit="N" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Tooth force of the gear mesh at the right roller end (towards +x), mean over the rollers, signed as gearForceLeft"/>
+    <Var name="journalForceLeft" type="Real" unit="N" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Contact force between the left journal (towards -x) and its cage hole, mean over the rollers"/>
+    <Var name="journalForceRight" type="Real" unit="N" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Contact force between the right journal (towards +x) and its cage hole, mean over the rollers"/>
+    <Var name="cageSpeed" type="Real" unit="rad/s" displayUnit="rpm" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Angular velocity of the cage (carrier); the rigid model's roller orbit speed"/>
+    <Var name="deflection" type="Real" unit="m" displayUnit="um" causality="output" variability="continuous" description="Axial deflection of the stage compliance (roller level: screw-side plus nut-side thread approach, mean over the rollers)"
          inputs="" initial="/load.force /ramp.duration @Stage @Material"/>
   </Group>
 
+  <Group name="Roller" doc="Per-roller outputs of the roller-level model (dynamics.model = 2; with a representative roller every roller reports its values; 0 with the lumped model). Rollers are numbered from the cage's zero angle in the sense of the drive.">
+    <Var name="roller[#].screwContactForce" array="40" type="Real" unit="N" displayUnit="kN" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Normal thread contact force between this roller and the screw"/>
+    <Var name="roller[#].nutContactForce" array="40" type="Real" unit="N" displayUnit="kN" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Normal thread contact force between this roller and the nut"/>
+    <Var name="roller[#].orbitSpeed" array="40" type="Real" unit="rad/s" displayUnit="rpm" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Orbit (revolution) speed of this roller about the screw axis"/>
+    <Var name="roller[#].spinSpeed" array="40" type="Real" unit="rad/s" displayUnit="rpm" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Spin speed of this roller relative to the carrier frame (the seeds' sign convention: positive for forward drive)"/>
+  </Group>
   <Group name="Material" doc="Material of screw, rollers and nut (one steel for all).">
+    <Var name="density" type="Real" unit="kg/m3" causality="parameter" variability="fixed" min="1000" max="30000"
+         start="7850" description="Density (roller masses and inertias)"/>
     <Var name="youngsModulus" type="Real" unit="Pa" displayUnit="GPa" causality="parameter" variability="fixed" min="1e9"
          start="212e9" description="Young's modulus E"/>
     <Var name="poissonRatio" type="Real" unit="1" causality="parameter" variability="fixed" min="0" max="0.49"

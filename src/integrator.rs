@@ -12,7 +12,7 @@
 //!   for stiff equations (regularized friction, stiff contacts).
 
 /// Largest state dimension any model in this crate uses.
-pub const MAX_DIM: usize = 16;
+pub const MAX_DIM: usize = 320;
 
 /// A first-order ODE system y' = f(t, y) of dimension `dim() <= MAX_DIM`.
 pub trait OdeSystem {
@@ -187,6 +187,8 @@ pub struct Dopri5 {
     y_new: [f64; MAX_DIM],
     /// Proposed next step (0: not started). Part of the state: a restore continues with it.
     pub step: f64,
+    /// Error norm of the last accepted step (PI control). Part of the state.
+    pub last_error: f64,
     pub counters: Counters,
 }
 
@@ -197,10 +199,15 @@ impl Default for Dopri5 {
             tmp: [0.0; MAX_DIM],
             y_new: [0.0; MAX_DIM],
             step: 0.0,
+            last_error: 1e-4,
             counters: Counters::default(),
         }
     }
 }
+
+/// PI step control of Hairer's DOPRI5 (Hairer et al. IV.2, eq. 2.43c; beta = 0.04): on
+/// stability-limited steps it rejects far fewer steps than the elementary controller.
+const PI_BETA: f64 = 0.04;
 
 /// Step-size control shared by the adaptive integrators (Hairer et al. II.4): the first step,
 /// the cut that makes the last step end exactly on t1, the weighted RMS error norm, and the
@@ -301,11 +308,15 @@ impl Dopri5 {
         let mut h = StepControl::first(self.step, t0, t1, tol.max_step);
         let mut accepted = 0u64;
         let mut fail_streak = 0u32;
+        // First same as last: stage 7 of an accepted step is stage 1 of the next. Each call
+        // starts afresh, so that the inputs held over it are used throughout.
+        sys.rhs(t, &y[..n], &mut self.k[0][..n]);
+        self.counters.rhs_evaluations += 1;
+        let mut rejected_last = false;
         while t < t1 {
             let (hc, last) = StepControl::clip(h, t, t1, tol.max_step);
             h = hc;
             // Stages.
-            sys.rhs(t, &y[..n], &mut self.k[0][..n]);
             for s in 1..7 {
                 for i in 0..n {
                     let mut acc = y[i];
@@ -320,7 +331,7 @@ impl Dopri5 {
                     self.y_new[..n].copy_from_slice(&self.tmp[..n]);
                 }
             }
-            self.counters.rhs_evaluations += 7;
+            self.counters.rhs_evaluations += 6;
             let mut err = [0.0; MAX_DIM];
             let mut finite = true;
             for i in 0..n {
@@ -342,11 +353,20 @@ impl Dopri5 {
                 accepted += 1;
                 self.counters.accepted += 1;
                 fail_streak = 0;
-                self.step = DOPRI5_CONTROL.accepted(h, en, last, self.step);
+                let (k0, rest) = self.k.split_at_mut(1);
+                k0[0][..n].copy_from_slice(&rest[5][..n]);
+                let en = en.max(1e-10);
+                let fac = (0.9 * en.powf(-(0.2 - 0.75 * PI_BETA)) * self.last_error.powf(PI_BETA))
+                    .clamp(0.2, if rejected_last { 1.0 } else { 10.0 });
+                let proposal = h * fac;
+                self.step = if last { proposal.max(self.step) } else { proposal };
+                self.last_error = en.max(1e-4);
+                rejected_last = false;
                 h = self.step;
             } else {
                 self.counters.rejected += 1;
                 fail_streak += 1;
+                rejected_last = true;
                 h = DOPRI5_CONTROL.rejected(h, en);
                 self.step = h;
                 if StepControl::give_up(h, t, fail_streak) {
@@ -421,7 +441,7 @@ fn lu_solve(a: &[f64], n: usize, piv: &[usize], b: &mut [f64]) {
 /// I - d h J. Tableau c = (0, 2d, 1), A = ((0), (d, d), (w, w, d)), b = (w, w, d),
 /// embedded b^ = ((1 - w)/3, (3w + 1)/3, d/3). The error estimate is filtered by
 /// (I - d h J)^-1 so that it stays bounded on stiff components (Shampine).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct TrBdf2 {
     jac: Vec<f64>,
     iter: Vec<f64>,
@@ -436,6 +456,24 @@ pub struct TrBdf2 {
     pub counters: Counters,
     /// Jacobian evaluations.
     pub jacobians: u64,
+}
+
+impl Default for TrBdf2 {
+    fn default() -> Self {
+        TrBdf2 {
+            jac: Vec::new(),
+            iter: Vec::new(),
+            piv: Vec::new(),
+            f: [[0.0; MAX_DIM]; 3],
+            z: [0.0; MAX_DIM],
+            base: [0.0; MAX_DIM],
+            delta: [0.0; MAX_DIM],
+            work: [0.0; MAX_DIM],
+            step: 0.0,
+            counters: Counters::default(),
+            jacobians: 0,
+        }
+    }
 }
 
 const TRBDF2_D: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;

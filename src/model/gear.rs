@@ -66,6 +66,38 @@ impl MeshStiffness {
         self.single_pair * if frac < extra { pairs + 1.0 } else { pairs }
     }
 
+    /// The square wave with C1 cubic transitions of width `width` (mesh periods), and its
+    /// derivative with respect to the phase: the roller-level dynamics derive the mesh force
+    /// from the energy k(phase) f(x)^2 / 2, so the stiffness must be differentiable for the
+    /// energy balance to close. Tends to [`MeshStiffness::at`] as the width goes to zero.
+    pub fn smooth(&self, phase: f64, width: f64) -> (f64, f64) {
+        let frac = phase - phase.floor();
+        let pairs = self.contact_ratio.floor();
+        let extra = self.contact_ratio - pairs;
+        let w = width.min(0.5 * extra).min(0.5 * (1.0 - extra));
+        if extra <= 0.0 || w <= 0.0 {
+            return (self.single_pair * pairs.max(1.0), 0.0);
+        }
+        // sigma rises 0 -> 1 over [-w/2, w/2] (ADAMS STEP).
+        let sigma = |x: f64| -> (f64, f64) {
+            let z = (x + 0.5 * w) / w;
+            if z <= 0.0 {
+                (0.0, 0.0)
+            } else if z >= 1.0 {
+                (1.0, 0.0)
+            } else {
+                (z * z * (3.0 - 2.0 * z), 6.0 * z * (1.0 - z) / w)
+            }
+        };
+        let (a, da) = sigma(frac);
+        let (b, db) = sigma(frac - extra);
+        let (c, dc) = sigma(frac - 1.0);
+        (
+            self.single_pair * (pairs + a - b + c),
+            self.single_pair * (da - db + dc),
+        )
+    }
+
     /// Mean over a mesh period: eps times one pair.
     pub fn mean(&self) -> f64 {
         self.single_pair * self.contact_ratio

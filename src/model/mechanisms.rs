@@ -2,7 +2,8 @@
 //! kinematics (formulas in [`super::kinematics`]).
 
 use super::kinematics::{self, RollerSpeeds};
-use super::{drivetrain, threads, Mechanism, Note};
+use super::rollers::{Axial, Member, Rotation};
+use super::{drivetrain, threads, Mechanism, Note, RollerLayout};
 use crate::generated::{groups, inverted_roller_screw, roller_screw, two_stage_roller_screw};
 
 macro_rules! common_groups {
@@ -45,6 +46,9 @@ macro_rules! common_groups {
         }
         fn strength_mut(&mut self) -> &mut groups::Strength {
             &mut self.strength
+        }
+        fn dynamics(&self) -> &groups::Dynamics {
+            &self.dynamics
         }
     };
 }
@@ -100,6 +104,14 @@ impl Mechanism for roller_screw::Values {
     fn kinematic_notes(&self, _i: usize, notes: &mut Vec<Note>) {
         standard_helix_note("", &self.stage, notes);
     }
+    fn roller_layout(&self, _i: usize) -> RollerLayout {
+        // Screw driven, nut translates; rollers travel with the nut and mesh with its ring
+        // gears; all threads left-hand so that a positive screw speed moves the nut in +x.
+        RollerLayout::standard(Rotation::Drive, Axial::Fixed, Axial::Member(0))
+    }
+    fn roller_outputs(&mut self, _i: usize) -> &mut groups::Roller {
+        &mut self.roller
+    }
 }
 
 impl Mechanism for inverted_roller_screw::Values {
@@ -141,6 +153,27 @@ impl Mechanism for inverted_roller_screw::Values {
                 roller.to_degrees()
             )));
         }
+    }
+    fn roller_layout(&self, _i: usize) -> RollerLayout {
+        // Nut driven, screw translates without turning; rollers and cage travel with the
+        // screw and mesh with its gears; screw and nut left-hand, rollers right-hand.
+        RollerLayout {
+            screw: Member {
+                rotation: Rotation::Fixed,
+                axial: Axial::Member(0),
+            },
+            nut: Member {
+                rotation: Rotation::Drive,
+                axial: Axial::Fixed,
+            },
+            carrier_is_nut: false,
+            internal_gears: false,
+            member_hand: -1.0,
+            roller_hand: 1.0,
+        }
+    }
+    fn roller_outputs(&mut self, _i: usize) -> &mut groups::Roller {
+        &mut self.roller
     }
 }
 
@@ -187,6 +220,23 @@ impl Mechanism for two_stage_roller_screw::Values {
     }
     fn kinematic_notes(&self, i: usize, notes: &mut Vec<Note>) {
         standard_helix_note(&format!("stage{}.", i + 1), self.stage(i), notes);
+    }
+    fn roller_layout(&self, i: usize) -> RollerLayout {
+        // Stage 1 moves the primary nut (member 0); the hexagonal profile turns the secondary
+        // screw with the primary screw and the thrust bearing carries it with the primary nut
+        // (both rigid couplings); stage 2 moves the secondary nut and push rod (member 1).
+        if i == 0 {
+            RollerLayout::standard(Rotation::Drive, Axial::Fixed, Axial::Member(0))
+        } else {
+            RollerLayout::standard(Rotation::Drive, Axial::Member(0), Axial::Member(1))
+        }
+    }
+    fn roller_outputs(&mut self, i: usize) -> &mut groups::Roller {
+        if i == 0 {
+            &mut self.roller1
+        } else {
+            &mut self.roller2
+        }
     }
     fn write_members(&mut self, y: &[f64]) {
         self.intermediate.position = y[drivetrain::x(0)];

@@ -17,10 +17,12 @@ pub mod gear;
 pub mod kinematics;
 pub mod mechanisms;
 pub mod ramp;
+pub mod rollers;
 pub mod threads;
 
 use crate::generated::groups;
 use crate::integrator::{Counters, Dopri5, Rk4, StepFailure, Tolerance, TrBdf2, MAX_DIM};
+use std::f64::consts::PI;
 use crate::variables::{Causality, Store, VarType};
 use drivetrain::{DriveTrain, Snapshot, MAX_STAGES};
 use kinematics::RollerSpeeds;
@@ -50,6 +52,11 @@ pub trait Mechanism: Store + Default + Clone + Send + 'static {
     fn material(&self) -> &groups::Material;
     fn strength(&self) -> &groups::Strength;
     fn strength_mut(&mut self) -> &mut groups::Strength;
+    fn dynamics(&self) -> &groups::Dynamics;
+    /// Which members of stage i turn and translate, and the thread hands (roller level).
+    fn roller_layout(&self, i: usize) -> RollerLayout;
+    /// Per-roller outputs of stage i.
+    fn roller_outputs(&mut self, i: usize) -> &mut groups::Roller;
     fn stage(&self, i: usize) -> &groups::Stage;
     fn stage_mut(&mut self, i: usize) -> &mut groups::Stage;
     /// Lead of stage i [m]: travel of its translating member per drive revolution.
@@ -77,6 +84,57 @@ pub trait Mechanism: Store + Default + Clone + Send + 'static {
     }
 }
 
+/// How a stage sits in the roller-level model: members, gear type, thread hands.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RollerLayout {
+    pub screw: rollers::Member,
+    pub nut: rollers::Member,
+    pub carrier_is_nut: bool,
+    pub internal_gears: bool,
+    /// Hand of the screw and nut threads (+1 right) and of the roller thread.
+    pub member_hand: f64,
+    pub roller_hand: f64,
+}
+
+impl RollerLayout {
+    /// A standard stage: nut fixed in rotation, ring gears in the nut, all threads left-hand.
+    pub fn standard(
+        screw_rotation: rollers::Rotation,
+        screw_axial: rollers::Axial,
+        nut_axial: rollers::Axial,
+    ) -> RollerLayout {
+        RollerLayout {
+            screw: rollers::Member {
+                rotation: screw_rotation,
+                axial: screw_axial,
+            },
+            nut: rollers::Member {
+                rotation: rollers::Rotation::Fixed,
+                axial: nut_axial,
+            },
+            carrier_is_nut: true,
+            internal_gears: true,
+            member_hand: -1.0,
+            roller_hand: -1.0,
+        }
+    }
+}
+
+/// Roller mass and inertias [kg], [kg m^2]: a cylinder of the roller pitch diameter over the
+/// threads and both gears, and two journals one diameter long.
+pub fn roller_inertia(s: &groups::Stage, density: f64) -> (f64, f64, f64) {
+    let r = 0.5 * s.roller_pitch_diameter;
+    let body_length = s.engaged_threads.max(1) as f64 * s.pitch + 2.0 * s.gear_face_width;
+    let rj = 0.5 * s.journal_diameter;
+    let body = density * PI * r * r * body_length;
+    let journals = 2.0 * density * PI * rj * rj * s.journal_diameter;
+    let m = body + journals;
+    let polar = 0.5 * body * r * r + 0.5 * journals * rj * rj;
+    let length = body_length + 2.0 * s.journal_diameter;
+    let transverse = m * (3.0 * r * r + length * length) / 12.0;
+    (m, polar, transverse)
+}
+
 /// Safety factors are capped here (no load gives no finite factor).
 pub const SAFETY_CAP: f64 = 1e6;
 
@@ -99,6 +157,9 @@ pub struct Model<V: Mechanism> {
     implicit: TrBdf2,
     /// Elastic thread model of each stage, built at initialization from the parameters.
     elastic: Vec<threads::StageElastic>,
+    /// Roller-level parameters of each stage and their per-roller forces (outputs).
+    roller_stages: Vec<rollers::Stage>,
+    roller_forces: Vec<Vec<rollers::RollerForces>>,
     /// Stands in for the thread curve before initialization.
     fallback: threads::SpringCurve,
     initialized: bool,
@@ -118,13 +179,18 @@ struct TeStats {
     span: f64,
     last_time: f64,
     last_value: f64,
+    /// Drive and load work when the window opened [J].
+    drive_work0: f64,
+    load_work0: f64,
 }
 
 impl TeStats {
-    fn add(&mut self, t: f64, te: f64) {
+    fn add(&mut self, t: f64, te: f64, drive_work: f64, load_work: f64) {
         if self.count == 0 {
             self.min = te;
             self.max = te;
+            self.drive_work0 = drive_work;
+            self.load_work0 = load_work;
         } else {
             self.min = self.min.min(te);
             self.max = self.max.max(te);
@@ -155,6 +221,8 @@ impl TeStats {
             self.span,
             self.last_time,
             self.last_value,
+            self.drive_work0,
+            self.load_work0,
         ] {
             out.extend_from_slice(&x.to_bits().to_le_bytes());
         }
@@ -162,7 +230,7 @@ impl TeStats {
 
     fn from_bytes(bytes: &mut &[u8]) -> Result<TeStats, String> {
         let count = u64::from_le_bytes(take(bytes, 8)?.try_into().unwrap());
-        let mut v = [0.0; 6];
+        let mut v = [0.0; 8];
         for x in v.iter_mut() {
             *x = take_f64(bytes)?;
         }
@@ -177,6 +245,8 @@ impl TeStats {
             span: v[3],
             last_time: v[4],
             last_value: v[5],
+            drive_work0: v[6],
+            load_work0: v[7],
         })
     }
 }
@@ -194,6 +264,8 @@ impl<V: Mechanism> Default for Model<V> {
             dopri: Dopri5::default(),
             implicit: TrBdf2::default(),
             elastic: Vec::new(),
+            roller_stages: Vec::new(),
+            roller_forces: Vec::new(),
             fallback: threads::SpringCurve::linear(1e9),
             initialized: false,
             warned: [false; 3],
@@ -265,6 +337,140 @@ impl<V: Mechanism> Model<V> {
         d
     }
 
+    /// Whether the roller-level model runs (dynamics.model 1 or 2).
+    pub fn roller_level(&self) -> bool {
+        self.values.dynamics().model != 0
+    }
+
+    /// The roller-level stages (empty before initialization or with the lumped model).
+    pub fn roller_stages(&self) -> &[rollers::Stage] {
+        &self.roller_stages
+    }
+
+    /// Per-roller forces at the current time (roller level).
+    pub fn roller_forces(&self) -> &[Vec<rollers::RollerForces>] {
+        &self.roller_forces
+    }
+
+    /// Contact and friction laws from the Dynamics parameters.
+    fn laws(v: &V) -> rollers::Laws {
+        let d = v.dynamics();
+        rollers::Laws {
+            penalty: contact::Penalty {
+                stiffness: d.contact_stiffness,
+                damping: d.contact_damping,
+                m1: d.stiffness_exponent,
+                m2: d.damping_exponent,
+                m3: d.penetration_exponent,
+            },
+            friction: contact::Friction {
+                static_coefficient: d.static_friction,
+                dynamic_coefficient: d.dynamic_friction,
+                static_velocity: d.static_velocity,
+                dynamic_velocity: d.dynamic_velocity,
+            },
+            creep_length: d.creep_length,
+            creep_damping: d.creep_damping,
+        }
+    }
+
+    /// The roller-level parameters of stage i from the FMU's parameters and thread model.
+    fn roller_stage(v: &V, i: usize, el: &threads::StageElastic) -> rollers::Stage {
+        let s = v.stage(i);
+        let lay = v.roller_layout(i);
+        let n = s.roller_count.max(1) as usize;
+        let simulated = if v.dynamics().model == 1 { 1 } else { n };
+        let (m, polar, transverse) = roller_inertia(s, v.material().density);
+        let threaded = s.engaged_threads.max(1) as f64 * s.pitch;
+        let pair = gear::GearPair {
+            module: s.gear_module,
+            roller_teeth: s.roller_gear_teeth,
+            mating_teeth: s.mating_gear_teeth,
+            pressure_angle: s.gear_pressure_angle,
+            internal: lay.internal_gears,
+        };
+        let cos_a = s.gear_pressure_angle.cos();
+        let (xs, xn) = el.centroids(v.load().force);
+        rollers::Stage {
+            rollers: n,
+            simulated,
+            screw: lay.screw,
+            nut: lay.nut,
+            carrier_is_nut: lay.carrier_is_nut,
+            screw_radius: 0.5 * s.screw_pitch_diameter,
+            roller_radius: 0.5 * s.roller_pitch_diameter,
+            nut_radius: 0.5 * s.nut_pitch_diameter_value(),
+            screw_lead: lay.member_hand * kinematics::lead(s.screw_starts, s.pitch),
+            nut_lead: lay.member_hand * kinematics::lead(s.nut_starts, s.pitch),
+            roller_lead: lay.roller_hand * s.pitch,
+            sin_beta: s.flank_angle.sin(),
+            screw_axial_to_normal: el.screw_axial_to_normal,
+            nut_axial_to_normal: el.nut_axial_to_normal,
+            // Two sides in series per roller, rollers in parallel: 2 c / n per contact gives
+            // the stage damping c of the lumped model.
+            thread_damping: 2.0 * s.axial_damping / n as f64,
+            screw_station: xs,
+            nut_station: xn,
+            gears: rollers::Gears {
+                internal: lay.internal_gears,
+                mating_base_radius: 0.5 * s.gear_module * s.mating_gear_teeth as f64 * cos_a,
+                roller_base_radius: 0.5 * s.gear_module * s.roller_gear_teeth as f64 * cos_a,
+                roller_teeth: s.roller_gear_teeth as f64,
+                mating_teeth: s.mating_gear_teeth as f64,
+                half_backlash: 0.5 * s.gear_backlash,
+                stiffness: gear::MeshStiffness {
+                    single_pair: s.gear_tooth_stiffness * s.gear_face_width,
+                    contact_ratio: pair.contact_ratio(),
+                },
+                transition: v.dynamics().mesh_transition,
+                damping: s.gear_damping,
+                station: 0.5 * threaded + 0.5 * s.gear_face_width,
+            },
+            journal_station: 0.5 * threaded + s.gear_face_width + 0.5 * s.journal_diameter,
+            journal_radius: 0.5 * s.journal_diameter,
+            journal_clearance: s.journal_clearance,
+            washer_clearance: s.washer_clearance,
+            washer_radius: 0.5 * (s.screw_pitch_diameter + s.roller_pitch_diameter),
+            roller_mass: m,
+            roller_polar_inertia: polar,
+            roller_transverse_inertia: transverse,
+            cage_mass: s.cage_mass,
+            cage_inertia: s.cage_inertia,
+        }
+    }
+
+    /// The roller-level drive train from disjoint parts of the model.
+    fn roller_train<'a>(
+        v: &'a V,
+        stages: &'a [rollers::Stage],
+        elastic: &'a [threads::StageElastic],
+        fallback: &'a threads::SpringCurve,
+        start_time: f64,
+    ) -> rollers::RollerTrain<'a> {
+        let mut curves = [(fallback, fallback); drivetrain::MAX_STAGES];
+        let mut mass = [0.0; drivetrain::MAX_STAGES];
+        for i in 0..V::STAGES {
+            if let Some(e) = elastic.get(i) {
+                curves[i] = (&e.screw_side, &e.nut_side);
+            }
+            mass[i] = v.stage_mass(i);
+        }
+        rollers::RollerTrain {
+            stages,
+            curves,
+            laws: Self::laws(v),
+            members: V::STAGES,
+            mass,
+            inertia: v.drive().inertia,
+            torque_driven: v.drive().torque_driven,
+            speed_command: v.drive().speed_command,
+            torque_command: v.drive().torque_command,
+            external_force: v.load().force,
+            start_time,
+            ramp_duration: v.ramp().duration,
+        }
+    }
+
     /// Calculated parameters from the parameters.
     pub fn update_calculated(&mut self) {
         for i in 0..V::STAGES {
@@ -273,6 +479,9 @@ impl<V: Mechanism> Model<V> {
             s.nut_pitch_diameter =
                 kinematics::nut_pitch_diameter(s.screw_pitch_diameter, s.roller_pitch_diameter);
             s.lead = lead;
+            let density = self.values.material().density;
+            let s = self.values.stage_mut(i);
+            s.roller_mass = roller_inertia(s, density).0;
         }
     }
 
@@ -291,6 +500,33 @@ impl<V: Mechanism> Model<V> {
         }
         let mut notes = Vec::new();
         positive("load.mass", v.load().mass)?;
+        let d = v.dynamics();
+        if !(0..=2).contains(&d.model) {
+            return Err(format!("dynamics.model must be 0, 1 or 2, is {}", d.model));
+        }
+        positive("dynamics.creepLength", d.creep_length)?;
+        positive("dynamics.staticVelocity", d.static_velocity)?;
+        positive("material.density", v.material().density)?;
+        if d.dynamic_velocity <= d.static_velocity {
+            return Err(format!(
+                "dynamics.dynamicVelocity {} must exceed dynamics.staticVelocity {}",
+                d.dynamic_velocity, d.static_velocity
+            ));
+        }
+        for (name, x) in [
+            ("contactStiffness", d.contact_stiffness),
+            ("contactDamping", d.contact_damping),
+            ("creepDamping", d.creep_damping),
+            ("staticFriction", d.static_friction),
+            ("dynamicFriction", d.dynamic_friction),
+        ] {
+            if x < 0.0 {
+                return Err(format!("dynamics.{name} must not be negative, is {x}"));
+            }
+        }
+        if d.dynamic_friction > 0.0 && d.static_friction <= 0.0 {
+            return Err("dynamics.staticFriction must be positive when dynamicFriction is".into());
+        }
         positive("solver.maxStep", v.solver().max_step)?;
         positive("solver.fixedStep", v.solver().fixed_step)?;
         if v.ramp().duration < 0.0 {
@@ -317,6 +553,27 @@ impl<V: Mechanism> Model<V> {
             positive(&format!("{p}nutOuterDiameter"), s.nut_outer_diameter)?;
             positive(&format!("{p}screwLength"), s.screw_length)?;
             positive(&format!("{p}mass moved by this stage"), v.stage_mass(i))?;
+            positive(&format!("{p}gearFaceWidth"), s.gear_face_width)?;
+            positive(&format!("{p}journalDiameter"), s.journal_diameter)?;
+            positive(&format!("{p}cageMass"), s.cage_mass)?;
+            positive(&format!("{p}cageInertia"), s.cage_inertia)?;
+            if s.journal_diameter >= s.roller_pitch_diameter {
+                return Err(format!(
+                    "inconsistent geometry: {p}journalDiameter {} m is not smaller than the roller pitch diameter {} m",
+                    s.journal_diameter, s.roller_pitch_diameter
+                ));
+            }
+            for (name, x) in [
+                ("gearBacklash", s.gear_backlash),
+                ("gearToothStiffness", s.gear_tooth_stiffness),
+                ("gearDamping", s.gear_damping),
+                ("journalClearance", s.journal_clearance),
+                ("washerClearance", s.washer_clearance),
+            ] {
+                if x < 0.0 {
+                    return Err(format!("{p}{name} must not be negative, is {x}"));
+                }
+            }
             if s.axial_damping < 0.0 {
                 return Err(format!(
                     "{p}axialDamping must not be negative, is {}",
@@ -410,11 +667,45 @@ impl<V: Mechanism> Model<V> {
         self.initialized = true;
         self.update_calculated();
         self.y = [0.0; MAX_DIM];
-        let d = Self::train(&self.values, &self.elastic, &self.fallback, self.start_time);
-        d.equilibrium(start_time, 0.0, &mut self.y);
-        self.stored_at_start = d.snapshot(start_time, &self.y).stored_energy;
+        self.roller_stages.clear();
+        self.roller_forces.clear();
+        if self.roller_level() {
+            self.build_rollers()?;
+            let d = Self::roller_train(
+                &self.values,
+                &self.roller_stages,
+                &self.elastic,
+                &self.fallback,
+                self.start_time,
+            );
+            d.initial(start_time, &mut self.y);
+            self.stored_at_start = d.snapshot(start_time, &self.y, None).stored_energy;
+        } else {
+            let d = Self::train(&self.values, &self.elastic, &self.fallback, self.start_time);
+            d.equilibrium(start_time, 0.0, &mut self.y);
+            self.stored_at_start = d.snapshot(start_time, &self.y).stored_energy;
+        }
         self.update_outputs();
         Ok(notes)
+    }
+
+    /// Builds the roller-level stages (after the thread model) and checks the state fits.
+    fn build_rollers(&mut self) -> Result<(), String> {
+        let stages: Vec<rollers::Stage> = (0..V::STAGES)
+            .map(|i| Self::roller_stage(&self.values, i, &self.elastic[i]))
+            .collect();
+        let dim = 5 + 2 * V::STAGES + stages.iter().map(|s| s.dim()).sum::<usize>();
+        if dim > MAX_DIM {
+            return Err(format!(
+                "the roller-level model needs {dim} states, more than the {MAX_DIM} this build holds: use fewer rollers or dynamics.model = 1"
+            ));
+        }
+        self.roller_forces = stages
+            .iter()
+            .map(|s| vec![rollers::RollerForces::default(); s.simulated])
+            .collect();
+        self.roller_stages = stages;
+        Ok(())
     }
 
     /// Builds each stage's thread model and the column's buckling figures.
@@ -460,20 +751,30 @@ impl<V: Mechanism> Model<V> {
         if t_end.partial_cmp(&self.time) != Some(std::cmp::Ordering::Greater) {
             return Ok(());
         }
-        let d = Self::train(&self.values, &self.elastic, &self.fallback, self.start_time);
-        let solver = self.values.solver();
+        let solver = self.values.solver().clone();
         let tol = Tolerance {
             relative: solver.relative_tolerance,
             max_step: solver.max_step,
         };
-        let result = match solver.method {
-            0 => self.dopri.advance(&d, self.time, t_end, &mut self.y, tol),
-            2 => self
-                .implicit
-                .advance(&d, self.time, t_end, &mut self.y, tol),
-            _ => self
-                .rk
-                .advance(&d, self.time, t_end, &mut self.y, solver.fixed_step),
+        let (t0, y) = (self.time, &mut self.y);
+        let (dopri, implicit, rk) = (&mut self.dopri, &mut self.implicit, &mut self.rk);
+        let result = if self.values.dynamics().model != 0 {
+            // The load centroids along the rollers follow the held load.
+            let f = self.values.load().force;
+            for (st, el) in self.roller_stages.iter_mut().zip(&self.elastic) {
+                (st.screw_station, st.nut_station) = el.centroids(f);
+            }
+            let d = Self::roller_train(
+                &self.values,
+                &self.roller_stages,
+                &self.elastic,
+                &self.fallback,
+                self.start_time,
+            );
+            integrate(&d, solver, tol, dopri, implicit, rk, t0, t_end, y)
+        } else {
+            let d = Self::train(&self.values, &self.elastic, &self.fallback, self.start_time);
+            integrate(&d, solver, tol, dopri, implicit, rk, t0, t_end, y)
         };
         match result {
             Ok(n) => {
@@ -482,7 +783,12 @@ impl<V: Mechanism> Model<V> {
                 // Statistics over the steady window after the ramp, at communication points.
                 if self.time >= self.start_time + self.values.ramp().duration - 1e-12 {
                     let te = self.y[drivetrain::x(V::STAGES - 1)] - self.values_rigid_position();
-                    self.te.add(self.time, te);
+                    let n = V::STAGES;
+                    let (dw, lw) = (
+                        self.y[drivetrain::drive_work(n)],
+                        self.y[drivetrain::load_work(n)],
+                    );
+                    self.te.add(self.time, te, dw, lw);
                 }
             }
             Err(e) => {
@@ -504,8 +810,12 @@ impl<V: Mechanism> Model<V> {
 
     /// Outputs from the state at the current time and the current inputs.
     pub fn update_outputs(&mut self) {
-        let d = self.drive_train();
-        let s: Snapshot = d.snapshot(self.time, &self.y);
+        let roller_level = self.roller_level() && self.roller_stages.len() == V::STAGES;
+        let s: Snapshot = if roller_level {
+            self.roller_snapshot()
+        } else {
+            self.drive_train().snapshot(self.time, &self.y)
+        };
         let n = V::STAGES;
         let y = self.y;
         let v = &mut self.values;
@@ -571,6 +881,37 @@ impl<V: Mechanism> Model<V> {
                 / (st.roller_count.max(1) as f64 * st.flank_angle.cos() * lambda.cos());
         }
         v.write_members(&y);
+        if roller_level {
+            self.write_roller_outputs();
+        } else {
+            for i in 0..n {
+                let r = self.values.roller_outputs(i);
+                for a in [
+                    &mut r.roller_screw_contact_force,
+                    &mut r.roller_nut_contact_force,
+                    &mut r.roller_orbit_speed,
+                    &mut r.roller_spin_speed,
+                ] {
+                    a.iter_mut().for_each(|x| *x = 0.0);
+                }
+                let st = self.values.stage_mut(i);
+                st.screw_contact_force = st.thread_contact_force;
+                st.nut_contact_force = st.thread_contact_force;
+                st.gear_force_left = 0.0;
+                st.gear_force_right = 0.0;
+                st.journal_force_left = 0.0;
+                st.journal_force_right = 0.0;
+                st.cage_speed = st.roller_orbit_speed;
+            }
+        }
+        let te = self.te;
+        let e = self.values.energy_mut();
+        let drive = e.drive_work - te.drive_work0;
+        e.efficiency = if te.count > 0 && drive > 0.0 {
+            -(e.load_work - te.load_work0) / drive
+        } else {
+            0.0
+        };
         if self.elastic.len() != n {
             return;
         }
@@ -618,6 +959,99 @@ impl<V: Mechanism> Model<V> {
         });
     }
 
+    /// Roller-level snapshot in the lumped model's terms, per-roller forces into
+    /// `roller_forces`.
+    fn roller_snapshot(&mut self) -> Snapshot {
+        let d = Self::roller_train(
+            &self.values,
+            &self.roller_stages,
+            &self.elastic,
+            &self.fallback,
+            self.start_time,
+        );
+        let r = d.snapshot(self.time, &self.y, Some(&mut self.roller_forces));
+        let mut s = Snapshot {
+            ramp: r.ramp,
+            drive_speed: r.drive_speed,
+            drive_torque: r.drive_torque,
+            stored_energy: r.stored_energy,
+            ..Default::default()
+        };
+        for (i, st) in self.roller_stages.iter().enumerate() {
+            let w = st.weight();
+            let f = &self.roller_forces[i];
+            // Thread force on the member this stage translates (the lumped model's force).
+            let nut_moves = st.nut.axial == rollers::Axial::Member(i);
+            s.thread_force[i] = -w * f
+                .iter()
+                .map(|x| if nut_moves { x.nut_axial } else { x.screw_axial })
+                .sum::<f64>();
+            s.deflection[i] = f.iter().map(|x| x.deflection).sum::<f64>() / f.len().max(1) as f64;
+            s.rigid_position += self.values.stage_lead(i) * self.y[drivetrain::PHI] / (2.0 * PI);
+        }
+        s
+    }
+
+    /// Roller-level outputs: contact forces (mean and per roller), gear and journal forces,
+    /// roller and cage speeds from the states.
+    fn write_roller_outputs(&mut self) {
+        let d = Self::roller_train(
+            &self.values,
+            &self.roller_stages,
+            &self.elastic,
+            &self.fallback,
+            self.start_time,
+        );
+        let mut speeds = [(0.0, 0.0, 0.0); drivetrain::MAX_STAGES];
+        let mut per_roller: [Vec<(f64, f64)>; drivetrain::MAX_STAGES] = Default::default();
+        for (i, st) in self.roller_stages.iter().enumerate() {
+            let spin_sign = if st.gears.internal { -1.0 } else { 1.0 };
+            let c0 = d.stage_offset(i);
+            let (mut orbit, mut spin) = (0.0, 0.0);
+            for j in 0..st.simulated {
+                let o = d.roller_offset(i, j);
+                orbit += self.y[o + 1];
+                spin += spin_sign * (self.y[o + 3] - self.y[o + 1]);
+                per_roller[i].push((self.y[o + 1], spin_sign * (self.y[o + 3] - self.y[o + 1])));
+            }
+            let m = st.simulated as f64;
+            speeds[i] = (orbit / m, spin / m, self.y[c0 + 1]);
+        }
+        for i in 0..V::STAGES {
+            let f = &self.roller_forces[i];
+            let m = f.len().max(1) as f64;
+            let mean = |g: &dyn Fn(&rollers::RollerForces) -> f64| f.iter().map(g).sum::<f64>() / m;
+            let (screw, nut) = (mean(&|x| x.screw_contact), mean(&|x| x.nut_contact));
+            let (gl, gr) = (mean(&|x| x.gear[0]), mean(&|x| x.gear[1]));
+            let (jl, jr) = (mean(&|x| x.journal[0]), mean(&|x| x.journal[1]));
+            let rollers = self.roller_stages[i].rollers;
+            let simulated = self.roller_stages[i].simulated;
+            let st = self.values.stage_mut(i);
+            st.screw_contact_force = screw;
+            st.nut_contact_force = nut;
+            st.thread_contact_force = 0.5 * (screw + nut);
+            st.gear_force_left = gl;
+            st.gear_force_right = gr;
+            st.journal_force_left = jl;
+            st.journal_force_right = jr;
+            (st.roller_orbit_speed, st.roller_spin_speed, st.cage_speed) = speeds[i];
+            let r = self.values.roller_outputs(i);
+            for k in 0..r.roller_screw_contact_force.len() {
+                // A representative roller stands for every roller.
+                let j = if simulated == 1 { 0 } else { k };
+                let (fs, fnut, (orb, spn)) = if k < rollers && j < f.len() {
+                    (f[j].screw_contact, f[j].nut_contact, per_roller[i][j])
+                } else {
+                    (0.0, 0.0, (0.0, 0.0))
+                };
+                r.roller_screw_contact_force[k] = fs;
+                r.roller_nut_contact_force[k] = fnut;
+                r.roller_orbit_speed[k] = orb;
+                r.roller_spin_speed[k] = spn;
+            }
+        }
+    }
+
     /// Energy at the start, for the balance driveWork + loadWork = dissipated + stored - this.
     pub fn stored_at_start(&self) -> f64 {
         self.stored_at_start
@@ -660,6 +1094,7 @@ impl<V: Mechanism> Model<V> {
                 out.extend_from_slice(&x.to_le_bytes());
             }
         }
+        out.extend_from_slice(&self.dopri.last_error.to_bits().to_le_bytes());
         self.te.to_bytes(out);
         out.push(self.initialized as u8);
         for w in self.warned {
@@ -717,6 +1152,11 @@ impl<V: Mechanism> Model<V> {
                 m.implicit.counters = c;
             }
         }
+        let last_error = take_f64(bytes)?;
+        if !(last_error.is_finite() && last_error > 0.0) {
+            return Err("state holds an invalid step-control error".into());
+        }
+        m.dopri.last_error = last_error;
         m.te = TeStats::from_bytes(bytes)?;
         let mut flag = |name: &str| -> Result<bool, String> {
             match take(bytes, 1)?[0] {
@@ -746,6 +1186,26 @@ impl<V: Mechanism> Model<V> {
         }
         *self = m;
         Ok(())
+    }
+}
+
+/// One integration call with the chosen method.
+#[allow(clippy::too_many_arguments)]
+fn integrate<S: crate::integrator::OdeSystem + crate::integrator::Nominal>(
+    d: &S,
+    solver: groups::Solver,
+    tol: Tolerance,
+    dopri: &mut Dopri5,
+    implicit: &mut TrBdf2,
+    rk: &mut Rk4,
+    t0: f64,
+    t1: f64,
+    y: &mut [f64],
+) -> Result<u64, StepFailure> {
+    match solver.method {
+        0 => dopri.advance(d, t0, t1, y, tol),
+        2 => implicit.advance(d, t0, t1, y, tol),
+        _ => rk.advance(d, t0, t1, y, solver.fixed_step),
     }
 }
 

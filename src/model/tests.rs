@@ -490,3 +490,73 @@ fn implicit_integrator_agrees_and_restores_bit_identically() {
     d.step(0.13).unwrap();
     assert_eq!(c.values, d.values);
 }
+
+#[test]
+#[ignore]
+fn probe_roller_level() {
+    for model in [1, 2] {
+        let mut m = Model::<inv::Values>::new();
+        m.values.dynamics.model = model;
+        m.initialize(0.0).unwrap();
+        let t0 = std::time::Instant::now();
+        let mut k = 0;
+        let (mut te_min, mut te_max) = (f64::INFINITY, f64::NEG_INFINITY);
+        while m.time() < 0.2 - 1e-12 {
+            k += 1;
+            if let Err(e) = m.step(k as f64 * 1e-4) {
+                println!("fail at {:?}", e.last_good_time);
+                break;
+            }
+            if k % 100 == 0 {
+                let s = &m.values.stage;
+                println!(
+                    "t {:.4} te {:.3} um orbit {:.2} spin {:.2} Fs {:.1} Fn {:.1} gear {:.1}/{:.1} jour {:.1}/{:.1} torque {:.3} steps {} rej {} eff {:.3}",
+                    m.time(), m.values.transmission.transmission_error * 1e6, s.roller_orbit_speed, s.roller_spin_speed,
+                    s.screw_contact_force, s.nut_contact_force, s.gear_force_left, s.gear_force_right,
+                    s.journal_force_left, s.journal_force_right, m.values.drive.torque,
+                    m.values.solver.step_count, m.values.solver.rejected_steps, m.values.energy.efficiency
+                );
+            }
+            if m.time() > 0.1 {
+                te_min = te_min.min(m.values.transmission.transmission_error);
+                te_max = te_max.max(m.values.transmission.transmission_error);
+            }
+        }
+        let e = &m.values.energy;
+        println!(
+            "model {model}: wall {:?} evals {} te p2p {:.3} um balance {:.3e} J (drive {:.3})",
+            t0.elapsed(),
+            m.values.solver.rhs_evaluations,
+            (te_max - te_min) * 1e6,
+            e.drive_work + e.load_work - e.dissipated - (e.stored - m.stored_at_start()),
+            e.drive_work
+        );
+    }
+}
+
+#[test]
+#[ignore]
+fn probe_other_mechanisms() {
+    let mut m = Model::<std_::Values>::new();
+    m.initialize(0.0).unwrap();
+    let t0 = std::time::Instant::now();
+    run(&mut m, 0.2, 1e-4);
+    let s = &m.values.stage;
+    let e = &m.values.energy;
+    println!("standard: wall {:?} te {:.3} p2p {:.3} um orbit {:.3} spin {:.3} Fs {:.1} Fn {:.1} gear {:.2}/{:.2} j {:.2}/{:.2} eff {:.3} bal {:.2e} steps {}",
+        t0.elapsed(), m.values.transmission.transmission_error*1e6, m.values.transmission.transmission_error_peak_to_peak*1e6,
+        s.roller_orbit_speed, s.roller_spin_speed, s.screw_contact_force, s.nut_contact_force, s.gear_force_left, s.gear_force_right,
+        s.journal_force_left, s.journal_force_right, e.efficiency, e.drive_work + e.load_work - e.dissipated - (e.stored - m.stored_at_start()), m.values.solver.step_count);
+    let mut m = Model::<two::Values>::new();
+    m.initialize(0.0).unwrap();
+    let t0 = std::time::Instant::now();
+    run(&mut m, 2.7, 1e-3);
+    let e = &m.values.energy;
+    println!("two-stage: wall {:?} te {:.3} p2p {:.3} um v1 {:.4} v2 {:.4} orbit {:.3}/{:.3} spin {:.3}/{:.3} Fs {:.1} Fn {:.1} eff {:.3} bal {:.2e} steps {}",
+        t0.elapsed(), m.values.transmission.transmission_error*1e6, m.values.transmission.transmission_error_peak_to_peak*1e6,
+        m.values.intermediate.velocity*1e3, m.values.load.velocity*1e3,
+        m.values.stage1.roller_orbit_speed.to_degrees(), m.values.stage2.roller_orbit_speed.to_degrees(),
+        m.values.stage1.roller_spin_speed.to_degrees(), m.values.stage2.roller_spin_speed.to_degrees(),
+        m.values.stage1.screw_contact_force, m.values.stage1.nut_contact_force, e.efficiency,
+        e.drive_work + e.load_work - e.dissipated - (e.stored - m.stored_at_start()), m.values.solver.step_count);
+}

@@ -150,6 +150,16 @@ pub struct StageElastic {
     pub core_area_pitch: f64,
     pub root_diameter: f64,
     pub bore: f64,
+    /// Force-deflection curves of one roller's screw side and nut side [N(m)]: the stage
+    /// curve per roller, its deflection split between the sides in the ratio of their
+    /// contact approaches (tooth + Hertz) at the mean thread load. In series they give the
+    /// stage curve back exactly: n F_side(phi_s u) = F(u) with phi_s + phi_n = 1.
+    pub screw_side: SpringCurve,
+    pub nut_side: SpringCurve,
+    /// Load centroid of each side along the roller at each curve load, from the engagement's
+    /// centre towards the nut's supported end [m].
+    pub screw_centroid: Vec<f64>,
+    pub nut_centroid: Vec<f64>,
 }
 
 /// What the stage's threads do at one load.
@@ -305,7 +315,55 @@ impl StageElastic {
         // At zero load the shares are the limit of the smallest solved load.
         nut_shares.insert(0, nut_shares[0].clone());
         screw_shares.insert(0, screw_shares[0].clone());
+        // Per-side split of the deflection: phi_s(Q) = a_s / (a_s + a_n), a the contact
+        // approaches of one thread at the mean thread load Q (elastic.rs ContactLaw).
+        let phi = |load: f64| {
+            let q = (load / n_rollers as f64 / threads as f64).max(1e-9 * f_max);
+            let (a_s, a_n) = (
+                sector.screw_contact.approach(q),
+                sector.nut_contact.approach(q),
+            );
+            a_s / (a_s + a_n)
+        };
+        let (mut us, mut un, mut fs, mut ks, mut kn) = (vec![], vec![], vec![], vec![], vec![]);
+        for j in 0..u.len() {
+            let load = f[j];
+            let ph = phi(load);
+            let eps = 1e-4 * load.max(1e-6 * f_max);
+            let dphi = (phi(load + eps) - phi((load - eps).max(0.0))) / (load + eps - (load - eps).max(0.0));
+            us.push(ph * u[j]);
+            un.push((1.0 - ph) * u[j]);
+            fs.push(load / n_rollers as f64);
+            // dF_side/du_side = 1 / (n (phi / k + u dphi/dF)), k the stage's tangent stiffness.
+            let (dus, dun) = if k[j] > 0.0 {
+                (ph / k[j] + u[j] * dphi, (1.0 - ph) / k[j] - u[j] * dphi)
+            } else {
+                (f64::INFINITY, f64::INFINITY)
+            };
+            ks.push(1.0 / (n_rollers as f64 * dus));
+            kn.push(1.0 / (n_rollers as f64 * dun));
+        }
+        let centroid = |shares: &Vec<Vec<f64>>| -> Vec<f64> {
+            shares
+                .iter()
+                .map(|sh| {
+                    let total: f64 = sh.iter().sum();
+                    let mid = (sh.len() as f64 - 1.0) / 2.0;
+                    sh.iter()
+                        .enumerate()
+                        .map(|(i, q)| q * (mid - i as f64) * p)
+                        .sum::<f64>()
+                        / total.max(1e-300)
+                })
+                .collect()
+        };
+        let screw_centroid = centroid(&screw_shares);
+        let nut_centroid = centroid(&nut_shares);
         Ok(StageElastic {
+            screw_side: SpringCurve::with_energy(us, fs.clone(), ks),
+            nut_side: SpringCurve::with_energy(un, fs, kn),
+            screw_centroid,
+            nut_centroid,
             curve: SpringCurve::with_energy(u, f, k),
             loads,
             nut_shares,
@@ -333,6 +391,13 @@ impl StageElastic {
             Err(j) => j.saturating_sub(1).min(self.loads.len() - 2),
         };
         (j, (a - self.loads[j]) / (self.loads[j + 1] - self.loads[j]))
+    }
+
+    /// Load centroids (screw side, nut side) at stage load `f` [m] (see the fields).
+    pub fn centroids(&self, f: f64) -> (f64, f64) {
+        let (j, w) = self.bracket(f);
+        let at = |v: &[f64]| v[j] + w * (v[j + 1] - v[j]);
+        (at(&self.screw_centroid), at(&self.nut_centroid))
     }
 
     /// Thread shares at stage load `f`, written into the first elements of the outputs.

@@ -1,0 +1,755 @@
+//! Roller-level dynamics: every roller (or one representative roller) of every stage with its
+//! own degrees of freedom, coupled to screw, nut and cage only through contact forces, as in
+//! seeds 001/002's multibody model, with seed 000's gear mesh (time-varying stiffness,
+//! backlash) and issue 3's elastic threads.
+//!
+//! Degrees of freedom. Global: drive angle and speed, the axial members (positions,
+//! velocities), three energy integrals (the prefix is [`super::drivetrain`]'s layout). Per
+//! stage: the cage (rotation, axial position) and per simulated roller its orbit angle
+//! alpha, absolute spin psi, axial position z, skew gamma (rotation about the radial axis:
+//! the tangential position at axial station xi is R alpha + gamma xi), each with its rate, and
+//! the two-component tangential creep state of its screw-side and nut-side thread contacts.
+//! The roller's radial position is held at the pitch orbit (its radial float between the
+//! threads is not modelled).
+//!
+//! Step order of one evaluation, per stage and roller, written once:
+//! 1. geometry: members' and roller's positions and rates -> thread approaches (thread phase
+//!    kinematics with hands, kinematics.rs), slip velocities at the pitch points, gear mesh
+//!    displacements and phases at both roller ends, journal offsets in the cage holes, cage
+//!    face gaps to the washers;
+//! 2. force laws: thread curves of issue 3 plus damping; creep friction (LuGre form with
+//!    seed 001's mu(v) as the sliding limit); mesh stiffness k(phase) f(delta) with backlash
+//!    plus damping; seed 001's penalty law with the ADAMS friction law for journals and
+//!    washers;
+//! 3. dynamics: each contact's force times the partial derivatives of its gap (or slip) is
+//!    its generalized force (so the forces are exact gradients of the stored energy and the
+//!    energy balance closes); Newton-Euler per roller, cage and member; the reactions of a
+//!    representative roller count rollerCount times.
+//!
+//! Signs: a positive drive speed advances the translating member in +x. Standard PRSM: all
+//! threads left-hand; inverted PRSM: screw and nut left-hand, rollers right-hand (the only
+//! hands that keep the rolling side locked, kinematics.rs).
+
+use super::contact::{Friction, Penalty};
+use super::drivetrain::{dissipated, drive_work, load_work, v, x};
+use super::gear::{backlash, MeshStiffness};
+use super::ramp::ramp_factor;
+use super::threads::SpringCurve;
+use crate::integrator::{Nominal, OdeSystem};
+use std::f64::consts::PI;
+
+/// States per simulated roller: alpha, alpha', psi, psi', z, z', gamma, gamma', creep of the
+/// screw side (2) and the nut side (2).
+pub const PER_ROLLER: usize = 12;
+/// States of a cage: angle, speed, axial position, axial velocity.
+pub const PER_CAGE: usize = 4;
+const TAU: f64 = 2.0 * PI;
+
+/// How a member's rotation is given.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Rotation {
+    Fixed,
+    /// Turns with the drive (state 0 and the drive speed).
+    Drive,
+}
+
+/// How a member's axial position is given.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Axial {
+    Fixed,
+    /// Axial member k of the global state.
+    Member(usize),
+}
+
+/// A screw or nut of a stage.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Member {
+    pub rotation: Rotation,
+    pub axial: Axial,
+}
+
+/// The synchronizing gears of a stage: roller gears at both roller ends meshing with the
+/// screw's gears (inverted PRSM, external) or the nut's ring gears (standard PRSM, internal).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Gears {
+    /// true: mating gear is the nut's ring gear; false: the screw's gear.
+    pub internal: bool,
+    pub mating_base_radius: f64,
+    pub roller_base_radius: f64,
+    pub roller_teeth: f64,
+    pub mating_teeth: f64,
+    /// Half the total backlash on the line of action [m].
+    pub half_backlash: f64,
+    pub stiffness: MeshStiffness,
+    /// Width of the single/double pair transitions [mesh periods].
+    pub transition: f64,
+    pub damping: f64,
+    /// Axial station of the two gears from the roller centre (left -, right +) [m].
+    pub station: f64,
+}
+
+/// Parameters of one stage's roller-level model (value type; derived from the FMU's
+/// parameters in mod.rs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stage {
+    pub rollers: usize,
+    /// Rollers with their own states: all of them, or one representative.
+    pub simulated: usize,
+    pub screw: Member,
+    pub nut: Member,
+    /// The member the rollers and the cage travel with (the gear member), carrying the
+    /// washers that bound the cage axially.
+    pub carrier_is_nut: bool,
+    pub screw_radius: f64,
+    pub roller_radius: f64,
+    pub nut_radius: f64,
+    /// Signed leads [m/rev]: screw, nut, roller (right hand positive).
+    pub screw_lead: f64,
+    pub nut_lead: f64,
+    pub roller_lead: f64,
+    pub sin_beta: f64,
+    /// Axial to normal force: cos(beta) cos(lambda) of the screw and nut sides.
+    pub screw_axial_to_normal: f64,
+    pub nut_axial_to_normal: f64,
+    /// Damping of each thread contact (one roller, one side) [N s/m].
+    pub thread_damping: f64,
+    /// Load centroids of the screw and nut sides along the roller [m].
+    pub screw_station: f64,
+    pub nut_station: f64,
+    pub gears: Gears,
+    /// Journals: axial station (left -, right +), radius, radial clearance in the cage hole.
+    pub journal_station: f64,
+    pub journal_radius: f64,
+    pub journal_clearance: f64,
+    pub washer_clearance: f64,
+    pub washer_radius: f64,
+    pub roller_mass: f64,
+    pub roller_polar_inertia: f64,
+    pub roller_transverse_inertia: f64,
+    pub cage_mass: f64,
+    pub cage_inertia: f64,
+}
+
+impl Stage {
+    pub fn orbit_radius(&self) -> f64 {
+        self.screw_radius + self.roller_radius
+    }
+    pub fn dim(&self) -> usize {
+        PER_CAGE + PER_ROLLER * self.simulated
+    }
+    /// Reactions of each simulated roller count this many times.
+    pub fn weight(&self) -> f64 {
+        self.rollers as f64 / self.simulated as f64
+    }
+    /// Nominal orbit angle of simulated roller j.
+    pub fn home_angle(&self, j: usize) -> f64 {
+        TAU * j as f64 / self.rollers as f64
+    }
+    /// Mesh phase offset of roller j: the mating gear's teeth passed between roller 0 and j.
+    pub fn mesh_offset(&self, j: usize) -> f64 {
+        let t = self.gears.mating_teeth * j as f64 / self.rollers as f64;
+        t - t.floor()
+    }
+}
+
+/// Contact laws shared by all stages (seed 001/002 Table 2 defaults).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Laws {
+    pub penalty: Penalty,
+    pub friction: Friction,
+    /// Creep (presliding) displacement scale s0 of the thread contacts [m]: the stick
+    /// stiffness is N / s0.
+    pub creep_length: f64,
+    /// Damping time of the creep spring [s].
+    pub creep_damping: f64,
+}
+
+impl Laws {
+    /// Sliding limit of the thread friction coefficient at slip speed a >= 0: mu_s up to v_s,
+    /// ADAMS STEP to mu_d at v_d (seed 001 Table 2 form, as a magnitude).
+    fn limit(&self, a: f64) -> f64 {
+        let f = &self.friction;
+        if a <= f.static_velocity {
+            f.static_coefficient
+        } else {
+            super::ramp::step(
+                a,
+                f.static_velocity,
+                f.static_coefficient,
+                f.dynamic_velocity,
+                f.dynamic_coefficient,
+            )
+        }
+    }
+}
+
+/// The whole roller-level drive train over one communication step (inputs held).
+#[derive(Clone, Debug)]
+pub struct RollerTrain<'a> {
+    pub stages: &'a [Stage],
+    /// Per-roller side curves of each stage (screw, nut).
+    pub curves: [(&'a SpringCurve, &'a SpringCurve); 2],
+    pub laws: Laws,
+    /// Axial members: masses; the last carries the external force.
+    pub members: usize,
+    pub mass: [f64; 2],
+    pub inertia: f64,
+    pub torque_driven: bool,
+    pub speed_command: f64,
+    pub torque_command: f64,
+    pub external_force: f64,
+    pub start_time: f64,
+    pub ramp_duration: f64,
+}
+
+/// Forces of one roller at one instant (outputs).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RollerForces {
+    /// Normal thread contact forces [N].
+    pub screw_contact: f64,
+    pub nut_contact: f64,
+    /// Axial thread forces, signed (on the roller from the screw / nut side) [N].
+    pub screw_axial: f64,
+    pub nut_axial: f64,
+    /// Gear forces on the line of action at the left and right roller ends, signed by flank [N].
+    pub gear: [f64; 2],
+    /// Journal contact forces, left and right [N].
+    pub journal: [f64; 2],
+    /// Mean axial thread deflection of the roller: screw-side plus nut-side approach [m].
+    pub deflection: f64,
+    /// Friction forces of the thread contacts (magnitudes) [N].
+    pub screw_friction: f64,
+    pub nut_friction: f64,
+}
+
+/// Everything the outputs need at one instant.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Snapshot {
+    pub ramp: f64,
+    pub drive_speed: f64,
+    pub drive_torque: f64,
+    pub stored_energy: f64,
+    /// Load power (external force times velocity) and drive power [W].
+    pub load_power: f64,
+    pub drive_power: f64,
+}
+
+/// Accumulates generalized forces: index -> force.
+struct Acc<'b> {
+    dy: &'b mut [f64],
+}
+
+/// Member coordinate: (angle, speed, axial, axial velocity, angle index, axial index).
+#[derive(Clone, Copy, Default)]
+struct MemberState {
+    theta: f64,
+    omega: f64,
+    z: f64,
+    vz: f64,
+    rot: Option<usize>,
+    ax: Option<usize>,
+}
+
+/// Generalized force slots: the drive angle's torque lives in a separate accumulator.
+const DRIVE_SLOT: usize = usize::MAX;
+
+impl RollerTrain<'_> {
+    pub fn ramp(&self, t: f64) -> f64 {
+        ramp_factor(t - self.start_time, self.ramp_duration)
+    }
+
+    fn drive_speed(&self, t: f64, y: &[f64]) -> f64 {
+        if self.torque_driven {
+            y[super::drivetrain::OMEGA]
+        } else {
+            self.ramp(t) * self.speed_command
+        }
+    }
+
+    fn prefix(&self) -> usize {
+        5 + 2 * self.members
+    }
+
+    /// First state index of stage i.
+    pub fn stage_offset(&self, i: usize) -> usize {
+        self.prefix() + self.stages[..i].iter().map(|s| s.dim()).sum::<usize>()
+    }
+
+    /// First state index of simulated roller j of stage i.
+    pub fn roller_offset(&self, i: usize, j: usize) -> usize {
+        self.stage_offset(i) + PER_CAGE + PER_ROLLER * j
+    }
+
+    fn member(&self, m: &Member, y: &[f64], omega: f64) -> MemberState {
+        let mut s = MemberState::default();
+        if m.rotation == Rotation::Drive {
+            s.theta = y[super::drivetrain::PHI];
+            s.omega = omega;
+            s.rot = Some(DRIVE_SLOT);
+        }
+        if let Axial::Member(k) = m.axial {
+            s.z = y[x(k)];
+            s.vz = y[v(k)];
+            s.ax = Some(v(k));
+        }
+        s
+    }
+
+    /// Evaluates all contacts. With `dy`, adds the generalized forces into the velocity
+    /// slots of dy (accelerations are formed by the caller) and returns (drive torque on
+    /// the drive angle, dissipated power, stored potential energy); `forces` receives the
+    /// per-roller forces when given.
+    fn contacts(
+        &self,
+        t: f64,
+        y: &[f64],
+        omega: f64,
+        mut acc: Option<&mut Acc>,
+        mut forces: Option<&mut [Vec<RollerForces>]>,
+    ) -> (f64, f64, f64) {
+        let _ = t;
+        let laws = &self.laws;
+        let mut drive_q = 0.0;
+        let mut dissipation = 0.0;
+        let mut potential = 0.0;
+        for (i, st) in self.stages.iter().enumerate() {
+            let (curve_s, curve_n) = self.curves[i];
+            let w = st.weight();
+            let sc = self.member(&st.screw, y, omega);
+            let nu = self.member(&st.nut, y, omega);
+            let carrier = if st.carrier_is_nut { nu } else { sc };
+            let mate = if st.gears.internal { nu } else { sc };
+            let c0 = self.stage_offset(i);
+            let (th_c, om_c, z_c, vz_c) = (y[c0], y[c0 + 1], y[c0 + 2], y[c0 + 3]);
+            let r_orb = st.orbit_radius();
+            let (rs, rr, rn) = (st.screw_radius, st.roller_radius, st.nut_radius);
+            let (ls, ln, lr) = (st.screw_lead, st.nut_lead, st.roller_lead);
+            let sb = st.sin_beta;
+            // Forces on members and cage are collected here, scaled by w at the end.
+            let (mut q_sc_rot, mut q_sc_ax, mut q_nu_rot, mut q_nu_ax) = (0.0, 0.0, 0.0, 0.0);
+            let (mut q_c_rot, mut q_c_ax) = (0.0, 0.0);
+            let (mut diss_stage, mut pot_stage) = (0.0, 0.0);
+            for j in 0..st.simulated {
+                let o = self.roller_offset(i, j);
+                let a0 = st.home_angle(j);
+                let (al, ald) = (y[o] - a0, y[o + 1]);
+                let (ps, psd) = (y[o + 2], y[o + 3]);
+                let (z, zd) = (y[o + 4], y[o + 5]);
+                let (ga, gad) = (y[o + 6], y[o + 7]);
+                let (mut qa, mut qp, mut qz, mut qg) = (0.0, 0.0, 0.0, 0.0);
+                let mut out = RollerForces::default();
+
+                // --- screw-side thread: u_s = z_S - z + [L_s (a - th_S) - P_r (a - psi)] / 2pi
+                // at the load centroid, a = alpha + gamma xi / R (kinematics.rs).
+                let xs = st.screw_station;
+                let a_s = al + ga * xs / r_orb;
+                let ad_s = ald + gad * xs / r_orb;
+                let u = sc.z - z + (ls * (a_s - sc.theta) - lr * (a_s - ps)) / TAU;
+                let ud = sc.vz - zd + (ls * (ad_s - sc.omega) - lr * (ad_s - psd)) / TAU;
+                let (fe, _) = curve_s.force(u);
+                let fe = fe.copysign(u);
+                let f = fe + st.thread_damping * ud;
+                pot_stage += curve_s.energy(u);
+                diss_stage += st.thread_damping * ud * ud;
+                // Q = -f du/dq
+                let du_da = (ls - lr) / TAU;
+                qa -= f * du_da;
+                qg -= f * du_da * xs / r_orb;
+                qp -= f * lr / TAU;
+                qz += f;
+                q_sc_ax -= f;
+                q_sc_rot += f * ls / TAU;
+                out.deflection = u;
+                let n_s = fe.abs() / st.screw_axial_to_normal;
+                out.screw_contact = n_s;
+                out.screw_axial = f;
+                // Creep friction, slip of the roller against the screw at the pitch point:
+                // circumferential R a' - r_r psi' - r_s th_S', along the flank sin(beta) (z' - z_S').
+                let v1 = r_orb * ad_s - rr * psd - rs * sc.omega;
+                let v2 = sb * (zd - sc.vz);
+                let (f1, f2, zd1, zd2) = creep(laws, n_s, y[o + 8], y[o + 9], v1, v2);
+                if let Some(a) = acc.as_deref_mut() {
+                    a.dy[o + 8] = zd1;
+                    a.dy[o + 9] = zd2;
+                }
+                diss_stage += f1 * v1 + f2 * v2;
+                qa -= f1 * r_orb;
+                qg -= f1 * xs;
+                qp += f1 * rr;
+                q_sc_rot += f1 * rs;
+                qz -= f2 * sb;
+                q_sc_ax += f2 * sb;
+                out.screw_friction = f1.hypot(f2);
+
+                // --- nut-side thread: u_n = z - z_N + [P_r (a - psi) - L_n (a - th_N)] / 2pi.
+                let xn = st.nut_station;
+                let a_n = al + ga * xn / r_orb;
+                let ad_n = ald + gad * xn / r_orb;
+                let u = z - nu.z + (lr * (a_n - ps) - ln * (a_n - nu.theta)) / TAU;
+                let ud = zd - nu.vz + (lr * (ad_n - psd) - ln * (ad_n - nu.omega)) / TAU;
+                let (fe, _) = curve_n.force(u);
+                let fe = fe.copysign(u);
+                let f = fe + st.thread_damping * ud;
+                pot_stage += curve_n.energy(u);
+                diss_stage += st.thread_damping * ud * ud;
+                let du_da = (lr - ln) / TAU;
+                qa -= f * du_da;
+                qg -= f * du_da * xn / r_orb;
+                qp += f * lr / TAU;
+                qz -= f;
+                q_nu_ax += f;
+                q_nu_rot -= f * ln / TAU;
+                out.deflection += u;
+                let n_n = fe.abs() / st.nut_axial_to_normal;
+                out.nut_contact = n_n;
+                out.nut_axial = -f;
+                // Slip against the nut: circumferential R a' + r_r psi' - r_n th_N'.
+                let v1 = r_orb * ad_n + rr * psd - rn * nu.omega;
+                let v2 = sb * (zd - nu.vz);
+                let (f1, f2, zd1, zd2) = creep(laws, n_n, y[o + 10], y[o + 11], v1, v2);
+                if let Some(a) = acc.as_deref_mut() {
+                    a.dy[o + 10] = zd1;
+                    a.dy[o + 11] = zd2;
+                }
+                diss_stage += f1 * v1 + f2 * v2;
+                qa -= f1 * r_orb;
+                qg -= f1 * xn;
+                qp -= f1 * rr;
+                q_nu_rot += f1 * rn;
+                qz -= f2 * sb;
+                q_nu_ax += f2 * sb;
+                out.nut_friction = f1.hypot(f2);
+
+                // --- gears at both ends: delta = r_bG (th_G - a_k) + kappa r_br (psi - a_k),
+                // kappa = +1 external (screw gear), -1 internal (ring gear); seed 000's mesh with
+                // backlash and time-varying stiffness k(phase) (gear.rs).
+                let g = &st.gears;
+                let kappa = if g.internal { -1.0 } else { 1.0 };
+                let (rbg, rbr) = (g.mating_base_radius, g.roller_base_radius);
+                let phase = g.roller_teeth * (ps - al) / TAU + st.mesh_offset(j);
+                let (k, dk) = g.stiffness.smooth(phase, g.transition);
+                for (side, xi) in [(0usize, -g.station), (1, g.station)] {
+                    let a_k = al + ga * xi / r_orb;
+                    let ad_k = ald + gad * xi / r_orb;
+                    let d = rbg * (mate.theta - a_k) + kappa * rbr * (ps - a_k);
+                    let dd = rbg * (mate.omega - ad_k) + kappa * rbr * (psd - ad_k);
+                    let fb = backlash(d, g.half_backlash);
+                    let damp = if fb != 0.0 { g.damping * dd } else { 0.0 };
+                    let fg = k * fb + damp;
+                    pot_stage += 0.5 * k * fb * fb;
+                    diss_stage += damp * dd;
+                    // Q = -fg d(delta)/dq - (k'/2) f^2 d(phase)/dq
+                    let dd_da = -(rbg + kappa * rbr);
+                    let e_phase = 0.5 * dk * fb * fb * g.roller_teeth / TAU;
+                    qa -= fg * dd_da - e_phase;
+                    qg -= fg * dd_da * xi / r_orb;
+                    qp -= fg * kappa * rbr + e_phase;
+                    if g.internal {
+                        q_nu_rot -= fg * rbg;
+                    } else {
+                        q_sc_rot -= fg * rbg;
+                    }
+                    out.gear[side] = fg;
+                }
+
+                // --- journals in the cage holes: tangential offset d = R (a - th_C) + gamma xi,
+                // radial clearance; seed 001 penalty law and ADAMS friction on the spin and axial
+                // slip of the journal against the hole.
+                for (side, xi) in [(0usize, -st.journal_station), (1, st.journal_station)] {
+                    let d = r_orb * (al - th_c) + ga * xi;
+                    let dd = r_orb * (ald - om_c) + gad * xi;
+                    let pen = d.abs() - st.journal_clearance;
+                    if pen > 0.0 {
+                        let sgn = d.signum();
+                        let (fj, e, damp) = penalty(&laws.penalty, pen, sgn * dd);
+                        pot_stage += e;
+                        diss_stage += damp * sgn * dd;
+                        qa -= fj * sgn * r_orb;
+                        q_c_rot += fj * sgn * r_orb;
+                        qg -= fj * sgn * xi;
+                        out.journal[side] = fj;
+                        // Friction: slip (r_j (psi' - th_C'), z' - z_C').
+                        let v1 = st.journal_radius * (psd - om_c);
+                        let v2 = zd - vz_c;
+                        let (f1, f2) = sliding(&laws.friction, fj, v1, v2);
+                        diss_stage += f1 * v1 + f2 * v2;
+                        qp -= f1 * st.journal_radius;
+                        q_c_rot += f1 * st.journal_radius;
+                        qz -= f2;
+                        q_c_ax += f2;
+                    }
+                }
+                if let Some(a) = acc.as_deref_mut() {
+                    a.dy[o + 1] += qa;
+                    a.dy[o + 3] += qp;
+                    a.dy[o + 5] += qz;
+                    a.dy[o + 7] += qg;
+                }
+                if let Some(fs) = forces.as_deref_mut() {
+                    fs[i][j] = out;
+                }
+            }
+            // --- cage faces against the washers on the carrier member (axial gap
+            // washerClearance each side), penalty law and friction on the relative turning.
+            for sgn in [-1.0f64, 1.0] {
+                let pen = sgn * (z_c - carrier.z) - st.washer_clearance;
+                if pen > 0.0 {
+                    let rate = sgn * (vz_c - carrier.vz);
+                    let (fw, e, damp) = penalty(&laws.penalty, pen, rate);
+                    pot_stage += e / w;
+                    diss_stage += damp * rate / w;
+                    q_c_ax -= fw * sgn / w;
+                    if st.carrier_is_nut {
+                        q_nu_ax += fw * sgn / w;
+                    } else {
+                        q_sc_ax += fw * sgn / w;
+                    }
+                    let vs = st.washer_radius * (om_c - carrier.omega);
+                    let (f1, _) = sliding(&laws.friction, fw, vs, 0.0);
+                    diss_stage += f1 * vs / w;
+                    q_c_rot -= f1 * st.washer_radius / w;
+                    if st.carrier_is_nut {
+                        q_nu_rot += f1 * st.washer_radius / w;
+                    } else {
+                        q_sc_rot += f1 * st.washer_radius / w;
+                    }
+                }
+            }
+            dissipation += w * diss_stage;
+            potential += w * pot_stage;
+            if let Some(a) = acc.as_deref_mut() {
+                a.dy[c0 + 1] += w * q_c_rot;
+                a.dy[c0 + 3] += w * q_c_ax;
+                for (m, q_rot, q_ax) in [(sc, q_sc_rot, q_sc_ax), (nu, q_nu_rot, q_nu_ax)] {
+                    if m.rot.is_some() {
+                        drive_q += w * q_rot;
+                    }
+                    if let Some(k) = m.ax {
+                        a.dy[k] += w * q_ax;
+                    }
+                }
+            } else {
+                for (m, q_rot) in [(sc, q_sc_rot), (nu, q_nu_rot)] {
+                    if m.rot.is_some() {
+                        drive_q += w * q_rot;
+                    }
+                }
+            }
+        }
+        (drive_q, dissipation, potential)
+    }
+
+    /// Kinetic energy of rollers, cages, members (and the drive when torque-driven).
+    fn kinetic(&self, y: &[f64], omega: f64) -> f64 {
+        let mut e = 0.0;
+        for (i, st) in self.stages.iter().enumerate() {
+            let c0 = self.stage_offset(i);
+            let r = st.orbit_radius();
+            e += 0.5 * st.cage_inertia * y[c0 + 1].powi(2) + 0.5 * st.cage_mass * y[c0 + 3].powi(2);
+            let mut er = 0.0;
+            for j in 0..st.simulated {
+                let o = self.roller_offset(i, j);
+                er += 0.5 * st.roller_mass * (r * r * y[o + 1].powi(2) + y[o + 5].powi(2))
+                    + 0.5 * st.roller_polar_inertia * y[o + 3].powi(2)
+                    + 0.5 * st.roller_transverse_inertia * y[o + 7].powi(2);
+            }
+            e += st.weight() * er;
+        }
+        for k in 0..self.members {
+            e += 0.5 * self.mass[k] * y[v(k)].powi(2);
+        }
+        if self.torque_driven {
+            e += 0.5 * self.inertia * omega * omega;
+        }
+        e
+    }
+
+    pub fn snapshot(&self, t: f64, y: &[f64], forces: Option<&mut [Vec<RollerForces>]>) -> Snapshot {
+        let omega = self.drive_speed(t, y);
+        let (drive_q, _, potential) = self.contacts(t, y, omega, None, forces);
+        let r = self.ramp(t);
+        let drive_torque = if self.torque_driven {
+            r * self.torque_command
+        } else {
+            -drive_q
+        };
+        Snapshot {
+            ramp: r,
+            drive_speed: omega,
+            drive_torque,
+            stored_energy: potential + self.kinetic(y, omega),
+            load_power: r * self.external_force * y[v(self.members - 1)],
+            drive_power: drive_torque * omega,
+        }
+    }
+
+    /// Static state for a start with the full load (single-stage mechanisms, ramp of zero):
+    /// each roller's sides carry F / n, members displaced accordingly, rollers at home.
+    pub fn initial(&self, t: f64, y: &mut [f64]) {
+        y[..self.dim()].iter_mut().for_each(|e| *e = 0.0);
+        let omega = self.drive_speed(t, y);
+        y[super::drivetrain::OMEGA] = omega;
+        for (i, st) in self.stages.iter().enumerate() {
+            for j in 0..st.simulated {
+                y[self.roller_offset(i, j)] = st.home_angle(j);
+            }
+        }
+        let force = self.ramp(t) * self.external_force;
+        if self.stages.len() != 1 || force == 0.0 {
+            return;
+        }
+        let st = &self.stages[0];
+        let (cs, cn) = self.curves[0];
+        let o = self.roller_offset(0, 0);
+        let n = st.rollers as f64;
+        // Screw translates (inverted): n F_s(u_s) = F, F_s = F_n; nut translates (standard):
+        // n F_n(u_n) = -F (signs from the generalized forces in `contacts`).
+        if let Axial::Member(k) = st.screw.axial {
+            let f = force / n;
+            let (us, un) = (cs.deflection(f), cn.deflection(f));
+            for j in 0..st.simulated {
+                y[self.roller_offset(0, j) + 4] = un;
+            }
+            y[x(k)] = un + us;
+            y[self.stage_offset(0) + 2] = un;
+        } else if let Axial::Member(k) = st.nut.axial {
+            let f = -force / n;
+            let (us, un) = (cs.deflection(f), cn.deflection(f));
+            for j in 0..st.simulated {
+                y[self.roller_offset(0, j) + 4] = -us;
+            }
+            y[x(k)] = -us - un;
+            y[self.stage_offset(0) + 2] = -us;
+        }
+        let _ = o;
+    }
+}
+
+/// Creep friction of a thread contact (LuGre form, Canudas de Wit et al. 1995, with
+/// sigma0 = N / s0 and the sliding limit g = mu(|v|) N of seed 001's coefficients):
+///   s' = v - |v| s / (mu(|v|) s0),   F = (N / s0) (s + tau s')
+/// Steady sliding gives F = mu(|v|) N along v; at rest it is a spring of stiffness N / s0.
+/// Returns the friction force components acting against the slip (on the roller: -F) and s'.
+fn creep(laws: &Laws, normal: f64, s1: f64, s2: f64, v1: f64, v2: f64) -> (f64, f64, f64, f64) {
+    let speed = v1.hypot(v2);
+    let rate = speed / (laws.limit(speed) * laws.creep_length);
+    let (sd1, sd2) = (v1 - rate * s1, v2 - rate * s2);
+    let k = normal / laws.creep_length;
+    (
+        k * (s1 + laws.creep_damping * sd1),
+        k * (s2 + laws.creep_damping * sd2),
+        sd1,
+        sd2,
+    )
+}
+
+/// Seed 001's penalty law at penetration p > 0 and rate: (force, elastic energy, damping force).
+fn penalty(law: &Penalty, p: f64, rate: f64) -> (f64, f64, f64) {
+    let elastic = law.stiffness * p.powf(law.m1);
+    let damping = law.damping * rate.signum() * rate.abs().powf(law.m2) * p.powf(law.m3);
+    let f = (elastic + damping).max(0.0);
+    (
+        f,
+        law.stiffness * p.powf(law.m1 + 1.0) / (law.m1 + 1.0),
+        f - elastic,
+    )
+}
+
+/// Sliding friction (ADAMS law of seed 001, contact.rs) against the slip (v1, v2) under
+/// normal force n: the force components opposing the slip.
+fn sliding(f: &Friction, n: f64, v1: f64, v2: f64) -> (f64, f64) {
+    let speed = v1.hypot(v2);
+    if speed == 0.0 {
+        return (0.0, 0.0);
+    }
+    let mu = f.coefficient(speed);
+    (mu * n * v1 / speed, mu * n * v2 / speed)
+}
+
+impl OdeSystem for RollerTrain<'_> {
+    fn dim(&self) -> usize {
+        self.prefix() + self.stages.iter().map(|s| s.dim()).sum::<usize>()
+    }
+
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let n = self.dim();
+        dy[..n].iter_mut().for_each(|e| *e = 0.0);
+        let r = self.ramp(t);
+        let omega = self.drive_speed(t, y);
+        let (drive_q, dissipation) = {
+            let mut acc = Acc { dy: &mut *dy };
+            let (q, d, _) = self.contacts(t, y, omega, Some(&mut acc), None);
+            (q, d)
+        };
+        // Accelerations from generalized forces (stored in the rate slots).
+        for k in 0..self.members {
+            let mut f = dy[v(k)];
+            if k + 1 == self.members {
+                f += r * self.external_force;
+            }
+            dy[x(k)] = y[v(k)];
+            dy[v(k)] = f / self.mass[k];
+        }
+        for (i, st) in self.stages.iter().enumerate() {
+            let c0 = self.stage_offset(i);
+            dy[c0] = y[c0 + 1];
+            dy[c0 + 1] /= st.cage_inertia;
+            dy[c0 + 2] = y[c0 + 3];
+            dy[c0 + 3] /= st.cage_mass;
+            let r_orb = st.orbit_radius();
+            for j in 0..st.simulated {
+                let o = self.roller_offset(i, j);
+                dy[o] = y[o + 1];
+                dy[o + 1] /= st.roller_mass * r_orb * r_orb;
+                dy[o + 2] = y[o + 3];
+                dy[o + 3] /= st.roller_polar_inertia;
+                dy[o + 4] = y[o + 5];
+                dy[o + 5] /= st.roller_mass;
+                dy[o + 6] = y[o + 7];
+                dy[o + 7] /= st.roller_transverse_inertia;
+            }
+        }
+        dy[super::drivetrain::PHI] = omega;
+        let m = self.members;
+        let drive_power = if self.torque_driven {
+            dy[super::drivetrain::OMEGA] = (r * self.torque_command + drive_q) / self.inertia;
+            r * self.torque_command * omega
+        } else {
+            dy[super::drivetrain::OMEGA] = 0.0;
+            -drive_q * omega
+        };
+        dy[drive_work(m)] = drive_power;
+        dy[load_work(m)] = r * self.external_force * y[v(m - 1)];
+        dy[dissipated(m)] = dissipation;
+    }
+}
+
+impl Nominal for RollerTrain<'_> {
+    /// Error scales: 1 rad, 1 rad/s for the drive; 1 um, 1 mm/s axially; 1 mrad, 1 rad/s for
+    /// roller angles; 1 um for creep states; 1 J for energies.
+    fn nominal(&self, i: usize) -> f64 {
+        let p = self.prefix();
+        if i < 2 {
+            return 1.0;
+        }
+        if i < p {
+            let m = self.members;
+            if i >= drive_work(m) {
+                return 1.0;
+            }
+            return if i % 2 == 0 { 1e-6 } else { 1e-3 };
+        }
+        let mut k = i - p;
+        for st in self.stages {
+            if k < st.dim() {
+                if k < PER_CAGE {
+                    return [1e-3, 1.0, 1e-6, 1e-3][k];
+                }
+                let r = (k - PER_CAGE) % PER_ROLLER;
+                return [1e-3, 1.0, 1e-3, 1.0, 1e-6, 1e-3, 1e-4, 1.0, 1e-6, 1e-6, 1e-6, 1e-6][r];
+            }
+            k -= st.dim();
+        }
+        1.0
+    }
+}
