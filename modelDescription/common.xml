@@ -167,6 +167,8 @@
          start="1.5 mm/s" description="Dynamic threshold velocity v_d, above which mu = mu_d (seed 001 Table 2); must exceed staticVelocity"/>
     <Var name="creepLength" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="1e-9"
          start="10 um" description="Presliding length s0 of the thread contacts' friction: below sliding they act as a tangential spring of stiffness N / s0 (LuGre form with seed 001's mu(v) as the sliding limit)"/>
+    <Var name="rollingLength" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="1e-6"
+         start="0.5 mm" description="Rolling length over which a thread contact's creep relaxes (about the Hertz contact width at the rated load): a rolling contact renews its surface, so its friction follows the creepage slip / rolling speed (Kalker) instead of sticking"/>
     <Var name="creepDamping" type="Real" unit="s" causality="parameter" variability="fixed" min="0"
          start="1e-6" description="Damping time of the thread contacts' tangential creep spring"/>
     <Var name="meshTransition" type="Real" unit="1" causality="parameter" variability="fixed" min="1e-3" max="0.2"
@@ -273,10 +275,10 @@
          inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material"
          description="material.yieldStrength / equivalentStress (large at no load)"/>
     <Var name="rollerOrbitSpeed" type="Real" unit="rad/s" displayUnit="rpm" causality="output" variability="continuous"
-         description="Roller orbit (revolution) speed about the screw axis, rigid kinematics at the current drive speed"
+         description="Roller orbit (revolution) speed about the screw axis: roller level, the mean over the simulated rollers of their orbit speed (a state); lumped model, the rigid kinematics at the current drive speed"
          inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration screwPitchDiameter rollerPitchDiameter"/>
     <Var name="rollerSpinSpeed" type="Real" unit="rad/s" displayUnit="rpm" causality="output" variability="continuous"
-         description="Roller spin speed about its own axis relative to the carrier (magnitude convention of the seeds: positive for forward drive)"
+         description="Roller spin speed about its own axis relative to the carrier frame (the seeds' convention: positive for forward drive): roller level, the mean over the simulated rollers; lumped model, the rigid kinematics"
          inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration screwPitchDiameter rollerPitchDiameter"/>
     <Var name="threadAxialForce" type="Real" unit="N" displayUnit="kN" causality="output" variability="continuous"
          description="Axial force transmitted by the threads of this stage (compliance force), positive pushing the translating member in +x"

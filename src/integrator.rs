@@ -359,7 +359,11 @@ impl Dopri5 {
                 let fac = (0.9 * en.powf(-(0.2 - 0.75 * PI_BETA)) * self.last_error.powf(PI_BETA))
                     .clamp(0.2, if rejected_last { 1.0 } else { 10.0 });
                 let proposal = h * fac;
-                self.step = if last { proposal.max(self.step) } else { proposal };
+                self.step = if last {
+                    proposal.max(self.step)
+                } else {
+                    proposal
+                };
                 self.last_error = en.max(1e-4);
                 rejected_last = false;
                 h = self.step;

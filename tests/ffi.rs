@@ -576,9 +576,22 @@ fn happy_path_inverted() {
     run_default_experiment(&inst);
     let w = inst.real("drive.speed");
     assert_rel(w, rpm(1200.0), 1e-9, "drive.speed");
-    // Seed 001: omega_p = (k_m + 2) / (2 (k_m + 1)) omega_n with k_m = d_s / d_r = 3.
-    assert_rel(inst.real("rollerOrbitSpeed"), 0.625 * w, 1e-9, "orbit");
-    assert_rel(inst.real("rollerSpinSpeed"), 1.875 * w, 1e-9, "spin");
+    // Seed 001: omega_p = (k_m + 2) / (2 (k_m + 1)) omega_n with k_m = d_s / d_r = 3. The
+    // roller-level model's speeds are states: at one instant they vibrate about the kinematic
+    // values by a few ppm (means: src/model/tests.rs).
+    assert_rel(inst.real("rollerOrbitSpeed"), 0.625 * w, 1e-4, "orbit");
+    assert_rel(inst.real("rollerSpinSpeed"), 1.875 * w, 1e-4, "spin");
+    // The cage floats in the journal clearance: its speed wanders about the orbit speed.
+    assert_rel(inst.real("cageSpeed"), 0.625 * w, 1e-2, "cage");
+    // Seed 001's thread forces: nut side above screw side (3846 / 3625 N in the paper).
+    let (fs, fnut) = (inst.real("screwContactForce"), inst.real("nutContactForce"));
+    assert!(fnut > fs && fs > 2500.0 && fnut < 4500.0, "{fs} {fnut}");
+    assert_rel(
+        inst.real("roller[9].nutContactForce"),
+        fnut,
+        1e-9,
+        "roller 9",
+    );
     // A ramp of 0.1 s turns w T / 2, then 0.1 s at full speed.
     assert_rel(inst.real("drive.angle"), w * 0.15, 1e-9, "drive.angle");
     let lead = inst.real("lead");
@@ -620,7 +633,7 @@ fn happy_path_standard() {
     assert_rel(
         inst.real("rollerOrbitSpeed"),
         w * ds / (2.0 * (ds + dr)),
-        1e-9,
+        1e-4,
         "orbit",
     );
     let (x, xr, e) = (
@@ -645,7 +658,7 @@ fn happy_path_two_stage() {
     assert_rel(
         inst.real("stage1.rollerOrbitSpeed"),
         300f64.to_radians(),
-        1e-9,
+        1e-4,
         "stage1 orbit",
     );
     let (x, x1) = (

@@ -50,6 +50,9 @@ macro_rules! common_groups {
         fn dynamics(&self) -> &groups::Dynamics {
             &self.dynamics
         }
+        fn dynamics_mut(&mut self) -> &mut groups::Dynamics {
+            &mut self.dynamics
+        }
     };
 }
 

@@ -22,10 +22,10 @@ pub mod threads;
 
 use crate::generated::groups;
 use crate::integrator::{Counters, Dopri5, Rk4, StepFailure, Tolerance, TrBdf2, MAX_DIM};
-use std::f64::consts::PI;
 use crate::variables::{Causality, Store, VarType};
 use drivetrain::{DriveTrain, Snapshot, MAX_STAGES};
 use kinematics::RollerSpeeds;
+use std::f64::consts::PI;
 
 /// A message from parameter checks: information (logged under logEvents) or a warning.
 #[derive(Clone, Debug, PartialEq)]
@@ -53,6 +53,7 @@ pub trait Mechanism: Store + Default + Clone + Send + 'static {
     fn strength(&self) -> &groups::Strength;
     fn strength_mut(&mut self) -> &mut groups::Strength;
     fn dynamics(&self) -> &groups::Dynamics;
+    fn dynamics_mut(&mut self) -> &mut groups::Dynamics;
     /// Which members of stage i turn and translate, and the thread hands (roller level).
     fn roller_layout(&self, i: usize) -> RollerLayout;
     /// Per-roller outputs of stage i.
@@ -371,6 +372,7 @@ impl<V: Mechanism> Model<V> {
             },
             creep_length: d.creep_length,
             creep_damping: d.creep_damping,
+            rolling_length: d.rolling_length,
         }
     }
 
@@ -505,6 +507,7 @@ impl<V: Mechanism> Model<V> {
             return Err(format!("dynamics.model must be 0, 1 or 2, is {}", d.model));
         }
         positive("dynamics.creepLength", d.creep_length)?;
+        positive("dynamics.rollingLength", d.rolling_length)?;
         positive("dynamics.staticVelocity", d.static_velocity)?;
         positive("material.density", v.material().density)?;
         if d.dynamic_velocity <= d.static_velocity {
@@ -982,10 +985,16 @@ impl<V: Mechanism> Model<V> {
             let f = &self.roller_forces[i];
             // Thread force on the member this stage translates (the lumped model's force).
             let nut_moves = st.nut.axial == rollers::Axial::Member(i);
-            s.thread_force[i] = -w * f
-                .iter()
-                .map(|x| if nut_moves { x.nut_axial } else { x.screw_axial })
-                .sum::<f64>();
+            s.thread_force[i] = -w
+                * f.iter()
+                    .map(|x| {
+                        if nut_moves {
+                            x.nut_axial
+                        } else {
+                            x.screw_axial
+                        }
+                    })
+                    .sum::<f64>();
             s.deflection[i] = f.iter().map(|x| x.deflection).sum::<f64>() / f.len().max(1) as f64;
             s.rigid_position += self.values.stage_lead(i) * self.y[drivetrain::PHI] / (2.0 * PI);
         }
@@ -1175,6 +1184,11 @@ impl<V: Mechanism> Model<V> {
             m.validate()
                 .map_err(|e| format!("restored parameters are invalid: {e}"))?;
             m.build_elastic()?;
+            m.roller_stages.clear();
+            m.roller_forces.clear();
+            if m.roller_level() {
+                m.build_rollers()?;
+            }
         }
         if !m
             .y

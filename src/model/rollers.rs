@@ -162,6 +162,9 @@ pub struct Laws {
     pub creep_length: f64,
     /// Damping time of the creep spring [s].
     pub creep_damping: f64,
+    /// Rolling length over which a rolling contact renews its surface and forgets its creep
+    /// (about the contact width) [m].
+    pub rolling_length: f64,
 }
 
 impl Laws {
@@ -367,7 +370,9 @@ impl RollerTrain<'_> {
                 // circumferential R a' - r_r psi' - r_s th_S', along the flank sin(beta) (z' - z_S').
                 let v1 = r_orb * ad_s - rr * psd - rs * sc.omega;
                 let v2 = sb * (zd - sc.vz);
-                let (f1, f2, zd1, zd2) = creep(laws, n_s, y[o + 8], y[o + 9], v1, v2);
+                // Rolling speed of the surfaces through the contact (frame of the orbiting roller).
+                let roll = 0.5 * ((rs * (sc.omega - ald)).abs() + (rr * (psd - ald)).abs());
+                let (f1, f2, zd1, zd2) = creep(laws, n_s, y[o + 8], y[o + 9], v1, v2, roll);
                 if let Some(a) = acc.as_deref_mut() {
                     a.dy[o + 8] = zd1;
                     a.dy[o + 9] = zd2;
@@ -406,7 +411,8 @@ impl RollerTrain<'_> {
                 // Slip against the nut: circumferential R a' + r_r psi' - r_n th_N'.
                 let v1 = r_orb * ad_n + rr * psd - rn * nu.omega;
                 let v2 = sb * (zd - nu.vz);
-                let (f1, f2, zd1, zd2) = creep(laws, n_n, y[o + 10], y[o + 11], v1, v2);
+                let roll = 0.5 * ((rn * (nu.omega - ald)).abs() + (rr * (psd - ald)).abs());
+                let (f1, f2, zd1, zd2) = creep(laws, n_n, y[o + 10], y[o + 11], v1, v2, roll);
                 if let Some(a) = acc.as_deref_mut() {
                     a.dy[o + 10] = zd1;
                     a.dy[o + 11] = zd2;
@@ -564,7 +570,12 @@ impl RollerTrain<'_> {
         e
     }
 
-    pub fn snapshot(&self, t: f64, y: &[f64], forces: Option<&mut [Vec<RollerForces>]>) -> Snapshot {
+    pub fn snapshot(
+        &self,
+        t: f64,
+        y: &[f64],
+        forces: Option<&mut [Vec<RollerForces>]>,
+    ) -> Snapshot {
         let omega = self.drive_speed(t, y);
         let (drive_q, _, potential) = self.contacts(t, y, omega, None, forces);
         let r = self.ramp(t);
@@ -626,13 +637,25 @@ impl RollerTrain<'_> {
 }
 
 /// Creep friction of a thread contact (LuGre form, Canudas de Wit et al. 1995, with
-/// sigma0 = N / s0 and the sliding limit g = mu(|v|) N of seed 001's coefficients):
-///   s' = v - |v| s / (mu(|v|) s0),   F = (N / s0) (s + tau s')
-/// Steady sliding gives F = mu(|v|) N along v; at rest it is a spring of stiffness N / s0.
+/// sigma0 = N / s0 and the sliding limit g = mu(|v|) N of seed 001's coefficients), with the
+/// rolling renewal of a rolling contact (the surface passes through the contact in L / V_roll,
+/// Kalker's creep: a steady creep force needs a steady creepage v / V_roll):
+///   s' = v - [|v| / (mu(|v|) s0) + V_roll / L] s,   F = (N / s0) (s + tau s')
+/// Steady sliding gives F = mu(|v|) N along v; at rest it is a spring of stiffness N / s0;
+/// rolling at small slip gives F = (N L / (s0 V_roll)) v, linear in the creepage.
 /// Returns the friction force components acting against the slip (on the roller: -F) and s'.
-fn creep(laws: &Laws, normal: f64, s1: f64, s2: f64, v1: f64, v2: f64) -> (f64, f64, f64, f64) {
+fn creep(
+    laws: &Laws,
+    normal: f64,
+    s1: f64,
+    s2: f64,
+    v1: f64,
+    v2: f64,
+    rolling_speed: f64,
+) -> (f64, f64, f64, f64) {
     let speed = v1.hypot(v2);
-    let rate = speed / (laws.limit(speed) * laws.creep_length);
+    let rate =
+        speed / (laws.limit(speed) * laws.creep_length) + rolling_speed / laws.rolling_length;
     let (sd1, sd2) = (v1 - rate * s1, v2 - rate * s2);
     let k = normal / laws.creep_length;
     (
@@ -737,7 +760,7 @@ impl Nominal for RollerTrain<'_> {
             if i >= drive_work(m) {
                 return 1.0;
             }
-            return if i % 2 == 0 { 1e-6 } else { 1e-3 };
+            return if i.is_multiple_of(2) { 1e-6 } else { 1e-3 };
         }
         let mut k = i - p;
         for st in self.stages {
@@ -746,7 +769,9 @@ impl Nominal for RollerTrain<'_> {
                     return [1e-3, 1.0, 1e-6, 1e-3][k];
                 }
                 let r = (k - PER_CAGE) % PER_ROLLER;
-                return [1e-3, 1.0, 1e-3, 1.0, 1e-6, 1e-3, 1e-4, 1.0, 1e-6, 1e-6, 1e-6, 1e-6][r];
+                return [
+                    1e-3, 1.0, 1e-3, 1.0, 1e-6, 1e-3, 1e-4, 1.0, 1e-6, 1e-6, 1e-6, 1e-6,
+                ][r];
             }
             k -= st.dim();
         }

@@ -8,6 +8,13 @@ use crate::generated::{
 use approx::assert_relative_eq;
 use std::f64::consts::PI;
 
+/// The lumped model (dynamics.model = 0): the tests of issues 2 and 3.
+fn lumped<V: Mechanism>() -> Model<V> {
+    let mut m = Model::<V>::new();
+    m.values.dynamics_mut().model = 0;
+    m
+}
+
 /// Communication steps of `h` from the current time to `t_end`, points at multiples of h.
 fn run<V: Mechanism>(m: &mut Model<V>, t_end: f64, h: f64) {
     let mut k = (m.time() / h).round() as u64;
@@ -42,7 +49,7 @@ fn averages<V: Mechanism>(m: &mut Model<V>, t_a: f64, t_b: f64, h: f64) -> (f64,
 
 #[test]
 fn inverted_steady_state_matches_seed001_formulas() {
-    let mut m = Model::<inv::Values>::new();
+    let mut m = lumped::<inv::Values>();
     m.initialize(0.0).unwrap();
     let wn = 1200.0 * 2.0 * PI / 60.0;
     let (w, orbit, spin, v) = averages(&mut m, 0.1, 0.2, 1e-4);
@@ -56,7 +63,7 @@ fn inverted_steady_state_matches_seed001_formulas() {
 #[test]
 fn rigid_limit_reproduces_kinematics_to_rounding() {
     // The rigid-body part of every output is the kinematic formula to rounding.
-    let mut m = Model::<inv::Values>::new();
+    let mut m = lumped::<inv::Values>();
     m.initialize(0.0).unwrap();
     run(&mut m, 0.2, 1e-3);
     let phi = m.values.drive.angle;
@@ -73,7 +80,7 @@ fn rigid_limit_reproduces_kinematics_to_rounding() {
     // And the elastic part vanishes as the material stiffens: the static deflection under
     // 20 kN falls like E^-1 (teeth, bodies) to E^-2/3 (Hertz).
     let deflection = |e: f64| {
-        let mut m = Model::<inv::Values>::new();
+        let mut m = lumped::<inv::Values>();
         m.values.material.youngs_modulus = e;
         m.initialize(0.0).unwrap();
         m.elastic()[0].curve.deflection(20e3)
@@ -89,7 +96,7 @@ fn rigid_limit_reproduces_kinematics_to_rounding() {
 
 #[test]
 fn static_deflection_is_the_thread_models() {
-    let mut m = Model::<inv::Values>::new();
+    let mut m = lumped::<inv::Values>();
     m.initialize(0.0).unwrap();
     run(&mut m, 0.2, 1e-4);
     let te = m.values.transmission.transmission_error;
@@ -128,13 +135,13 @@ fn stiffness_rises_with_load_and_lies_in_the_reported_range() {
     // a few hundred to about 1500 N/um (catalogue values); ours at 20 kN:
     for k in [
         {
-            let mut m = Model::<inv::Values>::new();
+            let mut m = lumped::<inv::Values>();
             m.initialize(0.0).unwrap();
             let c = &m.elastic()[0].curve;
             (c.force(c.deflection(5e3)).1, c.force(c.deflection(20e3)).1)
         },
         {
-            let mut m = Model::<std_::Values>::new();
+            let mut m = lumped::<std_::Values>();
             m.initialize(0.0).unwrap();
             let c = &m.elastic()[0].curve;
             (c.force(c.deflection(5e3)).1, c.force(c.deflection(20e3)).1)
@@ -147,7 +154,7 @@ fn stiffness_rises_with_load_and_lies_in_the_reported_range() {
 
 #[test]
 fn column_and_strength_at_the_baseline() {
-    let mut m = Model::<two::Values>::new();
+    let mut m = lumped::<two::Values>();
     m.values.ramp.duration = 0.0;
     m.initialize(0.0).unwrap();
     m.step(1e-3).unwrap();
@@ -176,7 +183,7 @@ fn column_and_strength_at_the_baseline() {
         max_relative = 1e-12
     );
     // A load beyond the critical one is reported as a warning, never refused.
-    let mut m = Model::<two::Values>::new();
+    let mut m = lumped::<two::Values>();
     m.values.ramp.duration = 0.0;
     m.values.load.force = -290e3;
     m.initialize(0.0).unwrap();
@@ -209,13 +216,13 @@ fn energy_residual<V: Mechanism>(m: &mut Model<V>) -> f64 {
 
 #[test]
 fn energy_balance_closes_speed_and_torque_driven() {
-    let mut m = Model::<inv::Values>::new();
+    let mut m = lumped::<inv::Values>();
     m.initialize(0.0).unwrap();
     run(&mut m, 0.2, 1e-4);
     let r = energy_residual(&mut m);
     assert!(r.abs() < 1e-6, "speed-driven relative residual {r}");
 
-    let mut m = Model::<std_::Values>::new();
+    let mut m = lumped::<std_::Values>();
     m.values.drive.torque_driven = true;
     // Above the 20 kN load torque F L / (2 pi) = 39.8 N m (lead 12.5 mm): accelerates.
     m.values.drive.torque_command = 50.0;
@@ -229,7 +236,7 @@ fn energy_balance_closes_speed_and_torque_driven() {
     let r = energy_residual(&mut m);
     assert!(r.abs() < 1e-6, "torque-driven relative residual {r}");
 
-    let mut m = Model::<two::Values>::new();
+    let mut m = lumped::<two::Values>();
     m.initialize(0.0).unwrap();
     run(&mut m, 2.7, 1e-3);
     let r = energy_residual(&mut m);
@@ -238,7 +245,7 @@ fn energy_balance_closes_speed_and_torque_driven() {
 
 #[test]
 fn two_stage_output_speed_is_sum_of_stages() {
-    let mut m = Model::<two::Values>::new();
+    let mut m = lumped::<two::Values>();
     m.initialize(0.0).unwrap();
     run(&mut m, 0.9, 1e-3);
     let (x0, x10) = (m.values.load.position, m.values.intermediate.position);
@@ -262,7 +269,7 @@ fn two_stage_output_speed_is_sum_of_stages() {
 #[test]
 fn converges_as_the_step_shrinks() {
     let pos = |max_step: f64| {
-        let mut m = Model::<inv::Values>::new();
+        let mut m = lumped::<inv::Values>();
         m.values.solver.method = 1; // fixed-step RK4: the real-time profile
         m.values.solver.fixed_step = max_step;
         m.values.ramp.duration = 0.0;
@@ -288,18 +295,25 @@ fn converges_as_the_step_shrinks() {
 
 #[test]
 fn validation_refuses_bad_geometry() {
-    let mut m = Model::<inv::Values>::new();
+    let mut m = lumped::<inv::Values>();
     m.values.stage.roller_count = 12;
     assert!(m.initialize(0.0).unwrap_err().contains("do not fit"));
-    let mut m = Model::<inv::Values>::new();
+    let mut m = lumped::<inv::Values>();
     m.values.stage.pitch = f64::NAN;
     assert!(m.initialize(0.0).unwrap_err().contains("pitch"));
-    let mut m = Model::<std_::Values>::new();
+    let mut m = lumped::<std_::Values>();
     m.values.drive.torque_driven = true;
     m.values.drive.inertia = 0.0;
     assert!(m.initialize(0.0).unwrap_err().contains("inertia"));
-    // Seed 000's design: the nut and roller helix angles differ (reported, not refused).
-    let mut m = Model::<std_::Values>::new();
+    // Seed 000's design as printed: the nut and roller helix angles differ (reported, not
+    // refused); our default (27/9/45 mm) is consistent and reports nothing.
+    let mut m = lumped::<std_::Values>();
+    assert!(m.initialize(0.0).unwrap().is_empty());
+    let mut m = lumped::<std_::Values>();
+    m.values.stage.screw_pitch_diameter = 25e-3;
+    m.values.stage.roller_pitch_diameter = 10e-3;
+    m.values.stage.roller_gear_teeth = 20;
+    m.values.stage.roller_count = 9;
     let notes = m.initialize(0.0).unwrap();
     assert!(
         notes
@@ -311,12 +325,12 @@ fn validation_refuses_bad_geometry() {
 
 #[test]
 fn save_and_load_continue_bit_identically() {
-    let mut a = Model::<two::Values>::new();
+    let mut a = lumped::<two::Values>();
     a.initialize(0.0).unwrap();
     run(&mut a, 0.5, 1e-3);
     let mut bytes = Vec::new();
     a.save(&mut bytes);
-    let mut b = Model::<two::Values>::new();
+    let mut b = lumped::<two::Values>();
     b.load(&mut bytes.as_slice()).unwrap();
     a.step(0.7).unwrap();
     b.step(0.7).unwrap();
@@ -327,7 +341,7 @@ fn save_and_load_continue_bit_identically() {
 #[test]
 fn adaptive_integrator_converges_as_the_tolerance_tightens() {
     let te = |rtol: f64| {
-        let mut m = Model::<inv::Values>::new();
+        let mut m = lumped::<inv::Values>();
         m.values.solver.relative_tolerance = rtol;
         m.values.solver.max_step = 1.0;
         m.values.ramp.duration = 0.0;
@@ -341,7 +355,7 @@ fn adaptive_integrator_converges_as_the_tolerance_tightens() {
         )
     };
     let reference = {
-        let mut m = Model::<inv::Values>::new();
+        let mut m = lumped::<inv::Values>();
         m.values.solver.method = 1;
         m.values.solver.fixed_step = 1e-7;
         m.values.ramp.duration = 0.0;
@@ -364,7 +378,7 @@ fn adaptive_integrator_converges_as_the_tolerance_tightens() {
 
 #[test]
 fn transmission_error_statistics_after_the_ramp() {
-    let mut m = Model::<inv::Values>::new();
+    let mut m = lumped::<inv::Values>();
     m.initialize(0.0).unwrap();
     run(&mut m, 0.05, 1e-3);
     assert_eq!(
@@ -399,7 +413,7 @@ fn transmission_error_statistics_after_the_ramp() {
 #[test]
 fn per_thread_modification_moves_load_away_from_that_thread() {
     let first_share = |relief: f64, screw: bool| {
-        let mut m = Model::<inv::Values>::new();
+        let mut m = lumped::<inv::Values>();
         if screw {
             m.values.stage.screw_thread_modification[0] = relief;
         } else {
@@ -423,10 +437,10 @@ fn per_thread_modification_moves_load_away_from_that_thread() {
         );
     }
     // A negative modification of one thread is the same as a positive one of all the others.
-    let mut a = Model::<inv::Values>::new();
+    let mut a = lumped::<inv::Values>();
     a.values.stage.nut_thread_modification[0] = -2e-6;
     a.initialize(0.0).unwrap();
-    let mut b = Model::<inv::Values>::new();
+    let mut b = lumped::<inv::Values>();
     for i in 1..12 {
         b.values.stage.nut_thread_modification[i] = 2e-6;
     }
@@ -436,7 +450,7 @@ fn per_thread_modification_moves_load_away_from_that_thread() {
 
 #[test]
 fn passing_max_load_is_warned_once_and_the_curve_extends() {
-    let mut m = Model::<inv::Values>::new();
+    let mut m = lumped::<inv::Values>();
     m.values.ramp.duration = 0.0;
     m.values.load.force = -80e3; // maxLoad is 60 kN
     m.initialize(0.0).unwrap();
@@ -459,7 +473,7 @@ fn passing_max_load_is_warned_once_and_the_curve_extends() {
 #[test]
 fn implicit_integrator_agrees_and_restores_bit_identically() {
     let run_with = |method: i32| {
-        let mut m = Model::<inv::Values>::new();
+        let mut m = lumped::<inv::Values>();
         m.values.solver.method = method;
         m.values.solver.relative_tolerance = 1e-8;
         m.initialize(0.0).unwrap();
@@ -484,79 +498,257 @@ fn implicit_integrator_agrees_and_restores_bit_identically() {
     let mut c = b.clone();
     let mut bytes = Vec::new();
     c.save(&mut bytes);
-    let mut d = Model::<inv::Values>::new();
+    let mut d = lumped::<inv::Values>();
     d.load(&mut bytes.as_slice()).unwrap();
     c.step(0.13).unwrap();
     d.step(0.13).unwrap();
     assert_eq!(c.values, d.values);
 }
 
+// ---- Roller level (dynamics.model 1 and 2) ----
+
+fn roller<V: Mechanism>(model: i32) -> Model<V> {
+    let mut m = Model::<V>::new();
+    m.values.dynamics_mut().model = model;
+    m
+}
+
 #[test]
-#[ignore]
-fn probe_roller_level() {
-    for model in [1, 2] {
-        let mut m = Model::<inv::Values>::new();
-        m.values.dynamics.model = model;
-        m.initialize(0.0).unwrap();
-        let t0 = std::time::Instant::now();
-        let mut k = 0;
-        let (mut te_min, mut te_max) = (f64::INFINITY, f64::NEG_INFINITY);
-        while m.time() < 0.2 - 1e-12 {
-            k += 1;
-            if let Err(e) = m.step(k as f64 * 1e-4) {
-                println!("fail at {:?}", e.last_good_time);
-                break;
-            }
-            if k % 100 == 0 {
-                let s = &m.values.stage;
-                println!(
-                    "t {:.4} te {:.3} um orbit {:.2} spin {:.2} Fs {:.1} Fn {:.1} gear {:.1}/{:.1} jour {:.1}/{:.1} torque {:.3} steps {} rej {} eff {:.3}",
-                    m.time(), m.values.transmission.transmission_error * 1e6, s.roller_orbit_speed, s.roller_spin_speed,
-                    s.screw_contact_force, s.nut_contact_force, s.gear_force_left, s.gear_force_right,
-                    s.journal_force_left, s.journal_force_right, m.values.drive.torque,
-                    m.values.solver.step_count, m.values.solver.rejected_steps, m.values.energy.efficiency
-                );
-            }
-            if m.time() > 0.1 {
-                te_min = te_min.min(m.values.transmission.transmission_error);
-                te_max = te_max.max(m.values.transmission.transmission_error);
-            }
+fn roller_level_mean_speeds_are_the_kinematic_ones() {
+    // Seed 001 Table 3: the paper's multibody model is within 2 %. Ours: the mean speeds over
+    // the steady window are the rigid kinematics to 1e-4 (contacts hold the positions, so the
+    // means differ from the formulas only by vibration over the window).
+    let wn = 1200.0 * 2.0 * PI / 60.0;
+    let mut m = roller::<inv::Values>(1);
+    m.initialize(0.0).unwrap();
+    let (w, orbit, spin, v) = averages(&mut m, 0.1, 0.2, 1e-4);
+    assert_relative_eq!(w, wn, max_relative = 1e-12);
+    assert_relative_eq!(orbit, 0.625 * wn, max_relative = 1e-4);
+    assert_relative_eq!(spin, 1.875 * wn, max_relative = 1e-4);
+    assert_relative_eq!(v, wn * 4.5e-3 / (2.0 * PI), max_relative = 1e-4);
+    // Standard PRSM (27/9/45 mm): omega_c = omega_s d_s / (2 (d_s + d_r)), spin (d_n / d_r) omega_c.
+    let mut m = roller::<std_::Values>(1);
+    m.initialize(0.0).unwrap();
+    let (w, orbit, spin, v) = averages(&mut m, 0.1, 0.2, 1e-4);
+    assert_relative_eq!(orbit, w * 27.0 / 72.0, max_relative = 1e-4);
+    assert_relative_eq!(spin, 5.0 * w * 27.0 / 72.0, max_relative = 1e-4);
+    assert_relative_eq!(v, w * 12.5e-3 / (2.0 * PI), max_relative = 1e-4);
+}
+
+#[test]
+fn roller_level_two_stage_matches_seed003_theory() {
+    let mut m = roller::<two::Values>(1);
+    m.initialize(0.0).unwrap();
+    run(&mut m, 1.8, 1e-3);
+    let (x1, x2) = (m.values.intermediate.position, m.values.load.position);
+    let (mut o1, mut o2, mut s1, mut s2, mut n) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let mut k = 1800;
+    while m.time() < 2.7 - 1e-12 {
+        k += 1;
+        m.step(k as f64 * 1e-3).unwrap();
+        o1 += m.values.stage1.roller_orbit_speed;
+        o2 += m.values.stage2.roller_orbit_speed;
+        s1 += m.values.stage1.roller_spin_speed;
+        s2 += m.values.stage2.roller_spin_speed;
+        n += 1.0;
+    }
+    // Seed 003 Table 2, theoretical column: 44.44 and 88.89 mm/s, 300 and 1500 deg/s.
+    assert_relative_eq!(
+        (m.values.intermediate.position - x1) / 0.9,
+        800.0 / 360.0 * 20e-3,
+        max_relative = 1e-3
+    );
+    assert_relative_eq!(
+        (m.values.load.position - x2) / 0.9,
+        2.0 * 800.0 / 360.0 * 20e-3,
+        max_relative = 1e-3
+    );
+    for (o, sp) in [(o1, s1), (o2, s2)] {
+        assert_relative_eq!((o / n).to_degrees(), 300.0, max_relative = 1e-3);
+        assert_relative_eq!((sp / n).to_degrees(), 1500.0, max_relative = 1e-3);
+    }
+}
+
+#[test]
+fn roller_level_energy_balance_closes() {
+    for torque_driven in [false, true] {
+        let mut m = roller::<inv::Values>(1);
+        if torque_driven {
+            m.values.drive.torque_driven = true;
+            m.values.drive.torque_command = 18.0;
         }
-        let e = &m.values.energy;
-        println!(
-            "model {model}: wall {:?} evals {} te p2p {:.3} um balance {:.3e} J (drive {:.3})",
-            t0.elapsed(),
-            m.values.solver.rhs_evaluations,
-            (te_max - te_min) * 1e6,
-            e.drive_work + e.load_work - e.dissipated - (e.stored - m.stored_at_start()),
-            e.drive_work
+        m.initialize(0.0).unwrap();
+        run(&mut m, 0.15, 1e-4);
+        let drive = m.values.energy.drive_work;
+        assert!(drive > 10.0, "{drive}");
+        let r = energy_residual(&mut m);
+        assert!(r.abs() < 1e-6, "relative residual {r} of {drive} J");
+    }
+    let mut m = roller::<std_::Values>(2);
+    m.initialize(0.0).unwrap();
+    run(&mut m, 0.12, 1e-4);
+    let r = energy_residual(&mut m);
+    assert!(r.abs() < 1e-6, "{r}");
+    let mut m = roller::<two::Values>(1);
+    m.initialize(0.0).unwrap();
+    run(&mut m, 1.2, 1e-3);
+    let r = energy_residual(&mut m);
+    assert!(r.abs() < 1e-6, "{r}");
+}
+
+#[test]
+fn roller_level_static_deflection_is_the_thread_models() {
+    // Full load from the start at rest: each side of each roller carries F / n, and the
+    // screw sits at the stage curve's deflection, as in the lumped model, to rounding.
+    for model in [1, 2] {
+        let mut m = roller::<inv::Values>(model);
+        m.values.ramp.duration = 0.0;
+        m.values.drive.speed_command = 0.0;
+        m.initialize(0.0).unwrap();
+        let expected = -m.elastic()[0].curve.deflection(20e3);
+        assert_relative_eq!(
+            m.values.transmission.transmission_error,
+            expected,
+            max_relative = 1e-6
+        );
+        let n = 9.0 * m.elastic()[0].screw_axial_to_normal;
+        assert_relative_eq!(
+            m.values.stage.screw_contact_force,
+            20e3 / n,
+            max_relative = 1e-6
+        );
+        // At rest it stays there (the contacts' damping and friction settle what is left).
+        run(&mut m, 0.01, 1e-4);
+        assert_relative_eq!(
+            m.values.transmission.transmission_error,
+            expected,
+            max_relative = 1e-3
         );
     }
 }
 
 #[test]
-#[ignore]
-fn probe_other_mechanisms() {
-    let mut m = Model::<std_::Values>::new();
-    m.initialize(0.0).unwrap();
-    let t0 = std::time::Instant::now();
-    run(&mut m, 0.2, 1e-4);
-    let s = &m.values.stage;
-    let e = &m.values.energy;
-    println!("standard: wall {:?} te {:.3} p2p {:.3} um orbit {:.3} spin {:.3} Fs {:.1} Fn {:.1} gear {:.2}/{:.2} j {:.2}/{:.2} eff {:.3} bal {:.2e} steps {}",
-        t0.elapsed(), m.values.transmission.transmission_error*1e6, m.values.transmission.transmission_error_peak_to_peak*1e6,
-        s.roller_orbit_speed, s.roller_spin_speed, s.screw_contact_force, s.nut_contact_force, s.gear_force_left, s.gear_force_right,
-        s.journal_force_left, s.journal_force_right, e.efficiency, e.drive_work + e.load_work - e.dissipated - (e.stored - m.stored_at_start()), m.values.solver.step_count);
-    let mut m = Model::<two::Values>::new();
-    m.initialize(0.0).unwrap();
-    let t0 = std::time::Instant::now();
-    run(&mut m, 2.7, 1e-3);
-    let e = &m.values.energy;
-    println!("two-stage: wall {:?} te {:.3} p2p {:.3} um v1 {:.4} v2 {:.4} orbit {:.3}/{:.3} spin {:.3}/{:.3} Fs {:.1} Fn {:.1} eff {:.3} bal {:.2e} steps {}",
-        t0.elapsed(), m.values.transmission.transmission_error*1e6, m.values.transmission.transmission_error_peak_to_peak*1e6,
-        m.values.intermediate.velocity*1e3, m.values.load.velocity*1e3,
-        m.values.stage1.roller_orbit_speed.to_degrees(), m.values.stage2.roller_orbit_speed.to_degrees(),
-        m.values.stage1.roller_spin_speed.to_degrees(), m.values.stage2.roller_spin_speed.to_degrees(),
-        m.values.stage1.screw_contact_force, m.values.stage1.nut_contact_force, e.efficiency,
-        e.drive_work + e.load_work - e.dissipated - (e.stored - m.stored_at_start()), m.values.solver.step_count);
+fn one_representative_roller_equals_every_roller_in_phase() {
+    // 45 screw gear teeth on 9 rollers: every roller meshes in phase, so one roller standing
+    // for nine is the same model.
+    let mut a = roller::<inv::Values>(1);
+    let mut b = roller::<inv::Values>(2);
+    a.initialize(0.0).unwrap();
+    b.initialize(0.0).unwrap();
+    run(&mut a, 0.12, 1e-4);
+    run(&mut b, 0.12, 1e-4);
+    let (ta, tb) = (
+        a.values.transmission.transmission_error,
+        b.values.transmission.transmission_error,
+    );
+    assert!((ta - tb).abs() < 1e-8, "{ta} {tb}");
+    let f = &b.roller_forces()[0];
+    for r in f {
+        assert_relative_eq!(r.screw_contact, f[0].screw_contact, max_relative = 1e-6);
+        assert_relative_eq!(r.nut_contact, f[0].nut_contact, max_relative = 1e-6);
+    }
+    assert_relative_eq!(
+        a.values.stage.nut_contact_force,
+        b.values.stage.nut_contact_force,
+        max_relative = 1e-5
+    );
+}
+
+#[test]
+fn roller_level_converges_as_the_tolerance_tightens() {
+    let te = |rtol: f64| {
+        let mut m = roller::<inv::Values>(1);
+        m.values.solver.relative_tolerance = rtol;
+        m.initialize(0.0).unwrap();
+        run(&mut m, 0.06, 1e-3);
+        m.values.transmission.transmission_error
+    };
+    let reference = te(1e-10);
+    let errors: Vec<f64> = [1e-5, 1e-7]
+        .iter()
+        .map(|&r| (te(r) - reference).abs())
+        .collect();
+    assert!(errors[1] < errors[0], "{errors:?}");
+    assert!(errors[1] < 1e-9, "{errors:?}");
+}
+
+#[test]
+fn roller_level_save_and_load_continue_bit_identically() {
+    for method in [0, 2] {
+        let mut a = roller::<inv::Values>(1);
+        a.values.solver.method = method;
+        a.initialize(0.0).unwrap();
+        run(&mut a, 0.03, 1e-4);
+        let mut bytes = Vec::new();
+        a.save(&mut bytes);
+        let mut b = roller::<inv::Values>(1);
+        b.load(&mut bytes.as_slice()).unwrap();
+        run(&mut a, 0.04, 1e-4);
+        run(&mut b, 0.04, 1e-4);
+        assert_eq!(a.y.map(f64::to_bits), b.y.map(f64::to_bits));
+    }
+}
+
+#[test]
+fn implicit_and_explicit_agree_at_roller_level() {
+    let te = |method: i32| {
+        let mut m = roller::<inv::Values>(1);
+        m.values.solver.method = method;
+        m.values.solver.relative_tolerance = 1e-8;
+        m.initialize(0.0).unwrap();
+        run(&mut m, 0.03, 1e-3);
+        m.values.transmission.transmission_error
+    };
+    let (a, b) = (te(0), te(2));
+    assert!((a - b).abs() < 2e-9, "{a} {b}");
+}
+
+#[test]
+fn friction_sets_the_efficiency() {
+    // Without friction only the contact dampers take power: efficiency near one. With seed
+    // 001's coefficients the nut side slides axially (the screw side rolls), so the losses
+    // follow mu_d; a larger mu_d lowers the efficiency.
+    let eff = |mu_s: f64, mu_d: f64| {
+        let mut m = roller::<inv::Values>(1);
+        m.values.dynamics.static_friction = mu_s;
+        m.values.dynamics.dynamic_friction = mu_d;
+        m.initialize(0.0).unwrap();
+        run(&mut m, 0.2, 1e-3);
+        m.values.energy.efficiency
+    };
+    let (none, seed, more) = (eff(1e-4, 1e-4), eff(0.15, 0.10), eff(0.2, 0.15));
+    assert!(none > 0.99 && none <= 1.0, "{none}");
+    assert!(
+        seed < none - 0.05 && more < seed - 0.02,
+        "{none} {seed} {more}"
+    );
+}
+
+#[test]
+fn back_driving_under_an_assisting_load() {
+    // Torque-driven with no motor torque and the load pushing: the screw drives the nut
+    // backwards through the threads (a PRSM is not self-locking); friction slows it.
+    let run_for = |mu: f64| {
+        let mut m = roller::<inv::Values>(1);
+        m.values.drive.torque_driven = true;
+        m.values.drive.torque_command = 0.0;
+        m.values.load.force = 5e3;
+        m.values.dynamics.static_friction = mu * 1.5;
+        m.values.dynamics.dynamic_friction = mu;
+        m.initialize(0.0).unwrap();
+        run(&mut m, 0.02, 1e-3);
+        let e = &m.values.energy;
+        let residual = e.drive_work + e.load_work - e.dissipated - (e.stored - m.stored_at_start());
+        (
+            m.values.load.velocity,
+            m.values.drive.speed,
+            residual,
+            e.load_work,
+        )
+    };
+    let (v0, w0, _, _) = run_for(1e-4);
+    let (v, w, r, load) = run_for(0.1);
+    assert!(v > 0.0 && w > 0.0, "{v} {w}");
+    assert!(v < v0 && w < w0, "friction slows back-driving: {v} < {v0}");
+    assert!(r.abs() < 1e-6 * load, "{r} {load}");
 }

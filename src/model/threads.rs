@@ -330,7 +330,8 @@ impl StageElastic {
             let load = f[j];
             let ph = phi(load);
             let eps = 1e-4 * load.max(1e-6 * f_max);
-            let dphi = (phi(load + eps) - phi((load - eps).max(0.0))) / (load + eps - (load - eps).max(0.0));
+            let dphi = (phi(load + eps) - phi((load - eps).max(0.0)))
+                / (load + eps - (load - eps).max(0.0));
             us.push(ph * u[j]);
             un.push((1.0 - ph) * u[j]);
             fs.push(load / n_rollers as f64);
