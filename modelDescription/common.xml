@@ -71,7 +71,7 @@
          inputs="speedCommand" initial="torqueDriven /ramp.duration"/>
     <Var name="torque" type="Real" unit="N.m" causality="output" variability="continuous"
          description="Torque the mechanism takes at the drive: the reaction torque a motor must supply when speed-driven"
-         inputs="speedCommand" initial="torqueDriven /ramp.duration /load.force @Stage @Material"/>
+         inputs="speedCommand" initial="torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"/>
   </Group>
 
   <Group name="Load" doc="Load port: the translating member and the payload that moves with it.">

@@ -65,8 +65,9 @@ def test_inverted_steady_state_against_seed001(fmus):
     t, x = r["time"][w], r["load.position"][w]
     v = (x[-1] - x[0]) / (t[-1] - t[0])
     # seed 001 Eqs.: omega_p = (k_m+2)/(2(k_m+1)) omega_n, omega_r = k_m omega_p, v = omega_n n_n P / 2 pi
-    assert orbit == pytest.approx((km + 2) / (2 * (km + 1)) * wn, rel=1e-9)
-    assert spin == pytest.approx(km * (km + 2) / (2 * (km + 1)) * wn, rel=1e-9)
+    # (roller level: the speeds are states; their means are the kinematic ones to 1e-4)
+    assert orbit == pytest.approx((km + 2) / (2 * (km + 1)) * wn, rel=1e-4)
+    assert spin == pytest.approx(km * (km + 2) / (2 * (km + 1)) * wn, rel=1e-4)
     assert v == pytest.approx(wn * 3 * 1.5e-3 / (2 * math.pi), rel=2e-3)
     # Table 3 of seed 001 rounds the theory to 78.50 rad/s, 235.50 rad/s, 89.95 mm/s.
     assert orbit == pytest.approx(78.50, rel=1e-3)
@@ -87,8 +88,8 @@ def test_two_stage_against_seed003_table2(fmus):
     assert mean_speed("intermediate.position") * 1e3 == pytest.approx(44.44, rel=1e-3)
     assert mean_speed("load.position") * 1e3 == pytest.approx(88.88, rel=1e-3)
     for stage in ("stage1", "stage2"):
-        assert np.mean(r[f"{stage}.rollerOrbitSpeed"][w]) / DEG == pytest.approx(300.0, rel=1e-9)
-        assert np.mean(r[f"{stage}.rollerSpinSpeed"][w]) / DEG == pytest.approx(1500.0, rel=1e-9)
+        assert np.mean(r[f"{stage}.rollerOrbitSpeed"][w]) / DEG == pytest.approx(300.0, rel=1e-3)
+        assert np.mean(r[f"{stage}.rollerSpinSpeed"][w]) / DEG == pytest.approx(1500.0, rel=1e-3)
 
 
 def test_standard_kinematics(fmus):
@@ -96,9 +97,10 @@ def test_standard_kinematics(fmus):
     w = window(r, 0.1, 0.2)
     ws = 1200 * RPM
     # seed 003 single stage: omega_c = omega_s d_s / (2 (d_s + d_r)), omega_R = (d_s + 2 d_r)/d_r omega_c
-    oc = ws * 25 / (2 * 35)
-    assert np.mean(r["rollerOrbitSpeed"][w]) == pytest.approx(oc, rel=1e-9)
-    assert np.mean(r["rollerSpinSpeed"][w]) == pytest.approx(45 / 10 * oc, rel=1e-9)
+    # (our default: seed 000's design made helix-consistent, d_s = 27 mm, d_r = 9 mm, d_n = 45 mm)
+    oc = ws * 27 / (2 * 36)
+    assert np.mean(r["rollerOrbitSpeed"][w]) == pytest.approx(oc, rel=1e-4)
+    assert np.mean(r["rollerSpinSpeed"][w]) == pytest.approx(45 / 9 * oc, rel=1e-4)
     t, x = r["time"][w], r["load.position"][w]
     assert (x[-1] - x[0]) / (t[-1] - t[0]) == pytest.approx(ws * 5 * 2.5e-3 / (2 * math.pi), rel=2e-3)
 
@@ -107,13 +109,21 @@ def test_static_load_and_torque_consistent(fmus):
     r = simulate_fmu(fmus["InvertedRollerScrew"])
     f, k, te = r["threadAxialForce"][-1], r["axialStiffness"][-1], r["transmissionError"][-1]
     assert f == pytest.approx(20e3, rel=1e-3)
-    assert r["drive.torque"][-1] == pytest.approx(20e3 * 4.5e-3 / (2 * math.pi), rel=1e-3)
+    # The ideal torque F L / 2 pi over the efficiency the friction leaves (roller level).
+    ideal = 20e3 * 4.5e-3 / (2 * math.pi)
+    assert r["drive.torque"][-1] > 1.05 * ideal
+    assert r["drive.torque"][-1] * r["energy.efficiency"][-1] == pytest.approx(ideal, rel=2e-3)
     # The screw lags by the threads' deflection. For a curve F ~ u^p with 1 <= p <= 3/2
     # (linear teeth and bodies, Hertz), u = p F / k_tangent.
     assert te < 0 and 1.0 <= -te * k / f <= 1.5
-    # Equal load sharing over 9 rollers: Q = F / (n cos(beta) cos(lambda)).
+    # Equal load sharing over 9 rollers: Q = F / (n cos(beta) cos(lambda)) on the rolling screw
+    # side; the nut side slides axially and its friction adds to the load it carries.
     lam = math.atan(3 * 1.5 / (math.pi * 22.5))
-    assert r["threadContactForce"][-1] == pytest.approx(20e3 / (9 * math.cos(math.pi / 4) * math.cos(lam)), rel=1e-3)
+    q = 20e3 / (9 * math.cos(math.pi / 4) * math.cos(lam))
+    fs, fn = r["screwContactForce"][-1], r["nutContactForce"][-1]
+    assert fs == pytest.approx(q, rel=1e-2)
+    assert q < fn < 1.25 * q
+    assert r["threadContactForce"][-1] == pytest.approx(0.5 * (fs + fn), rel=1e-12)
 
 
 @pytest.mark.parametrize("name", FMU_NAMES)
@@ -136,8 +146,15 @@ def test_thread_outputs_consistent_with_the_load(fmus, name):
         # Hertz: peak pressure ~ Q^(1/3), the shares change little with load.
         ratio = hi[f"{p}maxContactPressure"][-1] / lo[f"{p}maxContactPressure"][-1]
         assert ratio == pytest.approx(2 ** (1 / 3), rel=0.03)
-        assert hi[f"{p}coreStress"][-1] == pytest.approx(2 * lo[f"{p}coreStress"][-1], rel=1e-3)
-    assert hi["strength.bucklingSafetyFactor"][-1] == pytest.approx(0.5 * lo["strength.bucklingSafetyFactor"][-1], rel=1e-3)
+        # Core stress in proportion to the stage's thread force (roller level: the force at
+        # 10 ms still vibrates by a fraction of a per cent about the load).
+        force_ratio = hi[f"{p}threadAxialForce"][-1] / lo[f"{p}threadAxialForce"][-1]
+        assert force_ratio == pytest.approx(2.0, rel=2e-2)
+        assert hi[f"{p}coreStress"][-1] == pytest.approx(force_ratio * lo[f"{p}coreStress"][-1], rel=1e-9)
+    peak = lambda r: max(abs(r[f"{p}threadAxialForce"][-1]) for p in stages)
+    assert hi["strength.bucklingSafetyFactor"][-1] == pytest.approx(
+        peak(lo) / peak(hi) * lo["strength.bucklingSafetyFactor"][-1], rel=1e-9
+    )
 
 
 def test_thread_modification_parameter_unloads_its_thread(fmus):
@@ -169,7 +186,7 @@ def test_torque_driven_run(fmus):
     assert r["drive.speed"][-1] > 10.0
     assert r["load.velocity"][-1] > 0.0
     # Kinematics still hold at the speed the drive reached.
-    assert r["rollerOrbitSpeed"][-1] == pytest.approx(0.625 * r["drive.speed"][-1], rel=1e-12)
+    assert r["rollerOrbitSpeed"][-1] == pytest.approx(0.625 * r["drive.speed"][-1], rel=1e-3)
     # And energy is conserved with the drive inertia's kinetic energy included.
     res = r["energy.driveWork"] + r["energy.loadWork"] - r["energy.dissipated"] - (r["energy.stored"] - r["energy.stored"][0])
     assert abs(res[-1]) <= 1e-6 * abs(r["energy.driveWork"][-1])
@@ -185,7 +202,10 @@ def test_input_table(fmus):
     r = simulate_fmu(fmus["InvertedRollerScrew"], stop_time=0.3, input=inp, output_interval=1e-3)
     late = r["time"] > 0.2
     assert np.allclose(r["drive.speed"][late], 600 * RPM, rtol=1e-12)
-    assert np.allclose(r["rollerOrbitSpeed"][late], 0.625 * 600 * RPM, rtol=1e-12)
+    # The rollers follow the step within a few ms (their speeds are states).
+    settled = r["time"] > 0.25
+    assert np.allclose(r["rollerOrbitSpeed"][settled], 0.625 * 600 * RPM, rtol=2e-3)
+    assert np.mean(r["rollerOrbitSpeed"][settled]) == pytest.approx(0.625 * 600 * RPM, rel=1e-4)
     assert r["threadAxialForce"][-1] == pytest.approx(10e3, rel=0.02)
 
 

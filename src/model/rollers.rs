@@ -594,8 +594,10 @@ impl RollerTrain<'_> {
         }
     }
 
-    /// Static state for a start with the full load (single-stage mechanisms, ramp of zero):
-    /// each roller's sides carry F / n, members displaced accordingly, rollers at home.
+    /// Static state for a start with the held load (the full load when there is no ramp):
+    /// stage by stage from the fixed end, each roller side carries F / n, the members and
+    /// rollers sit at the deflections of the side curves, rollers at home, cages centred on
+    /// the member they travel with.
     pub fn initial(&self, t: f64, y: &mut [f64]) {
         y[..self.dim()].iter_mut().for_each(|e| *e = 0.0);
         let omega = self.drive_speed(t, y);
@@ -606,33 +608,61 @@ impl RollerTrain<'_> {
             }
         }
         let force = self.ramp(t) * self.external_force;
-        if self.stages.len() != 1 || force == 0.0 {
-            return;
-        }
-        let st = &self.stages[0];
-        let (cs, cn) = self.curves[0];
-        let o = self.roller_offset(0, 0);
-        let n = st.rollers as f64;
-        // Screw translates (inverted): n F_s(u_s) = F, F_s = F_n; nut translates (standard):
-        // n F_n(u_n) = -F (signs from the generalized forces in `contacts`).
-        if let Axial::Member(k) = st.screw.axial {
-            let f = force / n;
-            let (us, un) = (cs.deflection(f), cn.deflection(f));
-            for j in 0..st.simulated {
-                y[self.roller_offset(0, j) + 4] = un;
+        let axial = |a: Axial, y: &[f64]| match a {
+            Axial::Fixed => 0.0,
+            Axial::Member(k) => y[x(k)],
+        };
+        for (i, st) in self.stages.iter().enumerate() {
+            let (cs, cn) = self.curves[i];
+            let n = st.rollers as f64;
+            // Signs from the generalized forces in `contacts`: a translating nut needs
+            // n F_n(u_n) = -F, a translating screw n F_s(u_s) = F; the roller F_s = F_n.
+            let roller_z = if let Axial::Member(k) = st.nut.axial {
+                let f = -force / n;
+                let z = axial(st.screw.axial, y) - cs.deflection(f);
+                y[x(k)] = z - cn.deflection(f);
+                z
+            } else if let Axial::Member(k) = st.screw.axial {
+                let f = force / n;
+                let z = axial(st.nut.axial, y) + cn.deflection(f);
+                y[x(k)] = z + cs.deflection(f);
+                z
+            } else {
+                0.0
+            };
+            // Rigid-body speeds at the drive speed: rolling at both pitch points,
+            // R a' -/+ r_r psi' = r_s w_S, r_n w_N; the translating member at the lead.
+            let turn = |r: Rotation| if r == Rotation::Drive { omega } else { 0.0 };
+            let (ws, wn) = (turn(st.screw.rotation), turn(st.nut.rotation));
+            let (rs, rr, rn) = (st.screw_radius, st.roller_radius, st.nut_radius);
+            let orbit = (rs * ws + rn * wn) / (2.0 * st.orbit_radius());
+            let spin = (rn * wn - rs * ws) / (2.0 * rr);
+            let velocity = |a: Axial, y: &[f64]| match a {
+                Axial::Fixed => 0.0,
+                Axial::Member(k) => y[v(k)],
+            };
+            if let Axial::Member(k) = st.nut.axial {
+                y[v(k)] = velocity(st.screw.axial, y) + st.screw_lead.abs() * omega / TAU;
+            } else if let Axial::Member(k) = st.screw.axial {
+                y[v(k)] = velocity(st.nut.axial, y) + st.nut_lead.abs() * omega / TAU;
             }
-            y[x(k)] = un + us;
-            y[self.stage_offset(0) + 2] = un;
-        } else if let Axial::Member(k) = st.nut.axial {
-            let f = -force / n;
-            let (us, un) = (cs.deflection(f), cn.deflection(f));
+            let carrier = if st.carrier_is_nut {
+                st.nut.axial
+            } else {
+                st.screw.axial
+            };
             for j in 0..st.simulated {
-                y[self.roller_offset(0, j) + 4] = -us;
+                let o = self.roller_offset(i, j);
+                y[o + 1] = orbit;
+                y[o + 3] = spin;
+                y[o + 4] = roller_z;
+                y[o + 5] = velocity(carrier, y);
             }
-            y[x(k)] = -us - un;
-            y[self.stage_offset(0) + 2] = -us;
+            let c0 = self.stage_offset(i);
+            y[c0 + 1] = orbit;
+            y[c0 + 2] = axial(carrier, y);
+            y[c0 + 3] = velocity(carrier, y);
         }
-        let _ = o;
     }
 }
 

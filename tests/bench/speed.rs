@@ -1,144 +1,212 @@
 //! Benchmark (prints figures; asserts nothing): `cargo bench --bench speed`.
 //!
-//! For each FMU's default experiment, in process through the exported FMI functions (as an
-//! importer calls them, communication step 1 ms): wall time, real-time factor, equations-of-
-//! motion evaluations and cost per evaluation, for the adaptive default and the fixed-step
-//! real-time profile; for the real-time profile also the worst single fmi2DoStep.
+//! In process through `rollerscrew::model::Model` (what fmi2DoStep runs: `Model::step` and
+//! the notes it collects), communication step 1 ms, each FMU's default experiment:
+//!
+//! - InvertedRollerScrew (0.2 s: three nut revolutions at 1200 rpm, 20 kN) with
+//!   (a) dynamics.model 1, adaptive DOPRI5 (the default full model),
+//!   (b) dynamics.model 2, adaptive (every roller),
+//!   (c) dynamics.model 0, RK4 (the real-time profile: lumped model, solver.method = 1),
+//!   (d) dynamics.model 1, RK4 at solver.fixedStep = 5e-6 (stable if its TE is finite and
+//!   close to (a)'s);
+//! - RollerScrew (0.2 s) and TwoStageRollerScrew (2.7 s) defaults, model 1 adaptive.
+//!
+//! For each: wall time of the stepping loop (best of 3 and median; initialization excluded),
+//! real-time factor (simulated time / best wall time), right-hand-side evaluations, accepted
+//! and rejected steps, ns per evaluation, and the median and worst single 1 ms step over all
+//! three runs. The TE column is the mean transmission error over the steady window.
 
-use rollerscrew::fmi::types::*;
-use rollerscrew::fmi::*;
 use rollerscrew::generated::{
     inverted_roller_screw as inv, roller_screw as std_, two_stage_roller_screw as two,
 };
-use rollerscrew::variables::VarInfo;
-use std::ffi::CString;
+use rollerscrew::model::{Mechanism, Model};
 use std::time::Instant;
 
-fn vr(vars: &[VarInfo], name: &str) -> u32 {
-    vars.iter().find(|v| v.name == name).unwrap().vr
-}
+const H: f64 = 1e-3;
+const RUNS: usize = 3;
 
-struct Figures {
+struct Run {
     wall: f64,
-    worst_step: f64,
+    step_times: Vec<f64>,
     rhs: i32,
     steps: i32,
-    simulated: f64,
+    rejected: i32,
+    /// Mean transmission error over the steady window [m], and whether every step succeeded.
+    te_mean: f64,
+    ok: bool,
 }
 
-fn run(guid: &str, vars: &[VarInfo], stop: f64, method: i32, h: f64) -> Figures {
-    let name = CString::new("bench").unwrap();
-    let guid = CString::new(guid).unwrap();
-    let cb = Fmi2CallbackFunctions {
-        logger: None,
-        allocate_memory: None,
-        free_memory: None,
-        step_finished: None,
-        component_environment: std::ptr::null_mut(),
-    };
-    unsafe {
-        let c = fmi2Instantiate(
-            name.as_ptr(),
-            FMI2_CO_SIMULATION,
-            guid.as_ptr(),
-            std::ptr::null(),
-            &cb,
-            0,
-            0,
-        );
-        assert!(!c.is_null());
-        let m = vr(vars, "solver.method");
-        fmi2SetInteger(c, &m, 1, &method);
-        fmi2SetupExperiment(c, 0, 0.0, 0.0, 1, stop);
-        fmi2EnterInitializationMode(c);
-        fmi2ExitInitializationMode(c);
-        let n = (stop / h).round() as usize;
-        let mut worst = 0.0f64;
-        let t0 = Instant::now();
-        for k in 0..n {
-            let s = Instant::now();
-            let st = fmi2DoStep(c, k as f64 * h, h, 1);
-            worst = worst.max(s.elapsed().as_secs_f64());
-            assert_eq!(st, Status::Ok);
+fn run_once<V: Mechanism>(stop: f64, setup: &dyn Fn(&mut V)) -> Run {
+    let mut m = Model::<V>::new();
+    setup(&mut m.values);
+    m.initialize(0.0).expect("initialize");
+    let n = (stop / H).round() as usize;
+    let mut step_times = Vec::with_capacity(n);
+    let mut ok = true;
+    let t0 = Instant::now();
+    for k in 1..=n {
+        let s = Instant::now();
+        let r = m.step(k as f64 * H);
+        let _ = m.take_notes();
+        step_times.push(s.elapsed().as_secs_f64());
+        if r.is_err() {
+            ok = false;
+            break;
         }
-        let wall = t0.elapsed().as_secs_f64();
-        let (mut rhs, mut steps) = (0, 0);
-        let (vr_rhs, vr_steps) = (
-            vr(vars, "solver.rhsEvaluations"),
-            vr(vars, "solver.stepCount"),
-        );
-        fmi2GetInteger(c, &vr_rhs, 1, &mut rhs);
-        fmi2GetInteger(c, &vr_steps, 1, &mut steps);
-        fmi2Terminate(c);
-        fmi2FreeInstance(c);
-        Figures {
-            wall,
-            worst_step: worst,
-            rhs,
-            steps,
-            simulated: stop,
-        }
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let sv = m.values.solver();
+    let (rhs, steps, rejected) = (sv.rhs_evaluations, sv.step_count, sv.rejected_steps);
+    let te_mean = m.values.transmission_mut().transmission_error_mean;
+    Run {
+        wall,
+        step_times,
+        rhs,
+        steps,
+        rejected,
+        te_mean,
+        ok: ok && te_mean.is_finite(),
     }
 }
 
-fn main() {
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("model name"))
-                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown CPU".into());
-    let cores = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1);
-    println!("machine: {cpu}, {cores} cores; one core used; communication step 1 ms");
+struct Figures {
+    best: Run,
+    median_wall: f64,
+    step_median: f64,
+    step_worst: f64,
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn bench<V: Mechanism>(stop: f64, setup: &dyn Fn(&mut V)) -> Figures {
+    let mut runs: Vec<Run> = (0..RUNS).map(|_| run_once::<V>(stop, setup)).collect();
+    let mut walls: Vec<f64> = runs.iter().map(|r| r.wall).collect();
+    let mut steps: Vec<f64> = runs.iter().flat_map(|r| r.step_times.clone()).collect();
+    let median_wall = median(&mut walls);
+    let step_median = median(&mut steps);
+    let step_worst = *steps.last().unwrap();
+    runs.sort_by(|a, b| a.wall.total_cmp(&b.wall));
+    Figures {
+        best: runs.swap_remove(0),
+        median_wall,
+        step_median,
+        step_worst,
+    }
+}
+
+fn row(case: &str, fmu: &str, model: i32, solver: &str, sim: f64, f: &Figures) {
+    let b = &f.best;
     println!(
-        "{:<22} {:<10} {:>9} {:>8} {:>10} {:>9} {:>12} {:>14}",
-        "FMU", "profile", "sim [s]", "wall [ms]", "RT factor", "steps", "rhs evals", "ns per eval"
+        "{:<4} {:<20} {:>5} {:<13} {:>5.2} {:>9.1} {:>9.1} {:>7.2} {:>9} {:>8} {:>5} {:>7.0} {:>8.1} {:>8.1} {:>9.3}{}",
+        case,
+        fmu,
+        model,
+        solver,
+        sim,
+        b.wall * 1e3,
+        f.median_wall * 1e3,
+        sim / b.wall,
+        b.rhs,
+        b.steps,
+        b.rejected,
+        b.wall * 1e9 / b.rhs.max(1) as f64,
+        f.step_median * 1e6,
+        f.step_worst * 1e6,
+        b.te_mean * 1e6,
+        if b.ok { "" } else { "  FAILED" }
     );
-    let cases: [(&str, &str, &[VarInfo], f64); 3] = [
-        (
-            "InvertedRollerScrew",
-            inv::GUID,
-            &inv::VARIABLES,
-            inv::DEFAULT_EXPERIMENT.stop,
-        ),
-        (
-            "RollerScrew",
-            std_::GUID,
-            &std_::VARIABLES,
-            std_::DEFAULT_EXPERIMENT.stop,
-        ),
-        (
-            "TwoStageRollerScrew",
-            two::GUID,
-            &two::VARIABLES,
-            two::DEFAULT_EXPERIMENT.stop,
-        ),
-    ];
-    for (id, guid, vars, stop) in cases {
-        for (method, label) in [(0, "adaptive"), (1, "real-time"), (2, "implicit")] {
-            // Best of 5 against noise.
-            let f = (0..5)
-                .map(|_| run(guid, vars, stop, method, 1e-3))
-                .min_by(|a, b| a.wall.total_cmp(&b.wall))
-                .unwrap();
-            println!(
-                "{:<22} {:<10} {:>9.3} {:>8.2} {:>10.1} {:>9} {:>12} {:>14.1}",
-                id,
-                label,
-                f.simulated,
-                f.wall * 1e3,
-                f.simulated / f.wall,
-                f.steps,
-                f.rhs,
-                f.wall * 1e9 / f.rhs as f64
-            );
-            if method == 1 {
-                println!("{:<22} {:<10} worst fmi2DoStep of 1 ms: {:.1} us ({:.0} x faster than the step)", "", "", f.worst_step * 1e6, 1e-3 / f.worst_step);
-            }
+}
+
+fn main() {
+    let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let cpu = cpuinfo
+        .lines()
+        .find(|l| l.starts_with("model name"))
+        .and_then(|l| l.split(':').nth(1))
+        .map(|s| s.trim().to_string())
+        .unwrap_or_else(|| "unknown CPU".into());
+    let cores = cpuinfo
+        .lines()
+        .filter(|l| l.starts_with("processor"))
+        .count();
+    println!(
+        "machine: {cpu}, {cores} cores (/proc/cpuinfo); one core used; in process (Model::step), \
+         communication step 1 ms; best of {RUNS}"
+    );
+    println!(
+        "{:<4} {:<20} {:>5} {:<13} {:>5} {:>9} {:>9} {:>7} {:>9} {:>8} {:>5} {:>7} {:>8} {:>8} {:>9}",
+        "case",
+        "FMU",
+        "model",
+        "solver",
+        "sim s",
+        "best ms",
+        "median ms",
+        "RT x",
+        "rhs",
+        "steps",
+        "rej",
+        "ns/rhs",
+        "med us",
+        "worst us",
+        "TE um"
+    );
+    let t_inv = inv::DEFAULT_EXPERIMENT.stop;
+    let a = bench::<inv::Values>(t_inv, &|v| configure(v, 1, 0, None));
+    row("(a)", "InvertedRollerScrew", 1, "DOPRI5", t_inv, &a);
+    let b = bench::<inv::Values>(t_inv, &|v| configure(v, 2, 0, None));
+    row("(b)", "InvertedRollerScrew", 2, "DOPRI5", t_inv, &b);
+    let c = bench::<inv::Values>(t_inv, &|v| configure(v, 0, 1, None));
+    let fixed_c = {
+        let v = inv::Values::default();
+        v.solver.fixed_step
+    };
+    row(
+        "(c)",
+        "InvertedRollerScrew",
+        0,
+        &format!("RK4 {fixed_c:.0e}"),
+        t_inv,
+        &c,
+    );
+    let d = bench::<inv::Values>(t_inv, &|v| configure(v, 1, 1, Some(5e-6)));
+    row("(d)", "InvertedRollerScrew", 1, "RK4 5e-6", t_inv, &d);
+    let t_std = std_::DEFAULT_EXPERIMENT.stop;
+    let s = bench::<std_::Values>(t_std, &|v| configure(v, 1, 0, None));
+    row("", "RollerScrew", 1, "DOPRI5", t_std, &s);
+    let t_two = two::DEFAULT_EXPERIMENT.stop;
+    let w = bench::<two::Values>(t_two, &|v| configure(v, 1, 0, None));
+    row("", "TwoStageRollerScrew", 1, "DOPRI5", t_two, &w);
+    let (ta, td) = (a.best.te_mean, d.best.te_mean);
+    let rel = (td - ta).abs() / ta.abs().max(f64::MIN_POSITIVE);
+    println!(
+        "(d) vs (a): mean TE {:.4} um vs {:.4} um, relative difference {:.1e}: {}",
+        td * 1e6,
+        ta * 1e6,
+        rel,
+        if d.best.ok && rel < 1e-2 {
+            "stable (finite, within 1 %)"
+        } else if d.best.ok {
+            "finite but not within 1 % of (a)"
+        } else {
+            "UNSTABLE (step failed or TE not finite)"
         }
+    );
+    println!(
+        "RT x = simulated / best wall; ns/rhs = best wall / rhs; med/worst us = single 1 ms step \
+         over all {RUNS} runs; TE = mean transmission error after the ramp"
+    );
+}
+
+/// Sets dynamics.model, solver.method and optionally solver.fixedStep.
+fn configure<V: Mechanism>(v: &mut V, model: i32, method: i32, fixed: Option<f64>) {
+    v.dynamics_mut().model = model;
+    let s = v.solver_mut();
+    s.method = method;
+    if let Some(h) = fixed {
+        s.fixed_step = h;
     }
 }

@@ -29,6 +29,9 @@ use hard_xml::xmlparser::{ElementEnd, Token, Tokenizer};
 
 /// Relative tolerance of the physics checks.
 const REL_TOL: f64 = 1e-9;
+/// Roller speeds are states of the roller-level model: at one instant they vibrate about the
+/// kinematic values by a few ppm.
+const SPEED_TOL: f64 = 1e-4;
 /// At most this many non-finite readings are reported per FMU.
 const MAX_NONFINITE_REPORTS: usize = 10;
 
@@ -535,11 +538,15 @@ fn real_by_name(
 }
 
 fn expect_close(problems: &mut Vec<String>, what: &str, got: f64, want: f64) {
-    let ok = got.is_finite() && (got - want).abs() <= REL_TOL * want.abs().max(f64::MIN_POSITIVE);
+    expect_close_to(problems, what, got, want, REL_TOL);
+}
+
+fn expect_close_to(problems: &mut Vec<String>, what: &str, got: f64, want: f64, tol: f64) {
+    let ok = got.is_finite() && (got - want).abs() <= tol * want.abs().max(f64::MIN_POSITIVE);
     if !ok {
         problems.push(format!(
             "physics: final {what} = {got:.17e}, expected {want:.17e} (rel. error {:.3e}, \
-             tolerance {REL_TOL:e})",
+             tolerance {tol:e})",
             (got - want).abs() / want.abs()
         ));
     }
@@ -566,7 +573,7 @@ fn check_physics(
                 expect_close(problems, "drive.speed", v, speed);
             }
             if let Some(v) = get("rollerOrbitSpeed", problems) {
-                expect_close(problems, "rollerOrbitSpeed", v, 0.625 * speed);
+                expect_close_to(problems, "rollerOrbitSpeed", v, 0.625 * speed, SPEED_TOL);
             }
         }
         "TwoStageRollerScrew" => {
@@ -574,7 +581,13 @@ fn check_physics(
                 expect_close(problems, "drive.speed", v, 800.0 * PI / 180.0);
             }
             if let Some(v) = get("stage1.rollerOrbitSpeed", problems) {
-                expect_close(problems, "stage1.rollerOrbitSpeed", v, 300.0 * PI / 180.0);
+                expect_close_to(
+                    problems,
+                    "stage1.rollerOrbitSpeed",
+                    v,
+                    300.0 * PI / 180.0,
+                    SPEED_TOL,
+                );
             }
         }
         "RollerScrew" => {
@@ -586,11 +599,13 @@ fn check_physics(
                         "physics: final drive.speed = {speed}, so the orbit ratio check is void"
                     ));
                 } else {
-                    expect_close(
+                    // 27/9 mm (seed 000's design made helix-consistent).
+                    expect_close_to(
                         problems,
                         "rollerOrbitSpeed",
                         orbit,
-                        speed * 25.0 / (2.0 * 35.0),
+                        speed * 27.0 / (2.0 * 36.0),
+                        SPEED_TOL,
                     );
                 }
             }
