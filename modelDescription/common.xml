@@ -80,9 +80,9 @@
     <Var name="force" type="Real" unit="N" displayUnit="kN" causality="input" variability="continuous" start="0"
          description="External axial force on the translating member, positive in +x (a load that resists forward travel is negative), multiplied by ramp.factor"/>
     <Var name="position" type="Real" unit="m" displayUnit="mm" causality="output" variability="continuous" description="Axial position of the translating member"
-         inputs="" initial="force /ramp.duration @Stage @Material"/>
+         inputs="" initial="force /ramp.duration @Stage @Dynamics @Material"/>
     <Var name="velocity" type="Real" unit="m/s" displayUnit="mm/s" causality="output" variability="continuous" description="Axial velocity of the translating member"
-         inputs="" initial="/drive.speedCommand /drive.torqueDriven /ramp.duration @Stage"/>
+         inputs="" initial="/drive.speedCommand /drive.torqueDriven /ramp.duration @Stage @Dynamics"/>
   </Group>
 
   <Group name="Ramp" doc="Smooth start: drive command and load are multiplied by a C1 ramp (3s^2 - 2s^3, s = t/duration) from zero to one.">
@@ -123,7 +123,7 @@
     <Var name="transmissionErrorMean" type="Real" unit="m" displayUnit="um" causality="output" variability="discrete"
          inputs="" initial="" description="Time average (trapezoidal, over the communication points) of the transmission error after the ramp"/>
     <Var name="transmissionError" type="Real" unit="m" displayUnit="um" causality="output" variability="continuous" description="Transmission error: load.position minus rigidPosition (seed 001: simulated minus theoretical position)"
-         inputs="" initial="/load.force /ramp.duration @Stage @Material"/>
+         inputs="" initial="/load.force /ramp.duration @Stage @Dynamics @Material"/>
   </Group>
 
   <Group name="Energy" doc="Energy account since initialization, integrated with the states: driveWork + loadWork = dissipated + (stored - stored at start).">
@@ -141,7 +141,7 @@
          description="Mean efficiency over the window after the ramp: load work out over drive work in (forward drive; 0 before the ramp ends or without drive work)"/>
     <Var name="stored" type="Real" unit="J" causality="output" variability="continuous"
          description="Kinetic energy of the masses (and of drive.inertia when torque-driven) plus elastic energy of the compliances"
-         inputs="" initial="/load.force /ramp.duration /drive.speedCommand /drive.torqueDriven /drive.inertia /load.mass @Stage @Material"/>
+         inputs="" initial="/load.force /ramp.duration /drive.speedCommand /drive.torqueDriven /drive.inertia /load.mass @Stage @Dynamics @Material"/>
   </Group>
 
   <Group name="Dynamics" doc="Roller-level dynamics (seeds 000, 001/002): which model runs, and the contact and friction laws of seed 001/002 Table 2 used by the journal-cage and cage-washer contacts (penalty law) and by all friction (velocity-dependent coefficient).">
@@ -225,6 +225,8 @@
          start="0 um" description="Extra axial clearance of this nut-side thread contact (profile modification or measured pitch deviation), from the nut's supported end; added to threadRelief and pitchError"/>
     <Var name="screwThreadModification" array="80" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="-1e-4" max="1e-4"
          start="0 um" description="Extra axial clearance of this screw-side thread contact, from the nut's supported end"/>
+    <Var name="threadClearance" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="0" max="1e-3"
+         start="0 um" description="Axial play of each roller thread contact between its two flanks (roller level; 0: both flanks just touch unloaded, as issue 3's curves assume)"/>
     <Var name="gearFaceWidth" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
          start="3 mm" description="Face width of each synchronizing gear (one at each roller end)"/>
     <Var name="gearPressureAngle" type="Real" unit="rad" displayUnit="deg" causality="parameter" variability="fixed" min="0.17" max="0.61"
@@ -235,10 +237,14 @@
          start="14 N/(mm.um)" description="Single tooth-pair mesh stiffness per face width (ISO 6336-1 typical c' = 14 N/(mm um)); the mesh stiffness alternates between one and two pairs as the contact ratio sets"/>
     <Var name="gearDamping" type="Real" unit="N.s/m" causality="parameter" variability="fixed" min="0"
          start="40" description="Damping of each gear mesh on the line of action while the teeth are in contact"/>
+    <Var name="gearImpactVelocity" type="Real" unit="m/s" displayUnit="mm/s" causality="parameter" variability="fixed" min="0" max="10"
+         start="0 mm/s" description="Seed 000's meshing impact: relative velocity v_m of a tooth pair entering mesh (from the deviation of the actual from the theoretical tooth path); each engagement adds a half-sine pulse of peak F_max = v_m sqrt(b c' I_roller) / r_b,roller (seed 000 with a non-turning mating gear) on the loaded flank. 0: off (seed 000 gives no value)"/>
+    <Var name="gearImpactDuration" type="Real" unit="s" displayUnit="ms" causality="parameter" variability="fixed" min="1e-7"
+         start="1e-4" description="Duration t_m of seed 000's meshing-impact pulse"/>
     <Var name="journalDiameter" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
          start="5 mm" description="Diameter of the roller journals running in the cage holes"/>
     <Var name="journalClearance" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="0" max="1e-3"
-         start="20 um" description="Radial clearance of a journal in its cage hole"/>
+         start="5 um" description="Radial clearance of a journal in its cage hole (seeds give none; an H7/g6 fit on a 5 mm journal gives 2 to 12 um)"/>
     <Var name="washerClearance" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="0" max="1e-2"
          start="50 um" description="Axial clearance of the cage between the washers (spacers) on the member the rollers travel with, each side"/>
     <Var name="cageMass" type="Real" unit="kg" causality="parameter" variability="fixed" min="0"
@@ -251,28 +257,28 @@
     <Var name="maxLoad" type="Real" unit="N" displayUnit="kN" causality="parameter" variability="fixed" min="0"
          start="60 kN" description="Largest stage load of the precomputed force-deflection curve; beyond it the curve is extended with its last tangent stiffness (a warning is logged)"/>
     <Var name="axialStiffness" type="Real" unit="N/m" displayUnit="N/um" causality="output" variability="continuous"
-         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Dynamics @Material"
          description="Tangent axial stiffness of the stage's threads (all rollers, teeth, Hertz contacts and bodies) at the current thread load"/>
     <Var name="nutThreadShare" array="80" type="Real" unit="1" causality="output" variability="continuous"
-         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Dynamics @Material"
          description="Share of a roller's load carried by this nut-side thread, counted from the nut's supported end"/>
     <Var name="screwThreadShare" array="80" type="Real" unit="1" causality="output" variability="continuous"
-         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Dynamics @Material"
          description="Share of a roller's load carried by this screw-side thread, counted from the nut's supported end"/>
     <Var name="maxContactPressure" type="Real" unit="Pa" displayUnit="MPa" causality="output" variability="continuous"
-         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Dynamics @Material"
          description="Largest Hertz peak pressure over all thread contacts of the stage"/>
     <Var name="rootStress" type="Real" unit="Pa" displayUnit="MPa" causality="output" variability="continuous"
-         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Dynamics @Material"
          description="Largest tooth-root bending stress 6 W c / a^2 over screw, roller and nut teeth (smeared ring load W: a lower bound near a point contact)"/>
     <Var name="coreStress" type="Real" unit="Pa" displayUnit="MPa" causality="output" variability="continuous"
-         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Dynamics @Material"
          description="Axial stress of the screw core, 4 F / (pi (d_s^2 - bore^2)) with the pitch diameter (seed 003)"/>
     <Var name="equivalentStress" type="Real" unit="Pa" displayUnit="MPa" causality="output" variability="continuous"
-         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Dynamics @Material"
          description="Von Mises stress of the screw core at the root diameter from axial force and the stage's torque, sqrt(sigma^2 + 3 tau^2) (physics.md)"/>
     <Var name="strengthSafetyFactor" type="Real" unit="1" causality="output" variability="continuous"
-         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Dynamics @Material"
          description="material.yieldStrength / equivalentStress (large at no load)"/>
     <Var name="rollerOrbitSpeed" type="Real" unit="rad/s" displayUnit="rpm" causality="output" variability="continuous"
          description="Roller orbit (revolution) speed about the screw axis: roller level, the mean over the simulated rollers of their orbit speed (a state); lumped model, the rigid kinematics at the current drive speed"
@@ -282,10 +288,10 @@
          inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration screwPitchDiameter rollerPitchDiameter"/>
     <Var name="threadAxialForce" type="Real" unit="N" displayUnit="kN" causality="output" variability="continuous"
          description="Axial force transmitted by the threads of this stage (compliance force), positive pushing the translating member in +x"
-         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material"/>
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Dynamics @Material"/>
     <Var name="threadContactForce" type="Real" unit="N" displayUnit="kN" causality="output" variability="continuous"
          description="Mean normal thread contact force per roller and side, |threadAxialForce| / (rollerCount cos(beta) cos(lambda)), equal load sharing"
-         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material"/>
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Dynamics @Material"/>
     <Var name="screwContactForce" type="Real" unit="N" displayUnit="kN" causality="output" variability="continuous"
          inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
          description="Normal thread contact force between one roller and the screw, mean over the rollers (seed 001 F_rs)"/>
@@ -308,7 +314,7 @@
          inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
          description="Angular velocity of the cage (carrier); the rigid model's roller orbit speed"/>
     <Var name="deflection" type="Real" unit="m" displayUnit="um" causality="output" variability="continuous" description="Axial deflection of the stage compliance (roller level: screw-side plus nut-side thread approach, mean over the rollers)"
-         inputs="" initial="/load.force /ramp.duration @Stage @Material"/>
+         inputs="" initial="/load.force /ramp.duration @Stage @Dynamics @Material"/>
   </Group>
 
   <Group name="Roller" doc="Per-roller outputs of the roller-level model (dynamics.model = 2; with a representative roller every roller reports its values; 0 with the lumped model). Rollers are numbered from the cage's zero angle in the sense of the drive.">
@@ -348,13 +354,13 @@
     <Var name="requiredSafetyFactor" type="Real" unit="1" causality="parameter" variability="tunable" min="1"
          start="1.5" description="Safety factor K below which a warning is logged (seed 003: [sigma] = sigma_max / K)"/>
     <Var name="slenderness" type="Real" unit="1" causality="calculatedParameter" variability="fixed"
-         initial="endFactor @Stage @Material" description="Slenderness lambda = mu_1 mu_2 L / i of the column (i of the thinnest section, at its root diameter)"/>
+         initial="endFactor @Stage @Dynamics @Material" description="Slenderness lambda = mu_1 mu_2 L / i of the column (i of the thinnest section, at its root diameter)"/>
     <Var name="lengthFactorRatio" type="Real" unit="1" causality="calculatedParameter" variability="fixed"
-         initial="endFactor @Stage @Material" description="Coefficient mu_2 of the variable cross-section in F_c = pi^2 E I_1 / (mu_1 mu_2 L)^2 (seed 003; 1 for a uniform screw)"/>
+         initial="endFactor @Stage @Dynamics @Material" description="Coefficient mu_2 of the variable cross-section in F_c = pi^2 E I_1 / (mu_1 mu_2 L)^2 (seed 003; 1 for a uniform screw)"/>
     <Var name="criticalLoad" type="Real" unit="N" displayUnit="kN" causality="calculatedParameter" variability="fixed"
-         initial="endFactor @Stage @Material" description="Critical axial load of the column: sigma_c A over the short, intermediate and long ranges (seed 003)"/>
+         initial="endFactor @Stage @Dynamics @Material" description="Critical axial load of the column: sigma_c A over the short, intermediate and long ranges (seed 003)"/>
     <Var name="bucklingSafetyFactor" type="Real" unit="1" causality="output" variability="continuous"
-         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force endFactor @Stage @Material"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force endFactor @Stage @Dynamics @Material"
          description="criticalLoad over the current thread axial force (the load treated as compressive)"/>
   </Group>
 
@@ -362,8 +368,8 @@
     <Var name="mass" type="Real" unit="kg" causality="parameter" variability="fixed" min="0" start="150"
          description="Mass of the primary nut, sleeve and secondary hollow screw (must be positive)"/>
     <Var name="position" type="Real" unit="m" displayUnit="mm" causality="output" variability="continuous" description="Axial position of the primary nut (and of the secondary hollow screw)"
-         inputs="" initial="/load.force /ramp.duration @Stage @Material"/>
+         inputs="" initial="/load.force /ramp.duration @Stage @Dynamics @Material"/>
     <Var name="velocity" type="Real" unit="m/s" displayUnit="mm/s" causality="output" variability="continuous" description="Axial velocity of the primary nut"
-         inputs="" initial="/drive.speedCommand /drive.torqueDriven /ramp.duration @Stage"/>
+         inputs="" initial="/drive.speedCommand /drive.torqueDriven /ramp.duration @Stage @Dynamics"/>
   </Group>
 </Tables>

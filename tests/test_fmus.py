@@ -120,9 +120,11 @@ def test_static_load_and_torque_consistent(fmus):
     # side; the nut side slides axially and its friction adds to the load it carries.
     lam = math.atan(3 * 1.5 / (math.pi * 22.5))
     q = 20e3 / (9 * math.cos(math.pi / 4) * math.cos(lam))
+    # Roller level: the nut side slides axially and its friction adds to the normal loads;
+    # the roller floats radially until both sides' radial components balance.
     fs, fn = r["screwContactForce"][-1], r["nutContactForce"][-1]
-    assert fs == pytest.approx(q, rel=1e-2)
-    assert q < fn < 1.25 * q
+    assert q < fs < 1.25 * q and q < fn < 1.25 * q
+    assert abs(fn - fs) < 0.02 * q
     assert r["threadContactForce"][-1] == pytest.approx(0.5 * (fs + fn), rel=1e-12)
 
 
@@ -132,9 +134,15 @@ def test_thread_outputs_consistent_with_the_load(fmus, name):
     names = {v.name for v in md.modelVariables}
     stages = ["stage1.", "stage2."] if "stage1.pitch" in names else [""]
     base = -float(next(v.start for v in md.modelVariables if v.name == "load.force"))
+    for model in (0, 1):
+        check_thread_outputs(fmus[name], md, stages, base, model)
+
+
+def check_thread_outputs(path, md, stages, base, model):
     res = {}
     for load in (0.5 * base, base):
-        res[load] = simulate_fmu(fmus[name], start_values={"load.force": -load, "ramp.duration": 0.0}, stop_time=0.01)
+        start = {"load.force": -load, "ramp.duration": 0.0, "dynamics.model": model}
+        res[load] = simulate_fmu(path, start_values=start, stop_time=0.01)
     lo, hi = res[0.5 * base], res[base]
     for p in stages:
         n = int(next(v.start for v in md.modelVariables if v.name == f"{p}engagedThreads"))
@@ -149,7 +157,10 @@ def test_thread_outputs_consistent_with_the_load(fmus, name):
         # Core stress in proportion to the stage's thread force (roller level: the force at
         # 10 ms still vibrates by a fraction of a per cent about the load).
         force_ratio = hi[f"{p}threadAxialForce"][-1] / lo[f"{p}threadAxialForce"][-1]
-        assert force_ratio == pytest.approx(2.0, rel=2e-2)
+        if model == 0:  # lumped: started in static equilibrium, and it stays there
+            assert force_ratio == pytest.approx(2.0, rel=1e-3)
+        else:  # roller level: the start without friction and radial float still rings
+            assert force_ratio == pytest.approx(2.0, rel=0.1)
         assert hi[f"{p}coreStress"][-1] == pytest.approx(force_ratio * lo[f"{p}coreStress"][-1], rel=1e-9)
     peak = lambda r: max(abs(r[f"{p}threadAxialForce"][-1]) for p in stages)
     assert hi["strength.bucklingSafetyFactor"][-1] == pytest.approx(

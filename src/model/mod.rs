@@ -392,7 +392,7 @@ impl<V: Mechanism> Model<V> {
             internal: lay.internal_gears,
         };
         let cos_a = s.gear_pressure_angle.cos();
-        let (xs, xn) = el.centroids(v.load().force);
+        let (screw_halves, nut_halves) = el.halves(v.load().force);
         rollers::Stage {
             rollers: n,
             simulated,
@@ -411,8 +411,10 @@ impl<V: Mechanism> Model<V> {
             // Two sides in series per roller, rollers in parallel: 2 c / n per contact gives
             // the stage damping c of the lumped model.
             thread_damping: 2.0 * s.axial_damping / n as f64,
-            screw_station: xs,
-            nut_station: xn,
+            tan_beta: s.flank_angle.tan(),
+            screw_halves,
+            nut_halves,
+            thread_clearance: s.thread_clearance,
             gears: rollers::Gears {
                 internal: lay.internal_gears,
                 mating_base_radius: 0.5 * s.gear_module * s.mating_gear_teeth as f64 * cos_a,
@@ -426,7 +428,15 @@ impl<V: Mechanism> Model<V> {
                 },
                 transition: v.dynamics().mesh_transition,
                 damping: s.gear_damping,
+                sin_pressure_angle: s.gear_pressure_angle.sin(),
                 station: 0.5 * threaded + 0.5 * s.gear_face_width,
+                // Seed 000: F_max = v_m sqrt(b I1 I2 / ((I1 r_R^2 + I2 r_G^2) l)); the mating
+                // gear does not turn relative to the carrier's drive here (I2 -> infinity), so
+                // F_max = v_m sqrt(b c' I_roller) / r_b,roller with l = 1 / c' per face width.
+                impact_peak: s.gear_impact_velocity
+                    * (s.gear_face_width * s.gear_tooth_stiffness * polar).sqrt()
+                    / (0.5 * s.gear_module * s.roller_gear_teeth as f64 * cos_a),
+                impact_duration: s.gear_impact_duration,
             },
             journal_station: 0.5 * threaded + s.gear_face_width + 0.5 * s.journal_diameter,
             journal_radius: 0.5 * s.journal_diameter,
@@ -560,6 +570,7 @@ impl<V: Mechanism> Model<V> {
             positive(&format!("{p}journalDiameter"), s.journal_diameter)?;
             positive(&format!("{p}cageMass"), s.cage_mass)?;
             positive(&format!("{p}cageInertia"), s.cage_inertia)?;
+            positive(&format!("{p}gearImpactDuration"), s.gear_impact_duration)?;
             if s.journal_diameter >= s.roller_pitch_diameter {
                 return Err(format!(
                     "inconsistent geometry: {p}journalDiameter {} m is not smaller than the roller pitch diameter {} m",
@@ -572,6 +583,8 @@ impl<V: Mechanism> Model<V> {
                 ("gearDamping", s.gear_damping),
                 ("journalClearance", s.journal_clearance),
                 ("washerClearance", s.washer_clearance),
+                ("gearImpactVelocity", s.gear_impact_velocity),
+                ("threadClearance", s.thread_clearance),
             ] {
                 if x < 0.0 {
                     return Err(format!("{p}{name} must not be negative, is {x}"));
@@ -765,7 +778,7 @@ impl<V: Mechanism> Model<V> {
             // The load centroids along the rollers follow the held load.
             let f = self.values.load().force;
             for (st, el) in self.roller_stages.iter_mut().zip(&self.elastic) {
-                (st.screw_station, st.nut_station) = el.centroids(f);
+                (st.screw_halves, st.nut_halves) = el.halves(f);
             }
             let d = Self::roller_train(
                 &self.values,

@@ -6,11 +6,11 @@
 //! Degrees of freedom. Global: drive angle and speed, the axial members (positions,
 //! velocities), three energy integrals (the prefix is [`super::drivetrain`]'s layout). Per
 //! stage: the cage (rotation, axial position) and per simulated roller its orbit angle
-//! alpha, absolute spin psi, axial position z, skew gamma (rotation about the radial axis:
-//! the tangential position at axial station xi is R alpha + gamma xi), each with its rate, and
-//! the two-component tangential creep state of its screw-side and nut-side thread contacts.
-//! The roller's radial position is held at the pitch orbit (its radial float between the
-//! threads is not modelled).
+//! alpha, absolute spin psi, axial position z, skew gamma_t (rotation about the radial axis:
+//! the tangential position at axial station xi is R alpha + gamma_t xi), radial float e and
+//! tilt gamma_r in the radial-axial plane (radial position e + gamma_r xi), each with its
+//! rate, and the two-component tangential creep state of its screw-side and nut-side thread
+//! contacts. Gyroscopic moments of the spinning, tilting roller are neglected.
 //!
 //! Step order of one evaluation, per stage and roller, written once:
 //! 1. geometry: members' and roller's positions and rates -> thread approaches (thread phase
@@ -32,15 +32,16 @@
 
 use super::contact::{Friction, Penalty};
 use super::drivetrain::{dissipated, drive_work, load_work, v, x};
-use super::gear::{backlash, MeshStiffness};
+use super::gear::MeshStiffness;
 use super::ramp::ramp_factor;
 use super::threads::SpringCurve;
 use crate::integrator::{Nominal, OdeSystem};
 use std::f64::consts::PI;
 
-/// States per simulated roller: alpha, alpha', psi, psi', z, z', gamma, gamma', creep of the
-/// screw side (2) and the nut side (2).
-pub const PER_ROLLER: usize = 12;
+/// States per simulated roller: alpha, alpha', psi, psi', z, z', gamma_t, gamma_t' (skew),
+/// creep of the screw side (2) and the nut side (2), e, e' (radial float), gamma_r, gamma_r'
+/// (tilt in the radial-axial plane).
+pub const PER_ROLLER: usize = 16;
 /// States of a cage: angle, speed, axial position, axial velocity.
 pub const PER_CAGE: usize = 4;
 const TAU: f64 = 2.0 * PI;
@@ -84,8 +85,13 @@ pub struct Gears {
     /// Width of the single/double pair transitions [mesh periods].
     pub transition: f64,
     pub damping: f64,
+    pub sin_pressure_angle: f64,
     /// Axial station of the two gears from the roller centre (left -, right +) [m].
     pub station: f64,
+    /// Seed 000's meshing impact: peak force F_max [N] and duration t_m [s] of the half-sine
+    /// pulse at each tooth engagement (0: off).
+    pub impact_peak: f64,
+    pub impact_duration: f64,
 }
 
 /// Parameters of one stage's roller-level model (value type; derived from the FMU's
@@ -113,9 +119,13 @@ pub struct Stage {
     pub nut_axial_to_normal: f64,
     /// Damping of each thread contact (one roller, one side) [N s/m].
     pub thread_damping: f64,
-    /// Load centroids of the screw and nut sides along the roller [m].
-    pub screw_station: f64,
-    pub nut_station: f64,
+    pub tan_beta: f64,
+    /// The two thread stations of each side: (share of the side's load, axial station from
+    /// the roller centre towards the nut's supported end [m]), from issue 3's distribution.
+    pub screw_halves: [(f64, f64); 2],
+    pub nut_halves: [(f64, f64); 2],
+    /// Axial play of each thread contact between its two flanks [m].
+    pub thread_clearance: f64,
     pub gears: Gears,
     /// Journals: axial station (left -, right +), radius, radial clearance in the cage hole.
     pub journal_station: f64,
@@ -339,96 +349,144 @@ impl RollerTrain<'_> {
                 let (ps, psd) = (y[o + 2], y[o + 3]);
                 let (z, zd) = (y[o + 4], y[o + 5]);
                 let (ga, gad) = (y[o + 6], y[o + 7]);
+                let (e, ed) = (y[o + 12], y[o + 13]);
+                let (gr, grd) = (y[o + 14], y[o + 15]);
                 let (mut qa, mut qp, mut qz, mut qg) = (0.0, 0.0, 0.0, 0.0);
+                let (mut qe, mut qr) = (0.0, 0.0);
                 let mut out = RollerForces::default();
+                let tb = st.tan_beta;
 
-                // --- screw-side thread: u_s = z_S - z + [L_s (a - th_S) - P_r (a - psi)] / 2pi
-                // at the load centroid, a = alpha + gamma xi / R (kinematics.rs).
-                let xs = st.screw_station;
-                let a_s = al + ga * xs / r_orb;
-                let ad_s = ald + gad * xs / r_orb;
-                let u = sc.z - z + (ls * (a_s - sc.theta) - lr * (a_s - ps)) / TAU;
-                let ud = sc.vz - zd + (ls * (ad_s - sc.omega) - lr * (ad_s - psd)) / TAU;
-                let (fe, _) = curve_s.force(u);
-                let fe = fe.copysign(u);
-                let f = fe + st.thread_damping * ud;
-                pot_stage += curve_s.energy(u);
-                diss_stage += st.thread_damping * ud * ud;
-                // Q = -f du/dq
-                let du_da = (ls - lr) / TAU;
-                qa -= f * du_da;
-                qg -= f * du_da * xs / r_orb;
-                qp -= f * lr / TAU;
-                qz += f;
-                q_sc_ax -= f;
-                q_sc_rot += f * ls / TAU;
-                out.deflection = u;
-                let n_s = fe.abs() / st.screw_axial_to_normal;
-                out.screw_contact = n_s;
-                out.screw_axial = f;
-                // Creep friction, slip of the roller against the screw at the pitch point:
-                // circumferential R a' - r_r psi' - r_s th_S', along the flank sin(beta) (z' - z_S').
-                let v1 = r_orb * ad_s - rr * psd - rs * sc.omega;
-                let v2 = sb * (zd - sc.vz);
-                // Rolling speed of the surfaces through the contact (frame of the orbiting roller).
-                let roll = 0.5 * ((rs * (sc.omega - ald)).abs() + (rr * (psd - ald)).abs());
-                let (f1, f2, zd1, zd2) = creep(laws, n_s, y[o + 8], y[o + 9], v1, v2, roll);
-                if let Some(a) = acc.as_deref_mut() {
-                    a.dy[o + 8] = zd1;
-                    a.dy[o + 9] = zd2;
+                // --- threads, per side at two stations xi_h carrying the shares w_h of issue 3's
+                // load distribution; at each, both flanks as compression-only contacts:
+                //   x1 = u - rho - c/2, x2 = -u - rho - c/2, V = w_h (E(x1) + E(x2)),
+                // u the axial approach of the thread phases (kinematics.rs) with
+                // a = alpha + gamma_t xi / R, rho = +-(e + gamma_r xi) tan(beta) the radial
+                // opening (outward opens the screw side, closes the nut side).
+                // Screw side: u_s = z_S - z + [L_s (a - th_S) - P_r (a - psi)] / 2pi.
+                // Nut side:   u_n = z - z_N + [P_r (a - psi) - L_n (a - th_N)] / 2pi.
+                for side in 0..2 {
+                    let screw = side == 0;
+                    let (curve, halves) = if screw {
+                        (curve_s, &st.screw_halves)
+                    } else {
+                        (curve_n, &st.nut_halves)
+                    };
+                    let m = if screw { sc } else { nu };
+                    // du/d(alpha), du/d(psi), du/d(theta_member), du/d(z), du/d(z_member)
+                    let (da, dp, dm, dz, dzm, lm) = if screw {
+                        ((ls - lr) / TAU, lr / TAU, -ls / TAU, -1.0, 1.0, ls)
+                    } else {
+                        ((lr - ln) / TAU, -lr / TAU, ln / TAU, 1.0, -1.0, ln)
+                    };
+                    let rho_sign = if screw { 1.0 } else { -1.0 };
+                    let (mut normal, mut axial, mut station_n) = (0.0, 0.0, 0.0);
+                    for &(wh, xi) in halves.iter() {
+                        if wh <= 0.0 {
+                            continue;
+                        }
+                        let a = al + ga * xi / r_orb;
+                        let ad = ald + gad * xi / r_orb;
+                        let (u, ud) = if screw {
+                            (
+                                sc.z - z + (ls * (a - sc.theta) - lr * (a - ps)) / TAU,
+                                sc.vz - zd + (ls * (ad - sc.omega) - lr * (ad - psd)) / TAU,
+                            )
+                        } else {
+                            (
+                                z - nu.z + (lr * (a - ps) - ln * (a - nu.theta)) / TAU,
+                                zd - nu.vz + (lr * (ad - psd) - ln * (ad - nu.omega)) / TAU,
+                            )
+                        };
+                        out.deflection += wh * u;
+                        let rho = rho_sign * (e + gr * xi) * tb;
+                        let rhod = rho_sign * (ed + grd * xi) * tb;
+                        let half_c = 0.5 * st.thread_clearance;
+                        let c_h = wh * st.thread_damping;
+                        let mut f_ax = 0.0;
+                        let mut f_rad = 0.0;
+                        for (sg, x, xd) in [
+                            (1.0, u - rho - half_c, ud - rhod),
+                            (-1.0, -u - rho - half_c, -ud - rhod),
+                        ] {
+                            if x > 0.0 {
+                                let fe = wh * curve.force(x).0;
+                                let f = fe + c_h * xd;
+                                pot_stage += wh * curve.energy(x);
+                                diss_stage += c_h * xd * xd;
+                                f_ax += sg * f;
+                                f_rad += f;
+                                normal += fe;
+                                axial += sg * fe;
+                                station_n += fe * xi;
+                            }
+                        }
+                        // Q = -f_ax du/dq + f_rad drho/dq
+                        qa -= f_ax * da;
+                        qg -= f_ax * da * xi / r_orb;
+                        qp -= f_ax * dp;
+                        qz -= f_ax * dz;
+                        let q_rot = -f_ax * dm;
+                        let q_ax = -f_ax * dzm;
+                        if screw {
+                            q_sc_rot += q_rot;
+                            q_sc_ax += q_ax;
+                        } else {
+                            q_nu_rot += q_rot;
+                            q_nu_ax += q_ax;
+                        }
+                        qe += f_rad * rho_sign * tb;
+                        qr += f_rad * rho_sign * tb * xi;
+                    }
+                    let _ = lm;
+                    let to_normal = if screw {
+                        st.screw_axial_to_normal
+                    } else {
+                        st.nut_axial_to_normal
+                    };
+                    let n_side = normal / to_normal;
+                    let xs = if normal > 0.0 {
+                        station_n / normal
+                    } else {
+                        0.0
+                    };
+                    // Creep friction at the side's load centre: slip of the roller against the
+                    // member at the pitch point, circumferential R a' -/+ r_r psi' - r_m th_m',
+                    // along the flank sin(beta) (z' - z_m').
+                    let (rm, spin_sign) = if screw { (rs, -1.0) } else { (rn, 1.0) };
+                    let v1 = r_orb * (ald + gad * xs / r_orb) + spin_sign * rr * psd - rm * m.omega;
+                    let v2 = sb * (zd - m.vz);
+                    let roll = 0.5 * ((rm * (m.omega - ald)).abs() + (rr * (psd - ald)).abs());
+                    let k0 = if screw { o + 8 } else { o + 10 };
+                    let (f1, f2, zd1, zd2) = creep(laws, n_side, y[k0], y[k0 + 1], v1, v2, roll);
+                    if let Some(a) = acc.as_deref_mut() {
+                        a.dy[k0] = zd1;
+                        a.dy[k0 + 1] = zd2;
+                    }
+                    diss_stage += f1 * v1 + f2 * v2;
+                    qa -= f1 * r_orb;
+                    qg -= f1 * xs;
+                    qp -= f1 * spin_sign * rr;
+                    qz -= f2 * sb;
+                    if screw {
+                        q_sc_rot += f1 * rs;
+                        q_sc_ax += f2 * sb;
+                        out.screw_contact = n_side;
+                        out.screw_axial = axial;
+                        out.screw_friction = f1.hypot(f2);
+                    } else {
+                        q_nu_rot += f1 * rn;
+                        q_nu_ax += f2 * sb;
+                        out.nut_contact = n_side;
+                        out.nut_axial = -axial;
+                        out.nut_friction = f1.hypot(f2);
+                    }
                 }
-                diss_stage += f1 * v1 + f2 * v2;
-                qa -= f1 * r_orb;
-                qg -= f1 * xs;
-                qp += f1 * rr;
-                q_sc_rot += f1 * rs;
-                qz -= f2 * sb;
-                q_sc_ax += f2 * sb;
-                out.screw_friction = f1.hypot(f2);
-
-                // --- nut-side thread: u_n = z - z_N + [P_r (a - psi) - L_n (a - th_N)] / 2pi.
-                let xn = st.nut_station;
-                let a_n = al + ga * xn / r_orb;
-                let ad_n = ald + gad * xn / r_orb;
-                let u = z - nu.z + (lr * (a_n - ps) - ln * (a_n - nu.theta)) / TAU;
-                let ud = zd - nu.vz + (lr * (ad_n - psd) - ln * (ad_n - nu.omega)) / TAU;
-                let (fe, _) = curve_n.force(u);
-                let fe = fe.copysign(u);
-                let f = fe + st.thread_damping * ud;
-                pot_stage += curve_n.energy(u);
-                diss_stage += st.thread_damping * ud * ud;
-                let du_da = (lr - ln) / TAU;
-                qa -= f * du_da;
-                qg -= f * du_da * xn / r_orb;
-                qp += f * lr / TAU;
-                qz -= f;
-                q_nu_ax += f;
-                q_nu_rot -= f * ln / TAU;
-                out.deflection += u;
-                let n_n = fe.abs() / st.nut_axial_to_normal;
-                out.nut_contact = n_n;
-                out.nut_axial = -f;
-                // Slip against the nut: circumferential R a' + r_r psi' - r_n th_N'.
-                let v1 = r_orb * ad_n + rr * psd - rn * nu.omega;
-                let v2 = sb * (zd - nu.vz);
-                let roll = 0.5 * ((rn * (nu.omega - ald)).abs() + (rr * (psd - ald)).abs());
-                let (f1, f2, zd1, zd2) = creep(laws, n_n, y[o + 10], y[o + 11], v1, v2, roll);
-                if let Some(a) = acc.as_deref_mut() {
-                    a.dy[o + 10] = zd1;
-                    a.dy[o + 11] = zd2;
-                }
-                diss_stage += f1 * v1 + f2 * v2;
-                qa -= f1 * r_orb;
-                qg -= f1 * xn;
-                qp -= f1 * rr;
-                q_nu_rot += f1 * rn;
-                qz -= f2 * sb;
-                q_nu_ax += f2 * sb;
-                out.nut_friction = f1.hypot(f2);
 
                 // --- gears at both ends: delta = r_bG (th_G - a_k) + kappa r_br (psi - a_k),
-                // kappa = +1 external (screw gear), -1 internal (ring gear); seed 000's mesh with
-                // backlash and time-varying stiffness k(phase) (gear.rs).
+                // kappa = +1 external (screw gear), -1 internal (ring gear); penetration
+                // g = |delta| - b(e) with the half backlash changed by the centre distance
+                // (external: +dr sin(phi), internal: -dr sin(phi), dr = e + gamma_r xi);
+                // force k(phase) g + c g' (seed 000 mesh, gear.rs), plus seed 000's impact.
                 let g = &st.gears;
                 let kappa = if g.internal { -1.0 } else { 1.0 };
                 let (rbg, rbr) = (g.mating_base_radius, g.roller_base_radius);
@@ -439,40 +497,66 @@ impl RollerTrain<'_> {
                     let ad_k = ald + gad * xi / r_orb;
                     let d = rbg * (mate.theta - a_k) + kappa * rbr * (ps - a_k);
                     let dd = rbg * (mate.omega - ad_k) + kappa * rbr * (psd - ad_k);
-                    let fb = backlash(d, g.half_backlash);
-                    let damp = if fb != 0.0 { g.damping * dd } else { 0.0 };
-                    let fg = k * fb + damp;
-                    pot_stage += 0.5 * k * fb * fb;
-                    diss_stage += damp * dd;
-                    // Q = -fg d(delta)/dq - (k'/2) f^2 d(phase)/dq
-                    let dd_da = -(rbg + kappa * rbr);
-                    let e_phase = 0.5 * dk * fb * fb * g.roller_teeth / TAU;
-                    qa -= fg * dd_da - e_phase;
-                    qg -= fg * dd_da * xi / r_orb;
-                    qp -= fg * kappa * rbr + e_phase;
-                    if g.internal {
-                        q_nu_rot -= fg * rbg;
-                    } else {
-                        q_sc_rot -= fg * rbg;
+                    let sb_g = kappa * g.sin_pressure_angle;
+                    let b = g.half_backlash + sb_g * (e + gr * xi);
+                    let bd = sb_g * (ed + grd * xi);
+                    let pen = d.abs() - b;
+                    if pen <= 0.0 {
+                        continue;
                     }
-                    out.gear[side] = fg;
+                    let sd = d.signum();
+                    let pend = sd * dd - bd;
+                    let damp = g.damping * pend;
+                    let impact = if g.impact_peak > 0.0 {
+                        let rate = (g.roller_teeth * (psd - ald) / TAU).abs();
+                        let tau = (phase - phase.floor()) / rate.max(1e-300);
+                        gear_impact(g.impact_peak, g.impact_duration, tau)
+                    } else {
+                        0.0
+                    };
+                    let fg = k * pen + damp + impact;
+                    pot_stage += 0.5 * k * pen * pen;
+                    // Work of the damping and of the impact pulse (which may feed energy in).
+                    diss_stage += (damp + impact) * pend;
+                    // Q = -fg dg/dq - (k'/2) g^2 dphase/dq; dg/dq = sd ddelta/dq - db/dq
+                    let dd_da = -(rbg + kappa * rbr);
+                    let e_phase = 0.5 * dk * pen * pen * g.roller_teeth / TAU;
+                    qa -= fg * sd * dd_da - e_phase;
+                    qg -= fg * sd * dd_da * xi / r_orb;
+                    qp -= fg * sd * kappa * rbr + e_phase;
+                    qe += fg * sb_g;
+                    qr += fg * sb_g * xi;
+                    if g.internal {
+                        q_nu_rot -= fg * sd * rbg;
+                    } else {
+                        q_sc_rot -= fg * sd * rbg;
+                    }
+                    out.gear[side] = fg * sd;
                 }
 
-                // --- journals in the cage holes: tangential offset d = R (a - th_C) + gamma xi,
-                // radial clearance; seed 001 penalty law and ADAMS friction on the spin and axial
-                // slip of the journal against the hole.
+                // --- journals in the cage holes: offset of the journal centre from the hole's,
+                // radial e + gamma_r xi and tangential R (alpha - th_C) + gamma_t xi, radial
+                // clearance; seed 001 penalty law on |d| - clearance, ADAMS friction on the
+                // journal's spin and axial slip against the hole.
                 for (side, xi) in [(0usize, -st.journal_station), (1, st.journal_station)] {
-                    let d = r_orb * (al - th_c) + ga * xi;
-                    let dd = r_orb * (ald - om_c) + gad * xi;
-                    let pen = d.abs() - st.journal_clearance;
+                    let dr_ = e + gr * xi;
+                    let dt_ = r_orb * (al - th_c) + ga * xi;
+                    let drd = ed + grd * xi;
+                    let dtd = r_orb * (ald - om_c) + gad * xi;
+                    let dist = dr_.hypot(dt_);
+                    let pen = dist - st.journal_clearance;
                     if pen > 0.0 {
-                        let sgn = d.signum();
-                        let (fj, e, damp) = penalty(&laws.penalty, pen, sgn * dd);
-                        pot_stage += e;
-                        diss_stage += damp * sgn * dd;
-                        qa -= fj * sgn * r_orb;
-                        q_c_rot += fj * sgn * r_orb;
-                        qg -= fj * sgn * xi;
+                        let (nr, nt) = (dr_ / dist, dt_ / dist);
+                        let rate = nr * drd + nt * dtd;
+                        let (fj, en, damp) = penalty(&laws.penalty, pen, rate);
+                        pot_stage += en;
+                        diss_stage += damp * rate;
+                        // Q = -fj d|d|/dq
+                        qe -= fj * nr;
+                        qr -= fj * nr * xi;
+                        qa -= fj * nt * r_orb;
+                        q_c_rot += fj * nt * r_orb;
+                        qg -= fj * nt * xi;
                         out.journal[side] = fj;
                         // Friction: slip (r_j (psi' - th_C'), z' - z_C').
                         let v1 = st.journal_radius * (psd - om_c);
@@ -484,6 +568,10 @@ impl RollerTrain<'_> {
                         qz -= f2;
                         q_c_ax += f2;
                     }
+                }
+                if let Some(a) = acc.as_deref_mut() {
+                    a.dy[o + 13] += qe;
+                    a.dy[o + 15] += qr;
                 }
                 if let Some(a) = acc.as_deref_mut() {
                     a.dy[o + 1] += qa;
@@ -555,9 +643,12 @@ impl RollerTrain<'_> {
             let mut er = 0.0;
             for j in 0..st.simulated {
                 let o = self.roller_offset(i, j);
-                er += 0.5 * st.roller_mass * (r * r * y[o + 1].powi(2) + y[o + 5].powi(2))
+                let ro = r + y[o + 12];
+                er += 0.5
+                    * st.roller_mass
+                    * (ro * ro * y[o + 1].powi(2) + y[o + 5].powi(2) + y[o + 13].powi(2))
                     + 0.5 * st.roller_polar_inertia * y[o + 3].powi(2)
-                    + 0.5 * st.roller_transverse_inertia * y[o + 7].powi(2);
+                    + 0.5 * st.roller_transverse_inertia * (y[o + 7].powi(2) + y[o + 15].powi(2));
             }
             e += st.weight() * er;
         }
@@ -696,6 +787,11 @@ fn creep(
     )
 }
 
+/// Seed 000's meshing-impact pulse at time tau after engagement.
+fn gear_impact(peak: f64, duration: f64, tau: f64) -> f64 {
+    super::gear::impact_pulse(peak, duration, tau)
+}
+
 /// Seed 001's penalty law at penetration p > 0 and rate: (force, elastic energy, damping force).
 fn penalty(law: &Penalty, p: f64, rate: f64) -> (f64, f64, f64) {
     let elastic = law.stiffness * p.powf(law.m1);
@@ -752,8 +848,16 @@ impl OdeSystem for RollerTrain<'_> {
             let r_orb = st.orbit_radius();
             for j in 0..st.simulated {
                 let o = self.roller_offset(i, j);
+                // Orbit and radial float (Lagrange with T = m ((R + e)^2 a'^2 + e'^2) / 2):
+                // d/dt (m (R + e)^2 a') = Q_a,  m e'' = Q_e + m (R + e) a'^2.
+                let ro = r_orb + y[o + 12];
+                let m_r = st.roller_mass;
                 dy[o] = y[o + 1];
-                dy[o + 1] /= st.roller_mass * r_orb * r_orb;
+                dy[o + 1] = (dy[o + 1] - 2.0 * m_r * ro * y[o + 13] * y[o + 1]) / (m_r * ro * ro);
+                dy[o + 12] = y[o + 13];
+                dy[o + 13] = (dy[o + 13] + m_r * ro * y[o + 1] * y[o + 1]) / m_r;
+                dy[o + 14] = y[o + 15];
+                dy[o + 15] /= st.roller_transverse_inertia;
                 dy[o + 2] = y[o + 3];
                 dy[o + 3] /= st.roller_polar_inertia;
                 dy[o + 4] = y[o + 5];
@@ -800,7 +904,8 @@ impl Nominal for RollerTrain<'_> {
                 }
                 let r = (k - PER_CAGE) % PER_ROLLER;
                 return [
-                    1e-3, 1.0, 1e-3, 1.0, 1e-6, 1e-3, 1e-4, 1.0, 1e-6, 1e-6, 1e-6, 1e-6,
+                    1e-3, 1.0, 1e-3, 1.0, 1e-6, 1e-3, 1e-4, 1.0, 1e-6, 1e-6, 1e-6, 1e-6, 1e-6,
+                    1e-3, 1e-4, 1.0,
                 ][r];
             }
             k -= st.dim();

@@ -752,3 +752,39 @@ fn back_driving_under_an_assisting_load() {
     assert!(v < v0 && w < w0, "friction slows back-driving: {v} < {v0}");
     assert!(r.abs() < 1e-6 * load, "{r} {load}");
 }
+
+#[test]
+fn meshing_impact_excites_the_gears_and_the_transmission_error() {
+    // Seed 000's meshing impact: a pulse at every tooth engagement raises the gear forces'
+    // peaks and the transmission error's band; the energy it feeds in is in the account.
+    let run_with = |v_m: f64| {
+        let mut m = roller::<inv::Values>(1);
+        m.values.stage.gear_impact_velocity = v_m;
+        m.initialize(0.0).unwrap();
+        let mut peak = 0.0f64;
+        let mut k = 0;
+        while m.time() < 0.2 - 1e-12 {
+            k += 1;
+            m.step(k as f64 * 1e-4).unwrap();
+            if m.time() > 0.15 {
+                peak = peak.max(
+                    m.values
+                        .stage
+                        .gear_force_left
+                        .abs()
+                        .max(m.values.stage.gear_force_right.abs()),
+                );
+            }
+        }
+        (
+            peak,
+            m.values.transmission.transmission_error_peak_to_peak,
+            energy_residual(&mut m),
+        )
+    };
+    let (g0, te0, _) = run_with(0.0);
+    let (g1, te1, r1) = run_with(0.05);
+    assert!(g1 > g0 + 5.0, "gear force peak {g0} -> {g1}");
+    assert!(te1 > te0, "TE band {te0} -> {te1}");
+    assert!(r1.abs() < 1e-6, "{r1}");
+}

@@ -160,6 +160,7 @@ pub struct StageElastic {
     /// centre towards the nut's supported end [m].
     pub screw_centroid: Vec<f64>,
     pub nut_centroid: Vec<f64>,
+    pub pitch: f64,
 }
 
 /// What the stage's threads do at one load.
@@ -365,6 +366,7 @@ impl StageElastic {
             nut_side: SpringCurve::with_energy(un, fs, kn),
             screw_centroid,
             nut_centroid,
+            pitch: p,
             curve: SpringCurve::with_energy(u, f, k),
             loads,
             nut_shares,
@@ -399,6 +401,39 @@ impl StageElastic {
         let (j, w) = self.bracket(f);
         let at = |v: &[f64]| v[j] + w * (v[j + 1] - v[j]);
         (at(&self.screw_centroid), at(&self.nut_centroid))
+    }
+
+    /// The threads of each side split into the half towards the nut's supported end (+) and
+    /// the other (-), at stage load `f`: [(share, station) of the - half, of the + half] for the
+    /// screw side and the nut side; stations from the engagement's centre [m]. The middle
+    /// thread of an odd count is shared by both halves.
+    pub fn halves(&self, f: f64) -> ([(f64, f64); 2], [(f64, f64); 2]) {
+        let (j, w) = self.bracket(f);
+        let split = |rows: &[Vec<f64>]| -> [(f64, f64); 2] {
+            let n = rows[j].len();
+            let mid = (n as f64 - 1.0) / 2.0;
+            let p = self.pitch;
+            let (mut wl, mut ml, mut wr, mut mr) = (0.0, 0.0, 0.0, 0.0);
+            for i in 0..n {
+                let q = rows[j][i] + w * (rows[j + 1][i] - rows[j][i]);
+                let xi = (mid - i as f64) * p;
+                let right = if xi > 0.0 {
+                    1.0
+                } else if xi < 0.0 {
+                    0.0
+                } else {
+                    0.5
+                };
+                wr += right * q;
+                mr += right * q * xi;
+                wl += (1.0 - right) * q;
+                ml += (1.0 - right) * q * xi;
+            }
+            let total = (wl + wr).max(1e-300);
+            let at = |m: f64, w: f64| if w > 0.0 { m / w } else { 0.0 };
+            [(wl / total, at(ml, wl)), (wr / total, at(mr, wr))]
+        };
+        (split(&self.screw_shares), split(&self.nut_shares))
     }
 
     /// Thread shares at stage load `f`, written into the first elements of the outputs.
