@@ -128,6 +128,9 @@ impl SpringCurve {
     }
 }
 
+/// (share, station) of the two halves of a side's threads (see [`StageElastic::halves`]).
+pub type Halves = [(f64, f64); 2];
+
 /// The elastic model of one stage, built once from its parameters.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StageElastic {
@@ -407,15 +410,15 @@ impl StageElastic {
     /// the other (-), at stage load `f`: [(share, station) of the - half, of the + half] for the
     /// screw side and the nut side; stations from the engagement's centre [m]. The middle
     /// thread of an odd count is shared by both halves.
-    pub fn halves(&self, f: f64) -> ([(f64, f64); 2], [(f64, f64); 2]) {
+    pub fn halves(&self, f: f64) -> (Halves, Halves) {
         let (j, w) = self.bracket(f);
-        let split = |rows: &[Vec<f64>]| -> [(f64, f64); 2] {
+        let split = |rows: &[Vec<f64>]| -> Halves {
             let n = rows[j].len();
             let mid = (n as f64 - 1.0) / 2.0;
             let p = self.pitch;
             let (mut wl, mut ml, mut wr, mut mr) = (0.0, 0.0, 0.0, 0.0);
-            for i in 0..n {
-                let q = rows[j][i] + w * (rows[j + 1][i] - rows[j][i]);
+            for (i, (a, b)) in rows[j].iter().zip(&rows[j + 1]).enumerate() {
+                let q = a + w * (b - a);
                 let xi = (mid - i as f64) * p;
                 let right = if xi > 0.0 {
                     1.0
