@@ -596,8 +596,8 @@ def markdown(cases, total_wall=None, settled=None):
         md.append(f"Partly reproduced ({len(partly)}): " + "; ".join(partly) + ".")
         md.append("")
     if apparent:
-        md.append(f"Apparent only, i.e. our numbers show the trend but only because the screw-side thread "
-                  f"contact has not settled within the paper's window ({len(apparent)}): "
+        md.append(f"Apparent only, i.e. our numbers show the trend but only through a slow drift across "
+                  f"the paper's window (the model still settling), not through steady vibration ({len(apparent)}): "
                   + "; ".join(apparent) + ".")
         md.append("")
     md.append(f"Not reproduced ({len(no)}): " + ("; ".join(no) if no else "none") + ".")

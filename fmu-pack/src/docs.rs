@@ -48,7 +48,7 @@ Runge-Kutta 4 in equal substeps no longer than <code>solver.fixedStep</code>, a 
 or (<code>solver.method</code> = 2) the implicit, L-stable TR-BDF2 of Hosea and Shampine for stiff
 settings;
 compute the outputs.</p>
-<p>Stage <i>i</i> of lead <i>L<sub>i</sub></i> moves member <i>i</i> (member 0 is the frame):</p>
+<p>Lumped model (dynamics.model = 0). Stage <i>i</i> of lead <i>L<sub>i</sub></i> moves member <i>i</i> (member 0 is the frame):</p>
 <pre>
 u_i  = x_(i-1) + L_i phi / (2 pi) - x_i              compliance deflection
 F_i  = f_i(u_i) + c_i du_i/dt                        thread axial force (threadAxialForce)
@@ -100,6 +100,65 @@ thread on each side (<code>nutThreadShare[i]</code>, <code>screwThreadShare[i]</
 nut's supported end), the largest Hertz peak pressure, the largest tooth-root bending stress
 6 W c / a^2.</li>
 </ul>
+<h3>Roller-level dynamics (dynamics.model = 1, the default, or 2)</h3>
+<p>Instead of one spring per stage, every roller (2) or one representative roller standing for
+all (1; exact when the rollers are identical and the mating gear's teeth are a multiple of the
+roller count, as in every default design) has its own states, and the rollers touch screw, nut and
+cage only through contact forces, as in seeds 001/002's multibody model. Per roller: orbit angle
+alpha, absolute spin psi, axial position z, radial float e, tilt gamma_r in the radial-axial
+plane, skew gamma_t about the radial axis, with their rates, and two creep states of each thread
+side. Per stage: the cage (angle, axial position). Members: the drive angle, the translating
+member(s). Step order of one evaluation (src/model/rollers.rs): geometry, then force laws,
+then Newton-Euler:</p>
+<ul>
+<li>Threads. The axial approach of a side follows from the thread phases, with hands (standard:
+all threads left-hand; inverted: screw and nut left-hand, rollers right-hand, the only hands that
+keep the rolling side locked): u_s = z_S - z + [L_s (a - th_S) - P_r (a - psi)] / 2 pi,
+u_n = z - z_N + [P_r (a - psi) - L_n (a - th_N)] / 2 pi, a = alpha + gamma_t xi / R. Each side
+acts at two stations xi carrying the two halves of issue 3's load distribution (shares and load
+centres at the held load), both flanks as compression-only contacts x = +-u - rho - c/2 with
+rho = +-(e + gamma_r xi) tan(beta) the radial opening and c the thread play
+(<code>threadClearance</code>). Force law: issue 3's curve per roller and side (the stage curve with its
+deflection split between the sides in the ratio of their tooth and Hertz approaches, so that in
+series they give the stage curve back exactly), plus damping 2 <code>axialDamping</code> / n per side
+(the lumped model's damping at low frequency).</li>
+<li>Friction on the threads from the slip at the pitch points (circumferential R a' -/+ r_r psi'
+- r_m th_m', along the flank sin(beta) (z' - z_m')), by a LuGre-form creep law whose sliding limit
+is seed 001's mu(|v|) (static 0.15 up to 1 mm/s, STEP to dynamic 0.10 at 1.5 mm/s, Table 2):
+s' = v - [|v| / (mu(|v|) s0) + V_roll / L] s, F = (N/s0)(s + tau s'). At rest it is a spring
+N/s0 (<code>creepLength</code> s0), in steady sliding F = mu N, and while rolling it relaxes over the
+rolling length L (<code>rollingLength</code>, about the contact width), so rolling traction follows
+the creepage slip / rolling speed (Kalker) instead of sticking for ever. In the inverted PRSM the
+screw side rolls and the nut side slides axially at the screw speed: that sliding is where the
+efficiency goes.</li>
+<li>Synchronizing gears at both roller ends: mesh displacement on the line of action
+delta = r_bG (th_G - a_k) +- r_br (psi - a_k) (external screw gear +, internal ring gear -),
+backlash <code>gearBacklash</code> changed by the centre distance (e + gamma_r xi) sin(phi), single/double
+tooth-pair stiffness from the contact ratio (a square wave with C1 transitions of
+<code>dynamics.meshTransition</code> mesh periods; c' = <code>gearToothStiffness</code> per face width), damping
+while in contact, and seed 000's meshing-impact half sine at each engagement
+(<code>gearImpactVelocity</code>, off by default: the seed gives no value).</li>
+<li>Journals in the cage holes at both ends: offset of journal from hole (radial
+e + gamma_r xi, tangential R (alpha - th_C) + gamma_t xi) against the radial clearance
+<code>journalClearance</code>, by seed 001's penalty law f = k d^m1 + c d' |d'|^m2 d^m3 (Table 2,
+k = 1e5 N/mm^2 with m1 = 2), with seed 001's friction law on the journal's spin and axial slip.
+Cage faces against the washers on the member the rollers travel with (<code>washerClearance</code>),
+same laws.</li>
+<li>Dynamics: every contact force times the partial derivatives of its gap or slip is its
+generalized force, so the forces are exact gradients of the stored energy and the energy
+account closes (the mesh stiffness is smooth for that reason). Orbit and radial float with the
+centrifugal and Coriolis terms; gyroscopic moments of the tilting, spinning roller neglected.
+A representative roller's reactions count rollerCount times.</li>
+<li>Start: drive angle zero, members, rollers and cages at the static state under the held
+(ramped) load with the kinematic speeds. Outputs: screwContactForce, nutContactForce (mean
+normal thread force per roller, seed 001's F_rs and F_rn), gearForceLeft/Right (signed by the
+flank), journalForceLeft/Right, cageSpeed, the roller speeds from the states, per roller
+roller[k].screwContactForce, .nutContactForce, .orbitSpeed, .spinSpeed; energy.efficiency over
+the window after the ramp.</li>
+</ul>
+<p>The lumped model above remains as dynamics.model = 0: the real-time profile for hardware in the
+loop (with solver.method = 1) and the reference the roller level must reach at low frequency
+(tests: the static deflection of both models is the same to 1e-6).</p>
 <h3>Strength and buckling (seed 003)</h3>
 <p>Core stress of each screw as seed 003 writes it, 4F / (pi d_0^2), and for the hollow
 secondary screw 4F / (pi (d_02^2 - d_01^2)) (its bore is the primary screw's pitch diameter);
@@ -133,13 +192,16 @@ fn mechanism_text(id: &str) -> &'static str {
 roller gears, a carrier holds the rollers. Kinematics (seed 003, single stage; physics.md):
 carrier omega_c = omega_s d_s / (2 (d_s + d_r)); roller spin relative to the carrier
 omega_R = (d_s + 2 d_r) / d_r omega_c; nut speed v = omega_s n_s P / (2 pi).</p>
-<p>Design of seed 000: d_s/d_r/d_n = 25/10/45 mm, P = 2.5 mm, starts 5/1/5, beta = 45 deg,
-module 0.5 mm (ring gears 90 teeth, roller gears 20): 9 rollers by the rule below (10 would
-overlap: 35 sin 18 deg = 10.8 mm &lt; 11 mm). Note: seed 000's nut and roller helix angles differ
-(5.05 deg against 4.55 deg; equal helices need n_n = d_n/d_r = 4.5 starts), so a real nut of
-this design would make the rollers slip or migrate axially; the rigid kinematics assume neither
-(logged under logEvents). Baseline operating point (our choice; seed 000 states none): 1200 rpm,
-20 kN resisting load.</p>
+<p>Design: seed 000's table made consistent. As printed (d_s/d_r/d_n = 25/10/45 mm, starts
+5/1/5) the nut and roller helix angles differ (5.05 deg against 4.55 deg; equal helices need
+n_n = d_n/d_r = 4.5 starts), so the rollers could not stay locked to the nut: they would slip or
+migrate axially, and the roller-level model jams on it (the thread phases of the nut side drift
+at a fixed rate, src/model/kinematics.rs). We keep the nut (45 mm, 5 starts, ring gears of 90
+teeth), the pitch 2.5 mm, the flank angle 45 deg and the module 0.5 mm, and take
+d_r = d_n / n_n = 9 mm (roller gears 18 teeth) and d_s = d_n - 2 d_r = 27 mm: 10 rollers by the
+rule below (11 would fit but cannot be equally spaced on 90 teeth). Setting seed 000's printed
+values is accepted (a note is logged under logEvents); use it with dynamics.model = 0.
+Baseline operating point (our choice; seed 000 states none): 1200 rpm, 20 kN resisting load.</p>
 "#
         }
         "InvertedRollerScrew" => {
@@ -152,7 +214,9 @@ omega_r = k_m (k_m + 2) / (2 (k_m + 1)) omega_n; screw speed v_sz = omega_n n_n 
 <p>Design of seed 001 Table 1: 22.5/7.5/37.5 mm, P = 1.5 mm, starts 3/1/3, gears 45/15 teeth,
 module 0.5 mm: 9 rollers by the rule below (10 would fit but cannot be equally spaced on 45
 teeth). Seed 001's thread forces (about 3625 N per roller at 20 kN) suggest the paper used
-about 8 rollers (20 kN / (8 cos 45 deg) = 3536 N); with 9 our mean contact force is 3149 N (helix angle included).
+about 8 rollers (20 kN / (8 cos 45 deg) = 3536 N); with 9 the frictionless normal force is
+3149 N per roller and side (helix angle included), and the roller-level model, with friction,
+gives about 3480 N on both sides (the validation below).
 Baseline: 1200 rpm nut speed, 20 kN screw load ramped over the first nut revolution (0.1 s),
 three nut revolutions in all (0.2 s): theory omega_p = 78.54 rad/s, omega_r = 235.62 rad/s,
 v_sz = 90.00 mm/s (seed 001 Table 3 rounds them to 78.50, 235.50, 89.95).</p>
@@ -219,6 +283,19 @@ FMU state get/set and serialization supported (bit-identical restore).</p>
     .unwrap();
     h.push_str(mechanism_text(id));
     h.push_str(COMMON_EQUATIONS);
+    if id == "InvertedRollerScrew" {
+        // Written by fmu-pack/case_matrix.py (the README's experiments command) and kept in
+        // the repository; tests/test_case_matrix.py checks the claims that must hold.
+        write!(
+            h,
+            "<h2>Validation: seed 002's case matrix against the paper</h2>\n\
+             <p>Seven runs of Table 4 (300 to 1200 rpm at 20 kN; 5 to 20 kN at 1200 rpm), our numbers \
+             beside the paper's Tables 3, 5 and 6 and its thread forces, and which trends hold \
+             (plot: InvertedRollerScrew_case_matrix.png).</p>\n<pre>{}</pre>\n",
+            esc(include_str!("../doc/validation.md"))
+        )
+        .unwrap();
+    }
     writeln!(
         h,
         "<h2>Default experiment</h2><p>start {} s, stop {} s, communication step {} s. With no inputs set, \

@@ -310,8 +310,8 @@ impl RollerTrain<'_> {
 
     /// Evaluates all contacts. With `dy`, adds the generalized forces into the velocity
     /// slots of dy (accelerations are formed by the caller) and returns (drive torque on
-    /// the drive angle, dissipated power, stored potential energy); `forces` receives the
-    /// per-roller forces when given.
+    /// the drive angle, dissipated power, stored potential energy: of the threads only when
+    /// `energy`); `forces` receives the per-roller forces when given.
     fn contacts(
         &self,
         t: f64,
@@ -319,6 +319,7 @@ impl RollerTrain<'_> {
         omega: f64,
         mut acc: Option<&mut Acc>,
         mut forces: Option<&mut [Vec<RollerForces>]>,
+        energy: bool,
     ) -> (f64, f64, f64) {
         let _ = t;
         let laws = &self.laws;
@@ -411,7 +412,9 @@ impl RollerTrain<'_> {
                             if x > 0.0 {
                                 let fe = wh * curve.force(x).0;
                                 let f = fe + c_h * xd;
-                                pot_stage += wh * curve.energy(x);
+                                if energy {
+                                    pot_stage += wh * curve.energy(x);
+                                }
                                 diss_stage += c_h * xd * xd;
                                 f_ax += sg * f;
                                 f_rad += f;
@@ -668,7 +671,7 @@ impl RollerTrain<'_> {
         forces: Option<&mut [Vec<RollerForces>]>,
     ) -> Snapshot {
         let omega = self.drive_speed(t, y);
-        let (drive_q, _, potential) = self.contacts(t, y, omega, None, forces);
+        let (drive_q, _, potential) = self.contacts(t, y, omega, None, forces, true);
         let r = self.ramp(t);
         let drive_torque = if self.torque_driven {
             r * self.torque_command
@@ -794,14 +797,21 @@ fn gear_impact(peak: f64, duration: f64, tau: f64) -> f64 {
 
 /// Seed 001's penalty law at penetration p > 0 and rate: (force, elastic energy, damping force).
 fn penalty(law: &Penalty, p: f64, rate: f64) -> (f64, f64, f64) {
-    let elastic = law.stiffness * p.powf(law.m1);
-    let damping = law.damping * rate.signum() * rate.abs().powf(law.m2) * p.powf(law.m3);
+    // x^m, with the common integer exponents (seed 001: 2, 1, 2) without powf.
+    let pow = |x: f64, m: f64| {
+        if m == 2.0 {
+            x * x
+        } else if m == 1.0 {
+            x
+        } else {
+            x.powf(m)
+        }
+    };
+    let pm1 = pow(p, law.m1);
+    let elastic = law.stiffness * pm1;
+    let damping = law.damping * rate.signum() * pow(rate.abs(), law.m2) * pow(p, law.m3);
     let f = (elastic + damping).max(0.0);
-    (
-        f,
-        law.stiffness * p.powf(law.m1 + 1.0) / (law.m1 + 1.0),
-        f - elastic,
-    )
+    (f, law.stiffness * pm1 * p / (law.m1 + 1.0), f - elastic)
 }
 
 /// Sliding friction (ADAMS law of seed 001, contact.rs) against the slip (v1, v2) under
@@ -827,7 +837,7 @@ impl OdeSystem for RollerTrain<'_> {
         let omega = self.drive_speed(t, y);
         let (drive_q, dissipation) = {
             let mut acc = Acc { dy: &mut *dy };
-            let (q, d, _) = self.contacts(t, y, omega, Some(&mut acc), None);
+            let (q, d, _) = self.contacts(t, y, omega, Some(&mut acc), None, false);
             (q, d)
         };
         // Accelerations from generalized forces (stored in the rate slots).
