@@ -51,8 +51,10 @@ fn one<V: Mechanism>(id: &str, dir: &Path) -> Result<String, String> {
     }
     std::fs::write(dir.join(format!("{id}_stiffness.csv")), stiff).map_err(|e| e.to_string())?;
     std::fs::write(dir.join(format!("{id}_shares.csv")), share).map_err(|e| e.to_string())?;
-    // Strength and buckling at the baseline load, from a short run to steady state.
+    // Strength and buckling at the baseline load: static figures, from the lumped model
+    // started in static equilibrium (the roller level starts without friction and rings).
     m.values.ramp_mut().duration = 0.0;
+    m.values.dynamics_mut().model = 0;
     m.initialize(0.0)?;
     m.step(1e-3).map_err(|e| format!("{e:?}"))?;
     let st = m.values.strength();
