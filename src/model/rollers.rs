@@ -475,13 +475,13 @@ impl RollerTrain<'_> {
                         q_sc_ax += f2 * sb;
                         out.screw_contact = n_side;
                         out.screw_axial = axial;
-                        out.screw_friction = f1.hypot(f2);
+                        out.screw_friction = norm2(f1, f2);
                     } else {
                         q_nu_rot += f1 * rn;
                         q_nu_ax += f2 * sb;
                         out.nut_contact = n_side;
                         out.nut_axial = -axial;
-                        out.nut_friction = f1.hypot(f2);
+                        out.nut_friction = norm2(f1, f2);
                     }
                 }
 
@@ -546,7 +546,7 @@ impl RollerTrain<'_> {
                     let dt_ = r_orb * (al - th_c) + ga * xi;
                     let drd = ed + grd * xi;
                     let dtd = r_orb * (ald - om_c) + gad * xi;
-                    let dist = dr_.hypot(dt_);
+                    let dist = norm2(dr_, dt_);
                     let pen = dist - st.journal_clearance;
                     if pen > 0.0 {
                         let (nr, nt) = (dr_ / dist, dt_ / dist);
@@ -777,7 +777,7 @@ fn creep(
     v2: f64,
     rolling_speed: f64,
 ) -> (f64, f64, f64, f64) {
-    let speed = v1.hypot(v2);
+    let speed = norm2(v1, v2);
     let rate =
         speed / (laws.limit(speed) * laws.creep_length) + rolling_speed / laws.rolling_length;
     let (sd1, sd2) = (v1 - rate * s1, v2 - rate * s2);
@@ -788,6 +788,13 @@ fn creep(
         sd1,
         sd2,
     )
+}
+
+/// sqrt(a^2 + b^2) without libm's hypot, which is slow and guards against overflows these
+/// magnitudes (forces, velocities, microns) never reach.
+#[inline]
+fn norm2(a: f64, b: f64) -> f64 {
+    (a * a + b * b).sqrt()
 }
 
 /// Seed 000's meshing-impact pulse at time tau after engagement.
@@ -817,7 +824,7 @@ fn penalty(law: &Penalty, p: f64, rate: f64) -> (f64, f64, f64) {
 /// Sliding friction (ADAMS law of seed 001, contact.rs) against the slip (v1, v2) under
 /// normal force n: the force components opposing the slip.
 fn sliding(f: &Friction, n: f64, v1: f64, v2: f64) -> (f64, f64) {
-    let speed = v1.hypot(v2);
+    let speed = norm2(v1, v2);
     if speed == 0.0 {
         return (0.0, 0.0);
     }

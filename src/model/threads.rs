@@ -21,17 +21,32 @@ pub struct SpringCurve {
     pub s: Vec<f64>,
     /// Elastic energy stored at each point [J].
     pub e: Vec<f64>,
+    /// Segment lookup: bucket b of BUCKETS equal parts of [0, u_last] starts in this segment
+    /// (the force is evaluated millions of times per run; a binary search cost a fifth of it).
+    buckets: Vec<u16>,
 }
+
+const BUCKETS: usize = 256;
 
 impl SpringCurve {
     /// A linear spring (used before the thread model is built).
     pub fn linear(k: f64) -> SpringCurve {
-        SpringCurve {
-            u: vec![0.0, 1.0],
-            f: vec![0.0, k],
-            s: vec![k, k],
-            e: vec![0.0, 0.5 * k],
-        }
+        SpringCurve::indexed(vec![0.0, 1.0], vec![0.0, k], vec![k, k], vec![0.0, 0.5 * k])
+    }
+
+    fn indexed(u: Vec<f64>, f: Vec<f64>, s: Vec<f64>, e: Vec<f64>) -> SpringCurve {
+        let mut c = SpringCurve {
+            u,
+            f,
+            s,
+            e,
+            buckets: Vec::new(),
+        };
+        let last = *c.u.last().unwrap();
+        c.buckets = (0..BUCKETS)
+            .map(|b| c.search(last * b as f64 / BUCKETS as f64) as u16)
+            .collect();
+        c
     }
 
     fn with_energy(u: Vec<f64>, f: Vec<f64>, s: Vec<f64>) -> SpringCurve {
@@ -41,10 +56,21 @@ impl SpringCurve {
             // Integral of the Hermite cubic over a whole segment.
             e[k] = e[k - 1] + h * (0.5 * (f[k - 1] + f[k]) + h * (s[k - 1] - s[k]) / 12.0);
         }
-        SpringCurve { u, f, s, e }
+        SpringCurve::indexed(u, f, s, e)
     }
 
+    /// Segment k with u[k] <= x < u[k+1] (0 <= x < u_last) from the bucket index.
     fn segment(&self, x: f64) -> usize {
+        let last = self.u[self.u.len() - 1];
+        let b = ((x / last) * BUCKETS as f64) as usize;
+        let mut k = self.buckets[b.min(BUCKETS - 1)] as usize;
+        while k + 2 < self.u.len() && self.u[k + 1] <= x {
+            k += 1;
+        }
+        k
+    }
+
+    fn search(&self, x: f64) -> usize {
         match self
             .u
             .binary_search_by(|p| p.partial_cmp(&x).unwrap_or(std::cmp::Ordering::Less))
@@ -604,6 +630,24 @@ pub fn column(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bucket_lookup_finds_the_binary_search_segment() {
+        // Points dense near zero, as the thread curves are.
+        let u: Vec<f64> = (0..33)
+            .map(|j| (j as f64 / 32.0).powf(4.0 / 3.0) * 3e-5)
+            .collect();
+        let f: Vec<f64> = u.iter().map(|x| 1e10 * x.powf(1.5)).collect();
+        let s: Vec<f64> = u.iter().map(|x| 1.5e10 * x.sqrt()).collect();
+        let c = SpringCurve::with_energy(u.clone(), f, s);
+        for i in 0..20_000 {
+            let x = 3e-5 * i as f64 / 20_000.0;
+            assert_eq!(c.segment(x), c.search(x), "x = {x}");
+        }
+        for x in u.iter().take(32) {
+            assert_eq!(c.segment(*x), c.search(*x), "node {x}");
+        }
+    }
     use approx::assert_relative_eq;
 
     #[test]
