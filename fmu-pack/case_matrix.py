@@ -462,28 +462,22 @@ def markdown(cases, total_wall=None, settled=None):
     md.append("")
     md.append("Versus nut speed at 20 kN (the paper gives only the 300 and 1200 rpm values):")
     md.append("")
-    rows = []
-    for c in sp:
-        n = c["rpm"]
-        prs, prn = PAPER_FRS_SPEED.get(n), PAPER_FRN_SPEED.get(n)
-        rows.append([f"{n}", f"{c['F_rs']:.1f}", f"{c['F_rn']:.1f}",
-                     f"{prs:.0f}" if prs else "-", f"{prn:.0f}" if prn else "-",
-                     f"{c['F_rs'] / prs:.3f}" if prs else "-", f"{c['F_rn'] / prn:.3f}" if prn else "-",
-                     f"{c['F_rs_drift']:+.1f} / {c['F_rn_drift']:+.1f}"])
+    def force_row(label, c, prs, prn):
+        return [label, f"{c['F_rs']:.1f}", f"{c['F_rn']:.1f}",
+                f"{prs:.0f}" if prs else "-", f"{prn:.0f}" if prn else "-",
+                f"{c['F_rs'] / prs:.3f}" if prs else "-", f"{c['F_rn'] / prn:.3f}" if prn else "-",
+                f"{c['F_rs_drift']:+.1f} / {c['F_rn_drift']:+.1f}"]
+
+    rows = [force_row(f"{c['rpm']}", c, PAPER_FRS_SPEED.get(c["rpm"]), PAPER_FRN_SPEED.get(c["rpm"]))
+            for c in sp]
     hdr = ["nut speed [rpm]", "ours F_rs [N]", "ours F_rn [N]", "paper F_rs [N]", "paper F_rn [N]",
            "F_rs ours/paper", "F_rn ours/paper", "ours: change across the window F_rs / F_rn [N]"]
     md.append(_table(hdr, rows))
     md.append("")
     md.append("Versus screw load at 1200 rpm (the paper gives only the 5 and 20 kN values):")
     md.append("")
-    rows = []
-    for c in ld:
-        L = c["load_N"]
-        prs, prn = PAPER_FRS_LOAD.get(L), PAPER_FRN_LOAD.get(L)
-        rows.append([f"{L:.0f}", f"{c['F_rs']:.1f}", f"{c['F_rn']:.1f}",
-                     f"{prs:.0f}" if prs else "-", f"{prn:.0f}" if prn else "-",
-                     f"{c['F_rs'] / prs:.3f}" if prs else "-", f"{c['F_rn'] / prn:.3f}" if prn else "-",
-                     f"{c['F_rs_drift']:+.1f} / {c['F_rn_drift']:+.1f}"])
+    rows = [force_row(f"{c['load_N']:.0f}", c, PAPER_FRS_LOAD.get(c["load_N"]), PAPER_FRN_LOAD.get(c["load_N"]))
+            for c in ld]
     hdr[0] = "screw load [N]"
     md.append(_table(hdr, rows))
     md.append("")

@@ -34,6 +34,13 @@ pub struct DriveTrain<'a> {
     pub damping: [f64; MAX_STAGES],
     /// Mass moved by each stage [kg]; the last is the payload.
     pub mass: [f64; MAX_STAGES],
+    pub held: Held,
+}
+
+/// Drive and load over one communication step: inputs held, the drive's causality and
+/// inertia, the ramp. Shared by the lumped and the roller-level drive trains.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Held {
     /// Drive-side inertia [kg m^2] (torque-driven only).
     pub inertia: f64,
     pub torque_driven: bool,
@@ -42,6 +49,21 @@ pub struct DriveTrain<'a> {
     pub external_force: f64,
     pub start_time: f64,
     pub ramp_duration: f64,
+}
+
+impl Held {
+    pub fn ramp(&self, t: f64) -> f64 {
+        ramp_factor(t - self.start_time, self.ramp_duration)
+    }
+
+    /// Drive speed: the state when torque-driven, else the ramped command.
+    pub fn drive_speed(&self, t: f64, y: &[f64]) -> f64 {
+        if self.torque_driven {
+            y[OMEGA]
+        } else {
+            self.ramp(t) * self.speed_command
+        }
+    }
 }
 
 /// Indices into the state vector.
@@ -77,15 +99,11 @@ pub struct Snapshot {
 
 impl DriveTrain<'_> {
     pub fn ramp(&self, t: f64) -> f64 {
-        ramp_factor(t - self.start_time, self.ramp_duration)
+        self.held.ramp(t)
     }
 
     fn drive_speed(&self, t: f64, y: &[f64]) -> f64 {
-        if self.torque_driven {
-            y[OMEGA]
-        } else {
-            self.ramp(t) * self.speed_command
-        }
+        self.held.drive_speed(t, y)
     }
 
     /// Deflections, deflection rates and forces of the stages.
@@ -123,8 +141,8 @@ impl DriveTrain<'_> {
             s.rigid_position += self.lead[i] * y[PHI] / (2.0 * PI);
             s.stored_energy += self.curve[i].energy(u[i]) + 0.5 * self.mass[i] * y[v(i)] * y[v(i)];
         }
-        if self.torque_driven {
-            s.stored_energy += 0.5 * self.inertia * omega * omega;
+        if self.held.torque_driven {
+            s.stored_energy += 0.5 * self.held.inertia * omega * omega;
         }
         s
     }
@@ -136,7 +154,7 @@ impl DriveTrain<'_> {
         y[OMEGA] = omega0;
         let omega = self.drive_speed(t, y);
         y[OMEGA] = omega;
-        let force = -self.ramp(t) * self.external_force;
+        let force = -self.ramp(t) * self.held.external_force;
         let mut x_prev = 0.0;
         for i in 0..self.stages {
             // f_i(u_i) = force with the members at rest relative to the rigid motion.
@@ -164,7 +182,7 @@ impl OdeSystem for DriveTrain<'_> {
             let next = if i + 1 < s {
                 f[i + 1]
             } else {
-                -r * self.external_force
+                -r * self.held.external_force
             };
             dy[x(i)] = y[v(i)];
             dy[v(i)] = (f[i] - next) / self.mass[i];
@@ -172,15 +190,15 @@ impl OdeSystem for DriveTrain<'_> {
             dissipation += self.damping[i] * ud[i] * ud[i];
         }
         dy[PHI] = omega;
-        let drive_power = if self.torque_driven {
-            dy[OMEGA] = (r * self.torque_command - torque) / self.inertia;
-            r * self.torque_command * omega
+        let drive_power = if self.held.torque_driven {
+            dy[OMEGA] = (r * self.held.torque_command - torque) / self.held.inertia;
+            r * self.held.torque_command * omega
         } else {
             dy[OMEGA] = 0.0;
             torque * omega
         };
         dy[drive_work(s)] = drive_power;
-        dy[load_work(s)] = r * self.external_force * y[v(s - 1)];
+        dy[load_work(s)] = r * self.held.external_force * y[v(s - 1)];
         dy[dissipated(s)] = dissipation;
     }
 }

@@ -276,6 +276,14 @@ impl<V: Mechanism> Default for Model<V> {
     }
 }
 
+/// Err naming the first of `values` that is negative.
+fn non_negative(prefix: &str, values: &[(&str, f64)]) -> Result<(), String> {
+    match values.iter().find(|(_, x)| *x < 0.0) {
+        Some((name, x)) => Err(format!("{prefix}{name} must not be negative, is {x}")),
+        None => Ok(()),
+    }
+}
+
 fn positive(name: &str, x: f64) -> Result<(), String> {
     if x.is_finite() && x > 0.0 {
         Ok(())
@@ -321,13 +329,7 @@ impl<V: Mechanism> Model<V> {
             curve: [fallback; MAX_STAGES],
             damping: [0.0; MAX_STAGES],
             mass: [0.0; MAX_STAGES],
-            inertia: v.drive().inertia,
-            torque_driven: v.drive().torque_driven,
-            speed_command: v.drive().speed_command,
-            torque_command: v.drive().torque_command,
-            external_force: v.load().force,
-            start_time,
-            ramp_duration: v.ramp().duration,
+            held: Self::held(v, start_time),
         };
         for i in 0..V::STAGES {
             d.lead[i] = v.stage_lead(i);
@@ -473,6 +475,13 @@ impl<V: Mechanism> Model<V> {
             laws: Self::laws(v),
             members: V::STAGES,
             mass,
+            held: Self::held(v, start_time),
+        }
+    }
+
+    /// The held inputs, drive causality and ramp over a communication step.
+    fn held(v: &V, start_time: f64) -> drivetrain::Held {
+        drivetrain::Held {
             inertia: v.drive().inertia,
             torque_driven: v.drive().torque_driven,
             speed_command: v.drive().speed_command,
@@ -526,17 +535,16 @@ impl<V: Mechanism> Model<V> {
                 d.dynamic_velocity, d.static_velocity
             ));
         }
-        for (name, x) in [
-            ("contactStiffness", d.contact_stiffness),
-            ("contactDamping", d.contact_damping),
-            ("creepDamping", d.creep_damping),
-            ("staticFriction", d.static_friction),
-            ("dynamicFriction", d.dynamic_friction),
-        ] {
-            if x < 0.0 {
-                return Err(format!("dynamics.{name} must not be negative, is {x}"));
-            }
-        }
+        non_negative(
+            "dynamics.",
+            &[
+                ("contactStiffness", d.contact_stiffness),
+                ("contactDamping", d.contact_damping),
+                ("creepDamping", d.creep_damping),
+                ("staticFriction", d.static_friction),
+                ("dynamicFriction", d.dynamic_friction),
+            ],
+        )?;
         if d.dynamic_friction > 0.0 && d.static_friction <= 0.0 {
             return Err("dynamics.staticFriction must be positive when dynamicFriction is".into());
         }
@@ -577,19 +585,18 @@ impl<V: Mechanism> Model<V> {
                     s.journal_diameter, s.roller_pitch_diameter
                 ));
             }
-            for (name, x) in [
-                ("gearBacklash", s.gear_backlash),
-                ("gearToothStiffness", s.gear_tooth_stiffness),
-                ("gearDamping", s.gear_damping),
-                ("journalClearance", s.journal_clearance),
-                ("washerClearance", s.washer_clearance),
-                ("gearImpactVelocity", s.gear_impact_velocity),
-                ("threadClearance", s.thread_clearance),
-            ] {
-                if x < 0.0 {
-                    return Err(format!("{p}{name} must not be negative, is {x}"));
-                }
-            }
+            non_negative(
+                &p,
+                &[
+                    ("gearBacklash", s.gear_backlash),
+                    ("gearToothStiffness", s.gear_tooth_stiffness),
+                    ("gearDamping", s.gear_damping),
+                    ("journalClearance", s.journal_clearance),
+                    ("washerClearance", s.washer_clearance),
+                    ("gearImpactVelocity", s.gear_impact_velocity),
+                    ("threadClearance", s.thread_clearance),
+                ],
+            )?;
             if s.axial_damping < 0.0 {
                 return Err(format!(
                     "{p}axialDamping must not be negative, is {}",

@@ -31,9 +31,8 @@
 //! hands that keep the rolling side locked, kinematics.rs).
 
 use super::contact::{Friction, Penalty};
-use super::drivetrain::{dissipated, drive_work, load_work, v, x};
+use super::drivetrain::{dissipated, drive_work, load_work, v, x, Held};
 use super::gear::MeshStiffness;
-use super::ramp::ramp_factor;
 use super::threads::SpringCurve;
 use crate::integrator::{Nominal, OdeSystem};
 use std::f64::consts::PI;
@@ -206,13 +205,7 @@ pub struct RollerTrain<'a> {
     /// Axial members: masses; the last carries the external force.
     pub members: usize,
     pub mass: [f64; 2],
-    pub inertia: f64,
-    pub torque_driven: bool,
-    pub speed_command: f64,
-    pub torque_command: f64,
-    pub external_force: f64,
-    pub start_time: f64,
-    pub ramp_duration: f64,
+    pub held: Held,
 }
 
 /// Forces of one roller at one instant (outputs).
@@ -268,15 +261,11 @@ const DRIVE_SLOT: usize = usize::MAX;
 
 impl RollerTrain<'_> {
     pub fn ramp(&self, t: f64) -> f64 {
-        ramp_factor(t - self.start_time, self.ramp_duration)
+        self.held.ramp(t)
     }
 
     fn drive_speed(&self, t: f64, y: &[f64]) -> f64 {
-        if self.torque_driven {
-            y[super::drivetrain::OMEGA]
-        } else {
-            self.ramp(t) * self.speed_command
-        }
+        self.held.drive_speed(t, y)
     }
 
     fn prefix(&self) -> usize {
@@ -658,8 +647,8 @@ impl RollerTrain<'_> {
         for k in 0..self.members {
             e += 0.5 * self.mass[k] * y[v(k)].powi(2);
         }
-        if self.torque_driven {
-            e += 0.5 * self.inertia * omega * omega;
+        if self.held.torque_driven {
+            e += 0.5 * self.held.inertia * omega * omega;
         }
         e
     }
@@ -673,8 +662,8 @@ impl RollerTrain<'_> {
         let omega = self.drive_speed(t, y);
         let (drive_q, _, potential) = self.contacts(t, y, omega, None, forces, true);
         let r = self.ramp(t);
-        let drive_torque = if self.torque_driven {
-            r * self.torque_command
+        let drive_torque = if self.held.torque_driven {
+            r * self.held.torque_command
         } else {
             -drive_q
         };
@@ -683,7 +672,7 @@ impl RollerTrain<'_> {
             drive_speed: omega,
             drive_torque,
             stored_energy: potential + self.kinetic(y, omega),
-            load_power: r * self.external_force * y[v(self.members - 1)],
+            load_power: r * self.held.external_force * y[v(self.members - 1)],
             drive_power: drive_torque * omega,
         }
     }
@@ -701,7 +690,7 @@ impl RollerTrain<'_> {
                 y[self.roller_offset(i, j)] = st.home_angle(j);
             }
         }
-        let force = self.ramp(t) * self.external_force;
+        let force = self.ramp(t) * self.held.external_force;
         let axial = |a: Axial, y: &[f64]| match a {
             Axial::Fixed => 0.0,
             Axial::Member(k) => y[x(k)],
@@ -851,7 +840,7 @@ impl OdeSystem for RollerTrain<'_> {
         for k in 0..self.members {
             let mut f = dy[v(k)];
             if k + 1 == self.members {
-                f += r * self.external_force;
+                f += r * self.held.external_force;
             }
             dy[x(k)] = y[v(k)];
             dy[v(k)] = f / self.mass[k];
@@ -885,15 +874,16 @@ impl OdeSystem for RollerTrain<'_> {
         }
         dy[super::drivetrain::PHI] = omega;
         let m = self.members;
-        let drive_power = if self.torque_driven {
-            dy[super::drivetrain::OMEGA] = (r * self.torque_command + drive_q) / self.inertia;
-            r * self.torque_command * omega
+        let drive_power = if self.held.torque_driven {
+            dy[super::drivetrain::OMEGA] =
+                (r * self.held.torque_command + drive_q) / self.held.inertia;
+            r * self.held.torque_command * omega
         } else {
             dy[super::drivetrain::OMEGA] = 0.0;
             -drive_q * omega
         };
         dy[drive_work(m)] = drive_power;
-        dy[load_work(m)] = r * self.external_force * y[v(m - 1)];
+        dy[load_work(m)] = r * self.held.external_force * y[v(m - 1)];
         dy[dissipated(m)] = dissipation;
     }
 }
