@@ -12,7 +12,7 @@
 //!   for stiff equations (regularized friction, stiff contacts).
 
 /// Largest state dimension any model in this crate uses.
-pub const MAX_DIM: usize = 320;
+pub const MAX_DIM: usize = 512;
 
 /// A first-order ODE system y' = f(t, y) of dimension `dim() <= MAX_DIM`.
 pub trait OdeSystem {
@@ -31,23 +31,23 @@ pub struct StepFailure {
 /// Fixed-substep RK4 with its scratch.
 #[derive(Clone, Debug)]
 pub struct Rk4 {
-    k1: [f64; MAX_DIM],
-    k2: [f64; MAX_DIM],
-    k3: [f64; MAX_DIM],
-    k4: [f64; MAX_DIM],
-    tmp: [f64; MAX_DIM],
-    start: [f64; MAX_DIM],
+    k1: Vec<f64>,
+    k2: Vec<f64>,
+    k3: Vec<f64>,
+    k4: Vec<f64>,
+    tmp: Vec<f64>,
+    start: Vec<f64>,
 }
 
 impl Default for Rk4 {
     fn default() -> Self {
         Self {
-            k1: [0.0; MAX_DIM],
-            k2: [0.0; MAX_DIM],
-            k3: [0.0; MAX_DIM],
-            k4: [0.0; MAX_DIM],
-            tmp: [0.0; MAX_DIM],
-            start: [0.0; MAX_DIM],
+            k1: vec![0.0; MAX_DIM],
+            k2: vec![0.0; MAX_DIM],
+            k3: vec![0.0; MAX_DIM],
+            k4: vec![0.0; MAX_DIM],
+            tmp: vec![0.0; MAX_DIM],
+            start: vec![0.0; MAX_DIM],
         }
     }
 }
@@ -182,9 +182,9 @@ pub trait Nominal {
 /// Adaptive Dormand-Prince 5(4) with its scratch and step-size proposal.
 #[derive(Clone, Debug)]
 pub struct Dopri5 {
-    k: [[f64; MAX_DIM]; 7],
-    tmp: [f64; MAX_DIM],
-    y_new: [f64; MAX_DIM],
+    k: [Vec<f64>; 7],
+    tmp: Vec<f64>,
+    y_new: Vec<f64>,
     /// Proposed next step (0: not started). Part of the state: a restore continues with it.
     pub step: f64,
     /// Error norm of the last accepted step (PI control). Part of the state.
@@ -195,9 +195,9 @@ pub struct Dopri5 {
 impl Default for Dopri5 {
     fn default() -> Self {
         Self {
-            k: [[0.0; MAX_DIM]; 7],
-            tmp: [0.0; MAX_DIM],
-            y_new: [0.0; MAX_DIM],
+            k: std::array::from_fn(|_| vec![0.0; MAX_DIM]),
+            tmp: vec![0.0; MAX_DIM],
+            y_new: vec![0.0; MAX_DIM],
             step: 0.0,
             last_error: 1e-4,
             counters: Counters::default(),
@@ -450,11 +450,11 @@ pub struct TrBdf2 {
     jac: Vec<f64>,
     iter: Vec<f64>,
     piv: Vec<usize>,
-    f: [[f64; MAX_DIM]; 3],
-    z: [f64; MAX_DIM],
-    base: [f64; MAX_DIM],
-    delta: [f64; MAX_DIM],
-    work: [f64; MAX_DIM],
+    f: [Vec<f64>; 3],
+    z: Vec<f64>,
+    base: Vec<f64>,
+    delta: Vec<f64>,
+    work: Vec<f64>,
     /// Proposed next step (0: not started); part of the state.
     pub step: f64,
     pub counters: Counters,
@@ -468,11 +468,11 @@ impl Default for TrBdf2 {
             jac: Vec::new(),
             iter: Vec::new(),
             piv: Vec::new(),
-            f: [[0.0; MAX_DIM]; 3],
-            z: [0.0; MAX_DIM],
-            base: [0.0; MAX_DIM],
-            delta: [0.0; MAX_DIM],
-            work: [0.0; MAX_DIM],
+            f: std::array::from_fn(|_| vec![0.0; MAX_DIM]),
+            z: vec![0.0; MAX_DIM],
+            base: vec![0.0; MAX_DIM],
+            delta: vec![0.0; MAX_DIM],
+            work: vec![0.0; MAX_DIM],
             step: 0.0,
             counters: Counters::default(),
             jacobians: 0,

@@ -788,3 +788,23 @@ fn meshing_impact_excites_the_gears_and_the_transmission_error() {
     assert!(te1 > te0, "TE band {te0} -> {te1}");
     assert!(r1.abs() < 1e-6, "{r1}");
 }
+
+#[test]
+fn every_roller_of_the_two_stage_fits_and_runs() {
+    // 11 + 10 rollers with their own states: 351 states.
+    let mut m = roller::<two::Values>(2);
+    m.initialize(0.0).unwrap();
+    run(&mut m, 0.05, 1e-3);
+    let r = energy_residual(&mut m);
+    assert!(r.abs() < 1e-6, "{r}");
+    assert_eq!(m.roller_forces()[0].len(), 11);
+    assert_eq!(m.roller_forces()[1].len(), 10);
+    // Too many rollers for the state vector: refused with a message, not a panic.
+    let mut m = roller::<two::Values>(2);
+    m.values.stage2.roller_count = 40;
+    m.values.stage2.roller_pitch_diameter = 8e-3;
+    m.values.stage2.roller_gear_teeth = 8;
+    m.values.stage2.journal_diameter = 5e-3;
+    let e = m.initialize(0.0).unwrap_err();
+    assert!(e.contains("states"), "{e}");
+}
