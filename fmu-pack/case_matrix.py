@@ -671,6 +671,63 @@ def plot(cases, path, settled=None):
     plt.close(fig)
 
 
+# Seed 003 Table 2 (two-stage, primary screw at 800 deg/s): theory and the paper's simulation.
+SEED003 = [
+    ("v_N1 [mm/s]", 44.44, 44.35),
+    ("v_N2 [mm/s]", 88.88, 87.56),
+    ("omega_c1 [deg/s]", 300.00, 293.40),
+    ("omega_R1 [deg/s]", 1500.00, 1472.95),
+    ("omega_c2 [deg/s]", 300.00, 296.92),
+    ("omega_R2 [deg/s]", 1500.00, 1480.50),
+]
+
+
+def other_mechanisms(fmu_dir):
+    """Markdown: the two-stage default against seed 003 Table 2 and the standard default
+    against its kinematic formulas, means over the window after the ramp."""
+    deg = math.pi / 180
+    r = simulate_fmu(str(fmu_dir / "TwoStageRollerScrew.fmu"), output_interval=1e-3)
+    w = r["time"] >= 0.9 - 1e-9
+    t = r["time"][w]
+
+    def speed(name):
+        x = r[name][w]
+        return (x[-1] - x[0]) / (t[-1] - t[0])
+
+    ours = [speed("intermediate.position") * 1e3, speed("load.position") * 1e3,
+            _time_mean(t, r["stage1.rollerOrbitSpeed"][w]) / deg, _time_mean(t, r["stage1.rollerSpinSpeed"][w]) / deg,
+            _time_mean(t, r["stage2.rollerOrbitSpeed"][w]) / deg, _time_mean(t, r["stage2.rollerSpinSpeed"][w]) / deg]
+    md = ["## (g) Two-stage PRSM against seed 003 Table 2", "",
+          "TwoStageRollerScrew default experiment (800 deg/s, 100 kN resisting, ramp 0.9 s), means over "
+          "0.9 to 2.7 s; roller spin relative to the carrier. The paper's 'L_N in 1 s' rows are left out: "
+          "they depend on its unstated start.", ""]
+    rows = []
+    for (name, theory, paper), x in zip(SEED003, ours):
+        rows.append([name, f"{theory:.2f}", f"{x:.3f}", f"{_pct(x, theory):+.3f} %", f"{paper:.2f}",
+                     f"{_pct(paper, theory):+.2f} %"])
+    md.append(_table(["quantity", "theory", "ours", "ours vs theory", "paper sim", "paper vs theory"], rows))
+    md += ["", f"Efficiency over the window: {r['energy.efficiency'][-1]:.4f}; stage thread forces at the end "
+           f"{r['stage1.threadAxialForce'][-1] / 1e3:.2f} / {r['stage2.threadAxialForce'][-1] / 1e3:.2f} kN.", ""]
+    r = simulate_fmu(str(fmu_dir / "RollerScrew.fmu"), output_interval=1e-4)
+    w = r["time"] >= 0.1 - 1e-9
+    t = r["time"][w]
+    ws = _time_mean(t, r["drive.speed"][w])
+    ds, dr = 27.0, 9.0
+    oc = ws * ds / (2 * (ds + dr))
+    x = r["load.position"][w]
+    rows = [["carrier omega_c [rad/s]", f"{oc:.4f}", f"{_time_mean(t, r['rollerOrbitSpeed'][w]):.4f}"],
+            ["roller spin omega_R [rad/s]", f"{(ds + 2 * dr) / dr * oc:.4f}", f"{_time_mean(t, r['rollerSpinSpeed'][w]):.4f}"],
+            ["nut speed v [mm/s]", f"{ws * 5 * 2.5 / (2 * math.pi):.4f}", f"{(x[-1] - x[0]) / (t[-1] - t[0]) * 1e3:.4f}"]]
+    md += ["## (h) Standard PRSM against its kinematics", "",
+           "RollerScrew default experiment (1200 rpm, 20 kN resisting; seed 000's design made consistent, "
+           "27/9/45 mm), means over 0.1 to 0.2 s; formulas of seed 003 for a single stage. Seed 000 reports no "
+           "simulated kinematics to compare with.", "",
+           _table(["quantity", "theory", "ours"], rows), "",
+           f"Thread forces per roller, screw / nut side: {r['screwContactForce'][-1]:.0f} / "
+           f"{r['nutContactForce'][-1]:.0f} N; efficiency {r['energy.efficiency'][-1]:.4f}.", ""]
+    return "\n".join(md)
+
+
 def main():
     if len(sys.argv) != 3:
         sys.exit(__doc__)
@@ -681,7 +738,7 @@ def main():
     wall = time.perf_counter() - t0
     settled = settled_baseline(fmu_dir / f"{NAME}.fmu")
     write_csv(cases, out / "case_matrix.csv")
-    (out / "case_matrix.md").write_text(markdown(cases, wall, settled))
+    (out / "case_matrix.md").write_text(markdown(cases, wall, settled) + "\n" + other_mechanisms(fmu_dir))
     plot(cases, out / f"{NAME}_case_matrix.png", settled)
     print(f"{NAME} case matrix: 7 cases in {wall:.1f} s -> {out / 'case_matrix.csv'}, "
           f"{out / 'case_matrix.md'}, {out / (NAME + '_case_matrix.png')}")
