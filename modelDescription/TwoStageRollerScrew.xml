@@ -30,8 +30,9 @@
   <Set name="ramp.duration" start="0.9"/>
   <!-- Slower thread modes than the single-stage designs: a longer real-time substep suffices. -->
   <Set name="solver.fixedStep" start="5e-5"/>
-  <Set name="energy.stored" initial="/load.force /ramp.duration /drive.speedCommand /drive.torqueDriven /drive.inertia /load.mass /intermediate.mass @Stage @Dynamics @Material"/>
-  <Set name="transmissionError" description="Transmission error of the push rod: load.position minus rigidPosition"/>
+  <Set name="energy.stored" initial="/load.force /ramp.duration /drive.speedCommand /drive.torqueDriven /drive.inertia /load.mass @Intermediate @Stage @Dynamics @Material"/>
+  <Set name="load.position" initial="/load.force /ramp.duration @Intermediate @Stage @Dynamics @Material"/>
+  <Set name="transmissionError" description="Transmission error of the push rod: load.position minus rigidPosition" initial="/load.force /ramp.duration @Intermediate @Stage @Dynamics @Material"/>
   <!-- seed 003 Table 1, stage 1 -->
   <Set name="stage1.screwPitchDiameter" start="99 mm"/>
   <Set name="stage1.rollerPitchDiameter" start="33 mm"/>

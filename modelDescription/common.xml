@@ -51,6 +51,8 @@
       <Display name="N/(mm.um)" factor="1e-9"/>
     </Unit>
     <Unit name="kg/m3" kg="1" m="-3"/>
+    <Unit name="N.m/rad" kg="1" m="2" s="-2" rad="-1"/>
+    <Unit name="N.m.s/rad" kg="1" m="2" s="-1" rad="-1"/>
     <Unit name="1"/>
   </UnitDefinitions>
 
@@ -367,8 +369,26 @@
   <Group name="Intermediate" doc="Two-stage PRSM: primary nut, sleeve, thrust bearing and secondary hollow screw, translating together.">
     <Var name="mass" type="Real" unit="kg" causality="parameter" variability="fixed" min="0" start="150"
          description="Mass of the primary nut, sleeve and secondary hollow screw (must be positive)"/>
+    <Var name="secondaryScrewMass" type="Real" unit="kg" causality="parameter" variability="fixed" min="0"
+         start="120" description="Part of intermediate.mass that is the secondary hollow screw, which the compliant thrust bearing separates from the primary nut and sleeve (roller level; must be smaller than intermediate.mass)"/>
+    <Var name="secondaryScrewInertia" type="Real" unit="kg.m2" causality="parameter" variability="fixed" min="0"
+         start="0.48" description="Rotational inertia of the secondary hollow screw about its axis (roller level, compliant hexagon)"/>
+    <Var name="bearingStiffness" type="Real" unit="N/m" displayUnit="N/um" causality="parameter" variability="fixed" min="0"
+         start="2000 N/um" description="Axial stiffness of the thrust bearing through which the primary nut pushes the secondary screw (roller level; 0 with hexagonStiffness 0: rigid couplings; seed 003 gives no value)"/>
+    <Var name="bearingDamping" type="Real" unit="N.s/m" causality="parameter" variability="fixed" min="0"
+         start="2.2e4" description="Axial damping of the thrust bearing"/>
+    <Var name="hexagonStiffness" type="Real" unit="N.m/rad" causality="parameter" variability="fixed" min="0"
+         start="5e5" description="Torsional stiffness between the primary screw's hexagonal end and the secondary screw (roller level; about G J / L of the hollow screw; 0 with bearingStiffness 0: rigid couplings)"/>
+    <Var name="hexagonDamping" type="Real" unit="N.m.s/rad" causality="parameter" variability="fixed" min="0"
+         start="40" description="Torsional damping of the hexagonal coupling"/>
     <Var name="position" type="Real" unit="m" displayUnit="mm" causality="output" variability="continuous" description="Axial position of the primary nut (and of the secondary hollow screw)"
          inputs="" initial="/load.force /ramp.duration @Stage @Dynamics @Material"/>
+    <Var name="bearingForce" type="Real" unit="N" displayUnit="kN" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Dynamics @Material @Intermediate"
+         description="Force of the thrust bearing on the secondary screw, positive pushing it in +x (roller level with the compliant coupling; 0 otherwise)"/>
+    <Var name="hexagonTorque" type="Real" unit="N.m" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Dynamics @Material @Intermediate"
+         description="Torque the hexagonal profile passes from the primary to the secondary screw (roller level with the compliant coupling; 0 otherwise)"/>
     <Var name="velocity" type="Real" unit="m/s" displayUnit="mm/s" causality="output" variability="continuous" description="Axial velocity of the primary nut"
          inputs="" initial="/drive.speedCommand /drive.torqueDriven /ramp.duration @Stage @Dynamics"/>
   </Group>

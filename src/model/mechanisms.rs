@@ -2,7 +2,7 @@
 //! kinematics (formulas in [`super::kinematics`]).
 
 use super::kinematics::{self, RollerSpeeds};
-use super::rollers::{Axial, Member, Rotation};
+use super::rollers::{Axial, Coupling, Member, Rotation};
 use super::{drivetrain, threads, Mechanism, Note, RollerLayout};
 use crate::generated::{groups, inverted_roller_screw, roller_screw, two_stage_roller_screw};
 
@@ -213,7 +213,11 @@ impl Mechanism for two_stage_roller_screw::Values {
     }
     fn stage_mass(&self, i: usize) -> f64 {
         if i == 0 {
-            self.intermediate.mass
+            // With the compliant bearing the secondary screw is a body of its own.
+            match self.coupling() {
+                Some(c) => self.intermediate.mass - c.screw_mass,
+                None => self.intermediate.mass,
+            }
         } else {
             self.load.mass
         }
@@ -230,9 +234,28 @@ impl Mechanism for two_stage_roller_screw::Values {
         // (both rigid couplings); stage 2 moves the secondary nut and push rod (member 1).
         if i == 0 {
             RollerLayout::standard(Rotation::Drive, Axial::Fixed, Axial::Member(0))
+        } else if self.coupling().is_some() {
+            RollerLayout::standard(Rotation::Coupled, Axial::Coupled, Axial::Member(1))
         } else {
             RollerLayout::standard(Rotation::Drive, Axial::Member(0), Axial::Member(1))
         }
+    }
+    fn coupling_outputs(&mut self, bearing_force: f64, hexagon_torque: f64) {
+        self.intermediate.bearing_force = bearing_force;
+        self.intermediate.hexagon_torque = hexagon_torque;
+    }
+    fn coupling(&self) -> Option<Coupling> {
+        let m = &self.intermediate;
+        let compliant =
+            m.bearing_stiffness > 0.0 && m.hexagon_stiffness > 0.0 && self.dynamics.model != 0;
+        compliant.then_some(Coupling {
+            hexagon_stiffness: m.hexagon_stiffness,
+            hexagon_damping: m.hexagon_damping,
+            screw_inertia: m.secondary_screw_inertia,
+            bearing_stiffness: m.bearing_stiffness,
+            bearing_damping: m.bearing_damping,
+            screw_mass: m.secondary_screw_mass,
+        })
     }
     fn roller_outputs(&mut self, i: usize) -> &mut groups::Roller {
         if i == 0 {

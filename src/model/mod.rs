@@ -71,6 +71,12 @@ pub trait Mechanism: Store + Default + Clone + Send + 'static {
     fn mating_gear_pitch_diameter(&self, i: usize) -> f64;
     /// Mechanism-specific kinematic consistency notes (helix angles).
     fn kinematic_notes(&self, i: usize, notes: &mut Vec<Note>);
+    /// The two-stage's compliant coupling of the secondary screw (roller level), if any.
+    fn coupling(&self) -> Option<rollers::Coupling> {
+        None
+    }
+    /// The coupling's bearing force and hexagon torque (two-stage outputs).
+    fn coupling_outputs(&mut self, _bearing_force: f64, _hexagon_torque: f64) {}
     /// Outputs beyond the common ones (the two-stage intermediate member).
     fn write_members(&mut self, _y: &[f64]) {}
     /// The screw as a column: its segments from the fixed end (root-diameter tubes) and
@@ -476,6 +482,7 @@ impl<V: Mechanism> Model<V> {
             members: V::STAGES,
             mass,
             held: Self::held(v, start_time),
+            coupling: v.coupling(),
         }
     }
 
@@ -547,6 +554,10 @@ impl<V: Mechanism> Model<V> {
         )?;
         if d.dynamic_friction > 0.0 && d.static_friction <= 0.0 {
             return Err("dynamics.staticFriction must be positive when dynamicFriction is".into());
+        }
+        if let Some(c) = v.coupling() {
+            positive("intermediate.secondaryScrewMass", c.screw_mass)?;
+            positive("intermediate.secondaryScrewInertia", c.screw_inertia)?;
         }
         positive("solver.maxStep", v.solver().max_step)?;
         positive("solver.fixedStep", v.solver().fixed_step)?;
@@ -717,7 +728,14 @@ impl<V: Mechanism> Model<V> {
         let stages: Vec<rollers::Stage> = (0..V::STAGES)
             .map(|i| Self::roller_stage(&self.values, i, &self.elastic[i]))
             .collect();
-        let dim = 5 + 2 * V::STAGES + stages.iter().map(|s| s.dim()).sum::<usize>();
+        let dim = 5
+            + 2 * V::STAGES
+            + stages.iter().map(|s| s.dim()).sum::<usize>()
+            + if self.values.coupling().is_some() {
+                4
+            } else {
+                0
+            };
         if dim > MAX_DIM {
             return Err(format!(
                 "the roller-level model needs {dim} states, more than the {MAX_DIM} this build holds: use fewer rollers or dynamics.model = 1"
@@ -926,6 +944,7 @@ impl<V: Mechanism> Model<V> {
                 st.journal_force_right = 0.0;
                 st.cage_speed = st.roller_orbit_speed;
             }
+            self.values.coupling_outputs(0.0, 0.0);
         }
         let te = self.te;
         let e = self.values.energy_mut();
@@ -1031,6 +1050,15 @@ impl<V: Mechanism> Model<V> {
             &self.fallback,
             self.start_time,
         );
+        let (mut bearing, mut hexagon) = (0.0, 0.0);
+        if let Some(cp) = &d.coupling {
+            let (c, y) = (d.coupling_offset(), &self.y);
+            let omega = self.values.drive().speed;
+            bearing = cp.bearing_stiffness * (y[drivetrain::x(0)] - y[c + 2])
+                + cp.bearing_damping * (y[drivetrain::v(0)] - y[c + 3]);
+            hexagon = cp.hexagon_stiffness * (y[drivetrain::PHI] - y[c])
+                + cp.hexagon_damping * (omega - y[c + 1]);
+        }
         let mut speeds = [(0.0, 0.0, 0.0); drivetrain::MAX_STAGES];
         let mut per_roller: [Vec<(f64, f64)>; drivetrain::MAX_STAGES] = Default::default();
         for (i, st) in self.roller_stages.iter().enumerate() {
@@ -1046,6 +1074,7 @@ impl<V: Mechanism> Model<V> {
             let m = st.simulated as f64;
             speeds[i] = (orbit / m, spin / m, self.y[c0 + 1]);
         }
+        self.values.coupling_outputs(bearing, hexagon);
         for i in 0..V::STAGES {
             let f = &self.roller_forces[i];
             let m = f.len().max(1) as f64;

@@ -51,6 +51,8 @@ pub enum Rotation {
     Fixed,
     /// Turns with the drive (state 0 and the drive speed).
     Drive,
+    /// The two-stage's secondary screw: turned by the drive through the hexagon's torsion.
+    Coupled,
 }
 
 /// How a member's axial position is given.
@@ -59,6 +61,22 @@ pub enum Axial {
     Fixed,
     /// Axial member k of the global state.
     Member(usize),
+    /// The two-stage's secondary screw: pushed by axial member 0 through the thrust bearing.
+    Coupled,
+}
+
+/// Compliant coupling of the two-stage's secondary screw (seed 003: the hexagonal profile
+/// turns it with the primary screw, the primary nut pushes it through a thrust bearing): its
+/// own rotation and axial position, a torsion spring to the drive and an axial spring to
+/// axial member 0. States at the end of the vector: angle, speed, position, velocity.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coupling {
+    pub hexagon_stiffness: f64,
+    pub hexagon_damping: f64,
+    pub screw_inertia: f64,
+    pub bearing_stiffness: f64,
+    pub bearing_damping: f64,
+    pub screw_mass: f64,
 }
 
 /// A screw or nut of a stage.
@@ -206,6 +224,7 @@ pub struct RollerTrain<'a> {
     pub members: usize,
     pub mass: [f64; 2],
     pub held: Held,
+    pub coupling: Option<Coupling>,
 }
 
 /// Forces of one roller at one instant (outputs).
@@ -282,17 +301,39 @@ impl RollerTrain<'_> {
         self.stage_offset(i) + PER_CAGE + PER_ROLLER * j
     }
 
+    /// First state of the coupling (after the stages).
+    pub fn coupling_offset(&self) -> usize {
+        self.stage_offset(self.stages.len())
+    }
+
     fn member(&self, m: &Member, y: &[f64], omega: f64) -> MemberState {
         let mut s = MemberState::default();
-        if m.rotation == Rotation::Drive {
-            s.theta = y[super::drivetrain::PHI];
-            s.omega = omega;
-            s.rot = Some(DRIVE_SLOT);
+        let c = self.coupling_offset();
+        match m.rotation {
+            Rotation::Drive => {
+                s.theta = y[super::drivetrain::PHI];
+                s.omega = omega;
+                s.rot = Some(DRIVE_SLOT);
+            }
+            Rotation::Coupled => {
+                s.theta = y[c];
+                s.omega = y[c + 1];
+                s.rot = Some(c + 1);
+            }
+            Rotation::Fixed => {}
         }
-        if let Axial::Member(k) = m.axial {
-            s.z = y[x(k)];
-            s.vz = y[v(k)];
-            s.ax = Some(v(k));
+        match m.axial {
+            Axial::Member(k) => {
+                s.z = y[x(k)];
+                s.vz = y[v(k)];
+                s.ax = Some(v(k));
+            }
+            Axial::Coupled => {
+                s.z = y[c + 2];
+                s.vz = y[c + 3];
+                s.ax = Some(c + 3);
+            }
+            Axial::Fixed => {}
         }
         s
     }
@@ -607,8 +648,10 @@ impl RollerTrain<'_> {
                 a.dy[c0 + 1] += w * q_c_rot;
                 a.dy[c0 + 3] += w * q_c_ax;
                 for (m, q_rot, q_ax) in [(sc, q_sc_rot, q_sc_ax), (nu, q_nu_rot, q_nu_ax)] {
-                    if m.rot.is_some() {
-                        drive_q += w * q_rot;
+                    match m.rot {
+                        Some(DRIVE_SLOT) => drive_q += w * q_rot,
+                        Some(k) => a.dy[k] += w * q_rot,
+                        None => {}
                     }
                     if let Some(k) = m.ax {
                         a.dy[k] += w * q_ax;
@@ -616,10 +659,27 @@ impl RollerTrain<'_> {
                 }
             } else {
                 for (m, q_rot) in [(sc, q_sc_rot), (nu, q_nu_rot)] {
-                    if m.rot.is_some() {
+                    if m.rot == Some(DRIVE_SLOT) {
                         drive_q += w * q_rot;
                     }
                 }
+            }
+        }
+        // The two-stage coupling: hexagon torsion T = k (phi - th_2) + c (w - w_2), thrust
+        // bearing F = k (x_0 - x_2) + c (v_0 - v_2).
+        if let Some(cp) = &self.coupling {
+            let c = self.coupling_offset();
+            let (tw, twd) = (y[super::drivetrain::PHI] - y[c], omega - y[c + 1]);
+            let (sq, sqd) = (y[x(0)] - y[c + 2], y[v(0)] - y[c + 3]);
+            let torque = cp.hexagon_stiffness * tw + cp.hexagon_damping * twd;
+            let push = cp.bearing_stiffness * sq + cp.bearing_damping * sqd;
+            dissipation += cp.hexagon_damping * twd * twd + cp.bearing_damping * sqd * sqd;
+            potential += 0.5 * (cp.hexagon_stiffness * tw * tw + cp.bearing_stiffness * sq * sq);
+            drive_q -= torque;
+            if let Some(a) = acc {
+                a.dy[c + 1] += torque;
+                a.dy[v(0)] -= push;
+                a.dy[c + 3] += push;
             }
         }
         (drive_q, dissipation, potential)
@@ -646,6 +706,10 @@ impl RollerTrain<'_> {
         }
         for k in 0..self.members {
             e += 0.5 * self.mass[k] * y[v(k)].powi(2);
+        }
+        if let Some(cp) = &self.coupling {
+            let c = self.coupling_offset();
+            e += 0.5 * cp.screw_inertia * y[c + 1].powi(2) + 0.5 * cp.screw_mass * y[c + 3].powi(2);
         }
         if self.held.torque_driven {
             e += 0.5 * self.held.inertia * omega * omega;
@@ -691,11 +755,21 @@ impl RollerTrain<'_> {
             }
         }
         let force = self.ramp(t) * self.held.external_force;
+        let c = self.coupling_offset();
         let axial = |a: Axial, y: &[f64]| match a {
             Axial::Fixed => 0.0,
             Axial::Member(k) => y[x(k)],
+            Axial::Coupled => y[c + 2],
         };
         for (i, st) in self.stages.iter().enumerate() {
+            if let (Some(cp), Axial::Coupled) = (&self.coupling, st.screw.axial) {
+                // The bearing carries the load: k (x_0 - x_2) = -F; the hexagon turns with the
+                // drive (its static twist settles in the first steps).
+                y[c] = y[super::drivetrain::PHI];
+                y[c + 1] = omega;
+                y[c + 2] = y[x(0)] + force / cp.bearing_stiffness;
+                y[c + 3] = y[v(0)];
+            }
             let (cs, cn) = self.curves[i];
             let n = st.rollers as f64;
             // Signs from the generalized forces in `contacts`: a translating nut needs
@@ -715,7 +789,7 @@ impl RollerTrain<'_> {
             };
             // Rigid-body speeds at the drive speed: rolling at both pitch points,
             // R a' -/+ r_r psi' = r_s w_S, r_n w_N; the translating member at the lead.
-            let turn = |r: Rotation| if r == Rotation::Drive { omega } else { 0.0 };
+            let turn = |r: Rotation| if r == Rotation::Fixed { 0.0 } else { omega };
             let (ws, wn) = (turn(st.screw.rotation), turn(st.nut.rotation));
             let (rs, rr, rn) = (st.screw_radius, st.roller_radius, st.nut_radius);
             let orbit = (rs * ws + rn * wn) / (2.0 * st.orbit_radius());
@@ -723,6 +797,7 @@ impl RollerTrain<'_> {
             let velocity = |a: Axial, y: &[f64]| match a {
                 Axial::Fixed => 0.0,
                 Axial::Member(k) => y[v(k)],
+                Axial::Coupled => y[c + 3],
             };
             if let Axial::Member(k) = st.nut.axial {
                 y[v(k)] = velocity(st.screw.axial, y) + st.screw_lead.abs() * omega / TAU;
@@ -823,7 +898,9 @@ fn sliding(f: &Friction, n: f64, v1: f64, v2: f64) -> (f64, f64) {
 
 impl OdeSystem for RollerTrain<'_> {
     fn dim(&self) -> usize {
-        self.prefix() + self.stages.iter().map(|s| s.dim()).sum::<usize>()
+        self.prefix()
+            + self.stages.iter().map(|s| s.dim()).sum::<usize>()
+            + if self.coupling.is_some() { 4 } else { 0 }
     }
 
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
@@ -871,6 +948,13 @@ impl OdeSystem for RollerTrain<'_> {
                 dy[o + 6] = y[o + 7];
                 dy[o + 7] /= st.roller_transverse_inertia;
             }
+        }
+        if let Some(cp) = &self.coupling {
+            let c = self.coupling_offset();
+            dy[c] = y[c + 1];
+            dy[c + 1] /= cp.screw_inertia;
+            dy[c + 2] = y[c + 3];
+            dy[c + 3] /= cp.screw_mass;
         }
         dy[super::drivetrain::PHI] = omega;
         let m = self.members;

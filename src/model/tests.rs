@@ -808,3 +808,31 @@ fn every_roller_of_the_two_stage_fits_and_runs() {
     let e = m.initialize(0.0).unwrap_err();
     assert!(e.contains("states"), "{e}");
 }
+
+#[test]
+fn two_stage_couples_through_bearing_and_hexagon() {
+    // Compliant coupling (default): the thrust bearing carries the load, the hexagon the
+    // secondary stage's torque F L_2 / (2 pi) over its efficiency; the rigid coupling (both
+    // stiffnesses 0) runs the same kinematics.
+    let mut m = roller::<two::Values>(1);
+    m.initialize(0.0).unwrap();
+    run(&mut m, 1.8, 1e-3);
+    let im = &m.values.intermediate;
+    assert_relative_eq!(im.bearing_force, 100e3, max_relative = 0.02);
+    let ideal = 100e3 * 20e-3 / (2.0 * PI);
+    assert!(
+        im.hexagon_torque > ideal && im.hexagon_torque < 1.25 * ideal,
+        "{}",
+        im.hexagon_torque
+    );
+    assert!(energy_residual(&mut m).abs() < 1e-6);
+    let mut rigid = roller::<two::Values>(1);
+    rigid.values.intermediate.bearing_stiffness = 0.0;
+    rigid.values.intermediate.hexagon_stiffness = 0.0;
+    rigid.initialize(0.0).unwrap();
+    run(&mut rigid, 1.8, 1e-3);
+    assert_eq!(rigid.values.intermediate.bearing_force, 0.0);
+    let (a, b) = (m.values.load.position, rigid.values.load.position);
+    // Same travel; the compliant bearing adds its deflection, 100 kN / 2000 N/um = 50 um.
+    assert!((a - b).abs() < 80e-6 && (a - b).abs() > 20e-6, "{a} {b}");
+}
