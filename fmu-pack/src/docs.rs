@@ -232,7 +232,14 @@ bearing; the secondary nut is fixed to the push rod. Both stages are standard PR
 moves at the sum of both stages: v_N2 = v_N1 + v_N22 = omega_s n_s P / pi (seed 003).
 The drive train has two stages in series: stage 1 moves the intermediate member (primary nut,
 sleeve, secondary hollow screw: intermediate.mass), stage 2 the push rod (load.mass); the drive
-torque sums both stages' reactions (the hexagon carries stage 2's).</p>
+torque sums both stages' reactions (the hexagon carries stage 2's). At roller level the secondary
+screw is a body of its own (intermediate.secondaryScrewMass and secondaryScrewInertia, taken out
+of intermediate.mass): the hexagon turns it through a torsion spring and damper
+(intermediate.hexagonStiffness, hexagonDamping) and the primary nut pushes it through the thrust
+bearing's axial spring and damper (bearingStiffness, bearingDamping), with the outputs
+intermediate.hexagonTorque and bearingForce. Seed 003 gives no values: the defaults are
+2000 N/um for the bearing and about G J / L of the hollow screw, 5e5 N m/rad, for the hexagon;
+both stiffnesses 0 make the couplings rigid.</p>
 <p>Design of seed 003 Table 1: stage 1 99/33/165 mm, stage 2 150/50/250 mm, P = 4 mm, starts
 5/1/5, thread angle 90 deg. Seed 003 gives no gear module: 1 mm is assumed, giving 11 rollers in
 stage 1 (165 ring teeth) and 10 in stage 2 (250 teeth) by the rule below. Baseline: 800 deg/s
