@@ -300,6 +300,12 @@
     <Var name="nutContactForce" type="Real" unit="N" displayUnit="kN" causality="output" variability="continuous"
          inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
          description="Normal thread contact force between one roller and the nut, mean over the rollers (seed 001 F_rn)"/>
+    <Var name="screwFrictionForce" type="Real" unit="N" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Friction force in the thread contact between one roller and the screw (magnitude in the tangent plane), mean over the rollers (roller level)"/>
+    <Var name="nutFrictionForce" type="Real" unit="N" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Friction force in the thread contact between one roller and the nut (magnitude in the tangent plane), mean over the rollers (roller level)"/>
     <Var name="gearForceLeft" type="Real" unit="N" causality="output" variability="continuous"
          inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
          description="Tooth force of the gear mesh at the left roller end (towards -x) on the line of action, mean over the rollers; the sign tells the flank (positive: the flank that drives the roller forward)"/>

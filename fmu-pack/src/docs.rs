@@ -126,7 +126,8 @@ series they give the stage curve back exactly), plus damping 2 <code>axialDampin
 - r_m th_m', along the flank sin(beta) (z' - z_m')), by a LuGre-form creep law whose sliding limit
 is seed 001's mu(|v|) (static 0.15 up to 1 mm/s, STEP to dynamic 0.10 at 1.5 mm/s, Table 2):
 s' = v - [|v| / (mu(|v|) s0) + V_roll / L] s, F = (N/s0)(s + tau s'). At rest it is a spring
-N/s0 (<code>creepLength</code> s0), in steady sliding F = mu N, and while rolling it relaxes over the
+N/s0 (<code>creepLength</code> s0), in steady sliding F = mu N |v| / (|v| + mu s0 V_roll / L) (2.7 % below
+mu N on the inverted nut side at 1200 rpm), and while rolling it relaxes over the
 rolling length L (<code>rollingLength</code>, about the contact width), so rolling traction follows
 the creepage slip / rolling speed (Kalker) instead of sticking for ever. In the inverted PRSM the
 screw side rolls and the nut side slides axially at the screw speed: that sliding is where the

@@ -800,7 +800,7 @@ impl<V: Mechanism> Model<V> {
         let (t0, y) = (self.time, &mut self.y);
         let (dopri, implicit, rk) = (&mut self.dopri, &mut self.implicit, &mut self.rk);
         let result = if self.values.dynamics().model != 0 {
-            // The load centroids along the rollers follow the held load.
+            // The thread stations and shares along the rollers follow the held load.
             let f = self.values.load().force;
             for (st, el) in self.roller_stages.iter_mut().zip(&self.elastic) {
                 (st.screw_halves, st.nut_halves) = el.halves(f);
@@ -938,6 +938,8 @@ impl<V: Mechanism> Model<V> {
                 let st = self.values.stage_mut(i);
                 st.screw_contact_force = st.thread_contact_force;
                 st.nut_contact_force = st.thread_contact_force;
+                st.screw_friction_force = 0.0;
+                st.nut_friction_force = 0.0;
                 st.gear_force_left = 0.0;
                 st.gear_force_right = 0.0;
                 st.journal_force_left = 0.0;
@@ -1081,6 +1083,7 @@ impl<V: Mechanism> Model<V> {
             let mean = |g: &dyn Fn(&rollers::RollerForces) -> f64| f.iter().map(g).sum::<f64>() / m;
             let (screw, nut) = (mean(&|x| x.screw_contact), mean(&|x| x.nut_contact));
             let (gl, gr) = (mean(&|x| x.gear[0]), mean(&|x| x.gear[1]));
+            let (fs_f, fn_f) = (mean(&|x| x.screw_friction), mean(&|x| x.nut_friction));
             let (jl, jr) = (mean(&|x| x.journal[0]), mean(&|x| x.journal[1]));
             let rollers = self.roller_stages[i].rollers;
             let simulated = self.roller_stages[i].simulated;
@@ -1088,6 +1091,8 @@ impl<V: Mechanism> Model<V> {
             st.screw_contact_force = screw;
             st.nut_contact_force = nut;
             st.thread_contact_force = 0.5 * (screw + nut);
+            st.screw_friction_force = fs_f;
+            st.nut_friction_force = fn_f;
             st.gear_force_left = gl;
             st.gear_force_right = gr;
             st.journal_force_left = jl;

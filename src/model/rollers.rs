@@ -404,10 +404,10 @@ impl RollerTrain<'_> {
                     };
                     let m = if screw { sc } else { nu };
                     // du/d(alpha), du/d(psi), du/d(theta_member), du/d(z), du/d(z_member)
-                    let (da, dp, dm, dz, dzm, lm) = if screw {
-                        ((ls - lr) / TAU, lr / TAU, -ls / TAU, -1.0, 1.0, ls)
+                    let (da, dp, dm, dz, dzm) = if screw {
+                        ((ls - lr) / TAU, lr / TAU, -ls / TAU, -1.0, 1.0)
                     } else {
-                        ((lr - ln) / TAU, -lr / TAU, ln / TAU, 1.0, -1.0, ln)
+                        ((lr - ln) / TAU, -lr / TAU, ln / TAU, 1.0, -1.0)
                     };
                     let rho_sign = if screw { 1.0 } else { -1.0 };
                     let (mut normal, mut axial, mut station_n) = (0.0, 0.0, 0.0);
@@ -470,7 +470,6 @@ impl RollerTrain<'_> {
                         qe += f_rad * rho_sign * tb;
                         qr += f_rad * rho_sign * tb * xi;
                     }
-                    let _ = lm;
                     let to_normal = if screw {
                         st.screw_axial_to_normal
                     } else {

@@ -836,3 +836,28 @@ fn two_stage_couples_through_bearing_and_hexagon() {
     // Same travel; the compliant bearing adds its deflection, 100 kN / 2000 N/um = 50 um.
     assert!((a - b).abs() < 80e-6 && (a - b).abs() > 20e-6, "{a} {b}");
 }
+
+#[test]
+fn the_inverted_nut_side_slides_and_the_screw_side_rolls() {
+    // Seed 001's friction at work: the nut side slides along its flank at sin(beta) times the
+    // screw speed, so its friction is the creep law's steady sliding value
+    // mu_d N |v| / (|v| + mu_d s0 V_roll / L) (2.7 % below mu_d N at this rolling speed); the
+    // screw side rolls and carries only the traction it needs.
+    let mut m = roller::<inv::Values>(1);
+    m.initialize(0.0).unwrap();
+    run(&mut m, 0.2, 1e-3);
+    let s = &m.values.stage;
+    let wn = 1200.0 * 2.0 * PI / 60.0;
+    let slide = (PI / 4.0).sin() * wn * 4.5e-3 / (2.0 * PI);
+    let (rn, rr) = (18.75e-3, 3.75e-3);
+    let v_roll = 0.5 * (rn * (wn - 0.625 * wn) + rr * 1.875 * wn);
+    let d = &m.values.dynamics;
+    let v_c = d.dynamic_friction * d.creep_length * v_roll / d.rolling_length;
+    let expected = d.dynamic_friction * s.nut_contact_force * slide / (slide + v_c);
+    assert_relative_eq!(s.nut_friction_force, expected, max_relative = 5e-3);
+    assert!(
+        s.screw_friction_force < 0.02 * s.screw_contact_force,
+        "{}",
+        s.screw_friction_force
+    );
+}

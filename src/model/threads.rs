@@ -185,10 +185,6 @@ pub struct StageElastic {
     /// stage curve back exactly: n F_side(phi_s u) = F(u) with phi_s + phi_n = 1.
     pub screw_side: SpringCurve,
     pub nut_side: SpringCurve,
-    /// Load centroid of each side along the roller at each curve load, from the engagement's
-    /// centre towards the nut's supported end [m].
-    pub screw_centroid: Vec<f64>,
-    pub nut_centroid: Vec<f64>,
     pub pitch: f64,
 }
 
@@ -374,27 +370,9 @@ impl StageElastic {
             ks.push(1.0 / (n_rollers as f64 * dus));
             kn.push(1.0 / (n_rollers as f64 * dun));
         }
-        let centroid = |shares: &Vec<Vec<f64>>| -> Vec<f64> {
-            shares
-                .iter()
-                .map(|sh| {
-                    let total: f64 = sh.iter().sum();
-                    let mid = (sh.len() as f64 - 1.0) / 2.0;
-                    sh.iter()
-                        .enumerate()
-                        .map(|(i, q)| q * (mid - i as f64) * p)
-                        .sum::<f64>()
-                        / total.max(1e-300)
-                })
-                .collect()
-        };
-        let screw_centroid = centroid(&screw_shares);
-        let nut_centroid = centroid(&nut_shares);
         Ok(StageElastic {
             screw_side: SpringCurve::with_energy(us, fs.clone(), ks),
             nut_side: SpringCurve::with_energy(un, fs, kn),
-            screw_centroid,
-            nut_centroid,
             pitch: p,
             curve: SpringCurve::with_energy(u, f, k),
             loads,
@@ -423,13 +401,6 @@ impl StageElastic {
             Err(j) => j.saturating_sub(1).min(self.loads.len() - 2),
         };
         (j, (a - self.loads[j]) / (self.loads[j + 1] - self.loads[j]))
-    }
-
-    /// Load centroids (screw side, nut side) at stage load `f` [m] (see the fields).
-    pub fn centroids(&self, f: f64) -> (f64, f64) {
-        let (j, w) = self.bracket(f);
-        let at = |v: &[f64]| v[j] + w * (v[j + 1] - v[j]);
-        (at(&self.screw_centroid), at(&self.nut_centroid))
     }
 
     /// The threads of each side split into the half towards the nut's supported end (+) and
