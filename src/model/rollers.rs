@@ -841,8 +841,13 @@ fn creep(
     rolling_speed: f64,
 ) -> (f64, f64, f64, f64) {
     let speed = norm2(v1, v2);
-    let rate =
-        speed / (laws.limit(speed) * laws.creep_length) + rolling_speed / laws.rolling_length;
+    let limit = laws.limit(speed);
+    if limit <= 0.0 {
+        // No friction: the creep state only decays.
+        let r = rolling_speed / laws.rolling_length;
+        return (0.0, 0.0, -r * s1, -r * s2);
+    }
+    let rate = speed / (limit * laws.creep_length) + rolling_speed / laws.rolling_length;
     let (sd1, sd2) = (v1 - rate * s1, v2 - rate * s2);
     let k = normal / laws.creep_length;
     (

@@ -716,8 +716,9 @@ fn friction_sets_the_efficiency() {
         run(&mut m, 0.2, 1e-3);
         m.values.energy.efficiency
     };
-    let (none, seed, more) = (eff(1e-4, 1e-4), eff(0.15, 0.10), eff(0.2, 0.15));
-    assert!(none > 0.99 && none <= 1.0, "{none}");
+    let (none, seed, more) = (eff(0.0, 0.0), eff(0.15, 0.10), eff(0.2, 0.15));
+    // (the window's ratio of works also holds the small change of stored energy: 1 to 1e-6)
+    assert!(none > 0.99 && none < 1.0 + 1e-6, "{none}");
     assert!(
         seed < none - 0.05 && more < seed - 0.02,
         "{none} {seed} {more}"
