@@ -590,6 +590,20 @@ impl<V: Mechanism> Model<V> {
             positive(&format!("{p}cageMass"), s.cage_mass)?;
             positive(&format!("{p}cageInertia"), s.cage_inertia)?;
             positive(&format!("{p}gearImpactDuration"), s.gear_impact_duration)?;
+            let pair = gear::GearPair {
+                module: s.gear_module,
+                roller_teeth: s.roller_gear_teeth,
+                mating_teeth: s.mating_gear_teeth,
+                pressure_angle: s.gear_pressure_angle,
+                internal: v.roller_layout(i).internal_gears,
+            };
+            let eps = pair.contact_ratio();
+            if !(eps.is_finite() && eps >= 1.0) {
+                return Err(format!(
+                    "inconsistent geometry: {p}gear teeth {} / {} at module {} m and pressure angle {} rad give a contact ratio of {eps}; below 1 the synchronizing gears cannot run",
+                    s.roller_gear_teeth, s.mating_gear_teeth, s.gear_module, s.gear_pressure_angle
+                ));
+            }
             if s.journal_diameter >= s.roller_pitch_diameter {
                 return Err(format!(
                     "inconsistent geometry: {p}journalDiameter {} m is not smaller than the roller pitch diameter {} m",

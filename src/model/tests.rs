@@ -862,3 +862,12 @@ fn the_inverted_nut_side_slides_and_the_screw_side_rolls() {
         s.screw_friction_force
     );
 }
+
+#[test]
+fn gears_that_cannot_mesh_are_refused() {
+    // A ring gear with fewer teeth than the roller gear has no real contact ratio.
+    let mut m = roller::<std_::Values>(1);
+    m.values.stage.mating_gear_teeth = 10;
+    let e = m.initialize(0.0).unwrap_err();
+    assert!(e.contains("contact ratio"), "{e}");
+}
