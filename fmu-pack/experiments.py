@@ -29,7 +29,7 @@ def stage_fields(r, field):
 
 def plot(name, r):
     t = r["time"]
-    fig, ax = plt.subplots(3, 2, figsize=(11, 8.5), sharex=True)
+    fig, ax = plt.subplots(4, 2, figsize=(11, 11), sharex=True)
     ax = ax.ravel()
     ax[0].plot(t, r["drive.speed"] * RPM, label="drive")
     for lbl, f in stage_fields(r, "rollerOrbitSpeed"):
@@ -48,18 +48,31 @@ def plot(name, r):
     ax[2].set_ylabel("transmission error [µm]")
     for lbl, f in stage_fields(r, "threadAxialForce"):
         ax[3].plot(t, r[f] * 1e-3, label=f"{lbl}thread axial force")
-    for lbl, f in stage_fields(r, "threadContactForce"):
-        ax[3].plot(t, r[f] * 1e-3, "--", label=f"{lbl}contact force per roller")
     ax[3].set_ylabel("force [kN]")
     ax[3].legend(fontsize=8)
-    ax[4].plot(t, r["drive.torque"])
-    ax[4].set_ylabel("drive torque [N m]")
-    ax[5].plot(t, r["energy.driveWork"], label="drive work")
-    ax[5].plot(t, -r["energy.loadWork"], label="work against the load")
-    ax[5].plot(t, r["energy.dissipated"], label="dissipated")
-    ax[5].set_ylabel("energy [J]")
-    ax[5].legend(fontsize=8)
-    for a in ax[4:]:
+    # Seed 001's quantities per roller: thread contact forces, gear and journal forces.
+    for lbl, f in stage_fields(r, "screwContactForce"):
+        ax[4].plot(t, r[f], label=f"{lbl}screw side")
+    for lbl, f in stage_fields(r, "nutContactForce"):
+        ax[4].plot(t, r[f], "--", label=f"{lbl}nut side")
+    ax[4].set_ylabel("thread contact force per roller [N]")
+    ax[4].legend(fontsize=8)
+    for side in ("Left", "Right"):
+        for lbl, f in stage_fields(r, f"gearForce{side}"):
+            ax[5].plot(t, r[f], label=f"{lbl}gear {side.lower()}")
+        for lbl, f in stage_fields(r, f"journalForce{side}"):
+            ax[5].plot(t, r[f], ":", label=f"{lbl}journal {side.lower()}")
+    ax[5].set_ylabel("gear and journal force per roller [N]")
+    ax[5].legend(fontsize=7, ncol=2)
+    ax[6].plot(t, r["drive.torque"])
+    ax[6].set_ylabel("drive torque [N m]")
+    ax[7].plot(t, r["energy.driveWork"], label="drive work")
+    ax[7].plot(t, -r["energy.loadWork"], label="work against the load")
+    ax[7].plot(t, r["energy.dissipated"], label="dissipated")
+    ax[7].set_ylabel("energy [J]")
+    ax[7].legend(fontsize=8, title=f"efficiency after the ramp {r['energy.efficiency'][-1]:.3f}",
+                 title_fontsize=8)
+    for a in ax[6:]:
         a.set_xlabel("time [s]")
     for a in ax:
         a.grid(True, alpha=0.3)
