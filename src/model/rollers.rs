@@ -271,12 +271,16 @@ struct MemberState {
     omega: f64,
     z: f64,
     vz: f64,
-    rot: Option<usize>,
-    ax: Option<usize>,
+    /// State slot of the rotation's rate (DRIVE_SLOT: the drive angle; NO_SLOT: fixed) and
+    /// of the axial velocity (NO_SLOT: fixed). Plain integers: valgrind flags branches on the
+    /// payload of a None that LLVM compares speculatively.
+    rot: usize,
+    ax: usize,
 }
 
 /// Generalized force slots: the drive angle's torque lives in a separate accumulator.
 const DRIVE_SLOT: usize = usize::MAX;
+const NO_SLOT: usize = usize::MAX - 1;
 
 impl RollerTrain<'_> {
     pub fn ramp(&self, t: f64) -> f64 {
@@ -307,18 +311,22 @@ impl RollerTrain<'_> {
     }
 
     fn member(&self, m: &Member, y: &[f64], omega: f64) -> MemberState {
-        let mut s = MemberState::default();
+        let mut s = MemberState {
+            rot: NO_SLOT,
+            ax: NO_SLOT,
+            ..Default::default()
+        };
         let c = self.coupling_offset();
         match m.rotation {
             Rotation::Drive => {
                 s.theta = y[super::drivetrain::PHI];
                 s.omega = omega;
-                s.rot = Some(DRIVE_SLOT);
+                s.rot = DRIVE_SLOT;
             }
             Rotation::Coupled => {
                 s.theta = y[c];
                 s.omega = y[c + 1];
-                s.rot = Some(c + 1);
+                s.rot = c + 1;
             }
             Rotation::Fixed => {}
         }
@@ -326,12 +334,12 @@ impl RollerTrain<'_> {
             Axial::Member(k) => {
                 s.z = y[x(k)];
                 s.vz = y[v(k)];
-                s.ax = Some(v(k));
+                s.ax = v(k);
             }
             Axial::Coupled => {
                 s.z = y[c + 2];
                 s.vz = y[c + 3];
-                s.ax = Some(c + 3);
+                s.ax = c + 3;
             }
             Axial::Fixed => {}
         }
@@ -648,17 +656,17 @@ impl RollerTrain<'_> {
                 a.dy[c0 + 3] += w * q_c_ax;
                 for (m, q_rot, q_ax) in [(sc, q_sc_rot, q_sc_ax), (nu, q_nu_rot, q_nu_ax)] {
                     match m.rot {
-                        Some(DRIVE_SLOT) => drive_q += w * q_rot,
-                        Some(k) => a.dy[k] += w * q_rot,
-                        None => {}
+                        DRIVE_SLOT => drive_q += w * q_rot,
+                        NO_SLOT => {}
+                        k => a.dy[k] += w * q_rot,
                     }
-                    if let Some(k) = m.ax {
-                        a.dy[k] += w * q_ax;
+                    if m.ax != NO_SLOT {
+                        a.dy[m.ax] += w * q_ax;
                     }
                 }
             } else {
                 for (m, q_rot) in [(sc, q_sc_rot), (nu, q_nu_rot)] {
-                    if m.rot == Some(DRIVE_SLOT) {
+                    if m.rot == DRIVE_SLOT {
                         drive_q += w * q_rot;
                     }
                 }
