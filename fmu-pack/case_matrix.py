@@ -617,7 +617,7 @@ def plot(cases, path, settled=None):
     fig, ax = plt.subplots(2, 2, figsize=(11, 8))
     # TE p2p vs speed
     a = ax[0, 0]
-    a.plot(SPEEDS, [c["te_p2p_um"] for c in sp], "o-", label="ours (mostly drift across the window)")
+    a.plot(SPEEDS, [c["te_p2p_um"] for c in sp], "o-", label="ours (whole window)")
     a.plot(SPEEDS, [c["te_osc_p2p_um"] for c in sp], "o:", color="C0", mfc="none",
            label="ours after a cubic fit (vibration)")
     a.plot(SPEEDS, [PAPER_TE_SPEED[n][2] for n in SPEEDS], "s--", label="paper (Table 5)")
@@ -627,7 +627,7 @@ def plot(cases, path, settled=None):
     # TE p2p vs load
     a = ax[0, 1]
     kn = [L / 1e3 for L in LOADS]
-    a.plot(kn, [c["te_p2p_um"] for c in ld], "o-", label="ours (mostly drift across the window)")
+    a.plot(kn, [c["te_p2p_um"] for c in ld], "o-", label="ours (whole window)")
     a.plot(kn, [c["te_osc_p2p_um"] for c in ld], "o:", color="C0", mfc="none",
            label="ours after a cubic fit (vibration)")
     a.plot(kn, [PAPER_TE_LOAD[L][2] for L in LOADS], "s--", label="paper (Table 6)")
