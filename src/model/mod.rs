@@ -1075,21 +1075,25 @@ impl<V: Mechanism> Model<V> {
             hexagon = cp.hexagon_stiffness * (y[drivetrain::PHI] - y[c])
                 + cp.hexagon_damping * (omega - y[c + 1]);
         }
+        // Per stage: mean (orbit, spin, cage) speeds, the first roller's state index and the
+        // spin sign (the seeds' convention: positive for forward drive).
         let mut speeds = [(0.0, 0.0, 0.0); drivetrain::MAX_STAGES];
-        let mut per_roller: [Vec<(f64, f64)>; drivetrain::MAX_STAGES] = Default::default();
+        let mut first = [0usize; drivetrain::MAX_STAGES];
+        let mut signs = [1.0; drivetrain::MAX_STAGES];
         for (i, st) in self.roller_stages.iter().enumerate() {
-            let spin_sign = if st.gears.internal { -1.0 } else { 1.0 };
+            signs[i] = if st.gears.internal { -1.0 } else { 1.0 };
+            first[i] = d.roller_offset(i, 0);
             let c0 = d.stage_offset(i);
             let (mut orbit, mut spin) = (0.0, 0.0);
             for j in 0..st.simulated {
                 let o = d.roller_offset(i, j);
                 orbit += self.y[o + 1];
-                spin += spin_sign * (self.y[o + 3] - self.y[o + 1]);
-                per_roller[i].push((self.y[o + 1], spin_sign * (self.y[o + 3] - self.y[o + 1])));
+                spin += signs[i] * (self.y[o + 3] - self.y[o + 1]);
             }
             let m = st.simulated as f64;
             speeds[i] = (orbit / m, spin / m, self.y[c0 + 1]);
         }
+        let y = &self.y;
         self.values.coupling_outputs(bearing, hexagon);
         for i in 0..V::STAGES {
             let f = &self.roller_forces[i];
@@ -1117,7 +1121,9 @@ impl<V: Mechanism> Model<V> {
                 // A representative roller stands for every roller.
                 let j = if simulated == 1 { 0 } else { k };
                 let (fs, fnut, (orb, spn)) = if k < rollers && j < f.len() {
-                    (f[j].screw_contact, f[j].nut_contact, per_roller[i][j])
+                    let o = first[i] + rollers::PER_ROLLER * j;
+                    let speeds = (y[o + 1], signs[i] * (y[o + 3] - y[o + 1]));
+                    (f[j].screw_contact, f[j].nut_contact, speeds)
                 } else {
                     (0.0, 0.0, (0.0, 0.0))
                 };
