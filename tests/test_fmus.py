@@ -325,3 +325,21 @@ def test_binary_hygiene(fmus, name, tmp_path):
     md = read_model_description(fmus[name])
     for v in md.modelVariables:
         assert f"<code>{v.name}</code>" in html, v.name
+
+
+def test_every_roller_outputs(fmus):
+    # dynamics.model = 2: each roller its own states; with 8 rollers on 45 screw-gear teeth
+    # they mesh out of phase. The per-roller outputs are named roller[k].*, their mean is the
+    # stage output, and all rollers share the load within a per cent.
+    names = [f"roller[{k}].screwContactForce" for k in range(1, 10)]
+    r = simulate_fmu(
+        fmus["InvertedRollerScrew"],
+        start_values={"dynamics.model": 2, "rollerCount": 8, "ramp.duration": 0.02},
+        stop_time=0.04,
+        output=names + ["screwContactForce", "roller[8].spinSpeed", "rollerSpinSpeed"],
+    )
+    per_roller = np.array([r[n][-1] for n in names[:8]])
+    assert np.mean(per_roller) == pytest.approx(r["screwContactForce"][-1], rel=1e-12)
+    assert np.all(np.abs(per_roller / np.mean(per_roller) - 1) < 0.01)
+    assert r["roller[9].screwContactForce"][-1] == 0.0  # no ninth roller
+    assert r["roller[8].spinSpeed"][-1] == pytest.approx(r["rollerSpinSpeed"][-1], rel=1e-3)
