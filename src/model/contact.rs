@@ -1,7 +1,9 @@
 //! Penalty contact and velocity-dependent friction of seeds 001/002 (RecurDyn) with the
 //! ADAMS STEP interpolation (physics.md, Penalty contact and friction). For the contact
 //! pairs of the dynamic model: nut-roller and screw-roller threads, screw-roller gears,
-//! roller journal-cage hole, cage face-washer.
+//! roller journal-cage hole, cage face-washer; and the thread contacts' creep law (LuGre form
+//! with seed 001's mu(v) as its sliding limit and Kalker's rolling renewal) that the
+//! roller-level dynamics use ([`super::rollers`]).
 
 use super::ramp::step;
 
@@ -83,10 +85,171 @@ impl Friction {
     }
 }
 
+/// Contact laws shared by all stages (seed 001/002 Table 2 defaults).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Laws {
+    pub penalty: Penalty,
+    pub friction: Friction,
+    /// Creep (presliding) displacement scale s0 of the thread contacts [m]: the stick
+    /// stiffness is N / s0.
+    pub creep_length: f64,
+    /// Damping time of the creep spring [s].
+    pub creep_damping: f64,
+    /// Rolling length over which a rolling contact renews its surface and forgets its creep
+    /// (about the contact width) [m].
+    pub rolling_length: f64,
+}
+
+impl Laws {
+    /// Sliding limit of the thread friction coefficient at slip speed a >= 0: mu_s up to v_s,
+    /// ADAMS STEP to mu_d at v_d (seed 001 Table 2 form, as a magnitude).
+    pub fn limit(&self, a: f64) -> f64 {
+        let f = &self.friction;
+        if a <= f.static_velocity {
+            f.static_coefficient
+        } else {
+            step(
+                a,
+                f.static_velocity,
+                f.static_coefficient,
+                f.dynamic_velocity,
+                f.dynamic_coefficient,
+            )
+        }
+    }
+}
+
+/// Creep friction of a thread contact (LuGre form, Canudas de Wit et al. 1995, with
+/// sigma0 = N / s0 and the sliding limit g = mu(|v|) N of seed 001's coefficients), with the
+/// rolling renewal of a rolling contact (the surface passes through the contact in L / V_roll,
+/// Kalker's creep: a steady creep force needs a steady creepage v / V_roll):
+///   s' = v - [|v| / (mu(|v|) s0) + V_roll / L] s,   F = (N / s0) (s + tau s')
+/// Steady sliding gives F = mu(|v|) N along v; at rest it is a spring of stiffness N / s0;
+/// rolling at small slip gives F = (N L / (s0 V_roll)) v, linear in the creepage.
+/// Returns the friction force components acting against the slip (on the roller: -F) and s'.
+pub fn creep(
+    laws: &Laws,
+    normal: f64,
+    s1: f64,
+    s2: f64,
+    v1: f64,
+    v2: f64,
+    rolling_speed: f64,
+) -> (f64, f64, f64, f64) {
+    let speed = norm2(v1, v2);
+    let limit = laws.limit(speed);
+    if limit <= 0.0 {
+        // No friction: the creep state only decays.
+        let r = rolling_speed / laws.rolling_length;
+        return (0.0, 0.0, -r * s1, -r * s2);
+    }
+    let rate = speed / (limit * laws.creep_length) + rolling_speed / laws.rolling_length;
+    let (sd1, sd2) = (v1 - rate * s1, v2 - rate * s2);
+    let k = normal / laws.creep_length;
+    (
+        k * (s1 + laws.creep_damping * sd1),
+        k * (s2 + laws.creep_damping * sd2),
+        sd1,
+        sd2,
+    )
+}
+
+/// sqrt(a^2 + b^2) without libm's hypot, which is slow and guards against overflows these
+/// magnitudes (forces, velocities, microns) never reach.
+#[inline]
+pub fn norm2(a: f64, b: f64) -> f64 {
+    (a * a + b * b).sqrt()
+}
+
+/// Seed 001's penalty law at penetration p > 0 and rate: (force, elastic energy, damping force).
+pub fn penalty_energy(law: &Penalty, p: f64, rate: f64) -> (f64, f64, f64) {
+    // x^m, with the common integer exponents (seed 001: 2, 1, 2) without powf.
+    let pow = |x: f64, m: f64| {
+        if m == 2.0 {
+            x * x
+        } else if m == 1.0 {
+            x
+        } else {
+            x.powf(m)
+        }
+    };
+    let pm1 = pow(p, law.m1);
+    let elastic = law.stiffness * pm1;
+    let damping = law.damping * rate.signum() * pow(rate.abs(), law.m2) * pow(p, law.m3);
+    let f = (elastic + damping).max(0.0);
+    (f, law.stiffness * pm1 * p / (law.m1 + 1.0), f - elastic)
+}
+
+/// Sliding friction (ADAMS law of seed 001, contact.rs) against the slip (v1, v2) under
+/// normal force n: the force components opposing the slip.
+pub fn sliding(f: &Friction, n: f64, v1: f64, v2: f64) -> (f64, f64) {
+    let speed = norm2(v1, v2);
+    if speed == 0.0 {
+        return (0.0, 0.0);
+    }
+    let mu = f.coefficient(speed);
+    (mu * n * v1 / speed, mu * n * v2 / speed)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    fn laws() -> Laws {
+        Laws {
+            penalty: Penalty::seed001(),
+            friction: Friction::seed001(),
+            creep_length: 10e-6,
+            creep_damping: 0.0,
+            rolling_length: 0.5e-3,
+        }
+    }
+
+    #[test]
+    fn creep_law_sticks_slides_and_creeps() {
+        let l = laws();
+        let n = 1000.0;
+        // At rest, a spring of stiffness N / s0.
+        let (f1, f2, d1, d2) = creep(&l, n, 2e-6, -1e-6, 0.0, 0.0, 0.0);
+        assert_relative_eq!(f1, n / 10e-6 * 2e-6, max_relative = 1e-12);
+        assert_relative_eq!(f2, -n / 10e-6 * 1e-6, max_relative = 1e-12);
+        assert_eq!((d1, d2), (0.0, 0.0));
+        // Steady state s' = 0 at slip v and rolling speed V: F = mu N |v| / (|v| + mu s0 V / L),
+        // mu N in pure sliding, (N L / (s0 V)) v at small slip while rolling (Kalker).
+        for (v, roll) in [(0.1, 0.0), (0.1, 0.9), (1e-4, 0.9)] {
+            let mu = l.limit(v);
+            let rate = v / (mu * l.creep_length) + roll / l.rolling_length;
+            let (f, _, d, _) = creep(&l, n, v / rate, 0.0, v, 0.0, roll);
+            assert!(d.abs() < 1e-12 * v.max(1e-9) / rate + 1e-18, "{d}");
+            let expected = mu * n * v / (v + mu * l.creep_length * roll / l.rolling_length);
+            assert_relative_eq!(f, expected, max_relative = 1e-12);
+        }
+        assert_relative_eq!(l.limit(0.1), 0.10, max_relative = 1e-15);
+        assert_relative_eq!(l.limit(0.5e-3), 0.15, max_relative = 1e-15);
+        // No friction: nothing but decay of the creep state.
+        let mut off = l;
+        off.friction.static_coefficient = 0.0;
+        off.friction.dynamic_coefficient = 0.0;
+        let (f, _, d, _) = creep(&off, n, 1e-6, 0.0, 0.1, 0.0, 1.0);
+        assert_eq!(f, 0.0);
+        assert!(d < 0.0);
+    }
+
+    #[test]
+    fn penalty_energy_is_the_integral_of_the_elastic_force() {
+        let law = Penalty::seed001();
+        let (f, e, damp) = penalty_energy(&law, 20e-6, 0.0);
+        assert_relative_eq!(f, law.force(20e-6, 0.0), max_relative = 1e-12);
+        assert_relative_eq!(
+            e,
+            law.stiffness * (20e-6f64).powi(3) / 3.0,
+            max_relative = 1e-12
+        );
+        assert_eq!(damp, 0.0);
+        let (f, _, damp) = penalty_energy(&law, 20e-6, 0.1);
+        assert!(damp > 0.0 && (f - damp - law.stiffness * 4e-10).abs() < 1e-9);
+    }
 
     #[test]
     fn penalty_law() {

@@ -362,9 +362,9 @@ impl<V: Mechanism> Model<V> {
     }
 
     /// Contact and friction laws from the Dynamics parameters.
-    fn laws(v: &V) -> rollers::Laws {
+    fn laws(v: &V) -> contact::Laws {
         let d = v.dynamics();
-        rollers::Laws {
+        contact::Laws {
             penalty: contact::Penalty {
                 stiffness: d.contact_stiffness,
                 damping: d.contact_damping,

@@ -30,7 +30,7 @@
 //! threads left-hand; inverted PRSM: screw and nut left-hand, rollers right-hand (the only
 //! hands that keep the rolling side locked, kinematics.rs).
 
-use super::contact::{Friction, Penalty};
+use super::contact::{creep, norm2, penalty_energy, sliding, Laws};
 use super::drivetrain::{dissipated, drive_work, load_work, v, x, Held};
 use super::gear::MeshStiffness;
 use super::threads::SpringCurve;
@@ -176,40 +176,6 @@ impl Stage {
     pub fn mesh_offset(&self, j: usize) -> f64 {
         let t = self.gears.mating_teeth * j as f64 / self.rollers as f64;
         t - t.floor()
-    }
-}
-
-/// Contact laws shared by all stages (seed 001/002 Table 2 defaults).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Laws {
-    pub penalty: Penalty,
-    pub friction: Friction,
-    /// Creep (presliding) displacement scale s0 of the thread contacts [m]: the stick
-    /// stiffness is N / s0.
-    pub creep_length: f64,
-    /// Damping time of the creep spring [s].
-    pub creep_damping: f64,
-    /// Rolling length over which a rolling contact renews its surface and forgets its creep
-    /// (about the contact width) [m].
-    pub rolling_length: f64,
-}
-
-impl Laws {
-    /// Sliding limit of the thread friction coefficient at slip speed a >= 0: mu_s up to v_s,
-    /// ADAMS STEP to mu_d at v_d (seed 001 Table 2 form, as a magnitude).
-    fn limit(&self, a: f64) -> f64 {
-        let f = &self.friction;
-        if a <= f.static_velocity {
-            f.static_coefficient
-        } else {
-            super::ramp::step(
-                a,
-                f.static_velocity,
-                f.static_coefficient,
-                f.dynamic_velocity,
-                f.dynamic_coefficient,
-            )
-        }
     }
 }
 
@@ -550,7 +516,7 @@ impl RollerTrain<'_> {
                     let impact = if g.impact_peak > 0.0 {
                         let rate = (g.roller_teeth * (psd - ald) / TAU).abs();
                         let tau = (phase - phase.floor()) / rate.max(1e-300);
-                        gear_impact(g.impact_peak, g.impact_duration, tau)
+                        super::gear::impact_pulse(g.impact_peak, g.impact_duration, tau)
                     } else {
                         0.0
                     };
@@ -588,7 +554,7 @@ impl RollerTrain<'_> {
                     if pen > 0.0 {
                         let (nr, nt) = (dr_ / dist, dt_ / dist);
                         let rate = nr * drd + nt * dtd;
-                        let (fj, en, damp) = penalty(&laws.penalty, pen, rate);
+                        let (fj, en, damp) = penalty_energy(&laws.penalty, pen, rate);
                         pot_stage += en;
                         diss_stage += damp * rate;
                         // Q = -fj d|d|/dq
@@ -629,7 +595,7 @@ impl RollerTrain<'_> {
                 let pen = sgn * (z_c - carrier.z) - st.washer_clearance;
                 if pen > 0.0 {
                     let rate = sgn * (vz_c - carrier.vz);
-                    let (fw, e, damp) = penalty(&laws.penalty, pen, rate);
+                    let (fw, e, damp) = penalty_energy(&laws.penalty, pen, rate);
                     pot_stage += e / w;
                     diss_stage += damp * rate / w;
                     q_c_ax -= fw * sgn / w;
@@ -829,83 +795,6 @@ impl RollerTrain<'_> {
             y[c0 + 3] = velocity(carrier, y);
         }
     }
-}
-
-/// Creep friction of a thread contact (LuGre form, Canudas de Wit et al. 1995, with
-/// sigma0 = N / s0 and the sliding limit g = mu(|v|) N of seed 001's coefficients), with the
-/// rolling renewal of a rolling contact (the surface passes through the contact in L / V_roll,
-/// Kalker's creep: a steady creep force needs a steady creepage v / V_roll):
-///   s' = v - [|v| / (mu(|v|) s0) + V_roll / L] s,   F = (N / s0) (s + tau s')
-/// Steady sliding gives F = mu(|v|) N along v; at rest it is a spring of stiffness N / s0;
-/// rolling at small slip gives F = (N L / (s0 V_roll)) v, linear in the creepage.
-/// Returns the friction force components acting against the slip (on the roller: -F) and s'.
-fn creep(
-    laws: &Laws,
-    normal: f64,
-    s1: f64,
-    s2: f64,
-    v1: f64,
-    v2: f64,
-    rolling_speed: f64,
-) -> (f64, f64, f64, f64) {
-    let speed = norm2(v1, v2);
-    let limit = laws.limit(speed);
-    if limit <= 0.0 {
-        // No friction: the creep state only decays.
-        let r = rolling_speed / laws.rolling_length;
-        return (0.0, 0.0, -r * s1, -r * s2);
-    }
-    let rate = speed / (limit * laws.creep_length) + rolling_speed / laws.rolling_length;
-    let (sd1, sd2) = (v1 - rate * s1, v2 - rate * s2);
-    let k = normal / laws.creep_length;
-    (
-        k * (s1 + laws.creep_damping * sd1),
-        k * (s2 + laws.creep_damping * sd2),
-        sd1,
-        sd2,
-    )
-}
-
-/// sqrt(a^2 + b^2) without libm's hypot, which is slow and guards against overflows these
-/// magnitudes (forces, velocities, microns) never reach.
-#[inline]
-fn norm2(a: f64, b: f64) -> f64 {
-    (a * a + b * b).sqrt()
-}
-
-/// Seed 000's meshing-impact pulse at time tau after engagement.
-fn gear_impact(peak: f64, duration: f64, tau: f64) -> f64 {
-    super::gear::impact_pulse(peak, duration, tau)
-}
-
-/// Seed 001's penalty law at penetration p > 0 and rate: (force, elastic energy, damping force).
-fn penalty(law: &Penalty, p: f64, rate: f64) -> (f64, f64, f64) {
-    // x^m, with the common integer exponents (seed 001: 2, 1, 2) without powf.
-    let pow = |x: f64, m: f64| {
-        if m == 2.0 {
-            x * x
-        } else if m == 1.0 {
-            x
-        } else {
-            x.powf(m)
-        }
-    };
-    let pm1 = pow(p, law.m1);
-    let elastic = law.stiffness * pm1;
-    let damping = law.damping * rate.signum() * pow(rate.abs(), law.m2) * pow(p, law.m3);
-    let f = (elastic + damping).max(0.0);
-    (f, law.stiffness * pm1 * p / (law.m1 + 1.0), f - elastic)
-}
-
-/// Sliding friction (ADAMS law of seed 001, contact.rs) against the slip (v1, v2) under
-/// normal force n: the force components opposing the slip.
-fn sliding(f: &Friction, n: f64, v1: f64, v2: f64) -> (f64, f64) {
-    let speed = norm2(v1, v2);
-    if speed == 0.0 {
-        return (0.0, 0.0);
-    }
-    let mu = f.coefficient(speed);
-    (mu * n * v1 / speed, mu * n * v2 / speed)
 }
 
 impl OdeSystem for RollerTrain<'_> {
