@@ -277,6 +277,29 @@ impl StepControl {
         h * fac
     }
 
+    /// Book-keeping of a rejected step h (error norm `err`) at t: the step to retry with, or
+    /// the failure after too many rejections in a row or a step too small to count.
+    fn reject(
+        &self,
+        counters: &mut Counters,
+        streak: &mut u32,
+        h: f64,
+        err: f64,
+        t: f64,
+        accepted: u64,
+    ) -> Result<f64, StepFailure> {
+        counters.rejected += 1;
+        *streak += 1;
+        let h = self.rejected(h, err);
+        if StepControl::give_up(h, t, *streak) {
+            return Err(StepFailure {
+                last_good_time: t,
+                substeps_done: accepted,
+            });
+        }
+        Ok(h)
+    }
+
     fn give_up(h: f64, t: f64, rejections: u32) -> bool {
         rejections > MAX_REJECTIONS || h < 1e-15 * t.abs().max(1e-3)
     }
@@ -368,17 +391,16 @@ impl Dopri5 {
                 rejected_last = false;
                 h = self.step;
             } else {
-                self.counters.rejected += 1;
-                fail_streak += 1;
                 rejected_last = true;
-                h = DOPRI5_CONTROL.rejected(h, en);
+                h = DOPRI5_CONTROL.reject(
+                    &mut self.counters,
+                    &mut fail_streak,
+                    h,
+                    en,
+                    t,
+                    accepted,
+                )?;
                 self.step = h;
-                if StepControl::give_up(h, t, fail_streak) {
-                    return Err(StepFailure {
-                        last_good_time: t,
-                        substeps_done: accepted,
-                    });
-                }
             }
         }
         Ok(accepted)
@@ -643,16 +665,15 @@ impl TrBdf2 {
                     factored_h = f64::NAN;
                 }
             } else {
-                self.counters.rejected += 1;
-                failures += 1;
-                h = TRBDF2_CONTROL.rejected(h, err);
+                h = TRBDF2_CONTROL.reject(
+                    &mut self.counters,
+                    &mut failures,
+                    h,
+                    err,
+                    t,
+                    accepted,
+                )?;
                 self.step = h;
-                if StepControl::give_up(h, t, failures) {
-                    return Err(StepFailure {
-                        last_good_time: t,
-                        substeps_done: accepted,
-                    });
-                }
             }
         }
         Ok(accepted)
