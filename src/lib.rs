@@ -13,7 +13,6 @@ pub mod generated {
     include!(concat!(env!("OUT_DIR"), "/variables.rs"));
 }
 pub mod fmi;
-pub mod integrator;
 pub mod model;
 pub mod variables;
 

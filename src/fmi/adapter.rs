@@ -2,7 +2,7 @@
 //! mechanism by GUID.
 
 use crate::generated::{inverted_roller_screw, roller_screw, two_stage_roller_screw};
-use crate::integrator::StepFailure;
+use physics::integrator::StepFailure;
 use crate::model::{Mechanism, Model, Note};
 use crate::variables::VarInfo;
 

@@ -10,18 +10,11 @@
 //!    ([`Model::update_outputs`]): drive, load, transmission error, roller speeds, forces,
 //!    energy account.
 
-pub mod contact;
-pub mod drivetrain;
-pub mod elastic;
-pub mod gear;
-pub mod kinematics;
 pub mod mechanisms;
-pub mod ramp;
-pub mod rollers;
-pub mod threads;
+pub use physics::{contact, drivetrain, elastic, gear, kinematics, ramp, rollers, threads};
 
 use crate::generated::groups;
-use crate::integrator::{Counters, Dopri5, Rk4, StepFailure, Tolerance, TrBdf2, MAX_DIM};
+use physics::integrator::{Counters, Dopri5, Rk4, StepFailure, Tolerance, TrBdf2, MAX_DIM};
 use crate::variables::{Causality, Store, VarType};
 use drivetrain::{DriveTrain, Snapshot, MAX_STAGES};
 use kinematics::RollerSpeeds;
@@ -140,6 +133,62 @@ pub fn roller_inertia(s: &groups::Stage, density: f64) -> (f64, f64, f64) {
     let length = body_length + 2.0 * s.journal_diameter;
     let transverse = m * (3.0 * r * r + length * length) / 12.0;
     (m, polar, transverse)
+}
+
+/// The physics design of a stage from its parameters.
+pub fn stage_design(s: &groups::Stage) -> physics::design::StageDesign {
+    physics::design::StageDesign {
+        screw_pitch_diameter: s.screw_pitch_diameter,
+        roller_pitch_diameter: s.roller_pitch_diameter,
+        pitch: s.pitch,
+        screw_starts: s.screw_starts,
+        roller_starts: s.roller_starts,
+        nut_starts: s.nut_starts,
+        flank_angle: s.flank_angle,
+        roller_count: s.roller_count,
+        gear_module: s.gear_module,
+        roller_gear_teeth: s.roller_gear_teeth,
+        mating_gear_teeth: s.mating_gear_teeth,
+        axial_damping: s.axial_damping,
+        engaged_threads: s.engaged_threads,
+        dedendum_ratio: s.dedendum_ratio,
+        nut_outer_diameter: s.nut_outer_diameter,
+        screw_bore: s.screw_bore,
+        screw_length: s.screw_length,
+        same_side_loading: s.same_side_loading,
+        thread_relief: s.thread_relief,
+        thread_relief_threads: s.thread_relief_threads,
+        pitch_error: s.pitch_error,
+        nut_thread_modification: s.nut_thread_modification.to_vec(),
+        screw_thread_modification: s.screw_thread_modification.to_vec(),
+        thread_clearance: s.thread_clearance,
+        gear_face_width: s.gear_face_width,
+        gear_pressure_angle: s.gear_pressure_angle,
+        gear_backlash: s.gear_backlash,
+        gear_tooth_stiffness: s.gear_tooth_stiffness,
+        gear_damping: s.gear_damping,
+        gear_impact_velocity: s.gear_impact_velocity,
+        gear_impact_duration: s.gear_impact_duration,
+        journal_diameter: s.journal_diameter,
+        journal_clearance: s.journal_clearance,
+        washer_clearance: s.washer_clearance,
+        cage_mass: s.cage_mass,
+        cage_inertia: s.cage_inertia,
+        max_load: s.max_load,
+    }
+}
+
+/// The physics material from its parameters.
+pub fn material(m: &groups::Material) -> physics::design::Material {
+    physics::design::Material {
+        density: m.density,
+        youngs_modulus: m.youngs_modulus,
+        poisson_ratio: m.poisson_ratio,
+        yield_strength: m.yield_strength,
+        buckling_a: m.buckling_a,
+        buckling_b: m.buckling_b,
+        proportional_slenderness: m.proportional_slenderness,
+    }
 }
 
 /// Safety factors are capped here (no load gives no finite factor).
@@ -773,14 +822,14 @@ impl<V: Mechanism> Model<V> {
                 String::new()
             };
             el.push(
-                threads::StageElastic::build(self.values.stage(i), self.values.material())
+                threads::StageElastic::build(&stage_design(self.values.stage(i)), &material(self.values.material()))
                     .map_err(|e| format!("{p}{e}"))?,
             );
         }
         self.elastic = el;
         let (segments, stepped) = self.values.column_segments();
         let c = threads::column(
-            self.values.material(),
+            &material(self.values.material()),
             self.values.strength().end_factor,
             &segments,
             stepped,
@@ -1279,7 +1328,7 @@ impl<V: Mechanism> Model<V> {
 
 /// One integration call with the chosen method.
 #[allow(clippy::too_many_arguments)]
-fn integrate<S: crate::integrator::OdeSystem + crate::integrator::Nominal>(
+fn integrate<S: physics::integrator::OdeSystem + physics::integrator::Nominal>(
     d: &S,
     solver: groups::Solver,
     tol: Tolerance,

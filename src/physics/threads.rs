@@ -1,11 +1,11 @@
 //! From a stage's parameters to its elastic thread model: the force-deflection curve of the
 //! stage (all rollers), the load share of every thread along it, contact pressure and root
-//! stress (formulas in [`super::elastic`]), and strength and buckling of the screws
+//! stress (formulas in [`crate::elastic`]), and strength and buckling of the screws
 //! (seed 003, physics.md).
 
-use super::elastic::{self, Body, ContactLaw, Hertz, Material, RollerSector, Tooth};
-use super::kinematics;
-use crate::generated::groups;
+use crate::elastic::{self, Body, ContactLaw, Hertz, Material, RollerSector, Tooth};
+use crate::kinematics;
+use crate::design::{self, StageDesign};
 use std::f64::consts::PI;
 
 /// Points of the precomputed force-deflection curve.
@@ -196,7 +196,8 @@ pub struct ThreadState {
     pub root_stress: f64,
 }
 
-pub fn material(m: &groups::Material) -> Material {
+/// The elastic constants of a design material.
+pub fn material(m: &design::Material) -> Material {
     Material {
         youngs_modulus: m.youngs_modulus,
         poisson_ratio: m.poisson_ratio,
@@ -206,7 +207,7 @@ pub fn material(m: &groups::Material) -> Material {
 impl StageElastic {
     /// Builds the thread model and its force-deflection curve (Newton solves of the load
     /// distribution at [`CURVE_POINTS`] loads up to `maxLoad`).
-    pub fn build(s: &groups::Stage, mat: &groups::Material) -> Result<StageElastic, String> {
+    pub fn build(s: &StageDesign, mat: &design::Material) -> Result<StageElastic, String> {
         let m = material(mat);
         let beta = s.flank_angle;
         let (p, n_rollers) = (s.pitch, s.roller_count.max(1) as usize);
@@ -562,7 +563,7 @@ pub fn stepped_fixed_free_euler(e: f64, fixed: Segment, free: Segment) -> f64 {
 /// segment; mu_2 relates a stepped column's Euler load to the uniform one,
 /// F_c = pi^2 E I_1 / (mu_1 mu_2 L)^2 (seed 003).
 pub fn column(
-    mat: &groups::Material,
+    mat: &design::Material,
     end_factor: f64,
     segments: &[Segment],
     fixed_free_stepped: bool,

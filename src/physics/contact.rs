@@ -3,9 +3,9 @@
 //! pairs of the dynamic model: nut-roller and screw-roller threads, screw-roller gears,
 //! roller journal-cage hole, cage face-washer; and the thread contacts' creep law (LuGre form
 //! with seed 001's mu(v) as its sliding limit and Kalker's rolling renewal) that the
-//! roller-level dynamics use ([`super::rollers`]).
+//! roller-level dynamics use ([`crate::rollers`]).
 
-use super::ramp::step;
+use crate::ramp::step;
 
 /// f_n = k d^m1 + c (d'/|d'|) |d'|^m2 d^m3 for penetration d > 0, never pulling
 /// (physics.md; seed 001 Table 2). SI units: k [N/m^m1], c [N (s/m)^m2 / m^m3].

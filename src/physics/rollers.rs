@@ -4,7 +4,7 @@
 //! backlash) and issue 3's elastic threads.
 //!
 //! Degrees of freedom. Global: drive angle and speed, the axial members (positions,
-//! velocities), three energy integrals (the prefix is [`super::drivetrain`]'s layout). Per
+//! velocities), three energy integrals (the prefix is [`crate::drivetrain`]'s layout). Per
 //! stage: the cage (rotation, axial position) and per simulated roller its orbit angle
 //! alpha, absolute spin psi, axial position z, skew gamma_t (rotation about the radial axis:
 //! the tangential position at axial station xi is R alpha + gamma_t xi), radial float e and
@@ -30,10 +30,10 @@
 //! threads left-hand; inverted PRSM: screw and nut left-hand, rollers right-hand (the only
 //! hands that keep the rolling side locked, kinematics.rs).
 
-use super::contact::{creep, norm2, penalty_energy, sliding, Laws};
-use super::drivetrain::{dissipated, drive_work, load_work, v, x, Held};
-use super::gear::MeshStiffness;
-use super::threads::SpringCurve;
+use crate::contact::{creep, norm2, penalty_energy, sliding, Laws};
+use crate::drivetrain::{dissipated, drive_work, load_work, v, x, Held};
+use crate::gear::MeshStiffness;
+use crate::threads::SpringCurve;
 use crate::integrator::{Nominal, OdeSystem};
 use std::f64::consts::PI;
 
@@ -285,7 +285,7 @@ impl RollerTrain<'_> {
         let c = self.coupling_offset();
         match m.rotation {
             Rotation::Drive => {
-                s.theta = y[super::drivetrain::PHI];
+                s.theta = y[crate::drivetrain::PHI];
                 s.omega = omega;
                 s.rot = DRIVE_SLOT;
             }
@@ -516,7 +516,7 @@ impl RollerTrain<'_> {
                     let impact = if g.impact_peak > 0.0 {
                         let rate = (g.roller_teeth * (psd - ald) / TAU).abs();
                         let tau = (phase - phase.floor()) / rate.max(1e-300);
-                        super::gear::impact_pulse(g.impact_peak, g.impact_duration, tau)
+                        crate::gear::impact_pulse(g.impact_peak, g.impact_duration, tau)
                     } else {
                         0.0
                     };
@@ -642,7 +642,7 @@ impl RollerTrain<'_> {
         // bearing F = k (x_0 - x_2) + c (v_0 - v_2).
         if let Some(cp) = &self.coupling {
             let c = self.coupling_offset();
-            let (tw, twd) = (y[super::drivetrain::PHI] - y[c], omega - y[c + 1]);
+            let (tw, twd) = (y[crate::drivetrain::PHI] - y[c], omega - y[c + 1]);
             let (sq, sqd) = (y[x(0)] - y[c + 2], y[v(0)] - y[c + 3]);
             let torque = cp.hexagon_stiffness * tw + cp.hexagon_damping * twd;
             let push = cp.bearing_stiffness * sq + cp.bearing_damping * sqd;
@@ -721,7 +721,7 @@ impl RollerTrain<'_> {
     pub fn initial(&self, t: f64, y: &mut [f64]) {
         y[..self.dim()].iter_mut().for_each(|e| *e = 0.0);
         let omega = self.drive_speed(t, y);
-        y[super::drivetrain::OMEGA] = omega;
+        y[crate::drivetrain::OMEGA] = omega;
         for (i, st) in self.stages.iter().enumerate() {
             for j in 0..st.simulated {
                 y[self.roller_offset(i, j)] = st.home_angle(j);
@@ -738,7 +738,7 @@ impl RollerTrain<'_> {
             if let (Some(cp), Axial::Coupled) = (&self.coupling, st.screw.axial) {
                 // The bearing carries the load: k (x_0 - x_2) = -F; the hexagon turns with the
                 // drive (its static twist settles in the first steps).
-                y[c] = y[super::drivetrain::PHI];
+                y[c] = y[crate::drivetrain::PHI];
                 y[c + 1] = omega;
                 y[c + 2] = y[x(0)] + force / cp.bearing_stiffness;
                 y[c + 3] = y[v(0)];
@@ -857,14 +857,14 @@ impl OdeSystem for RollerTrain<'_> {
             dy[c + 2] = y[c + 3];
             dy[c + 3] /= cp.screw_mass;
         }
-        dy[super::drivetrain::PHI] = omega;
+        dy[crate::drivetrain::PHI] = omega;
         let m = self.members;
         let drive_power = if self.held.torque_driven {
-            dy[super::drivetrain::OMEGA] =
+            dy[crate::drivetrain::OMEGA] =
                 (r * self.held.torque_command + drive_q) / self.held.inertia;
             r * self.held.torque_command * omega
         } else {
-            dy[super::drivetrain::OMEGA] = 0.0;
+            dy[crate::drivetrain::OMEGA] = 0.0;
             -drive_q * omega
         };
         dy[drive_work(m)] = drive_power;

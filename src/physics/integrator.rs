@@ -923,7 +923,7 @@ mod stiff_tests {
             2
         }
         fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
-            let f = crate::model::contact::Friction::seed001();
+            let f = crate::contact::Friction::seed001();
             let (m, k, n, belt) = (1e-3, 1e3, 10.0, 0.01);
             dy[0] = y[1];
             dy[1] = (-k * y[0] - f.coefficient(y[1] - belt) * n) / m;

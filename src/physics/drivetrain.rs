@@ -16,8 +16,8 @@
 //! powers alongside the motion).
 
 use crate::integrator::{Nominal, OdeSystem};
-use crate::model::ramp::ramp_factor;
-use crate::model::threads::SpringCurve;
+use crate::ramp::ramp_factor;
+use crate::threads::SpringCurve;
 use std::f64::consts::PI;
 
 /// Most stages in series (the two-stage PRSM).

@@ -1,0 +1,115 @@
+//! The design of a roller screw as plain value types: what the physics layer is built from.
+//! Every field is SI; the bindings fill these from an FMU's parameters, and nothing here knows
+//! of value references or variable names. Derived quantities (nut pitch diameter, lead, roller
+//! mass) are computed from these, not stored.
+
+/// One roller screw stage: thread and gear geometry, compliance, clearances and masses.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StageDesign {
+    /// Screw thread pitch diameter d_s [m].
+    pub screw_pitch_diameter: f64,
+    /// Roller thread pitch diameter d_r [m].
+    pub roller_pitch_diameter: f64,
+    /// Thread pitch P, common to screw, rollers and nut [m].
+    pub pitch: f64,
+    /// Screw thread starts n_s.
+    pub screw_starts: i32,
+    /// Roller thread starts n_r (1 in every PRSM design).
+    pub roller_starts: i32,
+    /// Nut thread starts n_n.
+    pub nut_starts: i32,
+    /// Thread flank angle beta from the radial plane [rad].
+    pub flank_angle: f64,
+    /// Number of rollers.
+    pub roller_count: i32,
+    /// Module of the synchronizing gears [m].
+    pub gear_module: f64,
+    /// Teeth of each roller gear.
+    pub roller_gear_teeth: i32,
+    /// Teeth of the gear the roller gears mesh with (ring gear or screw gear).
+    pub mating_gear_teeth: i32,
+    /// Axial damping of the stage's thread contacts [N s/m].
+    pub axial_damping: f64,
+    /// Engaged threads per roller and side.
+    pub engaged_threads: i32,
+    /// Tooth height from root to pitch line over the pitch, h_f / P.
+    pub dedendum_ratio: f64,
+    /// Outer diameter of the nut body [m].
+    pub nut_outer_diameter: f64,
+    /// Bore of a hollow screw (0: solid) [m].
+    pub screw_bore: f64,
+    /// Length of the screw as a column (buckling) [m].
+    pub screw_length: f64,
+    /// Screw load and nut support at the same end of the engagement.
+    pub same_side_loading: bool,
+    /// Extra axial clearance of the first nut-side thread, tapering to zero [m].
+    pub thread_relief: f64,
+    /// Threads over which `thread_relief` tapers to zero.
+    pub thread_relief_threads: i32,
+    /// Lead error of the nut thread per thread [m].
+    pub pitch_error: f64,
+    /// Extra axial clearance of each nut-side thread from the supported end [m]; its length
+    /// is the most threads the model takes.
+    pub nut_thread_modification: Vec<f64>,
+    /// Extra axial clearance of each screw-side thread from the supported end [m].
+    pub screw_thread_modification: Vec<f64>,
+    /// Axial play of each roller thread contact between its flanks (roller level) [m].
+    pub thread_clearance: f64,
+    /// Face width of each synchronizing gear [m].
+    pub gear_face_width: f64,
+    /// Pressure angle of the synchronizing gears [rad].
+    pub gear_pressure_angle: f64,
+    /// Total backlash of each roller gear mesh on the line of action [m].
+    pub gear_backlash: f64,
+    /// Single tooth-pair mesh stiffness per face width c' [N/m^2].
+    pub gear_tooth_stiffness: f64,
+    /// Damping of each gear mesh on the line of action [N s/m].
+    pub gear_damping: f64,
+    /// Seed 000's meshing-impact velocity v_m (0: off) [m/s].
+    pub gear_impact_velocity: f64,
+    /// Duration t_m of the meshing-impact pulse [s].
+    pub gear_impact_duration: f64,
+    /// Diameter of the roller journals [m].
+    pub journal_diameter: f64,
+    /// Radial clearance of a journal in its cage hole [m].
+    pub journal_clearance: f64,
+    /// Axial clearance of the cage between the washers, each side [m].
+    pub washer_clearance: f64,
+    /// Mass of the cage [kg].
+    pub cage_mass: f64,
+    /// Rotational inertia of the cage about the screw axis [kg m^2].
+    pub cage_inertia: f64,
+    /// Largest stage load of the precomputed force-deflection curve [N].
+    pub max_load: f64,
+}
+
+impl StageDesign {
+    /// Nut pitch diameter d_n = d_s + 2 d_r (assembly condition) [m].
+    pub fn nut_pitch_diameter(&self) -> f64 {
+        crate::kinematics::nut_pitch_diameter(self.screw_pitch_diameter, self.roller_pitch_diameter)
+    }
+
+    /// Root diameter of the screw, d_s - 2 h_f [m].
+    pub fn screw_root_diameter(&self) -> f64 {
+        self.screw_pitch_diameter - 2.0 * self.dedendum_ratio * self.pitch
+    }
+}
+
+/// Material of screw, rollers and nut.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Material {
+    /// Density [kg/m^3].
+    pub density: f64,
+    /// Young's modulus E [Pa].
+    pub youngs_modulus: f64,
+    /// Poisson's ratio nu.
+    pub poisson_ratio: f64,
+    /// Yield strength, the short-column critical stress of seed 003 [Pa].
+    pub yield_strength: f64,
+    /// Intermediate-column constant a of sigma_c = a - b lambda [Pa].
+    pub buckling_a: f64,
+    /// Intermediate-column constant b of sigma_c = a - b lambda [Pa].
+    pub buckling_b: f64,
+    /// Slenderness above which Euler's formula applies.
+    pub proportional_slenderness: f64,
+}
