@@ -1119,10 +1119,10 @@ impl<V: Mechanism> Model<V> {
         if let Some(cp) = &d.coupling {
             let (c, y) = (d.coupling_offset(), &self.y);
             let omega = self.values.drive().speed;
-            bearing = cp.bearing_stiffness * (y[drivetrain::x(0)] - y[c + 2])
-                + cp.bearing_damping * (y[drivetrain::v(0)] - y[c + 3]);
-            hexagon = cp.hexagon_stiffness * (y[drivetrain::PHI] - y[c])
-                + cp.hexagon_damping * (omega - y[c + 1]);
+            bearing = cp.bearing_stiffness * (y[drivetrain::x(0)] - y[c + rollers::body::POSITION])
+                + cp.bearing_damping * (y[drivetrain::v(0)] - y[c + rollers::body::VELOCITY]);
+            hexagon = cp.hexagon_stiffness * (y[drivetrain::PHI] - y[c + rollers::body::ANGLE])
+                + cp.hexagon_damping * (omega - y[c + rollers::body::SPEED]);
         }
         // Per stage: mean (orbit, spin, cage) speeds, the first roller's state index and the
         // spin sign (the seeds' convention: positive for forward drive).
@@ -1136,11 +1136,11 @@ impl<V: Mechanism> Model<V> {
             let (mut orbit, mut spin) = (0.0, 0.0);
             for j in 0..st.simulated {
                 let o = d.roller_offset(i, j);
-                orbit += self.y[o + 1];
-                spin += signs[i] * (self.y[o + 3] - self.y[o + 1]);
+                orbit += self.y[o + rollers::roller::ORBIT_RATE];
+                spin += signs[i] * (self.y[o + rollers::roller::SPIN_RATE] - self.y[o + rollers::roller::ORBIT_RATE]);
             }
             let m = st.simulated as f64;
-            speeds[i] = (orbit / m, spin / m, self.y[c0 + 1]);
+            speeds[i] = (orbit / m, spin / m, self.y[c0 + rollers::body::SPEED]);
         }
         let y = &self.y;
         self.values.coupling_outputs(bearing, hexagon);
@@ -1170,8 +1170,8 @@ impl<V: Mechanism> Model<V> {
                 // A representative roller stands for every roller.
                 let j = if simulated == 1 { 0 } else { k };
                 let (fs, fnut, (orb, spn)) = if k < rollers && j < f.len() {
-                    let o = first[i] + rollers::PER_ROLLER * j;
-                    let speeds = (y[o + 1], signs[i] * (y[o + 3] - y[o + 1]));
+                    let o = first[i] + rollers::roller::LEN * j;
+                    let speeds = (y[o + rollers::roller::ORBIT_RATE], signs[i] * (y[o + rollers::roller::SPIN_RATE] - y[o + rollers::roller::ORBIT_RATE]));
                     (f[j].screw_contact, f[j].nut_contact, speeds)
                 } else {
                     (0.0, 0.0, (0.0, 0.0))

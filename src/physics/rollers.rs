@@ -37,12 +37,61 @@ use crate::threads::SpringCurve;
 use crate::integrator::{Nominal, OdeSystem};
 use std::f64::consts::PI;
 
-/// States per simulated roller: alpha, alpha', psi, psi', z, z', gamma_t, gamma_t' (skew),
-/// creep of the screw side (2) and the nut side (2), e, e' (radial float), gamma_r, gamma_r'
-/// (tilt in the radial-axial plane).
-pub const PER_ROLLER: usize = 16;
-/// States of a cage: angle, speed, axial position, axial velocity.
-pub const PER_CAGE: usize = 4;
+/// The state slots of one simulated roller, from its first state.
+pub mod roller {
+    /// Orbit angle alpha about the screw axis [rad] and its rate [rad/s].
+    pub const ORBIT: usize = 0;
+    /// Rate of [`ORBIT`].
+    pub const ORBIT_RATE: usize = 1;
+    /// Absolute spin angle psi about the roller's own axis [rad].
+    pub const SPIN: usize = 2;
+    /// Rate of [`SPIN`].
+    pub const SPIN_RATE: usize = 3;
+    /// Axial position z [m].
+    pub const AXIAL: usize = 4;
+    /// Rate of [`AXIAL`].
+    pub const AXIAL_RATE: usize = 5;
+    /// Skew gamma_t, rotation about the radial axis [rad].
+    pub const SKEW: usize = 6;
+    /// Rate of [`SKEW`].
+    pub const SKEW_RATE: usize = 7;
+    /// Tangential creep state of the screw-side thread contact (two components) [m].
+    pub const SCREW_CREEP: usize = 8;
+    /// Tangential creep state of the nut-side thread contact (two components) [m].
+    pub const NUT_CREEP: usize = 10;
+    /// Radial float e [m].
+    pub const FLOAT: usize = 12;
+    /// Rate of [`FLOAT`].
+    pub const FLOAT_RATE: usize = 13;
+    /// Tilt gamma_r in the radial-axial plane [rad].
+    pub const TILT: usize = 14;
+    /// Rate of [`TILT`].
+    pub const TILT_RATE: usize = 15;
+    /// States per simulated roller.
+    pub const LEN: usize = 16;
+    /// Error scale of each slot: 1 mrad, 1 rad/s for angles; 1 um, 1 mm/s axially; 1e-4 rad
+    /// for skew and tilt; 1 um for creep states.
+    pub const NOMINAL: [f64; LEN] = [
+        1e-3, 1.0, 1e-3, 1.0, 1e-6, 1e-3, 1e-4, 1.0, 1e-6, 1e-6, 1e-6, 1e-6, 1e-6, 1e-3, 1e-4, 1.0,
+    ];
+}
+
+/// The state slots of a rigid body that turns and slides on the screw axis (a cage, or the
+/// two-stage's secondary screw), from its first state.
+pub mod body {
+    /// Angle [rad].
+    pub const ANGLE: usize = 0;
+    /// Angular velocity [rad/s].
+    pub const SPEED: usize = 1;
+    /// Axial position [m].
+    pub const POSITION: usize = 2;
+    /// Axial velocity [m/s].
+    pub const VELOCITY: usize = 3;
+    /// States per body.
+    pub const LEN: usize = 4;
+    /// Error scale of each slot: 1 mrad, 1 rad/s, 1 um, 1 mm/s.
+    pub const NOMINAL: [f64; LEN] = [1e-3, 1.0, 1e-6, 1e-3];
+}
 const TAU: f64 = 2.0 * PI;
 
 /// How a member's rotation is given.
@@ -162,7 +211,7 @@ impl Stage {
         self.screw_radius + self.roller_radius
     }
     pub fn dim(&self) -> usize {
-        PER_CAGE + PER_ROLLER * self.simulated
+        body::LEN + roller::LEN * self.simulated
     }
     /// Reactions of each simulated roller count this many times.
     pub fn weight(&self) -> f64 {
@@ -268,7 +317,7 @@ impl RollerTrain<'_> {
 
     /// First state index of simulated roller j of stage i.
     pub fn roller_offset(&self, i: usize, j: usize) -> usize {
-        self.stage_offset(i) + PER_CAGE + PER_ROLLER * j
+        self.stage_offset(i) + body::LEN + roller::LEN * j
     }
 
     /// First state of the coupling (after the stages).
@@ -290,9 +339,9 @@ impl RollerTrain<'_> {
                 s.rot = DRIVE_SLOT;
             }
             Rotation::Coupled => {
-                s.theta = y[c];
-                s.omega = y[c + 1];
-                s.rot = c + 1;
+                s.theta = y[c + body::ANGLE];
+                s.omega = y[c + body::SPEED];
+                s.rot = c + body::SPEED;
             }
             Rotation::Fixed => {}
         }
@@ -303,9 +352,9 @@ impl RollerTrain<'_> {
                 s.ax = v(k);
             }
             Axial::Coupled => {
-                s.z = y[c + 2];
-                s.vz = y[c + 3];
-                s.ax = c + 3;
+                s.z = y[c + body::POSITION];
+                s.vz = y[c + body::VELOCITY];
+                s.ax = c + body::VELOCITY;
             }
             Axial::Fixed => {}
         }
@@ -338,7 +387,7 @@ impl RollerTrain<'_> {
             let carrier = if st.carrier_is_nut { nu } else { sc };
             let mate = if st.gears.internal { nu } else { sc };
             let c0 = self.stage_offset(i);
-            let (th_c, om_c, z_c, vz_c) = (y[c0], y[c0 + 1], y[c0 + 2], y[c0 + 3]);
+            let (th_c, om_c, z_c, vz_c) = (y[c0 + body::ANGLE], y[c0 + body::SPEED], y[c0 + body::POSITION], y[c0 + body::VELOCITY]);
             let r_orb = st.orbit_radius();
             let (rs, rr, rn) = (st.screw_radius, st.roller_radius, st.nut_radius);
             let (ls, ln, lr) = (st.screw_lead, st.nut_lead, st.roller_lead);
@@ -350,12 +399,12 @@ impl RollerTrain<'_> {
             for j in 0..st.simulated {
                 let o = self.roller_offset(i, j);
                 let a0 = st.home_angle(j);
-                let (al, ald) = (y[o] - a0, y[o + 1]);
-                let (ps, psd) = (y[o + 2], y[o + 3]);
-                let (z, zd) = (y[o + 4], y[o + 5]);
-                let (ga, gad) = (y[o + 6], y[o + 7]);
-                let (e, ed) = (y[o + 12], y[o + 13]);
-                let (gr, grd) = (y[o + 14], y[o + 15]);
+                let (al, ald) = (y[o + roller::ORBIT] - a0, y[o + roller::ORBIT_RATE]);
+                let (ps, psd) = (y[o + roller::SPIN], y[o + roller::SPIN_RATE]);
+                let (z, zd) = (y[o + roller::AXIAL], y[o + roller::AXIAL_RATE]);
+                let (ga, gad) = (y[o + roller::SKEW], y[o + roller::SKEW_RATE]);
+                let (e, ed) = (y[o + roller::FLOAT], y[o + roller::FLOAT_RATE]);
+                let (gr, grd) = (y[o + roller::TILT], y[o + roller::TILT_RATE]);
                 let (mut qa, mut qp, mut qz, mut qg) = (0.0, 0.0, 0.0, 0.0);
                 let (mut qe, mut qr) = (0.0, 0.0);
                 let mut out = RollerForces::default();
@@ -462,7 +511,7 @@ impl RollerTrain<'_> {
                     let v1 = r_orb * (ald + gad * xs / r_orb) + spin_sign * rr * psd - rm * m.omega;
                     let v2 = sb * (zd - m.vz);
                     let roll = 0.5 * ((rm * (m.omega - ald)).abs() + (rr * (psd - ald)).abs());
-                    let k0 = if screw { o + 8 } else { o + 10 };
+                    let k0 = o + if screw { roller::SCREW_CREEP } else { roller::NUT_CREEP };
                     let (f1, f2, zd1, zd2) = creep(laws, n_side, y[k0], y[k0 + 1], v1, v2, roll);
                     if let Some(a) = acc.as_deref_mut() {
                         a.dy[k0] = zd1;
@@ -576,14 +625,14 @@ impl RollerTrain<'_> {
                     }
                 }
                 if let Some(a) = acc.as_deref_mut() {
-                    a.dy[o + 13] += qe;
-                    a.dy[o + 15] += qr;
+                    a.dy[o + roller::FLOAT_RATE] += qe;
+                    a.dy[o + roller::TILT_RATE] += qr;
                 }
                 if let Some(a) = acc.as_deref_mut() {
-                    a.dy[o + 1] += qa;
-                    a.dy[o + 3] += qp;
-                    a.dy[o + 5] += qz;
-                    a.dy[o + 7] += qg;
+                    a.dy[o + roller::ORBIT_RATE] += qa;
+                    a.dy[o + roller::SPIN_RATE] += qp;
+                    a.dy[o + roller::AXIAL_RATE] += qz;
+                    a.dy[o + roller::SKEW_RATE] += qg;
                 }
                 if let Some(fs) = forces.as_deref_mut() {
                     fs[i][j] = out;
@@ -618,8 +667,8 @@ impl RollerTrain<'_> {
             dissipation += w * diss_stage;
             potential += w * pot_stage;
             if let Some(a) = acc.as_deref_mut() {
-                a.dy[c0 + 1] += w * q_c_rot;
-                a.dy[c0 + 3] += w * q_c_ax;
+                a.dy[c0 + body::SPEED] += w * q_c_rot;
+                a.dy[c0 + body::VELOCITY] += w * q_c_ax;
                 for (m, q_rot, q_ax) in [(sc, q_sc_rot, q_sc_ax), (nu, q_nu_rot, q_nu_ax)] {
                     match m.rot {
                         DRIVE_SLOT => drive_q += w * q_rot,
@@ -642,17 +691,17 @@ impl RollerTrain<'_> {
         // bearing F = k (x_0 - x_2) + c (v_0 - v_2).
         if let Some(cp) = &self.coupling {
             let c = self.coupling_offset();
-            let (tw, twd) = (y[crate::drivetrain::PHI] - y[c], omega - y[c + 1]);
-            let (sq, sqd) = (y[x(0)] - y[c + 2], y[v(0)] - y[c + 3]);
+            let (tw, twd) = (y[crate::drivetrain::PHI] - y[c + body::ANGLE], omega - y[c + body::SPEED]);
+            let (sq, sqd) = (y[x(0)] - y[c + body::POSITION], y[v(0)] - y[c + body::VELOCITY]);
             let torque = cp.hexagon_stiffness * tw + cp.hexagon_damping * twd;
             let push = cp.bearing_stiffness * sq + cp.bearing_damping * sqd;
             dissipation += cp.hexagon_damping * twd * twd + cp.bearing_damping * sqd * sqd;
             potential += 0.5 * (cp.hexagon_stiffness * tw * tw + cp.bearing_stiffness * sq * sq);
             drive_q -= torque;
             if let Some(a) = acc {
-                a.dy[c + 1] += torque;
+                a.dy[c + body::SPEED] += torque;
                 a.dy[v(0)] -= push;
-                a.dy[c + 3] += push;
+                a.dy[c + body::VELOCITY] += push;
             }
         }
         (drive_q, dissipation, potential)
@@ -664,16 +713,16 @@ impl RollerTrain<'_> {
         for (i, st) in self.stages.iter().enumerate() {
             let c0 = self.stage_offset(i);
             let r = st.orbit_radius();
-            e += 0.5 * st.cage_inertia * y[c0 + 1].powi(2) + 0.5 * st.cage_mass * y[c0 + 3].powi(2);
+            e += 0.5 * st.cage_inertia * y[c0 + body::SPEED].powi(2) + 0.5 * st.cage_mass * y[c0 + body::VELOCITY].powi(2);
             let mut er = 0.0;
             for j in 0..st.simulated {
                 let o = self.roller_offset(i, j);
-                let ro = r + y[o + 12];
+                let ro = r + y[o + roller::FLOAT];
                 er += 0.5
                     * st.roller_mass
-                    * (ro * ro * y[o + 1].powi(2) + y[o + 5].powi(2) + y[o + 13].powi(2))
-                    + 0.5 * st.roller_polar_inertia * y[o + 3].powi(2)
-                    + 0.5 * st.roller_transverse_inertia * (y[o + 7].powi(2) + y[o + 15].powi(2));
+                    * (ro * ro * y[o + roller::ORBIT_RATE].powi(2) + y[o + roller::AXIAL_RATE].powi(2) + y[o + roller::FLOAT_RATE].powi(2))
+                    + 0.5 * st.roller_polar_inertia * y[o + roller::SPIN_RATE].powi(2)
+                    + 0.5 * st.roller_transverse_inertia * (y[o + roller::SKEW_RATE].powi(2) + y[o + roller::TILT_RATE].powi(2));
             }
             e += st.weight() * er;
         }
@@ -682,7 +731,7 @@ impl RollerTrain<'_> {
         }
         if let Some(cp) = &self.coupling {
             let c = self.coupling_offset();
-            e += 0.5 * cp.screw_inertia * y[c + 1].powi(2) + 0.5 * cp.screw_mass * y[c + 3].powi(2);
+            e += 0.5 * cp.screw_inertia * y[c + body::SPEED].powi(2) + 0.5 * cp.screw_mass * y[c + body::VELOCITY].powi(2);
         }
         if self.held.torque_driven {
             e += 0.5 * self.held.inertia * omega * omega;
@@ -732,16 +781,16 @@ impl RollerTrain<'_> {
         let axial = |a: Axial, y: &[f64]| match a {
             Axial::Fixed => 0.0,
             Axial::Member(k) => y[x(k)],
-            Axial::Coupled => y[c + 2],
+            Axial::Coupled => y[c + body::POSITION],
         };
         for (i, st) in self.stages.iter().enumerate() {
             if let (Some(cp), Axial::Coupled) = (&self.coupling, st.screw.axial) {
                 // The bearing carries the load: k (x_0 - x_2) = -F; the hexagon turns with the
                 // drive (its static twist settles in the first steps).
-                y[c] = y[crate::drivetrain::PHI];
-                y[c + 1] = omega;
-                y[c + 2] = y[x(0)] + force / cp.bearing_stiffness;
-                y[c + 3] = y[v(0)];
+                y[c + body::ANGLE] = y[crate::drivetrain::PHI];
+                y[c + body::SPEED] = omega;
+                y[c + body::POSITION] = y[x(0)] + force / cp.bearing_stiffness;
+                y[c + body::VELOCITY] = y[v(0)];
             }
             let (cs, cn) = self.curves[i];
             let n = st.rollers as f64;
@@ -770,7 +819,7 @@ impl RollerTrain<'_> {
             let velocity = |a: Axial, y: &[f64]| match a {
                 Axial::Fixed => 0.0,
                 Axial::Member(k) => y[v(k)],
-                Axial::Coupled => y[c + 3],
+                Axial::Coupled => y[c + body::VELOCITY],
             };
             if let Axial::Member(k) = st.nut.axial {
                 y[v(k)] = velocity(st.screw.axial, y) + st.screw_lead.abs() * omega / TAU;
@@ -784,15 +833,15 @@ impl RollerTrain<'_> {
             };
             for j in 0..st.simulated {
                 let o = self.roller_offset(i, j);
-                y[o + 1] = orbit;
-                y[o + 3] = spin;
-                y[o + 4] = roller_z;
-                y[o + 5] = velocity(carrier, y);
+                y[o + roller::ORBIT_RATE] = orbit;
+                y[o + roller::SPIN_RATE] = spin;
+                y[o + roller::AXIAL] = roller_z;
+                y[o + roller::AXIAL_RATE] = velocity(carrier, y);
             }
             let c0 = self.stage_offset(i);
-            y[c0 + 1] = orbit;
-            y[c0 + 2] = axial(carrier, y);
-            y[c0 + 3] = velocity(carrier, y);
+            y[c0 + body::SPEED] = orbit;
+            y[c0 + body::POSITION] = axial(carrier, y);
+            y[c0 + body::VELOCITY] = velocity(carrier, y);
         }
     }
 }
@@ -825,37 +874,37 @@ impl OdeSystem for RollerTrain<'_> {
         }
         for (i, st) in self.stages.iter().enumerate() {
             let c0 = self.stage_offset(i);
-            dy[c0] = y[c0 + 1];
-            dy[c0 + 1] /= st.cage_inertia;
-            dy[c0 + 2] = y[c0 + 3];
-            dy[c0 + 3] /= st.cage_mass;
+            dy[c0 + body::ANGLE] = y[c0 + body::SPEED];
+            dy[c0 + body::SPEED] /= st.cage_inertia;
+            dy[c0 + body::POSITION] = y[c0 + body::VELOCITY];
+            dy[c0 + body::VELOCITY] /= st.cage_mass;
             let r_orb = st.orbit_radius();
             for j in 0..st.simulated {
                 let o = self.roller_offset(i, j);
                 // Orbit and radial float (Lagrange with T = m ((R + e)^2 a'^2 + e'^2) / 2):
                 // d/dt (m (R + e)^2 a') = Q_a,  m e'' = Q_e + m (R + e) a'^2.
-                let ro = r_orb + y[o + 12];
+                let ro = r_orb + y[o + roller::FLOAT];
                 let m_r = st.roller_mass;
-                dy[o] = y[o + 1];
-                dy[o + 1] = (dy[o + 1] - 2.0 * m_r * ro * y[o + 13] * y[o + 1]) / (m_r * ro * ro);
-                dy[o + 12] = y[o + 13];
-                dy[o + 13] = (dy[o + 13] + m_r * ro * y[o + 1] * y[o + 1]) / m_r;
-                dy[o + 14] = y[o + 15];
-                dy[o + 15] /= st.roller_transverse_inertia;
-                dy[o + 2] = y[o + 3];
-                dy[o + 3] /= st.roller_polar_inertia;
-                dy[o + 4] = y[o + 5];
-                dy[o + 5] /= st.roller_mass;
-                dy[o + 6] = y[o + 7];
-                dy[o + 7] /= st.roller_transverse_inertia;
+                dy[o + roller::ORBIT] = y[o + roller::ORBIT_RATE];
+                dy[o + roller::ORBIT_RATE] = (dy[o + roller::ORBIT_RATE] - 2.0 * m_r * ro * y[o + roller::FLOAT_RATE] * y[o + roller::ORBIT_RATE]) / (m_r * ro * ro);
+                dy[o + roller::FLOAT] = y[o + roller::FLOAT_RATE];
+                dy[o + roller::FLOAT_RATE] = (dy[o + roller::FLOAT_RATE] + m_r * ro * y[o + roller::ORBIT_RATE] * y[o + roller::ORBIT_RATE]) / m_r;
+                dy[o + roller::TILT] = y[o + roller::TILT_RATE];
+                dy[o + roller::TILT_RATE] /= st.roller_transverse_inertia;
+                dy[o + roller::SPIN] = y[o + roller::SPIN_RATE];
+                dy[o + roller::SPIN_RATE] /= st.roller_polar_inertia;
+                dy[o + roller::AXIAL] = y[o + roller::AXIAL_RATE];
+                dy[o + roller::AXIAL_RATE] /= st.roller_mass;
+                dy[o + roller::SKEW] = y[o + roller::SKEW_RATE];
+                dy[o + roller::SKEW_RATE] /= st.roller_transverse_inertia;
             }
         }
         if let Some(cp) = &self.coupling {
             let c = self.coupling_offset();
-            dy[c] = y[c + 1];
-            dy[c + 1] /= cp.screw_inertia;
-            dy[c + 2] = y[c + 3];
-            dy[c + 3] /= cp.screw_mass;
+            dy[c + body::ANGLE] = y[c + body::SPEED];
+            dy[c + body::SPEED] /= cp.screw_inertia;
+            dy[c + body::POSITION] = y[c + body::VELOCITY];
+            dy[c + body::VELOCITY] /= cp.screw_mass;
         }
         dy[crate::drivetrain::PHI] = omega;
         let m = self.members;
@@ -891,14 +940,10 @@ impl Nominal for RollerTrain<'_> {
         let mut k = i - p;
         for st in self.stages {
             if k < st.dim() {
-                if k < PER_CAGE {
-                    return [1e-3, 1.0, 1e-6, 1e-3][k];
+                if k < body::LEN {
+                    return body::NOMINAL[k];
                 }
-                let r = (k - PER_CAGE) % PER_ROLLER;
-                return [
-                    1e-3, 1.0, 1e-3, 1.0, 1e-6, 1e-3, 1e-4, 1.0, 1e-6, 1e-6, 1e-6, 1e-6, 1e-6,
-                    1e-3, 1e-4, 1.0,
-                ][r];
+                return roller::NOMINAL[(k - body::LEN) % roller::LEN];
             }
             k -= st.dim();
         }
