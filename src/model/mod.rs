@@ -449,7 +449,6 @@ impl<V: Mechanism> Model<V> {
             internal: lay.internal_gears,
         };
         let cos_a = s.gear_pressure_angle.cos();
-        let (screw_halves, nut_halves) = el.halves(v.load().force);
         rollers::Stage {
             rollers: n,
             simulated,
@@ -469,8 +468,6 @@ impl<V: Mechanism> Model<V> {
             // the stage damping c of the lumped model.
             thread_damping: 2.0 * s.axial_damping / n as f64,
             tan_beta: s.flank_angle.tan(),
-            screw_halves,
-            nut_halves,
             thread_clearance: s.thread_clearance,
             gears: rollers::Gears {
                 internal: lay.internal_gears,
@@ -518,15 +515,19 @@ impl<V: Mechanism> Model<V> {
     ) -> rollers::RollerTrain<'a> {
         let mut curves = [(fallback, fallback); drivetrain::MAX_STAGES];
         let mut mass = [0.0; drivetrain::MAX_STAGES];
+        let mut halves = [([(0.0, 0.0); 2], [(0.0, 0.0); 2]); drivetrain::MAX_STAGES];
         for i in 0..V::STAGES {
             if let Some(e) = elastic.get(i) {
                 curves[i] = (&e.screw_side, &e.nut_side);
+                // The thread stations and shares along the rollers follow the held load.
+                halves[i] = e.halves(v.load().force);
             }
             mass[i] = v.stage_mass(i);
         }
         rollers::RollerTrain {
             stages,
             curves,
+            halves,
             laws: Self::laws(v),
             members: V::STAGES,
             mass,
@@ -863,11 +864,6 @@ impl<V: Mechanism> Model<V> {
         let (t0, y) = (self.time, &mut self.y);
         let (dopri, implicit, rk) = (&mut self.dopri, &mut self.implicit, &mut self.rk);
         let result = if self.values.dynamics().model != 0 {
-            // The thread stations and shares along the rollers follow the held load.
-            let f = self.values.load().force;
-            for (st, el) in self.roller_stages.iter_mut().zip(&self.elastic) {
-                (st.screw_halves, st.nut_halves) = el.halves(f);
-            }
             let d = Self::roller_train(
                 &self.values,
                 &self.roller_stages,

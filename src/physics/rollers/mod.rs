@@ -30,7 +30,9 @@
 //! threads left-hand; inverted PRSM: screw and nut left-hand, rollers right-hand (the only
 //! hands that keep the rolling side locked, kinematics.rs).
 
-use crate::contact::{creep, norm2, penalty_energy, sliding, Laws};
+mod contacts;
+
+use crate::contact::Laws;
 use crate::drivetrain::{dissipated, drive_work, load_work, v, x, Held};
 use crate::gear::MeshStiffness;
 use crate::threads::SpringCurve;
@@ -186,10 +188,6 @@ pub struct Stage {
     /// Damping of each thread contact (one roller, one side) [N s/m].
     pub thread_damping: f64,
     pub tan_beta: f64,
-    /// The two thread stations of each side: (share of the side's load, axial station from
-    /// the roller centre towards the nut's supported end [m]), from issue 3's distribution.
-    pub screw_halves: [(f64, f64); 2],
-    pub nut_halves: [(f64, f64); 2],
     /// Axial play of each thread contact between its two flanks [m].
     pub thread_clearance: f64,
     pub gears: Gears,
@@ -234,6 +232,10 @@ pub struct RollerTrain<'a> {
     pub stages: &'a [Stage],
     /// Per-roller side curves of each stage (screw, nut).
     pub curves: [(&'a SpringCurve, &'a SpringCurve); 2],
+    /// The two thread stations of each side of each stage, screw side then nut side: (share
+    /// of the side's load, axial station from the roller centre towards the nut's supported
+    /// end [m]), from the elastic model's load distribution at the held load.
+    pub halves: [Halves; 2],
     pub laws: Laws,
     /// Axial members: masses; the last carries the external force.
     pub members: usize,
@@ -241,6 +243,9 @@ pub struct RollerTrain<'a> {
     pub held: Held,
     pub coupling: Option<Coupling>,
 }
+
+/// The two thread stations of a stage's screw side and nut side.
+pub type Halves = ([(f64, f64); 2], [(f64, f64); 2]);
 
 /// Forces of one roller at one instant (outputs).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -361,352 +366,6 @@ impl RollerTrain<'_> {
         s
     }
 
-    /// Evaluates all contacts. With `dy`, adds the generalized forces into the velocity
-    /// slots of dy (accelerations are formed by the caller) and returns (drive torque on
-    /// the drive angle, dissipated power, stored potential energy: of the threads only when
-    /// `energy`); `forces` receives the per-roller forces when given.
-    fn contacts(
-        &self,
-        t: f64,
-        y: &[f64],
-        omega: f64,
-        mut acc: Option<&mut Acc>,
-        mut forces: Option<&mut [Vec<RollerForces>]>,
-        energy: bool,
-    ) -> (f64, f64, f64) {
-        let _ = t;
-        let laws = &self.laws;
-        let mut drive_q = 0.0;
-        let mut dissipation = 0.0;
-        let mut potential = 0.0;
-        for (i, st) in self.stages.iter().enumerate() {
-            let (curve_s, curve_n) = self.curves[i];
-            let w = st.weight();
-            let sc = self.member(&st.screw, y, omega);
-            let nu = self.member(&st.nut, y, omega);
-            let carrier = if st.carrier_is_nut { nu } else { sc };
-            let mate = if st.gears.internal { nu } else { sc };
-            let c0 = self.stage_offset(i);
-            let (th_c, om_c, z_c, vz_c) = (y[c0 + body::ANGLE], y[c0 + body::SPEED], y[c0 + body::POSITION], y[c0 + body::VELOCITY]);
-            let r_orb = st.orbit_radius();
-            let (rs, rr, rn) = (st.screw_radius, st.roller_radius, st.nut_radius);
-            let (ls, ln, lr) = (st.screw_lead, st.nut_lead, st.roller_lead);
-            let sb = st.sin_beta;
-            // Forces on members and cage are collected here, scaled by w at the end.
-            let (mut q_sc_rot, mut q_sc_ax, mut q_nu_rot, mut q_nu_ax) = (0.0, 0.0, 0.0, 0.0);
-            let (mut q_c_rot, mut q_c_ax) = (0.0, 0.0);
-            let (mut diss_stage, mut pot_stage) = (0.0, 0.0);
-            for j in 0..st.simulated {
-                let o = self.roller_offset(i, j);
-                let a0 = st.home_angle(j);
-                let (al, ald) = (y[o + roller::ORBIT] - a0, y[o + roller::ORBIT_RATE]);
-                let (ps, psd) = (y[o + roller::SPIN], y[o + roller::SPIN_RATE]);
-                let (z, zd) = (y[o + roller::AXIAL], y[o + roller::AXIAL_RATE]);
-                let (ga, gad) = (y[o + roller::SKEW], y[o + roller::SKEW_RATE]);
-                let (e, ed) = (y[o + roller::FLOAT], y[o + roller::FLOAT_RATE]);
-                let (gr, grd) = (y[o + roller::TILT], y[o + roller::TILT_RATE]);
-                let (mut qa, mut qp, mut qz, mut qg) = (0.0, 0.0, 0.0, 0.0);
-                let (mut qe, mut qr) = (0.0, 0.0);
-                let mut out = RollerForces::default();
-                let tb = st.tan_beta;
-
-                // --- threads, per side at two stations xi_h carrying the shares w_h of issue 3's
-                // load distribution; at each, both flanks as compression-only contacts:
-                //   x1 = u - rho - c/2, x2 = -u - rho - c/2, V = w_h (E(x1) + E(x2)),
-                // u the axial approach of the thread phases (kinematics.rs) with
-                // a = alpha + gamma_t xi / R, rho = +-(e + gamma_r xi) tan(beta) the radial
-                // opening (outward opens the screw side, closes the nut side).
-                // Screw side: u_s = z_S - z + [L_s (a - th_S) - P_r (a - psi)] / 2pi.
-                // Nut side:   u_n = z - z_N + [P_r (a - psi) - L_n (a - th_N)] / 2pi.
-                for side in 0..2 {
-                    let screw = side == 0;
-                    let (curve, halves) = if screw {
-                        (curve_s, &st.screw_halves)
-                    } else {
-                        (curve_n, &st.nut_halves)
-                    };
-                    let m = if screw { sc } else { nu };
-                    // du/d(alpha), du/d(psi), du/d(theta_member), du/d(z), du/d(z_member)
-                    let (da, dp, dm, dz, dzm) = if screw {
-                        ((ls - lr) / TAU, lr / TAU, -ls / TAU, -1.0, 1.0)
-                    } else {
-                        ((lr - ln) / TAU, -lr / TAU, ln / TAU, 1.0, -1.0)
-                    };
-                    let rho_sign = if screw { 1.0 } else { -1.0 };
-                    let (mut normal, mut axial, mut station_n) = (0.0, 0.0, 0.0);
-                    for &(wh, xi) in halves.iter() {
-                        if wh <= 0.0 {
-                            continue;
-                        }
-                        let a = al + ga * xi / r_orb;
-                        let ad = ald + gad * xi / r_orb;
-                        let (u, ud) = if screw {
-                            (
-                                sc.z - z + (ls * (a - sc.theta) - lr * (a - ps)) / TAU,
-                                sc.vz - zd + (ls * (ad - sc.omega) - lr * (ad - psd)) / TAU,
-                            )
-                        } else {
-                            (
-                                z - nu.z + (lr * (a - ps) - ln * (a - nu.theta)) / TAU,
-                                zd - nu.vz + (lr * (ad - psd) - ln * (ad - nu.omega)) / TAU,
-                            )
-                        };
-                        out.deflection += wh * u;
-                        let rho = rho_sign * (e + gr * xi) * tb;
-                        let rhod = rho_sign * (ed + grd * xi) * tb;
-                        let half_c = 0.5 * st.thread_clearance;
-                        let c_h = wh * st.thread_damping;
-                        let mut f_ax = 0.0;
-                        let mut f_rad = 0.0;
-                        for (sg, x, xd) in [
-                            (1.0, u - rho - half_c, ud - rhod),
-                            (-1.0, -u - rho - half_c, -ud - rhod),
-                        ] {
-                            if x > 0.0 {
-                                let fe = wh * curve.force(x).0;
-                                let f = fe + c_h * xd;
-                                if energy {
-                                    pot_stage += wh * curve.energy(x);
-                                }
-                                diss_stage += c_h * xd * xd;
-                                f_ax += sg * f;
-                                f_rad += f;
-                                normal += fe;
-                                axial += sg * fe;
-                                station_n += fe * xi;
-                            }
-                        }
-                        // Q = -f_ax du/dq + f_rad drho/dq
-                        qa -= f_ax * da;
-                        qg -= f_ax * da * xi / r_orb;
-                        qp -= f_ax * dp;
-                        qz -= f_ax * dz;
-                        let q_rot = -f_ax * dm;
-                        let q_ax = -f_ax * dzm;
-                        if screw {
-                            q_sc_rot += q_rot;
-                            q_sc_ax += q_ax;
-                        } else {
-                            q_nu_rot += q_rot;
-                            q_nu_ax += q_ax;
-                        }
-                        qe += f_rad * rho_sign * tb;
-                        qr += f_rad * rho_sign * tb * xi;
-                    }
-                    let to_normal = if screw {
-                        st.screw_axial_to_normal
-                    } else {
-                        st.nut_axial_to_normal
-                    };
-                    let n_side = normal / to_normal;
-                    let xs = if normal > 0.0 {
-                        station_n / normal
-                    } else {
-                        0.0
-                    };
-                    // Creep friction at the side's load centre: slip of the roller against the
-                    // member at the pitch point, circumferential R a' -/+ r_r psi' - r_m th_m',
-                    // along the flank sin(beta) (z' - z_m').
-                    let (rm, spin_sign) = if screw { (rs, -1.0) } else { (rn, 1.0) };
-                    let v1 = r_orb * (ald + gad * xs / r_orb) + spin_sign * rr * psd - rm * m.omega;
-                    let v2 = sb * (zd - m.vz);
-                    let roll = 0.5 * ((rm * (m.omega - ald)).abs() + (rr * (psd - ald)).abs());
-                    let k0 = o + if screw { roller::SCREW_CREEP } else { roller::NUT_CREEP };
-                    let (f1, f2, zd1, zd2) = creep(laws, n_side, y[k0], y[k0 + 1], v1, v2, roll);
-                    if let Some(a) = acc.as_deref_mut() {
-                        a.dy[k0] = zd1;
-                        a.dy[k0 + 1] = zd2;
-                    }
-                    diss_stage += f1 * v1 + f2 * v2;
-                    qa -= f1 * r_orb;
-                    qg -= f1 * xs;
-                    qp -= f1 * spin_sign * rr;
-                    qz -= f2 * sb;
-                    if screw {
-                        q_sc_rot += f1 * rs;
-                        q_sc_ax += f2 * sb;
-                        out.screw_contact = n_side;
-                        out.screw_axial = axial;
-                        out.screw_friction = norm2(f1, f2);
-                    } else {
-                        q_nu_rot += f1 * rn;
-                        q_nu_ax += f2 * sb;
-                        out.nut_contact = n_side;
-                        out.nut_axial = -axial;
-                        out.nut_friction = norm2(f1, f2);
-                    }
-                }
-
-                // --- gears at both ends: delta = r_bG (th_G - a_k) + kappa r_br (psi - a_k),
-                // kappa = +1 external (screw gear), -1 internal (ring gear); penetration
-                // g = |delta| - b(e) with the half backlash changed by the centre distance
-                // (external: +dr sin(phi), internal: -dr sin(phi), dr = e + gamma_r xi);
-                // force k(phase) g + c g' (seed 000 mesh, gear.rs), plus seed 000's impact.
-                let g = &st.gears;
-                let kappa = if g.internal { -1.0 } else { 1.0 };
-                let (rbg, rbr) = (g.mating_base_radius, g.roller_base_radius);
-                let phase = g.roller_teeth * (ps - al) / TAU + st.mesh_offset(j);
-                let (k, dk) = g.stiffness.smooth(phase, g.transition);
-                for (side, xi) in [(0usize, -g.station), (1, g.station)] {
-                    let a_k = al + ga * xi / r_orb;
-                    let ad_k = ald + gad * xi / r_orb;
-                    let d = rbg * (mate.theta - a_k) + kappa * rbr * (ps - a_k);
-                    let dd = rbg * (mate.omega - ad_k) + kappa * rbr * (psd - ad_k);
-                    let sb_g = kappa * g.sin_pressure_angle;
-                    let b = g.half_backlash + sb_g * (e + gr * xi);
-                    let bd = sb_g * (ed + grd * xi);
-                    let pen = d.abs() - b;
-                    if pen <= 0.0 {
-                        continue;
-                    }
-                    let sd = d.signum();
-                    let pend = sd * dd - bd;
-                    let damp = g.damping * pend;
-                    let impact = if g.impact_peak > 0.0 {
-                        let rate = (g.roller_teeth * (psd - ald) / TAU).abs();
-                        let tau = (phase - phase.floor()) / rate.max(1e-300);
-                        crate::gear::impact_pulse(g.impact_peak, g.impact_duration, tau)
-                    } else {
-                        0.0
-                    };
-                    let fg = k * pen + damp + impact;
-                    pot_stage += 0.5 * k * pen * pen;
-                    // Work of the damping and of the impact pulse (which may feed energy in).
-                    diss_stage += (damp + impact) * pend;
-                    // Q = -fg dg/dq - (k'/2) g^2 dphase/dq; dg/dq = sd ddelta/dq - db/dq
-                    let dd_da = -(rbg + kappa * rbr);
-                    let e_phase = 0.5 * dk * pen * pen * g.roller_teeth / TAU;
-                    qa -= fg * sd * dd_da - e_phase;
-                    qg -= fg * sd * dd_da * xi / r_orb;
-                    qp -= fg * sd * kappa * rbr + e_phase;
-                    qe += fg * sb_g;
-                    qr += fg * sb_g * xi;
-                    if g.internal {
-                        q_nu_rot -= fg * sd * rbg;
-                    } else {
-                        q_sc_rot -= fg * sd * rbg;
-                    }
-                    out.gear[side] = fg * sd;
-                }
-
-                // --- journals in the cage holes: offset of the journal centre from the hole's,
-                // radial e + gamma_r xi and tangential R (alpha - th_C) + gamma_t xi, radial
-                // clearance; seed 001 penalty law on |d| - clearance, ADAMS friction on the
-                // journal's spin and axial slip against the hole.
-                for (side, xi) in [(0usize, -st.journal_station), (1, st.journal_station)] {
-                    let dr_ = e + gr * xi;
-                    let dt_ = r_orb * (al - th_c) + ga * xi;
-                    let drd = ed + grd * xi;
-                    let dtd = r_orb * (ald - om_c) + gad * xi;
-                    let dist = norm2(dr_, dt_);
-                    let pen = dist - st.journal_clearance;
-                    if pen > 0.0 {
-                        let (nr, nt) = (dr_ / dist, dt_ / dist);
-                        let rate = nr * drd + nt * dtd;
-                        let (fj, en, damp) = penalty_energy(&laws.penalty, pen, rate);
-                        pot_stage += en;
-                        diss_stage += damp * rate;
-                        // Q = -fj d|d|/dq
-                        qe -= fj * nr;
-                        qr -= fj * nr * xi;
-                        qa -= fj * nt * r_orb;
-                        q_c_rot += fj * nt * r_orb;
-                        qg -= fj * nt * xi;
-                        out.journal[side] = fj;
-                        // Friction: slip (r_j (psi' - th_C'), z' - z_C').
-                        let v1 = st.journal_radius * (psd - om_c);
-                        let v2 = zd - vz_c;
-                        let (f1, f2) = sliding(&laws.friction, fj, v1, v2);
-                        diss_stage += f1 * v1 + f2 * v2;
-                        qp -= f1 * st.journal_radius;
-                        q_c_rot += f1 * st.journal_radius;
-                        qz -= f2;
-                        q_c_ax += f2;
-                    }
-                }
-                if let Some(a) = acc.as_deref_mut() {
-                    a.dy[o + roller::FLOAT_RATE] += qe;
-                    a.dy[o + roller::TILT_RATE] += qr;
-                }
-                if let Some(a) = acc.as_deref_mut() {
-                    a.dy[o + roller::ORBIT_RATE] += qa;
-                    a.dy[o + roller::SPIN_RATE] += qp;
-                    a.dy[o + roller::AXIAL_RATE] += qz;
-                    a.dy[o + roller::SKEW_RATE] += qg;
-                }
-                if let Some(fs) = forces.as_deref_mut() {
-                    fs[i][j] = out;
-                }
-            }
-            // --- cage faces against the washers on the carrier member (axial gap
-            // washerClearance each side), penalty law and friction on the relative turning.
-            for sgn in [-1.0f64, 1.0] {
-                let pen = sgn * (z_c - carrier.z) - st.washer_clearance;
-                if pen > 0.0 {
-                    let rate = sgn * (vz_c - carrier.vz);
-                    let (fw, e, damp) = penalty_energy(&laws.penalty, pen, rate);
-                    pot_stage += e / w;
-                    diss_stage += damp * rate / w;
-                    q_c_ax -= fw * sgn / w;
-                    if st.carrier_is_nut {
-                        q_nu_ax += fw * sgn / w;
-                    } else {
-                        q_sc_ax += fw * sgn / w;
-                    }
-                    let vs = st.washer_radius * (om_c - carrier.omega);
-                    let (f1, _) = sliding(&laws.friction, fw, vs, 0.0);
-                    diss_stage += f1 * vs / w;
-                    q_c_rot -= f1 * st.washer_radius / w;
-                    if st.carrier_is_nut {
-                        q_nu_rot += f1 * st.washer_radius / w;
-                    } else {
-                        q_sc_rot += f1 * st.washer_radius / w;
-                    }
-                }
-            }
-            dissipation += w * diss_stage;
-            potential += w * pot_stage;
-            if let Some(a) = acc.as_deref_mut() {
-                a.dy[c0 + body::SPEED] += w * q_c_rot;
-                a.dy[c0 + body::VELOCITY] += w * q_c_ax;
-                for (m, q_rot, q_ax) in [(sc, q_sc_rot, q_sc_ax), (nu, q_nu_rot, q_nu_ax)] {
-                    match m.rot {
-                        DRIVE_SLOT => drive_q += w * q_rot,
-                        NO_SLOT => {}
-                        k => a.dy[k] += w * q_rot,
-                    }
-                    if m.ax != NO_SLOT {
-                        a.dy[m.ax] += w * q_ax;
-                    }
-                }
-            } else {
-                for (m, q_rot) in [(sc, q_sc_rot), (nu, q_nu_rot)] {
-                    if m.rot == DRIVE_SLOT {
-                        drive_q += w * q_rot;
-                    }
-                }
-            }
-        }
-        // The two-stage coupling: hexagon torsion T = k (phi - th_2) + c (w - w_2), thrust
-        // bearing F = k (x_0 - x_2) + c (v_0 - v_2).
-        if let Some(cp) = &self.coupling {
-            let c = self.coupling_offset();
-            let (tw, twd) = (y[crate::drivetrain::PHI] - y[c + body::ANGLE], omega - y[c + body::SPEED]);
-            let (sq, sqd) = (y[x(0)] - y[c + body::POSITION], y[v(0)] - y[c + body::VELOCITY]);
-            let torque = cp.hexagon_stiffness * tw + cp.hexagon_damping * twd;
-            let push = cp.bearing_stiffness * sq + cp.bearing_damping * sqd;
-            dissipation += cp.hexagon_damping * twd * twd + cp.bearing_damping * sqd * sqd;
-            potential += 0.5 * (cp.hexagon_stiffness * tw * tw + cp.bearing_stiffness * sq * sq);
-            drive_q -= torque;
-            if let Some(a) = acc {
-                a.dy[c + body::SPEED] += torque;
-                a.dy[v(0)] -= push;
-                a.dy[c + body::VELOCITY] += push;
-            }
-        }
-        (drive_q, dissipation, potential)
-    }
-
     /// Kinetic energy of rollers, cages, members (and the drive when torque-driven).
     fn kinetic(&self, y: &[f64], omega: f64) -> f64 {
         let mut e = 0.0;
@@ -746,7 +405,8 @@ impl RollerTrain<'_> {
         forces: Option<&mut [Vec<RollerForces>]>,
     ) -> Snapshot {
         let omega = self.drive_speed(t, y);
-        let (drive_q, _, potential) = self.contacts(t, y, omega, None, forces, true);
+        let sums = self.contacts(y, omega, None, forces, true);
+        let (drive_q, potential) = (sums.drive_q, sums.potential);
         let r = self.ramp(t);
         let drive_torque = if self.held.torque_driven {
             r * self.held.torque_command
@@ -860,8 +520,8 @@ impl OdeSystem for RollerTrain<'_> {
         let omega = self.drive_speed(t, y);
         let (drive_q, dissipation) = {
             let mut acc = Acc { dy: &mut *dy };
-            let (q, d, _) = self.contacts(t, y, omega, Some(&mut acc), None, false);
-            (q, d)
+            let sums = self.contacts(y, omega, Some(&mut acc), None, false);
+            (sums.drive_q, sums.dissipation)
         };
         // Accelerations from generalized forces (stored in the rate slots).
         for k in 0..self.members {
