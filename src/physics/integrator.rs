@@ -28,8 +28,9 @@ pub struct StepFailure {
     pub substeps_done: u64,
 }
 
-/// Fixed-substep RK4 with its scratch.
-#[derive(Clone, Debug)]
+/// Fixed-substep RK4 with its scratch (sized to the system on first use; a clone starts
+/// with none, so FMU-state snapshots do not copy it).
+#[derive(Debug)]
 pub struct Rk4 {
     k1: Vec<f64>,
     k2: Vec<f64>,
@@ -42,12 +43,27 @@ pub struct Rk4 {
 impl Default for Rk4 {
     fn default() -> Self {
         Self {
-            k1: vec![0.0; MAX_DIM],
-            k2: vec![0.0; MAX_DIM],
-            k3: vec![0.0; MAX_DIM],
-            k4: vec![0.0; MAX_DIM],
-            tmp: vec![0.0; MAX_DIM],
-            start: vec![0.0; MAX_DIM],
+            k1: Vec::new(),
+            k2: Vec::new(),
+            k3: Vec::new(),
+            k4: Vec::new(),
+            tmp: Vec::new(),
+            start: Vec::new(),
+        }
+    }
+}
+
+impl Clone for Rk4 {
+    fn clone(&self) -> Self {
+        Self::default()
+    }
+}
+
+/// Sizes scratch vectors to n (allocates only when n changes: once per simulation).
+fn fit(n: usize, vs: &mut [&mut Vec<f64>]) {
+    for v in vs.iter_mut() {
+        if v.len() != n {
+            **v = vec![0.0; n];
         }
     }
 }
@@ -74,6 +90,17 @@ impl Rk4 {
         max_step: f64,
     ) -> Result<u64, StepFailure> {
         let n = sys.dim();
+        fit(
+            n,
+            &mut [
+                &mut self.k1,
+                &mut self.k2,
+                &mut self.k3,
+                &mut self.k4,
+                &mut self.tmp,
+                &mut self.start,
+            ],
+        );
         let h_total = t1 - t0;
         let steps = Self::substeps(h_total, max_step);
         let hs = h_total / steps as f64;
@@ -179,12 +206,14 @@ pub trait Nominal {
     fn nominal(&self, i: usize) -> f64;
 }
 
-/// Adaptive Dormand-Prince 5(4) with its scratch and step-size proposal.
-#[derive(Clone, Debug)]
+/// Adaptive Dormand-Prince 5(4) with its step-size control state and its scratch (sized to
+/// the system on first use; a clone copies the control state only).
+#[derive(Debug)]
 pub struct Dopri5 {
     k: [Vec<f64>; 7],
     tmp: Vec<f64>,
     y_new: Vec<f64>,
+    err: Vec<f64>,
     /// Proposed next step (0: not started). Part of the state: a restore continues with it.
     pub step: f64,
     /// Error norm of the last accepted step (PI control). Part of the state.
@@ -195,12 +224,24 @@ pub struct Dopri5 {
 impl Default for Dopri5 {
     fn default() -> Self {
         Self {
-            k: std::array::from_fn(|_| vec![0.0; MAX_DIM]),
-            tmp: vec![0.0; MAX_DIM],
-            y_new: vec![0.0; MAX_DIM],
+            k: std::array::from_fn(|_| Vec::new()),
+            tmp: Vec::new(),
+            y_new: Vec::new(),
+            err: Vec::new(),
             step: 0.0,
             last_error: 1e-4,
             counters: Counters::default(),
+        }
+    }
+}
+
+impl Clone for Dopri5 {
+    fn clone(&self) -> Self {
+        Self {
+            step: self.step,
+            last_error: self.last_error,
+            counters: self.counters,
+            ..Self::default()
         }
     }
 }
@@ -326,6 +367,13 @@ impl Dopri5 {
         tol: Tolerance,
     ) -> Result<u64, StepFailure> {
         let n = sys.dim();
+        {
+            let [k0, k1, k2, k3, k4, k5, k6] = &mut self.k;
+            fit(
+                n,
+                &mut [k0, k1, k2, k3, k4, k5, k6, &mut self.tmp, &mut self.y_new, &mut self.err],
+            );
+        }
         let rtol = tol.relative;
         let mut t = t0;
         let mut h = StepControl::first(self.step, t0, t1, tol.max_step);
@@ -355,18 +403,17 @@ impl Dopri5 {
                 }
             }
             self.counters.rhs_evaluations += 6;
-            let mut err = [0.0; MAX_DIM];
             let mut finite = true;
             for i in 0..n {
                 let mut e = 0.0;
                 for (j, ej) in E.iter().enumerate() {
                     e += ej * self.k[j][i];
                 }
-                err[i] = h * e;
-                finite &= self.y_new[i].is_finite() && err[i].is_finite();
+                self.err[i] = h * e;
+                finite &= self.y_new[i].is_finite() && self.err[i].is_finite();
             }
             let en = if finite {
-                StepControl::norm(sys, &err[..n], y, &self.y_new, rtol)
+                StepControl::norm(sys, &self.err[..n], y, &self.y_new, rtol)
             } else {
                 f64::INFINITY
             };
@@ -467,9 +514,14 @@ fn lu_solve(a: &[f64], n: usize, piv: &[usize], b: &mut [f64]) {
 /// I - d h J. Tableau c = (0, 2d, 1), A = ((0), (d, d), (w, w, d)), b = (w, w, d),
 /// embedded b^ = ((1 - w)/3, (3w + 1)/3, d/3). The error estimate is filtered by
 /// (I - d h J)^-1 so that it stays bounded on stiff components (Shampine).
-#[derive(Clone, Debug)]
+///
+/// Its scratch (Jacobian, iteration matrix, stage vectors) is sized to the system on first
+/// use; a clone copies the control state only.
+#[derive(Debug)]
 pub struct TrBdf2 {
     jac: Vec<f64>,
+    fj: Vec<f64>,
+    f_start: Vec<f64>,
     iter: Vec<f64>,
     piv: Vec<usize>,
     f: [Vec<f64>; 3],
@@ -488,16 +540,29 @@ impl Default for TrBdf2 {
     fn default() -> Self {
         TrBdf2 {
             jac: Vec::new(),
+            fj: Vec::new(),
+            f_start: Vec::new(),
             iter: Vec::new(),
             piv: Vec::new(),
-            f: std::array::from_fn(|_| vec![0.0; MAX_DIM]),
-            z: vec![0.0; MAX_DIM],
-            base: vec![0.0; MAX_DIM],
-            delta: vec![0.0; MAX_DIM],
-            work: vec![0.0; MAX_DIM],
+            f: std::array::from_fn(|_| Vec::new()),
+            z: Vec::new(),
+            base: Vec::new(),
+            delta: Vec::new(),
+            work: Vec::new(),
             step: 0.0,
             counters: Counters::default(),
             jacobians: 0,
+        }
+    }
+}
+
+impl Clone for TrBdf2 {
+    fn clone(&self) -> Self {
+        Self {
+            step: self.step,
+            counters: self.counters,
+            jacobians: self.jacobians,
+            ..Self::default()
         }
     }
 }
@@ -517,10 +582,9 @@ impl TrBdf2 {
             self.work[..n].copy_from_slice(&y[..n]);
             let h = 1e-7 * y[j].abs().max(1e-7);
             self.work[j] += h;
-            let mut fj = [0.0; MAX_DIM];
-            sys.rhs(t, &self.work[..n], &mut fj[..n]);
+            sys.rhs(t, &self.work[..n], &mut self.fj[..n]);
             for i in 0..n {
-                self.jac[i * n + j] = (fj[i] - f0[i]) / h;
+                self.jac[i * n + j] = (self.fj[i] - f0[i]) / h;
             }
         }
         self.counters.rhs_evaluations += n as u64;
@@ -585,16 +649,51 @@ impl TrBdf2 {
         tol: Tolerance,
     ) -> Result<u64, StepFailure> {
         let n = sys.dim();
+        {
+            let [f0, f1, f2] = &mut self.f;
+            fit(
+                n,
+                &mut [
+                    f0,
+                    f1,
+                    f2,
+                    &mut self.z,
+                    &mut self.base,
+                    &mut self.delta,
+                    &mut self.work,
+                    &mut self.fj,
+                    &mut self.f_start,
+                ],
+            );
+        }
+        // The derivative at the step's start, moved out so that the Jacobian can borrow self.
+        let mut f0 = std::mem::take(&mut self.f_start);
+        let result = self.steps(sys, t0, t1, y, tol, &mut f0);
+        self.f_start = f0;
+        result
+    }
+
+    /// The steps of [`TrBdf2::advance`], with the start derivative in `f0`.
+    #[allow(clippy::needless_range_loop)] // stage arrays indexed together
+    fn steps<S: OdeSystem + Nominal>(
+        &mut self,
+        sys: &S,
+        t0: f64,
+        t1: f64,
+        y: &mut [f64],
+        tol: Tolerance,
+        f0: &mut [f64],
+    ) -> Result<u64, StepFailure> {
+        let n = sys.dim();
         let (d, w) = (TRBDF2_D, TRBDF2_W);
         let rtol = tol.relative;
         let mut t = t0;
         let mut h = StepControl::first(self.step, t0, t1, tol.max_step);
         let mut accepted = 0u64;
         let mut failures = 0u32;
-        let mut f0 = [0.0; MAX_DIM];
         sys.rhs(t, &y[..n], &mut f0[..n]);
         self.counters.rhs_evaluations += 1;
-        self.jacobian(sys, t, y, &f0);
+        self.jacobian(sys, t, y, f0);
         let mut fresh_jacobian = true;
         let mut factored_h = f64::NAN;
         while t < t1 {
@@ -626,7 +725,7 @@ impl TrBdf2 {
                 self.counters.rejected += 1;
                 failures += 1;
                 if !fresh_jacobian {
-                    self.jacobian(sys, t, y, &f0);
+                    self.jacobian(sys, t, y, f0);
                     fresh_jacobian = true;
                 } else {
                     h *= 0.25;
@@ -660,7 +759,7 @@ impl TrBdf2 {
                 fresh_jacobian = false;
                 // Reuse the Jacobian while Newton converges; refresh it every 20 steps.
                 if accepted.is_multiple_of(20) && t < t1 {
-                    self.jacobian(sys, t, y, &f0);
+                    self.jacobian(sys, t, y, f0);
                     fresh_jacobian = true;
                     factored_h = f64::NAN;
                 }

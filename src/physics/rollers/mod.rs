@@ -30,7 +30,10 @@
 //! threads left-hand; inverted PRSM: screw and nut left-hand, rollers right-hand (the only
 //! hands that keep the rolling side locked, kinematics.rs).
 
+mod build;
 mod contacts;
+
+pub use build::{roller_inertia, RollerLayout};
 
 use crate::contact::Laws;
 use crate::drivetrain::{dissipated, drive_work, load_work, v, x, Held};

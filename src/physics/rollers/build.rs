@@ -1,0 +1,146 @@
+//! From a stage's design to its roller-level parameters: the layout of its members, the
+//! roller's mass and inertias, the gears and journals.
+
+use super::{Axial, Gears, Member, Rotation, Stage};
+use crate::design::StageDesign;
+use crate::gear;
+use crate::kinematics;
+use crate::threads::StageElastic;
+use std::f64::consts::PI;
+
+/// How a stage sits in the roller-level model: members, gear type, thread hands.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RollerLayout {
+    /// How the screw turns and translates.
+    pub screw: Member,
+    /// How the nut turns and translates.
+    pub nut: Member,
+    /// The rollers and cage travel with the nut (standard) or the screw (inverted).
+    pub carrier_is_nut: bool,
+    /// The roller gears mesh with ring gears in the nut (standard) or the screw's gears.
+    pub internal_gears: bool,
+    /// Hand of the screw and nut threads (+1 right).
+    pub member_hand: f64,
+    /// Hand of the roller thread (+1 right).
+    pub roller_hand: f64,
+}
+
+impl RollerLayout {
+    /// A standard stage: nut fixed in rotation, ring gears in the nut, all threads left-hand.
+    pub fn standard(
+        screw_rotation: Rotation,
+        screw_axial: Axial,
+        nut_axial: Axial,
+    ) -> RollerLayout {
+        RollerLayout {
+            screw: Member {
+                rotation: screw_rotation,
+                axial: screw_axial,
+            },
+            nut: Member {
+                rotation: Rotation::Fixed,
+                axial: nut_axial,
+            },
+            carrier_is_nut: true,
+            internal_gears: true,
+            member_hand: -1.0,
+            roller_hand: -1.0,
+        }
+    }
+}
+
+/// Roller mass and inertias [kg], [kg m^2]: a cylinder of the roller pitch diameter over the
+/// threads and both gears, and two journals one diameter long.
+pub fn roller_inertia(s: &StageDesign, density: f64) -> (f64, f64, f64) {
+    let r = 0.5 * s.roller_pitch_diameter;
+    let body_length = s.engaged_threads.max(1) as f64 * s.pitch + 2.0 * s.gear_face_width;
+    let rj = 0.5 * s.journal_diameter;
+    let body = density * PI * r * r * body_length;
+    let journals = 2.0 * density * PI * rj * rj * s.journal_diameter;
+    let m = body + journals;
+    let polar = 0.5 * body * r * r + 0.5 * journals * rj * rj;
+    let length = body_length + 2.0 * s.journal_diameter;
+    let transverse = m * (3.0 * r * r + length * length) / 12.0;
+    (m, polar, transverse)
+}
+
+
+impl Stage {
+    /// The roller-level parameters of a stage from its design, layout and thread model:
+    /// every roller simulated, or one representative (`simulated_all` false).
+    pub fn build(
+        s: &StageDesign,
+        lay: &RollerLayout,
+        el: &StageElastic,
+        simulated_all: bool,
+        density: f64,
+        mesh_transition: f64,
+    ) -> Stage {
+        let n = s.roller_count.max(1) as usize;
+        let simulated = if simulated_all { n } else { 1 };
+        let (m, polar, transverse) = roller_inertia(s, density);
+        let threaded = s.engaged_threads.max(1) as f64 * s.pitch;
+        let pair = gear::GearPair {
+            module: s.gear_module,
+            roller_teeth: s.roller_gear_teeth,
+            mating_teeth: s.mating_gear_teeth,
+            pressure_angle: s.gear_pressure_angle,
+            internal: lay.internal_gears,
+        };
+        let cos_a = s.gear_pressure_angle.cos();
+        Stage {
+            rollers: n,
+            simulated,
+            screw: lay.screw,
+            nut: lay.nut,
+            carrier_is_nut: lay.carrier_is_nut,
+            screw_radius: 0.5 * s.screw_pitch_diameter,
+            roller_radius: 0.5 * s.roller_pitch_diameter,
+            nut_radius: 0.5 * s.nut_pitch_diameter(),
+            screw_lead: lay.member_hand * kinematics::lead(s.screw_starts, s.pitch),
+            nut_lead: lay.member_hand * kinematics::lead(s.nut_starts, s.pitch),
+            roller_lead: lay.roller_hand * s.pitch,
+            sin_beta: s.flank_angle.sin(),
+            screw_axial_to_normal: el.screw_axial_to_normal,
+            nut_axial_to_normal: el.nut_axial_to_normal,
+            // Two sides in series per roller, rollers in parallel: 2 c / n per contact gives
+            // the stage damping c of the lumped model.
+            thread_damping: 2.0 * s.axial_damping / n as f64,
+            tan_beta: s.flank_angle.tan(),
+            thread_clearance: s.thread_clearance,
+            gears: Gears {
+                internal: lay.internal_gears,
+                mating_base_radius: 0.5 * s.gear_module * s.mating_gear_teeth as f64 * cos_a,
+                roller_base_radius: 0.5 * s.gear_module * s.roller_gear_teeth as f64 * cos_a,
+                roller_teeth: s.roller_gear_teeth as f64,
+                mating_teeth: s.mating_gear_teeth as f64,
+                half_backlash: 0.5 * s.gear_backlash,
+                stiffness: gear::MeshStiffness {
+                    single_pair: s.gear_tooth_stiffness * s.gear_face_width,
+                    contact_ratio: pair.contact_ratio(),
+                },
+                transition: mesh_transition,
+                damping: s.gear_damping,
+                sin_pressure_angle: s.gear_pressure_angle.sin(),
+                station: 0.5 * threaded + 0.5 * s.gear_face_width,
+                // Seed 000: F_max = v_m sqrt(b I1 I2 / ((I1 r_R^2 + I2 r_G^2) l)); the mating
+                // gear does not turn relative to the carrier's drive here (I2 -> infinity), so
+                // F_max = v_m sqrt(b c' I_roller) / r_b,roller with l = 1 / c' per face width.
+                impact_peak: s.gear_impact_velocity
+                    * (s.gear_face_width * s.gear_tooth_stiffness * polar).sqrt()
+                    / (0.5 * s.gear_module * s.roller_gear_teeth as f64 * cos_a),
+                impact_duration: s.gear_impact_duration,
+            },
+            journal_station: 0.5 * threaded + s.gear_face_width + 0.5 * s.journal_diameter,
+            journal_radius: 0.5 * s.journal_diameter,
+            journal_clearance: s.journal_clearance,
+            washer_clearance: s.washer_clearance,
+            washer_radius: 0.5 * (s.screw_pitch_diameter + s.roller_pitch_diameter),
+            roller_mass: m,
+            roller_polar_inertia: polar,
+            roller_transverse_inertia: transverse,
+            cage_mass: s.cage_mass,
+            cage_inertia: s.cage_inertia,
+        }
+    }
+}
