@@ -3,7 +3,7 @@
 
 use super::kinematics::{self, RollerSpeeds};
 use super::rollers::{Axial, Coupling, Member, Rotation};
-use super::{drivetrain, threads, Mechanism, Note, RollerLayout};
+use super::{threads, Mechanism, Note, RollerLayout};
 use crate::generated::{groups, inverted_roller_screw, roller_screw, two_stage_roller_screw};
 
 macro_rules! common_groups {
@@ -264,9 +264,9 @@ impl Mechanism for two_stage_roller_screw::Values {
             &mut self.roller2
         }
     }
-    fn write_members(&mut self, y: &[f64]) {
-        self.intermediate.position = y[drivetrain::x(0)];
-        self.intermediate.velocity = y[drivetrain::v(0)];
+    fn write_members(&mut self, out: &physics::simulation::Outputs) {
+        self.intermediate.position = out.member_position[0];
+        self.intermediate.velocity = out.member_velocity[0];
     }
     fn column_segments(&self) -> (Vec<threads::Segment>, bool) {
         // Seed 003: the primary screw (stage 1) stands on the base, the secondary hollow screw

@@ -685,7 +685,10 @@ fn roller_level_save_and_load_continue_bit_identically() {
         b.load(&mut bytes.as_slice()).unwrap();
         run(&mut a, 0.04, 1e-4);
         run(&mut b, 0.04, 1e-4);
-        assert_eq!(a.y.map(f64::to_bits), b.y.map(f64::to_bits));
+        let bits = |m: &Model<inv::Values>| -> Vec<u64> {
+            m.simulation().unwrap().state().iter().map(|x| x.to_bits()).collect()
+        };
+        assert_eq!(bits(&a), bits(&b));
     }
 }
 

@@ -16,6 +16,8 @@
 //! powers alongside the motion).
 
 use crate::integrator::{Nominal, OdeSystem};
+use crate::plant::Plant;
+use crate::rollers::RollerForces;
 use crate::ramp::ramp_factor;
 use crate::threads::SpringCurve;
 use std::f64::consts::PI;
@@ -49,6 +51,9 @@ pub struct Held {
     pub external_force: f64,
     pub start_time: f64,
     pub ramp_duration: f64,
+    /// Axial damping of each stage (tunable while running; the lumped model reads it every
+    /// step) [N s/m].
+    pub stage_damping: [f64; MAX_STAGES],
 }
 
 impl Held {
@@ -64,6 +69,12 @@ impl Held {
             self.ramp(t) * self.speed_command
         }
     }
+}
+
+/// State dimension of the lumped drive train with this many stages: drive angle and speed,
+/// position and velocity per axial member, three energy integrals.
+pub const fn dim(stages: usize) -> usize {
+    5 + 2 * stages
 }
 
 /// Indices into the state vector.
@@ -168,7 +179,7 @@ impl DriveTrain<'_> {
 
 impl OdeSystem for DriveTrain<'_> {
     fn dim(&self) -> usize {
-        5 + 2 * self.stages
+        dim(self.stages)
     }
 
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
@@ -217,5 +228,15 @@ impl Nominal for DriveTrain<'_> {
             }
             _ => 1.0,
         }
+    }
+}
+
+impl Plant for DriveTrain<'_> {
+    /// Static equilibrium under the ramped load at drive angle zero.
+    fn initial(&self, t: f64, y: &mut [f64]) {
+        self.equilibrium(t, 0.0, y);
+    }
+    fn outputs(&self, t: f64, y: &[f64], _forces: Option<&mut [Vec<RollerForces>]>) -> Snapshot {
+        self.snapshot(t, y)
     }
 }

@@ -143,6 +143,133 @@ impl Rk4 {
     }
 }
 
+/// What every integrator offers: advance a system from t0 to exactly t1, and the step
+/// control state that carries over between calls (part of a simulation's state; the scratch
+/// is not).
+pub trait Integrator {
+    /// Advances `y` from `t0` to exactly `t1`; returns the (sub)steps taken.
+    fn advance_to<S: OdeSystem + Nominal>(
+        &mut self,
+        sys: &S,
+        t0: f64,
+        t1: f64,
+        y: &mut [f64],
+        settings: &Settings,
+    ) -> Result<u64, StepFailure>
+    where
+        Self: Sized;
+    /// The step control state.
+    fn control(&self) -> Control;
+    /// Restores a step control state from [`Integrator::control`].
+    fn set_control(&mut self, c: Control);
+    /// Counters since the start.
+    fn counters(&self) -> Counters {
+        self.control().counters
+    }
+    /// The proposed next step [s] (0: not started).
+    fn step_size(&self) -> f64 {
+        self.control().step
+    }
+}
+
+/// The step control state of an integrator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Control {
+    /// Proposed next step [s] (0: not started).
+    pub step: f64,
+    /// Error norm of the last accepted step (DOPRI5's PI control; 1e-4 otherwise).
+    pub last_error: f64,
+    /// Counters since the start.
+    pub counters: Counters,
+}
+
+/// Settings of every integrator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    /// Relative tolerance of the adaptive methods.
+    pub relative_tolerance: f64,
+    /// Largest step of the adaptive methods [s].
+    pub max_step: f64,
+    /// Largest substep of RK4 [s].
+    pub fixed_step: f64,
+}
+
+impl Settings {
+    fn tolerance(&self) -> Tolerance {
+        Tolerance {
+            relative: self.relative_tolerance,
+            max_step: self.max_step,
+        }
+    }
+}
+
+impl Integrator for Rk4 {
+    fn advance_to<S: OdeSystem + Nominal>(
+        &mut self,
+        sys: &S,
+        t0: f64,
+        t1: f64,
+        y: &mut [f64],
+        settings: &Settings,
+    ) -> Result<u64, StepFailure> {
+        self.advance(sys, t0, t1, y, settings.fixed_step)
+    }
+    fn control(&self) -> Control {
+        Control {
+            step: 0.0,
+            last_error: 1e-4,
+            counters: Counters::default(),
+        }
+    }
+    fn set_control(&mut self, _c: Control) {}
+}
+
+impl Integrator for Dopri5 {
+    fn advance_to<S: OdeSystem + Nominal>(
+        &mut self,
+        sys: &S,
+        t0: f64,
+        t1: f64,
+        y: &mut [f64],
+        settings: &Settings,
+    ) -> Result<u64, StepFailure> {
+        self.advance(sys, t0, t1, y, settings.tolerance())
+    }
+    fn control(&self) -> Control {
+        Control {
+            step: self.step,
+            last_error: self.last_error,
+            counters: self.counters,
+        }
+    }
+    fn set_control(&mut self, c: Control) {
+        (self.step, self.last_error, self.counters) = (c.step, c.last_error, c.counters);
+    }
+}
+
+impl Integrator for TrBdf2 {
+    fn advance_to<S: OdeSystem + Nominal>(
+        &mut self,
+        sys: &S,
+        t0: f64,
+        t1: f64,
+        y: &mut [f64],
+        settings: &Settings,
+    ) -> Result<u64, StepFailure> {
+        self.advance(sys, t0, t1, y, settings.tolerance())
+    }
+    fn control(&self) -> Control {
+        Control {
+            step: self.step,
+            last_error: 1e-4,
+            counters: self.counters,
+        }
+    }
+    fn set_control(&mut self, c: Control) {
+        (self.step, self.counters) = (c.step, c.counters);
+    }
+}
+
 /// Error control settings of [`Dopri5`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tolerance {

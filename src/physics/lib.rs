@@ -19,6 +19,8 @@ pub mod elastic;
 pub mod gear;
 pub mod integrator;
 pub mod kinematics;
+pub mod plant;
 pub mod ramp;
 pub mod rollers;
+pub mod simulation;
 pub mod threads;

@@ -32,6 +32,7 @@
 
 mod build;
 mod contacts;
+mod outputs;
 
 pub use build::{roller_inertia, RollerLayout};
 
@@ -243,8 +244,52 @@ pub struct RollerTrain<'a> {
     /// Axial members: masses; the last carries the external force.
     pub members: usize,
     pub mass: [f64; 2],
+    /// Lead of each stage [m/rev] (the rigid-body position).
+    pub lead: [f64; 2],
     pub held: Held,
     pub coupling: Option<Coupling>,
+    /// Where each body's states sit.
+    pub layout: Layout,
+}
+
+/// Where each body's states sit in the state vector, computed once from the stages: the
+/// drive train's prefix (drive, axial members, energy integrals), then per stage the cage
+/// ([`body`]) and the simulated rollers ([`roller`]), then the two-stage coupling's secondary
+/// screw ([`body`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Layout {
+    /// States before the first stage.
+    pub prefix: usize,
+    /// First state of each stage (its cage).
+    pub stage: [usize; 2],
+    /// First state of the coupling (the end of the stages when there is none).
+    pub coupling: usize,
+    /// State dimension.
+    pub dim: usize,
+}
+
+impl Layout {
+    /// The layout of `members` axial members, these stages and an optional coupling.
+    pub fn new(members: usize, stages: &[Stage], coupling: bool) -> Layout {
+        let prefix = crate::drivetrain::dim(members);
+        let mut stage = [0; 2];
+        let mut next = prefix;
+        for (i, st) in stages.iter().enumerate() {
+            stage[i] = next;
+            next += st.dim();
+        }
+        Layout {
+            prefix,
+            stage,
+            coupling: next,
+            dim: next + if coupling { body::LEN } else { 0 },
+        }
+    }
+
+    /// First state of simulated roller j of stage i.
+    pub fn roller_offset(&self, i: usize, j: usize) -> usize {
+        self.stage[i] + body::LEN + roller::LEN * j
+    }
 }
 
 /// The two thread stations of a stage's screw side and nut side.
@@ -315,22 +360,22 @@ impl RollerTrain<'_> {
     }
 
     fn prefix(&self) -> usize {
-        5 + 2 * self.members
+        self.layout.prefix
     }
 
     /// First state index of stage i.
     pub fn stage_offset(&self, i: usize) -> usize {
-        self.prefix() + self.stages[..i].iter().map(|s| s.dim()).sum::<usize>()
+        self.layout.stage[i]
     }
 
     /// First state index of simulated roller j of stage i.
     pub fn roller_offset(&self, i: usize, j: usize) -> usize {
-        self.stage_offset(i) + body::LEN + roller::LEN * j
+        self.layout.roller_offset(i, j)
     }
 
     /// First state of the coupling (after the stages).
     pub fn coupling_offset(&self) -> usize {
-        self.stage_offset(self.stages.len())
+        self.layout.coupling
     }
 
     fn member(&self, m: &Member, y: &[f64], omega: f64) -> MemberState {
@@ -511,9 +556,7 @@ impl RollerTrain<'_> {
 
 impl OdeSystem for RollerTrain<'_> {
     fn dim(&self) -> usize {
-        self.prefix()
-            + self.stages.iter().map(|s| s.dim()).sum::<usize>()
-            + if self.coupling.is_some() { 4 } else { 0 }
+        self.layout.dim
     }
 
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {

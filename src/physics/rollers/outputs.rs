@@ -1,0 +1,118 @@
+//! What the roller level reports: the plant interface (start state, outputs in the lumped
+//! model's terms), the means over each stage's rollers, the two-stage coupling's forces.
+
+use super::{body, roller, Axial, RollerForces, RollerTrain, Stage};
+use crate::drivetrain::{v, x, Snapshot, MAX_STAGES, PHI};
+use crate::plant::Plant;
+use crate::simulation::StageRollerOutputs;
+use std::f64::consts::PI;
+
+impl Stage {
+    /// Sign that makes the spin relative to the carrier positive for forward drive (the
+    /// seeds' convention): -1 with ring gears, +1 with screw gears.
+    pub fn spin_sign(&self) -> f64 {
+        if self.gears.internal {
+            -1.0
+        } else {
+            1.0
+        }
+    }
+}
+
+impl RollerTrain<'_> {
+    /// Means over each stage's rollers of their forces (from `forces`, as written by
+    /// [`Plant::outputs`]) and of their speeds (from the state).
+    pub fn stage_outputs(
+        &self,
+        y: &[f64],
+        forces: &[Vec<RollerForces>],
+    ) -> [StageRollerOutputs; MAX_STAGES] {
+        let mut out = [StageRollerOutputs::default(); MAX_STAGES];
+        for (i, st) in self.stages.iter().enumerate() {
+            let sign = st.spin_sign();
+            let (mut orbit, mut spin) = (0.0, 0.0);
+            for j in 0..st.simulated {
+                let o = self.roller_offset(i, j);
+                orbit += y[o + roller::ORBIT_RATE];
+                spin += sign * (y[o + roller::SPIN_RATE] - y[o + roller::ORBIT_RATE]);
+            }
+            let simulated = st.simulated as f64;
+            let f = &forces[i];
+            let m = f.len().max(1) as f64;
+            let mean = |g: &dyn Fn(&RollerForces) -> f64| f.iter().map(g).sum::<f64>() / m;
+            out[i] = StageRollerOutputs {
+                screw_contact: mean(&|x| x.screw_contact),
+                nut_contact: mean(&|x| x.nut_contact),
+                screw_friction: mean(&|x| x.screw_friction),
+                nut_friction: mean(&|x| x.nut_friction),
+                gear: [mean(&|x| x.gear[0]), mean(&|x| x.gear[1])],
+                journal: [mean(&|x| x.journal[0]), mean(&|x| x.journal[1])],
+                orbit_speed: orbit / simulated,
+                spin_speed: spin / simulated,
+                cage_speed: y[self.stage_offset(i) + body::SPEED],
+            };
+        }
+        out
+    }
+
+    /// The two-stage coupling at drive speed `omega`: thrust bearing force [N] and hexagon
+    /// torque [N m] (zero without a coupling).
+    pub fn coupling_forces(&self, y: &[f64], omega: f64) -> (f64, f64) {
+        let Some(cp) = &self.coupling else {
+            return (0.0, 0.0);
+        };
+        let c = self.coupling_offset();
+        let bearing = cp.bearing_stiffness * (y[x(0)] - y[c + body::POSITION])
+            + cp.bearing_damping * (y[v(0)] - y[c + body::VELOCITY]);
+        let hexagon = cp.hexagon_stiffness * (y[PHI] - y[c + body::ANGLE])
+            + cp.hexagon_damping * (omega - y[c + body::SPEED]);
+        (bearing, hexagon)
+    }
+
+    /// The lumped terms from the roller forces: each stage's thread force on the member it
+    /// translates, its mean deflection, the rigid-body position.
+    fn lumped_terms(&self, y: &[f64], forces: &[Vec<RollerForces>], s: &mut Snapshot) {
+        for (i, st) in self.stages.iter().enumerate() {
+            let w = st.weight();
+            let f = &forces[i];
+            let nut_moves = st.nut.axial == Axial::Member(i);
+            s.thread_force[i] = -w
+                * f.iter()
+                    .map(|x| if nut_moves { x.nut_axial } else { x.screw_axial })
+                    .sum::<f64>();
+            s.deflection[i] = f.iter().map(|x| x.deflection).sum::<f64>() / f.len().max(1) as f64;
+            s.rigid_position += self.lead[i] * y[PHI] / (2.0 * PI);
+        }
+    }
+}
+
+impl Plant for RollerTrain<'_> {
+    fn initial(&self, t: f64, y: &mut [f64]) {
+        RollerTrain::initial(self, t, y);
+    }
+
+    fn outputs(&self, t: f64, y: &[f64], forces: Option<&mut [Vec<RollerForces>]>) -> Snapshot {
+        let mut local: Vec<Vec<RollerForces>>;
+        let forces = match forces {
+            Some(f) => f,
+            None => {
+                local = self
+                    .stages
+                    .iter()
+                    .map(|s| vec![RollerForces::default(); s.simulated])
+                    .collect();
+                &mut local[..]
+            }
+        };
+        let r = self.snapshot(t, y, Some(&mut *forces));
+        let mut s = Snapshot {
+            ramp: r.ramp,
+            drive_speed: r.drive_speed,
+            drive_torque: r.drive_torque,
+            stored_energy: r.stored_energy,
+            ..Default::default()
+        };
+        self.lumped_terms(y, forces, &mut s);
+        s
+    }
+}
