@@ -320,6 +320,16 @@ impl<V: Mechanism> Model<V> {
     /// Checks every parameter and input; Err names the first bad one. Notes report
     /// questionable but legal designs.
     pub fn validate(&self) -> Result<Vec<Note>, String> {
+        self.validate_globals()?;
+        let mut notes = Vec::new();
+        for i in 0..V::STAGES {
+            self.validate_stage(i, &mut notes)?;
+        }
+        Ok(notes)
+    }
+
+    /// Every real parameter and input finite; drive, load, ramp, solver and contact laws.
+    fn validate_globals(&self) -> Result<(), String> {
         let v = &self.values;
         for info in V::variables() {
             if info.ty != VarType::Real || info.causality == Causality::Output {
@@ -330,7 +340,6 @@ impl<V: Mechanism> Model<V> {
                 return Err(format!("{} is not finite ({x})", info.name));
             }
         }
-        let mut notes = Vec::new();
         positive("load.mass", v.load().mass)?;
         let d = v.dynamics();
         if ModelKind::from_code(d.model).is_none() {
@@ -380,133 +389,138 @@ impl<V: Mechanism> Model<V> {
         if v.drive().torque_driven {
             positive("drive.inertia (torque-driven)", v.drive().inertia)?;
         }
-        for i in 0..V::STAGES {
-            let s = v.stage(i);
-            let p = if V::STAGES > 1 {
-                format!("stage{}.", i + 1)
-            } else {
-                String::new()
-            };
-            positive(&format!("{p}screwPitchDiameter"), s.screw_pitch_diameter)?;
-            positive(&format!("{p}rollerPitchDiameter"), s.roller_pitch_diameter)?;
-            positive(&format!("{p}pitch"), s.pitch)?;
-            positive(&format!("{p}gearModule"), s.gear_module)?;
-            positive(&format!("{p}maxLoad"), s.max_load)?;
-            positive(&format!("{p}nutOuterDiameter"), s.nut_outer_diameter)?;
-            positive(&format!("{p}screwLength"), s.screw_length)?;
-            positive(&format!("{p}mass moved by this stage"), v.stage_mass(i))?;
-            positive(&format!("{p}gearFaceWidth"), s.gear_face_width)?;
-            positive(&format!("{p}journalDiameter"), s.journal_diameter)?;
-            positive(&format!("{p}cageMass"), s.cage_mass)?;
-            positive(&format!("{p}cageInertia"), s.cage_inertia)?;
-            positive(&format!("{p}gearImpactDuration"), s.gear_impact_duration)?;
-            let pair = gear::GearPair {
-                module: s.gear_module,
-                roller_teeth: s.roller_gear_teeth,
-                mating_teeth: s.mating_gear_teeth,
-                pressure_angle: s.gear_pressure_angle,
-                internal: v.roller_layout(i).internal_gears,
-            };
-            let eps = pair.contact_ratio();
-            if !(eps.is_finite() && eps >= 1.0) {
-                return Err(format!(
-                    "inconsistent geometry: {p}gear teeth {} / {} at module {} m and pressure angle {} rad give a contact ratio of {eps}; below 1 the synchronizing gears cannot run",
-                    s.roller_gear_teeth, s.mating_gear_teeth, s.gear_module, s.gear_pressure_angle
-                ));
-            }
-            if s.journal_diameter >= s.roller_pitch_diameter {
-                return Err(format!(
-                    "inconsistent geometry: {p}journalDiameter {} m is not smaller than the roller pitch diameter {} m",
-                    s.journal_diameter, s.roller_pitch_diameter
-                ));
-            }
-            non_negative(
-                &p,
-                &[
-                    ("gearBacklash", s.gear_backlash),
-                    ("gearToothStiffness", s.gear_tooth_stiffness),
-                    ("gearDamping", s.gear_damping),
-                    ("journalClearance", s.journal_clearance),
-                    ("washerClearance", s.washer_clearance),
-                    ("gearImpactVelocity", s.gear_impact_velocity),
-                    ("threadClearance", s.thread_clearance),
-                ],
-            )?;
-            if s.axial_damping < 0.0 {
-                return Err(format!(
-                    "{p}axialDamping must not be negative, is {}",
-                    s.axial_damping
-                ));
-            }
-            if !(s.flank_angle > 0.0 && s.flank_angle < 1.5) {
-                return Err(format!(
-                    "{p}flankAngle must lie in (0, 1.5) rad, is {}",
-                    s.flank_angle
-                ));
-            }
-            for (name, n) in [
-                ("screwStarts", s.screw_starts),
-                ("nutStarts", s.nut_starts),
-                ("rollerCount", s.roller_count),
-                ("rollerGearTeeth", s.roller_gear_teeth),
-                ("matingGearTeeth", s.mating_gear_teeth),
-            ] {
-                if n < 1 {
-                    return Err(format!("{p}{name} must be at least 1, is {n}"));
-                }
-            }
-            if s.engaged_threads as usize > s.nut_thread_share.len() {
-                return Err(format!(
-                    "{p}engagedThreads {} exceeds the model's {} threads",
-                    s.engaged_threads,
-                    s.nut_thread_share.len()
-                ));
-            }
-            if s.roller_starts != 1 {
-                return Err(format!("{p}rollerStarts must be 1, is {}", s.roller_starts));
-            }
-            if s.pitch >= s.roller_pitch_diameter {
-                return Err(format!(
-                    "inconsistent geometry: {p}pitch {} m is not smaller than the roller pitch diameter {} m",
-                    s.pitch, s.roller_pitch_diameter
-                ));
-            }
-            if !kinematics::rollers_fit(
-                s.roller_count,
-                s.screw_pitch_diameter,
-                s.roller_pitch_diameter,
-                s.gear_module,
-            ) {
-                return Err(format!(
-                    "inconsistent geometry: {} rollers do not fit on the orbit of diameter {} m (roller gear tip circles of diameter {} m overlap)",
-                    s.roller_count,
-                    s.screw_pitch_diameter + s.roller_pitch_diameter,
-                    s.roller_pitch_diameter + 2.0 * s.gear_module
-                ));
-            }
-            let roller_gear = s.gear_module * s.roller_gear_teeth as f64;
-            if (roller_gear / s.roller_pitch_diameter - 1.0).abs() > 0.01 {
-                notes.push(Note::Warning(format!(
-                    "{p}roller gear pitch diameter {roller_gear} m (module x teeth) differs from the roller thread pitch diameter {} m by more than 1 %: the rollers would migrate axially (Jones and Velinsky 2012)",
-                    s.roller_pitch_diameter
-                )));
-            }
-            let mate = s.gear_module * s.mating_gear_teeth as f64;
-            let mate_thread = v.mating_gear_pitch_diameter(i);
-            if (mate / mate_thread - 1.0).abs() > 0.01 {
-                notes.push(Note::Warning(format!(
-                    "{p}mating gear pitch diameter {mate} m (module x teeth) differs from the thread pitch diameter {mate_thread} m it should match by more than 1 %"
-                )));
-            }
-            if s.mating_gear_teeth % s.roller_count != 0 {
-                notes.push(Note::Info(format!(
-                    "{p}{} rollers cannot be equally spaced on a gear of {} teeth with identical rollers",
-                    s.roller_count, s.mating_gear_teeth
-                )));
-            }
-            v.kinematic_notes(i, &mut notes);
+        Ok(())
+    }
+
+    /// The parameters of stage i: positive sizes, consistent geometry; notes for designs that
+    /// contradict the assembly conditions.
+    fn validate_stage(&self, i: usize, notes: &mut Vec<Note>) -> Result<(), String> {
+        let v = &self.values;
+        let s = v.stage(i);
+        let p = if V::STAGES > 1 {
+            format!("stage{}.", i + 1)
+        } else {
+            String::new()
+        };
+        positive(&format!("{p}screwPitchDiameter"), s.screw_pitch_diameter)?;
+        positive(&format!("{p}rollerPitchDiameter"), s.roller_pitch_diameter)?;
+        positive(&format!("{p}pitch"), s.pitch)?;
+        positive(&format!("{p}gearModule"), s.gear_module)?;
+        positive(&format!("{p}maxLoad"), s.max_load)?;
+        positive(&format!("{p}nutOuterDiameter"), s.nut_outer_diameter)?;
+        positive(&format!("{p}screwLength"), s.screw_length)?;
+        positive(&format!("{p}mass moved by this stage"), v.stage_mass(i))?;
+        positive(&format!("{p}gearFaceWidth"), s.gear_face_width)?;
+        positive(&format!("{p}journalDiameter"), s.journal_diameter)?;
+        positive(&format!("{p}cageMass"), s.cage_mass)?;
+        positive(&format!("{p}cageInertia"), s.cage_inertia)?;
+        positive(&format!("{p}gearImpactDuration"), s.gear_impact_duration)?;
+        let pair = gear::GearPair {
+            module: s.gear_module,
+            roller_teeth: s.roller_gear_teeth,
+            mating_teeth: s.mating_gear_teeth,
+            pressure_angle: s.gear_pressure_angle,
+            internal: v.roller_layout(i).internal_gears,
+        };
+        let eps = pair.contact_ratio();
+        if !(eps.is_finite() && eps >= 1.0) {
+            return Err(format!(
+                "inconsistent geometry: {p}gear teeth {} / {} at module {} m and pressure angle {} rad give a contact ratio of {eps}; below 1 the synchronizing gears cannot run",
+                s.roller_gear_teeth, s.mating_gear_teeth, s.gear_module, s.gear_pressure_angle
+            ));
         }
-        Ok(notes)
+        if s.journal_diameter >= s.roller_pitch_diameter {
+            return Err(format!(
+                "inconsistent geometry: {p}journalDiameter {} m is not smaller than the roller pitch diameter {} m",
+                s.journal_diameter, s.roller_pitch_diameter
+            ));
+        }
+        non_negative(
+            &p,
+            &[
+                ("gearBacklash", s.gear_backlash),
+                ("gearToothStiffness", s.gear_tooth_stiffness),
+                ("gearDamping", s.gear_damping),
+                ("journalClearance", s.journal_clearance),
+                ("washerClearance", s.washer_clearance),
+                ("gearImpactVelocity", s.gear_impact_velocity),
+                ("threadClearance", s.thread_clearance),
+            ],
+        )?;
+        if s.axial_damping < 0.0 {
+            return Err(format!(
+                "{p}axialDamping must not be negative, is {}",
+                s.axial_damping
+            ));
+        }
+        if !(s.flank_angle > 0.0 && s.flank_angle < 1.5) {
+            return Err(format!(
+                "{p}flankAngle must lie in (0, 1.5) rad, is {}",
+                s.flank_angle
+            ));
+        }
+        for (name, n) in [
+            ("screwStarts", s.screw_starts),
+            ("nutStarts", s.nut_starts),
+            ("rollerCount", s.roller_count),
+            ("rollerGearTeeth", s.roller_gear_teeth),
+            ("matingGearTeeth", s.mating_gear_teeth),
+        ] {
+            if n < 1 {
+                return Err(format!("{p}{name} must be at least 1, is {n}"));
+            }
+        }
+        if s.engaged_threads as usize > s.nut_thread_share.len() {
+            return Err(format!(
+                "{p}engagedThreads {} exceeds the model's {} threads",
+                s.engaged_threads,
+                s.nut_thread_share.len()
+            ));
+        }
+        if s.roller_starts != 1 {
+            return Err(format!("{p}rollerStarts must be 1, is {}", s.roller_starts));
+        }
+        if s.pitch >= s.roller_pitch_diameter {
+            return Err(format!(
+                "inconsistent geometry: {p}pitch {} m is not smaller than the roller pitch diameter {} m",
+                s.pitch, s.roller_pitch_diameter
+            ));
+        }
+        if !kinematics::rollers_fit(
+            s.roller_count,
+            s.screw_pitch_diameter,
+            s.roller_pitch_diameter,
+            s.gear_module,
+        ) {
+            return Err(format!(
+                "inconsistent geometry: {} rollers do not fit on the orbit of diameter {} m (roller gear tip circles of diameter {} m overlap)",
+                s.roller_count,
+                s.screw_pitch_diameter + s.roller_pitch_diameter,
+                s.roller_pitch_diameter + 2.0 * s.gear_module
+            ));
+        }
+        let roller_gear = s.gear_module * s.roller_gear_teeth as f64;
+        if (roller_gear / s.roller_pitch_diameter - 1.0).abs() > 0.01 {
+            notes.push(Note::Warning(format!(
+                "{p}roller gear pitch diameter {roller_gear} m (module x teeth) differs from the roller thread pitch diameter {} m by more than 1 %: the rollers would migrate axially (Jones and Velinsky 2012)",
+                s.roller_pitch_diameter
+            )));
+        }
+        let mate = s.gear_module * s.mating_gear_teeth as f64;
+        let mate_thread = v.mating_gear_pitch_diameter(i);
+        if (mate / mate_thread - 1.0).abs() > 0.01 {
+            notes.push(Note::Warning(format!(
+                "{p}mating gear pitch diameter {mate} m (module x teeth) differs from the thread pitch diameter {mate_thread} m it should match by more than 1 %"
+            )));
+        }
+        if s.mating_gear_teeth % s.roller_count != 0 {
+            notes.push(Note::Info(format!(
+                "{p}{} rollers cannot be equally spaced on a gear of {} teeth with identical rollers",
+                s.roller_count, s.mating_gear_teeth
+            )));
+        }
+        v.kinematic_notes(i, notes);
+        Ok(())
     }
 
     /// Sets the state for a start at `start_time`: drive angle zero, static equilibrium under
