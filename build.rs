@@ -2,13 +2,16 @@
 //! `modelDescription.xml` and the Rust code the library dispatches on (value references,
 //! typed parameter structs, get/set accessors, variable metadata for the docs). The GUID
 //! is a hash of the generated description, so any change to a table changes the GUID.
+//!
+//! The FMUs are the files of `modelDescription/` (every `*.xml` but `common.xml`, sorted by
+//! file name). Each needs a binding, `src/bindings/<snake_id>.rs`; this script declares the
+//! binding modules (`bindings.rs`) and writes the registry of all FMUs (`FMUS`, with the
+//! variables), so no list of FMUs is typed out anywhere.
 
 use serde::Deserialize;
 use std::collections::{BTreeSet, HashMap};
 use std::fmt::Write as _;
 use std::path::Path;
-
-const FMUS: [&str; 3] = ["RollerScrew", "InvertedRollerScrew", "TwoStageRollerScrew"];
 
 #[derive(Deserialize)]
 struct Tables {
@@ -233,8 +236,70 @@ fn xml_escape(s: &str) -> String {
     quick_xml::escape::escape(s).into_owned()
 }
 
+/// The FMUs: the model identifiers of every `*.xml` in `dir` but `common.xml`, sorted.
+fn discover_fmus(dir: &Path) -> Vec<String> {
+    let mut ids: Vec<String> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| {
+            e.unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+                .path()
+        })
+        .filter(|p| p.extension().is_some_and(|x| x == "xml"))
+        .map(|p| {
+            p.file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or_else(|| panic!("{}: file name is not UTF-8", p.display()))
+                .to_string()
+        })
+        .filter(|id| id != "common")
+        .collect();
+    ids.sort();
+    assert!(
+        !ids.is_empty(),
+        "{}: no FMU tables (*.xml besides common.xml)",
+        dir.display()
+    );
+    ids
+}
+
+/// The binding file of each FMU (`src/bindings/<snake_id>.rs`), checked both ways: every
+/// FMU has one, and every binding file (but mod.rs) belongs to an FMU.
+fn binding_files(dir: &Path, ids: &[String]) -> Vec<(String, std::path::PathBuf)> {
+    let mut out = Vec::new();
+    for id in ids {
+        let m = snake(id);
+        let path = dir.join(format!("{m}.rs"));
+        assert!(
+            path.is_file(),
+            "modelDescription/{id}.xml has no binding: create src/bindings/{m}.rs with \
+             `pub fn instantiate() -> Box<dyn crate::fmi::adapter::FmuModel>` (see the \
+             other files in src/bindings/)"
+        );
+        out.push((m, path));
+    }
+    let known: BTreeSet<String> = out.iter().map(|(m, _)| format!("{m}.rs")).collect();
+    for e in std::fs::read_dir(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())) {
+        let name = e.unwrap().file_name().to_string_lossy().into_owned();
+        if let Some(m) = name.strip_suffix(".rs").filter(|m| *m != "mod") {
+            let camel: String = m.split('_').map(camel).collect();
+            assert!(
+                known.contains(&name),
+                "src/bindings/{name} belongs to no FMU: there is no modelDescription/{camel}.xml \
+                 (remove the binding or add the table)"
+            );
+        }
+    }
+    out
+}
+
 fn main() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("modelDescription");
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = manifest.join("modelDescription");
+    let bindings_dir = manifest.join("src").join("bindings");
+    println!("cargo:rerun-if-changed={}", root.display());
+    println!("cargo:rerun-if-changed={}", bindings_dir.display());
+    let fmus = discover_fmus(&root);
+    let bindings = binding_files(&bindings_dir, &fmus);
     let common: Tables = quick_xml::de::from_str(&read(&root.join("common.xml")))
         .expect("modelDescription/common.xml");
     let groups: HashMap<&str, &Group> =
@@ -309,10 +374,14 @@ fn main() {
     }
     writeln!(rs, "];").unwrap();
 
-    for id in FMUS {
+    for id in &fmus {
+        let id = id.as_str();
         let fmu: Fmu = quick_xml::de::from_str(&read(&root.join(format!("{id}.xml"))))
             .unwrap_or_else(|e| panic!("modelDescription/{id}.xml: {e}"));
-        assert_eq!(fmu.model_identifier, id);
+        assert_eq!(
+            fmu.model_identifier, id,
+            "modelDescription/{id}.xml: modelIdentifier must be the file name"
+        );
         let mut flat: Vec<Flat> = Vec::new();
         for u in &fmu.uses {
             let g = groups
@@ -558,7 +627,35 @@ fn main() {
         }
         writeln!(rs, "    }}\n}}").unwrap();
     }
+
+    // The registry: one entry per FMU, in the order found.
+    writeln!(
+        rs,
+        "\n/// Every FMU of this library, one per `modelDescription/*.xml` but `common.xml`, \
+         sorted by file name.\npub static FMUS: &[crate::registry::FmuEntry] = &["
+    )
+    .unwrap();
+    for id in &fmus {
+        let m = snake(id);
+        writeln!(
+            rs,
+            "    crate::registry::FmuEntry {{\n        model_identifier: {m}::MODEL_IDENTIFIER,\n        model_name: {m}::MODEL_NAME,\n        description: {m}::DESCRIPTION,\n        guid: {m}::GUID,\n        model_description: {m}::MODEL_DESCRIPTION,\n        variables: &{m}::VARIABLES,\n        default_experiment: {m}::DEFAULT_EXPERIMENT,\n        instantiate: crate::bindings::{m}::instantiate,\n    }},"
+        )
+        .unwrap();
+    }
+    writeln!(rs, "];").unwrap();
     std::fs::write(Path::new(&out_dir).join("variables.rs"), rs).unwrap();
+
+    // The binding modules, declared by path: src/bindings/mod.rs includes this.
+    let mut b =
+        String::from("// Generated by build.rs from the files in src/bindings/. Do not edit.\n");
+    for (m, path) in &bindings {
+        let path = path
+            .to_str()
+            .unwrap_or_else(|| panic!("{}: path is not UTF-8", path.display()));
+        writeln!(b, "#[path = {path:?}]\npub mod {m};").unwrap();
+    }
+    std::fs::write(Path::new(&out_dir).join("bindings.rs"), b).unwrap();
     println!("cargo:rerun-if-changed=build.rs");
 }
 

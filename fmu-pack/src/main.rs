@@ -97,7 +97,8 @@ fn run() -> Result<(), String> {
     let so = std::fs::read(&lib)
         .map_err(|e| format!("{}: {e} (build the release library first)", lib.display()))?;
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
-    for (id, _guid, xml) in rollerscrew::fmus() {
+    for fmu in rollerscrew::registry::FMUS {
+        let (id, xml) = (fmu.model_identifier, fmu.model_description);
         let mut assets = Vec::new();
         if let Some(dir) = &assets_dir {
             if let Ok(rd) = std::fs::read_dir(dir) {

@@ -1,7 +1,6 @@
 //! The object-safe face a model shows the FMI layer, and the factory that picks the
-//! mechanism by GUID.
+//! mechanism by GUID (from [`crate::registry`]).
 
-use crate::generated::{inverted_roller_screw, roller_screw, two_stage_roller_screw};
 use crate::integrator::StepFailure;
 use crate::model::{Mechanism, Model, Note};
 use crate::variables::VarInfo;
@@ -88,15 +87,7 @@ impl<V: Mechanism> FmuModel for Model<V> {
     }
 }
 
-/// A new model of the FMU whose GUID this is, or None.
+/// A new model of the FMU whose GUID this is (looked up in the registry), or None.
 pub fn model_for_guid(guid: &str) -> Option<Box<dyn FmuModel>> {
-    if guid == roller_screw::GUID {
-        Some(Box::new(Model::<roller_screw::Values>::new()))
-    } else if guid == inverted_roller_screw::GUID {
-        Some(Box::new(Model::<inverted_roller_screw::Values>::new()))
-    } else if guid == two_stage_roller_screw::GUID {
-        Some(Box::new(Model::<two_stage_roller_screw::Values>::new()))
-    } else {
-        None
-    }
+    crate::registry::find_by_guid(guid).map(|e| (e.instantiate)())
 }

@@ -193,7 +193,8 @@ impl Instance {
         };
         let Some(model) = model_for_guid(&guid_s) else {
             log.error(&format!(
-                "fmi2Instantiate: GUID {guid_s} matches none of this library's FMUs (RollerScrew, InvertedRollerScrew, TwoStageRollerScrew): the modelDescription.xml and binary do not belong together"
+                "fmi2Instantiate: GUID {guid_s} matches none of this library's FMUs ({}): the modelDescription.xml and binary do not belong together",
+                crate::registry::identifiers()
             ));
             return None;
         };

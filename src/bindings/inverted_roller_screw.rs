@@ -1,0 +1,17 @@
+//! Binding of the `InvertedRollerScrew` FMU (`modelDescription/InvertedRollerScrew.xml`)
+//! to its plant.
+//!
+//! One binding file per FMU, named after the snake-case model identifier: build.rs declares
+//! this module and lists [`instantiate`] in the registry, [`crate::registry::FMUS`].
+//! Variables: [`crate::generated::inverted_roller_screw`];
+//! plant: `Model<inverted_roller_screw::Values>`
+//! (the `Mechanism` impl of `inverted_roller_screw::Values`).
+
+use crate::fmi::adapter::FmuModel;
+use crate::generated::inverted_roller_screw;
+use crate::model::Model;
+
+/// A new model of the `InvertedRollerScrew` FMU at the start values of its table.
+pub fn instantiate() -> Box<dyn FmuModel> {
+    Box::new(Model::<inverted_roller_screw::Values>::new())
+}
