@@ -1,16 +1,22 @@
 //! `fmu-pack figures DIR`: the elastic thread figures of each FMU's default design, computed
 //! with the library itself: stiffness against load, load share per thread at the baseline
 //! load, safety factors. Writes CSV files for the plots and prints a summary.
+//!
+//! The figures need each mechanism's typed values (stages, elastic thread models), which the
+//! registry's object-safe models do not show, so the mechanisms are listed here by type; an
+//! FMU of the registry missing from the list is named in a note.
 
 use rollerscrew::generated::{
     inverted_roller_screw as inv, roller_screw as std_, two_stage_roller_screw as two,
 };
 use rollerscrew::model::{Mechanism, Model};
+use rollerscrew::registry::FMUS;
 use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
-fn one<V: Mechanism>(id: &str, dir: &Path) -> Result<String, String> {
+fn one<V: Mechanism>(dir: &Path) -> Result<(&'static str, String), String> {
+    let id = V::model_identifier();
     let mut m = Model::<V>::new();
     let t0 = Instant::now();
     m.initialize(0.0)?;
@@ -80,17 +86,26 @@ fn one<V: Mechanism>(id: &str, dir: &Path) -> Result<String, String> {
         )
         .unwrap();
     }
-    Ok(summary)
+    Ok((id, summary))
 }
 
 pub fn run(dir: &Path) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
-    for s in [
-        one::<std_::Values>("RollerScrew", dir)?,
-        one::<inv::Values>("InvertedRollerScrew", dir)?,
-        one::<two::Values>("TwoStageRollerScrew", dir)?,
-    ] {
+    let done = [
+        one::<std_::Values>(dir)?,
+        one::<inv::Values>(dir)?,
+        one::<two::Values>(dir)?,
+    ];
+    for (_, s) in &done {
         print!("{s}");
+    }
+    for e in FMUS {
+        if !done.iter().any(|(id, _)| *id == e.model_identifier) {
+            println!(
+                "{}: no figures (not in the list of fmu-pack/src/figures.rs)",
+                e.model_identifier
+            );
+        }
     }
     Ok(())
 }
