@@ -8,7 +8,7 @@
 
 use rollerscrew::fmi::types::*;
 use rollerscrew::fmi::*;
-use rollerscrew::generated::{inverted_roller_screw, roller_screw, two_stage_roller_screw};
+use rollerscrew::registry::{self, FmuEntry};
 use rollerscrew::variables::{Causality, DefaultExperiment, VarInfo, VarType};
 use std::f64::consts::PI;
 use std::ffi::{CStr, CString};
@@ -135,7 +135,7 @@ fn callbacks(log: &Log) -> Box<Fmi2CallbackFunctions> {
     })
 }
 
-// ---- the three FMUs --------------------------------------------------------------------------
+// ---- the FMUs, from the registry ---------------------------------------------------------
 
 #[derive(Clone, Copy)]
 struct Fmu {
@@ -145,29 +145,37 @@ struct Fmu {
     exp: DefaultExperiment,
 }
 
-fn standard() -> Fmu {
-    Fmu {
-        id: roller_screw::MODEL_IDENTIFIER,
-        guid: roller_screw::GUID,
-        vars: &roller_screw::VARIABLES,
-        exp: roller_screw::DEFAULT_EXPERIMENT,
+impl From<&'static FmuEntry> for Fmu {
+    fn from(e: &'static FmuEntry) -> Fmu {
+        Fmu {
+            id: e.model_identifier,
+            guid: e.guid,
+            vars: e.variables,
+            exp: e.default_experiment,
+        }
     }
+}
+
+/// Every FMU of the library, in registry order.
+fn all() -> impl Iterator<Item = Fmu> {
+    registry::FMUS.iter().map(Fmu::from)
+}
+
+/// The FMU with this modelIdentifier (for the tests of one mechanism).
+#[track_caller]
+fn fmu(id: &str) -> Fmu {
+    registry::find_by_identifier(id)
+        .unwrap_or_else(|| panic!("no FMU {id} in the registry"))
+        .into()
+}
+fn standard() -> Fmu {
+    fmu("RollerScrew")
 }
 fn inverted() -> Fmu {
-    Fmu {
-        id: inverted_roller_screw::MODEL_IDENTIFIER,
-        guid: inverted_roller_screw::GUID,
-        vars: &inverted_roller_screw::VARIABLES,
-        exp: inverted_roller_screw::DEFAULT_EXPERIMENT,
-    }
+    fmu("InvertedRollerScrew")
 }
 fn two_stage() -> Fmu {
-    Fmu {
-        id: two_stage_roller_screw::MODEL_IDENTIFIER,
-        guid: two_stage_roller_screw::GUID,
-        vars: &two_stage_roller_screw::VARIABLES,
-        exp: two_stage_roller_screw::DEFAULT_EXPERIMENT,
-    }
+    fmu("TwoStageRollerScrew")
 }
 
 impl Fmu {
@@ -473,6 +481,9 @@ fn instantiate_refuses_wrong_guid_type_functions_and_name() {
     assert!(c.is_null());
     let e = log.expect_error(&["{00000000-1111-2222-3333-444444444444}", "GUID"]);
     assert_eq!(e.instance, "fmu");
+    for fmu in all() {
+        assert!(e.message.contains(fmu.id), "{}: {}", fmu.id, e.message);
+    }
 
     // Model Exchange: NULL, with a reason.
     log.clear();
@@ -525,10 +536,35 @@ fn instantiate_refuses_wrong_guid_type_functions_and_name() {
         fmi2FreeInstance(c);
     }
 
-    // Each of the three GUIDs instantiates its own model.
-    for fmu in [standard(), inverted(), two_stage()] {
+    // Each GUID of the registry instantiates its own model.
+    let mut n = 0;
+    for fmu in all() {
         let inst = Inst::new(fmu);
         assert_eq!(inst.log.count_errors(), 0);
+        n += 1;
+    }
+    assert_eq!(n, registry::FMUS.len());
+}
+
+#[test]
+fn every_registered_fmu_runs_through_the_exports() {
+    // What an importer sees of any FMU of the registry: its GUID instantiates it, a short
+    // run from its default start time succeeds, every output is readable and finite.
+    for fmu in all() {
+        let inst = Inst::new(fmu);
+        inst.init(None);
+        inst.run(fmu.exp.start, 5, 1e-3);
+        assert_eq!(inst.outputs().len(), {
+            let o = |ty| fmu.outputs(ty).len();
+            o(VarType::Real) + o(VarType::Integer)
+        });
+        assert_eq!(
+            inst.log.count_errors(),
+            0,
+            "{}: {:#?}",
+            fmu.id,
+            inst.log.entries()
+        );
     }
 }
 

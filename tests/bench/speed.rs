@@ -9,17 +9,17 @@
 //!   (c) dynamics.model 0, RK4 (the real-time profile: lumped model, solver.method = 1),
 //!   (d) dynamics.model 1, RK4 at solver.fixedStep = 5e-6 (stable if its TE is finite and
 //!   close to (a)'s);
-//! - RollerScrew (0.2 s) and TwoStageRollerScrew (2.7 s) defaults, model 1 adaptive.
+//! - every other FMU of the registry (`rollerscrew::registry::FMUS`) at its default
+//!   experiment, model 1 adaptive, through the object-safe `FmuModel` the exports drive.
 //!
 //! For each: wall time of the stepping loop (best of 3 and median; initialization excluded),
 //! real-time factor (simulated time / best wall time), right-hand-side evaluations, accepted
 //! and rejected steps, ns per evaluation, and the median and worst single 1 ms step over all
 //! three runs. The TE column is the mean transmission error over the steady window.
 
-use rollerscrew::generated::{
-    inverted_roller_screw as inv, roller_screw as std_, two_stage_roller_screw as two,
-};
+use rollerscrew::generated::inverted_roller_screw as inv;
 use rollerscrew::model::{Mechanism, Model};
+use rollerscrew::registry::{FmuEntry, FMUS};
 use std::time::Instant;
 
 const H: f64 = 1e-3;
@@ -69,6 +69,48 @@ fn run_once<V: Mechanism>(stop: f64, setup: &dyn Fn(&mut V)) -> Run {
     }
 }
 
+/// `run_once` for any FMU of the registry, by variable name: its start values but
+/// dynamics.model and solver.method.
+fn run_once_dyn(e: &FmuEntry, stop: f64, model: i32, method: i32) -> Run {
+    let vr = |name: &str| {
+        e.variables
+            .iter()
+            .find(|v| v.name == name)
+            .unwrap_or_else(|| panic!("{} has no variable {name}", e.model_identifier))
+            .vr
+    };
+    let mut m = (e.instantiate)();
+    *m.integer_mut(vr("dynamics.model")).unwrap() = model;
+    *m.integer_mut(vr("solver.method")).unwrap() = method;
+    m.initialize(0.0).expect("initialize");
+    let n = (stop / H).round() as usize;
+    let mut step_times = Vec::with_capacity(n);
+    let mut ok = true;
+    let t0 = Instant::now();
+    for k in 1..=n {
+        let s = Instant::now();
+        let r = m.step(k as f64 * H);
+        let _ = m.take_notes();
+        step_times.push(s.elapsed().as_secs_f64());
+        if r.is_err() {
+            ok = false;
+            break;
+        }
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let int = |name: &str| m.integer(vr(name)).unwrap();
+    let te_mean = m.real(vr("transmissionErrorMean")).unwrap();
+    Run {
+        wall,
+        step_times,
+        rhs: int("solver.rhsEvaluations"),
+        steps: int("solver.stepCount"),
+        rejected: int("solver.rejectedSteps"),
+        te_mean,
+        ok: ok && te_mean.is_finite(),
+    }
+}
+
 struct Figures {
     best: Run,
     median_wall: f64,
@@ -82,7 +124,10 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 fn bench<V: Mechanism>(stop: f64, setup: &dyn Fn(&mut V)) -> Figures {
-    let mut runs: Vec<Run> = (0..RUNS).map(|_| run_once::<V>(stop, setup)).collect();
+    figures((0..RUNS).map(|_| run_once::<V>(stop, setup)).collect())
+}
+
+fn figures(mut runs: Vec<Run>) -> Figures {
     let mut walls: Vec<f64> = runs.iter().map(|r| r.wall).collect();
     let mut steps: Vec<f64> = runs.iter().flat_map(|r| r.step_times.clone()).collect();
     let median_wall = median(&mut walls);
@@ -174,12 +219,14 @@ fn main() {
     );
     let d = bench::<inv::Values>(t_inv, &|v| configure(v, 1, 1, Some(5e-6)));
     row("(d)", "InvertedRollerScrew", 1, "RK4 5e-6", t_inv, &d);
-    let t_std = std_::DEFAULT_EXPERIMENT.stop;
-    let s = bench::<std_::Values>(t_std, &|v| configure(v, 1, 0, None));
-    row("", "RollerScrew", 1, "DOPRI5", t_std, &s);
-    let t_two = two::DEFAULT_EXPERIMENT.stop;
-    let w = bench::<two::Values>(t_two, &|v| configure(v, 1, 0, None));
-    row("", "TwoStageRollerScrew", 1, "DOPRI5", t_two, &w);
+    for e in FMUS {
+        if e.model_identifier == inv::MODEL_IDENTIFIER {
+            continue; // its defaults are case (a)
+        }
+        let t = e.default_experiment.stop;
+        let f = figures((0..RUNS).map(|_| run_once_dyn(e, t, 1, 0)).collect());
+        row("", e.model_identifier, 1, "DOPRI5", t, &f);
+    }
     let (ta, td) = (a.best.te_mean, d.best.te_mean);
     let rel = (td - ta).abs() / ta.abs().max(f64::MIN_POSITIVE);
     println!(
