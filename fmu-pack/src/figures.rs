@@ -9,7 +9,7 @@
 use rollerscrew::generated::{
     inverted_roller_screw as inv, roller_screw as std_, two_stage_roller_screw as two,
 };
-use rollerscrew::model::{Mechanism, Model};
+use rollerscrew::bindings::roller_screws::{Mechanism, Model};
 use rollerscrew::registry::FMUS;
 use std::fmt::Write as _;
 use std::path::Path;

@@ -3,7 +3,7 @@
 
 use super::adapter::{model_for_guid, FmuModel};
 use super::types::*;
-use crate::model::Note;
+use super::adapter::Note;
 use crate::variables::{Causality, VarInfo, VarType, Variability};
 use std::collections::HashSet;
 use std::ffi::{CStr, CString};

@@ -1,6 +1,6 @@
 //! Benchmark (prints figures; asserts nothing): `cargo bench --bench speed`.
 //!
-//! In process through `rollerscrew::model::Model` (what fmi2DoStep runs: `Model::step` and
+//! In process through `rollerscrew::bindings::roller_screws::Model` (what fmi2DoStep runs: `Model::step` and
 //! the notes it collects), communication step 1 ms, each FMU's default experiment:
 //!
 //! - InvertedRollerScrew (0.2 s: three nut revolutions at 1200 rpm, 20 kN) with
@@ -18,7 +18,7 @@
 //! three runs. The TE column is the mean transmission error over the steady window.
 
 use rollerscrew::generated::inverted_roller_screw as inv;
-use rollerscrew::model::{Mechanism, Model};
+use rollerscrew::bindings::roller_screws::{Mechanism, Model};
 use rollerscrew::registry::{FmuEntry, FMUS};
 use std::time::Instant;
 
