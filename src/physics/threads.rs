@@ -208,6 +208,81 @@ impl StageElastic {
     /// Builds the thread model and its force-deflection curve (Newton solves of the load
     /// distribution at [`CURVE_POINTS`] loads up to `maxLoad`).
     pub fn build(s: &StageDesign, mat: &design::Material) -> Result<StageElastic, String> {
+        let g = Geometry::of(s, mat)?;
+        let pts = CurvePoints::solve(&g, s.max_load)?;
+        let (screw_side, nut_side) = pts.side_curves(&g, s.max_load);
+        let Geometry {
+            sector: _,
+            tooth,
+            hertz_screw,
+            hertz_nut,
+            cs,
+            cn,
+            p,
+            n_rollers,
+            threads: _,
+            ds,
+            dr,
+            dn,
+            hf,
+        } = g;
+        let area = |d_out: f64, d_in: f64| PI / 4.0 * (d_out * d_out - d_in * d_in);
+        let CurvePoints {
+            u,
+            f,
+            k,
+            loads,
+            nut_shares,
+            screw_shares,
+        } = pts;
+        Ok(StageElastic {
+            screw_side,
+            nut_side,
+            pitch: p,
+            curve: SpringCurve::with_energy(u, f, k),
+            loads,
+            nut_shares,
+            screw_shares,
+            hertz_screw,
+            hertz_nut,
+            tooth,
+            rollers: n_rollers,
+            screw_axial_to_normal: cs,
+            nut_axial_to_normal: cn,
+            screw_pitch_diameter: ds,
+            roller_pitch_diameter: dr,
+            nut_pitch_diameter: dn,
+            core_area_pitch: area(ds, s.screw_bore),
+            root_diameter: ds - 2.0 * hf,
+            bore: s.screw_bore,
+        })
+    }
+
+}
+
+/// The geometry and compliances of one stage's threads: one roller's sector of the load
+/// distribution and what the outputs need besides.
+struct Geometry {
+    sector: RollerSector,
+    tooth: Tooth,
+    hertz_screw: Hertz,
+    hertz_nut: Hertz,
+    /// Axial to normal force, cos(beta) cos(lambda), screw and nut side.
+    cs: f64,
+    cn: f64,
+    p: f64,
+    n_rollers: usize,
+    threads: usize,
+    ds: f64,
+    dr: f64,
+    dn: f64,
+    hf: f64,
+}
+
+impl Geometry {
+    /// Checks the tooth and body dimensions and builds the sector: teeth, radial dilation,
+    /// Hertz contacts, bar segments, thread modifications.
+    fn of(s: &StageDesign, mat: &design::Material) -> Result<Geometry, String> {
         let m = material(mat);
         let beta = s.flank_angle;
         let (p, n_rollers) = (s.pitch, s.roller_count.max(1) as usize);
@@ -305,7 +380,38 @@ impl StageElastic {
             screw_gap,
             nut_gap,
         };
-        let f_max = s.max_load;
+        Ok(Geometry {
+            sector,
+            tooth,
+            hertz_screw,
+            hertz_nut,
+            cs,
+            cn,
+            p,
+            n_rollers,
+            threads,
+            ds,
+            dr,
+            dn,
+            hf,
+        })
+    }
+}
+
+/// Solved points of the stage's force-deflection curve, and the thread shares at each.
+struct CurvePoints {
+    u: Vec<f64>,
+    f: Vec<f64>,
+    k: Vec<f64>,
+    loads: Vec<f64>,
+    nut_shares: Vec<Vec<f64>>,
+    screw_shares: Vec<Vec<f64>>,
+}
+
+impl CurvePoints {
+    /// Newton solves of the load distribution at loads up to `f_max`, denser near zero.
+    fn solve(g: &Geometry, f_max: f64) -> Result<CurvePoints, String> {
+        let (sector, n_rollers) = (&g.sector, g.n_rollers);
         if f_max.is_nan() || f_max <= 0.0 {
             return Err(format!("maxLoad must be positive, is {f_max}"));
         }
@@ -342,6 +448,21 @@ impl StageElastic {
         // At zero load the shares are the limit of the smallest solved load.
         nut_shares.insert(0, nut_shares[0].clone());
         screw_shares.insert(0, screw_shares[0].clone());
+        Ok(CurvePoints {
+            u,
+            f,
+            k,
+            loads,
+            nut_shares,
+            screw_shares,
+        })
+    }
+
+    /// The per-roller side curves (screw side, nut side): the stage's deflection split by
+    /// the sides' contact approaches, forces per roller.
+    fn side_curves(&self, g: &Geometry, f_max: f64) -> (SpringCurve, SpringCurve) {
+        let (sector, n_rollers, threads) = (&g.sector, g.n_rollers, g.threads);
+        let (u, f, k) = (&self.u, &self.f, &self.k);
         // Per-side split of the deflection: phi_s(Q) = a_s / (a_s + a_n), a the contact
         // approaches of one thread at the mean thread load Q (elastic.rs ContactLaw).
         let phi = |load: f64| {
@@ -371,29 +492,14 @@ impl StageElastic {
             ks.push(1.0 / (n_rollers as f64 * dus));
             kn.push(1.0 / (n_rollers as f64 * dun));
         }
-        Ok(StageElastic {
-            screw_side: SpringCurve::with_energy(us, fs.clone(), ks),
-            nut_side: SpringCurve::with_energy(un, fs, kn),
-            pitch: p,
-            curve: SpringCurve::with_energy(u, f, k),
-            loads,
-            nut_shares,
-            screw_shares,
-            hertz_screw,
-            hertz_nut,
-            tooth,
-            rollers: n_rollers,
-            screw_axial_to_normal: cs,
-            nut_axial_to_normal: cn,
-            screw_pitch_diameter: ds,
-            roller_pitch_diameter: dr,
-            nut_pitch_diameter: dn,
-            core_area_pitch: area(ds, s.screw_bore),
-            root_diameter: ds - 2.0 * hf,
-            bore: s.screw_bore,
-        })
+        (
+            SpringCurve::with_energy(us, fs.clone(), ks),
+            SpringCurve::with_energy(un, fs, kn),
+        )
     }
+}
 
+impl StageElastic {
     /// Interpolation weight of load `f` between curve points.
     fn bracket(&self, f: f64) -> (usize, f64) {
         let a = f.abs().min(*self.loads.last().unwrap());
