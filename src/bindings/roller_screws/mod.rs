@@ -168,6 +168,15 @@ impl<V: Mechanism> Default for Model<V> {
     }
 }
 
+/// The prefix of stage i's variable names ("stage1." in the two-stage FMU, "" otherwise).
+fn stage_prefix<V: Mechanism>(i: usize) -> String {
+    if V::STAGES > 1 {
+        format!("stage{}.", i + 1)
+    } else {
+        String::new()
+    }
+}
+
 /// Err naming the first of `values` that is negative.
 fn non_negative(prefix: &str, values: &[(&str, f64)]) -> Result<(), String> {
     match values.iter().find(|(_, x)| *x < 0.0) {
@@ -394,11 +403,7 @@ impl<V: Mechanism> Model<V> {
     fn validate_stage(&self, i: usize, notes: &mut Vec<Note>) -> Result<(), String> {
         let v = &self.values;
         let s = v.stage(i);
-        let p = if V::STAGES > 1 {
-            format!("stage{}.", i + 1)
-        } else {
-            String::new()
-        };
+        let p = stage_prefix::<V>(i);
         positive(&format!("{p}screwPitchDiameter"), s.screw_pitch_diameter)?;
         positive(&format!("{p}rollerPitchDiameter"), s.roller_pitch_diameter)?;
         positive(&format!("{p}pitch"), s.pitch)?;
@@ -496,6 +501,15 @@ impl<V: Mechanism> Model<V> {
                 s.roller_pitch_diameter + 2.0 * s.gear_module
             ));
         }
+        self.stage_notes(i, notes);
+        Ok(())
+    }
+
+    /// Notes for a legal design that contradicts the assembly conditions.
+    fn stage_notes(&self, i: usize, notes: &mut Vec<Note>) {
+        let v = &self.values;
+        let s = v.stage(i);
+        let p = stage_prefix::<V>(i);
         let roller_gear = s.gear_module * s.roller_gear_teeth as f64;
         if (roller_gear / s.roller_pitch_diameter - 1.0).abs() > 0.01 {
             notes.push(Note::Warning(format!(
@@ -517,7 +531,6 @@ impl<V: Mechanism> Model<V> {
             )));
         }
         v.kinematic_notes(i, notes);
-        Ok(())
     }
 
     /// Sets the state for a start at `start_time`: drive angle zero, static equilibrium under
