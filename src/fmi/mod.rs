@@ -91,7 +91,7 @@ pub extern "C" fn fmi2GetVersion() -> *const c_char {
 pub unsafe extern "C" fn fmi2SetDebugLogging(
     c: Fmi2Component,
     logging_on: Fmi2Boolean,
-    n_categories: usize,
+    n_categories: Fmi2Size,
     categories: *const Fmi2String,
 ) -> Status {
     with_instance(c, "fmi2SetDebugLogging", |inst| {
@@ -197,7 +197,7 @@ pub unsafe extern "C" fn fmi2Reset(c: Fmi2Component) -> Status {
 pub unsafe extern "C" fn fmi2GetReal(
     c: Fmi2Component,
     vr: *const Fmi2ValueReference,
-    nvr: usize,
+    nvr: Fmi2Size,
     value: *mut Fmi2Real,
 ) -> Status {
     with_instance(c, "fmi2GetReal", |inst| {
@@ -210,7 +210,7 @@ pub unsafe extern "C" fn fmi2GetReal(
 pub unsafe extern "C" fn fmi2GetInteger(
     c: Fmi2Component,
     vr: *const Fmi2ValueReference,
-    nvr: usize,
+    nvr: Fmi2Size,
     value: *mut Fmi2Integer,
 ) -> Status {
     with_instance(c, "fmi2GetInteger", |inst| {
@@ -225,7 +225,7 @@ pub unsafe extern "C" fn fmi2GetInteger(
 pub unsafe extern "C" fn fmi2GetBoolean(
     c: Fmi2Component,
     vr: *const Fmi2ValueReference,
-    nvr: usize,
+    nvr: Fmi2Size,
     value: *mut Fmi2Boolean,
 ) -> Status {
     with_instance(c, "fmi2GetBoolean", |inst| {
@@ -240,7 +240,7 @@ pub unsafe extern "C" fn fmi2GetBoolean(
 pub unsafe extern "C" fn fmi2GetString(
     c: Fmi2Component,
     vr: *const Fmi2ValueReference,
-    nvr: usize,
+    nvr: Fmi2Size,
     value: *mut Fmi2String,
 ) -> Status {
     with_instance(c, "fmi2GetString", |inst| {
@@ -260,7 +260,7 @@ pub unsafe extern "C" fn fmi2GetString(
 pub unsafe extern "C" fn fmi2SetReal(
     c: Fmi2Component,
     vr: *const Fmi2ValueReference,
-    nvr: usize,
+    nvr: Fmi2Size,
     value: *const Fmi2Real,
 ) -> Status {
     with_instance(c, "fmi2SetReal", |inst| {
@@ -280,7 +280,7 @@ pub unsafe extern "C" fn fmi2SetReal(
 pub unsafe extern "C" fn fmi2SetInteger(
     c: Fmi2Component,
     vr: *const Fmi2ValueReference,
-    nvr: usize,
+    nvr: Fmi2Size,
     value: *const Fmi2Integer,
 ) -> Status {
     with_instance(c, "fmi2SetInteger", |inst| {
@@ -300,7 +300,7 @@ pub unsafe extern "C" fn fmi2SetInteger(
 pub unsafe extern "C" fn fmi2SetBoolean(
     c: Fmi2Component,
     vr: *const Fmi2ValueReference,
-    nvr: usize,
+    nvr: Fmi2Size,
     value: *const Fmi2Boolean,
 ) -> Status {
     with_instance(c, "fmi2SetBoolean", |inst| {
@@ -320,7 +320,7 @@ pub unsafe extern "C" fn fmi2SetBoolean(
 pub unsafe extern "C" fn fmi2SetString(
     c: Fmi2Component,
     vr: *const Fmi2ValueReference,
-    nvr: usize,
+    nvr: Fmi2Size,
     value: *const Fmi2String,
 ) -> Status {
     with_instance(c, "fmi2SetString", |inst| {
@@ -368,7 +368,7 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(c: Fmi2Component, state: *mut Fmi2FmuS
 pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     c: Fmi2Component,
     state: Fmi2FmuState,
-    size: *mut usize,
+    size: *mut Fmi2Size,
 ) -> Status {
     with_instance(c, "fmi2SerializedFMUstateSize", |inst| {
         let out = size.as_mut().ok_or("size is NULL")?;
@@ -382,7 +382,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     c: Fmi2Component,
     state: Fmi2FmuState,
     serialized: *mut Fmi2Byte,
-    size: usize,
+    size: Fmi2Size,
 ) -> Status {
     with_instance(c, "fmi2SerializeFMUstate", |inst| {
         let out = slice_mut(serialized as *mut u8, size, "serializedState")?;
@@ -394,7 +394,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
 pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     c: Fmi2Component,
     serialized: *const Fmi2Byte,
-    size: usize,
+    size: Fmi2Size,
     state: *mut Fmi2FmuState,
 ) -> Status {
     with_instance(c, "fmi2DeSerializeFMUstate", |inst| {
@@ -408,9 +408,9 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
 pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     c: Fmi2Component,
     _unknown: *const Fmi2ValueReference,
-    _n_unknown: usize,
+    _n_unknown: Fmi2Size,
     _known: *const Fmi2ValueReference,
-    _n_known: usize,
+    _n_known: Fmi2Size,
     _dv_known: *const Fmi2Real,
     _dv_unknown: *mut Fmi2Real,
 ) -> Status {
@@ -437,7 +437,7 @@ fn unavailable_status(inst: &mut Instance, func: &str, msg: &str) -> CallResult 
 pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     c: Fmi2Component,
     _vr: *const Fmi2ValueReference,
-    _nvr: usize,
+    _nvr: Fmi2Size,
     _order: *const Fmi2Integer,
     _value: *const Fmi2Real,
 ) -> Status {
@@ -450,7 +450,7 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
 pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     c: Fmi2Component,
     _vr: *const Fmi2ValueReference,
-    _nvr: usize,
+    _nvr: Fmi2Size,
     _order: *const Fmi2Integer,
     _value: *mut Fmi2Real,
 ) -> Status {
@@ -585,7 +585,7 @@ model_exchange_only! {
     fmi2EnterContinuousTimeMode();
     fmi2CompletedIntegratorStep(no_set_prior: Fmi2Boolean, enter_event: *mut Fmi2Boolean, terminate: *mut Fmi2Boolean);
     fmi2SetTime(time: Fmi2Real);
-    fmi2SetContinuousStates(x: *const Fmi2Real, nx: usize);
+    fmi2SetContinuousStates(x: *const Fmi2Real, nx: Fmi2Size);
     fmi2GetDerivatives(dx: *mut Fmi2Real, nx: usize);
     fmi2GetEventIndicators(z: *mut Fmi2Real, nz: usize);
     fmi2GetContinuousStates(x: *mut Fmi2Real, nx: usize);

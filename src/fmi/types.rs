@@ -1,6 +1,6 @@
 //! C types of `fmi2TypesPlatform.h` and `fmi2FunctionTypes.h`.
 
-use std::os::raw::{c_char, c_int, c_uint, c_void};
+use libc::{c_char, c_int, c_uint, c_void, size_t};
 
 pub type Fmi2Component = *mut c_void;
 pub type Fmi2ComponentEnvironment = *mut c_void;
@@ -12,6 +12,8 @@ pub type Fmi2Boolean = c_int;
 pub type Fmi2Char = c_char;
 pub type Fmi2String = *const c_char;
 pub type Fmi2Byte = c_char;
+/// size_t of the C API (lengths of arrays and serialized states).
+pub type Fmi2Size = size_t;
 
 pub const FMI2_TRUE: Fmi2Boolean = 1;
 pub const FMI2_FALSE: Fmi2Boolean = 0;
@@ -49,7 +51,7 @@ pub type Fmi2CallbackLogger = Option<
     ),
 >;
 pub type Fmi2CallbackAllocateMemory =
-    Option<unsafe extern "C" fn(n: usize, size: usize) -> *mut c_void>;
+    Option<unsafe extern "C" fn(n: Fmi2Size, size: Fmi2Size) -> *mut c_void>;
 pub type Fmi2CallbackFreeMemory = Option<unsafe extern "C" fn(obj: *mut c_void)>;
 pub type Fmi2StepFinished =
     Option<unsafe extern "C" fn(env: Fmi2ComponentEnvironment, status: c_int)>;

@@ -31,8 +31,13 @@ impl Penalty {
         }
     }
 
+}
+
+#[cfg(test)]
+impl Penalty {
     /// Normal force at penetration `d` [m] and penetration rate `d_rate` [m/s].
-    pub fn force(&self, d: f64, d_rate: f64) -> f64 {
+    /// The law written out, the reference for [`penalty_energy`]'s force.
+    fn force(&self, d: f64, d_rate: f64) -> f64 {
         if d <= 0.0 {
             return 0.0;
         }

@@ -116,23 +116,23 @@ pub fn backlash(x: f64, half_backlash: f64) -> f64 {
     }
 }
 
-/// Seed 000's meshing impact: F_max = v_m sqrt(b I1 I2 / ((I1 r'_R^2 + I2 r_G^2) l)), a
-/// half sine F_max sin(pi t / t_m) over the impact duration t_m. `b` face width [m],
-/// `compliance` l the equivalent compliance per face width [m^2/N].
+/// Seed 000's meshing impact, F_max = v_m sqrt(b I1 I2 / ((I1 r_R^2 + I2 r_G^2) l)), in the
+/// limit where the mating gear does not turn relative to the carrier's drive (I2 -> infinity):
+/// F_max = v_m sqrt(b I1 / (r_R^2 l)) = v_m sqrt(b c' I1) / r_R with l = 1 / c' the compliance
+/// per face width. `impact_velocity` v_m [m/s], `face_width` b [m], `tooth_stiffness` c' per
+/// face width [N/m^2], `roller_inertia` I1 [kg m^2], `roller_base_radius` r_R [m].
 pub fn impact_peak_force(
     impact_velocity: f64,
     face_width: f64,
-    i1: f64,
-    i2: f64,
-    r_roller: f64,
-    r_gear: f64,
-    compliance: f64,
+    tooth_stiffness: f64,
+    roller_inertia: f64,
+    roller_base_radius: f64,
 ) -> f64 {
-    impact_velocity
-        * (face_width * i1 * i2 / ((i1 * r_roller * r_roller + i2 * r_gear * r_gear) * compliance))
-            .sqrt()
+    impact_velocity * (face_width * tooth_stiffness * roller_inertia).sqrt() / roller_base_radius
 }
 
+/// The meshing-impact pulse at time `t` after a tooth pair engages: a half sine of height
+/// `peak` [N] over `duration` [s], zero outside.
 pub fn impact_pulse(peak: f64, duration: f64, t: f64) -> f64 {
     if t <= 0.0 || t >= duration {
         0.0
@@ -253,17 +253,14 @@ mod tests {
         assert_eq!(backlash(0.5, 1.0), 0.0);
         assert_eq!(backlash(1.5, 1.0), 0.5);
         assert_eq!(backlash(-1.5, 1.0), -0.5);
-        let f = impact_peak_force(0.01, 3e-3, 1e-7, 2e-6, 3.75e-3, 11.25e-3, 7e-11);
-        assert_relative_eq!(
-            impact_peak_force(0.02, 3e-3, 1e-7, 2e-6, 3.75e-3, 11.25e-3, 7e-11),
-            2.0 * f,
-            max_relative = 1e-12
-        );
-        assert_relative_eq!(
-            impact_peak_force(0.01, 3e-3, 1e-7, 2e-6, 3.75e-3, 11.25e-3, 28e-11),
-            0.5 * f,
-            max_relative = 1e-12
-        );
+        // Seed 000's two-inertia formula, effective mass I_R I_G / (I_G r_R^2 + I_R r_G^2) of
+        // roller R and mating gear G, tends to ours as the mating gear's inertia grows.
+        let (v, b, c, i_r, r_r, r_g) = (0.01, 3e-3, 14e9, 1e-7, 3.75e-3, 11.25e-3);
+        let f = impact_peak_force(v, b, c, i_r, r_r);
+        let seed = |i_g: f64| v * (b * c * i_r * i_g / (i_g * r_r * r_r + i_r * r_g * r_g)).sqrt();
+        assert!((seed(1e-6) / f - 1.0).abs() > 0.1, "a light mating gear lowers the peak");
+        assert_relative_eq!(seed(1e6), f, max_relative = 1e-9);
+        assert_relative_eq!(impact_peak_force(2.0 * v, b, c, i_r, r_r), 2.0 * f, max_relative = 1e-12);
         assert_eq!(impact_pulse(f, 1e-4, 2e-4), 0.0);
         assert_relative_eq!(impact_pulse(f, 1e-4, 0.5e-4), f, max_relative = 1e-12);
     }

@@ -51,11 +51,6 @@ pub fn lead(starts: i32, pitch: f64) -> f64 {
     starts as f64 * pitch
 }
 
-/// Translation speed of the driven-against member: v = omega L / (2 pi).
-pub fn translation_speed(drive_speed: f64, lead: f64) -> f64 {
-    drive_speed * lead / (2.0 * PI)
-}
-
 /// Helix (lead) angle of a thread: lambda = atan(n P / (pi d)) (physics.md, Kinematics).
 pub fn helix_angle(starts: i32, pitch: f64, pitch_diameter: f64) -> f64 {
     (starts as f64 * pitch / (PI * pitch_diameter)).atan()
@@ -152,7 +147,7 @@ mod tests {
         assert_relative_eq!(s.spin, 1.875 * wn, max_relative = 1e-15);
         assert_relative_eq!(s.orbit, 78.50, max_relative = 1e-3);
         assert_relative_eq!(s.spin, 235.50, max_relative = 1e-3);
-        let v = translation_speed(wn, lead(3, 1.5e-3));
+        let v = wn * lead(3, 1.5e-3) / (2.0 * PI);
         assert_relative_eq!(v, 0.090, max_relative = 1e-14);
         assert_relative_eq!(v, 89.95e-3, max_relative = 1e-3);
     }
@@ -166,7 +161,7 @@ mod tests {
         assert_relative_eq!(s1.spin.to_degrees(), 1500.0, max_relative = 1e-14);
         assert_relative_eq!(s2.orbit.to_degrees(), 300.0, max_relative = 1e-14);
         assert_relative_eq!(s2.spin.to_degrees(), 1500.0, max_relative = 1e-14);
-        let v1 = translation_speed(ws, lead(5, 4e-3));
+        let v1 = ws * lead(5, 4e-3) / (2.0 * PI);
         assert_relative_eq!(v1 * 1e3, 800.0 / 360.0 * 20.0, max_relative = 1e-14); // 44.44 mm/s
         assert_relative_eq!(2.0 * v1 * 1e3, 88.888_888_888_888_9, max_relative = 1e-14);
     }

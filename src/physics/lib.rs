@@ -12,6 +12,8 @@
 //! - equations of motion: [`drivetrain`], [`rollers`];
 //! - time integration: [`integrator`].
 
+#![warn(missing_docs)]
+
 pub mod contact;
 pub mod design;
 pub mod drivetrain;

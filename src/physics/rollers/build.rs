@@ -123,12 +123,14 @@ impl Stage {
                 damping: s.gear_damping,
                 sin_pressure_angle: s.gear_pressure_angle.sin(),
                 station: 0.5 * threaded + 0.5 * s.gear_face_width,
-                // Seed 000: F_max = v_m sqrt(b I1 I2 / ((I1 r_R^2 + I2 r_G^2) l)); the mating
-                // gear does not turn relative to the carrier's drive here (I2 -> infinity), so
-                // F_max = v_m sqrt(b c' I_roller) / r_b,roller with l = 1 / c' per face width.
-                impact_peak: s.gear_impact_velocity
-                    * (s.gear_face_width * s.gear_tooth_stiffness * polar).sqrt()
-                    / (0.5 * s.gear_module * s.roller_gear_teeth as f64 * cos_a),
+                // The mating gear does not turn relative to the carrier's drive here.
+                impact_peak: gear::impact_peak_force(
+                    s.gear_impact_velocity,
+                    s.gear_face_width,
+                    s.gear_tooth_stiffness,
+                    polar,
+                    0.5 * s.gear_module * s.roller_gear_teeth as f64 * cos_a,
+                ),
                 impact_duration: s.gear_impact_duration,
             },
             journal_station: 0.5 * threaded + s.gear_face_width + 0.5 * s.journal_diameter,
