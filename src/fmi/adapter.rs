@@ -1,8 +1,8 @@
 //! The object-safe face a model shows the FMI layer, and the factory that picks the
 //! mechanism by GUID (from [`crate::registry`]).
 
-use physics::integrator::StepFailure;
 use crate::variables::VarInfo;
+use physics::integrator::StepFailure;
 
 /// A message from parameter checks: information (logged under logEvents) or a warning.
 #[derive(Clone, Debug, PartialEq)]

@@ -1,9 +1,9 @@
 //! One FMU instance: the FMI 2.0 Co-Simulation state machine, status, logging and FMU
 //! states, around a model that knows nothing of FMI.
 
+use super::adapter::Note;
 use super::adapter::{model_for_guid, FmuModel};
 use super::types::*;
-use super::adapter::Note;
 use crate::variables::{Causality, VarInfo, VarType, Variability};
 use std::collections::HashSet;
 use std::ffi::{CStr, CString};

@@ -81,4 +81,3 @@ impl groups::Stage {
         kinematics::nut_pitch_diameter(self.screw_pitch_diameter, self.roller_pitch_diameter)
     }
 }
-

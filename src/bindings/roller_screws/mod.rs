@@ -1,31 +1,38 @@
-//! The roller screw models, plain Rust with no FMI in sight: a [`Model`] holds its parameter,
-//! input and output values (the generated `Values` of one FMU), its state, and advances with
-//! [`Model::step`].
+//! What the three roller screw bindings share: a [`Model`] holds one FMU's values
+//! (parameters, inputs, outputs: the generated `Values`) and, once initialized, the physics
+//! [`Simulation`] built from them. It is the only layer that reads the variable groups.
 //!
-//! Step order, written once:
-//! 1. hold the inputs over the step, build the [`drivetrain::DriveTrain`] from the values
-//!    (kinematics -> leads; geometry -> compliances; ramp);
-//! 2. integrate the drive train from t to exactly t + h ([`crate::integrator::Rk4`]);
-//! 3. compute the outputs at t + h from the state and the held inputs
-//!    ([`Model::update_outputs`]): drive, load, transmission error, roller speeds, forces,
-//!    energy account.
+//! Step order, written once (the physics' own order is in `physics::simulation`):
+//! 1. parameters -> design: [`Model::validate`] checks every parameter with a message naming
+//!    it; the parameters become a [`physics::simulation::Assembly`] (stage designs, layouts,
+//!    leads, masses, laws, model and method enums parsed once) and integrator settings;
+//! 2. inputs -> held inputs: drive command and causality, load, ramp, tunable damping;
+//! 3. [`Simulation::step`] advances to exactly t + h;
+//! 4. physics outputs -> variables ([`Model::update_outputs`]): drive, load, transmission
+//!    error and its statistics, energy account, stage and roller forces and speeds, thread
+//!    stiffness, shares, stresses and safety factors, with warnings when a limit is passed.
+//!
+//! Each FMU's own mechanism (the [`Mechanism`] impl of its `Values`) is in its binding file.
 
 pub mod mechanisms;
 pub use physics::{contact, drivetrain, elastic, gear, kinematics, ramp, rollers, threads};
 
 use crate::generated::groups;
-use physics::integrator::{Settings, StepFailure};
-use physics::simulation::{take_f64, take_u32, take_u8, Assembly, Method, ModelKind, Outputs, Simulation, StageRollerOutputs, StageSetup};
 use crate::variables::{Causality, Store, VarType};
 use drivetrain::{Snapshot, MAX_STAGES};
 use kinematics::RollerSpeeds;
+use physics::integrator::{Settings, StepFailure};
+use physics::simulation::{
+    take_f64, take_u32, take_u8, Assembly, Method, ModelKind, Outputs, Simulation,
+    StageRollerOutputs, StageSetup,
+};
 
-pub use crate::fmi::adapter::Note;
 use crate::fmi::adapter::FmuModel;
+pub use crate::fmi::adapter::Note;
 use crate::variables::VarInfo;
 
 /// What a mechanism adds to the common drive train: its leads, roller kinematics and masses.
-/// Implemented for the generated `Values` of each FMU in [`mechanisms`].
+/// Implemented for the generated `Values` of each roller screw FMU in its binding file.
 pub trait Mechanism: Store + Default + Clone + Send + 'static {
     /// Stages in series (1, or 2 for the two-stage PRSM).
     const STAGES: usize;
@@ -766,7 +773,12 @@ impl<V: Mechanism> Model<V> {
         for info in vars {
             match info.ty {
                 VarType::Real => out.extend_from_slice(
-                    &self.values.real(info.vr).unwrap_or(0.0).to_bits().to_le_bytes(),
+                    &self
+                        .values
+                        .real(info.vr)
+                        .unwrap_or(0.0)
+                        .to_bits()
+                        .to_le_bytes(),
                 ),
                 VarType::Integer => {
                     out.extend_from_slice(&self.values.integer(info.vr).unwrap_or(0).to_le_bytes())
@@ -821,7 +833,9 @@ impl<V: Mechanism> Model<V> {
         }
         for info in vars {
             match info.ty {
-                VarType::Real => *self.values.real_mut(info.vr).ok_or("bad table")? = take_f64(bytes)?,
+                VarType::Real => {
+                    *self.values.real_mut(info.vr).ok_or("bad table")? = take_f64(bytes)?
+                }
                 VarType::Integer => {
                     *self.values.integer_mut(info.vr).ok_or("bad table")? = take_u32(bytes)? as i32
                 }

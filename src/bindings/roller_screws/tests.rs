@@ -686,7 +686,12 @@ fn roller_level_save_and_load_continue_bit_identically() {
         run(&mut a, 0.04, 1e-4);
         run(&mut b, 0.04, 1e-4);
         let bits = |m: &Model<inv::Values>| -> Vec<u64> {
-            m.simulation().unwrap().state().iter().map(|x| x.to_bits()).collect()
+            m.simulation()
+                .unwrap()
+                .state()
+                .iter()
+                .map(|x| x.to_bits())
+                .collect()
         };
         assert_eq!(bits(&a), bits(&b));
     }
