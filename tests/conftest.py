@@ -1,4 +1,6 @@
-"""Shared fixtures: where the built FMUs are (the test command builds them first)."""
+"""Shared fixtures: where the built FMUs are. tests/run.sh builds them into target/test-fmus
+(not dist/, which fmu-pack/run-experiments.sh fills with the documented FMUs); FMU_DIR points
+elsewhere, e.g. FMU_DIR=dist to test the FMUs with their plots."""
 
 import os
 from pathlib import Path
@@ -10,7 +12,7 @@ FMU_NAMES = ["RollerScrew", "InvertedRollerScrew", "TwoStageRollerScrew"]
 
 
 def fmu_dir() -> Path:
-    return Path(os.environ.get("FMU_DIR", ROOT / "dist"))
+    return Path(os.environ.get("FMU_DIR", ROOT / "target" / "test-fmus"))
 
 
 @pytest.fixture(scope="session")
@@ -19,5 +21,8 @@ def fmus():
     paths = {n: d / f"{n}.fmu" for n in FMU_NAMES}
     missing = [str(p) for p in paths.values() if not p.exists()]
     if missing:
-        pytest.fail(f"FMUs not built: {missing}; run `cargo run --release -p fmu-pack -- dist` first")
+        pytest.fail(
+            f"FMUs not built: {missing}; run `cargo run --release -p fmu-pack -- target/test-fmus` "
+            "first (tests/run.sh does), or point FMU_DIR at the folder holding them"
+        )
     return {n: str(p) for n, p in paths.items()}

@@ -15,6 +15,15 @@ if ! dpkg -s libclang-dev >/dev/null 2>&1; then
         exit 1
     fi
 fi
-cargo test --workspace
-cargo run --release -q -p fmu-pack -- dist
-"$PY" -m pytest tests -q
+# An existing .venv from before pytest-xdist was listed: complete it.
+"$PY" -c "import xdist" 2>/dev/null || "$PY" -m pip install --quiet -r tests/requirements.txt
+# One build serves both: the release profile is what the FMUs ship, and cargo resolves the
+# same features for the workspace's tests as for fmu-pack, so packing rebuilds nothing.
+cargo test --release --workspace
+# The FMUs under test go to their own folder: dist/ (with the documentation plots that
+# fmu-pack/run-experiments.sh packs) is left alone.
+export FMU_DIR="$ROOT/target/test-fmus"
+cargo run --release -q -p fmu-pack -- "$FMU_DIR"
+# Two workers, one test file each at a time (module fixtures run once; the fmi crate
+# importer's build on one worker overlaps the simulations on the other).
+"$PY" -m pytest tests -q -n 2 --dist loadfile --durations=10

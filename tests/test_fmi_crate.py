@@ -17,10 +17,11 @@ from pathlib import Path
 
 import pytest
 
+from conftest import FMU_NAMES
+
 ROOT = Path(__file__).resolve().parents[1]
 IMPORTER = ROOT / "tests" / "fmi-crate-importer"
-FMU_NAMES = ["RollerScrew", "InvertedRollerScrew", "TwoStageRollerScrew"]
-BUILD_TIMEOUT = 20 * 60  # first build compiles the fmi crate and bindgen: about a minute here
+BUILD_TIMEOUT = 20 * 60  # first build compiles the fmi crate and bindgen: 1.5 min on 2 cores
 RUN_TIMEOUT = 5 * 60
 
 
@@ -29,16 +30,8 @@ def _tail(text: str, n: int = 60) -> str:
 
 
 @pytest.fixture(scope="module")
-def fmu_paths():
-    d = Path(os.environ.get("FMU_DIR", ROOT / "dist"))
-    paths = [d / f"{n}.fmu" for n in FMU_NAMES]
-    missing = [str(p) for p in paths if not p.is_file()]
-    if missing:
-        pytest.fail(
-            f"FMUs not built: {missing}; run `cargo run --release -q -p fmu-pack -- dist` "
-            "first (tests/run.sh does), or point FMU_DIR at the folder holding them"
-        )
-    return paths
+def fmu_paths(fmus):
+    return [Path(fmus[n]) for n in FMU_NAMES]
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +46,9 @@ def importer():
     env = dict(os.environ, CARGO_TARGET_DIR=str(target))
     try:
         r = subprocess.run(
-            [cargo, "build", "--release", "--manifest-path", str(IMPORTER / "Cargo.toml")],
+            # The dev profile: it builds in about two thirds of the release build's time, and
+            # the importer only calls into the FMUs' (release) binaries.
+            [cargo, "build", "--manifest-path", str(IMPORTER / "Cargo.toml")],
             cwd=ROOT,
             env=env,
             capture_output=True,
@@ -67,7 +62,7 @@ def importer():
         if "libclang" in r.stderr:
             hint = "\nbindgen needs libclang: apt-get install libclang-dev (tests/run.sh does)"
         pytest.fail(f"building the fmi crate importer failed:\n{_tail(r.stderr)}{hint}")
-    exe = target / "release" / "fmi-crate-importer"
+    exe = target / "debug" / "fmi-crate-importer"
     assert exe.is_file(), f"cargo build succeeded but {exe} is missing"
     return exe
 

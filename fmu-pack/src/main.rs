@@ -29,8 +29,11 @@ fn release_library() -> Result<PathBuf, String> {
 
 fn build_library() -> Result<(), String> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    // Select fmu-pack too: features are resolved over the selected packages, and fmu-pack's
+    // zip enables syn features that rollerscrew alone does not, so `-p rollerscrew` alone
+    // would rebuild syn, nalgebra and the library that `cargo run -p fmu-pack` just built.
     let status = Command::new(cargo)
-        .args(["build", "--release", "-p", "rollerscrew", "--lib"])
+        .args(["build", "--release", "-p", "rollerscrew", "-p", "fmu-pack", "--lib"])
         .current_dir(workspace_root())
         .status()
         .map_err(|e| format!("cannot run cargo: {e}"))?;
