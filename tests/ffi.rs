@@ -1687,14 +1687,27 @@ fn torque_driven_run_accelerates_against_the_load() {
     // The load torque at the nut: 20 kN * 4.5 mm / 2 pi = 14.3 N m < 20 N m.
     let load_torque = 20e3 * inst.real("lead") / (2.0 * PI);
     assert_rel(load_torque, 14.323_944_878_270_58, 1e-12, "load torque");
-    inst.run(0.0, 2000, 1e-4);
+    // The default dynamics.model is the roller level (1): in torque causality it reports as
+    // drive.torque the torque applied to the drive, the command times the ramp factor (the
+    // lumped model would report the threads' torque instead). Mid-ramp, at t = 0.03 s of the
+    // 0.1 s ramp, the factor is the cubic STEP 3 z^2 - 2 z^3 at z = 0.3, i.e. 0.216.
+    assert_eq!(inst.integer("dynamics.model"), 1);
+    let duration = inst.real("ramp.duration");
+    assert_rel(duration, 0.1, 0.0, "ramp.duration");
+    inst.run(0.0, 300, 1e-4);
+    let z = 0.03 / duration;
+    let ramp = z * z * (3.0 - 2.0 * z);
+    assert_rel(inst.real("ramp.factor"), ramp, 1e-12, "ramp.factor mid-ramp");
+    assert_rel(inst.real("drive.torque"), 20.0 * ramp, 1e-12, "drive.torque mid-ramp");
+    inst.run(0.03, 1700, 1e-4);
     let (w, v) = (inst.real("drive.speed"), inst.real("load.velocity"));
     assert!(w > 0.0, "drive.speed {w}");
     assert!(v > 0.0, "load.velocity {v}");
     assert!(inst.real("drive.angle") > 0.0);
     assert!(inst.real("load.position") > 0.0);
-    // In torque causality the reported drive torque is the command (times the ramp factor).
-    assert_rel(inst.real("drive.torqueCommand"), 20.0, 0.0, "command");
+    // After the ramp: the full command.
+    assert_rel(inst.real("ramp.factor"), 1.0, 0.0, "ramp.factor after the ramp");
+    assert_rel(inst.real("drive.torque"), 20.0, 1e-12, "drive.torque after the ramp");
     assert_eq!(inst.log.count_errors(), 0, "{:#?}", inst.log.entries());
 
     // The same with a torque below the load torque: the drive runs backwards.
