@@ -1,7 +1,13 @@
 """The declared ModelStructure is true: every initial unknown that changes when a known
 (input or parameter) is perturbed declares that known among its dependencies, and every
 output that changes when an input is set after initialization (with no step) declares that
-input in <Outputs>. Black-box, through fmpy's FMI 2.0 wrapper."""
+input in <Outputs>. Black-box, through fmpy's FMI 2.0 wrapper.
+
+Every known is perturbed, the 2 x 119 per-thread modification parameters of the two-stage FMU
+included. A known that no value in its range could perturb (every candidate refused) is a
+dependency the test could not check: the test fails and names it. A known whose declared
+range holds a single value (rollerStarts, min = max = 1) counts as checked only if the FMU
+refuses the values just outside it: then nothing can change with it."""
 
 import math
 
@@ -64,34 +70,74 @@ def changed(a, b):
     return ~np.isclose(a, b, rtol=1e-12, atol=0.0)
 
 
+def outside(v):
+    """The values just outside a known's declared range (for a known fixed by its range)."""
+    if v.type == "Boolean":
+        return []
+    out = []
+    if v.min is not None:
+        out.append(int(v.min) - 1 if v.type == "Integer" else float(v.min) - max(abs(float(v.min)), 1.0) * 1e-3)
+    if v.max is not None:
+        out.append(int(v.max) + 1 if v.type == "Integer" else float(v.max) + max(abs(float(v.max)), 1.0) * 1e-3)
+    return out
+
+
+# At the start of a ramp drive and load are zero, which hides what depends on them: the
+# second configuration starts at full load (and perturbs ramp.duration from zero).
+CONFIGS = {"ramped": {}, "no_ramp": {"ramp.duration": 0.0}}
+
+
+@pytest.mark.parametrize("config", list(CONFIGS))
 @pytest.mark.parametrize("name", FMU_NAMES)
-def test_initial_unknown_dependencies_are_complete(fmus, name):
+def test_initial_unknown_dependencies_are_complete(fmus, name, config):
+    config = CONFIGS[config]
     r = Runner(fmus[name])
     unknowns = [u.variable for u in r.md.initialUnknowns]
     declared = {u.variable.name: {d.name for d in (u.dependencies or [])} for u in r.md.initialUnknowns}
     knowns = [v for v in r.md.modelVariables if v.causality in ("input", "parameter")]
-    if name == "TwoStageRollerScrew":
-        # 240 per-thread modification parameters: the first of each array stands for the rest.
-        knowns = [v for v in knowns if "ThreadModification[" not in v.name or v.name.endswith("[1]")]
+    known_names = {k.name for k in knowns}
+    # A declared dependency on anything but a known cannot be checked by perturbing knowns.
+    unchecked = sorted(
+        f"{u} declares {d}, which is not an input or parameter"
+        for u, ds in declared.items()
+        for d in ds
+        if d not in known_names
+    )
     missing = []
-    for config in ({}, {"ramp.duration": 0.0}):
-        base = r.initial(config, unknowns)
-        for k in knowns:
-            if k.name in config:
-                continue
-            values = None
-            for x in candidates(k):
+    base = r.initial(config, unknowns)
+    for k in knowns:
+        if k.name in config:
+            continue
+        values = None
+        tried = candidates(k)
+        for x in tried:
+            try:
+                values = r.initial({**config, k.name: x}, unknowns)
+                break
+            except Exception:
+                continue  # that value makes the design inconsistent: try the other
+        if values is None and not tried:
+            # Fixed by its declared range: checked if the FMU refuses every value outside it
+            # (an accepted one perturbs it like any other value).
+            for x in outside(k):
                 try:
                     values = r.initial({**config, k.name: x}, unknowns)
                     break
                 except Exception:
-                    continue  # that value makes the design inconsistent: try the other
-            if values is None:
+                    continue
+            if values is None and outside(k):
                 continue
-            for u, c in zip(unknowns, changed(base, values)):
-                if c and k.name not in declared[u.name]:
-                    missing.append(f"{u.name} depends on {k.name} (config {config})")
-    assert not missing, "\n".join(missing[:40])
+        if values is None:
+            unchecked.append(
+                f"{k.name}: no value perturbs it (tried {tried or outside(k)}, all refused); "
+                f"the dependencies of the initial unknowns on it are unchecked"
+            )
+            continue
+        for u, c in zip(unknowns, changed(base, values)):
+            if c and k.name not in declared[u.name]:
+                missing.append(f"{u.name} depends on {k.name} (config {config})")
+    problems = [f"unchecked: {m}" for m in unchecked] + missing
+    assert not problems, f"{len(unchecked)} unchecked, {len(missing)} missing:\n" + "\n".join(problems[:60])
 
 
 @pytest.mark.parametrize("name", FMU_NAMES)
