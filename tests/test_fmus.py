@@ -109,10 +109,21 @@ def test_static_load_and_torque_consistent(fmus):
     r = simulate_fmu(fmus["InvertedRollerScrew"])
     f, k, te = r["threadAxialForce"][-1], r["axialStiffness"][-1], r["transmissionError"][-1]
     assert f == pytest.approx(20e3, rel=1e-3)
-    # The ideal torque F L / 2 pi over the efficiency the friction leaves (roller level).
+    # The ideal torque F L / 2 pi over the efficiency the friction leaves (roller level): above
+    # it by the rolling and sliding losses, below it over the efficiency of a sliding screw of
+    # the same lead angle with the static friction coefficient on both flanks, the worst a
+    # rolling screw can be: tan(lambda) / tan(lambda + atan(mu_s / cos(beta))).
     ideal = 20e3 * 4.5e-3 / (2 * math.pi)
-    assert r["drive.torque"][-1] > 1.05 * ideal
-    assert r["drive.torque"][-1] * r["energy.efficiency"][-1] == pytest.approx(ideal, rel=2e-3)
+    lam = math.atan(3 * 1.5 / (math.pi * 22.5))
+    sliding = math.tan(lam) / math.tan(lam + math.atan(0.15 / math.cos(math.pi / 4)))
+    assert 1.05 * ideal < r["drive.torque"][-1] < ideal / sliding
+    # The efficiency (after the ramp) is the load's work over the drive's, here computed from
+    # the port outputs alone: 20 kN over the load's travel, the trapezoidal integral of torque
+    # times speed (output every 0.1 ms).
+    after = r["time"] >= 0.1 - 1e-12
+    t, x = r["time"][after], r["load.position"][after]
+    drive_work = np.trapezoid(r["drive.torque"][after] * r["drive.speed"][after], t)
+    assert r["energy.efficiency"][-1] == pytest.approx(20e3 * (x[-1] - x[0]) / drive_work, rel=1e-4)
     # The screw lags by the threads' deflection. For a curve F ~ u^p with 1 <= p <= 3/2
     # (linear teeth and bodies, Hertz), u = p F / k_tangent.
     assert te < 0 and 1.0 <= -te * k / f <= 1.5
@@ -125,7 +136,75 @@ def test_static_load_and_torque_consistent(fmus):
     fs, fn = r["screwContactForce"][-1], r["nutContactForce"][-1]
     assert q < fs < 1.25 * q and q < fn < 1.25 * q
     assert abs(fn - fs) < 0.02 * q
-    assert r["threadContactForce"][-1] == pytest.approx(0.5 * (fs + fn), rel=1e-12)
+    # The stage's mean contact force lies in the same band as both sides'.
+    assert q < r["threadContactForce"][-1] < 1.25 * q
+
+
+def parameters(md):
+    """The start values of the Real and Integer parameters (the designs under test)."""
+    return {
+        v.name: float(v.start)
+        for v in md.modelVariables
+        if v.causality == "parameter" and v.type in ("Real", "Integer") and v.start is not None
+    }
+
+
+def tube(d, bore):
+    """Second moment of area and area of a tube (a rod for bore 0)."""
+    return math.pi / 64 * (d**4 - bore**4), math.pi / 4 * (d**2 - bore**2)
+
+
+def stepped_fixed_free_euler(e, seg1, seg2):
+    """Euler load of a fixed-free column of two segments (I, A, l), segment 1 at the fixed end
+    (Timoshenko and Gere 2.9): the smallest root of cos(k1 l1) cos(k2 l2) - k1/k2 sin(k1 l1)
+    sin(k2 l2), k_i = sqrt(P / (E I_i)); scanned upward in 0.1 % steps, then bisected."""
+    (i1, _, l1), (i2, _, l2) = seg1, seg2
+
+    def g(p):
+        k1, k2 = math.sqrt(p / (e * i1)), math.sqrt(p / (e * i2))
+        return math.cos(k1 * l1) * math.cos(k2 * l2) - k1 / k2 * math.sin(k1 * l1) * math.sin(k2 * l2)
+
+    lo = 0.1 * math.pi**2 * e * min(i1, i2) / (2 * (l1 + l2)) ** 2
+    while g(lo * 1.001) > 0:
+        lo *= 1.001
+    hi = lo * 1.001
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if g(mid) > 0 else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def critical_load(p, stages):
+    """The column's critical load from geometry and material (seed 003, as src/model/threads.rs
+    `column` documents): slenderness lambda = mu_1 mu_2 L / i of the thinnest section at its
+    root diameter; sigma_c = pi^2 E / lambda^2 above the proportional slenderness, a - b lambda
+    down to the yield strength, then the yield strength; F_c = sigma_c A. The two-stage screw
+    is a stepped fixed-free column (stage 1 at the base), mu_2 from its Euler load."""
+    e, mu1 = p["material.youngsModulus"], p["strength.endFactor"]
+    segs = []
+    for s in stages:
+        d = p[f"{s}screwPitchDiameter"] - 2 * p[f"{s}dedendumRatio"] * p[f"{s}pitch"]
+        segs.append((*tube(d, p[f"{s}screwBore"]), p[f"{s}screwLength"]))
+    thin = min(segs, key=lambda sg: sg[0])
+    length = sum(sg[2] for sg in segs)
+    radius = math.sqrt(thin[0] / thin[1])
+    if len(segs) == 2:
+        euler = stepped_fixed_free_euler(e, segs[0], segs[1])
+        # Between the Euler loads of uniform fixed-free columns of the thin and the thick section.
+        thick = max(segs, key=lambda sg: sg[0])
+        assert math.pi**2 * e * thin[0] / (2 * length) ** 2 < euler < math.pi**2 * e * thick[0] / (2 * length) ** 2
+        mu2 = math.pi / (mu1 * length) * math.sqrt(e * thin[0] / euler)
+    else:
+        mu2 = 1.0
+    lam = mu1 * mu2 * length / radius
+    a, b, fy = p["material.bucklingA"], p["material.bucklingB"], p["material.yieldStrength"]
+    if lam > p["material.proportionalSlenderness"]:
+        sigma = math.pi**2 * e / lam**2
+    elif lam >= max((a - fy) / b, 0.0):
+        sigma = a - b * lam
+    else:
+        sigma = fy
+    return sigma * thin[1]
 
 
 @pytest.mark.parametrize("name", FMU_NAMES)
@@ -138,34 +217,51 @@ def test_thread_outputs_consistent_with_the_load(fmus, name):
         check_thread_outputs(fmus[name], md, stages, base, model)
 
 
+# How far the stage thread force may be from the applied load at the end of the runs below:
+# the lumped model starts in static equilibrium and stays there (observed below 1e-5); the
+# roller level starts without friction and radial float and rings (observed at 0.1 s: below
+# 5e-4 in every FMU; the two-stage rings by 3 % at 10 ms, hence its 0.1 s runs).
+FORCE_TOL = {0: 1e-4, 1: 2e-3}
+STOP = {0: 0.01, 1: 0.1}
+
+
 def check_thread_outputs(path, md, stages, base, model):
+    p = parameters(md)
+    outputs = [v.name for v in md.modelVariables if v.causality == "output"] + ["strength.criticalLoad"]
     res = {}
     for load in (0.5 * base, base):
         start = {"load.force": -load, "ramp.duration": 0.0, "dynamics.model": model}
-        res[load] = simulate_fmu(path, start_values=start, stop_time=0.01)
+        res[load] = simulate_fmu(path, start_values=start, stop_time=STOP[model], output=outputs)
     lo, hi = res[0.5 * base], res[base]
-    for p in stages:
-        n = int(next(v.start for v in md.modelVariables if v.name == f"{p}engagedThreads"))
+    tol = FORCE_TOL[model]
+    for p_ in stages:
+        n = int(p[f"{p_}engagedThreads"])
         for side in ("nutThreadShare", "screwThreadShare"):
-            shares = np.array([hi[f"{p}{side}[{i}]"][-1] for i in range(1, n + 1)])
+            shares = np.array([hi[f"{p_}{side}[{i}]"][-1] for i in range(1, n + 1)])
             assert shares.sum() == pytest.approx(1.0, rel=1e-6) and np.all(shares >= 0)
             assert shares[0] > 1.0 / n  # same-side loading: the supported end carries most
-        assert hi[f"{p}axialStiffness"][-1] > lo[f"{p}axialStiffness"][-1]  # stiffens with load
+        assert hi[f"{p_}axialStiffness"][-1] > lo[f"{p_}axialStiffness"][-1]  # stiffens with load
         # Hertz: peak pressure ~ Q^(1/3), the shares change little with load.
-        ratio = hi[f"{p}maxContactPressure"][-1] / lo[f"{p}maxContactPressure"][-1]
+        ratio = hi[f"{p_}maxContactPressure"][-1] / lo[f"{p_}maxContactPressure"][-1]
         assert ratio == pytest.approx(2 ** (1 / 3), rel=0.03)
-        # Core stress in proportion to the stage's thread force (roller level: the force at
-        # 10 ms still vibrates by a fraction of a per cent about the load).
-        force_ratio = hi[f"{p}threadAxialForce"][-1] / lo[f"{p}threadAxialForce"][-1]
-        if model == 0:  # lumped: started in static equilibrium, and it stays there
-            assert force_ratio == pytest.approx(2.0, rel=1e-3)
-        else:  # roller level: the start without friction and radial float still rings
-            assert force_ratio == pytest.approx(2.0, rel=0.1)
-        assert hi[f"{p}coreStress"][-1] == pytest.approx(force_ratio * lo[f"{p}coreStress"][-1], rel=1e-9)
-    peak = lambda r: max(abs(r[f"{p}threadAxialForce"][-1]) for p in stages)
-    assert hi["strength.bucklingSafetyFactor"][-1] == pytest.approx(
-        peak(lo) / peak(hi) * lo["strength.bucklingSafetyFactor"][-1], rel=1e-9
-    )
+        ds, bore = p[f"{p_}screwPitchDiameter"], p[f"{p_}screwBore"]
+        root = ds - 2 * p[f"{p_}dedendumRatio"] * p[f"{p_}pitch"]
+        lead = p[f"{p_}screwStarts"] * p[f"{p_}pitch"]
+        for load, r in res.items():
+            # Each stage carries the applied load (the stages are in series).
+            assert r[f"{p_}threadAxialForce"][-1] == pytest.approx(load, rel=tol)
+            # Core stress of seed 003 on the pitch diameter's section, from the applied load.
+            assert r[f"{p_}coreStress"][-1] == pytest.approx(load / tube(ds, bore)[1], rel=tol)
+            # Von Mises at the root diameter with the stage's ideal torque F L / 2 pi.
+            polar = 2 * tube(root, bore)[0]
+            sigma = load / tube(root, bore)[1]
+            tau = lead * load / (2 * math.pi) * (root / 2) / polar
+            assert r[f"{p_}equivalentStress"][-1] == pytest.approx(math.hypot(sigma, math.sqrt(3) * tau), rel=tol)
+    # Buckling: the critical load from geometry and material, over the applied load.
+    fc = critical_load(p, stages)
+    for load, r in res.items():
+        assert r["strength.criticalLoad"][-1] == pytest.approx(fc, rel=1e-9)
+        assert r["strength.bucklingSafetyFactor"][-1] == pytest.approx(fc / load, rel=tol)
 
 
 def test_thread_modification_parameter_unloads_its_thread(fmus):
