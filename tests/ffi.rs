@@ -603,9 +603,14 @@ fn happy_path_inverted() {
     );
     assert_rel(xr, lead * w * 0.15 / (2.0 * PI), 1e-9, "rigidPosition");
     assert!(x > 0.01, "load.position {x}");
-    assert!((e - (x - xr)).abs() <= 1e-15, "{e} vs {x} - {xr}");
-    // 20 kN on 3e8 N/m: the member lags by about 67 um.
-    assert!(e < 0.0 && e.abs() < 2e-4, "transmissionError {e}");
+    // The member lags by the threads' deflection under the 20 kN applied: for a curve
+    // F ~ u^p with 1 <= p <= 3/2 (linear teeth and bodies, Hertz), u = p F / k_tangent.
+    let lag = -e * inst.real("axialStiffness") / 20e3;
+    assert!(
+        (1.0..=1.5).contains(&lag),
+        "transmissionError {e}: {lag} F / k"
+    );
+    assert!(x < xr, "load.position {x} vs rigidPosition {xr}");
     assert_eq!(unsafe { fmi2Terminate(inst.c) }, Status::Ok);
     // Values stay readable after termination.
     assert_rel(inst.real("drive.speed"), w, 0.0, "after terminate");
@@ -642,7 +647,17 @@ fn happy_path_standard() {
         inst.real("transmissionError"),
     );
     assert!(x > 0.0, "load.position {x}");
-    assert!((e - (x - xr)).abs() <= 1e-15);
+    // Rigid kinematics of the nut: lead = screw starts x pitch per screw turn; a ramp of
+    // 0.1 s turns w T / 2, then 0.1 s at full speed.
+    let lead = inst.integer("screwStarts") as f64 * inst.real("pitch");
+    assert_rel(inst.real("drive.angle"), w * 0.15, 1e-9, "drive.angle");
+    assert_rel(xr, lead * w * 0.15 / (2.0 * PI), 1e-9, "rigidPosition");
+    // The nut lags by the threads' deflection under the 20 kN applied (u = p F / k, 1 <= p <= 3/2).
+    let lag = -e * inst.real("axialStiffness") / 20e3;
+    assert!(
+        (1.0..=1.5).contains(&lag),
+        "transmissionError {e}: {lag} F / k"
+    );
     assert!(inst.integer("solver.stepCount") > 0);
     assert_eq!(unsafe { fmi2Terminate(inst.c) }, Status::Ok);
     assert_eq!(inst.log.count_errors(), 0, "{:#?}", inst.log.entries());
@@ -667,7 +682,29 @@ fn happy_path_two_stage() {
     );
     assert!(x > x1 && x1 > 0.0, "load {x}, intermediate {x1}");
     let (xr, e) = (inst.real("rigidPosition"), inst.real("transmissionError"));
-    assert!((e - (x - xr)).abs() <= 1e-15);
+    // Rigid kinematics: the push rod advances by both stages' leads per primary turn; the
+    // 0.9 s ramp turns w T / 2, then 1.8 s at full speed.
+    let leads: f64 = ["stage1.", "stage2."]
+        .iter()
+        .map(|s| inst.integer(&format!("{s}screwStarts")) as f64 * inst.real(&format!("{s}pitch")))
+        .sum();
+    assert_rel(
+        inst.real("drive.angle"),
+        w * (2.7 - 0.45),
+        1e-9,
+        "drive.angle",
+    );
+    assert_rel(
+        xr,
+        leads * w * (2.7 - 0.45) / (2.0 * PI),
+        1e-9,
+        "rigidPosition",
+    );
+    // The push rod lags at least by both stages' thread deflections in series under the
+    // 100 kN applied (u >= F / k_tangent for F ~ u^p, p >= 1); bearing and hexagon add more.
+    let threads =
+        100e3 / inst.real("stage1.axialStiffness") + 100e3 / inst.real("stage2.axialStiffness");
+    assert!(-e >= threads, "transmissionError {e} vs threads {threads}");
     assert_eq!(unsafe { fmi2Terminate(inst.c) }, Status::Ok);
     assert_eq!(inst.log.count_errors(), 0, "{:#?}", inst.log.entries());
 }
@@ -1697,8 +1734,18 @@ fn torque_driven_run_accelerates_against_the_load() {
     inst.run(0.0, 300, 1e-4);
     let z = 0.03 / duration;
     let ramp = z * z * (3.0 - 2.0 * z);
-    assert_rel(inst.real("ramp.factor"), ramp, 1e-12, "ramp.factor mid-ramp");
-    assert_rel(inst.real("drive.torque"), 20.0 * ramp, 1e-12, "drive.torque mid-ramp");
+    assert_rel(
+        inst.real("ramp.factor"),
+        ramp,
+        1e-12,
+        "ramp.factor mid-ramp",
+    );
+    assert_rel(
+        inst.real("drive.torque"),
+        20.0 * ramp,
+        1e-12,
+        "drive.torque mid-ramp",
+    );
     inst.run(0.03, 1700, 1e-4);
     let (w, v) = (inst.real("drive.speed"), inst.real("load.velocity"));
     assert!(w > 0.0, "drive.speed {w}");
@@ -1706,8 +1753,18 @@ fn torque_driven_run_accelerates_against_the_load() {
     assert!(inst.real("drive.angle") > 0.0);
     assert!(inst.real("load.position") > 0.0);
     // After the ramp: the full command.
-    assert_rel(inst.real("ramp.factor"), 1.0, 0.0, "ramp.factor after the ramp");
-    assert_rel(inst.real("drive.torque"), 20.0, 1e-12, "drive.torque after the ramp");
+    assert_rel(
+        inst.real("ramp.factor"),
+        1.0,
+        0.0,
+        "ramp.factor after the ramp",
+    );
+    assert_rel(
+        inst.real("drive.torque"),
+        20.0,
+        1e-12,
+        "drive.torque after the ramp",
+    );
     assert_eq!(inst.log.count_errors(), 0, "{:#?}", inst.log.entries());
 
     // The same with a torque below the load torque: the drive runs backwards.
