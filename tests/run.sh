@@ -24,6 +24,6 @@ cargo test --release --workspace
 # fmu-pack/run-experiments.sh packs) is left alone.
 export FMU_DIR="$ROOT/target/test-fmus"
 cargo run --release -q -p fmu-pack -- "$FMU_DIR"
-# Two workers, one test file each at a time (module fixtures run once; the fmi crate
-# importer's build on one worker overlaps the simulations on the other).
-"$PY" -m pytest tests -q -n 2 --dist loadfile --durations=10
+# Two workers (the fmi crate importer's build on one overlaps the simulations on the other);
+# tests that share a module fixture carry an xdist_group, so it runs once.
+"$PY" -m pytest tests -q -n 2 --dist loadgroup --durations=10

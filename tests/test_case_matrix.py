@@ -17,6 +17,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fmu-pack"))
 import case_matrix as cm  # noqa: E402
 
 
+# One worker runs the module, so the cases run once under pytest-xdist too.
+pytestmark = pytest.mark.xdist_group("case_matrix")
+
+
 @pytest.fixture(scope="module")
 def cases(fmus):
     return cm.run_cases(fmus["InvertedRollerScrew"])

@@ -25,11 +25,33 @@ def test_validation_finds_nothing(fmus, name):
     assert validate_fmu(fmus[name]) == []
 
 
+@pytest.fixture(scope="module")
+def default_run(fmus):
+    """Each default experiment, output at DefaultExperiment's stepSize (0.1 ms, 0.1 ms, 1 ms;
+    left to itself fmpy would double the interval until at most 1000 points remain), simulated
+    once for the tests that check different things on it; they share an xdist group so that
+    one worker runs them all. The results are read-only."""
+    runs = {}
+
+    def get(name):
+        if name not in runs:
+            step = float(read_model_description(fmus[name]).defaultExperiment.stepSize)
+            runs[name] = simulate_fmu(fmus[name], output_interval=step)
+            runs[name].flags.writeable = False
+        return runs[name]
+
+    return get
+
+
+shares_default_runs = pytest.mark.xdist_group("default_runs")
+
+
+@shares_default_runs
 @pytest.mark.parametrize("name", FMU_NAMES)
-def test_default_experiment_simulates(fmus, name):
+def test_default_experiment_simulates(fmus, default_run, name):
     md = read_model_description(fmus[name])
     exp = md.defaultExperiment
-    r = simulate_fmu(fmus[name])
+    r = default_run(name)
     assert r["time"][-1] == pytest.approx(float(exp.stopTime), abs=1e-12)
     for field in r.dtype.names:
         assert np.all(np.isfinite(r[field])), field
@@ -55,8 +77,9 @@ def window(r, t0, t1):
     return (r["time"] >= t0 - 1e-12) & (r["time"] <= t1 + 1e-12)
 
 
-def test_inverted_steady_state_against_seed001(fmus):
-    r = simulate_fmu(fmus["InvertedRollerScrew"], output_interval=1e-4)
+@shares_default_runs
+def test_inverted_steady_state_against_seed001(default_run):
+    r = default_run("InvertedRollerScrew")  # output every 0.1 ms
     w = window(r, 0.1, 0.2)
     wn = 1200 * RPM
     km = 22.5 / 7.5
@@ -75,8 +98,9 @@ def test_inverted_steady_state_against_seed001(fmus):
     assert v * 1e3 == pytest.approx(89.95, rel=1e-3)
 
 
-def test_two_stage_against_seed003_table2(fmus):
-    r = simulate_fmu(fmus["TwoStageRollerScrew"], output_interval=1e-3)
+@shares_default_runs
+def test_two_stage_against_seed003_table2(default_run):
+    r = default_run("TwoStageRollerScrew")  # output every 1 ms
     w = window(r, 0.9, 2.7)
     t = r["time"][w]
 
@@ -92,8 +116,9 @@ def test_two_stage_against_seed003_table2(fmus):
         assert np.mean(r[f"{stage}.rollerSpinSpeed"][w]) / DEG == pytest.approx(1500.0, rel=1e-3)
 
 
-def test_standard_kinematics(fmus):
-    r = simulate_fmu(fmus["RollerScrew"], output_interval=1e-4)
+@shares_default_runs
+def test_standard_kinematics(default_run):
+    r = default_run("RollerScrew")  # output every 0.1 ms
     w = window(r, 0.1, 0.2)
     ws = 1200 * RPM
     # seed 003 single stage: omega_c = omega_s d_s / (2 (d_s + d_r)), omega_R = (d_s + 2 d_r)/d_r omega_c
@@ -105,8 +130,9 @@ def test_standard_kinematics(fmus):
     assert (x[-1] - x[0]) / (t[-1] - t[0]) == pytest.approx(ws * 5 * 2.5e-3 / (2 * math.pi), rel=2e-3)
 
 
-def test_static_load_and_torque_consistent(fmus):
-    r = simulate_fmu(fmus["InvertedRollerScrew"])
+@shares_default_runs
+def test_static_load_and_torque_consistent(default_run):
+    r = default_run("InvertedRollerScrew")
     f, k, te = r["threadAxialForce"][-1], r["axialStiffness"][-1], r["transmissionError"][-1]
     assert f == pytest.approx(20e3, rel=1e-3)
     # The ideal torque F L / 2 pi over the efficiency the friction leaves (roller level): above
@@ -277,9 +303,10 @@ def test_thread_modification_parameter_unloads_its_thread(fmus):
     assert relieved["transmissionError"][-1] < plain["transmissionError"][-1]
 
 
-def test_energy_balance(fmus):
+@shares_default_runs
+def test_energy_balance(default_run):
     for name in FMU_NAMES:
-        r = simulate_fmu(fmus[name])
+        r = default_run(name)
         residual = r["energy.driveWork"] + r["energy.loadWork"] - r["energy.dissipated"] - (r["energy.stored"] - r["energy.stored"][0])
         assert np.max(np.abs(residual)) <= 1e-6 * np.max(np.abs(r["energy.driveWork"])), name
 
