@@ -18,10 +18,12 @@ pub struct Penalty {
     pub m3: f64,
 }
 
+#[cfg(test)]
 impl Penalty {
     /// Seed 001 Table 2 in SI: k = 1e5 N/mm with m1 = 2 is 1e5 N/mm^2 = 1e11 N/m^2;
     /// c = 10 N/(m/s) with m2 = 1, m3 = 2 (the damping term then scales with d^2).
-    pub fn seed001() -> Penalty {
+    /// The tests' contact law (the FMUs take theirs from parameters).
+    pub(crate) fn seed001() -> Penalty {
         Penalty {
             stiffness: 1e5 * 1e6,
             damping: 10.0,
@@ -31,10 +33,6 @@ impl Penalty {
         }
     }
 
-}
-
-#[cfg(test)]
-impl Penalty {
     /// Normal force at penetration `d` [m] and penetration rate `d_rate` [m/s].
     /// The law written out, the reference for [`penalty_energy`]'s force.
     fn force(&self, d: f64, d_rate: f64) -> f64 {
@@ -60,8 +58,11 @@ pub struct Friction {
     pub dynamic_velocity: f64,
 }
 
+#[cfg(test)]
 impl Friction {
-    pub fn seed001() -> Friction {
+    /// Seed 001 Table 2's friction law in SI; the tests' law (the FMUs take theirs from
+    /// parameters).
+    pub(crate) fn seed001() -> Friction {
         Friction {
             static_coefficient: 0.15,
             dynamic_coefficient: 0.10,
@@ -69,10 +70,12 @@ impl Friction {
             dynamic_velocity: 1.5e-3,
         }
     }
+}
 
+impl Friction {
     /// Signed coefficient for slip velocity `v`: the friction force on the body whose slip is
     /// `v` is -coefficient(v) |N|.
-    pub fn coefficient(&self, v: f64) -> f64 {
+    pub(crate) fn coefficient(&self, v: f64) -> f64 {
         let (ms, md, vs, vd) = (
             self.static_coefficient,
             self.dynamic_coefficient,
@@ -162,12 +165,12 @@ pub fn creep(
 /// sqrt(a^2 + b^2) without libm's hypot, which is slow and guards against overflows these
 /// magnitudes (forces, velocities, microns) never reach.
 #[inline]
-pub fn norm2(a: f64, b: f64) -> f64 {
+pub(crate) fn norm2(a: f64, b: f64) -> f64 {
     (a * a + b * b).sqrt()
 }
 
 /// Seed 001's penalty law at penetration p > 0 and rate: (force, elastic energy, damping force).
-pub fn penalty_energy(law: &Penalty, p: f64, rate: f64) -> (f64, f64, f64) {
+pub(crate) fn penalty_energy(law: &Penalty, p: f64, rate: f64) -> (f64, f64, f64) {
     // x^m, with the common integer exponents (seed 001: 2, 1, 2) without powf.
     let pow = |x: f64, m: f64| {
         if m == 2.0 {

@@ -88,11 +88,6 @@ impl StageDesign {
     pub fn nut_pitch_diameter(&self) -> f64 {
         crate::kinematics::nut_pitch_diameter(self.screw_pitch_diameter, self.roller_pitch_diameter)
     }
-
-    /// Root diameter of the screw, d_s - 2 h_f [m].
-    pub fn screw_root_diameter(&self) -> f64 {
-        self.screw_pitch_diameter - 2.0 * self.dedendum_ratio * self.pitch
-    }
 }
 
 /// Material of screw, rollers and nut.

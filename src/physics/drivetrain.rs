@@ -73,26 +73,26 @@ impl Held {
 
 /// State dimension of the lumped drive train with this many stages: drive angle and speed,
 /// position and velocity per axial member, three energy integrals.
-pub const fn dim(stages: usize) -> usize {
+pub(crate) const fn dim(stages: usize) -> usize {
     5 + 2 * stages
 }
 
 /// Indices into the state vector.
-pub const PHI: usize = 0;
-pub const OMEGA: usize = 1;
-pub const fn x(i: usize) -> usize {
+pub(crate) const PHI: usize = 0;
+pub(crate) const OMEGA: usize = 1;
+pub(crate) const fn x(i: usize) -> usize {
     2 + 2 * i
 }
-pub const fn v(i: usize) -> usize {
+pub(crate) const fn v(i: usize) -> usize {
     3 + 2 * i
 }
-pub const fn drive_work(stages: usize) -> usize {
+pub(crate) const fn drive_work(stages: usize) -> usize {
     2 + 2 * stages
 }
-pub const fn load_work(stages: usize) -> usize {
+pub(crate) const fn load_work(stages: usize) -> usize {
     3 + 2 * stages
 }
-pub const fn dissipated(stages: usize) -> usize {
+pub(crate) const fn dissipated(stages: usize) -> usize {
     4 + 2 * stages
 }
 

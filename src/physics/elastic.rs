@@ -41,7 +41,7 @@ pub struct Tooth {
 impl Tooth {
     /// Tooth loaded at the pitch line, where it is P/2 thick, with dedendum h_f = c:
     /// a = b + 2 c tan(beta).
-    pub fn at_pitch_line(pitch: f64, flank_angle: f64, dedendum: f64) -> Tooth {
+    pub(crate) fn at_pitch_line(pitch: f64, flank_angle: f64, dedendum: f64) -> Tooth {
         let b = 0.5 * pitch;
         Tooth {
             pitch,
@@ -74,9 +74,13 @@ impl Tooth {
                 + 0.5 * (4.0 * p * p / (a * a) - 1.0).ln());
         [bending, shear, tilt, root_shear]
     }
+}
 
-    /// Seed 000's printed bending term (kept only to document the difference).
-    pub fn seed000_bending(&self, m: &Material) -> f64 {
+#[cfg(test)]
+impl Tooth {
+    /// Seed 000's printed bending term (kept only to document the difference; the tests
+    /// compare it with Yamamoto's).
+    pub(crate) fn seed000_bending(&self, m: &Material) -> f64 {
         let (e, mu) = (m.youngs_modulus, m.poisson_ratio);
         let Tooth {
             flank_angle: beta,
@@ -94,7 +98,7 @@ impl Tooth {
 
 /// The body behind the teeth, for the radial (dilation) term.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Body {
+pub(crate) enum Body {
     /// Nut of outer diameter D_o.
     Nut { outer_diameter: f64 },
     /// Solid screw or roller.
@@ -106,7 +110,7 @@ pub enum Body {
 /// Axial displacement from radial dilation per unit W [m per N/m] (physics.md):
 /// nut [(D_o^2 + D^2)/(D_o^2 - D^2) + nu], solid (1 - nu), hollow [(D^2 + D_i^2)/(D^2 - D_i^2) - nu],
 /// times (tan^2(beta)/2)(D/P)/E. (Seed 000 writes 1/(2 tan^2 beta); the same at 45 deg.)
-pub fn radial_compliance(
+pub(crate) fn radial_compliance(
     body: Body,
     pitch_diameter: f64,
     pitch: f64,
@@ -123,7 +127,7 @@ pub fn radial_compliance(
 }
 
 /// Complete elliptic integrals K(m), E(m) of parameter m = e^2 < 1, by the AGM.
-pub fn elliptic_ke(m: f64) -> (f64, f64) {
+pub(crate) fn elliptic_ke(m: f64) -> (f64, f64) {
     let (mut a, mut b) = (1.0f64, (1.0 - m).sqrt());
     let mut c = m.sqrt();
     let mut sum = 0.5 * c * c; // 2^(n-1) c_n^2 for n = 0
@@ -210,13 +214,13 @@ impl Hertz {
     }
 
     /// Semi-axes (a, b) of the contact ellipse [m].
-    pub fn semi_axes(&self, q: f64) -> (f64, f64) {
+    pub(crate) fn semi_axes(&self, q: f64) -> (f64, f64) {
         let s = self.scale(q.max(0.0)).cbrt();
         (self.a_star * s, self.b_star * s)
     }
 
     /// Peak pressure 3 q / (2 pi a b) [Pa].
-    pub fn peak_pressure(&self, q: f64) -> f64 {
+    pub(crate) fn peak_pressure(&self, q: f64) -> f64 {
         let (a, b) = self.semi_axes(q);
         if q <= 0.0 {
             0.0
@@ -227,7 +231,7 @@ impl Hertz {
 }
 
 /// Screw-roller flank curvatures (physics.md): sum sin(beta)(2/r_r + 1/r_s), F = r_r/(2 r_s + r_r).
-pub fn screw_roller_curvature(r_s: f64, r_r: f64, beta: f64) -> (f64, f64) {
+pub(crate) fn screw_roller_curvature(r_s: f64, r_r: f64, beta: f64) -> (f64, f64) {
     (
         beta.sin() * (2.0 / r_r + 1.0 / r_s),
         r_r / (2.0 * r_s + r_r),
@@ -235,7 +239,7 @@ pub fn screw_roller_curvature(r_s: f64, r_r: f64, beta: f64) -> (f64, f64) {
 }
 
 /// Nut-roller flank curvatures (concave nut): sum sin(beta)(2/r_r - 1/r_n), F = r_r/(2 r_n - r_r).
-pub fn nut_roller_curvature(r_n: f64, r_r: f64, beta: f64) -> (f64, f64) {
+pub(crate) fn nut_roller_curvature(r_n: f64, r_r: f64, beta: f64) -> (f64, f64) {
     (
         beta.sin() * (2.0 / r_r - 1.0 / r_n),
         r_r / (2.0 * r_n - r_r),
@@ -245,7 +249,7 @@ pub fn nut_roller_curvature(r_n: f64, r_r: f64, beta: f64) -> (f64, f64) {
 /// Axial force-approach law of one thread contact, teeth and Hertz in series:
 /// w(Q) = tooth Q + hertz Q^(2/3), with Q the axial load of the contact.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ContactLaw {
+pub(crate) struct ContactLaw {
     /// Axial tooth compliance of both teeth per contact [m/N].
     pub tooth: f64,
     /// Hertz coefficient of the axial approach [m / N^(2/3)].
@@ -285,7 +289,7 @@ impl ContactLaw {
 /// One roller's share of a stage for the load distribution: bars between thread stations
 /// and the thread contacts at each station.
 #[derive(Clone, Debug, PartialEq)]
-pub struct RollerSector {
+pub(crate) struct RollerSector {
     pub threads: usize,
     /// Axial stiffness of one pitch of the screw, roller and nut bodies, per roller share [N/m].
     pub screw_segment: f64,
@@ -302,7 +306,7 @@ pub struct RollerSector {
 
 /// Solution of the load distribution of one roller.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Distribution {
+pub(crate) struct Distribution {
     /// Axial load of each thread contact, from the supported end of the nut [N].
     pub screw_side: Vec<f64>,
     pub nut_side: Vec<f64>,
@@ -392,7 +396,7 @@ impl RollerSector {
 
     /// Solves for the axial load `load` (>= 0) of this roller by damped Newton; `guess` is a
     /// previous displacement vector to start from.
-    pub fn solve(
+    pub(crate) fn solve(
         &self,
         load: f64,
         guess: Option<&DVector<f64>>,

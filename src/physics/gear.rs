@@ -42,30 +42,30 @@ impl GearPair {
 /// Mesh stiffness as the single/double tooth-pair square wave the contact ratio sets: over
 /// each mesh period the fraction eps - 1 has two pairs in contact (physics.md).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MeshStiffness {
+pub(crate) struct MeshStiffness {
     /// Stiffness of one tooth pair [N/m].
     pub single_pair: f64,
     pub contact_ratio: f64,
 }
 
+/// The sharp square wave and its mean: the tests' reference for [`MeshStiffness::smooth`].
+#[cfg(test)]
 impl MeshStiffness {
-    /// One tooth pair's stiffness from ISO 6336-1's typical c' = 14 N/(mm um) per face width
-    /// (a medium-confidence default; a parameter in the model).
-    pub fn iso_typical(face_width: f64, contact_ratio: f64) -> MeshStiffness {
-        MeshStiffness {
-            single_pair: 14e9 * face_width,
-            contact_ratio,
-        }
-    }
-
-    /// Stiffness at mesh phase `phase` (mesh periods; any real).
-    pub fn at(&self, phase: f64) -> f64 {
+    /// Stiffness at mesh phase `phase` (mesh periods; any real) [N/m].
+    pub(crate) fn at(&self, phase: f64) -> f64 {
         let frac = phase - phase.floor();
         let pairs = self.contact_ratio.floor();
         let extra = self.contact_ratio - pairs;
         self.single_pair * if frac < extra { pairs + 1.0 } else { pairs }
     }
 
+    /// Mean over a mesh period: eps times one pair [N/m].
+    pub(crate) fn mean(&self) -> f64 {
+        self.single_pair * self.contact_ratio
+    }
+}
+
+impl MeshStiffness {
     /// The square wave with C1 cubic transitions of width `width` (mesh periods), and its
     /// derivative with respect to the phase: the roller-level dynamics derive the mesh force
     /// from the energy k(phase) f(x)^2 / 2, so the stiffness must be differentiable for the
@@ -97,11 +97,6 @@ impl MeshStiffness {
             self.single_pair * (da - db + dc),
         )
     }
-
-    /// Mean over a mesh period: eps times one pair.
-    pub fn mean(&self) -> f64 {
-        self.single_pair * self.contact_ratio
-    }
 }
 
 /// Backlash: f(x) = x - b (x > b), 0 (|x| <= b), x + b (x < -b); total backlash 2b
@@ -121,7 +116,7 @@ pub fn backlash(x: f64, half_backlash: f64) -> f64 {
 /// F_max = v_m sqrt(b I1 / (r_R^2 l)) = v_m sqrt(b c' I1) / r_R with l = 1 / c' the compliance
 /// per face width. `impact_velocity` v_m [m/s], `face_width` b [m], `tooth_stiffness` c' per
 /// face width [N/m^2], `roller_inertia` I1 [kg m^2], `roller_base_radius` r_R [m].
-pub fn impact_peak_force(
+pub(crate) fn impact_peak_force(
     impact_velocity: f64,
     face_width: f64,
     tooth_stiffness: f64,
@@ -133,7 +128,7 @@ pub fn impact_peak_force(
 
 /// The meshing-impact pulse at time `t` after a tooth pair engages: a half sine of height
 /// `peak` [N] over `duration` [s], zero outside.
-pub fn impact_pulse(peak: f64, duration: f64, t: f64) -> f64 {
+pub(crate) fn impact_pulse(peak: f64, duration: f64, t: f64) -> f64 {
     if t <= 0.0 || t >= duration {
         0.0
     } else {

@@ -12,10 +12,10 @@
 //!   for stiff equations (regularized friction, stiff contacts).
 
 /// Largest state dimension any model in this crate uses.
-pub const MAX_DIM: usize = 512;
+pub(crate) const MAX_DIM: usize = 512;
 
 /// A first-order ODE system y' = f(t, y) of dimension `dim() <= MAX_DIM`.
-pub trait OdeSystem {
+pub(crate) trait OdeSystem {
     fn dim(&self) -> usize;
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]);
 }
@@ -31,7 +31,7 @@ pub struct StepFailure {
 /// Fixed-substep RK4 with its scratch (sized to the system on first use; a clone starts
 /// with none, so FMU-state snapshots do not copy it).
 #[derive(Debug)]
-pub struct Rk4 {
+pub(crate) struct Rk4 {
     k1: Vec<f64>,
     k2: Vec<f64>,
     k3: Vec<f64>,
@@ -146,7 +146,7 @@ impl Rk4 {
 /// What every integrator offers: advance a system from t0 to exactly t1, and the step
 /// control state that carries over between calls (part of a simulation's state; the scratch
 /// is not).
-pub trait Integrator {
+pub(crate) trait Integrator {
     /// Advances `y` from `t0` to exactly `t1`; returns the (sub)steps taken.
     fn advance_to<S: OdeSystem + Nominal>(
         &mut self,
@@ -174,7 +174,7 @@ pub trait Integrator {
 
 /// The step control state of an integrator.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Control {
+pub(crate) struct Control {
     /// Proposed next step [s] (0: not started).
     pub step: f64,
     /// Error norm of the last accepted step (DOPRI5's PI control; 1e-4 otherwise).
@@ -272,7 +272,7 @@ impl Integrator for TrBdf2 {
 
 /// Error control settings of [`Dopri5`].
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Tolerance {
+pub(crate) struct Tolerance {
     pub relative: f64,
     pub max_step: f64,
 }
@@ -329,14 +329,14 @@ const E: [f64; 7] = [
 ];
 
 /// Scale of each state component for the error norm: absolute tolerance = relative x scale.
-pub trait Nominal {
+pub(crate) trait Nominal {
     fn nominal(&self, i: usize) -> f64;
 }
 
 /// Adaptive Dormand-Prince 5(4) with its step-size control state and its scratch (sized to
 /// the system on first use; a clone copies the control state only).
 #[derive(Debug)]
-pub struct Dopri5 {
+pub(crate) struct Dopri5 {
     k: [Vec<f64>; 7],
     tmp: Vec<f64>,
     y_new: Vec<f64>,
@@ -645,7 +645,7 @@ fn lu_solve(a: &[f64], n: usize, piv: &[usize], b: &mut [f64]) {
 /// Its scratch (Jacobian, iteration matrix, stage vectors) is sized to the system on first
 /// use; a clone copies the control state only.
 #[derive(Debug)]
-pub struct TrBdf2 {
+pub(crate) struct TrBdf2 {
     jac: Vec<f64>,
     fj: Vec<f64>,
     f_start: Vec<f64>,

@@ -81,8 +81,9 @@ pub fn rollers_fit(
 
 /// Largest roller count that fits and spaces equally on a gear of `mating_teeth` teeth
 /// (all rollers identical, equally spaced: mating_teeth divisible by the count). This is the
-/// rule the defaults follow.
-pub fn default_roller_count(
+/// rule the defaults follow (the tests check the FMUs' default counts against it).
+#[cfg(test)]
+pub(crate) fn default_roller_count(
     screw_pitch_diameter: f64,
     roller_pitch_diameter: f64,
     gear_module: f64,
@@ -104,14 +105,18 @@ pub fn default_roller_count(
 /// P (alpha - psi) / (2 pi) with its orbit alpha and absolute spin psi. So
 ///   u_s = z_S - z_r + [L_s (alpha - theta_S) - P (alpha - psi)] / (2 pi)   (screw side)
 ///   u_n = z_r - z_N + [P (alpha - psi) - L_n (alpha - theta_N)] / (2 pi)   (nut side)
-/// and their rates for given speeds are returned (screw side, nut side) [m/s].
-pub struct ThreadRates {
+/// and their rates for given speeds are returned (screw side, nut side) [m/s]. The thread
+/// phases of the roller-level contacts (rollers/contacts.rs) follow this relation; its test
+/// checks which thread hands the seeds' designs need.
+#[cfg(test)]
+pub(crate) struct ThreadRates {
     pub screw_side: f64,
     pub nut_side: f64,
 }
 
+#[cfg(test)]
 #[allow(clippy::too_many_arguments)]
-pub fn thread_approach_rates(
+pub(crate) fn thread_approach_rates(
     signed_screw_lead: f64,
     signed_nut_lead: f64,
     pitch: f64,

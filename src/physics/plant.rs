@@ -8,7 +8,7 @@ use crate::integrator::{Nominal, OdeSystem};
 use crate::rollers::RollerForces;
 
 /// A model of the drive train over one communication step (its inputs held).
-pub trait Plant: OdeSystem + Nominal {
+pub(crate) trait Plant: OdeSystem + Nominal {
     /// Writes the start state at time t into `y` (length [`OdeSystem::dim`]).
     fn initial(&self, t: f64, y: &mut [f64]);
     /// Outputs at (t, y) in the lumped model's terms; a roller-level plant also writes the

@@ -17,7 +17,7 @@ pub fn step(x: f64, x0: f64, h0: f64, x1: f64, h1: f64) -> f64 {
 
 /// Ramp factor at `elapsed` seconds after the start, for a ramp of `duration` seconds.
 /// A duration of zero (or less) means no ramp.
-pub fn ramp_factor(elapsed: f64, duration: f64) -> f64 {
+pub(crate) fn ramp_factor(elapsed: f64, duration: f64) -> f64 {
     if duration <= 0.0 {
         return 1.0;
     }

@@ -413,7 +413,7 @@ impl Simulation {
     }
 
     /// The lumped drive train over a step with the held inputs.
-    pub fn drive_train(&self, held: &Held) -> DriveTrain<'_> {
+    pub(crate) fn drive_train(&self, held: &Held) -> DriveTrain<'_> {
         let a = &self.built.assembly;
         let mut d = DriveTrain {
             stages: a.stages.len(),
@@ -437,7 +437,7 @@ impl Simulation {
 
     /// The roller-level drive train over a step with the held inputs: the thread stations
     /// and shares along the rollers follow the held load.
-    pub fn roller_train(&self, held: &Held) -> RollerTrain<'_> {
+    pub(crate) fn roller_train(&self, held: &Held) -> RollerTrain<'_> {
         let a = &self.built.assembly;
         let mut curves = [(fallback(), fallback()); MAX_STAGES];
         let mut mass = [0.0; MAX_STAGES];
@@ -716,7 +716,7 @@ pub fn take_u32(bytes: &mut &[u8]) -> Result<u32, String> {
 }
 
 /// Reads a little-endian u64 from the front of `bytes`.
-pub fn take_u64(bytes: &mut &[u8]) -> Result<u64, String> {
+pub(crate) fn take_u64(bytes: &mut &[u8]) -> Result<u64, String> {
     Ok(u64::from_le_bytes(take(bytes, 8)?.try_into().unwrap()))
 }
 

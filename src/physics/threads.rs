@@ -9,7 +9,7 @@ use crate::design::{self, StageDesign};
 use std::f64::consts::PI;
 
 /// Points of the precomputed force-deflection curve.
-pub const CURVE_POINTS: usize = 33;
+pub(crate) const CURVE_POINTS: usize = 33;
 
 /// Odd-symmetric force-deflection curve F(u) of a stage: cubic Hermite through solved points
 /// (values and tangent stiffnesses), extended linearly beyond the last point. Both flanks
@@ -155,7 +155,7 @@ impl SpringCurve {
 }
 
 /// (share, station) of the two halves of a side's threads (see [`StageElastic::halves`]).
-pub type Halves = [(f64, f64); 2];
+pub(crate) type Halves = [(f64, f64); 2];
 
 /// The elastic model of one stage, built once from its parameters.
 #[derive(Clone, Debug, PartialEq)]
@@ -635,7 +635,7 @@ impl Segment {
 /// cos(k1 l1) cos(k2 l2) - (k1 / k2) sin(k1 l1) sin(k2 l2) = 0, the smallest root.
 /// (physics.md writes it for the thick part at the fixed end as tan(k1 l1) tan(k2 l2) = k1/k2,
 /// the same equation with the segments' roles exchanged.)
-pub fn stepped_fixed_free_euler(e: f64, fixed: Segment, free: Segment) -> f64 {
+pub(crate) fn stepped_fixed_free_euler(e: f64, fixed: Segment, free: Segment) -> f64 {
     let g = |p: f64| {
         let (k1, k2) = (
             (p / (e * fixed.inertia)).sqrt(),

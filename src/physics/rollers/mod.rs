@@ -46,38 +46,38 @@ use std::f64::consts::PI;
 /// The state slots of one simulated roller, from its first state.
 pub mod roller {
     /// Orbit angle alpha about the screw axis [rad] and its rate [rad/s].
-    pub const ORBIT: usize = 0;
+    pub(crate) const ORBIT: usize = 0;
     /// Rate of [`ORBIT`].
-    pub const ORBIT_RATE: usize = 1;
+    pub(crate) const ORBIT_RATE: usize = 1;
     /// Absolute spin angle psi about the roller's own axis [rad].
-    pub const SPIN: usize = 2;
+    pub(crate) const SPIN: usize = 2;
     /// Rate of [`SPIN`].
-    pub const SPIN_RATE: usize = 3;
+    pub(crate) const SPIN_RATE: usize = 3;
     /// Axial position z [m].
-    pub const AXIAL: usize = 4;
+    pub(crate) const AXIAL: usize = 4;
     /// Rate of [`AXIAL`].
-    pub const AXIAL_RATE: usize = 5;
+    pub(crate) const AXIAL_RATE: usize = 5;
     /// Skew gamma_t, rotation about the radial axis [rad].
-    pub const SKEW: usize = 6;
+    pub(crate) const SKEW: usize = 6;
     /// Rate of [`SKEW`].
-    pub const SKEW_RATE: usize = 7;
+    pub(crate) const SKEW_RATE: usize = 7;
     /// Tangential creep state of the screw-side thread contact (two components) [m].
-    pub const SCREW_CREEP: usize = 8;
+    pub(crate) const SCREW_CREEP: usize = 8;
     /// Tangential creep state of the nut-side thread contact (two components) [m].
-    pub const NUT_CREEP: usize = 10;
+    pub(crate) const NUT_CREEP: usize = 10;
     /// Radial float e [m].
-    pub const FLOAT: usize = 12;
+    pub(crate) const FLOAT: usize = 12;
     /// Rate of [`FLOAT`].
-    pub const FLOAT_RATE: usize = 13;
+    pub(crate) const FLOAT_RATE: usize = 13;
     /// Tilt gamma_r in the radial-axial plane [rad].
-    pub const TILT: usize = 14;
+    pub(crate) const TILT: usize = 14;
     /// Rate of [`TILT`].
-    pub const TILT_RATE: usize = 15;
+    pub(crate) const TILT_RATE: usize = 15;
     /// States per simulated roller.
-    pub const LEN: usize = 16;
+    pub(crate) const LEN: usize = 16;
     /// Error scale of each slot: 1 mrad, 1 rad/s for angles; 1 um, 1 mm/s axially; 1e-4 rad
     /// for skew and tilt; 1 um for creep states.
-    pub const NOMINAL: [f64; LEN] = [
+    pub(crate) const NOMINAL: [f64; LEN] = [
         1e-3, 1.0, 1e-3, 1.0, 1e-6, 1e-3, 1e-4, 1.0, 1e-6, 1e-6, 1e-6, 1e-6, 1e-6, 1e-3, 1e-4, 1.0,
     ];
 }
@@ -86,17 +86,17 @@ pub mod roller {
 /// two-stage's secondary screw), from its first state.
 pub mod body {
     /// Angle [rad].
-    pub const ANGLE: usize = 0;
+    pub(crate) const ANGLE: usize = 0;
     /// Angular velocity [rad/s].
-    pub const SPEED: usize = 1;
+    pub(crate) const SPEED: usize = 1;
     /// Axial position [m].
-    pub const POSITION: usize = 2;
+    pub(crate) const POSITION: usize = 2;
     /// Axial velocity [m/s].
-    pub const VELOCITY: usize = 3;
+    pub(crate) const VELOCITY: usize = 3;
     /// States per body.
-    pub const LEN: usize = 4;
+    pub(crate) const LEN: usize = 4;
     /// Error scale of each slot: 1 mrad, 1 rad/s, 1 um, 1 mm/s.
-    pub const NOMINAL: [f64; LEN] = [1e-3, 1.0, 1e-6, 1e-3];
+    pub(crate) const NOMINAL: [f64; LEN] = [1e-3, 1.0, 1e-6, 1e-3];
 }
 const TAU: f64 = 2.0 * PI;
 
@@ -144,7 +144,7 @@ pub struct Member {
 /// The synchronizing gears of a stage: roller gears at both roller ends meshing with the
 /// screw's gears (inverted PRSM, external) or the nut's ring gears (standard PRSM, internal).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Gears {
+pub(crate) struct Gears {
     /// true: mating gear is the nut's ring gear; false: the screw's gear.
     pub internal: bool,
     pub mating_base_radius: f64,
@@ -194,7 +194,7 @@ pub struct Stage {
     pub tan_beta: f64,
     /// Axial play of each thread contact between its two flanks [m].
     pub thread_clearance: f64,
-    pub gears: Gears,
+    pub(crate) gears: Gears,
     /// Journals: axial station (left -, right +), radius, radial clearance in the cage hole.
     pub journal_station: f64,
     pub journal_radius: f64,
@@ -209,22 +209,22 @@ pub struct Stage {
 }
 
 impl Stage {
-    pub fn orbit_radius(&self) -> f64 {
+    pub(crate) fn orbit_radius(&self) -> f64 {
         self.screw_radius + self.roller_radius
     }
-    pub fn dim(&self) -> usize {
+    pub(crate) fn dim(&self) -> usize {
         body::LEN + roller::LEN * self.simulated
     }
     /// Reactions of each simulated roller count this many times.
-    pub fn weight(&self) -> f64 {
+    pub(crate) fn weight(&self) -> f64 {
         self.rollers as f64 / self.simulated as f64
     }
     /// Nominal orbit angle of simulated roller j.
-    pub fn home_angle(&self, j: usize) -> f64 {
+    pub(crate) fn home_angle(&self, j: usize) -> f64 {
         TAU * j as f64 / self.rollers as f64
     }
     /// Mesh phase offset of roller j: the mating gear's teeth passed between roller 0 and j.
-    pub fn mesh_offset(&self, j: usize) -> f64 {
+    pub(crate) fn mesh_offset(&self, j: usize) -> f64 {
         let t = self.gears.mating_teeth * j as f64 / self.rollers as f64;
         t - t.floor()
     }
@@ -232,7 +232,7 @@ impl Stage {
 
 /// The whole roller-level drive train over one communication step (inputs held).
 #[derive(Clone, Debug)]
-pub struct RollerTrain<'a> {
+pub(crate) struct RollerTrain<'a> {
     pub stages: &'a [Stage],
     /// Per-roller side curves of each stage (screw, nut).
     pub curves: [(&'a SpringCurve, &'a SpringCurve); 2],
@@ -257,7 +257,7 @@ pub struct RollerTrain<'a> {
 /// ([`body`]) and the simulated rollers ([`roller`]), then the two-stage coupling's secondary
 /// screw ([`body`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Layout {
+pub(crate) struct Layout {
     /// States before the first stage.
     pub prefix: usize,
     /// First state of each stage (its cage).
@@ -287,13 +287,13 @@ impl Layout {
     }
 
     /// First state of simulated roller j of stage i.
-    pub fn roller_offset(&self, i: usize, j: usize) -> usize {
+    pub(crate) fn roller_offset(&self, i: usize, j: usize) -> usize {
         self.stage[i] + body::LEN + roller::LEN * j
     }
 }
 
 /// The two thread stations of a stage's screw side and nut side.
-pub type Halves = ([(f64, f64); 2], [(f64, f64); 2]);
+pub(crate) type Halves = ([(f64, f64); 2], [(f64, f64); 2]);
 
 /// Forces of one roller at one instant (outputs).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -364,17 +364,17 @@ impl RollerTrain<'_> {
     }
 
     /// First state index of stage i.
-    pub fn stage_offset(&self, i: usize) -> usize {
+    pub(crate) fn stage_offset(&self, i: usize) -> usize {
         self.layout.stage[i]
     }
 
     /// First state index of simulated roller j of stage i.
-    pub fn roller_offset(&self, i: usize, j: usize) -> usize {
+    pub(crate) fn roller_offset(&self, i: usize, j: usize) -> usize {
         self.layout.roller_offset(i, j)
     }
 
     /// First state of the coupling (after the stages).
-    pub fn coupling_offset(&self) -> usize {
+    pub(crate) fn coupling_offset(&self) -> usize {
         self.layout.coupling
     }
 

@@ -10,7 +10,7 @@ use std::f64::consts::PI;
 impl Stage {
     /// Sign that makes the spin relative to the carrier positive for forward drive (the
     /// seeds' convention): -1 with ring gears, +1 with screw gears.
-    pub fn spin_sign(&self) -> f64 {
+    pub(crate) fn spin_sign(&self) -> f64 {
         if self.gears.internal {
             -1.0
         } else {
@@ -22,7 +22,7 @@ impl Stage {
 impl RollerTrain<'_> {
     /// Means over each stage's rollers of their forces (from `forces`, as written by
     /// [`Plant::outputs`]) and of their speeds (from the state).
-    pub fn stage_outputs(
+    pub(crate) fn stage_outputs(
         &self,
         y: &[f64],
         forces: &[Vec<RollerForces>],
@@ -57,7 +57,7 @@ impl RollerTrain<'_> {
 
     /// The two-stage coupling at drive speed `omega`: thrust bearing force [N] and hexagon
     /// torque [N m] (zero without a coupling).
-    pub fn coupling_forces(&self, y: &[f64], omega: f64) -> (f64, f64) {
+    pub(crate) fn coupling_forces(&self, y: &[f64], omega: f64) -> (f64, f64) {
         let Some(cp) = &self.coupling else {
             return (0.0, 0.0);
         };
