@@ -11,10 +11,15 @@ use crate::ramp::step;
 /// (physics.md; seed 001 Table 2). SI units: k [N/m^m1], c [N (s/m)^m2 / m^m3].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Penalty {
+    /// Contact stiffness k [N/m^m1].
     pub stiffness: f64,
+    /// Damping coefficient c [N (s/m)^m2 / m^m3].
     pub damping: f64,
+    /// Exponent m1 of the penetration in the elastic term [-].
     pub m1: f64,
+    /// Exponent m2 of the penetration rate in the damping term [-].
     pub m2: f64,
+    /// Exponent m3 of the penetration in the damping term [-].
     pub m3: f64,
 }
 
@@ -52,9 +57,13 @@ impl Penalty {
 /// |v| < v_s: STEP(v, -v_s, -mu_s, v_s, mu_s), which passes through zero at v = 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Friction {
+    /// Static friction coefficient mu_s [-].
     pub static_coefficient: f64,
+    /// Dynamic friction coefficient mu_d [-].
     pub dynamic_coefficient: f64,
+    /// Slip speed v_s at which the static coefficient is reached [m/s].
     pub static_velocity: f64,
+    /// Slip speed v_d from which the dynamic coefficient holds [m/s].
     pub dynamic_velocity: f64,
 }
 
@@ -96,7 +105,9 @@ impl Friction {
 /// Contact laws shared by all stages (seed 001/002 Table 2 defaults).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Laws {
+    /// Penalty law of the journal-cage hole and cage face-washer contacts.
     pub penalty: Penalty,
+    /// Friction law of those contacts, and the sliding limit of the thread contacts' creep law.
     pub friction: Friction,
     /// Creep (presliding) displacement scale s0 of the thread contacts [m]: the stick
     /// stiffness is N / s0.

@@ -28,14 +28,17 @@ pub const MAX_STAGES: usize = 2;
 /// Parameters and held inputs of the drive train over one communication step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DriveTrain<'a> {
+    /// Number of stages in series, 1 to [`MAX_STAGES`] [-].
     pub stages: usize,
     /// Lead of each stage [m/rev].
     pub lead: [f64; MAX_STAGES],
-    /// Force-deflection curve of each stage's threads [N(m)] and damping [N s/m].
+    /// Force-deflection curve of each stage's threads [N(m)].
     pub curve: [&'a SpringCurve; MAX_STAGES],
+    /// Axial damping of each stage's threads [N s/m].
     pub damping: [f64; MAX_STAGES],
     /// Mass moved by each stage [kg]; the last is the payload.
     pub mass: [f64; MAX_STAGES],
+    /// Drive and load inputs, held over the step.
     pub held: Held,
 }
 
@@ -45,11 +48,17 @@ pub struct DriveTrain<'a> {
 pub struct Held {
     /// Drive-side inertia [kg m^2] (torque-driven only).
     pub inertia: f64,
+    /// true: the drive is torque-driven (its speed a state); false: speed-driven.
     pub torque_driven: bool,
+    /// Commanded drive speed omega_cmd (speed-driven) [rad/s].
     pub speed_command: f64,
+    /// Commanded drive torque T_cmd (torque-driven) [N m].
     pub torque_command: f64,
+    /// External axial force F_ext on the last member (the load), positive in +x [N].
     pub external_force: f64,
+    /// Time the ramp starts at [s].
     pub start_time: f64,
+    /// Duration of the ramp r(t) from 0 to 1 [s] (0: no ramp).
     pub ramp_duration: f64,
     /// Axial damping of each stage (tunable while running; the lumped model reads it every
     /// step) [N s/m].
@@ -57,6 +66,7 @@ pub struct Held {
 }
 
 impl Held {
+    /// Ramp factor r(t) in [0, 1] at time `t` [s]: scales the commands and the external force.
     pub fn ramp(&self, t: f64) -> f64 {
         ramp_factor(t - self.start_time, self.ramp_duration)
     }
@@ -77,21 +87,27 @@ pub(crate) const fn dim(stages: usize) -> usize {
     5 + 2 * stages
 }
 
-/// Indices into the state vector.
+/// State index of the drive angle phi [rad] (the indices below place the rest).
 pub(crate) const PHI: usize = 0;
+/// State index of the drive speed omega [rad/s].
 pub(crate) const OMEGA: usize = 1;
+/// State index of the position of the axial member that stage i (0-based) moves [m].
 pub(crate) const fn x(i: usize) -> usize {
     2 + 2 * i
 }
+/// State index of the velocity of the axial member that stage i (0-based) moves [m/s].
 pub(crate) const fn v(i: usize) -> usize {
     3 + 2 * i
 }
+/// State index of the drive work integral [J].
 pub(crate) const fn drive_work(stages: usize) -> usize {
     2 + 2 * stages
 }
+/// State index of the load work integral (work of the external force) [J].
 pub(crate) const fn load_work(stages: usize) -> usize {
     3 + 2 * stages
 }
+/// State index of the energy dissipated by the dampers [J].
 pub(crate) const fn dissipated(stages: usize) -> usize {
     4 + 2 * stages
 }
@@ -99,16 +115,25 @@ pub(crate) const fn dissipated(stages: usize) -> usize {
 /// Everything the outputs need at one instant.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Snapshot {
+    /// Ramp factor r(t) [-].
     pub ramp: f64,
+    /// Drive speed omega [rad/s].
     pub drive_speed: f64,
+    /// Torque the threads take from the drive, T_m = sum L_i F_i / (2 pi) [N m].
     pub drive_torque: f64,
+    /// Compliance deflection u_i of each stage [m].
     pub deflection: [f64; MAX_STAGES],
+    /// Thread axial force F_i of each stage on the member it moves (spring plus damping) [N].
     pub thread_force: [f64; MAX_STAGES],
+    /// Position of the last member on the rigid kinematics, sum L_i phi / (2 pi) [m].
     pub rigid_position: f64,
+    /// Stored energy: the threads' elastic energy, the axial members' kinetic energy and,
+    /// torque-driven, the drive inertia's [J].
     pub stored_energy: f64,
 }
 
 impl DriveTrain<'_> {
+    /// Ramp factor r(t) of the held inputs at time `t` [s].
     pub fn ramp(&self, t: f64) -> f64 {
         self.held.ramp(t)
     }
@@ -136,6 +161,7 @@ impl DriveTrain<'_> {
         (u, ud, f)
     }
 
+    /// The output quantities at time `t` [s] and state `y`.
     pub fn snapshot(&self, t: f64, y: &[f64]) -> Snapshot {
         let omega = self.drive_speed(t, y);
         let (u, _, f) = self.stage_forces(y, omega);

@@ -23,7 +23,9 @@ use std::f64::consts::PI;
 /// Elastic constants [Pa], [-].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Material {
+    /// Young's modulus E [Pa].
     pub youngs_modulus: f64,
+    /// Poisson's ratio nu [-].
     pub poisson_ratio: f64,
 }
 
@@ -31,10 +33,15 @@ pub struct Material {
 /// line, c root-to-load-line height, all axial or radial lengths [m].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tooth {
+    /// Thread pitch P [m].
     pub pitch: f64,
+    /// Flank angle beta from the radial plane [rad].
     pub flank_angle: f64,
+    /// Tooth thickness a at the root [m].
     pub a: f64,
+    /// Tooth thickness b at the load line [m].
     pub b: f64,
+    /// Height c from the root to the load line [m].
     pub c: f64,
 }
 
@@ -160,12 +167,18 @@ pub struct Hertz {
     pub e_prime: f64,
     /// Ellipticity a/b.
     pub kappa: f64,
+    /// Semi-axis coefficient a* [-]: a = a* (3 Q / (E' sum_rho))^(1/3).
     pub a_star: f64,
+    /// Semi-axis coefficient b* [-]: b = b* (3 Q / (E' sum_rho))^(1/3).
     pub b_star: f64,
+    /// Approach coefficient delta* [-]: delta = delta* (3 Q / (E' sum_rho))^(2/3) sum_rho / 2.
     pub delta_star: f64,
 }
 
 impl Hertz {
+    /// The contact of curvature sum `sum_rho` [1/m], curvature difference `f_rho` [-] and
+    /// effective modulus `e_prime` [Pa]: solves the ellipticity kappa and the coefficients a*,
+    /// b*, delta*.
     pub fn new(sum_rho: f64, f_rho: f64, e_prime: f64) -> Hertz {
         let kappa = Self::solve_kappa(f_rho);
         let (k, e) = elliptic_ke(1.0 - 1.0 / (kappa * kappa));

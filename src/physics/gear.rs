@@ -10,10 +10,15 @@ use std::f64::consts::PI;
 /// external gear (the inverted PRSM's screw gear).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GearPair {
+    /// Module m [m].
     pub module: f64,
+    /// Teeth of the roller gear z_1 [-].
     pub roller_teeth: i32,
+    /// Teeth of the mating gear z_2 (ring gear or screw gear) [-].
     pub mating_teeth: i32,
+    /// Pressure angle alpha [rad].
     pub pressure_angle: f64,
+    /// true: the roller gear meshes inside a ring gear; false: on an external gear.
     pub internal: bool,
 }
 
@@ -141,10 +146,15 @@ pub(crate) fn impact_pulse(peak: f64, duration: f64, t: f64) -> f64 {
 /// k(tau) = 1 + eps cos(Omega tau), f the unit backlash function.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Oscillator {
+    /// Damping ratio zeta [-].
     pub zeta: f64,
+    /// Relative amplitude eps of the mesh stiffness variation [-].
     pub stiffness_variation: f64,
+    /// Mean force F_m (non-dimensional) [-].
     pub mean_force: f64,
+    /// Amplitude F_h of the alternating excitation (non-dimensional) [-].
     pub alternating_force: f64,
+    /// Excitation frequency Omega, per unit of the natural frequency [-].
     pub frequency: f64,
 }
 
@@ -172,11 +182,15 @@ impl Nominal for Oscillator {
 /// (x dips below 1, never below -1), double-sided (x < -1 occurs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Regime {
+    /// No impact: x > 1 throughout, the teeth stay in contact.
     NoImpact,
+    /// Single-sided impact: x dips below 1 (contact lost), never below -1.
     SingleSided,
+    /// Double-sided impact: x < -1 occurs (the back flanks hit).
     DoubleSided,
 }
 
+/// Impact regime of a steady response from its smallest displacement `min_x` [half-backlashes].
 pub fn regime(min_x: f64) -> Regime {
     if min_x > 1.0 {
         Regime::NoImpact

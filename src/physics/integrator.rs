@@ -24,7 +24,9 @@ pub(crate) trait OdeSystem {
 /// state, reached at `last_good_time`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepFailure {
+    /// Time of the last good state [s].
     pub last_good_time: f64,
+    /// Substeps completed before the failure [-].
     pub substeps_done: u64,
 }
 
@@ -280,8 +282,11 @@ pub(crate) struct Tolerance {
 /// Counters of an adaptive integration.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Counters {
+    /// Accepted steps [-].
     pub accepted: u64,
+    /// Rejected steps [-].
     pub rejected: u64,
+    /// Evaluations of the right-hand side [-].
     pub rhs_evaluations: u64,
 }
 

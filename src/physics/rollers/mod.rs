@@ -103,6 +103,7 @@ const TAU: f64 = 2.0 * PI;
 /// How a member's rotation is given.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Rotation {
+    /// Does not turn.
     Fixed,
     /// Turns with the drive (state 0 and the drive speed).
     Drive,
@@ -113,6 +114,7 @@ pub enum Rotation {
 /// How a member's axial position is given.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Axial {
+    /// Does not move axially.
     Fixed,
     /// Axial member k of the global state.
     Member(usize),
@@ -126,18 +128,26 @@ pub enum Axial {
 /// axial member 0. States at the end of the vector: angle, speed, position, velocity.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Coupling {
+    /// Torsional stiffness of the hexagon between drive and secondary screw [N m/rad].
     pub hexagon_stiffness: f64,
+    /// Torsional damping of the hexagon [N m s/rad].
     pub hexagon_damping: f64,
+    /// Polar moment of inertia of the secondary screw [kg m^2].
     pub screw_inertia: f64,
+    /// Axial stiffness of the thrust bearing [N/m].
     pub bearing_stiffness: f64,
+    /// Axial damping of the thrust bearing [N s/m].
     pub bearing_damping: f64,
+    /// Mass of the secondary screw [kg].
     pub screw_mass: f64,
 }
 
 /// A screw or nut of a stage.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Member {
+    /// How the member turns.
     pub rotation: Rotation,
+    /// How the member moves axially.
     pub axial: Axial,
 }
 
@@ -147,22 +157,30 @@ pub struct Member {
 pub(crate) struct Gears {
     /// true: mating gear is the nut's ring gear; false: the screw's gear.
     pub internal: bool,
+    /// Base radius of the mating gear [m].
     pub mating_base_radius: f64,
+    /// Base radius of the roller gear [m].
     pub roller_base_radius: f64,
+    /// Teeth of the roller gear [-].
     pub roller_teeth: f64,
+    /// Teeth of the mating gear [-].
     pub mating_teeth: f64,
     /// Half the total backlash on the line of action [m].
     pub half_backlash: f64,
+    /// Time-varying mesh stiffness on the line of action.
     pub stiffness: MeshStiffness,
     /// Width of the single/double pair transitions [mesh periods].
     pub transition: f64,
+    /// Mesh damping on the line of action [N s/m].
     pub damping: f64,
+    /// sin(alpha) of the pressure angle alpha [-].
     pub sin_pressure_angle: f64,
     /// Axial station of the two gears from the roller centre (left -, right +) [m].
     pub station: f64,
     /// Seed 000's meshing impact: peak force F_max [N] and duration t_m [s] of the half-sine
     /// pulse at each tooth engagement (0: off).
     pub impact_peak: f64,
+    /// Duration t_m of the pulse [s].
     pub impact_duration: f64,
 }
 
@@ -170,41 +188,61 @@ pub(crate) struct Gears {
 /// parameters in mod.rs).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Stage {
+    /// Number of rollers of the stage [-].
     pub rollers: usize,
     /// Rollers with their own states: all of them, or one representative.
     pub simulated: usize,
+    /// The stage's screw.
     pub screw: Member,
+    /// The stage's nut.
     pub nut: Member,
     /// The member the rollers and the cage travel with (the gear member), carrying the
     /// washers that bound the cage axially.
     pub carrier_is_nut: bool,
+    /// Pitch radius of the screw [m].
     pub screw_radius: f64,
+    /// Pitch radius of the rollers [m].
     pub roller_radius: f64,
+    /// Pitch radius of the nut [m].
     pub nut_radius: f64,
     /// Signed leads [m/rev]: screw, nut, roller (right hand positive).
     pub screw_lead: f64,
+    /// Nut lead, signed [m/rev].
     pub nut_lead: f64,
+    /// Roller lead (single start: the pitch), signed [m/rev].
     pub roller_lead: f64,
+    /// sin(beta) of the flank angle beta [-].
     pub sin_beta: f64,
     /// Axial to normal force: cos(beta) cos(lambda) of the screw and nut sides.
     pub screw_axial_to_normal: f64,
+    /// Nut side [-].
     pub nut_axial_to_normal: f64,
     /// Damping of each thread contact (one roller, one side) [N s/m].
     pub thread_damping: f64,
+    /// tan(beta) of the flank angle beta [-].
     pub tan_beta: f64,
     /// Axial play of each thread contact between its two flanks [m].
     pub thread_clearance: f64,
     pub(crate) gears: Gears,
     /// Journals: axial station (left -, right +), radius, radial clearance in the cage hole.
     pub journal_station: f64,
+    /// Journal radius [m].
     pub journal_radius: f64,
+    /// Radial clearance of a journal in its cage hole [m].
     pub journal_clearance: f64,
+    /// Axial clearance between the cage faces and the washers [m].
     pub washer_clearance: f64,
+    /// Radius at which the cage-washer contacts act (the orbit radius) [m].
     pub washer_radius: f64,
+    /// Mass of one roller with its journals [kg].
     pub roller_mass: f64,
+    /// Polar moment of inertia of one roller about its own axis [kg m^2].
     pub roller_polar_inertia: f64,
+    /// Moment of inertia of one roller about a transverse axis through its centre [kg m^2].
     pub roller_transverse_inertia: f64,
+    /// Mass of the cage [kg].
     pub cage_mass: f64,
+    /// Polar moment of inertia of the cage [kg m^2].
     pub cage_inertia: f64,
 }
 
@@ -300,9 +338,11 @@ pub(crate) type Halves = ([(f64, f64); 2], [(f64, f64); 2]);
 pub struct RollerForces {
     /// Normal thread contact forces [N].
     pub screw_contact: f64,
+    /// Nut side [N].
     pub nut_contact: f64,
     /// Axial thread forces, signed (on the roller from the screw / nut side) [N].
     pub screw_axial: f64,
+    /// Nut side [N].
     pub nut_axial: f64,
     /// Gear forces on the line of action at the left and right roller ends, signed by flank [N].
     pub gear: [f64; 2],
@@ -312,18 +352,25 @@ pub struct RollerForces {
     pub deflection: f64,
     /// Friction forces of the thread contacts (magnitudes) [N].
     pub screw_friction: f64,
+    /// Nut side [N].
     pub nut_friction: f64,
 }
 
 /// Everything the outputs need at one instant.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Snapshot {
+    /// Ramp factor r(t) [-].
     pub ramp: f64,
+    /// Drive speed omega [rad/s].
     pub drive_speed: f64,
+    /// Drive torque: the ramped command (torque-driven) or the torque the mechanism takes [N
+    /// m].
     pub drive_torque: f64,
+    /// Stored energy, elastic and kinetic [J].
     pub stored_energy: f64,
     /// Load power (external force times velocity) and drive power [W].
     pub load_power: f64,
+    /// Drive power [W].
     pub drive_power: f64,
 }
 
