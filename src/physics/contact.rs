@@ -1,14 +1,14 @@
 //! Penalty contact and velocity-dependent friction of seeds 001/002 (RecurDyn) with the
-//! ADAMS STEP interpolation (physics.md, Penalty contact and friction). For the contact
-//! pairs of the dynamic model: nut-roller and screw-roller threads, screw-roller gears,
-//! roller journal-cage hole, cage face-washer; and the thread contacts' creep law (LuGre form
-//! with seed 001's mu(v) as its sliding limit and Kalker's rolling renewal) that the
-//! roller-level dynamics use ([`crate::rollers`]).
+//! ADAMS STEP interpolation ([`crate::ramp::step`]), which the roller-level dynamics
+//! ([`crate::rollers`]) use for the roller journal-cage hole and cage face-washer contacts;
+//! and the thread contacts' creep law (LuGre form with seed 001's mu(v) as its sliding limit
+//! and Kalker's rolling renewal). The threads' normal forces come from the elastic thread
+//! model ([`crate::threads`]), the gears' from [`crate::gear`].
 
 use crate::ramp::step;
 
 /// f_n = k d^m1 + c (d'/|d'|) |d'|^m2 d^m3 for penetration d > 0, never pulling
-/// (physics.md; seed 001 Table 2). SI units: k [N/m^m1], c [N (s/m)^m2 / m^m3].
+/// (seed 001 Table 2). SI units: k [N/m^m1], c [N (s/m)^m2 / m^m3].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Penalty {
     /// Contact stiffness k [N/m^m1].
@@ -51,8 +51,8 @@ impl Penalty {
 }
 
 /// Velocity-dependent friction coefficient between static and dynamic values (seed 001
-/// Table 2: mu_s 0.15, mu_d 0.10, v_s 1 mm/s, v_d 1.5 mm/s), in the ADAMS form of
-/// physics.md (RecurDyn's exact interpolation is not published):
+/// Table 2: mu_s 0.15, mu_d 0.10, v_s 1 mm/s, v_d 1.5 mm/s), in the ADAMS STEP form
+/// (RecurDyn's exact interpolation is not published):
 /// |v| > v_d: mu_d; v_s <= |v| <= v_d: STEP(|v|, v_s, mu_s, v_d, mu_d);
 /// |v| < v_s: STEP(v, -v_s, -mu_s, v_s, mu_s), which passes through zero at v = 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -199,8 +199,8 @@ pub(crate) fn penalty_energy(law: &Penalty, p: f64, rate: f64) -> (f64, f64, f64
     (f, law.stiffness * pm1 * p / (law.m1 + 1.0), f - elastic)
 }
 
-/// Sliding friction (ADAMS law of seed 001, contact.rs) against the slip (v1, v2) under
-/// normal force n: the force components opposing the slip.
+/// Sliding friction (seed 001's law in the ADAMS form, [`Friction`]) against the slip
+/// (v1, v2) under normal force n: the force components opposing the slip.
 pub fn sliding(f: &Friction, n: f64, v1: f64, v2: f64) -> (f64, f64) {
     let speed = norm2(v1, v2);
     if speed == 0.0 {

@@ -1,8 +1,9 @@
 //! Elastic threads: tooth deformation, Hertz point contact on the flanks, and the load
 //! distribution over the engaged threads of a roller by deformation compatibility.
 //!
-//! Sources: `reference/physics.md` (Yamamoto tooth deformation, Hertz point contact after
-//! Harris, load distribution), seed 000 (thread deformation modes, compatibility loops).
+//! Sources: Yamamoto's thread tooth deformation, Hertz point contact after Harris (Rolling
+//! Bearing Analysis), the load distribution by deformation compatibility (collected in
+//! `fmu-pack/doc/physics.md`), seed 000 (thread deformation modes, compatibility loops).
 //!
 //! Load convention: the tooth formulas take W, the axial load per unit circumferential length
 //! of the thread. A thread turn of pitch diameter D that carries `c` point contacts of axial
@@ -11,9 +12,9 @@
 //! point contact is the Hertz approach, added in series. The smeared ring is stiffer than
 //! the real tooth near a point load, so tooth deflection and root stress are lower bounds.
 //!
-//! Bending term: physics.md's form (Yamamoto) is used. Seed 000 prints
+//! Bending term: Yamamoto's form is used. Seed 000 prints
 //! (1 - mu)^2 for (1 - nu^2), ln(b/a) for ln(a/b) and 4/(tan(beta) (b/a)^2) for
-//! 4 (c/a)^2 tan(beta): at physics.md's check point its bending term is -1.35e-6 against
+//! 4 (c/a)^2 tan(beta): at the tests' check point its bending term is -1.35e-6 against
 //! Yamamoto's -3.37e-7 mm per N/mm (see the tests); the seed's form is not dimensionally
 //! consistent in c and is taken as a typo.
 
@@ -29,7 +30,7 @@ pub struct Material {
     pub poisson_ratio: f64,
 }
 
-/// Straight-flank tooth proportions (physics.md): a root thickness, b thickness at the load
+/// Straight-flank tooth proportions (Yamamoto): a root thickness, b thickness at the load
 /// line, c root-to-load-line height, all axial or radial lengths [m].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tooth {
@@ -60,7 +61,7 @@ impl Tooth {
     }
 
     /// Bending, shear, root tilt and root shear displacements of the load point per unit W
-    /// [m per N/m] (physics.md, Yamamoto).
+    /// [m per N/m] (Yamamoto).
     pub fn compliances(&self, m: &Material) -> [f64; 4] {
         let (e, nu) = (m.youngs_modulus, m.poisson_ratio);
         let Tooth {
@@ -114,7 +115,7 @@ pub(crate) enum Body {
     Hollow { bore: f64 },
 }
 
-/// Axial displacement from radial dilation per unit W [m per N/m] (physics.md):
+/// Axial displacement from radial dilation per unit W [m per N/m] (Yamamoto):
 /// nut [(D_o^2 + D^2)/(D_o^2 - D^2) + nu], solid (1 - nu), hollow [(D^2 + D_i^2)/(D^2 - D_i^2) - nu],
 /// times (tan^2(beta)/2)(D/P)/E. (Seed 000 writes 1/(2 tan^2 beta); the same at 45 deg.)
 pub(crate) fn radial_compliance(
@@ -155,8 +156,8 @@ pub(crate) fn elliptic_ke(m: f64) -> (f64, f64) {
     (k, k * (1.0 - sum))
 }
 
-/// Hertz point contact of two bodies (physics.md after Harris), for a given curvature sum
-/// and difference and effective modulus.
+/// Hertz point contact of two bodies (after Harris, Rolling Bearing Analysis), for a given
+/// curvature sum and difference and effective modulus.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hertz {
     /// Curvature sum [1/m].
@@ -243,7 +244,8 @@ impl Hertz {
     }
 }
 
-/// Screw-roller flank curvatures (physics.md): sum sin(beta)(2/r_r + 1/r_s), F = r_r/(2 r_s + r_r).
+/// Screw-roller flank curvatures (fmu-pack/doc/physics.md): sum sin(beta)(2/r_r + 1/r_s),
+/// F = r_r/(2 r_s + r_r).
 pub(crate) fn screw_roller_curvature(r_s: f64, r_r: f64, beta: f64) -> (f64, f64) {
     (
         beta.sin() * (2.0 / r_r + 1.0 / r_s),
@@ -548,7 +550,7 @@ mod tests {
 
     #[test]
     fn tooth_compliances_match_physics_md_check_point() {
-        // physics.md: E = 212 GPa, nu = 0.29, P = 2, a = 1.95, b = 0.85, c = 0.55 mm, beta = 45 deg,
+        // The check point of fmu-pack/doc/physics.md: E = 212 GPa, nu = 0.29, P = 2, a = 1.95, b = 0.85, c = 0.55 mm, beta = 45 deg,
         // in mm per N/mm: d1 = -3.37e-7, d2 = 6.06e-6, d3 = 2.98e-7, d4 = 4.61e-6.
         let t = Tooth {
             pitch: 2.0,

@@ -1,6 +1,7 @@
 //! The synchronizing gear pair: contact ratio, time-varying mesh stiffness, backlash,
 //! meshing impact (seed 000), and the non-dimensional gear-pair oscillator of Kahraman and
-//! Singh (physics.md, Synchronizing gear pair) used for the nonlinear vibration studies.
+//! Singh (Non-linear dynamics of a spur gear pair, J. Sound Vib. 142, 1990) for the nonlinear
+//! vibration studies (tested here; for a coming gear-pair FMU).
 
 use crate::integrator::{Nominal, OdeSystem};
 use std::f64::consts::PI;
@@ -45,7 +46,7 @@ impl GearPair {
 }
 
 /// Mesh stiffness as the single/double tooth-pair square wave the contact ratio sets: over
-/// each mesh period the fraction eps - 1 has two pairs in contact (physics.md).
+/// each mesh period the fraction eps - 1 has two pairs in contact (fmu-pack/doc/physics.md).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct MeshStiffness {
     /// Stiffness of one tooth pair [N/m].
@@ -105,7 +106,7 @@ impl MeshStiffness {
 }
 
 /// Backlash: f(x) = x - b (x > b), 0 (|x| <= b), x + b (x < -b); total backlash 2b
-/// (physics.md, Kahraman and Singh).
+/// (Kahraman and Singh).
 pub fn backlash(x: f64, half_backlash: f64) -> f64 {
     if x > half_backlash {
         x - half_backlash
@@ -141,7 +142,7 @@ pub(crate) fn impact_pulse(peak: f64, duration: f64, t: f64) -> f64 {
     }
 }
 
-/// Kahraman and Singh's non-dimensional gear pair (physics.md):
+/// Kahraman and Singh's non-dimensional gear pair:
 /// x'' + 2 zeta x' + k(tau) f(x) = F_m + F_h Omega^2 cos(Omega tau), x in half-backlashes,
 /// k(tau) = 1 + eps cos(Omega tau), f the unit backlash function.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -178,7 +179,7 @@ impl Nominal for Oscillator {
     }
 }
 
-/// Impact regime of a steady response (physics.md): no impact (x > 1 always), single-sided
+/// Impact regime of a steady response (Kahraman and Singh): no impact (x > 1 always), single-sided
 /// (x dips below 1, never below -1), double-sided (x < -1 occurs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Regime {

@@ -1,4 +1,4 @@
-//! Time integration, apart from the equations. Both integrators own only preallocated
+//! Time integration, apart from the equations. All three integrators own only preallocated
 //! scratch, allocate nothing per step, and end exactly on the requested time (the last step
 //! is cut to it, the end time is assigned, not accumulated).
 //!

@@ -2,7 +2,7 @@
 //!
 //! Sources: seeds 001/002 (inverted PRSM, Eqs. for omega_p, omega_r, v_sz), seed 003
 //! (standard stage: omega_c, omega_R, v_N; two-stage superposition v_N2 = v_N1 + v_N22),
-//! `reference/physics.md` (Kinematics). Angles in rad, speeds in rad/s, lengths in m.
+//! `fmu-pack/doc/physics.md` (Kinematics). Angles in rad, speeds in rad/s, lengths in m.
 
 use std::f64::consts::PI;
 
@@ -51,12 +51,13 @@ pub fn lead(starts: i32, pitch: f64) -> f64 {
     starts as f64 * pitch
 }
 
-/// Helix (lead) angle of a thread: lambda = atan(n P / (pi d)) (physics.md, Kinematics).
+/// Helix (lead) angle of a thread: lambda = atan(n P / (pi d)) (fmu-pack/doc/physics.md,
+/// Kinematics).
 pub fn helix_angle(starts: i32, pitch: f64, pitch_diameter: f64) -> f64 {
     (starts as f64 * pitch / (PI * pitch_diameter)).atan()
 }
 
-/// Nut pitch diameter from the assembly condition d_n = d_s + 2 d_r (physics.md).
+/// Nut pitch diameter from the assembly condition d_n = d_s + 2 d_r (fmu-pack/doc/physics.md).
 pub fn nut_pitch_diameter(screw_pitch_diameter: f64, roller_pitch_diameter: f64) -> f64 {
     screw_pitch_diameter + 2.0 * roller_pitch_diameter
 }
@@ -98,9 +99,9 @@ pub(crate) fn default_roller_count(
         .unwrap_or(1)
 }
 
-/// Rates of change of the axial thread approaches of one roller, for the roller-level
-/// dynamics (groundwork). A thread flank at space angle a of a member of lead L (signed by
-/// hand, right-hand positive) turned by theta lies at z + L (a - theta) / (2 pi); the roller's
+/// Rates of change of the axial thread approaches of one roller. A thread flank at space
+/// angle a of a member of lead L (signed by hand, right-hand positive) turned by theta lies
+/// at z + L (a - theta) / (2 pi); the roller's
 /// single-start flank at its inner (screw) and outer (nut) contacts both vary as
 /// P (alpha - psi) / (2 pi) with its orbit alpha and absolute spin psi. So
 ///   u_s = z_S - z_r + [L_s (alpha - theta_S) - P (alpha - psi)] / (2 pi)   (screw side)

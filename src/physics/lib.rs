@@ -4,13 +4,20 @@
 //! Sources are cited as in the repository's `fmu-pack/doc/references.md` (seed 000 to 003 are
 //! the four papers the project implements).
 //!
-//! Layers inside, each using only those listed before it:
+//! Layers inside, from the formulas up:
 //! - formulas: [`kinematics`], [`ramp`], [`elastic`] (thread compliance, Hertz), [`contact`]
-//!   (penalty and friction laws), [`gear`] (mesh stiffness);
+//!   (penalty and friction laws), [`gear`] (mesh stiffness, backlash, meshing impact, and the
+//!   non-dimensional gear pair);
 //! - the design and what is built from it: [`design`], [`threads`] (load distribution,
 //!   force-deflection curves, strength and buckling);
-//! - equations of motion: [`drivetrain`], [`rollers`];
-//! - time integration: [`integrator`].
+//! - equations of motion: [`drivetrain`] (lumped) and [`rollers`] (roller level), both
+//!   offering the [`plant`] interface;
+//! - time integration: [`integrator`] (RK4, Dormand-Prince, TR-BDF2) and [`simulation`],
+//!   which owns time, state and solver of one assembly.
+//!
+//! The formulas and the design use only the layers before them (gear's oscillator also
+//! implements the integrator's equation-system traits); the equations of motion, the plant
+//! interface and the simulation share types with one another.
 
 #![warn(missing_docs)]
 

@@ -1,7 +1,7 @@
 //! From a stage's parameters to its elastic thread model: the force-deflection curve of the
 //! stage (all rollers), the load share of every thread along it, contact pressure and root
 //! stress (formulas in [`crate::elastic`]), and strength and buckling of the screws
-//! (seed 003, physics.md).
+//! (seed 003; Timoshenko and Gere for the stepped column).
 
 use crate::elastic::{self, Body, ContactLaw, Hertz, Material, RollerSector, Tooth};
 use crate::kinematics;
@@ -661,8 +661,8 @@ impl Segment {
 /// Stability 2.9): segment 1 at the fixed end, segment 2 at the free end, load at the free
 /// end. With v = tip deflection - y: v'' + k_i^2 v = 0, v(0) = delta, v'(0) = 0, v(L) = 0, so
 /// cos(k1 l1) cos(k2 l2) - (k1 / k2) sin(k1 l1) sin(k2 l2) = 0, the smallest root.
-/// (physics.md writes it for the thick part at the fixed end as tan(k1 l1) tan(k2 l2) = k1/k2,
-/// the same equation with the segments' roles exchanged.)
+/// (fmu-pack/doc/physics.md writes it for the thick part at the fixed end as
+/// tan(k1 l1) tan(k2 l2) = k1/k2, the same equation with the segments' roles exchanged.)
 pub(crate) fn stepped_fixed_free_euler(e: f64, fixed: Segment, free: Segment) -> f64 {
     let g = |p: f64| {
         let (k1, k2) = (

@@ -1,7 +1,7 @@
 //! Roller-level dynamics: every roller (or one representative roller) of every stage with its
 //! own degrees of freedom, coupled to screw, nut and cage only through contact forces, as in
 //! seeds 001/002's multibody model, with seed 000's gear mesh (time-varying stiffness,
-//! backlash) and issue 3's elastic threads.
+//! backlash) and the elastic thread model's curves ([`crate::threads`]).
 //!
 //! Degrees of freedom. Global: drive angle and speed, the axial members (positions,
 //! velocities), three energy integrals (the prefix is [`crate::drivetrain`]'s layout). Per
@@ -17,10 +17,10 @@
 //!    kinematics with hands, kinematics.rs), slip velocities at the pitch points, gear mesh
 //!    displacements and phases at both roller ends, journal offsets in the cage holes, cage
 //!    face gaps to the washers;
-//! 2. force laws: thread curves of issue 3 plus damping; creep friction (LuGre form with
-//!    seed 001's mu(v) as the sliding limit); mesh stiffness k(phase) f(delta) with backlash
-//!    plus damping; seed 001's penalty law with the ADAMS friction law for journals and
-//!    washers;
+//! 2. force laws: the elastic thread model's side curves (threads.rs) plus damping; creep
+//!    friction (LuGre form with seed 001's mu(v) as the sliding limit); mesh stiffness
+//!    k(phase) f(delta) with backlash plus damping; seed 001's penalty law with the ADAMS
+//!    friction law for journals and washers;
 //! 3. dynamics: each contact's force times the partial derivatives of its gap (or slip) is
 //!    its generalized force (so the forces are exact gradients of the stored energy and the
 //!    energy balance closes); Newton-Euler per roller, cage and member; the reactions of a
@@ -29,6 +29,12 @@
 //! Signs: a positive drive speed advances the translating member in +x. Standard PRSM: all
 //! threads left-hand; inverted PRSM: screw and nut left-hand, rollers right-hand (the only
 //! hands that keep the rolling side locked, kinematics.rs).
+//!
+//! Files: this one holds the state layout ([`roller`], [`body`]), the parameter types and the
+//! equations' assembly (the right-hand side, kinetic energy, snapshot, start state); build.rs
+//! the parameters of a stage from its design; contacts.rs every contact (steps 1 to 3 per
+//! kind); outputs.rs the plant interface and the outputs (means over the rollers, the
+//! two-stage coupling's forces).
 
 mod build;
 mod contacts;
@@ -184,8 +190,8 @@ pub(crate) struct Gears {
     pub impact_duration: f64,
 }
 
-/// Parameters of one stage's roller-level model (value type; derived from the FMU's
-/// parameters in mod.rs).
+/// Parameters of one stage's roller-level model (value type; built from the stage's design by
+/// [`Stage::build`], rollers/build.rs).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Stage {
     /// Number of rollers of the stage [-].
