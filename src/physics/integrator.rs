@@ -2,12 +2,12 @@
 //! scratch, allocate nothing per step, and end exactly on the requested time (the last step
 //! is cut to it, the end time is assigned, not accumulated).
 //!
-//! - [`Dopri5`]: adaptive, error-controlled Dormand-Prince 5(4) (Hairer, Norsett, Wanner,
+//! - `Dopri5`: adaptive, error-controlled Dormand-Prince 5(4) (Hairer, Norsett, Wanner,
 //!   Solving ODEs I, II.4 and II.5): the default. Its step-size proposal carries over between
 //!   communication steps and is part of the model state.
-//! - [`Rk4`]: classical Runge-Kutta 4 in equal substeps no longer than `max_step`: the
+//! - `Rk4`: classical Runge-Kutta 4 in equal substeps no longer than `max_step`: the
 //!   real-time profile, with a fixed cost per communication step.
-//! - [`TrBdf2`]: the L-stable, error-controlled TR-BDF2 of Hosea and Shampine (Appl. Numer.
+//! - `TrBdf2`: the L-stable, error-controlled TR-BDF2 of Hosea and Shampine (Appl. Numer.
 //!   Math. 20, 1996; MATLAB's ode23tb) with a finite-difference Jacobian and an in-place LU,
 //!   for stiff equations (regularized friction, stiff contacts).
 

@@ -1,7 +1,7 @@
 //! The interface every model of the drive train offers a simulation: equations (through
-//! [`OdeSystem`]), error scales ([`Nominal`]), an initial state, and outputs from a state.
+//! `OdeSystem`), error scales (`Nominal`), an initial state, and outputs from a state.
 //! Implemented by the lumped drive train ([`crate::drivetrain::DriveTrain`]) and the roller
-//! train ([`crate::rollers::RollerTrain`]); a new mechanism adds a plant of its own.
+//! train (`rollers::RollerTrain`); a new mechanism adds a plant of its own.
 
 use crate::drivetrain::Snapshot;
 use crate::integrator::{Nominal, OdeSystem};

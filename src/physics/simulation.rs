@@ -4,7 +4,7 @@
 //! Step order, written once:
 //! 1. [`Simulation::new`] builds, from the [`Assembly`], each stage's elastic thread model
 //!    (threads.rs) and, at roller level, each stage's roller parameters (rollers/build.rs);
-//! 2. [`Simulation::initialize`] sets the start state of the chosen [`Plant`] (static
+//! 2. [`Simulation::initialize`] sets the start state of the chosen `Plant` (static
 //!    equilibrium under the ramped load, kinematic speeds);
 //! 3. [`Simulation::step`] builds the plant's view over the step from the held inputs (thread
 //!    stations follow the held load), integrates it with the chosen [`Method`] to exactly the

@@ -228,7 +228,7 @@ pub fn material(m: &design::Material) -> Material {
 
 impl StageElastic {
     /// Builds the thread model and its force-deflection curve (Newton solves of the load
-    /// distribution at [`CURVE_POINTS`] loads up to `maxLoad`).
+    /// distribution at `CURVE_POINTS` loads up to `maxLoad`).
     pub fn build(s: &StageDesign, mat: &design::Material) -> Result<StageElastic, String> {
         let g = Geometry::of(s, mat)?;
         let pts = CurvePoints::solve(&g, s.max_load)?;
