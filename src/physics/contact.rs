@@ -1,27 +1,34 @@
 //! Penalty contact and velocity-dependent friction of seeds 001/002 (RecurDyn) with the
-//! ADAMS STEP interpolation (physics.md, Penalty contact and friction). For the contact
-//! pairs of the dynamic model: nut-roller and screw-roller threads, screw-roller gears,
-//! roller journal-cage hole, cage face-washer; and the thread contacts' creep law (LuGre form
-//! with seed 001's mu(v) as its sliding limit and Kalker's rolling renewal) that the
-//! roller-level dynamics use ([`crate::rollers`]).
+//! ADAMS STEP interpolation ([`crate::ramp::step`]), which the roller-level dynamics
+//! ([`crate::rollers`]) use for the roller journal-cage hole and cage face-washer contacts;
+//! and the thread contacts' creep law (LuGre form with seed 001's mu(v) as its sliding limit
+//! and Kalker's rolling renewal). The threads' normal forces come from the elastic thread
+//! model ([`crate::threads`]), the gears' from [`crate::gear`].
 
 use crate::ramp::step;
 
 /// f_n = k d^m1 + c (d'/|d'|) |d'|^m2 d^m3 for penetration d > 0, never pulling
-/// (physics.md; seed 001 Table 2). SI units: k [N/m^m1], c [N (s/m)^m2 / m^m3].
+/// (seed 001 Table 2). SI units: k [N/m^m1], c [N (s/m)^m2 / m^m3].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Penalty {
+    /// Contact stiffness k [N/m^m1].
     pub stiffness: f64,
+    /// Damping coefficient c [N (s/m)^m2 / m^m3].
     pub damping: f64,
+    /// Exponent m1 of the penetration in the elastic term [-].
     pub m1: f64,
+    /// Exponent m2 of the penetration rate in the damping term [-].
     pub m2: f64,
+    /// Exponent m3 of the penetration in the damping term [-].
     pub m3: f64,
 }
 
+#[cfg(test)]
 impl Penalty {
     /// Seed 001 Table 2 in SI: k = 1e5 N/mm with m1 = 2 is 1e5 N/mm^2 = 1e11 N/m^2;
     /// c = 10 N/(m/s) with m2 = 1, m3 = 2 (the damping term then scales with d^2).
-    pub fn seed001() -> Penalty {
+    /// The tests' contact law (the FMUs take theirs from parameters).
+    pub(crate) fn seed001() -> Penalty {
         Penalty {
             stiffness: 1e5 * 1e6,
             damping: 10.0,
@@ -31,10 +38,6 @@ impl Penalty {
         }
     }
 
-}
-
-#[cfg(test)]
-impl Penalty {
     /// Normal force at penetration `d` [m] and penetration rate `d_rate` [m/s].
     /// The law written out, the reference for [`penalty_energy`]'s force.
     fn force(&self, d: f64, d_rate: f64) -> f64 {
@@ -48,20 +51,27 @@ impl Penalty {
 }
 
 /// Velocity-dependent friction coefficient between static and dynamic values (seed 001
-/// Table 2: mu_s 0.15, mu_d 0.10, v_s 1 mm/s, v_d 1.5 mm/s), in the ADAMS form of
-/// physics.md (RecurDyn's exact interpolation is not published):
+/// Table 2: mu_s 0.15, mu_d 0.10, v_s 1 mm/s, v_d 1.5 mm/s), in the ADAMS STEP form
+/// (RecurDyn's exact interpolation is not published):
 /// |v| > v_d: mu_d; v_s <= |v| <= v_d: STEP(|v|, v_s, mu_s, v_d, mu_d);
 /// |v| < v_s: STEP(v, -v_s, -mu_s, v_s, mu_s), which passes through zero at v = 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Friction {
+    /// Static friction coefficient mu_s [-].
     pub static_coefficient: f64,
+    /// Dynamic friction coefficient mu_d [-].
     pub dynamic_coefficient: f64,
+    /// Slip speed v_s at which the static coefficient is reached [m/s].
     pub static_velocity: f64,
+    /// Slip speed v_d from which the dynamic coefficient holds [m/s].
     pub dynamic_velocity: f64,
 }
 
+#[cfg(test)]
 impl Friction {
-    pub fn seed001() -> Friction {
+    /// Seed 001 Table 2's friction law in SI; the tests' law (the FMUs take theirs from
+    /// parameters).
+    pub(crate) fn seed001() -> Friction {
         Friction {
             static_coefficient: 0.15,
             dynamic_coefficient: 0.10,
@@ -69,10 +79,12 @@ impl Friction {
             dynamic_velocity: 1.5e-3,
         }
     }
+}
 
+impl Friction {
     /// Signed coefficient for slip velocity `v`: the friction force on the body whose slip is
     /// `v` is -coefficient(v) |N|.
-    pub fn coefficient(&self, v: f64) -> f64 {
+    pub(crate) fn coefficient(&self, v: f64) -> f64 {
         let (ms, md, vs, vd) = (
             self.static_coefficient,
             self.dynamic_coefficient,
@@ -93,7 +105,9 @@ impl Friction {
 /// Contact laws shared by all stages (seed 001/002 Table 2 defaults).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Laws {
+    /// Penalty law of the journal-cage hole and cage face-washer contacts.
     pub penalty: Penalty,
+    /// Friction law of those contacts, and the sliding limit of the thread contacts' creep law.
     pub friction: Friction,
     /// Creep (presliding) displacement scale s0 of the thread contacts [m]: the stick
     /// stiffness is N / s0.
@@ -162,12 +176,12 @@ pub fn creep(
 /// sqrt(a^2 + b^2) without libm's hypot, which is slow and guards against overflows these
 /// magnitudes (forces, velocities, microns) never reach.
 #[inline]
-pub fn norm2(a: f64, b: f64) -> f64 {
+pub(crate) fn norm2(a: f64, b: f64) -> f64 {
     (a * a + b * b).sqrt()
 }
 
 /// Seed 001's penalty law at penetration p > 0 and rate: (force, elastic energy, damping force).
-pub fn penalty_energy(law: &Penalty, p: f64, rate: f64) -> (f64, f64, f64) {
+pub(crate) fn penalty_energy(law: &Penalty, p: f64, rate: f64) -> (f64, f64, f64) {
     // x^m, with the common integer exponents (seed 001: 2, 1, 2) without powf.
     let pow = |x: f64, m: f64| {
         if m == 2.0 {
@@ -185,8 +199,8 @@ pub fn penalty_energy(law: &Penalty, p: f64, rate: f64) -> (f64, f64, f64) {
     (f, law.stiffness * pm1 * p / (law.m1 + 1.0), f - elastic)
 }
 
-/// Sliding friction (ADAMS law of seed 001, contact.rs) against the slip (v1, v2) under
-/// normal force n: the force components opposing the slip.
+/// Sliding friction (seed 001's law in the ADAMS form, [`Friction`]) against the slip
+/// (v1, v2) under normal force n: the force components opposing the slip.
 pub fn sliding(f: &Friction, n: f64, v1: f64, v2: f64) -> (f64, f64) {
     let speed = norm2(v1, v2);
     if speed == 0.0 {

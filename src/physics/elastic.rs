@@ -1,8 +1,9 @@
 //! Elastic threads: tooth deformation, Hertz point contact on the flanks, and the load
 //! distribution over the engaged threads of a roller by deformation compatibility.
 //!
-//! Sources: `reference/physics.md` (Yamamoto tooth deformation, Hertz point contact after
-//! Harris, load distribution), seed 000 (thread deformation modes, compatibility loops).
+//! Sources: Yamamoto's thread tooth deformation, Hertz point contact after Harris (Rolling
+//! Bearing Analysis), the load distribution by deformation compatibility (collected in
+//! `fmu-pack/doc/physics.md`), seed 000 (thread deformation modes, compatibility loops).
 //!
 //! Load convention: the tooth formulas take W, the axial load per unit circumferential length
 //! of the thread. A thread turn of pitch diameter D that carries `c` point contacts of axial
@@ -11,9 +12,9 @@
 //! point contact is the Hertz approach, added in series. The smeared ring is stiffer than
 //! the real tooth near a point load, so tooth deflection and root stress are lower bounds.
 //!
-//! Bending term: physics.md's form (Yamamoto) is used. Seed 000 prints
+//! Bending term: Yamamoto's form is used. Seed 000 prints
 //! (1 - mu)^2 for (1 - nu^2), ln(b/a) for ln(a/b) and 4/(tan(beta) (b/a)^2) for
-//! 4 (c/a)^2 tan(beta): at physics.md's check point its bending term is -1.35e-6 against
+//! 4 (c/a)^2 tan(beta): at the tests' check point its bending term is -1.35e-6 against
 //! Yamamoto's -3.37e-7 mm per N/mm (see the tests); the seed's form is not dimensionally
 //! consistent in c and is taken as a typo.
 
@@ -23,25 +24,32 @@ use std::f64::consts::PI;
 /// Elastic constants [Pa], [-].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Material {
+    /// Young's modulus E [Pa].
     pub youngs_modulus: f64,
+    /// Poisson's ratio nu [-].
     pub poisson_ratio: f64,
 }
 
-/// Straight-flank tooth proportions (physics.md): a root thickness, b thickness at the load
+/// Straight-flank tooth proportions (Yamamoto): a root thickness, b thickness at the load
 /// line, c root-to-load-line height, all axial or radial lengths [m].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tooth {
+    /// Thread pitch P [m].
     pub pitch: f64,
+    /// Flank angle beta from the radial plane [rad].
     pub flank_angle: f64,
+    /// Tooth thickness a at the root [m].
     pub a: f64,
+    /// Tooth thickness b at the load line [m].
     pub b: f64,
+    /// Height c from the root to the load line [m].
     pub c: f64,
 }
 
 impl Tooth {
     /// Tooth loaded at the pitch line, where it is P/2 thick, with dedendum h_f = c:
     /// a = b + 2 c tan(beta).
-    pub fn at_pitch_line(pitch: f64, flank_angle: f64, dedendum: f64) -> Tooth {
+    pub(crate) fn at_pitch_line(pitch: f64, flank_angle: f64, dedendum: f64) -> Tooth {
         let b = 0.5 * pitch;
         Tooth {
             pitch,
@@ -53,7 +61,7 @@ impl Tooth {
     }
 
     /// Bending, shear, root tilt and root shear displacements of the load point per unit W
-    /// [m per N/m] (physics.md, Yamamoto).
+    /// [m per N/m] (Yamamoto).
     pub fn compliances(&self, m: &Material) -> [f64; 4] {
         let (e, nu) = (m.youngs_modulus, m.poisson_ratio);
         let Tooth {
@@ -74,9 +82,13 @@ impl Tooth {
                 + 0.5 * (4.0 * p * p / (a * a) - 1.0).ln());
         [bending, shear, tilt, root_shear]
     }
+}
 
-    /// Seed 000's printed bending term (kept only to document the difference).
-    pub fn seed000_bending(&self, m: &Material) -> f64 {
+#[cfg(test)]
+impl Tooth {
+    /// Seed 000's printed bending term (kept only to document the difference; the tests
+    /// compare it with Yamamoto's).
+    pub(crate) fn seed000_bending(&self, m: &Material) -> f64 {
         let (e, mu) = (m.youngs_modulus, m.poisson_ratio);
         let Tooth {
             flank_angle: beta,
@@ -94,7 +106,7 @@ impl Tooth {
 
 /// The body behind the teeth, for the radial (dilation) term.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Body {
+pub(crate) enum Body {
     /// Nut of outer diameter D_o.
     Nut { outer_diameter: f64 },
     /// Solid screw or roller.
@@ -103,10 +115,10 @@ pub enum Body {
     Hollow { bore: f64 },
 }
 
-/// Axial displacement from radial dilation per unit W [m per N/m] (physics.md):
+/// Axial displacement from radial dilation per unit W [m per N/m] (Yamamoto):
 /// nut [(D_o^2 + D^2)/(D_o^2 - D^2) + nu], solid (1 - nu), hollow [(D^2 + D_i^2)/(D^2 - D_i^2) - nu],
 /// times (tan^2(beta)/2)(D/P)/E. (Seed 000 writes 1/(2 tan^2 beta); the same at 45 deg.)
-pub fn radial_compliance(
+pub(crate) fn radial_compliance(
     body: Body,
     pitch_diameter: f64,
     pitch: f64,
@@ -123,7 +135,7 @@ pub fn radial_compliance(
 }
 
 /// Complete elliptic integrals K(m), E(m) of parameter m = e^2 < 1, by the AGM.
-pub fn elliptic_ke(m: f64) -> (f64, f64) {
+pub(crate) fn elliptic_ke(m: f64) -> (f64, f64) {
     let (mut a, mut b) = (1.0f64, (1.0 - m).sqrt());
     let mut c = m.sqrt();
     let mut sum = 0.5 * c * c; // 2^(n-1) c_n^2 for n = 0
@@ -144,8 +156,8 @@ pub fn elliptic_ke(m: f64) -> (f64, f64) {
     (k, k * (1.0 - sum))
 }
 
-/// Hertz point contact of two bodies (physics.md after Harris), for a given curvature sum
-/// and difference and effective modulus.
+/// Hertz point contact of two bodies (after Harris, Rolling Bearing Analysis), for a given
+/// curvature sum and difference and effective modulus.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hertz {
     /// Curvature sum [1/m].
@@ -156,12 +168,18 @@ pub struct Hertz {
     pub e_prime: f64,
     /// Ellipticity a/b.
     pub kappa: f64,
+    /// Semi-axis coefficient a* [-]: a = a* (3 Q / (E' sum_rho))^(1/3).
     pub a_star: f64,
+    /// Semi-axis coefficient b* [-]: b = b* (3 Q / (E' sum_rho))^(1/3).
     pub b_star: f64,
+    /// Approach coefficient delta* [-]: delta = delta* (3 Q / (E' sum_rho))^(2/3) sum_rho / 2.
     pub delta_star: f64,
 }
 
 impl Hertz {
+    /// The contact of curvature sum `sum_rho` [1/m], curvature difference `f_rho` [-] and
+    /// effective modulus `e_prime` [Pa]: solves the ellipticity kappa and the coefficients a*,
+    /// b*, delta*.
     pub fn new(sum_rho: f64, f_rho: f64, e_prime: f64) -> Hertz {
         let kappa = Self::solve_kappa(f_rho);
         let (k, e) = elliptic_ke(1.0 - 1.0 / (kappa * kappa));
@@ -210,13 +228,13 @@ impl Hertz {
     }
 
     /// Semi-axes (a, b) of the contact ellipse [m].
-    pub fn semi_axes(&self, q: f64) -> (f64, f64) {
+    pub(crate) fn semi_axes(&self, q: f64) -> (f64, f64) {
         let s = self.scale(q.max(0.0)).cbrt();
         (self.a_star * s, self.b_star * s)
     }
 
     /// Peak pressure 3 q / (2 pi a b) [Pa].
-    pub fn peak_pressure(&self, q: f64) -> f64 {
+    pub(crate) fn peak_pressure(&self, q: f64) -> f64 {
         let (a, b) = self.semi_axes(q);
         if q <= 0.0 {
             0.0
@@ -226,8 +244,9 @@ impl Hertz {
     }
 }
 
-/// Screw-roller flank curvatures (physics.md): sum sin(beta)(2/r_r + 1/r_s), F = r_r/(2 r_s + r_r).
-pub fn screw_roller_curvature(r_s: f64, r_r: f64, beta: f64) -> (f64, f64) {
+/// Screw-roller flank curvatures (fmu-pack/doc/physics.md): sum sin(beta)(2/r_r + 1/r_s),
+/// F = r_r/(2 r_s + r_r).
+pub(crate) fn screw_roller_curvature(r_s: f64, r_r: f64, beta: f64) -> (f64, f64) {
     (
         beta.sin() * (2.0 / r_r + 1.0 / r_s),
         r_r / (2.0 * r_s + r_r),
@@ -235,7 +254,7 @@ pub fn screw_roller_curvature(r_s: f64, r_r: f64, beta: f64) -> (f64, f64) {
 }
 
 /// Nut-roller flank curvatures (concave nut): sum sin(beta)(2/r_r - 1/r_n), F = r_r/(2 r_n - r_r).
-pub fn nut_roller_curvature(r_n: f64, r_r: f64, beta: f64) -> (f64, f64) {
+pub(crate) fn nut_roller_curvature(r_n: f64, r_r: f64, beta: f64) -> (f64, f64) {
     (
         beta.sin() * (2.0 / r_r - 1.0 / r_n),
         r_r / (2.0 * r_n - r_r),
@@ -245,7 +264,7 @@ pub fn nut_roller_curvature(r_n: f64, r_r: f64, beta: f64) -> (f64, f64) {
 /// Axial force-approach law of one thread contact, teeth and Hertz in series:
 /// w(Q) = tooth Q + hertz Q^(2/3), with Q the axial load of the contact.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ContactLaw {
+pub(crate) struct ContactLaw {
     /// Axial tooth compliance of both teeth per contact [m/N].
     pub tooth: f64,
     /// Hertz coefficient of the axial approach [m / N^(2/3)].
@@ -285,7 +304,7 @@ impl ContactLaw {
 /// One roller's share of a stage for the load distribution: bars between thread stations
 /// and the thread contacts at each station.
 #[derive(Clone, Debug, PartialEq)]
-pub struct RollerSector {
+pub(crate) struct RollerSector {
     pub threads: usize,
     /// Axial stiffness of one pitch of the screw, roller and nut bodies, per roller share [N/m].
     pub screw_segment: f64,
@@ -302,7 +321,7 @@ pub struct RollerSector {
 
 /// Solution of the load distribution of one roller.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Distribution {
+pub(crate) struct Distribution {
     /// Axial load of each thread contact, from the supported end of the nut [N].
     pub screw_side: Vec<f64>,
     pub nut_side: Vec<f64>,
@@ -392,7 +411,7 @@ impl RollerSector {
 
     /// Solves for the axial load `load` (>= 0) of this roller by damped Newton; `guess` is a
     /// previous displacement vector to start from.
-    pub fn solve(
+    pub(crate) fn solve(
         &self,
         load: f64,
         guess: Option<&DVector<f64>>,
@@ -531,7 +550,7 @@ mod tests {
 
     #[test]
     fn tooth_compliances_match_physics_md_check_point() {
-        // physics.md: E = 212 GPa, nu = 0.29, P = 2, a = 1.95, b = 0.85, c = 0.55 mm, beta = 45 deg,
+        // The check point of fmu-pack/doc/physics.md: E = 212 GPa, nu = 0.29, P = 2, a = 1.95, b = 0.85, c = 0.55 mm, beta = 45 deg,
         // in mm per N/mm: d1 = -3.37e-7, d2 = 6.06e-6, d3 = 2.98e-7, d4 = 4.61e-6.
         let t = Tooth {
             pitch: 2.0,

@@ -1,6 +1,7 @@
 //! The synchronizing gear pair: contact ratio, time-varying mesh stiffness, backlash,
 //! meshing impact (seed 000), and the non-dimensional gear-pair oscillator of Kahraman and
-//! Singh (physics.md, Synchronizing gear pair) used for the nonlinear vibration studies.
+//! Singh (Non-linear dynamics of a spur gear pair, J. Sound Vib. 142, 1990) for the nonlinear
+//! vibration studies (tested here; for a coming gear-pair FMU).
 
 use crate::integrator::{Nominal, OdeSystem};
 use std::f64::consts::PI;
@@ -10,10 +11,15 @@ use std::f64::consts::PI;
 /// external gear (the inverted PRSM's screw gear).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GearPair {
+    /// Module m [m].
     pub module: f64,
+    /// Teeth of the roller gear z_1 [-].
     pub roller_teeth: i32,
+    /// Teeth of the mating gear z_2 (ring gear or screw gear) [-].
     pub mating_teeth: i32,
+    /// Pressure angle alpha [rad].
     pub pressure_angle: f64,
+    /// true: the roller gear meshes inside a ring gear; false: on an external gear.
     pub internal: bool,
 }
 
@@ -40,32 +46,32 @@ impl GearPair {
 }
 
 /// Mesh stiffness as the single/double tooth-pair square wave the contact ratio sets: over
-/// each mesh period the fraction eps - 1 has two pairs in contact (physics.md).
+/// each mesh period the fraction eps - 1 has two pairs in contact (fmu-pack/doc/physics.md).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MeshStiffness {
+pub(crate) struct MeshStiffness {
     /// Stiffness of one tooth pair [N/m].
     pub single_pair: f64,
     pub contact_ratio: f64,
 }
 
+/// The sharp square wave and its mean: the tests' reference for [`MeshStiffness::smooth`].
+#[cfg(test)]
 impl MeshStiffness {
-    /// One tooth pair's stiffness from ISO 6336-1's typical c' = 14 N/(mm um) per face width
-    /// (a medium-confidence default; a parameter in the model).
-    pub fn iso_typical(face_width: f64, contact_ratio: f64) -> MeshStiffness {
-        MeshStiffness {
-            single_pair: 14e9 * face_width,
-            contact_ratio,
-        }
-    }
-
-    /// Stiffness at mesh phase `phase` (mesh periods; any real).
-    pub fn at(&self, phase: f64) -> f64 {
+    /// Stiffness at mesh phase `phase` (mesh periods; any real) [N/m].
+    pub(crate) fn at(&self, phase: f64) -> f64 {
         let frac = phase - phase.floor();
         let pairs = self.contact_ratio.floor();
         let extra = self.contact_ratio - pairs;
         self.single_pair * if frac < extra { pairs + 1.0 } else { pairs }
     }
 
+    /// Mean over a mesh period: eps times one pair [N/m].
+    pub(crate) fn mean(&self) -> f64 {
+        self.single_pair * self.contact_ratio
+    }
+}
+
+impl MeshStiffness {
     /// The square wave with C1 cubic transitions of width `width` (mesh periods), and its
     /// derivative with respect to the phase: the roller-level dynamics derive the mesh force
     /// from the energy k(phase) f(x)^2 / 2, so the stiffness must be differentiable for the
@@ -97,15 +103,10 @@ impl MeshStiffness {
             self.single_pair * (da - db + dc),
         )
     }
-
-    /// Mean over a mesh period: eps times one pair.
-    pub fn mean(&self) -> f64 {
-        self.single_pair * self.contact_ratio
-    }
 }
 
 /// Backlash: f(x) = x - b (x > b), 0 (|x| <= b), x + b (x < -b); total backlash 2b
-/// (physics.md, Kahraman and Singh).
+/// (Kahraman and Singh).
 pub fn backlash(x: f64, half_backlash: f64) -> f64 {
     if x > half_backlash {
         x - half_backlash
@@ -121,7 +122,7 @@ pub fn backlash(x: f64, half_backlash: f64) -> f64 {
 /// F_max = v_m sqrt(b I1 / (r_R^2 l)) = v_m sqrt(b c' I1) / r_R with l = 1 / c' the compliance
 /// per face width. `impact_velocity` v_m [m/s], `face_width` b [m], `tooth_stiffness` c' per
 /// face width [N/m^2], `roller_inertia` I1 [kg m^2], `roller_base_radius` r_R [m].
-pub fn impact_peak_force(
+pub(crate) fn impact_peak_force(
     impact_velocity: f64,
     face_width: f64,
     tooth_stiffness: f64,
@@ -133,7 +134,7 @@ pub fn impact_peak_force(
 
 /// The meshing-impact pulse at time `t` after a tooth pair engages: a half sine of height
 /// `peak` [N] over `duration` [s], zero outside.
-pub fn impact_pulse(peak: f64, duration: f64, t: f64) -> f64 {
+pub(crate) fn impact_pulse(peak: f64, duration: f64, t: f64) -> f64 {
     if t <= 0.0 || t >= duration {
         0.0
     } else {
@@ -141,15 +142,20 @@ pub fn impact_pulse(peak: f64, duration: f64, t: f64) -> f64 {
     }
 }
 
-/// Kahraman and Singh's non-dimensional gear pair (physics.md):
+/// Kahraman and Singh's non-dimensional gear pair:
 /// x'' + 2 zeta x' + k(tau) f(x) = F_m + F_h Omega^2 cos(Omega tau), x in half-backlashes,
 /// k(tau) = 1 + eps cos(Omega tau), f the unit backlash function.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Oscillator {
+    /// Damping ratio zeta [-].
     pub zeta: f64,
+    /// Relative amplitude eps of the mesh stiffness variation [-].
     pub stiffness_variation: f64,
+    /// Mean force F_m (non-dimensional) [-].
     pub mean_force: f64,
+    /// Amplitude F_h of the alternating excitation (non-dimensional) [-].
     pub alternating_force: f64,
+    /// Excitation frequency Omega, per unit of the natural frequency [-].
     pub frequency: f64,
 }
 
@@ -173,15 +179,19 @@ impl Nominal for Oscillator {
     }
 }
 
-/// Impact regime of a steady response (physics.md): no impact (x > 1 always), single-sided
+/// Impact regime of a steady response (Kahraman and Singh): no impact (x > 1 always), single-sided
 /// (x dips below 1, never below -1), double-sided (x < -1 occurs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Regime {
+    /// No impact: x > 1 throughout, the teeth stay in contact.
     NoImpact,
+    /// Single-sided impact: x dips below 1 (contact lost), never below -1.
     SingleSided,
+    /// Double-sided impact: x < -1 occurs (the back flanks hit).
     DoubleSided,
 }
 
+/// Impact regime of a steady response from its smallest displacement `min_x` [half-backlashes].
 pub fn regime(min_x: f64) -> Regime {
     if min_x > 1.0 {
         Regime::NoImpact

@@ -1,7 +1,7 @@
 //! From a stage's parameters to its elastic thread model: the force-deflection curve of the
 //! stage (all rollers), the load share of every thread along it, contact pressure and root
 //! stress (formulas in [`crate::elastic`]), and strength and buckling of the screws
-//! (seed 003, physics.md).
+//! (seed 003; Timoshenko and Gere for the stepped column).
 
 use crate::elastic::{self, Body, ContactLaw, Hertz, Material, RollerSector, Tooth};
 use crate::kinematics;
@@ -9,15 +9,18 @@ use crate::design::{self, StageDesign};
 use std::f64::consts::PI;
 
 /// Points of the precomputed force-deflection curve.
-pub const CURVE_POINTS: usize = 33;
+pub(crate) const CURVE_POINTS: usize = 33;
 
 /// Odd-symmetric force-deflection curve F(u) of a stage: cubic Hermite through solved points
 /// (values and tangent stiffnesses), extended linearly beyond the last point. Both flanks
 /// obey the same law, so reversing the load mirrors the curve.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SpringCurve {
+    /// Deflections of the curve points [m].
     pub u: Vec<f64>,
+    /// Forces at the points [N].
     pub f: Vec<f64>,
+    /// Tangent stiffnesses dF/du at the points [N/m].
     pub s: Vec<f64>,
     /// Elastic energy stored at each point [J].
     pub e: Vec<f64>,
@@ -149,50 +152,69 @@ impl SpringCurve {
         (0.5 * (lo + hi)).copysign(f)
     }
 
+    /// Force at the last curve point, the end of the solved range [N].
     pub fn max_force(&self) -> f64 {
         *self.f.last().unwrap()
     }
 }
 
 /// (share, station) of the two halves of a side's threads (see [`StageElastic::halves`]).
-pub type Halves = [(f64, f64); 2];
+pub(crate) type Halves = [(f64, f64); 2];
 
 /// The elastic model of one stage, built once from its parameters.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StageElastic {
+    /// Force-deflection curve of the whole stage (all rollers) [N(m)].
     pub curve: SpringCurve,
     /// Stage loads of the curve points and the thread shares at each [N], [-].
     pub loads: Vec<f64>,
+    /// Load share of each nut-side thread at each curve point [-].
     pub nut_shares: Vec<Vec<f64>>,
+    /// Screw side [-].
     pub screw_shares: Vec<Vec<f64>>,
+    /// Hertz contact of the screw-roller flanks.
     pub hertz_screw: Hertz,
+    /// Hertz contact of the nut-roller flanks.
     pub hertz_nut: Hertz,
+    /// Tooth proportions of the threads, loaded at the pitch line.
     pub tooth: Tooth,
+    /// Number of rollers [-].
     pub rollers: usize,
     /// cos(beta) cos(lambda) of the screw and nut sides: axial to normal load.
     pub screw_axial_to_normal: f64,
+    /// Nut side [-].
     pub nut_axial_to_normal: f64,
+    /// Pitch diameter of the screw [m].
     pub screw_pitch_diameter: f64,
+    /// Pitch diameter of the rollers [m].
     pub roller_pitch_diameter: f64,
+    /// Pitch diameter of the nut [m].
     pub nut_pitch_diameter: f64,
     /// Screw core sections for the strength check [m^2], [m], [m].
     pub core_area_pitch: f64,
+    /// Screw root diameter [m].
     pub root_diameter: f64,
+    /// Screw bore (0: solid) [m].
     pub bore: f64,
     /// Force-deflection curves of one roller's screw side and nut side [N(m)]: the stage
     /// curve per roller, its deflection split between the sides in the ratio of their
     /// contact approaches (tooth + Hertz) at the mean thread load. In series they give the
     /// stage curve back exactly: n F_side(phi_s u) = F(u) with phi_s + phi_n = 1.
     pub screw_side: SpringCurve,
+    /// Nut side [N(m)].
     pub nut_side: SpringCurve,
+    /// Thread pitch P [m].
     pub pitch: f64,
 }
 
 /// What the stage's threads do at one load.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ThreadState {
+    /// Tangent stiffness dF/du of the stage at the deflection [N/m].
     pub stiffness: f64,
+    /// Largest Hertz peak pressure of the screw and nut flanks [Pa].
     pub max_contact_pressure: f64,
+    /// Largest tooth root bending stress of screw, roller and nut [Pa].
     pub root_stress: f64,
 }
 
@@ -206,7 +228,7 @@ pub fn material(m: &design::Material) -> Material {
 
 impl StageElastic {
     /// Builds the thread model and its force-deflection curve (Newton solves of the load
-    /// distribution at [`CURVE_POINTS`] loads up to `maxLoad`).
+    /// distribution at `CURVE_POINTS` loads up to `maxLoad`).
     pub fn build(s: &StageDesign, mat: &design::Material) -> Result<StageElastic, String> {
         let g = Geometry::of(s, mat)?;
         let pts = CurvePoints::solve(&g, s.max_load)?;
@@ -605,16 +627,22 @@ impl StageElastic {
 /// Column buckling result.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Column {
+    /// Slenderness ratio lambda = mu_1 mu_2 L / i [-].
     pub slenderness: f64,
+    /// Length factor mu_2 of a stepped column (1: uniform) [-].
     pub length_factor_ratio: f64,
+    /// Critical load [N].
     pub critical_load: f64,
 }
 
 /// One column segment: second moment of area, area, length.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Segment {
+    /// Second moment of area [m^4].
     pub inertia: f64,
+    /// Cross-section area [m^2].
     pub area: f64,
+    /// Length [m].
     pub length: f64,
 }
 
@@ -633,9 +661,9 @@ impl Segment {
 /// Stability 2.9): segment 1 at the fixed end, segment 2 at the free end, load at the free
 /// end. With v = tip deflection - y: v'' + k_i^2 v = 0, v(0) = delta, v'(0) = 0, v(L) = 0, so
 /// cos(k1 l1) cos(k2 l2) - (k1 / k2) sin(k1 l1) sin(k2 l2) = 0, the smallest root.
-/// (physics.md writes it for the thick part at the fixed end as tan(k1 l1) tan(k2 l2) = k1/k2,
-/// the same equation with the segments' roles exchanged.)
-pub fn stepped_fixed_free_euler(e: f64, fixed: Segment, free: Segment) -> f64 {
+/// (fmu-pack/doc/physics.md writes it for the thick part at the fixed end as
+/// tan(k1 l1) tan(k2 l2) = k1/k2, the same equation with the segments' roles exchanged.)
+pub(crate) fn stepped_fixed_free_euler(e: f64, fixed: Segment, free: Segment) -> f64 {
     let g = |p: f64| {
         let (k1, k2) = (
             (p / (e * fixed.inertia)).sqrt(),

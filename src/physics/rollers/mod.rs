@@ -1,7 +1,7 @@
 //! Roller-level dynamics: every roller (or one representative roller) of every stage with its
 //! own degrees of freedom, coupled to screw, nut and cage only through contact forces, as in
 //! seeds 001/002's multibody model, with seed 000's gear mesh (time-varying stiffness,
-//! backlash) and issue 3's elastic threads.
+//! backlash) and the elastic thread model's curves ([`crate::threads`]).
 //!
 //! Degrees of freedom. Global: drive angle and speed, the axial members (positions,
 //! velocities), three energy integrals (the prefix is [`crate::drivetrain`]'s layout). Per
@@ -17,10 +17,10 @@
 //!    kinematics with hands, kinematics.rs), slip velocities at the pitch points, gear mesh
 //!    displacements and phases at both roller ends, journal offsets in the cage holes, cage
 //!    face gaps to the washers;
-//! 2. force laws: thread curves of issue 3 plus damping; creep friction (LuGre form with
-//!    seed 001's mu(v) as the sliding limit); mesh stiffness k(phase) f(delta) with backlash
-//!    plus damping; seed 001's penalty law with the ADAMS friction law for journals and
-//!    washers;
+//! 2. force laws: the elastic thread model's side curves (threads.rs) plus damping; creep
+//!    friction (LuGre form with seed 001's mu(v) as the sliding limit); mesh stiffness
+//!    k(phase) f(delta) with backlash plus damping; seed 001's penalty law with the ADAMS
+//!    friction law for journals and washers;
 //! 3. dynamics: each contact's force times the partial derivatives of its gap (or slip) is
 //!    its generalized force (so the forces are exact gradients of the stored energy and the
 //!    energy balance closes); Newton-Euler per roller, cage and member; the reactions of a
@@ -29,6 +29,12 @@
 //! Signs: a positive drive speed advances the translating member in +x. Standard PRSM: all
 //! threads left-hand; inverted PRSM: screw and nut left-hand, rollers right-hand (the only
 //! hands that keep the rolling side locked, kinematics.rs).
+//!
+//! Files: this one holds the state layout ([`roller`], [`body`]), the parameter types and the
+//! equations' assembly (the right-hand side, kinetic energy, snapshot, start state); build.rs
+//! the parameters of a stage from its design; contacts.rs every contact (steps 1 to 3 per
+//! kind); outputs.rs the plant interface and the outputs (means over the rollers, the
+//! two-stage coupling's forces).
 
 mod build;
 mod contacts;
@@ -46,38 +52,38 @@ use std::f64::consts::PI;
 /// The state slots of one simulated roller, from its first state.
 pub mod roller {
     /// Orbit angle alpha about the screw axis [rad] and its rate [rad/s].
-    pub const ORBIT: usize = 0;
+    pub(crate) const ORBIT: usize = 0;
     /// Rate of [`ORBIT`].
-    pub const ORBIT_RATE: usize = 1;
+    pub(crate) const ORBIT_RATE: usize = 1;
     /// Absolute spin angle psi about the roller's own axis [rad].
-    pub const SPIN: usize = 2;
+    pub(crate) const SPIN: usize = 2;
     /// Rate of [`SPIN`].
-    pub const SPIN_RATE: usize = 3;
+    pub(crate) const SPIN_RATE: usize = 3;
     /// Axial position z [m].
-    pub const AXIAL: usize = 4;
+    pub(crate) const AXIAL: usize = 4;
     /// Rate of [`AXIAL`].
-    pub const AXIAL_RATE: usize = 5;
+    pub(crate) const AXIAL_RATE: usize = 5;
     /// Skew gamma_t, rotation about the radial axis [rad].
-    pub const SKEW: usize = 6;
+    pub(crate) const SKEW: usize = 6;
     /// Rate of [`SKEW`].
-    pub const SKEW_RATE: usize = 7;
+    pub(crate) const SKEW_RATE: usize = 7;
     /// Tangential creep state of the screw-side thread contact (two components) [m].
-    pub const SCREW_CREEP: usize = 8;
+    pub(crate) const SCREW_CREEP: usize = 8;
     /// Tangential creep state of the nut-side thread contact (two components) [m].
-    pub const NUT_CREEP: usize = 10;
+    pub(crate) const NUT_CREEP: usize = 10;
     /// Radial float e [m].
-    pub const FLOAT: usize = 12;
+    pub(crate) const FLOAT: usize = 12;
     /// Rate of [`FLOAT`].
-    pub const FLOAT_RATE: usize = 13;
+    pub(crate) const FLOAT_RATE: usize = 13;
     /// Tilt gamma_r in the radial-axial plane [rad].
-    pub const TILT: usize = 14;
+    pub(crate) const TILT: usize = 14;
     /// Rate of [`TILT`].
-    pub const TILT_RATE: usize = 15;
+    pub(crate) const TILT_RATE: usize = 15;
     /// States per simulated roller.
-    pub const LEN: usize = 16;
+    pub(crate) const LEN: usize = 16;
     /// Error scale of each slot: 1 mrad, 1 rad/s for angles; 1 um, 1 mm/s axially; 1e-4 rad
     /// for skew and tilt; 1 um for creep states.
-    pub const NOMINAL: [f64; LEN] = [
+    pub(crate) const NOMINAL: [f64; LEN] = [
         1e-3, 1.0, 1e-3, 1.0, 1e-6, 1e-3, 1e-4, 1.0, 1e-6, 1e-6, 1e-6, 1e-6, 1e-6, 1e-3, 1e-4, 1.0,
     ];
 }
@@ -86,23 +92,24 @@ pub mod roller {
 /// two-stage's secondary screw), from its first state.
 pub mod body {
     /// Angle [rad].
-    pub const ANGLE: usize = 0;
+    pub(crate) const ANGLE: usize = 0;
     /// Angular velocity [rad/s].
-    pub const SPEED: usize = 1;
+    pub(crate) const SPEED: usize = 1;
     /// Axial position [m].
-    pub const POSITION: usize = 2;
+    pub(crate) const POSITION: usize = 2;
     /// Axial velocity [m/s].
-    pub const VELOCITY: usize = 3;
+    pub(crate) const VELOCITY: usize = 3;
     /// States per body.
-    pub const LEN: usize = 4;
+    pub(crate) const LEN: usize = 4;
     /// Error scale of each slot: 1 mrad, 1 rad/s, 1 um, 1 mm/s.
-    pub const NOMINAL: [f64; LEN] = [1e-3, 1.0, 1e-6, 1e-3];
+    pub(crate) const NOMINAL: [f64; LEN] = [1e-3, 1.0, 1e-6, 1e-3];
 }
 const TAU: f64 = 2.0 * PI;
 
 /// How a member's rotation is given.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Rotation {
+    /// Does not turn.
     Fixed,
     /// Turns with the drive (state 0 and the drive speed).
     Drive,
@@ -113,6 +120,7 @@ pub enum Rotation {
 /// How a member's axial position is given.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Axial {
+    /// Does not move axially.
     Fixed,
     /// Axial member k of the global state.
     Member(usize),
@@ -126,105 +134,141 @@ pub enum Axial {
 /// axial member 0. States at the end of the vector: angle, speed, position, velocity.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Coupling {
+    /// Torsional stiffness of the hexagon between drive and secondary screw [N m/rad].
     pub hexagon_stiffness: f64,
+    /// Torsional damping of the hexagon [N m s/rad].
     pub hexagon_damping: f64,
+    /// Polar moment of inertia of the secondary screw [kg m^2].
     pub screw_inertia: f64,
+    /// Axial stiffness of the thrust bearing [N/m].
     pub bearing_stiffness: f64,
+    /// Axial damping of the thrust bearing [N s/m].
     pub bearing_damping: f64,
+    /// Mass of the secondary screw [kg].
     pub screw_mass: f64,
 }
 
 /// A screw or nut of a stage.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Member {
+    /// How the member turns.
     pub rotation: Rotation,
+    /// How the member moves axially.
     pub axial: Axial,
 }
 
 /// The synchronizing gears of a stage: roller gears at both roller ends meshing with the
 /// screw's gears (inverted PRSM, external) or the nut's ring gears (standard PRSM, internal).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Gears {
+pub(crate) struct Gears {
     /// true: mating gear is the nut's ring gear; false: the screw's gear.
     pub internal: bool,
+    /// Base radius of the mating gear [m].
     pub mating_base_radius: f64,
+    /// Base radius of the roller gear [m].
     pub roller_base_radius: f64,
+    /// Teeth of the roller gear [-].
     pub roller_teeth: f64,
+    /// Teeth of the mating gear [-].
     pub mating_teeth: f64,
     /// Half the total backlash on the line of action [m].
     pub half_backlash: f64,
+    /// Time-varying mesh stiffness on the line of action.
     pub stiffness: MeshStiffness,
     /// Width of the single/double pair transitions [mesh periods].
     pub transition: f64,
+    /// Mesh damping on the line of action [N s/m].
     pub damping: f64,
+    /// sin(alpha) of the pressure angle alpha [-].
     pub sin_pressure_angle: f64,
     /// Axial station of the two gears from the roller centre (left -, right +) [m].
     pub station: f64,
     /// Seed 000's meshing impact: peak force F_max [N] and duration t_m [s] of the half-sine
     /// pulse at each tooth engagement (0: off).
     pub impact_peak: f64,
+    /// Duration t_m of the pulse [s].
     pub impact_duration: f64,
 }
 
-/// Parameters of one stage's roller-level model (value type; derived from the FMU's
-/// parameters in mod.rs).
+/// Parameters of one stage's roller-level model (value type; built from the stage's design by
+/// [`Stage::build`], rollers/build.rs).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Stage {
+    /// Number of rollers of the stage [-].
     pub rollers: usize,
     /// Rollers with their own states: all of them, or one representative.
     pub simulated: usize,
+    /// The stage's screw.
     pub screw: Member,
+    /// The stage's nut.
     pub nut: Member,
     /// The member the rollers and the cage travel with (the gear member), carrying the
     /// washers that bound the cage axially.
     pub carrier_is_nut: bool,
+    /// Pitch radius of the screw [m].
     pub screw_radius: f64,
+    /// Pitch radius of the rollers [m].
     pub roller_radius: f64,
+    /// Pitch radius of the nut [m].
     pub nut_radius: f64,
     /// Signed leads [m/rev]: screw, nut, roller (right hand positive).
     pub screw_lead: f64,
+    /// Nut lead, signed [m/rev].
     pub nut_lead: f64,
+    /// Roller lead (single start: the pitch), signed [m/rev].
     pub roller_lead: f64,
+    /// sin(beta) of the flank angle beta [-].
     pub sin_beta: f64,
     /// Axial to normal force: cos(beta) cos(lambda) of the screw and nut sides.
     pub screw_axial_to_normal: f64,
+    /// Nut side [-].
     pub nut_axial_to_normal: f64,
     /// Damping of each thread contact (one roller, one side) [N s/m].
     pub thread_damping: f64,
+    /// tan(beta) of the flank angle beta [-].
     pub tan_beta: f64,
     /// Axial play of each thread contact between its two flanks [m].
     pub thread_clearance: f64,
-    pub gears: Gears,
+    pub(crate) gears: Gears,
     /// Journals: axial station (left -, right +), radius, radial clearance in the cage hole.
     pub journal_station: f64,
+    /// Journal radius [m].
     pub journal_radius: f64,
+    /// Radial clearance of a journal in its cage hole [m].
     pub journal_clearance: f64,
+    /// Axial clearance between the cage faces and the washers [m].
     pub washer_clearance: f64,
+    /// Radius at which the cage-washer contacts act (the orbit radius) [m].
     pub washer_radius: f64,
+    /// Mass of one roller with its journals [kg].
     pub roller_mass: f64,
+    /// Polar moment of inertia of one roller about its own axis [kg m^2].
     pub roller_polar_inertia: f64,
+    /// Moment of inertia of one roller about a transverse axis through its centre [kg m^2].
     pub roller_transverse_inertia: f64,
+    /// Mass of the cage [kg].
     pub cage_mass: f64,
+    /// Polar moment of inertia of the cage [kg m^2].
     pub cage_inertia: f64,
 }
 
 impl Stage {
-    pub fn orbit_radius(&self) -> f64 {
+    pub(crate) fn orbit_radius(&self) -> f64 {
         self.screw_radius + self.roller_radius
     }
-    pub fn dim(&self) -> usize {
+    pub(crate) fn dim(&self) -> usize {
         body::LEN + roller::LEN * self.simulated
     }
     /// Reactions of each simulated roller count this many times.
-    pub fn weight(&self) -> f64 {
+    pub(crate) fn weight(&self) -> f64 {
         self.rollers as f64 / self.simulated as f64
     }
     /// Nominal orbit angle of simulated roller j.
-    pub fn home_angle(&self, j: usize) -> f64 {
+    pub(crate) fn home_angle(&self, j: usize) -> f64 {
         TAU * j as f64 / self.rollers as f64
     }
     /// Mesh phase offset of roller j: the mating gear's teeth passed between roller 0 and j.
-    pub fn mesh_offset(&self, j: usize) -> f64 {
+    pub(crate) fn mesh_offset(&self, j: usize) -> f64 {
         let t = self.gears.mating_teeth * j as f64 / self.rollers as f64;
         t - t.floor()
     }
@@ -232,7 +276,7 @@ impl Stage {
 
 /// The whole roller-level drive train over one communication step (inputs held).
 #[derive(Clone, Debug)]
-pub struct RollerTrain<'a> {
+pub(crate) struct RollerTrain<'a> {
     pub stages: &'a [Stage],
     /// Per-roller side curves of each stage (screw, nut).
     pub curves: [(&'a SpringCurve, &'a SpringCurve); 2],
@@ -257,7 +301,7 @@ pub struct RollerTrain<'a> {
 /// ([`body`]) and the simulated rollers ([`roller`]), then the two-stage coupling's secondary
 /// screw ([`body`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Layout {
+pub(crate) struct Layout {
     /// States before the first stage.
     pub prefix: usize,
     /// First state of each stage (its cage).
@@ -287,22 +331,24 @@ impl Layout {
     }
 
     /// First state of simulated roller j of stage i.
-    pub fn roller_offset(&self, i: usize, j: usize) -> usize {
+    pub(crate) fn roller_offset(&self, i: usize, j: usize) -> usize {
         self.stage[i] + body::LEN + roller::LEN * j
     }
 }
 
 /// The two thread stations of a stage's screw side and nut side.
-pub type Halves = ([(f64, f64); 2], [(f64, f64); 2]);
+pub(crate) type Halves = ([(f64, f64); 2], [(f64, f64); 2]);
 
 /// Forces of one roller at one instant (outputs).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RollerForces {
     /// Normal thread contact forces [N].
     pub screw_contact: f64,
+    /// Nut side [N].
     pub nut_contact: f64,
     /// Axial thread forces, signed (on the roller from the screw / nut side) [N].
     pub screw_axial: f64,
+    /// Nut side [N].
     pub nut_axial: f64,
     /// Gear forces on the line of action at the left and right roller ends, signed by flank [N].
     pub gear: [f64; 2],
@@ -312,18 +358,25 @@ pub struct RollerForces {
     pub deflection: f64,
     /// Friction forces of the thread contacts (magnitudes) [N].
     pub screw_friction: f64,
+    /// Nut side [N].
     pub nut_friction: f64,
 }
 
 /// Everything the outputs need at one instant.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Snapshot {
+    /// Ramp factor r(t) [-].
     pub ramp: f64,
+    /// Drive speed omega [rad/s].
     pub drive_speed: f64,
+    /// Drive torque: the ramped command (torque-driven) or the torque the mechanism takes [N
+    /// m].
     pub drive_torque: f64,
+    /// Stored energy, elastic and kinetic [J].
     pub stored_energy: f64,
     /// Load power (external force times velocity) and drive power [W].
     pub load_power: f64,
+    /// Drive power [W].
     pub drive_power: f64,
 }
 
@@ -364,17 +417,17 @@ impl RollerTrain<'_> {
     }
 
     /// First state index of stage i.
-    pub fn stage_offset(&self, i: usize) -> usize {
+    pub(crate) fn stage_offset(&self, i: usize) -> usize {
         self.layout.stage[i]
     }
 
     /// First state index of simulated roller j of stage i.
-    pub fn roller_offset(&self, i: usize, j: usize) -> usize {
+    pub(crate) fn roller_offset(&self, i: usize, j: usize) -> usize {
         self.layout.roller_offset(i, j)
     }
 
     /// First state of the coupling (after the stages).
-    pub fn coupling_offset(&self) -> usize {
+    pub(crate) fn coupling_offset(&self) -> usize {
         self.layout.coupling
     }
 
