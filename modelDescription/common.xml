@@ -148,7 +148,7 @@
 
   <Group name="Dynamics" doc="Roller-level dynamics (seeds 000, 001/002): which model runs, and the contact and friction laws of seed 001/002 Table 2 used by the journal-cage and cage-washer contacts (penalty law) and by all friction (velocity-dependent coefficient).">
     <Var name="model" type="Integer" causality="parameter" variability="fixed" min="0" max="2" start="1"
-         description="0: lumped stage springs (issue 3 thread curves, no roller states: the cheapest, for hardware in the loop); 1: roller level with one representative roller per stage standing for all (default; exact when the rollers are identical and the mating gear's teeth are a multiple of the roller count, as in every default design); 2: roller level with every roller (needed when the rollers mesh out of phase; about 8 times the cost)"/>
+         description="0: lumped stage springs (the elastic thread force-deflection curve of each stage, no roller states: the cheapest, for hardware in the loop); 1: roller level with one representative roller per stage standing for all (default; exact when the rollers are identical and the mating gear's teeth are a multiple of the roller count, as in every default design); 2: roller level with every roller (needed when the rollers mesh out of phase; about 8 times the cost)"/>
     <Var name="contactStiffness" type="Real" unit="N/m2" displayUnit="N/mm2" causality="parameter" variability="fixed" min="0"
          start="1e5 N/mm2" description="Penalty stiffness k of f = k d^m1 + c d' |d'|^m2 d^m3 (seed 001 Table 2: 100,000 with m1 = 2, read as N/mm^2)"/>
     <Var name="contactDamping" type="Real" unit="1" causality="parameter" variability="fixed" min="0"
@@ -228,7 +228,7 @@
     <Var name="screwThreadModification" array="80" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="-1e-4" max="1e-4"
          start="0 um" description="Extra axial clearance of this screw-side thread contact, from the nut's supported end"/>
     <Var name="threadClearance" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="0" max="1e-3"
-         start="0 um" description="Axial play of each roller thread contact between its two flanks (roller level; 0: both flanks just touch unloaded, as issue 3's curves assume)"/>
+         start="0 um" description="Axial play of each roller thread contact between its two flanks (roller level; 0: both flanks just touch unloaded, as the elastic thread curves assume; see the documentation, Elastic threads)"/>
     <Var name="gearFaceWidth" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
          start="3 mm" description="Face width of each synchronizing gear (one at each roller end)"/>
     <Var name="gearPressureAngle" type="Real" unit="rad" displayUnit="deg" causality="parameter" variability="fixed" min="0.17" max="0.61"
@@ -278,7 +278,7 @@
          description="Axial stress of the screw core, 4 F / (pi (d_s^2 - bore^2)) with the pitch diameter (seed 003)"/>
     <Var name="equivalentStress" type="Real" unit="Pa" displayUnit="MPa" causality="output" variability="continuous"
          inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Dynamics @Material"
-         description="Von Mises stress of the screw core at the root diameter from axial force and the stage's torque, sqrt(sigma^2 + 3 tau^2) (physics.md)"/>
+         description="Von Mises stress of the screw core at the root diameter from axial force and the stage's torque, sqrt(sigma^2 + 3 tau^2) (see the documentation, Strength and buckling)"/>
     <Var name="strengthSafetyFactor" type="Real" unit="1" causality="output" variability="continuous"
          inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Dynamics @Material"
          description="material.yieldStrength / equivalentStress (large at no load)"/>
@@ -349,11 +349,11 @@
     <Var name="yieldStrength" type="Real" unit="Pa" displayUnit="MPa" causality="parameter" variability="fixed" min="1e6"
          start="930e6" description="Yield strength (42CrMo4 quenched and tempered), the short-column critical stress sigma_l of seed 003"/>
     <Var name="bucklingA" type="Real" unit="Pa" displayUnit="MPa" causality="parameter" variability="fixed" min="0"
-         start="980.7e6" description="Intermediate-column constant a of sigma_c = a - b lambda (Cr-Mo steel, physics.md)"/>
+         start="980.7e6" description="Intermediate-column constant a of sigma_c = a - b lambda (Cr-Mo steel, handbook value; see the documentation, References)"/>
     <Var name="bucklingB" type="Real" unit="Pa" displayUnit="MPa" causality="parameter" variability="fixed" min="0"
-         start="5.296e6" description="Intermediate-column constant b of sigma_c = a - b lambda (Cr-Mo steel, physics.md)"/>
+         start="5.296e6" description="Intermediate-column constant b of sigma_c = a - b lambda (Cr-Mo steel, handbook value; see the documentation, References)"/>
     <Var name="proportionalSlenderness" type="Real" unit="1" causality="parameter" variability="fixed" min="1"
-         start="55" description="Slenderness lambda_p above which Euler's formula applies (Cr-Mo steel, physics.md)"/>
+         start="55" description="Slenderness lambda_p above which Euler's formula applies (Cr-Mo steel, handbook value; see the documentation, References)"/>
   </Group>
 
   <Group name="Strength" doc="Column buckling of the screw (seed 003): slenderness, critical stress over the short, intermediate and long ranges, critical load; the two-stage assembly as a stepped column.">
