@@ -8,14 +8,17 @@ is 1/2, so the nut turns once during it), and runs two more revolutions (stop ti
 and transmission error statistics are taken over the steady window t >= ramp.duration.
 
 usage: python fmu-pack/case_matrix.py FMU_DIR OUT_DIR
-    writes OUT_DIR/case_matrix.csv, OUT_DIR/case_matrix.md and
-    OUT_DIR/InvertedRollerScrew_case_matrix.png
+    writes OUT_DIR/case_matrix.csv, OUT_DIR/case_matrix.md (the validation page,
+    fmu-pack/doc/validation.md once published), OUT_DIR/case_matrix.json (the numbers the
+    README quotes, filled in by `experiments.py --publish`) and
+    OUT_DIR/InvertedRollerScrew_case_matrix.png; prints a line per case as it runs.
 
 As a module: run_case(fmu_path, rpm, load_newton) -> dict, run_cases(fmu_path) -> list of dicts,
 trends(cases) -> list of trend verdicts.
 """
 
 import csv
+import json
 import math
 import sys
 import time
@@ -184,10 +187,12 @@ def settled_baseline(fmu_path, revolutions=10, last=2):
 def run_cases(fmu_path, interval_scale=1.0):
     """The seven cases of seed 002 Table 4, in its order, each with its wall time."""
     out = []
-    for rpm, load in CASES:
+    for k, (rpm, load) in enumerate(CASES, 1):
+        print(f"  case {k}/{len(CASES)}: {rpm} rpm, {load / 1e3:.0f} kN ...", end="", flush=True)
         t0 = time.perf_counter()
         c = run_case(fmu_path, rpm, load, interval_scale)
         c["wall_s"] = time.perf_counter() - t0
+        print(f" {c['wall_s']:.1f} s", flush=True)
         out.append(c)
     return out
 
@@ -682,9 +687,11 @@ SEED003 = [
 ]
 
 
-def other_mechanisms(fmu_dir):
+def other_mechanisms(fmu_dir, data=None):
     """Markdown: the two-stage default against seed 003 Table 2 and the standard default
-    against its kinematic formulas, means over the window after the ramp."""
+    against its kinematic formulas, means over the window after the ramp. The numbers go
+    into `data` (a dict) if given."""
+    data = {} if data is None else data
     deg = math.pi / 180
     r = simulate_fmu(str(fmu_dir / "TwoStageRollerScrew.fmu"), output_interval=1e-3)
     w = r["time"] >= 0.9 - 1e-9
@@ -706,6 +713,9 @@ def other_mechanisms(fmu_dir):
         rows.append([name, f"{theory:.2f}", f"{x:.3f}", f"{_pct(x, theory):+.3f} %", f"{paper:.2f}",
                      f"{_pct(paper, theory):+.2f} %"])
     md.append(_table(["quantity", "theory", "ours", "ours vs theory", "paper sim", "paper vs theory"], rows))
+    data["two_stage"] = [{"quantity": name, "theory": theory, "ours": x, "paper": paper}
+                         for (name, theory, paper), x in zip(SEED003, ours)]
+    data["two_stage_efficiency"] = float(r["energy.efficiency"][-1])
     md += ["", f"Efficiency over the window: {r['energy.efficiency'][-1]:.4f}; stage thread forces at the end "
            f"{r['stage1.threadAxialForce'][-1] / 1e3:.2f} / {r['stage2.threadAxialForce'][-1] / 1e3:.2f} kN.", ""]
     r = simulate_fmu(str(fmu_dir / "RollerScrew.fmu"), output_interval=1e-4)
@@ -715,6 +725,11 @@ def other_mechanisms(fmu_dir):
     ds, dr = 27.0, 9.0
     oc = ws * ds / (2 * (ds + dr))
     x = r["load.position"][w]
+    data["standard"] = {
+        "orbit_err": _pct(_time_mean(t, r["rollerOrbitSpeed"][w]), oc),
+        "spin_err": _pct(_time_mean(t, r["rollerSpinSpeed"][w]), (ds + 2 * dr) / dr * oc),
+        "v_err": _pct((x[-1] - x[0]) / (t[-1] - t[0]), ws * 5 * 2.5e-3 / (2 * math.pi)),
+    }
     rows = [["carrier omega_c [rad/s]", f"{oc:.4f}", f"{_time_mean(t, r['rollerOrbitSpeed'][w]):.4f}"],
             ["roller spin omega_R [rad/s]", f"{(ds + 2 * dr) / dr * oc:.4f}", f"{_time_mean(t, r['rollerSpinSpeed'][w]):.4f}"],
             ["nut speed v [mm/s]", f"{ws * 5 * 2.5 / (2 * math.pi):.4f}", f"{(x[-1] - x[0]) / (t[-1] - t[0]) * 1e3:.4f}"]]
@@ -733,16 +748,22 @@ def main():
         sys.exit(__doc__)
     fmu_dir, out = Path(sys.argv[1]), Path(sys.argv[2])
     out.mkdir(parents=True, exist_ok=True)
+    print(f"{NAME}: seed 002's case matrix, {len(CASES)} cases", flush=True)
     t0 = time.perf_counter()
     cases = run_cases(fmu_dir / f"{NAME}.fmu")
     wall = time.perf_counter() - t0
+    print("  baseline run on for 10 revolutions (is the window steady?) ...", flush=True)
     settled = settled_baseline(fmu_dir / f"{NAME}.fmu")
     write_csv(cases, out / "case_matrix.csv")
-    (out / "case_matrix.md").write_text(markdown(cases, wall, settled) + "\n" + other_mechanisms(fmu_dir))
+    print("  TwoStageRollerScrew and RollerScrew against their kinematics ...", flush=True)
+    data = {"cases": cases, "settled": settled, "trends": trends(cases), "wall_s": wall}
+    other = other_mechanisms(fmu_dir, data)
+    (out / "case_matrix.md").write_text(markdown(cases, wall, settled) + "\n" + other)
+    (out / "case_matrix.json").write_text(json.dumps(data, indent=1))
     plot(cases, out / f"{NAME}_case_matrix.png", settled)
-    print(f"{NAME} case matrix: 7 cases in {wall:.1f} s -> {out / 'case_matrix.csv'}, "
-          f"{out / 'case_matrix.md'}, {out / (NAME + '_case_matrix.png')}")
-    for t in trends(cases):
+    print(f"{NAME} case matrix: {len(CASES)} cases in {wall:.1f} s -> {out / 'case_matrix.csv'}, "
+          f"{out / 'case_matrix.md'}, {out / 'case_matrix.json'}, {out / (NAME + '_case_matrix.png')}")
+    for t in data["trends"]:
         print(f"  {t['verdict']:>15}: {t['trend']}")
 
 

@@ -1,11 +1,20 @@
 """Runs each FMU's default experiment through fmpy and writes, per FMU, a CSV of every output
-and a PNG plot into the results folder.
+and a PNG plot into the results folder, plus experiments.json with the numbers the README and
+the documentation quote. With --publish, copies a finished run into the repository: the plots
+and the validation page into fmu-pack/doc/, and every generated number into the blocks
+between `<!-- generated:begin NAME -->` and `<!-- generated:end NAME -->` of README.md and
+fmu-pack/doc/*.md (nothing between the markers is typed by hand).
 
 usage: python fmu-pack/experiments.py FMU_DIR RESULTS_DIR
+       python fmu-pack/experiments.py --publish RESULTS_DIR
 """
 
+import json
 import math
+import re
+import shutil
 import sys
+import time
 from pathlib import Path
 
 import matplotlib
@@ -18,6 +27,25 @@ from fmpy.util import write_csv  # noqa: E402
 
 NAMES = ["RollerScrew", "InvertedRollerScrew", "TwoStageRollerScrew"]
 RPM = 60 / (2 * math.pi)
+ROOT = Path(__file__).resolve().parents[1]
+DOC = ROOT / "fmu-pack" / "doc"
+
+
+def rewrite_blocks(path, blocks):
+    """Replaces the text between `<!-- generated:begin NAME -->` and
+    `<!-- generated:end NAME -->` in `path` by blocks[NAME]; returns the names not found."""
+    path = Path(path)
+    text = path.read_text()
+    missing = []
+    for name, body in blocks.items():
+        pat = re.compile(r"(<!-- generated:begin %s -->\n)(.*?)(<!-- generated:end %s -->)"
+                         % (re.escape(name), re.escape(name)), re.S)
+        if not pat.search(text):
+            missing.append(name)
+            continue
+        text = pat.sub(lambda m: m.group(1) + body.rstrip("\n") + "\n" + m.group(3), text)
+    path.write_text(text)
+    return missing
 
 
 def stage_fields(r, field):
@@ -116,26 +144,285 @@ def plot_thread_figures(name, out):
     plt.close(fig)
 
 
+def start_value(md, name):
+    v = next(v for v in md.modelVariables if v.name == name)
+    return float(v.start)
+
+
+def window_mean(t, y, t0):
+    w = t >= t0 - 1e-12
+    tw, yw = t[w], y[w]
+    return float(np.sum(0.5 * (yw[1:] + yw[:-1]) * np.diff(tw)) / (tw[-1] - tw[0]))
+
+
+def summary(name, md, r):
+    """The numbers of one default experiment that the README and documentation quote."""
+    t = r["time"]
+    ramp = start_value(md, "ramp.duration")
+    out = {
+        "stop_s": float(t[-1]),
+        "step_s": float(md.defaultExperiment.stepSize),
+        "ramp_s": ramp,
+        "drive_speed_command_rad_s": start_value(md, "drive.speedCommand"),
+        "load_force_N": start_value(md, "load.force"),
+        "revolutions": float(r["drive.angle"][-1] / (2 * math.pi)),
+        "ramp_revolutions": float(np.interp(ramp, t, r["drive.angle"]) / (2 * math.pi)),
+        "efficiency": float(r["energy.efficiency"][-1]),
+        "te_mean_m": float(r["transmissionErrorMean"][-1]),
+        "te_end_m": float(r["transmissionError"][-1]),
+    }
+    names = r.dtype.names
+    prefixes = [""] if "deflection" in names else ["stage1.", "stage2."]
+    for p in prefixes:
+        key = p.rstrip(".") or "stage"
+        st = {f: float(r[p + f][-1]) for f in ("deflection", "axialStiffness", "threadAxialForce")
+              if p + f in names}
+        for f in ("rollerOrbitSpeed", "rollerSpinSpeed", "screwContactForce", "nutContactForce"):
+            if p + f in names:
+                st[f] = window_mean(t, r[p + f], ramp)
+        sides = [p + f for f in ("gearForceLeft", "gearForceRight") if p + f in names]
+        if sides:
+            on = []
+            for f in sides:
+                g = np.abs(r[f])
+                i = np.nonzero(g > 0.1)[0]
+                on.append(int(i[0]) if len(i) else None)
+                st[f[len(p):] + "_onset_s"] = float(t[i[0]]) if len(i) else None
+                st[f[len(p):] + "_mean_abs"] = window_mean(t, g, ramp)
+            if all(o is not None for o in on):
+                both = np.concatenate([np.abs(r[f])[max(on):] for f in sides])
+                st["gear_p10"] = float(np.percentile(both, 10))
+                st["gear_p90"] = float(np.percentile(both, 90))
+        out[key] = st
+    out["drive_speed_mean_rad_s"] = window_mean(t, r["drive.speed"], ramp)
+    return out
+
+
 def main():
+    if len(sys.argv) == 3 and sys.argv[1] == "--publish":
+        return publish(Path(sys.argv[2]))
+    if len(sys.argv) != 3:
+        sys.exit(__doc__)
     fmu_dir, out = Path(sys.argv[1]), Path(sys.argv[2])
     out.mkdir(parents=True, exist_ok=True)
-    for name in NAMES:
+    results = {}
+    for k, name in enumerate(NAMES, 1):
         fmu = fmu_dir / f"{name}.fmu"
         md = read_model_description(str(fmu))
         stop = float(md.defaultExperiment.stopTime)
+        print(f"  [{k}/{len(NAMES)}] {name}: default experiment, {stop:g} s simulated ...", flush=True)
+        t0 = time.perf_counter()
         r = simulate_fmu(str(fmu), output_interval=stop / 2000)
+        wall = time.perf_counter() - t0
         write_csv(str(out / f"{name}.csv"), r)
         fig = plot(name, r)
         fig.savefig(out / f"{name}.png", dpi=110)
         plt.close(fig)
         if (out / f"{name}_stiffness.csv").exists():
             plot_thread_figures(name, out)
+        results[name] = summary(name, md, r)
+        results[name]["wall_s"] = wall
         last = {f: r[f][-1] for f in ("drive.speed", "load.position", "transmissionError", "drive.torque")}
         print(
-            f"{name}: t = {r['time'][-1]:.3f} s, drive {last['drive.speed'] * RPM:.1f} rpm, "
+            f"  {name}: {wall:.1f} s wall, t = {r['time'][-1]:.3f} s, drive {last['drive.speed'] * RPM:.1f} rpm, "
             f"position {last['load.position'] * 1e3:.3f} mm, TE {last['transmissionError'] * 1e6:.2f} um, "
-            f"torque {last['drive.torque']:.2f} N m -> {out / (name + '.csv')}, {out / (name + '.png')}"
+            f"torque {last['drive.torque']:.2f} N m -> {out / (name + '.csv')}, {out / (name + '.png')}",
+            flush=True,
         )
+    # The inverted default in the lumped model too: the sign conventions of `deflection`.
+    name = "InvertedRollerScrew"
+    print(f"  {name} again with dynamics.model = 0 (lumped), for the sign conventions ...", flush=True)
+    fmu = fmu_dir / f"{name}.fmu"
+    md = read_model_description(str(fmu))
+    r = simulate_fmu(str(fmu), start_values={"dynamics.model": 0},
+                     output_interval=float(md.defaultExperiment.stopTime) / 2000)
+    results[name + "_lumped"] = summary(name, md, r)
+    (out / "experiments.json").write_text(json.dumps(results, indent=1))
+    print(f"  numbers -> {out / 'experiments.json'}", flush=True)
+
+
+# ------------------------------------------------------------------ publishing
+
+def _um(x, sign=False):
+    return f"{x * 1e6:+.2f} µm".replace("-", "−") if sign else f"{abs(x) * 1e6:.2f} µm"
+
+
+def _m(x, fmt):
+    """A number with a typographic minus."""
+    return format(x, fmt).replace("-", "−")
+
+
+def fmu_table(e):
+    inv, std, two = e["InvertedRollerScrew"], e["RollerScrew"], e["TwoStageRollerScrew"]
+
+    def exp(x, speed):
+        return (f"{speed}, {abs(x['load_force_N']) / 1e3:.0f} kN resisting, ramp over the first "
+                f"{x['ramp_revolutions']:.2f} revolution ({x['ramp_s']:g} s), "
+                f"{x['revolutions']:.2f} drive revolutions in all ({x['stop_s']:g} s)")
+
+    rows = [
+        "| FMU (`modelIdentifier`) | mechanism | default design | default experiment |",
+        "|---|---|---|---|",
+        "| `RollerScrew` | standard PRSM: screw driven, nut translates; ring gears in the nut | "
+        "seed 000 made consistent: d_s/d_r/d_n 27/9/45 mm (seed 000 prints 25/10/45, whose nut and "
+        "roller helices differ), P 2.5 mm, starts 5/1/5, 45°, module 0.5 mm, gears 90/18, 10 rollers | "
+        + exp(std, f"{std['drive_speed_command_rad_s'] * RPM:.0f} rpm screw") + " |",
+        "| `InvertedRollerScrew` | inverted PRSM: nut driven, screw translates without rotating; gears "
+        "on the screw | seeds 001/002 Table 1: 22.5/7.5/37.5 mm, P 1.5 mm, starts 3/1/3, gears 45/15, "
+        "9 rollers | " + exp(inv, f"{inv['drive_speed_command_rad_s'] * RPM:.0f} rpm nut") + " |",
+        "| `TwoStageRollerScrew` | two-stage PRSM: primary screw driven, hexagon turns the secondary "
+        "hollow screw, thrust bearing, push rod | seed 003 Table 1 (both stages), 11 and 10 rollers | "
+        + exp(two, f"{math.degrees(two['drive_speed_command_rad_s']):.0f} °/s") + " |",
+    ]
+    return "\n".join(rows)
+
+
+def sign_table(e):
+    lu, rl = e["InvertedRollerScrew_lumped"]["stage"], e["InvertedRollerScrew"]["stage"]
+    lt, rt = e["InvertedRollerScrew_lumped"]["te_end_m"], e["InvertedRollerScrew"]["te_end_m"]
+    return "\n".join([
+        "| output | lumped (`dynamics.model` = 0) | roller level (`dynamics.model` = 1) |",
+        "| --- | --- | --- |",
+        f"| `deflection` | {_um(lu['deflection'], True)} | {_um(rl['deflection'], True)} |",
+        f"| `transmissionError` | {_um(lt, True)} | {_um(rt, True)} |",
+        f"| `threadAxialForce` | {lu['threadAxialForce'] / 1e3:.2f} kN | {rl['threadAxialForce'] / 1e3:.2f} kN |",
+        f"| `axialStiffness` | {lu['axialStiffness'] / 1e6:.0f} N/µm | {rl['axialStiffness'] / 1e6:.0f} N/µm |",
+    ])
+
+
+def inverted_paragraph(e, cm):
+    x = e["InvertedRollerScrew"]
+    lumped = e["InvertedRollerScrew_lumped"]
+    st = x["stage"]
+    w = x["drive_speed_mean_rad_s"]
+    left, right = st.get("gearForceLeft_onset_s"), st.get("gearForceRight_onset_s")
+    lm, rm = st["gearForceLeft_mean_abs"], st["gearForceRight_mean_abs"]
+    gears = (f"The gears carry nothing at first: the rolling contacts' creep lets the rollers' spin "
+             f"phase drift until it has used up the backlash, after {left:.3f} s at the left end and "
+             f"{right:.3f} s at the right; from then on the gears carry {st['gear_p10']:.1f} to "
+             f"{st['gear_p90']:.1f} N (10th to 90th percentile of both ends), pulsing at the mesh "
+             f"frequency; mean after the ramp {lm:.1f} N left, {rm:.1f} N right."
+             ) if left is not None and right is not None else "The gears carry no load in this run."
+    return (
+        f"The inverted default experiment: the nut ramps to {x['drive_speed_command_rad_s'] * RPM:.0f} rpm "
+        f"over its first revolution and turns {x['revolutions']:.2f} revolutions in "
+        f"{x['stop_s']:g} s; after the ramp the rollers orbit at {st['rollerOrbitSpeed'] / w:.4f} and spin "
+        f"at {st['rollerSpinSpeed'] / w:.4f} times the nut speed (seed 001's formulas: 0.625 and 1.875), "
+        f"the screw lags its rigid-body position by {_um(x['te_end_m'])} under "
+        f"{abs(x['load_force_N']) / 1e3:.0f} kN (the elastic deflection of its threads with friction on "
+        f"the flanks; {_um(lumped['te_end_m'])} in the frictionless lumped model), and each roller carries "
+        f"{st['screwContactForce']:.0f} N on the screw side and {st['nutContactForce']:.0f} N on the nut "
+        f"side (means after the ramp). {gears} Efficiency after the ramp: {x['efficiency']:.3f}.")
+
+
+def validation_summary(cm):
+    base = next(c for c in cm["cases"] if c["rpm"] == 1200 and c["load_N"] == 20000.0)
+    five = next(c for c in cm["cases"] if c["rpm"] == 1200 and c["load_N"] == 5000.0)
+    worst_res = max(abs(c["energy_residual_rel"]) for c in cm["cases"])
+    rows = [
+        "| quantity | ours | paper (seeds 001/002) |",
+        "|---|---|---|",
+        f"| orbit, spin, screw speed against theory (Table 3) | {_m(100 * base['orbit_err'], '+.3f')} %, "
+        f"{_m(100 * base['spin_err'], '+.3f')} %, {_m(100 * base['v_err'], '+.3f')} % | −1.2 %, −1.2 %, −0.6 % |",
+        f"| thread force per roller, screw / nut side | {base['F_rs']:.0f} / {base['F_rn']:.0f} N | 3625 / 3846 N |",
+        f"| the same at 5 kN | {five['F_rs']:.0f} / {five['F_rn']:.0f} N | 946 / 955 N |",
+        f"| gear forces, left / right end | {base['gear_left_abs']:.1f} / {base['gear_right_abs']:.1f} N | unequal (no numbers) |",
+        f"| journal forces, left / right | {base['journal_left']:.2f} / {base['journal_right']:.2f} N | unequal (no numbers) |",
+        f"| transmission error peak to peak (Table 5) | {base['te_p2p_um']:.3f} µm about a mean of "
+        f"{_m(base['te_mean_um'], '.2f')} µm | 3.90 µm about a mean near 0 |",
+        f"| efficiency | {base['efficiency']:.3f} | not reported |",
+        f"| energy account residual, worst of the 7 cases | {worst_res:.1e} of the drive work | not reported |",
+    ]
+    two = {d["quantity"]: d for d in cm["two_stage"]}
+    std = cm["standard"]
+    # seed 003 Table 2 prints its theory rounded (44.44, 88.88 mm/s); the exact values at 800 deg/s:
+    # v_N1 = 800/360 rev/s x 5 starts x 4 mm, v_N2 twice that, carrier 300 and spin 1500 deg/s
+    v1 = 800 / 360 * 5 * 4.0
+    exact = {"v_N1 [mm/s]": v1, "v_N2 [mm/s]": 2 * v1, "omega_c1 [deg/s]": 300.0,
+             "omega_R1 [deg/s]": 1500.0, "omega_c2 [deg/s]": 300.0, "omega_R2 [deg/s]": 1500.0}
+    worst = max(max(abs(d["ours"] - exact[d["quantity"]]) / exact[d["quantity"]] for d in cm["two_stage"]),
+                max(abs(v) / 100 for v in std.values()))
+    paper_dev = [abs(d["paper"] - d["theory"]) / d["theory"] * 100 for d in cm["two_stage"]]
+    text = (
+        "\n".join(rows) + "\n\n"
+        f"The two-stage FMU against seed 003 Table 2 (at 800 °/s, means after the ramp): v_N1 "
+        f"{two['v_N1 [mm/s]']['ours']:.3f} and v_N2 {two['v_N2 [mm/s]']['ours']:.3f} mm/s, carrier "
+        f"{two['omega_c1 [deg/s]']['ours']:.3f} °/s and roller spin {two['omega_R1 [deg/s]']['ours']:.3f} / "
+        f"{two['omega_R2 [deg/s]']['ours']:.3f} °/s (stage 1 / 2), where the paper's simulation sits "
+        f"{min(paper_dev):.1f} to {max(paper_dev):.1f} % below the theory; the standard FMU against its "
+        f"kinematic formulas: orbit {_m(std['orbit_err'], '+.4f')} %, spin {_m(std['spin_err'], '+.4f')} %, "
+        f"nut speed {_m(std['v_err'], '+.4f')} %: both within {_m(worst * 100, '.4f')} % of the exact "
+        f"theory. The nut-side thread force exceeds the screw side by "
+        f"{base['F_rn'] - base['F_rs']:.0f} N at the baseline (the paper: 3846 − 3625 = 221 N).")
+    return text
+
+
+def thread_table(rows):
+    def f(r, k):
+        return float(r[k])
+    label = {"RollerScrew": "standard (seed 000 made consistent)", "InvertedRollerScrew": "inverted (seed 001)",
+             "TwoStageRollerScrew": "two-stage (seed 003)"}
+    out = ["| design | load | axial stiffness | first-thread share (nut / screw side; even share) | "
+           "peak Hertz pressure | buckling safety factor |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        two = r["fmu"] == "TwoStageRollerScrew"
+        name = label[r["fmu"]] + (f", stage {r['stage']}" if two else "")
+        first = (not two) or r["stage"] == "1"
+        buck = ""
+        if first:
+            buck = f"{f(r, 'buckling_safety_factor'):.3g}"
+            if abs(f(r, "length_factor_ratio") - 1) > 1e-9:
+                buck += f" (stepped column, {f(r, 'critical_load_N') / 1e3:.1f} kN critical)"
+        stiff = f"{f(r, 'stiffness_N_per_m') / 1e6:.0f} N/µm"
+        if not two:
+            stiff += f" ({f(r, 'half_load_stiffness_N_per_m') / 1e6:.0f} at {f(r, 'load_N') / 2e3:.0f} kN)"
+        out.append(
+            f"| {name}, {r['rollers']} rollers × {r['threads']} threads | {f(r, 'load_N') / 1e3:.0f} kN | {stiff} | "
+            f"{f(r, 'first_nut_share'):.3f} / {f(r, 'first_screw_share'):.3f} ({f(r, 'even_share'):.3f}) | "
+            f"{f(r, 'peak_pressure_Pa') / 1e6:.0f} MPa | {buck} |")
+    return "\n".join(out)
+
+
+def two_stage_paragraph(e):
+    x = e["TwoStageRollerScrew"]
+    return (f"Default experiment as run by `fmu-pack/experiments.py`: {math.degrees(x['drive_speed_command_rad_s']):.0f} °/s, "
+            f"{abs(x['load_force_N']) / 1e3:.0f} kN resisting, ramp {x['ramp_s']:g} s "
+            f"({x['ramp_revolutions']:.2f} revolution), {x['revolutions']:.2f} drive revolutions in "
+            f"{x['stop_s']:g} s; transmission error at the end {_m(x['te_end_m'] * 1e6, '.2f')} µm, "
+            f"efficiency after the ramp {x['efficiency']:.3f}.")
+
+
+def publish(res):
+    """Copies the run in `res` into the repository (see the module docstring)."""
+    import csv
+
+    print(f"publishing {res} into README.md and fmu-pack/doc/ ...", flush=True)
+    e = json.loads((res / "experiments.json").read_text())
+    cm = json.loads((res / "case_matrix.json").read_text())
+    with open(res / "thread_figures.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    for p in sorted(res.glob("*.png")):
+        if p.name.startswith("InvertedRollerScrew"):
+            shutil.copy(p, DOC / p.name)
+    shutil.copy(res / "case_matrix.md", DOC / "validation.md")
+    inv = e["InvertedRollerScrew"]
+    lu = e["InvertedRollerScrew_lumped"]["stage"]
+    blocks = {
+        "fmu-table": fmu_table(e),
+        "inverted-default": inverted_paragraph(e, cm),
+        "validation-summary": validation_summary(cm),
+        "thread-figures": thread_table(rows),
+        "sign-conventions": sign_table(e),
+        "deflection-numbers": (
+            f"In the inverted default experiment `deflection` ends at {_um(lu['deflection'], True)} "
+            f"in the lumped model and at {_um(inv['stage']['deflection'], True)} at roller level, and "
+            f"`axialStiffness` at {lu['axialStiffness'] / 1e6:.0f} and "
+            f"{inv['stage']['axialStiffness'] / 1e6:.0f} N/µm."),
+    }
+    for path in [ROOT / "README.md", *sorted(DOC.glob("*.md"))]:
+        rewrite_blocks(path, {k: v for k, v in blocks.items()})
+    rewrite_blocks(DOC / "TwoStageRollerScrew.md", {"two-stage-default": two_stage_paragraph(e)})
+    print("  README.md, fmu-pack/doc/validation.md, fmu-pack/doc/*.png updated", flush=True)
 
 
 if __name__ == "__main__":

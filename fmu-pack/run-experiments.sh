@@ -3,14 +3,25 @@
 # CSV of every output and a PNG plot per FMU into results/ (or the folder given as $1), with
 # the elastic thread figures (stiffness against load, load share per thread) and seed 002's case
 # matrix of the inverted screw (case_matrix.csv/.md and InvertedRollerScrew_case_matrix.png).
-# The plots are then packed into each FMU's documentation/.
+# Then publishes the run: the numbers the README and the documentation quote are rewritten
+# from it (blocks between <!-- generated:begin/end --> markers), the validation page and the
+# plots copied into fmu-pack/doc/; finally the FMUs are packed again with their documentation.
+# Prints a line per stage and per FMU or case simulated.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/python-env.sh"
 cd "$ROOT"
 RESULTS="${1:-results}"
+stage() { echo "== [$1/6] $2 ($SECONDS s so far)"; }
+stage 1 "building the library and packing dist/*.fmu (cargo; about a minute from scratch)"
 cargo run --release -q -p fmu-pack -- dist
+stage 2 "thread figures of the default designs (stiffness, load shares, buckling) -> $RESULTS"
 cargo run --release -q -p fmu-pack -- figures "$RESULTS"
+stage 3 "default experiment of each FMU through fmpy"
 "$PY" fmu-pack/experiments.py dist "$RESULTS"
+stage 4 "seed 002's case matrix and the other mechanisms' kinematics"
 "$PY" fmu-pack/case_matrix.py dist "$RESULTS"
+stage 5 "publishing the run into README.md and fmu-pack/doc/"
+"$PY" fmu-pack/experiments.py --publish "$RESULTS"
+stage 6 "packing the FMUs with their documentation and plots"
 cargo run --release -q -p fmu-pack -- dist --no-build --assets "$RESULTS"
-echo "FMUs in $ROOT/dist, results and plots in $(cd "$RESULTS" && pwd)"
+echo "FMUs in $ROOT/dist, results and plots in $(cd "$RESULTS" && pwd) ($SECONDS s in all)"

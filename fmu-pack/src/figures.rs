@@ -1,6 +1,8 @@
 //! `fmu-pack figures DIR`: the elastic thread figures of each FMU's default design, computed
 //! with the library itself: stiffness against load, load share per thread at the baseline
-//! load, safety factors. Writes CSV files for the plots and prints a summary.
+//! load, safety factors. Writes CSV files for the plots, `thread_figures.csv` (one row per
+//! stage: the numbers the README and the documentation quote, filled in by
+//! `fmu-pack/experiments.py --publish`) and prints a summary as each design is done.
 
 use rollerscrew::generated::{
     inverted_roller_screw as inv, roller_screw as std_, two_stage_roller_screw as two,
@@ -10,7 +12,10 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
-fn one<V: Mechanism>(id: &str, dir: &Path) -> Result<String, String> {
+/// Header of `thread_figures.csv`.
+const SUMMARY_HEADER: &str = "fmu,stage,rollers,threads,load_N,stiffness_N_per_m,half_load_stiffness_N_per_m,deflection_m,first_nut_share,first_screw_share,even_share,peak_pressure_Pa,root_stress_Pa,slenderness,length_factor_ratio,critical_load_N,buckling_safety_factor,core_stress_Pa,equivalent_stress_Pa,strength_safety_factor\n";
+
+fn one<V: Mechanism>(id: &str, dir: &Path, rows: &mut String) -> Result<String, String> {
     let mut m = Model::<V>::new();
     let t0 = Instant::now();
     m.initialize(0.0)?;
@@ -19,6 +24,7 @@ fn one<V: Mechanism>(id: &str, dir: &Path) -> Result<String, String> {
     let mut summary = format!("{id}: thread model built in {:.3} s\n", build);
     let mut stiff = String::from("stage,load_N,stiffness_N_per_m,deflection_m\n");
     let mut share = String::from("stage,thread,nut_share,screw_share\n");
+    let mut stage_rows = Vec::new();
     for (i, el) in m.elastic().iter().enumerate() {
         let c = &el.curve;
         for k in 0..c.u.len() {
@@ -33,6 +39,17 @@ fn one<V: Mechanism>(id: &str, dir: &Path) -> Result<String, String> {
         let u = c.deflection(baseline);
         let state = el.state(baseline, u);
         let k_half = c.force(c.deflection(0.5 * baseline)).1;
+        stage_rows.push(format!(
+            "{id},{},{},{n},{baseline},{},{k_half},{u},{},{},{},{},{}",
+            i + 1,
+            m.values.stage(i).roller_count,
+            state.stiffness,
+            nut[0],
+            screw[0],
+            1.0 / n as f64,
+            state.max_contact_pressure,
+            state.root_stress
+        ));
         writeln!(
             summary,
             "  stage {}: at {:.1} kN: stiffness {:.0} N/um (at half load {:.0} N/um), deflection {:.2} um, first-thread share nut {:.3} screw {:.3} (even share {:.3}), peak Hertz pressure {:.0} MPa, root stress {:.0} MPa",
@@ -68,6 +85,21 @@ fn one<V: Mechanism>(id: &str, dir: &Path) -> Result<String, String> {
         baseline * 1e-3
     )
     .unwrap();
+    for (i, row) in stage_rows.iter().enumerate() {
+        let s = m.values.stage(i);
+        writeln!(
+            rows,
+            "{row},{},{},{},{},{},{},{}",
+            st.slenderness,
+            st.length_factor_ratio,
+            st.critical_load,
+            st.buckling_safety_factor,
+            s.core_stress,
+            s.equivalent_stress,
+            s.strength_safety_factor
+        )
+        .unwrap();
+    }
     for i in 0..V::STAGES {
         let s = m.values.stage(i);
         writeln!(
@@ -85,12 +117,19 @@ fn one<V: Mechanism>(id: &str, dir: &Path) -> Result<String, String> {
 
 pub fn run(dir: &Path) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
-    for s in [
-        one::<std_::Values>("RollerScrew", dir)?,
-        one::<inv::Values>("InvertedRollerScrew", dir)?,
-        one::<two::Values>("TwoStageRollerScrew", dir)?,
-    ] {
-        print!("{s}");
+    let mut rows = String::from(SUMMARY_HEADER);
+    type Figure = fn(&str, &Path, &mut String) -> Result<String, String>;
+    let designs: [(&str, Figure); 3] = [
+        ("RollerScrew", one::<std_::Values>),
+        ("InvertedRollerScrew", one::<inv::Values>),
+        ("TwoStageRollerScrew", one::<two::Values>),
+    ];
+    for (id, f) in designs {
+        println!("thread figures of {id} ...");
+        print!("{}", f(id, dir, &mut rows)?);
     }
+    let path = dir.join("thread_figures.csv");
+    std::fs::write(&path, rows).map_err(|e| e.to_string())?;
+    println!("thread figures -> {}", path.display());
     Ok(())
 }

@@ -1,0 +1,164 @@
+"""The README's speed figures, measured: runs the in-process benchmark (`cargo bench --bench
+speed`) and the fmpy benchmark (`tests/bench/fmpy_speed.py`) several times each and writes the
+ranges over the runs into fmu-pack/doc/benchmarks.md (with every raw output) and into the
+README block `performance`. With --commands it first times the README's two set-up commands,
+each with a fresh cargo target folder (a build from scratch), into the block `command-times`.
+
+usage: python fmu-pack/bench.py [--runs N] [--commands]
+    (build the FMUs first: cargo run --release -q -p fmu-pack -- dist)
+"""
+
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from experiments import ROOT, DOC, rewrite_blocks  # noqa: E402
+
+JSON = DOC / "benchmarks.json"
+
+# `cargo bench --bench speed` rows (tests/bench/speed.rs)
+ROW = re.compile(
+    r"^(\(\w\))?\s*(\w+)\s+(\d)\s+(DOPRI5|RK4 \S+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+"
+    r"(\d+)\s+(\d+)\s+(\d+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+(-?[\d.]+)")
+
+
+def machine():
+    lines = Path("/proc/cpuinfo").read_text().splitlines()
+    name = next((l.split(":", 1)[1].strip() for l in lines if l.startswith("model name")), "unknown CPU")
+    return f"{name}, {sum(1 for l in lines if l.startswith('processor'))} cores"
+
+
+def in_process():
+    out = subprocess.run(["cargo", "bench", "-q", "--bench", "speed"], cwd=ROOT, capture_output=True,
+                         text=True, check=True).stdout
+    rows = {}
+    for line in out.splitlines():
+        m = ROW.match(line)
+        if m:
+            key = f"{m.group(2)} model {m.group(3)} {m.group(4)}"
+            rows[key] = {"rt": float(m.group(8)), "rhs": int(m.group(9)), "steps": int(m.group(10)),
+                         "ns_rhs": float(m.group(12)), "worst_us": float(m.group(14))}
+    return out, rows
+
+
+def through_fmpy():
+    out = subprocess.run([sys.executable, str(ROOT / "tests" / "bench" / "fmpy_speed.py"), str(ROOT / "dist")],
+                         capture_output=True, text=True, check=True).stdout
+    rows = {}
+    for line in out.splitlines():
+        p = line.split()
+        if len(p) >= 7 and p[0].isdigit():
+            rows[f"model {p[0]}"] = {"rt": float(p[-3]), "best_ms": float(p[-5]), "init_ms": float(p[-2])}
+    return out, rows
+
+
+def rng(values, fmt):
+    lo, hi = min(values), max(values)
+    return format(lo, fmt) if format(lo, fmt) == format(hi, fmt) else f"{format(lo, fmt)} to {format(hi, fmt)}"
+
+
+def time_command(cmd, env):
+    t0 = time.perf_counter()
+    subprocess.run(cmd, cwd=ROOT, env=env, check=True, stdout=subprocess.DEVNULL)
+    return time.perf_counter() - t0
+
+
+def main():
+    runs = int(sys.argv[sys.argv.index("--runs") + 1]) if "--runs" in sys.argv else 3
+    data = json.loads(JSON.read_text()) if JSON.exists() else {}
+    data["machine"] = machine()
+    if "--commands" in sys.argv:
+        times = {}
+        for name, cmd in (("experiments", ["bash", "fmu-pack/run-experiments.sh", tempfile.mkdtemp()]),
+                          ("tests", ["bash", "tests/run.sh"])):
+            with tempfile.TemporaryDirectory() as target:
+                env = dict(os.environ, CARGO_TARGET_DIR=target)
+                print(f"timing {' '.join(cmd)} with a fresh cargo target folder ...", flush=True)
+                times[name] = time_command(cmd, env)
+                print(f"  {times[name]:.0f} s", flush=True)
+        data["commands"] = {"seconds": times, "machine": data["machine"],
+                            "date": time.strftime("%Y-%m-%d")}
+    raw, cargo, fmpy = [], [], []
+    for k in range(runs):
+        print(f"in-process benchmark, run {k + 1}/{runs} (cargo bench --bench speed) ...", flush=True)
+        out, rows = in_process()
+        raw.append(out)
+        cargo.append(rows)
+        print(f"fmpy benchmark, run {k + 1}/{runs} (tests/bench/fmpy_speed.py) ...", flush=True)
+        out, rows = through_fmpy()
+        raw.append(out)
+        fmpy.append(rows)
+    data["runs"] = runs
+    data["cargo"], data["fmpy"] = cargo, fmpy
+    data["date"] = time.strftime("%Y-%m-%d")
+    JSON.write_text(json.dumps(data, indent=1))
+
+    def c(key, field, fmt):
+        return rng([r[key][field] for r in cargo], fmt)
+
+    def f(key, fmt=".2f"):
+        return rng([r[key]["rt"] for r in fmpy], fmt)
+
+    inv = "InvertedRollerScrew model"
+    lines = [
+        f"Measured by `python fmu-pack/bench.py` on {data['date']} ({data['machine']}; one core used per run), "
+        f"ranges over {runs} runs of each benchmark; real-time factor = simulated time / wall time.",
+        "",
+        "In process (`cargo bench --bench speed`: `Model::step` as `fmi2DoStep` runs it, 1 ms communication step, best of 3 per run):",
+        "",
+        "| case | real-time factor | ns per evaluation | worst 1 ms step |",
+        "|---|---|---|---|",
+        f"| InvertedRollerScrew, roller level, 1 roller (default), adaptive | {c(inv + ' 1 DOPRI5', 'rt', '.2f')}× "
+        f"({c(inv + ' 1 DOPRI5', 'rhs', 'd')} evaluations, {c(inv + ' 1 DOPRI5', 'steps', 'd')} steps) | "
+        f"{c(inv + ' 1 DOPRI5', 'ns_rhs', '.0f')} | {c(inv + ' 1 DOPRI5', 'worst_us', '.0f')} µs |",
+        f"| InvertedRollerScrew, roller level, every roller (9), adaptive | {c(inv + ' 2 DOPRI5', 'rt', '.2f')}× | "
+        f"{c(inv + ' 2 DOPRI5', 'ns_rhs', '.0f')} | {c(inv + ' 2 DOPRI5', 'worst_us', '.0f')} µs |",
+    ]
+    rk4_1 = next(k for k in cargo[0] if k.startswith(inv + " 1 RK4"))
+    rk4_0 = next(k for k in cargo[0] if k.startswith(inv + " 0 RK4"))
+    lines += [
+        f"| InvertedRollerScrew, roller level, 1 roller, {rk4_1.split()[-1]} s RK4 | {c(rk4_1, 'rt', '.2f')}× | "
+        f"{c(rk4_1, 'ns_rhs', '.0f')} | {c(rk4_1, 'worst_us', '.0f')} µs |",
+        f"| InvertedRollerScrew, lumped, {rk4_0.split()[-1]} s RK4 (real-time profile) | {c(rk4_0, 'rt', '.0f')}× | "
+        f"{c(rk4_0, 'ns_rhs', '.0f')} | {c(rk4_0, 'worst_us', '.0f')} µs |",
+        f"| RollerScrew, roller level, 1 roller | {c('RollerScrew model 1 DOPRI5', 'rt', '.2f')}× | "
+        f"{c('RollerScrew model 1 DOPRI5', 'ns_rhs', '.0f')} | {c('RollerScrew model 1 DOPRI5', 'worst_us', '.0f')} µs |",
+        f"| TwoStageRollerScrew, roller level, 1 roller per stage | {c('TwoStageRollerScrew model 1 DOPRI5', 'rt', '.2f')}× | "
+        f"{c('TwoStageRollerScrew model 1 DOPRI5', 'ns_rhs', '.0f')} | "
+        f"{c('TwoStageRollerScrew model 1 DOPRI5', 'worst_us', '.0f')} µs |",
+        "",
+        "Through fmpy (`tests/bench/fmpy_speed.py`: the inverted default experiment as `simulate_fmu` runs it, "
+        "output every 0.1 ms, default adaptive solver, best of 3 per run, extraction and initialization included):",
+        "",
+        "| `dynamics.model` | real-time factor | wall time of the call |",
+        "|---|---|---|",
+        f"| 1 (roller level, 1 roller, default) | {f('model 1')}× | {rng([r['model 1']['best_ms'] for r in fmpy], '.0f')} ms |",
+        f"| 2 (every roller) | {f('model 2')}× | {rng([r['model 2']['best_ms'] for r in fmpy], '.0f')} ms |",
+        f"| 0 (lumped: what fmpy itself costs) | {f('model 0')}× | {rng([r['model 0']['best_ms'] for r in fmpy], '.0f')} ms |",
+    ]
+    perf = "\n".join(lines)
+    (DOC / "benchmarks.md").write_text(
+        "# Benchmarks\n\nWritten by `python fmu-pack/bench.py`.\n\n" + perf + "\n\n## Raw outputs\n\n"
+        + "\n".join("```\n" + r.rstrip() + "\n```\n" for r in raw))
+    blocks = {"performance": perf}
+    if "commands" in data:
+        cm = data["commands"]
+        s = cm["seconds"]
+        blocks["command-times"] = (
+            f"Measured by `python fmu-pack/bench.py --commands` on {cm['date']} ({cm['machine']}, shared with "
+            f"other jobs), each command with a fresh cargo target folder, i.e. building from scratch, with the "
+            f"Python environment already in place: `run-experiments.sh` {s['experiments'] / 60:.1f} min, "
+            f"`tests/run.sh` {s['tests'] / 60:.1f} min. A first run also creates `.venv` (a few minutes of "
+            f"downloads); later runs rebuild only what changed.")
+    rewrite_blocks(ROOT / "README.md", blocks)
+    print(perf)
+
+
+if __name__ == "__main__":
+    main()
