@@ -256,9 +256,9 @@ def fmu_table(e):
     inv, std, two = e["InvertedRollerScrew"], e["RollerScrew"], e["TwoStageRollerScrew"]
 
     def exp(x, speed):
-        return (f"{speed}, {abs(x['load_force_N']) / 1e3:.0f} kN resisting, ramp over the first "
-                f"{x['ramp_revolutions']:.2f} revolution ({x['ramp_s']:g} s), "
-                f"{x['revolutions']:.2f} drive revolutions in all ({x['stop_s']:g} s)")
+        return (f"{speed}, {abs(x['load_force_N']) / 1e3:.0f} kN resisting, both ramped in over "
+                f"{x['ramp_s']:g} s ({x['ramp_revolutions']:.2f} drive revolution); "
+                f"{x['revolutions']:.2f} drive revolutions in {x['stop_s']:g} s")
 
     rows = [
         "| FMU (`modelIdentifier`) | mechanism | default design | default experiment |",
