@@ -154,8 +154,8 @@ def main():
             f"Measured by `python fmu-pack/bench.py --commands` on {cm['date']} ({cm['machine']}, shared with "
             f"other jobs), each command with a fresh cargo target folder, i.e. building from scratch, with the "
             f"Python environment already in place: `run-experiments.sh` {s['experiments'] / 60:.1f} min, "
-            f"`tests/run.sh` {s['tests'] / 60:.1f} min. A first run also creates `.venv` (a few minutes of "
-            f"downloads); later runs rebuild only what changed.")
+            f"`tests/run.sh` {s['tests'] / 60:.1f} min. A first run also creates `.venv` (downloads from the "
+            f"Python package index, not included in these times); later runs rebuild only what changed.")
     rewrite_blocks(ROOT / "README.md", blocks)
     print(perf)
 

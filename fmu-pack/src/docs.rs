@@ -85,7 +85,9 @@ fn tags(xml: &str) -> Vec<Tag> {
         while let Some(eq) = a.find('=') {
             let key = a[..eq].trim().to_string();
             let after = a[eq + 1..].trim_start();
-            let q = after.chars().next().unwrap_or('"');
+            let Some(q) = after.chars().next().filter(|q| *q == '"' || *q == '\'') else {
+                break;
+            };
             let v_end = after[1..].find(q).map_or(after.len(), |i| i + 1);
             tag.attrs
                 .push((key, unescape(after.get(1..v_end).unwrap_or(""))));
@@ -335,7 +337,7 @@ impl Renderer<'_> {
             } else if c == '[' || r.starts_with("![") {
                 let img = c == '!';
                 let t0 = if img { 2 } else { 1 };
-                if let Some(te) = r.find("](") {
+                if let Some(te) = r.find("](").filter(|&te| !r[t0..te].contains(']')) {
                     if let Some(ue) = r[te..].find(')') {
                         let text = &r[t0..te];
                         let url = &r[te + 2..te + ue];
@@ -364,10 +366,12 @@ impl Renderer<'_> {
                     i += n + 1;
                     continue;
                 }
-            } else if c == '\\' && r.len() > 1 && "*`[]_|\\".contains(&r[1..2]) {
-                out.push_str(&esc(&r[1..2]));
-                i += 2;
-                continue;
+            } else if c == '\\' {
+                if let Some(n) = r[1..].chars().next().filter(|n| "*`[]_|\\".contains(*n)) {
+                    out.push_str(&esc(&n.to_string()));
+                    i += 2;
+                    continue;
+                }
             }
             out.push_str(&esc(&r[..c.len_utf8()]));
             i += c.len_utf8();
