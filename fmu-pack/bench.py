@@ -43,7 +43,7 @@ def in_process():
         if m:
             key = f"{m.group(2)} model {m.group(3)} {m.group(4)}"
             rows[key] = {"rt": float(m.group(8)), "rhs": int(m.group(9)), "steps": int(m.group(10)),
-                         "ns_rhs": float(m.group(12)), "worst_us": float(m.group(14))}
+                         "ns_rhs": float(m.group(12)), "worst_ms": float(m.group(14)) / 1e3}
     return out, rows
 
 
@@ -116,22 +116,22 @@ def main():
         "|---|---|---|---|",
         f"| InvertedRollerScrew, roller level, 1 roller (default), adaptive | {c(inv + ' 1 DOPRI5', 'rt', '.2f')}× "
         f"({c(inv + ' 1 DOPRI5', 'rhs', 'd')} evaluations, {c(inv + ' 1 DOPRI5', 'steps', 'd')} steps) | "
-        f"{c(inv + ' 1 DOPRI5', 'ns_rhs', '.0f')} | {c(inv + ' 1 DOPRI5', 'worst_us', '.0f')} µs |",
+        f"{c(inv + ' 1 DOPRI5', 'ns_rhs', '.0f')} | {c(inv + ' 1 DOPRI5', 'worst_ms', '.2f')} ms |",
         f"| InvertedRollerScrew, roller level, every roller (9), adaptive | {c(inv + ' 2 DOPRI5', 'rt', '.2f')}× | "
-        f"{c(inv + ' 2 DOPRI5', 'ns_rhs', '.0f')} | {c(inv + ' 2 DOPRI5', 'worst_us', '.0f')} µs |",
+        f"{c(inv + ' 2 DOPRI5', 'ns_rhs', '.0f')} | {c(inv + ' 2 DOPRI5', 'worst_ms', '.2f')} ms |",
     ]
     rk4_1 = next(k for k in cargo[0] if k.startswith(inv + " 1 RK4"))
     rk4_0 = next(k for k in cargo[0] if k.startswith(inv + " 0 RK4"))
     lines += [
         f"| InvertedRollerScrew, roller level, 1 roller, {rk4_1.split()[-1]} s RK4 | {c(rk4_1, 'rt', '.2f')}× | "
-        f"{c(rk4_1, 'ns_rhs', '.0f')} | {c(rk4_1, 'worst_us', '.0f')} µs |",
+        f"{c(rk4_1, 'ns_rhs', '.0f')} | {c(rk4_1, 'worst_ms', '.2f')} ms |",
         f"| InvertedRollerScrew, lumped, {rk4_0.split()[-1]} s RK4 (real-time profile) | {c(rk4_0, 'rt', '.0f')}× | "
-        f"{c(rk4_0, 'ns_rhs', '.0f')} | {c(rk4_0, 'worst_us', '.0f')} µs |",
+        f"{c(rk4_0, 'ns_rhs', '.0f')} | {c(rk4_0, 'worst_ms', '.2f')} ms |",
         f"| RollerScrew, roller level, 1 roller | {c('RollerScrew model 1 DOPRI5', 'rt', '.2f')}× | "
-        f"{c('RollerScrew model 1 DOPRI5', 'ns_rhs', '.0f')} | {c('RollerScrew model 1 DOPRI5', 'worst_us', '.0f')} µs |",
+        f"{c('RollerScrew model 1 DOPRI5', 'ns_rhs', '.0f')} | {c('RollerScrew model 1 DOPRI5', 'worst_ms', '.2f')} ms |",
         f"| TwoStageRollerScrew, roller level, 1 roller per stage | {c('TwoStageRollerScrew model 1 DOPRI5', 'rt', '.2f')}× | "
         f"{c('TwoStageRollerScrew model 1 DOPRI5', 'ns_rhs', '.0f')} | "
-        f"{c('TwoStageRollerScrew model 1 DOPRI5', 'worst_us', '.0f')} µs |",
+        f"{c('TwoStageRollerScrew model 1 DOPRI5', 'worst_ms', '.2f')} ms |",
         "",
         "Through fmpy (`tests/bench/fmpy_speed.py`: the inverted default experiment as `simulate_fmu` runs it, "
         "output every 0.1 ms, default adaptive solver, best of 3 per run, extraction and initialization included):",
