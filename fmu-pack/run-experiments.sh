@@ -12,7 +12,7 @@ source "$(dirname "${BASH_SOURCE[0]}")/python-env.sh"
 cd "$ROOT"
 RESULTS="${1:-results}"
 stage() { echo "== [$1/6] $2 ($SECONDS s so far)"; }
-stage 1 "building the library and packing dist/*.fmu (cargo; about a minute from scratch)"
+stage 1 "building the library and packing dist/*.fmu (cargo; the first build takes longest)"
 cargo run --release -q -p fmu-pack -- dist
 stage 2 "thread figures of the default designs (stiffness, load shares, buckling) -> $RESULTS"
 cargo run --release -q -p fmu-pack -- figures "$RESULTS"
