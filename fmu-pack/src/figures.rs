@@ -1,6 +1,8 @@
 //! `fmu-pack figures DIR`: the elastic thread figures of each FMU's default design, computed
 //! with the library itself: stiffness against load, load share per thread at the baseline
-//! load, safety factors. Writes CSV files for the plots and prints a summary.
+//! load, safety factors. Writes CSV files for the plots, `thread_figures.csv` (one row per
+//! stage: the numbers the README and the documentation quote, filled in by
+//! `fmu-pack/experiments.py --publish`) and prints a summary as each design is done.
 //!
 //! The figures need each mechanism's typed values (stages, elastic thread models), which the
 //! registry's object-safe models do not show, so the mechanisms are listed here by type; an
@@ -15,7 +17,10 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
-fn one<V: Mechanism>(dir: &Path) -> Result<(&'static str, String), String> {
+/// Header of `thread_figures.csv`.
+const SUMMARY_HEADER: &str = "fmu,stage,rollers,threads,load_N,stiffness_N_per_m,half_load_stiffness_N_per_m,deflection_m,first_nut_share,first_screw_share,even_share,peak_pressure_Pa,root_stress_Pa,slenderness,length_factor_ratio,critical_load_N,buckling_safety_factor,core_stress_Pa,equivalent_stress_Pa,strength_safety_factor\n";
+
+fn one<V: Mechanism>(dir: &Path, rows: &mut String) -> Result<(&'static str, String), String> {
     let id = V::model_identifier();
     let mut m = Model::<V>::new();
     let t0 = Instant::now();
@@ -25,6 +30,7 @@ fn one<V: Mechanism>(dir: &Path) -> Result<(&'static str, String), String> {
     let mut summary = format!("{id}: thread model built in {:.3} s\n", build);
     let mut stiff = String::from("stage,load_N,stiffness_N_per_m,deflection_m\n");
     let mut share = String::from("stage,thread,nut_share,screw_share\n");
+    let mut stage_rows = Vec::new();
     for (i, el) in m.elastic().iter().enumerate() {
         let c = &el.curve;
         for k in 0..c.u.len() {
@@ -39,6 +45,17 @@ fn one<V: Mechanism>(dir: &Path) -> Result<(&'static str, String), String> {
         let u = c.deflection(baseline);
         let state = el.state(baseline, u);
         let k_half = c.force(c.deflection(0.5 * baseline)).1;
+        stage_rows.push(format!(
+            "{id},{},{},{n},{baseline},{},{k_half},{u},{},{},{},{},{}",
+            i + 1,
+            m.values.stage(i).roller_count,
+            state.stiffness,
+            nut[0],
+            screw[0],
+            1.0 / n as f64,
+            state.max_contact_pressure,
+            state.root_stress
+        ));
         writeln!(
             summary,
             "  stage {}: at {:.1} kN: stiffness {:.0} N/um (at half load {:.0} N/um), deflection {:.2} um, first-thread share nut {:.3} screw {:.3} (even share {:.3}), peak Hertz pressure {:.0} MPa, root stress {:.0} MPa",
@@ -74,6 +91,21 @@ fn one<V: Mechanism>(dir: &Path) -> Result<(&'static str, String), String> {
         baseline * 1e-3
     )
     .unwrap();
+    for (i, row) in stage_rows.iter().enumerate() {
+        let s = m.values.stage(i);
+        writeln!(
+            rows,
+            "{row},{},{},{},{},{},{},{}",
+            st.slenderness,
+            st.length_factor_ratio,
+            st.critical_load,
+            st.buckling_safety_factor,
+            s.core_stress,
+            s.equivalent_stress,
+            s.strength_safety_factor
+        )
+        .unwrap();
+    }
     for i in 0..V::STAGES {
         let s = m.values.stage(i);
         writeln!(
@@ -91,21 +123,29 @@ fn one<V: Mechanism>(dir: &Path) -> Result<(&'static str, String), String> {
 
 pub fn run(dir: &Path) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
-    let done = [
-        one::<std_::Values>(dir)?,
-        one::<inv::Values>(dir)?,
-        one::<two::Values>(dir)?,
+    let mut rows = String::from(SUMMARY_HEADER);
+    type Figure = fn(&Path, &mut String) -> Result<(&'static str, String), String>;
+    let designs: [Figure; 3] = [
+        one::<std_::Values>,
+        one::<inv::Values>,
+        one::<two::Values>,
     ];
-    for (_, s) in &done {
-        print!("{s}");
+    let mut done = Vec::new();
+    for f in designs {
+        let (id, summary) = f(dir, &mut rows)?;
+        print!("thread figures of {id}:\n{summary}");
+        done.push(id);
     }
     for e in FMUS {
-        if !done.iter().any(|(id, _)| *id == e.model_identifier) {
+        if !done.contains(&e.model_identifier) {
             println!(
                 "{}: no figures (not in the list of fmu-pack/src/figures.rs)",
                 e.model_identifier
             );
         }
     }
+    let path = dir.join("thread_figures.csv");
+    std::fs::write(&path, rows).map_err(|e| e.to_string())?;
+    println!("thread figures -> {}", path.display());
     Ok(())
 }
