@@ -696,6 +696,13 @@ p.eq,div.eq{{margin:.4em 2em;font-family:serif;font-size:105%}}code{{font-size:9
         .unwrap();
     }
 
+    variable_tables(&mut h, &md);
+    h.push_str("</body></html>\n");
+    h
+}
+
+/// The variable tables of the page, one per group.
+fn variable_tables(h: &mut String, md: &ModelDescription) {
     h.push_str("<h2 id=\"variables\">Variables</h2>\n<p>Every variable of the model description, by group; values in SI units with the display value in parentheses.</p>\n");
     let mut groups: Vec<String> = Vec::new();
     for v in &md.vars {
@@ -716,7 +723,7 @@ p.eq,div.eq{{margin:.4em 2em;font-family:serif;font-size:105%}}code{{font-size:9
                 ""
             });
         write!(
-            h,
+            *h,
             "<h3 id=\"group-{}\">{}</h3><p>{}</p>\n<table><tr><th>name</th><th>vr</th><th>causality</th><th>variability</th><th>type</th><th>unit</th><th>start</th><th>min</th><th>max</th><th>description</th></tr>\n",
             slug(title),
             esc(title),
@@ -737,7 +744,7 @@ p.eq,div.eq{{margin:.4em 2em;font-family:serif;font-size:105%}}code{{font-size:9
                 md.shown(v, &v.start)
             };
             writeln!(
-                h,
+                *h,
                 "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
                 esc(&v.name),
                 esc(&v.vr),
@@ -754,8 +761,6 @@ p.eq,div.eq{{margin:.4em 2em;font-family:serif;font-size:105%}}code{{font-size:9
         }
         h.push_str("</table>\n");
     }
-    h.push_str("</body></html>\n");
-    h
 }
 
 #[cfg(test)]
