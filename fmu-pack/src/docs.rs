@@ -360,7 +360,9 @@ impl Renderer<'_> {
                 let n = r.find(';').unwrap_or(0);
                 let ent = &r[1..n.max(1)];
                 let ok = matches!(ent, "amp" | "lt" | "gt" | "quot")
-                    || (ent.starts_with('#') && ent.len() > 1 && ent[1..].chars().all(|d| d.is_ascii_digit()));
+                    || (ent.starts_with('#')
+                        && ent.len() > 1
+                        && ent[1..].chars().all(|d| d.is_ascii_digit()));
                 if n > 0 && ok {
                     out.push_str(&r[..=n]);
                     i += n + 1;
@@ -550,7 +552,9 @@ impl Renderer<'_> {
                     continue;
                 }
             }
-            let Some(item) = items.last_mut() else { continue };
+            let Some(item) = items.last_mut() else {
+                continue;
+            };
             let nested_started = !item.1.is_empty();
             if nested_started || (Self::list_marker(l).is_some() && Self::indent(l) > base) {
                 item.1.push(l.to_string());
@@ -559,7 +563,11 @@ impl Renderer<'_> {
             }
         }
         for (text, nested) in items {
-            let text: Vec<&str> = text.iter().map(|s| s.as_str()).filter(|s| !s.is_empty()).collect();
+            let text: Vec<&str> = text
+                .iter()
+                .map(|s| s.as_str())
+                .filter(|s| !s.is_empty())
+                .collect();
             write!(out, "<li>{}", self.inline(&text.join("\n"))).unwrap();
             if !nested.is_empty() {
                 let cut = nested
@@ -584,7 +592,10 @@ impl Renderer<'_> {
     fn include(&mut self, file: &str, shift: usize) -> String {
         let path = self.dir.join(file);
         let Ok(text) = std::fs::read_to_string(&path) else {
-            eprintln!("fmu-pack: {} not found, left out of the documentation", path.display());
+            eprintln!(
+                "fmu-pack: {} not found, left out of the documentation",
+                path.display()
+            );
             return String::new();
         };
         let body = self.render(&text, shift);
@@ -712,7 +723,11 @@ fn variable_tables(h: &mut String, md: &ModelDescription) {
         }
     }
     for g in groups {
-        let title = if g.is_empty() { "Mechanism" } else { g.as_str() };
+        let title = if g.is_empty() {
+            "Mechanism"
+        } else {
+            g.as_str()
+        };
         let doc = GROUP_DOCS
             .iter()
             .find(|(n, _)| *n == g)
@@ -773,9 +788,16 @@ mod tests {
             let (id, xml) = (e.model_identifier, e.model_description);
             let html = index_html(id, &[]);
             for v in model_description(xml).vars {
-                assert!(html.contains(&format!("<code>{}</code>", esc(&v.name))), "{id}: {}", v.name);
+                assert!(
+                    html.contains(&format!("<code>{}</code>", esc(&v.name))),
+                    "{id}: {}",
+                    v.name
+                );
             }
-            assert!(!html.contains("<pre>|"), "{id}: a Markdown table left in <pre>");
+            assert!(
+                !html.contains("<pre>|"),
+                "{id}: a Markdown table left in <pre>"
+            );
         }
     }
 
@@ -783,7 +805,10 @@ mod tests {
     fn an_fmu_without_prose_gets_the_generic_page() {
         let html = index_html("NoSuchFmu", &[]);
         assert!(html.contains("<h1>NoSuchFmu"));
-        assert!(!html.contains("seed"), "another FMU's text on a generic page");
+        assert!(
+            !html.contains("seed"),
+            "another FMU's text on a generic page"
+        );
     }
 
     #[test]

@@ -8,10 +8,10 @@
 //! registry's object-safe models do not show, so the mechanisms are listed here by type; an
 //! FMU of the registry missing from the list is named in a note.
 
+use rollerscrew::bindings::roller_screws::{Mechanism, Model};
 use rollerscrew::generated::{
     inverted_roller_screw as inv, roller_screw as std_, two_stage_roller_screw as two,
 };
-use rollerscrew::bindings::roller_screws::{Mechanism, Model};
 use rollerscrew::registry::FMUS;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -125,11 +125,7 @@ pub fn run(dir: &Path) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
     let mut rows = String::from(SUMMARY_HEADER);
     type Figure = fn(&Path, &mut String) -> Result<(&'static str, String), String>;
-    let designs: [Figure; 3] = [
-        one::<std_::Values>,
-        one::<inv::Values>,
-        one::<two::Values>,
-    ];
+    let designs: [Figure; 3] = [one::<std_::Values>, one::<inv::Values>, one::<two::Values>];
     let mut done = Vec::new();
     for f in designs {
         let (id, summary) = f(dir, &mut rows)?;

@@ -33,7 +33,15 @@ fn build_library() -> Result<(), String> {
     // zip enables syn features that rollerscrew alone does not, so `-p rollerscrew` alone
     // would rebuild syn, nalgebra and the library that `cargo run -p fmu-pack` just built.
     let status = Command::new(cargo)
-        .args(["build", "--release", "-p", "rollerscrew", "-p", "fmu-pack", "--lib"])
+        .args([
+            "build",
+            "--release",
+            "-p",
+            "rollerscrew",
+            "-p",
+            "fmu-pack",
+            "--lib",
+        ])
         .current_dir(workspace_root())
         .status()
         .map_err(|e| format!("cannot run cargo: {e}"))?;

@@ -17,8 +17,8 @@
 
 use crate::integrator::{Nominal, OdeSystem};
 use crate::plant::Plant;
-use crate::rollers::RollerForces;
 use crate::ramp::ramp_factor;
+use crate::rollers::RollerForces;
 use crate::threads::SpringCurve;
 use std::f64::consts::PI;
 

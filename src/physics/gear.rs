@@ -268,9 +268,16 @@ mod tests {
         let (v, b, c, i_r, r_r, r_g) = (0.01, 3e-3, 14e9, 1e-7, 3.75e-3, 11.25e-3);
         let f = impact_peak_force(v, b, c, i_r, r_r);
         let seed = |i_g: f64| v * (b * c * i_r * i_g / (i_g * r_r * r_r + i_r * r_g * r_g)).sqrt();
-        assert!((seed(1e-6) / f - 1.0).abs() > 0.1, "a light mating gear lowers the peak");
+        assert!(
+            (seed(1e-6) / f - 1.0).abs() > 0.1,
+            "a light mating gear lowers the peak"
+        );
         assert_relative_eq!(seed(1e6), f, max_relative = 1e-9);
-        assert_relative_eq!(impact_peak_force(2.0 * v, b, c, i_r, r_r), 2.0 * f, max_relative = 1e-12);
+        assert_relative_eq!(
+            impact_peak_force(2.0 * v, b, c, i_r, r_r),
+            2.0 * f,
+            max_relative = 1e-12
+        );
         assert_eq!(impact_pulse(f, 1e-4, 2e-4), 0.0);
         assert_relative_eq!(impact_pulse(f, 1e-4, 0.5e-4), f, max_relative = 1e-12);
     }

@@ -32,7 +32,7 @@ pub struct StepFailure {
 
 /// Fixed-substep RK4 with its scratch (sized to the system on first use; a clone starts
 /// with none, so FMU-state snapshots do not copy it).
-#[derive(Debug)]
+#[derive(Debug, Default)]
 pub(crate) struct Rk4 {
     k1: Vec<f64>,
     k2: Vec<f64>,
@@ -40,19 +40,6 @@ pub(crate) struct Rk4 {
     k4: Vec<f64>,
     tmp: Vec<f64>,
     start: Vec<f64>,
-}
-
-impl Default for Rk4 {
-    fn default() -> Self {
-        Self {
-            k1: Vec::new(),
-            k2: Vec::new(),
-            k3: Vec::new(),
-            k4: Vec::new(),
-            tmp: Vec::new(),
-            start: Vec::new(),
-        }
-    }
 }
 
 impl Clone for Rk4 {
@@ -503,7 +490,18 @@ impl Dopri5 {
             let [k0, k1, k2, k3, k4, k5, k6] = &mut self.k;
             fit(
                 n,
-                &mut [k0, k1, k2, k3, k4, k5, k6, &mut self.tmp, &mut self.y_new, &mut self.err],
+                &mut [
+                    k0,
+                    k1,
+                    k2,
+                    k3,
+                    k4,
+                    k5,
+                    k6,
+                    &mut self.tmp,
+                    &mut self.y_new,
+                    &mut self.err,
+                ],
             );
         }
         let rtol = tol.relative;
@@ -703,6 +701,7 @@ const TRBDF2_D: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
 const TRBDF2_W: f64 = std::f64::consts::SQRT_2 / 4.0;
 
 impl TrBdf2 {
+    #[allow(clippy::needless_range_loop)] // Jacobian columns indexed with the state
     fn jacobian<S: OdeSystem>(&mut self, sys: &S, t: f64, y: &[f64], f0: &[f64]) {
         let n = sys.dim();
         if self.jac.len() != n * n {

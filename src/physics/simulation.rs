@@ -13,11 +13,11 @@
 //!    (drive torque, thread forces, deflections, energy) and, at roller level, every roller's
 //!    contact forces and speeds.
 
+use crate::contact::Laws;
 use crate::design::{Material, StageDesign};
 use crate::drivetrain::{self, DriveTrain, Held, Snapshot, MAX_STAGES};
 use crate::integrator::{Counters, Dopri5, Integrator, Nominal, OdeSystem, Rk4, StepFailure};
 use crate::integrator::{Settings, TrBdf2, MAX_DIM};
-use crate::contact::Laws;
 use crate::plant::Plant;
 use crate::rollers::{self, roller, Coupling, RollerForces, RollerLayout, RollerTrain};
 use crate::threads::{SpringCurve, StageElastic};
@@ -315,7 +315,11 @@ impl Simulation {
         let n = assembly.stages.len();
         let mut elastic = Vec::with_capacity(n);
         for (i, st) in assembly.stages.iter().enumerate() {
-            let prefix = if n > 1 { format!("stage{}: ", i + 1) } else { String::new() };
+            let prefix = if n > 1 {
+                format!("stage{}: ", i + 1)
+            } else {
+                String::new()
+            };
             elastic.push(
                 StageElastic::build(&st.design, &assembly.material)
                     .map_err(|e| format!("{prefix}{e}"))?,
@@ -351,7 +355,10 @@ impl Simulation {
                 "the roller-level model needs {dim} states, more than the {MAX_DIM} this build holds: use fewer rollers or dynamics.model = 1"
             ));
         }
-        let forces = rollers.iter().map(|s| vec![RollerForces::default(); s.simulated]).collect();
+        let forces = rollers
+            .iter()
+            .map(|s| vec![RollerForces::default(); s.simulated])
+            .collect();
         let method = assembly.method;
         Ok(Simulation {
             built: Arc::new(Built {
@@ -539,9 +546,17 @@ impl Simulation {
         let (snapshot, rollers, coupling) = if self.roller_level() {
             let d = self.roller_train(held);
             let s = d.outputs(self.time, &self.y, Some(&mut forces));
-            (s, Some(d.stage_outputs(&self.y, &forces)), d.coupling_forces(&self.y, s.drive_speed))
+            (
+                s,
+                Some(d.stage_outputs(&self.y, &forces)),
+                d.coupling_forces(&self.y, s.drive_speed),
+            )
         } else {
-            (self.drive_train(held).outputs(self.time, &self.y, None), None, (0.0, 0.0))
+            (
+                self.drive_train(held).outputs(self.time, &self.y, None),
+                None,
+                (0.0, 0.0),
+            )
         };
         self.forces = forces;
         let y = &self.y;
@@ -629,7 +644,11 @@ impl Simulation {
         for x in [c.step, c.last_error] {
             out.extend_from_slice(&x.to_bits().to_le_bytes());
         }
-        for x in [c.counters.accepted, c.counters.rejected, c.counters.rhs_evaluations] {
+        for x in [
+            c.counters.accepted,
+            c.counters.rejected,
+            c.counters.rhs_evaluations,
+        ] {
             out.extend_from_slice(&x.to_le_bytes());
         }
         out.extend_from_slice(&self.te.count.to_le_bytes());
@@ -653,7 +672,11 @@ impl Simulation {
             *x = take_f64(bytes)?;
         }
         let (time, start_time, stored) = (take_f64(bytes)?, take_f64(bytes)?, take_f64(bytes)?);
-        if !y.iter().chain([time, start_time, stored].iter()).all(|x| x.is_finite()) {
+        if !y
+            .iter()
+            .chain([time, start_time, stored].iter())
+            .all(|x| x.is_finite())
+        {
             return Err("state holds non-finite values".into());
         }
         let steps = take_u64(bytes)?;
@@ -680,11 +703,13 @@ impl Simulation {
         self.y = y;
         (self.time, self.start_time, self.stored_at_start, self.steps) =
             (time, start_time, stored, steps);
-        self.solver.integrator_mut().set_control(crate::integrator::Control {
-            step,
-            last_error,
-            counters,
-        });
+        self.solver
+            .integrator_mut()
+            .set_control(crate::integrator::Control {
+                step,
+                last_error,
+                counters,
+            });
         let [min, max, integral, span, last_time, last_value, drive_work0, load_work0] = v;
         self.te = TeStats {
             count,

@@ -3,9 +3,9 @@
 //! stress (formulas in [`crate::elastic`]), and strength and buckling of the screws
 //! (seed 003; Timoshenko and Gere for the stepped column).
 
+use crate::design::{self, StageDesign};
 use crate::elastic::{self, Body, ContactLaw, Hertz, Material, RollerSector, Tooth};
 use crate::kinematics;
-use crate::design::{self, StageDesign};
 use std::f64::consts::PI;
 
 /// Points of the precomputed force-deflection curve.
@@ -279,7 +279,6 @@ impl StageElastic {
             bore: s.screw_bore,
         })
     }
-
 }
 
 /// The geometry and compliances of one stage's threads: one roller's sector of the load

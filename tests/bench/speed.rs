@@ -17,8 +17,8 @@
 //! and rejected steps, ns per evaluation, and the median and worst single 1 ms step over all
 //! three runs. The TE column is the mean transmission error over the steady window.
 
-use rollerscrew::generated::inverted_roller_screw as inv;
 use rollerscrew::bindings::roller_screws::{Mechanism, Model};
+use rollerscrew::generated::inverted_roller_screw as inv;
 use rollerscrew::registry::{FmuEntry, FMUS};
 use std::time::Instant;
 

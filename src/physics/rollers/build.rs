@@ -64,7 +64,6 @@ pub fn roller_inertia(s: &StageDesign, density: f64) -> (f64, f64, f64) {
     (m, polar, transverse)
 }
 
-
 impl Stage {
     /// The roller-level parameters of a stage from its design, layout and thread model:
     /// every roller simulated, or one representative (`simulated_all` false).

@@ -5,7 +5,9 @@
 //! (threads, gears, journals per roller; washers per stage; the coupling last): floating-point
 //! sums depend on it, and the restore and reference tests rely on bit-identical results.
 
-use super::{body, roller, Acc, MemberState, RollerForces, RollerTrain, Stage, DRIVE_SLOT, NO_SLOT, TAU};
+use super::{
+    body, roller, Acc, MemberState, RollerForces, RollerTrain, Stage, DRIVE_SLOT, NO_SLOT, TAU,
+};
 use crate::contact::{creep, norm2, penalty_energy, sliding, Laws};
 use crate::drivetrain::{v, x, PHI};
 use crate::threads::SpringCurve;
@@ -120,9 +122,21 @@ impl RollerTrain<'_> {
                 let mut q = RollerLoad::default();
                 let mut out = RollerForces::default();
                 for screw in [true, false] {
-                    let k0 = o + if screw { roller::SCREW_CREEP } else { roller::NUT_CREEP };
+                    let k0 = o + if screw {
+                        roller::SCREW_CREEP
+                    } else {
+                        roller::NUT_CREEP
+                    };
                     let creep_rates = self.thread_side(
-                        i, st, &frame, &p, screw, [y[k0], y[k0 + 1]], energy, &mut q, &mut load,
+                        i,
+                        st,
+                        &frame,
+                        &p,
+                        screw,
+                        [y[k0], y[k0 + 1]],
+                        energy,
+                        &mut q,
+                        &mut load,
                         &mut out,
                     );
                     if let Some(a) = acc.as_deref_mut() {
@@ -152,11 +166,15 @@ impl RollerTrain<'_> {
             // bearing F = k (x_0 - x_2) + c (v_0 - v_2).
             let c = self.coupling_offset();
             let (tw, twd) = (y[PHI] - y[c + body::ANGLE], omega - y[c + body::SPEED]);
-            let (sq, sqd) = (y[x(0)] - y[c + body::POSITION], y[v(0)] - y[c + body::VELOCITY]);
+            let (sq, sqd) = (
+                y[x(0)] - y[c + body::POSITION],
+                y[v(0)] - y[c + body::VELOCITY],
+            );
             let torque = cp.hexagon_stiffness * tw + cp.hexagon_damping * twd;
             let push = cp.bearing_stiffness * sq + cp.bearing_damping * sqd;
             sums.dissipation += cp.hexagon_damping * twd * twd + cp.bearing_damping * sqd * sqd;
-            sums.potential += 0.5 * (cp.hexagon_stiffness * tw * tw + cp.bearing_stiffness * sq * sq);
+            sums.potential +=
+                0.5 * (cp.hexagon_stiffness * tw * tw + cp.bearing_stiffness * sq * sq);
             sums.drive_q -= torque;
             if let Some(a) = acc {
                 a.dy[c + body::SPEED] += torque;
@@ -273,8 +291,13 @@ impl RollerTrain<'_> {
             st.nut_axial_to_normal
         };
         let n_side = normal / to_normal;
-        let xs = if normal > 0.0 { station_n / normal } else { 0.0 };
-        let (f1, f2, rates) = self.thread_friction(st, &m, p, screw, n_side, xs, creep_state, q, load);
+        let xs = if normal > 0.0 {
+            station_n / normal
+        } else {
+            0.0
+        };
+        let (f1, f2, rates) =
+            self.thread_friction(st, &m, p, screw, n_side, xs, creep_state, q, load);
         let (rs, rn) = (st.screw_radius, st.nut_radius);
         if screw {
             load.screw_rotation += f1 * rs;
@@ -320,8 +343,15 @@ impl RollerTrain<'_> {
         let v1 = r_orb * (p.ald + p.gad * xs / r_orb) + spin_sign * rr * p.psd - rm * m.omega;
         let v2 = sb * (p.zd - m.vz);
         let roll = 0.5 * ((rm * (m.omega - p.ald)).abs() + (rr * (p.psd - p.ald)).abs());
-        let (f1, f2, zd1, zd2) =
-            creep(&self.laws, n_side, creep_state[0], creep_state[1], v1, v2, roll);
+        let (f1, f2, zd1, zd2) = creep(
+            &self.laws,
+            n_side,
+            creep_state[0],
+            creep_state[1],
+            v1,
+            v2,
+            roll,
+        );
         load.dissipation += f1 * v1 + f2 * v2;
         q.orbit -= f1 * r_orb;
         q.skew -= f1 * xs;
@@ -409,7 +439,11 @@ fn journals(
     out: &mut RollerForces,
 ) {
     let r_orb = st.orbit_radius();
-    let (th_c, om_c, vz_c) = (f.cage[body::ANGLE], f.cage[body::SPEED], f.cage[body::VELOCITY]);
+    let (th_c, om_c, vz_c) = (
+        f.cage[body::ANGLE],
+        f.cage[body::SPEED],
+        f.cage[body::VELOCITY],
+    );
     for (side, xi) in [(0usize, -st.journal_station), (1, st.journal_station)] {
         let dr_ = p.e + p.gr * xi;
         let dt_ = r_orb * (p.al - th_c) + p.ga * xi;
@@ -449,7 +483,11 @@ fn journals(
 fn washers(st: &Stage, laws: &Laws, f: &Frame, load: &mut StageLoad) {
     let carrier = if st.carrier_is_nut { f.nut } else { f.screw };
     let w = st.weight();
-    let (z_c, om_c, vz_c) = (f.cage[body::POSITION], f.cage[body::SPEED], f.cage[body::VELOCITY]);
+    let (z_c, om_c, vz_c) = (
+        f.cage[body::POSITION],
+        f.cage[body::SPEED],
+        f.cage[body::VELOCITY],
+    );
     for sgn in [-1.0f64, 1.0] {
         let pen = sgn * (z_c - carrier.z) - st.washer_clearance;
         if pen > 0.0 {

@@ -45,8 +45,8 @@ pub use build::{roller_inertia, RollerLayout};
 use crate::contact::Laws;
 use crate::drivetrain::{dissipated, drive_work, load_work, v, x, Held};
 use crate::gear::MeshStiffness;
-use crate::threads::SpringCurve;
 use crate::integrator::{Nominal, OdeSystem};
+use crate::threads::SpringCurve;
 use std::f64::consts::PI;
 
 /// The state slots of one simulated roller, from its first state.
@@ -473,16 +473,21 @@ impl RollerTrain<'_> {
         for (i, st) in self.stages.iter().enumerate() {
             let c0 = self.stage_offset(i);
             let r = st.orbit_radius();
-            e += 0.5 * st.cage_inertia * y[c0 + body::SPEED].powi(2) + 0.5 * st.cage_mass * y[c0 + body::VELOCITY].powi(2);
+            e += 0.5 * st.cage_inertia * y[c0 + body::SPEED].powi(2)
+                + 0.5 * st.cage_mass * y[c0 + body::VELOCITY].powi(2);
             let mut er = 0.0;
             for j in 0..st.simulated {
                 let o = self.roller_offset(i, j);
                 let ro = r + y[o + roller::FLOAT];
                 er += 0.5
                     * st.roller_mass
-                    * (ro * ro * y[o + roller::ORBIT_RATE].powi(2) + y[o + roller::AXIAL_RATE].powi(2) + y[o + roller::FLOAT_RATE].powi(2))
+                    * (ro * ro * y[o + roller::ORBIT_RATE].powi(2)
+                        + y[o + roller::AXIAL_RATE].powi(2)
+                        + y[o + roller::FLOAT_RATE].powi(2))
                     + 0.5 * st.roller_polar_inertia * y[o + roller::SPIN_RATE].powi(2)
-                    + 0.5 * st.roller_transverse_inertia * (y[o + roller::SKEW_RATE].powi(2) + y[o + roller::TILT_RATE].powi(2));
+                    + 0.5
+                        * st.roller_transverse_inertia
+                        * (y[o + roller::SKEW_RATE].powi(2) + y[o + roller::TILT_RATE].powi(2));
             }
             e += st.weight() * er;
         }
@@ -491,7 +496,8 @@ impl RollerTrain<'_> {
         }
         if let Some(cp) = &self.coupling {
             let c = self.coupling_offset();
-            e += 0.5 * cp.screw_inertia * y[c + body::SPEED].powi(2) + 0.5 * cp.screw_mass * y[c + body::VELOCITY].powi(2);
+            e += 0.5 * cp.screw_inertia * y[c + body::SPEED].powi(2)
+                + 0.5 * cp.screw_mass * y[c + body::VELOCITY].powi(2);
         }
         if self.held.torque_driven {
             e += 0.5 * self.held.inertia * omega * omega;
@@ -645,9 +651,13 @@ impl OdeSystem for RollerTrain<'_> {
                 let ro = r_orb + y[o + roller::FLOAT];
                 let m_r = st.roller_mass;
                 dy[o + roller::ORBIT] = y[o + roller::ORBIT_RATE];
-                dy[o + roller::ORBIT_RATE] = (dy[o + roller::ORBIT_RATE] - 2.0 * m_r * ro * y[o + roller::FLOAT_RATE] * y[o + roller::ORBIT_RATE]) / (m_r * ro * ro);
+                dy[o + roller::ORBIT_RATE] = (dy[o + roller::ORBIT_RATE]
+                    - 2.0 * m_r * ro * y[o + roller::FLOAT_RATE] * y[o + roller::ORBIT_RATE])
+                    / (m_r * ro * ro);
                 dy[o + roller::FLOAT] = y[o + roller::FLOAT_RATE];
-                dy[o + roller::FLOAT_RATE] = (dy[o + roller::FLOAT_RATE] + m_r * ro * y[o + roller::ORBIT_RATE] * y[o + roller::ORBIT_RATE]) / m_r;
+                dy[o + roller::FLOAT_RATE] = (dy[o + roller::FLOAT_RATE]
+                    + m_r * ro * y[o + roller::ORBIT_RATE] * y[o + roller::ORBIT_RATE])
+                    / m_r;
                 dy[o + roller::TILT] = y[o + roller::TILT_RATE];
                 dy[o + roller::TILT_RATE] /= st.roller_transverse_inertia;
                 dy[o + roller::SPIN] = y[o + roller::SPIN_RATE];

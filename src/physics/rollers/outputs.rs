@@ -78,7 +78,13 @@ impl RollerTrain<'_> {
             let nut_moves = st.nut.axial == Axial::Member(i);
             s.thread_force[i] = -w
                 * f.iter()
-                    .map(|x| if nut_moves { x.nut_axial } else { x.screw_axial })
+                    .map(|x| {
+                        if nut_moves {
+                            x.nut_axial
+                        } else {
+                            x.screw_axial
+                        }
+                    })
                     .sum::<f64>();
             s.deflection[i] = f.iter().map(|x| x.deflection).sum::<f64>() / f.len().max(1) as f64;
             s.rigid_position += self.lead[i] * y[PHI] / (2.0 * PI);
