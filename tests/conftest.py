@@ -8,7 +8,9 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-FMU_NAMES = ["RollerScrew", "InvertedRollerScrew", "TwoStageRollerScrew"]
+# Every FMU, from the same source as the library's registry (build.rs): one table per
+# modelDescription/*.xml but common.xml, in file-name order.
+FMU_NAMES = sorted(p.stem for p in (ROOT / "modelDescription").glob("*.xml") if p.stem != "common")
 
 
 def fmu_dir() -> Path:
