@@ -292,7 +292,7 @@
          description="Axial force transmitted by the threads of this stage (compliance force), positive pushing the translating member in +x"
          inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Dynamics @Material"/>
     <Var name="threadContactForce" type="Real" unit="N" displayUnit="kN" causality="output" variability="continuous"
-         description="Mean normal thread contact force per roller and side, |threadAxialForce| / (rollerCount cos(beta) cos(lambda)), equal load sharing"
+         description="Mean normal thread contact force per roller and side: lumped model, |threadAxialForce| / (rollerCount cos(beta) cos(lambda)) (equal load sharing); roller level, the mean of screwContactForce and nutContactForce"
          inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Dynamics @Material"/>
     <Var name="screwContactForce" type="Real" unit="N" displayUnit="kN" causality="output" variability="continuous"
          inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
