@@ -9,7 +9,7 @@
 
 use crate::fmi::adapter::FmuModel;
 use crate::generated::inverted_roller_screw;
-use super::roller_screws::mechanisms::{common_groups};
+use super::roller_screws::mechanisms::{common_groups, single_stage};
 use super::roller_screws::{Mechanism, Model, Note, RollerLayout};
 use crate::generated::groups;
 use physics::kinematics::{self, RollerSpeeds};
@@ -23,12 +23,7 @@ pub fn instantiate() -> Box<dyn FmuModel> {
 impl Mechanism for inverted_roller_screw::Values {
     const STAGES: usize = 1;
     common_groups!();
-    fn stage(&self, _i: usize) -> &groups::Stage {
-        &self.stage
-    }
-    fn stage_mut(&mut self, _i: usize) -> &mut groups::Stage {
-        &mut self.stage
-    }
+    single_stage!();
     fn stage_lead(&self, _i: usize) -> f64 {
         // Nut driven, screw translates: v_sz = omega_n n_n P / (2 pi) (seed 001).
         kinematics::lead(self.stage.nut_starts, self.stage.pitch)
@@ -39,9 +34,6 @@ impl Mechanism for inverted_roller_screw::Values {
             self.stage.screw_pitch_diameter,
             self.stage.roller_pitch_diameter,
         )
-    }
-    fn stage_mass(&self, _i: usize) -> f64 {
-        self.load.mass
     }
     fn mating_gear_pitch_diameter(&self, _i: usize) -> f64 {
         self.stage.screw_pitch_diameter
@@ -77,8 +69,5 @@ impl Mechanism for inverted_roller_screw::Values {
             member_hand: -1.0,
             roller_hand: 1.0,
         }
-    }
-    fn roller_outputs(&mut self, _i: usize) -> &mut groups::Roller {
-        &mut self.roller
     }
 }

@@ -9,7 +9,7 @@
 
 use crate::fmi::adapter::FmuModel;
 use crate::generated::roller_screw;
-use super::roller_screws::mechanisms::{common_groups, standard_helix_note};
+use super::roller_screws::mechanisms::{common_groups, single_stage, standard_helix_note};
 use super::roller_screws::{Mechanism, Model, Note, RollerLayout};
 use crate::generated::groups;
 use physics::kinematics::{self, RollerSpeeds};
@@ -23,12 +23,7 @@ pub fn instantiate() -> Box<dyn FmuModel> {
 impl Mechanism for roller_screw::Values {
     const STAGES: usize = 1;
     common_groups!();
-    fn stage(&self, _i: usize) -> &groups::Stage {
-        &self.stage
-    }
-    fn stage_mut(&mut self, _i: usize) -> &mut groups::Stage {
-        &mut self.stage
-    }
+    single_stage!();
     fn stage_lead(&self, _i: usize) -> f64 {
         // Screw driven, nut translates: v_N = omega_s n_s P / (2 pi) (seed 003).
         kinematics::lead(self.stage.screw_starts, self.stage.pitch)
@@ -40,9 +35,6 @@ impl Mechanism for roller_screw::Values {
             self.stage.roller_pitch_diameter,
         )
     }
-    fn stage_mass(&self, _i: usize) -> f64 {
-        self.load.mass
-    }
     fn mating_gear_pitch_diameter(&self, _i: usize) -> f64 {
         self.stage.nut_pitch_diameter_value()
     }
@@ -53,8 +45,5 @@ impl Mechanism for roller_screw::Values {
         // Screw driven, nut translates; rollers travel with the nut and mesh with its ring
         // gears; all threads left-hand so that a positive screw speed moves the nut in +x.
         RollerLayout::standard(Rotation::Drive, Axial::Fixed, Axial::Member(0))
-    }
-    fn roller_outputs(&mut self, _i: usize) -> &mut groups::Roller {
-        &mut self.roller
     }
 }

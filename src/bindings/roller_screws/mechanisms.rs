@@ -60,6 +60,27 @@ macro_rules! common_groups {
 
 pub(crate) use common_groups;
 
+/// The accessors of a single-stage FMU: its one stage, its roller outputs, the payload as
+/// the stage's moved mass.
+macro_rules! single_stage {
+    () => {
+        fn stage(&self, _i: usize) -> &groups::Stage {
+            &self.stage
+        }
+        fn stage_mut(&mut self, _i: usize) -> &mut groups::Stage {
+            &mut self.stage
+        }
+        fn stage_mass(&self, _i: usize) -> f64 {
+            self.load.mass
+        }
+        fn roller_outputs(&mut self, _i: usize) -> &mut groups::Roller {
+            &mut self.roller
+        }
+    };
+}
+pub(crate) use single_stage;
+
+
 /// Standard PRSM: the nut's helix should equal the roller's (n_n / d_n = n_r / d_r,
 /// physics.md); seed 000's design does not meet this (5 starts on 45 mm against 1 on 10 mm).
 pub(crate) fn standard_helix_note(prefix: &str, s: &groups::Stage, notes: &mut Vec<Note>) {
