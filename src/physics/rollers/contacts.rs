@@ -55,6 +55,7 @@ struct Pose {
 }
 
 impl Pose {
+    #[inline(always)]
     fn read(y: &[f64], o: usize, home: f64) -> Pose {
         Pose {
             al: y[o + roller::ORBIT] - home,
@@ -195,6 +196,7 @@ impl RollerTrain<'_> {
     ///   nut side:   u_n = z - z_N + [P_r (a - psi) - L_n (a - th_N)] / 2pi;
     /// then the creep friction at the side's load centre. Returns the creep state's rates.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn thread_side(
         &self,
         i: usize,
@@ -320,6 +322,7 @@ impl RollerTrain<'_> {
     /// flank sin(beta) (z' - z_m'); the creep law (contact.rs) relaxes over the rolling
     /// length. Returns the friction components and the creep state's rates.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn thread_friction(
         &self,
         st: &Stage,
@@ -366,6 +369,7 @@ impl RollerTrain<'_> {
 /// b(e) with the half backlash changed by the centre distance (external: +dr sin(phi),
 /// internal: -dr sin(phi), dr = e + gamma_r xi); force k(phase) g + c g' (seed 000's mesh,
 /// gear.rs), plus seed 000's meshing impact.
+#[inline(always)]
 fn gear_meshes(
     st: &Stage,
     j: usize,
@@ -429,6 +433,7 @@ fn gear_meshes(
 /// e + gamma_r xi and tangential R (alpha - th_C) + gamma_t xi, radial clearance; seed 001's
 /// penalty law on |d| - clearance, the sliding friction law on the journal's spin and axial
 /// slip against the hole.
+#[inline(always)]
 fn journals(
     st: &Stage,
     laws: &Laws,
@@ -480,6 +485,7 @@ fn journals(
 /// The cage faces against the washers on the carrier member (axial gap washerClearance each
 /// side): penalty law, friction on the relative turning. One cage per stage, so its forces
 /// are divided by the stage weight that later scales the whole stage load.
+#[inline(always)]
 fn washers(st: &Stage, laws: &Laws, f: &Frame, load: &mut StageLoad) {
     let carrier = if st.carrier_is_nut { f.nut } else { f.screw };
     let w = st.weight();
@@ -516,6 +522,7 @@ fn washers(st: &Stage, laws: &Laws, f: &Frame, load: &mut StageLoad) {
 
 /// The stage's reactions, scaled by its weight (a representative roller counts rollerCount
 /// times), onto the cage, the members' slots and the drive.
+#[inline(always)]
 fn distribute(
     st: &Stage,
     c0: usize,
