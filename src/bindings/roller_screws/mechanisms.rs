@@ -80,7 +80,6 @@ macro_rules! single_stage {
 }
 pub(crate) use single_stage;
 
-
 /// Standard PRSM: the nut's helix should equal the roller's (n_n / d_n = n_r / d_r,
 /// physics.md); seed 000's design does not meet this (5 starts on 45 mm against 1 on 10 mm).
 pub(crate) fn standard_helix_note(prefix: &str, s: &groups::Stage, notes: &mut Vec<Note>) {
