@@ -12,8 +12,9 @@
 //!   force-deflection curves, strength and buckling);
 //! - equations of motion: [`drivetrain`] (lumped) and [`rollers`] (roller level), both
 //!   offering the [`plant`] interface;
-//! - time integration: [`integrator`] (RK4, Dormand-Prince, TR-BDF2) and [`simulation`],
-//!   which owns time, state and solver of one assembly.
+//! - time integration: [`integrator`] (RK4, Dormand-Prince, TR-BDF2), [`trajectory`] (time,
+//!   state and solver of any plant, with its save and restore) and [`simulation`] (a roller
+//!   screw assembly's plant, trajectory and transmission-error statistics).
 //!
 //! The formulas and the design use only the layers before them (gear's oscillator also
 //! implements the integrator's equation-system traits); the equations of motion, the plant
@@ -33,3 +34,4 @@ pub mod ramp;
 pub mod rollers;
 pub mod simulation;
 pub mod threads;
+pub mod trajectory;

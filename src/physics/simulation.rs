@@ -1,5 +1,7 @@
-//! A simulation of one roller screw assembly: it owns time, state, the transmission-error
-//! statistics and the solver, and advances from t to exactly t + h with the inputs held.
+//! A simulation of one roller screw assembly: it owns the plant built from the assembly, a
+//! [`Trajectory`] (time, state, the chosen solver: what any plant's simulation shares), and
+//! the transmission-error statistics, and advances from t to exactly t + h with the inputs
+//! held.
 //!
 //! Step order, written once:
 //! 1. [`Simulation::new`] builds, from the [`Assembly`], each stage's elastic thread model
@@ -16,13 +18,15 @@
 use crate::contact::Laws;
 use crate::design::{Material, StageDesign};
 use crate::drivetrain::{self, DriveTrain, Held, Snapshot, MAX_STAGES};
-use crate::integrator::{Counters, Dopri5, Integrator, Nominal, OdeSystem, Rk4, StepFailure};
-use crate::integrator::{Settings, TrBdf2, MAX_DIM};
+use crate::integrator::{Counters, Settings, StepFailure, MAX_DIM};
 use crate::plant::Plant;
 use crate::rollers::{self, roller, Coupling, RollerForces, RollerLayout, RollerTrain};
 use crate::threads::{SpringCurve, StageElastic};
 use std::f64::consts::PI;
 use std::sync::Arc;
+
+use crate::trajectory::Trajectory;
+pub use crate::trajectory::{take_f64, take_u32, take_u64, take_u8};
 
 /// Which equations of motion run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -110,55 +114,6 @@ struct Built {
     rollers: Vec<rollers::Stage>,
     /// Where the roller level's states sit (unused by the lumped model).
     layout: rollers::Layout,
-}
-
-/// The chosen integrator, whose step control state is part of the simulation state.
-#[derive(Clone, Debug)]
-enum Solver {
-    Dopri5(Dopri5),
-    Rk4(Rk4),
-    TrBdf2(TrBdf2),
-}
-
-impl Solver {
-    fn new(method: Method) -> Solver {
-        match method {
-            Method::Dopri5 => Solver::Dopri5(Dopri5::default()),
-            Method::Rk4 => Solver::Rk4(Rk4::default()),
-            Method::TrBdf2 => Solver::TrBdf2(TrBdf2::default()),
-        }
-    }
-
-    fn advance<S: OdeSystem + Nominal>(
-        &mut self,
-        sys: &S,
-        t0: f64,
-        t1: f64,
-        y: &mut [f64],
-        settings: &Settings,
-    ) -> Result<u64, StepFailure> {
-        match self {
-            Solver::Dopri5(s) => s.advance_to(sys, t0, t1, y, settings),
-            Solver::Rk4(s) => s.advance_to(sys, t0, t1, y, settings),
-            Solver::TrBdf2(s) => s.advance_to(sys, t0, t1, y, settings),
-        }
-    }
-
-    fn integrator(&self) -> &dyn Integrator {
-        match self {
-            Solver::Dopri5(s) => s,
-            Solver::Rk4(s) => s,
-            Solver::TrBdf2(s) => s,
-        }
-    }
-
-    fn integrator_mut(&mut self) -> &mut dyn Integrator {
-        match self {
-            Solver::Dopri5(s) => s,
-            Solver::Rk4(s) => s,
-            Solver::TrBdf2(s) => s,
-        }
-    }
 }
 
 /// Transmission-error statistics over the communication points after the ramp, and the
@@ -291,13 +246,9 @@ pub struct Outputs {
 #[derive(Clone, Debug)]
 pub struct Simulation {
     built: Arc<Built>,
-    y: Vec<f64>,
-    time: f64,
+    traj: Trajectory,
     start_time: f64,
     stored_at_start: f64,
-    steps: u64,
-    solver: Solver,
-    settings: Settings,
     te: TeStats,
     forces: Vec<Vec<RollerForces>>,
 }
@@ -367,13 +318,9 @@ impl Simulation {
                 rollers,
                 layout,
             }),
-            y: vec![0.0; dim],
-            time: 0.0,
+            traj: Trajectory::new(dim, method, settings),
             start_time: 0.0,
             stored_at_start: 0.0,
-            steps: 0,
-            solver: Solver::new(method),
-            settings,
             te: TeStats::default(),
             forces,
         })
@@ -396,12 +343,12 @@ impl Simulation {
 
     /// The state vector.
     pub fn state(&self) -> &[f64] {
-        &self.y
+        self.traj.state()
     }
 
     /// Current time [s].
     pub fn time(&self) -> f64 {
-        self.time
+        self.traj.time()
     }
 
     /// Energy stored at the start, for the balance drive work + load work = dissipated +
@@ -412,7 +359,7 @@ impl Simulation {
 
     /// The integrator settings, changed for example by a tolerance from the importer.
     pub fn set_settings(&mut self, settings: Settings) {
-        self.settings = settings;
+        self.traj.set_settings(settings);
     }
 
     fn roller_level(&self) -> bool {
@@ -421,145 +368,75 @@ impl Simulation {
 
     /// The lumped drive train over a step with the held inputs.
     pub(crate) fn drive_train(&self, held: &Held) -> DriveTrain<'_> {
-        let a = &self.built.assembly;
-        let mut d = DriveTrain {
-            stages: a.stages.len(),
-            lead: [0.0; MAX_STAGES],
-            curve: [fallback(); MAX_STAGES],
-            damping: [0.0; MAX_STAGES],
-            mass: [0.0; MAX_STAGES],
-            held: Held {
-                start_time: self.start_time,
-                ..*held
-            },
-        };
-        for (i, st) in a.stages.iter().enumerate() {
-            d.lead[i] = st.lead;
-            d.curve[i] = &self.built.elastic[i].curve;
-            d.damping[i] = held.stage_damping[i];
-            d.mass[i] = st.moved_mass;
-        }
-        d
+        drive_view(&self.built, self.start_time, held)
     }
 
     /// The roller-level drive train over a step with the held inputs: the thread stations
     /// and shares along the rollers follow the held load.
     pub(crate) fn roller_train(&self, held: &Held) -> RollerTrain<'_> {
-        let a = &self.built.assembly;
-        let mut curves = [(fallback(), fallback()); MAX_STAGES];
-        let mut mass = [0.0; MAX_STAGES];
-        let mut lead = [0.0; MAX_STAGES];
-        let mut halves = [([(0.0, 0.0); 2], [(0.0, 0.0); 2]); MAX_STAGES];
-        for (i, st) in a.stages.iter().enumerate() {
-            let e = &self.built.elastic[i];
-            curves[i] = (&e.screw_side, &e.nut_side);
-            halves[i] = e.halves(held.external_force);
-            mass[i] = st.moved_mass;
-            lead[i] = st.lead;
-        }
-        RollerTrain {
-            stages: &self.built.rollers,
-            layout: self.built.layout,
-            curves,
-            halves,
-            laws: a.laws,
-            members: a.stages.len(),
-            mass,
-            lead,
-            held: Held {
-                start_time: self.start_time,
-                ..*held
-            },
-            coupling: a.coupling,
-        }
+        roller_view(&self.built, self.start_time, held)
     }
 
     /// Sets the start state at `start_time` with the held inputs: drive angle zero, static
     /// equilibrium under the (ramped) load, kinematic speeds.
     pub fn initialize(&mut self, held: &Held, start_time: f64) {
         self.start_time = start_time;
-        self.time = start_time;
-        self.steps = 0;
-        self.solver = Solver::new(self.built.assembly.method);
+        self.traj.restart(start_time);
         self.te = TeStats::default();
-        self.y.iter_mut().for_each(|x| *x = 0.0);
-        let mut y = std::mem::take(&mut self.y);
         self.stored_at_start = if self.roller_level() {
-            let d = self.roller_train(held);
-            d.initial(start_time, &mut y);
-            d.outputs(start_time, &y, None).stored_energy
+            let d = roller_view(&self.built, start_time, held);
+            d.initial(start_time, self.traj.state_mut());
+            d.outputs(start_time, self.traj.state(), None).stored_energy
         } else {
-            let d = self.drive_train(held);
-            d.initial(start_time, &mut y);
-            d.outputs(start_time, &y, None).stored_energy
+            let d = drive_view(&self.built, start_time, held);
+            d.initial(start_time, self.traj.state_mut());
+            d.outputs(start_time, self.traj.state(), None).stored_energy
         };
-        self.y = y;
     }
 
     /// Advances from the current time to exactly `t_end` with the inputs held. On failure
     /// the state is the last good one and the time is where it was reached.
     pub fn step(&mut self, held: &Held, t_end: f64) -> Result<(), StepFailure> {
-        // Time only moves forward (a NaN end time does nothing either).
-        if t_end.partial_cmp(&self.time) != Some(std::cmp::Ordering::Greater) {
-            return Ok(());
-        }
-        let (t0, settings) = (self.time, self.settings);
-        let mut y = std::mem::take(&mut self.y);
-        // Moved out so that the plant's view can borrow the rest of the simulation.
-        let mut solver = std::mem::replace(&mut self.solver, Solver::Rk4(Rk4::default()));
-        let result = if self.roller_level() {
-            solver.advance(&self.roller_train(held), t0, t_end, &mut y, &settings)
+        let (built, start) = (&self.built, self.start_time);
+        let advanced = if self.roller_level() {
+            self.traj.advance(&roller_view(built, start, held), t_end)?
         } else {
-            solver.advance(&self.drive_train(held), t0, t_end, &mut y, &settings)
+            self.traj.advance(&drive_view(built, start, held), t_end)?
         };
-        self.solver = solver;
-        self.y = y;
-        match result {
-            Ok(n) => {
-                self.steps += n;
-                self.time = t_end;
-                // Statistics over the steady window after the ramp, at communication points.
-                if self.time >= self.start_time + held.ramp_duration - 1e-12 {
-                    let members = self.built.assembly.stages.len();
-                    let leads: f64 = self.built.assembly.stages.iter().map(|s| s.lead).sum();
-                    let rigid = leads * self.y[drivetrain::PHI] / (2.0 * PI);
-                    let te = self.y[drivetrain::x(members - 1)] - rigid;
-                    let (dw, lw) = (
-                        self.y[drivetrain::drive_work(members)],
-                        self.y[drivetrain::load_work(members)],
-                    );
-                    self.te.add(self.time, te, dw, lw);
-                }
-            }
-            Err(e) => {
-                self.steps += e.substeps_done;
-                self.time = e.last_good_time;
-            }
+        // Statistics over the steady window after the ramp, at communication points.
+        let (t, y) = (self.traj.time(), self.traj.state());
+        if advanced && t >= self.start_time + held.ramp_duration - 1e-12 {
+            let members = self.built.assembly.stages.len();
+            let leads: f64 = self.built.assembly.stages.iter().map(|s| s.lead).sum();
+            let rigid = leads * y[drivetrain::PHI] / (2.0 * PI);
+            let te = y[drivetrain::x(members - 1)] - rigid;
+            let (dw, lw) = (
+                y[drivetrain::drive_work(members)],
+                y[drivetrain::load_work(members)],
+            );
+            self.te.add(t, te, dw, lw);
         }
-        result.map(|_| ())
+        Ok(())
     }
 
     /// Outputs at the current state with the held inputs.
     pub fn outputs(&mut self, held: &Held) -> Outputs {
         let n = self.built.assembly.stages.len();
         let mut forces = std::mem::take(&mut self.forces);
+        let (t, y) = (self.traj.time(), self.traj.state());
         let (snapshot, rollers, coupling) = if self.roller_level() {
             let d = self.roller_train(held);
-            let s = d.outputs(self.time, &self.y, Some(&mut forces));
+            let s = d.outputs(t, y, Some(&mut forces));
             (
                 s,
-                Some(d.stage_outputs(&self.y, &forces)),
-                d.coupling_forces(&self.y, s.drive_speed),
+                Some(d.stage_outputs(y, &forces)),
+                d.coupling_forces(y, s.drive_speed),
             )
         } else {
-            (
-                self.drive_train(held).outputs(self.time, &self.y, None),
-                None,
-                (0.0, 0.0),
-            )
+            (self.drive_train(held).outputs(t, y, None), None, (0.0, 0.0))
         };
         self.forces = forces;
-        let y = &self.y;
+        let y = self.traj.state();
         let mut out = Outputs {
             snapshot,
             drive_angle: y[drivetrain::PHI],
@@ -589,20 +466,7 @@ impl Simulation {
         } else {
             0.0
         };
-        let integrator = self.solver.integrator();
-        (out.counters, out.step_size) = match &self.solver {
-            // RK4: four evaluations per substep, the substep bound.
-            Solver::Rk4(_) => (
-                Counters {
-                    accepted: self.steps,
-                    rejected: 0,
-                    rhs_evaluations: 4 * self.steps,
-                },
-                self.settings.fixed_step,
-            ),
-            _ => (integrator.counters(), integrator.step_size()),
-        };
-        out.counters.accepted = self.steps;
+        (out.counters, out.step_size) = self.traj.counters();
         out
     }
 
@@ -620,7 +484,7 @@ impl Simulation {
         }
         let o = self.built.layout.roller_offset(i, j);
         let sign = st.spin_sign();
-        let y = &self.y;
+        let y = self.traj.state();
         (
             f[j].screw_contact,
             f[j].nut_contact,
@@ -631,25 +495,9 @@ impl Simulation {
 
     /// Appends the simulation state (not the built plant, which follows from the assembly).
     pub fn save(&self, out: &mut Vec<u8>) {
-        out.extend_from_slice(&(self.y.len() as u32).to_le_bytes());
-        for x in self
-            .y
-            .iter()
-            .chain([self.time, self.start_time, self.stored_at_start].iter())
-        {
+        self.traj.save(out);
+        for x in [self.start_time, self.stored_at_start] {
             out.extend_from_slice(&x.to_bits().to_le_bytes());
-        }
-        out.extend_from_slice(&self.steps.to_le_bytes());
-        let c = self.solver.integrator().control();
-        for x in [c.step, c.last_error] {
-            out.extend_from_slice(&x.to_bits().to_le_bytes());
-        }
-        for x in [
-            c.counters.accepted,
-            c.counters.rejected,
-            c.counters.rhs_evaluations,
-        ] {
-            out.extend_from_slice(&x.to_le_bytes());
         }
         out.extend_from_slice(&self.te.count.to_le_bytes());
         for x in self.te.values() {
@@ -660,38 +508,12 @@ impl Simulation {
     /// Restores a state written by [`Simulation::save`] for the same assembly; on error
     /// `self` is unchanged.
     pub fn load(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
-        let dim = take_u32(bytes)? as usize;
-        if dim != self.y.len() {
-            return Err(format!(
-                "state holds {dim} model states, this model has {}",
-                self.y.len()
-            ));
-        }
-        let mut y = vec![0.0; dim];
-        for x in y.iter_mut() {
-            *x = take_f64(bytes)?;
-        }
-        let (time, start_time, stored) = (take_f64(bytes)?, take_f64(bytes)?, take_f64(bytes)?);
-        if !y
-            .iter()
-            .chain([time, start_time, stored].iter())
-            .all(|x| x.is_finite())
-        {
+        let mut traj = self.traj.clone();
+        traj.load(bytes)?;
+        let (start_time, stored) = (take_f64(bytes)?, take_f64(bytes)?);
+        if !(start_time.is_finite() && stored.is_finite()) {
             return Err("state holds non-finite values".into());
         }
-        let steps = take_u64(bytes)?;
-        let (step, last_error) = (take_f64(bytes)?, take_f64(bytes)?);
-        if !(step.is_finite() && step >= 0.0) {
-            return Err("state holds an invalid step size".into());
-        }
-        if !(last_error.is_finite() && last_error > 0.0) {
-            return Err("state holds an invalid step-control error".into());
-        }
-        let counters = Counters {
-            accepted: take_u64(bytes)?,
-            rejected: take_u64(bytes)?,
-            rhs_evaluations: take_u64(bytes)?,
-        };
         let count = take_u64(bytes)?;
         let mut v = [0.0; 8];
         for x in v.iter_mut() {
@@ -700,17 +522,9 @@ impl Simulation {
         if !v.iter().all(|x| x.is_finite()) {
             return Err("state holds non-finite statistics".into());
         }
-        self.y = y;
-        (self.time, self.start_time, self.stored_at_start, self.steps) =
-            (time, start_time, stored, steps);
-        self.solver
-            .integrator_mut()
-            .set_control(crate::integrator::Control {
-                step,
-                last_error,
-                counters,
-            });
         let [min, max, integral, span, last_time, last_value, drive_work0, load_work0] = v;
+        self.traj = traj;
+        (self.start_time, self.stored_at_start) = (start_time, stored);
         self.te = TeStats {
             count,
             min,
@@ -726,31 +540,56 @@ impl Simulation {
     }
 }
 
-fn take<'a>(bytes: &mut &'a [u8], n: usize) -> Result<&'a [u8], String> {
-    if bytes.len() < n {
-        return Err("state is truncated".into());
+/// The lumped drive train of `built` over a step with the held inputs.
+fn drive_view<'a>(built: &'a Built, start_time: f64, held: &Held) -> DriveTrain<'a> {
+    let a = &built.assembly;
+    let mut d = DriveTrain {
+        stages: a.stages.len(),
+        lead: [0.0; MAX_STAGES],
+        curve: [fallback(); MAX_STAGES],
+        damping: [0.0; MAX_STAGES],
+        mass: [0.0; MAX_STAGES],
+        held: Held {
+            start_time,
+            ..*held
+        },
+    };
+    for (i, st) in a.stages.iter().enumerate() {
+        d.lead[i] = st.lead;
+        d.curve[i] = &built.elastic[i].curve;
+        d.damping[i] = held.stage_damping[i];
+        d.mass[i] = st.moved_mass;
     }
-    let (a, b) = bytes.split_at(n);
-    *bytes = b;
-    Ok(a)
+    d
 }
 
-/// Reads a little-endian u32 from the front of `bytes`.
-pub fn take_u32(bytes: &mut &[u8]) -> Result<u32, String> {
-    Ok(u32::from_le_bytes(take(bytes, 4)?.try_into().unwrap()))
-}
-
-/// Reads a little-endian u64 from the front of `bytes`.
-pub(crate) fn take_u64(bytes: &mut &[u8]) -> Result<u64, String> {
-    Ok(u64::from_le_bytes(take(bytes, 8)?.try_into().unwrap()))
-}
-
-/// Reads a little-endian f64 from the front of `bytes`.
-pub fn take_f64(bytes: &mut &[u8]) -> Result<f64, String> {
-    Ok(f64::from_bits(take_u64(bytes)?))
-}
-
-/// Reads one byte from the front of `bytes`.
-pub fn take_u8(bytes: &mut &[u8]) -> Result<u8, String> {
-    Ok(take(bytes, 1)?[0])
+/// The roller-level drive train of `built` over a step with the held inputs.
+fn roller_view<'a>(built: &'a Built, start_time: f64, held: &Held) -> RollerTrain<'a> {
+    let a = &built.assembly;
+    let mut curves = [(fallback(), fallback()); MAX_STAGES];
+    let mut mass = [0.0; MAX_STAGES];
+    let mut lead = [0.0; MAX_STAGES];
+    let mut halves = [([(0.0, 0.0); 2], [(0.0, 0.0); 2]); MAX_STAGES];
+    for (i, st) in a.stages.iter().enumerate() {
+        let e = &built.elastic[i];
+        curves[i] = (&e.screw_side, &e.nut_side);
+        halves[i] = e.halves(held.external_force);
+        mass[i] = st.moved_mass;
+        lead[i] = st.lead;
+    }
+    RollerTrain {
+        stages: &built.rollers,
+        layout: built.layout,
+        curves,
+        halves,
+        laws: a.laws,
+        members: a.stages.len(),
+        mass,
+        lead,
+        held: Held {
+            start_time,
+            ..*held
+        },
+        coupling: a.coupling,
+    }
 }
