@@ -614,7 +614,7 @@ fn happy_path_inverted() {
     assert_rel(w, rpm(1200.0), 1e-9, "drive.speed");
     // Seed 001: omega_p = (k_m + 2) / (2 (k_m + 1)) omega_n with k_m = d_s / d_r = 3. The
     // roller-level model's speeds are states: at one instant they vibrate about the kinematic
-    // values by a few ppm (means: src/model/tests.rs).
+    // values by a few ppm (means: src/bindings/roller_screws/tests.rs).
     assert_rel(inst.real("rollerOrbitSpeed"), 0.625 * w, 1e-4, "orbit");
     assert_rel(inst.real("rollerSpinSpeed"), 1.875 * w, 1e-4, "spin");
     // The cage floats in the journal clearance: its speed wanders about the orbit speed.
