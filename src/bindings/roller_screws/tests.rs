@@ -603,6 +603,28 @@ fn roller_level_energy_balance_closes() {
 }
 
 #[test]
+fn overload_closes_the_gear_backlash_and_still_runs() {
+    // At 120 kN (six times the rated load) the rollers float so far that the centre distance
+    // closes the gears' backlash: both flanks touch. With only one flank counted, the mesh
+    // force flipped sign at zero mesh displacement and DOPRI5's step fell to 1e-9 s near
+    // t = 0.097 s (more than 10 million evaluations by t = 0.1 s). Counted, not timed: the
+    // run must finish 0.2 s with the evaluations of an ordinary run, and its energy close.
+    let mut m = roller::<inv::Values>(1);
+    m.values.load.force = -120e3;
+    m.initialize(0.0).unwrap();
+    let mut k = 0;
+    while m.time() < 0.2 - 1e-12 {
+        k += 1;
+        m.step(k as f64 * 1e-3).unwrap();
+        let n = m.values.solver.rhs_evaluations;
+        assert!(n < 2_000_000, "{n} evaluations by t = {}", m.time());
+    }
+    assert!(m.values.stage.thread_axial_force > 110e3);
+    let r = energy_residual(&mut m);
+    assert!(r.abs() < 1e-6, "relative residual {r}");
+}
+
+#[test]
 fn roller_level_static_deflection_is_the_thread_models() {
     // Full load from the start at rest: each side of each roller carries F / n, and the
     // screw sits at the stage curve's deflection, as in the lumped model, to rounding.

@@ -368,7 +368,7 @@ impl RollerTrain<'_> {
 /// a_k), kappa = +1 external (screw gear), -1 internal (ring gear); penetration g = |delta| -
 /// b(e) with the half backlash changed by the centre distance (external: +dr sin(phi),
 /// internal: -dr sin(phi), dr = e + gamma_r xi); force k(phase) g + c g' (seed 000's mesh,
-/// gear.rs), plus seed 000's meshing impact.
+/// gear.rs), plus seed 000's meshing impact, on each flank whose gap has closed.
 #[inline(always)]
 fn gear_meshes(
     st: &Stage,
@@ -394,38 +394,44 @@ fn gear_meshes(
         let sb_g = kappa * g.sin_pressure_angle;
         let b = g.half_backlash + sb_g * (p.e + p.gr * xi);
         let bd = sb_g * (p.ed + p.grd * xi);
-        let pen = d.abs() - b;
-        if pen <= 0.0 {
-            continue;
+        // Each flank a compression-only contact, pen = +-delta - b: with backlash at most one
+        // is closed; once the centre distance has closed the backlash (b < 0) both are, and the
+        // mesh force stays continuous through delta = 0 (one flank only would flip it there).
+        let mut flank_force = 0.0;
+        for sd in [1.0f64, -1.0] {
+            let pen = sd * d - b;
+            if pen <= 0.0 {
+                continue;
+            }
+            let pend = sd * dd - bd;
+            let damp = g.damping * pend;
+            let impact = if g.impact_peak > 0.0 {
+                let rate = (g.roller_teeth * (p.psd - p.ald) / TAU).abs();
+                let tau = (phase - phase.floor()) / rate.max(1e-300);
+                crate::gear::impact_pulse(g.impact_peak, g.impact_duration, tau)
+            } else {
+                0.0
+            };
+            let fg = k * pen + damp + impact;
+            load.potential += 0.5 * k * pen * pen;
+            // Work of the damping and of the impact pulse (which may feed energy in).
+            load.dissipation += (damp + impact) * pend;
+            // Q = -fg dg/dq - (k'/2) g^2 dphase/dq; dg/dq = sd ddelta/dq - db/dq
+            let dd_da = -(rbg + kappa * rbr);
+            let e_phase = 0.5 * dk * pen * pen * g.roller_teeth / TAU;
+            q.orbit -= fg * sd * dd_da - e_phase;
+            q.skew -= fg * sd * dd_da * xi / r_orb;
+            q.spin -= fg * sd * kappa * rbr + e_phase;
+            q.float += fg * sb_g;
+            q.tilt += fg * sb_g * xi;
+            if g.internal {
+                load.nut_rotation -= fg * sd * rbg;
+            } else {
+                load.screw_rotation -= fg * sd * rbg;
+            }
+            flank_force += fg * sd;
         }
-        let sd = d.signum();
-        let pend = sd * dd - bd;
-        let damp = g.damping * pend;
-        let impact = if g.impact_peak > 0.0 {
-            let rate = (g.roller_teeth * (p.psd - p.ald) / TAU).abs();
-            let tau = (phase - phase.floor()) / rate.max(1e-300);
-            crate::gear::impact_pulse(g.impact_peak, g.impact_duration, tau)
-        } else {
-            0.0
-        };
-        let fg = k * pen + damp + impact;
-        load.potential += 0.5 * k * pen * pen;
-        // Work of the damping and of the impact pulse (which may feed energy in).
-        load.dissipation += (damp + impact) * pend;
-        // Q = -fg dg/dq - (k'/2) g^2 dphase/dq; dg/dq = sd ddelta/dq - db/dq
-        let dd_da = -(rbg + kappa * rbr);
-        let e_phase = 0.5 * dk * pen * pen * g.roller_teeth / TAU;
-        q.orbit -= fg * sd * dd_da - e_phase;
-        q.skew -= fg * sd * dd_da * xi / r_orb;
-        q.spin -= fg * sd * kappa * rbr + e_phase;
-        q.float += fg * sb_g;
-        q.tilt += fg * sb_g * xi;
-        if g.internal {
-            load.nut_rotation -= fg * sd * rbg;
-        } else {
-            load.screw_rotation -= fg * sd * rbg;
-        }
-        out.gear[side] = fg * sd;
+        out.gear[side] = flank_force;
     }
 }
 
