@@ -89,7 +89,8 @@ def _time_mean(t, y):
 
 def simulate(fmu_path, rpm, load_newton, interval_scale=1.0):
     """Raw fmpy result of one case and its ramp duration. interval_scale > 1 coarsens the
-    communication step (fewer points, the FMU's own TE statistics see fewer samples)."""
+    communication step (fewer output points; the FMU's own TE statistics come from every
+    accepted integrator step either way)."""
     omega = rpm * 2 * math.pi / 60
     ramp = 4 * math.pi / omega
     r = simulate_fmu(

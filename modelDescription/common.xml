@@ -117,13 +117,13 @@
     <Var name="rigidPosition" type="Real" unit="m" displayUnit="mm" causality="output" variability="continuous" description="Rigid-body position of the translating member from the drive angle (kinematic formula of the mechanism)"
          inputs="" initial=""/>
     <Var name="transmissionErrorMin" type="Real" unit="m" displayUnit="um" causality="output" variability="discrete"
-         inputs="" initial="" description="Smallest transmission error at the communication points after the ramp (0 before the ramp ends)"/>
+         inputs="" initial="" description="Smallest transmission error over every accepted integrator step after the ramp, independent of the output interval (0 before the ramp ends)"/>
     <Var name="transmissionErrorMax" type="Real" unit="m" displayUnit="um" causality="output" variability="discrete"
-         inputs="" initial="" description="Largest transmission error at the communication points after the ramp (0 before the ramp ends)"/>
+         inputs="" initial="" description="Largest transmission error over every accepted integrator step after the ramp, independent of the output interval (0 before the ramp ends)"/>
     <Var name="transmissionErrorPeakToPeak" type="Real" unit="m" displayUnit="um" causality="output" variability="discrete"
          inputs="" initial="" description="transmissionErrorMax - transmissionErrorMin (seed 001 Tables 5 and 6)"/>
     <Var name="transmissionErrorMean" type="Real" unit="m" displayUnit="um" causality="output" variability="discrete"
-         inputs="" initial="" description="Time average (trapezoidal, over the communication points) of the transmission error after the ramp"/>
+         inputs="" initial="" description="Time average (trapezoidal, over every accepted integrator step) of the transmission error after the ramp"/>
     <Var name="transmissionError" type="Real" unit="m" displayUnit="um" causality="output" variability="continuous" description="Transmission error: load.position minus rigidPosition (seed 001: simulated minus theoretical position)"
          inputs="" initial="/load.force /ramp.duration @Stage @Dynamics @Material"/>
   </Group>

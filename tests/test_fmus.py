@@ -466,3 +466,26 @@ def test_every_roller_outputs(fmus):
     assert np.all(np.abs(per_roller / np.mean(per_roller) - 1) < 0.01)
     assert r["roller[9].screwContactForce"][-1] == 0.0  # no ninth roller
     assert r["roller[8].spinSpeed"][-1] == pytest.approx(r["rollerSpinSpeed"][-1], rel=1e-3)
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_statistics_do_not_depend_on_the_output_interval(fmus, name):
+    """Transmission-error statistics, efficiency and energy account of each default experiment
+    with output intervals from the default experiment's step to longer than the run (a single
+    communication step): they come from every accepted integrator step, so they agree."""
+    md = read_model_description(fmus[name])
+    step, stop = float(md.defaultExperiment.stepSize), float(md.defaultExperiment.stopTime)
+    names = ["transmissionErrorPeakToPeak", "transmissionErrorMean", "transmissionErrorMin",
+             "transmissionErrorMax", "energy.efficiency", "energy.driveWork", "energy.dissipated"]
+    runs = {}
+    for interval in [step, 100 * step, 5 * stop]:
+        r = simulate_fmu(fmus[name], output_interval=interval, output=names)
+        assert r["time"][-1] == pytest.approx(stop)
+        runs[interval] = {n: r[n][-1] for n in names}
+    fine = runs[step]
+    assert fine["transmissionErrorPeakToPeak"] > 0 and fine["energy.efficiency"] > 0.5, fine
+    for interval, s in runs.items():
+        # The integrator's steps depend a little on where the communication points cut them.
+        assert s["transmissionErrorPeakToPeak"] == pytest.approx(fine["transmissionErrorPeakToPeak"], rel=0.05), interval
+        for n in names[1:]:
+            assert s[n] == pytest.approx(fine[n], rel=1e-4), (interval, n)

@@ -69,7 +69,8 @@ impl Rk4 {
     }
 
     /// Advance `y` from `t0` to exactly `t1`; returns the substeps taken.
-    #[allow(clippy::needless_range_loop)] // stage arrays indexed together
+    /// Without an observer: the tests' entry.
+    #[cfg(test)]
     pub fn advance<S: OdeSystem>(
         &mut self,
         sys: &S,
@@ -77,6 +78,20 @@ impl Rk4 {
         t1: f64,
         y: &mut [f64],
         max_step: f64,
+    ) -> Result<u64, StepFailure> {
+        self.advance_observed(sys, t0, t1, y, max_step, &mut |_, _| {})
+    }
+
+    /// [`Rk4::advance`], calling `observe(t, y)` after every substep.
+    #[allow(clippy::needless_range_loop)] // stage arrays indexed together
+    pub fn advance_observed<S: OdeSystem>(
+        &mut self,
+        sys: &S,
+        t0: f64,
+        t1: f64,
+        y: &mut [f64],
+        max_step: f64,
+        observe: &mut dyn FnMut(f64, &[f64]),
     ) -> Result<u64, StepFailure> {
         let n = sys.dim();
         fit(
@@ -127,6 +142,7 @@ impl Rk4 {
                     substeps_done: i,
                 });
             }
+            observe(t_end, &y[..n]);
         }
         Ok(steps)
     }
@@ -137,6 +153,7 @@ impl Rk4 {
 /// is not).
 pub(crate) trait Integrator {
     /// Advances `y` from `t0` to exactly `t1`; returns the (sub)steps taken.
+    /// `observe(t, y)` is called after every accepted step.
     fn advance_to<S: OdeSystem + Nominal>(
         &mut self,
         sys: &S,
@@ -144,6 +161,7 @@ pub(crate) trait Integrator {
         t1: f64,
         y: &mut [f64],
         settings: &Settings,
+        observe: &mut dyn FnMut(f64, &[f64]),
     ) -> Result<u64, StepFailure>
     where
         Self: Sized;
@@ -200,8 +218,9 @@ impl Integrator for Rk4 {
         t1: f64,
         y: &mut [f64],
         settings: &Settings,
+        observe: &mut dyn FnMut(f64, &[f64]),
     ) -> Result<u64, StepFailure> {
-        self.advance(sys, t0, t1, y, settings.fixed_step)
+        self.advance_observed(sys, t0, t1, y, settings.fixed_step, observe)
     }
     fn control(&self) -> Control {
         Control {
@@ -221,8 +240,9 @@ impl Integrator for Dopri5 {
         t1: f64,
         y: &mut [f64],
         settings: &Settings,
+        observe: &mut dyn FnMut(f64, &[f64]),
     ) -> Result<u64, StepFailure> {
-        self.advance(sys, t0, t1, y, settings.tolerance())
+        self.advance_observed(sys, t0, t1, y, settings.tolerance(), observe)
     }
     fn control(&self) -> Control {
         Control {
@@ -244,8 +264,9 @@ impl Integrator for TrBdf2 {
         t1: f64,
         y: &mut [f64],
         settings: &Settings,
+        observe: &mut dyn FnMut(f64, &[f64]),
     ) -> Result<u64, StepFailure> {
-        self.advance(sys, t0, t1, y, settings.tolerance())
+        self.advance_observed(sys, t0, t1, y, settings.tolerance(), observe)
     }
     fn control(&self) -> Control {
         Control {
@@ -476,7 +497,8 @@ const TRBDF2_CONTROL: StepControl = StepControl {
 
 impl Dopri5 {
     /// Advance `y` from `t0` to exactly `t1` with local error control.
-    #[allow(clippy::needless_range_loop)] // stage arrays indexed together
+    /// Without an observer: the tests' entry.
+    #[cfg(test)]
     pub fn advance<S: OdeSystem + Nominal>(
         &mut self,
         sys: &S,
@@ -484,6 +506,20 @@ impl Dopri5 {
         t1: f64,
         y: &mut [f64],
         tol: Tolerance,
+    ) -> Result<u64, StepFailure> {
+        self.advance_observed(sys, t0, t1, y, tol, &mut |_, _| {})
+    }
+
+    /// [`Dopri5::advance`], calling `observe(t, y)` after every accepted step.
+    #[allow(clippy::needless_range_loop)] // stage arrays indexed together
+    pub fn advance_observed<S: OdeSystem + Nominal>(
+        &mut self,
+        sys: &S,
+        t0: f64,
+        t1: f64,
+        y: &mut [f64],
+        tol: Tolerance,
+        observe: &mut dyn FnMut(f64, &[f64]),
     ) -> Result<u64, StepFailure> {
         let n = sys.dim();
         {
@@ -553,6 +589,7 @@ impl Dopri5 {
                 accepted += 1;
                 self.counters.accepted += 1;
                 fail_streak = 0;
+                observe(t, &y[..n]);
                 let (k0, rest) = self.k.split_at_mut(1);
                 k0[0][..n].copy_from_slice(&rest[5][..n]);
                 let en = en.max(1e-10);
@@ -770,7 +807,8 @@ impl TrBdf2 {
     }
 
     /// Advance `y` from `t0` to exactly `t1` with local error control.
-    #[allow(clippy::needless_range_loop)] // stage arrays indexed together
+    /// Without an observer: the tests' entry.
+    #[cfg(test)]
     pub fn advance<S: OdeSystem + Nominal>(
         &mut self,
         sys: &S,
@@ -778,6 +816,20 @@ impl TrBdf2 {
         t1: f64,
         y: &mut [f64],
         tol: Tolerance,
+    ) -> Result<u64, StepFailure> {
+        self.advance_observed(sys, t0, t1, y, tol, &mut |_, _| {})
+    }
+
+    /// [`TrBdf2::advance`], calling `observe(t, y)` after every accepted step.
+    #[allow(clippy::needless_range_loop)] // stage arrays indexed together
+    pub fn advance_observed<S: OdeSystem + Nominal>(
+        &mut self,
+        sys: &S,
+        t0: f64,
+        t1: f64,
+        y: &mut [f64],
+        tol: Tolerance,
+        observe: &mut dyn FnMut(f64, &[f64]),
     ) -> Result<u64, StepFailure> {
         let n = sys.dim();
         {
@@ -799,13 +851,13 @@ impl TrBdf2 {
         }
         // The derivative at the step's start, moved out so that the Jacobian can borrow self.
         let mut f0 = std::mem::take(&mut self.f_start);
-        let result = self.steps(sys, t0, t1, y, tol, &mut f0);
+        let result = self.steps(sys, t0, t1, y, tol, &mut f0, observe);
         self.f_start = f0;
         result
     }
 
-    /// The steps of [`TrBdf2::advance`], with the start derivative in `f0`.
-    #[allow(clippy::needless_range_loop)] // stage arrays indexed together
+    /// The steps of [`TrBdf2::advance_observed`], with the start derivative in `f0`.
+    #[allow(clippy::needless_range_loop, clippy::too_many_arguments)] // stage arrays indexed together
     fn steps<S: OdeSystem + Nominal>(
         &mut self,
         sys: &S,
@@ -814,6 +866,7 @@ impl TrBdf2 {
         y: &mut [f64],
         tol: Tolerance,
         f0: &mut [f64],
+        observe: &mut dyn FnMut(f64, &[f64]),
     ) -> Result<u64, StepFailure> {
         let n = sys.dim();
         let (d, w) = (TRBDF2_D, TRBDF2_W);
@@ -885,6 +938,7 @@ impl TrBdf2 {
                 accepted += 1;
                 self.counters.accepted += 1;
                 failures = 0;
+                observe(t, &y[..n]);
                 self.step = TRBDF2_CONTROL.accepted(h, err, last, self.step);
                 h = self.step;
                 fresh_jacobian = false;

@@ -116,7 +116,7 @@ struct Built {
     layout: rollers::Layout,
 }
 
-/// Transmission-error statistics over the communication points after the ramp, and the
+/// Transmission-error statistics over the accepted integrator steps after the ramp, and the
 /// work done when the window opened (efficiency over the window).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct TeStats {
@@ -178,7 +178,7 @@ impl TeStats {
 /// Transmission-error statistics after the ramp (zero before the window opens).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct TeSummary {
-    /// Smallest and largest transmission error at the communication points [m].
+    /// Smallest transmission error over the accepted steps after the ramp [m].
     pub min: f64,
     /// Largest transmission error [m].
     pub max: f64,
@@ -398,23 +398,27 @@ impl Simulation {
     /// the state is the last good one and the time is where it was reached.
     pub fn step(&mut self, held: &Held, t_end: f64) -> Result<(), StepFailure> {
         let (built, start) = (&self.built, self.start_time);
-        let advanced = if self.roller_level() {
-            self.traj.advance(&roller_view(built, start, held), t_end)?
-        } else {
-            self.traj.advance(&drive_view(built, start, held), t_end)?
+        // Statistics over the steady window after the ramp, from every accepted step, so
+        // that they do not depend on the communication (output) interval.
+        let window = start + held.ramp_duration - 1e-12;
+        let members = built.assembly.stages.len();
+        let leads: f64 = built.assembly.stages.iter().map(|s| s.lead).sum();
+        let te = &mut self.te;
+        let mut observe = |t: f64, y: &[f64]| {
+            if t >= window {
+                let rigid = leads * y[drivetrain::PHI] / (2.0 * PI);
+                te.add(
+                    t,
+                    y[drivetrain::x(members - 1)] - rigid,
+                    y[drivetrain::drive_work(members)],
+                    y[drivetrain::load_work(members)],
+                );
+            }
         };
-        // Statistics over the steady window after the ramp, at communication points.
-        let (t, y) = (self.traj.time(), self.traj.state());
-        if advanced && t >= self.start_time + held.ramp_duration - 1e-12 {
-            let members = self.built.assembly.stages.len();
-            let leads: f64 = self.built.assembly.stages.iter().map(|s| s.lead).sum();
-            let rigid = leads * y[drivetrain::PHI] / (2.0 * PI);
-            let te = y[drivetrain::x(members - 1)] - rigid;
-            let (dw, lw) = (
-                y[drivetrain::drive_work(members)],
-                y[drivetrain::load_work(members)],
-            );
-            self.te.add(t, te, dw, lw);
+        if built.rollers.is_empty() {
+            self.traj.advance(&drive_view(built, start, held), t_end, &mut observe)?;
+        } else {
+            self.traj.advance(&roller_view(built, start, held), t_end, &mut observe)?;
         }
         Ok(())
     }

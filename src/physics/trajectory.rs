@@ -31,11 +31,12 @@ impl Solver {
         t1: f64,
         y: &mut [f64],
         settings: &Settings,
+        observe: &mut dyn FnMut(f64, &[f64]),
     ) -> Result<u64, StepFailure> {
         match self {
-            Solver::Dopri5(s) => s.advance_to(sys, t0, t1, y, settings),
-            Solver::Rk4(s) => s.advance_to(sys, t0, t1, y, settings),
-            Solver::TrBdf2(s) => s.advance_to(sys, t0, t1, y, settings),
+            Solver::Dopri5(s) => s.advance_to(sys, t0, t1, y, settings, observe),
+            Solver::Rk4(s) => s.advance_to(sys, t0, t1, y, settings, observe),
+            Solver::TrBdf2(s) => s.advance_to(sys, t0, t1, y, settings, observe),
         }
     }
 
@@ -108,13 +109,15 @@ impl Trajectory {
         self.settings = settings;
     }
 
-    /// Advances from the current time to exactly `t_end`; Ok(false) when `t_end` is not
-    /// after the current time (time only moves forward; a NaN end time does nothing). On
-    /// failure the state is the last good one and the time is where it was reached.
+    /// Advances from the current time to exactly `t_end`, calling `observe(t, y)` after every
+    /// accepted step; Ok(false) when `t_end` is not after the current time (time only moves
+    /// forward; a NaN end time does nothing). On failure the state is the last good one and
+    /// the time is where it was reached.
     pub(crate) fn advance<S: OdeSystem + Nominal>(
         &mut self,
         sys: &S,
         t_end: f64,
+        observe: &mut dyn FnMut(f64, &[f64]),
     ) -> Result<bool, StepFailure> {
         if t_end.partial_cmp(&self.time) != Some(std::cmp::Ordering::Greater) {
             return Ok(false);
@@ -122,7 +125,7 @@ impl Trajectory {
         let settings = self.settings;
         match self
             .solver
-            .advance(sys, self.time, t_end, &mut self.y, &settings)
+            .advance(sys, self.time, t_end, &mut self.y, &settings, observe)
         {
             Ok(n) => {
                 self.steps += n;

@@ -395,7 +395,8 @@ fn transmission_error_statistics_after_the_ramp() {
         m.values.transmission.transmission_error_peak_to_peak, 0.0,
         "nothing before the ramp ends"
     );
-    // A load change after the ramp: the statistics follow TE at the communication points.
+    // A load change after the ramp: the statistics cover every accepted step, the
+    // communication points among them.
     run(&mut m, 0.15, 1e-3);
     let te_steady = m.values.transmission.transmission_error;
     m.values.load.force = -10e3;
@@ -408,12 +409,39 @@ fn transmission_error_statistics_after_the_ramp() {
         seen = (seen.0.min(te), seen.1.max(te));
     }
     let t = &m.values.transmission;
-    assert_eq!(t.transmission_error_max, seen.1.max(te_steady));
+    assert!(t.transmission_error_max >= seen.1.max(te_steady));
     assert!(t.transmission_error_min <= te_steady + 1e-15 && t.transmission_error_min <= seen.0);
     assert!(
         t.transmission_error_mean > t.transmission_error_min
             && t.transmission_error_mean < t.transmission_error_max
     );
+}
+
+#[test]
+fn statistics_do_not_depend_on_the_output_interval() {
+    // The inverted default experiment at roller level with communication steps of 1e-4, 1e-2
+    // and 0.2 s (one step): statistics from every accepted integrator step agree; from the
+    // communication points they did not (peak to peak 0.019 against 0.0255 um, efficiency 0
+    // with a single step).
+    let stats = |h: f64| {
+        let mut m = roller::<inv::Values>(1);
+        m.initialize(0.0).unwrap();
+        run(&mut m, 0.2, h);
+        let t = &m.values.transmission;
+        (
+            t.transmission_error_peak_to_peak,
+            t.transmission_error_mean,
+            m.values.energy.efficiency,
+        )
+    };
+    let fine = stats(1e-4);
+    assert!(fine.0 > 0.0 && fine.2 > 0.5, "{fine:?}");
+    for h in [1e-2, 0.2] {
+        let s = stats(h);
+        assert_relative_eq!(s.0, fine.0, max_relative = 0.05);
+        assert_relative_eq!(s.1, fine.1, max_relative = 1e-4);
+        assert_relative_eq!(s.2, fine.2, max_relative = 1e-4);
+    }
 }
 
 #[test]
