@@ -82,7 +82,8 @@ impl Rk4 {
         self.advance_observed(sys, t0, t1, y, max_step, &mut |_, _| {})
     }
 
-    /// [`Rk4::advance`], calling `observe(t, y)` after every substep.
+    /// Advances `y` from `t0` to exactly `t1` in equal substeps, calling `observe(t, y)` after
+    /// every substep; returns the substeps taken.
     #[allow(clippy::needless_range_loop)] // stage arrays indexed together
     pub fn advance_observed<S: OdeSystem>(
         &mut self,
@@ -510,7 +511,8 @@ impl Dopri5 {
         self.advance_observed(sys, t0, t1, y, tol, &mut |_, _| {})
     }
 
-    /// [`Dopri5::advance`], calling `observe(t, y)` after every accepted step.
+    /// Advances `y` from `t0` to exactly `t1` with local error control, calling
+    /// `observe(t, y)` after every accepted step.
     #[allow(clippy::needless_range_loop)] // stage arrays indexed together
     pub fn advance_observed<S: OdeSystem + Nominal>(
         &mut self,
@@ -820,7 +822,8 @@ impl TrBdf2 {
         self.advance_observed(sys, t0, t1, y, tol, &mut |_, _| {})
     }
 
-    /// [`TrBdf2::advance`], calling `observe(t, y)` after every accepted step.
+    /// Advances `y` from `t0` to exactly `t1` with local error control, calling
+    /// `observe(t, y)` after every accepted step.
     #[allow(clippy::needless_range_loop)] // stage arrays indexed together
     pub fn advance_observed<S: OdeSystem + Nominal>(
         &mut self,

@@ -416,9 +416,11 @@ impl Simulation {
             }
         };
         if built.rollers.is_empty() {
-            self.traj.advance(&drive_view(built, start, held), t_end, &mut observe)?;
+            self.traj
+                .advance(&drive_view(built, start, held), t_end, &mut observe)?;
         } else {
-            self.traj.advance(&roller_view(built, start, held), t_end, &mut observe)?;
+            self.traj
+                .advance(&roller_view(built, start, held), t_end, &mut observe)?;
         }
         Ok(())
     }
