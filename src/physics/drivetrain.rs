@@ -7,7 +7,8 @@
 //!   F_i  = f_i(u_i) + c_i u_i'                               (thread axial force on member i;
 //!                                                             f_i the stage's elastic thread curve)
 //!   m_i x_i'' = F_i - F_{i+1},   m_S x_S'' = F_S + r(t) F_ext  (S = last stage, the load)
-//!   T_m  = sum_i L_i F_i / (2 pi)                            (torque the threads take, ideal)
+//!   T_m  = sum_i [L_i F_i / (2 pi) + T_loss,i]               (torque the threads take; the
+//!                                                             loss a lossy gear, loss_torque)
 //!   speed-driven:  phi' = r(t) omega_cmd
 //!   torque-driven: J omega' = r(t) T_cmd - T_m
 //! The single stage is the rigid kinematics of seeds 001/003 plus compliance; the two-stage
@@ -38,6 +39,13 @@ pub struct DriveTrain<'a> {
     pub damping: [f64; MAX_STAGES],
     /// Mass moved by each stage [kg]; the last is the payload.
     pub mass: [f64; MAX_STAGES],
+    /// Thread friction of each stage as a lossy gear: forward and back-driven efficiency
+    /// (closed form of [`crate::efficiency`], from the flank kinematics and the roller level's
+    /// friction law; (1, 1) without friction) [-].
+    pub efficiency: [(f64, f64); MAX_STAGES],
+    /// Drive speed below which the loss torque fades to zero with the speed (the friction
+    /// law's static slip speed, turned into drive speed through the lead) [rad/s].
+    pub loss_speed: [f64; MAX_STAGES],
     /// Drive and load inputs, held over the step.
     pub held: Held,
 }
@@ -133,6 +141,24 @@ pub struct Snapshot {
 }
 
 impl DriveTrain<'_> {
+    /// Friction torque of stage i on the drive, a lossy gear: with the ideal torque
+    /// T = L F / (2 pi), the loss |T| sgn(omega) (1/eta - 1) while the drive drives (T omega
+    /// > 0) and |T| sgn(omega) (1 - eta') while the load drives back (eta' <= 0: self-locking,
+    /// the loss is at least the load's torque). The sign of omega is smoothed by STEP over
+    /// |omega| < loss_speed; both branches meet at T omega = 0, where the loss is zero. Its
+    /// power |T omega| (...) >= 0 is dissipated.
+    pub fn loss_torque(&self, i: usize, ideal_torque: f64, omega: f64) -> f64 {
+        let (eta_f, eta_b) = self.efficiency[i];
+        let c = if ideal_torque * omega >= 0.0 {
+            1.0 / eta_f - 1.0
+        } else {
+            1.0 - eta_b
+        };
+        let w = self.loss_speed[i];
+        let sgn = crate::ramp::step(omega, -w, -1.0, w, 1.0);
+        ideal_torque.abs() * sgn * c
+    }
+
     /// Ramp factor r(t) of the held inputs at time `t` [s].
     pub fn ramp(&self, t: f64) -> f64 {
         self.held.ramp(t)
@@ -174,7 +200,8 @@ impl DriveTrain<'_> {
         s.deflection[..n].copy_from_slice(&u[..n]);
         s.thread_force[..n].copy_from_slice(&f[..n]);
         for i in 0..n {
-            s.drive_torque += self.lead[i] * f[i] / (2.0 * PI);
+            let ideal = self.lead[i] * f[i] / (2.0 * PI);
+            s.drive_torque += ideal + self.loss_torque(i, ideal, omega);
             s.rigid_position += self.lead[i] * y[PHI] / (2.0 * PI);
             s.stored_energy += self.curve[i].energy(u[i]) + 0.5 * self.mass[i] * y[v(i)] * y[v(i)];
         }
@@ -223,8 +250,10 @@ impl OdeSystem for DriveTrain<'_> {
             };
             dy[x(i)] = y[v(i)];
             dy[v(i)] = (f[i] - next) / self.mass[i];
-            torque += self.lead[i] * f[i] / (2.0 * PI);
-            dissipation += self.damping[i] * ud[i] * ud[i];
+            let ideal = self.lead[i] * f[i] / (2.0 * PI);
+            let loss = self.loss_torque(i, ideal, omega);
+            torque += ideal + loss;
+            dissipation += self.damping[i] * ud[i] * ud[i] + loss * omega;
         }
         dy[PHI] = omega;
         let drive_power = if self.held.torque_driven {

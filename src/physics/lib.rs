@@ -25,7 +25,9 @@
 pub mod contact;
 pub mod design;
 pub mod drivetrain;
+pub mod efficiency;
 pub mod elastic;
+pub mod flank;
 pub mod gear;
 pub mod integrator;
 pub mod kinematics;

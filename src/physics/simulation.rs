@@ -18,11 +18,12 @@
 use crate::contact::Laws;
 use crate::design::{Material, StageDesign};
 use crate::drivetrain::{self, DriveTrain, Held, Snapshot, MAX_STAGES};
+use crate::efficiency;
 use crate::integrator::{Counters, Settings, StepFailure, MAX_DIM};
 use crate::plant::Plant;
 use crate::rollers::{self, roller, Coupling, RollerForces, RollerLayout, RollerTrain};
 use crate::threads::{SpringCurve, StageElastic};
-use std::f64::consts::PI;
+use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
 
 use crate::trajectory::Trajectory;
@@ -112,6 +113,9 @@ struct Built {
     assembly: Assembly,
     elastic: Vec<StageElastic>,
     rollers: Vec<rollers::Stage>,
+    /// Each stage's representative-roller parameters, for the lumped model's lossy gear (the
+    /// closed-form efficiency of the flank kinematics).
+    friction: Vec<rollers::Stage>,
     /// Where the roller level's states sit (unused by the lumped model).
     layout: rollers::Layout,
 }
@@ -295,6 +299,21 @@ impl Simulation {
                 })
                 .collect()
         };
+        let friction: Vec<rollers::Stage> = assembly
+            .stages
+            .iter()
+            .zip(&elastic)
+            .map(|(st, el)| {
+                rollers::Stage::build(
+                    &st.design,
+                    &st.layout,
+                    el,
+                    false,
+                    assembly.material.density,
+                    assembly.mesh_transition,
+                )
+            })
+            .collect();
         let layout = rollers::Layout::new(n, &rollers, assembly.coupling.is_some());
         let dim = if rollers.is_empty() {
             drivetrain::dim(n)
@@ -316,6 +335,7 @@ impl Simulation {
                 assembly,
                 elastic,
                 rollers,
+                friction,
                 layout,
             }),
             traj: Trajectory::new(dim, method, settings),
@@ -555,12 +575,29 @@ fn drive_view<'a>(built: &'a Built, start_time: f64, held: &Held) -> DriveTrain<
         curve: [fallback(); MAX_STAGES],
         damping: [0.0; MAX_STAGES],
         mass: [0.0; MAX_STAGES],
+        efficiency: [(1.0, 1.0); MAX_STAGES],
+        loss_speed: [1.0; MAX_STAGES],
         held: Held {
             start_time,
             ..*held
         },
     };
+    let f = &a.laws.friction;
     for (i, st) in a.stages.iter().enumerate() {
+        // The closed form at the held load and a sliding speed of 0.1 m/s, far above the
+        // friction law's transition (the efficiency does not depend on speed there).
+        let stage = &built.friction[i];
+        let w_ref = TAU * 0.1 / st.lead;
+        let load = held.external_force.abs().max(1.0);
+        let e = efficiency::stage_efficiency(
+            stage,
+            w_ref,
+            load,
+            f.dynamic_coefficient,
+            f.static_velocity,
+        );
+        d.efficiency[i] = (e.forward, e.backward);
+        d.loss_speed[i] = TAU * f.static_velocity / st.lead;
         d.lead[i] = st.lead;
         d.curve[i] = &built.elastic[i].curve;
         d.damping[i] = held.stage_damping[i];

@@ -935,3 +935,45 @@ fn gears_that_cannot_mesh_are_refused() {
     let e = m.initialize(0.0).unwrap_err();
     assert!(e.contains("contact ratio"), "{e}");
 }
+
+#[test]
+#[ignore]
+fn dbg_print_runs() {
+    fn show<V: Mechanism>(name: &str, model: i32, t: f64, h: f64) {
+        let mut m = roller::<V>(model);
+        m.initialize(0.0).unwrap();
+        let mut k = 0u64;
+        while m.time() < t - 1e-12 {
+            k += 1;
+            m.step(k as f64 * h).unwrap();
+        }
+        let get = |name: &str| {
+            let info = V::variables().iter().find(|i| i.name == name).unwrap();
+            m.values.real(info.vr).unwrap()
+        };
+        let w = get("drive.speed");
+        let f = get("load.force").abs();
+        eprintln!(
+            "{name} m{model}: eff {:.4} torque {:.3} speed {w:.3} F {f}",
+            get("energy.efficiency"),
+            get("drive.torque")
+        );
+        let sim = m.sim.as_ref().unwrap();
+        for st in sim.roller_stages() {
+            let e = physics::efficiency::stage_efficiency(st, w, f, 0.1, 1e-3);
+            eprintln!("  closed form: {e:?}");
+            for (i, fl) in st.flanks.iter().enumerate() {
+                eprintln!("  side {i}: {:?}", fl[0]);
+            }
+        }
+        for fs in sim.roller_forces() {
+            eprintln!("  forces {:?}", fs[0]);
+        }
+    }
+    show::<inv::Values>("inv", 1, 0.2, 1e-3);
+    show::<inv::Values>("inv", 0, 0.2, 1e-3);
+    show::<std_::Values>("std", 1, 0.12, 1e-3);
+    show::<std_::Values>("std", 0, 0.12, 1e-3);
+    show::<two::Values>("two", 1, 2.7, 1e-2);
+    show::<two::Values>("two", 0, 2.7, 1e-2);
+}

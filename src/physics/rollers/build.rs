@@ -1,8 +1,10 @@
 //! From a stage's design to its roller-level parameters: the layout of its members, the
 //! roller's mass and inertias, the gears and journals.
 
-use super::{Axial, Gears, Member, Rotation, Stage};
+use super::{Axial, FlankKinematics, Gears, Member, Rotation, Stage};
 use crate::design::StageDesign;
+use crate::elastic;
+use crate::flank::FlankPair;
 use crate::gear;
 use crate::kinematics;
 use crate::threads::StageElastic;
@@ -46,6 +48,23 @@ impl RollerLayout {
             member_hand: -1.0,
             roller_hand: -1.0,
         }
+    }
+}
+
+/// The flank pair of one side of a stage for the contact search, with the layout's hands.
+pub fn flank_pair(s: &StageDesign, lay: &RollerLayout, screw: bool) -> FlankPair {
+    let (radius, starts) = if screw {
+        (0.5 * s.screw_pitch_diameter, s.screw_starts)
+    } else {
+        (0.5 * s.nut_pitch_diameter(), s.nut_starts)
+    };
+    FlankPair {
+        screw_side: screw,
+        member_radius: radius,
+        roller_radius: 0.5 * s.roller_pitch_diameter,
+        member_lead: lay.member_hand * kinematics::lead(starts, s.pitch),
+        roller_lead: lay.roller_hand * s.pitch,
+        flank_angle: s.flank_angle,
     }
 }
 
@@ -107,6 +126,28 @@ impl Stage {
             thread_damping: 2.0 * s.axial_damping / n as f64,
             tan_beta: s.flank_angle.tan(),
             thread_clearance: s.thread_clearance,
+            flanks: [true, false].map(|screw| {
+                let pair = flank_pair(s, lay, screw);
+                [1.0, -1.0].map(|sg| {
+                    let c = pair.contact(sg);
+                    let pitch_point = if screw {
+                        0.5 * s.screw_pitch_diameter
+                    } else {
+                        0.5 * s.nut_pitch_diameter()
+                    };
+                    FlankKinematics {
+                        offset: [c.point[0] - pitch_point, c.point[1]],
+                        rows: pair.rows(&c),
+                        normal_axial: c.normal[2],
+                    }
+                })
+            }),
+            spin_radius: [&el.hertz_screw, &el.hertz_nut].map(|h| {
+                // a = a* (3 Q / (E' sum_rho))^(1/3) per contact at Q = N / threads (Harris).
+                let (_, e) = elastic::elliptic_ke(1.0 - 1.0 / (h.kappa * h.kappa));
+                let per_thread = 3.0 / (h.e_prime * h.sum_rho * s.engaged_threads.max(1) as f64);
+                2.0 * e / PI * h.a_star * per_thread.cbrt()
+            }),
             gears: Gears {
                 internal: lay.internal_gears,
                 mating_base_radius: 0.5 * s.gear_module * s.mating_gear_teeth as f64 * cos_a,

@@ -5,11 +5,13 @@
 //! (threads, gears, journals per roller; washers per stage; the coupling last): floating-point
 //! sums depend on it, and the restore and reference tests rely on bit-identical results.
 
+use super::ThreadSideForces;
 use super::{
     body, roller, Acc, MemberState, RollerForces, RollerTrain, Stage, DRIVE_SLOT, NO_SLOT, TAU,
 };
 use crate::contact::{creep, norm2, penalty_energy, sliding, Laws};
 use crate::drivetrain::{v, x, PHI};
+use crate::flank::{SlipRow, SpinSlide};
 use crate::threads::SpringCurve;
 
 /// Generalized forces on one roller's coordinates: orbit, spin, axial, skew, float, tilt.
@@ -228,6 +230,7 @@ impl RollerTrain<'_> {
         };
         let rho_sign = if screw { 1.0 } else { -1.0 };
         let (mut normal, mut axial, mut station_n) = (0.0, 0.0, 0.0);
+        let mut flank_normal = [0.0f64; 2];
         for &(wh, xi) in halves.iter() {
             if wh <= 0.0 {
                 continue;
@@ -252,12 +255,13 @@ impl RollerTrain<'_> {
             let c_h = wh * st.thread_damping;
             let mut f_ax = 0.0;
             let mut f_rad = 0.0;
-            for (sg, x, xd) in [
-                (1.0, u - rho - half_c, ud - rhod),
-                (-1.0, -u - rho - half_c, -ud - rhod),
+            for (fl, sg, x, xd) in [
+                (0usize, 1.0, u - rho - half_c, ud - rhod),
+                (1, -1.0, -u - rho - half_c, -ud - rhod),
             ] {
                 if x > 0.0 {
                     let fe = wh * curve.force(x).0;
+                    flank_normal[fl] += fe;
                     let f = fe + c_h * xd;
                     if energy {
                         load.potential += wh * curve.energy(x);
@@ -298,29 +302,42 @@ impl RollerTrain<'_> {
         } else {
             0.0
         };
-        let (f1, f2, rates) =
-            self.thread_friction(st, &m, p, screw, n_side, xs, creep_state, q, load);
-        let (rs, rn) = (st.screw_radius, st.nut_radius);
+        let weight = if normal > 0.0 {
+            flank_normal[0] / normal
+        } else {
+            1.0
+        };
+        let fr = self.thread_friction(st, &m, p, screw, n_side, weight, xs, creep_state, q, load);
+        let side = ThreadSideForces {
+            normal: n_side,
+            flanks: [flank_normal[0] / to_normal, flank_normal[1] / to_normal],
+            friction: fr.components,
+            spin_moment: fr.spin_moment,
+        };
         if screw {
-            load.screw_rotation += f1 * rs;
-            load.screw_axial += f2 * st.sin_beta;
             out.screw_contact = n_side;
             out.screw_axial = axial;
-            out.screw_friction = norm2(f1, f2);
+            out.screw_friction = norm2(fr.f1, fr.f2);
+            out.screw = side;
         } else {
-            load.nut_rotation += f1 * rn;
-            load.nut_axial += f2 * st.sin_beta;
             out.nut_contact = n_side;
             out.nut_axial = -axial;
-            out.nut_friction = norm2(f1, f2);
+            out.nut_friction = norm2(fr.f1, fr.f2);
+            out.nut = side;
         }
-        rates
+        fr.rates
     }
 
-    /// Creep friction of a thread side at its load centre xs: slip of the roller against the
-    /// member at the pitch point, circumferential R a' -/+ r_r psi' - r_m th_m', along the
-    /// flank sin(beta) (z' - z_m'); the creep law (contact.rs) relaxes over the rolling
-    /// length. Returns the friction components and the creep state's rates.
+    /// Friction of a thread side at its load centre xs (flank.rs): the sliding velocity of
+    /// the roller against the member at the flanks' contact point, in the tangent plane
+    /// (t1 circumferential, t2 up the flank; the two flanks' geometry blended by their loads,
+    /// `weight` on flank +1), drives the creep law (contact.rs), which relaxes over the
+    /// rolling length; the spin about the normal, n_z (psi' - th_m'), and the sliding share
+    /// the patch (Johnson's slide and spin, flank.rs): the creep force times phi_F(kappa),
+    /// and the spin moment mu N a phi_M(kappa), kappa = |spin| a / (|v| + v_s), a the contact
+    /// radius of one thread contact at the side's mean load per thread. Every component
+    /// enters the roller's and the member's equations through the same coefficients that
+    /// form the slip, so the friction dissipates exactly f . v + M spin.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn thread_friction(
@@ -330,23 +347,39 @@ impl RollerTrain<'_> {
         p: &Pose,
         screw: bool,
         n_side: f64,
+        weight: f64,
         xs: f64,
         creep_state: [f64; 2],
         q: &mut RollerLoad,
         load: &mut StageLoad,
-    ) -> (f64, f64, [f64; 2]) {
+    ) -> SideFriction {
+        let side = usize::from(!screw);
+        let k = &st.flanks[side];
         let r_orb = st.orbit_radius();
-        let (rm, spin_sign) = if screw {
-            (st.screw_radius, -1.0)
+        let rm = if screw {
+            st.screw_radius
         } else {
-            (st.nut_radius, 1.0)
+            st.nut_radius
         };
         let rr = st.roller_radius;
-        let sb = st.sin_beta;
-        let v1 = r_orb * (p.ald + p.gad * xs / r_orb) + spin_sign * rr * p.psd - rm * m.omega;
-        let v2 = sb * (p.zd - m.vz);
+        let (w0, w1) = (weight, 1.0 - weight);
+        let rows = [
+            k[0].rows[0].blend(w0, &k[1].rows[0], w1),
+            k[0].rows[1].blend(w0, &k[1].rows[1], w1),
+        ];
+        let n_z = w0 * k[0].normal_axial + w1 * k[1].normal_axial;
+        let (orbit_rate, float_rate) = (p.ald + p.gad * xs / r_orb, p.ed + p.grd * xs);
+        let slip = |r: &SlipRow| {
+            r.float * float_rate
+                + r.orbit * orbit_rate
+                + r.spin * p.psd
+                + r.axial * p.zd
+                + r.member_rotation * m.omega
+                + r.member_axial * m.vz
+        };
+        let (v1, v2) = (slip(&rows[0]), slip(&rows[1]));
         let roll = 0.5 * ((rm * (m.omega - p.ald)).abs() + (rr * (p.psd - p.ald)).abs());
-        let (f1, f2, zd1, zd2) = creep(
+        let (c1, c2, zd1, zd2) = creep(
             &self.laws,
             n_side,
             creep_state[0],
@@ -355,13 +388,64 @@ impl RollerTrain<'_> {
             v2,
             roll,
         );
-        load.dissipation += f1 * v1 + f2 * v2;
-        q.orbit -= f1 * r_orb;
-        q.skew -= f1 * xs;
-        q.spin -= f1 * spin_sign * rr;
-        q.axial -= f2 * sb;
-        (f1, f2, [zd1, zd2])
+        // Slide and spin share the patch: one contact's radius at the mean load per thread.
+        let spin = n_z * (p.psd - m.omega);
+        let a = st.spin_radius[side] * n_side.max(0.0).cbrt();
+        let vs = self.laws.friction.static_velocity;
+        let kappa = spin.abs() * a / (norm2(v1, v2) + vs);
+        let (phi_f, phi_m) = SpinSlide::get().at(kappa);
+        let (phi_f, phi_m) = if std::env::var("DBG_NOSPIN").is_ok() {
+            (1.0, 0.0)
+        } else {
+            (phi_f, phi_m)
+        };
+        let (f1, f2) = (c1 * phi_f, c2 * phi_f);
+        let moment = self.laws.friction.coefficient(spin * a) * n_side * a * phi_m;
+        load.dissipation += f1 * v1 + f2 * v2 + moment * spin;
+        for (f, r) in [(f1, &rows[0]), (f2, &rows[1])] {
+            q.float -= f * r.float;
+            q.tilt -= f * r.float * xs;
+            q.orbit -= f * r.orbit;
+            q.skew -= f * r.orbit * xs / r_orb;
+            q.spin -= f * r.spin;
+            q.axial -= f * r.axial;
+        }
+        // The moment -M n on the roller, +M n on the member, about their axes: n_z M.
+        q.spin -= moment * n_z;
+        let member_rotation =
+            -(f1 * rows[0].member_rotation + f2 * rows[1].member_rotation) + moment * n_z;
+        let member_axial = -(f1 * rows[0].member_axial + f2 * rows[1].member_axial);
+        if screw {
+            load.screw_rotation += member_rotation;
+            load.screw_axial += member_axial;
+        } else {
+            load.nut_rotation += member_rotation;
+            load.nut_axial += member_axial;
+        }
+        let on_roller = |c: fn(&SlipRow) -> f64| -(f1 * c(&rows[0]) + f2 * c(&rows[1]));
+        SideFriction {
+            f1,
+            f2,
+            components: [
+                on_roller(|r| r.float),
+                on_roller(|r| r.orbit) / r_orb,
+                on_roller(|r| r.axial),
+            ],
+            spin_moment: moment,
+            rates: [zd1, zd2],
+        }
     }
+}
+
+/// What a thread side's friction returns: the creep forces along t1, t2 [N], the friction
+/// force on the roller in (radial, tangential, axial) [N], the spin moment [N m], the creep
+/// state's rates.
+struct SideFriction {
+    f1: f64,
+    f2: f64,
+    components: [f64; 3],
+    spin_moment: f64,
+    rates: [f64; 2],
 }
 
 /// The synchronizing gears at both roller ends: delta = r_bG (th_G - a_k) + kappa r_br (psi -

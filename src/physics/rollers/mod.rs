@@ -229,6 +229,12 @@ pub struct Stage {
     pub tan_beta: f64,
     /// Axial play of each thread contact between its two flanks [m].
     pub thread_clearance: f64,
+    /// Flank contact kinematics: screw side, nut side; flank +1, flank -1.
+    pub flanks: [[FlankKinematics; 2]; 2],
+    /// Radius of one thread contact's patch for the spin friction per cube root of the
+    /// side's normal force, screw side and nut side [m / N^(1/3)]: 2 a E(e) / pi of the Hertz
+    /// ellipse (the circle with the same pure-spin moment) at the mean load per thread.
+    pub spin_radius: [f64; 2],
     pub(crate) gears: Gears,
     /// Journals: axial station (left -, right +), radius, radial clearance in the cage hole.
     pub journal_station: f64,
@@ -360,6 +366,38 @@ pub struct RollerForces {
     pub screw_friction: f64,
     /// Nut side [N].
     pub nut_friction: f64,
+    /// The screw side's flank forces and friction in detail.
+    pub screw: ThreadSideForces,
+    /// The nut side's.
+    pub nut: ThreadSideForces,
+}
+
+/// One thread side of one roller in detail (outputs).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ThreadSideForces {
+    /// Normal force of the side, both flanks [N].
+    pub normal: f64,
+    /// Normal forces of flank +1 (the one the approach u loads) and of flank -1 [N].
+    pub flanks: [f64; 2],
+    /// Friction force on the roller: radial (outward), tangential (sense of the orbit),
+    /// axial [N].
+    pub friction: [f64; 3],
+    /// Spin (pivoting) friction moment about the contact normal [N m].
+    pub spin_moment: f64,
+}
+
+/// The flank contact of one thread flank in the model's terms (from [`crate::flank`]): the
+/// sliding velocity's components along the two tangents and the normal's axial component
+/// (the spin about the normal is n_z (psi' - th_m')).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FlankKinematics {
+    /// Offset of the contact point from the pitch point on the line of centres: radial,
+    /// tangential [m].
+    pub offset: [f64; 2],
+    /// Sliding velocity coefficients along t1 (circumferential) and t2 (up the flank).
+    pub rows: [crate::flank::SlipRow; 2],
+    /// Axial component n_z of the unit normal [-].
+    pub normal_axial: f64,
 }
 
 /// Everything the outputs need at one instant.

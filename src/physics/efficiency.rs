@@ -1,0 +1,208 @@
+//! Closed-form efficiency of a stage from the flank contact kinematics and the friction law
+//! (fmu-pack/doc/physics.md, Efficiency): the rigid speeds make the sliding velocity v_t and
+//! the spin w_n at each side's contact point ([`crate::flank`]); with the load F shared by
+//! the n rollers, each side's normal force is N = F / (n c) (c = cos(beta) cos(lambda), the
+//! axial share of the normal), and sliding with spin over the Hertz patch dissipates
+//! mu N (|v_t| phi_F(kappa) + a |w_n| phi_M(kappa)) per roller and side (Johnson's slide and
+//! spin, kappa = |w_n| a / (|v_t| + v_s)). The efficiency is then
+//!   forward:      eta = F v / (F v + P_loss)
+//!   back-driven:  eta' = (F v - P_loss) / (F v)   (negative: self-locking)
+//! with v the rigid speed of the translating member. It neglects what the friction does to
+//! the normal forces (second order in mu), the creep law's rolling reduction of the sliding
+//! traction, and the gears, journals and washers: the roller-level model includes all of
+//! them, and the tests compare the two.
+
+use crate::flank::SpinSlide;
+use crate::kinematics;
+use crate::rollers::{Axial, Rotation, Stage};
+use std::f64::consts::TAU;
+
+/// Loss of one thread side at the rigid speeds.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SideLoss {
+    /// Sliding speed at the contact point, in the tangent plane [m/s].
+    pub slip: f64,
+    /// Spin about the contact normal [rad/s].
+    pub spin: f64,
+    /// Spin ratio kappa [-].
+    pub kappa: f64,
+    /// Normal force of one roller's side [N].
+    pub normal: f64,
+    /// Dissipated power of the side, all rollers [W].
+    pub power: f64,
+}
+
+/// The closed-form estimate of one stage at a drive speed and load.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StageEfficiency {
+    /// Speed of the translating member against the other [m/s].
+    pub speed: f64,
+    /// Screw side, nut side.
+    pub sides: [SideLoss; 2],
+    /// Forward efficiency F v / (F v + P_loss) [-].
+    pub forward: f64,
+    /// Back-driven efficiency (F v - P_loss) / (F v) [-]; at most zero means self-locking.
+    pub backward: f64,
+}
+
+/// Rigid speeds of a stage whose driven member turns at `drive_speed` (the other member does
+/// not turn): orbit, absolute roller spin, and the axial speeds of roller, screw and nut
+/// from the persistent contact of both sides (the thread approaches of kinematics.rs held
+/// constant), the non-translating member at rest.
+pub fn rigid_speeds(st: &Stage, drive_speed: f64) -> [f64; 6] {
+    let (ds, dr) = (2.0 * st.screw_radius, 2.0 * st.roller_radius);
+    let screw_turns = st.screw.rotation != Rotation::Fixed;
+    let (ws, wn, orbit, spin) = if screw_turns {
+        let k = kinematics::standard_roller_speeds(drive_speed, ds, dr);
+        (drive_speed, 0.0, k.orbit, k.orbit - k.spin)
+    } else {
+        let k = kinematics::inverted_roller_speeds(drive_speed, ds, dr);
+        (0.0, drive_speed, k.orbit, k.orbit + k.spin)
+    };
+    let (ls, ln, lr) = (st.screw_lead, st.nut_lead, st.roller_lead);
+    // u_s' = z_S' - z' + [L_s (a' - w_S) - P (a' - psi')] / 2 pi = 0,
+    // u_n' = z' - z_N' + [P (a' - psi') - L_n (a' - w_N)] / 2 pi = 0.
+    let bs = (ls * (orbit - ws) - lr * (orbit - spin)) / TAU;
+    let bn = (lr * (orbit - spin) - ln * (orbit - wn)) / TAU;
+    let screw_moves = st.screw.axial != Axial::Fixed;
+    let (z, zs, zn) = if screw_moves {
+        // Nut at rest: z' = -bn, z_S' = z' - bs.
+        let z = -bn;
+        (z, z - bs, 0.0)
+    } else {
+        // Screw at rest: z' = bs, z_N' = z' + bn.
+        let z = bs;
+        (z, 0.0, z + bn)
+    };
+    [orbit, spin, z, ws, wn, if screw_moves { zs } else { zn }]
+}
+
+/// The closed-form efficiency of a stage at drive speed `drive_speed` [rad/s] and axial load
+/// `force` [N] (magnitude) for the friction coefficient `mu` (the sliding value) and the
+/// creep law's static slip speed `v_s` [m/s].
+///
+/// Normal forces from the statics of one roller in its axial section (fmu-pack/doc/physics.md,
+/// Efficiency): the loaded flanks of the two sides are parallel, so the sliding side's
+/// friction f, which lies in its flank, can be taken up only by the back flank of the rolling
+/// side, N_b = f / sin(2 beta); the member's axial balance then gives the rolling side's
+/// loaded flank N_0 + N_b and the sliding side's N_sl = N_0 + f tan(beta), f = mu phi_F N_sl,
+/// so N_sl = N_0 / (1 - mu phi_F tan(beta)) driving forward (1 + ... back-driven, where the
+/// friction reverses and the sliding side's back flank takes it).
+pub fn stage_efficiency(
+    st: &Stage,
+    drive_speed: f64,
+    force: f64,
+    mu: f64,
+    v_s: f64,
+) -> StageEfficiency {
+    let forward = stage_losses(st, drive_speed, force, mu, v_s, 1.0);
+    let backward = stage_losses(st, drive_speed, force, mu, v_s, -1.0);
+    let out = force * forward.0;
+    let loss = |s: &[SideLoss; 2]| s[0].power + s[1].power;
+    StageEfficiency {
+        speed: forward.0,
+        sides: forward.1,
+        forward: out / (out + loss(&forward.1)),
+        backward: (out - loss(&backward.1)) / out,
+    }
+}
+
+/// Speed of the translating member and the side losses, driving forward (`sense` +1) or
+/// back-driven (-1).
+fn stage_losses(
+    st: &Stage,
+    drive_speed: f64,
+    force: f64,
+    mu: f64,
+    v_s: f64,
+    sense: f64,
+) -> (f64, [SideLoss; 2]) {
+    let [orbit, spin, z, ws, wn, v_member] = rigid_speeds(st, drive_speed);
+    let screw_moves = st.screw.axial != Axial::Fixed;
+    let n = st.rollers as f64;
+    let tb = st.tan_beta;
+    let sin2b = 2.0 * tb / (1.0 + tb * tb);
+    let table = SpinSlide::get();
+    // Slip and spin of each side at the rigid speeds.
+    let kin: [(f64, f64, f64, f64); 2] = std::array::from_fn(|side| {
+        let screw = side == 0;
+        let fk = &st.flanks[side][0];
+        let (w_m, z_m) = match (screw, screw_moves) {
+            (true, true) => (ws, v_member),
+            (true, false) => (ws, 0.0),
+            (false, true) => (wn, 0.0),
+            (false, false) => (wn, v_member),
+        };
+        let slip = |k: usize| {
+            let r = &fk.rows[k];
+            r.orbit * orbit
+                + r.spin * spin
+                + r.axial * z
+                + r.member_rotation * w_m
+                + r.member_axial * z_m
+        };
+        let c = if screw {
+            st.screw_axial_to_normal
+        } else {
+            st.nut_axial_to_normal
+        };
+        (
+            slip(0).hypot(slip(1)),
+            fk.normal_axial * (spin - w_m),
+            c,
+            0.0,
+        )
+    });
+    // The sliding side: the one with the larger slip.
+    let sliding = usize::from(kin[1].0 > kin[0].0);
+    let phi = |side: usize, normal: f64| {
+        let a = st.spin_radius[side] * normal.max(0.0).cbrt();
+        let kappa = kin[side].1.abs() * a / (kin[side].0 + v_s);
+        let (pf, pm) = table.at(kappa);
+        (a, kappa, pf, pm)
+    };
+    let n0 = |side: usize| force / (n * kin[side].2);
+    // Fixed point for phi_F at the sliding side's load (a few passes converge).
+    let mut n_sl = n0(sliding);
+    for _ in 0..20 {
+        let (_, _, pf, _) = phi(sliding, n_sl);
+        n_sl = n0(sliding) / (1.0 - sense * mu * pf * tb);
+    }
+    let (_, _, pf, _) = phi(sliding, n_sl);
+    let f = mu * pf * n_sl;
+    let n_back = f / sin2b;
+    let rolling = 1 - sliding;
+    let n_roll = if sense > 0.0 {
+        n0(rolling) + n_back
+    } else {
+        n0(rolling)
+    };
+    let mut sides = [SideLoss::default(); 2];
+    for (side, normals) in [(sliding, [n_sl, 0.0]), (rolling, [n_roll, 0.0])] {
+        let mut normals = normals;
+        // The back flank: the rolling side's driving forward, the sliding side's back-driven.
+        if (sense > 0.0) == (side == rolling) {
+            normals[1] = n_back;
+        }
+        let mut power = 0.0;
+        let mut kappa0 = 0.0;
+        for (k, &nf) in normals.iter().enumerate() {
+            if nf <= 0.0 {
+                continue;
+            }
+            let (a, kappa, pf, pm) = phi(side, nf);
+            if k == 0 {
+                kappa0 = kappa;
+            }
+            power += n * mu * nf * (kin[side].0 * pf + a * kin[side].1.abs() * pm);
+        }
+        sides[side] = SideLoss {
+            slip: kin[side].0,
+            spin: kin[side].1,
+            kappa: kappa0,
+            normal: normals[0],
+            power,
+        };
+    }
+    (v_member.abs(), sides)
+}
