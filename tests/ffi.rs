@@ -613,15 +613,21 @@ fn happy_path_inverted() {
     let w = inst.real("drive.speed");
     assert_rel(w, rpm(1200.0), 1e-9, "drive.speed");
     // Seed 001: omega_p = (k_m + 2) / (2 (k_m + 1)) omega_n with k_m = d_s / d_r = 3. The
-    // roller-level model's speeds are states: at one instant they vibrate about the kinematic
-    // values by a few ppm (means: src/bindings/roller_screws/tests.rs).
-    assert_rel(inst.real("rollerOrbitSpeed"), 0.625 * w, 1e-4, "orbit");
-    assert_rel(inst.real("rollerSpinSpeed"), 1.875 * w, 1e-4, "spin");
+    // roller-level model's speeds are states: the orbit creeps a little behind the kinematics
+    // while the nut-side flanks slide (0.06 %; means: src/bindings/roller_screws/tests.rs); the
+    // gears hold spin = 3 orbit.
+    let orbit = inst.real("rollerOrbitSpeed");
+    assert_rel(orbit, 0.625 * w, 2e-3, "orbit");
+    assert_rel(inst.real("rollerSpinSpeed"), 3.0 * orbit, 1e-4, "spin");
     // The cage floats in the journal clearance: its speed wanders about the orbit speed.
     assert_rel(inst.real("cageSpeed"), 0.625 * w, 1e-2, "cage");
-    // Seed 001's thread forces: nut side above screw side (3846 / 3625 N in the paper).
+    // Seed 001's thread forces, 3625 N screw side and 3846 N nut side in the paper; ours on
+    // both flanks of a side (the comparison: fmu-pack/doc/validation.md).
     let (fs, fnut) = (inst.real("screwContactForce"), inst.real("nutContactForce"));
-    assert!(fnut > fs && fs > 2500.0 && fnut < 4500.0, "{fs} {fnut}");
+    assert!(
+        fs > 2500.0 && fnut > 2500.0 && fs < 4500.0 && fnut < 4500.0,
+        "{fs} {fnut}"
+    );
     assert_rel(
         inst.real("roller[9].nutContactForce"),
         fnut,
@@ -670,11 +676,12 @@ fn happy_path_standard() {
         inst.real("screwPitchDiameter"),
         inst.real("rollerPitchDiameter"),
     );
-    // Seed 003: omega_c = omega_s d_s / (2 (d_s + d_r)).
+    // Seed 003: omega_c = omega_s d_s / (2 (d_s + d_r)), the orbit lagging by the rollers'
+    // creep while the screw-side flanks slide (0.55 %, src/bindings/roller_screws/tests.rs).
     assert_rel(
         inst.real("rollerOrbitSpeed"),
         w * ds / (2.0 * (ds + dr)),
-        1e-4,
+        1e-2,
         "orbit",
     );
     let (x, xr, e) = (
@@ -688,10 +695,12 @@ fn happy_path_standard() {
     let lead = inst.integer("screwStarts") as f64 * inst.real("pitch");
     assert_rel(inst.real("drive.angle"), w * 0.15, 1e-9, "drive.angle");
     assert_rel(xr, lead * w * 0.15 / (2.0 * PI), 1e-9, "rigidPosition");
-    // The nut lags by the threads' deflection under the 20 kN applied (u = p F / k, 1 <= p <= 3/2).
+    // The nut lags by the threads' deflection under the 20 kN applied (u = p F / k, 1 <= p <=
+    // 3/2), more by the flank friction: the sliding screw side's friction loads the nut side's
+    // back flank and raises the flank forces by up to (1 + mu) / (1 - mu), mu = 0.1.
     let lag = -e * inst.real("axialStiffness") / 20e3;
     assert!(
-        (1.0..=1.5).contains(&lag),
+        (1.0..=1.5 * 1.1 / 0.9).contains(&lag),
         "transmissionError {e}: {lag} F / k"
     );
     assert!(inst.integer("solver.stepCount") > 0);
@@ -706,10 +715,11 @@ fn happy_path_two_stage() {
     let w = inst.real("drive.speed");
     assert_rel(w, 800f64.to_radians(), 1e-9, "drive.speed");
     // Seed 003: stage 1 carrier at 300 deg/s for a screw at 800 deg/s.
+    // (the orbit creeps behind it by 0.1 % while the screw-side flanks slide).
     assert_rel(
         inst.real("stage1.rollerOrbitSpeed"),
         300f64.to_radians(),
-        1e-4,
+        5e-3,
         "stage1 orbit",
     );
     let (x, x1) = (

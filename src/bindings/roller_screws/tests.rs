@@ -112,9 +112,26 @@ fn static_deflection_is_the_thread_models() {
     let te2 = heavier.values.transmission.transmission_error;
     let secant = 0.01 * 20e3 / (te - te2);
     assert_relative_eq!(m.values.stage.axial_stiffness, secant, max_relative = 1e-2);
-    // Drive torque of an ideal screw: T = F L / (2 pi).
+    // Drive torque: the ideal screw's F L / (2 pi) over the lossy gear's efficiency, which
+    // the energy account over the window measures independently.
     assert_relative_eq!(
-        m.values.drive.torque,
+        m.values.drive.torque * m.values.energy.efficiency,
+        20e3 * 4.5e-3 / (2.0 * PI),
+        max_relative = 1e-3
+    );
+    assert!(
+        m.values.energy.efficiency < 0.9,
+        "{}",
+        m.values.energy.efficiency
+    );
+    // Without friction, the ideal screw.
+    let mut ideal = lumped::<inv::Values>();
+    ideal.values.dynamics.static_friction = 0.0;
+    ideal.values.dynamics.dynamic_friction = 0.0;
+    ideal.initialize(0.0).unwrap();
+    run(&mut ideal, 0.2, 1e-4);
+    assert_relative_eq!(
+        ideal.values.drive.torque,
         20e3 * 4.5e-3 / (2.0 * PI),
         max_relative = 1e-3
     );
@@ -549,23 +566,44 @@ fn roller<V: Mechanism>(model: i32) -> Model<V> {
 
 #[test]
 fn roller_level_mean_speeds_are_the_kinematic_ones() {
-    // Seed 001 Table 3: the paper's multibody model is within 2 %. Ours: the mean speeds over
-    // the steady window are the rigid kinematics to 1e-4 (contacts hold the positions, so the
-    // means differ from the formulas only by vibration over the window).
+    // Seed 001 Table 3: the paper's multibody model is within 2 %. Ours: the travel speed is
+    // locked by the threads and the spin by the gears, so both follow the rigid kinematics to
+    // 1e-4; the orbit is held only by friction at the rolling pitch points while the flanks
+    // slide, and lags it slightly (the rollers creep circumferentially). Deviations printed
+    // for the validation page.
     let wn = 1200.0 * 2.0 * PI / 60.0;
     let mut m = roller::<inv::Values>(1);
     m.initialize(0.0).unwrap();
     let (w, orbit, spin, v) = averages(&mut m, 0.1, 0.2, 1e-4);
+    eprintln!(
+        "inverted: orbit {:+.4} %, spin {:+.4} %, travel {:+.5} %",
+        100.0 * (orbit / (0.625 * wn) - 1.0),
+        100.0 * (spin / (1.875 * wn) - 1.0),
+        100.0 * (v / (wn * 4.5e-3 / (2.0 * PI)) - 1.0)
+    );
     assert_relative_eq!(w, wn, max_relative = 1e-12);
-    assert_relative_eq!(orbit, 0.625 * wn, max_relative = 1e-4);
-    assert_relative_eq!(spin, 1.875 * wn, max_relative = 1e-4);
+    assert!(orbit < 0.625 * wn && orbit > 0.995 * 0.625 * wn, "{orbit}");
     assert_relative_eq!(v, wn * 4.5e-3 / (2.0 * PI), max_relative = 1e-4);
+    // The roller gear meshes with the screw's gear, which does not turn: spin = 3 orbit.
+    assert_relative_eq!(spin, 3.0 * orbit, max_relative = 1e-4);
     // Standard PRSM (27/9/45 mm): omega_c = omega_s d_s / (2 (d_s + d_r)), spin (d_n / d_r) omega_c.
     let mut m = roller::<std_::Values>(1);
     m.initialize(0.0).unwrap();
     let (w, orbit, spin, v) = averages(&mut m, 0.1, 0.2, 1e-4);
-    assert_relative_eq!(orbit, w * 27.0 / 72.0, max_relative = 1e-4);
-    assert_relative_eq!(spin, 5.0 * w * 27.0 / 72.0, max_relative = 1e-4);
+    eprintln!(
+        "standard: orbit {:+.4} %, spin {:+.4} %, travel {:+.5} %",
+        100.0 * (orbit / (w * 27.0 / 72.0) - 1.0),
+        100.0 * (spin / (5.0 * w * 27.0 / 72.0) - 1.0),
+        100.0 * (v / (w * 12.5e-3 / (2.0 * PI)) - 1.0)
+    );
+    // The screw side slides here (the rollers travel with the nut), and the orbit lags more.
+    assert!(
+        orbit < w * 27.0 / 72.0 && orbit > 0.99 * w * 27.0 / 72.0,
+        "{orbit}"
+    );
+    // The ring gear in the nut (not turning) rolls the roller: spin relative to the cage
+    // (d_n / d_r) orbit, the seeds' magnitude.
+    assert_relative_eq!(spin, 5.0 * orbit, max_relative = 1e-4);
     assert_relative_eq!(v, w * 12.5e-3 / (2.0 * PI), max_relative = 1e-4);
 }
 
@@ -597,9 +635,11 @@ fn roller_level_two_stage_matches_seed003_theory() {
         2.0 * 800.0 / 360.0 * 20e-3,
         max_relative = 1e-3
     );
+    // The orbit creeps slightly behind the kinematics while the screw-side flanks slide (see
+    // roller_level_mean_speeds_are_the_kinematic_ones); the ring gears fix spin = 5 orbit.
     for (o, sp) in [(o1, s1), (o2, s2)] {
-        assert_relative_eq!((o / n).to_degrees(), 300.0, max_relative = 1e-3);
-        assert_relative_eq!((sp / n).to_degrees(), 1500.0, max_relative = 1e-3);
+        assert_relative_eq!((o / n).to_degrees(), 300.0, max_relative = 5e-3);
+        assert_relative_eq!(sp / o, 5.0, max_relative = 1e-4);
     }
 }
 
@@ -609,7 +649,8 @@ fn roller_level_energy_balance_closes() {
         let mut m = roller::<inv::Values>(1);
         if torque_driven {
             m.values.drive.torque_driven = true;
-            m.values.drive.torque_command = 18.0;
+            // Above the 18.25 N m the mechanism takes at 20 kN, so that it drives the load.
+            m.values.drive.torque_command = 20.0;
         }
         m.initialize(0.0).unwrap();
         run(&mut m, 0.15, 1e-4);
@@ -904,27 +945,53 @@ fn two_stage_couples_through_bearing_and_hexagon() {
 
 #[test]
 fn the_inverted_nut_side_slides_and_the_screw_side_rolls() {
-    // Seed 001's friction at work: the nut side slides along its flank at sin(beta) times the
-    // screw speed, so its friction is the creep law's steady sliding value
-    // mu_d N |v| / (|v| + mu_d s0 V_roll / L) (2.7 % below mu_d N at this rolling speed); the
-    // screw side rolls and carries only the traction it needs.
+    // The flank kinematics at work (physics.md, Thread contact kinematics): the nut side's
+    // contact point sits 0.476 mm off the line of centres, and the nut side slides along its
+    // flank at the screw speed over sin(beta), 127 mm/s; the screw side's helices are
+    // parallel, its contact on the line of centres, and it rolls with spin only. The nut
+    // side's friction is the creep law's steady sliding value
+    // mu_d N |v| / (|v| + mu_d s0 V_roll / L) times Johnson's slide-and-spin factor phi_F.
     let mut m = roller::<inv::Values>(1);
     m.initialize(0.0).unwrap();
     run(&mut m, 0.2, 1e-3);
-    let s = &m.values.stage;
+    let sim = m.sim.as_ref().unwrap();
+    let st = &sim.roller_stages()[0];
+    let out = sim.roller_forces()[0][0];
+    assert_relative_eq!(st.flanks[1][0].offset[1], 0.476e-3, max_relative = 2e-3);
+    assert!(st.flanks[0][0].offset[1].abs() < 1e-9);
     let wn = 1200.0 * 2.0 * PI / 60.0;
-    let slide = (PI / 4.0).sin() * wn * 4.5e-3 / (2.0 * PI);
+    let e = physics::efficiency::stage_efficiency(st, wn, 20e3, 0.1, 1e-3);
+    let v_screw = wn * 4.5e-3 / (2.0 * PI);
+    assert_relative_eq!(
+        e.sides[1].slip,
+        v_screw / (PI / 4.0).sin(),
+        max_relative = 2e-3
+    );
+    assert!(e.sides[0].slip < 1e-6, "{}", e.sides[0].slip);
     let (rn, rr) = (18.75e-3, 3.75e-3);
     let v_roll = 0.5 * (rn * (wn - 0.625 * wn) + rr * 1.875 * wn);
     let d = &m.values.dynamics;
+    let slide = e.sides[1].slip;
     let v_c = d.dynamic_friction * d.creep_length * v_roll / d.rolling_length;
-    let expected = d.dynamic_friction * s.nut_contact_force * slide / (slide + v_c);
-    assert_relative_eq!(s.nut_friction_force, expected, max_relative = 5e-3);
+    let kappa = e.sides[1].kappa;
+    let (phi_f, _) = physics::flank::SpinSlide::get().at(kappa);
+    let n_nut = out.nut.normal;
+    let expected = d.dynamic_friction * n_nut * slide / (slide + v_c) * phi_f;
+    let s = &m.values.stage;
+    assert_relative_eq!(s.nut_friction_force, expected, max_relative = 2e-2);
+    // The screw side rolls: its translational traction is tiny, its spin moment is not.
     assert!(
-        s.screw_friction_force < 0.02 * s.screw_contact_force,
+        s.screw_friction_force < 0.002 * s.screw_contact_force,
         "{}",
         s.screw_friction_force
     );
+    assert!(out.screw.spin_moment > 0.0);
+    // The loaded flanks of the two sides are parallel, so the nut flank's friction, which
+    // lies in that flank, is taken by the screw side's back flank: N_b = f / sin(2 beta).
+    let back = out.screw.flanks[0].min(out.screw.flanks[1]);
+    assert_relative_eq!(back, s.nut_friction_force, max_relative = 5e-2);
+    // The closed form's normal forces (that statics) against the model's.
+    assert_relative_eq!(e.sides[1].normal, n_nut, max_relative = 1e-2);
 }
 
 #[test]
