@@ -86,8 +86,10 @@ pub fn rigid_speeds(st: &Stage, drive_speed: f64) -> [f64; 6] {
 /// friction f, which lies in its flank, can be taken up only by the back flank of the rolling
 /// side, N_b = f / sin(2 beta); the member's axial balance then gives the rolling side's
 /// loaded flank N_0 + N_b and the sliding side's N_sl = N_0 + f tan(beta), f = mu phi_F N_sl,
-/// so N_sl = N_0 / (1 - mu phi_F tan(beta)) driving forward (1 + ... back-driven, where the
-/// friction reverses and the sliding side's back flank takes it).
+/// so N_sl = N_0 / (1 - mu phi_F tan(beta)) driving forward. Back-driven the friction
+/// reverses and the sliding side's own back flank takes it: loaded flank N_0 + f cot(2 beta),
+/// back flank f / sin(2 beta), both sliding, N_sl = N_0 / (1 - mu phi_F cot(beta)) in all,
+/// and the rolling side carries N_0 alone.
 pub fn stage_efficiency(
     st: &Stage,
     drive_speed: f64,
@@ -162,28 +164,32 @@ fn stage_losses(
         (a, kappa, pf, pm)
     };
     let n0 = |side: usize| force / (n * kin[side].2);
-    // Fixed point for phi_F at the sliding side's load (a few passes converge).
+    // The sliding side's friction f = mu phi_F N_sl over its whole normal force N_sl; a
+    // fixed point for phi_F at that load (a few passes converge).
+    let lever = if sense > 0.0 { tb } else { 1.0 / tb };
     let mut n_sl = n0(sliding);
     for _ in 0..20 {
         let (_, _, pf, _) = phi(sliding, n_sl);
-        n_sl = n0(sliding) / (1.0 - sense * mu * pf * tb);
+        n_sl = n0(sliding) / (1.0 - mu * pf * lever);
     }
     let (_, _, pf, _) = phi(sliding, n_sl);
     let f = mu * pf * n_sl;
     let n_back = f / sin2b;
     let rolling = 1 - sliding;
-    let n_roll = if sense > 0.0 {
-        n0(rolling) + n_back
-    } else {
-        n0(rolling)
+    // Forward: the rolling side's back flank takes f; back-driven, the sliding side's own
+    // back flank (loaded flank N_0 + f cot(2 beta), back flank f / sin(2 beta)).
+    let cot2b = (1.0 - tb * tb) / (2.0 * tb);
+    let flanks = |side: usize| -> [f64; 2] {
+        match (side == sliding, sense > 0.0) {
+            (true, true) => [n_sl, 0.0],
+            (true, false) => [n0(sliding) + f * cot2b, n_back],
+            (false, true) => [n0(rolling) + n_back, n_back],
+            (false, false) => [n0(rolling), 0.0],
+        }
     };
     let mut sides = [SideLoss::default(); 2];
-    for (side, normals) in [(sliding, [n_sl, 0.0]), (rolling, [n_roll, 0.0])] {
-        let mut normals = normals;
-        // The back flank: the rolling side's driving forward, the sliding side's back-driven.
-        if (sense > 0.0) == (side == rolling) {
-            normals[1] = n_back;
-        }
+    for side in [sliding, rolling] {
+        let normals = flanks(side);
         let mut power = 0.0;
         let mut kappa0 = 0.0;
         for (k, &nf) in normals.iter().enumerate() {

@@ -62,7 +62,7 @@ pub struct FlankContact {
     /// Unit normal of the flanks there, oriented with a positive axial component.
     pub normal: [f64; 3],
     /// Unit tangents: t1 along the circumference (e_y projected on the tangent plane), t2 =
-    /// n x t1 up the flank.
+    /// sg n x t1 along the flank in its axial section.
     pub tangents: [[f64; 3]; 2],
 }
 
@@ -169,7 +169,10 @@ impl FlankPair {
         let ey = [0.0, 1.0, 0.0];
         let d = dot(ey, n);
         let t1 = unit([-d * n[0], 1.0 - d * n[1], -d * n[2]]);
-        let t2 = cross(n, t1);
+        // The flanks mirror each other: with t2 = sg n x t1, the same relative motion of the
+        // bodies gives both flanks the same sign of slip along t2, so that a side's creep
+        // state can drive the friction of both flanks (contacts.rs blends them by load).
+        let t2 = cross(n, t1).map(|c| sg * c);
         FlankContact {
             point: [x, y],
             normal: n,
@@ -491,6 +494,74 @@ mod tests {
                     c.normal
                 );
                 assert_relative_eq!(gap, 1e-8 * (c.normal[2]), max_relative = 1e-3);
+            }
+        }
+    }
+
+    #[test]
+    fn sliding_velocity_is_tangent_and_matches_rigid_motions_of_the_bodies() {
+        // Speeds that keep the side's thread approach constant (kinematics.rs):
+        // z' = z_m' + [L_m (alpha' - th_m') - P_r (alpha' - psi')] / 2 pi. The two flanks then
+        // stay in contact, so the relative velocity at the contact point must lie in their
+        // tangent plane: a check of the contact point, the normal and the thread phases
+        // together. The sliding velocity itself is recomputed by moving both bodies rigidly
+        // (rotation matrices about their axes, the roller axis orbiting) and differencing the
+        // positions of the material points at the contact.
+        let rot = |a: f64, p: [f64; 3]| {
+            [
+                a.cos() * p[0] - a.sin() * p[1],
+                a.sin() * p[0] + a.cos() * p[1],
+                p[2],
+            ]
+        };
+        for (name, pair) in default_pairs() {
+            let r_orb = pair.orbit_radius();
+            for (orbit, spin, w_m, z_m) in [
+                (1.3, -2.1, 0.7, 0.01),
+                (-0.4, 5.0, 0.0, -0.02),
+                (2.0, 0.5, 3.0, 0.0),
+            ] {
+                let z = z_m
+                    + (pair.member_lead * (orbit - w_m) - pair.roller_lead * (orbit - spin)) / TAU;
+                for sg in [1.0, -1.0] {
+                    let c = pair.contact(sg);
+                    let (zm, _) = pair.surfaces(sg, c.point[0], c.point[1]);
+                    let p0 = [c.point[0], c.point[1], zm];
+                    let a0 = [r_orb, 0.0, 0.0];
+                    let material = |t: f64| {
+                        let m = rot(w_m * t, p0);
+                        let m = [m[0], m[1], m[2] + z_m * t];
+                        let axis = rot(orbit * t, a0);
+                        let rel = rot(spin * t, [p0[0] - a0[0], p0[1] - a0[1], 0.0]);
+                        let r = [axis[0] + rel[0], axis[1] + rel[1], p0[2] + z * t];
+                        (m, r)
+                    };
+                    let h = 1e-6;
+                    let ((m1, r1), (m0, r0)) = (material(h), material(-h));
+                    let v: [f64; 3] =
+                        std::array::from_fn(|k| ((r1[k] - r0[k]) - (m1[k] - m0[k])) / (2.0 * h));
+                    let scale = dot(v, v).sqrt().max(1e-3 * r_orb);
+                    let vn = dot(v, c.normal);
+                    assert!(
+                        vn.abs() < 1e-6 * scale,
+                        "{name} flank {sg}: normal slip {vn:e} of {scale:e}"
+                    );
+                    let rows = pair.rows(&c);
+                    for k in 0..2 {
+                        let r = &rows[k];
+                        let model = r.orbit * orbit
+                            + r.spin * spin
+                            + r.axial * z
+                            + r.member_rotation * w_m
+                            + r.member_axial * z_m;
+                        let direct = dot(v, c.tangents[k]);
+                        assert!(
+                            (model - direct).abs() < 1e-7 * scale,
+                            "{name} flank {sg} t{}: model {model:e}, rigid motions {direct:e}",
+                            k + 1
+                        );
+                    }
+                }
             }
         }
     }

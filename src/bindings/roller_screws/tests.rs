@@ -830,6 +830,86 @@ fn friction_sets_the_efficiency() {
     );
 }
 
+/// Efficiency over [t_a, t_b] from the works: out / in, forward or back-driven.
+fn window_efficiency<V: Mechanism>(m: &mut Model<V>, t_a: f64, t_b: f64, h: f64) -> f64 {
+    let works = |m: &Model<V>| {
+        let get = |name: &str| {
+            let info = V::variables().iter().find(|i| i.name == name).unwrap();
+            m.values.real(info.vr).unwrap()
+        };
+        (get("energy.driveWork"), get("energy.loadWork"))
+    };
+    run(m, t_a, h);
+    let (d0, l0) = works(m);
+    run(m, t_b, h);
+    let (d1, l1) = works(m);
+    let (dd, dl) = (d1 - d0, l1 - l0);
+    if dd > 0.0 {
+        -dl / dd
+    } else {
+        -dd / dl
+    }
+}
+
+/// The closed-form efficiency (physics::efficiency) of a model's stages, forward and back:
+/// the stages in series share the load, so 1/eta = sum (v_i / v) / eta_i.
+fn closed_form<V: Mechanism>(m: &Model<V>, w: f64, f: f64, mu: f64) -> (f64, f64) {
+    let sim = m.sim.as_ref().unwrap();
+    let es: Vec<_> = sim
+        .roller_stages()
+        .iter()
+        .map(|st| physics::efficiency::stage_efficiency(st, w, f, mu, 1e-3))
+        .collect();
+    let v: f64 = es.iter().map(|e| e.speed).sum();
+    let fwd = v / es.iter().map(|e| e.speed / e.forward).sum::<f64>();
+    let back = es.iter().map(|e| e.speed * e.backward).sum::<f64>() / v;
+    (fwd, back)
+}
+
+#[test]
+fn efficiency_follows_the_closed_form_of_the_flank_kinematics() {
+    // The roller level (every force from the contacts, the gears, journals and washers
+    // included) against the closed form of physics::efficiency (the flank kinematics, the
+    // friction law, the statics of one roller), driving forward and back-driven (speed
+    // reversed, the load pushing), at seed 001's friction and at half of it. Printed for the
+    // validation page.
+    fn check<V: Mechanism>(name: &str, w: f64, f: f64, t_a: f64, t_b: f64, h: f64) {
+        for mu in [0.1, 0.05] {
+            let mut etas = [0.0; 2];
+            let mut forms = (0.0, 0.0);
+            for (k, sense) in [1.0, -1.0].into_iter().enumerate() {
+                let mut m = roller::<V>(1);
+                m.values.dynamics_mut().dynamic_friction = mu;
+                m.values.dynamics_mut().static_friction = 1.5 * mu;
+                m.values.drive_mut().speed_command *= sense;
+                m.initialize(0.0).unwrap();
+                etas[k] = window_efficiency(&mut m, t_a, t_b, h);
+                forms = closed_form(&m, w, f, mu);
+            }
+            eprintln!(
+                "{name} mu {mu}: forward {:.4} (closed form {:.4}), back-driven {:.4} ({:.4})",
+                etas[0], forms.0, etas[1], forms.1
+            );
+            // What the closed form leaves out: the creep law's rolling reduction of the
+            // sliding traction (1-3 % of the sliding loss), the gears, journals and washers,
+            // and the vibration. Back-driven, both flanks of the sliding side carry load and
+            // slide, and the blend of their geometry in the model adds to the difference.
+            assert!(
+                (etas[0] - forms.0).abs() < 4e-3,
+                "{name} {mu}: {etas:?} {forms:?}"
+            );
+            assert!(
+                (etas[1] - forms.1).abs() < 1e-2,
+                "{name} {mu}: {etas:?} {forms:?}"
+            );
+        }
+    }
+    let rpm = 2.0 * PI / 60.0;
+    check::<inv::Values>("inverted", 1200.0 * rpm, 20e3, 0.1, 0.2, 1e-3);
+    check::<std_::Values>("standard", 1200.0 * rpm, 20e3, 0.1, 0.2, 1e-3);
+    check::<two::Values>("two-stage", 800f64.to_radians(), 100e3, 0.9, 2.7, 1e-2);
+}
+
 #[test]
 fn back_driving_under_an_assisting_load() {
     // Torque-driven with no motor torque and the load pushing: the screw drives the nut
@@ -1008,11 +1088,27 @@ fn gears_that_cannot_mesh_are_refused() {
 fn dbg_print_runs() {
     fn show<V: Mechanism>(name: &str, model: i32, t: f64, h: f64) {
         let mut m = roller::<V>(model);
+        if name.ends_with("back") {
+            m.values.drive_mut().speed_command *= -1.0;
+        }
         m.initialize(0.0).unwrap();
         let mut k = 0u64;
         while m.time() < t - 1e-12 {
             k += 1;
             m.step(k as f64 * h).unwrap();
+            if (m.time() - 0.1).abs() < 1e-9 {
+                let get = |name: &str| {
+                    let info = V::variables().iter().find(|i| i.name == name).unwrap();
+                    m.values.real(info.vr).unwrap()
+                };
+                eprintln!(
+                    "  works at 0.1: drive {:.4} load {:.4} diss {:.4} stored {:.4}",
+                    get("energy.driveWork"),
+                    get("energy.loadWork"),
+                    get("energy.dissipated"),
+                    get("energy.stored")
+                );
+            }
         }
         let get = |name: &str| {
             let info = V::variables().iter().find(|i| i.name == name).unwrap();
@@ -1020,6 +1116,13 @@ fn dbg_print_runs() {
         };
         let w = get("drive.speed");
         let f = get("load.force").abs();
+        eprintln!(
+            "  works: drive {:.4} load {:.4} diss {:.4} stored {:.4}",
+            get("energy.driveWork"),
+            get("energy.loadWork"),
+            get("energy.dissipated"),
+            get("energy.stored")
+        );
         eprintln!(
             "{name} m{model}: eff {:.4} torque {:.3} speed {w:.3} F {f}",
             get("energy.efficiency"),
@@ -1029,8 +1132,41 @@ fn dbg_print_runs() {
         for st in sim.roller_stages() {
             let e = physics::efficiency::stage_efficiency(st, w, f, 0.1, 1e-3);
             eprintln!("  closed form: {e:?}");
+            let [orbit, spin, z, ws, wn, vm] = physics::efficiency::rigid_speeds(st, w);
             for (i, fl) in st.flanks.iter().enumerate() {
-                eprintln!("  side {i}: {:?}", fl[0]);
+                for (j, f) in fl.iter().enumerate() {
+                    let (wm, zm) = if i == 0 {
+                        (
+                            ws,
+                            if st.screw.axial != physics::rollers::Axial::Fixed {
+                                vm
+                            } else {
+                                0.0
+                            },
+                        )
+                    } else {
+                        (
+                            wn,
+                            if st.nut.axial != physics::rollers::Axial::Fixed {
+                                vm
+                            } else {
+                                0.0
+                            },
+                        )
+                    };
+                    let sl = |r: &physics::flank::SlipRow| {
+                        r.orbit * orbit
+                            + r.spin * spin
+                            + r.axial * z
+                            + r.member_rotation * wm
+                            + r.member_axial * zm
+                    };
+                    eprintln!(
+                        "  side {i} flank {j}: v1 {:.5} v2 {:.5}",
+                        sl(&f.rows[0]),
+                        sl(&f.rows[1])
+                    );
+                }
             }
         }
         for fs in sim.roller_forces() {
@@ -1039,6 +1175,7 @@ fn dbg_print_runs() {
     }
     show::<inv::Values>("inv", 1, 0.2, 1e-3);
     show::<inv::Values>("inv", 0, 0.2, 1e-3);
+    show::<inv::Values>("invback", 1, 0.2, 1e-3);
     show::<std_::Values>("std", 1, 0.12, 1e-3);
     show::<std_::Values>("std", 0, 0.12, 1e-3);
     show::<two::Values>("two", 1, 2.7, 1e-2);
