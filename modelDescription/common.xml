@@ -141,6 +141,12 @@
     <Var name="efficiency" type="Real" unit="1" causality="output" variability="discrete"
          inputs="" initial=""
          description="Mean efficiency over the window after the ramp: load work out over drive work in (forward drive; 0 before the ramp ends or without drive work)"/>
+    <Var name="forwardEfficiency" type="Real" unit="1" causality="output" variability="continuous"
+         inputs="/load.force" initial="/load.force @Stage @Dynamics @Material"
+         description="Closed-form efficiency driving forward at the current load, from the flank contact kinematics and the thread friction law (see the documentation, Efficiency); the lumped model's lossy-gear efficiency"/>
+    <Var name="backDrivenEfficiency" type="Real" unit="1" causality="output" variability="continuous"
+         inputs="/load.force" initial="/load.force @Stage @Dynamics @Material"
+         description="Closed-form efficiency back-driven (the load driving the drive) at the current load; zero or negative means self-locking"/>
     <Var name="stored" type="Real" unit="J" causality="output" variability="continuous"
          description="Kinetic energy of the masses (and of drive.inertia when torque-driven) plus elastic energy of the compliances"
          inputs="" initial="/load.force /ramp.duration /drive.speedCommand /drive.torqueDriven /drive.inertia /load.mass @Stage @Dynamics @Material"/>
@@ -306,6 +312,48 @@
     <Var name="nutFrictionForce" type="Real" unit="N" causality="output" variability="continuous"
          inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
          description="Friction force in the thread contact between one roller and the nut (magnitude in the tangent plane), mean over the rollers (roller level)"/>
+    <Var name="screwBackFlankForce" type="Real" unit="N" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Normal force on the less loaded flank of the screw-side thread contact, per roller, mean over the rollers (roller level; 0 with the lumped model). The loaded flanks of the two sides are parallel, so friction lying in a loaded flank is carried by a back flank (see the documentation, Thread contact kinematics)"/>
+    <Var name="screwFrictionRadial" type="Real" unit="N" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Friction force of the screw-side thread contact on one roller, radial component, outward from the screw axis, mean over the rollers (roller level)"/>
+    <Var name="screwFrictionTangential" type="Real" unit="N" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Friction force of the screw-side thread contact on one roller, tangential component, in the sense of the orbit, mean over the rollers (roller level)"/>
+    <Var name="screwFrictionAxial" type="Real" unit="N" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Friction force of the screw-side thread contact on one roller, axial component, in +x, mean over the rollers (roller level)"/>
+    <Var name="screwSpinMoment" type="Real" unit="N.m" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Spin (pivoting) friction moment about the normal of the screw-side thread contact, per roller, mean over the rollers (roller level): mu N a phi_M(kappa), Coulomb friction over the Hertz patch that slides and spins"/>
+    <Var name="screwSlidingSpeed" type="Real" unit="m/s" displayUnit="mm/s" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Sliding speed of a roller against the screw at the flanks&apos; contact point, in the tangent plane, mean over the rollers (roller level)"/>
+    <Var name="nutBackFlankForce" type="Real" unit="N" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Normal force on the less loaded flank of the nut-side thread contact, per roller, mean over the rollers (roller level; 0 with the lumped model). The loaded flanks of the two sides are parallel, so friction lying in a loaded flank is carried by a back flank (see the documentation, Thread contact kinematics)"/>
+    <Var name="nutFrictionRadial" type="Real" unit="N" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Friction force of the nut-side thread contact on one roller, radial component, outward from the screw axis, mean over the rollers (roller level)"/>
+    <Var name="nutFrictionTangential" type="Real" unit="N" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Friction force of the nut-side thread contact on one roller, tangential component, in the sense of the orbit, mean over the rollers (roller level)"/>
+    <Var name="nutFrictionAxial" type="Real" unit="N" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Friction force of the nut-side thread contact on one roller, axial component, in +x, mean over the rollers (roller level)"/>
+    <Var name="nutSpinMoment" type="Real" unit="N.m" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Spin (pivoting) friction moment about the normal of the nut-side thread contact, per roller, mean over the rollers (roller level): mu N a phi_M(kappa), Coulomb friction over the Hertz patch that slides and spins"/>
+    <Var name="nutSlidingSpeed" type="Real" unit="m/s" displayUnit="mm/s" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
+         description="Sliding speed of a roller against the nut at the flanks&apos; contact point, in the tangent plane, mean over the rollers (roller level)"/>
+    <Var name="screwContactOffset" type="Real" unit="m" displayUnit="mm" causality="calculatedParameter" variability="fixed"
+         inputs="" initial="screwPitchDiameter rollerPitchDiameter pitch screwStarts nutStarts flankAngle"
+         description="Distance of the screw-side flank contact point from the line of centres, tangentially (rigid geometry of the two helicoidal flanks: 0 where the helices are parallel; Jones and Velinsky 2013)"/>
+    <Var name="nutContactOffset" type="Real" unit="m" displayUnit="mm" causality="calculatedParameter" variability="fixed"
+         inputs="" initial="screwPitchDiameter rollerPitchDiameter pitch screwStarts nutStarts flankAngle"
+         description="Distance of the nut-side flank contact point from the line of centres, tangentially (rigid geometry of the two helicoidal flanks: 0 where the helices are parallel; Jones and Velinsky 2013)"/>
     <Var name="gearForceLeft" type="Real" unit="N" causality="output" variability="continuous"
          inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Material @Dynamics"
          description="Tooth force of the gear mesh at the left roller end (towards -x) on the line of action, mean over the rollers; the sign tells the flank (positive: the flank that drives the roller forward)"/>

@@ -211,6 +211,10 @@ pub struct StageRollerOutputs {
     pub spin_speed: f64,
     /// Cage speed [rad/s].
     pub cage_speed: f64,
+    /// The screw side's flank forces, friction and sliding, mean over the rollers.
+    pub screw: rollers::ThreadSideForces,
+    /// The nut side's.
+    pub nut: rollers::ThreadSideForces,
 }
 
 /// Outputs of a simulation at its current time.
@@ -236,6 +240,9 @@ pub struct Outputs {
     pub te: Option<TeSummary>,
     /// Efficiency over the window after the ramp (0 before it has work to compare).
     pub efficiency: f64,
+    /// Closed-form efficiency of the assembly at the held load, forward and back-driven
+    /// ([`crate::efficiency`]; the stages in series share the load).
+    pub closed_form_efficiency: (f64, f64),
     /// Integration steps taken since the start, rejected steps, right-hand-side evaluations.
     pub counters: Counters,
     /// The integrator's current step size [s].
@@ -344,6 +351,23 @@ impl Simulation {
             te: TeStats::default(),
             forces,
         })
+    }
+
+    /// The closed-form efficiency of the assembly at the held load, forward and back-driven:
+    /// each stage's from the flank kinematics and the friction law at a sliding speed far
+    /// above the friction law's transition, combined for stages in series that share the
+    /// load, 1 / eta = sum (v_i / v) / eta_i and eta' = sum (v_i / v) eta'_i.
+    pub fn closed_form_efficiency(&self, held: &Held) -> (f64, f64) {
+        let d = drive_view(&self.built, self.start_time, held);
+        let leads: f64 = d.lead[..d.stages].iter().sum();
+        let mut inv = 0.0;
+        let mut back = 0.0;
+        for i in 0..d.stages {
+            let share = d.lead[i] / leads;
+            inv += share / d.efficiency[i].0;
+            back += share * d.efficiency[i].1;
+        }
+        (1.0 / inv, back)
     }
 
     /// The elastic thread model of each stage.
@@ -487,6 +511,7 @@ impl Simulation {
             });
         }
         let drive = out.drive_work - te.drive_work0;
+        out.closed_form_efficiency = self.closed_form_efficiency(held);
         out.efficiency = if te.count > 0 && drive > 0.0 {
             -(out.load_work - te.load_work0) / drive
         } else {

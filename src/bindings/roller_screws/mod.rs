@@ -26,6 +26,7 @@ use physics::simulation::{
     take_f64, take_u32, take_u8, Assembly, Method, ModelKind, Outputs, Simulation,
     StageRollerOutputs, StageSetup,
 };
+use rollers::ThreadSideForces;
 
 use crate::fmi::adapter::FmuModel;
 pub use crate::fmi::adapter::Note;
@@ -319,6 +320,16 @@ impl<V: Mechanism> Model<V> {
     /// Calculated parameters from the parameters.
     pub fn update_calculated(&mut self) {
         for i in 0..V::STAGES {
+            let layout = self.values.roller_layout(i);
+            let design = stage_design(self.values.stage(i));
+            let [screw, nut] = [true, false].map(|side| {
+                rollers::flank_pair(&design, &layout, side)
+                    .contact(1.0)
+                    .point[1]
+                    .abs()
+            });
+            let s = self.values.stage_mut(i);
+            (s.screw_contact_offset, s.nut_contact_offset) = (screw, nut);
             let lead = self.values.stage_lead(i);
             let s = self.values.stage_mut(i);
             s.nut_pitch_diameter =
@@ -636,6 +647,7 @@ impl<V: Mechanism> Model<V> {
         e.load_work = out.load_work;
         e.dissipated = out.dissipated;
         e.stored = s.stored_energy;
+        (e.forward_efficiency, e.back_driven_efficiency) = out.closed_form_efficiency;
     }
 
     /// Per stage: rigid roller speeds, thread force, deflection, equal-share contact force.
@@ -675,6 +687,8 @@ impl<V: Mechanism> Model<V> {
             st.nut_contact_force = st.thread_contact_force;
             st.screw_friction_force = 0.0;
             st.nut_friction_force = 0.0;
+            write_thread_side(st, true, &ThreadSideForces::default());
+            write_thread_side(st, false, &ThreadSideForces::default());
             st.gear_force_left = 0.0;
             st.gear_force_right = 0.0;
             st.journal_force_left = 0.0;
@@ -698,6 +712,8 @@ impl<V: Mechanism> Model<V> {
             st.thread_contact_force = 0.5 * (o.screw_contact + o.nut_contact);
             st.screw_friction_force = o.screw_friction;
             st.nut_friction_force = o.nut_friction;
+            write_thread_side(st, true, &o.screw);
+            write_thread_side(st, false, &o.nut);
             st.gear_force_left = o.gear[0];
             st.gear_force_right = o.gear[1];
             st.journal_force_left = o.journal[0];
@@ -915,3 +931,24 @@ impl<V: Mechanism> FmuModel for Model<V> {
 
 #[cfg(test)]
 mod tests;
+
+/// One thread side's flank forces, friction components, spin moment and sliding speed.
+fn write_thread_side(st: &mut groups::Stage, screw: bool, o: &ThreadSideForces) {
+    let back = o.flanks[0].min(o.flanks[1]);
+    let [radial, tangential, axial] = o.friction;
+    if screw {
+        st.screw_back_flank_force = back;
+        st.screw_friction_radial = radial;
+        st.screw_friction_tangential = tangential;
+        st.screw_friction_axial = axial;
+        st.screw_spin_moment = o.spin_moment;
+        st.screw_sliding_speed = o.slip;
+    } else {
+        st.nut_back_flank_force = back;
+        st.nut_friction_radial = radial;
+        st.nut_friction_tangential = tangential;
+        st.nut_friction_axial = axial;
+        st.nut_spin_moment = o.spin_moment;
+        st.nut_sliding_speed = o.slip;
+    }
+}

@@ -124,6 +124,12 @@ fn static_deflection_is_the_thread_models() {
         "{}",
         m.values.energy.efficiency
     );
+    // The lossy gear's efficiency is the closed form the FMU reports.
+    assert_relative_eq!(
+        m.values.energy.efficiency,
+        m.values.energy.forward_efficiency,
+        max_relative = 1e-3
+    );
     // Without friction, the ideal screw.
     let mut ideal = lumped::<inv::Values>();
     ideal.values.dynamics.static_friction = 0.0;
@@ -1072,6 +1078,25 @@ fn the_inverted_nut_side_slides_and_the_screw_side_rolls() {
     assert_relative_eq!(back, s.nut_friction_force, max_relative = 5e-2);
     // The closed form's normal forces (that statics) against the model's.
     assert_relative_eq!(e.sides[1].normal, n_nut, max_relative = 1e-2);
+    // The same figures as FMU variables.
+    assert_relative_eq!(s.nut_contact_offset, 0.476e-3, max_relative = 2e-3);
+    assert!(s.screw_contact_offset < 1e-9, "{}", s.screw_contact_offset);
+    assert_relative_eq!(s.screw_back_flank_force, back, max_relative = 1e-12);
+    assert_relative_eq!(s.nut_sliding_speed, slide, max_relative = 1e-2);
+    assert!(s.screw_sliding_speed < 1e-3, "{}", s.screw_sliding_speed);
+    assert_relative_eq!(
+        s.screw_spin_moment,
+        out.screw.spin_moment,
+        max_relative = 1e-12
+    );
+    let (fr, ft, fa) = (
+        s.nut_friction_radial,
+        s.nut_friction_tangential,
+        s.nut_friction_axial,
+    );
+    // Along the flank: radial and axial alike at 45 deg, a little circumferential.
+    assert_relative_eq!(fr.abs(), fa.abs(), max_relative = 2e-2);
+    assert!(ft.abs() < 0.1 * fr.abs(), "{fr} {ft} {fa}");
 }
 
 #[test]

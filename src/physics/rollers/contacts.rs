@@ -313,6 +313,7 @@ impl RollerTrain<'_> {
             flanks: [flank_normal[0] / to_normal, flank_normal[1] / to_normal],
             friction: fr.components,
             spin_moment: fr.spin_moment,
+            slip: fr.slip,
         };
         if screw {
             out.screw_contact = n_side;
@@ -432,19 +433,21 @@ impl RollerTrain<'_> {
                 on_roller(|r| r.axial),
             ],
             spin_moment: moment,
+            slip: norm2(v1, v2),
             rates: [zd1, zd2],
         }
     }
 }
 
 /// What a thread side's friction returns: the creep forces along t1, t2 [N], the friction
-/// force on the roller in (radial, tangential, axial) [N], the spin moment [N m], the creep
-/// state's rates.
+/// force on the roller in (radial, tangential, axial) [N], the spin moment [N m], the sliding
+/// speed [m/s], the creep state's rates.
 struct SideFriction {
     f1: f64,
     f2: f64,
     components: [f64; 3],
     spin_moment: f64,
+    slip: f64,
     rates: [f64; 2],
 }
 

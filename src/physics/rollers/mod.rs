@@ -40,7 +40,7 @@ mod build;
 mod contacts;
 mod outputs;
 
-pub use build::{roller_inertia, RollerLayout};
+pub use build::{flank_pair, roller_inertia, RollerLayout};
 
 use crate::contact::Laws;
 use crate::drivetrain::{dissipated, drive_work, load_work, v, x, Held};
@@ -384,6 +384,36 @@ pub struct ThreadSideForces {
     pub friction: [f64; 3],
     /// Spin (pivoting) friction moment about the contact normal [N m].
     pub spin_moment: f64,
+    /// Sliding speed at the contact point, in the tangent plane [m/s].
+    pub slip: f64,
+}
+
+impl ThreadSideForces {
+    /// The mean of a side over rollers.
+    pub fn mean<'a>(sides: impl Iterator<Item = &'a ThreadSideForces>) -> ThreadSideForces {
+        let mut m = ThreadSideForces::default();
+        let mut n = 0.0;
+        for s in sides {
+            m.normal += s.normal;
+            for k in 0..2 {
+                m.flanks[k] += s.flanks[k];
+            }
+            for k in 0..3 {
+                m.friction[k] += s.friction[k];
+            }
+            m.spin_moment += s.spin_moment;
+            m.slip += s.slip;
+            n += 1.0;
+        }
+        if n > 0.0 {
+            m.normal /= n;
+            m.flanks.iter_mut().for_each(|x| *x /= n);
+            m.friction.iter_mut().for_each(|x| *x /= n);
+            m.spin_moment /= n;
+            m.slip /= n;
+        }
+        m
+    }
 }
 
 /// The flank contact of one thread flank in the model's terms (from [`crate::flank`]): the

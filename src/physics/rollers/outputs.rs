@@ -1,7 +1,7 @@
 //! What the roller level reports: the plant interface (start state, outputs in the lumped
 //! model's terms), the means over each stage's rollers, the two-stage coupling's forces.
 
-use super::{body, roller, Axial, RollerForces, RollerTrain, Stage};
+use super::{body, roller, Axial, RollerForces, RollerTrain, Stage, ThreadSideForces};
 use crate::drivetrain::{v, x, Snapshot, MAX_STAGES, PHI};
 use crate::plant::Plant;
 use crate::simulation::StageRollerOutputs;
@@ -47,6 +47,8 @@ impl RollerTrain<'_> {
                 nut_friction: mean(&|x| x.nut_friction),
                 gear: [mean(&|x| x.gear[0]), mean(&|x| x.gear[1])],
                 journal: [mean(&|x| x.journal[0]), mean(&|x| x.journal[1])],
+                screw: ThreadSideForces::mean(f.iter().map(|x| &x.screw)),
+                nut: ThreadSideForces::mean(f.iter().map(|x| &x.nut)),
                 orbit_speed: orbit / simulated,
                 spin_speed: spin / simulated,
                 cage_speed: y[self.stage_offset(i) + body::SPEED],
