@@ -61,7 +61,8 @@ PAPER_TE_LOAD = {5000.0: (-1.48, 1.82, 3.30), 10000.0: (-1.81, 1.83, 3.64),
                  15000.0: (-1.63, 2.13, 3.76), 20000.0: (-2.24, 1.66, 3.90)}
 
 OUTPUTS = [
-    "screwContactForce", "nutContactForce", "gearForceLeft", "gearForceRight",
+    "screwContactForce", "nutContactForce", "screwBackFlankForce", "nutBackFlankForce",
+    "nutFrictionForce", "gearForceLeft", "gearForceRight",
     "journalForceLeft", "journalForceRight", "rollerOrbitSpeed", "rollerSpinSpeed", "cageSpeed",
     "load.velocity", "drive.torque", "drive.speed", "transmissionError",
     "transmissionErrorMin", "transmissionErrorMax", "transmissionErrorPeakToPeak",
@@ -72,11 +73,18 @@ OUTPUTS = [
 # averaged signals: (key in the result dict, output name)
 MEANS = [
     ("F_rs", "screwContactForce"), ("F_rn", "nutContactForce"),
+    ("F_rs_back", "screwBackFlankForce"), ("F_rn_back", "nutBackFlankForce"),
+    ("f_rn", "nutFrictionForce"),
     ("gear_left", "gearForceLeft"), ("gear_right", "gearForceRight"),
     ("journal_left", "journalForceLeft"), ("journal_right", "journalForceRight"),
     ("orbit", "rollerOrbitSpeed"), ("spin", "rollerSpinSpeed"), ("cage", "cageSpeed"),
     ("v", "load.velocity"), ("torque", "drive.torque"),
 ]
+
+
+def base_back(cases):
+    """The screw side's back-flank force at 1200 rpm and 20 kN [N]."""
+    return find(cases, 1200, 20000.0)["F_rs_back"]
 
 
 def _time_mean(t, y):
@@ -290,6 +298,15 @@ def trends(cases):
         f"(baseline {find(cases, 1200, 20000.0)['F_rn'] - find(cases, 1200, 20000.0)['F_rs']:.0f} N, "
         f"{_pct(find(cases, 1200, 20000.0)['F_rn'], find(cases, 1200, 20000.0)['F_rs']):+.1f} %)",
         "reproduced" if min(diffs) > 0 else "not reproduced")
+    loaded = [(c["F_rn"] - c["F_rn_back"]) - (c["F_rs"] - c["F_rs_back"]) for c in cases]
+    add("  the same on the loaded flanks only (ours: both flanks of a side touch)",
+        "-",
+        f"loaded flanks: F_rn - F_rs between {min(loaded):.0f} and {max(loaded):.0f} N; the screw "
+        f"side's back flank carries {base_back(cases):.0f} N at the baseline, the nut side's "
+        f"flank friction {find(cases, 1200, 20000.0)['f_rn']:.0f} N (45 deg flanks: the loaded "
+        f"flanks of both sides are parallel, so friction in the nut flank loads the screw "
+        f"side's back flank)",
+        "reproduced" if min(loaded) > 0 else "not reproduced")
 
     # 4. gear flanks unequal (left/right gear meshes)
     base = find(cases, 1200, 20000.0)

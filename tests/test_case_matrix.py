@@ -50,9 +50,18 @@ def test_thread_forces_linear_in_load(cases):
             assert fi == pytest.approx(slope * load, rel=0.1), (key, load, fi)
 
 
-def test_nut_side_above_screw_side(cases):
+def test_thread_forces_follow_the_flank_statics(cases):
+    # Seed 002 has the nut side 6 % above the screw side (3846 / 3625 N); ours differs, and
+    # case_matrix.md says so. What our physics must give: the loaded flanks of the two sides
+    # are parallel, so with 45 deg flanks they carry the same normal force (to the helix
+    # angles' cos(lambda)), and the nut flank's friction, which lies in that flank, is taken
+    # by the screw side's back flank (fmu-pack/doc/physics.md, Thread contact kinematics).
     for c in cases:
-        assert c["F_rn"] > c["F_rs"] > 0, (c["rpm"], c["load_N"], c["F_rs"], c["F_rn"])
+        key = (c["rpm"], c["load_N"])
+        loaded_s, loaded_n = c["F_rs"] - c["F_rs_back"], c["F_rn"] - c["F_rn_back"]
+        assert loaded_n == pytest.approx(loaded_s, rel=1e-2), key
+        assert c["F_rs_back"] == pytest.approx(c["f_rn"], rel=5e-2), key
+        assert c["F_rn_back"] < 1e-3 * loaded_n, key
 
 
 def test_energy_balance(cases):

@@ -88,9 +88,11 @@ def test_inverted_steady_state_against_seed001(default_run):
     t, x = r["time"][w], r["load.position"][w]
     v = (x[-1] - x[0]) / (t[-1] - t[0])
     # seed 001 Eqs.: omega_p = (k_m+2)/(2(k_m+1)) omega_n, omega_r = k_m omega_p, v = omega_n n_n P / 2 pi
-    # (roller level: the speeds are states; their means are the kinematic ones to 1e-4)
-    assert orbit == pytest.approx((km + 2) / (2 * (km + 1)) * wn, rel=1e-4)
-    assert spin == pytest.approx(km * (km + 2) / (2 * (km + 1)) * wn, rel=1e-4)
+    # (roller level: the speeds are states. The gears lock spin to km orbit; the orbit creeps
+    # slightly behind the kinematics while the nut-side flanks slide, 0.06 %.)
+    assert orbit == pytest.approx((km + 2) / (2 * (km + 1)) * wn, rel=2e-3)
+    assert orbit < (km + 2) / (2 * (km + 1)) * wn
+    assert spin == pytest.approx(km * orbit, rel=1e-4)
     assert v == pytest.approx(wn * 3 * 1.5e-3 / (2 * math.pi), rel=2e-3)
     # Table 3 of seed 001 rounds the theory to 78.50 rad/s, 235.50 rad/s, 89.95 mm/s.
     assert orbit == pytest.approx(78.50, rel=1e-3)
@@ -111,9 +113,13 @@ def test_two_stage_against_seed003_table2(default_run):
     # Theoretical column of seed 003 Table 2 at 800 deg/s.
     assert mean_speed("intermediate.position") * 1e3 == pytest.approx(44.44, rel=1e-3)
     assert mean_speed("load.position") * 1e3 == pytest.approx(88.88, rel=1e-3)
+    # The orbit creeps behind the kinematics while the screw-side flanks slide (0.1 %); the ring
+    # gears hold spin = 5 orbit.
     for stage in ("stage1", "stage2"):
-        assert np.mean(r[f"{stage}.rollerOrbitSpeed"][w]) / DEG == pytest.approx(300.0, rel=1e-3)
-        assert np.mean(r[f"{stage}.rollerSpinSpeed"][w]) / DEG == pytest.approx(1500.0, rel=1e-3)
+        orbit = np.mean(r[f"{stage}.rollerOrbitSpeed"][w])
+        assert orbit / DEG == pytest.approx(300.0, rel=5e-3)
+        assert orbit / DEG < 300.0
+        assert np.mean(r[f"{stage}.rollerSpinSpeed"][w]) == pytest.approx(5 * orbit, rel=1e-4)
 
 
 @shares_default_runs
@@ -124,8 +130,11 @@ def test_standard_kinematics(default_run):
     # seed 003 single stage: omega_c = omega_s d_s / (2 (d_s + d_r)), omega_R = (d_s + 2 d_r)/d_r omega_c
     # (our default: seed 000's design made helix-consistent, d_s = 27 mm, d_r = 9 mm, d_n = 45 mm)
     oc = ws * 27 / (2 * 36)
-    assert np.mean(r["rollerOrbitSpeed"][w]) == pytest.approx(oc, rel=1e-4)
-    assert np.mean(r["rollerSpinSpeed"][w]) == pytest.approx(45 / 9 * oc, rel=1e-4)
+    # (the orbit creeps 0.55 % behind it while the screw-side flanks slide; the ring gears
+    # hold the spin at 45 / 9 orbit)
+    orbit = np.mean(r["rollerOrbitSpeed"][w])
+    assert orbit == pytest.approx(oc, rel=1e-2) and orbit < oc
+    assert np.mean(r["rollerSpinSpeed"][w]) == pytest.approx(45 / 9 * orbit, rel=1e-4)
     t, x = r["time"][w], r["load.position"][w]
     assert (x[-1] - x[0]) / (t[-1] - t[0]) == pytest.approx(ws * 5 * 2.5e-3 / (2 * math.pi), rel=2e-3)
 
@@ -157,11 +166,14 @@ def test_static_load_and_torque_consistent(default_run):
     # side; the nut side slides axially and its friction adds to the load it carries.
     lam = math.atan(3 * 1.5 / (math.pi * 22.5))
     q = 20e3 / (9 * math.cos(math.pi / 4) * math.cos(lam))
-    # Roller level: the nut side slides axially and its friction adds to the normal loads;
-    # the roller floats radially until both sides' radial components balance.
+    # Roller level: the nut side slides along its flank and its friction adds to the normal
+    # loads. The loaded flanks of both sides are parallel and carry the same force; the
+    # friction, lying in the nut flank, is carried by the screw side's back flank.
     fs, fn = r["screwContactForce"][-1], r["nutContactForce"][-1]
+    back = r["screwBackFlankForce"][-1]
     assert q < fs < 1.25 * q and q < fn < 1.25 * q
-    assert abs(fn - fs) < 0.02 * q
+    assert abs(fn - (fs - back)) < 0.01 * q
+    assert back == pytest.approx(r["nutFrictionForce"][-1], rel=5e-2)
     # The stage's mean contact force lies in the same band as both sides'.
     assert q < r["threadContactForce"][-1] < 1.25 * q
 
@@ -338,8 +350,9 @@ def test_input_table(fmus):
     assert np.allclose(r["drive.speed"][late], 600 * RPM, rtol=1e-12)
     # The rollers follow the step within a few ms (their speeds are states).
     settled = r["time"] > 0.25
+    # (the orbit creeps 0.06 % behind the kinematics while the nut-side flanks slide)
     assert np.allclose(r["rollerOrbitSpeed"][settled], 0.625 * 600 * RPM, rtol=2e-3)
-    assert np.mean(r["rollerOrbitSpeed"][settled]) == pytest.approx(0.625 * 600 * RPM, rel=1e-4)
+    assert np.mean(r["rollerOrbitSpeed"][settled]) == pytest.approx(0.625 * 600 * RPM, rel=1e-3)
     assert r["threadAxialForce"][-1] == pytest.approx(10e3, rel=0.02)
 
 

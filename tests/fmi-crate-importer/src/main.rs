@@ -29,9 +29,10 @@ use hard_xml::xmlparser::{ElementEnd, Token, Tokenizer};
 
 /// Relative tolerance of the physics checks.
 const REL_TOL: f64 = 1e-9;
-/// Roller speeds are states of the roller-level model: at one instant they vibrate about the
-/// kinematic values by a few ppm.
-const SPEED_TOL: f64 = 1e-4;
+/// Roller speeds are states of the roller-level model: the orbit creeps behind the rigid
+/// kinematics while the thread flanks slide (0.06 % inverted, 0.1 % two-stage, 0.55 %
+/// standard at the default experiments), so 1 %.
+const SPEED_TOL: f64 = 1e-2;
 /// At most this many non-finite readings are reported per FMU.
 const MAX_NONFINITE_REPORTS: usize = 10;
 
