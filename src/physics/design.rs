@@ -107,4 +107,7 @@ pub struct Material {
     pub buckling_b: f64,
     /// Slenderness above which Euler's formula applies.
     pub proportional_slenderness: f64,
+    /// Allowable Hertz peak pressure of the thread contacts, the static capacity's criterion
+    /// (ISO 76: 4200 MPa for point contact of bearing steel) [Pa].
+    pub allowable_pressure: f64,
 }

@@ -6,15 +6,19 @@
 //!   u_i  = x_{i-1} + L_i phi / (2 pi) - x_i                  (compliance deflection)
 //!   F_i  = f_i(u_i) + c_i u_i'                               (thread axial force on member i;
 //!                                                             f_i the stage's elastic thread curve)
-//!   m_i x_i'' = F_i - F_{i+1},   m_S x_S'' = F_S + r(t) F_ext  (S = last stage, the load)
+//!   m_i x_i'' = F_i - F_{i+1},   m_S x_S'' = F_S + r(t) F_ext + F_stop  (S = last stage, the
+//!                                                             load; F_stop the end stops,
+//!                                                             envelope.rs)
 //!   T_m  = sum_i L_i F_i / (2 pi)                            (torque the threads take, ideal)
 //!   speed-driven:  phi' = r(t) omega_cmd
 //!   torque-driven: J omega' = r(t) T_cmd - T_m
 //! The single stage is the rigid kinematics of seeds 001/003 plus compliance; the two-stage
 //! chain is seed 003's superposition (push rod = primary nut travel + secondary stage travel).
 //! Energy: drive work + load work = dissipated + stored (the last three states integrate the
-//! powers alongside the motion).
+//! powers alongside the motion; the end stops' spring energy is stored, their damping
+//! dissipated).
 
+use crate::envelope::EndStops;
 use crate::integrator::{Nominal, OdeSystem};
 use crate::plant::Plant;
 use crate::ramp::ramp_factor;
@@ -40,6 +44,8 @@ pub struct DriveTrain<'a> {
     pub mass: [f64; MAX_STAGES],
     /// Drive and load inputs, held over the step.
     pub held: Held,
+    /// End stops of the last member (the translating member) against the frame.
+    pub stops: EndStops,
 }
 
 /// Drive and load over one communication step: inputs held, the drive's causality and
@@ -181,6 +187,9 @@ impl DriveTrain<'_> {
         if self.held.torque_driven {
             s.stored_energy += 0.5 * self.held.inertia * omega * omega;
         }
+        if let Some(c) = self.stops.contact(y[x(n - 1)], y[v(n - 1)]) {
+            s.stored_energy += c.potential;
+        }
         s
     }
 
@@ -216,11 +225,18 @@ impl OdeSystem for DriveTrain<'_> {
         let mut torque = 0.0;
         let mut dissipation = 0.0;
         for i in 0..s {
-            let next = if i + 1 < s {
+            let mut next = if i + 1 < s {
                 f[i + 1]
             } else {
                 -r * self.held.external_force
             };
+            if i + 1 == s {
+                // Only in contact, so that a free member's equations are bit for bit as before.
+                if let Some(c) = self.stops.contact(y[x(i)], y[v(i)]) {
+                    next -= c.force;
+                    dissipation += c.dissipation;
+                }
+            }
             dy[x(i)] = y[v(i)];
             dy[v(i)] = (f[i] - next) / self.mass[i];
             torque += self.lead[i] * f[i] / (2.0 * PI);

@@ -10,6 +10,7 @@
 //!   non-dimensional gear pair);
 //! - the design and what is built from it: [`design`], [`threads`] (load distribution,
 //!   force-deflection curves, strength and buckling);
+//! - the operating envelope: [`envelope`] (end stops, whirling speed, load ratings);
 //! - equations of motion: [`drivetrain`] (lumped) and [`rollers`] (roller level), both
 //!   offering the [`plant`] interface;
 //! - time integration: [`integrator`] (RK4, Dormand-Prince, TR-BDF2), [`trajectory`] (time,
@@ -26,6 +27,7 @@ pub mod contact;
 pub mod design;
 pub mod drivetrain;
 pub mod elastic;
+pub mod envelope;
 pub mod gear;
 pub mod integrator;
 pub mod kinematics;

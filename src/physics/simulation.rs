@@ -10,7 +10,9 @@
 //!    equilibrium under the ramped load, kinematic speeds);
 //! 3. [`Simulation::step`] builds the plant's view over the step from the held inputs (thread
 //!    stations follow the held load), integrates it with the chosen [`Method`] to exactly the
-//!    end time, and adds the transmission error to the statistics once the ramp is over;
+//!    end time, and adds the transmission error to the statistics once the ramp is over and,
+//!    from the start, the axial load to the cubic-mean load over the drive revolutions
+//!    (rating life) and the first contact with each end stop;
 //! 4. [`Simulation::outputs`] evaluates the plant at the current state: the lumped terms
 //!    (drive torque, thread forces, deflections, energy) and, at roller level, every roller's
 //!    contact forces and speeds.
@@ -18,6 +20,7 @@
 use crate::contact::Laws;
 use crate::design::{Material, StageDesign};
 use crate::drivetrain::{self, DriveTrain, Held, Snapshot, MAX_STAGES};
+use crate::envelope::{self, EndStops, LoadStats, StopContact};
 use crate::integrator::{Counters, Settings, StepFailure, MAX_DIM};
 use crate::plant::Plant;
 use crate::rollers::{self, roller, Coupling, RollerForces, RollerLayout, RollerTrain};
@@ -104,6 +107,8 @@ pub struct Assembly {
     pub coupling: Option<Coupling>,
     /// The integrator and its settings.
     pub method: Method,
+    /// End stops of the translating member (the last axial member) against the frame.
+    pub stops: EndStops,
 }
 
 /// What is built once from the assembly and shared by every snapshot of a simulation.
@@ -114,6 +119,10 @@ struct Built {
     rollers: Vec<rollers::Stage>,
     /// Where the roller level's states sit (unused by the lumped model).
     layout: rollers::Layout,
+    /// Static load capacity of each stage [N] (envelope::static_capacity).
+    static_capacity: Vec<f64>,
+    /// Dynamic load rating of each stage [N] (envelope::dynamic_rating).
+    dynamic_rating: Vec<f64>,
 }
 
 /// Transmission-error statistics over the accepted integrator steps after the ramp, and the
@@ -240,6 +249,10 @@ pub struct Outputs {
     pub rollers: Option<[StageRollerOutputs; MAX_STAGES]>,
     /// Two-stage roller level: thrust bearing force [N] and hexagon torque [N m].
     pub coupling: (f64, f64),
+    /// The end stop the translating member touches, if any.
+    pub stop: StopContact,
+    /// Cubic-mean load statistics over the drive revolutions and the first stop contacts.
+    pub load: LoadStats,
 }
 
 /// A simulation: the built plant (shared, immutable), the state, the solver.
@@ -250,6 +263,7 @@ pub struct Simulation {
     start_time: f64,
     stored_at_start: f64,
     te: TeStats,
+    load: LoadStats,
     forces: Vec<Vec<RollerForces>>,
 }
 
@@ -311,19 +325,49 @@ impl Simulation {
             .map(|s| vec![RollerForces::default(); s.simulated])
             .collect();
         let method = assembly.method;
+        let allowable = assembly.material.allowable_pressure;
+        let static_capacity = elastic
+            .iter()
+            .map(|e| envelope::static_capacity(e, allowable))
+            .collect();
+        let dynamic_rating = assembly
+            .stages
+            .iter()
+            .zip(&elastic)
+            .map(|(st, e)| envelope::dynamic_rating(&st.design, e))
+            .collect();
         Ok(Simulation {
             built: Arc::new(Built {
                 assembly,
                 elastic,
                 rollers,
                 layout,
+                static_capacity,
+                dynamic_rating,
             }),
             traj: Trajectory::new(dim, method, settings),
             start_time: 0.0,
             stored_at_start: 0.0,
             te: TeStats::default(),
+            load: LoadStats::start(0.0, 0.0),
             forces,
         })
+    }
+
+    /// Static load capacity of each stage [N]: the axial load at which the most heavily
+    /// loaded thread contact reaches the material's allowable Hertz pressure.
+    pub fn static_capacity(&self) -> &[f64] {
+        &self.built.static_capacity
+    }
+
+    /// Dynamic load rating of each stage [N] (10^6 drive revolutions, 90 % reliability).
+    pub fn dynamic_rating(&self) -> &[f64] {
+        &self.built.dynamic_rating
+    }
+
+    /// The end stops of the translating member.
+    pub fn stops(&self) -> EndStops {
+        self.built.assembly.stops
     }
 
     /// The elastic thread model of each stage.
@@ -383,6 +427,7 @@ impl Simulation {
         self.start_time = start_time;
         self.traj.restart(start_time);
         self.te = TeStats::default();
+        let stops = self.built.assembly.stops;
         self.stored_at_start = if self.roller_level() {
             let d = roller_view(&self.built, start_time, held);
             d.initial(start_time, self.traj.state_mut());
@@ -392,6 +437,15 @@ impl Simulation {
             d.initial(start_time, self.traj.state_mut());
             d.outputs(start_time, self.traj.state(), None).stored_energy
         };
+        let (t, y) = (start_time, self.traj.state());
+        let last = self.built.assembly.stages.len() - 1;
+        let (xm, vm) = (y[drivetrain::x(last)], y[drivetrain::v(last)]);
+        let contact = stops.contact(xm, vm);
+        let load = held.ramp(t) * held.external_force + contact.map_or(0.0, |c| c.force);
+        self.load = LoadStats::start(y[drivetrain::PHI], load);
+        if let Some(c) = contact {
+            self.load.touch(&c, t, xm);
+        }
     }
 
     /// Advances from the current time to exactly `t_end` with the inputs held. On failure
@@ -404,7 +458,23 @@ impl Simulation {
         let members = built.assembly.stages.len();
         let leads: f64 = built.assembly.stages.iter().map(|s| s.lead).sum();
         let te = &mut self.te;
+        let load = &mut self.load;
+        let stops = built.assembly.stops;
+        let held_now = Held {
+            start_time: start,
+            ..*held
+        };
         let mut observe = |t: f64, y: &[f64]| {
+            // The axial load the screw carries (quasi-static: the external force plus the end
+            // stops' reaction; see physics.md, Operating envelope) over the drive angle.
+            let (xm, vm) = (y[drivetrain::x(members - 1)], y[drivetrain::v(members - 1)]);
+            let contact = stops.contact(xm, vm);
+            let axial =
+                held_now.ramp(t) * held_now.external_force + contact.map_or(0.0, |c| c.force);
+            load.add(y[drivetrain::PHI], axial);
+            if let Some(c) = contact {
+                load.touch(&c, t, xm);
+            }
             if t >= window {
                 let rigid = leads * y[drivetrain::PHI] / (2.0 * PI);
                 te.add(
@@ -458,6 +528,13 @@ impl Simulation {
             out.member_position[i] = y[drivetrain::x(i)];
             out.member_velocity[i] = y[drivetrain::v(i)];
         }
+        out.stop = self
+            .built
+            .assembly
+            .stops
+            .contact(y[drivetrain::x(n - 1)], y[drivetrain::v(n - 1)])
+            .unwrap_or_default();
+        out.load = self.load;
         let te = self.te;
         if te.count > 0 {
             out.te = Some(TeSummary {
@@ -509,6 +586,9 @@ impl Simulation {
         for x in self.te.values() {
             out.extend_from_slice(&x.to_bits().to_le_bytes());
         }
+        for x in self.load.values() {
+            out.extend_from_slice(&x.to_bits().to_le_bytes());
+        }
     }
 
     /// Restores a state written by [`Simulation::save`] for the same assembly; on error
@@ -529,7 +609,13 @@ impl Simulation {
             return Err("state holds non-finite statistics".into());
         }
         let [min, max, integral, span, last_time, last_value, drive_work0, load_work0] = v;
+        let mut w = [0.0; 8];
+        for x in w.iter_mut() {
+            *x = take_f64(bytes)?;
+        }
+        let load = LoadStats::from_values(w)?;
         self.traj = traj;
+        self.load = load;
         (self.start_time, self.stored_at_start) = (start_time, stored);
         self.te = TeStats {
             count,
@@ -559,6 +645,7 @@ fn drive_view<'a>(built: &'a Built, start_time: f64, held: &Held) -> DriveTrain<
             start_time,
             ..*held
         },
+        stops: a.stops,
     };
     for (i, st) in a.stages.iter().enumerate() {
         d.lead[i] = st.lead;
@@ -597,5 +684,6 @@ fn roller_view<'a>(built: &'a Built, start_time: f64, held: &Held) -> RollerTrai
             ..*held
         },
         coupling: a.coupling,
+        stops: a.stops,
     }
 }

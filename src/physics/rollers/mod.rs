@@ -44,6 +44,7 @@ pub use build::{roller_inertia, RollerLayout};
 
 use crate::contact::Laws;
 use crate::drivetrain::{dissipated, drive_work, load_work, v, x, Held};
+use crate::envelope::EndStops;
 use crate::gear::MeshStiffness;
 use crate::integrator::{Nominal, OdeSystem};
 use crate::threads::SpringCurve;
@@ -294,6 +295,8 @@ pub(crate) struct RollerTrain<'a> {
     pub coupling: Option<Coupling>,
     /// Where each body's states sit.
     pub layout: Layout,
+    /// End stops of the last axial member (the translating member) against the frame.
+    pub stops: EndStops,
 }
 
 /// Where each body's states sit in the state vector, computed once from the stages: the
@@ -520,11 +523,20 @@ impl RollerTrain<'_> {
         } else {
             -drive_q
         };
+        let last = self.members - 1;
+        let stop = self
+            .stops
+            .contact(y[x(last)], y[v(last)])
+            .map_or(0.0, |c| c.potential);
+        let mut stored_energy = potential + self.kinetic(y, omega);
+        if stop != 0.0 {
+            stored_energy += stop;
+        }
         Snapshot {
             ramp: r,
             drive_speed: omega,
             drive_torque,
-            stored_energy: potential + self.kinetic(y, omega),
+            stored_energy,
             load_power: r * self.held.external_force * y[v(self.members - 1)],
             drive_power: drive_torque * omega,
         }
@@ -623,7 +635,7 @@ impl OdeSystem for RollerTrain<'_> {
         dy[..n].iter_mut().for_each(|e| *e = 0.0);
         let r = self.ramp(t);
         let omega = self.drive_speed(t, y);
-        let (drive_q, dissipation) = {
+        let (drive_q, mut dissipation) = {
             let mut acc = Acc { dy: &mut *dy };
             let sums = self.contacts(y, omega, Some(&mut acc), None, false);
             (sums.drive_q, sums.dissipation)
@@ -633,6 +645,11 @@ impl OdeSystem for RollerTrain<'_> {
             let mut f = dy[v(k)];
             if k + 1 == self.members {
                 f += r * self.held.external_force;
+                // Only in contact, so that a free member's equations are bit for bit as before.
+                if let Some(c) = self.stops.contact(y[x(k)], y[v(k)]) {
+                    f += c.force;
+                    dissipation += c.dissipation;
+                }
             }
             dy[x(k)] = y[v(k)];
             dy[v(k)] = f / self.mass[k];

@@ -1,0 +1,559 @@
+//! The operating envelope of a roller screw: stroke (end stops on the translating member),
+//! speed (whirling of the screw, speed factor n d_0) and load (static capacity from the
+//! allowable Hertz pressure, dynamic load rating and rating life). Sources are cited as in
+//! `fmu-pack/doc/references.md`; the formulas and their assumptions are in
+//! `fmu-pack/doc/physics.md`, section "Operating envelope".
+
+use crate::design::StageDesign;
+use crate::threads::{Segment, StageElastic};
+
+/// The two end stops of the translating member against the fixed frame: a penalty contact
+/// (linear spring and damper, the force never pulling) at each end of the stroke.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EndStops {
+    /// Position of the translating member at the backward (-x) end of its stroke [m].
+    pub back: f64,
+    /// Position at the forward (+x) end [m].
+    pub forward: f64,
+    /// Stiffness k of each stop [N/m] (0: no stop force).
+    pub stiffness: f64,
+    /// Damping c of each stop while in contact [N s/m].
+    pub damping: f64,
+}
+
+/// What an end stop does at one instant.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StopContact {
+    /// Force of the stops on the translating member, positive in +x [N].
+    pub force: f64,
+    /// Elastic energy stored in the stop, k delta^2 / 2 [J].
+    pub potential: f64,
+    /// Power dissipated by the stop's damper [W] (never negative).
+    pub dissipation: f64,
+    /// Penetration delta into the stop it touches [m] (0: free).
+    pub penetration: f64,
+    /// Which stop: -1 backward, +1 forward, 0 none.
+    pub end: i8,
+}
+
+impl EndStops {
+    /// Stops that never act (infinitely far away).
+    pub fn none() -> EndStops {
+        EndStops {
+            back: f64::NEG_INFINITY,
+            forward: f64::INFINITY,
+            stiffness: 0.0,
+            damping: 0.0,
+        }
+    }
+
+    /// The stop contact of the member at position `x` [m] and velocity `v` [m/s]: `None` when
+    /// it touches neither stop (so that a free member's equations are not changed by a
+    /// single bit).
+    ///
+    /// Law (Kelvin-Voigt penalty contact without tension, e.g. Gilardi and Sharf 2002):
+    /// penetration delta >= 0 and its rate delta', F = max(0, k delta + c delta') against the
+    /// penetration; stored k delta^2 / 2; dissipated power (F - k delta) delta' >= 0, so that
+    /// the energy account closes exactly: the power the member gives the stop, F delta',
+    /// is the rate of the stored energy plus the dissipation.
+    pub fn contact(&self, x: f64, v: f64) -> Option<StopContact> {
+        let (delta, rate, sign, end) = if x > self.forward {
+            (x - self.forward, v, -1.0, 1)
+        } else if x < self.back {
+            (self.back - x, -v, 1.0, -1)
+        } else {
+            return None;
+        };
+        let spring = self.stiffness * delta;
+        let f = (spring + self.damping * rate).max(0.0);
+        Some(StopContact {
+            force: sign * f,
+            potential: 0.5 * spring * delta,
+            dissipation: (f - spring) * rate,
+            penetration: delta,
+            end,
+        })
+    }
+}
+
+/// Coefficient (beta_1 L)^2 of the first bending mode of a uniform beam for the four
+/// classical supports (Blevins, Formulas for Natural Frequency and Mode Shape, Table 8-1):
+/// clamped-free 3.5160, pinned-pinned pi^2 = 9.8696, clamped-pinned 15.418, clamped-clamped
+/// 22.373.
+pub const SUPPORT_FIXED_FREE: f64 = 3.5160;
+/// Pinned-pinned (simply supported) [-].
+pub const SUPPORT_SIMPLE: f64 = std::f64::consts::PI * std::f64::consts::PI;
+/// Clamped-pinned [-].
+pub const SUPPORT_FIXED_SIMPLE: f64 = 15.418;
+/// Clamped-clamped [-].
+pub const SUPPORT_FIXED_FIXED: f64 = 22.373;
+
+/// First critical (whirling) speed of a rotating screw as a uniform Euler-Bernoulli beam
+/// [rad/s]: omega_1 = (beta_1 L)^2 sqrt(E I / (rho A L^4)) (Blevins Table 8-1; Timoshenko,
+/// Vibration Problems in Engineering, 5.3), with `support_factor` = (beta_1 L)^2, the
+/// section of `segment` (root diameter and bore), E [Pa] and rho [kg/m^3].
+pub fn whirl_speed(support_factor: f64, youngs_modulus: f64, density: f64, segment: Segment) -> f64 {
+    let l2 = segment.length * segment.length;
+    support_factor / l2 * (youngs_modulus * segment.inertia / (density * segment.area)).sqrt()
+}
+
+/// Static load capacity of a stage [N]: the stage axial load at which the Hertz peak
+/// pressure of the most heavily loaded thread contact (screw or nut side, with the load
+/// distribution over the threads) reaches `allowable_pressure` [Pa] (the ISO 76 criterion
+/// of the basic static load rating: 4200 MPa for point contact of bearing steel). Solved by
+/// bisection on the elastic model's [`StageElastic::state`], whose peak pressure rises
+/// monotonically with the load.
+pub fn static_capacity(el: &StageElastic, allowable_pressure: f64) -> f64 {
+    let pressure = |f: f64| el.state(f, 0.0).max_contact_pressure;
+    let mut hi = el.curve.max_force().max(1.0);
+    let mut grow = 0;
+    while pressure(hi) < allowable_pressure && grow < 200 {
+        hi *= 2.0;
+        grow += 1;
+    }
+    let mut lo = 0.0;
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if pressure(mid) < allowable_pressure {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo <= 1e-13 * hi {
+            break;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// Lundberg-Palmgren's basic dynamic capacity of one point contact of a raceway [N]
+/// (Lundberg and Palmgren 1947; in Harris and Kotzalas, Rolling Bearing Analysis, Eq. of
+/// Q_c): Q_c = 98.1 (2 f / (2 f - 1))^0.41 (1 -+ gamma)^1.39 / (1 +- gamma)^(1/3)
+/// (gamma / cos alpha)^0.3 D^1.8 Z^(-1/3), N with D in mm; upper signs for the convex
+/// (inner) raceway. The roller screw's flanks are straight in the axial section: the
+/// conformity f = r / D tends to infinity and its factor to 1.
+pub fn point_contact_capacity(diameter: f64, gamma: f64, cos_alpha: f64, z: f64, convex: bool) -> f64 {
+    let geometry = if convex {
+        (1.0 - gamma).powf(1.39) / (1.0 + gamma).cbrt()
+    } else {
+        (1.0 + gamma).powf(1.39) / (1.0 - gamma).cbrt()
+    };
+    98.1 * geometry * (gamma / cos_alpha).powf(0.3) * (diameter * 1e3).powf(1.8) * z.powf(-1.0 / 3.0)
+}
+
+/// Combines ratings of parts in series (each carrying the whole load, their lives
+/// Weibull-distributed with slope e = 10/9 as Lundberg-Palmgren's point contacts):
+/// L^(-e) = sum L_i^(-e) with L_i = (C_i / F)^3 gives C = (sum C_i^(-10/3))^(-3/10).
+pub fn combine_ratings(ratings: &[f64]) -> f64 {
+    ratings
+        .iter()
+        .map(|c| c.powf(-10.0 / 3.0))
+        .sum::<f64>()
+        .powf(-0.3)
+}
+
+/// Basic dynamic axial load rating C_a of a stage [N]: the axial load for a rating life of
+/// 10^6 drive revolutions (relative revolutions of screw and nut) with 90 % reliability.
+///
+/// The stage is read as a thrust "ball" bearing (assumption, see physics.md): the rollers'
+/// convex flanks are the balls, of diameter D = d_r / sin(beta) (the flank's radius of
+/// curvature r_r / sin(beta), the curvature the Hertz model uses), on the orbit d_s + d_r,
+/// so gamma = D cos(alpha) / d_m = d_r / (d_s + d_r) with cos(alpha) = sin(beta); the screw
+/// is the convex raceway, the nut the concave one, each thread turn a row of Z = rollerCount
+/// contacts. A side's rows carry the shares s_j of the load distribution: its rating is
+/// Z Q_c cos(beta) cos(lambda) / (sum s_j^(10/3))^0.3 (for equal shares over i rows the
+/// i^0.7 of ISO 281's multi-row bearings), evaluated with the shares at the rating itself
+/// (a fixed point); the screw and nut sides combine by [`combine_ratings`].
+pub fn dynamic_rating(design: &StageDesign, el: &StageElastic) -> f64 {
+    let (d_r, d_s) = (el.roller_pitch_diameter, el.screw_pitch_diameter);
+    let beta = design.flank_angle;
+    let diameter = d_r / beta.sin();
+    let gamma = d_r / (d_s + d_r);
+    let z = el.rollers as f64;
+    let q_screw = point_contact_capacity(diameter, gamma, beta.sin(), z, true);
+    let q_nut = point_contact_capacity(diameter, gamma, beta.sin(), z, false);
+    let threads = el.screw_shares.first().map_or(1, |r| r.len()).max(1);
+    let mut screw = vec![0.0; threads];
+    let mut nut = vec![0.0; threads];
+    let side = |q: f64, axial: f64, shares: &[f64]| {
+        let sum: f64 = shares.iter().map(|s| s.max(0.0).powf(10.0 / 3.0)).sum();
+        z * q * axial / sum.powf(0.3)
+    };
+    // Start from equal shares, then the shares at the rating (they vary slowly with load).
+    let equal = vec![1.0 / threads as f64; threads];
+    let mut c = combine_ratings(&[
+        side(q_screw, el.screw_axial_to_normal, &equal),
+        side(q_nut, el.nut_axial_to_normal, &equal),
+    ]);
+    for _ in 0..30 {
+        el.shares(c, &mut nut, &mut screw);
+        let next = combine_ratings(&[
+            side(q_screw, el.screw_axial_to_normal, &screw),
+            side(q_nut, el.nut_axial_to_normal, &nut),
+        ]);
+        let done = (next - c).abs() <= 1e-12 * c;
+        c = next;
+        if done {
+            break;
+        }
+    }
+    c
+}
+
+/// Largest rating life reported (no load, or no revolutions) [rev] or [s].
+pub const LIFE_CAP: f64 = 1e20;
+
+/// Basic rating life L10 = (C_a / F_m)^3 10^6 revolutions (Lundberg-Palmgren, ISO 281 for
+/// point contact, ISO 3408-5 for ball screws) at the cubic mean load F_m [N]; capped at
+/// [`LIFE_CAP`].
+pub fn rating_life(dynamic_rating: f64, mean_load: f64) -> f64 {
+    if mean_load <= 0.0 {
+        return LIFE_CAP;
+    }
+    ((dynamic_rating / mean_load).powi(3) * 1e6).min(LIFE_CAP)
+}
+
+/// The cubic mean load over the drive revolutions, F_m = (int |F|^3 dn / int dn)^(1/3)
+/// (ISO 3408-5 7.1, ISO 281 for varying load), accumulated from every accepted integrator
+/// step by the trapezoidal rule in the drive angle.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LoadStats {
+    /// Integral of |F|^3 over the drive revolutions [N^3 rev].
+    pub integral: f64,
+    /// Drive revolutions, |dphi| / (2 pi) summed [rev].
+    pub revolutions: f64,
+    /// Drive angle [rad] and |F|^3 [N^3] at the last accepted step.
+    pub last_angle: f64,
+    /// |F|^3 at the last accepted step [N^3].
+    pub last_cube: f64,
+    /// First contact with the backward and the forward stop: time [s] (NaN: none yet).
+    pub hit_time: [f64; 2],
+    /// The member's position at that contact [m].
+    pub hit_position: [f64; 2],
+}
+
+impl LoadStats {
+    /// Statistics at the start: no revolutions, the load and the angle of the start state.
+    pub fn start(angle: f64, load: f64) -> LoadStats {
+        LoadStats {
+            last_angle: angle,
+            last_cube: load.abs().powi(3),
+            hit_time: [f64::NAN; 2],
+            hit_position: [0.0; 2],
+            ..Default::default()
+        }
+    }
+
+    /// Adds an accepted step ending at drive angle `angle` [rad] with load `load` [N].
+    pub fn add(&mut self, angle: f64, load: f64) {
+        let cube = load.abs().powi(3);
+        let dn = (angle - self.last_angle).abs() / (2.0 * std::f64::consts::PI);
+        self.integral += 0.5 * (cube + self.last_cube) * dn;
+        self.revolutions += dn;
+        self.last_angle = angle;
+        self.last_cube = cube;
+    }
+
+    /// Records a stop contact at time `t` and position `x` if it is the first at that end.
+    pub fn touch(&mut self, contact: &StopContact, t: f64, x: f64) {
+        let k = if contact.end < 0 { 0 } else { 1 };
+        if self.hit_time[k].is_nan() {
+            self.hit_time[k] = t;
+            self.hit_position[k] = x;
+        }
+    }
+
+    /// F_m [N] (0 before the drive has turned).
+    pub fn mean_load(&self) -> f64 {
+        if self.revolutions > 0.0 {
+            (self.integral / self.revolutions).cbrt()
+        } else {
+            0.0
+        }
+    }
+
+    /// The values to save, in order.
+    pub fn values(&self) -> [f64; 8] {
+        [
+            self.integral,
+            self.revolutions,
+            self.last_angle,
+            self.last_cube,
+            self.hit_time[0],
+            self.hit_time[1],
+            self.hit_position[0],
+            self.hit_position[1],
+        ]
+    }
+
+    /// From saved values; Err for non-finite ones (the hit times may be NaN: no contact).
+    pub fn from_values(v: [f64; 8]) -> Result<LoadStats, String> {
+        let finite = v[..4].iter().chain(&v[6..]).all(|x| x.is_finite());
+        if !finite || v[4] == f64::INFINITY || v[5] == f64::INFINITY {
+            return Err("state holds non-finite load statistics".into());
+        }
+        Ok(LoadStats {
+            integral: v[0],
+            revolutions: v[1],
+            last_angle: v[2],
+            last_cube: v[3],
+            hit_time: [v[4], v[5]],
+            hit_position: [v[6], v[7]],
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use std::f64::consts::PI;
+
+    fn stops() -> EndStops {
+        EndStops {
+            back: -0.1,
+            forward: 0.2,
+            stiffness: 1e9,
+            damping: 1e4,
+        }
+    }
+
+    #[test]
+    fn a_free_member_feels_no_stop() {
+        let s = stops();
+        assert_eq!(s.contact(0.0, 1.0), None);
+        assert_eq!(s.contact(0.2, 1.0), None);
+        assert_eq!(s.contact(-0.1, -1.0), None);
+        assert_eq!(EndStops::none().contact(1e300, 1e10), None);
+    }
+
+    #[test]
+    fn stop_force_is_spring_plus_damper_against_the_penetration() {
+        let s = stops();
+        // 10 um into the forward stop, moving on at 1 mm/s.
+        let c = s.contact(0.2 + 1e-5, 1e-3).unwrap();
+        assert_relative_eq!(c.force, -(1e9 * 1e-5 + 1e4 * 1e-3), max_relative = 1e-9);
+        assert_relative_eq!(c.potential, 0.5 * 1e9 * 1e-10, max_relative = 1e-9);
+        assert_relative_eq!(c.dissipation, 1e4 * 1e-6, max_relative = 1e-9);
+        assert_eq!(c.end, 1);
+        // The backward stop pushes in +x.
+        let b = s.contact(-0.1 - 2e-5, -1e-3).unwrap();
+        assert_relative_eq!(b.force, 1e9 * 2e-5 + 1e4 * 1e-3, max_relative = 1e-9);
+        assert_eq!(b.end, -1);
+        // Leaving fast: the damper would pull, the force stays at zero and the spring's
+        // energy is what is dissipated.
+        let l = s.contact(0.2 + 1e-6, -1.0).unwrap();
+        assert_eq!(l.force, 0.0);
+        assert_relative_eq!(l.dissipation, 1e9 * 1e-6 * 1.0, max_relative = 1e-9);
+    }
+
+    #[test]
+    fn stop_energy_closes_over_a_bounce() {
+        // A mass hits the forward stop and bounces off: kinetic energy in = kinetic out +
+        // dissipated, with the stop's stored energy zero before and after. Semi-implicit
+        // integration of m x'' = F with the dissipation integrated alongside.
+        let s = stops();
+        let m = 5.0;
+        let (mut x, mut v) = (0.2 - 1e-6, 0.1);
+        let (mut dissipated, e0) = (0.0, 0.5 * m * 0.1 * 0.1);
+        let h = 1e-8;
+        let mut touched = false;
+        for _ in 0..2_000_000 {
+            let c = s.contact(x, v).unwrap_or_default();
+            touched |= c.end != 0;
+            // Midpoint-ish: dissipation at the current state.
+            dissipated += c.dissipation * h;
+            v += h * c.force / m;
+            x += h * v;
+            if touched && x < 0.2 - 1e-6 {
+                break;
+            }
+        }
+        assert!(touched && v < 0.0, "bounced back: v = {v}");
+        let e1 = 0.5 * m * v * v;
+        assert!(dissipated > 0.0 && e1 < e0);
+        assert_relative_eq!(e1 + dissipated, e0, max_relative = 1e-3);
+    }
+
+    #[test]
+    fn whirl_speed_of_a_simply_supported_rod_by_hand() {
+        // Steel rod d = 20 mm, L = 1 m, pinned-pinned: omega = pi^2 / L^2 sqrt(E I / (rho A))
+        // with I / A = d^2 / 16: pi^2 * 0.005 m * sqrt(210e9 / 7850) = 255.25 rad/s.
+        let seg = Segment::tube(0.02, 0.0, 1.0);
+        let w = whirl_speed(SUPPORT_SIMPLE, 210e9, 7850.0, seg);
+        let hand = PI * PI * 0.005 * (210e9f64 / 7850.0).sqrt();
+        assert_relative_eq!(w, hand, max_relative = 1e-12);
+        assert_relative_eq!(w, 255.25, max_relative = 1e-4);
+        // Quadratic in 1/L, ordered by the supports.
+        let long = whirl_speed(SUPPORT_SIMPLE, 210e9, 7850.0, Segment { length: 2.0, ..seg });
+        assert_relative_eq!(long, w / 4.0, max_relative = 1e-12);
+        let ws: Vec<f64> = [SUPPORT_FIXED_FREE, SUPPORT_SIMPLE, SUPPORT_FIXED_SIMPLE, SUPPORT_FIXED_FIXED]
+            .iter()
+            .map(|f| whirl_speed(*f, 210e9, 7850.0, seg))
+            .collect();
+        assert!(ws.windows(2).all(|p| p[0] < p[1]), "{ws:?}");
+        // A hollow screw of the same outer diameter has the larger radius of gyration.
+        let hollow = whirl_speed(SUPPORT_SIMPLE, 210e9, 7850.0, Segment::tube(0.02, 0.01, 1.0));
+        assert!(hollow > w);
+    }
+
+    #[test]
+    fn ratings_combine_and_life_is_cubic() {
+        assert_relative_eq!(combine_ratings(&[5e4]), 5e4, max_relative = 1e-12);
+        // Two equal parts: 2^(-0.3) of one.
+        assert_relative_eq!(combine_ratings(&[5e4, 5e4]), 5e4 * 2f64.powf(-0.3), max_relative = 1e-12);
+        assert!(combine_ratings(&[5e4, 1e5]) < 5e4);
+        assert_relative_eq!(rating_life(5e4, 5e4), 1e6, max_relative = 1e-12);
+        assert_relative_eq!(rating_life(5e4, 2.5e4), 8e6, max_relative = 1e-12);
+        assert_eq!(rating_life(5e4, 0.0), LIFE_CAP);
+    }
+
+    #[test]
+    fn point_contact_capacity_of_a_ball_bearing_groove_is_lundberg_palmgrens() {
+        // With the conformity factor (2f/(2f-1))^0.41 put back, f = 0.52, the inner ring of a
+        // 6205 (D 7.94 mm, Z 9, d_m 38.5 mm, alpha 0): Q_c about 3.16 kN by hand.
+        let gamma = 7.94 / 38.5;
+        let q = point_contact_capacity(7.94e-3, gamma, 1.0, 9.0, true) * (1.04f64 / 0.04).powf(0.41);
+        assert_relative_eq!(q, 3162.0, max_relative = 5e-3);
+        // The concave ring carries more than the convex one.
+        assert!(
+            point_contact_capacity(7.94e-3, gamma, 1.0, 9.0, false)
+                > point_contact_capacity(7.94e-3, gamma, 1.0, 9.0, true)
+        );
+    }
+
+    /// Seed 001's inverted design (the InvertedRollerScrew defaults).
+    fn inverted() -> (StageDesign, crate::design::Material) {
+        let design = StageDesign {
+            screw_pitch_diameter: 22.5e-3,
+            roller_pitch_diameter: 7.5e-3,
+            pitch: 1.5e-3,
+            screw_starts: 3,
+            roller_starts: 1,
+            nut_starts: 3,
+            flank_angle: PI / 4.0,
+            roller_count: 9,
+            gear_module: 0.5e-3,
+            roller_gear_teeth: 15,
+            mating_gear_teeth: 45,
+            axial_damping: 7.7e3,
+            engaged_threads: 12,
+            dedendum_ratio: 0.23,
+            nut_outer_diameter: 50e-3,
+            screw_bore: 0.0,
+            screw_length: 0.3,
+            same_side_loading: true,
+            thread_relief: 0.0,
+            thread_relief_threads: 0,
+            pitch_error: 0.0,
+            nut_thread_modification: vec![0.0; 80],
+            screw_thread_modification: vec![0.0; 80],
+            thread_clearance: 0.0,
+            gear_face_width: 3e-3,
+            gear_pressure_angle: 20f64.to_radians(),
+            gear_backlash: 20e-6,
+            gear_tooth_stiffness: 14e9,
+            gear_damping: 40.0,
+            gear_impact_velocity: 0.0,
+            gear_impact_duration: 1e-4,
+            journal_diameter: 5e-3,
+            journal_clearance: 5e-6,
+            washer_clearance: 50e-6,
+            cage_mass: 0.03,
+            cage_inertia: 7e-6,
+            max_load: 60e3,
+        };
+        let material = crate::design::Material {
+            density: 7850.0,
+            youngs_modulus: 212e9,
+            poisson_ratio: 0.29,
+            yield_strength: 930e6,
+            buckling_a: 980.7e6,
+            buckling_b: 5.296e6,
+            proportional_slenderness: 55.0,
+            allowable_pressure: 4200e6,
+        };
+        (design, material)
+    }
+
+    #[test]
+    fn static_capacity_is_where_the_peak_pressure_reaches_the_allowable() {
+        let (d, m) = inverted();
+        let el = StageElastic::build(&d, &m).unwrap();
+        let c = static_capacity(&el, 4200e6);
+        // The Hertz peak pressure of the most heavily loaded thread at that load.
+        assert_relative_eq!(el.state(c, 0.0).max_contact_pressure, 4200e6, max_relative = 1e-9);
+        // 3333 MPa at 20 kN (README thread figures), p ~ F^(1/3): about 40 kN.
+        assert!(c > 35e3 && c < 45e3, "{c}");
+        // Monotonic in the allowable pressure, and p ~ F^(1/3) for a Hertz contact with
+        // nearly constant shares: capacity ratio about the cube of the pressure ratio.
+        let c2 = static_capacity(&el, 3000e6);
+        assert!(c2 < c);
+        assert_relative_eq!(c / c2, (4200.0f64 / 3000.0).powi(3), max_relative = 0.05);
+        // Below the capacity the pressure stays below the allowable.
+        assert!(el.state(0.99 * c, 0.0).max_contact_pressure < 4200e6);
+    }
+
+    #[test]
+    fn dynamic_rating_by_hand_for_equal_shares_and_below_it_for_the_real_ones() {
+        let (d, m) = inverted();
+        let el = StageElastic::build(&d, &m).unwrap();
+        let c = dynamic_rating(&d, &el);
+        // Equal shares over the 12 rows by hand: D = 7.5 / sin 45 = 10.607 mm,
+        // gamma = 7.5 / 30 = 0.25, cos alpha = sin 45, Z = 9.
+        let (dd, g, ca, z): (f64, f64, f64, f64) = (7.5e-3 / (PI / 4.0).sin(), 0.25, (PI / 4.0).sin(), 9.0);
+        let qs = 98.1 * 0.75f64.powf(1.39) / 1.25f64.cbrt() * (g / ca).powf(0.3)
+            * (dd * 1e3).powf(1.8)
+            / z.cbrt();
+        let qn = 98.1 * 1.25f64.powf(1.39) / 0.75f64.cbrt() * (g / ca).powf(0.3)
+            * (dd * 1e3).powf(1.8)
+            / z.cbrt();
+        let rows = 12f64.powf(0.7);
+        let equal = combine_ratings(&[
+            z * qs * rows * el.screw_axial_to_normal,
+            z * qn * rows * el.nut_axial_to_normal,
+        ]);
+        assert!(c < equal, "uneven shares lower the rating: {c} < {equal}");
+        assert!(c > 0.85 * equal, "{c} against {equal}");
+        assert!(equal > 45e3 && equal < 65e3, "{equal}");
+        // A fixed point: the shares at the rating give the rating back.
+        let mut screw = vec![0.0; 12];
+        let mut nut = vec![0.0; 12];
+        el.shares(c, &mut nut, &mut screw);
+        let side = |q: f64, a: f64, s: &[f64]| {
+            z * q * a / s.iter().map(|x| x.powf(10.0 / 3.0)).sum::<f64>().powf(0.3)
+        };
+        let again = combine_ratings(&[
+            side(qs, el.screw_axial_to_normal, &screw),
+            side(qn, el.nut_axial_to_normal, &nut),
+        ]);
+        assert_relative_eq!(again, c, max_relative = 1e-9);
+    }
+
+    #[test]
+    fn cubic_mean_load_of_a_constant_and_of_two_levels() {
+        let mut s = LoadStats::start(0.0, 1000.0);
+        for k in 1..=100 {
+            s.add(k as f64 * 0.1, 1000.0);
+        }
+        assert_relative_eq!(s.mean_load(), 1000.0, max_relative = 1e-12);
+        assert_relative_eq!(s.revolutions, 10.0 / (2.0 * PI), max_relative = 1e-12);
+        // Half the revolutions at 2 kN, half at 0 (steps short enough for the trapezoid):
+        // F_m = (8e9 / 2)^(1/3).
+        let mut s = LoadStats::start(0.0, 2000.0);
+        for k in 1..=1000 {
+            s.add(k as f64 * 1e-3, 2000.0);
+        }
+        s.add(1.0 + 1e-12, 0.0);
+        for k in 1..=1000 {
+            s.add(1.0 + 1e-12 + k as f64 * 1e-3, 0.0);
+        }
+        assert_relative_eq!(s.mean_load(), (4e9f64).cbrt(), max_relative = 1e-6);
+        // Backward turning counts alike.
+        let mut b = LoadStats::start(0.0, 500.0);
+        b.add(-3.0, 500.0);
+        assert_relative_eq!(b.mean_load(), 500.0, max_relative = 1e-12);
+        let restored = LoadStats::from_values(b.values()).unwrap();
+        assert_eq!(restored.values().map(f64::to_bits), b.values().map(f64::to_bits));
+    }
+}
