@@ -14,6 +14,9 @@
   <Use group="Material" prefix="material."/>
   <Use group="Strength" prefix="strength."/>
   <Use group="Dynamics" prefix="dynamics."/>
+  <Use group="Stroke" prefix="stroke."/>
+  <Use group="Speed" prefix="speed."/>
+  <Use group="Rating" prefix="rating."/>
   <Use group="Roller" size="9" prefix="" field="roller"/>
   <Use group="Stage" size="12" prefix="" field="stage"/>
   <!-- Baseline of seeds 001/002: 1200 rpm nut speed, 20 kN screw load, ramped over the first
@@ -42,4 +45,8 @@
   <Set name="screwLength" start="300 mm"/>
   <Set name="maxLoad" start="60 kN"/>
   <Set name="strength.endFactor" start="1"/>
+  <!-- Operating envelope: the nut's threaded length is assumed (seeds 001/002 give none);
+       the rollers (24 mm with their gears) travel 126 mm in it; the screw starts mid-stroke. -->
+  <Set name="nutLength" start="150 mm"/>
+  <Set name="stroke.startPosition" start="63 mm"/>
 </Fmu>

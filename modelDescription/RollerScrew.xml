@@ -14,6 +14,9 @@
   <Use group="Material" prefix="material."/>
   <Use group="Strength" prefix="strength."/>
   <Use group="Dynamics" prefix="dynamics."/>
+  <Use group="Stroke" prefix="stroke."/>
+  <Use group="Speed" prefix="speed."/>
+  <Use group="Rating" prefix="rating."/>
   <Use group="Roller" size="10" prefix="" field="roller"/>
   <Use group="Stage" size="12" prefix="" field="stage"/>
   <!-- Baseline operating point (our choice; seed 000 states no speed or load):
@@ -51,4 +54,6 @@
   <Set name="journalDiameter" start="6 mm"/>
   <Set name="cageMass" start="0.04"/>
   <Set name="cageInertia" start="1.3e-5"/>
+  <!-- Operating envelope: the nut travels along the screw's 500 mm, starting mid-stroke. -->
+  <Set name="stroke.startPosition" start="220 mm"/>
 </Fmu>

@@ -15,6 +15,9 @@
   <Use group="Material" prefix="material."/>
   <Use group="Strength" prefix="strength."/>
   <Use group="Dynamics" prefix="dynamics."/>
+  <Use group="Stroke" prefix="stroke."/>
+  <Use group="Speed" prefix="speed."/>
+  <Use group="Rating" prefix="rating."/>
   <Use group="Roller" size="11" prefix="stage1." field="roller1"/>
   <Use group="Roller" size="10" prefix="stage2." field="roller2"/>
   <Use group="Intermediate" prefix="intermediate."/>
@@ -82,4 +85,16 @@
   <Set name="stage2.cageInertia" start="8e-3"/>
   <!-- Erection actuator under compression: fixed at the base, free at the push rod (seed 003). -->
   <Set name="strength.endFactor" start="2"/>
+  <!-- Operating envelope: nut lengths assumed (seed 003 gives the roller lengths 160 and
+       317 mm only); strokes 1480 + 1197 mm; the push rod starts at 1300 mm; whirling with the
+       column's supports (fixed at the base, free at the push rod); the stop damping scaled
+       to the push rod's mass. -->
+  <Set name="stage1.nutLength" start="200 mm"/>
+  <Set name="stage2.nutLength" start="360 mm"/>
+  <Set name="stroke.startPosition" start="1300 mm"/>
+  <Set name="stroke.stopDamping" start="6e5"/>
+  <Set name="speed.supportFactor" start="3.516"/>
+  <Set name="stroke.remainingForward" initial="@Stroke /load.force /ramp.duration @Intermediate @Stage @Dynamics @Material"/>
+  <Set name="stroke.remainingBackward" initial="@Stroke /load.force /ramp.duration @Intermediate @Stage @Dynamics @Material"/>
+  <Set name="stroke.stopForce" initial="@Stroke /load.force /ramp.duration @Intermediate @Stage @Dynamics @Material"/>
 </Fmu>

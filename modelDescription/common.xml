@@ -41,6 +41,7 @@
     <Unit name="N.s/m" kg="1" s="-1"/>
     <Unit name="s" s="1">
       <Display name="ms" factor="1000"/>
+      <Display name="h" factor="2.777777777777778e-4"/>
     </Unit>
     <Unit name="Pa" kg="1" m="-1" s="-2">
       <Display name="MPa" factor="1e-6"/>
@@ -53,6 +54,9 @@
     <Unit name="kg/m3" kg="1" m="-3"/>
     <Unit name="N.m/rad" kg="1" m="2" s="-2" rad="-1"/>
     <Unit name="N.m.s/rad" kg="1" m="2" s="-1" rad="-1"/>
+    <Unit name="rad.m/s" rad="1" m="1" s="-1">
+      <Display name="rpm.mm" factor="9549.296585513721"/>
+    </Unit>
     <Unit name="1"/>
   </UnitDefinitions>
 
@@ -136,13 +140,13 @@
          description="Work done by the external axial force on the translating member"
          inputs="" initial=""/>
     <Var name="dissipated" type="Real" unit="J" causality="output" variability="continuous"
-         description="Energy dissipated: contact dampers, friction (thread creep, journals, washers) and gear mesh damping"
+         description="Energy dissipated: contact dampers, friction (thread creep, journals, washers), gear mesh damping and the end stops' damping"
          inputs="" initial=""/>
     <Var name="efficiency" type="Real" unit="1" causality="output" variability="discrete"
          inputs="" initial=""
          description="Mean efficiency over the window after the ramp: load work out over drive work in (forward drive; 0 before the ramp ends or without drive work)"/>
     <Var name="stored" type="Real" unit="J" causality="output" variability="continuous"
-         description="Kinetic energy of the masses (and of drive.inertia when torque-driven) plus elastic energy of the compliances"
+         description="Kinetic energy of the masses (and of drive.inertia when torque-driven) plus elastic energy of the compliances and of the end stops"
          inputs="" initial="/load.force /ramp.duration /drive.speedCommand /drive.torqueDriven /drive.inertia /load.mass @Stage @Dynamics @Material"/>
   </Group>
 
@@ -214,7 +218,9 @@
     <Var name="screwBore" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
          start="0 mm" description="Bore of a hollow screw (0: solid)"/>
     <Var name="screwLength" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
-         start="500 mm" description="Length of the screw as a column (buckling)"/>
+         start="500 mm" description="Length of the screw: its threaded length (the stroke of a standard PRSM), its length as a column (buckling) and its span as a rotating shaft (whirling speed)"/>
+    <Var name="nutLength" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
+         start="60 mm" description="Length of the nut. Standard PRSM: the nut with its rollers travels along the screw, stroke screwLength - nutLength. Inverted PRSM: the nut's threaded length, along which the rollers (engagedThreads pitch + 2 gearFaceWidth long) travel with the screw, stroke nutLength - roller length"/>
     <Var name="sameSideLoading" type="Boolean" causality="parameter" variability="fixed" start="true"
          description="true: the screw's load and the nut's support act at the same end of the engagement (screw and nut bodies loaded in opposite senses, the uneven case); false: at opposite ends"/>
     <Var name="threadRelief" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="0" max="1e-3"
@@ -354,6 +360,59 @@
          start="5.296e6" description="Intermediate-column constant b of sigma_c = a - b lambda (Cr-Mo steel, handbook value; see the documentation, References)"/>
     <Var name="proportionalSlenderness" type="Real" unit="1" causality="parameter" variability="fixed" min="1"
          start="55" description="Slenderness lambda_p above which Euler's formula applies (Cr-Mo steel, handbook value; see the documentation, References)"/>
+    <Var name="allowablePressure" type="Real" unit="Pa" displayUnit="MPa" causality="parameter" variability="fixed" min="1e6"
+         start="4200 MPa" description="Allowable Hertz peak pressure of the thread contacts: the static load capacity rating.staticLoad is the load at which the most heavily loaded contact reaches it (ISO 76: 4200 MPa for point contact of through-hardened bearing steel)"/>
+  </Group>
+
+  <Group name="Stroke" doc="Stroke of the translating member and its end stops: a penalty contact against the fixed frame at each end (spring and damper, never pulling), whose energy enters the energy account; a warning is logged when a stop is reached.">
+    <Var name="length" type="Real" unit="m" displayUnit="mm" causality="calculatedParameter" variability="fixed"
+         inputs="" initial="@Stage" description="Usable stroke between the two end stops, from the threaded lengths (standard PRSM: screwLength - nutLength; inverted: nutLength - roller length; two-stage: the sum of both stages')"/>
+    <Var name="startPosition" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
+         start="100 mm" description="Position of the translating member at the start, measured from the backward (-x) end of the stroke (0 to stroke.length); load.position counts from here"/>
+    <Var name="stopStiffness" type="Real" unit="N/m" displayUnit="N/um" causality="parameter" variability="fixed" min="0"
+         start="10000 N/um" description="Stiffness k of each end stop (F = max(0, k delta + c delta'), delta the penetration; 0: no stop force)"/>
+    <Var name="stopDamping" type="Real" unit="N.s/m" causality="parameter" variability="fixed" min="0"
+         start="1e5" description="Damping c of each end stop while in contact"/>
+    <Var name="remainingForward" type="Real" unit="m" displayUnit="mm" causality="output" variability="continuous"
+         inputs="" initial="@Stroke /load.force /ramp.duration @Stage @Dynamics @Material"
+         description="Stroke left before the forward (+x) end stop: its position minus load.position (negative: pressed into the stop)"/>
+    <Var name="remainingBackward" type="Real" unit="m" displayUnit="mm" causality="output" variability="continuous"
+         inputs="" initial="@Stroke /load.force /ramp.duration @Stage @Dynamics @Material"
+         description="Stroke left before the backward (-x) end stop: load.position minus its position (negative: pressed into the stop)"/>
+    <Var name="stopForce" type="Real" unit="N" displayUnit="kN" causality="output" variability="continuous"
+         inputs="" initial="@Stroke /load.force /ramp.duration @Stage @Dynamics @Material"
+         description="Force of the end stops on the translating member, positive in +x (0 between the stops)"/>
+  </Group>
+
+  <Group name="Speed" doc="Speed limits of the screw: its first critical (whirling) speed as a rotating beam on its supports, and the speed factor n d_0 against a catalogue-style limit; a warning is logged when the drive speed passes either.">
+    <Var name="supportFactor" type="Real" unit="1" causality="parameter" variability="fixed" min="0.1" max="100"
+         start="9.8696" description="(beta_1 L)^2 of the screw's first bending mode for its supports (Blevins Table 8-1): fixed-free 3.516, simply supported (pinned-pinned) 9.870, fixed-simply supported 15.418, fixed-fixed 22.373"/>
+    <Var name="speedFactorLimit" type="Real" unit="rad.m/s" displayUnit="rpm.mm" causality="parameter" variability="fixed" min="0"
+         start="150000 rpm.mm" description="Largest speed factor n d_0 (drive speed in rpm times screw pitch diameter in mm; an assumed catalogue-style figure for planetary roller screws, see the documentation)"/>
+    <Var name="criticalSpeed" type="Real" unit="rad/s" displayUnit="rpm" causality="calculatedParameter" variability="fixed"
+         inputs="" initial="supportFactor @Stage @Material"
+         description="First critical (whirling) speed of the screw, omega_1 = (beta_1 L)^2 sqrt(E I / (rho A L^4)) with the root-diameter section (and bore) and L = screwLength (two-stage: the lower of both screws)"/>
+    <Var name="speedFactor" type="Real" unit="rad.m/s" displayUnit="rpm.mm" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration @Stage"
+         description="Speed factor n d_0: |drive.speed| times the screw pitch diameter (two-stage: the larger)"/>
+  </Group>
+
+  <Group name="Rating" doc="Load ratings and life: static load capacity from the allowable Hertz pressure, dynamic load rating after Lundberg-Palmgren (the stage read as a thrust bearing whose balls are the rollers' flanks), and the basic rating life at the run's cubic mean load.">
+    <Var name="staticLoad" type="Real" unit="N" displayUnit="kN" causality="calculatedParameter" variability="fixed"
+         inputs="" initial="@Stage @Material"
+         description="Static load capacity: the axial load at which the Hertz peak pressure of the most heavily loaded thread contact (with the load distribution) reaches material.allowablePressure (two-stage: the lower stage); a warning is logged when the thread load exceeds it"/>
+    <Var name="dynamicLoad" type="Real" unit="N" displayUnit="kN" causality="calculatedParameter" variability="fixed"
+         inputs="" initial="@Stage @Material"
+         description="Basic dynamic axial load rating C_a: the load for a rating life of 10^6 drive revolutions at 90 % reliability (Lundberg-Palmgren point contact adapted to the roller screw, see the documentation; two-stage: both stages in series)"/>
+    <Var name="meanLoad" type="Real" unit="N" displayUnit="kN" causality="output" variability="continuous"
+         inputs="" initial=""
+         description="Cubic mean axial load over the drive revolutions since the start, F_m = (int |F|^3 dn / int dn)^(1/3), F the external load plus the end stops' reaction, from every accepted integrator step (0 before the drive turns)"/>
+    <Var name="life" type="Real" unit="1" causality="output" variability="continuous"
+         inputs="" initial=""
+         description="Basic rating life L10 = (dynamicLoad / meanLoad)^3 10^6 drive revolutions (capped at 1e20)"/>
+    <Var name="lifeTime" type="Real" unit="s" displayUnit="h" causality="output" variability="continuous"
+         inputs="" initial=""
+         description="The rating life as running time at the run's mean drive speed (revolutions turned over the time since the start; capped at 1e20 s)"/>
   </Group>
 
   <Group name="Strength" doc="Column buckling of the screw (seed 003): slenderness, critical stress over the short, intermediate and long ranges, critical load; the two-stage assembly as a stepped column.">

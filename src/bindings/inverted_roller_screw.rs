@@ -52,6 +52,15 @@ impl Mechanism for inverted_roller_screw::Values {
             )));
         }
     }
+    fn stage_stroke(&self, _i: usize) -> f64 {
+        // The rollers travel with the screw inside the nut's threaded length: the stroke is
+        // that length minus the roller's (its threads and both gears).
+        let s = &self.stage;
+        s.nut_length - (s.engaged_threads as f64 * s.pitch + 2.0 * s.gear_face_width)
+    }
+    fn stroke_rule(&self) -> &'static str {
+        "nutLength - (engagedThreads pitch + 2 gearFaceWidth)"
+    }
     fn roller_layout(&self, _i: usize) -> RollerLayout {
         // Nut driven, screw translates without turning; rollers and cage travel with the
         // screw and mesh with its gears; screw and nut left-hand, rollers right-hand.

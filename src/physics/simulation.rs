@@ -365,6 +365,11 @@ impl Simulation {
         &self.built.dynamic_rating
     }
 
+    /// Time the simulation was initialized at [s].
+    pub fn start_time(&self) -> f64 {
+        self.start_time
+    }
+
     /// The end stops of the translating member.
     pub fn stops(&self) -> EndStops {
         self.built.assembly.stops

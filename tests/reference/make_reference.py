@@ -32,7 +32,7 @@ from fmpy import read_model_description, simulate_fmu
 HERE = Path(__file__).resolve().parent
 FMU_NAMES = ["RollerScrew", "InvertedRollerScrew", "TwoStageRollerScrew"]
 OUTPUT_INTERVAL = {"RollerScrew": 2.5e-4, "InvertedRollerScrew": 2.5e-4, "TwoStageRollerScrew": 5e-3}
-EXCLUDED = re.compile(r"ThreadShare\[|(^|\.)roller\[\d+\]\.|^solver\.")
+EXCLUDED = re.compile(r"ThreadShare\[|(^|\.)roller\[\d+\]\.|^solver\.|^(stroke|speed|rating)\.")
 
 
 def columns(md):

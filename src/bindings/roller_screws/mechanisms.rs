@@ -55,6 +55,21 @@ macro_rules! common_groups {
         fn dynamics_mut(&mut self) -> &mut groups::Dynamics {
             &mut self.dynamics
         }
+        fn stroke(&self) -> &groups::Stroke {
+            &self.stroke
+        }
+        fn stroke_mut(&mut self) -> &mut groups::Stroke {
+            &mut self.stroke
+        }
+        fn speed(&self) -> &groups::Speed {
+            &self.speed
+        }
+        fn speed_mut(&mut self) -> &mut groups::Speed {
+            &mut self.speed
+        }
+        fn rating_mut(&mut self) -> &mut groups::Rating {
+            &mut self.rating
+        }
     };
 }
 

@@ -21,6 +21,7 @@ use crate::generated::groups;
 use crate::variables::{Causality, Store, VarType};
 use drivetrain::{Snapshot, MAX_STAGES};
 use kinematics::RollerSpeeds;
+use physics::envelope::{self, EndStops};
 use physics::integrator::{Settings, StepFailure};
 use physics::simulation::{
     take_f64, take_u32, take_u8, Assembly, Method, ModelKind, Outputs, Simulation,
@@ -51,6 +52,22 @@ pub trait Mechanism: Store + Default + Clone + Send + 'static {
     fn strength_mut(&mut self) -> &mut groups::Strength;
     fn dynamics(&self) -> &groups::Dynamics;
     fn dynamics_mut(&mut self) -> &mut groups::Dynamics;
+    fn stroke(&self) -> &groups::Stroke;
+    fn stroke_mut(&mut self) -> &mut groups::Stroke;
+    fn speed(&self) -> &groups::Speed;
+    fn speed_mut(&mut self) -> &mut groups::Speed;
+    fn rating_mut(&mut self) -> &mut groups::Rating;
+    /// Stroke of stage i [m]: how far its translating member can travel relative to the
+    /// member it runs on. Standard PRSM (the default): the nut with its rollers along the
+    /// screw's threaded length, screwLength - nutLength.
+    fn stage_stroke(&self, i: usize) -> f64 {
+        let s = self.stage(i);
+        s.screw_length - s.nut_length
+    }
+    /// Which lengths set the stroke of stage i, for messages.
+    fn stroke_rule(&self) -> &'static str {
+        "screwLength - nutLength"
+    }
     /// Which members of stage i turn and translate, and the thread hands (roller level).
     fn roller_layout(&self, i: usize) -> RollerLayout;
     /// Per-roller outputs of stage i.
@@ -143,6 +160,7 @@ pub fn material(m: &groups::Material) -> physics::design::Material {
         buckling_a: m.buckling_a,
         buckling_b: m.buckling_b,
         proportional_slenderness: m.proportional_slenderness,
+        allowable_pressure: m.allowable_pressure,
     }
 }
 
@@ -153,6 +171,14 @@ pub const SAFETY_CAP: f64 = 1e6;
 const WARN_STRENGTH: usize = 0;
 const WARN_BUCKLING: usize = 1;
 const WARN_CURVE: usize = 2;
+/// Envelope warnings, raised once per run: end stop reached (backward, forward), critical
+/// speed, speed factor, static load capacity passed.
+const WARN_STOP_BACK: usize = 3;
+const WARN_STOP_FORWARD: usize = 4;
+const WARN_CRITICAL_SPEED: usize = 5;
+const WARN_SPEED_FACTOR: usize = 6;
+const WARN_STATIC_LOAD: usize = 7;
+const WARNINGS: usize = 8;
 
 /// A roller screw FMU's model: its values (parameters, inputs, outputs) and, once
 /// initialized, the physics simulation built from them.
@@ -160,7 +186,7 @@ const WARN_CURVE: usize = 2;
 pub struct Model<V: Mechanism> {
     pub values: V,
     sim: Option<Simulation>,
-    warned: [bool; 3],
+    warned: [bool; WARNINGS],
     notes: Vec<Note>,
 }
 
@@ -169,7 +195,7 @@ impl<V: Mechanism> Default for Model<V> {
         Self {
             values: V::default(),
             sim: None,
-            warned: [false; 3],
+            warned: [false; WARNINGS],
             notes: Vec::new(),
         }
     }
@@ -304,6 +330,24 @@ impl<V: Mechanism> Model<V> {
             model: ModelKind::from_code(d.model).unwrap_or(ModelKind::Lumped),
             coupling: v.coupling(),
             method: Method::from_code(v.solver().method).unwrap_or(Method::Dopri5),
+            stops: Self::stops(v),
+        }
+    }
+
+    /// Usable stroke of the translating member [m]: the stages' strokes add (the two-stage
+    /// push rod travels with both).
+    fn stroke_length(v: &V) -> f64 {
+        (0..V::STAGES).map(|i| v.stage_stroke(i)).sum()
+    }
+
+    /// The end stops in the coordinate of load.position (zero at the start position).
+    fn stops(v: &V) -> EndStops {
+        let st = v.stroke();
+        EndStops {
+            back: -st.start_position,
+            forward: Self::stroke_length(v) - st.start_position,
+            stiffness: st.stop_stiffness,
+            damping: st.stop_damping,
         }
     }
 
@@ -328,6 +372,34 @@ impl<V: Mechanism> Model<V> {
             let s = self.values.stage_mut(i);
             s.roller_mass = roller_inertia(&stage_design(s), density).0;
         }
+        let length = Self::stroke_length(&self.values);
+        self.values.stroke_mut().length = length;
+        let critical = self.critical_speed();
+        self.values.speed_mut().critical_speed = critical;
+    }
+
+    /// First critical (whirling) speed of the screw(s) [rad/s]: each column segment (a screw
+    /// at its root diameter and bore, over its length) as a beam on the supports of
+    /// speed.supportFactor, the lowest.
+    fn critical_speed(&self) -> f64 {
+        let (segments, _) = self.values.column_segments();
+        let m = self.values.material();
+        let factor = self.values.speed().support_factor;
+        segments
+            .iter()
+            .map(|seg| envelope::whirl_speed(factor, m.youngs_modulus, m.density, *seg))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The static load capacity and dynamic load rating (calculated from the thread model).
+    fn write_ratings(&mut self, sim: &Simulation) {
+        let r = self.values.rating_mut();
+        r.static_load = sim
+            .static_capacity()
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min);
+        r.dynamic_load = envelope::combine_ratings(sim.dynamic_rating());
     }
 
     /// Checks every parameter and input; Err names the first bad one. Notes report
@@ -402,6 +474,40 @@ impl<V: Mechanism> Model<V> {
         if v.drive().torque_driven {
             positive("drive.inertia (torque-driven)", v.drive().inertia)?;
         }
+        self.validate_envelope()
+    }
+
+    /// Stroke, end stops, speed limits and the allowable pressure.
+    fn validate_envelope(&self) -> Result<(), String> {
+        let v = &self.values;
+        for i in 0..V::STAGES {
+            let stroke = v.stage_stroke(i);
+            if !(stroke > 0.0) {
+                let p = stage_prefix::<V>(i);
+                return Err(format!(
+                    "inconsistent geometry: {p}stroke {} = {stroke} m is not positive",
+                    v.stroke_rule()
+                ));
+            }
+        }
+        let st = v.stroke();
+        let length = Self::stroke_length(v);
+        if !(st.start_position >= 0.0 && st.start_position <= length) {
+            return Err(format!(
+                "stroke.startPosition {} m lies outside the stroke 0 to {length} m",
+                st.start_position
+            ));
+        }
+        non_negative(
+            "stroke.",
+            &[
+                ("stopStiffness", st.stop_stiffness),
+                ("stopDamping", st.stop_damping),
+            ],
+        )?;
+        positive("speed.supportFactor", v.speed().support_factor)?;
+        positive("speed.speedFactorLimit", v.speed().speed_factor_limit)?;
+        positive("material.allowablePressure", v.material().allowable_pressure)?;
         Ok(())
     }
 
@@ -546,7 +652,8 @@ impl<V: Mechanism> Model<V> {
         let notes = self.validate()?;
         let mut sim = Simulation::new(Self::assembly(&self.values), Self::settings(&self.values))?;
         self.write_column();
-        self.warned = [false; 3];
+        self.write_ratings(&sim);
+        self.warned = [false; WARNINGS];
         self.notes.clear();
         self.update_calculated();
         sim.initialize(&Self::held(&self.values), start_time);
@@ -606,6 +713,99 @@ impl<V: Mechanism> Model<V> {
         }
         self.values.energy_mut().efficiency = out.efficiency;
         self.write_strength(&out.snapshot);
+        self.write_envelope(&out);
+    }
+
+    /// Remaining stroke, stop force, speed factor, cubic mean load and rating life, and the
+    /// envelope's warnings (each once per run).
+    fn write_envelope(&mut self, out: &Outputs) {
+        let Some(sim) = self.sim.as_ref() else {
+            return;
+        };
+        let n = V::STAGES;
+        let stops = sim.stops();
+        let (t, t0) = (sim.time(), sim.start_time());
+        let capacity: Vec<f64> = sim.static_capacity().to_vec();
+        let x = out.member_position[n - 1];
+        let omega = out.snapshot.drive_speed;
+        let d0 = (0..n)
+            .map(|i| self.values.stage(i).screw_pitch_diameter)
+            .fold(0.0, f64::max);
+        let st = self.values.stroke_mut();
+        st.remaining_forward = stops.forward - x;
+        st.remaining_backward = x - stops.back;
+        st.stop_force = out.stop.force;
+        let (forward, backward) = (st.remaining_forward, st.remaining_backward);
+        let speed_factor = omega.abs() * d0;
+        self.values.speed_mut().speed_factor = speed_factor;
+        let dynamic = self.values.rating_mut().dynamic_load;
+        let mean = out.load.mean_load();
+        let life = envelope::rating_life(dynamic, mean);
+        let elapsed = t - t0;
+        let rate = if elapsed > 0.0 {
+            out.load.revolutions / elapsed
+        } else {
+            0.0
+        };
+        let r = self.values.rating_mut();
+        r.mean_load = mean;
+        r.life = life;
+        r.life_time = if rate > 0.0 {
+            (life / rate).min(envelope::LIFE_CAP)
+        } else {
+            envelope::LIFE_CAP
+        };
+        let mm = |x: f64| x * 1e3;
+        for (k, which, end) in [
+            (0, WARN_STOP_BACK, "backward"),
+            (1, WARN_STOP_FORWARD, "forward"),
+        ] {
+            let hit = out.load.hit_time[k];
+            let at = out.load.hit_position[k];
+            self.warn_latched(which, !hit.is_nan(), || {
+                format!(
+                    "t = {t}: end stop reached at the {end} end of the stroke (at t = {hit} s, load.position {:.3} mm): remaining stroke forward {:.3} mm, backward {:.3} mm",
+                    mm(at),
+                    mm(forward),
+                    mm(backward)
+                )
+            });
+        }
+        let critical = self.values.speed().critical_speed;
+        self.warn_latched(WARN_CRITICAL_SPEED, omega.abs() > critical, || {
+            format!(
+                "t = {t}: drive speed {:.1} rpm exceeds the screw's critical (whirling) speed speed.criticalSpeed {:.1} rpm",
+                omega.abs() * 60.0 / (2.0 * std::f64::consts::PI),
+                critical * 60.0 / (2.0 * std::f64::consts::PI)
+            )
+        });
+        let limit = self.values.speed().speed_factor_limit;
+        let to_rpm_mm = 60.0 / (2.0 * std::f64::consts::PI) * 1e3;
+        self.warn_latched(WARN_SPEED_FACTOR, speed_factor > limit, || {
+            format!(
+                "t = {t}: speed factor n d0 {:.0} rpm mm exceeds speed.speedFactorLimit {:.0} rpm mm",
+                speed_factor * to_rpm_mm,
+                limit * to_rpm_mm
+            )
+        });
+        let over = (0..n).find(|&i| out.snapshot.thread_force[i].abs() > capacity[i]);
+        if let Some(i) = over {
+            let (f, c) = (out.snapshot.thread_force[i].abs(), capacity[i]);
+            let p = stage_prefix::<V>(i);
+            self.warn_latched(WARN_STATIC_LOAD, true, || {
+                format!(
+                    "t = {t}: {p}thread load {:.4e} N exceeds the static load capacity {c:.4e} N (the most heavily loaded thread contact passes material.allowablePressure)",
+                    f
+                )
+            });
+        }
+    }
+
+    fn warn_latched(&mut self, which: usize, active: bool, text: impl FnOnce() -> String) {
+        if active && !self.warned[which] {
+            self.notes.push(Note::Warning(text()));
+            self.warned[which] = true;
+        }
     }
 
     /// Drive, load, ramp, solver counters, transmission error and energy account.
@@ -807,7 +1007,7 @@ impl<V: Mechanism> Model<V> {
             }
         };
         let initialized = flag("initialized")?;
-        for w in 0..3 {
+        for w in 0..WARNINGS {
             m.warned[w] = flag("warning")?;
         }
         if initialized {
