@@ -92,7 +92,7 @@
   <Set name="stage1.nutLength" start="200 mm"/>
   <Set name="stage2.nutLength" start="360 mm"/>
   <Set name="stroke.startPosition" start="1300 mm"/>
-  <Set name="stroke.stopDamping" start="6e5"/>
+  <Set name="stroke.stopDamping" start="1e6"/>
   <Set name="speed.supportFactor" start="3.516"/>
   <Set name="stroke.remainingForward" initial="@Stroke /load.force /ramp.duration @Intermediate @Stage @Dynamics @Material"/>
   <Set name="stroke.remainingBackward" initial="@Stroke /load.force /ramp.duration @Intermediate @Stage @Dynamics @Material"/>

@@ -370,9 +370,9 @@
     <Var name="startPosition" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
          start="100 mm" description="Position of the translating member at the start, measured from the backward (-x) end of the stroke (0 to stroke.length); load.position counts from here"/>
     <Var name="stopStiffness" type="Real" unit="N/m" displayUnit="N/um" causality="parameter" variability="fixed" min="0"
-         start="10000 N/um" description="Stiffness k of each end stop (F = max(0, k delta + c delta'), delta the penetration; 0: no stop force)"/>
+         start="1000 N/um" description="Stiffness k of each end stop (F = max(0, k delta + c w delta'), delta the penetration, w = min(1, delta / 1 um) fades the damper in; 0: no stop force)"/>
     <Var name="stopDamping" type="Real" unit="N.s/m" causality="parameter" variability="fixed" min="0"
-         start="1e5" description="Damping c of each end stop while in contact"/>
+         start="2e5" description="Damping c of each end stop while in contact (the default: about critical for the 5 kg member on the default stiffness, stable with the real-time profile's 20 us substep)"/>
     <Var name="remainingForward" type="Real" unit="m" displayUnit="mm" causality="output" variability="continuous"
          inputs="" initial="@Stroke /load.force /ramp.duration @Stage @Dynamics @Material"
          description="Stroke left before the forward (+x) end stop: its position minus load.position (negative: pressed into the stop)"/>

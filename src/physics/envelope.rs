@@ -21,6 +21,10 @@ pub struct EndStops {
     pub damping: f64,
 }
 
+/// Penetration over which an end stop's damping fades in [m]: 1 um, a small part of the
+/// static penetration under a full load at the default stiffness (20 um at 20 kN).
+pub const DAMPING_DEPTH: f64 = 1e-6;
+
 /// What an end stop does at one instant.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StopContact {
@@ -51,11 +55,13 @@ impl EndStops {
     /// it touches neither stop (so that a free member's equations are not changed by a
     /// single bit).
     ///
-    /// Law (Kelvin-Voigt penalty contact without tension, e.g. Gilardi and Sharf 2002):
-    /// penetration delta >= 0 and its rate delta', F = max(0, k delta + c delta') against the
-    /// penetration; stored k delta^2 / 2; dissipated power (F - k delta) delta' >= 0, so that
-    /// the energy account closes exactly: the power the member gives the stop, F delta',
-    /// is the rate of the stored energy plus the dissipation.
+    /// Law (Kelvin-Voigt penalty contact without tension, e.g. Gilardi and Sharf 2002, with
+    /// the damper faded in over the first [`DAMPING_DEPTH`] of penetration so that the force
+    /// is continuous at first contact): penetration delta >= 0 and its rate delta',
+    /// F = max(0, k delta + c w(delta) delta'), w = min(1, delta / DAMPING_DEPTH), against
+    /// the penetration; stored k delta^2 / 2; dissipated power (F - k delta) delta' >= 0, so
+    /// that the energy account closes exactly: the power the member gives the stop,
+    /// F delta', is the rate of the stored energy plus the dissipation.
     pub fn contact(&self, x: f64, v: f64) -> Option<StopContact> {
         let (delta, rate, sign, end) = if x > self.forward {
             (x - self.forward, v, -1.0, 1)
@@ -65,7 +71,8 @@ impl EndStops {
             return None;
         };
         let spring = self.stiffness * delta;
-        let f = (spring + self.damping * rate).max(0.0);
+        let fade = (delta / DAMPING_DEPTH).min(1.0);
+        let f = (spring + fade * self.damping * rate).max(0.0);
         Some(StopContact {
             force: sign * f,
             potential: 0.5 * spring * delta,
@@ -355,6 +362,7 @@ mod tests {
         let s = stops();
         let m = 5.0;
         let (mut x, mut v) = (0.2 - 1e-6, 0.1);
+        // (Penetrations here pass DAMPING_DEPTH: the fade-in is covered by the bounce.)
         let (mut dissipated, e0) = (0.0, 0.5 * m * 0.1 * 0.1);
         let h = 1e-8;
         let mut touched = false;

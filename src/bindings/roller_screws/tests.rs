@@ -234,8 +234,10 @@ fn energy_balance_closes_speed_and_torque_driven() {
 
     let mut m = lumped::<std_::Values>();
     m.values.drive.torque_driven = true;
-    // Above the 20 kN load torque F L / (2 pi) = 39.8 N m (lead 12.5 mm): accelerates.
-    m.values.drive.torque_command = 50.0;
+    // Above the 20 kN load torque F L / (2 pi) = 39.8 N m (lead 12.5 mm): accelerates, from
+    // 1 mm before the backward end so that the 440 mm stroke holds the 0.2 s run.
+    m.values.drive.torque_command = 41.0;
+    m.values.stroke.start_position = 1e-3;
     m.initialize(0.0).unwrap();
     run(&mut m, 0.2, 1e-4);
     assert!(
@@ -934,4 +936,276 @@ fn gears_that_cannot_mesh_are_refused() {
     m.values.stage.mating_gear_teeth = 10;
     let e = m.initialize(0.0).unwrap_err();
     assert!(e.contains("contact ratio"), "{e}");
+}
+
+// ----- Operating envelope (issue 9 item 3): stroke, speed, load -----
+
+/// The warnings among `notes` that contain `what`.
+fn warnings_with(notes: &[Note], what: &str) -> usize {
+    notes
+        .iter()
+        .filter(|n| matches!(n, Note::Warning(t) if t.contains(what)))
+        .count()
+}
+
+/// Runs to `t_end` in steps of `h`, collecting every note raised on the way.
+fn run_collecting<V: Mechanism>(m: &mut Model<V>, t_end: f64, h: f64) -> Vec<Note> {
+    let mut notes = m.take_notes();
+    let mut k = (m.time() / h).round() as u64;
+    while m.time() < t_end - 1e-12 {
+        k += 1;
+        m.step((k as f64 * h).min(t_end)).unwrap();
+        notes.extend(m.take_notes());
+    }
+    notes
+}
+
+/// Energy residual against the larger of drive and load work (a back-driving run with no
+/// torque command does no drive work).
+fn energy_residual_of_the_work<V: Mechanism>(m: &mut Model<V>) -> f64 {
+    let drive = m.values.energy_mut().drive_work;
+    let load = m.values.energy_mut().load_work;
+    let r = energy_residual(m) * drive.abs().max(1e-30);
+    r / drive.abs().max(load.abs())
+}
+
+#[test]
+fn back_driving_run_stops_at_the_backward_end_stop_and_warns_once() {
+    // Inverted PRSM torque-driven with no torque: the 20 kN load back-drives it from 2 mm
+    // before the backward stop; lumped (no friction) and roller level (friction).
+    for model in [0, 1] {
+        let mut m = Model::<inv::Values>::new();
+        m.values.dynamics.model = model;
+        m.values.drive.torque_driven = true;
+        m.values.drive.torque_command = 0.0;
+        m.values.ramp.duration = 0.0;
+        m.values.stroke.start_position = 2e-3;
+        // Tight enough that the account's residual is the stop's, were it missing, and not
+        // the integrator's (the member bounces on the stop at about 250 Hz).
+        m.values.solver.relative_tolerance = 1e-10;
+        m.initialize(0.0).unwrap();
+        assert_eq!(m.values.stroke.stop_force, 0.0, "free at the start");
+        let notes = run_collecting(&mut m, 0.3, 1e-3);
+        assert_eq!(
+            warnings_with(&notes, "end stop reached at the backward end"),
+            1,
+            "model {model}: {notes:?}"
+        );
+        assert_eq!(warnings_with(&notes, "forward end"), 0, "{notes:?}");
+        let st = m.values.stroke.clone();
+        // At rest against the stop: the stop carries the load, the member sits a few um in.
+        assert!(
+            st.remaining_backward < 0.0 && st.remaining_backward > -100e-6,
+            "model {model}: remaining backward {}",
+            st.remaining_backward
+        );
+        assert_relative_eq!(
+            st.remaining_forward + st.remaining_backward,
+            st.length,
+            max_relative = 1e-12
+        );
+        assert!(st.stop_force > 10e3, "the stop pushes back: {}", st.stop_force);
+        assert!(m.values.energy.load_work > 30.0, "the load did the work");
+        assert!(
+            m.values.energy.dissipated > 0.1 * m.values.energy.load_work,
+            "the stop's damper took a good part of it: {}",
+            m.values.energy.dissipated
+        );
+        let r = energy_residual_of_the_work(&mut m);
+        assert!(r.abs() < 1e-6, "model {model}: energy residual {r}");
+        // The stop's penetration is what the position lost beyond the stroke.
+        let x = m.values.load.position;
+        assert_relative_eq!(x, -2e-3 + st.remaining_backward, max_relative = 1e-12);
+    }
+}
+
+#[test]
+fn forward_stop_in_the_two_stage_and_the_standard_screw() {
+    // Torque-driven forward into the forward stop from 1 mm before it (lumped): the warning
+    // names the forward end, the stop's energy keeps the account closed.
+    fn check<V: Mechanism>(torque: f64) {
+        let mut m = lumped::<V>();
+        m.values.drive_mut().torque_driven = true;
+        m.values.drive_mut().torque_command = torque;
+        m.values.load_mut().force = 0.0;
+        m.values.ramp_mut().duration = 0.0;
+        m.update_calculated();
+        let length = m.values.stroke().length;
+        m.values.stroke_mut().start_position = length - 1e-3;
+        m.values.solver_mut().relative_tolerance = 1e-10;
+        m.initialize(0.0).unwrap();
+        let notes = run_collecting(&mut m, 0.3, 1e-3);
+        assert_eq!(warnings_with(&notes, "end stop reached at the forward end"), 1, "{notes:?}");
+        let fwd = m.values.stroke().remaining_forward;
+        assert!(fwd < 0.0 && fwd > -1e-4, "remaining forward {fwd}");
+        let r = energy_residual(&mut m);
+        assert!(r.abs() < 1e-6, "energy residual {r}");
+    }
+    check::<std_::Values>(2.0);
+    check::<two::Values>(200.0);
+}
+
+#[test]
+fn default_runs_stay_inside_the_envelope() {
+    // The control: the default experiments reach no stop, speed or load limit.
+    fn check<V: Mechanism>(t_end: f64, h: f64) {
+        let mut m = lumped::<V>();
+        m.initialize(0.0).unwrap();
+        let notes = run_collecting(&mut m, t_end, h);
+        for what in ["end stop", "critical", "speed factor", "static load capacity"] {
+            assert_eq!(warnings_with(&notes, what), 0, "{what}: {notes:?}");
+        }
+        assert!(m.values.stroke().remaining_forward > 0.0);
+        assert!(m.values.rating_mut().life > 1e6);
+    }
+    check::<inv::Values>(0.2, 1e-3);
+    check::<std_::Values>(0.2, 1e-3);
+    check::<two::Values>(2.7, 1e-2);
+}
+
+#[test]
+fn speed_of_10000_rad_s_passes_the_critical_speed_and_the_speed_factor_once() {
+    fn check<V: Mechanism>() {
+        let mut m = lumped::<V>();
+        m.values.drive_mut().speed_command = 10_000.0;
+        // A short ramp, so that the member stays inside the stroke over the run.
+        m.values.ramp_mut().duration = 0.01;
+        m.initialize(0.0).unwrap();
+        let critical = m.values.speed().critical_speed;
+        assert!(critical > 100.0 && critical < 10_000.0, "{critical}");
+        let notes = run_collecting(&mut m, 0.008, 2e-4);
+        assert_eq!(warnings_with(&notes, "critical (whirling) speed"), 1, "{notes:?}");
+        assert_eq!(warnings_with(&notes, "speed factor"), 1, "{notes:?}");
+        assert_eq!(warnings_with(&notes, "end stop"), 0, "{notes:?}");
+        let s = m.values.stage(V::STAGES - 1).screw_pitch_diameter;
+        assert_relative_eq!(
+            m.values.speed().speed_factor,
+            m.values.drive().speed.abs() * s,
+            max_relative = 1e-12
+        );
+    }
+    check::<inv::Values>();
+    check::<std_::Values>();
+    check::<two::Values>();
+}
+
+#[test]
+fn critical_speed_is_the_beam_formula_of_the_root_section() {
+    // Inverted default: d_root = 22.5 - 2 0.23 1.5 mm, L = 300 mm, pinned-pinned:
+    // omega = pi^2 / L^2 (d_root / 4) sqrt(E / rho).
+    let mut m = lumped::<inv::Values>();
+    m.values.speed.support_factor = PI * PI;
+    m.update_calculated();
+    let d = 22.5e-3 - 2.0 * 0.23 * 1.5e-3;
+    let hand = PI * PI / (0.3 * 0.3) * (d / 4.0) * (212e9f64 / 7850.0).sqrt();
+    assert_relative_eq!(m.values.speed.critical_speed, hand, max_relative = 1e-12);
+    // Fixed-fixed supports raise it by 22.373 / 9.870.
+    m.values.speed.support_factor = 22.373;
+    m.update_calculated();
+    assert_relative_eq!(
+        m.values.speed.critical_speed,
+        hand * 22.373 / (PI * PI),
+        max_relative = 1e-12
+    );
+}
+
+#[test]
+fn load_above_the_static_capacity_warns_once() {
+    for model in [0, 1] {
+        let mut m = Model::<inv::Values>::new();
+        m.values.dynamics.model = model;
+        m.values.drive.speed_command = 0.0;
+        m.values.load.force = -60e3;
+        m.values.ramp.duration = 0.01;
+        m.initialize(0.0).unwrap();
+        let capacity = m.values.rating.static_load;
+        assert!(capacity > 20e3 && capacity < 60e3, "{capacity}");
+        let notes = run_collecting(&mut m, 0.02, 1e-3);
+        assert_eq!(
+            warnings_with(&notes, "exceeds the static load capacity"),
+            1,
+            "model {model}: {notes:?}"
+        );
+        // The peak pressure output passes the allowable once the load passes the capacity.
+        assert!(m.values.stage.max_contact_pressure > m.values.material.allowable_pressure);
+    }
+    // Consistency: at the capacity itself, the lumped model's peak pressure is the allowable.
+    let mut m = lumped::<inv::Values>();
+    m.values.drive.speed_command = 0.0;
+    m.values.ramp.duration = 0.0;
+    m.initialize(0.0).unwrap();
+    let capacity = m.values.rating.static_load;
+    let mut m = lumped::<inv::Values>();
+    m.values.drive.speed_command = 0.0;
+    m.values.ramp.duration = 0.0;
+    m.values.load.force = -capacity;
+    m.initialize(0.0).unwrap();
+    assert_relative_eq!(
+        m.values.stage.max_contact_pressure,
+        m.values.material.allowable_pressure,
+        max_relative = 1e-6
+    );
+}
+
+#[test]
+fn rating_life_follows_the_cubic_mean_load_of_the_run() {
+    // No ramp, constant 20 kN at 1200 rpm: F_m = 20 kN, L10 = (C_a / F_m)^3 10^6, and the
+    // life in time at the run's mean speed.
+    let mut m = lumped::<inv::Values>();
+    m.values.ramp.duration = 0.0;
+    m.initialize(0.0).unwrap();
+    run(&mut m, 0.1, 1e-3);
+    let r = &m.values.rating;
+    assert_relative_eq!(r.mean_load, 20e3, max_relative = 1e-9);
+    assert_relative_eq!(r.life, (r.dynamic_load / 20e3).powi(3) * 1e6, max_relative = 1e-9);
+    let rev_per_s = 1200.0 / 60.0;
+    assert_relative_eq!(r.life_time, r.life / rev_per_s, max_relative = 1e-6);
+    // Doubling the load divides the life by 8.
+    let life = r.life;
+    let mut m = lumped::<inv::Values>();
+    m.values.ramp.duration = 0.0;
+    m.values.load.force = -40e3;
+    m.initialize(0.0).unwrap();
+    run(&mut m, 0.1, 1e-3);
+    assert_relative_eq!(m.values.rating.life, life / 8.0, max_relative = 1e-6);
+}
+
+#[test]
+fn bad_envelope_parameters_are_refused() {
+    let mut m = Model::<std_::Values>::new();
+    m.values.stage.nut_length = 0.6;
+    let e = m.initialize(0.0).unwrap_err();
+    assert!(e.contains("screwLength - nutLength"), "{e}");
+    let mut m = Model::<inv::Values>::new();
+    m.values.stage.nut_length = 0.02;
+    let e = m.initialize(0.0).unwrap_err();
+    assert!(e.contains("nutLength - (engagedThreads"), "{e}");
+    let mut m = Model::<inv::Values>::new();
+    m.values.stroke.start_position = 0.2;
+    let e = m.initialize(0.0).unwrap_err();
+    assert!(e.contains("stroke.startPosition"), "{e}");
+}
+
+#[test]
+fn envelope_statistics_restore_with_the_state() {
+    let mut m = lumped::<inv::Values>();
+    m.values.drive.torque_driven = true;
+    m.values.ramp.duration = 0.0;
+    m.values.stroke.start_position = 1e-3;
+    m.initialize(0.0).unwrap();
+    run(&mut m, 0.05, 1e-3);
+    let mut saved = Vec::new();
+    m.save(&mut saved);
+    let mut a = m.clone();
+    run(&mut a, 0.1, 1e-3);
+    let mut b = Model::<inv::Values>::new();
+    b.load(&mut &saved[..]).unwrap();
+    run(&mut b, 0.1, 1e-3);
+    assert_eq!(a.values.rating.mean_load.to_bits(), b.values.rating.mean_load.to_bits());
+    assert_eq!(
+        a.values.stroke.remaining_backward.to_bits(),
+        b.values.stroke.remaining_backward.to_bits()
+    );
+    let notes = b.take_notes();
+    assert_eq!(warnings_with(&notes, "end stop"), 0, "raised before the save: {notes:?}");
 }
