@@ -312,10 +312,12 @@ def test_energy_balance(default_run):
 
 
 def test_torque_driven_run(fmus):
-    # 20 N m against the 20 kN load torque of F L / 2 pi = 14.3 N m: the drive accelerates.
+    # 18 N m against the 20 kN load torque of F L / 2 pi = 14.3 N m (15.9 N m with the friction
+    # losses): the drive accelerates (from 1 mm before the backward end: the 126 mm stroke
+    # holds the run).
     r = simulate_fmu(
         fmus["InvertedRollerScrew"],
-        start_values={"drive.torqueDriven": True, "drive.torqueCommand": 20.0},
+        start_values={"drive.torqueDriven": True, "drive.torqueCommand": 18.0, "stroke.startPosition": 1e-3},
     )
     assert r["drive.speed"][-1] > 10.0
     assert r["load.velocity"][-1] > 0.0
@@ -489,3 +491,87 @@ def test_statistics_do_not_depend_on_the_output_interval(fmus, name):
         assert s["transmissionErrorPeakToPeak"] == pytest.approx(fine["transmissionErrorPeakToPeak"], rel=0.05), interval
         for n in names[1:]:
             assert s[n] == pytest.approx(fine[n], rel=1e-4), (interval, n)
+
+
+def run_logged(path, start_values, stop_time, outputs, timeout=300):
+    """simulate_fmu in a child process (fmpy's logger proxy, see
+    test_bad_parameter_is_refused_with_message; and a guard against a hang): the final values
+    of `outputs` and the logged (category, message) pairs."""
+    code = f"""
+import json
+from fmpy import simulate_fmu
+messages = []
+def logger(env, name, status, category, message):
+    messages.append((category.decode(), message.decode()))
+r = simulate_fmu({str(path)!r}, start_values={start_values!r}, stop_time={stop_time!r}, output_interval=1e-3,
+                 output={outputs!r}, logger=logger, debug_logging=False)
+print(json.dumps({{"final": {{k: float(r[k][-1]) for k in {outputs!r}}}, "time": float(r["time"][-1]), "messages": messages}}))
+"""
+    import json
+
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+ENVELOPE_OUTPUTS = ["load.position", "stroke.remainingForward", "stroke.remainingBackward", "stroke.stopForce",
+                    "energy.driveWork", "energy.loadWork", "energy.dissipated", "energy.stored", "drive.speed"]
+
+
+@pytest.mark.parametrize("model", [0, 1])
+def test_inverted_back_driven_by_its_load_runs_to_the_end_stop(fmus, model):
+    # Torque-driven with no torque command: the 20 kN load back-drives the screw from mid-stroke
+    # into the backward end stop, where it comes to rest (the stop carries the load).
+    r = run_logged(fmus["InvertedRollerScrew"],
+                   {"drive.torqueDriven": True, "drive.torqueCommand": 0.0, "dynamics.model": model},
+                   0.6, ENVELOPE_OUTPUTS)
+    f = r["final"]
+    warnings = [m for c, m in r["messages"] if "end stop reached at the backward end" in m]
+    assert len(warnings) == 1, r["messages"]
+    assert "remaining stroke" in warnings[0]
+    assert r["time"] == pytest.approx(0.6)
+    # Remaining stroke about zero at that end: the stop's penetration under 20 kN at 1000 N/um.
+    assert -1e-4 < f["stroke.remainingBackward"] < 0.0, f
+    assert f["stroke.remainingForward"] == pytest.approx(0.126 - f["stroke.remainingBackward"], rel=1e-9)
+    # The stop carries the load; the drive inertia still rattles on the lightly damped threads.
+    assert f["stroke.stopForce"] == pytest.approx(20e3, rel=0.15)
+    # At rest but for that rattle (it hit the stop at about 600 rad/s).
+    assert abs(f["drive.speed"]) < 50.0, "come to rest"
+
+
+def test_speed_driven_run_stops_at_the_stroke_end(fmus):
+    # 5 s at 1200 rpm (lumped): the screw travels 90 mm/s and reaches the forward end stop
+    # after about 0.8 s. A speed-driven drive is an ideal speed source: it keeps turning, so the
+    # stop and the threads in series take the further travel in inverse proportion to their
+    # stiffnesses and the load grows without bound; the warnings say so, once each.
+    r = run_logged(fmus["InvertedRollerScrew"], {"dynamics.model": 0}, 5.0,
+                   ENVELOPE_OUTPUTS + ["threadAxialForce", "load.velocity"])
+    f = r["final"]
+    assert r["time"] == pytest.approx(5.0)
+    messages = [m for _, m in r["messages"]]
+    assert sum("end stop reached at the forward end" in m for m in messages) == 1, messages
+    assert sum("exceeds the static load capacity" in m for m in messages) == 1, messages
+    # Pressed into the forward stop: the stop law at the penetration (1000 N/um, the member
+    # moving slowly), and the threads carry what the stop does.
+    penetration = -f["stroke.remainingForward"]
+    assert penetration > 0.0
+    assert f["stroke.stopForce"] == pytest.approx(-1e9 * penetration, rel=0.01)
+    assert f["threadAxialForce"] == pytest.approx(-f["stroke.stopForce"], rel=0.01)
+    # The member moves at a fraction of the 90 mm/s it had: the stop's share of the travel.
+    assert 0.0 < f["load.velocity"] < 0.6 * 1200 / 60 * 4.5e-3
+    res = f["energy.driveWork"] + f["energy.loadWork"] - f["energy.dissipated"] - f["energy.stored"]
+    assert abs(res) < 1e-6 * abs(f["energy.driveWork"])
+
+
+def test_speed_limit_and_load_capacity_are_warned(fmus):
+    # 10000 rad/s passes the inverted screw's whirling speed (about 3100 rad/s) and its speed
+    # factor; a 60 kN load its static capacity (about 39 kN). Lumped, short runs.
+    r = run_logged(fmus["InvertedRollerScrew"],
+                   {"dynamics.model": 0, "drive.speedCommand": 10000.0, "ramp.duration": 0.01, "load.force": -60e3},
+                   0.008, ["speed.speedFactor", "speed.criticalSpeed", "rating.staticLoad", "rating.life"])
+    messages = [m for _, m in r["messages"]]
+    for what in ["critical (whirling) speed", "speed factor", "exceeds the static load capacity"]:
+        assert sum(what in m for m in messages) == 1, (what, messages)
+    f = r["final"]
+    assert 2500 < f["speed.criticalSpeed"] < 3500
+    assert 35e3 < f["rating.staticLoad"] < 45e3
