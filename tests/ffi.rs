@@ -1747,6 +1747,16 @@ fn model_exchange_and_undeclared_functions_are_errors_with_a_message() {
 #[test]
 fn torque_driven_run_accelerates_against_the_load() {
     let inst = Inst::new(inverted());
+    // The unbounded acceleration passes the default envelope (stroke, whirling speed, speed
+    // factor), whose warnings would turn the steps' status into fmi2Warning: a long nut and
+    // limits out of the way (the envelope has tests of its own).
+    let roomy = |inst: &Inst| {
+        assert_eq!(inst.set_real("nutLength", 1.0), Status::Ok);
+        assert_eq!(inst.set_real("stroke.startPosition", 0.5), Status::Ok);
+        assert_eq!(inst.set_real("speed.supportFactor", 100.0), Status::Ok);
+        assert_eq!(inst.set_real("speed.speedFactorLimit", 1e4), Status::Ok);
+    };
+    roomy(&inst);
     assert_eq!(inst.set_boolean("drive.torqueDriven", true), Status::Ok);
     assert_eq!(inst.set_real("drive.torqueCommand", 20.0), Status::Ok);
     inst.init(Some(0.2));
@@ -1805,6 +1815,7 @@ fn torque_driven_run_accelerates_against_the_load() {
 
     // The same with a torque below the load torque: the drive runs backwards.
     inst.reset();
+    roomy(&inst);
     assert_eq!(inst.set_boolean("drive.torqueDriven", true), Status::Ok);
     assert_eq!(inst.set_real("drive.torqueCommand", 5.0), Status::Ok);
     inst.init(Some(0.2));
