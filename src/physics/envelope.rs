@@ -99,7 +99,12 @@ pub const SUPPORT_FIXED_FIXED: f64 = 22.373;
 /// [rad/s]: omega_1 = (beta_1 L)^2 sqrt(E I / (rho A L^4)) (Blevins Table 8-1; Timoshenko,
 /// Vibration Problems in Engineering, 5.3), with `support_factor` = (beta_1 L)^2, the
 /// section of `segment` (root diameter and bore), E [Pa] and rho [kg/m^3].
-pub fn whirl_speed(support_factor: f64, youngs_modulus: f64, density: f64, segment: Segment) -> f64 {
+pub fn whirl_speed(
+    support_factor: f64,
+    youngs_modulus: f64,
+    density: f64,
+    segment: Segment,
+) -> f64 {
     let l2 = segment.length * segment.length;
     support_factor / l2 * (youngs_modulus * segment.inertia / (density * segment.area)).sqrt()
 }
@@ -139,13 +144,22 @@ pub fn static_capacity(el: &StageElastic, allowable_pressure: f64) -> f64 {
 /// (gamma / cos alpha)^0.3 D^1.8 Z^(-1/3), N with D in mm; upper signs for the convex
 /// (inner) raceway. The roller screw's flanks are straight in the axial section: the
 /// conformity f = r / D tends to infinity and its factor to 1.
-pub fn point_contact_capacity(diameter: f64, gamma: f64, cos_alpha: f64, z: f64, convex: bool) -> f64 {
+pub fn point_contact_capacity(
+    diameter: f64,
+    gamma: f64,
+    cos_alpha: f64,
+    z: f64,
+    convex: bool,
+) -> f64 {
     let geometry = if convex {
         (1.0 - gamma).powf(1.39) / (1.0 + gamma).cbrt()
     } else {
         (1.0 + gamma).powf(1.39) / (1.0 - gamma).cbrt()
     };
-    98.1 * geometry * (gamma / cos_alpha).powf(0.3) * (diameter * 1e3).powf(1.8) * z.powf(-1.0 / 3.0)
+    98.1 * geometry
+        * (gamma / cos_alpha).powf(0.3)
+        * (diameter * 1e3).powf(1.8)
+        * z.powf(-1.0 / 3.0)
 }
 
 /// Combines ratings of parts in series (each carrying the whole load, their lives
@@ -393,15 +407,30 @@ mod tests {
         assert_relative_eq!(w, hand, max_relative = 1e-12);
         assert_relative_eq!(w, 255.25, max_relative = 1e-4);
         // Quadratic in 1/L, ordered by the supports.
-        let long = whirl_speed(SUPPORT_SIMPLE, 210e9, 7850.0, Segment { length: 2.0, ..seg });
+        let long = whirl_speed(
+            SUPPORT_SIMPLE,
+            210e9,
+            7850.0,
+            Segment { length: 2.0, ..seg },
+        );
         assert_relative_eq!(long, w / 4.0, max_relative = 1e-12);
-        let ws: Vec<f64> = [SUPPORT_FIXED_FREE, SUPPORT_SIMPLE, SUPPORT_FIXED_SIMPLE, SUPPORT_FIXED_FIXED]
-            .iter()
-            .map(|f| whirl_speed(*f, 210e9, 7850.0, seg))
-            .collect();
+        let ws: Vec<f64> = [
+            SUPPORT_FIXED_FREE,
+            SUPPORT_SIMPLE,
+            SUPPORT_FIXED_SIMPLE,
+            SUPPORT_FIXED_FIXED,
+        ]
+        .iter()
+        .map(|f| whirl_speed(*f, 210e9, 7850.0, seg))
+        .collect();
         assert!(ws.windows(2).all(|p| p[0] < p[1]), "{ws:?}");
         // A hollow screw of the same outer diameter has the larger radius of gyration.
-        let hollow = whirl_speed(SUPPORT_SIMPLE, 210e9, 7850.0, Segment::tube(0.02, 0.01, 1.0));
+        let hollow = whirl_speed(
+            SUPPORT_SIMPLE,
+            210e9,
+            7850.0,
+            Segment::tube(0.02, 0.01, 1.0),
+        );
         assert!(hollow > w);
     }
 
@@ -409,7 +438,11 @@ mod tests {
     fn ratings_combine_and_life_is_cubic() {
         assert_relative_eq!(combine_ratings(&[5e4]), 5e4, max_relative = 1e-12);
         // Two equal parts: 2^(-0.3) of one.
-        assert_relative_eq!(combine_ratings(&[5e4, 5e4]), 5e4 * 2f64.powf(-0.3), max_relative = 1e-12);
+        assert_relative_eq!(
+            combine_ratings(&[5e4, 5e4]),
+            5e4 * 2f64.powf(-0.3),
+            max_relative = 1e-12
+        );
         assert!(combine_ratings(&[5e4, 1e5]) < 5e4);
         assert_relative_eq!(rating_life(5e4, 5e4), 1e6, max_relative = 1e-12);
         assert_relative_eq!(rating_life(5e4, 2.5e4), 8e6, max_relative = 1e-12);
@@ -421,7 +454,8 @@ mod tests {
         // With the conformity factor (2f/(2f-1))^0.41 put back, f = 0.52, the inner ring of a
         // 6205 (D 7.94 mm, Z 9, d_m 38.5 mm, alpha 0): Q_c about 3.16 kN by hand.
         let gamma = 7.94 / 38.5;
-        let q = point_contact_capacity(7.94e-3, gamma, 1.0, 9.0, true) * (1.04f64 / 0.04).powf(0.41);
+        let q =
+            point_contact_capacity(7.94e-3, gamma, 1.0, 9.0, true) * (1.04f64 / 0.04).powf(0.41);
         assert_relative_eq!(q, 3162.0, max_relative = 5e-3);
         // The concave ring carries more than the convex one.
         assert!(
@@ -490,7 +524,11 @@ mod tests {
         let el = StageElastic::build(&d, &m).unwrap();
         let c = static_capacity(&el, 4200e6);
         // The Hertz peak pressure of the most heavily loaded thread at that load.
-        assert_relative_eq!(el.state(c, 0.0).max_contact_pressure, 4200e6, max_relative = 1e-9);
+        assert_relative_eq!(
+            el.state(c, 0.0).max_contact_pressure,
+            4200e6,
+            max_relative = 1e-9
+        );
         // 3333 MPa at 20 kN (README thread figures), p ~ F^(1/3): about 40 kN.
         assert!(c > 35e3 && c < 45e3, "{c}");
         // Monotonic in the allowable pressure, and p ~ F^(1/3) for a Hertz contact with
@@ -509,13 +547,14 @@ mod tests {
         let c = dynamic_rating(&d, &el);
         // Equal shares over the 12 rows by hand: D = 7.5 / sin 45 = 10.607 mm,
         // gamma = 7.5 / 30 = 0.25, cos alpha = sin 45, Z = 9.
-        let (dd, g, ca, z): (f64, f64, f64, f64) = (7.5e-3 / (PI / 4.0).sin(), 0.25, (PI / 4.0).sin(), 9.0);
-        let qs = 98.1 * 0.75f64.powf(1.39) / 1.25f64.cbrt() * (g / ca).powf(0.3)
-            * (dd * 1e3).powf(1.8)
-            / z.cbrt();
-        let qn = 98.1 * 1.25f64.powf(1.39) / 0.75f64.cbrt() * (g / ca).powf(0.3)
-            * (dd * 1e3).powf(1.8)
-            / z.cbrt();
+        let (dd, g, ca, z): (f64, f64, f64, f64) =
+            (7.5e-3 / (PI / 4.0).sin(), 0.25, (PI / 4.0).sin(), 9.0);
+        let qs =
+            98.1 * 0.75f64.powf(1.39) / 1.25f64.cbrt() * (g / ca).powf(0.3) * (dd * 1e3).powf(1.8)
+                / z.cbrt();
+        let qn =
+            98.1 * 1.25f64.powf(1.39) / 0.75f64.cbrt() * (g / ca).powf(0.3) * (dd * 1e3).powf(1.8)
+                / z.cbrt();
         let rows = 12f64.powf(0.7);
         let equal = combine_ratings(&[
             z * qs * rows * el.screw_axial_to_normal,
@@ -562,6 +601,9 @@ mod tests {
         b.add(-3.0, 500.0);
         assert_relative_eq!(b.mean_load(), 500.0, max_relative = 1e-12);
         let restored = LoadStats::from_values(b.values()).unwrap();
-        assert_eq!(restored.values().map(f64::to_bits), b.values().map(f64::to_bits));
+        assert_eq!(
+            restored.values().map(f64::to_bits),
+            b.values().map(f64::to_bits)
+        );
     }
 }

@@ -482,7 +482,7 @@ impl<V: Mechanism> Model<V> {
         let v = &self.values;
         for i in 0..V::STAGES {
             let stroke = v.stage_stroke(i);
-            if !(stroke > 0.0) {
+            if stroke.is_nan() || stroke <= 0.0 {
                 let p = stage_prefix::<V>(i);
                 return Err(format!(
                     "inconsistent geometry: {p}stroke {} = {stroke} m is not positive",
@@ -507,7 +507,10 @@ impl<V: Mechanism> Model<V> {
         )?;
         positive("speed.supportFactor", v.speed().support_factor)?;
         positive("speed.speedFactorLimit", v.speed().speed_factor_limit)?;
-        positive("material.allowablePressure", v.material().allowable_pressure)?;
+        positive(
+            "material.allowablePressure",
+            v.material().allowable_pressure,
+        )?;
         Ok(())
     }
 

@@ -1004,7 +1004,11 @@ fn back_driving_run_stops_at_the_backward_end_stop_and_warns_once() {
             st.length,
             max_relative = 1e-12
         );
-        assert!(st.stop_force > 10e3, "the stop pushes back: {}", st.stop_force);
+        assert!(
+            st.stop_force > 10e3,
+            "the stop pushes back: {}",
+            st.stop_force
+        );
         assert!(m.values.energy.load_work > 30.0, "the load did the work");
         assert!(
             m.values.energy.dissipated > 0.1 * m.values.energy.load_work,
@@ -1035,7 +1039,11 @@ fn forward_stop_in_the_two_stage_and_the_standard_screw() {
         m.values.solver_mut().relative_tolerance = 1e-10;
         m.initialize(0.0).unwrap();
         let notes = run_collecting(&mut m, 0.3, 1e-3);
-        assert_eq!(warnings_with(&notes, "end stop reached at the forward end"), 1, "{notes:?}");
+        assert_eq!(
+            warnings_with(&notes, "end stop reached at the forward end"),
+            1,
+            "{notes:?}"
+        );
         let fwd = m.values.stroke().remaining_forward;
         assert!(fwd < 0.0 && fwd > -1e-4, "remaining forward {fwd}");
         let r = energy_residual(&mut m);
@@ -1052,7 +1060,12 @@ fn default_runs_stay_inside_the_envelope() {
         let mut m = lumped::<V>();
         m.initialize(0.0).unwrap();
         let notes = run_collecting(&mut m, t_end, h);
-        for what in ["end stop", "critical", "speed factor", "static load capacity"] {
+        for what in [
+            "end stop",
+            "critical",
+            "speed factor",
+            "static load capacity",
+        ] {
             assert_eq!(warnings_with(&notes, what), 0, "{what}: {notes:?}");
         }
         assert!(m.values.stroke().remaining_forward > 0.0);
@@ -1074,7 +1087,11 @@ fn speed_of_10000_rad_s_passes_the_critical_speed_and_the_speed_factor_once() {
         let critical = m.values.speed().critical_speed;
         assert!(critical > 100.0 && critical < 10_000.0, "{critical}");
         let notes = run_collecting(&mut m, 0.008, 2e-4);
-        assert_eq!(warnings_with(&notes, "critical (whirling) speed"), 1, "{notes:?}");
+        assert_eq!(
+            warnings_with(&notes, "critical (whirling) speed"),
+            1,
+            "{notes:?}"
+        );
         assert_eq!(warnings_with(&notes, "speed factor"), 1, "{notes:?}");
         assert_eq!(warnings_with(&notes, "end stop"), 0, "{notes:?}");
         let s = m.values.stage(V::STAGES - 1).screw_pitch_diameter;
@@ -1157,7 +1174,11 @@ fn rating_life_follows_the_cubic_mean_load_of_the_run() {
     run(&mut m, 0.1, 1e-3);
     let r = &m.values.rating;
     assert_relative_eq!(r.mean_load, 20e3, max_relative = 1e-9);
-    assert_relative_eq!(r.life, (r.dynamic_load / 20e3).powi(3) * 1e6, max_relative = 1e-9);
+    assert_relative_eq!(
+        r.life,
+        (r.dynamic_load / 20e3).powi(3) * 1e6,
+        max_relative = 1e-9
+    );
     let rev_per_s = 1200.0 / 60.0;
     assert_relative_eq!(r.life_time, r.life / rev_per_s, max_relative = 1e-6);
     // Doubling the load divides the life by 8.
@@ -1201,11 +1222,18 @@ fn envelope_statistics_restore_with_the_state() {
     let mut b = Model::<inv::Values>::new();
     b.load(&mut &saved[..]).unwrap();
     run(&mut b, 0.1, 1e-3);
-    assert_eq!(a.values.rating.mean_load.to_bits(), b.values.rating.mean_load.to_bits());
+    assert_eq!(
+        a.values.rating.mean_load.to_bits(),
+        b.values.rating.mean_load.to_bits()
+    );
     assert_eq!(
         a.values.stroke.remaining_backward.to_bits(),
         b.values.stroke.remaining_backward.to_bits()
     );
     let notes = b.take_notes();
-    assert_eq!(warnings_with(&notes, "end stop"), 0, "raised before the save: {notes:?}");
+    assert_eq!(
+        warnings_with(&notes, "end stop"),
+        0,
+        "raised before the save: {notes:?}"
+    );
 }
