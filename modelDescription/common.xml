@@ -103,6 +103,10 @@
          description="Largest step of the adaptive integrator"/>
     <Var name="fixedStep" type="Real" unit="s" causality="parameter" variability="fixed" min="1e-9" start="2e-5"
          description="Largest substep of the fixed-step profile: each communication step is split into equal substeps no longer than this"/>
+    <Var name="minStepSize" type="Real" unit="s" causality="parameter" variability="tunable" min="0" max="1e-3" start="1e-10"
+         description="Floor of the adaptive integrators' step size: when a rejected step would be retried below it (or below 1e-15 t, where t + h rounds to t), fmi2DoStep returns fmi2Discard naming the cause, the time, the step size and the load. Default 1e-10 s: the default experiments and overloads the contact law covers never step below 3e-8 s; 0 leaves only the relative floor"/>
+    <Var name="maxStepsPerCommunicationStep" type="Integer" causality="parameter" variability="tunable" min="1" start="1000000"
+         description="Work limit of one fmi2DoStep: integrator steps, accepted plus rejected (fixed-step profile: substeps, checked before stepping); one more would return fmi2Discard with the counts. Default 1e6: the default experiments take at most 40 000 steps even as a single communication step; the limit stops a runaway DoStep within seconds (about 3 s with the representative roller, 15 s with every roller of the inverted FMU, on one core of a 2-core Xeon)"/>
     <Var name="stepCount" type="Integer" causality="output" variability="discrete" inputs="" initial=""
          description="Internal integration steps taken (accepted) since initialization"/>
     <Var name="rejectedSteps" type="Integer" causality="output" variability="discrete" inputs="" initial=""

@@ -11,6 +11,15 @@ pub enum Note {
     Warning(String),
 }
 
+/// The variable names of the integrator limits, for messages.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LimitNames {
+    /// The step-size floor.
+    pub min_step: &'static str,
+    /// The work limit per communication step.
+    pub max_steps: &'static str,
+}
+
 /// What the FMI layer needs of a model: value access by reference, the parameter checks,
 /// initialization, the step, outputs, state save and restore. Each FMU's binding implements
 /// it (`src/bindings/`); the FMI layer knows nothing else of the model.
@@ -27,6 +36,11 @@ pub trait FmuModel: Send {
     fn validate(&self) -> Result<Vec<Note>, String>;
     fn initialize(&mut self, start_time: f64) -> Result<Vec<Note>, String>;
     fn step(&mut self, t_end: f64) -> Result<(), StepFailure>;
+    /// The physical state at the current time in one line (load, speeds, thread forces and
+    /// contact pressures), for the message of a failed step.
+    fn describe_state(&self) -> String;
+    /// The names of the settings that set a failure's limit, for its message.
+    fn limit_names(&self) -> LimitNames;
     fn time(&self) -> f64;
     fn update_outputs(&mut self);
     fn save(&self, out: &mut Vec<u8>);

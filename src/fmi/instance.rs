@@ -5,6 +5,7 @@ use super::adapter::Note;
 use super::adapter::{model_for_guid, FmuModel};
 use super::types::*;
 use crate::variables::{Causality, VarInfo, VarType, Variability};
+use physics::integrator::{FailureCause, StepFailure, MAX_REJECTIONS};
 use std::collections::HashSet;
 use std::ffi::{CStr, CString};
 
@@ -456,17 +457,31 @@ impl Instance {
             Ok(()) => Ok(noted),
             Err(f) => {
                 self.phase = Phase::StepFailed;
-                self.log(
-                    Status::Discard,
-                    CAT_DISCARD,
-                    &format!(
-                        "fmi2DoStep: the solver failed (non-finite state) in the step from {t} to {t_end}; last successful time {}",
-                        f.last_good_time
-                    ),
-                );
+                let msg = self.failure_message(t, t_end, &f);
+                self.log(Status::Discard, CAT_DISCARD, &msg);
                 Ok(Status::Discard)
             }
         }
+    }
+
+    /// The message of a discarded step: the cause with the setting that sets its limit,
+    /// where the model stays, its physical state there, and how to go on.
+    fn failure_message(&self, t: f64, t_end: f64, f: &StepFailure) -> String {
+        let names = self.model.limit_names();
+        let limit = match f.cause {
+            FailureCause::StepBelowFloor { .. } => format!(" ({})", names.min_step),
+            FailureCause::WorkLimit { .. } => format!(" ({})", names.max_steps),
+            FailureCause::TooManyRejections { .. } => format!(" (at most {MAX_REJECTIONS})"),
+            FailureCause::NonFiniteState { .. } => String::new(),
+        };
+        format!(
+            "fmi2DoStep from {t} s to {t_end} s discarded: {}{limit} at t = {} s after {} accepted steps in this call. The FMU stays at its last successful time {} s (fmi2GetRealStatus(fmi2LastSuccessfulTime)), outputs there; {}. To go on: fmi2SetFMUstate to a state saved before (and a shorter communication step, other inputs or limits), fmi2Reset, or fmi2Terminate",
+            f.cause,
+            f.last_good_time,
+            f.substeps_done,
+            f.last_good_time,
+            self.model.describe_state(),
+        )
     }
 
     pub fn last_successful_time(&self) -> CallResult {

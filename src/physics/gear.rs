@@ -289,6 +289,7 @@ mod tests {
         let tol = Tolerance {
             relative: 1e-9,
             max_step: period / 20.0,
+            ..Default::default()
         };
         let mut t = 0.0;
         let mut min = f64::MAX;

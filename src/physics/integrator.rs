@@ -20,14 +20,85 @@ pub(crate) trait OdeSystem {
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]);
 }
 
-/// The integrator could not continue: the state turned non-finite. `y` holds the last good
-/// state, reached at `last_good_time`.
+/// Why an integrator gave up on a call (the step sizes are the ones tried last).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FailureCause {
+    /// The state or its derivative turned non-finite (NaN or infinite): at RK4's substep
+    /// `h`, or at every step the adaptive methods tried down to `h`.
+    NonFiniteState {
+        /// Last step size tried [s].
+        h: f64,
+    },
+    /// After a rejected step the step size `h` fell below the floor `floor` (the larger of
+    /// [`Settings::min_step`] and 1e-15 |t|, below which t + h rounds to t).
+    StepBelowFloor {
+        /// Step size the control proposed [s].
+        h: f64,
+        /// The floor [s].
+        floor: f64,
+    },
+    /// More than [`MAX_REJECTIONS`] steps in a row were rejected (error test or, TR-BDF2,
+    /// Newton failure); `h` is the step size that would have been tried next.
+    TooManyRejections {
+        /// Rejections in a row [-].
+        count: u32,
+        /// Step size proposed after the last rejection [s].
+        h: f64,
+    },
+    /// The call would take more steps (accepted plus rejected; RK4: substeps) than
+    /// [`Settings::max_steps`]: `steps` were taken (RK4: would be needed) with
+    /// `rhs_evaluations` evaluations of the equations in this call.
+    WorkLimit {
+        /// Steps taken in this call (RK4: substeps the call would need) [-].
+        steps: u64,
+        /// Right-hand-side evaluations in this call [-].
+        rhs_evaluations: u64,
+        /// The limit [-].
+        limit: u64,
+        /// Step size at that point [s].
+        h: f64,
+    },
+}
+
+impl std::fmt::Display for FailureCause {
+    /// A sentence without the parameter names (the FMI layer adds them).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            FailureCause::NonFiniteState { h } => write!(
+                f,
+                "the state or its derivative turned non-finite (NaN or infinite) at every step size tried, down to {h:.3e} s"
+            ),
+            FailureCause::StepBelowFloor { h, floor } => write!(
+                f,
+                "the step size {h:.3e} s fell below the floor {floor:.3e} s"
+            ),
+            FailureCause::TooManyRejections { count, h } => write!(
+                f,
+                "{count} steps in a row were rejected (step size down to {h:.3e} s)"
+            ),
+            FailureCause::WorkLimit {
+                steps,
+                rhs_evaluations,
+                limit,
+                h,
+            } => write!(
+                f,
+                "the work limit of {limit} steps per call was reached ({steps} steps, {rhs_evaluations} evaluations of the equations, step size {h:.3e} s)"
+            ),
+        }
+    }
+}
+
+/// The integrator could not continue. `y` holds the last good state, reached at
+/// `last_good_time` (the last accepted step; the call's start time if none was).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepFailure {
     /// Time of the last good state [s].
     pub last_good_time: f64,
     /// Substeps completed before the failure [-].
     pub substeps_done: u64,
+    /// Why the integrator gave up.
+    pub cause: FailureCause,
 }
 
 /// Fixed-substep RK4 with its scratch (sized to the system on first use; a clone starts
@@ -79,11 +150,13 @@ impl Rk4 {
         y: &mut [f64],
         max_step: f64,
     ) -> Result<u64, StepFailure> {
-        self.advance_observed(sys, t0, t1, y, max_step, &mut |_, _| {})
+        self.advance_observed(sys, t0, t1, y, max_step, u64::MAX, &mut |_, _| {})
     }
 
     /// Advances `y` from `t0` to exactly `t1` in equal substeps, calling `observe(t, y)` after
-    /// every substep; returns the substeps taken.
+    /// every substep; returns the substeps taken. A call that would need more than
+    /// `max_substeps` substeps is refused before any work ([`FailureCause::WorkLimit`], `y`
+    /// unchanged): its cost is known in advance.
     #[allow(clippy::needless_range_loop)] // stage arrays indexed together
     pub fn advance_observed<S: OdeSystem>(
         &mut self,
@@ -92,6 +165,7 @@ impl Rk4 {
         t1: f64,
         y: &mut [f64],
         max_step: f64,
+        max_substeps: u64,
         observe: &mut dyn FnMut(f64, &[f64]),
     ) -> Result<u64, StepFailure> {
         let n = sys.dim();
@@ -109,6 +183,18 @@ impl Rk4 {
         let h_total = t1 - t0;
         let steps = Self::substeps(h_total, max_step);
         let hs = h_total / steps as f64;
+        if steps > max_substeps {
+            return Err(StepFailure {
+                last_good_time: t0,
+                substeps_done: 0,
+                cause: FailureCause::WorkLimit {
+                    steps,
+                    rhs_evaluations: 0,
+                    limit: max_substeps,
+                    h: hs,
+                },
+            });
+        }
         for i in 0..steps {
             let t = t0 + i as f64 * hs;
             let t_end = if i + 1 == steps {
@@ -141,6 +227,7 @@ impl Rk4 {
                 return Err(StepFailure {
                     last_good_time: t,
                     substeps_done: i,
+                    cause: FailureCause::NonFiniteState { h },
                 });
             }
             observe(t_end, &y[..n]);
@@ -200,6 +287,13 @@ pub struct Settings {
     pub max_step: f64,
     /// Largest substep of RK4 [s].
     pub fixed_step: f64,
+    /// Floor of the adaptive methods' step size [s]: a rejection that would take the step
+    /// below it ends the call with [`FailureCause::StepBelowFloor`] (0: only the relative
+    /// floor 1e-15 |t|, below which t + h rounds to t).
+    pub min_step: f64,
+    /// Work limit of one call (one communication step): steps, accepted plus rejected, of
+    /// the adaptive methods, substeps of RK4 ([`FailureCause::WorkLimit`]).
+    pub max_steps: u64,
 }
 
 impl Settings {
@@ -207,6 +301,8 @@ impl Settings {
         Tolerance {
             relative: self.relative_tolerance,
             max_step: self.max_step,
+            min_step: self.min_step,
+            max_steps: self.max_steps,
         }
     }
 }
@@ -221,7 +317,15 @@ impl Integrator for Rk4 {
         settings: &Settings,
         observe: &mut dyn FnMut(f64, &[f64]),
     ) -> Result<u64, StepFailure> {
-        self.advance_observed(sys, t0, t1, y, settings.fixed_step, observe)
+        self.advance_observed(
+            sys,
+            t0,
+            t1,
+            y,
+            settings.fixed_step,
+            settings.max_steps,
+            observe,
+        )
     }
     fn control(&self) -> Control {
         Control {
@@ -281,11 +385,28 @@ impl Integrator for TrBdf2 {
     }
 }
 
-/// Error control settings of [`Dopri5`].
+/// Error control settings and limits of the adaptive methods (see [`Settings`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Tolerance {
     pub relative: f64,
     pub max_step: f64,
+    /// Step-size floor [s].
+    pub min_step: f64,
+    /// Steps, accepted plus rejected, per call.
+    pub max_steps: u64,
+}
+
+#[cfg(test)]
+impl Default for Tolerance {
+    /// Relative 1e-6, no largest step, no absolute floor, no work limit.
+    fn default() -> Self {
+        Tolerance {
+            relative: 1e-6,
+            max_step: f64::INFINITY,
+            min_step: 0.0,
+            max_steps: u64::MAX,
+        }
+    }
 }
 
 /// Counters of an adaptive integration.
@@ -400,8 +521,39 @@ struct StepControl {
     grow: f64,
 }
 
-/// Rejections in a row after which a step is given up.
-const MAX_REJECTIONS: u32 = 50;
+/// Rejections in a row after which a call gives up ([`FailureCause::TooManyRejections`]).
+pub const MAX_REJECTIONS: u32 = 50;
+
+/// What one call of an adaptive method may spend, and has spent: its steps (accepted plus
+/// rejected) against [`Tolerance::max_steps`].
+struct Budget {
+    limit: u64,
+    counters_at_start: Counters,
+}
+
+impl Budget {
+    fn new(tol: &Tolerance, counters: Counters) -> Budget {
+        Budget {
+            limit: tol.max_steps,
+            counters_at_start: counters,
+        }
+    }
+
+    /// Err once the call has taken `limit` steps: no further step is tried.
+    fn check(&self, counters: &Counters, h: f64) -> Result<(), FailureCause> {
+        let c0 = self.counters_at_start;
+        let steps = (counters.accepted - c0.accepted) + (counters.rejected - c0.rejected);
+        if steps >= self.limit {
+            return Err(FailureCause::WorkLimit {
+                steps,
+                rhs_evaluations: counters.rhs_evaluations - c0.rhs_evaluations,
+                limit: self.limit,
+                h,
+            });
+        }
+        Ok(())
+    }
+}
 
 impl StepControl {
     fn first(proposal: f64, t0: f64, t1: f64, max_step: f64) -> f64 {
@@ -459,31 +611,60 @@ impl StepControl {
         h * fac
     }
 
-    /// Book-keeping of a rejected step h (error norm `err`) at t: the step to retry with, or
-    /// the failure after too many rejections in a row or a step too small to count.
+    /// Book-keeping of a rejected step h (error norm `err`, `non_finite` if the step's
+    /// values were not finite) at t: the step to retry with, or the failure.
+    #[allow(clippy::too_many_arguments)] // the rejection's facts, passed as they are
     fn reject(
         &self,
         counters: &mut Counters,
         streak: &mut u32,
         h: f64,
         err: f64,
+        non_finite: bool,
         t: f64,
         accepted: u64,
+        min_step: f64,
     ) -> Result<f64, StepFailure> {
         counters.rejected += 1;
         *streak += 1;
         let h = self.rejected(h, err);
-        if StepControl::give_up(h, t, *streak) {
-            return Err(StepFailure {
-                last_good_time: t,
-                substeps_done: accepted,
-            });
-        }
+        StepControl::give_up(h, t, *streak, min_step, non_finite).map_err(|cause| StepFailure {
+            last_good_time: t,
+            substeps_done: accepted,
+            cause,
+        })?;
         Ok(h)
     }
 
-    fn give_up(h: f64, t: f64, rejections: u32) -> bool {
-        rejections > MAX_REJECTIONS || h < 1e-15 * t.abs().max(1e-3)
+    /// The floor of the step size at t: `min_step`, or where t + h would round to t.
+    fn floor(t: f64, min_step: f64) -> f64 {
+        min_step.max(1e-15 * t.abs().max(1e-3))
+    }
+
+    /// Err after `rejections` in a row or a step `h` to retry with below the floor; a
+    /// failure whose last try was not finite is reported as such.
+    fn give_up(
+        h: f64,
+        t: f64,
+        rejections: u32,
+        min_step: f64,
+        non_finite: bool,
+    ) -> Result<(), FailureCause> {
+        let floor = StepControl::floor(t, min_step);
+        // `!(h >= floor)`: a NaN step is below any floor.
+        if rejections <= MAX_REJECTIONS && h >= floor {
+            return Ok(());
+        }
+        Err(if non_finite {
+            FailureCause::NonFiniteState { h }
+        } else if rejections > MAX_REJECTIONS {
+            FailureCause::TooManyRejections {
+                count: rejections,
+                h,
+            }
+        } else {
+            FailureCause::StepBelowFloor { h, floor }
+        })
     }
 }
 
@@ -547,6 +728,7 @@ impl Dopri5 {
         let mut h = StepControl::first(self.step, t0, t1, tol.max_step);
         let mut accepted = 0u64;
         let mut fail_streak = 0u32;
+        let budget = Budget::new(&tol, self.counters);
         // First same as last: stage 7 of an accepted step is stage 1 of the next. Each call
         // starts afresh, so that the inputs held over it are used throughout.
         sys.rhs(t, &y[..n], &mut self.k[0][..n]);
@@ -555,6 +737,13 @@ impl Dopri5 {
         while t < t1 {
             let (hc, last) = StepControl::clip(h, t, t1, tol.max_step);
             h = hc;
+            budget
+                .check(&self.counters, h)
+                .map_err(|cause| StepFailure {
+                    last_good_time: t,
+                    substeps_done: accepted,
+                    cause,
+                })?;
             // Stages.
             for s in 1..7 {
                 for i in 0..n {
@@ -613,8 +802,10 @@ impl Dopri5 {
                     &mut fail_streak,
                     h,
                     en,
+                    !finite,
                     t,
                     accepted,
+                    tol.min_step,
                 )?;
                 self.step = h;
             }
@@ -770,7 +961,8 @@ impl TrBdf2 {
         lu_factor(&mut self.iter, n, &mut self.piv)
     }
 
-    /// Solves z = base + dh f(t, z) by simplified Newton from z; Ok(()) if converged.
+    /// Solves z = base + dh f(t, z) by simplified Newton from z; Ok(()) if converged,
+    /// Err(true) if the iteration turned non-finite, Err(false) if it did not converge.
     fn stage<S: OdeSystem + Nominal>(
         &mut self,
         sys: &S,
@@ -779,7 +971,7 @@ impl TrBdf2 {
         n: usize,
         rtol: f64,
         out: usize,
-    ) -> Result<(), ()> {
+    ) -> Result<(), bool> {
         let mut prev = f64::INFINITY;
         for _ in 0..8 {
             sys.rhs(t, &self.z[..n], &mut self.f[out][..n]);
@@ -796,7 +988,7 @@ impl TrBdf2 {
             }
             let norm = (norm / n as f64).sqrt();
             if !norm.is_finite() || norm > 2.0 * prev {
-                return Err(());
+                return Err(!norm.is_finite());
             }
             if norm < 0.03 {
                 sys.rhs(t, &self.z[..n], &mut self.f[out][..n]);
@@ -805,7 +997,7 @@ impl TrBdf2 {
             }
             prev = norm;
         }
-        Err(())
+        Err(false)
     }
 
     /// Advance `y` from `t0` to exactly `t1` with local error control.
@@ -878,6 +1070,7 @@ impl TrBdf2 {
         let mut h = StepControl::first(self.step, t0, t1, tol.max_step);
         let mut accepted = 0u64;
         let mut failures = 0u32;
+        let budget = Budget::new(&tol, self.counters);
         sys.rhs(t, &y[..n], &mut f0[..n]);
         self.counters.rhs_evaluations += 1;
         self.jacobian(sys, t, y, f0);
@@ -886,29 +1079,35 @@ impl TrBdf2 {
         while t < t1 {
             let (hc, last) = StepControl::clip(h, t, t1, tol.max_step);
             h = hc;
-            if h != factored_h && !self.factor(n, d * h) {
-                return Err(StepFailure {
+            budget
+                .check(&self.counters, h)
+                .map_err(|cause| StepFailure {
                     last_good_time: t,
                     substeps_done: accepted,
-                });
-            }
-            factored_h = h;
-            self.f[0][..n].copy_from_slice(&f0[..n]);
-            // Stage 2: trapezoid to t + 2 d h.
-            for i in 0..n {
-                self.base[i] = y[i] + d * h * self.f[0][i];
-                self.z[i] = y[i] + 2.0 * d * h * self.f[0][i];
-            }
-            let ok2 = self.stage(sys, t + 2.0 * d * h, d * h, n, rtol, 1);
-            // Stage 3: BDF2 to t + h.
-            let ok3 = ok2.and_then(|_| {
+                    cause,
+                })?;
+            // A singular iteration matrix fails like Newton (Err(true): a non-finite Jacobian).
+            let ok3 = if h != factored_h && !self.factor(n, d * h) {
+                Err(!self.jac.iter().all(|x| x.is_finite()))
+            } else {
+                factored_h = h;
+                self.f[0][..n].copy_from_slice(&f0[..n]);
+                // Stage 2: trapezoid to t + 2 d h.
                 for i in 0..n {
-                    self.base[i] = y[i] + w * h * (self.f[0][i] + self.f[1][i]);
-                    self.z[i] = y[i] + h * self.f[0][i];
+                    self.base[i] = y[i] + d * h * self.f[0][i];
+                    self.z[i] = y[i] + 2.0 * d * h * self.f[0][i];
                 }
-                self.stage(sys, t + h, d * h, n, rtol, 2)
-            });
-            if ok3.is_err() {
+                let ok2 = self.stage(sys, t + 2.0 * d * h, d * h, n, rtol, 1);
+                // Stage 3: BDF2 to t + h.
+                ok2.and_then(|_| {
+                    for i in 0..n {
+                        self.base[i] = y[i] + w * h * (self.f[0][i] + self.f[1][i]);
+                        self.z[i] = y[i] + h * self.f[0][i];
+                    }
+                    self.stage(sys, t + h, d * h, n, rtol, 2)
+                })
+            };
+            if let Err(non_finite) = ok3 {
                 self.counters.rejected += 1;
                 failures += 1;
                 if !fresh_jacobian {
@@ -918,12 +1117,13 @@ impl TrBdf2 {
                     h *= 0.25;
                 }
                 factored_h = f64::NAN;
-                if StepControl::give_up(h, t, failures) {
-                    return Err(StepFailure {
+                StepControl::give_up(h, t, failures, tol.min_step, non_finite).map_err(
+                    |cause| StepFailure {
                         last_good_time: t,
                         substeps_done: accepted,
-                    });
-                }
+                        cause,
+                    },
+                )?;
                 continue;
             }
             // Error: h * sum (b - b^) f, filtered by the iteration matrix.
@@ -957,8 +1157,10 @@ impl TrBdf2 {
                     &mut failures,
                     h,
                     err,
+                    !err.is_finite(),
                     t,
                     accepted,
+                    tol.min_step,
                 )?;
                 self.step = h;
             }
@@ -1007,6 +1209,7 @@ mod tests {
                     Tolerance {
                         relative: rtol,
                         max_step: 1.0,
+                        ..Default::default()
                     },
                 )
                 .unwrap();
@@ -1046,6 +1249,7 @@ mod tests {
             Tolerance {
                 relative: 1e-8,
                 max_step: 0.07,
+                ..Default::default()
             },
         )
         .unwrap();
@@ -1074,10 +1278,17 @@ mod tests {
                 Tolerance {
                     relative: 1e-6,
                     max_step: 0.1,
+                    ..Default::default()
                 },
             )
             .unwrap_err();
         assert!(e.last_good_time <= 0.5 && y[0].is_finite());
+        // Every retry was non-finite: reported as such, not as the floor it ran into.
+        assert!(
+            matches!(e.cause, FailureCause::NonFiniteState { h } if h < 1e-12),
+            "{:?}",
+            e.cause
+        );
     }
 
     #[test]
@@ -1133,6 +1344,11 @@ mod tests {
         assert!(e.last_good_time <= 0.5 + 1e-12 && e.last_good_time > 0.3);
         assert!(y[0].is_finite());
         assert_relative_eq!(y[0], e.last_good_time, max_relative = 1e-12);
+        assert!(
+            matches!(e.cause, FailureCause::NonFiniteState { h } if (h - 0.1).abs() < 1e-12),
+            "{:?}",
+            e.cause
+        );
     }
 }
 
@@ -1169,6 +1385,7 @@ mod stiff_tests {
             Tolerance {
                 relative: 1e-6,
                 max_step: 1.0,
+                ..Default::default()
             },
         )
         .unwrap();
@@ -1186,6 +1403,7 @@ mod stiff_tests {
                 let tol = Tolerance {
                     relative: rtol,
                     max_step: 1.0,
+                    ..Default::default()
                 };
                 s.advance(
                     &super::tests::Osc(10.0),
@@ -1233,6 +1451,7 @@ mod stiff_tests {
         let tol = Tolerance {
             relative: 1e-6,
             max_step: 1e-3,
+            ..Default::default()
         };
         // The block sticks to the belt (x' = belt) until the spring pulls mu_s N, then slips.
         s.advance(&StickSlip, 0.0, 0.1, &mut y, tol).unwrap();
@@ -1252,5 +1471,222 @@ mod stiff_tests {
             "{:?}",
             s.counters
         );
+    }
+}
+
+#[cfg(test)]
+mod limit_tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    /// Prothero-Robinson as in stiff_tests: stiff, so an explicit method is stability-limited
+    /// to h < 3.3 / L.
+    struct Prothero(f64);
+    impl OdeSystem for Prothero {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+            dy[0] = -self.0 * (y[0] - t.cos()) - t.sin();
+        }
+    }
+    impl Nominal for Prothero {
+        fn nominal(&self, _i: usize) -> f64 {
+            1.0
+        }
+    }
+
+    fn tol(min_step: f64, max_steps: u64) -> Tolerance {
+        Tolerance {
+            relative: 1e-6,
+            max_step: 1e-2,
+            min_step,
+            max_steps,
+        }
+    }
+
+    #[test]
+    fn dopri5_stops_at_the_work_limit_with_the_last_good_state() {
+        let sys = super::tests::Osc(10.0);
+        let mut y = [1.0, 0.0];
+        let mut d = Dopri5::default();
+        let e = d.advance(&sys, 0.0, 1.0, &mut y, tol(0.0, 10)).unwrap_err();
+        match e.cause {
+            FailureCause::WorkLimit {
+                steps,
+                rhs_evaluations,
+                limit,
+                h,
+            } => {
+                assert_eq!((steps, limit), (10, 10));
+                assert_eq!(steps, d.counters.accepted + d.counters.rejected);
+                assert_eq!(rhs_evaluations, d.counters.rhs_evaluations);
+                assert!(h > 0.0 && h <= 1e-2);
+            }
+            c => panic!("{c:?}"),
+        }
+        assert_eq!(e.substeps_done, d.counters.accepted);
+        // y is the accepted state at the last good time: the exact solution to tolerance.
+        let t = e.last_good_time;
+        assert!(t > 0.0 && t < 1.0);
+        assert_relative_eq!(y[0], (10.0 * t).cos(), epsilon = 1e-5);
+        // Without the limit the same call completes (the limit changed nothing before).
+        let mut z = [1.0, 0.0];
+        Dopri5::default()
+            .advance(&sys, 0.0, 1.0, &mut z, tol(0.0, u64::MAX))
+            .unwrap();
+        assert_relative_eq!(z[0], 10f64.cos(), epsilon = 1e-5);
+    }
+
+    #[test]
+    fn dopri5_below_the_step_floor_reports_it() {
+        // Stability limits DOPRI5 to about 3.3e-6 s at L = 1e6: a floor of 1e-5 s is hit.
+        let mut y = [1.0];
+        let e = Dopri5::default()
+            .advance(&Prothero(1e6), 0.0, 0.1, &mut y, tol(1e-5, u64::MAX))
+            .unwrap_err();
+        match e.cause {
+            FailureCause::StepBelowFloor { h, floor } => {
+                assert_eq!(floor, 1e-5);
+                assert!(h < floor, "{h}");
+            }
+            c => panic!("{c:?}"),
+        }
+        assert!(y[0].is_finite());
+        // A floor below the stability limit lets it run.
+        let mut y = [1.0];
+        Dopri5::default()
+            .advance(&Prothero(1e6), 0.0, 0.1, &mut y, tol(1e-7, u64::MAX))
+            .unwrap();
+        assert_relative_eq!(y[0], 0.1f64.cos(), max_relative = 1e-5);
+    }
+
+    #[test]
+    fn trbdf2_stops_at_the_work_limit_and_the_floor() {
+        let mut y = [1.0];
+        let mut s = TrBdf2::default();
+        let e = s
+            .advance(&Prothero(1e9), 0.0, 2.0, &mut y, tol(0.0, 7))
+            .unwrap_err();
+        assert!(
+            matches!(
+                e.cause,
+                FailureCause::WorkLimit {
+                    steps: 7,
+                    limit: 7,
+                    ..
+                }
+            ),
+            "{:?}",
+            e.cause
+        );
+        assert_eq!(s.counters.accepted + s.counters.rejected, 7);
+        // The implicit method is not stability-limited, so only its accuracy needs small
+        // steps: a floor of a quarter of the largest step stops it at the first rejection.
+        let e = TrBdf2::default()
+            .advance(
+                &super::tests::Osc(10.0),
+                0.0,
+                1.0,
+                &mut [1.0, 0.0],
+                Tolerance {
+                    relative: 1e-10,
+                    max_step: 1e-2,
+                    min_step: 2.5e-3,
+                    max_steps: u64::MAX,
+                },
+            )
+            .unwrap_err();
+        assert!(
+            matches!(e.cause, FailureCause::StepBelowFloor { floor, .. } if floor == 2.5e-3),
+            "{:?}",
+            e.cause
+        );
+    }
+
+    #[test]
+    fn trbdf2_reports_a_non_finite_jacobian() {
+        struct Inf;
+        impl OdeSystem for Inf {
+            fn dim(&self) -> usize {
+                1
+            }
+            fn rhs(&self, _t: f64, _y: &[f64], dy: &mut [f64]) {
+                dy[0] = f64::INFINITY;
+            }
+        }
+        impl Nominal for Inf {
+            fn nominal(&self, _i: usize) -> f64 {
+                1.0
+            }
+        }
+        let mut y = [0.5];
+        let e = TrBdf2::default()
+            .advance(&Inf, 0.0, 1.0, &mut y, tol(1e-10, u64::MAX))
+            .unwrap_err();
+        assert!(
+            matches!(e.cause, FailureCause::NonFiniteState { .. }),
+            "{:?}",
+            e.cause
+        );
+        assert_eq!((y[0], e.last_good_time, e.substeps_done), (0.5, 0.0, 0));
+    }
+
+    #[test]
+    fn rk4_refuses_a_call_over_the_work_limit_before_stepping() {
+        let sys = super::tests::Osc(10.0);
+        let mut y = [1.0, 0.0];
+        let mut r = Rk4::default();
+        // 0.1 s in substeps of at most 0.015 s: 7 substeps.
+        let e = r
+            .advance_observed(&sys, 0.0, 0.1, &mut y, 0.015, 6, &mut |_, _| {})
+            .unwrap_err();
+        assert_eq!(
+            e.cause,
+            FailureCause::WorkLimit {
+                steps: 7,
+                rhs_evaluations: 0,
+                limit: 6,
+                h: 0.1 / 7.0
+            }
+        );
+        assert_eq!((y, e.last_good_time, e.substeps_done), ([1.0, 0.0], 0.0, 0));
+        assert_eq!(
+            r.advance_observed(&sys, 0.0, 0.1, &mut y, 0.015, 7, &mut |_, _| {}),
+            Ok(7)
+        );
+    }
+
+    #[test]
+    fn giving_up_names_the_cause() {
+        let g = StepControl::give_up;
+        assert_eq!(g(1e-9, 0.1, 3, 1e-10, false), Ok(()));
+        assert_eq!(
+            g(1e-11, 0.1, 3, 1e-10, false),
+            Err(FailureCause::StepBelowFloor {
+                h: 1e-11,
+                floor: 1e-10
+            })
+        );
+        // The relative floor where t + h rounds to t, above the absolute one at large t.
+        assert_eq!(
+            g(1e-10, 1e6, 3, 1e-10, false),
+            Err(FailureCause::StepBelowFloor {
+                h: 1e-10,
+                floor: 1e-9
+            })
+        );
+        assert_eq!(
+            g(1e-6, 0.1, MAX_REJECTIONS + 1, 1e-10, false),
+            Err(FailureCause::TooManyRejections {
+                count: MAX_REJECTIONS + 1,
+                h: 1e-6
+            })
+        );
+        assert_eq!(
+            g(1e-11, 0.1, 3, 1e-10, true),
+            Err(FailureCause::NonFiniteState { h: 1e-11 })
+        );
+        assert_eq!(g(1e-11, 0.1, 3, 1e-10, true).map_err(|c| c.to_string()), Err("the state or its derivative turned non-finite (NaN or infinite) at every step size tried, down to 1.000e-11 s".into()));
     }
 }

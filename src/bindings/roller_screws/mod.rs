@@ -27,8 +27,8 @@ use physics::simulation::{
     StageRollerOutputs, StageSetup,
 };
 
-use crate::fmi::adapter::FmuModel;
 pub use crate::fmi::adapter::Note;
+use crate::fmi::adapter::{FmuModel, LimitNames};
 use crate::variables::VarInfo;
 
 /// What a mechanism adds to the common drive train: its leads, roller kinematics and masses.
@@ -313,6 +313,9 @@ impl<V: Mechanism> Model<V> {
             relative_tolerance: s.relative_tolerance,
             max_step: s.max_step,
             fixed_step: s.fixed_step,
+            min_step: s.min_step_size,
+            // The XML's min="1" holds it positive; a smaller value would stop every step.
+            max_steps: s.max_steps_per_communication_step.max(1) as u64,
         }
     }
 
@@ -393,6 +396,19 @@ impl<V: Mechanism> Model<V> {
         }
         positive("solver.maxStep", v.solver().max_step)?;
         positive("solver.fixedStep", v.solver().fixed_step)?;
+        let sv = v.solver();
+        if !(sv.min_step_size >= 0.0 && sv.min_step_size < sv.max_step) {
+            return Err(format!(
+                "solver.minStepSize {} must lie in [0, solver.maxStep = {})",
+                sv.min_step_size, sv.max_step
+            ));
+        }
+        if sv.max_steps_per_communication_step < 1 {
+            return Err(format!(
+                "solver.maxStepsPerCommunicationStep must be at least 1, is {}",
+                sv.max_steps_per_communication_step
+            ));
+        }
         if v.ramp().duration < 0.0 {
             return Err(format!(
                 "ramp.duration must not be negative, is {}",
@@ -588,6 +604,45 @@ impl<V: Mechanism> Model<V> {
         let result = sim.step(&held, t_end);
         self.update_outputs();
         result
+    }
+
+    /// The physical state at the current time in one line, from the inputs and the outputs
+    /// (as last updated): load and drive, travel, and per stage the thread force against
+    /// maxLoad, the largest flank contact pressure and the contact forces per roller.
+    pub fn describe_state(&self) -> String {
+        let v = &self.values;
+        let (d, l) = (v.drive(), v.load());
+        let drive = if d.torque_driven {
+            format!(
+                "torque-driven, drive.torqueCommand {:.4} N m",
+                d.torque_command
+            )
+        } else {
+            format!("drive.speedCommand {:.4} rad/s", d.speed_command)
+        };
+        let mut text = format!(
+            "t = {} s: load.force {:.4} kN (ramp.factor {:.4}), {drive}, drive.speed {:.4} rad/s, drive.torque {:.4} N m, load.position {:.4} mm, load.velocity {:.4} m/s",
+            self.time(),
+            1e-3 * l.force,
+            v.ramp().factor,
+            d.speed,
+            d.torque,
+            1e3 * l.position,
+            l.velocity,
+        );
+        for i in 0..V::STAGES {
+            let s = v.stage(i);
+            text += &format!(
+                "; {p}threadAxialForce {:.4} kN ({p}maxLoad {:.4} kN), {p}maxContactPressure {:.4} GPa, contact force per roller {p}screwContactForce {:.4} kN, {p}nutContactForce {:.4} kN",
+                1e-3 * s.thread_axial_force,
+                1e-3 * s.max_load,
+                1e-9 * s.max_contact_pressure,
+                1e-3 * s.screw_contact_force,
+                1e-3 * s.nut_contact_force,
+                p = stage_prefix::<V>(i),
+            );
+        }
+        text
     }
 
     /// Outputs from the state at the current time and the current inputs.
@@ -889,6 +944,15 @@ impl<V: Mechanism> FmuModel for Model<V> {
     }
     fn step(&mut self, t_end: f64) -> Result<(), StepFailure> {
         Model::step(self, t_end)
+    }
+    fn describe_state(&self) -> String {
+        Model::describe_state(self)
+    }
+    fn limit_names(&self) -> LimitNames {
+        LimitNames {
+            min_step: "solver.minStepSize",
+            max_steps: "solver.maxStepsPerCommunicationStep",
+        }
     }
     fn time(&self) -> f64 {
         Model::time(self)
