@@ -1811,3 +1811,213 @@ fn torque_driven_run_accelerates_against_the_load() {
     inst.run(0.0, 2000, 1e-4);
     assert!(inst.real("drive.speed") < 0.0);
 }
+
+// ---- bounded steps: a step the integrator cannot finish is discarded, the instance recovers ---
+
+/// How one test case makes the integrator give up in the step after t = 0.02 s.
+struct GiveUp {
+    what: &'static str,
+    torque_driven: bool,
+    /// Applied after the state is saved (Real variables).
+    set: &'static [(&'static str, f64)],
+    set_integer: &'static [(&'static str, i32)],
+    /// The cause's text and the setting it names.
+    needles: &'static [&'static str],
+    /// Steps (accepted plus rejected) the failed call takes, if the cause fixes them.
+    steps: Option<i32>,
+}
+
+const GIVE_UPS: [GiveUp; 4] = [
+    GiveUp {
+        what: "work limit",
+        torque_driven: false,
+        set: &[],
+        set_integer: &[("solver.maxStepsPerCommunicationStep", 50)],
+        needles: &[
+            "the work limit of 50 steps per call was reached (50 steps",
+            "(solver.maxStepsPerCommunicationStep)",
+        ],
+        steps: Some(50),
+    },
+    GiveUp {
+        what: "step floor",
+        torque_driven: false,
+        set: &[("solver.minStepSize", 1e-4)],
+        set_integer: &[],
+        needles: &["fell below the floor 1.000e-4 s (solver.minStepSize)"],
+        // The proposal carried over from the last step is below it: no step is tried.
+        steps: Some(0),
+    },
+    GiveUp {
+        what: "wall-clock limit",
+        torque_driven: false,
+        set: &[("solver.maxWallTimePerCommunicationStep", 1e-9)],
+        set_integer: &[],
+        needles: &[
+            "ran past its wall-clock limit of 0.000000001 s (64 steps",
+            "(solver.maxWallTimePerCommunicationStep)",
+        ],
+        steps: Some(64),
+    },
+    GiveUp {
+        what: "non-finite state",
+        // A finite torque whose acceleration overflows: the input's range check passes it.
+        torque_driven: true,
+        set: &[("drive.torqueCommand", 1e308)],
+        set_integer: &[],
+        needles: &["turned non-finite (NaN or infinite)"],
+        steps: None,
+    },
+];
+
+/// The inverted FMU initialized (torque-driven at 50 N m if asked) and run to 0.02 s.
+fn to_20ms(torque_driven: bool) -> Inst {
+    let inst = Inst::new(inverted());
+    assert_eq!(inst.setup(None), Status::Ok);
+    assert_eq!(unsafe { fmi2EnterInitializationMode(inst.c) }, Status::Ok);
+    if torque_driven {
+        assert_eq!(inst.set_boolean("drive.torqueDriven", true), Status::Ok);
+        assert_eq!(inst.set_real("drive.torqueCommand", 50.0), Status::Ok);
+    }
+    assert_eq!(unsafe { fmi2ExitInitializationMode(inst.c) }, Status::Ok);
+    inst.run(0.0, 200, 1e-4);
+    inst
+}
+
+#[test]
+fn a_step_the_integrator_gives_up_is_discarded_with_its_cause_and_the_instance_recovers() {
+    for case in &GIVE_UPS {
+        let what = case.what;
+        let inst = to_20ms(case.torque_driven);
+        let t0 = inst.time();
+        let saved = inst.get_state();
+        let at_save = inst.outputs();
+        let position = inst.real("load.position");
+        let steps_before = inst.integer("solver.stepCount") + inst.integer("solver.rejectedSteps");
+        for &(name, x) in case.set {
+            assert_eq!(inst.set_real(name, x), Status::Ok, "{what}: {name}");
+        }
+        for &(name, x) in case.set_integer {
+            assert_eq!(inst.set_integer(name, x), Status::Ok, "{what}: {name}");
+        }
+        inst.log.clear();
+        assert_eq!(inst.step(t0, 0.01), Status::Discard, "{what}");
+        let mut needles = case.needles.to_vec();
+        needles.extend([
+            "fmi2DoStep from 0.02 s to 0.03 s discarded",
+            "load.force -20.0000 kN",
+            "maxLoad 60.0000 kN",
+            "maxContactPressure",
+            "drive.speed",
+            "threadAxialForce",
+            "fmi2SetFMUstate",
+        ]);
+        let msg = inst
+            .log
+            .expect(Status::Discard, "logStatusDiscard", &needles)
+            .message;
+        // The model stays at the last good state, which fmi2LastSuccessfulTime reports.
+        let t_ok = inst.time();
+        assert!((t0..t0 + 0.01).contains(&t_ok), "{what}: {t_ok}");
+        assert!(
+            msg.contains(&format!("last successful time {t_ok} s")),
+            "{what}: {msg}"
+        );
+        let mut terminated = FMI2_FALSE;
+        assert_eq!(
+            unsafe { fmi2GetBooleanStatus(inst.c, FMI2_TERMINATED, &mut terminated) },
+            Status::Ok
+        );
+        assert_eq!(terminated, FMI2_TRUE, "{what}: fmpy stops on this");
+        let after = inst.outputs(); // every output readable and finite
+        let steps = inst.integer("solver.stepCount") + inst.integer("solver.rejectedSteps");
+        match case.steps {
+            // Nothing moved (only the evaluation at the start was counted).
+            Some(0) => assert!(
+                steps == steps_before
+                    && t_ok == t0
+                    && inst.real("load.position").to_bits() == position.to_bits(),
+                "{what}: nothing moved"
+            ),
+            Some(n) => {
+                assert_eq!(steps - steps_before, n, "{what}");
+                assert!(t_ok > t0 && after != at_save, "{what}: progress is kept");
+            }
+            None => assert!(steps > steps_before, "{what}: no step was tried"),
+        }
+        assert_eq!(
+            inst.log.count_errors(),
+            0,
+            "{what}: {:#?}",
+            inst.log.entries()
+        );
+
+        // Back to the state saved before (its limits and inputs with it): the step runs and
+        // gives what an instance that never failed gives.
+        assert_eq!(
+            unsafe { fmi2SetFMUstate(inst.c, saved) },
+            Status::Ok,
+            "{what}"
+        );
+        assert_eq!(inst.time().to_bits(), t0.to_bits());
+        assert_eq!(inst.outputs(), at_save, "{what}: restored outputs");
+        assert_eq!(
+            inst.step(t0, 0.01),
+            Status::Ok,
+            "{what}: {:#?}",
+            inst.log.entries()
+        );
+        let clean = to_20ms(case.torque_driven);
+        assert_eq!(clean.step(t0, 0.01), Status::Ok);
+        assert_eq!(inst.outputs(), clean.outputs(), "{what}: after the restore");
+
+        // And from a second failure: fmi2Reset, a fresh run, fmi2Terminate.
+        for &(name, x) in case.set {
+            assert_eq!(inst.set_real(name, x), Status::Ok);
+        }
+        for &(name, x) in case.set_integer {
+            assert_eq!(inst.set_integer(name, x), Status::Ok);
+        }
+        assert_eq!(inst.step(t0 + 0.01, 0.01), Status::Discard, "{what}");
+        inst.reset();
+        inst.init(None);
+        inst.run(0.0, 10, 1e-4);
+        assert_eq!(unsafe { fmi2Terminate(inst.c) }, Status::Ok);
+        // fmi2Terminate right after a discarded step.
+        let other = to_20ms(case.torque_driven);
+        for &(name, x) in case.set {
+            assert_eq!(other.set_real(name, x), Status::Ok);
+        }
+        for &(name, x) in case.set_integer {
+            assert_eq!(other.set_integer(name, x), Status::Ok);
+        }
+        assert_eq!(other.step(t0, 0.01), Status::Discard, "{what}");
+        assert_eq!(unsafe { fmi2Terminate(other.c) }, Status::Ok, "{what}");
+        let mut s = saved;
+        assert_eq!(unsafe { fmi2FreeFMUstate(inst.c, &mut s) }, Status::Ok);
+    }
+}
+
+#[test]
+fn limits_that_would_stop_every_step_are_refused() {
+    let inst = Inst::new(inverted());
+    inst.init(None);
+    // minStepSize must stay below maxStep (1e-3 s): at it, no step could ever be retried.
+    assert_eq!(inst.set_real("solver.minStepSize", 1e-3), Status::Error);
+    inst.log
+        .expect_error(&["solver.minStepSize", "solver.maxStep"]);
+    let inst = Inst::new(inverted());
+    inst.init(None);
+    assert_eq!(
+        inst.set_integer("solver.maxStepsPerCommunicationStep", 0),
+        Status::Error
+    );
+    inst.log
+        .expect_error(&["solver.maxStepsPerCommunicationStep"]);
+    let inst = Inst::new(inverted());
+    inst.init(None);
+    assert_eq!(
+        inst.set_real("solver.maxWallTimePerCommunicationStep", -1.0),
+        Status::Error
+    );
+}

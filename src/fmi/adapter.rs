@@ -18,6 +18,8 @@ pub struct LimitNames {
     pub min_step: &'static str,
     /// The work limit per communication step.
     pub max_steps: &'static str,
+    /// The wall-clock limit per communication step.
+    pub max_wall_time: &'static str,
 }
 
 /// What the FMI layer needs of a model: value access by reference, the parameter checks,

@@ -471,6 +471,7 @@ impl Instance {
         let limit = match f.cause {
             FailureCause::StepBelowFloor { .. } => format!(" ({})", names.min_step),
             FailureCause::WorkLimit { .. } => format!(" ({})", names.max_steps),
+            FailureCause::WallTimeLimit { .. } => format!(" ({})", names.max_wall_time),
             FailureCause::TooManyRejections { .. } => format!(" (at most {MAX_REJECTIONS})"),
             FailureCause::NonFiniteState { .. } => String::new(),
         };

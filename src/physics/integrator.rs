@@ -29,8 +29,10 @@ pub enum FailureCause {
         /// Last step size tried [s].
         h: f64,
     },
-    /// After a rejected step the step size `h` fell below the floor `floor` (the larger of
-    /// [`Settings::min_step`] and 1e-15 |t|, below which t + h rounds to t).
+    /// The step size `h` the control proposed (after a rejected step, or an accepted one)
+    /// lies below the floor `floor` (the larger of [`Settings::min_step`] and 1e-15 |t|,
+    /// below which t + h rounds to t). A last step cut to end on the call's end time may be
+    /// shorter.
     StepBelowFloor {
         /// Step size the control proposed [s].
         h: f64,
@@ -55,6 +57,18 @@ pub enum FailureCause {
         rhs_evaluations: u64,
         /// The limit [-].
         limit: u64,
+        /// Step size at that point [s].
+        h: f64,
+    },
+    /// The call ran longer than [`Settings::max_wall_time`] (read every 64 steps): the only
+    /// limit that depends on the machine.
+    WallTimeLimit {
+        /// The limit [s].
+        seconds: f64,
+        /// Steps taken in this call (RK4: substeps) [-].
+        steps: u64,
+        /// Right-hand-side evaluations in this call [-].
+        rhs_evaluations: u64,
         /// Step size at that point [s].
         h: f64,
     },
@@ -84,6 +98,15 @@ impl std::fmt::Display for FailureCause {
             } => write!(
                 f,
                 "the work limit of {limit} steps per call was reached ({steps} steps, {rhs_evaluations} evaluations of the equations, step size {h:.3e} s)"
+            ),
+            FailureCause::WallTimeLimit {
+                seconds,
+                steps,
+                rhs_evaluations,
+                h,
+            } => write!(
+                f,
+                "the call ran past its wall-clock limit of {seconds} s ({steps} steps, {rhs_evaluations} evaluations of the equations, step size {h:.3e} s)"
             ),
         }
     }
@@ -150,14 +173,15 @@ impl Rk4 {
         y: &mut [f64],
         max_step: f64,
     ) -> Result<u64, StepFailure> {
-        self.advance_observed(sys, t0, t1, y, max_step, u64::MAX, &mut |_, _| {})
+        self.advance_observed(sys, t0, t1, y, max_step, u64::MAX, 0.0, &mut |_, _| {})
     }
 
     /// Advances `y` from `t0` to exactly `t1` in equal substeps, calling `observe(t, y)` after
     /// every substep; returns the substeps taken. A call that would need more than
     /// `max_substeps` substeps is refused before any work ([`FailureCause::WorkLimit`], `y`
-    /// unchanged): its cost is known in advance.
-    #[allow(clippy::needless_range_loop)] // stage arrays indexed together
+    /// unchanged): its cost is known in advance. One that runs past `max_wall_time` seconds
+    /// (if positive) stops after a multiple of 64 substeps with that state.
+    #[allow(clippy::needless_range_loop, clippy::too_many_arguments)] // stage arrays indexed together
     pub fn advance_observed<S: OdeSystem>(
         &mut self,
         sys: &S,
@@ -166,6 +190,7 @@ impl Rk4 {
         y: &mut [f64],
         max_step: f64,
         max_substeps: u64,
+        max_wall_time: f64,
         observe: &mut dyn FnMut(f64, &[f64]),
     ) -> Result<u64, StepFailure> {
         let n = sys.dim();
@@ -195,8 +220,14 @@ impl Rk4 {
                 },
             });
         }
+        let clock = deadline(max_wall_time);
         for i in 0..steps {
             let t = t0 + i as f64 * hs;
+            past_deadline(clock, i, 4 * i, hs).map_err(|cause| StepFailure {
+                last_good_time: t,
+                substeps_done: i,
+                cause,
+            })?;
             let t_end = if i + 1 == steps {
                 t1
             } else {
@@ -287,13 +318,16 @@ pub struct Settings {
     pub max_step: f64,
     /// Largest substep of RK4 [s].
     pub fixed_step: f64,
-    /// Floor of the adaptive methods' step size [s]: a rejection that would take the step
-    /// below it ends the call with [`FailureCause::StepBelowFloor`] (0: only the relative
-    /// floor 1e-15 |t|, below which t + h rounds to t).
+    /// Floor of the adaptive methods' step size [s]: a proposed step below it (after a
+    /// rejection, or an accepted step) ends the call with [`FailureCause::StepBelowFloor`]
+    /// (0: only the relative floor 1e-15 |t|, below which t + h rounds to t).
     pub min_step: f64,
     /// Work limit of one call (one communication step): steps, accepted plus rejected, of
     /// the adaptive methods, substeps of RK4 ([`FailureCause::WorkLimit`]).
     pub max_steps: u64,
+    /// Wall-clock limit of one call [s], read every 64 steps (0: none;
+    /// [`FailureCause::WallTimeLimit`]).
+    pub max_wall_time: f64,
 }
 
 impl Settings {
@@ -303,6 +337,7 @@ impl Settings {
             max_step: self.max_step,
             min_step: self.min_step,
             max_steps: self.max_steps,
+            max_wall_time: self.max_wall_time,
         }
     }
 }
@@ -324,6 +359,7 @@ impl Integrator for Rk4 {
             y,
             settings.fixed_step,
             settings.max_steps,
+            settings.max_wall_time,
             observe,
         )
     }
@@ -394,6 +430,8 @@ pub(crate) struct Tolerance {
     pub min_step: f64,
     /// Steps, accepted plus rejected, per call.
     pub max_steps: u64,
+    /// Wall-clock limit per call [s] (0: none).
+    pub max_wall_time: f64,
 }
 
 #[cfg(test)]
@@ -405,6 +443,7 @@ impl Default for Tolerance {
             max_step: f64::INFINITY,
             min_step: 0.0,
             max_steps: u64::MAX,
+            max_wall_time: 0.0,
         }
     }
 }
@@ -524,11 +563,50 @@ struct StepControl {
 /// Rejections in a row after which a call gives up ([`FailureCause::TooManyRejections`]).
 pub const MAX_REJECTIONS: u32 = 50;
 
+/// How often (in steps) a call reads the clock for [`Settings::max_wall_time`].
+const CLOCK_EVERY: u64 = 64;
+
+/// The wall-clock deadline of a call (None: no limit, also for a limit too far to represent).
+fn deadline(max_wall_time: f64) -> Option<(std::time::Instant, f64)> {
+    if !(max_wall_time > 0.0) {
+        return None;
+    }
+    let limit = std::time::Duration::try_from_secs_f64(max_wall_time).ok()?;
+    let at = std::time::Instant::now().checked_add(limit)?;
+    Some((at, max_wall_time))
+}
+
+/// Err once `steps` (a multiple of [`CLOCK_EVERY`], not 0) are done and the deadline passed.
+fn past_deadline(
+    deadline: Option<(std::time::Instant, f64)>,
+    steps: u64,
+    rhs_evaluations: u64,
+    h: f64,
+) -> Result<(), FailureCause> {
+    match deadline {
+        Some((at, seconds))
+            if steps > 0
+                && steps.is_multiple_of(CLOCK_EVERY)
+                && std::time::Instant::now() >= at =>
+        {
+            Err(FailureCause::WallTimeLimit {
+                seconds,
+                steps,
+                rhs_evaluations,
+                h,
+            })
+        }
+        _ => Ok(()),
+    }
+}
+
 /// What one call of an adaptive method may spend, and has spent: its steps (accepted plus
-/// rejected) against [`Tolerance::max_steps`].
+/// rejected) against [`Tolerance::max_steps`], its wall time against
+/// [`Tolerance::max_wall_time`].
 struct Budget {
     limit: u64,
     counters_at_start: Counters,
+    deadline: Option<(std::time::Instant, f64)>,
 }
 
 impl Budget {
@@ -536,22 +614,25 @@ impl Budget {
         Budget {
             limit: tol.max_steps,
             counters_at_start: counters,
+            deadline: deadline(tol.max_wall_time),
         }
     }
 
-    /// Err once the call has taken `limit` steps: no further step is tried.
+    /// Err once the call has taken `limit` steps or run past its deadline: no further step
+    /// is tried.
     fn check(&self, counters: &Counters, h: f64) -> Result<(), FailureCause> {
         let c0 = self.counters_at_start;
         let steps = (counters.accepted - c0.accepted) + (counters.rejected - c0.rejected);
+        let rhs_evaluations = counters.rhs_evaluations - c0.rhs_evaluations;
         if steps >= self.limit {
             return Err(FailureCause::WorkLimit {
                 steps,
-                rhs_evaluations: counters.rhs_evaluations - c0.rhs_evaluations,
+                rhs_evaluations,
                 limit: self.limit,
                 h,
             });
         }
-        Ok(())
+        past_deadline(self.deadline, steps, rhs_evaluations, h)
     }
 }
 
@@ -634,6 +715,16 @@ impl StepControl {
             cause,
         })?;
         Ok(h)
+    }
+
+    /// Err if the step `h` proposed at t lies below the floor.
+    fn above_floor(h: f64, t: f64, min_step: f64) -> Result<(), FailureCause> {
+        let floor = StepControl::floor(t, min_step);
+        if h >= floor {
+            Ok(())
+        } else {
+            Err(FailureCause::StepBelowFloor { h, floor })
+        }
     }
 
     /// The floor of the step size at t: `min_step`, or where t + h would round to t.
@@ -735,15 +826,16 @@ impl Dopri5 {
         self.counters.rhs_evaluations += 1;
         let mut rejected_last = false;
         while t < t1 {
-            let (hc, last) = StepControl::clip(h, t, t1, tol.max_step);
-            h = hc;
-            budget
-                .check(&self.counters, h)
+            // The proposal (not a last step cut to end on t1) against the floor, the budget.
+            StepControl::above_floor(h, t, tol.min_step)
+                .and_then(|_| budget.check(&self.counters, h.min(tol.max_step)))
                 .map_err(|cause| StepFailure {
                     last_good_time: t,
                     substeps_done: accepted,
                     cause,
                 })?;
+            let (hc, last) = StepControl::clip(h, t, t1, tol.max_step);
+            h = hc;
             // Stages.
             for s in 1..7 {
                 for i in 0..n {
@@ -1077,15 +1169,16 @@ impl TrBdf2 {
         let mut fresh_jacobian = true;
         let mut factored_h = f64::NAN;
         while t < t1 {
-            let (hc, last) = StepControl::clip(h, t, t1, tol.max_step);
-            h = hc;
-            budget
-                .check(&self.counters, h)
+            // The proposal (not a last step cut to end on t1) against the floor, the budget.
+            StepControl::above_floor(h, t, tol.min_step)
+                .and_then(|_| budget.check(&self.counters, h.min(tol.max_step)))
                 .map_err(|cause| StepFailure {
                     last_good_time: t,
                     substeps_done: accepted,
                     cause,
                 })?;
+            let (hc, last) = StepControl::clip(h, t, t1, tol.max_step);
+            h = hc;
             // A singular iteration matrix fails like Newton (Err(true): a non-finite Jacobian).
             let ok3 = if h != factored_h && !self.factor(n, d * h) {
                 Err(!self.jac.iter().all(|x| x.is_finite()))
@@ -1502,7 +1595,48 @@ mod limit_tests {
             max_step: 1e-2,
             min_step,
             max_steps,
+            max_wall_time: 0.0,
         }
+    }
+
+    #[test]
+    fn a_call_past_its_wall_clock_limit_stops_after_a_whole_number_of_checks() {
+        // A nanosecond has passed by the first check, after 64 steps.
+        let sys = super::tests::Osc(10.0);
+        let limit = Tolerance {
+            max_wall_time: 1e-9,
+            ..tol(0.0, u64::MAX)
+        };
+        let mut y = [1.0, 0.0];
+        let mut d = Dopri5::default();
+        let e = d.advance(&sys, 0.0, 10.0, &mut y, limit).unwrap_err();
+        assert!(
+            matches!(e.cause, FailureCause::WallTimeLimit { seconds, steps: 64, .. } if seconds == 1e-9),
+            "{:?}",
+            e.cause
+        );
+        assert_eq!(d.counters.accepted + d.counters.rejected, 64);
+        assert_relative_eq!(y[0], (10.0 * e.last_good_time).cos(), epsilon = 1e-5);
+        let mut y = [1.0, 0.0];
+        let e = TrBdf2::default()
+            .advance(&sys, 0.0, 10.0, &mut y, limit)
+            .unwrap_err();
+        assert!(
+            matches!(e.cause, FailureCause::WallTimeLimit { steps: 64, .. }),
+            "{:?}",
+            e.cause
+        );
+        let mut y = [1.0, 0.0];
+        let e = Rk4::default()
+            .advance_observed(&sys, 0.0, 1.0, &mut y, 1e-3, u64::MAX, 1e-9, &mut |_, _| {})
+            .unwrap_err();
+        assert_eq!(e.substeps_done, 64);
+        assert_relative_eq!(e.last_good_time, 0.064, max_relative = 1e-12);
+        assert_relative_eq!(y[0], (10.0 * 0.064f64).cos(), epsilon = 1e-9);
+        // No limit: the same calls complete.
+        assert!(d
+            .advance(&sys, e.last_good_time, 10.0, &mut y, tol(0.0, u64::MAX))
+            .is_ok());
     }
 
     #[test]
@@ -1582,7 +1716,7 @@ mod limit_tests {
         );
         assert_eq!(s.counters.accepted + s.counters.rejected, 7);
         // The implicit method is not stability-limited, so only its accuracy needs small
-        // steps: a floor of a quarter of the largest step stops it at the first rejection.
+        // steps: at a tolerance of 1e-10 they fall below 5e-4 s (the first is 1e-3 s).
         let e = TrBdf2::default()
             .advance(
                 &super::tests::Osc(10.0),
@@ -1592,13 +1726,14 @@ mod limit_tests {
                 Tolerance {
                     relative: 1e-10,
                     max_step: 1e-2,
-                    min_step: 2.5e-3,
+                    min_step: 5e-4,
                     max_steps: u64::MAX,
+                    max_wall_time: 0.0,
                 },
             )
             .unwrap_err();
         assert!(
-            matches!(e.cause, FailureCause::StepBelowFloor { floor, .. } if floor == 2.5e-3),
+            matches!(e.cause, FailureCause::StepBelowFloor { h, floor } if floor == 5e-4 && h < 5e-4),
             "{:?}",
             e.cause
         );
@@ -1639,7 +1774,7 @@ mod limit_tests {
         let mut r = Rk4::default();
         // 0.1 s in substeps of at most 0.015 s: 7 substeps.
         let e = r
-            .advance_observed(&sys, 0.0, 0.1, &mut y, 0.015, 6, &mut |_, _| {})
+            .advance_observed(&sys, 0.0, 0.1, &mut y, 0.015, 6, 0.0, &mut |_, _| {})
             .unwrap_err();
         assert_eq!(
             e.cause,
@@ -1652,7 +1787,7 @@ mod limit_tests {
         );
         assert_eq!((y, e.last_good_time, e.substeps_done), ([1.0, 0.0], 0.0, 0));
         assert_eq!(
-            r.advance_observed(&sys, 0.0, 0.1, &mut y, 0.015, 7, &mut |_, _| {}),
+            r.advance_observed(&sys, 0.0, 0.1, &mut y, 0.015, 7, 0.0, &mut |_, _| {}),
             Ok(7)
         );
     }

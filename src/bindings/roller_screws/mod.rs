@@ -316,6 +316,7 @@ impl<V: Mechanism> Model<V> {
             min_step: s.min_step_size,
             // The XML's min="1" holds it positive; a smaller value would stop every step.
             max_steps: s.max_steps_per_communication_step.max(1) as u64,
+            max_wall_time: s.max_wall_time_per_communication_step,
         }
     }
 
@@ -401,6 +402,12 @@ impl<V: Mechanism> Model<V> {
             return Err(format!(
                 "solver.minStepSize {} must lie in [0, solver.maxStep = {})",
                 sv.min_step_size, sv.max_step
+            ));
+        }
+        if !(sv.max_wall_time_per_communication_step >= 0.0) {
+            return Err(format!(
+                "solver.maxWallTimePerCommunicationStep must not be negative, is {}",
+                sv.max_wall_time_per_communication_step
             ));
         }
         if sv.max_steps_per_communication_step < 1 {
@@ -952,6 +959,7 @@ impl<V: Mechanism> FmuModel for Model<V> {
         LimitNames {
             min_step: "solver.minStepSize",
             max_steps: "solver.maxStepsPerCommunicationStep",
+            max_wall_time: "solver.maxWallTimePerCommunicationStep",
         }
     }
     fn time(&self) -> f64 {
