@@ -94,7 +94,7 @@
          inputs="" initial="duration"/>
   </Group>
 
-  <Group name="Solver" doc="Integrators, apart from the equations: adaptive Dormand-Prince 5(4) with error control (default), classical Runge-Kutta 4 in equal substeps (the real-time profile, fixed cost per step), or the implicit, L-stable TR-BDF2 for stiff settings. All land exactly on every communication point.">
+  <Group name="Solver" doc="Integrators, apart from the equations: adaptive Dormand-Prince 5(4) with error control (default), classical Runge-Kutta 4 in equal substeps (the real-time profile, fixed cost per step), or the implicit, L-stable TR-BDF2 for stiff settings. All land exactly on every communication point. Every fmi2DoStep ends in bounded time: when the integrator cannot go on (a non-finite state, a step below minStepSize, more than 50 rejections in a row, maxStepsPerCommunicationStep steps or maxWallTimePerCommunicationStep seconds in one step) it returns fmi2Discard, keeps the last accepted state (fmi2LastSuccessfulTime) and stays usable for fmi2GetReal, fmi2SetFMUstate, fmi2Reset and fmi2Terminate.">
     <Var name="method" type="Integer" causality="parameter" variability="fixed" min="0" max="2" start="0"
          description="0: adaptive Dormand-Prince 5(4), error-controlled (default); 1: fixed-step Runge-Kutta 4, substeps of at most fixedStep (real-time profile); 2: adaptive implicit TR-BDF2, L-stable, for stiff settings"/>
     <Var name="relativeTolerance" type="Real" unit="1" causality="parameter" variability="fixed" min="1e-12" max="0.1" start="1e-6"
@@ -104,7 +104,7 @@
     <Var name="fixedStep" type="Real" unit="s" causality="parameter" variability="fixed" min="1e-9" start="2e-5"
          description="Largest substep of the fixed-step profile: each communication step is split into equal substeps no longer than this"/>
     <Var name="minStepSize" type="Real" unit="s" causality="parameter" variability="tunable" min="0" max="1e-3" start="1e-10"
-         description="Floor of the adaptive integrators' step size: when a rejected step would be retried below it (or below 1e-15 t, where t + h rounds to t), fmi2DoStep returns fmi2Discard naming the cause, the time, the step size and the load. Default 1e-10 s, 100 times below 1e-8 s, with which the default experiments and 150 kN overloads still run; 0 leaves only the relative floor"/>
+         description="Floor of the adaptive integrators' step size (must stay below maxStep): when the step the control proposes falls below it (or below 1e-15 t, where t + h rounds to t), fmi2DoStep returns fmi2Discard with a message naming the cause, time, step size, load, speed and contact pressure. Default 1e-10 s, 100 times below 1e-8 s, with which the default experiments and 150 kN overloads still run; 0 leaves only the relative floor"/>
     <Var name="maxStepsPerCommunicationStep" type="Integer" causality="parameter" variability="tunable" min="1" start="500000"
          description="Work limit of one fmi2DoStep, independent of the machine: integrator steps, accepted plus rejected (fixed-step profile: substeps, refused before stepping); reaching it returns fmi2Discard with the counts. Default 500000: a default experiment in a single communication step takes at most 72000"/>
     <Var name="maxWallTimePerCommunicationStep" type="Real" unit="s" causality="parameter" variability="tunable" min="0" start="20"

@@ -1,6 +1,7 @@
 """End-to-end tests of the three FMUs through fmpy: validation, default experiments against
 the seed formulas, FMU state round trip, torque-driven runs, input tables, binary hygiene."""
 
+import json
 import math
 import subprocess
 import sys
@@ -423,6 +424,48 @@ sys.exit(0 if ok else 1)
 """
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_overload_runs_and_a_runaway_step_is_discarded_in_bounded_time(fmus):
+    # Overload within the thread curve's extension (2.5 times maxLoad) simply runs; a drive
+    # torque of 1000 N m against 120 kN (86 N m would hold it) runs away, and one
+    # communication step over the whole experiment ends at the work or wall-clock limit
+    # with fmi2Discard instead of running for minutes. In a child process (fmpy's logger,
+    # see test_bad_parameter_is_refused_with_message) with a generous timeout: a guard
+    # against a hang, not a speed test.
+    code = f"""
+import json, sys
+from fmpy import simulate_fmu
+over = simulate_fmu({fmus["InvertedRollerScrew"]!r}, start_values={{"load.force": -150e3}}, output_interval=1e-4)
+messages = []
+def logger(env, name, status, category, message):
+    messages.append((status, category.decode(), message.decode()))
+run = simulate_fmu({fmus["RollerScrew"]!r}, output_interval=0.2, logger=logger,
+                   start_values={{"drive.torqueDriven": True, "drive.torqueCommand": 1000.0, "load.force": -120e3}},
+                   output=["load.position", "drive.speed", "solver.stepCount", "solver.rejectedSteps"])
+print(json.dumps(dict(
+    over_end=float(over["time"][-1]), over_position=float(over["load.position"][-1]),
+    over_finite=bool(all(float(x) == float(x) for x in over["load.position"])),
+    run_end=float(run["time"][-1]), run_position=float(run["load.position"][-1]),
+    run_steps=int(run["solver.stepCount"][-1] + run["solver.rejectedSteps"][-1]),
+    messages=messages)))
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out["over_end"] == pytest.approx(0.2, abs=1e-12) and out["over_finite"]
+    assert out["over_position"] > 0.01  # the screw still advances (13 mm at 20 kN)
+    discards = [m for s, c, m in out["messages"] if c == "logStatusDiscard"]
+    assert len(discards) == 1, out["messages"]
+    msg = discards[0]
+    assert "fmi2DoStep from 0 s to 0.2 s discarded" in msg
+    assert ("solver.maxStepsPerCommunicationStep" in msg) or ("solver.maxWallTimePerCommunicationStep" in msg), msg
+    assert "load.force -120.0000 kN" in msg and "maxContactPressure" in msg and "drive.speed" in msg
+    # fmpy stopped at the last successful time, where the FMU stays, and kept its outputs.
+    assert 0 < out["run_end"] < 0.2
+    assert f"last successful time {out['run_end']!r} s" in msg or f"last successful time {out['run_end']} s" in msg
+    assert out["run_position"] > 0.1  # it did run away
+    assert out["run_steps"] <= 500_000
 
 
 @pytest.mark.parametrize("name", FMU_NAMES)

@@ -568,7 +568,8 @@ const CLOCK_EVERY: u64 = 64;
 
 /// The wall-clock deadline of a call (None: no limit, also for a limit too far to represent).
 fn deadline(max_wall_time: f64) -> Option<(std::time::Instant, f64)> {
-    if !(max_wall_time > 0.0) {
+    // NaN and non-positive limits: none.
+    if max_wall_time.is_nan() || max_wall_time <= 0.0 {
         return None;
     }
     let limit = std::time::Duration::try_from_secs_f64(max_wall_time).ok()?;

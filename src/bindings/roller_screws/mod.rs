@@ -404,7 +404,7 @@ impl<V: Mechanism> Model<V> {
                 sv.min_step_size, sv.max_step
             ));
         }
-        if !(sv.max_wall_time_per_communication_step >= 0.0) {
+        if sv.max_wall_time_per_communication_step < 0.0 {
             return Err(format!(
                 "solver.maxWallTimePerCommunicationStep must not be negative, is {}",
                 sv.max_wall_time_per_communication_step

@@ -935,3 +935,32 @@ fn gears_that_cannot_mesh_are_refused() {
     let e = m.initialize(0.0).unwrap_err();
     assert!(e.contains("contact ratio"), "{e}");
 }
+
+#[test]
+fn the_state_description_names_every_stage_and_the_load() {
+    let mut m = lumped::<two::Values>();
+    m.initialize(0.0).unwrap();
+    run(&mut m, 0.5, 1e-3);
+    let text = m.describe_state();
+    let f = m.values.stage1.thread_axial_force;
+    for needle in [
+        "t = 0.5 s: load.force -100.0000 kN".to_string(),
+        format!("stage1.threadAxialForce {:.4} kN", 1e-3 * f),
+        "(stage1.maxLoad 300.0000 kN)".to_string(),
+        "stage2.maxContactPressure".to_string(),
+        format!(
+            "drive.speedCommand {:.4} rad/s",
+            m.values.drive.speed_command
+        ),
+    ] {
+        assert!(text.contains(&needle), "{needle:?} not in {text}");
+    }
+    assert!(f.abs() > 1e3, "the load is on the threads: {f}");
+    let mut s = lumped::<std_::Values>();
+    s.initialize(0.0).unwrap();
+    let text = s.describe_state();
+    assert!(
+        text.contains("; threadAxialForce") && !text.contains("stage1."),
+        "{text}"
+    );
+}
