@@ -102,7 +102,7 @@
     <Var name="maxStep" type="Real" unit="s" causality="parameter" variability="fixed" min="1e-9" start="1e-3"
          description="Largest step of the adaptive integrator"/>
     <Var name="fixedStep" type="Real" unit="s" causality="parameter" variability="fixed" min="1e-9" start="2e-5"
-         description="Largest substep of the fixed-step profile: each communication step is split into equal substeps no longer than this"/>
+         description="Largest substep of the fixed-step profile: each communication step is split into equal substeps no longer than this. The default suits the lumped model (dynamics.model = 0); the roller level needs about 5e-6 s (at 1e-5 s the explicit method diverges, and fmi2DoStep returns fmi2Discard)"/>
     <Var name="minStepSize" type="Real" unit="s" causality="parameter" variability="tunable" min="0" max="1e-3" start="1e-10"
          description="Floor of the adaptive integrators' step size (must stay below maxStep): when the step the control proposes falls below it (or below 1e-15 t, where t + h rounds to t), fmi2DoStep returns fmi2Discard with a message naming the cause, time, step size, load, speed and contact pressure. Default 1e-10 s, 100 times below 1e-8 s, with which the default experiments and 150 kN overloads still run; 0 leaves only the relative floor"/>
     <Var name="maxStepsPerCommunicationStep" type="Integer" causality="parameter" variability="tunable" min="1" start="500000"

@@ -1818,6 +1818,8 @@ fn torque_driven_run_accelerates_against_the_load() {
 struct GiveUp {
     what: &'static str,
     torque_driven: bool,
+    /// solver.method (0 DOPRI5, 1 RK4, 2 TR-BDF2).
+    method: i32,
     /// Applied after the state is saved (Real variables).
     set: &'static [(&'static str, f64)],
     set_integer: &'static [(&'static str, i32)],
@@ -1827,10 +1829,37 @@ struct GiveUp {
     steps: Option<i32>,
 }
 
-const GIVE_UPS: [GiveUp; 4] = [
+const GIVE_UPS: [GiveUp; 6] = [
+    GiveUp {
+        what: "RK4 work limit",
+        torque_driven: false,
+        method: 1,
+        set: &[],
+        set_integer: &[("solver.maxStepsPerCommunicationStep", 100)],
+        // 0.01 s in substeps of at most solver.fixedStep = 5e-6 s (the roller level's stable
+        // substep; to_20ms sets it for RK4): 2000, refused up front.
+        needles: &[
+            "the call needs 2000 substeps of 5.000e-6 s, more than the work limit of 100 steps per call",
+            "(solver.maxStepsPerCommunicationStep)",
+        ],
+        steps: Some(0),
+    },
+    GiveUp {
+        what: "TR-BDF2 work limit",
+        torque_driven: false,
+        method: 2,
+        set: &[],
+        set_integer: &[("solver.maxStepsPerCommunicationStep", 50)],
+        needles: &[
+            "the work limit of 50 steps per call was reached (50 steps",
+            "(solver.maxStepsPerCommunicationStep)",
+        ],
+        steps: Some(50),
+    },
     GiveUp {
         what: "work limit",
         torque_driven: false,
+        method: 0,
         set: &[],
         set_integer: &[("solver.maxStepsPerCommunicationStep", 50)],
         needles: &[
@@ -1842,6 +1871,7 @@ const GIVE_UPS: [GiveUp; 4] = [
     GiveUp {
         what: "step floor",
         torque_driven: false,
+        method: 0,
         set: &[("solver.minStepSize", 1e-4)],
         set_integer: &[],
         needles: &["fell below the floor 1.000e-4 s (solver.minStepSize)"],
@@ -1851,6 +1881,7 @@ const GIVE_UPS: [GiveUp; 4] = [
     GiveUp {
         what: "wall-clock limit",
         torque_driven: false,
+        method: 0,
         set: &[("solver.maxWallTimePerCommunicationStep", 1e-9)],
         set_integer: &[],
         needles: &[
@@ -1863,6 +1894,7 @@ const GIVE_UPS: [GiveUp; 4] = [
         what: "non-finite state",
         // A finite torque whose acceleration overflows: the input's range check passes it.
         torque_driven: true,
+        method: 0,
         set: &[("drive.torqueCommand", 1e308)],
         set_integer: &[],
         needles: &["turned non-finite (NaN or infinite)"],
@@ -1870,11 +1902,16 @@ const GIVE_UPS: [GiveUp; 4] = [
     },
 ];
 
-/// The inverted FMU initialized (torque-driven at 50 N m if asked) and run to 0.02 s.
-fn to_20ms(torque_driven: bool) -> Inst {
+/// The inverted FMU initialized (torque-driven at 50 N m if asked, with this solver.method)
+/// and run to 0.02 s.
+fn to_20ms(torque_driven: bool, method: i32) -> Inst {
     let inst = Inst::new(inverted());
     assert_eq!(inst.setup(None), Status::Ok);
     assert_eq!(unsafe { fmi2EnterInitializationMode(inst.c) }, Status::Ok);
+    assert_eq!(inst.set_integer("solver.method", method), Status::Ok);
+    if method == 1 {
+        assert_eq!(inst.set_real("solver.fixedStep", 5e-6), Status::Ok);
+    }
     if torque_driven {
         assert_eq!(inst.set_boolean("drive.torqueDriven", true), Status::Ok);
         assert_eq!(inst.set_real("drive.torqueCommand", 50.0), Status::Ok);
@@ -1888,7 +1925,7 @@ fn to_20ms(torque_driven: bool) -> Inst {
 fn a_step_the_integrator_gives_up_is_discarded_with_its_cause_and_the_instance_recovers() {
     for case in &GIVE_UPS {
         let what = case.what;
-        let inst = to_20ms(case.torque_driven);
+        let inst = to_20ms(case.torque_driven, case.method);
         let t0 = inst.time();
         let saved = inst.get_state();
         let at_save = inst.outputs();
@@ -1967,7 +2004,7 @@ fn a_step_the_integrator_gives_up_is_discarded_with_its_cause_and_the_instance_r
             "{what}: {:#?}",
             inst.log.entries()
         );
-        let clean = to_20ms(case.torque_driven);
+        let clean = to_20ms(case.torque_driven, case.method);
         assert_eq!(clean.step(t0, 0.01), Status::Ok);
         assert_eq!(inst.outputs(), clean.outputs(), "{what}: after the restore");
 
@@ -1984,7 +2021,7 @@ fn a_step_the_integrator_gives_up_is_discarded_with_its_cause_and_the_instance_r
         inst.run(0.0, 10, 1e-4);
         assert_eq!(unsafe { fmi2Terminate(inst.c) }, Status::Ok);
         // fmi2Terminate right after a discarded step.
-        let other = to_20ms(case.torque_driven);
+        let other = to_20ms(case.torque_driven, case.method);
         for &(name, x) in case.set {
             assert_eq!(other.set_real(name, x), Status::Ok);
         }
@@ -2020,4 +2057,39 @@ fn limits_that_would_stop_every_step_are_refused() {
         inst.set_real("solver.maxWallTimePerCommunicationStep", -1.0),
         Status::Error
     );
+}
+
+#[test]
+fn rk4_above_the_roller_levels_stability_limit_is_discarded_with_a_hint() {
+    // The fixed-step profile's default substep (2e-5 s) suits the lumped model; at roller
+    // level the explicit method diverges within a few substeps and the state overflows.
+    let inst = Inst::new(inverted());
+    assert_eq!(inst.setup(None), Status::Ok);
+    assert_eq!(unsafe { fmi2EnterInitializationMode(inst.c) }, Status::Ok);
+    assert_eq!(inst.set_integer("solver.method", 1), Status::Ok);
+    assert!(matches!(
+        unsafe { fmi2ExitInitializationMode(inst.c) },
+        Status::Ok | Status::Warning
+    ));
+    let mut k = 0;
+    let status = loop {
+        let s = inst.step(k as f64 * 1e-4, 1e-4);
+        k += 1;
+        if s != Status::Ok && s != Status::Warning || k == 100 {
+            break s;
+        }
+    };
+    assert_eq!(status, Status::Discard, "{:#?}", inst.log.entries());
+    inst.log.expect(
+        Status::Discard,
+        "logStatusDiscard",
+        &[
+            "turned non-finite (NaN or infinite), at the step size 2.000e-5 s tried last",
+            "solver.fixedStep = 0.00002 s may lie above the stability limit",
+        ],
+    );
+    assert!(inst.time() < 1e-3);
+    // With the stable substep it runs.
+    let inst = to_20ms(false, 1);
+    assert!(inst.time() > 0.0199);
 }

@@ -12,7 +12,7 @@ pub enum Note {
 }
 
 /// The variable names of the integrator limits, for messages.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct LimitNames {
     /// The step-size floor.
     pub min_step: &'static str,
@@ -20,6 +20,9 @@ pub struct LimitNames {
     pub max_steps: &'static str,
     /// The wall-clock limit per communication step.
     pub max_wall_time: &'static str,
+    /// The fixed-step profile's substep, named with its value, when that profile runs (a
+    /// non-finite state then most likely means a substep above the stability limit).
+    pub fixed_step: Option<String>,
 }
 
 /// What the FMI layer needs of a model: value access by reference, the parameter checks,

@@ -473,7 +473,12 @@ impl Instance {
             FailureCause::WorkLimit { .. } => format!(" ({})", names.max_steps),
             FailureCause::WallTimeLimit { .. } => format!(" ({})", names.max_wall_time),
             FailureCause::TooManyRejections { .. } => format!(" (at most {MAX_REJECTIONS})"),
-            FailureCause::NonFiniteState { .. } => String::new(),
+            FailureCause::NonFiniteState { .. } => match names.fixed_step {
+                Some(fixed) => format!(
+                    " (the fixed-step profile: {fixed} may lie above the stability limit of the equations; the roller level needs about 5e-6 s)"
+                ),
+                None => String::new(),
+            },
         };
         format!(
             "fmi2DoStep from {t} s to {t_end} s discarded: {}{limit} at t = {} s after {} accepted steps in this call. The FMU stays at its last successful time {} s (fmi2GetRealStatus(fmi2LastSuccessfulTime)), outputs there; {}. To go on: fmi2SetFMUstate to a state saved before (and a shorter communication step, other inputs or limits), fmi2Reset, or fmi2Terminate",

@@ -80,7 +80,7 @@ impl std::fmt::Display for FailureCause {
         match *self {
             FailureCause::NonFiniteState { h } => write!(
                 f,
-                "the state or its derivative turned non-finite (NaN or infinite) at every step size tried, down to {h:.3e} s"
+                "the state or its derivative turned non-finite (NaN or infinite), at the step size {h:.3e} s tried last"
             ),
             FailureCause::StepBelowFloor { h, floor } => write!(
                 f,
@@ -89,6 +89,13 @@ impl std::fmt::Display for FailureCause {
             FailureCause::TooManyRejections { count, h } => write!(
                 f,
                 "{count} steps in a row were rejected (step size down to {h:.3e} s)"
+            ),
+            // RK4's refusal before stepping: more substeps needed than allowed.
+            FailureCause::WorkLimit {
+                steps, limit, h, ..
+            } if steps > limit => write!(
+                f,
+                "the call needs {steps} substeps of {h:.3e} s, more than the work limit of {limit} steps per call"
             ),
             FailureCause::WorkLimit {
                 steps,
@@ -1788,6 +1795,10 @@ mod limit_tests {
         );
         assert_eq!((y, e.last_good_time, e.substeps_done), ([1.0, 0.0], 0.0, 0));
         assert_eq!(
+            e.cause.to_string(),
+            "the call needs 7 substeps of 1.429e-2 s, more than the work limit of 6 steps per call"
+        );
+        assert_eq!(
             r.advance_observed(&sys, 0.0, 0.1, &mut y, 0.015, 7, 0.0, &mut |_, _| {}),
             Ok(7)
         );
@@ -1823,6 +1834,6 @@ mod limit_tests {
             g(1e-11, 0.1, 3, 1e-10, true),
             Err(FailureCause::NonFiniteState { h: 1e-11 })
         );
-        assert_eq!(g(1e-11, 0.1, 3, 1e-10, true).map_err(|c| c.to_string()), Err("the state or its derivative turned non-finite (NaN or infinite) at every step size tried, down to 1.000e-11 s".into()));
+        assert_eq!(g(1e-11, 0.1, 3, 1e-10, true).map_err(|c| c.to_string()), Err("the state or its derivative turned non-finite (NaN or infinite), at the step size 1.000e-11 s tried last".into()));
     }
 }

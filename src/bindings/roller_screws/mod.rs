@@ -960,6 +960,8 @@ impl<V: Mechanism> FmuModel for Model<V> {
             min_step: "solver.minStepSize",
             max_steps: "solver.maxStepsPerCommunicationStep",
             max_wall_time: "solver.maxWallTimePerCommunicationStep",
+            fixed_step: (Method::from_code(self.values.solver().method) == Some(Method::Rk4))
+                .then(|| format!("solver.fixedStep = {} s", self.values.solver().fixed_step)),
         }
     }
     fn time(&self) -> f64 {
