@@ -1874,7 +1874,7 @@ const GIVE_UPS: [GiveUp; 6] = [
         method: 0,
         set: &[("solver.minStepSize", 1e-4)],
         set_integer: &[],
-        needles: &["fell below the floor 1.000e-4 s (solver.minStepSize)"],
+        needles: &["fell below the floor 1.000e-4 s (solver.minStepSize"],
         // The proposal carried over from the last step is below it: no step is tried.
         steps: Some(0),
     },

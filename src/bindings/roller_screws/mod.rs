@@ -307,13 +307,21 @@ impl<V: Mechanism> Model<V> {
         }
     }
 
+    /// The integrator's step floor: solver.minStepSize at relative tolerances of 1e-6 and
+    /// above, proportionally lower at tighter ones (the steps an error-controlled method
+    /// takes across a kink of the equations, a contact closing, shrink with the tolerance:
+    /// at 1e-10 the inverted FMU steps below 1e-11 s near t = 2 ms and goes on).
+    fn step_floor(s: &groups::Solver) -> f64 {
+        s.min_step_size * (s.relative_tolerance / 1e-6).min(1.0)
+    }
+
     fn settings(v: &V) -> Settings {
         let s = v.solver();
         Settings {
             relative_tolerance: s.relative_tolerance,
             max_step: s.max_step,
             fixed_step: s.fixed_step,
-            min_step: s.min_step_size,
+            min_step: Self::step_floor(s),
             // The XML's min="1" holds it positive; a smaller value would stop every step.
             max_steps: s.max_steps_per_communication_step.max(1) as u64,
             max_wall_time: s.max_wall_time_per_communication_step,
@@ -957,7 +965,7 @@ impl<V: Mechanism> FmuModel for Model<V> {
     }
     fn limit_names(&self) -> LimitNames {
         LimitNames {
-            min_step: "solver.minStepSize",
+            min_step: "solver.minStepSize, times relativeTolerance / 1e-6 below 1e-6",
             max_steps: "solver.maxStepsPerCommunicationStep",
             max_wall_time: "solver.maxWallTimePerCommunicationStep",
             fixed_step: (Method::from_code(self.values.solver().method) == Some(Method::Rk4))
