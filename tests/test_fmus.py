@@ -325,12 +325,12 @@ def test_energy_balance(default_run):
 
 
 def test_torque_driven_run(fmus):
-    # 18 N m against the 20 kN load torque of F L / 2 pi = 14.3 N m (15.9 N m with the friction
-    # losses): the drive accelerates (from 1 mm before the backward end: the 126 mm stroke
-    # holds the run).
+    # 20 N m against the 20 kN load torque of F L / 2 pi = 14.3 N m (18.25 N m with the flank
+    # friction losses): the drive accelerates (from 1 mm before the backward end: the 126 mm
+    # stroke holds the run).
     r = simulate_fmu(
         fmus["InvertedRollerScrew"],
-        start_values={"drive.torqueDriven": True, "drive.torqueCommand": 18.0, "stroke.startPosition": 1e-3},
+        start_values={"drive.torqueDriven": True, "drive.torqueCommand": 20.0, "stroke.startPosition": 1e-3},
     )
     assert r["drive.speed"][-1] > 10.0
     assert r["load.velocity"][-1] > 0.0
