@@ -99,7 +99,12 @@ def test_a_10_percent_change_in_any_column_fails(reference):
     missed = []
     for j, col in enumerate(header[1:], start=1):
         changed = ref.copy()
-        changed[:, j] *= 1.1
+        if np.any(ref[:, j]):
+            changed[:, j] *= 1.1
+        else:
+            # A column that is zero throughout (the back flank of a side that never touches):
+            # 10 % of it is nothing, and any value at all must fail.
+            changed[:, j] += 1e-9
         if col not in deviations(header, ref, changed):
             missed.append(col)
     assert not missed, f"{name}: a 10 % change passes in {missed}"
