@@ -177,7 +177,8 @@ def summary(name, md, r):
         key = p.rstrip(".") or "stage"
         st = {f: float(r[p + f][-1]) for f in ("deflection", "axialStiffness", "threadAxialForce")
               if p + f in names}
-        for f in ("rollerOrbitSpeed", "rollerSpinSpeed", "screwContactForce", "nutContactForce"):
+        for f in ("rollerOrbitSpeed", "rollerSpinSpeed", "screwContactForce", "nutContactForce",
+                  "screwBackFlankForce", "nutBackFlankForce"):
             if p + f in names:
                 st[f] = window_mean(t, r[p + f], ramp)
         sides = [p + f for f in ("gearForceLeft", "gearForceRight") if p + f in names]
@@ -310,9 +311,11 @@ def inverted_paragraph(e, cm):
         f"at {st['rollerSpinSpeed'] / w:.4f} times the nut speed (seed 001's formulas: 0.625 and 1.875), "
         f"the screw lags its rigid-body position by {_um(x['te_end_m'])} under "
         f"{abs(x['load_force_N']) / 1e3:.0f} kN (the elastic deflection of its threads with friction on "
-        f"the flanks; {_um(lumped['te_end_m'])} in the frictionless lumped model), and each roller carries "
-        f"{st['screwContactForce']:.0f} N on the screw side and {st['nutContactForce']:.0f} N on the nut "
-        f"side (means after the ramp). {gears} Efficiency after the ramp: {x['efficiency']:.3f}.")
+        f"the flanks; {_um(lumped['te_end_m'])} in the lumped model, whose friction acts at the drive), "
+        f"and each roller carries {st['screwContactForce']:.0f} N on the screw side (both flanks; "
+        f"{st['screwBackFlankForce']:.0f} N of it on the back flank, which takes the nut flank's friction) "
+        f"and {st['nutContactForce']:.0f} N on the nut side (means after the ramp). {gears} "
+        f"Efficiency after the ramp: {x['efficiency']:.3f}.")
 
 
 def validation_summary(cm):
@@ -383,6 +386,24 @@ def thread_table(rows):
     return "\n".join(out)
 
 
+def efficiency_summary(eff):
+    """One sentence per design: forward and back-driven efficiency at seed 001's friction."""
+    label = {"RollerScrew": "standard", "InvertedRollerScrew": "inverted",
+             "TwoStageRollerScrew": "two-stage"}
+    parts = []
+    for name, ds in eff["designs"].items():
+        d = ds[0]
+        parts.append(f"{label[name]} {d['forward']:.3f} forward and {d['back']:.3f} back-driven "
+                     f"(closed form {d['forward_closed_form']:.3f} / {d['back_closed_form']:.3f})")
+    sweep = eff["lead_sweep"]
+    lumped = max(abs(ds[0]["lumped_torque"] / ds[0]["forward_torque"] - 1) for ds in eff["designs"].values())
+    return (f"Efficiency at seed 001's friction (mu_d 0.10), roller level: {'; '.join(parts)}. "
+            f"On the inverted design it rises with the lead from {sweep[0]['forward']:.3f} at "
+            f"{sweep[0]['lead'] * 1e3:.1f} mm to {sweep[-1]['forward']:.3f} at {sweep[-1]['lead'] * 1e3:.1f} mm. "
+            f"The lumped model's lossy gear gives the roller level's drive torque within "
+            f"{100 * lumped:.2f} %.")
+
+
 def two_stage_paragraph(e):
     x = e["TwoStageRollerScrew"]
     return (f"Default experiment as run by `fmu-pack/experiments.py`: {math.degrees(x['drive_speed_command_rad_s']):.0f} °/s, "
@@ -402,8 +423,9 @@ def publish(res):
     with open(res / "thread_figures.csv") as fh:
         rows = list(csv.DictReader(fh))
     for p in sorted(res.glob("*.png")):
-        if p.name.startswith("InvertedRollerScrew"):
+        if p.name.startswith("InvertedRollerScrew") or p.name == "efficiency_lead.png":
             shutil.copy(p, DOC / p.name)
+    eff = json.loads((res / "efficiency.json").read_text())
     shutil.copy(res / "case_matrix.md", DOC / "validation.md")
     inv = e["InvertedRollerScrew"]
     lu = e["InvertedRollerScrew_lumped"]["stage"]
@@ -413,6 +435,8 @@ def publish(res):
         "validation-summary": validation_summary(cm),
         "thread-figures": thread_table(rows),
         "sign-conventions": sign_table(e),
+        "efficiency-table": (res / "efficiency.md").read_text().rstrip("\n"),
+        "efficiency-summary": efficiency_summary(eff),
         "deflection-numbers": (
             f"In the inverted default experiment `deflection` ends at {_um(lu['deflection'], True)} "
             f"in the lumped model and at {_um(inv['stage']['deflection'], True)} at roller level, and "
