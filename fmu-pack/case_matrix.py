@@ -299,14 +299,17 @@ def trends(cases):
         f"{_pct(find(cases, 1200, 20000.0)['F_rn'], find(cases, 1200, 20000.0)['F_rs']):+.1f} %)",
         "reproduced" if min(diffs) > 0 else "not reproduced")
     loaded = [(c["F_rn"] - c["F_rn_back"]) - (c["F_rs"] - c["F_rs_back"]) for c in cases]
+    share = min(d / (c["F_rn"] - c["F_rn_back"]) for d, c in zip(loaded, cases))
     add("  the same on the loaded flanks only (ours: both flanks of a side touch)",
-        "-",
-        f"loaded flanks: F_rn - F_rs between {min(loaded):.0f} and {max(loaded):.0f} N; the screw "
+        f"{_pct(3846, 3625):+.1f} % at the baseline",
+        f"loaded flanks: F_rn - F_rs between {min(loaded):.0f} and {max(loaded):.0f} N (at least "
+        f"{100 * share:+.2f} % of F_rn); the screw "
         f"side's back flank carries {base_back(cases):.0f} N at the baseline, the nut side's "
         f"flank friction {find(cases, 1200, 20000.0)['f_rn']:.0f} N (45 deg flanks: the loaded "
         f"flanks of both sides are parallel, so friction in the nut flank loads the screw "
         f"side's back flank)",
-        "reproduced" if min(loaded) > 0 else "not reproduced")
+        # Equal to a fraction of a per cent is not the paper's 6 %: only the sign agrees.
+        "reproduced" if share > 0.02 else ("partly" if min(loaded) > 0 else "not reproduced"))
 
     # 4. gear flanks unequal (left/right gear meshes)
     base = find(cases, 1200, 20000.0)

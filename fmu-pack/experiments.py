@@ -355,8 +355,12 @@ def validation_summary(cm):
         f"{min(paper_dev):.1f} to {max(paper_dev):.1f} % below the theory; the standard FMU against its "
         f"kinematic formulas: orbit {_m(std['orbit_err'], '+.4f')} %, spin {_m(std['spin_err'], '+.4f')} %, "
         f"nut speed {_m(std['v_err'], '+.4f')} %: both within {_m(worst * 100, '.4f')} % of the exact "
-        f"theory. The nut-side thread force exceeds the screw side by "
-        f"{base['F_rn'] - base['F_rs']:.0f} N at the baseline (the paper: 3846 − 3625 = 221 N).")
+        f"theory. Nut-side minus screw-side thread force at the baseline: "
+        f"{base['F_rn'] - base['F_rs']:+.0f} N over both flanks of each side, "
+        f"{(base['F_rn'] - base['F_rn_back']) - (base['F_rs'] - base['F_rs_back']):+.0f} N on the loaded "
+        f"flanks alone, the screw side's back flank carrying {base['F_rs_back']:.0f} N (the paper: "
+        f"3846 − 3625 = +221 N; see [physics](fmu-pack/doc/physics.md#thread-contact-kinematics-where-the-flanks-touch-and-how-they-slide) "
+        f"for why a back flank carries load).")
     return text
 
 
@@ -397,7 +401,7 @@ def efficiency_summary(eff):
                      f"(closed form {d['forward_closed_form']:.3f} / {d['back_closed_form']:.3f})")
     sweep = eff["lead_sweep"]
     lumped = max(abs(ds[0]["lumped_torque"] / ds[0]["forward_torque"] - 1) for ds in eff["designs"].values())
-    return (f"Efficiency at seed 001's friction (mu_d 0.10), roller level: {'; '.join(parts)}. "
+    return (f"Efficiency at seed 001's friction (μ<sub>d</sub> 0.10), roller level: {'; '.join(parts)}. "
             f"On the inverted design it rises with the lead from {sweep[0]['forward']:.3f} at "
             f"{sweep[0]['lead'] * 1e3:.1f} mm to {sweep[-1]['forward']:.3f} at {sweep[-1]['lead'] * 1e3:.1f} mm. "
             f"The lumped model's lossy gear gives the roller level's drive torque within "

@@ -820,7 +820,7 @@ fn implicit_and_explicit_agree_at_roller_level() {
 #[test]
 fn friction_sets_the_efficiency() {
     // Without friction only the contact dampers take power: efficiency near one. With seed
-    // 001's coefficients the nut side slides axially (the screw side rolls), so the losses
+    // 001's coefficients the nut side slides along its flank (the screw side rolls), so the losses
     // follow mu_d; a larger mu_d lowers the efficiency.
     let eff = |mu_s: f64, mu_d: f64| {
         let mut m = roller::<inv::Values>(1);
@@ -1145,7 +1145,7 @@ fn energy_residual_of_the_work<V: Mechanism>(m: &mut Model<V>) -> f64 {
 #[test]
 fn back_driving_run_stops_at_the_backward_end_stop_and_warns_once() {
     // Inverted PRSM torque-driven with no torque: the 20 kN load back-drives it from 2 mm
-    // before the backward stop; lumped (no friction) and roller level (friction).
+    // before the backward stop; lumped (friction as a lossy gear) and roller level.
     for model in [0, 1] {
         let mut m = Model::<inv::Values>::new();
         m.values.dynamics.model = model;

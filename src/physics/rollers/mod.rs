@@ -14,11 +14,13 @@
 //!
 //! Step order of one evaluation, per stage and roller, written once:
 //! 1. geometry: members' and roller's positions and rates -> thread approaches (thread phase
-//!    kinematics with hands, kinematics.rs), slip velocities at the pitch points, gear mesh
+//!    kinematics with hands, kinematics.rs), sliding velocities and spins at the flanks'
+//!    contact points (flank.rs, off the line of centres where the helices cross), gear mesh
 //!    displacements and phases at both roller ends, journal offsets in the cage holes, cage
 //!    face gaps to the washers;
 //! 2. force laws: the elastic thread model's side curves (threads.rs) plus damping; creep
-//!    friction (LuGre form with seed 001's mu(v) as the sliding limit); mesh stiffness
+//!    friction (LuGre form with seed 001's mu(v) as the sliding limit) shared with the spin
+//!    moment over the Hertz patch (flank.rs' slide and spin); mesh stiffness
 //!    k(phase) f(delta) with backlash plus damping; seed 001's penalty law with the ADAMS
 //!    friction law for journals and washers;
 //! 3. dynamics: each contact's force times the partial derivatives of its gap (or slip) is
