@@ -147,12 +147,12 @@ pub struct Snapshot {
 }
 
 impl DriveTrain<'_> {
-    /// Friction torque of stage i on the drive, a lossy gear: with the ideal torque
-    /// T = L F / (2 pi), the loss |T| sgn(omega) (1/eta - 1) while the drive drives (T omega
-    /// > 0) and |T| sgn(omega) (1 - eta') while the load drives back (eta' <= 0: self-locking,
-    /// the loss is at least the load's torque). The sign of omega is smoothed by STEP over
-    /// |omega| < loss_speed; both branches meet at T omega = 0, where the loss is zero. Its
-    /// power |T omega| (...) >= 0 is dissipated.
+    /// Friction torque of stage i on the drive, a lossy gear (Pelchen, Schweiger and Otter):
+    /// with the ideal torque T = L F / (2 pi), the loss is |T| sgn(omega) (1/eta - 1) while
+    /// the drive drives (positive T omega) and |T| sgn(omega) (1 - eta') while the load drives
+    /// back (eta' at most zero: self-locking, the loss is at least the load's torque). The
+    /// sign of omega is smoothed by STEP below loss_speed; both branches meet where T omega
+    /// changes sign, and the loss is zero there. Its power, never negative, is dissipated.
     pub fn loss_torque(&self, i: usize, ideal_torque: f64, omega: f64) -> f64 {
         let (eta_f, eta_b) = self.efficiency[i];
         let c = if ideal_torque * omega >= 0.0 {

@@ -547,8 +547,7 @@ mod tests {
                         "{name} flank {sg}: normal slip {vn:e} of {scale:e}"
                     );
                     let rows = pair.rows(&c);
-                    for k in 0..2 {
-                        let r = &rows[k];
+                    for (k, r) in rows.iter().enumerate() {
                         let model = r.orbit * orbit
                             + r.spin * spin
                             + r.axial * z
