@@ -631,3 +631,34 @@ def test_speed_limit_and_load_capacity_are_warned(fmus):
     f = r["final"]
     assert 2500 < f["speed.criticalSpeed"] < 3500
     assert 35e3 < f["rating.staticLoad"] < 45e3
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_overload_runaway_and_overspeed_end_with_a_warning_in_every_fmu(fmus, name):
+    # The operating envelope in each FMU at its default (roller-level) model: six times the
+    # default load (past maxLoad; the single-stage designs also past their static capacity,
+    # tested elsewhere), no drive torque with the
+    # load back-driving the mechanism from 5 mm before the backward end stop, and a user typing
+    # 10000 (rpm) as rad/s. Each must end in a finished run with its warning logged (or in
+    # fmi2Discard with a message naming the cause); each run sits in a child process with a
+    # generous timeout, a guard against a hang rather than a speed test.
+    md = read_model_description(fmus[name])
+    start = {v.name: v.start for v in md.modelVariables}
+    stop = float(md.defaultExperiment.stopTime)
+    cases = [
+        ({"load.force": 6 * float(start["load.force"])}, stop, ["maxLoad"]),
+        ({"drive.torqueDriven": True, "drive.torqueCommand": 0.0, "stroke.startPosition": 0.005,
+          "ramp.duration": 0.0}, 0.3, ["end stop reached at the backward end"]),
+        ({"drive.speedCommand": 10000.0, "ramp.duration": 0.002}, 0.004, ["critical (whirling) speed", "speed factor"]),
+    ]
+    for values, t_end, expected in cases:
+        r = run_logged(fmus[name], values, t_end, ["load.position", "drive.speed"], timeout=600)
+        messages = [m for _, m in r["messages"]]
+        discards = [m for c, m in r["messages"] if c == "logStatusDiscard"]
+        if discards:
+            assert r["time"] < t_end and "discarded" in discards[0], (name, values, discards)
+        else:
+            assert r["time"] == pytest.approx(t_end), (name, values, r["time"])
+        for what in expected:
+            assert sum(what in m for m in messages) == 1, (name, values, what, messages)
+        assert all(math.isfinite(x) for x in r["final"].values()), (name, values, r["final"])

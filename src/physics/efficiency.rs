@@ -170,7 +170,8 @@ fn stage_losses(
     let mut n_sl = n0(sliding);
     for _ in 0..20 {
         let (_, _, pf, _) = phi(sliding, n_sl);
-        n_sl = n0(sliding) / (1.0 - mu * pf * lever);
+        // (At mu phi_F tan(beta) >= 1 the friction would wedge the roller: it jams.)
+        n_sl = n0(sliding) / (1.0 - mu * pf * lever).max(1e-3);
     }
     let (_, _, pf, _) = phi(sliding, n_sl);
     let f = mu * pf * n_sl;

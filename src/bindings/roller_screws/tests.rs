@@ -920,6 +920,42 @@ fn efficiency_follows_the_closed_form_of_the_flank_kinematics() {
 }
 
 #[test]
+fn a_self_locking_screw_holds_its_load() {
+    // With friction this high the closed form's back-driven efficiency is negative: the load
+    // cannot turn the screw back. Torque-driven with no torque and the load pushing the way
+    // it would back-drive, the lumped lossy gear and the roller level both hold the member
+    // (it creeps at most at the friction law's static slip speed, 1 mm/s), where seed 001's
+    // friction lets the same load run it back.
+    for model in [0, 1] {
+        let run_with = |mu: f64| {
+            let mut m = Model::<inv::Values>::new();
+            m.values.dynamics.model = model;
+            m.values.drive.torque_driven = true;
+            m.values.drive.torque_command = 0.0;
+            m.values.load.force = 5e3;
+            m.values.dynamics.static_friction = 1.2 * mu;
+            m.values.dynamics.dynamic_friction = mu;
+            m.initialize(0.0).unwrap();
+            run(&mut m, 0.1, 1e-3);
+            (
+                m.values.load.velocity,
+                m.values.energy.back_driven_efficiency,
+                energy_residual_of_the_work(&mut m),
+            )
+        };
+        let (v_lock, eta_lock, r_lock) = run_with(0.6);
+        let (v_free, eta_free, _) = run_with(0.1);
+        assert!(eta_lock < 0.0 && eta_free > 0.5, "{eta_lock} {eta_free}");
+        assert!(v_lock.abs() < 1e-3, "model {model}: creeps at {v_lock} m/s");
+        assert!(v_free > 0.01, "model {model}: back-driven at {v_free} m/s");
+        assert!(
+            r_lock.abs() < 1e-6,
+            "model {model}: energy residual {r_lock}"
+        );
+    }
+}
+
+#[test]
 fn back_driving_under_an_assisting_load() {
     // Torque-driven with no motor torque and the load pushing: the screw drives the nut
     // backwards through the threads (a PRSM is not self-locking); friction slows it.
