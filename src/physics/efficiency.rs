@@ -168,10 +168,15 @@ fn stage_losses(
     // fixed point for phi_F at that load (a few passes converge).
     let lever = if sense > 0.0 { tb } else { 1.0 / tb };
     let mut n_sl = n0(sliding);
-    for _ in 0..20 {
+    for _ in 0..50 {
         let (_, _, pf, _) = phi(sliding, n_sl);
         // (At mu phi_F tan(beta) >= 1 the friction would wedge the roller: it jams.)
-        n_sl = n0(sliding) / (1.0 - mu * pf * lever).max(1e-3);
+        let next = n0(sliding) / (1.0 - mu * pf * lever).max(1e-3);
+        let done = (next - n_sl).abs() <= 1e-13 * next;
+        n_sl = next;
+        if done {
+            break;
+        }
     }
     let (_, _, pf, _) = phi(sliding, n_sl);
     let f = mu * pf * n_sl;

@@ -127,6 +127,40 @@ struct Built {
     static_capacity: Vec<f64>,
     /// Dynamic load rating of each stage [N] (envelope::dynamic_rating).
     dynamic_rating: Vec<f64>,
+    /// The last load the stages' closed-form efficiencies were evaluated at, and them: the
+    /// load is held over a communication step, so the lumped model evaluates them once per
+    /// load, not once per step and output (a pure function of the load: sharing it between
+    /// snapshots changes no result).
+    efficiency_cache: std::sync::Mutex<(f64, [(f64, f64); MAX_STAGES])>,
+}
+
+impl Built {
+    /// Forward and back-driven closed-form efficiency of each stage at the held load: the
+    /// closed form at a sliding speed of 0.1 m/s, far above the friction law's transition
+    /// (the efficiency does not depend on speed there).
+    fn efficiencies(&self, external_force: f64) -> [(f64, f64); MAX_STAGES] {
+        let mut cache = self
+            .efficiency_cache
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
+        if cache.0.to_bits() == external_force.to_bits() {
+            return cache.1;
+        }
+        let f = &self.assembly.laws.friction;
+        let mut out = [(1.0, 1.0); MAX_STAGES];
+        for (i, st) in self.assembly.stages.iter().enumerate() {
+            let e = efficiency::stage_efficiency(
+                &self.friction[i],
+                TAU * 0.1 / st.lead,
+                external_force.abs().max(1.0),
+                f.dynamic_coefficient,
+                f.static_velocity,
+            );
+            out[i] = (e.forward, e.backward);
+        }
+        *cache = (external_force, out);
+        out
+    }
 }
 
 /// Transmission-error statistics over the accepted integrator steps after the ramp, and the
@@ -301,9 +335,9 @@ impl Simulation {
                     .map_err(|e| format!("{prefix}{e}"))?,
             );
         }
-        let rollers: Vec<rollers::Stage> = if assembly.model == ModelKind::Lumped {
-            Vec::new()
-        } else {
+        // The roller-level parameters: every roller or one representative; the lumped model's
+        // lossy gear needs the representative's flank kinematics too.
+        let build = |every_roller: bool| -> Vec<rollers::Stage> {
             assembly
                 .stages
                 .iter()
@@ -313,28 +347,19 @@ impl Simulation {
                         &st.design,
                         &st.layout,
                         el,
-                        assembly.model == ModelKind::EveryRoller,
+                        every_roller,
                         assembly.material.density,
                         assembly.mesh_transition,
                     )
                 })
                 .collect()
         };
-        let friction: Vec<rollers::Stage> = assembly
-            .stages
-            .iter()
-            .zip(&elastic)
-            .map(|(st, el)| {
-                rollers::Stage::build(
-                    &st.design,
-                    &st.layout,
-                    el,
-                    false,
-                    assembly.material.density,
-                    assembly.mesh_transition,
-                )
-            })
-            .collect();
+        let rollers = if assembly.model == ModelKind::Lumped {
+            Vec::new()
+        } else {
+            build(assembly.model == ModelKind::EveryRoller)
+        };
+        let friction = build(false);
         let layout = rollers::Layout::new(n, &rollers, assembly.coupling.is_some());
         let dim = if rollers.is_empty() {
             drivetrain::dim(n)
@@ -371,6 +396,7 @@ impl Simulation {
                 layout,
                 static_capacity,
                 dynamic_rating,
+                efficiency_cache: std::sync::Mutex::new((f64::NAN, [(1.0, 1.0); MAX_STAGES])),
             }),
             traj: Trajectory::new(dim, method, settings),
             start_time: 0.0,
@@ -700,20 +726,8 @@ fn drive_view<'a>(built: &'a Built, start_time: f64, held: &Held) -> DriveTrain<
         stops: a.stops,
     };
     let f = &a.laws.friction;
+    d.efficiency = built.efficiencies(held.external_force);
     for (i, st) in a.stages.iter().enumerate() {
-        // The closed form at the held load and a sliding speed of 0.1 m/s, far above the
-        // friction law's transition (the efficiency does not depend on speed there).
-        let stage = &built.friction[i];
-        let w_ref = TAU * 0.1 / st.lead;
-        let load = held.external_force.abs().max(1.0);
-        let e = efficiency::stage_efficiency(
-            stage,
-            w_ref,
-            load,
-            f.dynamic_coefficient,
-            f.static_velocity,
-        );
-        d.efficiency[i] = (e.forward, e.backward);
         d.loss_speed[i] = TAU * f.static_velocity / st.lead;
         d.lead[i] = st.lead;
         d.curve[i] = &built.elastic[i].curve;
