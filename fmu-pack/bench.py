@@ -43,7 +43,8 @@ def in_process():
         if m:
             key = f"{m.group(2)} model {m.group(3)} {m.group(4)}"
             rows[key] = {"rt": float(m.group(8)), "rhs": int(m.group(9)), "steps": int(m.group(10)),
-                         "ns_rhs": float(m.group(12)), "worst_ms": float(m.group(14)) / 1e3}
+                         "ns_rhs": float(m.group(12)), "worst_ms": float(m.group(14)) / 1e3,
+                         "failed": line.rstrip().endswith("FAILED")}
     return out, rows
 
 
@@ -122,8 +123,12 @@ def main():
     ]
     rk4_1 = next(k for k in cargo[0] if k.startswith(inv + " 1 RK4"))
     rk4_0 = next(k for k in cargo[0] if k.startswith(inv + " 0 RK4"))
+    # A run whose step failed (fmi2Discard) has no real-time factor: say so instead.
+    failed = any(r[k]["failed"] for r in cargo for k in r)
+    assert not any(r[k]["failed"] for r in cargo for k in r if k != rk4_1), "a benchmark case failed"
+    rk4_rt = "fails (fmi2Discard)" if failed else f"{c(rk4_1, 'rt', '.2f')}×"
     lines += [
-        f"| InvertedRollerScrew, roller level, 1 roller, {rk4_1.split()[-1]} s RK4 | {c(rk4_1, 'rt', '.2f')}× | "
+        f"| InvertedRollerScrew, roller level, 1 roller, {rk4_1.split()[-1]} s RK4 | {rk4_rt} | "
         f"{c(rk4_1, 'ns_rhs', '.0f')} | {c(rk4_1, 'worst_ms', '.2f')} ms |",
         f"| InvertedRollerScrew, lumped, {rk4_0.split()[-1]} s RK4 (real-time profile) | {c(rk4_0, 'rt', '.0f')}× | "
         f"{c(rk4_0, 'ns_rhs', '.0f')} | {c(rk4_0, 'worst_ms', '.2f')} ms |",

@@ -475,7 +475,7 @@ impl Instance {
             FailureCause::TooManyRejections { .. } => format!(" (at most {MAX_REJECTIONS})"),
             FailureCause::NonFiniteState { .. } => match names.fixed_step {
                 Some(fixed) => format!(
-                    " (the fixed-step profile: {fixed} may lie above the stability limit of the equations; the roller level needs about 5e-6 s)"
+                    " (the fixed-step profile: {fixed} may lie above the stability limit of the equations; the roller level needs about 4e-6 s)"
                 ),
                 None => String::new(),
             },

@@ -7,7 +7,7 @@
 //!   (a) dynamics.model 1, adaptive DOPRI5 (the default full model),
 //!   (b) dynamics.model 2, adaptive (every roller),
 //!   (c) dynamics.model 0, RK4 (the real-time profile: lumped model, solver.method = 1),
-//!   (d) dynamics.model 1, RK4 at solver.fixedStep = 5e-6 (stable if its TE is finite and
+//!   (d) dynamics.model 1, RK4 at solver.fixedStep = 4e-6 (stable if its TE is finite and
 //!   close to (a)'s);
 //! - every other FMU of the registry (`rollerscrew::registry::FMUS`) at its default
 //!   experiment, model 1 adaptive, through the object-safe `FmuModel` the exports drive.
@@ -217,8 +217,8 @@ fn main() {
         t_inv,
         &c,
     );
-    let d = bench::<inv::Values>(t_inv, &|v| configure(v, 1, 1, Some(5e-6)));
-    row("(d)", "InvertedRollerScrew", 1, "RK4 5e-6", t_inv, &d);
+    let d = bench::<inv::Values>(t_inv, &|v| configure(v, 1, 1, Some(4e-6)));
+    row("(d)", "InvertedRollerScrew", 1, "RK4 4e-6", t_inv, &d);
     for e in FMUS {
         if e.model_identifier == inv::MODEL_IDENTIFIER {
             continue; // its defaults are case (a)
