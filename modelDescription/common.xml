@@ -416,6 +416,8 @@
          start="55" description="Slenderness lambda_p above which Euler's formula applies (Cr-Mo steel, handbook value; see the documentation, References)"/>
     <Var name="allowablePressure" type="Real" unit="Pa" displayUnit="MPa" causality="parameter" variability="fixed" min="1e6"
          start="4200 MPa" description="Allowable Hertz peak pressure of the thread contacts: the static load capacity rating.staticLoad is the load at which the most heavily loaded contact reaches it (ISO 76: 4200 MPa for point contact of through-hardened bearing steel)"/>
+    <Var name="pressureLimit" type="Real" unit="Pa" displayUnit="MPa" causality="parameter" variability="fixed" min="1e6"
+         start="8400 MPa" description="Hertz peak pressure on the flanks past which the elastic contact law no longer describes them (twice the allowable 4200 MPa: the flanks deform plastically well beyond ISO 76's permanent-deformation limit). An fmi2DoStep that starts with a stage's maxContactPressure above it returns fmi2Discard with a message naming the load and the pressure, and the FMU stays where it is; overload below it simply runs (with the static-capacity warning)"/>
   </Group>
 
   <Group name="Stroke" doc="Stroke of the translating member and its end stops: a penalty contact against the fixed frame at each end (spring and damper, never pulling), whose energy enters the energy account; a warning is logged when a stop is reached.">

@@ -576,10 +576,11 @@ ENVELOPE_OUTPUTS = ["load.position", "stroke.remainingForward", "stroke.remainin
 
 @pytest.mark.parametrize("model", [0, 1])
 def test_inverted_back_driven_by_its_load_runs_to_the_end_stop(fmus, model):
-    # Torque-driven with no torque command: the 20 kN load back-drives the screw from mid-stroke
-    # into the backward end stop, where it comes to rest (the stop carries the load).
+    # Torque-driven with no torque command: the 20 kN load back-drives the screw from 2 mm
+    # before the backward end stop into it, where it comes to rest (the stop carries the load).
     r = run_logged(fmus["InvertedRollerScrew"],
-                   {"drive.torqueDriven": True, "drive.torqueCommand": 0.0, "dynamics.model": model},
+                   {"drive.torqueDriven": True, "drive.torqueCommand": 0.0, "dynamics.model": model,
+                    "stroke.startPosition": 2e-3},
                    0.6, ENVELOPE_OUTPUTS)
     f = r["final"]
     warnings = [m for c, m in r["messages"] if "end stop reached at the backward end" in m]
@@ -591,30 +592,49 @@ def test_inverted_back_driven_by_its_load_runs_to_the_end_stop(fmus, model):
     assert f["stroke.remainingForward"] == pytest.approx(0.126 - f["stroke.remainingBackward"], rel=1e-9)
     # The stop carries the load; the drive inertia still rattles on the lightly damped threads.
     assert f["stroke.stopForce"] == pytest.approx(20e3, rel=0.15)
-    # At rest but for that rattle (it hit the stop at about 600 rad/s).
     assert abs(f["drive.speed"]) < 50.0, "come to rest"
+
+
+@pytest.mark.parametrize("model", [0, 1])
+def test_an_end_stop_hit_at_speed_passes_the_contact_law_and_is_discarded(fmus, model):
+    # From mid-stroke the load accelerates the screw for 63 mm: it hits the stop at about
+    # 0.4 m/s, the impact loads the threads far past their static capacity, the peak Hertz
+    # pressure passes material.pressureLimit, and the next step is discarded with a message
+    # that names the load and the pressure (the FMU stays at the last good time).
+    r = run_logged(fmus["InvertedRollerScrew"],
+                   {"drive.torqueDriven": True, "drive.torqueCommand": 0.0, "dynamics.model": model},
+                   0.6, ENVELOPE_OUTPUTS)
+    messages = [m for _, m in r["messages"]]
+    discards = [m for c, m in r["messages"] if c == "logStatusDiscard"]
+    assert sum("end stop reached at the backward end" in m for m in messages) == 1, messages
+    assert len(discards) == 1, messages
+    assert "the peak contact pressure" in discards[0] and "(material.pressureLimit)" in discards[0], discards
+    assert "load.force" in discards[0]
+    assert r["time"] < 0.6
+    assert r["final"]["stroke.remainingBackward"] < 0.0
 
 
 def test_speed_driven_run_stops_at_the_stroke_end(fmus):
     # 5 s at 1200 rpm (lumped): the screw travels 90 mm/s and reaches the forward end stop
-    # after about 0.8 s. A speed-driven drive is an ideal speed source: it keeps turning, so the
-    # stop and the threads in series take the further travel in inverse proportion to their
-    # stiffnesses and the load grows without bound; the warnings say so, once each.
+    # after about 0.7 s. A speed-driven drive is an ideal speed source: it keeps turning, so the
+    # stop and the threads in series take the further travel and the load grows without bound,
+    # past the static capacity (warned once) until the flanks' peak pressure passes
+    # material.pressureLimit, where the elastic contact law ends: the next step is discarded.
     r = run_logged(fmus["InvertedRollerScrew"], {"dynamics.model": 0}, 5.0,
-                   ENVELOPE_OUTPUTS + ["threadAxialForce", "load.velocity"])
+                   ENVELOPE_OUTPUTS + ["threadAxialForce", "load.velocity", "maxContactPressure"])
     f = r["final"]
-    assert r["time"] == pytest.approx(5.0)
     messages = [m for _, m in r["messages"]]
     assert sum("end stop reached at the forward end" in m for m in messages) == 1, messages
     assert sum("exceeds the static load capacity" in m for m in messages) == 1, messages
-    # Pressed into the forward stop: the stop law at the penetration (1000 N/um, the member
-    # moving slowly), and the threads carry what the stop does.
-    penetration = -f["stroke.remainingForward"]
-    assert penetration > 0.0
-    assert f["stroke.stopForce"] == pytest.approx(-1e9 * penetration, rel=0.01)
-    assert f["threadAxialForce"] == pytest.approx(-f["stroke.stopForce"], rel=0.01)
-    # The member moves at a fraction of the 90 mm/s it had: the stop's share of the travel.
-    assert 0.0 < f["load.velocity"] < 0.6 * 1200 / 60 * 4.5e-3
+    discards = [m for c, m in r["messages"] if c == "logStatusDiscard"]
+    assert len(discards) == 1 and "(material.pressureLimit)" in discards[0], messages
+    assert 0.7 < r["time"] < 5.0
+    assert f["maxContactPressure"] > 8.4e9
+    # Pressed into the forward stop: the threads carry about what the stop does (the member,
+    # still decelerating, takes the rest), and the energy account still closes where the run
+    # stopped.
+    assert -f["stroke.remainingForward"] > 0.0
+    assert f["threadAxialForce"] == pytest.approx(-f["stroke.stopForce"], rel=0.1)
     res = f["energy.driveWork"] + f["energy.loadWork"] - f["energy.dissipated"] - f["energy.stored"]
     assert abs(res) < 1e-6 * abs(f["energy.driveWork"])
 

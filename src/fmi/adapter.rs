@@ -20,6 +20,8 @@ pub struct LimitNames {
     pub max_steps: &'static str,
     /// The wall-clock limit per communication step.
     pub max_wall_time: &'static str,
+    /// The contact-pressure limit past which the model is not trusted.
+    pub overload: &'static str,
     /// The fixed-step profile's substep, named with its value, when that profile runs (a
     /// non-finite state then most likely means a substep above the stability limit).
     pub fixed_step: Option<String>,

@@ -473,6 +473,7 @@ impl Instance {
             FailureCause::WorkLimit { .. } => format!(" ({})", names.max_steps),
             FailureCause::WallTimeLimit { .. } => format!(" ({})", names.max_wall_time),
             FailureCause::TooManyRejections { .. } => format!(" (at most {MAX_REJECTIONS})"),
+            FailureCause::BeyondContactLaw { .. } => format!(" ({})", names.overload),
             FailureCause::NonFiniteState { .. } => match names.fixed_step {
                 Some(fixed) => format!(
                     " (the fixed-step profile: {fixed} may lie above the stability limit of the equations; the roller level needs about 4e-6 s)"

@@ -60,6 +60,17 @@ pub enum FailureCause {
         /// Step size at that point [s].
         h: f64,
     },
+    /// Not the integrator's: the step was not started, because a stage's peak contact
+    /// pressure `pressure` [Pa] (at thread load `load` [N]) already lay above `limit` [Pa],
+    /// past which the elastic contact law does not hold (the binding's pressure limit).
+    BeyondContactLaw {
+        /// Thread load of the stage [N].
+        load: f64,
+        /// Peak Hertz pressure on its flanks [Pa].
+        pressure: f64,
+        /// The limit [Pa].
+        limit: f64,
+    },
     /// The call ran longer than [`Settings::max_wall_time`] (read every 64 steps): the only
     /// limit that depends on the machine.
     WallTimeLimit {
@@ -78,6 +89,17 @@ impl std::fmt::Display for FailureCause {
     /// A sentence without the parameter names (the FMI layer adds them).
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match *self {
+            FailureCause::BeyondContactLaw {
+                load,
+                pressure,
+                limit,
+            } => write!(
+                f,
+                "the step was not started: at a thread load of {:.1} kN the peak contact pressure {:.0} MPa lies above the limit {:.0} MPa, past which the flanks deform plastically and the elastic contact law does not hold",
+                load * 1e-3,
+                pressure * 1e-6,
+                limit * 1e-6
+            ),
             FailureCause::NonFiniteState { h } => write!(
                 f,
                 "the state or its derivative turned non-finite (NaN or infinite), at the step size {h:.3e} s tried last"

@@ -22,7 +22,7 @@ use crate::variables::{Causality, Store, VarType};
 use drivetrain::{Snapshot, MAX_STAGES};
 use kinematics::RollerSpeeds;
 use physics::envelope::{self, EndStops};
-use physics::integrator::{Settings, StepFailure};
+use physics::integrator::{FailureCause, Settings, StepFailure};
 use physics::simulation::{
     take_f64, take_u32, take_u8, Assembly, Method, ModelKind, Outputs, Simulation,
     StageRollerOutputs, StageSetup,
@@ -733,6 +733,24 @@ impl<V: Mechanism> Model<V> {
     /// On failure the state is the last good one and the time is where it was reached.
     pub fn step(&mut self, t_end: f64) -> Result<(), StepFailure> {
         let held = Self::held(&self.values);
+        // Past material.pressureLimit the flanks deform plastically and the elastic contact
+        // law no longer holds: a run that has got there (a drive pressing the member into an
+        // end stop, say) is not continued.
+        let limit = self.values.material().pressure_limit;
+        for i in 0..V::STAGES {
+            let st = self.values.stage(i);
+            if st.max_contact_pressure > limit {
+                return Err(StepFailure {
+                    last_good_time: self.time(),
+                    substeps_done: 0,
+                    cause: FailureCause::BeyondContactLaw {
+                        load: st.thread_axial_force.abs(),
+                        pressure: st.max_contact_pressure,
+                        limit,
+                    },
+                });
+            }
+        }
         let Some(sim) = self.sim.as_mut() else {
             return Ok(());
         };
@@ -1187,6 +1205,7 @@ impl<V: Mechanism> FmuModel for Model<V> {
             min_step: "solver.minStepSize, times relativeTolerance / 1e-6 below 1e-6",
             max_steps: "solver.maxStepsPerCommunicationStep",
             max_wall_time: "solver.maxWallTimePerCommunicationStep",
+            overload: "material.pressureLimit",
             fixed_step: (Method::from_code(self.values.solver().method) == Some(Method::Rk4))
                 .then(|| format!("solver.fixedStep = {} s", self.values.solver().fixed_step)),
         }

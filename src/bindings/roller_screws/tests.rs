@@ -1475,3 +1475,52 @@ fn the_state_description_names_every_stage_and_the_load() {
         "{text}"
     );
 }
+
+#[test]
+fn a_step_beyond_the_contact_law_is_not_started_and_the_model_stays() {
+    // With material.pressureLimit at 1.5 GPa, the inverted default's load (3.4 GPa on the
+    // most loaded flank at 20 kN) passes it during the ramp: the next step is refused with the
+    // cause, the load and the pressure, and the model stays where it was; with the default
+    // limit the same state steps on.
+    let mut m = roller::<inv::Values>(1);
+    m.values.material.pressure_limit = 1.5e9;
+    m.initialize(0.0).unwrap();
+    let mut k = 0;
+    let failure = loop {
+        k += 1;
+        assert!(k < 200, "never refused");
+        if let Err(f) = m.step(k as f64 * 1e-3) {
+            break f;
+        }
+    };
+    let t = m.time();
+    assert_eq!(failure.last_good_time, t);
+    assert_eq!(failure.substeps_done, 0);
+    match failure.cause {
+        physics::integrator::FailureCause::BeyondContactLaw {
+            load,
+            pressure,
+            limit,
+        } => {
+            assert_eq!(limit, 1.5e9);
+            assert!(pressure > limit && pressure == m.values.stage.max_contact_pressure);
+            assert_relative_eq!(
+                load,
+                m.values.stage.thread_axial_force.abs(),
+                max_relative = 1e-12
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    let text = failure.cause.to_string();
+    assert!(
+        text.contains("peak contact pressure") && text.contains("1500 MPa"),
+        "{text}"
+    );
+    // Refused again, nothing moved; then, with the default limit, it goes on.
+    assert!(m.step(t + 1e-3).is_err());
+    assert_eq!(m.time(), t);
+    m.values.material.pressure_limit = 8.4e9;
+    m.step(t + 1e-3).unwrap();
+    assert_relative_eq!(m.time(), t + 1e-3, max_relative = 1e-12);
+}
