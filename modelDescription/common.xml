@@ -134,6 +134,24 @@
          inputs="" initial="" description="transmissionErrorMax - transmissionErrorMin (seed 001 Tables 5 and 6)"/>
     <Var name="transmissionErrorMean" type="Real" unit="m" displayUnit="um" causality="output" variability="discrete"
          inputs="" initial="" description="Time average (trapezoidal, over every accepted integrator step) of the transmission error after the ramp"/>
+    <Var name="transmissionErrorDriveOrder" type="Real" unit="m" displayUnit="um" causality="output" variability="discrete"
+         inputs="" initial="" description="Amplitude of the transmission error at order 1, once per drive revolution, over the drive angle after the ramp from every accepted integrator step, the mean taken out (0 before the ramp ends; see the documentation, Transmission error spectrum)"/>
+    <Var name="transmissionErrorOrbitOrder" type="Real" unit="m" displayUnit="um" causality="output" variability="discrete"
+         inputs="" initial="" description="Amplitude of the transmission error at the rollers' orbit order, orbitOrder, over the drive angle after the ramp from every accepted integrator step, the mean taken out (0 before the ramp ends; see the documentation, Transmission error spectrum)"/>
+    <Var name="transmissionErrorRollerPassOrder" type="Real" unit="m" displayUnit="um" causality="output" variability="discrete"
+         inputs="" initial="" description="Amplitude of the transmission error at the roller-pass order, rollerPassOrder, over the drive angle after the ramp from every accepted integrator step, the mean taken out (0 before the ramp ends; see the documentation, Transmission error spectrum)"/>
+    <Var name="transmissionErrorSpinOrder" type="Real" unit="m" displayUnit="um" causality="output" variability="discrete"
+         inputs="" initial="" description="Amplitude of the transmission error at the roller-spin (thread-engagement) order, spinOrder, over the drive angle after the ramp from every accepted integrator step, the mean taken out (0 before the ramp ends; see the documentation, Transmission error spectrum)"/>
+    <Var name="transmissionErrorMeshOrder" type="Real" unit="m" displayUnit="um" causality="output" variability="discrete"
+         inputs="" initial="" description="Amplitude of the transmission error at the gear-mesh order, meshOrder, over the drive angle after the ramp from every accepted integrator step, the mean taken out (0 before the ramp ends; see the documentation, Transmission error spectrum)"/>
+    <Var name="orbitOrder" type="Real" unit="1" causality="calculatedParameter" variability="fixed"
+         inputs="" initial="@Stage" description="Rollers' orbit per drive revolution, omega_c / omega (first stage)"/>
+    <Var name="rollerPassOrder" type="Real" unit="1" causality="calculatedParameter" variability="fixed"
+         inputs="" initial="@Stage" description="Rollers passing a point of the driven member per drive revolution, n |1 - omega_c / omega| (first stage)"/>
+    <Var name="spinOrder" type="Real" unit="1" causality="calculatedParameter" variability="fixed"
+         inputs="" initial="@Stage" description="Roller revolutions relative to the cage per drive revolution: one thread ridge of the single-start roller passes each contact per revolution (first stage)"/>
+    <Var name="meshOrder" type="Real" unit="1" causality="calculatedParameter" variability="fixed"
+         inputs="" initial="@Stage" description="Gear tooth meshes per drive revolution, z_mating |g - omega_c / omega|, g = 1 when the gear member turns with the drive, 0 when fixed (first stage)"/>
     <Var name="transmissionError" type="Real" unit="m" displayUnit="um" causality="output" variability="continuous" description="Transmission error: load.position minus rigidPosition (seed 001: simulated minus theoretical position)"
          inputs="" initial="/load.force /ramp.duration @Stage @Dynamics @Material"/>
   </Group>

@@ -547,6 +547,15 @@ def test_statistics_do_not_depend_on_the_output_interval(fmus, name):
         assert s["transmissionErrorPeakToPeak"] == pytest.approx(fine["transmissionErrorPeakToPeak"], rel=0.05), interval
         for n in names[1:]:
             assert s[n] == pytest.approx(fine[n], rel=1e-4), (interval, n)
+    # The spectrum in orders comes from the same accepted steps: every amplitude agrees within
+    # 5 % of the peak to peak (the orders' amplitudes are fractions of it).
+    orders = ["transmissionErrorDriveOrder", "transmissionErrorOrbitOrder", "transmissionErrorRollerPassOrder",
+              "transmissionErrorSpinOrder", "transmissionErrorMeshOrder"]
+    spectra = {i: simulate_fmu(fmus[name], output_interval=i, output=orders) for i in [step, 5 * stop]}
+    p2p = fine["transmissionErrorPeakToPeak"]
+    for n in orders:
+        a, b = spectra[step][n][-1], spectra[5 * stop][n][-1]
+        assert 0 <= a <= 2 * p2p and abs(a - b) <= 0.05 * p2p, (n, a, b, p2p)
 
 
 def run_logged(path, start_values, stop_time, outputs, timeout=300):

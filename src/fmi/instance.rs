@@ -17,7 +17,7 @@ const STATE_MAGIC: u64 = 0x5052_534d_5354_4154;
 const SERIAL_MAGIC: &[u8; 8] = b"PRSMSTAT";
 // 2: the model payload holds the simulation state at its own dimension (no fixed-size
 // state vector, one solver's control state).
-const SERIAL_VERSION: u32 = 2;
+const SERIAL_VERSION: u32 = 3;
 
 /// States of the FMI 2.0 Co-Simulation state machine (the standard's 4.2.4), as far as a
 /// synchronous slave reaches them.

@@ -37,5 +37,6 @@ pub mod plant;
 pub mod ramp;
 pub mod rollers;
 pub mod simulation;
+pub mod spectrum;
 pub mod threads;
 pub mod trajectory;

@@ -25,6 +25,7 @@ use crate::envelope::{self, EndStops, LoadStats, StopContact};
 use crate::integrator::{Counters, Settings, StepFailure, MAX_DIM};
 use crate::plant::Plant;
 use crate::rollers::{self, roller, Coupling, RollerForces, RollerLayout, RollerTrain};
+use crate::spectrum::{self, Spectrum};
 use crate::threads::{SpringCurve, StageElastic};
 use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
@@ -231,6 +232,8 @@ pub struct TeSummary {
     pub max: f64,
     /// Time average (trapezoidal) [m].
     pub mean: f64,
+    /// Amplitudes at the orders of [`Simulation::spectrum_orders`] [m].
+    pub orders: [f64; spectrum::ORDERS],
 }
 
 /// Roller-level quantities of one stage: means over the rollers.
@@ -308,6 +311,8 @@ pub struct Simulation {
     start_time: f64,
     stored_at_start: f64,
     te: TeStats,
+    /// The transmission error's spectrum over the same window.
+    spectrum: Spectrum,
     load: LoadStats,
     forces: Vec<Vec<RollerForces>>,
 }
@@ -376,6 +381,8 @@ impl Simulation {
             .map(|s| vec![RollerForces::default(); s.simulated])
             .collect();
         let method = assembly.method;
+        // The orders of the first stage (the two-stage's stages share their kinematics).
+        let orders = spectrum::orders(&assembly.stages[0].design, &assembly.stages[0].layout);
         let allowable = assembly.material.allowable_pressure;
         let static_capacity = elastic
             .iter()
@@ -402,6 +409,7 @@ impl Simulation {
             start_time: 0.0,
             stored_at_start: 0.0,
             te: TeStats::default(),
+            spectrum: Spectrum::new(orders),
             load: LoadStats::start(0.0, 0.0),
             forces,
         })
@@ -443,6 +451,12 @@ impl Simulation {
     /// The end stops of the translating member.
     pub fn stops(&self) -> EndStops {
         self.built.assembly.stops
+    }
+
+    /// The orders of the transmission error's spectrum, per drive revolution
+    /// ([`spectrum::orders`]: drive, orbit, roller pass, roller spin, gear mesh).
+    pub fn spectrum_orders(&self) -> [f64; spectrum::ORDERS] {
+        self.spectrum.orders()
     }
 
     /// The elastic thread model of each stage.
@@ -502,6 +516,7 @@ impl Simulation {
         self.start_time = start_time;
         self.traj.restart(start_time);
         self.te = TeStats::default();
+        self.spectrum = Spectrum::new(self.spectrum.orders());
         let stops = self.built.assembly.stops;
         self.stored_at_start = if self.roller_level() {
             let d = roller_view(&self.built, start_time, held);
@@ -533,6 +548,7 @@ impl Simulation {
         let members = built.assembly.stages.len();
         let leads: f64 = built.assembly.stages.iter().map(|s| s.lead).sum();
         let te = &mut self.te;
+        let spectrum = &mut self.spectrum;
         let load = &mut self.load;
         let stops = built.assembly.stops;
         let held_now = Held {
@@ -552,12 +568,14 @@ impl Simulation {
             }
             if t >= window {
                 let rigid = leads * y[drivetrain::PHI] / (2.0 * PI);
+                let e = y[drivetrain::x(members - 1)] - rigid;
                 te.add(
                     t,
-                    y[drivetrain::x(members - 1)] - rigid,
+                    e,
                     y[drivetrain::drive_work(members)],
                     y[drivetrain::load_work(members)],
                 );
+                spectrum.add(y[drivetrain::PHI], e);
             }
         };
         if built.rollers.is_empty() {
@@ -616,6 +634,7 @@ impl Simulation {
                 min: te.min,
                 max: te.max,
                 mean: te.mean(),
+                orders: self.spectrum.amplitudes(),
             });
         }
         let drive = out.drive_work - te.drive_work0;
@@ -665,6 +684,9 @@ impl Simulation {
         for x in self.load.values() {
             out.extend_from_slice(&x.to_bits().to_le_bytes());
         }
+        for x in self.spectrum.values() {
+            out.extend_from_slice(&x.to_bits().to_le_bytes());
+        }
     }
 
     /// Restores a state written by [`Simulation::save`] for the same assembly; on error
@@ -690,7 +712,13 @@ impl Simulation {
             *x = take_f64(bytes)?;
         }
         let load = LoadStats::from_values(w)?;
+        let mut sv = [0.0; Spectrum::VALUES];
+        for x in sv.iter_mut() {
+            *x = take_f64(bytes)?;
+        }
+        let spectrum = Spectrum::from_values(self.spectrum.orders(), &sv)?;
         self.traj = traj;
+        self.spectrum = spectrum;
         self.load = load;
         (self.start_time, self.stored_at_start) = (start_time, stored);
         self.te = TeStats {

@@ -375,6 +375,18 @@ impl<V: Mechanism> Model<V> {
 
     /// Calculated parameters from the parameters.
     pub fn update_calculated(&mut self) {
+        let orders = physics::spectrum::orders(
+            &stage_design(self.values.stage(0)),
+            &self.values.roller_layout(0),
+        );
+        let t = self.values.transmission_mut();
+        [
+            _,
+            t.orbit_order,
+            t.roller_pass_order,
+            t.spin_order,
+            t.mesh_order,
+        ] = orders;
         for i in 0..V::STAGES {
             let layout = self.values.roller_layout(i);
             let design = stage_design(self.values.stage(i));
@@ -933,6 +945,13 @@ impl<V: Mechanism> Model<V> {
         t.transmission_error_max = te.max;
         t.transmission_error_peak_to_peak = te.max - te.min;
         t.transmission_error_mean = te.mean;
+        [
+            t.transmission_error_drive_order,
+            t.transmission_error_orbit_order,
+            t.transmission_error_roller_pass_order,
+            t.transmission_error_spin_order,
+            t.transmission_error_mesh_order,
+        ] = te.orders;
         let e = v.energy_mut();
         e.drive_work = out.drive_work;
         e.load_work = out.load_work;

@@ -1,0 +1,224 @@
+//! The transmission error's spectrum in orders of the drive rotation: amplitudes at the
+//! orders where the mechanism's sources sit, accumulated over the statistics window from
+//! every accepted integrator step (so, like the other statistics, independent of the output
+//! interval).
+//!
+//! For an order k the window's Fourier coefficient over the drive angle phi is
+//!   S_k = integral (e - m) exp(-i k phi) dphi,   A_k = 2 |S_k| / Phi,
+//! with Phi the angle the window spans and m the window's mean of e over phi: the mean is
+//! taken out exactly (its own coefficient, integral exp(-i k phi) dphi, accumulated with the
+//! same trapezoids), so the transmission error's large static part does not leak into the
+//! orders when the window is not a whole number of periods. A trend across the window still
+//! leaks into the low orders. Trapezoidal in phi over the accepted steps (fmu-pack/doc/
+//! physics.md, Transmission error spectrum).
+
+use crate::design::StageDesign;
+use crate::kinematics;
+use crate::rollers::{RollerLayout, Rotation};
+
+/// How many orders are tracked: drive (1x), orbit, roller pass, roller spin, gear mesh.
+pub const ORDERS: usize = 5;
+
+/// The orders of a stage, per drive revolution: the drive itself (1), the rollers' orbit
+/// (omega_c / omega), the rollers passing a point of the driven member (n |1 - omega_c /
+/// omega|), the rollers' spin relative to the cage (one thread ridge per roller revolution:
+/// the thread-engagement order of a single-start roller), and the gear mesh (z_mating |g -
+/// omega_c / omega|, g = 1 when the gear member turns with the drive, 0 when it is fixed).
+pub fn orders(s: &StageDesign, layout: &RollerLayout) -> [f64; ORDERS] {
+    let (ds, dr) = (s.screw_pitch_diameter, s.roller_pitch_diameter);
+    let k = if layout.screw.rotation == Rotation::Fixed {
+        kinematics::inverted_roller_speeds(1.0, ds, dr)
+    } else {
+        kinematics::standard_roller_speeds(1.0, ds, dr)
+    };
+    let gear_member = if layout.internal_gears {
+        layout.nut.rotation
+    } else {
+        layout.screw.rotation
+    };
+    let g = if gear_member == Rotation::Fixed {
+        0.0
+    } else {
+        1.0
+    };
+    [
+        1.0,
+        k.orbit,
+        s.roller_count.max(1) as f64 * (1.0 - k.orbit).abs(),
+        k.spin.abs(),
+        s.mating_gear_teeth as f64 * (g - k.orbit).abs(),
+    ]
+}
+
+/// The running Fourier sums of one window.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Spectrum {
+    orders: [f64; ORDERS],
+    /// Integral of e exp(-i k phi) dphi: real and imaginary parts.
+    re: [f64; ORDERS],
+    im: [f64; ORDERS],
+    /// Integral of exp(-i k phi) dphi (for taking out the mean).
+    unit_re: [f64; ORDERS],
+    unit_im: [f64; ORDERS],
+    /// Integral of e dphi, the angle spanned, and the last sample.
+    integral: f64,
+    span: f64,
+    last_angle: f64,
+    last_value: f64,
+    started: bool,
+}
+
+impl Spectrum {
+    /// An empty window for these orders.
+    pub fn new(orders: [f64; ORDERS]) -> Spectrum {
+        Spectrum {
+            orders,
+            ..Default::default()
+        }
+    }
+
+    /// The orders tracked.
+    pub fn orders(&self) -> [f64; ORDERS] {
+        self.orders
+    }
+
+    /// Adds the sample e at drive angle phi (the trapezoid from the previous sample).
+    pub fn add(&mut self, phi: f64, e: f64) {
+        if self.started {
+            let d = phi - self.last_angle;
+            for k in 0..ORDERS {
+                let (s1, c1) = (self.orders[k] * phi).sin_cos();
+                let (s0, c0) = (self.orders[k] * self.last_angle).sin_cos();
+                // exp(-i k phi) = cos - i sin
+                self.re[k] += 0.5 * d * (e * c1 + self.last_value * c0);
+                self.im[k] -= 0.5 * d * (e * s1 + self.last_value * s0);
+                self.unit_re[k] += 0.5 * d * (c1 + c0);
+                self.unit_im[k] -= 0.5 * d * (s1 + s0);
+            }
+            self.integral += 0.5 * d * (e + self.last_value);
+            self.span += d;
+        }
+        self.started = true;
+        self.last_angle = phi;
+        self.last_value = e;
+    }
+
+    /// Amplitudes A_k = 2 |S_k| / Phi with the mean taken out [same unit as e]; zero until
+    /// the window spans an angle.
+    pub fn amplitudes(&self) -> [f64; ORDERS] {
+        if self.span.abs() <= 0.0 {
+            return [0.0; ORDERS];
+        }
+        let mean = self.integral / self.span;
+        std::array::from_fn(|k| {
+            let re = self.re[k] - mean * self.unit_re[k];
+            let im = self.im[k] - mean * self.unit_im[k];
+            2.0 * re.hypot(im) / self.span.abs()
+        })
+    }
+
+    /// The sums as numbers, for saving an FMU state (the orders follow from the design).
+    pub fn values(&self) -> Vec<f64> {
+        let mut v = Vec::with_capacity(4 * ORDERS + 5);
+        for a in [&self.re, &self.im, &self.unit_re, &self.unit_im] {
+            v.extend_from_slice(a);
+        }
+        v.extend_from_slice(&[
+            self.integral,
+            self.span,
+            self.last_angle,
+            self.last_value,
+            if self.started { 1.0 } else { 0.0 },
+        ]);
+        v
+    }
+
+    /// Number of values [`Spectrum::values`] writes.
+    pub const VALUES: usize = 4 * ORDERS + 5;
+
+    /// Restores the sums from [`Spectrum::values`] for these orders; Err if a value is not
+    /// finite or the flag is not 0 or 1.
+    pub fn from_values(orders: [f64; ORDERS], v: &[f64]) -> Result<Spectrum, String> {
+        if v.len() != Self::VALUES || !v.iter().all(|x| x.is_finite()) {
+            return Err("state holds a corrupt transmission-error spectrum".into());
+        }
+        let take = |i: usize| -> [f64; ORDERS] { std::array::from_fn(|k| v[i * ORDERS + k]) };
+        let r = &v[4 * ORDERS..];
+        if r[4] != 0.0 && r[4] != 1.0 {
+            return Err("state holds a corrupt transmission-error spectrum".into());
+        }
+        Ok(Spectrum {
+            orders,
+            re: take(0),
+            im: take(1),
+            unit_re: take(2),
+            unit_im: take(3),
+            integral: r[0],
+            span: r[1],
+            last_angle: r[2],
+            last_value: r[3],
+            started: r[4] == 1.0,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn a_harmonic_on_a_large_mean_shows_at_its_order_only() {
+        // e = m + A sin(k phi + p) + B cos(j phi) on uneven steps over 7.3 revolutions (not a
+        // whole number of any period): A at order k, B at order j, nothing elsewhere, the
+        // large mean taken out.
+        let orders = [1.0, 0.625, 3.375, 1.875, 28.125];
+        let (m, a, b) = (-31.96e-6, 0.05e-6, 0.02e-6);
+        let mut s = Spectrum::new(orders);
+        let n = 200_000;
+        let span = 7.3 * 2.0 * PI;
+        for i in 0..=n {
+            // uneven steps, as an adaptive integrator takes them
+            let u = i as f64 / n as f64;
+            let phi = span * (u + 0.3 * u * (1.0 - u) * (40.0 * u).sin() / 40.0);
+            let e = m + a * (28.125 * phi + 0.4).sin() + b * (1.875 * phi).cos();
+            s.add(phi, e);
+        }
+        let amp = s.amplitudes();
+        // Over R revolutions that are not whole periods, a harmonic of amplitude B at order j
+        // leaks at most B / (pi |j - k| R) into order k (its own estimate is off by at most
+        // B / (pi (j + k) R), the image at -j): the bounds below, a few per cent above them.
+        let r = 7.3;
+        let leak =
+            |k: f64| 1.05 * (a / (PI * (28.125 - k).abs() * r) + b / (PI * (1.875 - k).abs() * r));
+        let own4 = 1.05 * (a / (PI * 56.25 * r) + b / (PI * 26.25 * r));
+        let own3 = 1.05 * (b / (PI * 3.75 * r) + a / (PI * 26.25 * r));
+        assert!(
+            (amp[4] - a).abs() <= own4,
+            "{:e} vs {a:e} within {own4:e}",
+            amp[4]
+        );
+        assert!(
+            (amp[3] - b).abs() <= own3,
+            "{:e} vs {b:e} within {own3:e}",
+            amp[3]
+        );
+        assert_relative_eq!(amp[4], a, max_relative = 3e-3);
+        for k in 0..3 {
+            assert!(
+                amp[k] <= leak(orders[k]),
+                "order {}: {:e} > {:e}",
+                orders[k],
+                amp[k],
+                leak(orders[k])
+            );
+            assert!(amp[k] < 0.1 * b);
+        }
+        let back = Spectrum::from_values(orders, &s.values()).unwrap();
+        assert_eq!(back, s);
+        let mut bad = s.values();
+        bad[3] = f64::NAN;
+        assert!(Spectrum::from_values(orders, &bad).is_err());
+    }
+}
