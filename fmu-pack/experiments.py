@@ -109,6 +109,46 @@ def plot(name, r):
     return fig
 
 
+ORDER_OUTPUTS = [("1", "transmissionErrorDriveOrder", None), ("orbit", "transmissionErrorOrbitOrder", "orbitOrder"),
+                 ("roller pass", "transmissionErrorRollerPassOrder", "rollerPassOrder"),
+                 ("spin", "transmissionErrorSpinOrder", "spinOrder"), ("mesh", "transmissionErrorMeshOrder", "meshOrder")]
+
+
+def plot_te(name, r, ramp):
+    """The transmission error after the ramp and its amplitude spectrum over the drive angle
+    (the series resampled on an even grid of drive angle, mean and linear trend removed, Hann
+    window, amplitudes corrected for the window), with the FMU's own amplitudes at its orders
+    (from every accepted integrator step) marked."""
+    t = r["time"]
+    w = t >= ramp - 1e-12
+    phi, te = r["drive.angle"][w], r["transmissionError"][w] * 1e6
+    grid = np.linspace(phi[0], phi[-1], len(phi))
+    e = np.interp(grid, phi, te)
+    e = e - np.polyval(np.polyfit(grid, e, 1), grid)
+    hann = np.hanning(len(e))
+    amp = 2 * np.abs(np.fft.rfft(e * hann)) / hann.sum()
+    order = np.fft.rfftfreq(len(e), d=(grid[1] - grid[0]) / (2 * math.pi))
+    fig, ax = plt.subplots(2, 1, figsize=(8, 6.5))
+    ax[0].plot(t[w], te)
+    ax[0].set_xlabel("time [s]")
+    ax[0].set_ylabel("transmission error [µm]")
+    ax[0].set_title(f"after the ramp: peak to peak {r['transmissionErrorPeakToPeak'][-1] * 1e6:.4f} µm, "
+                    f"mean {r['transmissionErrorMean'][-1] * 1e6:.3f} µm", fontsize=9)
+    ax[1].semilogy(order[1:], np.maximum(amp[1:], 1e-9), lw=0.8, label="FFT of the output series")
+    for label, out, ord_name in ORDER_OUTPUTS:
+        k = 1.0 if ord_name is None else float(r[ord_name][-1])
+        a = float(r[out][-1]) * 1e6
+        ax[1].plot([k], [max(a, 1e-9)], "o", label=f"{label} order {k:.4g}: {a:.2e} µm (FMU)")
+    ax[1].set_xlim(0, max(1.2 * float(r["meshOrder"][-1]), 10))
+    ax[1].set_xlabel("order (per drive revolution)")
+    ax[1].set_ylabel("amplitude [µm]")
+    ax[1].grid(True, alpha=0.3, which="both")
+    ax[1].legend(fontsize=7)
+    fig.suptitle(f"{name}: transmission error of the default experiment and its spectrum")
+    fig.tight_layout()
+    return fig
+
+
 def plot_thread_figures(name, out):
     """Stiffness against load and the load share per thread, from `fmu-pack figures`."""
     stiff = np.genfromtxt(out / f"{name}_stiffness.csv", delimiter=",", names=True)
@@ -213,11 +253,17 @@ def main():
         stop = float(md.defaultExperiment.stopTime)
         print(f"  [{k}/{len(NAMES)}] {name}: default experiment, {stop:g} s simulated ...", flush=True)
         t0 = time.perf_counter()
-        r = simulate_fmu(str(fmu), output_interval=stop / 2000)
+        # Every output, and the calculated orders of the transmission error's spectrum.
+        outputs = [v.name for v in md.modelVariables if v.causality == "output"]
+        r = simulate_fmu(str(fmu), output_interval=stop / 2000,
+                         output=outputs + [o for _, _, o in ORDER_OUTPUTS if o])
         wall = time.perf_counter() - t0
         write_csv(str(out / f"{name}.csv"), r)
         fig = plot(name, r)
         fig.savefig(out / f"{name}.png", dpi=110)
+        plt.close(fig)
+        fig = plot_te(name, r, start_value(md, "ramp.duration"))
+        fig.savefig(out / f"{name}_te.png", dpi=110)
         plt.close(fig)
         if (out / f"{name}_stiffness.csv").exists():
             plot_thread_figures(name, out)
@@ -427,7 +473,7 @@ def publish(res):
     with open(res / "thread_figures.csv") as fh:
         rows = list(csv.DictReader(fh))
     for p in sorted(res.glob("*.png")):
-        if p.name.startswith("InvertedRollerScrew") or p.name == "efficiency_lead.png":
+        if p.name.startswith("InvertedRollerScrew") or p.name in ("efficiency_lead.png",) or p.name.endswith("_te.png"):
             shutil.copy(p, DOC / p.name)
     eff = json.loads((res / "efficiency.json").read_text())
     shutil.copy(res / "case_matrix.md", DOC / "validation.md")

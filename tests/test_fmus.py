@@ -691,3 +691,30 @@ def test_overload_runaway_and_overspeed_end_with_a_warning_in_every_fmu(fmus, na
         for what in expected:
             assert sum(what in m for m in messages) == 1, (name, values, what, messages)
         assert all(math.isfinite(x) for x in r["final"].values()), (name, values, r["final"])
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_mesh_order_amplitude_agrees_with_an_fft_of_the_output(fmus, name):
+    # The FMU's transmission-error amplitude at the gear-mesh order (from every accepted step)
+    # against an independent estimate: an FFT over the drive angle of the output series at the
+    # default experiment's step (resampled on an even angle grid, mean and trend removed, Hann
+    # window), read at the largest bin within half an order of the mesh order. The window's
+    # leakage and the bin spacing make the two differ by a few per cent.
+    md = read_model_description(fmus[name])
+    start = {v.name: v.start for v in md.modelVariables}
+    ramp = float(start["ramp.duration"])
+    r = simulate_fmu(fmus[name], output_interval=float(md.defaultExperiment.stepSize),
+                     output=["drive.angle", "transmissionError", "transmissionErrorMeshOrder", "meshOrder"])
+    w = r["time"] >= ramp - 1e-12
+    phi, te = r["drive.angle"][w], r["transmissionError"][w]
+    grid = np.linspace(phi[0], phi[-1], len(phi))
+    e = np.interp(grid, phi, te)
+    e = e - np.polyval(np.polyfit(grid, e, 1), grid)
+    hann = np.hanning(len(e))
+    amp = 2 * np.abs(np.fft.rfft(e * hann)) / hann.sum()
+    order = np.fft.rfftfreq(len(e), d=(grid[1] - grid[0]) / (2 * math.pi))
+    k = float(r["meshOrder"][-1])
+    near = np.abs(order - k) <= 0.5
+    fft_peak = amp[near].max()
+    fmu = float(r["transmissionErrorMeshOrder"][-1])
+    assert fmu > 0 and fft_peak == pytest.approx(fmu, rel=0.15), (name, k, fmu, fft_peak)

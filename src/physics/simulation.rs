@@ -549,6 +549,14 @@ impl Simulation {
         let leads: f64 = built.assembly.stages.iter().map(|s| s.lead).sum();
         let te = &mut self.te;
         let spectrum = &mut self.spectrum;
+        // At roller level the orders follow the first roller's orbit and spin (spectrum.rs).
+        let roller0 = (!built.rollers.is_empty()).then(|| {
+            let a = &built.assembly.stages[0];
+            (
+                built.layout.roller_offset(0, 0),
+                spectrum::angles(&a.design, &a.layout),
+            )
+        });
         let load = &mut self.load;
         let stops = built.assembly.stops;
         let held_now = Held {
@@ -575,7 +583,14 @@ impl Simulation {
                     y[drivetrain::drive_work(members)],
                     y[drivetrain::load_work(members)],
                 );
-                spectrum.add(y[drivetrain::PHI], e);
+                let phi = y[drivetrain::PHI];
+                match roller0 {
+                    Some((o, basis)) => {
+                        let angles = basis.at(phi, y[o + roller::ORBIT], y[o + roller::SPIN]);
+                        spectrum.add_at(phi, angles, e)
+                    }
+                    None => spectrum.add(phi, e),
+                }
             }
         };
         if built.rollers.is_empty() {

@@ -50,6 +50,68 @@ pub fn orders(s: &StageDesign, layout: &RollerLayout) -> [f64; ORDERS] {
     ]
 }
 
+/// How the orders' angles follow the state: with rollers, from the first roller's orbit
+/// angle alpha and absolute spin psi (the rollers creep behind the rigid kinematics, and a
+/// mesh order taken as k phi would drift off the real mesh frequency); without, k phi.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Angles {
+    /// Roller count n, mating teeth z, gear member's rotation per drive rotation g.
+    pub rollers: f64,
+    /// Mating gear teeth z [-].
+    pub teeth: f64,
+    /// 1 when the gear member turns with the drive, 0 when fixed [-].
+    pub gear_turns: f64,
+    /// Signs that make the spin and mesh angles grow with the drive angle [-].
+    pub spin_sign: f64,
+    /// Sign of the mesh angle [-].
+    pub mesh_sign: f64,
+}
+
+impl Angles {
+    /// The basis angles of the orders at drive angle phi, orbit angle alpha and absolute
+    /// spin psi: phi, alpha, n (phi - alpha), +-(psi - alpha), +-z (g phi - alpha).
+    pub fn at(&self, phi: f64, alpha: f64, psi: f64) -> [f64; ORDERS] {
+        [
+            phi,
+            alpha,
+            self.rollers * (phi - alpha),
+            self.spin_sign * (psi - alpha),
+            self.mesh_sign * self.teeth * (self.gear_turns * phi - alpha),
+        ]
+    }
+}
+
+/// The angle basis of a stage's orders (see [`Angles`]).
+pub fn angles(s: &StageDesign, layout: &RollerLayout) -> Angles {
+    let (ds, dr) = (s.screw_pitch_diameter, s.roller_pitch_diameter);
+    let inverted = layout.screw.rotation == Rotation::Fixed;
+    let k = if inverted {
+        kinematics::inverted_roller_speeds(1.0, ds, dr)
+    } else {
+        kinematics::standard_roller_speeds(1.0, ds, dr)
+    };
+    let gear_member = if layout.internal_gears {
+        layout.nut.rotation
+    } else {
+        layout.screw.rotation
+    };
+    let g = if gear_member == Rotation::Fixed {
+        0.0
+    } else {
+        1.0
+    };
+    // Absolute spin per drive rotation minus the orbit: -spin with ring gears (standard),
+    // +spin with the screw's gears (inverted), as the rollers' initial state sets them.
+    let spin_rel = if inverted { k.spin } else { -k.spin };
+    Angles {
+        rollers: s.roller_count.max(1) as f64,
+        teeth: s.mating_gear_teeth as f64,
+        gear_turns: g,
+        spin_sign: spin_rel.signum(),
+        mesh_sign: (g - k.orbit).signum(),
+    }
+}
+
 /// The running Fourier sums of one window.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Spectrum {
@@ -64,6 +126,7 @@ pub struct Spectrum {
     integral: f64,
     span: f64,
     last_angle: f64,
+    last_angles: [f64; ORDERS],
     last_value: f64,
     started: bool,
 }
@@ -82,13 +145,21 @@ impl Spectrum {
         self.orders
     }
 
-    /// Adds the sample e at drive angle phi (the trapezoid from the previous sample).
+    /// Adds the sample e at drive angle phi, the orders' angles k phi (the trapezoid from
+    /// the previous sample).
     pub fn add(&mut self, phi: f64, e: f64) {
+        let angles = std::array::from_fn(|k| self.orders[k] * phi);
+        self.add_at(phi, angles, e);
+    }
+
+    /// Adds the sample e at drive angle phi with the orders' angles given (from the state:
+    /// [`Angles::at`]).
+    pub fn add_at(&mut self, phi: f64, angles: [f64; ORDERS], e: f64) {
         if self.started {
             let d = phi - self.last_angle;
             for k in 0..ORDERS {
-                let (s1, c1) = (self.orders[k] * phi).sin_cos();
-                let (s0, c0) = (self.orders[k] * self.last_angle).sin_cos();
+                let (s1, c1) = angles[k].sin_cos();
+                let (s0, c0) = self.last_angles[k].sin_cos();
                 // exp(-i k phi) = cos - i sin
                 self.re[k] += 0.5 * d * (e * c1 + self.last_value * c0);
                 self.im[k] -= 0.5 * d * (e * s1 + self.last_value * s0);
@@ -100,6 +171,7 @@ impl Spectrum {
         }
         self.started = true;
         self.last_angle = phi;
+        self.last_angles = angles;
         self.last_value = e;
     }
 
@@ -119,8 +191,14 @@ impl Spectrum {
 
     /// The sums as numbers, for saving an FMU state (the orders follow from the design).
     pub fn values(&self) -> Vec<f64> {
-        let mut v = Vec::with_capacity(4 * ORDERS + 5);
-        for a in [&self.re, &self.im, &self.unit_re, &self.unit_im] {
+        let mut v = Vec::with_capacity(Self::VALUES);
+        for a in [
+            &self.re,
+            &self.im,
+            &self.unit_re,
+            &self.unit_im,
+            &self.last_angles,
+        ] {
             v.extend_from_slice(a);
         }
         v.extend_from_slice(&[
@@ -134,7 +212,7 @@ impl Spectrum {
     }
 
     /// Number of values [`Spectrum::values`] writes.
-    pub const VALUES: usize = 4 * ORDERS + 5;
+    pub const VALUES: usize = 5 * ORDERS + 5;
 
     /// Restores the sums from [`Spectrum::values`] for these orders; Err if a value is not
     /// finite or the flag is not 0 or 1.
@@ -143,7 +221,7 @@ impl Spectrum {
             return Err("state holds a corrupt transmission-error spectrum".into());
         }
         let take = |i: usize| -> [f64; ORDERS] { std::array::from_fn(|k| v[i * ORDERS + k]) };
-        let r = &v[4 * ORDERS..];
+        let r = &v[5 * ORDERS..];
         if r[4] != 0.0 && r[4] != 1.0 {
             return Err("state holds a corrupt transmission-error spectrum".into());
         }
@@ -153,6 +231,7 @@ impl Spectrum {
             im: take(1),
             unit_re: take(2),
             unit_im: take(3),
+            last_angles: take(4),
             integral: r[0],
             span: r[1],
             last_angle: r[2],
