@@ -157,10 +157,10 @@ impl Spectrum {
     pub fn add_at(&mut self, phi: f64, angles: [f64; ORDERS], e: f64) {
         if self.started {
             let d = phi - self.last_angle;
-            for k in 0..ORDERS {
-                let (s1, c1) = angles[k].sin_cos();
-                let (s0, c0) = self.last_angles[k].sin_cos();
-                // exp(-i k phi) = cos - i sin
+            for (k, (now, before)) in angles.iter().zip(self.last_angles).enumerate() {
+                let (s1, c1) = now.sin_cos();
+                let (s0, c0) = before.sin_cos();
+                // exp(-i theta_k) = cos - i sin
                 self.re[k] += 0.5 * d * (e * c1 + self.last_value * c0);
                 self.im[k] -= 0.5 * d * (e * s1 + self.last_value * s0);
                 self.unit_re[k] += 0.5 * d * (c1 + c0);
