@@ -294,6 +294,24 @@
          description="Mass of one roller: a steel cylinder of the pitch diameter over the threads and both gears, plus two journals one diameter long"/>
     <Var name="maxLoad" type="Real" unit="N" displayUnit="kN" causality="parameter" variability="fixed" min="0"
          start="60 kN" description="Largest stage load of the precomputed force-deflection curve; beyond it the curve is extended with its last tangent stiffness (a warning is logged)"/>
+    <Var name="leadAccuracyClass" type="Integer" causality="parameter" variability="fixed" min="0" max="10"
+         start="0" description="ISO 3408-3 tolerance class of screw and nut threads: 0 uses the lead-error parameters below as set (default: perfect threads); 1, 3, 5 (positioning classes P1, P3, P5) or 7, 9, 10 (transport classes T7, T9, T10) set both members to the class's worst case: a cumulative deviation of v_300p per 300 mm and, for P classes, a once-per-revolution deviation of peak to peak v_2pi p (see the documentation, Lead errors)"/>
+    <Var name="screwLeadDeviation" type="Real" unit="1" causality="parameter" variability="fixed" min="-1e-3" max="1e-3"
+         start="0" description="Cumulative lead deviation of the screw thread: axial error per axial length (ISO 3408-3's travel deviation over 300 mm divided by 300 mm; 0: perfect). Enters the thread approach of every roller at its contact (see the documentation, Lead errors)"/>
+    <Var name="screwLeadErrorAmplitude" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="0" max="1e-3"
+         start="0" description="Amplitude of the periodic lead deviation of the screw thread within one revolution, a sin(order chi + phase) of the material angle chi (half of ISO 3408-3's travel variation within one revolution, v_2pi; 0: perfect)"/>
+    <Var name="screwLeadErrorOrder" type="Integer" causality="parameter" variability="fixed" min="1" max="1000"
+         start="1" description="Harmonic order of the periodic lead deviation of the screw thread per revolution"/>
+    <Var name="screwLeadErrorPhase" type="Real" unit="rad" displayUnit="deg" causality="parameter" variability="fixed"
+         start="0" description="Phase of the periodic lead deviation of the screw thread"/>
+    <Var name="nutLeadDeviation" type="Real" unit="1" causality="parameter" variability="fixed" min="-1e-3" max="1e-3"
+         start="0" description="Cumulative lead deviation of the nut thread: axial error per axial length (ISO 3408-3's travel deviation over 300 mm divided by 300 mm; 0: perfect). Enters the thread approach of every roller at its contact (see the documentation, Lead errors)"/>
+    <Var name="nutLeadErrorAmplitude" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="0" max="1e-3"
+         start="0" description="Amplitude of the periodic lead deviation of the nut thread within one revolution, a sin(order chi + phase) of the material angle chi (half of ISO 3408-3's travel variation within one revolution, v_2pi; 0: perfect)"/>
+    <Var name="nutLeadErrorOrder" type="Integer" causality="parameter" variability="fixed" min="1" max="1000"
+         start="1" description="Harmonic order of the periodic lead deviation of the nut thread per revolution"/>
+    <Var name="nutLeadErrorPhase" type="Real" unit="rad" displayUnit="deg" causality="parameter" variability="fixed"
+         start="0" description="Phase of the periodic lead deviation of the nut thread"/>
     <Var name="axialStiffness" type="Real" unit="N/m" displayUnit="N/um" causality="output" variability="continuous"
          inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Dynamics @Material"
          description="Tangent axial stiffness of the stage's threads (all rollers, teeth, Hertz contacts and bodies) at the current thread load"/>

@@ -81,6 +81,91 @@ pub struct StageDesign {
     pub cage_inertia: f64,
     /// Largest stage load of the precomputed force-deflection curve [N].
     pub max_load: f64,
+    /// Lead errors of the screw's thread (perfect: [`LeadError::default`]).
+    pub screw_lead_error: LeadError,
+    /// Lead errors of the nut's thread.
+    pub nut_lead_error: LeadError,
+}
+
+/// Manufacturing lead error of a member's thread (fmu-pack/doc/physics.md, Lead errors): the
+/// flank at material axial position zeta and material angle chi lies axially off its
+/// nominal place by
+///   e = deviation zeta + amplitude sin(order chi + phase),
+/// a cumulative lead deviation (the thread stretched by `deviation` per unit length) and a
+/// periodic deviation within one revolution (ISO 3408-3's travel variation v_2pi is its peak
+/// to peak).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LeadError {
+    /// Cumulative lead deviation: axial error per axial length [-].
+    pub deviation: f64,
+    /// Amplitude of the periodic deviation [m].
+    pub amplitude: f64,
+    /// Harmonic order of the periodic deviation per member revolution [-].
+    pub order: i32,
+    /// Phase of the periodic deviation [rad].
+    pub phase: f64,
+}
+
+/// ISO 3408-3 tolerance classes as ball screw catalogues reproduce them: the permissible
+/// travel variation within 300 mm of travel, v_300p, and within one revolution, v_2pi p
+/// (defined for the positioning classes P1, P3 and P5 only) [m]. Our copy of the standard was
+/// not at hand; the catalogue values are cited in fmu-pack/doc/references.md.
+pub fn iso3408_class(class: i32) -> Option<(f64, f64)> {
+    Some(match class {
+        1 => (6e-6, 4e-6),
+        3 => (12e-6, 6e-6),
+        5 => (23e-6, 8e-6),
+        7 => (52e-6, 0.0),
+        9 => (130e-6, 0.0),
+        10 => (210e-6, 0.0),
+        _ => return None,
+    })
+}
+
+impl LeadError {
+    /// The worst case a tolerance class allows (see [`iso3408_class`]): the cumulative
+    /// deviation v_300p over 300 mm, and a once-per-revolution deviation of peak to peak
+    /// v_2pi p (amplitude v_2pi p / 2) at phase `phase`.
+    pub fn of_class(class: i32, phase: f64) -> Option<LeadError> {
+        iso3408_class(class).map(|(v300, v2pi)| LeadError {
+            deviation: v300 / 0.3,
+            amplitude: 0.5 * v2pi,
+            order: 1,
+            phase,
+        })
+    }
+
+    /// The axial error e [m] and its partial derivatives along the material angle chi [m/rad]
+    /// and the material axial position zeta [-].
+    #[inline(always)]
+    pub fn at(&self, chi: f64, zeta: f64) -> (f64, f64, f64) {
+        let k = self.order as f64;
+        let (s, c) = (k * chi + self.phase).sin_cos();
+        (
+            self.deviation * zeta + self.amplitude * s,
+            self.amplitude * k * c,
+            self.deviation,
+        )
+    }
+
+    /// The same error seen by the mean over n rollers equally spaced in angle: the periodic
+    /// part averages out unless its order is a multiple of n.
+    pub fn mean_over(&self, rollers: usize) -> LeadError {
+        let n = rollers.max(1) as i32;
+        LeadError {
+            amplitude: if self.order % n == 0 {
+                self.amplitude
+            } else {
+                0.0
+            },
+            ..*self
+        }
+    }
+
+    /// Whether the thread is perfect.
+    pub fn is_zero(&self) -> bool {
+        self.deviation == 0.0 && self.amplitude == 0.0
+    }
 }
 
 impl StageDesign {

@@ -50,10 +50,58 @@ pub struct DriveTrain<'a> {
     /// Drive speed below which the loss torque fades to zero with the speed (the friction
     /// law's static slip speed, turned into drive speed through the lead) [rad/s].
     pub loss_speed: [f64; MAX_STAGES],
+    /// Lead errors of each stage's threads as the lumped model sees them (none: perfect).
+    pub errors: [Option<LumpedLeadErrors>; MAX_STAGES],
     /// Drive and load inputs, held over the step.
     pub held: Held,
     /// End stops of the last member (the translating member) against the frame.
     pub stops: EndStops,
+}
+
+/// The lead errors of a stage in the lumped model's terms: the rollers' mean of each member's
+/// error (design.rs LeadError::mean_over) at the rigid kinematics, the first roller at orbit
+/// angle c phi, so that the member's material angle at the contact is (c - r_m) phi (r_m = 1
+/// when the member turns with the drive) and its material axial position is the stage's
+/// travel zeta = x_i - x_(i-1) for the member the rollers do not travel with (0 for the
+/// carrier). The stage's rigid position moves by delta = s (e_N - e_S), s = +1 where the screw
+/// translates, -1 where the nut does (the roller level's u_s + u_n = (z_S - z_N) - rigid +
+/// e_S - e_N, fmu-pack/doc/physics.md, Lead errors).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LumpedLeadErrors {
+    /// The screw's error, mean over the rollers.
+    pub screw: crate::design::LeadError,
+    /// The nut's.
+    pub nut: crate::design::LeadError,
+    /// Orbit per drive rotation c [-].
+    pub orbit: f64,
+    /// Rotation of screw and nut per drive rotation (1 or 0) [-].
+    pub screw_turns: f64,
+    /// Nut [-].
+    pub nut_turns: f64,
+    /// The rollers travel with the nut (standard) or with the screw (inverted).
+    pub carrier_is_nut: bool,
+    /// s: +1 where the screw translates, -1 where the nut does [-].
+    pub sign: f64,
+}
+
+impl LumpedLeadErrors {
+    /// delta [m], d delta / d phi [m/rad] and d delta / d zeta [-] at drive angle phi and
+    /// stage travel zeta.
+    pub fn at(&self, phi: f64, zeta: f64) -> (f64, f64, f64) {
+        let (ws, wn) = if self.carrier_is_nut {
+            (1.0, 0.0)
+        } else {
+            (0.0, 1.0)
+        };
+        let (cs, cn) = (self.orbit - self.screw_turns, self.orbit - self.nut_turns);
+        let (es, es_chi, es_zeta) = self.screw.at(cs * phi, ws * zeta);
+        let (en, en_chi, en_zeta) = self.nut.at(cn * phi, wn * zeta);
+        (
+            self.sign * (en - es),
+            self.sign * (en_chi * cn - es_chi * cs),
+            self.sign * (en_zeta * wn - es_zeta * ws),
+        )
+    }
 }
 
 /// Drive and load over one communication step: inputs held, the drive's causality and
@@ -146,6 +194,16 @@ pub struct Snapshot {
     pub stored_energy: f64,
 }
 
+/// Per stage: deflection u, its rate, the thread force, and the lead errors' d delta / d phi
+/// and d delta / d zeta (zero for perfect threads).
+struct StageForces {
+    u: [f64; MAX_STAGES],
+    ud: [f64; MAX_STAGES],
+    f: [f64; MAX_STAGES],
+    du_dphi: [f64; MAX_STAGES],
+    g: [f64; MAX_STAGES],
+}
+
 impl DriveTrain<'_> {
     /// Friction torque of stage i on the drive, a lossy gear (Pelchen, Schweiger and Otter):
     /// with the ideal torque T = L F / (2 pi), the loss is |T| sgn(omega) (1/eta - 1) while
@@ -174,29 +232,40 @@ impl DriveTrain<'_> {
         self.held.drive_speed(t, y)
     }
 
-    /// Deflections, deflection rates and forces of the stages.
-    fn stage_forces(
-        &self,
-        y: &[f64],
-        omega: f64,
-    ) -> ([f64; MAX_STAGES], [f64; MAX_STAGES], [f64; MAX_STAGES]) {
-        let (mut u, mut ud, mut f) = ([0.0; MAX_STAGES], [0.0; MAX_STAGES], [0.0; MAX_STAGES]);
+    /// Deflections, deflection rates and forces of the stages, and the lead errors' partial
+    /// derivatives of the deflection, d delta / d phi and d delta / d zeta.
+    fn stage_forces(&self, y: &[f64], omega: f64) -> StageForces {
+        let mut sf = StageForces {
+            u: [0.0; MAX_STAGES],
+            ud: [0.0; MAX_STAGES],
+            f: [0.0; MAX_STAGES],
+            du_dphi: [0.0; MAX_STAGES],
+            g: [0.0; MAX_STAGES],
+        };
         let (mut x_prev, mut v_prev) = (0.0, 0.0);
         for i in 0..self.stages {
             let turn = self.lead[i] / (2.0 * PI);
-            u[i] = x_prev + turn * y[PHI] - y[x(i)];
-            ud[i] = v_prev + turn * omega - y[v(i)];
-            f[i] = self.curve[i].force(u[i]).0 + self.damping[i] * ud[i];
+            sf.u[i] = x_prev + turn * y[PHI] - y[x(i)];
+            sf.ud[i] = v_prev + turn * omega - y[v(i)];
+            if let Some(e) = &self.errors[i] {
+                let (d, d_phi, g) = e.at(y[PHI], y[x(i)] - x_prev);
+                sf.u[i] += d;
+                sf.ud[i] += d_phi * omega + g * (y[v(i)] - v_prev);
+                sf.du_dphi[i] = d_phi;
+                sf.g[i] = g;
+            }
+            sf.f[i] = self.curve[i].force(sf.u[i]).0 + self.damping[i] * sf.ud[i];
             x_prev = y[x(i)];
             v_prev = y[v(i)];
         }
-        (u, ud, f)
+        sf
     }
 
     /// The output quantities at time `t` [s] and state `y`.
     pub fn snapshot(&self, t: f64, y: &[f64]) -> Snapshot {
         let omega = self.drive_speed(t, y);
-        let (u, _, f) = self.stage_forces(y, omega);
+        let sf = self.stage_forces(y, omega);
+        let (u, f) = (sf.u, sf.f);
         let mut s = Snapshot {
             ramp: self.ramp(t),
             drive_speed: omega,
@@ -206,7 +275,7 @@ impl DriveTrain<'_> {
         s.deflection[..n].copy_from_slice(&u[..n]);
         s.thread_force[..n].copy_from_slice(&f[..n]);
         for i in 0..n {
-            let ideal = self.lead[i] * f[i] / (2.0 * PI);
+            let ideal = self.lead[i] * f[i] / (2.0 * PI) + sf.du_dphi[i] * f[i];
             s.drive_torque += ideal + self.loss_torque(i, ideal, omega);
             s.rigid_position += self.lead[i] * y[PHI] / (2.0 * PI);
             s.stored_energy += self.curve[i].energy(u[i]) + 0.5 * self.mass[i] * y[v(i)] * y[v(i)];
@@ -247,13 +316,16 @@ impl OdeSystem for DriveTrain<'_> {
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
         let r = self.ramp(t);
         let omega = self.drive_speed(t, y);
-        let (_, ud, f) = self.stage_forces(y, omega);
+        let sf = self.stage_forces(y, omega);
+        let (ud, f) = (sf.ud, sf.f);
         let s = self.stages;
         let mut torque = 0.0;
         let mut dissipation = 0.0;
         for i in 0..s {
+            // Stage i pushes member i with f_i (1 - g_i), stage i + 1 pulls it back with
+            // f_(i+1) (1 - g_(i+1)) (g = 0 for perfect threads: the forces as before).
             let mut next = if i + 1 < s {
-                f[i + 1]
+                f[i + 1] * (1.0 - sf.g[i + 1])
             } else {
                 -r * self.held.external_force
             };
@@ -265,8 +337,8 @@ impl OdeSystem for DriveTrain<'_> {
                 }
             }
             dy[x(i)] = y[v(i)];
-            dy[v(i)] = (f[i] - next) / self.mass[i];
-            let ideal = self.lead[i] * f[i] / (2.0 * PI);
+            dy[v(i)] = (f[i] * (1.0 - sf.g[i]) - next) / self.mass[i];
+            let ideal = self.lead[i] * f[i] / (2.0 * PI) + sf.du_dphi[i] * f[i];
             let loss = self.loss_torque(i, ideal, omega);
             torque += ideal + loss;
             dissipation += self.damping[i] * ud[i] * ud[i] + loss * omega;

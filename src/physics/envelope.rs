@@ -504,6 +504,8 @@ mod tests {
             cage_mass: 0.03,
             cage_inertia: 7e-6,
             max_load: 60e3,
+            screw_lead_error: Default::default(),
+            nut_lead_error: Default::default(),
         };
         let material = crate::design::Material {
             density: 7850.0,

@@ -19,7 +19,7 @@
 
 use crate::contact::Laws;
 use crate::design::{Material, StageDesign};
-use crate::drivetrain::{self, DriveTrain, Held, Snapshot, MAX_STAGES};
+use crate::drivetrain::{self, DriveTrain, Held, LumpedLeadErrors, Snapshot, MAX_STAGES};
 use crate::efficiency;
 use crate::envelope::{self, EndStops, LoadStats, StopContact};
 use crate::integrator::{Counters, Settings, StepFailure, MAX_DIM};
@@ -133,6 +133,8 @@ struct Built {
     /// load, not once per step and output (a pure function of the load: sharing it between
     /// snapshots changes no result).
     efficiency_cache: std::sync::Mutex<(f64, [(f64, f64); MAX_STAGES])>,
+    /// Each stage's lead errors in the lumped model's terms (None: perfect threads).
+    lumped_errors: [Option<LumpedLeadErrors>; MAX_STAGES],
 }
 
 impl Built {
@@ -381,6 +383,39 @@ impl Simulation {
             .map(|s| vec![RollerForces::default(); s.simulated])
             .collect();
         let method = assembly.method;
+        let mut lumped_errors = [None; MAX_STAGES];
+        for (i, st) in assembly.stages.iter().enumerate() {
+            let d = &st.design;
+            if d.screw_lead_error.is_zero() && d.nut_lead_error.is_zero() {
+                continue;
+            }
+            let n = d.roller_count.max(1) as usize;
+            let lay = &st.layout;
+            let turns = |r: rollers::Rotation| {
+                if r == rollers::Rotation::Fixed {
+                    0.0
+                } else {
+                    1.0
+                }
+            };
+            let (ds, dr) = (d.screw_pitch_diameter, d.roller_pitch_diameter);
+            let orbit = if lay.screw.rotation == rollers::Rotation::Fixed {
+                crate::kinematics::inverted_roller_speeds(1.0, ds, dr).orbit
+            } else {
+                crate::kinematics::standard_roller_speeds(1.0, ds, dr).orbit
+            };
+            lumped_errors[i] = Some(LumpedLeadErrors {
+                screw: d.screw_lead_error.mean_over(n),
+                nut: d.nut_lead_error.mean_over(n),
+                orbit,
+                screw_turns: turns(lay.screw.rotation),
+                nut_turns: turns(lay.nut.rotation),
+                carrier_is_nut: lay.carrier_is_nut,
+                // The member the rollers travel with is the one that translates against the
+                // other (standard: the nut, inverted: the screw).
+                sign: if lay.carrier_is_nut { -1.0 } else { 1.0 },
+            });
+        }
         // The orders of the first stage (the two-stage's stages share their kinematics).
         let orders = spectrum::orders(&assembly.stages[0].design, &assembly.stages[0].layout);
         let allowable = assembly.material.allowable_pressure;
@@ -404,6 +439,7 @@ impl Simulation {
                 static_capacity,
                 dynamic_rating,
                 efficiency_cache: std::sync::Mutex::new((f64::NAN, [(1.0, 1.0); MAX_STAGES])),
+                lumped_errors,
             }),
             traj: Trajectory::new(dim, method, settings),
             start_time: 0.0,
@@ -762,6 +798,7 @@ fn drive_view<'a>(built: &'a Built, start_time: f64, held: &Held) -> DriveTrain<
         mass: [0.0; MAX_STAGES],
         efficiency: [(1.0, 1.0); MAX_STAGES],
         loss_speed: [1.0; MAX_STAGES],
+        errors: built.lumped_errors,
         held: Held {
             start_time,
             ..*held

@@ -148,6 +148,27 @@ pub fn stage_design(s: &groups::Stage) -> physics::design::StageDesign {
         cage_mass: s.cage_mass,
         cage_inertia: s.cage_inertia,
         max_load: s.max_load,
+        // A tolerance class, when chosen, stands for the member's own lead-error parameters.
+        screw_lead_error: physics::design::LeadError::of_class(
+            s.lead_accuracy_class,
+            s.screw_lead_error_phase,
+        )
+        .unwrap_or(physics::design::LeadError {
+            deviation: s.screw_lead_deviation,
+            amplitude: s.screw_lead_error_amplitude,
+            order: s.screw_lead_error_order,
+            phase: s.screw_lead_error_phase,
+        }),
+        nut_lead_error: physics::design::LeadError::of_class(
+            s.lead_accuracy_class,
+            s.nut_lead_error_phase,
+        )
+        .unwrap_or(physics::design::LeadError {
+            deviation: s.nut_lead_deviation,
+            amplitude: s.nut_lead_error_amplitude,
+            order: s.nut_lead_error_order,
+            phase: s.nut_lead_error_phase,
+        }),
     }
 }
 
@@ -587,6 +608,14 @@ impl<V: Mechanism> Model<V> {
         positive(&format!("{p}cageMass"), s.cage_mass)?;
         positive(&format!("{p}cageInertia"), s.cage_inertia)?;
         positive(&format!("{p}gearImpactDuration"), s.gear_impact_duration)?;
+        if s.lead_accuracy_class != 0
+            && physics::design::iso3408_class(s.lead_accuracy_class).is_none()
+        {
+            return Err(format!(
+                "{p}leadAccuracyClass {} is not an ISO 3408-3 class: 0 (the lead-error parameters as set), 1, 3, 5 (P) or 7, 9, 10 (T)",
+                s.lead_accuracy_class
+            ));
+        }
         let pair = gear::GearPair {
             module: s.gear_module,
             roller_teeth: s.roller_gear_teeth,

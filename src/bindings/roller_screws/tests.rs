@@ -1524,3 +1524,147 @@ fn a_step_beyond_the_contact_law_is_not_started_and_the_model_stays() {
     m.step(t + 1e-3).unwrap();
     assert_relative_eq!(m.time(), t + 1e-3, max_relative = 1e-12);
 }
+
+// ---- Lead errors (issue 10 item 1) ----
+
+/// The inverted default with its nut's lead errors set, in model `model`, run to the end of
+/// the default experiment at 1e-3 s: (change of the transmission error after the ramp, the
+/// travel after the ramp, the spectrum's roller-pass amplitude, the per-roller nut contact
+/// forces at the end).
+fn inverted_with_nut_error(
+    model: i32,
+    deviation: f64,
+    amplitude: f64,
+    order: i32,
+) -> (f64, f64, f64, Vec<f64>) {
+    let mut m = roller::<inv::Values>(model);
+    m.values.stage.nut_lead_deviation = deviation;
+    m.values.stage.nut_lead_error_amplitude = amplitude;
+    m.values.stage.nut_lead_error_order = order;
+    m.initialize(0.0).unwrap();
+    run(&mut m, 0.1, 1e-3);
+    let (te1, x1) = (
+        m.values.transmission.transmission_error,
+        m.values.load.position,
+    );
+    run(&mut m, 0.2, 1e-3);
+    let forces = m.values.roller.roller_nut_contact_force[..9].to_vec();
+    (
+        m.values.transmission.transmission_error - te1,
+        m.values.load.position - x1,
+        m.values.transmission.transmission_error_roller_pass_order,
+        forces,
+    )
+}
+
+#[test]
+fn a_cumulative_lead_deviation_adds_its_share_of_the_travel() {
+    // Independent estimate, rigid kinematics: a nut thread stretched by eps per unit length
+    // moves the inverted screw (1 + eps) L per nut revolution instead of L, so the transmission
+    // error grows by eps x over the travel x (here over the window after the ramp, at constant
+    // load). The lumped model and the roller level both.
+    let eps = 2e-4;
+    for model in [0, 1] {
+        let (te0, x0, _, _) = inverted_with_nut_error(model, 0.0, 0.0, 1);
+        let (te, x, _, _) = inverted_with_nut_error(model, eps, 0.0, 1);
+        assert_relative_eq!(x, x0, max_relative = 1e-3);
+        assert_relative_eq!(te - te0, eps * x, max_relative = 1e-2);
+    }
+    // The standard PRSM's rollers travel with the nut: the screw's thread, which they move
+    // along, carries the cumulative error there, with the same effect.
+    for model in [0, 1] {
+        let run_with = |deviation: f64| {
+            let mut m = roller::<std_::Values>(model);
+            m.values.stage.screw_lead_deviation = deviation;
+            m.initialize(0.0).unwrap();
+            run(&mut m, 0.1, 1e-3);
+            let (te1, x1) = (
+                m.values.transmission.transmission_error,
+                m.values.load.position,
+            );
+            run(&mut m, 0.2, 1e-3);
+            (
+                m.values.transmission.transmission_error - te1,
+                m.values.load.position - x1,
+            )
+        };
+        let ((te0, _), (te, x)) = (run_with(0.0), run_with(eps));
+        assert_relative_eq!(te - te0, eps * x, max_relative = 1e-2);
+    }
+}
+
+#[test]
+fn a_periodic_lead_error_at_a_multiple_of_the_roller_count_shows_at_the_roller_pass_order() {
+    // A nut lead error A sin(9 chi) on the nine-roller inverted design: every roller meets the
+    // same error at once, at the nut's material angle (c - 1) phi, so the screw follows it,
+    // A at order 9 |1 - c| = 3.375 per drive revolution, the roller-pass order (quasi-static:
+    // 67 Hz against the axial natural frequency of about 2 kHz). Order 1 instead averages out
+    // over the rollers in the mean load path: the lumped model sees nothing of it, and with
+    // every roller the transmission error moves far less than A while the rollers share the
+    // load unevenly.
+    let a = 1e-6;
+    for model in [0, 1] {
+        let (_, _, amp, _) = inverted_with_nut_error(model, 0.0, a, 9);
+        assert_relative_eq!(amp, a, max_relative = 5e-2);
+    }
+    let (_, _, amp0, _) = inverted_with_nut_error(0, 0.0, a, 1);
+    assert!(amp0 < 1e-3 * a, "{amp0}");
+    let (_, _, _, even) = inverted_with_nut_error(2, 0.0, 0.0, 1);
+    let (_, _, amp2, uneven) = inverted_with_nut_error(2, 0.0, 5.0 * a, 1);
+    let spread = |f: &[f64]| {
+        let (lo, hi) = f
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
+        (hi - lo) / (hi + lo) * 2.0
+    };
+    assert!(spread(&even) < 0.02, "{even:?}");
+    assert!(spread(&uneven) > 0.1, "{uneven:?}");
+    assert!(amp2 < 0.2 * a, "{amp2}");
+}
+
+#[test]
+fn lead_errors_keep_the_energy_account_closed() {
+    // The errors enter the thread approach, and every generalized force is its gradient (the
+    // lumped model's drive torque and member forces included): the account still closes.
+    for model in [0, 1] {
+        let mut m = roller::<inv::Values>(model);
+        m.values.stage.nut_lead_deviation = 2e-4;
+        m.values.stage.nut_lead_error_amplitude = 2e-6;
+        m.values.stage.nut_lead_error_order = 9;
+        m.values.stage.screw_lead_error_amplitude = 1e-6;
+        m.values.stage.screw_lead_error_order = 18;
+        m.initialize(0.0).unwrap();
+        run(&mut m, 0.15, 1e-4);
+        let r = energy_residual(&mut m);
+        assert!(r.abs() < 1e-6, "model {model}: relative residual {r}");
+    }
+}
+
+#[test]
+fn an_iso_3408_class_sets_the_lead_errors() {
+    // Class P3: v_300p = 12 um, so a cumulative deviation of 12 um / 300 mm on screw and nut;
+    // in the inverted PRSM the rollers travel with the screw, so only the nut's counts: the
+    // transmission error grows by 4e-5 of the travel (lumped model). A class that ISO 3408-3
+    // does not have is refused.
+    let run_with = |class: i32| {
+        let mut m = lumped::<inv::Values>();
+        m.values.stage.lead_accuracy_class = class;
+        m.initialize(0.0).unwrap();
+        run(&mut m, 0.1, 1e-3);
+        let (te1, x1) = (
+            m.values.transmission.transmission_error,
+            m.values.load.position,
+        );
+        run(&mut m, 0.2, 1e-3);
+        (
+            m.values.transmission.transmission_error - te1,
+            m.values.load.position - x1,
+        )
+    };
+    let ((te0, _), (te, x)) = (run_with(0), run_with(3));
+    assert_relative_eq!(te - te0, 12e-6 / 0.3 * x, max_relative = 1e-2);
+    let mut m = lumped::<inv::Values>();
+    m.values.stage.lead_accuracy_class = 4;
+    let e = m.initialize(0.0).unwrap_err();
+    assert!(e.contains("leadAccuracyClass 4"), "{e}");
+}

@@ -126,6 +126,13 @@ impl Stage {
             thread_damping: 2.0 * s.axial_damping / n as f64,
             tan_beta: s.flank_angle.tan(),
             thread_clearance: s.thread_clearance,
+            lead_errors: [s.screw_lead_error, s.nut_lead_error].map(|e| {
+                if simulated_all {
+                    e
+                } else {
+                    e.mean_over(n)
+                }
+            }),
             flanks: [true, false].map(|screw| {
                 let pair = flank_pair(s, lay, screw);
                 [1.0, -1.0].map(|sg| {

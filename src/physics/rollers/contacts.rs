@@ -42,6 +42,8 @@ struct StageLoad {
 /// Positions and rates of one roller, the orbit angle taken from its home position.
 #[derive(Clone, Copy)]
 struct Pose {
+    /// Home orbit angle of the roller (the orbit angle `al` is taken from it) [rad].
+    home: f64,
     al: f64,
     ald: f64,
     ps: f64,
@@ -60,6 +62,7 @@ impl Pose {
     #[inline(always)]
     fn read(y: &[f64], o: usize, home: f64) -> Pose {
         Pose {
+            home,
             al: y[o + roller::ORBIT] - home,
             ald: y[o + roller::ORBIT_RATE],
             ps: y[o + roller::SPIN],
@@ -246,6 +249,24 @@ impl RollerTrain<'_> {
                 (
                     p.z - m.z + (lr * (a - p.ps) - ln * (a - m.theta)) / TAU,
                     p.zd - m.vz + (lr * (ad - p.psd) - ln * (ad - m.omega)) / TAU,
+                )
+            };
+            // Lead errors of the member's thread (design.rs LeadError): the flank lies off by
+            // e(chi, zeta) at the contact's material angle chi = a - th_m and axial position
+            // zeta = z + xi - z_m; the screw's enters u_s as +e, the nut's u_n as -e.
+            let err = &st.lead_errors[usize::from(!screw)];
+            let (u, ud, da, dm, dz, dzm) = if err.is_zero() {
+                (u, ud, da, dm, dz, dzm)
+            } else {
+                let sigma = if screw { 1.0 } else { -1.0 };
+                let (e, e_chi, e_zeta) = err.at(p.home + a - m.theta, p.z + xi - m.z);
+                (
+                    u + sigma * e,
+                    ud + sigma * (e_chi * (ad - m.omega) + e_zeta * (p.zd - m.vz)),
+                    da + sigma * e_chi,
+                    dm - sigma * e_chi,
+                    dz + sigma * e_zeta,
+                    dzm - sigma * e_zeta,
                 )
             };
             out.deflection += wh * u;

@@ -232,6 +232,10 @@ pub struct Stage {
     pub tan_beta: f64,
     /// Axial play of each thread contact between its two flanks [m].
     pub thread_clearance: f64,
+    /// Lead errors of the screw's and the nut's thread; with a representative roller, their
+    /// mean over the rollers (the periodic part only where its order is a multiple of the
+    /// roller count).
+    pub lead_errors: [crate::design::LeadError; 2],
     /// Flank contact kinematics: screw side, nut side; flank +1, flank -1.
     pub flanks: [[FlankKinematics; 2]; 2],
     /// Radius of one thread contact's patch for the spin friction per cube root of the
