@@ -95,7 +95,7 @@ def _time_mean(t, y):
     return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)) / (t[-1] - t[0]))
 
 
-def simulate(fmu_path, rpm, load_newton, interval_scale=1.0):
+def simulate(fmu_path, rpm, load_newton, interval_scale=1.0, extra=None):
     """Raw fmpy result of one case and its ramp duration. interval_scale > 1 coarsens the
     communication step (fewer output points; the FMU's own TE statistics come from every
     accepted integrator step either way)."""
@@ -104,7 +104,7 @@ def simulate(fmu_path, rpm, load_newton, interval_scale=1.0):
     r = simulate_fmu(
         str(fmu_path),
         start_values={"drive.speedCommand": omega, "load.force": -float(load_newton),
-                      "ramp.duration": ramp},
+                      "ramp.duration": ramp, **(extra or {})},
         stop_time=2 * ramp,
         output_interval=BASE_INTERVAL * (1200.0 / rpm) * interval_scale,
         output=OUTPUTS,
@@ -161,9 +161,9 @@ def summarize(r, rpm, load_newton, ramp):
     return res
 
 
-def run_case(fmu_path, rpm, load_newton, interval_scale=1.0):
+def run_case(fmu_path, rpm, load_newton, interval_scale=1.0, extra=None):
     """Simulates one case of the matrix and returns its summary dict (see summarize)."""
-    r, ramp = simulate(fmu_path, rpm, load_newton, interval_scale)
+    r, ramp = simulate(fmu_path, rpm, load_newton, interval_scale, extra)
     return summarize(r, rpm, load_newton, ramp)
 
 
@@ -193,13 +193,14 @@ def settled_baseline(fmu_path, revolutions=10, last=2):
             "te_at_paper_end_um": float(r["transmissionError"][i_end] * 1e6)}
 
 
-def run_cases(fmu_path, interval_scale=1.0):
-    """The seven cases of seed 002 Table 4, in its order, each with its wall time."""
+def run_cases(fmu_path, interval_scale=1.0, extra=None):
+    """The seven cases of seed 002 Table 4, in its order, each with its wall time; `extra`
+    start values on top (the accuracy-class variant)."""
     out = []
     for k, (rpm, load) in enumerate(CASES, 1):
         print(f"  case {k}/{len(CASES)}: {rpm} rpm, {load / 1e3:.0f} kN ...", end="", flush=True)
         t0 = time.perf_counter()
-        c = run_case(fmu_path, rpm, load, interval_scale)
+        c = run_case(fmu_path, rpm, load, interval_scale, extra)
         c["wall_s"] = time.perf_counter() - t0
         print(f" {c['wall_s']:.1f} s", flush=True)
         out.append(c)
@@ -435,6 +436,33 @@ def _table(header, rows):
 
 def _case_label(c):
     return f"{c['rpm']:.0f} rpm / {c['load_N'] / 1e3:.0f} kN"
+
+
+ACCURACY = "leadAccuracyClass = 3: 12 µm per 300 mm cumulative, 6 µm once-per-revolution peak to peak; gears perfect"
+
+
+def accuracy_markdown(perfect, p3):
+    """The transmission error of the matrix with perfect threads and with class P3 lead errors
+    beside the paper's Tables 5 and 6 (the FMU's statistics from every accepted step)."""
+    rows = []
+    for a, b in zip(perfect, p3):
+        key = (a["rpm"], a["load_N"])
+        paper = PAPER_TE_SPEED.get(a["rpm"]) if a["load_N"] == 20000.0 else None
+        if a["rpm"] == 1200:
+            paper = PAPER_TE_LOAD.get(a["load_N"], paper)
+        rows.append([f"{key[0]} rpm, {key[1] / 1e3:.0f} kN", f"{a['te_fmu_p2p_um']:.4f}",
+                     f"{b['te_fmu_p2p_um']:.4f}", f"{b['te_fmu_mean_um']:.3f}" if "te_fmu_mean_um" in b else "-",
+                     f"{paper[2]:.2f}" if paper else "-"])
+    text = ["## The transmission error with lead errors (ISO 3408-3 class P3)", "",
+            f"The seven cases again with {ACCURACY} (the FMU's statistics over every accepted integrator "
+            "step after the ramp, communication step 4 times the one above). A representative roller "
+            "stands for the mean over the nine rollers, in which the once-per-revolution part averages "
+            "out; what the class adds is the cumulative deviation of the nut thread the rollers move "
+            "along, a drift of 4e-5 of the travel over the window. Gear accuracy grades, run-out, "
+            "discrete thread engagement and member compliance are not modelled yet.", "",
+            _table(["case", "TE peak to peak, perfect [µm]", "with P3 [µm]", "mean with P3 [µm]",
+                    "paper, Tables 5/6 [µm]"], rows), ""]
+    return "\n".join(text) + "\n"
 
 
 def markdown(cases, total_wall=None, settled=None):
@@ -775,11 +803,15 @@ def main():
     wall = time.perf_counter() - t0
     print("  baseline run on for 10 revolutions (is the window steady?) ...", flush=True)
     settled = settled_baseline(fmu_dir / f"{NAME}.fmu")
+    print(f"  again with ISO 3408-3 class P3 lead errors on screw and nut ({ACCURACY}) ...", flush=True)
+    accurate = run_cases(fmu_dir / f"{NAME}.fmu", 4.0, {"leadAccuracyClass": 3})
     write_csv(cases, out / "case_matrix.csv")
     print("  TwoStageRollerScrew and RollerScrew against their kinematics ...", flush=True)
-    data = {"cases": cases, "settled": settled, "trends": trends(cases), "wall_s": wall}
+    data = {"cases": cases, "settled": settled, "trends": trends(cases), "wall_s": wall,
+            "p3_cases": accurate}
     other = other_mechanisms(fmu_dir, data)
-    (out / "case_matrix.md").write_text(markdown(cases, wall, settled) + "\n" + other)
+    (out / "case_matrix.md").write_text(markdown(cases, wall, settled) + "\n" + accuracy_markdown(cases, accurate)
+                                        + "\n" + other)
     (out / "case_matrix.json").write_text(json.dumps(data, indent=1))
     plot(cases, out / f"{NAME}_case_matrix.png", settled)
     print(f"{NAME} case matrix: {len(CASES)} cases in {wall:.1f} s -> {out / 'case_matrix.csv'}, "
