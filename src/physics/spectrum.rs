@@ -25,8 +25,24 @@ pub const ORDERS: usize = 5;
 /// the thread-engagement order of a single-start roller), and the gear mesh (z_mating |g -
 /// omega_c / omega|, g = 1 when the gear member turns with the drive, 0 when it is fixed).
 pub fn orders(s: &StageDesign, layout: &RollerLayout) -> [f64; ORDERS] {
+    let (orbit, spin_rel, g) = stage_kinematics(s, layout);
+    [
+        1.0,
+        orbit,
+        s.roller_count.max(1) as f64 * (1.0 - orbit).abs(),
+        spin_rel.abs(),
+        s.mating_gear_teeth as f64 * (g - orbit).abs(),
+    ]
+}
+
+/// Orbit per drive rotation c, the rollers' absolute spin minus orbit per drive rotation
+/// (-spin with ring gears in the standard stage, +spin with the inverted stage's screw gears,
+/// as the rollers' initial state sets them), and g = 1 when the gear member turns with the
+/// drive, 0 when it is fixed.
+fn stage_kinematics(s: &StageDesign, layout: &RollerLayout) -> (f64, f64, f64) {
     let (ds, dr) = (s.screw_pitch_diameter, s.roller_pitch_diameter);
-    let k = if layout.screw.rotation == Rotation::Fixed {
+    let inverted = layout.screw.rotation == Rotation::Fixed;
+    let k = if inverted {
         kinematics::inverted_roller_speeds(1.0, ds, dr)
     } else {
         kinematics::standard_roller_speeds(1.0, ds, dr)
@@ -41,13 +57,7 @@ pub fn orders(s: &StageDesign, layout: &RollerLayout) -> [f64; ORDERS] {
     } else {
         1.0
     };
-    [
-        1.0,
-        k.orbit,
-        s.roller_count.max(1) as f64 * (1.0 - k.orbit).abs(),
-        k.spin.abs(),
-        s.mating_gear_teeth as f64 * (g - k.orbit).abs(),
-    ]
+    (k.orbit, if inverted { k.spin } else { -k.spin }, g)
 }
 
 /// How the orders' angles follow the state: with rollers, from the first roller's orbit
@@ -83,32 +93,13 @@ impl Angles {
 
 /// The angle basis of a stage's orders (see [`Angles`]).
 pub fn angles(s: &StageDesign, layout: &RollerLayout) -> Angles {
-    let (ds, dr) = (s.screw_pitch_diameter, s.roller_pitch_diameter);
-    let inverted = layout.screw.rotation == Rotation::Fixed;
-    let k = if inverted {
-        kinematics::inverted_roller_speeds(1.0, ds, dr)
-    } else {
-        kinematics::standard_roller_speeds(1.0, ds, dr)
-    };
-    let gear_member = if layout.internal_gears {
-        layout.nut.rotation
-    } else {
-        layout.screw.rotation
-    };
-    let g = if gear_member == Rotation::Fixed {
-        0.0
-    } else {
-        1.0
-    };
-    // Absolute spin per drive rotation minus the orbit: -spin with ring gears (standard),
-    // +spin with the screw's gears (inverted), as the rollers' initial state sets them.
-    let spin_rel = if inverted { k.spin } else { -k.spin };
+    let (orbit, spin_rel, g) = stage_kinematics(s, layout);
     Angles {
         rollers: s.roller_count.max(1) as f64,
         teeth: s.mating_gear_teeth as f64,
         gear_turns: g,
         spin_sign: spin_rel.signum(),
-        mesh_sign: (g - k.orbit).signum(),
+        mesh_sign: (g - orbit).signum(),
     }
 }
 

@@ -109,6 +109,22 @@ pub trait Mechanism: Store + Default + Clone + Send + 'static {
 pub use physics::rollers::{roller_inertia, RollerLayout};
 
 /// The physics design of a stage from its parameters.
+/// A member's lead error: a tolerance class, when chosen, stands for its own parameters.
+fn lead_error(
+    class: i32,
+    deviation: f64,
+    amplitude: f64,
+    order: i32,
+    phase: f64,
+) -> physics::design::LeadError {
+    physics::design::LeadError::of_class(class, phase).unwrap_or(physics::design::LeadError {
+        deviation,
+        amplitude,
+        order,
+        phase,
+    })
+}
+
 pub fn stage_design(s: &groups::Stage) -> physics::design::StageDesign {
     physics::design::StageDesign {
         screw_pitch_diameter: s.screw_pitch_diameter,
@@ -148,27 +164,20 @@ pub fn stage_design(s: &groups::Stage) -> physics::design::StageDesign {
         cage_mass: s.cage_mass,
         cage_inertia: s.cage_inertia,
         max_load: s.max_load,
-        // A tolerance class, when chosen, stands for the member's own lead-error parameters.
-        screw_lead_error: physics::design::LeadError::of_class(
+        screw_lead_error: lead_error(
             s.lead_accuracy_class,
+            s.screw_lead_deviation,
+            s.screw_lead_error_amplitude,
+            s.screw_lead_error_order,
             s.screw_lead_error_phase,
-        )
-        .unwrap_or(physics::design::LeadError {
-            deviation: s.screw_lead_deviation,
-            amplitude: s.screw_lead_error_amplitude,
-            order: s.screw_lead_error_order,
-            phase: s.screw_lead_error_phase,
-        }),
-        nut_lead_error: physics::design::LeadError::of_class(
+        ),
+        nut_lead_error: lead_error(
             s.lead_accuracy_class,
+            s.nut_lead_deviation,
+            s.nut_lead_error_amplitude,
+            s.nut_lead_error_order,
             s.nut_lead_error_phase,
-        )
-        .unwrap_or(physics::design::LeadError {
-            deviation: s.nut_lead_deviation,
-            amplitude: s.nut_lead_error_amplitude,
-            order: s.nut_lead_error_order,
-            phase: s.nut_lead_error_phase,
-        }),
+        ),
     }
 }
 

@@ -1542,19 +1542,30 @@ fn inverted_with_nut_error(
     m.values.stage.nut_lead_error_amplitude = amplitude;
     m.values.stage.nut_lead_error_order = order;
     m.initialize(0.0).unwrap();
-    run(&mut m, 0.1, 1e-3);
-    let (te1, x1) = (
-        m.values.transmission.transmission_error,
-        m.values.load.position,
-    );
-    run(&mut m, 0.2, 1e-3);
+    let (te, x) = change_after_the_ramp(&mut m);
     let forces = m.values.roller.roller_nut_contact_force[..9].to_vec();
     (
-        m.values.transmission.transmission_error - te1,
-        m.values.load.position - x1,
+        te,
+        x,
         m.values.transmission.transmission_error_roller_pass_order,
         forces,
     )
+}
+
+/// Runs an initialized model of a 0.1 s ramp to 0.2 s at 1e-3 s: the change of the
+/// transmission error and of the travel over the second half.
+fn change_after_the_ramp<V: Mechanism>(m: &mut Model<V>) -> (f64, f64) {
+    let te = |m: &Model<V>| {
+        let info = V::variables()
+            .iter()
+            .find(|i| i.name == "transmissionError")
+            .unwrap();
+        m.values.real(info.vr).unwrap()
+    };
+    run(m, 0.1, 1e-3);
+    let (te1, x1) = (te(m), m.values.load().position);
+    run(m, 0.2, 1e-3);
+    (te(m) - te1, m.values.load().position - x1)
 }
 
 #[test]
@@ -1577,16 +1588,7 @@ fn a_cumulative_lead_deviation_adds_its_share_of_the_travel() {
             let mut m = roller::<std_::Values>(model);
             m.values.stage.screw_lead_deviation = deviation;
             m.initialize(0.0).unwrap();
-            run(&mut m, 0.1, 1e-3);
-            let (te1, x1) = (
-                m.values.transmission.transmission_error,
-                m.values.load.position,
-            );
-            run(&mut m, 0.2, 1e-3);
-            (
-                m.values.transmission.transmission_error - te1,
-                m.values.load.position - x1,
-            )
+            change_after_the_ramp(&mut m)
         };
         let ((te0, _), (te, x)) = (run_with(0.0), run_with(eps));
         assert_relative_eq!(te - te0, eps * x, max_relative = 1e-2);
@@ -1650,16 +1652,7 @@ fn an_iso_3408_class_sets_the_lead_errors() {
         let mut m = lumped::<inv::Values>();
         m.values.stage.lead_accuracy_class = class;
         m.initialize(0.0).unwrap();
-        run(&mut m, 0.1, 1e-3);
-        let (te1, x1) = (
-            m.values.transmission.transmission_error,
-            m.values.load.position,
-        );
-        run(&mut m, 0.2, 1e-3);
-        (
-            m.values.transmission.transmission_error - te1,
-            m.values.load.position - x1,
-        )
+        change_after_the_ramp(&mut m)
     };
     let ((te0, _), (te, x)) = (run_with(0), run_with(3));
     assert_relative_eq!(te - te0, 12e-6 / 0.3 * x, max_relative = 1e-2);
