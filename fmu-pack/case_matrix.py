@@ -66,7 +66,8 @@ OUTPUTS = [
     "journalForceLeft", "journalForceRight", "rollerOrbitSpeed", "rollerSpinSpeed", "cageSpeed",
     "load.velocity", "drive.torque", "drive.speed", "transmissionError",
     "transmissionErrorMin", "transmissionErrorMax", "transmissionErrorPeakToPeak",
-    "transmissionErrorMean", "energy.efficiency", "energy.driveWork", "energy.loadWork",
+    "transmissionErrorMean", "transmissionErrorRollerPassOrder", "transmissionErrorSpinOrder",
+    "transmissionErrorMeshOrder", "energy.efficiency", "energy.driveWork", "energy.loadWork",
     "energy.dissipated", "energy.stored", "ramp.factor",
 ]
 
@@ -143,6 +144,8 @@ def summarize(r, rpm, load_newton, ramp):
     res["te_fmu_max_um"] = float(r["transmissionErrorMax"][-1] * 1e6)
     res["te_fmu_p2p_um"] = float(r["transmissionErrorPeakToPeak"][-1] * 1e6)
     res["te_fmu_mean_um"] = float(r["transmissionErrorMean"][-1] * 1e6)
+    for key, name in (("te_pass_um", "RollerPass"), ("te_spin_um", "Spin"), ("te_mesh_um", "Mesh")):
+        res[key] = float(r[f"transmissionError{name}Order"][-1] * 1e6)
     res["efficiency"] = float(r["energy.efficiency"][-1])
     drive = float(r["energy.driveWork"][-1])
     res["drive_work_J"] = drive
@@ -450,8 +453,9 @@ def accuracy_markdown(perfect, p3):
         paper = PAPER_TE_SPEED.get(a["rpm"]) if a["load_N"] == 20000.0 else None
         if a["rpm"] == 1200:
             paper = PAPER_TE_LOAD.get(a["load_N"], paper)
-        rows.append([f"{key[0]} rpm, {key[1] / 1e3:.0f} kN", f"{a['te_fmu_p2p_um']:.4f}",
-                     f"{b['te_fmu_p2p_um']:.4f}", f"{b['te_fmu_mean_um']:.3f}" if "te_fmu_mean_um" in b else "-",
+        orders = lambda c: f"{c['te_pass_um']:.1e} / {c['te_spin_um']:.1e} / {c['te_mesh_um']:.1e}"  # noqa: E731
+        rows.append([f"{key[0]} rpm, {key[1] / 1e3:.0f} kN", f"{a['te_fmu_p2p_um']:.4f}", orders(a),
+                     f"{b['te_fmu_p2p_um']:.4f}", orders(b), f"{b['te_fmu_mean_um']:.3f}",
                      f"{paper[2]:.2f}" if paper else "-"])
     text = ["## The transmission error with lead errors (ISO 3408-3 class P3)", "",
             f"The seven cases again with {ACCURACY} (the FMU's statistics over every accepted integrator "
@@ -460,8 +464,8 @@ def accuracy_markdown(perfect, p3):
             "out; what the class adds is the cumulative deviation of the nut thread the rollers move "
             "along, a drift of 4e-5 of the travel over the window. Gear accuracy grades, run-out, "
             "discrete thread engagement and member compliance are not modelled yet.", "",
-            _table(["case", "TE peak to peak, perfect [µm]", "with P3 [µm]", "mean with P3 [µm]",
-                    "paper, Tables 5/6 [µm]"], rows), ""]
+            _table(["case", "TE peak to peak, perfect [µm]", "orders: roller pass / spin / mesh, perfect [µm]",
+                    "with P3 [µm]", "orders with P3 [µm]", "mean with P3 [µm]", "paper, Tables 5/6 [µm]"], rows), ""]
     return "\n".join(text) + "\n"
 
 

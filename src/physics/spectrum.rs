@@ -4,13 +4,13 @@
 //! interval).
 //!
 //! For an order k the window's Fourier coefficient over the drive angle phi is
-//!   S_k = integral (e - m) exp(-i k phi) dphi,   A_k = 2 |S_k| / Phi,
-//! with Phi the angle the window spans and m the window's mean of e over phi: the mean is
-//! taken out exactly (its own coefficient, integral exp(-i k phi) dphi, accumulated with the
-//! same trapezoids), so the transmission error's large static part does not leak into the
-//! orders when the window is not a whole number of periods. A trend across the window still
-//! leaks into the low orders. Trapezoidal in phi over the accepted steps (fmu-pack/doc/
-//! physics.md, Transmission error spectrum).
+//!   S_k = integral (e - a - b p) exp(-i k phi) dphi,   A_k = 2 |S_k| / Phi,
+//! with Phi the angle the window spans, p the angle from its start and a + b p the
+//! least-squares line of e over the window: mean and trend are taken out exactly (their own
+//! coefficients, summed with the same trapezoids), so neither the transmission error's large
+//! static part nor a drift across the window (a cumulative lead error, say) leaks into the
+//! orders when the window is not a whole number of periods. Trapezoidal in phi over the
+//! accepted steps (fmu-pack/doc/physics.md, Transmission error spectrum).
 
 use crate::design::StageDesign;
 use crate::kinematics;
@@ -107,15 +107,22 @@ pub fn angles(s: &StageDesign, layout: &RollerLayout) -> Angles {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Spectrum {
     orders: [f64; ORDERS],
-    /// Integral of e exp(-i k phi) dphi: real and imaginary parts.
+    /// Integral of e exp(-i theta_k) dphi: real and imaginary parts.
     re: [f64; ORDERS],
     im: [f64; ORDERS],
-    /// Integral of exp(-i k phi) dphi (for taking out the mean).
+    /// Integral of exp(-i theta_k) dphi and of p exp(-i theta_k) dphi (p = phi - phi_0, the
+    /// angle from the window's start), for taking out the mean and the trend.
     unit_re: [f64; ORDERS],
     unit_im: [f64; ORDERS],
-    /// Integral of e dphi, the angle spanned, and the last sample.
+    ramp_re: [f64; ORDERS],
+    ramp_im: [f64; ORDERS],
+    /// Integrals of e, p e and p^2 over dphi; the angle spanned; the window's start angle;
+    /// the last sample.
     integral: f64,
+    integral_pe: f64,
+    integral_p2: f64,
     span: f64,
+    start: f64,
     last_angle: f64,
     last_angles: [f64; ORDERS],
     last_value: f64,
@@ -148,6 +155,7 @@ impl Spectrum {
     pub fn add_at(&mut self, phi: f64, angles: [f64; ORDERS], e: f64) {
         if self.started {
             let d = phi - self.last_angle;
+            let (p1, p0) = (phi - self.start, self.last_angle - self.start);
             for (k, (now, before)) in angles.iter().zip(self.last_angles).enumerate() {
                 let (s1, c1) = now.sin_cos();
                 let (s0, c0) = before.sin_cos();
@@ -156,9 +164,15 @@ impl Spectrum {
                 self.im[k] -= 0.5 * d * (e * s1 + self.last_value * s0);
                 self.unit_re[k] += 0.5 * d * (c1 + c0);
                 self.unit_im[k] -= 0.5 * d * (s1 + s0);
+                self.ramp_re[k] += 0.5 * d * (p1 * c1 + p0 * c0);
+                self.ramp_im[k] -= 0.5 * d * (p1 * s1 + p0 * s0);
             }
             self.integral += 0.5 * d * (e + self.last_value);
+            self.integral_pe += 0.5 * d * (p1 * e + p0 * self.last_value);
+            self.integral_p2 += 0.5 * d * (p1 * p1 + p0 * p0);
             self.span += d;
+        } else {
+            self.start = phi;
         }
         self.started = true;
         self.last_angle = phi;
@@ -166,17 +180,30 @@ impl Spectrum {
         self.last_value = e;
     }
 
-    /// Amplitudes A_k = 2 |S_k| / Phi with the mean taken out [same unit as e]; zero until
-    /// the window spans an angle.
+    /// Amplitudes A_k = 2 |S_k| / Phi with the least-squares line a + b p over the window
+    /// taken out (its coefficients a U_k + b V_k) [same unit as e]; zero until the window
+    /// spans an angle.
     pub fn amplitudes(&self) -> [f64; ORDERS] {
-        if self.span.abs() <= 0.0 {
+        let phi = self.span;
+        if phi.abs() <= 0.0 {
             return [0.0; ORDERS];
         }
-        let mean = self.integral / self.span;
+        // Normal equations of the line over the window: [Phi, P1; P1, P2] [a; b] = [E0; E1],
+        // with P1 = integral p dphi = Phi^2 / 2 exactly for the trapezoids of a straight p.
+        let (p1, p2) = (0.5 * phi * phi, self.integral_p2);
+        let det = phi * p2 - p1 * p1;
+        let (a, b) = if det.abs() > 1e-12 * phi * p2 {
+            (
+                (p2 * self.integral - p1 * self.integral_pe) / det,
+                (phi * self.integral_pe - p1 * self.integral) / det,
+            )
+        } else {
+            (self.integral / phi, 0.0)
+        };
         std::array::from_fn(|k| {
-            let re = self.re[k] - mean * self.unit_re[k];
-            let im = self.im[k] - mean * self.unit_im[k];
-            2.0 * re.hypot(im) / self.span.abs()
+            let re = self.re[k] - a * self.unit_re[k] - b * self.ramp_re[k];
+            let im = self.im[k] - a * self.unit_im[k] - b * self.ramp_im[k];
+            2.0 * re.hypot(im) / phi.abs()
         })
     }
 
@@ -188,13 +215,18 @@ impl Spectrum {
             &self.im,
             &self.unit_re,
             &self.unit_im,
+            &self.ramp_re,
+            &self.ramp_im,
             &self.last_angles,
         ] {
             v.extend_from_slice(a);
         }
         v.extend_from_slice(&[
             self.integral,
+            self.integral_pe,
+            self.integral_p2,
             self.span,
+            self.start,
             self.last_angle,
             self.last_value,
             if self.started { 1.0 } else { 0.0 },
@@ -203,7 +235,7 @@ impl Spectrum {
     }
 
     /// Number of values [`Spectrum::values`] writes.
-    pub const VALUES: usize = 5 * ORDERS + 5;
+    pub const VALUES: usize = 7 * ORDERS + 8;
 
     /// Restores the sums from [`Spectrum::values`] for these orders; Err if a value is not
     /// finite or the flag is not 0 or 1.
@@ -212,8 +244,8 @@ impl Spectrum {
             return Err("state holds a corrupt transmission-error spectrum".into());
         }
         let take = |i: usize| -> [f64; ORDERS] { std::array::from_fn(|k| v[i * ORDERS + k]) };
-        let r = &v[5 * ORDERS..];
-        if r[4] != 0.0 && r[4] != 1.0 {
+        let r = &v[7 * ORDERS..];
+        if r[7] != 0.0 && r[7] != 1.0 {
             return Err("state holds a corrupt transmission-error spectrum".into());
         }
         Ok(Spectrum {
@@ -222,12 +254,17 @@ impl Spectrum {
             im: take(1),
             unit_re: take(2),
             unit_im: take(3),
-            last_angles: take(4),
+            ramp_re: take(4),
+            ramp_im: take(5),
+            last_angles: take(6),
             integral: r[0],
-            span: r[1],
-            last_angle: r[2],
-            last_value: r[3],
-            started: r[4] == 1.0,
+            integral_pe: r[1],
+            integral_p2: r[2],
+            span: r[3],
+            start: r[4],
+            last_angle: r[5],
+            last_value: r[6],
+            started: r[7] == 1.0,
         })
     }
 }
@@ -240,9 +277,9 @@ mod tests {
 
     #[test]
     fn a_harmonic_on_a_large_mean_shows_at_its_order_only() {
-        // e = m + A sin(k phi + p) + B cos(j phi) on uneven steps over 7.3 revolutions (not a
-        // whole number of any period): A at order k, B at order j, nothing elsewhere, the
-        // large mean taken out.
+        // e = m + c phi + A sin(k phi + p) + B cos(j phi) on uneven steps over 7.3 revolutions
+        // (not a whole number of any period): A at order k, B at order j, nothing elsewhere,
+        // the large mean and the drift (15 times B over the window) taken out.
         let orders = [1.0, 0.625, 3.375, 1.875, 28.125];
         let (m, a, b) = (-31.96e-6, 0.05e-6, 0.02e-6);
         let mut s = Spectrum::new(orders);
@@ -252,7 +289,9 @@ mod tests {
             // uneven steps, as an adaptive integrator takes them
             let u = i as f64 / n as f64;
             let phi = span * (u + 0.3 * u * (1.0 - u) * (40.0 * u).sin() / 40.0);
-            let e = m + a * (28.125 * phi + 0.4).sin() + b * (1.875 * phi).cos();
+            // a drift across the window as a cumulative lead error gives it: 0.3 um
+            let e =
+                m + 0.3e-6 * phi / span + a * (28.125 * phi + 0.4).sin() + b * (1.875 * phi).cos();
             s.add(phi, e);
         }
         let amp = s.amplitudes();
