@@ -366,7 +366,12 @@ impl Simulation {
         } else {
             build(assembly.model == ModelKind::EveryRoller)
         };
-        let friction = build(false);
+        // The representative-roller model's stages already are what the lossy gear needs.
+        let friction = if assembly.model == ModelKind::RepresentativeRoller {
+            rollers.clone()
+        } else {
+            build(false)
+        };
         let layout = rollers::Layout::new(n, &rollers, assembly.coupling.is_some());
         let dim = if rollers.is_empty() {
             drivetrain::dim(n)
@@ -391,25 +396,13 @@ impl Simulation {
             }
             let n = d.roller_count.max(1) as usize;
             let lay = &st.layout;
-            let turns = |r: rollers::Rotation| {
-                if r == rollers::Rotation::Fixed {
-                    0.0
-                } else {
-                    1.0
-                }
-            };
-            let (ds, dr) = (d.screw_pitch_diameter, d.roller_pitch_diameter);
-            let orbit = if lay.screw.rotation == rollers::Rotation::Fixed {
-                crate::kinematics::inverted_roller_speeds(1.0, ds, dr).orbit
-            } else {
-                crate::kinematics::standard_roller_speeds(1.0, ds, dr).orbit
-            };
+            let r = lay.ratios(d);
             lumped_errors[i] = Some(LumpedLeadErrors {
                 screw: d.screw_lead_error.mean_over(n),
                 nut: d.nut_lead_error.mean_over(n),
-                orbit,
-                screw_turns: turns(lay.screw.rotation),
-                nut_turns: turns(lay.nut.rotation),
+                orbit: r.orbit,
+                screw_turns: r.screw_turns,
+                nut_turns: r.nut_turns,
                 carrier_is_nut: lay.carrier_is_nut,
                 // The member the rollers travel with is the one that translates against the
                 // other (standard: the nut, inverted: the screw).

@@ -13,8 +13,7 @@
 //! accepted steps (fmu-pack/doc/physics.md, Transmission error spectrum).
 
 use crate::design::StageDesign;
-use crate::kinematics;
-use crate::rollers::{RollerLayout, Rotation};
+use crate::rollers::RollerLayout;
 
 /// How many orders are tracked: drive (1x), orbit, roller pass, roller spin, gear mesh.
 pub const ORDERS: usize = 5;
@@ -35,29 +34,10 @@ pub fn orders(s: &StageDesign, layout: &RollerLayout) -> [f64; ORDERS] {
     ]
 }
 
-/// Orbit per drive rotation c, the rollers' absolute spin minus orbit per drive rotation
-/// (-spin with ring gears in the standard stage, +spin with the inverted stage's screw gears,
-/// as the rollers' initial state sets them), and g = 1 when the gear member turns with the
-/// drive, 0 when it is fixed.
+/// (orbit, spin relative to the orbit, gear member's rotation) per drive rotation.
 fn stage_kinematics(s: &StageDesign, layout: &RollerLayout) -> (f64, f64, f64) {
-    let (ds, dr) = (s.screw_pitch_diameter, s.roller_pitch_diameter);
-    let inverted = layout.screw.rotation == Rotation::Fixed;
-    let k = if inverted {
-        kinematics::inverted_roller_speeds(1.0, ds, dr)
-    } else {
-        kinematics::standard_roller_speeds(1.0, ds, dr)
-    };
-    let gear_member = if layout.internal_gears {
-        layout.nut.rotation
-    } else {
-        layout.screw.rotation
-    };
-    let g = if gear_member == Rotation::Fixed {
-        0.0
-    } else {
-        1.0
-    };
-    (k.orbit, if inverted { k.spin } else { -k.spin }, g)
+    let r = layout.ratios(s);
+    (r.orbit, r.spin, r.gear_turns)
 }
 
 /// How the orders' angles follow the state: with rollers, from the first roller's orbit

@@ -27,7 +27,49 @@ pub struct RollerLayout {
     pub roller_hand: f64,
 }
 
+/// A stage's rigid speeds per drive rotation, as its layout turns them: the orbit c, the
+/// rollers' absolute spin minus the orbit (-spin with the standard stage's ring gears, +spin
+/// with the inverted stage's screw gears, as the rollers' initial state sets them), and
+/// whether screw, nut and the gear member turn with the drive (1) or not (0).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RigidRatios {
+    /// Orbit per drive rotation [-].
+    pub orbit: f64,
+    /// Absolute spin minus orbit per drive rotation [-].
+    pub spin: f64,
+    /// Screw rotation per drive rotation [-].
+    pub screw_turns: f64,
+    /// Nut rotation per drive rotation [-].
+    pub nut_turns: f64,
+    /// Gear member rotation per drive rotation [-].
+    pub gear_turns: f64,
+}
+
 impl RollerLayout {
+    /// The rigid speeds of stage `s` per drive rotation (seeds 001/003's kinematics).
+    pub fn ratios(&self, s: &StageDesign) -> RigidRatios {
+        let (ds, dr) = (s.screw_pitch_diameter, s.roller_pitch_diameter);
+        let inverted = self.screw.rotation == Rotation::Fixed;
+        let k = if inverted {
+            kinematics::inverted_roller_speeds(1.0, ds, dr)
+        } else {
+            kinematics::standard_roller_speeds(1.0, ds, dr)
+        };
+        let turns = |r: Rotation| if r == Rotation::Fixed { 0.0 } else { 1.0 };
+        let gear_member = if self.internal_gears {
+            self.nut.rotation
+        } else {
+            self.screw.rotation
+        };
+        RigidRatios {
+            orbit: k.orbit,
+            spin: if inverted { k.spin } else { -k.spin },
+            screw_turns: turns(self.screw.rotation),
+            nut_turns: turns(self.nut.rotation),
+            gear_turns: turns(gear_member),
+        }
+    }
+
     /// A standard stage: nut fixed in rotation, ring gears in the nut, all threads left-hand.
     pub fn standard(
         screw_rotation: Rotation,

@@ -42,7 +42,7 @@ mod build;
 mod contacts;
 mod outputs;
 
-pub use build::{flank_pair, roller_inertia, RollerLayout};
+pub use build::{flank_pair, roller_inertia, RigidRatios, RollerLayout};
 
 use crate::contact::Laws;
 use crate::drivetrain::{dissipated, drive_work, load_work, v, x, Held};
