@@ -99,8 +99,8 @@
   </Group>
 
   <Group name="Solver" doc="Integrators, apart from the equations: adaptive Dormand-Prince 5(4) with error control (default), classical Runge-Kutta 4 in equal substeps (the real-time profile, fixed cost per step), or the implicit, L-stable TR-BDF2 for stiff settings. All land exactly on every communication point. Every fmi2DoStep ends in bounded time: when the integrator cannot go on (a non-finite state, a step below minStepSize, more than 50 rejections in a row, maxStepsPerCommunicationStep steps or maxWallTimePerCommunicationStep seconds in one step) it returns fmi2Discard, keeps the last accepted state (fmi2LastSuccessfulTime) and stays usable for fmi2GetReal, fmi2SetFMUstate, fmi2Reset and fmi2Terminate.">
-    <Var name="method" type="Integer" causality="parameter" variability="fixed" min="0" max="2" start="0"
-         description="0: adaptive Dormand-Prince 5(4), error-controlled (default); 1: fixed-step Runge-Kutta 4, substeps of at most fixedStep (real-time profile); 2: adaptive implicit TR-BDF2, L-stable, for stiff settings"/>
+    <Var name="method" type="Integer" causality="parameter" variability="fixed" min="0" max="5" start="0"
+         description="0: adaptive Dormand-Prince 5(4), error-controlled; 1: fixed-step Runge-Kutta 4, substeps of at most fixedStep; 2: adaptive implicit TR-BDF2 (order 2); 3: adaptive implicit ESDIRK3(2)4L[2]SA (order 3); 4: adaptive implicit ESDIRK4(3)6L[2]SA (order 4); 5: fixed-step implicit TR-BDF2, substeps of at most fixedStep with two Newton iterations per stage (real-time profile). The implicit methods are L-stable and keep their Jacobian across steps"/>
     <Var name="relativeTolerance" type="Real" unit="1" causality="parameter" variability="fixed" min="1e-12" max="0.1" start="1e-6"
          description="Relative tolerance of the adaptive integrator (absolute: this times each state's scale: 1 rad, 1 rad/s, 1 um, 1 mm/s, 1 J); a tolerance given to fmi2SetupExperiment replaces it"/>
     <Var name="maxStep" type="Real" unit="s" causality="parameter" variability="fixed" min="1e-9" start="1e-3"
@@ -121,6 +121,10 @@
          description="Evaluations of the equations of motion since initialization"/>
     <Var name="stepSize" type="Real" unit="s" causality="output" variability="discrete" inputs="" initial="method fixedStep"
          description="Current step size of the integrator (the adaptive one's proposal)"/>
+    <Var name="jacobianEvaluations" type="Integer" causality="output" variability="discrete" inputs="" initial=""
+         description="Jacobian evaluations of the implicit methods since initialization (finite differences: one evaluation of the equations per state each, counted in rhsEvaluations); 0 for the explicit methods"/>
+    <Var name="factorizations" type="Integer" causality="output" variability="discrete" inputs="" initial=""
+         description="LU factorizations of the implicit methods' iteration matrix since initialization; 0 for the explicit methods"/>
   </Group>
 
   <Group name="Transmission" doc="Transmission error of the translating member.">

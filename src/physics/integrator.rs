@@ -7,9 +7,8 @@
 //!   communication steps and is part of the model state.
 //! - `Rk4`: classical Runge-Kutta 4 in equal substeps no longer than `max_step`: the
 //!   real-time profile, with a fixed cost per communication step.
-//! - `TrBdf2`: the L-stable, error-controlled TR-BDF2 of Hosea and Shampine (Appl. Numer.
-//!   Math. 20, 1996; MATLAB's ode23tb) with a finite-difference Jacobian and an in-place LU,
-//!   for stiff equations (regularized friction, stiff contacts).
+//! - the implicit ESDIRK methods (TR-BDF2 and higher orders, adaptive or fixed-step) are in
+//!   [`crate::implicit`]; they share this module's step control, budget and failure causes.
 
 /// Largest state dimension any model in this crate uses.
 pub(crate) const MAX_DIM: usize = 512;
@@ -18,6 +17,13 @@ pub(crate) const MAX_DIM: usize = 512;
 pub(crate) trait OdeSystem {
     fn dim(&self) -> usize;
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]);
+    /// Block k of the Jacobian's block structure (first state, length), None past the last:
+    /// states of a block depend on no other block's states, only on their own and on the
+    /// border's (the states in no block). The implicit methods factor block by block
+    /// (implicit.rs); the default declares none (dense).
+    fn block(&self, _k: usize) -> Option<(usize, usize)> {
+        None
+    }
 }
 
 /// Why an integrator gave up on a call (the step sizes are the ones tried last).
@@ -317,14 +323,6 @@ pub(crate) trait Integrator {
     fn control(&self) -> Control;
     /// Restores a step control state from [`Integrator::control`].
     fn set_control(&mut self, c: Control);
-    /// Counters since the start.
-    fn counters(&self) -> Counters {
-        self.control().counters
-    }
-    /// The proposed next step [s] (0: not started).
-    fn step_size(&self) -> f64 {
-        self.control().step
-    }
 }
 
 /// The step control state of an integrator.
@@ -360,7 +358,7 @@ pub struct Settings {
 }
 
 impl Settings {
-    fn tolerance(&self) -> Tolerance {
+    pub(crate) fn tolerance(&self) -> Tolerance {
         Tolerance {
             relative: self.relative_tolerance,
             max_step: self.max_step,
@@ -423,30 +421,6 @@ impl Integrator for Dopri5 {
     }
     fn set_control(&mut self, c: Control) {
         (self.step, self.last_error, self.counters) = (c.step, c.last_error, c.counters);
-    }
-}
-
-impl Integrator for TrBdf2 {
-    fn advance_to<S: OdeSystem + Nominal>(
-        &mut self,
-        sys: &S,
-        t0: f64,
-        t1: f64,
-        y: &mut [f64],
-        settings: &Settings,
-        observe: &mut dyn FnMut(f64, &[f64]),
-    ) -> Result<u64, StepFailure> {
-        self.advance_observed(sys, t0, t1, y, settings.tolerance(), observe)
-    }
-    fn control(&self) -> Control {
-        Control {
-            step: self.step,
-            last_error: 1e-4,
-            counters: self.counters,
-        }
-    }
-    fn set_control(&mut self, c: Control) {
-        (self.step, self.counters) = (c.step, c.counters);
     }
 }
 
@@ -584,9 +558,8 @@ const PI_BETA: f64 = 0.04;
 /// the cut that makes the last step end exactly on t1, the weighted RMS error norm, and the
 /// new step after an accepted or rejected step for a method whose error is O(h^(1/exponent)).
 #[derive(Clone, Copy, Debug)]
-struct StepControl {
-    exponent: f64,
-    grow: f64,
+pub(crate) struct StepControl {
+    pub(crate) exponent: f64,
 }
 
 /// Rejections in a row after which a call gives up ([`FailureCause::TooManyRejections`]).
@@ -633,14 +606,14 @@ fn past_deadline(
 /// What one call of an adaptive method may spend, and has spent: its steps (accepted plus
 /// rejected) against [`Tolerance::max_steps`], its wall time against
 /// [`Tolerance::max_wall_time`].
-struct Budget {
+pub(crate) struct Budget {
     limit: u64,
     counters_at_start: Counters,
     deadline: Option<(std::time::Instant, f64)>,
 }
 
 impl Budget {
-    fn new(tol: &Tolerance, counters: Counters) -> Budget {
+    pub(crate) fn new(tol: &Tolerance, counters: Counters) -> Budget {
         Budget {
             limit: tol.max_steps,
             counters_at_start: counters,
@@ -650,7 +623,7 @@ impl Budget {
 
     /// Err once the call has taken `limit` steps or run past its deadline: no further step
     /// is tried.
-    fn check(&self, counters: &Counters, h: f64) -> Result<(), FailureCause> {
+    pub(crate) fn check(&self, counters: &Counters, h: f64) -> Result<(), FailureCause> {
         let c0 = self.counters_at_start;
         let steps = (counters.accepted - c0.accepted) + (counters.rejected - c0.rejected);
         let rhs_evaluations = counters.rhs_evaluations - c0.rhs_evaluations;
@@ -667,7 +640,7 @@ impl Budget {
 }
 
 impl StepControl {
-    fn first(proposal: f64, t0: f64, t1: f64, max_step: f64) -> f64 {
+    pub(crate) fn first(proposal: f64, t0: f64, t1: f64, max_step: f64) -> f64 {
         if proposal > 0.0 {
             proposal
         } else {
@@ -677,7 +650,7 @@ impl StepControl {
 
     /// The step to take from t, and whether it is the last: a step that would end within a
     /// hair of t1, or past it, is cut to end exactly there (no sliver step follows).
-    fn clip(h: f64, t: f64, t1: f64, max_step: f64) -> (f64, bool) {
+    pub(crate) fn clip(h: f64, t: f64, t1: f64, max_step: f64) -> (f64, bool) {
         let h = h.min(max_step);
         if t + h * (1.0 + 1e-9) >= t1 {
             (t1 - t, true)
@@ -687,7 +660,7 @@ impl StepControl {
     }
 
     /// sqrt(mean((err_i / (rtol (nominal_i + max(|y0_i|, |y1_i|))))^2)).
-    fn norm<S: Nominal>(sys: &S, err: &[f64], y0: &[f64], y1: &[f64], rtol: f64) -> f64 {
+    pub(crate) fn norm<S: Nominal>(sys: &S, err: &[f64], y0: &[f64], y1: &[f64], rtol: f64) -> f64 {
         let mut sum = 0.0;
         for (i, e) in err.iter().enumerate() {
             let sc = rtol * (sys.nominal(i) + y0[i].abs().max(y1[i].abs()));
@@ -696,24 +669,8 @@ impl StepControl {
         (sum / err.len() as f64).sqrt()
     }
 
-    /// Next step after accepting h with error norm `err`; a cut last step says nothing about
-    /// the next one, so the larger of its proposal and the previous one is kept.
-    fn accepted(&self, h: f64, err: f64, last: bool, previous: f64) -> f64 {
-        let fac = if err > 0.0 {
-            0.9 * err.powf(-self.exponent)
-        } else {
-            self.grow
-        };
-        let proposal = h * fac.clamp(0.2, self.grow);
-        if last {
-            proposal.max(previous)
-        } else {
-            proposal
-        }
-    }
-
     /// Step to retry with after rejecting h with error norm `err` (infinite: not finite).
-    fn rejected(&self, h: f64, err: f64) -> f64 {
+    pub(crate) fn rejected(&self, h: f64, err: f64) -> f64 {
         let fac = if err.is_finite() {
             (0.9 * err.powf(-self.exponent)).clamp(0.1, 0.9)
         } else {
@@ -725,7 +682,7 @@ impl StepControl {
     /// Book-keeping of a rejected step h (error norm `err`, `non_finite` if the step's
     /// values were not finite) at t: the step to retry with, or the failure.
     #[allow(clippy::too_many_arguments)] // the rejection's facts, passed as they are
-    fn reject(
+    pub(crate) fn reject(
         &self,
         counters: &mut Counters,
         streak: &mut u32,
@@ -748,7 +705,7 @@ impl StepControl {
     }
 
     /// Err if the step `h` proposed at t lies below the floor.
-    fn above_floor(h: f64, t: f64, min_step: f64) -> Result<(), FailureCause> {
+    pub(crate) fn above_floor(h: f64, t: f64, min_step: f64) -> Result<(), FailureCause> {
         let floor = StepControl::floor(t, min_step);
         if h >= floor {
             Ok(())
@@ -758,13 +715,13 @@ impl StepControl {
     }
 
     /// The floor of the step size at t: `min_step`, or where t + h would round to t.
-    fn floor(t: f64, min_step: f64) -> f64 {
+    pub(crate) fn floor(t: f64, min_step: f64) -> f64 {
         min_step.max(1e-15 * t.abs().max(1e-3))
     }
 
     /// Err after `rejections` in a row or a step `h` to retry with below the floor; a
     /// failure whose last try was not finite is reported as such.
-    fn give_up(
+    pub(crate) fn give_up(
         h: f64,
         t: f64,
         rejections: u32,
@@ -789,14 +746,7 @@ impl StepControl {
     }
 }
 
-const DOPRI5_CONTROL: StepControl = StepControl {
-    exponent: 0.2,
-    grow: 5.0,
-};
-const TRBDF2_CONTROL: StepControl = StepControl {
-    exponent: 1.0 / 3.0,
-    grow: 4.0,
-};
+const DOPRI5_CONTROL: StepControl = StepControl { exponent: 0.2 };
 
 impl Dopri5 {
     /// Advance `y` from `t0` to exactly `t1` with local error control.
@@ -936,369 +886,15 @@ impl Dopri5 {
     }
 }
 
-/// Dense LU with partial pivoting, in place (row-major n x n in `a`).
-#[allow(clippy::needless_range_loop)]
-fn lu_factor(a: &mut [f64], n: usize, piv: &mut [usize]) -> bool {
-    for k in 0..n {
-        let mut p = k;
-        let mut best = a[k * n + k].abs();
-        for i in k + 1..n {
-            let v = a[i * n + k].abs();
-            if v > best {
-                best = v;
-                p = i;
-            }
-        }
-        if best.is_nan() || best <= 0.0 || best.is_infinite() {
-            return false;
-        }
-        piv[k] = p;
-        if p != k {
-            for j in 0..n {
-                a.swap(k * n + j, p * n + j);
-            }
-        }
-        let d = a[k * n + k];
-        for i in k + 1..n {
-            let f = a[i * n + k] / d;
-            a[i * n + k] = f;
-            for j in k + 1..n {
-                a[i * n + j] -= f * a[k * n + j];
-            }
-        }
-    }
-    true
-}
-
-#[allow(clippy::needless_range_loop)]
-fn lu_solve(a: &[f64], n: usize, piv: &[usize], b: &mut [f64]) {
-    for k in 0..n {
-        b.swap(k, piv[k]);
-    }
-    for i in 0..n {
-        let mut s = b[i];
-        for j in 0..i {
-            s -= a[i * n + j] * b[j];
-        }
-        b[i] = s;
-    }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for j in i + 1..n {
-            s -= a[i * n + j] * b[j];
-        }
-        b[i] = s / a[i * n + i];
-    }
-}
-
-/// TR-BDF2 (Hosea and Shampine 1996): a trapezoidal stage to t + 2d h, then BDF2 to t + h,
-/// d = 1 - 1/sqrt(2), w = sqrt(2)/4; both implicit stages share the iteration matrix
-/// I - d h J. Tableau c = (0, 2d, 1), A = ((0), (d, d), (w, w, d)), b = (w, w, d),
-/// embedded b^ = ((1 - w)/3, (3w + 1)/3, d/3). The error estimate is filtered by
-/// (I - d h J)^-1 so that it stays bounded on stiff components (Shampine).
-///
-/// Its scratch (Jacobian, iteration matrix, stage vectors) is sized to the system on first
-/// use; a clone copies the control state only.
-#[derive(Debug)]
-pub(crate) struct TrBdf2 {
-    jac: Vec<f64>,
-    fj: Vec<f64>,
-    f_start: Vec<f64>,
-    iter: Vec<f64>,
-    piv: Vec<usize>,
-    f: [Vec<f64>; 3],
-    z: Vec<f64>,
-    base: Vec<f64>,
-    delta: Vec<f64>,
-    work: Vec<f64>,
-    /// Proposed next step (0: not started); part of the state.
-    pub step: f64,
-    pub counters: Counters,
-    /// Jacobian evaluations.
-    pub jacobians: u64,
-}
-
-impl Default for TrBdf2 {
-    fn default() -> Self {
-        TrBdf2 {
-            jac: Vec::new(),
-            fj: Vec::new(),
-            f_start: Vec::new(),
-            iter: Vec::new(),
-            piv: Vec::new(),
-            f: std::array::from_fn(|_| Vec::new()),
-            z: Vec::new(),
-            base: Vec::new(),
-            delta: Vec::new(),
-            work: Vec::new(),
-            step: 0.0,
-            counters: Counters::default(),
-            jacobians: 0,
-        }
-    }
-}
-
-impl Clone for TrBdf2 {
-    fn clone(&self) -> Self {
-        Self {
-            step: self.step,
-            counters: self.counters,
-            jacobians: self.jacobians,
-            ..Self::default()
-        }
-    }
-}
-
-const TRBDF2_D: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
-const TRBDF2_W: f64 = std::f64::consts::SQRT_2 / 4.0;
-
-impl TrBdf2 {
-    #[allow(clippy::needless_range_loop)] // Jacobian columns indexed with the state
-    fn jacobian<S: OdeSystem>(&mut self, sys: &S, t: f64, y: &[f64], f0: &[f64]) {
-        let n = sys.dim();
-        if self.jac.len() != n * n {
-            self.jac = vec![0.0; n * n];
-            self.iter = vec![0.0; n * n];
-            self.piv = vec![0; n];
-        }
-        for j in 0..n {
-            self.work[..n].copy_from_slice(&y[..n]);
-            let h = 1e-7 * y[j].abs().max(1e-7);
-            self.work[j] += h;
-            sys.rhs(t, &self.work[..n], &mut self.fj[..n]);
-            for i in 0..n {
-                self.jac[i * n + j] = (self.fj[i] - f0[i]) / h;
-            }
-        }
-        self.counters.rhs_evaluations += n as u64;
-        self.jacobians += 1;
-    }
-
-    fn factor(&mut self, n: usize, dh: f64) -> bool {
-        for i in 0..n {
-            for j in 0..n {
-                self.iter[i * n + j] = if i == j { 1.0 } else { 0.0 } - dh * self.jac[i * n + j];
-            }
-        }
-        lu_factor(&mut self.iter, n, &mut self.piv)
-    }
-
-    /// Solves z = base + dh f(t, z) by simplified Newton from z; Ok(()) if converged,
-    /// Err(true) if the iteration turned non-finite, Err(false) if it did not converge.
-    fn stage<S: OdeSystem + Nominal>(
-        &mut self,
-        sys: &S,
-        t: f64,
-        dh: f64,
-        n: usize,
-        rtol: f64,
-        out: usize,
-    ) -> Result<(), bool> {
-        let mut prev = f64::INFINITY;
-        for _ in 0..8 {
-            sys.rhs(t, &self.z[..n], &mut self.f[out][..n]);
-            self.counters.rhs_evaluations += 1;
-            for i in 0..n {
-                self.delta[i] = self.base[i] + dh * self.f[out][i] - self.z[i];
-            }
-            lu_solve(&self.iter, n, &self.piv, &mut self.delta[..n]);
-            let mut norm = 0.0;
-            for i in 0..n {
-                self.z[i] += self.delta[i];
-                let sc = rtol * (sys.nominal(i) + self.z[i].abs());
-                norm += (self.delta[i] / sc).powi(2);
-            }
-            let norm = (norm / n as f64).sqrt();
-            if !norm.is_finite() || norm > 2.0 * prev {
-                return Err(!norm.is_finite());
-            }
-            if norm < 0.03 {
-                sys.rhs(t, &self.z[..n], &mut self.f[out][..n]);
-                self.counters.rhs_evaluations += 1;
-                return Ok(());
-            }
-            prev = norm;
-        }
-        Err(false)
-    }
-
-    /// Advance `y` from `t0` to exactly `t1` with local error control.
-    /// Without an observer: the tests' entry.
-    #[cfg(test)]
-    pub fn advance<S: OdeSystem + Nominal>(
-        &mut self,
-        sys: &S,
-        t0: f64,
-        t1: f64,
-        y: &mut [f64],
-        tol: Tolerance,
-    ) -> Result<u64, StepFailure> {
-        self.advance_observed(sys, t0, t1, y, tol, &mut |_, _| {})
-    }
-
-    /// Advances `y` from `t0` to exactly `t1` with local error control, calling
-    /// `observe(t, y)` after every accepted step.
-    #[allow(clippy::needless_range_loop)] // stage arrays indexed together
-    pub fn advance_observed<S: OdeSystem + Nominal>(
-        &mut self,
-        sys: &S,
-        t0: f64,
-        t1: f64,
-        y: &mut [f64],
-        tol: Tolerance,
-        observe: &mut dyn FnMut(f64, &[f64]),
-    ) -> Result<u64, StepFailure> {
-        let n = sys.dim();
-        {
-            let [f0, f1, f2] = &mut self.f;
-            fit(
-                n,
-                &mut [
-                    f0,
-                    f1,
-                    f2,
-                    &mut self.z,
-                    &mut self.base,
-                    &mut self.delta,
-                    &mut self.work,
-                    &mut self.fj,
-                    &mut self.f_start,
-                ],
-            );
-        }
-        // The derivative at the step's start, moved out so that the Jacobian can borrow self.
-        let mut f0 = std::mem::take(&mut self.f_start);
-        let result = self.steps(sys, t0, t1, y, tol, &mut f0, observe);
-        self.f_start = f0;
-        result
-    }
-
-    /// The steps of [`TrBdf2::advance_observed`], with the start derivative in `f0`.
-    #[allow(clippy::needless_range_loop, clippy::too_many_arguments)] // stage arrays indexed together
-    fn steps<S: OdeSystem + Nominal>(
-        &mut self,
-        sys: &S,
-        t0: f64,
-        t1: f64,
-        y: &mut [f64],
-        tol: Tolerance,
-        f0: &mut [f64],
-        observe: &mut dyn FnMut(f64, &[f64]),
-    ) -> Result<u64, StepFailure> {
-        let n = sys.dim();
-        let (d, w) = (TRBDF2_D, TRBDF2_W);
-        let rtol = tol.relative;
-        let mut t = t0;
-        let mut h = StepControl::first(self.step, t0, t1, tol.max_step);
-        let mut accepted = 0u64;
-        let mut failures = 0u32;
-        let budget = Budget::new(&tol, self.counters);
-        sys.rhs(t, &y[..n], &mut f0[..n]);
-        self.counters.rhs_evaluations += 1;
-        self.jacobian(sys, t, y, f0);
-        let mut fresh_jacobian = true;
-        let mut factored_h = f64::NAN;
-        while t < t1 {
-            // The proposal (not a last step cut to end on t1) against the floor, the budget.
-            StepControl::above_floor(h, t, tol.min_step)
-                .and_then(|_| budget.check(&self.counters, h.min(tol.max_step)))
-                .map_err(|cause| StepFailure {
-                    last_good_time: t,
-                    substeps_done: accepted,
-                    cause,
-                })?;
-            let (hc, last) = StepControl::clip(h, t, t1, tol.max_step);
-            h = hc;
-            // A singular iteration matrix fails like Newton (Err(true): a non-finite Jacobian).
-            let ok3 = if h != factored_h && !self.factor(n, d * h) {
-                Err(!self.jac.iter().all(|x| x.is_finite()))
-            } else {
-                factored_h = h;
-                self.f[0][..n].copy_from_slice(&f0[..n]);
-                // Stage 2: trapezoid to t + 2 d h.
-                for i in 0..n {
-                    self.base[i] = y[i] + d * h * self.f[0][i];
-                    self.z[i] = y[i] + 2.0 * d * h * self.f[0][i];
-                }
-                let ok2 = self.stage(sys, t + 2.0 * d * h, d * h, n, rtol, 1);
-                // Stage 3: BDF2 to t + h.
-                ok2.and_then(|_| {
-                    for i in 0..n {
-                        self.base[i] = y[i] + w * h * (self.f[0][i] + self.f[1][i]);
-                        self.z[i] = y[i] + h * self.f[0][i];
-                    }
-                    self.stage(sys, t + h, d * h, n, rtol, 2)
-                })
-            };
-            if let Err(non_finite) = ok3 {
-                self.counters.rejected += 1;
-                failures += 1;
-                if !fresh_jacobian {
-                    self.jacobian(sys, t, y, f0);
-                    fresh_jacobian = true;
-                } else {
-                    h *= 0.25;
-                }
-                factored_h = f64::NAN;
-                StepControl::give_up(h, t, failures, tol.min_step, non_finite).map_err(
-                    |cause| StepFailure {
-                        last_good_time: t,
-                        substeps_done: accepted,
-                        cause,
-                    },
-                )?;
-                continue;
-            }
-            // Error: h * sum (b - b^) f, filtered by the iteration matrix.
-            let e = [w - (1.0 - w) / 3.0, w - (3.0 * w + 1.0) / 3.0, d - d / 3.0];
-            for i in 0..n {
-                self.delta[i] =
-                    h * (e[0] * self.f[0][i] + e[1] * self.f[1][i] + e[2] * self.f[2][i]);
-            }
-            lu_solve(&self.iter, n, &self.piv, &mut self.delta[..n]);
-            let err = StepControl::norm(sys, &self.delta[..n], y, &self.z, rtol);
-            if err.is_finite() && err <= 1.0 {
-                y[..n].copy_from_slice(&self.z[..n]);
-                f0[..n].copy_from_slice(&self.f[2][..n]);
-                t = if last { t1 } else { t + h };
-                accepted += 1;
-                self.counters.accepted += 1;
-                failures = 0;
-                observe(t, &y[..n]);
-                self.step = TRBDF2_CONTROL.accepted(h, err, last, self.step);
-                h = self.step;
-                fresh_jacobian = false;
-                // Reuse the Jacobian while Newton converges; refresh it every 20 steps.
-                if accepted.is_multiple_of(20) && t < t1 {
-                    self.jacobian(sys, t, y, f0);
-                    fresh_jacobian = true;
-                    factored_h = f64::NAN;
-                }
-            } else {
-                h = TRBDF2_CONTROL.reject(
-                    &mut self.counters,
-                    &mut failures,
-                    h,
-                    err,
-                    !err.is_finite(),
-                    t,
-                    accepted,
-                    tol.min_step,
-                )?;
-                self.step = h;
-            }
-        }
-        Ok(accepted)
-    }
-}
-
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
+    #[allow(unused_imports)]
+    use crate::implicit::Esdirk as TrBdf2;
     use approx::assert_relative_eq;
 
     /// Harmonic oscillator x'' = -w^2 x.
-    pub(super) struct Osc(pub(super) f64);
+    pub(crate) struct Osc(pub(crate) f64);
     impl OdeSystem for Osc {
         fn dim(&self) -> usize {
             2
@@ -1478,6 +1074,7 @@ mod tests {
 #[cfg(test)]
 mod stiff_tests {
     use super::*;
+    use crate::implicit::Esdirk as TrBdf2;
     use approx::assert_relative_eq;
 
     /// Prothero-Robinson: y' = -L (y - cos t) - sin t, exact y = cos t, stiff for large L.
@@ -1600,6 +1197,7 @@ mod stiff_tests {
 #[cfg(test)]
 mod limit_tests {
     use super::*;
+    use crate::implicit::Esdirk as TrBdf2;
     use approx::assert_relative_eq;
 
     /// Prothero-Robinson as in stiff_tests: stiff, so an explicit method is stability-limited

@@ -32,6 +32,7 @@ pub mod engagement;
 pub mod envelope;
 pub mod flank;
 pub mod gear;
+pub mod implicit;
 pub mod integrator;
 pub mod kinematics;
 pub mod member;

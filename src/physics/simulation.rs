@@ -67,8 +67,14 @@ pub enum Method {
     Dopri5,
     /// Fixed-substep Runge-Kutta 4.
     Rk4,
-    /// Adaptive implicit TR-BDF2.
+    /// Adaptive implicit TR-BDF2 (order 2).
     TrBdf2,
+    /// Adaptive implicit ESDIRK3(2)4L[2]SA (order 3).
+    Esdirk3,
+    /// Adaptive implicit ESDIRK4(3)6L[2]SA (order 4).
+    Esdirk4,
+    /// Fixed-step implicit TR-BDF2 with a fixed Newton count (real-time profile).
+    ImplicitFixed,
 }
 
 impl Method {
@@ -78,6 +84,9 @@ impl Method {
             0 => Some(Method::Dopri5),
             1 => Some(Method::Rk4),
             2 => Some(Method::TrBdf2),
+            3 => Some(Method::Esdirk3),
+            4 => Some(Method::Esdirk4),
+            5 => Some(Method::ImplicitFixed),
             _ => None,
         }
     }
@@ -311,6 +320,8 @@ pub struct Outputs {
     pub counters: Counters,
     /// The integrator's current step size [s].
     pub step_size: f64,
+    /// Jacobian evaluations and factorizations of the iteration matrix (implicit methods).
+    pub linear_algebra: (u64, u64),
     /// Roller level: per stage.
     pub rollers: Option<[StageRollerOutputs; MAX_STAGES]>,
     /// Two-stage roller level: thrust bearing force [N] and hexagon torque [N m].
@@ -811,6 +822,7 @@ impl Simulation {
             0.0
         };
         (out.counters, out.step_size) = self.traj.counters();
+        out.linear_algebra = self.traj.linear_algebra();
         out
     }
 

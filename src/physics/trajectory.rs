@@ -3,16 +3,23 @@
 //! the chosen [`Method`], counts the steps, and saves and restores all of it (the solver's
 //! step control included, its scratch not).
 
+use crate::implicit::{Esdirk, Tableau};
 use crate::integrator::{Control, Counters, Dopri5, Integrator, Nominal, OdeSystem, Rk4};
-use crate::integrator::{Settings, StepFailure, TrBdf2};
+use crate::integrator::{Settings, StepFailure};
 use crate::simulation::Method;
+
+/// Newton iterations per stage of the fixed-step implicit profile.
+pub const FIXED_NEWTON_ITERATIONS: u32 = 2;
 
 /// The chosen integrator, whose step control state is part of the simulation state.
 #[derive(Clone, Debug)]
 enum Solver {
     Dopri5(Dopri5),
     Rk4(Rk4),
-    TrBdf2(TrBdf2),
+    /// Adaptive ESDIRK.
+    Implicit(Esdirk),
+    /// Fixed-step ESDIRK with a fixed Newton count.
+    ImplicitFixed(Esdirk),
 }
 
 impl Solver {
@@ -20,7 +27,10 @@ impl Solver {
         match method {
             Method::Dopri5 => Solver::Dopri5(Dopri5::default()),
             Method::Rk4 => Solver::Rk4(Rk4::default()),
-            Method::TrBdf2 => Solver::TrBdf2(TrBdf2::default()),
+            Method::TrBdf2 => Solver::Implicit(Esdirk::new(Tableau::TrBdf2)),
+            Method::Esdirk3 => Solver::Implicit(Esdirk::new(Tableau::Esdirk3)),
+            Method::Esdirk4 => Solver::Implicit(Esdirk::new(Tableau::Esdirk4)),
+            Method::ImplicitFixed => Solver::ImplicitFixed(Esdirk::new(Tableau::TrBdf2)),
         }
     }
 
@@ -36,23 +46,43 @@ impl Solver {
         match self {
             Solver::Dopri5(s) => s.advance_to(sys, t0, t1, y, settings, observe),
             Solver::Rk4(s) => s.advance_to(sys, t0, t1, y, settings, observe),
-            Solver::TrBdf2(s) => s.advance_to(sys, t0, t1, y, settings, observe),
+            Solver::Implicit(s) => {
+                s.advance_observed(sys, t0, t1, y, settings.tolerance(), observe)
+            }
+            Solver::ImplicitFixed(s) => s.fixed(
+                sys,
+                t0,
+                t1,
+                y,
+                settings.fixed_step,
+                FIXED_NEWTON_ITERATIONS,
+                settings.max_steps,
+                observe,
+            ),
         }
     }
 
-    fn integrator(&self) -> &dyn Integrator {
+    fn control(&self) -> Control {
         match self {
-            Solver::Dopri5(s) => s,
-            Solver::Rk4(s) => s,
-            Solver::TrBdf2(s) => s,
+            Solver::Dopri5(s) => s.control(),
+            Solver::Rk4(s) => s.control(),
+            Solver::Implicit(s) | Solver::ImplicitFixed(s) => s.control(),
         }
     }
 
-    fn integrator_mut(&mut self) -> &mut dyn Integrator {
+    fn set_control(&mut self, c: Control) {
         match self {
-            Solver::Dopri5(s) => s,
-            Solver::Rk4(s) => s,
-            Solver::TrBdf2(s) => s,
+            Solver::Dopri5(s) => s.set_control(c),
+            Solver::Rk4(s) => s.set_control(c),
+            Solver::Implicit(s) | Solver::ImplicitFixed(s) => s.set_control(c),
+        }
+    }
+
+    /// Jacobian evaluations and factorizations (0 for the explicit methods).
+    fn linear_algebra(&self) -> (u64, u64) {
+        match self {
+            Solver::Implicit(s) | Solver::ImplicitFixed(s) => (s.jacobians, s.factorizations),
+            _ => (0, 0),
         }
     }
 }
@@ -153,7 +183,8 @@ impl Trajectory {
                 },
                 self.settings.fixed_step,
             ),
-            s => (s.integrator().counters(), s.integrator().step_size()),
+            Solver::ImplicitFixed(s) => (s.counters, self.settings.fixed_step),
+            s => (s.control().counters, s.control().step),
         };
         c.accepted = self.steps;
         (c, h)
@@ -166,7 +197,7 @@ impl Trajectory {
             out.extend_from_slice(&x.to_bits().to_le_bytes());
         }
         out.extend_from_slice(&self.steps.to_le_bytes());
-        let c = self.solver.integrator().control();
+        let c = self.solver.control();
         for x in [c.step, c.last_error] {
             out.extend_from_slice(&x.to_bits().to_le_bytes());
         }
@@ -177,6 +208,14 @@ impl Trajectory {
         ] {
             out.extend_from_slice(&x.to_le_bytes());
         }
+        if let Solver::Implicit(s) | Solver::ImplicitFixed(s) = &self.solver {
+            s.save(out);
+        }
+    }
+
+    /// Jacobian evaluations and factorizations of the implicit methods since the start.
+    pub fn linear_algebra(&self) -> (u64, u64) {
+        self.solver.linear_algebra()
     }
 
     /// Restores what [`Trajectory::save`] wrote for a plant of the same dimension; on error
@@ -210,13 +249,18 @@ impl Trajectory {
             rejected: take_u64(bytes)?,
             rhs_evaluations: take_u64(bytes)?,
         };
-        self.y = y;
-        (self.time, self.steps) = (time, steps);
-        self.solver.integrator_mut().set_control(Control {
+        let mut solver = self.solver.clone();
+        solver.set_control(Control {
             step,
             last_error,
             counters,
         });
+        if let Solver::Implicit(s) | Solver::ImplicitFixed(s) = &mut solver {
+            s.load(bytes)?;
+        }
+        self.y = y;
+        (self.time, self.steps) = (time, steps);
+        self.solver = solver;
         Ok(())
     }
 }

@@ -1191,6 +1191,8 @@ impl<V: Mechanism> Model<V> {
         sv.rejected_steps = out.counters.rejected.min(i32::MAX as u64) as i32;
         sv.rhs_evaluations = out.counters.rhs_evaluations.min(i32::MAX as u64) as i32;
         sv.step_size = out.step_size;
+        sv.jacobian_evaluations = out.linear_algebra.0.min(i32::MAX as u64) as i32;
+        sv.factorizations = out.linear_algebra.1.min(i32::MAX as u64) as i32;
         let t = v.transmission_mut();
         t.rigid_position = s.rigid_position;
         t.transmission_error = out.transmission_error;
@@ -1524,8 +1526,11 @@ impl<V: Mechanism> FmuModel for Model<V> {
             max_steps: "solver.maxStepsPerCommunicationStep",
             max_wall_time: "solver.maxWallTimePerCommunicationStep",
             overload: "material.pressureLimit",
-            fixed_step: (Method::from_code(self.values.solver().method) == Some(Method::Rk4))
-                .then(|| format!("solver.fixedStep = {} s", self.values.solver().fixed_step)),
+            fixed_step: matches!(
+                Method::from_code(self.values.solver().method),
+                Some(Method::Rk4 | Method::ImplicitFixed)
+            )
+            .then(|| format!("solver.fixedStep = {} s", self.values.solver().fixed_step)),
         }
     }
     fn time(&self) -> f64 {

@@ -776,6 +776,19 @@ impl OdeSystem for RollerTrain<'_> {
         self.layout.dim
     }
 
+    /// Each simulated roller is a block: its contacts couple it to screw, nut, cage and the
+    /// energy integrals (the border), never to another roller.
+    fn block(&self, k: usize) -> Option<(usize, usize)> {
+        let mut k = k;
+        for (i, st) in self.stages.iter().enumerate() {
+            if k < st.simulated {
+                return Some((self.layout.roller_offset(i, k), roller::LEN));
+            }
+            k -= st.simulated;
+        }
+        None
+    }
+
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
         let n = self.dim();
         dy[..n].iter_mut().for_each(|e| *e = 0.0);

@@ -1,0 +1,1196 @@
+//! Implicit integration for the stiff roller-level equations: L-stable, stiffly accurate
+//! ESDIRK methods (an explicit first stage, then implicit stages that share one diagonal
+//! coefficient gamma and therefore one iteration matrix M = I - h gamma J), solved by modified
+//! Newton with the Jacobian and the factorization kept as long as they serve.
+//!
+//! Tableaus ([`Tableau`]):
+//! - TR-BDF2 (Hosea and Shampine, Appl. Numer. Math. 20, 1996): order 2, embedded 3, two
+//!   implicit stages;
+//! - ESDIRK3(2)4L[2]SA (Kennedy and Carpenter, Appl. Numer. Math. 44, 2003, the implicit part
+//!   of ARK3(2)4L[2]SA): order 3, embedded 2, three implicit stages;
+//! - ESDIRK4(3)6L[2]SA (the same paper, ARK4(3)6L[2]SA): order 4, embedded 3, five implicit
+//!   stages.
+//!
+//! One step, written once:
+//! 1. the Jacobian J: kept from earlier steps and communication steps; evaluated anew (finite
+//!    differences, one right-hand side per state) only when Newton converged slowly or failed
+//!    with it (Hairer and Wanner, Solving ODEs II, IV.8: the strategy of RADAU5);
+//! 2. the iteration matrix M = I - h gamma J: factored anew only when J is new or h moved more
+//!    than [`REFACTOR`] away from the h it was factored with (a modified Newton converges with a
+//!    slightly wrong M, a new factorization costs more than an iteration);
+//! 3. stages: z_i = y + h sum_(j<i) a_ij k_j + h gamma k_i by modified Newton from the
+//!    predictor z_i = base_i + h gamma k_(i-1), stopped by Hairer's rate test
+//!    (eta ||dz|| <= [`NEWTON_TOL`], eta = theta / (1 - theta)); the stage derivative is
+//!    k_i = f(z_i), one evaluation more than (z_i - base_i) / (h gamma) but free of the Newton
+//!    error divided by h gamma (with it, the error estimate had a floor no step lowers);
+//! 4. error: h sum (b_j - b^_j) k_j filtered by M^-1 (Shampine's filter: bounded on stiff
+//!    components), weighted RMS norm; PI step control (Gustafsson; Hairer and Wanner
+//!    II.4 and IV.2, the PI form with exponents 0.7/k and 0.4/k) with h kept when the proposal
+//!    grows it by less than 20 % (no new factorization), and after a Newton failure at a fresh
+//!    Jacobian a cap on h that grows by 1.5 per step;
+//! 5. the last step ends exactly on t1 (cut to it); the y of a stiffly accurate method is its
+//!    last stage.
+//!
+//! The linear algebra follows the block structure the system declares
+//! ([`OdeSystem::block`]: blocks of states coupled only to the border, the states in no block;
+//! the rollers, coupled to one another only through screw, nut and cage): a block-bordered LU
+//! (each block's LU, the Schur complement of the border), O(blocks x block^2 x border) instead
+//! of O(n^3), and a solve O(n x (block + border)) instead of O(n^2). A Jacobian whose blocks turn
+//! out coupled falls back to one dense border (checked at every evaluation).
+//!
+//! Fixed-step mode ([`Esdirk::fixed`]): equal substeps no longer than a given h, a fixed
+//! number of Newton iterations per stage, the Jacobian refreshed every [`FIXED_JACOBIAN_EVERY`]
+//! substeps: a cost per communication step known in advance, for real time.
+//!
+//! What carries over between calls (the Jacobian, the step of the factorization, the step
+//! control) is part of the state: a restored state continues bit-identically. The factorization
+//! and the stage vectors are scratch, rebuilt from the state.
+
+use crate::integrator::{
+    Budget, Control, Counters, FailureCause, Nominal, OdeSystem, StepControl, StepFailure,
+    Tolerance,
+};
+
+/// Largest relative change of h that reuses the factorization.
+const REFACTOR: f64 = 0.2;
+/// Newton's stopping test, in units of the error tolerance.
+const NEWTON_TOL: f64 = 0.01;
+/// Newton iterations per stage before the step counts as failed (adaptive mode).
+const NEWTON_MAX: u32 = 10;
+/// Convergence rate above which the next step evaluates a new Jacobian.
+const SLOW_RATE: f64 = 0.3;
+/// Substeps between Jacobian evaluations in fixed-step mode (and one at the start of every
+/// call: the stiffness of the thread curves grows by orders of magnitude over the ramp).
+pub const FIXED_JACOBIAN_EVERY: u64 = 50;
+
+/// Longest block of a block structure (longer: dense).
+const MAX_BLOCK: usize = 64;
+
+/// Which ESDIRK method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Tableau {
+    /// TR-BDF2, order 2.
+    TrBdf2,
+    /// ESDIRK3(2)4L[2]SA, order 3.
+    Esdirk3,
+    /// ESDIRK4(3)6L[2]SA, order 4.
+    Esdirk4,
+}
+
+/// The coefficients of an ESDIRK tableau (row-major lower triangle, a[0] = 0).
+pub(crate) struct Coefficients {
+    pub stages: usize,
+    pub gamma: f64,
+    pub c: &'static [f64],
+    pub a: &'static [&'static [f64]],
+    pub b_hat: &'static [f64],
+    /// Order of the error estimate's leading term minus one: the step control's exponent is
+    /// 1 / (order + 1).
+    pub error_order: f64,
+}
+
+const TRBDF2_G: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
+const TRBDF2_W: f64 = std::f64::consts::SQRT_2 / 4.0;
+const TRBDF2: Coefficients = Coefficients {
+    stages: 3,
+    gamma: TRBDF2_G,
+    c: &[0.0, 2.0 * TRBDF2_G, 1.0],
+    a: &[&[], &[TRBDF2_G, TRBDF2_G], &[TRBDF2_W, TRBDF2_W, TRBDF2_G]],
+    b_hat: &[
+        (1.0 - TRBDF2_W) / 3.0,
+        (3.0 * TRBDF2_W + 1.0) / 3.0,
+        TRBDF2_G / 3.0,
+    ],
+    error_order: 2.0,
+};
+
+const K3_G: f64 = 1767732205903.0 / 4055673282236.0;
+const ESDIRK3: Coefficients = Coefficients {
+    stages: 4,
+    gamma: K3_G,
+    c: &[0.0, 2.0 * K3_G, 3.0 / 5.0, 1.0],
+    a: &[
+        &[],
+        &[K3_G, K3_G],
+        &[
+            2746238789719.0 / 10658868560708.0,
+            -640167445237.0 / 6845629431997.0,
+            K3_G,
+        ],
+        &[
+            1471266399579.0 / 7840856788654.0,
+            -4482444167858.0 / 7529755066697.0,
+            11266239266428.0 / 11593286722821.0,
+            K3_G,
+        ],
+    ],
+    b_hat: &[
+        2756255671327.0 / 12835298489170.0,
+        -10771552573575.0 / 22201958757719.0,
+        9247589265047.0 / 10645013368117.0,
+        2193209047091.0 / 5459859503100.0,
+    ],
+    error_order: 2.0,
+};
+
+const ESDIRK4: Coefficients = Coefficients {
+    stages: 6,
+    gamma: 0.25,
+    c: &[0.0, 0.5, 83.0 / 250.0, 31.0 / 50.0, 17.0 / 20.0, 1.0],
+    a: &[
+        &[],
+        &[0.25, 0.25],
+        &[8611.0 / 62500.0, -1743.0 / 31250.0, 0.25],
+        &[
+            5012029.0 / 34652500.0,
+            -654441.0 / 2922500.0,
+            174375.0 / 388108.0,
+            0.25,
+        ],
+        &[
+            15267082809.0 / 155376265600.0,
+            -71443401.0 / 120774400.0,
+            730878875.0 / 902184768.0,
+            2285395.0 / 8070912.0,
+            0.25,
+        ],
+        &[
+            82889.0 / 524892.0,
+            0.0,
+            15625.0 / 83664.0,
+            69875.0 / 102672.0,
+            -2260.0 / 8211.0,
+            0.25,
+        ],
+    ],
+    b_hat: &[
+        4586570599.0 / 29645900160.0,
+        0.0,
+        178811875.0 / 945068544.0,
+        814220225.0 / 1159782912.0,
+        -3700637.0 / 11593932.0,
+        61727.0 / 225920.0,
+    ],
+    error_order: 3.0,
+};
+
+impl Tableau {
+    pub(crate) fn coefficients(self) -> &'static Coefficients {
+        match self {
+            Tableau::TrBdf2 => &TRBDF2,
+            Tableau::Esdirk3 => &ESDIRK3,
+            Tableau::Esdirk4 => &ESDIRK4,
+        }
+    }
+}
+
+/// Dense LU with partial pivoting of the n x n block at `a` (row stride `lda`), in place.
+fn lu_factor(a: &mut [f64], lda: usize, n: usize, piv: &mut [usize]) -> bool {
+    for k in 0..n {
+        let mut p = k;
+        let mut best = a[k * lda + k].abs();
+        for i in k + 1..n {
+            let v = a[i * lda + k].abs();
+            if v > best {
+                best = v;
+                p = i;
+            }
+        }
+        if !(best.is_finite() && best > 0.0) {
+            return false;
+        }
+        piv[k] = p;
+        if p != k {
+            for j in 0..n {
+                a.swap(k * lda + j, p * lda + j);
+            }
+        }
+        let d = a[k * lda + k];
+        for i in k + 1..n {
+            let f = a[i * lda + k] / d;
+            a[i * lda + k] = f;
+            if f != 0.0 {
+                for j in k + 1..n {
+                    a[i * lda + j] -= f * a[k * lda + j];
+                }
+            }
+        }
+    }
+    true
+}
+
+/// Solves with the LU of [`lu_factor`] in place (b of length n, stride 1).
+#[allow(clippy::needless_range_loop)] // pivots and rows indexed together
+fn lu_solve(a: &[f64], lda: usize, n: usize, piv: &[usize], b: &mut [f64]) {
+    for k in 0..n {
+        b.swap(k, piv[k]);
+    }
+    for i in 0..n {
+        let mut s = b[i];
+        let row = &a[i * lda..i * lda + i];
+        for (aij, bj) in row.iter().zip(&b[..i]) {
+            s -= aij * bj;
+        }
+        b[i] = s;
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        let row = &a[i * lda + i + 1..i * lda + n];
+        for (aij, bj) in row.iter().zip(&b[i + 1..n]) {
+            s -= aij * bj;
+        }
+        b[i] = s / a[i * lda + i];
+    }
+}
+
+/// The block structure of a system's Jacobian: blocks (first state, length), each coupled
+/// only to itself and the border; the border, every state in no block, in increasing order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct Structure {
+    pub blocks: Vec<(usize, usize)>,
+    pub border: Vec<usize>,
+    /// Block of each state (usize::MAX: border), and its index within the block or border.
+    pub owner: Vec<(usize, usize)>,
+}
+
+impl Structure {
+    /// The structure `sys` declares (checked for overlap and range; a bad declaration gives
+    /// the dense structure).
+    pub fn of<S: OdeSystem>(sys: &S) -> Structure {
+        let n = sys.dim();
+        let mut owner = vec![(usize::MAX, 0); n];
+        let mut blocks = Vec::new();
+        let mut ok = true;
+        let mut k = 0;
+        while let Some((start, len)) = sys.block(k) {
+            if len == 0
+                || len > MAX_BLOCK
+                || start + len > n
+                || owner[start..start + len].iter().any(|o| o.0 != usize::MAX)
+            {
+                ok = false;
+                break;
+            }
+            for (i, o) in owner[start..start + len].iter_mut().enumerate() {
+                *o = (blocks.len(), i);
+            }
+            blocks.push((start, len));
+            k += 1;
+        }
+        if !ok {
+            return Structure::dense(n);
+        }
+        let mut border = Vec::new();
+        for (i, o) in owner.iter_mut().enumerate() {
+            if o.0 == usize::MAX {
+                *o = (usize::MAX, border.len());
+                border.push(i);
+            }
+        }
+        Structure {
+            blocks,
+            border,
+            owner,
+        }
+    }
+
+    /// One border holding every state.
+    pub fn dense(n: usize) -> Structure {
+        Structure {
+            blocks: Vec::new(),
+            border: (0..n).collect(),
+            owner: (0..n).map(|i| (usize::MAX, i)).collect(),
+        }
+    }
+
+    fn dim(&self) -> usize {
+        self.owner.len()
+    }
+
+    /// Values stored for a Jacobian of this structure: per block its rows over the block's
+    /// and the border's columns, the border's rows over every column.
+    fn stored(&self) -> usize {
+        let s = self.border.len();
+        self.blocks.iter().map(|b| b.1 * (b.1 + s)).sum::<usize>() + s * self.dim()
+    }
+}
+
+/// A Jacobian (or an iteration matrix I - c J) in the block-bordered layout of a
+/// [`Structure`]: for each block its rows [A_k | B_k] (block columns, then border columns),
+/// then the border's rows over all columns in state order [C | D].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct Arrow {
+    pub values: Vec<f64>,
+    /// Offset of each block's rows in `values`.
+    offsets: Vec<usize>,
+    /// Offset of the border's rows.
+    border_offset: usize,
+}
+
+impl Arrow {
+    fn new(st: &Structure) -> Arrow {
+        let s = st.border.len();
+        let mut offsets = Vec::with_capacity(st.blocks.len());
+        let mut o = 0;
+        for b in &st.blocks {
+            offsets.push(o);
+            o += b.1 * (b.1 + s);
+        }
+        Arrow {
+            values: vec![0.0; st.stored()],
+            offsets,
+            border_offset: o,
+        }
+    }
+}
+
+/// The block-bordered LU of an [`Arrow`] iteration matrix, with its scratch.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct BlockLu {
+    /// Per block: LU of A_k in the first len x len of its rows (row stride len + s), W_k =
+    /// A_k^-1 B_k in the last s columns.
+    m: Arrow,
+    piv: Vec<usize>,
+    /// Schur complement S = D - sum C_k W_k, s x s, and its LU.
+    schur: Vec<f64>,
+    schur_piv: Vec<usize>,
+    border_rhs: Vec<f64>,
+}
+
+impl BlockLu {
+    /// Factors I - c J; false if singular or not finite.
+    fn factor(&mut self, st: &Structure, jac: &Arrow, c: f64) -> bool {
+        let s = st.border.len();
+        let n = st.dim();
+        if self.m.values.len() != jac.values.len() {
+            self.m = Arrow::new(st);
+            self.piv = vec![0; n];
+            self.schur = vec![0.0; s * s];
+            self.schur_piv = vec![0; s];
+            self.border_rhs = vec![0.0; s];
+        }
+        for (m, j) in self.m.values.iter_mut().zip(&jac.values) {
+            *m = -c * j;
+        }
+        for (k, &(start, len)) in st.blocks.iter().enumerate() {
+            let o = self.m.offsets[k];
+            let lda = len + s;
+            for i in 0..len {
+                self.m.values[o + i * lda + i] += 1.0;
+            }
+            let rows = &mut self.m.values[o..o + len * lda];
+            if !lu_factor(rows, lda, len, &mut self.piv[start..start + len]) {
+                return false;
+            }
+            // W_k = A_k^-1 B_k, column by column (in place in the B_k columns).
+            for col in 0..s {
+                // Gather, solve, scatter (blocks are at most MAX_BLOCK long).
+                let mut buf = [0.0f64; MAX_BLOCK];
+                for i in 0..len {
+                    buf[i] = rows[i * lda + len + col];
+                }
+                lu_solve(
+                    rows,
+                    lda,
+                    len,
+                    &self.piv[start..start + len],
+                    &mut buf[..len],
+                );
+                for i in 0..len {
+                    rows[i * lda + len + col] = buf[i];
+                }
+            }
+        }
+        // Schur complement of the border: D - sum_k C_k W_k (rows of the border, I - c J).
+        let bo = self.m.border_offset;
+        for (r, &gi) in st.border.iter().enumerate() {
+            for (q, &gj) in st.border.iter().enumerate() {
+                let mut v = self.m.values[bo + r * n + gj];
+                if gi == gj {
+                    v += 1.0;
+                }
+                self.schur[r * s + q] = v;
+            }
+        }
+        for (k, &(start, len)) in st.blocks.iter().enumerate() {
+            let o = self.m.offsets[k];
+            let lda = len + s;
+            for r in 0..s {
+                let crow = &self.m.values[bo + r * n + start..bo + r * n + start + len];
+                for (i, &cri) in crow.iter().enumerate() {
+                    if cri == 0.0 {
+                        continue;
+                    }
+                    let wrow = &self.m.values[o + i * lda + len..o + i * lda + len + s];
+                    for (sq, w) in self.schur[r * s..(r + 1) * s].iter_mut().zip(wrow) {
+                        *sq -= cri * w;
+                    }
+                }
+            }
+        }
+        s == 0 || lu_factor(&mut self.schur, s, s, &mut self.schur_piv)
+    }
+
+    /// Solves (I - c J) x = b in place.
+    fn solve(&mut self, st: &Structure, b: &mut [f64]) {
+        let s = st.border.len();
+        let n = st.dim();
+        let bo = self.m.border_offset;
+        for (k, &(start, len)) in st.blocks.iter().enumerate() {
+            let o = self.m.offsets[k];
+            let lda = len + s;
+            let rows = &self.m.values[o..o + len * lda];
+            lu_solve(
+                rows,
+                lda,
+                len,
+                &self.piv[start..start + len],
+                &mut b[start..start + len],
+            );
+        }
+        for (r, &gi) in st.border.iter().enumerate() {
+            let mut v = b[gi];
+            for &(start, len) in &st.blocks {
+                let crow = &self.m.values[bo + r * n + start..bo + r * n + start + len];
+                for (c, x) in crow.iter().zip(&b[start..start + len]) {
+                    v -= c * x;
+                }
+            }
+            self.border_rhs[r] = v;
+        }
+        if s > 0 {
+            lu_solve(&self.schur, s, s, &self.schur_piv, &mut self.border_rhs);
+        }
+        for (r, &gi) in st.border.iter().enumerate() {
+            b[gi] = self.border_rhs[r];
+        }
+        for (k, &(start, len)) in st.blocks.iter().enumerate() {
+            let o = self.m.offsets[k];
+            let lda = len + s;
+            for i in 0..len {
+                let wrow = &self.m.values[o + i * lda + len..o + i * lda + len + s];
+                let mut v = b[start + i];
+                for (w, x) in wrow.iter().zip(&self.border_rhs) {
+                    v -= w * x;
+                }
+                b[start + i] = v;
+            }
+        }
+    }
+}
+
+/// An ESDIRK integrator: the tableau, what carries over between calls (step control, the
+/// Jacobian and the step it was factored at), and scratch. A clone copies the first two and
+/// rebuilds the factorization from them when it next steps.
+#[derive(Debug)]
+pub(crate) struct Esdirk {
+    tableau: Tableau,
+    /// Proposed next step (0: not started); part of the state.
+    pub step: f64,
+    /// Error norm and size of the last accepted step (predictive control; 0: none).
+    last_error: f64,
+    last_step: f64,
+    pub counters: Counters,
+    /// Jacobian evaluations, factorizations.
+    pub jacobians: u64,
+    pub factorizations: u64,
+    /// The Jacobian (empty: none yet), its structure, and whether the next step must
+    /// evaluate it anew (Newton converged slowly with it).
+    structure: Structure,
+    /// The declared structure turned out coupled: dense from then on.
+    dense: bool,
+    jac: Arrow,
+    jac_stale: bool,
+    /// The h gamma the factorization is of (NaN: none) and the last Newton rate (eta memory).
+    factored: f64,
+    rate: f64,
+    // Scratch.
+    lu: BlockLu,
+    lu_valid: bool,
+    k: Vec<Vec<f64>>,
+    z: Vec<f64>,
+    base: Vec<f64>,
+    delta: Vec<f64>,
+    f: Vec<f64>,
+    f0: Vec<f64>,
+    work: Vec<f64>,
+}
+
+impl Clone for Esdirk {
+    fn clone(&self) -> Self {
+        Esdirk {
+            structure: self.structure.clone(),
+            jac: self.jac.clone(),
+            ..Esdirk::new(self.tableau)
+        }
+        .with_control_of(self)
+    }
+}
+
+impl Default for Esdirk {
+    fn default() -> Self {
+        Esdirk::new(Tableau::TrBdf2)
+    }
+}
+
+/// How a stage's Newton iteration ended.
+enum Newton {
+    Converged {
+        rate: f64,
+    },
+    /// Diverged, too slow, or out of iterations; `non_finite` if values turned non-finite.
+    Failed {
+        non_finite: bool,
+    },
+}
+
+impl Esdirk {
+    /// A fresh integrator with no Jacobian.
+    pub fn new(tableau: Tableau) -> Esdirk {
+        Esdirk {
+            tableau,
+            step: 0.0,
+            last_error: 0.0,
+            last_step: 0.0,
+            counters: Counters::default(),
+            jacobians: 0,
+            factorizations: 0,
+            structure: Structure::default(),
+            dense: false,
+            jac: Arrow::default(),
+            jac_stale: true,
+            factored: f64::NAN,
+            rate: 1.0,
+            lu: BlockLu::default(),
+            lu_valid: false,
+            k: Vec::new(),
+            z: Vec::new(),
+            base: Vec::new(),
+            delta: Vec::new(),
+            f: Vec::new(),
+            f0: Vec::new(),
+            work: Vec::new(),
+        }
+    }
+
+    fn with_control_of(mut self, o: &Esdirk) -> Esdirk {
+        (self.step, self.last_error, self.last_step) = (o.step, o.last_error, o.last_step);
+        (self.counters, self.jacobians, self.factorizations) =
+            (o.counters, o.jacobians, o.factorizations);
+        (self.jac_stale, self.factored, self.rate) = (o.jac_stale, o.factored, o.rate);
+        self.dense = o.dense;
+        self
+    }
+
+    /// Step control state for [`crate::integrator::Integrator::control`].
+    pub fn control(&self) -> Control {
+        Control {
+            step: self.step,
+            last_error: if self.last_error > 0.0 {
+                self.last_error
+            } else {
+                1e-4
+            },
+            counters: self.counters,
+        }
+    }
+
+    /// Restores the step control from [`Esdirk::control`].
+    pub fn set_control(&mut self, c: Control) {
+        (self.step, self.counters) = (c.step, c.counters);
+        self.last_error = if c.last_error == 1e-4 {
+            0.0
+        } else {
+            c.last_error
+        };
+    }
+
+    /// Sizes the scratch to the system and builds its structure (after a restore, with the
+    /// Jacobian values it brought).
+    fn fit_to<S: OdeSystem>(&mut self, sys: &S) {
+        let n = sys.dim();
+        self.fit(n);
+        if self.structure.dim() != n {
+            self.structure = if self.dense {
+                Structure::dense(n)
+            } else {
+                Structure::of(sys)
+            };
+            let values = std::mem::take(&mut self.jac.values);
+            self.jac = Arrow::new(&self.structure);
+            if values.len() == self.jac.values.len() {
+                self.jac.values = values;
+            } else {
+                self.jac.values.clear();
+            }
+            self.lu_valid = false;
+        }
+    }
+
+    fn fit(&mut self, n: usize) {
+        let stages = self.tableau.coefficients().stages;
+        if self.k.len() != stages {
+            self.k = vec![Vec::new(); stages];
+        }
+        for v in self.k.iter_mut().chain([
+            &mut self.z,
+            &mut self.base,
+            &mut self.delta,
+            &mut self.f,
+            &mut self.f0,
+            &mut self.work,
+        ]) {
+            if v.len() != n {
+                *v = vec![0.0; n];
+            }
+        }
+    }
+
+    #[allow(clippy::needless_range_loop)] // columns indexed with the state
+    /// Finite-difference Jacobian at (t, y) with f(t, y) in `f0`, into the block layout; a
+    /// coupling between blocks found in it turns the structure dense (and evaluates again).
+    fn jacobian<S: OdeSystem>(&mut self, sys: &S, t: f64, y: &[f64]) -> bool {
+        let n = sys.dim();
+        loop {
+            if self.jac.values.len() != self.structure.stored() {
+                self.jac = Arrow::new(&self.structure);
+                self.lu = BlockLu::default();
+            }
+            let st = &self.structure;
+            let s = st.border.len();
+            let mut coupled = false;
+            self.work[..n].copy_from_slice(&y[..n]);
+            for j in 0..n {
+                let yj = y[j];
+                let dh = 1e-7 * yj.abs().max(1e-7);
+                self.work[j] = yj + dh;
+                sys.rhs(t, &self.work[..n], &mut self.f[..n]);
+                self.work[j] = yj;
+                let (bj, lj) = st.owner[j];
+                // Rows of each block.
+                for (k, &(start, len)) in st.blocks.iter().enumerate() {
+                    let o = self.jac.offsets[k];
+                    let lda = len + s;
+                    for i in 0..len {
+                        let d = (self.f[start + i] - self.f0[start + i]) / dh;
+                        if bj == usize::MAX {
+                            self.jac.values[o + i * lda + len + lj] = d;
+                        } else if bj == k {
+                            self.jac.values[o + i * lda + lj] = d;
+                        } else if d != 0.0 {
+                            coupled = true;
+                        }
+                    }
+                }
+                let bo = self.jac.border_offset;
+                for (r, &gi) in st.border.iter().enumerate() {
+                    self.jac.values[bo + r * n + j] = (self.f[gi] - self.f0[gi]) / dh;
+                }
+            }
+            self.counters.rhs_evaluations += n as u64;
+            self.jacobians += 1;
+            self.jac_stale = false;
+            self.lu_valid = false;
+            self.factored = f64::NAN;
+            if !coupled {
+                return self.jac.values.iter().all(|v| v.is_finite());
+            }
+            self.structure = Structure::dense(n);
+            self.dense = true;
+        }
+    }
+
+    /// Factors I - hg J unless it is factored at an hg within [`REFACTOR`] of it (a restored
+    /// state rebuilds that factorization, at the same hg: the same bits, not counted).
+    fn factor(&mut self, hg: f64) -> bool {
+        if ((hg / self.factored) - 1.0).abs() <= REFACTOR {
+            if !self.lu_valid {
+                self.lu_valid = self.lu.factor(&self.structure, &self.jac, self.factored);
+            }
+            return self.lu_valid;
+        }
+        self.factorizations += 1;
+        self.factored = hg;
+        self.lu_valid = self.lu.factor(&self.structure, &self.jac, hg);
+        self.lu_valid
+    }
+
+    /// Appends what carries over besides [`Esdirk::control`]: the last accepted step, the
+    /// Jacobian and its structure, the factorization's step, the Newton rate, the counts.
+    pub fn save(&self, out: &mut Vec<u8>) {
+        for x in [self.last_step, self.last_error, self.factored, self.rate] {
+            out.extend_from_slice(&x.to_bits().to_le_bytes());
+        }
+        for x in [self.jacobians, self.factorizations] {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+        out.push(self.jac_stale as u8);
+        out.push(self.dense as u8);
+        out.extend_from_slice(&(self.jac.values.len() as u64).to_le_bytes());
+        for x in &self.jac.values {
+            out.extend_from_slice(&x.to_bits().to_le_bytes());
+        }
+    }
+
+    /// Restores what [`Esdirk::save`] wrote (the structure follows at the next step from the
+    /// system; a Jacobian whose size does not fit it is evaluated anew); on error `self` is
+    /// unchanged.
+    pub fn load(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
+        use crate::trajectory::{take_f64, take_u64, take_u8};
+        let [last_step, last_error, factored, rate] = [
+            take_f64(bytes)?,
+            take_f64(bytes)?,
+            take_f64(bytes)?,
+            take_f64(bytes)?,
+        ];
+        let (jacobians, factorizations) = (take_u64(bytes)?, take_u64(bytes)?);
+        let (stale, dense) = (take_u8(bytes)?, take_u8(bytes)?);
+        let len = take_u64(bytes)? as usize;
+        if len > bytes.len() / 8 {
+            return Err("state holds a truncated Jacobian".into());
+        }
+        let mut values = Vec::with_capacity(len);
+        for _ in 0..len {
+            values.push(take_f64(bytes)?);
+        }
+        let valid = last_step.is_finite()
+            && last_step >= 0.0
+            && last_error.is_finite()
+            && last_error >= 0.0
+            && (factored.is_nan() || factored.is_finite())
+            && rate.is_finite()
+            && rate >= 0.0
+            && stale <= 1
+            && dense <= 1
+            && values.iter().all(|v| v.is_finite());
+        if !valid {
+            return Err("state holds an invalid implicit-solver state".into());
+        }
+        (self.last_step, self.last_error, self.factored, self.rate) =
+            (last_step, last_error, factored, rate);
+        (self.jacobians, self.factorizations) = (jacobians, factorizations);
+        (self.jac_stale, self.dense) = (stale == 1, dense == 1);
+        self.structure = Structure::default();
+        self.jac = Arrow {
+            values,
+            ..Arrow::default()
+        };
+        self.lu_valid = false;
+        Ok(())
+    }
+
+    /// Solves z = base + hg f(t, z) by modified Newton from the z in place, with at most
+    /// `max_iter` iterations (`fixed`: exactly that many, no test).
+    #[allow(clippy::too_many_arguments)]
+    fn stage<S: OdeSystem + Nominal>(
+        &mut self,
+        sys: &S,
+        t: f64,
+        hg: f64,
+        rtol: f64,
+        max_iter: u32,
+        fixed: bool,
+    ) -> Newton {
+        let n = sys.dim();
+        let mut previous = f64::NAN;
+        let mut eta = self.rate.max(1e-16).powf(0.8);
+        for it in 0..max_iter {
+            sys.rhs(t, &self.z[..n], &mut self.f[..n]);
+            self.counters.rhs_evaluations += 1;
+            for i in 0..n {
+                self.delta[i] = self.base[i] + hg * self.f[i] - self.z[i];
+            }
+            self.lu.solve(&self.structure, &mut self.delta[..n]);
+            let mut norm = 0.0;
+            for i in 0..n {
+                self.z[i] += self.delta[i];
+                let sc = rtol * (sys.nominal(i) + self.z[i].abs());
+                norm += (self.delta[i] / sc).powi(2);
+            }
+            let norm = (norm / n as f64).sqrt();
+            if !norm.is_finite() {
+                return Newton::Failed { non_finite: true };
+            }
+            if fixed {
+                continue;
+            }
+            if it > 0 {
+                let theta = norm / previous;
+                if theta >= 0.99 {
+                    return Newton::Failed { non_finite: false };
+                }
+                eta = theta / (1.0 - theta);
+                // Would not converge within the iterations left (Hairer and Wanner IV.8).
+                if theta.powi((max_iter - 1 - it) as i32) / (1.0 - theta) * norm > NEWTON_TOL
+                    && it + 1 < max_iter
+                    && theta > 0.5
+                {
+                    return Newton::Failed { non_finite: false };
+                }
+                self.rate = theta;
+            }
+            if eta * norm <= NEWTON_TOL || norm <= 1e-12 {
+                return Newton::Converged {
+                    rate: if it == 0 { 0.0 } else { self.rate },
+                };
+            }
+            previous = norm;
+        }
+        if fixed {
+            Newton::Converged { rate: 0.0 }
+        } else {
+            Newton::Failed { non_finite: false }
+        }
+    }
+
+    #[allow(clippy::needless_range_loop)] // stage arrays indexed together
+    /// One step of size h from (t, y) with f(t, y) in f0 into z; Ok(error norm) or the Newton
+    /// failure. `fixed`: Newton iterations per stage, no convergence test.
+    fn attempt<S: OdeSystem + Nominal>(
+        &mut self,
+        sys: &S,
+        t: f64,
+        h: f64,
+        y: &[f64],
+        rtol: f64,
+        fixed: Option<u32>,
+    ) -> Result<(f64, f64), bool> {
+        let n = sys.dim();
+        let co = self.tableau.coefficients();
+        let hg = h * co.gamma;
+        if !self.factor(hg) {
+            return Err(!self.jac.values.iter().all(|v| v.is_finite()));
+        }
+        self.k[0][..n].copy_from_slice(&self.f0[..n]);
+        let mut worst_rate: f64 = 0.0;
+        for s in 1..co.stages {
+            let a = co.a[s];
+            for i in 0..n {
+                let mut acc = y[i];
+                for (j, aj) in a.iter().enumerate().take(s) {
+                    acc += h * aj * self.k[j][i];
+                }
+                self.base[i] = acc;
+                self.z[i] = acc + hg * self.k[s - 1][i];
+            }
+            let (iters, is_fixed) = match fixed {
+                Some(m) => (m, true),
+                None => (NEWTON_MAX, false),
+            };
+            match self.stage(sys, t + co.c[s] * h, hg, rtol, iters, is_fixed) {
+                Newton::Converged { rate } => worst_rate = worst_rate.max(rate),
+                Newton::Failed { non_finite } => return Err(non_finite),
+            }
+            // k_i = f(z_i): an evaluation more than (z_i - base_i) / (h gamma), whose Newton
+            // error, divided by h gamma, left an error estimate that no step size lowers
+            // (measured: the steps collapsed below 1e-11 s on the roller level).
+            sys.rhs(t + co.c[s] * h, &self.z[..n], &mut self.k[s][..n]);
+            self.counters.rhs_evaluations += 1;
+        }
+        // Error estimate h sum (b - b^) k, b the last row of a (stiffly accurate), filtered.
+        let b = co.a[co.stages - 1];
+        for i in 0..n {
+            let mut e = 0.0;
+            for j in 0..co.stages {
+                e += (b[j] - co.b_hat[j]) * self.k[j][i];
+            }
+            self.delta[i] = h * e;
+        }
+        self.lu.solve(&self.structure, &mut self.delta[..n]);
+        let err = StepControl::norm(sys, &self.delta[..n], y, &self.z[..n], rtol);
+        Ok((
+            if err.is_finite() { err } else { f64::INFINITY },
+            worst_rate,
+        ))
+    }
+
+    /// Advance `y` from `t0` to exactly `t1` with local error control (the tests' entry).
+    #[cfg(test)]
+    pub fn advance<S: OdeSystem + Nominal>(
+        &mut self,
+        sys: &S,
+        t0: f64,
+        t1: f64,
+        y: &mut [f64],
+        tol: Tolerance,
+    ) -> Result<u64, StepFailure> {
+        self.advance_observed(sys, t0, t1, y, tol, &mut |_, _| {})
+    }
+
+    /// Advances `y` from `t0` to exactly `t1` with local error control, calling
+    /// `observe(t, y)` after every accepted step.
+    pub fn advance_observed<S: OdeSystem + Nominal>(
+        &mut self,
+        sys: &S,
+        t0: f64,
+        t1: f64,
+        y: &mut [f64],
+        tol: Tolerance,
+        observe: &mut dyn FnMut(f64, &[f64]),
+    ) -> Result<u64, StepFailure> {
+        let n = sys.dim();
+        self.fit_to(sys);
+        let co = self.tableau.coefficients();
+        let exponent = 1.0 / (co.error_order + 1.0);
+        let rtol = tol.relative;
+        let mut t = t0;
+        let mut h = StepControl::first(self.step, t0, t1, tol.max_step);
+        let mut accepted = 0u64;
+        let mut failures = 0u32;
+        let budget = Budget::new(&tol, self.counters);
+        let fail = |t: f64, accepted: u64, cause: FailureCause| StepFailure {
+            last_good_time: t,
+            substeps_done: accepted,
+            cause,
+        };
+        sys.rhs(t, &y[..n], &mut self.f0[..n]);
+        self.counters.rhs_evaluations += 1;
+        let mut fresh = false;
+        let mut rejected_last = false;
+        // After a Newton failure at a fresh Jacobian, the step grows back by 1.5 per step.
+        let mut newton_limit = f64::INFINITY;
+        while t < t1 {
+            StepControl::above_floor(h, t, tol.min_step)
+                .and_then(|_| budget.check(&self.counters, h.min(tol.max_step)))
+                .map_err(|c| fail(t, accepted, c))?;
+            let (hc, last) = StepControl::clip(h, t, t1, tol.max_step);
+            h = hc;
+            if self.jac_stale || self.jac.values.is_empty() {
+                if !self.jacobian(sys, t, y) {
+                    return Err(fail(t, accepted, FailureCause::NonFiniteState { h }));
+                }
+                fresh = true;
+            }
+            match self.attempt(sys, t, h, y, rtol, None) {
+                Err(non_finite) => {
+                    // Newton failed: a new Jacobian first, then a smaller step.
+                    self.counters.rejected += 1;
+                    failures += 1;
+                    if fresh {
+                        h *= 0.25;
+                        newton_limit = h;
+                    } else {
+                        self.jac_stale = true;
+                    }
+                    StepControl::give_up(h, t, failures, tol.min_step, non_finite)
+                        .map_err(|c| fail(t, accepted, c))?;
+                    rejected_last = true;
+                }
+                Ok((err, rate)) if err <= 1.0 => {
+                    y[..n].copy_from_slice(&self.z[..n]);
+                    let kl = &self.k[co.stages - 1];
+                    self.f0[..n].copy_from_slice(&kl[..n]);
+                    t = if last { t1 } else { t + h };
+                    accepted += 1;
+                    self.counters.accepted += 1;
+                    failures = 0;
+                    fresh = false;
+                    observe(t, &y[..n]);
+                    // PI control (Gustafsson; Hairer and Wanner IV.2, eq. 2.43c with the
+                    // exponents 0.7/k and 0.4/k, k = error order + 1).
+                    let e = err.max(1e-10);
+                    let mut quot = (e.powf(0.7 * exponent) / 0.9).clamp(0.2, 5.0);
+                    if self.last_error > 0.0 {
+                        quot = (quot / self.last_error.powf(0.4 * exponent)).clamp(0.2, 5.0);
+                    }
+                    let mut proposal = (h / quot).min(newton_limit);
+                    if rejected_last {
+                        proposal = proposal.min(h);
+                    }
+                    newton_limit *= 1.5;
+                    if proposal >= h && proposal <= 1.2 * h {
+                        proposal = h;
+                    }
+                    self.last_step = h;
+                    self.last_error = e.max(1e-4);
+                    self.step = if last {
+                        proposal.max(self.step)
+                    } else {
+                        proposal
+                    };
+                    h = self.step;
+                    rejected_last = false;
+                    if rate > SLOW_RATE {
+                        self.jac_stale = true;
+                    }
+                }
+                Ok((err, _)) => {
+                    let control = StepControl { exponent };
+                    h = control.reject(
+                        &mut self.counters,
+                        &mut failures,
+                        h,
+                        err,
+                        !err.is_finite(),
+                        t,
+                        accepted,
+                        tol.min_step,
+                    )?;
+                    self.step = h;
+                    rejected_last = true;
+                    // The error filter M^-1 needs a current J: with a stale one (a stiffness
+                    // from before a stick-slip or contact change) it leaves the stiff
+                    // components' estimate unfiltered (Hairer and Wanner IV.8: RADAU5 also
+                    // evaluates J anew after a rejection).
+                    if !fresh {
+                        self.jac_stale = true;
+                    }
+                }
+            }
+        }
+        Ok(accepted)
+    }
+
+    /// Advances `y` from `t0` to exactly `t1` in equal substeps no longer than `max_step`,
+    /// `newton` iterations per stage, no error control: a cost known in advance (a Jacobian
+    /// every [`FIXED_JACOBIAN_EVERY`] substeps, counted over calls, and a factorization when
+    /// it or the substep changes). Refuses a call of more than `max_substeps` substeps before
+    /// any work, like RK4; a non-finite state rolls back the substep and fails.
+    #[allow(clippy::too_many_arguments)]
+    pub fn fixed<S: OdeSystem + Nominal>(
+        &mut self,
+        sys: &S,
+        t0: f64,
+        t1: f64,
+        y: &mut [f64],
+        max_step: f64,
+        newton: u32,
+        max_substeps: u64,
+        observe: &mut dyn FnMut(f64, &[f64]),
+    ) -> Result<u64, StepFailure> {
+        let n = sys.dim();
+        self.fit_to(sys);
+        let co = self.tableau.coefficients();
+        // Equal substeps, a hair of rounding in t1 - t0 not counted as one more.
+        let steps = crate::integrator::Rk4::substeps((t1 - t0) * (1.0 - 1e-12), max_step);
+        let hs = (t1 - t0) / steps as f64;
+        let fail = |t: f64, done: u64, cause: FailureCause| StepFailure {
+            last_good_time: t,
+            substeps_done: done,
+            cause,
+        };
+        if steps > max_substeps {
+            return Err(fail(
+                t0,
+                0,
+                FailureCause::WorkLimit {
+                    steps,
+                    rhs_evaluations: 0,
+                    limit: max_substeps,
+                    h: hs,
+                },
+            ));
+        }
+        sys.rhs(t0, &y[..n], &mut self.f0[..n]);
+        self.counters.rhs_evaluations += 1;
+        for i in 0..steps {
+            let t = t0 + i as f64 * hs;
+            let t_end = if i + 1 == steps {
+                t1
+            } else {
+                t0 + (i + 1) as f64 * hs
+            };
+            let h = t_end - t;
+            if i.is_multiple_of(FIXED_JACOBIAN_EVERY) && !self.jacobian(sys, t, y) {
+                return Err(fail(t, i, FailureCause::NonFiniteState { h }));
+            }
+            let ok = self.attempt(sys, t, h, y, 1.0, Some(newton)).is_ok()
+                && self.z[..n].iter().all(|v| v.is_finite());
+            if !ok {
+                return Err(fail(t, i, FailureCause::NonFiniteState { h }));
+            }
+            y[..n].copy_from_slice(&self.z[..n]);
+            let kl = &self.k[co.stages - 1];
+            self.f0[..n].copy_from_slice(&kl[..n]);
+            self.counters.accepted += 1;
+            observe(t_end, &y[..n]);
+        }
+        Ok(steps)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::integrator::tests::Osc;
+
+    /// The order conditions of each tableau, to rounding: row sums equal c; b (the last row,
+    /// stiffly accurate) to its order, b^ to the embedded order (Hairer, Norsett and Wanner I,
+    /// II.2, Table 2.2).
+    #[test]
+    fn tableaus_meet_their_order_conditions() {
+        for (t, p, q) in [
+            (Tableau::TrBdf2, 2, 3),
+            (Tableau::Esdirk3, 3, 2),
+            (Tableau::Esdirk4, 4, 3),
+        ] {
+            let co = t.coefficients();
+            let s = co.stages;
+            let a = |i: usize, j: usize| co.a[i].get(j).copied().unwrap_or(0.0);
+            for i in 1..s {
+                let row: f64 = (0..=i).map(|j| a(i, j)).sum();
+                assert!((row - co.c[i]).abs() < 1e-12, "{t:?} row {i}");
+                assert!((a(i, i) - co.gamma).abs() < 1e-15, "{t:?} diagonal {i}");
+            }
+            let b: Vec<f64> = (0..s).map(|j| a(s - 1, j)).collect();
+            let check = |w: &[f64], order: usize| -> Vec<f64> {
+                let c = co.c;
+                let ac: Vec<f64> = (0..s)
+                    .map(|i| (0..s).map(|j| a(i, j) * c[j]).sum())
+                    .collect();
+                let ac2: Vec<f64> = (0..s)
+                    .map(|i| (0..s).map(|j| a(i, j) * c[j] * c[j]).sum())
+                    .collect();
+                let aac: Vec<f64> = (0..s)
+                    .map(|i| (0..s).map(|j| a(i, j) * ac[j]).sum())
+                    .collect();
+                let dot = |u: &dyn Fn(usize) -> f64| (0..s).map(|i| w[i] * u(i)).sum::<f64>();
+                let mut r = vec![dot(&|_| 1.0) - 1.0];
+                if order >= 2 {
+                    r.push(dot(&|i| c[i]) - 0.5);
+                }
+                if order >= 3 {
+                    r.push(dot(&|i| c[i] * c[i]) - 1.0 / 3.0);
+                    r.push(dot(&|i| ac[i]) - 1.0 / 6.0);
+                }
+                if order >= 4 {
+                    r.push(dot(&|i| c[i].powi(3)) - 0.25);
+                    r.push(dot(&|i| c[i] * ac[i]) - 0.125);
+                    r.push(dot(&|i| ac2[i]) - 1.0 / 12.0);
+                    r.push(dot(&|i| aac[i]) - 1.0 / 24.0);
+                }
+                r
+            };
+            for (w, order, name) in [(&b[..], p, "b"), (co.b_hat, q, "b^")] {
+                for (k, r) in check(w, order).iter().enumerate() {
+                    assert!(r.abs() < 1e-10, "{t:?} {name} condition {k}: {r:e}");
+                }
+            }
+        }
+    }
+
+    /// Global error against the tolerance on the harmonic oscillator: each method's error
+    /// falls with the tolerance, and the higher orders need fewer steps at the same tolerance.
+    #[test]
+    fn every_tableau_converges_with_the_tolerance() {
+        let mut steps = Vec::new();
+        for t in [Tableau::TrBdf2, Tableau::Esdirk3, Tableau::Esdirk4] {
+            let run = |rtol: f64| {
+                let mut y = [1.0, 0.0];
+                let mut s = Esdirk::new(t);
+                let tol = Tolerance {
+                    relative: rtol,
+                    max_step: 1.0,
+                    ..Default::default()
+                };
+                s.advance(&Osc(10.0), 0.0, 1.0, &mut y, tol).unwrap();
+                ((y[0] - 10f64.cos()).abs(), s.counters.accepted)
+            };
+            let (e1, _) = run(1e-4);
+            let (e2, n2) = run(1e-7);
+            assert!(e2 < e1 / 30.0 && e2 < 1e-4, "{t:?}: {e1:e} {e2:e}");
+            steps.push(n2);
+        }
+        assert!(steps[2] < steps[0], "{steps:?}");
+    }
+}
