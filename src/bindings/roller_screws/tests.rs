@@ -592,6 +592,68 @@ fn implicit_integrator_agrees_and_restores_bit_identically() {
     assert_eq!(c.values, d.values);
 }
 
+/// The fixed-step implicit real-time profile (solver.method 5) at one substep per 1 ms
+/// communication step, over the whole default experiment including the ramp, where RK4 needs
+/// 2e-5 s: finite at every point and within 0.05 um (transmission error) and 0.1 % (thread
+/// force) of a tight DOPRI5 run everywhere (measured: 0.023 um, 2.3e-4 relative), with a cost
+/// per step known in advance: one Jacobian and at most one factorization per call.
+#[test]
+fn fixed_step_implicit_profile_is_stable_over_the_default_experiment() {
+    let trace = |method: i32, fixed_step: f64, rtol: f64| {
+        let mut m = lumped::<inv::Values>();
+        m.values.solver.method = method;
+        m.values.solver.fixed_step = fixed_step;
+        m.values.solver.relative_tolerance = rtol;
+        m.initialize(0.0).unwrap();
+        let mut out = Vec::new();
+        for k in 1..=200 {
+            m.step(k as f64 * 1e-3).unwrap();
+            out.push((
+                m.values.transmission.transmission_error,
+                m.values.stage.thread_axial_force,
+            ));
+        }
+        (out, m.values.solver.clone())
+    };
+    let (reference, _) = trace(0, 2e-5, 1e-9);
+    let (fixed, solver) = trace(5, 1e-3, 1e-6);
+    let force_scale = reference.iter().map(|r| r.1.abs()).fold(0.0, f64::max);
+    for (k, (a, b)) in fixed.iter().zip(&reference).enumerate() {
+        assert!(a.0.is_finite() && a.1.is_finite(), "step {k}");
+        assert!((a.0 - b.0).abs() < 0.05e-6, "step {k}: TE {} vs {}", a.0, b.0);
+        assert!((a.1 - b.1).abs() < 1e-3 * force_scale, "step {k}: {} vs {}", a.1, b.1);
+    }
+    // One substep per call, a Jacobian per call.
+    assert_eq!(solver.step_count, 200);
+    assert_eq!(solver.jacobian_evaluations, 200);
+    assert!(solver.factorizations <= 200);
+}
+
+/// The adaptive implicit method at roller level keeps its Jacobian in the state: a state
+/// saved mid-run, serialized and restored into a fresh model, continues to the bit.
+#[test]
+fn implicit_roller_level_restores_bit_identically_with_its_jacobian() {
+    let mut a = Model::<inv::Values>::new();
+    a.values.dynamics.model = 1;
+    a.values.solver.method = 2;
+    a.values.solver.relative_tolerance = 1e-3;
+    a.initialize(0.0).unwrap();
+    run(&mut a, 0.02, 1e-3);
+    assert!(a.values.solver.jacobian_evaluations > 0);
+    let mut bytes = Vec::new();
+    a.save(&mut bytes);
+    let mut b = Model::<inv::Values>::new();
+    b.load(&mut bytes.as_slice()).unwrap();
+    run(&mut a, 0.03, 1e-3);
+    run(&mut b, 0.03, 1e-3);
+    assert_eq!(a.values, b.values);
+    // The Jacobian counts continue from the state: none was evaluated for the restore.
+    assert_eq!(
+        a.values.solver.jacobian_evaluations,
+        b.values.solver.jacobian_evaluations
+    );
+}
+
 // ---- Roller level (dynamics.model 1 and 2) ----
 
 fn roller<V: Mechanism>(model: i32) -> Model<V> {
