@@ -514,6 +514,8 @@ pub(crate) struct Esdirk {
     f: Vec<f64>,
     f0: Vec<f64>,
     work: Vec<f64>,
+    /// Each state's error scale (Nominal), read once per call.
+    nominal: Vec<f64>,
 }
 
 impl Clone for Esdirk {
@@ -570,6 +572,7 @@ impl Esdirk {
             f: Vec::new(),
             f0: Vec::new(),
             work: Vec::new(),
+            nominal: Vec::new(),
         }
     }
 
@@ -607,9 +610,12 @@ impl Esdirk {
 
     /// Sizes the scratch to the system and builds its structure (after a restore, with the
     /// Jacobian values it brought).
-    fn fit_to<S: OdeSystem>(&mut self, sys: &S) {
+    fn fit_to<S: OdeSystem + Nominal>(&mut self, sys: &S) {
         let n = sys.dim();
         self.fit(n);
+        for (i, v) in self.nominal.iter_mut().enumerate() {
+            *v = sys.nominal(i);
+        }
         if self.structure.dim() != n {
             self.structure = if self.dense {
                 Structure::dense(n)
@@ -639,6 +645,7 @@ impl Esdirk {
             &mut self.f,
             &mut self.f0,
             &mut self.work,
+            &mut self.nominal,
         ]) {
             if v.len() != n {
                 *v = vec![0.0; n];
@@ -804,7 +811,7 @@ impl Esdirk {
             let mut norm = 0.0;
             for i in 0..n {
                 self.z[i] += self.delta[i];
-                let sc = rtol * (sys.nominal(i) + self.z[i].abs());
+                let sc = rtol * (self.nominal[i] + self.z[i].abs());
                 norm += (self.delta[i] / sc).powi(2);
             }
             let norm = (norm / n as f64).sqrt();
@@ -897,7 +904,13 @@ impl Esdirk {
             self.delta[i] = h * e;
         }
         self.lu.solve(&self.structure, &mut self.delta[..n]);
-        let err = StepControl::norm(sys, &self.delta[..n], y, &self.z[..n], rtol);
+        let mut sum = 0.0;
+        for i in 0..n {
+            // StepControl::norm with the scales read once per call.
+            let sc = rtol * (self.nominal[i] + y[i].abs().max(self.z[i].abs()));
+            sum += (self.delta[i] / sc).powi(2);
+        }
+        let err = (sum / n as f64).sqrt();
         Ok((
             if err.is_finite() { err } else { f64::INFINITY },
             worst_rate,

@@ -29,9 +29,12 @@ struct Run {
 }
 
 fn vr(e: &FmuEntry, name: &str) -> u32 {
+    // The two-stage FMU names its stage outputs with a prefix: the last stage's.
+    let staged = format!("stage2.{name}");
     e.variables
         .iter()
         .find(|v| v.name == name)
+        .or_else(|| e.variables.iter().find(|v| v.name == staged))
         .unwrap_or_else(|| panic!("{} has no variable {name}", e.model_identifier))
         .vr
 }
