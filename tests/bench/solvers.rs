@@ -21,6 +21,8 @@ const OUTPUTS: [&str; 4] = [
 ];
 
 struct Run {
+    /// Energy account's residual at the end over the drive work [-].
+    energy: f64,
     wall: f64,
     worst_step: f64,
     trace: Vec<[f64; 4]>,
@@ -48,6 +50,16 @@ fn run(e: &FmuEntry, model: i32, method: i32, rtol: f64, fixed: Option<f64>) -> 
         *m.real_mut(vr(e, "solver.fixedStep")).unwrap() = h;
     }
     m.initialize(0.0).expect("initialize");
+    let energy_vrs: Vec<u32> = [
+        "energy.driveWork",
+        "energy.loadWork",
+        "energy.dissipated",
+        "energy.stored",
+    ]
+    .iter()
+    .map(|n| vr(e, n))
+    .collect();
+    let stored0 = m.real(energy_vrs[3]).unwrap();
     let stop = e.default_experiment.stop;
     let n = (stop / H).round() as usize;
     let vrs: Vec<u32> = OUTPUTS.iter().map(|o| vr(e, o)).collect();
@@ -74,6 +86,8 @@ fn run(e: &FmuEntry, model: i32, method: i32, rtol: f64, fixed: Option<f64>) -> 
         trace.push(row);
     }
     let wall = t0.elapsed().as_secs_f64();
+    let ev: Vec<f64> = energy_vrs.iter().map(|v| m.real(*v).unwrap()).collect();
+    let energy = (ev[0] + ev[1] - ev[2] - (ev[3] - stored0)) / ev[0].abs().max(1e-300);
     let int = |name: &str| {
         e.variables
             .iter()
@@ -81,6 +95,7 @@ fn run(e: &FmuEntry, model: i32, method: i32, rtol: f64, fixed: Option<f64>) -> 
             .map_or(-1, |v| m.integer(v.vr).unwrap())
     };
     Run {
+        energy,
         wall,
         worst_step,
         counts: [
@@ -122,7 +137,7 @@ fn main() {
         "{id}, default experiment ({stop} s), communication step 1 ms; reference DOPRI5 rtol 1e-9"
     );
     println!(
-        "{:<22} {:>9} {:>7} {:>9} {:>7} {:>8} {:>6} {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "{:<22} {:>9} {:>7} {:>9} {:>7} {:>8} {:>6} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
         "model:method:rtol",
         "best ms",
         "RT x",
@@ -134,7 +149,8 @@ fn main() {
         "dTE um",
         "d eff",
         "d Fs",
-        "d Fn"
+        "d Fn",
+        "energy"
     );
     let mut references = std::collections::HashMap::new();
     for c in &configs {
@@ -162,7 +178,7 @@ fn main() {
         }
         let complete = best.ok && best.trace.len() == reference.trace.len();
         println!(
-            "{:<22} {:>9.1} {:>7.2} {:>9} {:>7} {:>8} {:>6} {:>9.2} {:>9.4} {:>9.1e} {:>9.1e} {:>9.1e}{}",
+            "{:<22} {:>9.1} {:>7.2} {:>9} {:>7} {:>8} {:>6} {:>9.2} {:>9.4} {:>9.1e} {:>9.1e} {:>9.1e} {:>9.1e}{}",
             c,
             best.wall * 1e3,
             stop / best.wall,
@@ -175,6 +191,7 @@ fn main() {
             dev[1] / scale[1].max(1e-300),
             dev[2] / scale[2].max(1e-300),
             dev[3] / scale[3].max(1e-300),
+            best.energy.abs(),
             if complete { "" } else { "  FAILED" }
         );
     }
