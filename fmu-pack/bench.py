@@ -24,8 +24,18 @@ JSON = DOC / "benchmarks.json"
 
 # `cargo bench --bench speed` rows (tests/bench/speed.rs)
 ROW = re.compile(
-    r"^(\(\w\))?\s*(\w+)\s+(\d)\s+(DOPRI5|RK4 \S+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+"
-    r"(\d+)\s+(\d+)\s+(\d+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+(-?[\d.]+)")
+    r"^(\(\w\))?\s*(\w+)\s+(\d)\s+(DOPRI5|RK4 \S+|TRBDF2 \S+|IMPL \S+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+"
+    r"(\d+)\s+(\d+)\s+(\d+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+(-?[\d.]+)\s+(\d+)")
+# `cargo bench --bench solvers` rows (tests/bench/solvers.rs): accuracy against a tight reference
+SOLVER_ROW = re.compile(r"^(\d):(\d):(\S+)\s+([\d.]+)\s+([\d.]+)\s+(\d+)\s+(\d+)\s+(\d+)\s+(\d+)\s+([\d.]+)\s+"
+                        r"([\d.]+)\s+(\S+)\s+(\S+)\s+(\S+)\s+(\S+)(\s+FAILED)?$")
+SOLVER_CONFIGS = {
+    "InvertedRollerScrew": ["1:0:1e-6", "1:2:1e-3", "2:0:1e-6", "2:2:1e-3", "0:0:1e-6", "0:1:1e-6:2e-5",
+                            "0:2:1e-4", "0:5:1e-6:1e-3"],
+    "RollerScrew": ["1:0:1e-6", "1:2:3e-4", "0:2:1e-4"],
+    "TwoStageRollerScrew": ["1:0:1e-6", "1:2:1e-3", "0:2:1e-4"],
+}
+METHOD = {"0": "DOPRI5", "1": "RK4", "2": "TR-BDF2", "5": "fixed-step implicit"}
 
 
 def machine():
@@ -44,8 +54,30 @@ def in_process():
             key = f"{m.group(2)} model {m.group(3)} {m.group(4)}"
             rows[key] = {"rt": float(m.group(8)), "rhs": int(m.group(9)), "steps": int(m.group(10)),
                          "ns_rhs": float(m.group(12)), "worst_ms": float(m.group(14)) / 1e3,
+                         "jac": int(m.group(16)), "sim": float(m.group(5)),
                          "failed": line.rstrip().endswith("FAILED")}
     return out, rows
+
+
+def solver_accuracy():
+    """Accuracy of each solver setting against a tight reference (deterministic: counts and
+    deviations do not depend on the machine's speed)."""
+    outs, rows = [], []
+    for fmu, configs in SOLVER_CONFIGS.items():
+        out = subprocess.run(["cargo", "bench", "-q", "--bench", "solvers", "--", fmu, *configs], cwd=ROOT,
+                             capture_output=True, text=True, check=True).stdout
+        outs.append(out)
+        for line in out.splitlines():
+            m = SOLVER_ROW.match(line.strip())
+            if m:
+                p = m.group(3).split(":")
+                rows.append({"fmu": fmu, "model": int(m.group(1)), "method": METHOD.get(m.group(2), m.group(2)),
+                             "rtol": p[0], "fixed": p[1] if len(p) > 1 else None, "rt": float(m.group(5)),
+                             "rhs": int(m.group(6)), "jac": int(m.group(7)), "steps": int(m.group(8)),
+                             "te": float(m.group(11)), "eff": float(m.group(12)), "fs": float(m.group(13)),
+                             "fn": float(m.group(14)), "energy": float(m.group(15)),
+                             "failed": m.group(16) is not None})
+    return outs, rows
 
 
 def through_fmpy():
@@ -95,8 +127,11 @@ def main():
         out, rows = through_fmpy()
         raw.append(out)
         fmpy.append(rows)
+    print("solver accuracy (cargo bench --bench solvers) ...", flush=True)
+    solver_raw, accuracy = solver_accuracy()
+    raw += solver_raw
     data["runs"] = runs
-    data["cargo"], data["fmpy"] = cargo, fmpy
+    data["cargo"], data["fmpy"], data["accuracy"] = cargo, fmpy, accuracy
     data["date"] = time.strftime("%Y-%m-%d")
     JSON.write_text(json.dumps(data, indent=1))
 
@@ -137,6 +172,17 @@ def main():
         f"| TwoStageRollerScrew, roller level, 1 roller per stage | {c('TwoStageRollerScrew model 1 DOPRI5', 'rt', '.2f')}× | "
         f"{c('TwoStageRollerScrew model 1 DOPRI5', 'ns_rhs', '.0f')} | "
         f"{c('TwoStageRollerScrew model 1 DOPRI5', 'worst_ms', '.2f')} ms |",
+        f"| InvertedRollerScrew, roller level, 1 roller, TR-BDF2 rtol 1e-3 | {c(inv + ' 1 TRBDF2 1e-3', 'rt', '.2f')}× "
+        f"({c(inv + ' 1 TRBDF2 1e-3', 'jac', 'd')} Jacobians) | {c(inv + ' 1 TRBDF2 1e-3', 'ns_rhs', '.0f')} | "
+        f"{c(inv + ' 1 TRBDF2 1e-3', 'worst_ms', '.2f')} ms |",
+        f"| InvertedRollerScrew, roller level, every roller (9), TR-BDF2 rtol 1e-3 | {c(inv + ' 2 TRBDF2 1e-3', 'rt', '.2f')}× "
+        f"({c(inv + ' 2 TRBDF2 1e-3', 'jac', 'd')} Jacobians) | {c(inv + ' 2 TRBDF2 1e-3', 'ns_rhs', '.0f')} | "
+        f"{c(inv + ' 2 TRBDF2 1e-3', 'worst_ms', '.2f')} ms |",
+        f"| InvertedRollerScrew, lumped, TR-BDF2 rtol 1e-4 | {c(inv + ' 0 TRBDF2 1e-4', 'rt', '.0f')}× | "
+        f"{c(inv + ' 0 TRBDF2 1e-4', 'ns_rhs', '.0f')} | {c(inv + ' 0 TRBDF2 1e-4', 'worst_ms', '.2f')} ms |",
+        f"| InvertedRollerScrew, lumped, fixed-step implicit, one 1e-3 s substep per call (real-time profile) | "
+        f"{c(inv + ' 0 IMPL 1e-3', 'rt', '.0f')}× | {c(inv + ' 0 IMPL 1e-3', 'ns_rhs', '.0f')} | "
+        f"{c(inv + ' 0 IMPL 1e-3', 'worst_ms', '.2f')} ms |",
         "",
         "Through fmpy (`tests/bench/fmpy_speed.py`: the inverted default experiment as `simulate_fmu` runs it, "
         "output every 0.1 ms, default adaptive solver, best of 3 per run, extraction and initialization included):",
@@ -147,6 +193,27 @@ def main():
         f"| 2 (every roller) | {f('model 2')}× | {rng([r['model 2']['best_ms'] for r in fmpy], '.0f')} ms |",
         f"| 0 (lumped: what fmpy itself costs) | {f('model 0')}× | {rng([r['model 0']['best_ms'] for r in fmpy], '.0f')} ms |",
     ]
+    lines += [
+        "",
+        "Accuracy and counts (`cargo bench --bench solvers`: each FMU's default experiment, 1 ms communication "
+        "step, against DOPRI5 at rtol 1e-9; the largest deviation over all communication points of the "
+        "transmission error, and relative to the reference's largest value of the efficiency and the screw- and "
+        "nut-side contact forces; the energy account's residual over the drive work; evaluations and Jacobians "
+        "per simulated second, which machine noise cannot move):",
+        "",
+        "| FMU | model | solver | real-time factor | evaluations / s | Jacobians / s | TE deviation | efficiency | "
+        "screw force | nut force | energy residual |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    stops = {"InvertedRollerScrew": 0.2, "RollerScrew": 0.2, "TwoStageRollerScrew": 2.7}
+    for r in accuracy:
+        setting = f"{r['method']} rtol {r['rtol']}" if r["method"] not in ("RK4", "fixed-step implicit") \
+            else f"{r['method']} {r['fixed']} s"
+        sim = stops[r["fmu"]]
+        lines.append(
+            f"| {r['fmu']} | {r['model']} | {setting} | "
+            f"{'FAILED' if r['failed'] else format(r['rt'], '.2f') + '×'} | {r['rhs'] / sim:.3g} | {r['jac'] / sim:.3g} | "
+            f"{r['te']:.4f} um | {r['eff']:.1e} | {r['fs']:.1e} | {r['fn']:.1e} | {r['energy']:.1e} |")
     perf = "\n".join(lines)
     (DOC / "benchmarks.md").write_text(
         "# Benchmarks\n\nWritten by `python fmu-pack/bench.py`.\n\n" + perf + "\n\n## Raw outputs\n\n"

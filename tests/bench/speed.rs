@@ -7,15 +7,21 @@
 //!   (a) dynamics.model 1, adaptive DOPRI5 (the default full model),
 //!   (b) dynamics.model 2, adaptive (every roller),
 //!   (c) dynamics.model 0, RK4 (the real-time profile: lumped model, solver.method = 1),
-//!   (d) dynamics.model 1, RK4 at solver.fixedStep = 4e-6 (stable if its TE is finite and
-//!   close to (a)'s);
+//!   (d) dynamics.model 1, RK4 at solver.fixedStep = 4e-6 (stable if its TE stays within
+//!   0.05 um of (a)'s at every communication point),
+//!   (e), (f) dynamics.model 1 and 2 with the adaptive implicit TR-BDF2 at rtol 1e-3,
+//!   (g) dynamics.model 0 with TR-BDF2 at rtol 1e-4,
+//!   (h) dynamics.model 0 with the fixed-step implicit profile (solver.method 5) at one 1 ms
+//!   substep per call (stable if within 0.05 um of (c) everywhere);
 //! - every other FMU of the registry (`rollerscrew::registry::FMUS`) at its default
 //!   experiment, model 1 adaptive, through the object-safe `FmuModel` the exports drive.
 //!
 //! For each: wall time of the stepping loop (best of 3 and median; initialization excluded),
 //! real-time factor (simulated time / best wall time), right-hand-side evaluations, accepted
 //! and rejected steps, ns per evaluation, and the median and worst single 1 ms step over all
-//! three runs. The TE column is the mean transmission error over the steady window.
+//! three runs. The TE column is the mean transmission error over the steady window; jac the
+//! Jacobian evaluations of the implicit methods. The accuracy of each setting against a
+//! tight reference run is `cargo bench --bench solvers`'s.
 
 use rollerscrew::bindings::roller_screws::{Mechanism, Model};
 use rollerscrew::generated::inverted_roller_screw as inv;
@@ -28,6 +34,9 @@ const RUNS: usize = 3;
 struct Run {
     wall: f64,
     step_times: Vec<f64>,
+    /// Transmission error at every communication point [m].
+    trace: Vec<f64>,
+    jacobians: i32,
     rhs: i32,
     steps: i32,
     rejected: i32,
@@ -43,6 +52,7 @@ fn run_once<V: Mechanism>(stop: f64, setup: &dyn Fn(&mut V)) -> Run {
     let n = (stop / H).round() as usize;
     let mut step_times = Vec::with_capacity(n);
     let mut ok = true;
+    let mut trace = Vec::with_capacity(n);
     let t0 = Instant::now();
     for k in 1..=n {
         let s = Instant::now();
@@ -53,14 +63,18 @@ fn run_once<V: Mechanism>(stop: f64, setup: &dyn Fn(&mut V)) -> Run {
             ok = false;
             break;
         }
+        trace.push(m.values.transmission_mut().transmission_error);
     }
     let wall = t0.elapsed().as_secs_f64();
     let sv = m.values.solver();
+    let jacobians = sv.jacobian_evaluations;
     let (rhs, steps, rejected) = (sv.rhs_evaluations, sv.step_count, sv.rejected_steps);
     let te_mean = m.values.transmission_mut().transmission_error_mean;
     Run {
         wall,
         step_times,
+        trace,
+        jacobians,
         rhs,
         steps,
         rejected,
@@ -103,6 +117,8 @@ fn run_once_dyn(e: &FmuEntry, stop: f64, model: i32, method: i32) -> Run {
     Run {
         wall,
         step_times,
+        trace: Vec::new(),
+        jacobians: int("solver.jacobianEvaluations"),
         rhs: int("solver.rhsEvaluations"),
         steps: int("solver.stepCount"),
         rejected: int("solver.rejectedSteps"),
@@ -145,7 +161,7 @@ fn figures(mut runs: Vec<Run>) -> Figures {
 fn row(case: &str, fmu: &str, model: i32, solver: &str, sim: f64, f: &Figures) {
     let b = &f.best;
     println!(
-        "{:<4} {:<20} {:>5} {:<13} {:>5.2} {:>9.1} {:>9.1} {:>7.2} {:>9} {:>8} {:>5} {:>7.0} {:>8.1} {:>8.1} {:>9.3}{}",
+        "{:<4} {:<20} {:>5} {:<13} {:>5.2} {:>9.1} {:>9.1} {:>7.2} {:>9} {:>8} {:>5} {:>7.0} {:>8.1} {:>8.1} {:>9.3} {:>6}{}",
         case,
         fmu,
         model,
@@ -161,6 +177,7 @@ fn row(case: &str, fmu: &str, model: i32, solver: &str, sim: f64, f: &Figures) {
         f.step_median * 1e6,
         f.step_worst * 1e6,
         b.te_mean * 1e6,
+        b.jacobians,
         if b.ok { "" } else { "  FAILED" }
     );
 }
@@ -182,7 +199,7 @@ fn main() {
          communication step 1 ms; best of {RUNS}"
     );
     println!(
-        "{:<4} {:<20} {:>5} {:<13} {:>5} {:>9} {:>9} {:>7} {:>9} {:>8} {:>5} {:>7} {:>8} {:>8} {:>9}",
+        "{:<4} {:<20} {:>5} {:<13} {:>5} {:>9} {:>9} {:>7} {:>9} {:>8} {:>5} {:>7} {:>8} {:>8} {:>9} {:>6}",
         "case",
         "FMU",
         "model",
@@ -197,7 +214,8 @@ fn main() {
         "ns/rhs",
         "med us",
         "worst us",
-        "TE um"
+        "TE um",
+        "jac"
     );
     let t_inv = inv::DEFAULT_EXPERIMENT.stop;
     let a = bench::<inv::Values>(t_inv, &|v| configure(v, 1, 0, None));
@@ -219,6 +237,17 @@ fn main() {
     );
     let d = bench::<inv::Values>(t_inv, &|v| configure(v, 1, 1, Some(4e-6)));
     row("(d)", "InvertedRollerScrew", 1, "RK4 4e-6", t_inv, &d);
+    // The adaptive implicit TR-BDF2 at the tolerances the solver comparison
+    // (cargo bench --bench solvers) found to hold the TE within 0.01 um of a tight reference.
+    let e1 = bench::<inv::Values>(t_inv, &|v| configure_implicit(v, 1, 2, 1e-3, None));
+    row("(e)", "InvertedRollerScrew", 1, "TRBDF2 1e-3", t_inv, &e1);
+    let e2 = bench::<inv::Values>(t_inv, &|v| configure_implicit(v, 2, 2, 1e-3, None));
+    row("(f)", "InvertedRollerScrew", 2, "TRBDF2 1e-3", t_inv, &e2);
+    let e0 = bench::<inv::Values>(t_inv, &|v| configure_implicit(v, 0, 2, 1e-4, None));
+    row("(g)", "InvertedRollerScrew", 0, "TRBDF2 1e-4", t_inv, &e0);
+    // The fixed-step implicit real-time profile: one 1 ms substep per call.
+    let h0 = bench::<inv::Values>(t_inv, &|v| configure_implicit(v, 0, 5, 1e-6, Some(1e-3)));
+    row("(h)", "InvertedRollerScrew", 0, "IMPL 1e-3", t_inv, &h0);
     for e in FMUS {
         if e.model_identifier == inv::MODEL_IDENTIFIER {
             continue; // its defaults are case (a)
@@ -227,25 +256,48 @@ fn main() {
         let f = figures((0..RUNS).map(|_| run_once_dyn(e, t, 1, 0)).collect());
         row("", e.model_identifier, 1, "DOPRI5", t, &f);
     }
-    let (ta, td) = (a.best.te_mean, d.best.te_mean);
-    let rel = (td - ta).abs() / ta.abs().max(f64::MIN_POSITIVE);
-    println!(
-        "(d) vs (a): mean TE {:.4} um vs {:.4} um, relative difference {:.1e}: {}",
-        td * 1e6,
-        ta * 1e6,
-        rel,
-        if d.best.ok && rel < 1e-2 {
-            "stable (finite, within 1 %)"
-        } else if d.best.ok {
-            "finite but not within 1 % of (a)"
-        } else {
-            "UNSTABLE (step failed or TE not finite)"
-        }
-    );
+    // Fixed-step runs against the adaptive one at every communication point (not only the
+    // mean: an instability during the ramp that dies out later leaves the mean alone).
+    for (name, fixed, adaptive) in [("(d)", &d, &a), ("(h)", &h0, &c)] {
+        let dev = fixed
+            .best
+            .trace
+            .iter()
+            .zip(&adaptive.best.trace)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        let complete = fixed.best.trace.len() == adaptive.best.trace.len();
+        println!(
+            "{name}: largest TE deviation from the adaptive run over all {} communication points {:.4} um: {}",
+            adaptive.best.trace.len(),
+            dev * 1e6,
+            if fixed.best.ok && complete && dev < 0.05e-6 {
+                "stable (within 0.05 um everywhere)"
+            } else if fixed.best.ok && complete {
+                "finite but NOT within 0.05 um"
+            } else {
+                "UNSTABLE (step failed or TE not finite)"
+            }
+        );
+    }
     println!(
         "RT x = simulated / best wall; ns/rhs = best wall / rhs; med/worst us = single 1 ms step \
-         over all {RUNS} runs; TE = mean transmission error after the ramp"
+         over all {RUNS} runs; TE = mean transmission error after the ramp; jac = Jacobian \
+         evaluations (each also counted in rhs: one evaluation per state)"
     );
+}
+
+/// Sets dynamics.model, solver.method, solver.relativeTolerance and optionally
+/// solver.fixedStep.
+fn configure_implicit<V: Mechanism>(
+    v: &mut V,
+    model: i32,
+    method: i32,
+    rtol: f64,
+    fixed: Option<f64>,
+) {
+    configure(v, model, method, fixed);
+    v.solver_mut().relative_tolerance = rtol;
 }
 
 /// Sets dynamics.model, solver.method and optionally solver.fixedStep.

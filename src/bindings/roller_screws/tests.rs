@@ -620,8 +620,18 @@ fn fixed_step_implicit_profile_is_stable_over_the_default_experiment() {
     let force_scale = reference.iter().map(|r| r.1.abs()).fold(0.0, f64::max);
     for (k, (a, b)) in fixed.iter().zip(&reference).enumerate() {
         assert!(a.0.is_finite() && a.1.is_finite(), "step {k}");
-        assert!((a.0 - b.0).abs() < 0.05e-6, "step {k}: TE {} vs {}", a.0, b.0);
-        assert!((a.1 - b.1).abs() < 1e-3 * force_scale, "step {k}: {} vs {}", a.1, b.1);
+        assert!(
+            (a.0 - b.0).abs() < 0.05e-6,
+            "step {k}: TE {} vs {}",
+            a.0,
+            b.0
+        );
+        assert!(
+            (a.1 - b.1).abs() < 1e-3 * force_scale,
+            "step {k}: {} vs {}",
+            a.1,
+            b.1
+        );
     }
     // One substep per call, a Jacobian per call.
     assert_eq!(solver.step_count, 200);
