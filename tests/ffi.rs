@@ -1881,10 +1881,10 @@ const GIVE_UPS: [GiveUp; 6] = [
         method: 1,
         set: &[],
         set_integer: &[("solver.maxStepsPerCommunicationStep", 100)],
-        // 0.01 s in substeps of at most solver.fixedStep = 4e-6 s (the roller level's stable
-        // substep; to_20ms sets it for RK4): 2500, refused up front.
+        // 0.01 s in substeps of at most solver.fixedStep = 1e-6 s (the roller level's stable
+        // substep; to_20ms sets it for RK4): 10000, refused up front.
         needles: &[
-            "the call needs 2500 substeps of 4.000e-6 s, more than the work limit of 100 steps per call",
+            "the call needs 10000 substeps of 1.000e-6 s, more than the work limit of 100 steps per call",
             "(solver.maxStepsPerCommunicationStep)",
         ],
         steps: Some(0),
@@ -1955,7 +1955,9 @@ fn to_20ms(torque_driven: bool, method: i32) -> Inst {
     assert_eq!(unsafe { fmi2EnterInitializationMode(inst.c) }, Status::Ok);
     assert_eq!(inst.set_integer("solver.method", method), Status::Ok);
     if method == 1 {
-        assert_eq!(inst.set_real("solver.fixedStep", 4e-6), Status::Ok);
+        // Within RK4's stability limit at roller level throughout (its estimate falls to
+        // about 2e-6 s during the ramp; beyond it every step would warn).
+        assert_eq!(inst.set_real("solver.fixedStep", 1e-6), Status::Ok);
     }
     if torque_driven {
         assert_eq!(inst.set_boolean("drive.torqueDriven", true), Status::Ok);

@@ -169,11 +169,17 @@ pub(crate) struct Rk4 {
     k4: Vec<f64>,
     tmp: Vec<f64>,
     start: Vec<f64>,
+    /// Evaluations spent on stability estimates ([`Rk4::fastest_mode`]) since the start: part
+    /// of the state (the substeps' four each are counted by the trajectory).
+    pub extra_evaluations: u64,
 }
 
 impl Clone for Rk4 {
     fn clone(&self) -> Self {
-        Self::default()
+        Self {
+            extra_evaluations: self.extra_evaluations,
+            ..Self::default()
+        }
     }
 }
 
@@ -302,6 +308,56 @@ impl Rk4 {
     }
 }
 
+/// RK4's stability boundary on the negative real axis (2.785) and the imaginary axis
+/// (2.828), rounded down to cover the directions between: h |lambda| above it is beyond the
+/// limit (Hairer and Wanner, Solving ODEs II, IV.2, Fig. 2.1).
+pub const RK4_STABILITY: f64 = 2.6;
+
+impl Rk4 {
+    /// The largest eigenvalue magnitude |lambda| of the Jacobian at (t, y), estimated by 12
+    /// power iterations on finite-difference Jacobian-vector products in the states' own
+    /// scales (13 evaluations of the right-hand side, counted): what limits a fixed explicit
+    /// step, h |lambda| < [`RK4_STABILITY`].
+    #[allow(clippy::needless_range_loop)] // state, scale and product indexed together
+    pub fn fastest_mode<S: OdeSystem + Nominal>(&mut self, sys: &S, t: f64, y: &[f64]) -> f64 {
+        let n = sys.dim();
+        fit(
+            n,
+            &mut [&mut self.k1, &mut self.k2, &mut self.k3, &mut self.tmp],
+        );
+        sys.rhs(t, &y[..n], &mut self.k1[..n]);
+        // A start vector with components in every state, in the states' scales.
+        for i in 0..n {
+            self.k2[i] = 1.0 + 0.37 * ((i * 7919) % 13) as f64 / 13.0;
+        }
+        let mut estimate = 0.0f64;
+        for _ in 0..12 {
+            let norm = self.k2[..n].iter().map(|v| v * v).sum::<f64>().sqrt();
+            if !(norm.is_finite() && norm > 0.0) {
+                break;
+            }
+            // y + eps D v, eps small against each state's scale.
+            let eps = 1e-7 / norm;
+            for i in 0..n {
+                self.tmp[i] = y[i] + eps * sys.nominal(i) * self.k2[i];
+            }
+            sys.rhs(t, &self.tmp[..n], &mut self.k3[..n]);
+            // w = D^-1 J D v.
+            for i in 0..n {
+                self.k2[i] = (self.k3[i] - self.k1[i]) / (eps * sys.nominal(i));
+            }
+            let w = self.k2[..n].iter().map(|v| v * v).sum::<f64>().sqrt();
+            estimate = w / norm;
+        }
+        self.extra_evaluations += 13;
+        if estimate.is_finite() {
+            estimate
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
 /// What every integrator offers: advance a system from t0 to exactly t1, and the step
 /// control state that carries over between calls (part of a simulation's state; the scratch
 /// is not).
@@ -394,10 +450,15 @@ impl Integrator for Rk4 {
         Control {
             step: 0.0,
             last_error: 1e-4,
-            counters: Counters::default(),
+            counters: Counters {
+                rhs_evaluations: self.extra_evaluations,
+                ..Counters::default()
+            },
         }
     }
-    fn set_control(&mut self, _c: Control) {}
+    fn set_control(&mut self, c: Control) {
+        self.extra_evaluations = c.counters.rhs_evaluations;
+    }
 }
 
 impl Integrator for Dopri5 {

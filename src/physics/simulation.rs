@@ -613,6 +613,12 @@ impl Simulation {
         self.stored_at_start
     }
 
+    /// RK4: h |lambda| of the fastest mode at the start of the last step, against
+    /// [`crate::integrator::RK4_STABILITY`] (0 for the other methods).
+    pub fn rk4_stability(&self) -> f64 {
+        self.traj.stability()
+    }
+
     /// The integrator settings, changed for example by a tolerance from the importer.
     pub fn set_settings(&mut self, settings: Settings) {
         self.traj.set_settings(settings);

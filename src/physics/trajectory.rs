@@ -96,6 +96,8 @@ pub struct Trajectory {
     method: Method,
     solver: Solver,
     settings: Settings,
+    /// RK4: h |lambda| of the fastest mode at the start of the last call (0: not RK4).
+    stability: f64,
 }
 
 impl Trajectory {
@@ -108,6 +110,7 @@ impl Trajectory {
             method,
             solver: Solver::new(method),
             settings,
+            stability: 0.0,
         }
     }
 
@@ -153,6 +156,14 @@ impl Trajectory {
             return Ok(false);
         }
         let settings = self.settings;
+        if let Solver::Rk4(s) = &mut self.solver {
+            // The fixed explicit step against its stability limit at every call (the thread
+            // curves stiffen by orders of magnitude over the ramp); 13 evaluations more.
+            let fastest = s.fastest_mode(sys, self.time, &self.y);
+            let span = t_end - self.time;
+            let h = span / Rk4::substeps(span, settings.fixed_step) as f64;
+            self.stability = h * fastest;
+        }
         match self
             .solver
             .advance(sys, self.time, t_end, &mut self.y, &settings, observe)
@@ -175,11 +186,11 @@ impl Trajectory {
     pub fn counters(&self) -> (Counters, f64) {
         let (mut c, h) = match &self.solver {
             // RK4: four evaluations per substep, the substep bound.
-            Solver::Rk4(_) => (
+            Solver::Rk4(s) => (
                 Counters {
                     accepted: self.steps,
                     rejected: 0,
-                    rhs_evaluations: 4 * self.steps,
+                    rhs_evaluations: 4 * self.steps + s.extra_evaluations,
                 },
                 self.settings.fixed_step,
             ),
@@ -211,6 +222,12 @@ impl Trajectory {
         if let Solver::Implicit(s) | Solver::ImplicitFixed(s) = &self.solver {
             s.save(out);
         }
+    }
+
+    /// RK4: h |lambda| of the fastest mode at the start of the last call, against
+    /// [`crate::integrator::RK4_STABILITY`] (0 for the other methods).
+    pub fn stability(&self) -> f64 {
+        self.stability
     }
 
     /// Jacobian evaluations and factorizations of the implicit methods since the start.

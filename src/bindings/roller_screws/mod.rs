@@ -250,7 +250,9 @@ const WARN_STOP_FORWARD: usize = 4;
 const WARN_CRITICAL_SPEED: usize = 5;
 const WARN_SPEED_FACTOR: usize = 6;
 const WARN_STATIC_LOAD: usize = 7;
-const WARNINGS: usize = 8;
+/// RK4's fixed step beyond its stability limit, raised once per run.
+const WARN_RK4_STABILITY: usize = 8;
+const WARNINGS: usize = 9;
 
 /// A roller screw FMU's model: its values (parameters, inputs, outputs) and, once
 /// initialized, the physics simulation built from them.
@@ -1020,7 +1022,20 @@ impl<V: Mechanism> Model<V> {
             return Ok(());
         };
         sim.set_settings(Self::settings(&self.values));
+        let t0 = sim.time();
         let result = sim.step(&held, t_end);
+        let margin = sim.rk4_stability();
+        if margin > physics::integrator::RK4_STABILITY {
+            let h = self.values.solver().fixed_step;
+            self.warn_latched(WARN_RK4_STABILITY, true, || {
+                format!(
+                    "t = {t0} s: solver.fixedStep = {h} s is beyond the fixed-step Runge-Kutta 4's stability limit here: the fastest mode of the equations (|lambda| = {:.4e} 1/s, estimated at the step's start) gives h |lambda| = {margin:.3} > {} (limit about {:.3e} s); the results may be wrong without turning non-finite. Use a smaller solver.fixedStep, or solver.method = 5 (fixed-step implicit, no such limit) or 2 (adaptive implicit)",
+                    margin / h.min(t_end - t0),
+                    physics::integrator::RK4_STABILITY,
+                    physics::integrator::RK4_STABILITY * h.min(t_end - t0) / margin,
+                )
+            });
+        }
         self.update_outputs();
         result
     }

@@ -664,6 +664,71 @@ fn implicit_roller_level_restores_bit_identically_with_its_jacobian() {
     );
 }
 
+/// RK4 says when its fixed step is beyond its stability limit: the lumped real-time profile at
+/// its default 2e-5 s stays within it over the whole default experiment, the roller level at
+/// 1e-5 s does not (its fastest modes, the rollers' contact-damped axial and radial motion,
+/// near 7e5 1/s, allow about 4e-6 s) and is warned about once, naming the step and the limit.
+#[test]
+fn rk4_warns_once_beyond_its_stability_limit() {
+    let mut m = lumped::<inv::Values>();
+    m.values.solver.method = 1;
+    m.initialize(0.0).unwrap();
+    let notes = run_collecting(&mut m, 0.2, 1e-3);
+    assert_eq!(warnings_with(&notes, "stability limit"), 0, "{notes:?}");
+    let mut m = roller::<inv::Values>(1);
+    m.values.solver.method = 1;
+    m.values.solver.fixed_step = 1e-5;
+    m.initialize(0.0).unwrap();
+    let mut notes = Vec::new();
+    for k in 1..=30 {
+        let r = m.step(k as f64 * 1e-3);
+        notes.extend(m.take_notes());
+        if r.is_err() {
+            break;
+        }
+    }
+    assert_eq!(warnings_with(&notes, "stability limit"), 1, "{notes:?}");
+    let text = notes
+        .iter()
+        .find_map(|n| match n {
+            Note::Warning(t) if t.contains("stability limit") => Some(t.clone()),
+            _ => None,
+        })
+        .unwrap();
+    assert!(text.contains("solver.fixedStep = 0.00001 s"), "{text}");
+    // The limit it names lies where the explicit method is known to hold (4e-6 s: stable
+    // after the ramp, 5e-6 s: diverges with the flank friction).
+    let limit: f64 = text
+        .split("limit about ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap();
+    eprintln!("RK4 stability limit at roller level: {limit:e} s");
+    assert!(limit > 1e-6 && limit < 1e-5, "{limit}");
+    // 5e-6 s is beyond it from the start; 1e-6 s stays within it throughout (the estimate
+    // peaks near 1.4e6 1/s during the ramp: a limit of 1.9e-6 s, where 2e-6 s is warned about;
+    // power iteration on a non-normal Jacobian may err high, so the warning errs on the safe
+    // side).
+    for (h, warnings) in [(5e-6, 1), (1e-6, 0)] {
+        let mut m = roller::<inv::Values>(1);
+        m.values.solver.method = 1;
+        m.values.solver.fixed_step = h;
+        m.initialize(0.0).unwrap();
+        let mut notes = Vec::new();
+        for k in 1..=120 {
+            let r = m.step(k as f64 * 1e-3);
+            notes.extend(m.take_notes());
+            if r.is_err() {
+                break;
+            }
+        }
+        let found = warnings_with(&notes, "stability limit");
+        eprintln!("fixedStep {h:e}: {found} warning(s) {notes:?}");
+        assert_eq!(found, warnings, "fixedStep {h}");
+    }
+}
+
 // ---- Roller level (dynamics.model 1 and 2) ----
 
 fn roller<V: Mechanism>(model: i32) -> Model<V> {
