@@ -654,8 +654,12 @@ impl Esdirk {
     }
 
     #[allow(clippy::needless_range_loop)] // columns indexed with the state
-    /// Finite-difference Jacobian at (t, y) with f(t, y) in `f0`, into the block layout; a
-    /// coupling between blocks found in it turns the structure dense (and evaluates again).
+    /// Finite-difference Jacobian at (t, y) with f(t, y) in `f0`, into the block layout. The
+    /// border's columns take one evaluation each; a block's columns, when the system offers
+    /// [`OdeSystem::rhs_block`], one evaluation of that block's terms each (a roller's share of
+    /// the cost), else one full evaluation each. A coupling between blocks found in it turns
+    /// the structure dense (and evaluates again).
+    #[allow(clippy::needless_range_loop)] // columns indexed with the state
     fn jacobian<S: OdeSystem>(&mut self, sys: &S, t: f64, y: &[f64]) -> bool {
         let n = sys.dim();
         loop {
@@ -667,14 +671,22 @@ impl Esdirk {
             let s = st.border.len();
             let mut coupled = false;
             self.work[..n].copy_from_slice(&y[..n]);
+            // Block 0's own terms at y: whether the system offers them, and block 0's base.
+            let masked = !st.blocks.is_empty() && sys.rhs_block(0, t, &y[..n], &mut self.base[..n]);
+            let mut evaluations = masked as u64;
             for j in 0..n {
+                let (bj, lj) = st.owner[j];
+                if masked && bj != usize::MAX {
+                    continue;
+                }
                 let yj = y[j];
-                let dh = 1e-7 * yj.abs().max(1e-7);
+                // sqrt(eps) times the state's magnitude or, for a small one, its scale (a floor
+                // of 1e-14 left a rate's damping force at rounding level).
+                let dh = 1.5e-8 * yj.abs().max(self.nominal[j]);
                 self.work[j] = yj + dh;
                 sys.rhs(t, &self.work[..n], &mut self.f[..n]);
+                evaluations += 1;
                 self.work[j] = yj;
-                let (bj, lj) = st.owner[j];
-                // Rows of each block.
                 for (k, &(start, len)) in st.blocks.iter().enumerate() {
                     let o = self.jac.offsets[k];
                     let lda = len + s;
@@ -694,7 +706,40 @@ impl Esdirk {
                     self.jac.values[bo + r * n + j] = (self.f[gi] - self.f0[gi]) / dh;
                 }
             }
-            self.counters.rhs_evaluations += n as u64;
+            if masked {
+                for (k, &(start, len)) in st.blocks.iter().enumerate() {
+                    if k > 0 {
+                        sys.rhs_block(k, t, &self.work[..n], &mut self.base[..n]);
+                        evaluations += 1;
+                    }
+                    let o = self.jac.offsets[k];
+                    let lda = len + s;
+                    for lj in 0..len {
+                        let j = start + lj;
+                        let yj = y[j];
+                        let dh = 1.5e-8 * yj.abs().max(self.nominal[j]);
+                        self.work[j] = yj + dh;
+                        sys.rhs_block(k, t, &self.work[..n], &mut self.f[..n]);
+                        evaluations += 1;
+                        self.work[j] = yj;
+                        for (q, &(qs, ql)) in st.blocks.iter().enumerate() {
+                            for i in 0..ql {
+                                let d = (self.f[qs + i] - self.base[qs + i]) / dh;
+                                if q == k {
+                                    self.jac.values[o + i * lda + lj] = d;
+                                } else if d != 0.0 {
+                                    coupled = true;
+                                }
+                            }
+                        }
+                        let bo = self.jac.border_offset;
+                        for (r, &gi) in st.border.iter().enumerate() {
+                            self.jac.values[bo + r * n + j] = (self.f[gi] - self.base[gi]) / dh;
+                        }
+                    }
+                }
+            }
+            self.counters.rhs_evaluations += evaluations;
             self.jacobians += 1;
             self.jac_stale = false;
             self.lu_valid = false;

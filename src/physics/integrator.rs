@@ -24,6 +24,12 @@ pub(crate) trait OdeSystem {
     fn block(&self, _k: usize) -> Option<(usize, usize)> {
         None
     }
+    /// The equations with only block k's own contributions, such that `rhs` minus this does
+    /// not depend on block k's states (false: not offered). Lets a Jacobian differentiate one
+    /// block's columns at the cost of that block's terms, border rows included.
+    fn rhs_block(&self, _k: usize, _t: f64, _y: &[f64], _dy: &mut [f64]) -> bool {
+        false
+    }
 }
 
 /// Why an integrator gave up on a call (the step sizes are the ones tried last).

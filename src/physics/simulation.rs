@@ -1043,5 +1043,6 @@ fn roller_view<'a>(built: &'a Built, start_time: f64, held: &Held) -> RollerTrai
         coupling: a.coupling,
         stops: a.stops,
         member_springs: std::array::from_fn(|i| a.stages.get(i).and_then(|st| st.member)),
+        only: None,
     }
 }

@@ -79,6 +79,33 @@ fn run(e: &FmuEntry, model: i32, method: i32, rtol: f64, fixed: Option<f64>) -> 
             ok = false;
             break;
         }
+        if std::env::var("SOLVERS_STEPS").is_ok() && k % 10 == 0 {
+            let steps = e
+                .variables
+                .iter()
+                .find(|v| v.name == "solver.stepCount")
+                .unwrap()
+                .vr;
+            let jac = e
+                .variables
+                .iter()
+                .find(|v| v.name == "solver.jacobianEvaluations")
+                .unwrap()
+                .vr;
+            let rej = e
+                .variables
+                .iter()
+                .find(|v| v.name == "solver.rejectedSteps")
+                .unwrap()
+                .vr;
+            eprintln!(
+                "t {:.3} steps {} jac {} rej {}",
+                k as f64 * H,
+                m.integer(steps).unwrap(),
+                m.integer(jac).unwrap(),
+                m.integer(rej).unwrap()
+            );
+        }
         let mut row = [0.0; 4];
         for (x, v) in row.iter_mut().zip(&vrs) {
             *x = m.real(*v).unwrap();

@@ -126,6 +126,9 @@ impl RollerTrain<'_> {
             }
             let mut load = StageLoad::default();
             for j in 0..st.simulated {
+                if self.only.is_some_and(|only| only != (i, j)) {
+                    continue;
+                }
                 let o = self.roller_offset(i, j);
                 let p = Pose::read(y, o, st.home_angle(j));
                 let mut q = RollerLoad::default();

@@ -343,6 +343,9 @@ pub(crate) struct RollerTrain<'a> {
     pub stops: EndStops,
     /// Each stage's long member between support and engagement (None: rigid).
     pub member_springs: [Option<MemberSpring>; 2],
+    /// Evaluate only this simulated roller's contacts (stage, roller), the others' left out:
+    /// what [`OdeSystem::rhs_block`] differentiates (None: every roller).
+    pub only: Option<(usize, usize)>,
 }
 
 /// Where each body's states sit in the state vector, computed once from the stages: the
@@ -787,6 +790,25 @@ impl OdeSystem for RollerTrain<'_> {
             k -= st.simulated;
         }
         None
+    }
+
+    /// The equations with only block k's roller contacts (every other term as in `rhs`):
+    /// `rhs` minus this does not depend on block k's states, since the rollers act on the
+    /// rest only through their contact forces, which the equations sum.
+    fn rhs_block(&self, k: usize, t: f64, y: &[f64], dy: &mut [f64]) -> bool {
+        let mut k = k;
+        for (i, st) in self.stages.iter().enumerate() {
+            if k < st.simulated {
+                let masked = RollerTrain {
+                    only: Some((i, k)),
+                    ..self.clone()
+                };
+                masked.rhs(t, y, dy);
+                return true;
+            }
+            k -= st.simulated;
+        }
+        false
     }
 
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
