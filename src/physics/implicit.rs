@@ -1167,6 +1167,68 @@ impl Esdirk {
     }
 }
 
+/// The Jacobian of `sys` at (t, y) as the implicit methods evaluate it (block by block where
+/// the system offers its blocks' own terms) and by plain finite differences over every column,
+/// both dense row-major: for tests of a system's block structure.
+#[doc(hidden)]
+pub fn jacobians_both_ways<S: OdeSystem + Nominal>(
+    sys: &S,
+    t: f64,
+    y: &[f64],
+) -> (Vec<f64>, Vec<f64>, bool) {
+    /// The same system without its blocks' own terms.
+    struct Plain<'a, S>(&'a S);
+    impl<S: OdeSystem> OdeSystem for Plain<'_, S> {
+        fn dim(&self) -> usize {
+            self.0.dim()
+        }
+        fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+            self.0.rhs(t, y, dy)
+        }
+        fn block(&self, k: usize) -> Option<(usize, usize)> {
+            self.0.block(k)
+        }
+    }
+    impl<S: Nominal> Nominal for Plain<'_, S> {
+        fn nominal(&self, i: usize) -> f64 {
+            self.0.nominal(i)
+        }
+    }
+    fn dense<S: OdeSystem + Nominal>(sys: &S, t: f64, y: &[f64]) -> (Vec<f64>, bool) {
+        let n = sys.dim();
+        let mut e = Esdirk::default();
+        e.fit_to(sys);
+        sys.rhs(t, y, &mut e.f0);
+        assert!(e.jacobian(sys, t, y));
+        let st = &e.structure;
+        let s = st.border.len();
+        let mut out = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                let (bi, li) = st.owner[i];
+                let (bj, lj) = st.owner[j];
+                out[i * n + j] = if bi == usize::MAX {
+                    e.jac.values[e.jac.border_offset + li * n + j]
+                } else {
+                    let (_, len) = st.blocks[bi];
+                    let row = e.jac.offsets[bi] + li * (len + s);
+                    if bj == usize::MAX {
+                        e.jac.values[row + len + lj]
+                    } else if bj == bi {
+                        e.jac.values[row + lj]
+                    } else {
+                        0.0
+                    }
+                };
+            }
+        }
+        (out, e.dense)
+    }
+    let (a, dense_a) = dense(sys, t, y);
+    let (b, _) = dense(&Plain(sys), t, y);
+    (a, b, dense_a)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -613,6 +613,32 @@ impl Simulation {
         self.stored_at_start
     }
 
+    /// Roller level: the largest difference between the Jacobian the implicit methods evaluate
+    /// at the current state (roller by roller) and plain finite differences over every column,
+    /// relative to each row's largest entry, and whether the declared block structure held
+    /// (for tests; None for the lumped model).
+    #[doc(hidden)]
+    pub fn jacobian_check(&self, held: &Held) -> Option<(f64, bool)> {
+        if !self.roller_level() {
+            return None;
+        }
+        let d = self.roller_train(held);
+        let n = self.traj.state().len();
+        let (a, b, dense) =
+            crate::implicit::jacobians_both_ways(&d, self.traj.time(), self.traj.state());
+        let mut worst: f64 = 0.0;
+        for i in 0..n {
+            let row = &b[i * n..(i + 1) * n];
+            let scale = row.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            if scale > 0.0 {
+                for j in 0..n {
+                    worst = worst.max((a[i * n + j] - row[j]).abs() / scale);
+                }
+            }
+        }
+        Some((worst, !dense))
+    }
+
     /// RK4: h |lambda| of the fastest mode at the start of the last step, against
     /// [`crate::integrator::RK4_STABILITY`] (0 for the other methods).
     pub fn rk4_stability(&self) -> f64 {

@@ -729,6 +729,29 @@ fn rk4_warns_once_beyond_its_stability_limit() {
     }
 }
 
+/// The implicit methods differentiate the roller level roller by roller (each roller's own
+/// contacts, the border's columns by full evaluations): the same Jacobian as plain finite
+/// differences over every column, to finite-difference accuracy, with the rollers coupled to
+/// one another through the border only (the declared structure holds), mid-ramp and after.
+#[test]
+fn the_roller_by_roller_jacobian_is_the_full_one() {
+    for model in [1, 2] {
+        let mut m = Model::<inv::Values>::new();
+        m.values.dynamics.model = model;
+        m.initialize(0.0).unwrap();
+        for t in [0.05, 0.15] {
+            run(&mut m, t, 1e-3);
+            let held = Model::<inv::Values>::held(&m.values);
+            let (worst, structured) = m.sim.as_ref().unwrap().jacobian_check(&held).unwrap();
+            eprintln!(
+                "model {model} at {t} s: largest difference {worst:e} of the row's largest entry"
+            );
+            assert!(structured, "model {model}: rollers coupled directly");
+            assert!(worst < 1e-5, "model {model} at {t} s: {worst:e}");
+        }
+    }
+}
+
 // ---- Roller level (dynamics.model 1 and 2) ----
 
 fn roller<V: Mechanism>(model: i32) -> Model<V> {
