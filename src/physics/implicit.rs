@@ -1171,7 +1171,7 @@ impl Esdirk {
 /// the system offers its blocks' own terms) and by plain finite differences over every column,
 /// both dense row-major: for tests of a system's block structure.
 #[doc(hidden)]
-pub fn jacobians_both_ways<S: OdeSystem + Nominal>(
+pub(crate) fn jacobians_both_ways<S: OdeSystem + Nominal>(
     sys: &S,
     t: f64,
     y: &[f64],
