@@ -49,6 +49,22 @@ fn run(e: &FmuEntry, model: i32, method: i32, rtol: f64, fixed: Option<f64>) -> 
     if let Some(h) = fixed {
         *m.real_mut(vr(e, "solver.fixedStep")).unwrap() = h;
     }
+    // Other parameters: SOLVERS_SET="name=value,name=value" (reals, or integers and booleans
+    // by their number).
+    if let Ok(set) = std::env::var("SOLVERS_SET") {
+        for kv in set.split(',').filter(|s| !s.is_empty()) {
+            let (k, v) = kv.split_once('=').expect("name=value");
+            let x: f64 = v.parse().expect("a number");
+            let r = vr(e, k);
+            if let Some(p) = m.real_mut(r) {
+                *p = x;
+            } else if let Some(p) = m.integer_mut(r) {
+                *p = x as i32;
+            } else if let Some(p) = m.boolean_mut(r) {
+                *p = x != 0.0;
+            }
+        }
+    }
     m.initialize(0.0).expect("initialize");
     let energy_vrs: Vec<u32> = [
         "energy.driveWork",
