@@ -59,6 +59,10 @@ const NEWTON_TOL: f64 = 0.01;
 const NEWTON_MAX: u32 = 10;
 /// Convergence rate above which the next step evaluates a new Jacobian.
 const SLOW_RATE: f64 = 0.3;
+/// Fixed-step mode: the weights of the Newton increments' norm (1e-3 of each state's scale
+/// plus its magnitude; only their ratio, the contraction rate, is used).
+const FIXED_YARDSTICK: f64 = 1e-3;
+
 /// Substeps between Jacobian evaluations in fixed-step mode (and one at the start of every
 /// call: the stiffness of the thread curves grows by orders of magnitude over the ramp).
 pub const FIXED_JACOBIAN_EVERY: u64 = 50;
@@ -504,6 +508,11 @@ pub(crate) struct Esdirk {
     /// The h gamma the factorization is of (NaN: none) and the last Newton rate (eta memory).
     factored: f64,
     rate: f64,
+    /// Fixed-step mode: the largest contraction rate of the last Newton iteration over the
+    /// last call and over the call before (at or above 1: the fixed count does not converge;
+    /// scratch, a diagnostic).
+    pub unconverged: f64,
+    pub previous_unconverged: f64,
     // Scratch.
     lu: BlockLu,
     lu_valid: bool,
@@ -563,6 +572,8 @@ impl Esdirk {
             jac_stale: true,
             factored: f64::NAN,
             rate: 1.0,
+            unconverged: 0.0,
+            previous_unconverged: 0.0,
             lu: BlockLu::default(),
             lu_valid: false,
             k: Vec::new(),
@@ -864,6 +875,11 @@ impl Esdirk {
                 return Newton::Failed { non_finite: true };
             }
             if fixed {
+                // The contraction of the last iteration against the one before.
+                if it + 1 == max_iter && it > 0 {
+                    eta = norm / previous;
+                }
+                previous = norm;
                 continue;
             }
             if it > 0 {
@@ -889,7 +905,14 @@ impl Esdirk {
             previous = norm;
         }
         if fixed {
-            Newton::Converged { rate: 0.0 }
+            // The last contraction rate: at or above 1 the fixed count does not converge.
+            Newton::Converged {
+                rate: if max_iter > 1 && previous > 1e-12 {
+                    eta
+                } else {
+                    0.0
+                },
+            }
         } else {
             Newton::Failed { non_finite: false }
         }
@@ -1141,6 +1164,8 @@ impl Esdirk {
         }
         sys.rhs(t0, &y[..n], &mut self.f0[..n]);
         self.counters.rhs_evaluations += 1;
+        self.previous_unconverged = self.unconverged;
+        self.unconverged = 0.0;
         for i in 0..steps {
             let t = t0 + i as f64 * hs;
             let t_end = if i + 1 == steps {
@@ -1152,8 +1177,13 @@ impl Esdirk {
             if i.is_multiple_of(FIXED_JACOBIAN_EVERY) && !self.jacobian(sys, t, y) {
                 return Err(fail(t, i, FailureCause::NonFiniteState { h }));
             }
-            let ok = self.attempt(sys, t, h, y, 1.0, Some(newton)).is_ok()
-                && self.z[..n].iter().all(|v| v.is_finite());
+            let ok = match self.attempt(sys, t, h, y, FIXED_YARDSTICK, Some(newton)) {
+                Ok((_, last_increment)) => {
+                    self.unconverged = self.unconverged.max(last_increment);
+                    self.z[..n].iter().all(|v| v.is_finite())
+                }
+                Err(_) => false,
+            };
             if !ok {
                 return Err(fail(t, i, FailureCause::NonFiniteState { h }));
             }

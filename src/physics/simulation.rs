@@ -639,6 +639,12 @@ impl Simulation {
         Some((worst, !dense))
     }
 
+    /// The fixed-step implicit method: the last Newton iteration's contraction rate in the last
+    /// step when it was at least 1 in the step before too (else 0; 0 for the other methods).
+    pub fn fixed_step_unconverged(&self) -> f64 {
+        self.traj.unconverged()
+    }
+
     /// RK4: h |lambda| of the fastest mode at the start of the last step, against
     /// [`crate::integrator::RK4_STABILITY`] (0 for the other methods).
     pub fn rk4_stability(&self) -> f64 {

@@ -230,6 +230,16 @@ impl Trajectory {
         self.stability
     }
 
+    /// The fixed-step implicit method: the last Newton iteration's largest contraction rate
+    /// in the last call, if it was at least 1 in the call before too (persistent: the fixed
+    /// count does not converge), else 0; 0 for the other methods.
+    pub fn unconverged(&self) -> f64 {
+        match &self.solver {
+            Solver::ImplicitFixed(s) if s.previous_unconverged >= 1.0 => s.unconverged,
+            _ => 0.0,
+        }
+    }
+
     /// Jacobian evaluations and factorizations of the implicit methods since the start.
     pub fn linear_algebra(&self) -> (u64, u64) {
         self.solver.linear_algebra()

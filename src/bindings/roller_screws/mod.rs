@@ -252,7 +252,9 @@ const WARN_SPEED_FACTOR: usize = 6;
 const WARN_STATIC_LOAD: usize = 7;
 /// RK4's fixed step beyond its stability limit, raised once per run.
 const WARN_RK4_STABILITY: usize = 8;
-const WARNINGS: usize = 9;
+/// The fixed-step implicit method's Newton count not converging, raised once per run.
+const WARN_FIXED_NEWTON: usize = 9;
+const WARNINGS: usize = 10;
 
 /// A roller screw FMU's model: its values (parameters, inputs, outputs) and, once
 /// initialized, the physics simulation built from them.
@@ -1025,6 +1027,7 @@ impl<V: Mechanism> Model<V> {
         let t0 = sim.time();
         let result = sim.step(&held, t_end);
         let margin = sim.rk4_stability();
+        let unconverged = sim.fixed_step_unconverged();
         if margin > physics::integrator::RK4_STABILITY {
             let h = self.values.solver().fixed_step;
             self.warn_latched(WARN_RK4_STABILITY, true, || {
@@ -1033,6 +1036,15 @@ impl<V: Mechanism> Model<V> {
                     margin / h.min(t_end - t0),
                     physics::integrator::RK4_STABILITY,
                     physics::integrator::RK4_STABILITY * h.min(t_end - t0) / margin,
+                )
+            });
+        }
+        if unconverged >= 1.0 {
+            let h = self.values.solver().fixed_step;
+            self.warn_latched(WARN_FIXED_NEWTON, true, || {
+                format!(
+                    "t = {t0} s: the fixed-step implicit method's {} Newton iterations per stage do not converge at solver.fixedStep = {h} s (their last contraction rate is {unconverged:.3} in this communication step and at least 1 in the one before); the results may be wrong. Use a smaller solver.fixedStep or the adaptive solver.method = 2",
+                    physics::trajectory::FIXED_NEWTON_ITERATIONS
                 )
             });
         }

@@ -608,6 +608,7 @@ fn fixed_step_implicit_profile_is_stable_over_the_default_experiment() {
         let mut out = Vec::new();
         for k in 1..=200 {
             m.step(k as f64 * 1e-3).unwrap();
+            assert_eq!(warnings_with(&m.take_notes(), "do not converge"), 0);
             out.push((
                 m.values.transmission.transmission_error,
                 m.values.stage.thread_axial_force,
@@ -637,6 +638,26 @@ fn fixed_step_implicit_profile_is_stable_over_the_default_experiment() {
     assert_eq!(solver.step_count, 200);
     assert_eq!(solver.jacobian_evaluations, 200);
     assert!(solver.factorizations <= 200);
+    // At roller level two Newton iterations do not hold the friction and contacts even at
+    // 2e-5 s substeps (the run diverges within a few ms; measured contraction rates 0.1, 0.1,
+    // 1.3, 26 in the first four communication steps, the lumped model's 1.3 in its first and
+    // below 0.7 after): the FMU says so before it fails.
+    let mut m = Model::<inv::Values>::new();
+    m.values.dynamics.model = 1;
+    m.values.solver.method = 5;
+    m.values.solver.fixed_step = 2e-5;
+    m.initialize(0.0).unwrap();
+    let mut notes = Vec::new();
+    let mut failed = false;
+    for k in 1..=200 {
+        failed = m.step(k as f64 * 1e-3).is_err();
+        notes.extend(m.take_notes());
+        if failed {
+            break;
+        }
+    }
+    assert_eq!(warnings_with(&notes, "do not converge"), 1, "{notes:?}");
+    eprintln!("roller level, fixed-step implicit at 2e-5 s: failed {failed}; {notes:?}");
 }
 
 /// The adaptive implicit method at roller level keeps its Jacobian in the state: a state
