@@ -63,9 +63,14 @@ const SLOW_RATE: f64 = 0.3;
 /// plus its magnitude; only their ratio, the contraction rate, is used).
 const FIXED_YARDSTICK: f64 = 1e-3;
 
-/// Substeps between Jacobian evaluations in fixed-step mode (and one at the start of every
-/// call: the stiffness of the thread curves grows by orders of magnitude over the ramp).
-pub const FIXED_JACOBIAN_EVERY: u64 = 50;
+/// Substeps between Jacobian evaluations in fixed-step mode, counted over calls (and one at
+/// the start of a call after one whose Newton contracted slower than [`FIXED_SLOW_RATE`]: the
+/// stiffness of the thread curves grows by orders of magnitude over the ramp).
+pub const FIXED_JACOBIAN_EVERY: u64 = 10;
+/// Contraction rate of the fixed Newton count above which the next call starts with a new
+/// Jacobian (measured on the lumped default experiment at 1 ms: 40 Jacobians in 200 calls
+/// instead of 200, the same transmission error to 1e-4 um).
+const FIXED_SLOW_RATE: f64 = 0.2;
 
 /// Longest block of a block structure (longer: dense).
 const MAX_BLOCK: usize = 64;
@@ -509,8 +514,8 @@ pub(crate) struct Esdirk {
     factored: f64,
     rate: f64,
     /// Fixed-step mode: the largest contraction rate of the last Newton iteration over the
-    /// last call and over the call before (at or above 1: the fixed count does not converge;
-    /// scratch, a diagnostic).
+    /// last call (part of the state: it decides the next call's Jacobian) and over the call
+    /// before (at or above 1 in both: the fixed count does not converge).
     pub unconverged: f64,
     pub previous_unconverged: f64,
     // Scratch.
@@ -593,6 +598,7 @@ impl Esdirk {
             (o.counters, o.jacobians, o.factorizations);
         (self.jac_stale, self.factored, self.rate) = (o.jac_stale, o.factored, o.rate);
         self.dense = o.dense;
+        self.unconverged = o.unconverged;
         self
     }
 
@@ -781,7 +787,13 @@ impl Esdirk {
     /// Appends what carries over besides [`Esdirk::control`]: the last accepted step, the
     /// Jacobian and its structure, the factorization's step, the Newton rate, the counts.
     pub fn save(&self, out: &mut Vec<u8>) {
-        for x in [self.last_step, self.last_error, self.factored, self.rate] {
+        for x in [
+            self.last_step,
+            self.last_error,
+            self.factored,
+            self.rate,
+            self.unconverged,
+        ] {
             out.extend_from_slice(&x.to_bits().to_le_bytes());
         }
         for x in [self.jacobians, self.factorizations] {
@@ -800,7 +812,8 @@ impl Esdirk {
     /// unchanged.
     pub fn load(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
         use crate::trajectory::{take_f64, take_u64, take_u8};
-        let [last_step, last_error, factored, rate] = [
+        let [last_step, last_error, factored, rate, unconverged] = [
+            take_f64(bytes)?,
             take_f64(bytes)?,
             take_f64(bytes)?,
             take_f64(bytes)?,
@@ -823,6 +836,8 @@ impl Esdirk {
             && (factored.is_nan() || factored.is_finite())
             && rate.is_finite()
             && rate >= 0.0
+            && unconverged.is_finite()
+            && unconverged >= 0.0
             && stale <= 1
             && dense <= 1
             && values.iter().all(|v| v.is_finite());
@@ -831,6 +846,7 @@ impl Esdirk {
         }
         (self.last_step, self.last_error, self.factored, self.rate) =
             (last_step, last_error, factored, rate);
+        self.unconverged = unconverged;
         (self.jacobians, self.factorizations) = (jacobians, factorizations);
         (self.jac_stale, self.dense) = (stale == 1, dense == 1);
         self.structure = Structure::default();
@@ -1174,7 +1190,12 @@ impl Esdirk {
                 t0 + (i + 1) as f64 * hs
             };
             let h = t_end - t;
-            if i.is_multiple_of(FIXED_JACOBIAN_EVERY) && !self.jacobian(sys, t, y) {
+            // A Jacobian every FIXED_JACOBIAN_EVERY substeps (counted over calls), and at a
+            // call's start when Newton contracted slowly in the call before: a bounded cost.
+            let refresh = self.jac.values.is_empty()
+                || self.counters.accepted.is_multiple_of(FIXED_JACOBIAN_EVERY)
+                || (i == 0 && self.previous_unconverged > FIXED_SLOW_RATE);
+            if refresh && !self.jacobian(sys, t, y) {
                 return Err(fail(t, i, FailureCause::NonFiniteState { h }));
             }
             let ok = match self.attempt(sys, t, h, y, FIXED_YARDSTICK, Some(newton)) {

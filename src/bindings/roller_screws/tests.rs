@@ -634,10 +634,33 @@ fn fixed_step_implicit_profile_is_stable_over_the_default_experiment() {
             b.1
         );
     }
-    // One substep per call, a Jacobian per call.
+    // One substep per call; a Jacobian every 10 substeps and after a call whose Newton
+    // contracted slower than 0.2 (measured: 40 in all, at most one per call).
     assert_eq!(solver.step_count, 200);
-    assert_eq!(solver.jacobian_evaluations, 200);
-    assert!(solver.factorizations <= 200);
+    assert!(
+        (20..=60).contains(&solver.jacobian_evaluations),
+        "{}",
+        solver.jacobian_evaluations
+    );
+    assert!(solver.factorizations <= solver.jacobian_evaluations);
+    // Its Jacobian and its last contraction rate decide the next call: both in the state, a
+    // restored state continues to the bit.
+    let mut a = lumped::<inv::Values>();
+    a.values.solver.method = 5;
+    a.values.solver.fixed_step = 1e-3;
+    a.initialize(0.0).unwrap();
+    run(&mut a, 0.037, 1e-3);
+    let mut bytes = Vec::new();
+    a.save(&mut bytes);
+    let mut b = lumped::<inv::Values>();
+    b.load(&mut bytes.as_slice()).unwrap();
+    let c = a.clone();
+    run(&mut a, 0.08, 1e-3);
+    run(&mut b, 0.08, 1e-3);
+    let mut c = c;
+    run(&mut c, 0.08, 1e-3);
+    assert_eq!(a.values, b.values);
+    assert_eq!(a.values, c.values);
     // At roller level two Newton iterations do not hold the friction and contacts even at
     // 2e-5 s substeps (the run diverges within a few ms; measured contraction rates 0.1, 0.1,
     // 1.3, 26 in the first four communication steps, the lumped model's 1.3 in its first and
