@@ -640,6 +640,31 @@ impl Simulation {
         f
     }
 
+    /// Benchmark helper (`cargo bench --bench rhs`): evaluates the plant's right-hand side
+    /// `evaluations` times with the inputs `held`, cycling over `states` (time, state; each of
+    /// the plant's dimension), the plant's view built once as for a step; returns the last
+    /// derivative's first component (the derivatives pass through `black_box`, so nothing is
+    /// optimized away).
+    #[doc(hidden)]
+    pub fn rhs_loop(&self, held: &Held, states: &[(f64, Vec<f64>)], evaluations: usize) -> f64 {
+        fn run<P: Plant>(p: &P, states: &[(f64, Vec<f64>)], evaluations: usize) -> f64 {
+            let n = p.dim();
+            assert!(states.iter().all(|(_, y)| y.len() == n), "state dimension");
+            let mut dy = vec![0.0; n];
+            for k in 0..evaluations {
+                let (t, y) = &states[k % states.len()];
+                p.rhs(*t, std::hint::black_box(y), &mut dy);
+                std::hint::black_box(&mut dy);
+            }
+            dy[0]
+        }
+        if self.roller_level() {
+            run(&self.roller_train(held), states, evaluations)
+        } else {
+            run(&self.drive_train(held), states, evaluations)
+        }
+    }
+
     /// The first state of simulated roller j of stage i (its slots: [`rollers::roller`]).
     pub fn roller_state_offset(&self, i: usize, j: usize) -> usize {
         self.built.layout.roller_offset(i, j)

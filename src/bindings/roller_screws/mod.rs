@@ -366,6 +366,12 @@ impl<V: Mechanism> Model<V> {
         }
     }
 
+    /// The held inputs this model steps with (benchmarks: `Simulation::rhs_loop`).
+    #[doc(hidden)]
+    pub fn held_inputs(&self) -> drivetrain::Held {
+        Self::held(&self.values)
+    }
+
     /// The held inputs, drive causality and ramp over a communication step.
     fn held(v: &V) -> drivetrain::Held {
         let mut stage_damping = [0.0; MAX_STAGES];
