@@ -31,7 +31,7 @@
 
 use crate::envelope::EndStops;
 use crate::integrator::{Nominal, OdeSystem};
-use crate::member::{series, MemberSpring};
+use crate::member::{series_share, MemberSpring};
 use crate::plant::Plant;
 use crate::ramp::ramp_factor;
 use crate::rollers::RollerForces;
@@ -552,7 +552,7 @@ impl DriveTrain<'_> {
                     let w = if self.roller_errors[i].is_some() {
                         crate::member::series_by(|w| threads(w).0, c, sf.u[i])
                     } else {
-                        series(self.curve[i], c * kappa, sf.u[i]).0
+                        series_share(self.curve[i], c * kappa, sf.u[i])
                     };
                     // The member's energy C F^2 / 2 does not depend on phi at fixed u once w
                     // balances the two forces, so the threads' torque is theirs at w.

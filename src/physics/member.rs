@@ -75,11 +75,24 @@ pub fn series(curve: &SpringCurve, c: f64, u: f64) -> (f64, f64, f64) {
         let (f, k) = curve.force(u);
         return (u, f, k);
     }
+    let w = series_share(curve, c, u);
+    let k = curve.force(w).1;
+    let kc = if k > 0.0 { 1.0 / (1.0 / k + c) } else { 0.0 };
+    (w, (u - w) / c, kc)
+}
+
+/// The thread deflection w of [`series`] alone (what the lumped model's right-hand side needs:
+/// it evaluates the curve at w itself).
+pub fn series_share(curve: &SpringCurve, c: f64, u: f64) -> f64 {
+    if c <= 0.0 {
+        return u;
+    }
     // g(w) = f(w) - (u - w) / c rises monotonically (f' >= 0): the root lies between 0 and u.
     // Newton from the end that is closer in the linear estimate, kept inside the bracket.
     let (mut lo, mut hi) = if u >= 0.0 { (0.0, u) } else { (u, 0.0) };
     let k_u = curve.force(u).1;
     let mut w = u / (1.0 + c * k_u.max(0.0));
+    let tol = 1e-15 * u.abs();
     for _ in 0..60 {
         let (f, k) = curve.force(w);
         let g = f - (u - w) / c;
@@ -88,20 +101,22 @@ pub fn series(curve: &SpringCurve, c: f64, u: f64) -> (f64, f64, f64) {
         } else {
             lo = w;
         }
-        let dw = g / (k + 1.0 / c);
-        let mut next = w - dw;
-        if !(next > lo && next < hi) {
-            next = 0.5 * (lo + hi);
+        let newton = w - g / (k + 1.0 / c);
+        let inside = newton > lo && newton < hi;
+        // Converged: the Newton step is below the tolerance. (Testing this before the bracket
+        // keeps a converged iterate that sits on the bracket's end, where Newton's next point
+        // rounds onto it, from falling back to bisection across the whole bracket.)
+        if (newton - w).abs() <= tol {
+            return if inside { newton } else { w };
         }
-        let done = (next - w).abs() <= 1e-15 * u.abs() || hi - lo <= 1e-15 * u.abs();
+        let next = if inside { newton } else { 0.5 * (lo + hi) };
+        let done = (next - w).abs() <= tol || hi - lo <= tol;
         w = next;
         if done {
             break;
         }
     }
-    let k = curve.force(w).1;
-    let kc = if k > 0.0 { 1.0 / (1.0 / k + c) } else { 0.0 };
-    (w, (u - w) / c, kc)
+    w
 }
 
 /// The threads' share w of the deflection u with a general thread force f(w) (the rollers in
@@ -199,6 +214,35 @@ mod tests {
             assert_relative_eq!(f, force, max_relative = 1e-9);
             assert_relative_eq!(w, curve.deflection(force), max_relative = 1e-9);
         }
+    }
+
+    #[test]
+    fn series_share_is_the_root_to_rounding_over_a_dense_sweep() {
+        // Independent: bisection on g(w) = f(w) - (u - w) / c to the last bit, against the
+        // Newton iteration (whose converged iterate can sit on its bracket's end, where it
+        // used to fall back to bisection over the whole bracket).
+        let curve = hertz_like();
+        let c = 5.6e-10;
+        let mut worst: f64 = 0.0;
+        for k in 1..2000 {
+            let u = 5e-5 * k as f64 / 2000.0;
+            let g = |w: f64| curve.force(w).0 - (u - w) / c;
+            let (mut lo, mut hi) = (0.0, u);
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if mid <= lo || mid >= hi {
+                    break;
+                }
+                if g(mid) > 0.0 {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            let w = series_share(&curve, c, u);
+            worst = worst.max((w - 0.5 * (lo + hi)).abs() / u);
+        }
+        assert!(worst < 1e-14, "{worst:e}");
     }
 
     #[test]

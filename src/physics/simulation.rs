@@ -643,11 +643,15 @@ impl Simulation {
     /// Benchmark helper (`cargo bench --bench rhs`): evaluates the plant's right-hand side
     /// `evaluations` times with the inputs `held`, cycling over `states` (time, state; each of
     /// the plant's dimension), the plant's view built once as for a step; returns the last
-    /// derivative's first component (the derivatives pass through `black_box`, so nothing is
-    /// optimized away).
+    /// derivative (the derivatives pass through `black_box`, so nothing is optimized away).
     #[doc(hidden)]
-    pub fn rhs_loop(&self, held: &Held, states: &[(f64, Vec<f64>)], evaluations: usize) -> f64 {
-        fn run<P: Plant>(p: &P, states: &[(f64, Vec<f64>)], evaluations: usize) -> f64 {
+    pub fn rhs_loop(
+        &self,
+        held: &Held,
+        states: &[(f64, Vec<f64>)],
+        evaluations: usize,
+    ) -> Vec<f64> {
+        fn run<P: Plant>(p: &P, states: &[(f64, Vec<f64>)], evaluations: usize) -> Vec<f64> {
             let n = p.dim();
             assert!(states.iter().all(|(_, y)| y.len() == n), "state dimension");
             let mut dy = vec![0.0; n];
@@ -656,7 +660,7 @@ impl Simulation {
                 p.rhs(*t, std::hint::black_box(y), &mut dy);
                 std::hint::black_box(&mut dy);
             }
-            dy[0]
+            dy
         }
         if self.roller_level() {
             run(&self.roller_train(held), states, evaluations)

@@ -27,6 +27,21 @@ pub struct SpringCurve {
     /// Segment lookup: bucket b of BUCKETS equal parts of [0, u_last] starts in this segment
     /// (the force is evaluated millions of times per run; a binary search cost a fifth of it).
     buckets: Vec<u16>,
+    /// BUCKETS / u_last: the bucket of a deflection by one product [1/m].
+    bucket_scale: f64,
+    /// The points (u, f, s, e) side by side, what an evaluation reads (one cache line and one
+    /// bounds check per segment instead of eight); built once from the fields above, which
+    /// are the curve's definition and are not changed after it is built.
+    nodes: Vec<Node>,
+}
+
+/// One point of a [`SpringCurve`]: deflection, force, tangent stiffness, energy.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Node {
+    u: f64,
+    f: f64,
+    s: f64,
+    e: f64,
 }
 
 const BUCKETS: usize = 256;
@@ -38,17 +53,28 @@ impl SpringCurve {
     }
 
     fn indexed(u: Vec<f64>, f: Vec<f64>, s: Vec<f64>, e: Vec<f64>) -> SpringCurve {
+        let nodes = (0..u.len())
+            .map(|k| Node {
+                u: u[k],
+                f: f[k],
+                s: s[k],
+                e: e[k],
+            })
+            .collect();
         let mut c = SpringCurve {
             u,
             f,
             s,
             e,
             buckets: Vec::new(),
+            bucket_scale: 0.0,
+            nodes,
         };
         let last = *c.u.last().unwrap();
         c.buckets = (0..BUCKETS)
             .map(|b| c.search(last * b as f64 / BUCKETS as f64) as u16)
             .collect();
+        c.bucket_scale = BUCKETS as f64 / last;
         c
     }
 
@@ -63,11 +89,16 @@ impl SpringCurve {
     }
 
     /// Segment k with u[k] <= x < u[k+1] (0 <= x < u_last) from the bucket index.
+    #[inline(always)]
     fn segment(&self, x: f64) -> usize {
-        let last = self.u[self.u.len() - 1];
-        let b = ((x / last) * BUCKETS as f64) as usize;
+        let nodes = &self.nodes[..];
+        let b = (x * self.bucket_scale) as usize;
         let mut k = self.buckets[b.min(BUCKETS - 1)] as usize;
-        while k + 2 < self.u.len() && self.u[k + 1] <= x {
+        // The product may round across a bucket's edge: step back, then on.
+        while k > 0 && nodes[k].u > x {
+            k -= 1;
+        }
+        while k + 2 < nodes.len() && nodes[k + 1].u <= x {
             k += 1;
         }
         k
@@ -83,28 +114,42 @@ impl SpringCurve {
         }
     }
 
+    /// The segment's two points for 0 <= x < u_last (see [`SpringCurve::segment`]).
+    #[inline(always)]
+    fn points(&self, x: f64) -> (Node, Node) {
+        let k = self.segment(x);
+        match self.nodes[k..] {
+            [p, q, ..] => (p, q),
+            _ => unreachable!("a curve has at least two points"),
+        }
+    }
+
+    /// The last point.
+    #[inline(always)]
+    fn end(&self) -> Node {
+        self.nodes[self.nodes.len() - 1]
+    }
+
     /// Force and tangent stiffness at deflection `x`.
+    #[inline]
     pub fn force(&self, x: f64) -> (f64, f64) {
         let a = x.abs();
-        let last = self.u.len() - 1;
-        let (f, s) = if a >= self.u[last] {
-            (
-                self.f[last] + self.s[last] * (a - self.u[last]),
-                self.s[last],
-            )
+        let end = self.end();
+        let (f, s) = if a >= end.u {
+            (end.f + end.s * (a - end.u), end.s)
         } else {
-            let k = self.segment(a);
-            let h = self.u[k + 1] - self.u[k];
-            let t = (a - self.u[k]) / h;
+            let (p, q) = self.points(a);
+            let h = q.u - p.u;
+            let t = (a - p.u) / h;
             let (t2, t3) = (t * t, t * t * t);
-            let f = (2.0 * t3 - 3.0 * t2 + 1.0) * self.f[k]
-                + (t3 - 2.0 * t2 + t) * h * self.s[k]
-                + (-2.0 * t3 + 3.0 * t2) * self.f[k + 1]
-                + (t3 - t2) * h * self.s[k + 1];
-            let df = ((6.0 * t2 - 6.0 * t) * self.f[k]
-                + (3.0 * t2 - 4.0 * t + 1.0) * h * self.s[k]
-                + (-6.0 * t2 + 6.0 * t) * self.f[k + 1]
-                + (3.0 * t2 - 2.0 * t) * h * self.s[k + 1])
+            let f = (2.0 * t3 - 3.0 * t2 + 1.0) * p.f
+                + (t3 - 2.0 * t2 + t) * h * p.s
+                + (-2.0 * t3 + 3.0 * t2) * q.f
+                + (t3 - t2) * h * q.s;
+            let df = ((6.0 * t2 - 6.0 * t) * p.f
+                + (3.0 * t2 - 4.0 * t + 1.0) * h * p.s
+                + (-6.0 * t2 + 6.0 * t) * q.f
+                + (3.0 * t2 - 2.0 * t) * h * q.s)
                 / h;
             (f, df)
         };
@@ -112,22 +157,23 @@ impl SpringCurve {
     }
 
     /// Elastic energy at deflection `x` (exact integral of [`SpringCurve::force`]).
+    #[inline]
     pub fn energy(&self, x: f64) -> f64 {
         let a = x.abs();
-        let last = self.u.len() - 1;
-        if a >= self.u[last] {
-            let d = a - self.u[last];
-            return self.e[last] + self.f[last] * d + 0.5 * self.s[last] * d * d;
+        let end = self.end();
+        if a >= end.u {
+            let d = a - end.u;
+            return end.e + end.f * d + 0.5 * end.s * d * d;
         }
-        let k = self.segment(a);
-        let h = self.u[k + 1] - self.u[k];
-        let t = (a - self.u[k]) / h;
+        let (p, q) = self.points(a);
+        let h = q.u - p.u;
+        let t = (a - p.u) / h;
         let (t2, t3, t4) = (t * t, t * t * t, t * t * t * t);
-        self.e[k]
-            + h * ((t - t3 + 0.5 * t4) * self.f[k]
-                + (0.5 * t2 - 2.0 / 3.0 * t3 + 0.25 * t4) * h * self.s[k]
-                + (t3 - 0.5 * t4) * self.f[k + 1]
-                + (-t3 / 3.0 + 0.25 * t4) * h * self.s[k + 1])
+        p.e + h
+            * ((t - t3 + 0.5 * t4) * p.f
+                + (0.5 * t2 - 2.0 / 3.0 * t3 + 0.25 * t4) * h * p.s
+                + (t3 - 0.5 * t4) * q.f
+                + (-t3 / 3.0 + 0.25 * t4) * h * q.s)
     }
 
     /// Deflection at force `f` (inverse of [`SpringCurve::force`]).
@@ -728,6 +774,19 @@ mod tests {
         }
         for x in u.iter().take(32) {
             assert_eq!(c.segment(*x), c.search(*x), "node {x}");
+            assert_eq!(
+                c.segment(x.next_down()),
+                c.search(x.next_down()),
+                "below {x}"
+            );
+        }
+        // At and next to every bucket edge, where the bucket's product may round either way.
+        let last = u[32];
+        for b in 1..BUCKETS {
+            let edge = last * b as f64 / BUCKETS as f64;
+            for x in [edge.next_down(), edge, edge.next_up()] {
+                assert_eq!(c.segment(x), c.search(x), "bucket edge {b}: x = {x}");
+            }
         }
     }
     use approx::assert_relative_eq;

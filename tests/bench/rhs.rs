@@ -18,6 +18,8 @@
 //! - `RHS_BENCH_STATES=<dir>`: take the states from `<dir>/<case>.txt` if it is there (exact
 //!   bit patterns), else compute and write them there: the same states before and after a
 //!   change of the code, and no stepping under valgrind;
+//!   The derivatives at those states are compared with `<dir>/<case>.dy.txt` in the same way
+//!   (bit for bit; written when absent) and the last column says how they differ;
 //! - `RHS_BENCH_EVALS=<n>`: n evaluations per repeat instead of about 0.2 s (instruction
 //!   counts: `valgrind --tool=callgrind --toggle-collect='*rhs_loop*'` on the bench binary
 //!   built with symbols, `CARGO_PROFILE_BENCH_STRIP=none`, then Ir / n);
@@ -99,6 +101,43 @@ struct Figures {
     dim: usize,
     evaluations: usize,
     ns: Vec<f64>,
+    /// The derivatives against the stored ones (RHS_BENCH_STATES), if any.
+    check: String,
+}
+
+/// The derivatives at `states` against those stored in `path` (written there when absent):
+/// "identical", or how many components differ and the largest difference relative to the
+/// component's largest magnitude over the states (an acceleration is a small residual of large
+/// forces: its own relative change says little).
+fn compare(path: Option<&std::path::Path>, dys: &States) -> String {
+    let Some(path) = path else {
+        return String::new();
+    };
+    let Some(old) = read_states(path) else {
+        write_states(path, dys);
+        return "stored".into();
+    };
+    let n = old[0].1.len();
+    let scale: Vec<f64> = (0..n)
+        .map(|j| old.iter().map(|(_, b)| b[j].abs()).fold(0.0, f64::max))
+        .collect();
+    let (mut differ, mut worst) = (0usize, 0.0f64);
+    for ((_, a), (_, b)) in dys.iter().zip(&old) {
+        for (j, (x, y)) in a.iter().zip(b).enumerate() {
+            if x.to_bits() != y.to_bits() {
+                differ += 1;
+                worst = worst.max((x - y).abs() / scale[j].max(f64::MIN_POSITIVE));
+            }
+        }
+    }
+    if differ == 0 {
+        "identical".into()
+    } else {
+        format!(
+            "{differ} of {} differ, by at most {worst:.1e} of their scale",
+            n * old.len()
+        )
+    }
 }
 
 fn case<V: Mechanism>(key: &str, model: i32, method: i32) -> Figures {
@@ -123,7 +162,7 @@ fn case<V: Mechanism>(key: &str, model: i32, method: i32) -> Figures {
         let mut n = 100;
         loop {
             let t0 = Instant::now();
-            sim.rhs_loop(&held, &states, n);
+            std::hint::black_box(sim.rhs_loop(&held, &states, n));
             let dt = t0.elapsed().as_secs_f64();
             if dt > 0.02 {
                 break ((n as f64 * REPEAT_TIME / dt) as usize).max(1);
@@ -139,10 +178,15 @@ fn case<V: Mechanism>(key: &str, model: i32, method: i32) -> Figures {
             t0.elapsed().as_secs_f64() * 1e9 / evaluations as f64
         })
         .collect();
+    let dys: States = (0..states.len())
+        .map(|k| (states[k].0, sim.rhs_loop(&held, &states[k..k + 1], 1)))
+        .collect();
+    let dy_path = path.as_ref().map(|p| p.with_extension("dy.txt"));
     Figures {
         dim: states[0].1.len(),
         evaluations,
         ns,
+        check: compare(dy_path.as_deref(), &dys),
     }
 }
 
@@ -162,7 +206,7 @@ fn main() {
          (after the ramp), repeats of about {REPEAT_TIME} s"
     );
     println!(
-        "{:<5} {:<20} {:>5} {:>5} {:>10} {:>9} {:>9} {:>9}",
+        "{:<5} {:<20} {:>5} {:>5} {:>10} {:>9} {:>9} {:>9}  derivatives",
         "case", "FMU", "model", "dim", "evals", "min ns", "median ns", "max ns"
     );
     type Runner = fn(&str, i32, i32) -> Figures;
@@ -187,7 +231,7 @@ fn main() {
         let mut ns = f.ns.clone();
         ns.sort_by(f64::total_cmp);
         println!(
-            "{:<5} {:<20} {:>5} {:>5} {:>10} {:>9.1} {:>9.1} {:>9.1}",
+            "{:<5} {:<20} {:>5} {:>5} {:>10} {:>9.1} {:>9.1} {:>9.1}  {}",
             key,
             fmu,
             model,
@@ -195,7 +239,8 @@ fn main() {
             f.evaluations,
             ns[0],
             ns[ns.len() / 2],
-            ns[ns.len() - 1]
+            ns[ns.len() - 1],
+            f.check
         );
     }
 }
