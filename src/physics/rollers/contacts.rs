@@ -523,11 +523,6 @@ impl RollerTrain<'_> {
         let vs = self.laws.friction.static_velocity;
         let kappa = spin.abs() * a / (norm2(v1, v2) + vs);
         let (phi_f, phi_m) = SpinSlide::get().at(kappa);
-        let (phi_f, phi_m) = if std::env::var("DBG_NOSPIN").is_ok() {
-            (1.0, 0.0)
-        } else {
-            (phi_f, phi_m)
-        };
         let (f1, f2) = (c1 * phi_f, c2 * phi_f);
         let moment = self.laws.friction.coefficient(spin * a) * n_side * a * phi_m;
         load.dissipation += f1 * v1 + f2 * v2 + moment * spin;
