@@ -168,16 +168,16 @@ fn roller_flanks(curve: &SpringCurve, scale: f64, u: f64, a: f64, b: f64) -> (f6
     let (xp, xm) = (u + b + a, a - u - b);
     let (mut net, mut sum, mut en) = (0.0, 0.0, 0.0);
     if xp > 0.0 {
-        let f = curve.force(xp).0;
+        let (f, e) = curve.force_energy(xp);
         net += f;
         sum += f;
-        en += curve.energy(xp);
+        en += e;
     }
     if xm > 0.0 {
-        let f = curve.force(xm).0;
+        let (f, e) = curve.force_energy(xm);
         net -= f;
         sum += f;
-        en += curve.energy(xm);
+        en += e;
     }
     (scale * net, scale * sum, scale * en)
 }
@@ -540,7 +540,10 @@ impl DriveTrain<'_> {
             let threads = |w: f64| -> (f64, f64, f64) {
                 let (f, t, e) = match self.roller_errors[i] {
                     Some((re, lever)) => re.stage(self.curve[i], w, y[PHI], lever),
-                    None => (self.curve[i].force(w).0, 0.0, self.curve[i].energy(w)),
+                    None => {
+                        let (f, e) = self.curve[i].force_energy(w);
+                        (f, 0.0, e)
+                    }
                 };
                 (kappa * f, kappa * t + e * dkappa, kappa * e)
             };

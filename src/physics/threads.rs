@@ -176,6 +176,33 @@ impl SpringCurve {
                 + (-t3 / 3.0 + 0.25 * t4) * h * q.s)
     }
 
+    /// [`SpringCurve::force`]'s force and [`SpringCurve::energy`] at deflection `x` from one
+    /// segment lookup (the same expressions: bit for bit the two calls).
+    #[inline]
+    pub fn force_energy(&self, x: f64) -> (f64, f64) {
+        let a = x.abs();
+        let end = self.end();
+        if a >= end.u {
+            let d = a - end.u;
+            let f = end.f + end.s * d;
+            return (f.copysign(x), end.e + end.f * d + 0.5 * end.s * d * d);
+        }
+        let (p, q) = self.points(a);
+        let h = q.u - p.u;
+        let t = (a - p.u) / h;
+        let (t2, t3, t4) = (t * t, t * t * t, t * t * t * t);
+        let f = (2.0 * t3 - 3.0 * t2 + 1.0) * p.f
+            + (t3 - 2.0 * t2 + t) * h * p.s
+            + (-2.0 * t3 + 3.0 * t2) * q.f
+            + (t3 - t2) * h * q.s;
+        let e = p.e
+            + h * ((t - t3 + 0.5 * t4) * p.f
+                + (0.5 * t2 - 2.0 / 3.0 * t3 + 0.25 * t4) * h * p.s
+                + (t3 - 0.5 * t4) * q.f
+                + (-t3 / 3.0 + 0.25 * t4) * h * q.s);
+        (f.copysign(x), e)
+    }
+
     /// Deflection at force `f` (inverse of [`SpringCurve::force`]).
     pub fn deflection(&self, f: f64) -> f64 {
         let a = f.abs();
@@ -790,6 +817,22 @@ mod tests {
         }
     }
     use approx::assert_relative_eq;
+
+    #[test]
+    fn force_energy_is_force_and_energy_bit_for_bit() {
+        let u: Vec<f64> = (0..33)
+            .map(|j| (j as f64 / 32.0).powf(4.0 / 3.0) * 3e-5)
+            .collect();
+        let f: Vec<f64> = u.iter().map(|x| 1e10 * x.powf(1.5)).collect();
+        let s: Vec<f64> = u.iter().map(|x| 1.5e10 * x.sqrt()).collect();
+        let c = SpringCurve::with_energy(u, f, s);
+        for i in -500..5000 {
+            let x = 4e-5 * i as f64 / 4000.0;
+            let (f, e) = c.force_energy(x);
+            assert_eq!(f.to_bits(), c.force(x).0.to_bits(), "x = {x}");
+            assert_eq!(e.to_bits(), c.energy(x).to_bits(), "x = {x}");
+        }
+    }
 
     #[test]
     fn curve_is_consistent_force_energy_inverse() {

@@ -366,11 +366,18 @@ impl RollerTrain<'_> {
                 (1, -1.0, -u - rho - half_c, -ud - rhod),
             ] {
                 if x > 0.0 {
-                    let fe = wh * curve.force(x).0;
+                    // The curve's energy only where it enters (the engagement's kappa') or is
+                    // asked for, from the force's segment lookup.
+                    let with_energy = energy || dkappa != 0.0;
+                    let (fx, e) = if with_energy {
+                        curve.force_energy(x)
+                    } else {
+                        (curve.force(x).0, 0.0)
+                    };
+                    let fe = wh * fx;
                     flank_normal[fl] += fe;
                     let f = fe + c_h * xd;
-                    if energy || dkappa != 0.0 {
-                        let e = curve.energy(x);
+                    if with_energy {
                         if energy {
                             load.potential += wh * e;
                         }
