@@ -21,6 +21,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from experiments import ROOT, DOC, rewrite_blocks  # noqa: E402
 
 JSON = DOC / "benchmarks.json"
+# The hand-written section of benchmarks.md that follows the generated blocks.
+RHS_SECTION = "## Cost of one right-hand-side evaluation"
 
 # `cargo bench --bench speed` rows (tests/bench/speed.rs)
 ROW = re.compile(
@@ -148,9 +150,13 @@ def main():
         f"| 0 (lumped: what fmpy itself costs) | {f('model 0')}× | {rng([r['model 0']['best_ms'] for r in fmpy], '.0f')} ms |",
     ]
     perf = "\n".join(lines)
+    # The sections after the generated blocks (from RHS_SECTION on, written by hand from
+    # `cargo bench --bench rhs`) are kept as they are.
+    old = (DOC / "benchmarks.md").read_text() if (DOC / "benchmarks.md").exists() else ""
+    kept = old[old.index(RHS_SECTION):] if RHS_SECTION in old else ""
     (DOC / "benchmarks.md").write_text(
         "# Benchmarks\n\nWritten by `python fmu-pack/bench.py`.\n\n" + perf + "\n\n## Raw outputs\n\n"
-        + "\n".join("```\n" + r.rstrip() + "\n```\n" for r in raw))
+        + "\n".join("```\n" + r.rstrip() + "\n```\n" for r in raw) + ("\n" + kept if kept else ""))
     blocks = {"performance": perf}
     if "commands" in data:
         cm = data["commands"]
