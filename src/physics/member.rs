@@ -93,6 +93,7 @@ pub fn series_share(curve: &SpringCurve, c: f64, u: f64) -> f64 {
     let k_u = curve.force(u).1;
     let mut w = u / (1.0 + c * k_u.max(0.0));
     let tol = 1e-15 * u.abs();
+    let mut last_step = f64::INFINITY;
     for _ in 0..60 {
         let (f, k) = curve.force(w);
         let g = f - (u - w) / c;
@@ -103,12 +104,25 @@ pub fn series_share(curve: &SpringCurve, c: f64, u: f64) -> f64 {
         }
         let newton = w - g / (k + 1.0 / c);
         let inside = newton > lo && newton < hi;
+        let step = (newton - w).abs();
         // Converged: the Newton step is below the tolerance. (Testing this before the bracket
         // keeps a converged iterate that sits on the bracket's end, where Newton's next point
         // rounds onto it, from falling back to bisection across the whole bracket.)
-        if (newton - w).abs() <= tol {
+        if step <= tol {
             return if inside { newton } else { w };
         }
+        // Or it will be: in Newton's quadratic convergence (the step shrinking by more than a
+        // hundredfold) the next step is about K step^2 with K = step / last_step^2 from the
+        // last two, so when that is below the tolerance this step's point is the root to
+        // within it, and the evaluation that would only confirm it is saved.
+        if inside
+            && last_step.is_finite()
+            && step < 1e-2 * last_step
+            && step * (step / last_step).powi(2) <= tol
+        {
+            return newton;
+        }
+        last_step = step;
         let next = if inside { newton } else { 0.5 * (lo + hi) };
         let done = (next - w).abs() <= tol || hi - lo <= tol;
         w = next;
