@@ -331,8 +331,7 @@ impl LumpedEngagement {
         let p = self.window.pitch;
         let h = p / Self::TABLE as f64;
         let x = s.rem_euclid(p) / h;
-        // x >= 0: the conversion truncates, as floor would (without the library call).
-        let i = (x as usize).min(Self::TABLE - 1);
+        let i = (x.floor() as usize).min(Self::TABLE - 1);
         let t = x - i as f64;
         let (k0, d0) = self.table[i];
         let (k1, d1) = self.table[(i + 1) % Self::TABLE];

@@ -28,7 +28,6 @@
 //! the elastic model's load distribution includes is scaled along with them, an upper bound
 //! of the fluctuation).
 
-use crate::exact;
 use std::f64::consts::PI;
 
 /// The engagement window of one roller side.
@@ -87,11 +86,11 @@ impl Engagement {
         let flat = half - self.chamfer;
         // The ridges on the flat part count one each; only those on the two ramps are
         // evaluated: k in [k0, k1) on the left ramp, (k2, k3] on the right.
-        let first_flat = exact::ceil((-flat - phi) / p);
-        let last_flat = exact::floor((flat - phi) / p);
+        let first_flat = ((-flat - phi) / p).ceil();
+        let last_flat = ((flat - phi) / p).floor();
         let mut n = (last_flat - first_flat + 1.0).max(0.0);
         let mut dn = 0.0;
-        let mut k = exact::ceil((-half - phi) / p);
+        let mut k = ((-half - phi) / p).ceil();
         while k < first_flat {
             let (w, dw) = self.window(phi + k * p);
             n += w;
@@ -99,7 +98,7 @@ impl Engagement {
             k += 1.0;
         }
         let mut k = last_flat + 1.0;
-        let end = exact::floor((half - phi) / p);
+        let end = ((half - phi) / p).floor();
         while k <= end {
             let (w, dw) = self.window(phi + k * p);
             n += w;

@@ -30,7 +30,6 @@ pub mod efficiency;
 pub mod elastic;
 pub mod engagement;
 pub mod envelope;
-mod exact;
 pub mod flank;
 pub mod gear;
 pub mod integrator;
