@@ -330,7 +330,7 @@ impl LumpedEngagement {
         }
         let p = self.window.pitch;
         let h = p / Self::TABLE as f64;
-        let x = s.rem_euclid(p) / h;
+        let x = crate::engagement::rem_euclid(s, p) / h;
         let i = (x.floor() as usize).min(Self::TABLE - 1);
         let t = x - i as f64;
         let (k0, d0) = self.table[i];

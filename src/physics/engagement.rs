@@ -30,6 +30,49 @@
 
 use std::f64::consts::PI;
 
+/// `x.rem_euclid(p)` bit for bit for p > 0, without the library's remainder (a bit-by-bit long
+/// division in software) in the common case: with q = trunc(x / p) below 2^26 the remainder
+/// x - q p is formed exactly, Veltkamp's split p = p_hi + p_lo (26 and 27 bits; Dekker 1971)
+/// making q p_hi and q p_lo exact and x - q p_hi exact by Sterbenz's lemma (the two are within
+/// a factor two), so the one rounding of (x - q p_hi) - q p_lo returns the exact remainder,
+/// which is representable; a quotient that the division rounded to the neighbouring integer
+/// puts the result outside (-p, p) with x's sign, and then the library's remainder is taken.
+/// The sign of a zero remainder is x's, and a negative one gets p added, as the library does.
+#[inline(always)]
+pub(crate) fn rem_euclid(x: f64, p: f64) -> f64 {
+    const SPLIT: f64 = 134_217_729.0; // 2^27 + 1
+    const QUOTIENT: f64 = 67_108_864.0; // 2^26
+    let t = x / p;
+    if !(t.abs() < QUOTIENT && p > 0.0 && p < 1e300) {
+        return x.rem_euclid(p);
+    }
+    let q = t as i64 as f64;
+    let r = if q == 0.0 {
+        x
+    } else if q.abs() == 1.0 {
+        x - q * p
+    } else {
+        let big = p * SPLIT;
+        let p_hi = big - (big - p);
+        let p_lo = p - p_hi;
+        (x - q * p_hi) - q * p_lo
+    };
+    let fits = if x >= 0.0 {
+        r >= 0.0 && r < p
+    } else {
+        r <= 0.0 && r > -p
+    };
+    if !fits {
+        return x.rem_euclid(p);
+    }
+    let r = if r == 0.0 { 0.0f64.copysign(x) } else { r };
+    if r < 0.0 {
+        r + p
+    } else {
+        r
+    }
+}
+
 /// The engagement window of one roller side.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Engagement {
@@ -81,7 +124,7 @@ impl Engagement {
         }
         // Exact remainder in [0, P) for any finite phase, so that the loops below run over
         // the few ridges on the ramps only.
-        let phi = phase.rem_euclid(p);
+        let phi = rem_euclid(phase, p);
         let half = 0.5 * self.length;
         let flat = half - self.chamfer;
         // The ridges on the flat part count one each; only those on the two ramps are
@@ -178,6 +221,67 @@ pub fn phase_groups(rollers: u64, screw_starts: u64, nut_starts: u64, mating_tee
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rem_euclid_is_the_library_bit_for_bit() {
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+        // A simple generator (xorshift) for values over many magnitudes.
+        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for p in [1.5e-3, 1e-3, 1.75e-3, 4.5e-3, 0.7, 1.0, 3.0e-7, 12.345] {
+            let mut xs = vec![
+                0.0,
+                -0.0,
+                p,
+                -p,
+                2.0 * p,
+                -2.0 * p,
+                5e-324,
+                -5e-324,
+                1e-300,
+                -1e-300,
+                1e300,
+                -1e300,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NAN,
+            ];
+            // Multiples of p and their neighbours (where the quotient rounds), up to and past
+            // the fast path's 2^26.
+            for k in [
+                1.0, 2.0, 3.0, 7.0, 10.0, 1e3, 12345.0, 1e6, 6.7e7, 6.8e7, 1e9,
+            ] {
+                for sg in [1.0, -1.0] {
+                    let m = sg * k * p;
+                    let (mut lo, mut hi) = (m, m);
+                    for _ in 0..4 {
+                        lo = lo.next_down();
+                        hi = hi.next_up();
+                        xs.extend([lo, hi]);
+                    }
+                    xs.push(m);
+                }
+            }
+            for _ in 0..20_000 {
+                let mag = 10f64.powf(-12.0 + 20.0 * next());
+                let sg = if next() < 0.5 { -1.0 } else { 1.0 };
+                xs.push(sg * mag * p);
+            }
+            for x in xs {
+                assert!(
+                    same(rem_euclid(x, p), x.rem_euclid(p)),
+                    "rem_euclid({x:e}, {p:e}) = {:e}, library {:e}",
+                    rem_euclid(x, p),
+                    x.rem_euclid(p)
+                );
+            }
+        }
+    }
 
     fn window(l: f64, c: f64) -> Engagement {
         Engagement {
