@@ -31,7 +31,7 @@
 
 use crate::envelope::EndStops;
 use crate::integrator::{Nominal, OdeSystem};
-use crate::member::{series_share, MemberSpring};
+use crate::member::{series_share_near, MemberSpring};
 use crate::plant::Plant;
 use crate::ramp::ramp_factor;
 use crate::rollers::RollerForces;
@@ -70,6 +70,10 @@ pub struct DriveTrain<'a> {
     pub member: [Option<MemberSpring>; MAX_STAGES],
     /// Discrete thread engagement of each stage as the lumped model sees it (none: off).
     pub engagement: [Option<&'a LumpedEngagement>; MAX_STAGES],
+    /// A point (w, f(w), f'(w)) of each stage's curve near where it runs, at the deflection of
+    /// the held load: where the compliant member's series solve starts (member.rs
+    /// series_share_near; zeros: at the linear estimate) [m], [N], [N/m].
+    pub operating: [(f64, f64, f64); MAX_STAGES],
     /// Drive and load inputs, held over the step.
     pub held: Held,
     /// End stops of the last member (the translating member) against the frame.
@@ -555,7 +559,7 @@ impl DriveTrain<'_> {
                     let w = if self.roller_errors[i].is_some() {
                         crate::member::series_by(|w| threads(w).0, c, sf.u[i])
                     } else {
-                        series_share(self.curve[i], c * kappa, sf.u[i])
+                        series_share_near(self.curve[i], c * kappa, sf.u[i], self.operating[i])
                     };
                     // The member's energy C F^2 / 2 does not depend on phi at fixed u once w
                     // balances the two forces, so the threads' torque is theirs at w.

@@ -87,13 +87,41 @@ pub fn series_share(curve: &SpringCurve, c: f64, u: f64) -> f64 {
     if c <= 0.0 {
         return u;
     }
-    // g(w) = f(w) - (u - w) / c rises monotonically (f' >= 0): the root lies between 0 and u.
-    // Newton from the end that is closer in the linear estimate, kept inside the bracket.
-    let (mut lo, mut hi) = if u >= 0.0 { (0.0, u) } else { (u, 0.0) };
+    // Newton from the end that is closer in the linear estimate.
     let k_u = curve.force(u).1;
-    let mut w = u / (1.0 + c * k_u.max(0.0));
+    newton_share(curve, c, u, u / (1.0 + c * k_u.max(0.0)), f64::INFINITY)
+}
+
+/// [`series_share`] with Newton started from a point `near` = (w_p, f(w_p), f'(w_p)) of the
+/// curve close to the root (the lumped model's: the deflection of the held load): the first
+/// iterate is Newton's step from that point, which needs no evaluation, and the step's size
+/// is the last step of the convergence test, so that near the operating point one evaluation
+/// confirms the root. Where that step leaves the bracket, [`series_share`]'s start.
+pub fn series_share_near(curve: &SpringCurve, c: f64, u: f64, near: (f64, f64, f64)) -> f64 {
+    if c <= 0.0 {
+        return u;
+    }
+    let (wp, fp, kp) = near;
+    let w0 = wp - (fp - (u - wp) / c) / (kp + 1.0 / c);
+    let inside = if u >= 0.0 {
+        w0 > 0.0 && w0 < u
+    } else {
+        w0 > u && w0 < 0.0
+    };
+    if !inside {
+        return series_share(curve, c, u);
+    }
+    newton_share(curve, c, u, w0, (w0 - wp).abs())
+}
+
+/// Newton's iteration on g(w) = f(w) - (u - w) / c from w (inside the bracket between 0 and
+/// u), `last_step` the step that led to it (infinite: none).
+fn newton_share(curve: &SpringCurve, c: f64, u: f64, w: f64, last_step: f64) -> f64 {
+    // g rises monotonically (f' >= 0): the root lies between 0 and u; Newton's points are
+    // kept inside the bracket.
+    let (mut lo, mut hi) = if u >= 0.0 { (0.0, u) } else { (u, 0.0) };
+    let (mut w, mut last_step) = (w, last_step);
     let tol = 1e-15 * u.abs();
-    let mut last_step = f64::INFINITY;
     for _ in 0..60 {
         let (f, k) = curve.force(w);
         let g = f - (u - w) / c;
@@ -253,8 +281,16 @@ mod tests {
                     lo = mid;
                 }
             }
+            let root = 0.5 * (lo + hi);
             let w = series_share(&curve, c, u);
-            worst = worst.max((w - 0.5 * (lo + hi)).abs() / u);
+            worst = worst.max((w - root).abs() / u);
+            // Started near the root (the operating point of a held load), far from it, from
+            // beyond the bracket and from the curve's origin.
+            for wp in [root * (1.0 + 1e-7), root * 0.9, 3e-5, 2.0 * u, 0.0] {
+                let (fp, kp) = curve.force(wp);
+                let w = series_share_near(&curve, c, u, (wp, fp, kp));
+                worst = worst.max((w - root).abs() / u);
+            }
         }
         assert!(worst < 1e-14, "{worst:e}");
     }

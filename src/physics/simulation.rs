@@ -139,6 +139,10 @@ struct Built {
     /// load, not once per step and output (a pure function of the load: sharing it between
     /// snapshots changes no result).
     efficiency_cache: std::sync::Mutex<(f64, [(f64, f64); MAX_STAGES])>,
+    /// The last load the stages' operating points were found at, and them (the lumped
+    /// model's series start, DriveTrain::operating: a pure function of the load, like the
+    /// efficiencies).
+    operating_cache: std::sync::Mutex<(f64, [(f64, f64, f64); MAX_STAGES])>,
     /// Each stage's lead errors in the lumped model's terms (None: perfect threads).
     lumped_errors: [Option<LumpedLeadErrors>; MAX_STAGES],
     /// Each stage's run-out and per-roller errors in the lumped model's terms (None: none);
@@ -171,6 +175,26 @@ impl Built {
                 f.static_velocity,
             );
             out[i] = (e.forward, e.backward);
+        }
+        *cache = (external_force, out);
+        out
+    }
+
+    /// Each stage's curve point (w, f(w), f'(w)) at the deflection of the held load: the
+    /// stages carry -F_ext in series (DriveTrain::equilibrium), the engagement's mean factor 1.
+    fn operating_points(&self, external_force: f64) -> [(f64, f64, f64); MAX_STAGES] {
+        let mut cache = self
+            .operating_cache
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
+        if cache.0.to_bits() == external_force.to_bits() {
+            return cache.1;
+        }
+        let mut out = [(0.0, 0.0, 0.0); MAX_STAGES];
+        for (o, e) in out.iter_mut().zip(&self.elastic) {
+            let w = e.curve.deflection(-external_force);
+            let (f, k) = e.curve.force(w);
+            *o = (w, f, k);
         }
         *cache = (external_force, out);
         out
@@ -513,6 +537,7 @@ impl Simulation {
                 static_capacity,
                 dynamic_rating,
                 efficiency_cache: std::sync::Mutex::new((f64::NAN, [(1.0, 1.0); MAX_STAGES])),
+                operating_cache: std::sync::Mutex::new((f64::NAN, [(0.0, 0.0, 0.0); MAX_STAGES])),
                 lumped_errors,
                 roller_errors,
                 lumped_engagement,
@@ -994,6 +1019,7 @@ fn drive_view<'a>(built: &'a Built, start_time: f64, held: &Held) -> DriveTrain<
         roller_errors: [None; MAX_STAGES],
         member: [None; MAX_STAGES],
         engagement: [0, 1].map(|i| built.lumped_engagement[i].as_ref()),
+        operating: [(0.0, 0.0, 0.0); MAX_STAGES],
         held: Held {
             start_time,
             ..*held
@@ -1002,6 +1028,9 @@ fn drive_view<'a>(built: &'a Built, start_time: f64, held: &Held) -> DriveTrain<
     };
     let f = &a.laws.friction;
     d.efficiency = built.efficiencies(held.external_force);
+    if a.stages.iter().any(|st| st.member.is_some()) {
+        d.operating = built.operating_points(held.external_force);
+    }
     for (i, st) in a.stages.iter().enumerate() {
         d.loss_speed[i] = TAU * f.static_velocity / st.lead;
         d.lead[i] = st.lead;
