@@ -335,7 +335,8 @@ impl LumpedEngagement {
         let p = self.window.pitch;
         let h = p / Self::TABLE as f64;
         let x = crate::engagement::rem_euclid(s, p) / h;
-        let i = (x.floor() as usize).min(Self::TABLE - 1);
+        // x >= 0: the conversion truncates, as floor would (without the library call).
+        let i = (x as usize).min(Self::TABLE - 1);
         let t = x - i as f64;
         let (k0, d0) = self.table[i];
         let (k1, d1) = self.table[(i + 1) % Self::TABLE];

@@ -28,6 +28,7 @@
 //! the elastic model's load distribution includes is scaled along with them, an upper bound
 //! of the fluctuation).
 
+use crate::exact;
 use std::f64::consts::PI;
 
 /// `x.rem_euclid(p)` bit for bit for p > 0, without the library's remainder (a bit-by-bit long
@@ -129,11 +130,11 @@ impl Engagement {
         let flat = half - self.chamfer;
         // The ridges on the flat part count one each; only those on the two ramps are
         // evaluated: k in [k0, k1) on the left ramp, (k2, k3] on the right.
-        let first_flat = ((-flat - phi) / p).ceil();
-        let last_flat = ((flat - phi) / p).floor();
+        let first_flat = exact::ceil((-flat - phi) / p);
+        let last_flat = exact::floor((flat - phi) / p);
         let mut n = (last_flat - first_flat + 1.0).max(0.0);
         let mut dn = 0.0;
-        let mut k = ((-half - phi) / p).ceil();
+        let mut k = exact::ceil((-half - phi) / p);
         while k < first_flat {
             let (w, dw) = self.window(phi + k * p);
             n += w;
@@ -141,7 +142,7 @@ impl Engagement {
             k += 1.0;
         }
         let mut k = last_flat + 1.0;
-        let end = ((half - phi) / p).floor();
+        let end = exact::floor((half - phi) / p);
         while k <= end {
             let (w, dw) = self.window(phi + k * p);
             n += w;

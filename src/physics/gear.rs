@@ -77,8 +77,8 @@ impl MeshStiffness {
     /// from the energy k(phase) f(x)^2 / 2, so the stiffness must be differentiable for the
     /// energy balance to close. Tends to [`MeshStiffness::at`] as the width goes to zero.
     pub fn smooth(&self, phase: f64, width: f64) -> (f64, f64) {
-        let frac = phase - phase.floor();
-        let pairs = self.contact_ratio.floor();
+        let frac = phase - crate::exact::floor(phase);
+        let pairs = crate::exact::floor(self.contact_ratio);
         let extra = self.contact_ratio - pairs;
         let w = width.min(0.5 * extra).min(0.5 * (1.0 - extra));
         if extra <= 0.0 || w <= 0.0 {
@@ -199,14 +199,14 @@ impl MeshErrors {
         if self.roller_pitch == 0.0 && self.mating_pitch == 0.0 {
             return (e, de);
         }
-        let extra = contact_ratio - contact_ratio.floor();
+        let extra = contact_ratio - crate::exact::floor(contact_ratio);
         let mut w = width.min(0.5 * extra).min(0.5 * (1.0 - extra));
         if w <= 0.0 {
             w = width.clamp(1e-6, 0.25);
         }
         // The stiffness's transitions, so that the errors switch with the pairs.
         let sigma = |x: f64| pair_transition(x, w);
-        let base = phase.floor() as i64;
+        let base = crate::exact::floor(phase) as i64;
         for n in base - 2..=base + 1 {
             let x = phase - n as f64;
             // w_n = [s(x) + s(x - extra) - s(x - 1) - s(x - 1 - extra)] / 2; sum over n is 1.

@@ -30,6 +30,7 @@ pub mod efficiency;
 pub mod elastic;
 pub mod engagement;
 pub mod envelope;
+mod exact;
 pub mod flank;
 pub mod gear;
 pub mod integrator;

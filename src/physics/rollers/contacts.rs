@@ -635,7 +635,7 @@ fn gear_meshes(
             let damp = g.damping * pend;
             let impact = if g.impact_peak > 0.0 || g.impact_peak_per_rate > 0.0 {
                 let rate = phase_rate.abs();
-                let tau = (phase - phase.floor()) / rate.max(1e-300);
+                let tau = (phase - crate::exact::floor(phase)) / rate.max(1e-300);
                 // The grade's impact velocity grows with the mesh rate: v_m = c_v rate.
                 let peak = g.impact_peak + g.impact_peak_per_rate * rate;
                 crate::gear::impact_pulse(peak, g.impact_duration, tau)

@@ -310,12 +310,12 @@ impl Stage {
     /// Mesh phase offset of roller j: the mating gear's teeth passed between roller 0 and j.
     pub(crate) fn mesh_offset(&self, j: usize) -> f64 {
         let t = self.gears.mating_teeth * j as f64 / self.rollers as f64;
-        t - t.floor()
+        t - crate::exact::floor(t)
     }
     /// The mating gear's tooth that roller j's pair 0 meets (whole teeth passed between
     /// roller 0 and j).
     pub(crate) fn mesh_tooth_offset(&self, j: usize) -> i64 {
-        (self.gears.mating_teeth * j as f64 / self.rollers as f64).floor() as i64
+        crate::exact::floor(self.gears.mating_teeth * j as f64 / self.rollers as f64) as i64
     }
 }
 
