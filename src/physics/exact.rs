@@ -13,7 +13,7 @@ const INTEGRAL: f64 = 4_503_599_627_370_496.0;
 /// The largest integer not above `x` (bit for bit `x.floor()`).
 #[inline(always)]
 pub(crate) fn floor(x: f64) -> f64 {
-    if !(x.abs() < INTEGRAL) {
+    if x.abs() >= INTEGRAL || x.is_nan() {
         return x;
     }
     let t = x as i64 as f64;
@@ -24,7 +24,7 @@ pub(crate) fn floor(x: f64) -> f64 {
 /// The smallest integer not below `x` (bit for bit `x.ceil()`).
 #[inline(always)]
 pub(crate) fn ceil(x: f64) -> f64 {
-    if !(x.abs() < INTEGRAL) {
+    if x.abs() >= INTEGRAL || x.is_nan() {
         return x;
     }
     let t = x as i64 as f64;

@@ -119,6 +119,9 @@ pub struct Assembly {
     pub stops: EndStops,
 }
 
+/// Each stage's curve point (w, f(w), f'(w)) at the held load (DriveTrain::operating).
+type OperatingPoints = [(f64, f64, f64); MAX_STAGES];
+
 /// What is built once from the assembly and shared by every snapshot of a simulation.
 #[derive(Debug)]
 struct Built {
@@ -142,7 +145,7 @@ struct Built {
     /// The last load the stages' operating points were found at, and them (the lumped
     /// model's series start, DriveTrain::operating: a pure function of the load, like the
     /// efficiencies).
-    operating_cache: std::sync::Mutex<(f64, [(f64, f64, f64); MAX_STAGES])>,
+    operating_cache: std::sync::Mutex<(f64, OperatingPoints)>,
     /// Each stage's lead errors in the lumped model's terms (None: perfect threads).
     lumped_errors: [Option<LumpedLeadErrors>; MAX_STAGES],
     /// Each stage's run-out and per-roller errors in the lumped model's terms (None: none);
@@ -182,7 +185,7 @@ impl Built {
 
     /// Each stage's curve point (w, f(w), f'(w)) at the deflection of the held load: the
     /// stages carry -F_ext in series (DriveTrain::equilibrium), the engagement's mean factor 1.
-    fn operating_points(&self, external_force: f64) -> [(f64, f64, f64); MAX_STAGES] {
+    fn operating_points(&self, external_force: f64) -> OperatingPoints {
         let mut cache = self
             .operating_cache
             .lock()
