@@ -99,14 +99,14 @@
   </Group>
 
   <Group name="Solver" doc="Integrators, apart from the equations: adaptive Dormand-Prince 5(4) with error control (default), classical Runge-Kutta 4 in equal substeps (the real-time profile, fixed cost per step), or the implicit, L-stable TR-BDF2 for stiff settings. All land exactly on every communication point. Every fmi2DoStep ends in bounded time: when the integrator cannot go on (a non-finite state, a step below minStepSize, more than 50 rejections in a row, maxStepsPerCommunicationStep steps or maxWallTimePerCommunicationStep seconds in one step) it returns fmi2Discard, keeps the last accepted state (fmi2LastSuccessfulTime) and stays usable for fmi2GetReal, fmi2SetFMUstate, fmi2Reset and fmi2Terminate.">
-    <Var name="method" type="Integer" causality="parameter" variability="fixed" min="0" max="2" start="0"
-         description="0: adaptive Dormand-Prince 5(4), error-controlled (default); 1: fixed-step Runge-Kutta 4, substeps of at most fixedStep (real-time profile); 2: adaptive implicit TR-BDF2, L-stable, for stiff settings"/>
+    <Var name="method" type="Integer" causality="parameter" variability="fixed" min="0" max="5" start="0"
+         description="0: adaptive Dormand-Prince 5(4), error-controlled; 1: fixed-step Runge-Kutta 4, substeps of at most fixedStep; 2: adaptive implicit TR-BDF2 (order 2); 3: adaptive implicit ESDIRK3(2)4L[2]SA (order 3); 4: adaptive implicit ESDIRK4(3)6L[2]SA (order 4); 5: fixed-step implicit TR-BDF2, substeps of at most fixedStep with two Newton iterations per stage (real-time profile). The implicit methods are L-stable and keep their Jacobian across steps"/>
     <Var name="relativeTolerance" type="Real" unit="1" causality="parameter" variability="fixed" min="1e-12" max="0.1" start="1e-6"
          description="Relative tolerance of the adaptive integrator (absolute: this times each state's scale: 1 rad, 1 rad/s, 1 um, 1 mm/s, 1 J); a tolerance given to fmi2SetupExperiment replaces it"/>
     <Var name="maxStep" type="Real" unit="s" causality="parameter" variability="fixed" min="1e-9" start="1e-3"
          description="Largest step of the adaptive integrator"/>
     <Var name="fixedStep" type="Real" unit="s" causality="parameter" variability="fixed" min="1e-9" start="2e-5"
-         description="Largest substep of the fixed-step profile: each communication step is split into equal substeps no longer than this. The default suits the lumped model (dynamics.model = 0); the roller level needs about 4e-6 s (at 5e-6 s the explicit method diverges with the flank friction, and fmi2DoStep returns fmi2Discard)"/>
+         description="Largest substep of the fixed-step methods (solver.method 1 and 5): each communication step is split into equal substeps no longer than this. The default suits RK4 on the lumped model (dynamics.model = 0). RK4 estimates its fastest mode at every communication step and logs a warning once when this step is beyond its stability limit (h |lambda| above 2.6); at roller level that limit falls to about 2e-6 s during the ramp. The fixed-step implicit method (5) has no such limit: one substep of 1e-3 s per communication step holds the lumped model's transmission error within 0.03 um of a tight run"/>
     <Var name="minStepSize" type="Real" unit="s" causality="parameter" variability="tunable" min="0" max="1e-3" start="1e-11"
          description="Floor of the adaptive integrators' step size at relativeTolerance 1e-6 and above, proportionally lower at tighter tolerances (must stay below maxStep): when the step the control proposes falls below it (or below 1e-15 t, where t + h rounds to t), fmi2DoStep returns fmi2Discard with a message naming the cause, time, step size, load, speed and contact pressure. Default 1e-11 s: the default experiments and 150 kN overloads still run with 1e-8 s; the steps across a contact kink shrink with the tolerance (below 1e-11 s at 1e-10), hence the scaling; 0 leaves only the relative floor"/>
     <Var name="maxStepsPerCommunicationStep" type="Integer" causality="parameter" variability="tunable" min="1" start="500000"
@@ -121,6 +121,10 @@
          description="Evaluations of the equations of motion since initialization"/>
     <Var name="stepSize" type="Real" unit="s" causality="output" variability="discrete" inputs="" initial="method fixedStep"
          description="Current step size of the integrator (the adaptive one's proposal)"/>
+    <Var name="jacobianEvaluations" type="Integer" causality="output" variability="discrete" inputs="" initial=""
+         description="Jacobian evaluations of the implicit methods since initialization (finite differences: one evaluation of the equations per state each, counted in rhsEvaluations); 0 for the explicit methods"/>
+    <Var name="factorizations" type="Integer" causality="output" variability="discrete" inputs="" initial=""
+         description="LU factorizations of the implicit methods' iteration matrix since initialization; 0 for the explicit methods"/>
   </Group>
 
   <Group name="Transmission" doc="Transmission error of the translating member.">

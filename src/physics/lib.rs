@@ -33,6 +33,7 @@ pub mod envelope;
 mod exact;
 pub mod flank;
 pub mod gear;
+pub mod implicit;
 pub mod integrator;
 pub mod kinematics;
 pub mod member;

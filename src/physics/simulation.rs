@@ -67,8 +67,14 @@ pub enum Method {
     Dopri5,
     /// Fixed-substep Runge-Kutta 4.
     Rk4,
-    /// Adaptive implicit TR-BDF2.
+    /// Adaptive implicit TR-BDF2 (order 2).
     TrBdf2,
+    /// Adaptive implicit ESDIRK3(2)4L[2]SA (order 3).
+    Esdirk3,
+    /// Adaptive implicit ESDIRK4(3)6L[2]SA (order 4).
+    Esdirk4,
+    /// Fixed-step implicit TR-BDF2 with a fixed Newton count (real-time profile).
+    ImplicitFixed,
 }
 
 impl Method {
@@ -78,6 +84,9 @@ impl Method {
             0 => Some(Method::Dopri5),
             1 => Some(Method::Rk4),
             2 => Some(Method::TrBdf2),
+            3 => Some(Method::Esdirk3),
+            4 => Some(Method::Esdirk4),
+            5 => Some(Method::ImplicitFixed),
             _ => None,
         }
     }
@@ -338,6 +347,8 @@ pub struct Outputs {
     pub counters: Counters,
     /// The integrator's current step size [s].
     pub step_size: f64,
+    /// Jacobian evaluations and factorizations of the iteration matrix (implicit methods).
+    pub linear_algebra: (u64, u64),
     /// Roller level: per stage.
     pub rollers: Option<[StageRollerOutputs; MAX_STAGES]>,
     /// Two-stage roller level: thrust bearing force [N] and hexagon torque [N m].
@@ -630,6 +641,44 @@ impl Simulation {
         self.stored_at_start
     }
 
+    /// Roller level: the largest difference between the Jacobian the implicit methods evaluate
+    /// at the current state (roller by roller) and plain finite differences over every column,
+    /// relative to each row's largest entry, and whether the declared block structure held
+    /// (for tests; None for the lumped model).
+    #[doc(hidden)]
+    pub fn jacobian_check(&self, held: &Held) -> Option<(f64, bool)> {
+        if !self.roller_level() {
+            return None;
+        }
+        let d = self.roller_train(held);
+        let n = self.traj.state().len();
+        let (a, b, dense) =
+            crate::implicit::jacobians_both_ways(&d, self.traj.time(), self.traj.state());
+        let mut worst: f64 = 0.0;
+        for i in 0..n {
+            let row = &b[i * n..(i + 1) * n];
+            let scale = row.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            if scale > 0.0 {
+                for j in 0..n {
+                    worst = worst.max((a[i * n + j] - row[j]).abs() / scale);
+                }
+            }
+        }
+        Some((worst, !dense))
+    }
+
+    /// The fixed-step implicit method: the last Newton iteration's contraction rate in the last
+    /// step when it was at least 1 in the step before too (else 0; 0 for the other methods).
+    pub fn fixed_step_unconverged(&self) -> f64 {
+        self.traj.unconverged()
+    }
+
+    /// RK4: h |lambda| of the fastest mode at the start of the last step, against
+    /// [`crate::integrator::RK4_STABILITY`] (0 for the other methods).
+    pub fn rk4_stability(&self) -> f64 {
+        self.traj.stability()
+    }
+
     /// The integrator settings, changed for example by a tolerance from the importer.
     pub fn set_settings(&mut self, settings: Settings) {
         self.traj.set_settings(settings);
@@ -868,6 +917,7 @@ impl Simulation {
             0.0
         };
         (out.counters, out.step_size) = self.traj.counters();
+        out.linear_algebra = self.traj.linear_algebra();
         out
     }
 
@@ -1086,5 +1136,6 @@ fn roller_view<'a>(built: &'a Built, start_time: f64, held: &Held) -> RollerTrai
         coupling: a.coupling,
         stops: a.stops,
         member_springs: std::array::from_fn(|i| a.stages.get(i).and_then(|st| st.member)),
+        only: None,
     }
 }

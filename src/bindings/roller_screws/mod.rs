@@ -250,7 +250,11 @@ const WARN_STOP_FORWARD: usize = 4;
 const WARN_CRITICAL_SPEED: usize = 5;
 const WARN_SPEED_FACTOR: usize = 6;
 const WARN_STATIC_LOAD: usize = 7;
-const WARNINGS: usize = 8;
+/// RK4's fixed step beyond its stability limit, raised once per run.
+const WARN_RK4_STABILITY: usize = 8;
+/// The fixed-step implicit method's Newton count not converging, raised once per run.
+const WARN_FIXED_NEWTON: usize = 9;
+const WARNINGS: usize = 10;
 
 /// A roller screw FMU's model: its values (parameters, inputs, outputs) and, once
 /// initialized, the physics simulation built from them.
@@ -1026,7 +1030,30 @@ impl<V: Mechanism> Model<V> {
             return Ok(());
         };
         sim.set_settings(Self::settings(&self.values));
+        let t0 = sim.time();
         let result = sim.step(&held, t_end);
+        let margin = sim.rk4_stability();
+        let unconverged = sim.fixed_step_unconverged();
+        if margin > physics::integrator::RK4_STABILITY {
+            let h = self.values.solver().fixed_step;
+            self.warn_latched(WARN_RK4_STABILITY, true, || {
+                format!(
+                    "t = {t0} s: solver.fixedStep = {h} s is beyond the fixed-step Runge-Kutta 4's stability limit here: the fastest mode of the equations (|lambda| = {:.4e} 1/s, estimated at the step's start) gives h |lambda| = {margin:.3} > {} (limit about {:.3e} s); the results may be wrong without turning non-finite. Use a smaller solver.fixedStep, or solver.method = 5 (fixed-step implicit, no such limit) or 2 (adaptive implicit)",
+                    margin / h.min(t_end - t0),
+                    physics::integrator::RK4_STABILITY,
+                    physics::integrator::RK4_STABILITY * h.min(t_end - t0) / margin,
+                )
+            });
+        }
+        if unconverged >= 1.0 {
+            let h = self.values.solver().fixed_step;
+            self.warn_latched(WARN_FIXED_NEWTON, true, || {
+                format!(
+                    "t = {t0} s: the fixed-step implicit method's {} Newton iterations per stage do not converge at solver.fixedStep = {h} s (their last contraction rate is {unconverged:.3} in this communication step and at least 1 in the one before); the results may be wrong. Use a smaller solver.fixedStep or the adaptive solver.method = 2",
+                    physics::trajectory::FIXED_NEWTON_ITERATIONS
+                )
+            });
+        }
         self.update_outputs();
         result
     }
@@ -1197,6 +1224,8 @@ impl<V: Mechanism> Model<V> {
         sv.rejected_steps = out.counters.rejected.min(i32::MAX as u64) as i32;
         sv.rhs_evaluations = out.counters.rhs_evaluations.min(i32::MAX as u64) as i32;
         sv.step_size = out.step_size;
+        sv.jacobian_evaluations = out.linear_algebra.0.min(i32::MAX as u64) as i32;
+        sv.factorizations = out.linear_algebra.1.min(i32::MAX as u64) as i32;
         let t = v.transmission_mut();
         t.rigid_position = s.rigid_position;
         t.transmission_error = out.transmission_error;
@@ -1530,8 +1559,11 @@ impl<V: Mechanism> FmuModel for Model<V> {
             max_steps: "solver.maxStepsPerCommunicationStep",
             max_wall_time: "solver.maxWallTimePerCommunicationStep",
             overload: "material.pressureLimit",
-            fixed_step: (Method::from_code(self.values.solver().method) == Some(Method::Rk4))
-                .then(|| format!("solver.fixedStep = {} s", self.values.solver().fixed_step)),
+            fixed_step: matches!(
+                Method::from_code(self.values.solver().method),
+                Some(Method::Rk4 | Method::ImplicitFixed)
+            )
+            .then(|| format!("solver.fixedStep = {} s", self.values.solver().fixed_step)),
         }
     }
     fn time(&self) -> f64 {

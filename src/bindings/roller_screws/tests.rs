@@ -592,6 +592,187 @@ fn implicit_integrator_agrees_and_restores_bit_identically() {
     assert_eq!(c.values, d.values);
 }
 
+/// The fixed-step implicit real-time profile (solver.method 5) at one substep per 1 ms
+/// communication step, over the whole default experiment including the ramp, where RK4 needs
+/// 2e-5 s: finite at every point and within 0.05 um (transmission error) and 0.1 % (thread
+/// force) of a tight DOPRI5 run everywhere (measured: 0.023 um, 2.3e-4 relative), with a cost
+/// per step known in advance: one Jacobian and at most one factorization per call.
+#[test]
+fn fixed_step_implicit_profile_is_stable_over_the_default_experiment() {
+    let trace = |method: i32, fixed_step: f64, rtol: f64| {
+        let mut m = lumped::<inv::Values>();
+        m.values.solver.method = method;
+        m.values.solver.fixed_step = fixed_step;
+        m.values.solver.relative_tolerance = rtol;
+        m.initialize(0.0).unwrap();
+        let mut out = Vec::new();
+        for k in 1..=200 {
+            m.step(k as f64 * 1e-3).unwrap();
+            assert_eq!(warnings_with(&m.take_notes(), "do not converge"), 0);
+            out.push((
+                m.values.transmission.transmission_error,
+                m.values.stage.thread_axial_force,
+            ));
+        }
+        (out, m.values.solver.clone())
+    };
+    let (reference, _) = trace(0, 2e-5, 1e-9);
+    let (fixed, solver) = trace(5, 1e-3, 1e-6);
+    let force_scale = reference.iter().map(|r| r.1.abs()).fold(0.0, f64::max);
+    for (k, (a, b)) in fixed.iter().zip(&reference).enumerate() {
+        assert!(a.0.is_finite() && a.1.is_finite(), "step {k}");
+        assert!(
+            (a.0 - b.0).abs() < 0.05e-6,
+            "step {k}: TE {} vs {}",
+            a.0,
+            b.0
+        );
+        assert!(
+            (a.1 - b.1).abs() < 1e-3 * force_scale,
+            "step {k}: {} vs {}",
+            a.1,
+            b.1
+        );
+    }
+    // One substep per call, a Jacobian per call.
+    assert_eq!(solver.step_count, 200);
+    assert_eq!(solver.jacobian_evaluations, 200);
+    assert!(solver.factorizations <= 200);
+    // At roller level two Newton iterations do not hold the friction and contacts even at
+    // 2e-5 s substeps (the run diverges within a few ms; measured contraction rates 0.1, 0.1,
+    // 1.3, 26 in the first four communication steps, the lumped model's 1.3 in its first and
+    // below 0.7 after): the FMU says so before it fails.
+    let mut m = Model::<inv::Values>::new();
+    m.values.dynamics.model = 1;
+    m.values.solver.method = 5;
+    m.values.solver.fixed_step = 2e-5;
+    m.initialize(0.0).unwrap();
+    let mut notes = Vec::new();
+    let mut failed = false;
+    for k in 1..=200 {
+        failed = m.step(k as f64 * 1e-3).is_err();
+        notes.extend(m.take_notes());
+        if failed {
+            break;
+        }
+    }
+    assert_eq!(warnings_with(&notes, "do not converge"), 1, "{notes:?}");
+    eprintln!("roller level, fixed-step implicit at 2e-5 s: failed {failed}; {notes:?}");
+}
+
+/// The adaptive implicit method at roller level keeps its Jacobian in the state: a state
+/// saved mid-run, serialized and restored into a fresh model, continues to the bit.
+#[test]
+fn implicit_roller_level_restores_bit_identically_with_its_jacobian() {
+    let mut a = Model::<inv::Values>::new();
+    a.values.dynamics.model = 1;
+    a.values.solver.method = 2;
+    a.values.solver.relative_tolerance = 1e-3;
+    a.initialize(0.0).unwrap();
+    run(&mut a, 0.02, 1e-3);
+    assert!(a.values.solver.jacobian_evaluations > 0);
+    let mut bytes = Vec::new();
+    a.save(&mut bytes);
+    let mut b = Model::<inv::Values>::new();
+    b.load(&mut bytes.as_slice()).unwrap();
+    run(&mut a, 0.03, 1e-3);
+    run(&mut b, 0.03, 1e-3);
+    assert_eq!(a.values, b.values);
+    // The Jacobian counts continue from the state: none was evaluated for the restore.
+    assert_eq!(
+        a.values.solver.jacobian_evaluations,
+        b.values.solver.jacobian_evaluations
+    );
+}
+
+/// RK4 says when its fixed step is beyond its stability limit: the lumped real-time profile at
+/// its default 2e-5 s stays within it over the whole default experiment, the roller level at
+/// 1e-5 s does not (its fastest modes, the rollers' contact-damped axial and radial motion,
+/// near 7e5 1/s, allow about 4e-6 s) and is warned about once, naming the step and the limit.
+#[test]
+fn rk4_warns_once_beyond_its_stability_limit() {
+    let mut m = lumped::<inv::Values>();
+    m.values.solver.method = 1;
+    m.initialize(0.0).unwrap();
+    let notes = run_collecting(&mut m, 0.2, 1e-3);
+    assert_eq!(warnings_with(&notes, "stability limit"), 0, "{notes:?}");
+    let mut m = roller::<inv::Values>(1);
+    m.values.solver.method = 1;
+    m.values.solver.fixed_step = 1e-5;
+    m.initialize(0.0).unwrap();
+    let mut notes = Vec::new();
+    for k in 1..=30 {
+        let r = m.step(k as f64 * 1e-3);
+        notes.extend(m.take_notes());
+        if r.is_err() {
+            break;
+        }
+    }
+    assert_eq!(warnings_with(&notes, "stability limit"), 1, "{notes:?}");
+    let text = notes
+        .iter()
+        .find_map(|n| match n {
+            Note::Warning(t) if t.contains("stability limit") => Some(t.clone()),
+            _ => None,
+        })
+        .unwrap();
+    assert!(text.contains("solver.fixedStep = 0.00001 s"), "{text}");
+    // The limit it names lies where the explicit method is known to hold (4e-6 s: stable
+    // after the ramp, 5e-6 s: diverges with the flank friction).
+    let limit: f64 = text
+        .split("limit about ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap();
+    eprintln!("RK4 stability limit at roller level: {limit:e} s");
+    assert!(limit > 1e-6 && limit < 1e-5, "{limit}");
+    // 5e-6 s is beyond it from the start; 1e-6 s stays within it throughout (the estimate
+    // peaks near 1.4e6 1/s during the ramp: a limit of 1.9e-6 s, where 2e-6 s is warned about;
+    // power iteration on a non-normal Jacobian may err high, so the warning errs on the safe
+    // side).
+    for (h, warnings) in [(5e-6, 1), (1e-6, 0)] {
+        let mut m = roller::<inv::Values>(1);
+        m.values.solver.method = 1;
+        m.values.solver.fixed_step = h;
+        m.initialize(0.0).unwrap();
+        let mut notes = Vec::new();
+        for k in 1..=120 {
+            let r = m.step(k as f64 * 1e-3);
+            notes.extend(m.take_notes());
+            if r.is_err() {
+                break;
+            }
+        }
+        let found = warnings_with(&notes, "stability limit");
+        eprintln!("fixedStep {h:e}: {found} warning(s) {notes:?}");
+        assert_eq!(found, warnings, "fixedStep {h}");
+    }
+}
+
+/// The implicit methods differentiate the roller level roller by roller (each roller's own
+/// contacts, the border's columns by full evaluations): the same Jacobian as plain finite
+/// differences over every column, to finite-difference accuracy, with the rollers coupled to
+/// one another through the border only (the declared structure holds), mid-ramp and after.
+#[test]
+fn the_roller_by_roller_jacobian_is_the_full_one() {
+    for model in [1, 2] {
+        let mut m = Model::<inv::Values>::new();
+        m.values.dynamics.model = model;
+        m.initialize(0.0).unwrap();
+        for t in [0.05, 0.15] {
+            run(&mut m, t, 1e-3);
+            let held = Model::<inv::Values>::held(&m.values);
+            let (worst, structured) = m.sim.as_ref().unwrap().jacobian_check(&held).unwrap();
+            eprintln!(
+                "model {model} at {t} s: largest difference {worst:e} of the row's largest entry"
+            );
+            assert!(structured, "model {model}: rollers coupled directly");
+            assert!(worst < 1e-5, "model {model} at {t} s: {worst:e}");
+        }
+    }
+}
+
 // ---- Roller level (dynamics.model 1 and 2) ----
 
 fn roller<V: Mechanism>(model: i32) -> Model<V> {
