@@ -31,7 +31,7 @@
 
 use crate::envelope::EndStops;
 use crate::integrator::{Nominal, OdeSystem};
-use crate::member::{series, MemberSpring};
+use crate::member::{series_share_near, MemberSpring};
 use crate::plant::Plant;
 use crate::ramp::ramp_factor;
 use crate::rollers::RollerForces;
@@ -70,6 +70,10 @@ pub struct DriveTrain<'a> {
     pub member: [Option<MemberSpring>; MAX_STAGES],
     /// Discrete thread engagement of each stage as the lumped model sees it (none: off).
     pub engagement: [Option<&'a LumpedEngagement>; MAX_STAGES],
+    /// A point (w, f(w), f'(w)) of each stage's curve near where it runs, at the deflection of
+    /// the held load: where the compliant member's series solve starts (member.rs
+    /// series_share_near; zeros: at the linear estimate) [m], [N], [N/m].
+    pub operating: [(f64, f64, f64); MAX_STAGES],
     /// Drive and load inputs, held over the step.
     pub held: Held,
     /// End stops of the last member (the translating member) against the frame.
@@ -168,16 +172,16 @@ fn roller_flanks(curve: &SpringCurve, scale: f64, u: f64, a: f64, b: f64) -> (f6
     let (xp, xm) = (u + b + a, a - u - b);
     let (mut net, mut sum, mut en) = (0.0, 0.0, 0.0);
     if xp > 0.0 {
-        let f = curve.force(xp).0;
+        let (f, e) = curve.force_energy(xp);
         net += f;
         sum += f;
-        en += curve.energy(xp);
+        en += e;
     }
     if xm > 0.0 {
-        let f = curve.force(xm).0;
+        let (f, e) = curve.force_energy(xm);
         net -= f;
         sum += f;
-        en += curve.energy(xm);
+        en += e;
     }
     (scale * net, scale * sum, scale * en)
 }
@@ -330,8 +334,9 @@ impl LumpedEngagement {
         }
         let p = self.window.pitch;
         let h = p / Self::TABLE as f64;
-        let x = s.rem_euclid(p) / h;
-        let i = (x.floor() as usize).min(Self::TABLE - 1);
+        let x = crate::engagement::rem_euclid(s, p) / h;
+        // x >= 0: the conversion truncates, as floor would (without the library call).
+        let i = (x as usize).min(Self::TABLE - 1);
         let t = x - i as f64;
         let (k0, d0) = self.table[i];
         let (k1, d1) = self.table[(i + 1) % Self::TABLE];
@@ -540,7 +545,10 @@ impl DriveTrain<'_> {
             let threads = |w: f64| -> (f64, f64, f64) {
                 let (f, t, e) = match self.roller_errors[i] {
                     Some((re, lever)) => re.stage(self.curve[i], w, y[PHI], lever),
-                    None => (self.curve[i].force(w).0, 0.0, self.curve[i].energy(w)),
+                    None => {
+                        let (f, e) = self.curve[i].force_energy(w);
+                        (f, 0.0, e)
+                    }
                 };
                 (kappa * f, kappa * t + e * dkappa, kappa * e)
             };
@@ -552,7 +560,7 @@ impl DriveTrain<'_> {
                     let w = if self.roller_errors[i].is_some() {
                         crate::member::series_by(|w| threads(w).0, c, sf.u[i])
                     } else {
-                        series(self.curve[i], c * kappa, sf.u[i]).0
+                        series_share_near(self.curve[i], c * kappa, sf.u[i], self.operating[i])
                     };
                     // The member's energy C F^2 / 2 does not depend on phi at fixed u once w
                     // balances the two forces, so the threads' torque is theirs at w.

@@ -77,8 +77,8 @@ impl MeshStiffness {
     /// from the energy k(phase) f(x)^2 / 2, so the stiffness must be differentiable for the
     /// energy balance to close. Tends to [`MeshStiffness::at`] as the width goes to zero.
     pub fn smooth(&self, phase: f64, width: f64) -> (f64, f64) {
-        let frac = phase - phase.floor();
-        let pairs = self.contact_ratio.floor();
+        let frac = phase - crate::exact::floor(phase);
+        let pairs = crate::exact::floor(self.contact_ratio);
         let extra = self.contact_ratio - pairs;
         let w = width.min(0.5 * extra).min(0.5 * (1.0 - extra));
         if extra <= 0.0 || w <= 0.0 {
@@ -188,20 +188,25 @@ impl MeshErrors {
     /// ratio `contact_ratio`, transitions `width` wide (mesh periods), for a roller whose pair 0
     /// meets the mating gear's tooth `mating_offset`.
     pub fn at(&self, phase: f64, contact_ratio: f64, width: f64, mating_offset: i64) -> (f64, f64) {
+        if self.profile_amplitude == 0.0 && self.roller_pitch == 0.0 && self.mating_pitch == 0.0 {
+            // Perfect gears (grade 0, the default): no sine to evaluate (A sin, A cos would be
+            // zeros; only their signs could differ, which no sum they enter can tell).
+            return (0.0, 0.0);
+        }
         let (s, c) = (2.0 * PI * phase).sin_cos();
         let mut e = self.profile_amplitude * s;
         let mut de = 2.0 * PI * self.profile_amplitude * c;
         if self.roller_pitch == 0.0 && self.mating_pitch == 0.0 {
             return (e, de);
         }
-        let extra = contact_ratio - contact_ratio.floor();
+        let extra = contact_ratio - crate::exact::floor(contact_ratio);
         let mut w = width.min(0.5 * extra).min(0.5 * (1.0 - extra));
         if w <= 0.0 {
             w = width.clamp(1e-6, 0.25);
         }
         // The stiffness's transitions, so that the errors switch with the pairs.
         let sigma = |x: f64| pair_transition(x, w);
-        let base = phase.floor() as i64;
+        let base = crate::exact::floor(phase) as i64;
         for n in base - 2..=base + 1 {
             let x = phase - n as f64;
             // w_n = [s(x) + s(x - extra) - s(x - 1) - s(x - 1 - extra)] / 2; sum over n is 1.

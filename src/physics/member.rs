@@ -75,11 +75,53 @@ pub fn series(curve: &SpringCurve, c: f64, u: f64) -> (f64, f64, f64) {
         let (f, k) = curve.force(u);
         return (u, f, k);
     }
-    // g(w) = f(w) - (u - w) / c rises monotonically (f' >= 0): the root lies between 0 and u.
-    // Newton from the end that is closer in the linear estimate, kept inside the bracket.
-    let (mut lo, mut hi) = if u >= 0.0 { (0.0, u) } else { (u, 0.0) };
+    let w = series_share(curve, c, u);
+    let k = curve.force(w).1;
+    let kc = if k > 0.0 { 1.0 / (1.0 / k + c) } else { 0.0 };
+    (w, (u - w) / c, kc)
+}
+
+/// The thread deflection w of [`series`] alone (what the lumped model's right-hand side needs:
+/// it evaluates the curve at w itself).
+pub fn series_share(curve: &SpringCurve, c: f64, u: f64) -> f64 {
+    if c <= 0.0 {
+        return u;
+    }
+    // Newton from the end that is closer in the linear estimate.
     let k_u = curve.force(u).1;
-    let mut w = u / (1.0 + c * k_u.max(0.0));
+    newton_share(curve, c, u, u / (1.0 + c * k_u.max(0.0)), f64::INFINITY)
+}
+
+/// [`series_share`] with Newton started from a point `near` = (w_p, f(w_p), f'(w_p)) of the
+/// curve close to the root (the lumped model's: the deflection of the held load): the first
+/// iterate is Newton's step from that point, which needs no evaluation, and the step's size
+/// is the last step of the convergence test, so that near the operating point one evaluation
+/// confirms the root. Where that step leaves the bracket, [`series_share`]'s start.
+pub fn series_share_near(curve: &SpringCurve, c: f64, u: f64, near: (f64, f64, f64)) -> f64 {
+    if c <= 0.0 {
+        return u;
+    }
+    let (wp, fp, kp) = near;
+    let w0 = wp - (fp - (u - wp) / c) / (kp + 1.0 / c);
+    let inside = if u >= 0.0 {
+        w0 > 0.0 && w0 < u
+    } else {
+        w0 > u && w0 < 0.0
+    };
+    if !inside {
+        return series_share(curve, c, u);
+    }
+    newton_share(curve, c, u, w0, (w0 - wp).abs())
+}
+
+/// Newton's iteration on g(w) = f(w) - (u - w) / c from w (inside the bracket between 0 and
+/// u), `last_step` the step that led to it (infinite: none).
+fn newton_share(curve: &SpringCurve, c: f64, u: f64, w: f64, last_step: f64) -> f64 {
+    // g rises monotonically (f' >= 0): the root lies between 0 and u; Newton's points are
+    // kept inside the bracket.
+    let (mut lo, mut hi) = if u >= 0.0 { (0.0, u) } else { (u, 0.0) };
+    let (mut w, mut last_step) = (w, last_step);
+    let tol = 1e-15 * u.abs();
     for _ in 0..60 {
         let (f, k) = curve.force(w);
         let g = f - (u - w) / c;
@@ -88,20 +130,35 @@ pub fn series(curve: &SpringCurve, c: f64, u: f64) -> (f64, f64, f64) {
         } else {
             lo = w;
         }
-        let dw = g / (k + 1.0 / c);
-        let mut next = w - dw;
-        if !(next > lo && next < hi) {
-            next = 0.5 * (lo + hi);
+        let newton = w - g / (k + 1.0 / c);
+        let inside = newton > lo && newton < hi;
+        let step = (newton - w).abs();
+        // Converged: the Newton step is below the tolerance. (Testing this before the bracket
+        // keeps a converged iterate that sits on the bracket's end, where Newton's next point
+        // rounds onto it, from falling back to bisection across the whole bracket.)
+        if step <= tol {
+            return if inside { newton } else { w };
         }
-        let done = (next - w).abs() <= 1e-15 * u.abs() || hi - lo <= 1e-15 * u.abs();
+        // Or it will be: in Newton's quadratic convergence (the step shrinking by more than a
+        // hundredfold) the next step is about K step^2 with K = step / last_step^2 from the
+        // last two, so when that is below the tolerance this step's point is the root to
+        // within it, and the evaluation that would only confirm it is saved.
+        if inside
+            && last_step.is_finite()
+            && step < 1e-2 * last_step
+            && step * (step / last_step).powi(2) <= tol
+        {
+            return newton;
+        }
+        last_step = step;
+        let next = if inside { newton } else { 0.5 * (lo + hi) };
+        let done = (next - w).abs() <= tol || hi - lo <= tol;
         w = next;
         if done {
             break;
         }
     }
-    let k = curve.force(w).1;
-    let kc = if k > 0.0 { 1.0 / (1.0 / k + c) } else { 0.0 };
-    (w, (u - w) / c, kc)
+    w
 }
 
 /// The threads' share w of the deflection u with a general thread force f(w) (the rollers in
@@ -199,6 +256,43 @@ mod tests {
             assert_relative_eq!(f, force, max_relative = 1e-9);
             assert_relative_eq!(w, curve.deflection(force), max_relative = 1e-9);
         }
+    }
+
+    #[test]
+    fn series_share_is_the_root_to_rounding_over_a_dense_sweep() {
+        // Independent: bisection on g(w) = f(w) - (u - w) / c to the last bit, against the
+        // Newton iteration (whose converged iterate can sit on its bracket's end, where it
+        // used to fall back to bisection over the whole bracket).
+        let curve = hertz_like();
+        let c = 5.6e-10;
+        let mut worst: f64 = 0.0;
+        for k in 1..2000 {
+            let u = 5e-5 * k as f64 / 2000.0;
+            let g = |w: f64| curve.force(w).0 - (u - w) / c;
+            let (mut lo, mut hi) = (0.0, u);
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if mid <= lo || mid >= hi {
+                    break;
+                }
+                if g(mid) > 0.0 {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            let root = 0.5 * (lo + hi);
+            let w = series_share(&curve, c, u);
+            worst = worst.max((w - root).abs() / u);
+            // Started near the root (the operating point of a held load), far from it, from
+            // beyond the bracket and from the curve's origin.
+            for wp in [root * (1.0 + 1e-7), root * 0.9, 3e-5, 2.0 * u, 0.0] {
+                let (fp, kp) = curve.force(wp);
+                let w = series_share_near(&curve, c, u, (wp, fp, kp));
+                worst = worst.max((w - root).abs() / u);
+            }
+        }
+        assert!(worst < 1e-14, "{worst:e}");
     }
 
     #[test]

@@ -128,6 +128,9 @@ pub struct Assembly {
     pub stops: EndStops,
 }
 
+/// Each stage's curve point (w, f(w), f'(w)) at the held load (DriveTrain::operating).
+type OperatingPoints = [(f64, f64, f64); MAX_STAGES];
+
 /// What is built once from the assembly and shared by every snapshot of a simulation.
 #[derive(Debug)]
 struct Built {
@@ -148,6 +151,10 @@ struct Built {
     /// load, not once per step and output (a pure function of the load: sharing it between
     /// snapshots changes no result).
     efficiency_cache: std::sync::Mutex<(f64, [(f64, f64); MAX_STAGES])>,
+    /// The last load the stages' operating points were found at, and them (the lumped
+    /// model's series start, DriveTrain::operating: a pure function of the load, like the
+    /// efficiencies).
+    operating_cache: std::sync::Mutex<(f64, OperatingPoints)>,
     /// Each stage's lead errors in the lumped model's terms (None: perfect threads).
     lumped_errors: [Option<LumpedLeadErrors>; MAX_STAGES],
     /// Each stage's run-out and per-roller errors in the lumped model's terms (None: none);
@@ -180,6 +187,26 @@ impl Built {
                 f.static_velocity,
             );
             out[i] = (e.forward, e.backward);
+        }
+        *cache = (external_force, out);
+        out
+    }
+
+    /// Each stage's curve point (w, f(w), f'(w)) at the deflection of the held load: the
+    /// stages carry -F_ext in series (DriveTrain::equilibrium), the engagement's mean factor 1.
+    fn operating_points(&self, external_force: f64) -> OperatingPoints {
+        let mut cache = self
+            .operating_cache
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
+        if cache.0.to_bits() == external_force.to_bits() {
+            return cache.1;
+        }
+        let mut out = [(0.0, 0.0, 0.0); MAX_STAGES];
+        for (o, e) in out.iter_mut().zip(&self.elastic) {
+            let w = e.curve.deflection(-external_force);
+            let (f, k) = e.curve.force(w);
+            *o = (w, f, k);
         }
         *cache = (external_force, out);
         out
@@ -524,6 +551,7 @@ impl Simulation {
                 static_capacity,
                 dynamic_rating,
                 efficiency_cache: std::sync::Mutex::new((f64::NAN, [(1.0, 1.0); MAX_STAGES])),
+                operating_cache: std::sync::Mutex::new((f64::NAN, [(0.0, 0.0, 0.0); MAX_STAGES])),
                 lumped_errors,
                 roller_errors,
                 lumped_engagement,
@@ -687,6 +715,35 @@ impl Simulation {
         self.roller_train(held)
             .outputs(self.start_time, y, Some(&mut f));
         f
+    }
+
+    /// Benchmark helper (`cargo bench --bench rhs`): evaluates the plant's right-hand side
+    /// `evaluations` times with the inputs `held`, cycling over `states` (time, state; each of
+    /// the plant's dimension), the plant's view built once as for a step; returns the last
+    /// derivative (the derivatives pass through `black_box`, so nothing is optimized away).
+    #[doc(hidden)]
+    pub fn rhs_loop(
+        &self,
+        held: &Held,
+        states: &[(f64, Vec<f64>)],
+        evaluations: usize,
+    ) -> Vec<f64> {
+        fn run<P: Plant>(p: &P, states: &[(f64, Vec<f64>)], evaluations: usize) -> Vec<f64> {
+            let n = p.dim();
+            assert!(states.iter().all(|(_, y)| y.len() == n), "state dimension");
+            let mut dy = vec![0.0; n];
+            for k in 0..evaluations {
+                let (t, y) = &states[k % states.len()];
+                p.rhs(*t, std::hint::black_box(y), &mut dy);
+                std::hint::black_box(&mut dy);
+            }
+            dy
+        }
+        if self.roller_level() {
+            run(&self.roller_train(held), states, evaluations)
+        } else {
+            run(&self.drive_train(held), states, evaluations)
+        }
     }
 
     /// The first state of simulated roller j of stage i (its slots: [`rollers::roller`]).
@@ -1015,6 +1072,7 @@ fn drive_view<'a>(built: &'a Built, start_time: f64, held: &Held) -> DriveTrain<
         roller_errors: [None; MAX_STAGES],
         member: [None; MAX_STAGES],
         engagement: [0, 1].map(|i| built.lumped_engagement[i].as_ref()),
+        operating: [(0.0, 0.0, 0.0); MAX_STAGES],
         held: Held {
             start_time,
             ..*held
@@ -1023,6 +1081,9 @@ fn drive_view<'a>(built: &'a Built, start_time: f64, held: &Held) -> DriveTrain<
     };
     let f = &a.laws.friction;
     d.efficiency = built.efficiencies(held.external_force);
+    if a.stages.iter().any(|st| st.member.is_some()) {
+        d.operating = built.operating_points(held.external_force);
+    }
     for (i, st) in a.stages.iter().enumerate() {
         d.loss_speed[i] = TAU * f.static_velocity / st.lead;
         d.lead[i] = st.lead;

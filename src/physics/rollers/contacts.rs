@@ -369,11 +369,18 @@ impl RollerTrain<'_> {
                 (1, -1.0, -u - rho - half_c, -ud - rhod),
             ] {
                 if x > 0.0 {
-                    let fe = wh * curve.force(x).0;
+                    // The curve's energy only where it enters (the engagement's kappa') or is
+                    // asked for, from the force's segment lookup.
+                    let with_energy = energy || dkappa != 0.0;
+                    let (fx, e) = if with_energy {
+                        curve.force_energy(x)
+                    } else {
+                        (curve.force(x).0, 0.0)
+                    };
+                    let fe = wh * fx;
                     flank_normal[fl] += fe;
                     let f = fe + c_h * xd;
-                    if energy || dkappa != 0.0 {
-                        let e = curve.energy(x);
+                    if with_energy {
                         if energy {
                             load.potential += wh * e;
                         }
@@ -631,7 +638,7 @@ fn gear_meshes(
             let damp = g.damping * pend;
             let impact = if g.impact_peak > 0.0 || g.impact_peak_per_rate > 0.0 {
                 let rate = phase_rate.abs();
-                let tau = (phase - phase.floor()) / rate.max(1e-300);
+                let tau = (phase - crate::exact::floor(phase)) / rate.max(1e-300);
                 // The grade's impact velocity grows with the mesh rate: v_m = c_v rate.
                 let peak = g.impact_peak + g.impact_peak_per_rate * rate;
                 crate::gear::impact_pulse(peak, g.impact_duration, tau)
