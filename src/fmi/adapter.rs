@@ -52,6 +52,9 @@ pub trait FmuModel: Send {
     fn update_outputs(&mut self);
     fn save(&self, out: &mut Vec<u8>);
     fn load(&mut self, bytes: &mut &[u8]) -> Result<(), String>;
+    /// A new model of this FMU from a state written by `save`; it shares this model's built
+    /// plant when the state's parameters are the ones that plant was built from.
+    fn restore(&self, bytes: &mut &[u8]) -> Result<Box<dyn FmuModel>, String>;
     fn take_notes(&mut self) -> Vec<Note>;
     fn clone_box(&self) -> Box<dyn FmuModel>;
     fn fresh(&self) -> Box<dyn FmuModel>;

@@ -796,8 +796,9 @@ impl Instance {
         if phase == Phase::Error || stop_defined > 1 || !start.is_finite() || !stop.is_finite() {
             return Err("serialized state has invalid instance fields".into());
         }
-        let mut model = self.model.fresh();
-        model.load(&mut payload)?;
+        // Shares the instance's built plant when the state's parameters are those it was
+        // built from; builds it from the restored parameters otherwise.
+        let model = self.model.restore(&mut payload)?;
         if !payload.is_empty() {
             return Err("serialized model state has trailing bytes".into());
         }

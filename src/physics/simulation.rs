@@ -327,7 +327,7 @@ pub struct Outputs {
 }
 
 /// A simulation: the built plant (shared, immutable), the state, the solver.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Simulation {
     built: Arc<Built>,
     traj: Trajectory,
@@ -337,7 +337,26 @@ pub struct Simulation {
     /// The transmission error's spectrum over the same window.
     spectrum: Spectrum,
     load: LoadStats,
+    /// Every simulated roller's forces at the last output evaluation: output scratch, not
+    /// state (a clone starts empty; [`Simulation::outputs`] sizes it again).
     forces: Vec<Vec<RollerForces>>,
+}
+
+/// A clone shares the built plant and copies the state; the output scratch (`forces`) is
+/// not copied, so an FMU state (a clone) holds only what decides the future.
+impl Clone for Simulation {
+    fn clone(&self) -> Self {
+        Simulation {
+            built: Arc::clone(&self.built),
+            traj: self.traj.clone(),
+            start_time: self.start_time,
+            stored_at_start: self.stored_at_start,
+            te: self.te,
+            spectrum: self.spectrum,
+            load: self.load,
+            forces: Vec::new(),
+        }
+    }
 }
 
 /// Stands in for a stage's thread curve where a view needs one for an absent stage.
@@ -406,11 +425,6 @@ impl Simulation {
                 "the roller-level model needs {dim} states, more than the {MAX_DIM} this build holds: use fewer rollers or dynamics.model = 1"
             ));
         }
-        let forces = rollers
-            .iter()
-            .map(|s| vec![RollerForces::default(); s.simulated])
-            .collect();
-        let method = assembly.method;
         let mut lumped_errors = [None; MAX_STAGES];
         for (i, st) in assembly.stages.iter().enumerate() {
             let d = &st.design;
@@ -490,8 +504,6 @@ impl Simulation {
                 lay.roller_hand * d.pitch * (orbit - spin) / TAU,
             ));
         }
-        // The orders of the first stage (the two-stage's stages share their kinematics).
-        let orders = spectrum::orders(&assembly.stages[0].design, &assembly.stages[0].layout);
         let allowable = assembly.material.allowable_pressure;
         let static_capacity = elastic
             .iter()
@@ -503,28 +515,64 @@ impl Simulation {
             .zip(&elastic)
             .map(|(st, e)| envelope::dynamic_rating(&st.design, e))
             .collect();
-        Ok(Simulation {
-            built: Arc::new(Built {
-                assembly,
-                elastic,
-                rollers,
-                friction,
-                layout,
-                static_capacity,
-                dynamic_rating,
-                efficiency_cache: std::sync::Mutex::new((f64::NAN, [(1.0, 1.0); MAX_STAGES])),
-                lumped_errors,
-                roller_errors,
-                lumped_engagement,
-            }),
+        let built = Arc::new(Built {
+            assembly,
+            elastic,
+            rollers,
+            friction,
+            layout,
+            static_capacity,
+            dynamic_rating,
+            efficiency_cache: std::sync::Mutex::new((f64::NAN, [(1.0, 1.0); MAX_STAGES])),
+            lumped_errors,
+            roller_errors,
+            lumped_engagement,
+        });
+        Ok(Self::on_plant(built, dim, settings))
+    }
+
+    /// A new simulation (the state as [`Simulation::new`] leaves it) of the plant this one
+    /// was built from: the built plant is shared, nothing is rebuilt. What restoring a saved
+    /// state of the same assembly needs (the plant is a function of the assembly).
+    pub fn on_same_plant(&self, settings: Settings) -> Simulation {
+        Self::on_plant(Arc::clone(&self.built), self.traj.state().len(), settings)
+    }
+
+    /// The assembly the plant was built from.
+    pub fn assembly(&self) -> &Assembly {
+        &self.built.assembly
+    }
+
+    /// Whether `self` and `other` share one built plant (not merely equal ones).
+    pub fn shares_plant(&self, other: &Simulation) -> bool {
+        Arc::ptr_eq(&self.built, &other.built)
+    }
+
+    /// A simulation of `built` at its start: state of dimension `dim` zero at t = 0.
+    fn on_plant(built: Arc<Built>, dim: usize, settings: Settings) -> Simulation {
+        let a = &built.assembly;
+        // The orders of the first stage (the two-stage's stages share their kinematics).
+        let orders = spectrum::orders(&a.stages[0].design, &a.stages[0].layout);
+        let method = a.method;
+        Simulation {
             traj: Trajectory::new(dim, method, settings),
             start_time: 0.0,
             stored_at_start: 0.0,
             te: TeStats::default(),
             spectrum: Spectrum::new(orders),
             load: LoadStats::start(0.0, 0.0),
-            forces,
-        })
+            forces: Self::force_buffers(&built),
+            built,
+        }
+    }
+
+    /// The output scratch: one force record per simulated roller of each stage.
+    fn force_buffers(built: &Built) -> Vec<Vec<RollerForces>> {
+        built
+            .rollers
+            .iter()
+            .map(|s| vec![RollerForces::default(); s.simulated])
+            .collect()
     }
 
     /// The closed-form efficiency of the assembly at the held load, forward and back-driven:
@@ -742,6 +790,9 @@ impl Simulation {
     pub fn outputs(&mut self, held: &Held) -> Outputs {
         let n = self.built.assembly.stages.len();
         let mut forces = std::mem::take(&mut self.forces);
+        if forces.len() != self.built.rollers.len() {
+            forces = Self::force_buffers(&self.built);
+        }
         let (t, y) = (self.traj.time(), self.traj.state());
         let (snapshot, rollers, coupling) = if self.roller_level() {
             let d = self.roller_train(held);

@@ -28,6 +28,7 @@ use physics::simulation::{
     StageRollerOutputs, StageSetup,
 };
 use rollers::ThreadSideForces;
+use std::sync::Arc;
 
 pub use crate::fmi::adapter::Note;
 use crate::fmi::adapter::{FmuModel, LimitNames};
@@ -258,6 +259,10 @@ const WARNINGS: usize = 8;
 pub struct Model<V: Mechanism> {
     pub values: V,
     sim: Option<Simulation>,
+    /// The bits of every parameter (causality parameter) when the simulation's plant was
+    /// built (empty before initialization), shared by the model's clones: a state restored
+    /// with exactly these parameters shares the plant instead of building it again.
+    plant_parameters: Arc<Vec<u64>>,
     warned: [bool; WARNINGS],
     notes: Vec<Note>,
 }
@@ -267,6 +272,7 @@ impl<V: Mechanism> Default for Model<V> {
         Self {
             values: V::default(),
             sim: None,
+            plant_parameters: Arc::new(Vec::new()),
             warned: [false; WARNINGS],
             notes: Vec::new(),
         }
@@ -968,6 +974,7 @@ impl<V: Mechanism> Model<V> {
         self.update_calculated();
         sim.initialize(&Self::held(&self.values), start_time);
         self.sim = Some(sim);
+        self.plant_parameters = Arc::new(Self::parameter_bits(&self.values).collect());
         self.update_outputs();
         Ok(notes)
     }
@@ -1420,8 +1427,33 @@ impl<V: Mechanism> Model<V> {
         }
     }
 
-    /// Restores a state written by [`Model::save`]; on error `self` is unchanged.
+    /// Restores a state written by [`Model::save`]; on error `self` is unchanged. The plant
+    /// is shared with `self`'s when the state's parameters are the ones it was built from
+    /// ([`Model::restored`]).
     pub fn load(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
+        *self = self.restored(bytes)?;
+        Ok(())
+    }
+
+    /// The bits of every parameter (causality parameter), in table order: what the built
+    /// plant is a function of.
+    fn parameter_bits(v: &V) -> impl Iterator<Item = u64> + '_ {
+        V::variables()
+            .iter()
+            .filter(|info| info.causality == Causality::Parameter)
+            .map(move |info| match info.ty {
+                VarType::Real => v.real(info.vr).unwrap_or(f64::NAN).to_bits(),
+                VarType::Integer => v.integer(info.vr).unwrap_or(0) as u32 as u64,
+                VarType::Boolean => v.boolean(info.vr).unwrap_or(false) as u64,
+            })
+    }
+
+    /// A model from a state written by [`Model::save`]. The elastic thread model and the
+    /// roller parameters are a function of the parameters: when the state's parameters are
+    /// bitwise those `self`'s plant was built from (and give an equal assembly), the new
+    /// model shares `self`'s built plant; otherwise the plant is built from the restored
+    /// parameters (milliseconds). Either way the restored parameters decide.
+    pub fn restored(&self, bytes: &mut &[u8]) -> Result<Self, String> {
         let mut m = Self::new();
         m.load_values(bytes)?;
         let mut flag = |name: &str| -> Result<bool, String> {
@@ -1436,15 +1468,27 @@ impl<V: Mechanism> Model<V> {
             m.warned[w] = flag("warning")?;
         }
         if initialized {
-            // The thread model is a function of the parameters: rebuilt, not stored.
             m.validate()
                 .map_err(|e| format!("restored parameters are invalid: {e}"))?;
-            let mut sim = Simulation::new(Self::assembly(&m.values), Self::settings(&m.values))?;
+            let settings = Self::settings(&m.values);
+            let same = self.sim.as_ref().filter(|s| {
+                Self::parameter_bits(&m.values).eq(self.plant_parameters.iter().copied())
+                    && *s.assembly() == Self::assembly(&m.values)
+            });
+            let mut sim = match same {
+                Some(s) => {
+                    m.plant_parameters = Arc::clone(&self.plant_parameters);
+                    s.on_same_plant(settings)
+                }
+                None => {
+                    m.plant_parameters = Arc::new(Self::parameter_bits(&m.values).collect());
+                    Simulation::new(Self::assembly(&m.values), settings)?
+                }
+            };
             sim.load(bytes)?;
             m.sim = Some(sim);
         }
-        *self = m;
-        Ok(())
+        Ok(m)
     }
 
     fn load_values(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
@@ -1539,6 +1583,9 @@ impl<V: Mechanism> FmuModel for Model<V> {
     }
     fn load(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
         Model::load(self, bytes)
+    }
+    fn restore(&self, bytes: &mut &[u8]) -> Result<Box<dyn FmuModel>, String> {
+        Ok(Box::new(self.restored(bytes)?))
     }
     fn take_notes(&mut self) -> Vec<Note> {
         Model::take_notes(self)
