@@ -1582,6 +1582,109 @@ fn corrupt_truncated_or_foreign_serialized_states_are_refused() {
     assert_eq!(unsafe { fmi2GetFMUstate(a.c, &mut g) }, Status::Error);
 }
 
+#[test]
+fn fmu_state_deserializes_into_a_new_instance_and_its_parameters_win() {
+    let dt = 1e-4;
+    let a = Inst::new(inverted());
+    a.init(Some(0.2));
+    a.run(0.0, 100, dt);
+    let t0 = a.time();
+    let s = a.get_state();
+    let bytes = a.serialize(s);
+    let at_save = a.outputs();
+    let first = a.trajectory(t0, 50, dt);
+
+    // Into an instance only instantiated (no plant yet): built from the state, and on
+    // bit for bit.
+    let b = Inst::new(inverted());
+    let mut sb: Fmi2FmuState = null_mut();
+    assert_eq!(
+        b.deserialize(&bytes, &mut sb),
+        Status::Ok,
+        "{:#?}",
+        b.log.entries()
+    );
+    assert_eq!(unsafe { fmi2SetFMUstate(b.c, sb) }, Status::Ok);
+    assert_eq!(b.time().to_bits(), t0.to_bits());
+    assert_eq!(b.outputs(), at_save);
+    assert_eq!(
+        b.trajectory(t0, 50, dt),
+        first,
+        "restored into a new instance"
+    );
+
+    // Into the same instance after its parameters were changed (reset, another load mass
+    // and fewer engaged threads, initialized and run): the state's parameters win, the plant
+    // is built from them, and the run goes on as the saved one did.
+    a.reset();
+    assert_eq!(a.set_real("load.mass", 8.0), Status::Ok);
+    assert_eq!(a.set_integer("engagedThreads", 10), Status::Ok);
+    a.init(Some(0.2));
+    a.run(0.0, 100, dt);
+    assert_ne!(
+        a.outputs(),
+        at_save,
+        "the changed parameters change the run"
+    );
+    let mut sa: Fmi2FmuState = null_mut();
+    assert_eq!(
+        a.deserialize(&bytes, &mut sa),
+        Status::Ok,
+        "{:#?}",
+        a.log.entries()
+    );
+    assert_eq!(unsafe { fmi2SetFMUstate(a.c, sa) }, Status::Ok);
+    assert_eq!(a.real("load.mass"), 5.0);
+    assert_eq!(a.integer("engagedThreads"), 12);
+    assert_eq!(a.outputs(), at_save);
+    assert_eq!(
+        a.trajectory(t0, 50, dt),
+        first,
+        "restored over changed parameters"
+    );
+    // And again into that instance, whose plant is now the state's: the same.
+    assert_eq!(a.deserialize(&bytes, &mut sa), Status::Ok);
+    assert_eq!(unsafe { fmi2SetFMUstate(a.c, sa) }, Status::Ok);
+    assert_eq!(
+        a.trajectory(t0, 50, dt),
+        first,
+        "restored sharing the plant"
+    );
+
+    // A variable map claiming one value more or one fewer, resealed with a valid
+    // checksum: refused with a message.
+    let fnv = |d: &[u8]| {
+        let mut h = 0xcbf29ce484222325u64;
+        for &x in d {
+            h ^= x as u64;
+            h = h.wrapping_mul(0x100000001b3);
+        }
+        h
+    };
+    let glen = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    // magic, version, GUID, phase, stop flag, stop, start, payload length, table length.
+    let map = 16 + glen + 1 + 1 + 8 + 8 + 8 + 4;
+    let n = inverted().vars.len();
+    for set in [true, false] {
+        let mut body = bytes[..bytes.len() - 8].to_vec();
+        let k = (0..n)
+            .find(|&k| (body[map + k / 8] & (1 << (k % 8)) != 0) != set)
+            .unwrap();
+        body[map + k / 8] ^= 1 << (k % 8);
+        let sum = fnv(&body);
+        body.extend_from_slice(&sum.to_le_bytes());
+        b.log.clear();
+        let mut sx: Fmi2FmuState = null_mut();
+        assert_eq!(
+            b.deserialize(&body, &mut sx),
+            Status::Error,
+            "bit set: {set}"
+        );
+        assert!(sx.is_null());
+        b.log.expect_error(&["fmi2DeSerializeFMUstate"]);
+    }
+}
+
 // ---- 8. many instances on many threads -------------------------------------------------------
 
 fn inverted_to_50ms() -> Vec<u64> {

@@ -17,7 +17,9 @@ const STATE_MAGIC: u64 = 0x5052_534d_5354_4154;
 const SERIAL_MAGIC: &[u8; 8] = b"PRSMSTAT";
 // 2: the model payload holds the simulation state at its own dimension (no fixed-size
 // state vector, one solver's control state).
-const SERIAL_VERSION: u32 = 3;
+// 4: the model payload holds only the variables that differ from their start values (a
+// bitmap over the variable table, then those values).
+const SERIAL_VERSION: u32 = 4;
 
 /// States of the FMI 2.0 Co-Simulation state machine (the standard's 4.2.4), as far as a
 /// synchronous slave reaches them.
@@ -82,6 +84,10 @@ pub struct Snapshot {
     phase: Phase,
     start_time: f64,
     stop_time: Option<f64>,
+    /// The serialized bytes once asked for (fmi2SerializedFMUstateSize, then
+    /// fmi2SerializeFMUstate: serialized once); a state overwritten by fmi2GetFMUstate or
+    /// fmi2DeSerializeFMUstate is a new snapshot without them.
+    serialized: Option<Vec<u8>>,
 }
 
 /// The importer's logger with this instance's name and debug-logging settings.
@@ -657,6 +663,7 @@ impl Instance {
             phase: self.phase,
             start_time: self.start_time,
             stop_time: self.stop_time,
+            serialized: None,
         }
     }
 
@@ -808,15 +815,25 @@ impl Instance {
             phase,
             start_time: start,
             stop_time: (stop_defined == 1).then_some(stop),
+            serialized: None,
         })
     }
 
+    /// The snapshot's serialized bytes, serialized on the first request.
+    fn serialized(&mut self, state: Fmi2FmuState) -> Result<&[u8], String> {
+        let s = self.registered(state)?;
+        if s.serialized.is_none() {
+            s.serialized = Some(Self::serialize_snapshot(s));
+        }
+        Ok(s.serialized.as_deref().unwrap_or_default())
+    }
+
     pub fn serialized_size(&mut self, state: Fmi2FmuState) -> Result<usize, String> {
-        Ok(Self::serialize_snapshot(self.registered(state)?).len())
+        Ok(self.serialized(state)?.len())
     }
 
     pub fn serialize(&mut self, state: Fmi2FmuState, out: &mut [u8]) -> CallResult {
-        let bytes = Self::serialize_snapshot(self.registered(state)?);
+        let bytes = self.serialized(state)?;
         if out.len() < bytes.len() {
             return Err(format!(
                 "buffer of {} bytes is too small for the state ({} bytes)",
@@ -824,7 +841,7 @@ impl Instance {
                 bytes.len()
             ));
         }
-        out[..bytes.len()].copy_from_slice(&bytes);
+        out[..bytes.len()].copy_from_slice(bytes);
         Ok(Status::Ok)
     }
 

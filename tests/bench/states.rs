@@ -9,7 +9,7 @@
 //! - round: fmi2GetFMUstate (into an existing state) + fmi2SerializedFMUstateSize +
 //!   fmi2SerializeFMUstate + fmi2DeSerializeFMUstate (into an existing state) +
 //!   fmi2SetFMUstate, µs per round; and each call on its own (get, serialize with its size
-//!   query, deserialize, set);
+//!   query of a new snapshot, deserialize, set);
 //! - the serialized state's size in bytes;
 //! - the in-memory snapshot (fmi2GetFMUstate into a new state): bytes and blocks the heap
 //!   hands out for it, counted by this binary's global allocator;
@@ -203,9 +203,13 @@ fn bench(e: &'static FmuEntry, model: i32) {
         parts[0].push(per_call(n, || {
             get();
         }));
-        parts[1].push(per_call(n, || {
+        // A snapshot keeps its bytes once serialized: serialize a new one each time (the
+        // time of get + serialize less that of get just before).
+        let both = per_call(n, || {
+            get();
             ser();
-        }));
+        });
+        parts[1].push(both - parts[0].last().unwrap());
         parts[2].push(per_call(n, || {
             de();
         }));

@@ -1398,25 +1398,41 @@ impl<V: Mechanism> Model<V> {
         });
     }
 
-    /// Appends the complete model state (every variable, the warnings, the simulation).
+    /// Appends the complete model state: every variable that differs from its start value
+    /// (a bitmap over the table, then those values in table order; the others are the start
+    /// values a new model has), the warnings, the simulation.
     pub fn save(&self, out: &mut Vec<u8>) {
         let vars = V::variables();
+        let start = V::default();
         out.extend_from_slice(&(vars.len() as u32).to_le_bytes());
-        for info in vars {
+        let map = out.len();
+        out.resize(map + vars.len().div_ceil(8), 0);
+        for (k, info) in vars.iter().enumerate() {
+            let v = &self.values;
             match info.ty {
-                VarType::Real => out.extend_from_slice(
-                    &self
-                        .values
-                        .real(info.vr)
-                        .unwrap_or(0.0)
-                        .to_bits()
-                        .to_le_bytes(),
-                ),
-                VarType::Integer => {
-                    out.extend_from_slice(&self.values.integer(info.vr).unwrap_or(0).to_le_bytes())
+                VarType::Real => {
+                    let x = v.real(info.vr).unwrap_or(0.0).to_bits();
+                    if x == start.real(info.vr).unwrap_or(0.0).to_bits() {
+                        continue;
+                    }
+                    out.extend_from_slice(&x.to_le_bytes());
                 }
-                VarType::Boolean => out.push(self.values.boolean(info.vr).unwrap_or(false) as u8),
+                VarType::Integer => {
+                    let x = v.integer(info.vr).unwrap_or(0);
+                    if x == start.integer(info.vr).unwrap_or(0) {
+                        continue;
+                    }
+                    out.extend_from_slice(&x.to_le_bytes());
+                }
+                VarType::Boolean => {
+                    let x = v.boolean(info.vr).unwrap_or(false);
+                    if x == start.boolean(info.vr).unwrap_or(false) {
+                        continue;
+                    }
+                    out.push(x as u8);
+                }
             }
+            out[map + k / 8] |= 1 << (k % 8);
         }
         out.push(self.sim.is_some() as u8);
         for w in self.warned {
@@ -1491,6 +1507,8 @@ impl<V: Mechanism> Model<V> {
         Ok(m)
     }
 
+    /// Reads the variables [`Model::save`] wrote into a new model (which holds the start
+    /// values of the variables the state leaves out).
     fn load_values(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
         let vars = V::variables();
         let n = take_u32(bytes)? as usize;
@@ -1500,7 +1518,18 @@ impl<V: Mechanism> Model<V> {
                 vars.len()
             ));
         }
-        for info in vars {
+        if bytes.len() < n.div_ceil(8) {
+            return Err("state is truncated".into());
+        }
+        let (map, rest) = bytes.split_at(n.div_ceil(8));
+        *bytes = rest;
+        if !n.is_multiple_of(8) && map[n / 8] >> (n % 8) != 0 {
+            return Err("state's variable map is corrupt".into());
+        }
+        for (k, info) in vars.iter().enumerate() {
+            if map[k / 8] & (1 << (k % 8)) == 0 {
+                continue;
+            }
             match info.ty {
                 VarType::Real => {
                     *self.values.real_mut(info.vr).ok_or("bad table")? = take_f64(bytes)?

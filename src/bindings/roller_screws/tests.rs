@@ -964,6 +964,90 @@ fn roller_level_save_and_load_continue_bit_identically() {
     }
 }
 
+/// A restored state shares the built plant (elastic thread model, roller parameters) of the
+/// model it is restored into exactly when its parameters are bitwise the ones that plant was
+/// built from; otherwise the plant is built from the state's parameters. Either way the
+/// restored model continues as the saved one does, bit for bit (compared through the saved
+/// bytes: every variable and the whole simulation state).
+#[test]
+fn restored_states_share_the_plant_only_with_the_same_parameters() {
+    let saved = |m: &Model<inv::Values>| {
+        let mut bytes = Vec::new();
+        m.save(&mut bytes);
+        bytes
+    };
+    let plant = |m: &Model<inv::Values>, n: &Model<inv::Values>| {
+        m.simulation()
+            .unwrap()
+            .shares_plant(n.simulation().unwrap())
+    };
+    let mut a = roller::<inv::Values>(1);
+    a.initialize(0.0).unwrap();
+    run(&mut a, 0.01, 1e-4);
+    let bytes = saved(&a);
+
+    // Into the model it came from: the plant is shared, nothing rebuilt.
+    let mut b = a.restored(&mut bytes.as_slice()).unwrap();
+    assert!(plant(&b, &a));
+    assert_eq!(saved(&b), bytes);
+
+    // Into a model built with another load mass and fewer engaged threads (another thread
+    // model): the state's parameters win and the plant is built from them.
+    let mut other = roller::<inv::Values>(1);
+    other.values.load.mass = 8.0;
+    other.values.stage.engaged_threads = 10;
+    other.initialize(0.0).unwrap();
+    run(&mut other, 0.01, 1e-4);
+    let mut c = other.restored(&mut bytes.as_slice()).unwrap();
+    assert!(!plant(&c, &other));
+    assert_eq!(c.values.load.mass, 5.0);
+    assert_eq!(c.values.stage.engaged_threads, 12);
+    assert_eq!(saved(&c), bytes);
+    // The other parameters do change the run (a plant wrongly shared would show below).
+    assert_ne!(
+        other.values.stage.thread_axial_force.to_bits(),
+        a.values.stage.thread_axial_force.to_bits()
+    );
+
+    // A tunable parameter changed since the plant was built: not those parameters, so the
+    // plant is built again (conservative: the rule is the exact parameters).
+    let mut tuned = a.clone();
+    tuned.values.strength.required_safety_factor += 0.5;
+    let d = a.restored(&mut saved(&tuned).as_slice()).unwrap();
+    assert!(!plant(&d, &a));
+
+    // Into a model never initialized (no plant to share): built, and the same state.
+    let fresh = roller::<inv::Values>(1);
+    let mut e = fresh.restored(&mut bytes.as_slice()).unwrap();
+    assert_eq!(saved(&e), bytes);
+
+    for m in [&mut a, &mut b, &mut c, &mut e] {
+        run(m, 0.015, 1e-4);
+    }
+    let end = saved(&a);
+    assert_ne!(end, bytes);
+    assert_eq!(saved(&b), end, "restored sharing the plant");
+    assert_eq!(saved(&c), end, "restored into a model of other parameters");
+    assert_eq!(saved(&e), end, "restored into a new model");
+
+    // A state whose variable map claims one more value is refused (it runs out of bytes),
+    // as is one that claims one fewer (bytes left over or misread flags).
+    let map = 4; // after the table length
+    let mut more = bytes.clone();
+    let k = (0..inv::VARIABLES.len())
+        .find(|&k| more[map + k / 8] & (1 << (k % 8)) == 0)
+        .unwrap();
+    more[map + k / 8] |= 1 << (k % 8);
+    assert!(a.restored(&mut more.as_slice()).is_err());
+    let mut fewer = bytes.clone();
+    let k = (0..inv::VARIABLES.len())
+        .find(|&k| fewer[map + k / 8] & (1 << (k % 8)) != 0)
+        .unwrap();
+    fewer[map + k / 8] &= !(1 << (k % 8));
+    let mut rest = fewer.as_slice();
+    assert!(a.restored(&mut rest).is_err() || !rest.is_empty());
+}
+
 #[test]
 fn implicit_and_explicit_agree_at_roller_level() {
     let te = |method: i32| {
