@@ -21,6 +21,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from experiments import ROOT, DOC, rewrite_blocks  # noqa: E402
 
 JSON = DOC / "benchmarks.json"
+# The first hand-written section of benchmarks.md (`cargo bench --bench states`): a rewrite
+# keeps it and what follows.
+KEPT = "## FMU states and outputs"
 
 # `cargo bench --bench speed` rows (tests/bench/speed.rs)
 ROW = re.compile(
@@ -148,9 +151,13 @@ def main():
         f"| 0 (lumped: what fmpy itself costs) | {f('model 0')}× | {rng([r['model 0']['best_ms'] for r in fmpy], '.0f')} ms |",
     ]
     perf = "\n".join(lines)
-    (DOC / "benchmarks.md").write_text(
+    # The sections written by hand below the generated ones (from KEPT on) are kept.
+    doc = DOC / "benchmarks.md"
+    before = doc.read_text() if doc.exists() else ""
+    kept = before[before.index(KEPT):] if KEPT in before else ""
+    doc.write_text(
         "# Benchmarks\n\nWritten by `python fmu-pack/bench.py`.\n\n" + perf + "\n\n## Raw outputs\n\n"
-        + "\n".join("```\n" + r.rstrip() + "\n```\n" for r in raw))
+        + "\n".join("```\n" + r.rstrip() + "\n```\n" for r in raw) + ("\n" + kept if kept else ""))
     blocks = {"performance": perf}
     if "commands" in data:
         cm = data["commands"]

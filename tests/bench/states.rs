@@ -13,13 +13,18 @@
 //! - the serialized state's size in bytes;
 //! - the in-memory snapshot (fmi2GetFMUstate into a new state): bytes and blocks the heap
 //!   hands out for it, counted by this binary's global allocator;
+//!   of which the model struct (every variable's value, the simulation's fixed part) is
+//!   `size_of::<Model<V>>()`, the rest the state vector and the solver's control state;
 //! - ns per fmi2GetReal call for 3 outputs (drive.torque, load.position, the stage's
 //!   threadAxialForce) and for every Real output.
 //!
-//! Each figure is measured in 5 repetitions; min and median printed.
+//! Each figure is measured in 5 repetitions; min and median printed. `STATES_ONLY=<id>` runs
+//! one FMU.
 
+use rollerscrew::bindings::roller_screws::Model;
 use rollerscrew::fmi::types::*;
 use rollerscrew::fmi::*;
+use rollerscrew::generated::{inverted_roller_screw, roller_screw, two_stage_roller_screw};
 use rollerscrew::registry::{FmuEntry, FMUS};
 use rollerscrew::variables::{Causality, VarType};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -257,8 +262,14 @@ fn bench(e: &'static FmuEntry, model: i32) {
         }));
     }
     let label = format!("{} model {model}", e.model_identifier);
+    let model_struct = match e.model_identifier {
+        "InvertedRollerScrew" => std::mem::size_of::<Model<inverted_roller_screw::Values>>(),
+        "RollerScrew" => std::mem::size_of::<Model<roller_screw::Values>>(),
+        "TwoStageRollerScrew" => std::mem::size_of::<Model<two_stage_roller_screw::Values>>(),
+        _ => 0,
+    };
     println!(
-        "{label:<32} {:>17} {:>15} {:>15} {:>15} {:>15} {:>7} {:>9} {:>6} {:>13} {:>13} ({} Real outputs)",
+        "{label:<32} {:>17} {:>15} {:>15} {:>15} {:>15} {:>7} {:>9} {:>6} {:>9} {:>13} {:>13} ({} Real outputs)",
         fmt(min_median(rounds), 1e6),
         fmt(min_median(parts[0].clone()), 1e6),
         fmt(min_median(parts[1].clone()), 1e6),
@@ -267,6 +278,7 @@ fn bench(e: &'static FmuEntry, model: i32) {
         size,
         snap_bytes,
         snap_blocks,
+        model_struct,
         fmt(min_median(g3), 1e9),
         fmt(min_median(ga), 1e9),
         all.len(),
@@ -279,7 +291,7 @@ fn main() {
         "machine: {name}, {cores} cores (/proc/cpuinfo); in process through the fmi2* exports, no logger; {REPS} repetitions, min / median"
     );
     println!(
-        "{:<32} {:>17} {:>15} {:>15} {:>15} {:>15} {:>7} {:>9} {:>6} {:>13} {:>13}",
+        "{:<32} {:>17} {:>15} {:>15} {:>15} {:>15} {:>7} {:>9} {:>6} {:>9} {:>13} {:>13}",
         "FMU",
         "round µs",
         "get µs",
@@ -289,10 +301,16 @@ fn main() {
         "bytes",
         "snap B",
         "blocks",
+        "model B",
         "get 3 ns",
         "get all ns"
     );
+    // STATES_ONLY=<modelIdentifier> runs one FMU (for a profiler).
+    let only = std::env::var("STATES_ONLY").ok();
     for e in FMUS {
+        if only.as_deref().is_some_and(|o| o != e.model_identifier) {
+            continue;
+        }
         bench(e, 1);
         if e.model_identifier == "InvertedRollerScrew" {
             bench(e, 2);
