@@ -594,8 +594,8 @@ impl<V: Mechanism> Model<V> {
         Ok(notes)
     }
 
-    /// Every real parameter and input finite; drive, load, ramp, solver and contact laws.
-    fn validate_globals(&self) -> Result<(), String> {
+    /// Every real parameter and input finite.
+    fn validate_finite(&self) -> Result<(), String> {
         let v = &self.values;
         for info in V::variables() {
             if info.ty != VarType::Real || info.causality == Causality::Output {
@@ -606,6 +606,13 @@ impl<V: Mechanism> Model<V> {
                 return Err(format!("{} is not finite ({x})", info.name));
             }
         }
+        Ok(())
+    }
+
+    /// Every real parameter and input finite; drive, load, ramp, solver and contact laws.
+    fn validate_globals(&self) -> Result<(), String> {
+        let v = &self.values;
+        self.validate_finite()?;
         positive("load.mass", v.load().mass)?;
         let d = v.dynamics();
         if ModelKind::from_code(d.model).is_none() {
@@ -1484,8 +1491,7 @@ impl<V: Mechanism> Model<V> {
             m.warned[w] = flag("warning")?;
         }
         if initialized {
-            m.validate()
-                .map_err(|e| format!("restored parameters are invalid: {e}"))?;
+            let invalid = |e: String| format!("restored parameters are invalid: {e}");
             let settings = Self::settings(&m.values);
             let same = self.sim.as_ref().filter(|s| {
                 Self::parameter_bits(&m.values).eq(self.plant_parameters.iter().copied())
@@ -1493,10 +1499,14 @@ impl<V: Mechanism> Model<V> {
             });
             let mut sim = match same {
                 Some(s) => {
+                    // The parameters were validated when this plant was built from them;
+                    // validation reads nothing else but that every Real is finite.
+                    m.validate_finite().map_err(invalid)?;
                     m.plant_parameters = Arc::clone(&self.plant_parameters);
                     s.on_same_plant(settings)
                 }
                 None => {
+                    m.validate().map_err(invalid)?;
                     m.plant_parameters = Arc::new(Self::parameter_bits(&m.values).collect());
                     Simulation::new(Self::assembly(&m.values), settings)?
                 }

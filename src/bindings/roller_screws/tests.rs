@@ -1030,6 +1030,17 @@ fn restored_states_share_the_plant_only_with_the_same_parameters() {
     assert_eq!(saved(&c), end, "restored into a model of other parameters");
     assert_eq!(saved(&e), end, "restored into a new model");
 
+    // Non-finite values are refused on both paths: an input (the parameters being those of
+    // a's plant, it would share it) and a parameter (it would be built).
+    let mut bad = a.clone();
+    bad.values.load.force = f64::NAN;
+    let e = a.restored(&mut saved(&bad).as_slice()).err().unwrap();
+    assert!(e.contains("load.force is not finite"), "{e}");
+    let mut bad = a.clone();
+    bad.values.stage.pitch = f64::INFINITY;
+    let e = a.restored(&mut saved(&bad).as_slice()).err().unwrap();
+    assert!(e.contains("pitch is not finite"), "{e}");
+
     // A state whose variable map claims one more value is refused (it runs out of bytes),
     // as is one that claims one fewer (bytes left over or misread flags).
     let map = 4; // after the table length
