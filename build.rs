@@ -667,6 +667,40 @@ fn write_store(rs: &mut String, flat: &[Flat]) {
         }
         writeln!(rs, "                _ => None,\n            }}\n        }}").unwrap();
     }
+    // Every variable in table order (with its causality), straight-line code: no dispatch
+    // on the value reference, no look-up in the table; what saving and restoring a whole
+    // state walk.
+    writeln!(
+        rs,
+        "        fn visit<F: FnMut(crate::variables::Value, Causality)>(&self, mut f: F) {{"
+    )
+    .unwrap();
+    for f in flat {
+        writeln!(
+            rs,
+            "            f(crate::variables::Value::{}(self.{}), Causality::{});",
+            f.var.ty,
+            f.place(),
+            camel(&f.var.causality)
+        )
+        .unwrap();
+    }
+    writeln!(rs, "        }}").unwrap();
+    writeln!(
+        rs,
+        "        fn visit_mut<F: FnMut(crate::variables::Slot<'_>)>(&mut self, mut f: F) {{"
+    )
+    .unwrap();
+    for f in flat {
+        writeln!(
+            rs,
+            "            f(crate::variables::Slot::{}(&mut self.{}));",
+            f.var.ty,
+            f.place()
+        )
+        .unwrap();
+    }
+    writeln!(rs, "        }}").unwrap();
     writeln!(rs, "    }}").unwrap();
 }
 

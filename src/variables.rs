@@ -52,6 +52,22 @@ pub struct DefaultExperiment {
     pub step: f64,
 }
 
+/// One variable's value, as [`Store::visit`] hands it over.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Value {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+}
+
+/// One variable's place, as [`Store::visit_mut`] hands it over.
+#[derive(Debug)]
+pub enum Slot<'a> {
+    Real(&'a mut f64),
+    Integer(&'a mut i32),
+    Boolean(&'a mut bool),
+}
+
 /// Value-reference access to an FMU's values; implemented by the generated code.
 pub trait Store {
     fn variables() -> &'static [VarInfo];
@@ -63,6 +79,11 @@ pub trait Store {
     fn integer_mut(&mut self, vr: u32) -> Option<&mut i32>;
     fn boolean(&self, vr: u32) -> Option<bool>;
     fn boolean_mut(&mut self, vr: u32) -> Option<&mut bool>;
+    /// Calls `f` with every variable's value and causality in table order (straight-line
+    /// code, no dispatch on value references: for walking the whole table).
+    fn visit<F: FnMut(Value, Causality)>(&self, f: F);
+    /// Calls `f` with every variable's place in table order.
+    fn visit_mut<F: FnMut(Slot<'_>)>(&mut self, f: F);
 
     fn info(vr: u32) -> Option<&'static VarInfo> {
         let vars = Self::variables();

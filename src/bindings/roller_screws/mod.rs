@@ -18,7 +18,7 @@ pub mod mechanisms;
 pub use physics::{contact, drivetrain, elastic, gear, kinematics, ramp, rollers, threads};
 
 use crate::generated::groups;
-use crate::variables::{Causality, Store, VarType};
+use crate::variables::{Causality, Slot, Store, Value};
 use drivetrain::{Snapshot, MAX_STAGES};
 use kinematics::RollerSpeeds;
 use physics::envelope::{self, EndStops};
@@ -596,17 +596,23 @@ impl<V: Mechanism> Model<V> {
 
     /// Every real parameter and input finite.
     fn validate_finite(&self) -> Result<(), String> {
-        let v = &self.values;
-        for info in V::variables() {
-            if info.ty != VarType::Real || info.causality == Causality::Output {
-                continue;
+        let (mut k, mut first) = (0, None);
+        self.values.visit(|x, causality| {
+            if let Value::Real(a) = x {
+                if !a.is_finite() && causality != Causality::Output && first.is_none() {
+                    first = Some(k);
+                }
             }
-            let x = v.real(info.vr).unwrap_or(f64::NAN);
-            if !x.is_finite() {
-                return Err(format!("{} is not finite ({x})", info.name));
+            k += 1;
+        });
+        match first {
+            Some(k) => {
+                let info = &V::variables()[k];
+                let x = self.values.real(info.vr).unwrap_or(f64::NAN);
+                Err(format!("{} is not finite ({x})", info.name))
             }
+            None => Ok(()),
         }
-        Ok(())
     }
 
     /// Every real parameter and input finite; drive, load, ramp, solver and contact laws.
@@ -981,7 +987,7 @@ impl<V: Mechanism> Model<V> {
         self.update_calculated();
         sim.initialize(&Self::held(&self.values), start_time);
         self.sim = Some(sim);
-        self.plant_parameters = Arc::new(Self::parameter_bits(&self.values).collect());
+        self.plant_parameters = Arc::new(Self::parameter_bits(&self.values));
         self.update_outputs();
         Ok(notes)
     }
@@ -1409,38 +1415,28 @@ impl<V: Mechanism> Model<V> {
     /// (a bitmap over the table, then those values in table order; the others are the start
     /// values a new model has), the warnings, the simulation.
     pub fn save(&self, out: &mut Vec<u8>) {
-        let vars = V::variables();
-        let start = V::default();
-        out.extend_from_slice(&(vars.len() as u32).to_le_bytes());
+        let n = V::variables().len();
+        out.extend_from_slice(&(n as u32).to_le_bytes());
         let map = out.len();
-        out.resize(map + vars.len().div_ceil(8), 0);
-        for (k, info) in vars.iter().enumerate() {
-            let v = &self.values;
-            match info.ty {
-                VarType::Real => {
-                    let x = v.real(info.vr).unwrap_or(0.0).to_bits();
-                    if x == start.real(info.vr).unwrap_or(0.0).to_bits() {
-                        continue;
-                    }
-                    out.extend_from_slice(&x.to_le_bytes());
+        out.resize(map + n.div_ceil(8), 0);
+        let mut start = Vec::with_capacity(n);
+        V::default().visit(|x, _| start.push(x));
+        let mut k = 0;
+        self.values.visit(|x, _| {
+            let differs = match (x, start[k]) {
+                (Value::Real(a), Value::Real(b)) => a.to_bits() != b.to_bits(),
+                (a, b) => a != b,
+            };
+            if differs {
+                match x {
+                    Value::Real(a) => out.extend_from_slice(&a.to_bits().to_le_bytes()),
+                    Value::Integer(i) => out.extend_from_slice(&i.to_le_bytes()),
+                    Value::Boolean(b) => out.push(b as u8),
                 }
-                VarType::Integer => {
-                    let x = v.integer(info.vr).unwrap_or(0);
-                    if x == start.integer(info.vr).unwrap_or(0) {
-                        continue;
-                    }
-                    out.extend_from_slice(&x.to_le_bytes());
-                }
-                VarType::Boolean => {
-                    let x = v.boolean(info.vr).unwrap_or(false);
-                    if x == start.boolean(info.vr).unwrap_or(false) {
-                        continue;
-                    }
-                    out.push(x as u8);
-                }
+                out[map + k / 8] |= 1 << (k % 8);
             }
-            out[map + k / 8] |= 1 << (k % 8);
-        }
+            k += 1;
+        });
         out.push(self.sim.is_some() as u8);
         for w in self.warned {
             out.push(w as u8);
@@ -1460,15 +1456,18 @@ impl<V: Mechanism> Model<V> {
 
     /// The bits of every parameter (causality parameter), in table order: what the built
     /// plant is a function of.
-    fn parameter_bits(v: &V) -> impl Iterator<Item = u64> + '_ {
-        V::variables()
-            .iter()
-            .filter(|info| info.causality == Causality::Parameter)
-            .map(move |info| match info.ty {
-                VarType::Real => v.real(info.vr).unwrap_or(f64::NAN).to_bits(),
-                VarType::Integer => v.integer(info.vr).unwrap_or(0) as u32 as u64,
-                VarType::Boolean => v.boolean(info.vr).unwrap_or(false) as u64,
-            })
+    fn parameter_bits(v: &V) -> Vec<u64> {
+        let mut bits = Vec::with_capacity(V::variables().len());
+        v.visit(|x, causality| {
+            if causality == Causality::Parameter {
+                bits.push(match x {
+                    Value::Real(a) => a.to_bits(),
+                    Value::Integer(i) => i as u32 as u64,
+                    Value::Boolean(b) => b as u64,
+                });
+            }
+        });
+        bits
     }
 
     /// A model from a state written by [`Model::save`]. The elastic thread model and the
@@ -1494,7 +1493,7 @@ impl<V: Mechanism> Model<V> {
             let invalid = |e: String| format!("restored parameters are invalid: {e}");
             let settings = Self::settings(&m.values);
             let same = self.sim.as_ref().filter(|s| {
-                Self::parameter_bits(&m.values).eq(self.plant_parameters.iter().copied())
+                Self::parameter_bits(&m.values) == *self.plant_parameters
                     && *s.assembly() == Self::assembly(&m.values)
             });
             let mut sim = match same {
@@ -1507,7 +1506,7 @@ impl<V: Mechanism> Model<V> {
                 }
                 None => {
                     m.validate().map_err(invalid)?;
-                    m.plant_parameters = Arc::new(Self::parameter_bits(&m.values).collect());
+                    m.plant_parameters = Arc::new(Self::parameter_bits(&m.values));
                     Simulation::new(Self::assembly(&m.values), settings)?
                 }
             };
@@ -1536,25 +1535,29 @@ impl<V: Mechanism> Model<V> {
         if !n.is_multiple_of(8) && map[n / 8] >> (n % 8) != 0 {
             return Err("state's variable map is corrupt".into());
         }
-        for (k, info) in vars.iter().enumerate() {
-            if map[k / 8] & (1 << (k % 8)) == 0 {
-                continue;
+        let mut k = 0;
+        let mut failed = None;
+        self.values.visit_mut(|slot| {
+            let present = map[k / 8] & (1 << (k % 8)) != 0;
+            k += 1;
+            if !present || failed.is_some() {
+                return;
             }
-            match info.ty {
-                VarType::Real => {
-                    *self.values.real_mut(info.vr).ok_or("bad table")? = take_f64(bytes)?
-                }
-                VarType::Integer => {
-                    *self.values.integer_mut(info.vr).ok_or("bad table")? = take_u32(bytes)? as i32
-                }
-                VarType::Boolean => {
-                    let b = take_u8(bytes)?;
-                    if b > 1 {
-                        return Err(format!("bad boolean {b} for {}", info.name));
+            let r = match slot {
+                Slot::Real(p) => take_f64(bytes).map(|x| *p = x),
+                Slot::Integer(p) => take_u32(bytes).map(|x| *p = x as i32),
+                Slot::Boolean(p) => take_u8(bytes).and_then(|b| match b {
+                    0 | 1 => {
+                        *p = b == 1;
+                        Ok(())
                     }
-                    *self.values.boolean_mut(info.vr).ok_or("bad table")? = b == 1;
-                }
-            }
+                    _ => Err(format!("bad boolean {b} for {}", vars[k - 1].name)),
+                }),
+            };
+            failed = r.err();
+        });
+        if let Some(e) = failed {
+            return Err(e);
         }
         Ok(())
     }

@@ -5,6 +5,7 @@ use super::*;
 use crate::generated::{
     inverted_roller_screw as inv, roller_screw as std_, two_stage_roller_screw as two,
 };
+use crate::variables::VarType;
 use approx::assert_relative_eq;
 use std::f64::consts::PI;
 
@@ -962,6 +963,56 @@ fn roller_level_save_and_load_continue_bit_identically() {
         };
         assert_eq!(bits(&a), bits(&b));
     }
+}
+
+/// The generated in-order walks (`visit`, `visit_mut`) agree with the table and with the
+/// value-reference access, for every FMU.
+#[test]
+fn visits_walk_the_table_in_order() {
+    fn check<V: Mechanism>() {
+        let mut v = V::default();
+        // Distinct values through the value references, read back through the walks.
+        let vars = V::variables();
+        for (k, info) in vars.iter().enumerate() {
+            match info.ty {
+                VarType::Real => *v.real_mut(info.vr).unwrap() = k as f64 + 0.5,
+                VarType::Integer => *v.integer_mut(info.vr).unwrap() = k as i32,
+                VarType::Boolean => *v.boolean_mut(info.vr).unwrap() = k % 2 == 1,
+            }
+        }
+        let mut k = 0;
+        v.visit(|x, causality| {
+            let info = &vars[k];
+            assert_eq!(causality, info.causality, "{}", info.name);
+            let expected = match info.ty {
+                VarType::Real => Value::Real(k as f64 + 0.5),
+                VarType::Integer => Value::Integer(k as i32),
+                VarType::Boolean => Value::Boolean(k % 2 == 1),
+            };
+            assert_eq!(x, expected, "{}", info.name);
+            k += 1;
+        });
+        assert_eq!(k, vars.len());
+        let mut k = 0usize;
+        v.visit_mut(|slot| {
+            match slot {
+                Slot::Real(p) => *p = -(k as f64),
+                Slot::Integer(p) => *p = -(k as i32),
+                Slot::Boolean(p) => *p = k.is_multiple_of(2),
+            }
+            k += 1;
+        });
+        for (k, info) in vars.iter().enumerate() {
+            match info.ty {
+                VarType::Real => assert_eq!(v.real(info.vr), Some(-(k as f64))),
+                VarType::Integer => assert_eq!(v.integer(info.vr), Some(-(k as i32))),
+                VarType::Boolean => assert_eq!(v.boolean(info.vr), Some(k.is_multiple_of(2))),
+            }
+        }
+    }
+    check::<inv::Values>();
+    check::<std_::Values>();
+    check::<two::Values>();
 }
 
 /// A restored state shares the built plant (elastic thread model, roller parameters) of the
