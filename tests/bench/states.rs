@@ -16,7 +16,8 @@
 //!   of which the model struct (every variable's value, the simulation's fixed part) is
 //!   `size_of::<Model<V>>()`, the rest the state vector and the solver's control state;
 //! - ns per fmi2GetReal call for 3 outputs (drive.torque, load.position, the stage's
-//!   threadAxialForce) and for every Real output.
+//!   threadAxialForce) and for every Real output;
+//! - µs per fmi2SetReal of one input (load.force) after a step.
 //!
 //! Each figure is measured in 5 repetitions; min and median printed. `STATES_ONLY=<id>` runs
 //! one FMU.
@@ -250,6 +251,17 @@ fn bench(e: &'static FmuEntry, model: i32) {
         .filter(|v| v.ty == VarType::Real && v.causality == Causality::Output)
         .map(|v| v.vr)
         .collect();
+    // An input set in step-complete mode (the same value again: what it costs, not what it
+    // changes).
+    let force = inst.vr("load.force");
+    let mut f0 = 0.0;
+    unsafe { fmi2GetReal(c, &force, 1, &mut f0) };
+    let mut sets = Vec::new();
+    for _ in 0..REPS {
+        sets.push(per_call(2000, || unsafe {
+            black_box(fmi2SetReal(c, &force, 1, &f0));
+        }));
+    }
     let mut out = vec![0.0; all.len()];
     let mut g3 = Vec::new();
     let mut ga = Vec::new();
@@ -269,7 +281,7 @@ fn bench(e: &'static FmuEntry, model: i32) {
         _ => 0,
     };
     println!(
-        "{label:<32} {:>17} {:>15} {:>15} {:>15} {:>15} {:>7} {:>9} {:>6} {:>9} {:>13} {:>13} ({} Real outputs)",
+        "{label:<32} {:>17} {:>15} {:>15} {:>15} {:>15} {:>7} {:>9} {:>6} {:>9} {:>13} {:>13} {:>13} ({} Real outputs)",
         fmt(min_median(rounds), 1e6),
         fmt(min_median(parts[0].clone()), 1e6),
         fmt(min_median(parts[1].clone()), 1e6),
@@ -281,6 +293,7 @@ fn bench(e: &'static FmuEntry, model: i32) {
         model_struct,
         fmt(min_median(g3), 1e9),
         fmt(min_median(ga), 1e9),
+        fmt(min_median(sets), 1e6),
         all.len(),
     );
 }
@@ -291,7 +304,7 @@ fn main() {
         "machine: {name}, {cores} cores (/proc/cpuinfo); in process through the fmi2* exports, no logger; {REPS} repetitions, min / median"
     );
     println!(
-        "{:<32} {:>17} {:>15} {:>15} {:>15} {:>15} {:>7} {:>9} {:>6} {:>9} {:>13} {:>13}",
+        "{:<32} {:>17} {:>15} {:>15} {:>15} {:>15} {:>7} {:>9} {:>6} {:>9} {:>13} {:>13} {:>13}",
         "FMU",
         "round µs",
         "get µs",
@@ -303,7 +316,8 @@ fn main() {
         "blocks",
         "model B",
         "get 3 ns",
-        "get all ns"
+        "get all ns",
+        "set input µs"
     );
     // STATES_ONLY=<modelIdentifier> runs one FMU (for a profiler).
     let only = std::env::var("STATES_ONLY").ok();
