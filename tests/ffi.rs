@@ -6,6 +6,7 @@
 //! componentEnvironment, never a global, so tests running in parallel cannot see each other's
 //! messages.
 
+use rollerscrew::fmi::instance::checksum;
 use rollerscrew::fmi::types::*;
 use rollerscrew::fmi::*;
 use rollerscrew::registry::{self, FmuEntry};
@@ -1492,16 +1493,8 @@ fn corrupt_truncated_or_foreign_serialized_states_are_refused() {
     assert_eq!(b.deserialize(&long, &mut sb), Status::Error);
 
     // Consistent checksum, but invalid contents: still refused (not trusted blindly).
-    let fnv = |d: &[u8]| {
-        let mut h = 0xcbf29ce484222325u64;
-        for &x in d {
-            h ^= x as u64;
-            h = h.wrapping_mul(0x100000001b3);
-        }
-        h
-    };
     let reseal = |mut body: Vec<u8>| {
-        let sum = fnv(&body);
+        let sum = checksum(&body);
         body.extend_from_slice(&sum.to_le_bytes());
         body
     };
@@ -1653,14 +1646,6 @@ fn fmu_state_deserializes_into_a_new_instance_and_its_parameters_win() {
 
     // A variable map claiming one value more or one fewer, resealed with a valid
     // checksum: refused with a message.
-    let fnv = |d: &[u8]| {
-        let mut h = 0xcbf29ce484222325u64;
-        for &x in d {
-            h ^= x as u64;
-            h = h.wrapping_mul(0x100000001b3);
-        }
-        h
-    };
     let glen = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
     // magic, version, GUID, phase, stop flag, stop, start, payload length, table length.
     let map = 16 + glen + 1 + 1 + 8 + 8 + 8 + 4;
@@ -1671,7 +1656,7 @@ fn fmu_state_deserializes_into_a_new_instance_and_its_parameters_win() {
             .find(|&k| (body[map + k / 8] & (1 << (k % 8)) != 0) != set)
             .unwrap();
         body[map + k / 8] ^= 1 << (k % 8);
-        let sum = fnv(&body);
+        let sum = checksum(&body);
         body.extend_from_slice(&sum.to_le_bytes());
         b.log.clear();
         let mut sx: Fmi2FmuState = null_mut();

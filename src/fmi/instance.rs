@@ -18,7 +18,7 @@ const SERIAL_MAGIC: &[u8; 8] = b"PRSMSTAT";
 // 2: the model payload holds the simulation state at its own dimension (no fixed-size
 // state vector, one solver's control state).
 // 4: the model payload holds only the variables that differ from their start values (a
-// bitmap over the variable table, then those values).
+// bitmap over the variable table, then those values); the checksum goes a word at a time.
 const SERIAL_VERSION: u32 = 4;
 
 /// States of the FMI 2.0 Co-Simulation state machine (the standard's 4.2.4), as far as a
@@ -151,12 +151,25 @@ fn cstr_lossy(p: *const std::os::raw::c_char) -> Option<String> {
     }
 }
 
-fn fnv1a(data: &[u8]) -> u64 {
+/// The serialized state's checksum: FNV-1a's offset basis and prime over the bytes as 64-bit
+/// little-endian words (the last, short one zero-padded) with a rotation after each word, so
+/// that bits mix both ways. Every step is a bijection of the running sum, so a change
+/// confined to one word always changes the sum. A word at a time: eight times fewer steps
+/// than FNV-1a over bytes (the serialized state of an implicit solver holds its Jacobian).
+pub fn checksum(data: &[u8]) -> u64 {
     let mut h = 0xcbf29ce484222325u64;
-    for &b in data {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x100000001b3);
+    let mut mix = |w: u64| h = (h ^ w).wrapping_mul(0x100000001b3).rotate_left(29);
+    let mut words = data.chunks_exact(8);
+    for w in &mut words {
+        mix(u64::from_le_bytes(w.try_into().unwrap()));
     }
+    let rest = words.remainder();
+    if !rest.is_empty() {
+        let mut last = [0u8; 8];
+        last[..rest.len()].copy_from_slice(rest);
+        mix(u64::from_le_bytes(last));
+    }
+    mix(data.len() as u64);
     h
 }
 
@@ -749,7 +762,7 @@ impl Instance {
         s.model.save(&mut payload);
         out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
         out.extend_from_slice(&payload);
-        let sum = fnv1a(&out);
+        let sum = checksum(&out);
         out.extend_from_slice(&sum.to_le_bytes());
         out
     }
@@ -763,7 +776,7 @@ impl Instance {
             ));
         }
         let (body, sum) = bytes.split_at(bytes.len() - 8);
-        if fnv1a(body) != u64::from_le_bytes(sum.try_into().unwrap()) {
+        if checksum(body) != u64::from_le_bytes(sum.try_into().unwrap()) {
             return Err("serialized state is corrupt (checksum mismatch)".into());
         }
         if &body[..8] != SERIAL_MAGIC {
@@ -855,5 +868,40 @@ impl Instance {
             *self.registered(*state)? = snap;
         }
         Ok(Status::Ok)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::checksum;
+
+    /// Every single-byte change, at every position and with every bit pattern of a few
+    /// kinds, and every change of length by zero bytes, changes the checksum.
+    #[test]
+    fn checksum_sees_every_byte_change_and_every_length() {
+        let mut x = 0x2545f4914f6cdd1du64;
+        for len in [0usize, 1, 7, 8, 9, 16, 31, 257] {
+            let data: Vec<u8> = (0..len)
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    x as u8
+                })
+                .collect();
+            let sum = checksum(&data);
+            for pos in 0..len {
+                for flip in [0x01u8, 0x80, 0x5a, 0xff] {
+                    let mut bad = data.clone();
+                    bad[pos] ^= flip;
+                    assert_ne!(checksum(&bad), sum, "len {len}, byte {pos} ^ {flip:#x}");
+                }
+            }
+            for extra in 1..9 {
+                let mut longer = data.clone();
+                longer.resize(len + extra, 0);
+                assert_ne!(checksum(&longer), sum, "len {len} + {extra} zeros");
+            }
+        }
     }
 }

@@ -3,8 +3,8 @@
 //! FMU states and outputs through the exported FMI 2.0 functions, called in process as an
 //! importer calls them through the shared library (no logger, debug logging off): for each
 //! FMU of the registry (`rollerscrew::registry::FMUS`) at its defaults with dynamics.model 1,
-//! and the InvertedRollerScrew with dynamics.model 2 too, initialized and three 1 ms
-//! `fmi2DoStep`s in:
+//! and the InvertedRollerScrew with dynamics.model 2 and with solver.method 2 (TR-BDF2, whose
+//! Jacobian is part of the state) too, initialized and three 1 ms `fmi2DoStep`s in:
 //!
 //! - round: fmi2GetFMUstate (into an existing state) + fmi2SerializedFMUstateSize +
 //!   fmi2SerializeFMUstate + fmi2DeSerializeFMUstate (into an existing state) +
@@ -85,7 +85,7 @@ impl Drop for Inst {
 }
 
 impl Inst {
-    fn new(e: &'static FmuEntry, model: i32) -> Inst {
+    fn new(e: &'static FmuEntry, model: i32, method: i32) -> Inst {
         let funcs = Box::new(Fmi2CallbackFunctions {
             logger: None,
             allocate_memory: None,
@@ -113,8 +113,10 @@ impl Inst {
             _funcs: funcs,
         };
         let vr = inst.vr("dynamics.model");
+        let vm = inst.vr("solver.method");
         unsafe {
             assert_eq!(fmi2SetInteger(c, &vr, 1, &model), Status::Ok);
+            assert_eq!(fmi2SetInteger(c, &vm, 1, &method), Status::Ok);
             assert_eq!(
                 fmi2SetupExperiment(c, FMI2_FALSE, 0.0, 0.0, FMI2_FALSE, 0.0),
                 Status::Ok
@@ -156,8 +158,8 @@ fn fmt(x: (f64, f64), scale: f64) -> String {
     format!("{:.2} / {:.2}", scale * x.0, scale * x.1)
 }
 
-fn bench(e: &'static FmuEntry, model: i32) {
-    let inst = Inst::new(e, model);
+fn bench(e: &'static FmuEntry, model: i32, method: i32) {
+    let inst = Inst::new(e, model, method);
     let c = inst.c;
     let mut s: Fmi2FmuState = null_mut();
     let mut s2: Fmi2FmuState = null_mut();
@@ -273,7 +275,10 @@ fn bench(e: &'static FmuEntry, model: i32) {
             black_box(fmi2GetReal(c, all.as_ptr(), all.len(), out.as_mut_ptr()));
         }));
     }
-    let label = format!("{} model {model}", e.model_identifier);
+    let label = match method {
+        0 => format!("{} model {model}", e.model_identifier),
+        m => format!("{} model {model} method {m}", e.model_identifier),
+    };
     let model_struct = match e.model_identifier {
         "InvertedRollerScrew" => std::mem::size_of::<Model<inverted_roller_screw::Values>>(),
         "RollerScrew" => std::mem::size_of::<Model<roller_screw::Values>>(),
@@ -325,9 +330,11 @@ fn main() {
         if only.as_deref().is_some_and(|o| o != e.model_identifier) {
             continue;
         }
-        bench(e, 1);
+        bench(e, 1, 0);
         if e.model_identifier == "InvertedRollerScrew" {
-            bench(e, 2);
+            bench(e, 2, 0);
+            // TR-BDF2: its Jacobian is part of the state.
+            bench(e, 1, 2);
         }
     }
 }
