@@ -59,6 +59,10 @@ const NEWTON_TOL: f64 = 0.01;
 const NEWTON_MAX: u32 = 10;
 /// Convergence rate above which the next step evaluates a new Jacobian.
 const SLOW_RATE: f64 = 0.3;
+/// Fixed-step mode: the weights of the Newton increments' norm (1e-3 of each state's scale
+/// plus its magnitude; only their ratio, the contraction rate, is used).
+const FIXED_YARDSTICK: f64 = 1e-3;
+
 /// Substeps between Jacobian evaluations in fixed-step mode (and one at the start of every
 /// call: the stiffness of the thread curves grows by orders of magnitude over the ramp).
 pub const FIXED_JACOBIAN_EVERY: u64 = 50;
@@ -504,6 +508,11 @@ pub(crate) struct Esdirk {
     /// The h gamma the factorization is of (NaN: none) and the last Newton rate (eta memory).
     factored: f64,
     rate: f64,
+    /// Fixed-step mode: the largest contraction rate of the last Newton iteration over the
+    /// last call and over the call before (at or above 1: the fixed count does not converge;
+    /// scratch, a diagnostic).
+    pub unconverged: f64,
+    pub previous_unconverged: f64,
     // Scratch.
     lu: BlockLu,
     lu_valid: bool,
@@ -563,6 +572,8 @@ impl Esdirk {
             jac_stale: true,
             factored: f64::NAN,
             rate: 1.0,
+            unconverged: 0.0,
+            previous_unconverged: 0.0,
             lu: BlockLu::default(),
             lu_valid: false,
             k: Vec::new(),
@@ -654,8 +665,12 @@ impl Esdirk {
     }
 
     #[allow(clippy::needless_range_loop)] // columns indexed with the state
-    /// Finite-difference Jacobian at (t, y) with f(t, y) in `f0`, into the block layout; a
-    /// coupling between blocks found in it turns the structure dense (and evaluates again).
+    /// Finite-difference Jacobian at (t, y) with f(t, y) in `f0`, into the block layout. The
+    /// border's columns take one evaluation each; a block's columns, when the system offers
+    /// [`OdeSystem::rhs_block`], one evaluation of that block's terms each (a roller's share of
+    /// the cost), else one full evaluation each. A coupling between blocks found in it turns
+    /// the structure dense (and evaluates again).
+    #[allow(clippy::needless_range_loop)] // columns indexed with the state
     fn jacobian<S: OdeSystem>(&mut self, sys: &S, t: f64, y: &[f64]) -> bool {
         let n = sys.dim();
         loop {
@@ -667,14 +682,22 @@ impl Esdirk {
             let s = st.border.len();
             let mut coupled = false;
             self.work[..n].copy_from_slice(&y[..n]);
+            // Block 0's own terms at y: whether the system offers them, and block 0's base.
+            let masked = !st.blocks.is_empty() && sys.rhs_block(0, t, &y[..n], &mut self.base[..n]);
+            let mut evaluations = masked as u64;
             for j in 0..n {
+                let (bj, lj) = st.owner[j];
+                if masked && bj != usize::MAX {
+                    continue;
+                }
                 let yj = y[j];
-                let dh = 1e-7 * yj.abs().max(1e-7);
+                // sqrt(eps) times the state's magnitude or, for a small one, its scale (a floor
+                // of 1e-14 left a rate's damping force at rounding level).
+                let dh = 1.5e-8 * yj.abs().max(self.nominal[j]);
                 self.work[j] = yj + dh;
                 sys.rhs(t, &self.work[..n], &mut self.f[..n]);
+                evaluations += 1;
                 self.work[j] = yj;
-                let (bj, lj) = st.owner[j];
-                // Rows of each block.
                 for (k, &(start, len)) in st.blocks.iter().enumerate() {
                     let o = self.jac.offsets[k];
                     let lda = len + s;
@@ -694,7 +717,40 @@ impl Esdirk {
                     self.jac.values[bo + r * n + j] = (self.f[gi] - self.f0[gi]) / dh;
                 }
             }
-            self.counters.rhs_evaluations += n as u64;
+            if masked {
+                for (k, &(start, len)) in st.blocks.iter().enumerate() {
+                    if k > 0 {
+                        sys.rhs_block(k, t, &self.work[..n], &mut self.base[..n]);
+                        evaluations += 1;
+                    }
+                    let o = self.jac.offsets[k];
+                    let lda = len + s;
+                    for lj in 0..len {
+                        let j = start + lj;
+                        let yj = y[j];
+                        let dh = 1.5e-8 * yj.abs().max(self.nominal[j]);
+                        self.work[j] = yj + dh;
+                        sys.rhs_block(k, t, &self.work[..n], &mut self.f[..n]);
+                        evaluations += 1;
+                        self.work[j] = yj;
+                        for (q, &(qs, ql)) in st.blocks.iter().enumerate() {
+                            for i in 0..ql {
+                                let d = (self.f[qs + i] - self.base[qs + i]) / dh;
+                                if q == k {
+                                    self.jac.values[o + i * lda + lj] = d;
+                                } else if d != 0.0 {
+                                    coupled = true;
+                                }
+                            }
+                        }
+                        let bo = self.jac.border_offset;
+                        for (r, &gi) in st.border.iter().enumerate() {
+                            self.jac.values[bo + r * n + j] = (self.f[gi] - self.base[gi]) / dh;
+                        }
+                    }
+                }
+            }
+            self.counters.rhs_evaluations += evaluations;
             self.jacobians += 1;
             self.jac_stale = false;
             self.lu_valid = false;
@@ -819,6 +875,11 @@ impl Esdirk {
                 return Newton::Failed { non_finite: true };
             }
             if fixed {
+                // The contraction of the last iteration against the one before.
+                if it + 1 == max_iter && it > 0 {
+                    eta = norm / previous;
+                }
+                previous = norm;
                 continue;
             }
             if it > 0 {
@@ -844,7 +905,14 @@ impl Esdirk {
             previous = norm;
         }
         if fixed {
-            Newton::Converged { rate: 0.0 }
+            // The last contraction rate: at or above 1 the fixed count does not converge.
+            Newton::Converged {
+                rate: if max_iter > 1 && previous > 1e-12 {
+                    eta
+                } else {
+                    0.0
+                },
+            }
         } else {
             Newton::Failed { non_finite: false }
         }
@@ -1096,6 +1164,8 @@ impl Esdirk {
         }
         sys.rhs(t0, &y[..n], &mut self.f0[..n]);
         self.counters.rhs_evaluations += 1;
+        self.previous_unconverged = self.unconverged;
+        self.unconverged = 0.0;
         for i in 0..steps {
             let t = t0 + i as f64 * hs;
             let t_end = if i + 1 == steps {
@@ -1107,8 +1177,13 @@ impl Esdirk {
             if i.is_multiple_of(FIXED_JACOBIAN_EVERY) && !self.jacobian(sys, t, y) {
                 return Err(fail(t, i, FailureCause::NonFiniteState { h }));
             }
-            let ok = self.attempt(sys, t, h, y, 1.0, Some(newton)).is_ok()
-                && self.z[..n].iter().all(|v| v.is_finite());
+            let ok = match self.attempt(sys, t, h, y, FIXED_YARDSTICK, Some(newton)) {
+                Ok((_, last_increment)) => {
+                    self.unconverged = self.unconverged.max(last_increment);
+                    self.z[..n].iter().all(|v| v.is_finite())
+                }
+                Err(_) => false,
+            };
             if !ok {
                 return Err(fail(t, i, FailureCause::NonFiniteState { h }));
             }
@@ -1120,6 +1195,68 @@ impl Esdirk {
         }
         Ok(steps)
     }
+}
+
+/// The Jacobian of `sys` at (t, y) as the implicit methods evaluate it (block by block where
+/// the system offers its blocks' own terms) and by plain finite differences over every column,
+/// both dense row-major: for tests of a system's block structure.
+#[doc(hidden)]
+pub(crate) fn jacobians_both_ways<S: OdeSystem + Nominal>(
+    sys: &S,
+    t: f64,
+    y: &[f64],
+) -> (Vec<f64>, Vec<f64>, bool) {
+    /// The same system without its blocks' own terms.
+    struct Plain<'a, S>(&'a S);
+    impl<S: OdeSystem> OdeSystem for Plain<'_, S> {
+        fn dim(&self) -> usize {
+            self.0.dim()
+        }
+        fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+            self.0.rhs(t, y, dy)
+        }
+        fn block(&self, k: usize) -> Option<(usize, usize)> {
+            self.0.block(k)
+        }
+    }
+    impl<S: Nominal> Nominal for Plain<'_, S> {
+        fn nominal(&self, i: usize) -> f64 {
+            self.0.nominal(i)
+        }
+    }
+    fn dense<S: OdeSystem + Nominal>(sys: &S, t: f64, y: &[f64]) -> (Vec<f64>, bool) {
+        let n = sys.dim();
+        let mut e = Esdirk::default();
+        e.fit_to(sys);
+        sys.rhs(t, y, &mut e.f0);
+        assert!(e.jacobian(sys, t, y));
+        let st = &e.structure;
+        let s = st.border.len();
+        let mut out = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                let (bi, li) = st.owner[i];
+                let (bj, lj) = st.owner[j];
+                out[i * n + j] = if bi == usize::MAX {
+                    e.jac.values[e.jac.border_offset + li * n + j]
+                } else {
+                    let (_, len) = st.blocks[bi];
+                    let row = e.jac.offsets[bi] + li * (len + s);
+                    if bj == usize::MAX {
+                        e.jac.values[row + len + lj]
+                    } else if bj == bi {
+                        e.jac.values[row + lj]
+                    } else {
+                        0.0
+                    }
+                };
+            }
+        }
+        (out, e.dense)
+    }
+    let (a, dense_a) = dense(sys, t, y);
+    let (b, _) = dense(&Plain(sys), t, y);
+    (a, b, dense_a)
 }
 
 #[cfg(test)]

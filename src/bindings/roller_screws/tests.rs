@@ -609,6 +609,7 @@ fn fixed_step_implicit_profile_is_stable_over_the_default_experiment() {
         let mut out = Vec::new();
         for k in 1..=200 {
             m.step(k as f64 * 1e-3).unwrap();
+            assert_eq!(warnings_with(&m.take_notes(), "do not converge"), 0);
             out.push((
                 m.values.transmission.transmission_error,
                 m.values.stage.thread_axial_force,
@@ -638,6 +639,26 @@ fn fixed_step_implicit_profile_is_stable_over_the_default_experiment() {
     assert_eq!(solver.step_count, 200);
     assert_eq!(solver.jacobian_evaluations, 200);
     assert!(solver.factorizations <= 200);
+    // At roller level two Newton iterations do not hold the friction and contacts even at
+    // 2e-5 s substeps (the run diverges within a few ms; measured contraction rates 0.1, 0.1,
+    // 1.3, 26 in the first four communication steps, the lumped model's 1.3 in its first and
+    // below 0.7 after): the FMU says so before it fails.
+    let mut m = Model::<inv::Values>::new();
+    m.values.dynamics.model = 1;
+    m.values.solver.method = 5;
+    m.values.solver.fixed_step = 2e-5;
+    m.initialize(0.0).unwrap();
+    let mut notes = Vec::new();
+    let mut failed = false;
+    for k in 1..=200 {
+        failed = m.step(k as f64 * 1e-3).is_err();
+        notes.extend(m.take_notes());
+        if failed {
+            break;
+        }
+    }
+    assert_eq!(warnings_with(&notes, "do not converge"), 1, "{notes:?}");
+    eprintln!("roller level, fixed-step implicit at 2e-5 s: failed {failed}; {notes:?}");
 }
 
 /// The adaptive implicit method at roller level keeps its Jacobian in the state: a state
@@ -663,6 +684,94 @@ fn implicit_roller_level_restores_bit_identically_with_its_jacobian() {
         a.values.solver.jacobian_evaluations,
         b.values.solver.jacobian_evaluations
     );
+}
+
+/// RK4 says when its fixed step is beyond its stability limit: the lumped real-time profile at
+/// its default 2e-5 s stays within it over the whole default experiment, the roller level at
+/// 1e-5 s does not (its fastest modes, the rollers' contact-damped axial and radial motion,
+/// near 7e5 1/s, allow about 4e-6 s) and is warned about once, naming the step and the limit.
+#[test]
+fn rk4_warns_once_beyond_its_stability_limit() {
+    let mut m = lumped::<inv::Values>();
+    m.values.solver.method = 1;
+    m.initialize(0.0).unwrap();
+    let notes = run_collecting(&mut m, 0.2, 1e-3);
+    assert_eq!(warnings_with(&notes, "stability limit"), 0, "{notes:?}");
+    let mut m = roller::<inv::Values>(1);
+    m.values.solver.method = 1;
+    m.values.solver.fixed_step = 1e-5;
+    m.initialize(0.0).unwrap();
+    let mut notes = Vec::new();
+    for k in 1..=30 {
+        let r = m.step(k as f64 * 1e-3);
+        notes.extend(m.take_notes());
+        if r.is_err() {
+            break;
+        }
+    }
+    assert_eq!(warnings_with(&notes, "stability limit"), 1, "{notes:?}");
+    let text = notes
+        .iter()
+        .find_map(|n| match n {
+            Note::Warning(t) if t.contains("stability limit") => Some(t.clone()),
+            _ => None,
+        })
+        .unwrap();
+    assert!(text.contains("solver.fixedStep = 0.00001 s"), "{text}");
+    // The limit it names lies where the explicit method is known to hold (4e-6 s: stable
+    // after the ramp, 5e-6 s: diverges with the flank friction).
+    let limit: f64 = text
+        .split("limit about ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap();
+    eprintln!("RK4 stability limit at roller level: {limit:e} s");
+    assert!(limit > 1e-6 && limit < 1e-5, "{limit}");
+    // 5e-6 s is beyond it from the start; 1e-6 s stays within it throughout (the estimate
+    // peaks near 1.4e6 1/s during the ramp: a limit of 1.9e-6 s, where 2e-6 s is warned about;
+    // power iteration on a non-normal Jacobian may err high, so the warning errs on the safe
+    // side).
+    for (h, warnings) in [(5e-6, 1), (1e-6, 0)] {
+        let mut m = roller::<inv::Values>(1);
+        m.values.solver.method = 1;
+        m.values.solver.fixed_step = h;
+        m.initialize(0.0).unwrap();
+        let mut notes = Vec::new();
+        for k in 1..=120 {
+            let r = m.step(k as f64 * 1e-3);
+            notes.extend(m.take_notes());
+            if r.is_err() {
+                break;
+            }
+        }
+        let found = warnings_with(&notes, "stability limit");
+        eprintln!("fixedStep {h:e}: {found} warning(s) {notes:?}");
+        assert_eq!(found, warnings, "fixedStep {h}");
+    }
+}
+
+/// The implicit methods differentiate the roller level roller by roller (each roller's own
+/// contacts, the border's columns by full evaluations): the same Jacobian as plain finite
+/// differences over every column, to finite-difference accuracy, with the rollers coupled to
+/// one another through the border only (the declared structure holds), mid-ramp and after.
+#[test]
+fn the_roller_by_roller_jacobian_is_the_full_one() {
+    for model in [1, 2] {
+        let mut m = Model::<inv::Values>::new();
+        m.values.dynamics.model = model;
+        m.initialize(0.0).unwrap();
+        for t in [0.05, 0.15] {
+            run(&mut m, t, 1e-3);
+            let held = Model::<inv::Values>::held(&m.values);
+            let (worst, structured) = m.sim.as_ref().unwrap().jacobian_check(&held).unwrap();
+            eprintln!(
+                "model {model} at {t} s: largest difference {worst:e} of the row's largest entry"
+            );
+            assert!(structured, "model {model}: rollers coupled directly");
+            assert!(worst < 1e-5, "model {model} at {t} s: {worst:e}");
+        }
+    }
 }
 
 // ---- Roller level (dynamics.model 1 and 2) ----
