@@ -21,8 +21,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from experiments import ROOT, DOC, rewrite_blocks  # noqa: E402
 
 JSON = DOC / "benchmarks.json"
-# The hand-written section of benchmarks.md that follows the generated blocks.
-RHS_SECTION = "## Cost of one right-hand-side evaluation"
+# The hand-written sections of benchmarks.md that follow the generated blocks (`cargo bench
+# --bench rhs`, `cargo bench --bench states`): a rewrite keeps them, from the first on.
+KEPT = ("## Cost of one right-hand-side evaluation", "## FMU states and outputs")
 
 # `cargo bench --bench speed` rows (tests/bench/speed.rs)
 ROW = re.compile(
@@ -217,11 +218,12 @@ def main():
             f"{'FAILED' if r['failed'] else format(r['rt'], '.2f') + '×'} | {r['rhs'] / sim:.3g} | {r['jac'] / sim:.3g} | "
             f"{r['te']:.4f} um | {r['eff']:.1e} | {r['fs']:.1e} | {r['fn']:.1e} | {r['energy']:.1e} |")
     perf = "\n".join(lines)
-    # The sections after the generated blocks (from RHS_SECTION on, written by hand from
-    # `cargo bench --bench rhs`) are kept as they are.
-    old = (DOC / "benchmarks.md").read_text() if (DOC / "benchmarks.md").exists() else ""
-    kept = old[old.index(RHS_SECTION):] if RHS_SECTION in old else ""
-    (DOC / "benchmarks.md").write_text(
+    # The sections written by hand below the generated ones (from the first of KEPT on).
+    doc = DOC / "benchmarks.md"
+    before = doc.read_text() if doc.exists() else ""
+    starts = [before.index(k) for k in KEPT if k in before]
+    kept = before[min(starts):] if starts else ""
+    doc.write_text(
         "# Benchmarks\n\nWritten by `python fmu-pack/bench.py`.\n\n" + perf + "\n\n## Raw outputs\n\n"
         + "\n".join("```\n" + r.rstrip() + "\n```\n" for r in raw) + ("\n" + kept if kept else ""))
     blocks = {"performance": perf}

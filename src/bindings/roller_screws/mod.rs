@@ -18,7 +18,7 @@ pub mod mechanisms;
 pub use physics::{contact, drivetrain, elastic, gear, kinematics, ramp, rollers, threads};
 
 use crate::generated::groups;
-use crate::variables::{Causality, Store, VarType};
+use crate::variables::{Causality, Slot, Store, Value};
 use drivetrain::{Snapshot, MAX_STAGES};
 use kinematics::RollerSpeeds;
 use physics::envelope::{self, EndStops};
@@ -28,6 +28,7 @@ use physics::simulation::{
     StageRollerOutputs, StageSetup,
 };
 use rollers::ThreadSideForces;
+use std::sync::Arc;
 
 pub use crate::fmi::adapter::Note;
 use crate::fmi::adapter::{FmuModel, LimitNames};
@@ -262,6 +263,10 @@ const WARNINGS: usize = 10;
 pub struct Model<V: Mechanism> {
     pub values: V,
     sim: Option<Simulation>,
+    /// The bits of every parameter (causality parameter) when the simulation's plant was
+    /// built (empty before initialization), shared by the model's clones: a state restored
+    /// with exactly these parameters shares the plant instead of building it again.
+    plant_parameters: Arc<Vec<u64>>,
     warned: [bool; WARNINGS],
     notes: Vec<Note>,
 }
@@ -271,6 +276,7 @@ impl<V: Mechanism> Default for Model<V> {
         Self {
             values: V::default(),
             sim: None,
+            plant_parameters: Arc::new(Vec::new()),
             warned: [false; WARNINGS],
             notes: Vec::new(),
         }
@@ -598,18 +604,31 @@ impl<V: Mechanism> Model<V> {
         Ok(notes)
     }
 
+    /// Every real parameter and input finite.
+    fn validate_finite(&self) -> Result<(), String> {
+        let (mut k, mut first) = (0, None);
+        self.values.visit(|x, causality| {
+            if let Value::Real(a) = x {
+                if !a.is_finite() && causality != Causality::Output && first.is_none() {
+                    first = Some(k);
+                }
+            }
+            k += 1;
+        });
+        match first {
+            Some(k) => {
+                let info = &V::variables()[k];
+                let x = self.values.real(info.vr).unwrap_or(f64::NAN);
+                Err(format!("{} is not finite ({x})", info.name))
+            }
+            None => Ok(()),
+        }
+    }
+
     /// Every real parameter and input finite; drive, load, ramp, solver and contact laws.
     fn validate_globals(&self) -> Result<(), String> {
         let v = &self.values;
-        for info in V::variables() {
-            if info.ty != VarType::Real || info.causality == Causality::Output {
-                continue;
-            }
-            let x = v.real(info.vr).unwrap_or(f64::NAN);
-            if !x.is_finite() {
-                return Err(format!("{} is not finite ({x})", info.name));
-            }
-        }
+        self.validate_finite()?;
         positive("load.mass", v.load().mass)?;
         let d = v.dynamics();
         if ModelKind::from_code(d.model).is_none() {
@@ -978,6 +997,7 @@ impl<V: Mechanism> Model<V> {
         self.update_calculated();
         sim.initialize(&Self::held(&self.values), start_time);
         self.sim = Some(sim);
+        self.plant_parameters = Arc::new(Self::parameter_bits(&self.values));
         self.update_outputs();
         Ok(notes)
     }
@@ -1426,26 +1446,32 @@ impl<V: Mechanism> Model<V> {
         });
     }
 
-    /// Appends the complete model state (every variable, the warnings, the simulation).
+    /// Appends the complete model state: every variable that differs from its start value
+    /// (a bitmap over the table, then those values in table order; the others are the start
+    /// values a new model has), the warnings, the simulation.
     pub fn save(&self, out: &mut Vec<u8>) {
-        let vars = V::variables();
-        out.extend_from_slice(&(vars.len() as u32).to_le_bytes());
-        for info in vars {
-            match info.ty {
-                VarType::Real => out.extend_from_slice(
-                    &self
-                        .values
-                        .real(info.vr)
-                        .unwrap_or(0.0)
-                        .to_bits()
-                        .to_le_bytes(),
-                ),
-                VarType::Integer => {
-                    out.extend_from_slice(&self.values.integer(info.vr).unwrap_or(0).to_le_bytes())
+        let n = V::variables().len();
+        out.extend_from_slice(&(n as u32).to_le_bytes());
+        let map = out.len();
+        out.resize(map + n.div_ceil(8), 0);
+        let mut start = Vec::with_capacity(n);
+        V::default().visit(|x, _| start.push(x));
+        let mut k = 0;
+        self.values.visit(|x, _| {
+            let differs = match (x, start[k]) {
+                (Value::Real(a), Value::Real(b)) => a.to_bits() != b.to_bits(),
+                (a, b) => a != b,
+            };
+            if differs {
+                match x {
+                    Value::Real(a) => out.extend_from_slice(&a.to_bits().to_le_bytes()),
+                    Value::Integer(i) => out.extend_from_slice(&i.to_le_bytes()),
+                    Value::Boolean(b) => out.push(b as u8),
                 }
-                VarType::Boolean => out.push(self.values.boolean(info.vr).unwrap_or(false) as u8),
+                out[map + k / 8] |= 1 << (k % 8);
             }
-        }
+            k += 1;
+        });
         out.push(self.sim.is_some() as u8);
         for w in self.warned {
             out.push(w as u8);
@@ -1455,8 +1481,36 @@ impl<V: Mechanism> Model<V> {
         }
     }
 
-    /// Restores a state written by [`Model::save`]; on error `self` is unchanged.
+    /// Restores a state written by [`Model::save`]; on error `self` is unchanged. The plant
+    /// is shared with `self`'s when the state's parameters are the ones it was built from
+    /// ([`Model::restored`]).
     pub fn load(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
+        *self = self.restored(bytes)?;
+        Ok(())
+    }
+
+    /// The bits of every parameter (causality parameter), in table order: what the built
+    /// plant is a function of.
+    fn parameter_bits(v: &V) -> Vec<u64> {
+        let mut bits = Vec::with_capacity(V::variables().len());
+        v.visit(|x, causality| {
+            if causality == Causality::Parameter {
+                bits.push(match x {
+                    Value::Real(a) => a.to_bits(),
+                    Value::Integer(i) => i as u32 as u64,
+                    Value::Boolean(b) => b as u64,
+                });
+            }
+        });
+        bits
+    }
+
+    /// A model from a state written by [`Model::save`]. The elastic thread model and the
+    /// roller parameters are a function of the parameters: when the state's parameters are
+    /// bitwise those `self`'s plant was built from (and give an equal assembly), the new
+    /// model shares `self`'s built plant; otherwise the plant is built from the restored
+    /// parameters (milliseconds). Either way the restored parameters decide.
+    pub fn restored(&self, bytes: &mut &[u8]) -> Result<Self, String> {
         let mut m = Self::new();
         m.load_values(bytes)?;
         let mut flag = |name: &str| -> Result<bool, String> {
@@ -1471,17 +1525,34 @@ impl<V: Mechanism> Model<V> {
             m.warned[w] = flag("warning")?;
         }
         if initialized {
-            // The thread model is a function of the parameters: rebuilt, not stored.
-            m.validate()
-                .map_err(|e| format!("restored parameters are invalid: {e}"))?;
-            let mut sim = Simulation::new(Self::assembly(&m.values), Self::settings(&m.values))?;
+            let invalid = |e: String| format!("restored parameters are invalid: {e}");
+            let settings = Self::settings(&m.values);
+            let same = self.sim.as_ref().filter(|s| {
+                Self::parameter_bits(&m.values) == *self.plant_parameters
+                    && *s.assembly() == Self::assembly(&m.values)
+            });
+            let mut sim = match same {
+                Some(s) => {
+                    // The parameters were validated when this plant was built from them;
+                    // validation reads nothing else but that every Real is finite.
+                    m.validate_finite().map_err(invalid)?;
+                    m.plant_parameters = Arc::clone(&self.plant_parameters);
+                    s.on_same_plant(settings)
+                }
+                None => {
+                    m.validate().map_err(invalid)?;
+                    m.plant_parameters = Arc::new(Self::parameter_bits(&m.values));
+                    Simulation::new(Self::assembly(&m.values), settings)?
+                }
+            };
             sim.load(bytes)?;
             m.sim = Some(sim);
         }
-        *self = m;
-        Ok(())
+        Ok(m)
     }
 
+    /// Reads the variables [`Model::save`] wrote into a new model (which holds the start
+    /// values of the variables the state leaves out).
     fn load_values(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
         let vars = V::variables();
         let n = take_u32(bytes)? as usize;
@@ -1491,22 +1562,37 @@ impl<V: Mechanism> Model<V> {
                 vars.len()
             ));
         }
-        for info in vars {
-            match info.ty {
-                VarType::Real => {
-                    *self.values.real_mut(info.vr).ok_or("bad table")? = take_f64(bytes)?
-                }
-                VarType::Integer => {
-                    *self.values.integer_mut(info.vr).ok_or("bad table")? = take_u32(bytes)? as i32
-                }
-                VarType::Boolean => {
-                    let b = take_u8(bytes)?;
-                    if b > 1 {
-                        return Err(format!("bad boolean {b} for {}", info.name));
-                    }
-                    *self.values.boolean_mut(info.vr).ok_or("bad table")? = b == 1;
-                }
+        if bytes.len() < n.div_ceil(8) {
+            return Err("state is truncated".into());
+        }
+        let (map, rest) = bytes.split_at(n.div_ceil(8));
+        *bytes = rest;
+        if !n.is_multiple_of(8) && map[n / 8] >> (n % 8) != 0 {
+            return Err("state's variable map is corrupt".into());
+        }
+        let mut k = 0;
+        let mut failed = None;
+        self.values.visit_mut(|slot| {
+            let present = map[k / 8] & (1 << (k % 8)) != 0;
+            k += 1;
+            if !present || failed.is_some() {
+                return;
             }
+            let r = match slot {
+                Slot::Real(p) => take_f64(bytes).map(|x| *p = x),
+                Slot::Integer(p) => take_u32(bytes).map(|x| *p = x as i32),
+                Slot::Boolean(p) => take_u8(bytes).and_then(|b| match b {
+                    0 | 1 => {
+                        *p = b == 1;
+                        Ok(())
+                    }
+                    _ => Err(format!("bad boolean {b} for {}", vars[k - 1].name)),
+                }),
+            };
+            failed = r.err();
+        });
+        if let Some(e) = failed {
+            return Err(e);
         }
         Ok(())
     }
@@ -1577,6 +1663,9 @@ impl<V: Mechanism> FmuModel for Model<V> {
     }
     fn load(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
         Model::load(self, bytes)
+    }
+    fn restore(&self, bytes: &mut &[u8]) -> Result<Box<dyn FmuModel>, String> {
+        Ok(Box::new(self.restored(bytes)?))
     }
     fn take_notes(&mut self) -> Vec<Note> {
         Model::take_notes(self)

@@ -5,6 +5,7 @@ use super::*;
 use crate::generated::{
     inverted_roller_screw as inv, roller_screw as std_, two_stage_roller_screw as two,
 };
+use crate::variables::VarType;
 use approx::assert_relative_eq;
 use std::f64::consts::PI;
 
@@ -1166,6 +1167,151 @@ fn roller_level_save_and_load_continue_bit_identically() {
         };
         assert_eq!(bits(&a), bits(&b));
     }
+}
+
+/// The generated in-order walks (`visit`, `visit_mut`) agree with the table and with the
+/// value-reference access, for every FMU.
+#[test]
+fn visits_walk_the_table_in_order() {
+    fn check<V: Mechanism>() {
+        let mut v = V::default();
+        // Distinct values through the value references, read back through the walks.
+        let vars = V::variables();
+        for (k, info) in vars.iter().enumerate() {
+            match info.ty {
+                VarType::Real => *v.real_mut(info.vr).unwrap() = k as f64 + 0.5,
+                VarType::Integer => *v.integer_mut(info.vr).unwrap() = k as i32,
+                VarType::Boolean => *v.boolean_mut(info.vr).unwrap() = k % 2 == 1,
+            }
+        }
+        let mut k = 0;
+        v.visit(|x, causality| {
+            let info = &vars[k];
+            assert_eq!(causality, info.causality, "{}", info.name);
+            let expected = match info.ty {
+                VarType::Real => Value::Real(k as f64 + 0.5),
+                VarType::Integer => Value::Integer(k as i32),
+                VarType::Boolean => Value::Boolean(k % 2 == 1),
+            };
+            assert_eq!(x, expected, "{}", info.name);
+            k += 1;
+        });
+        assert_eq!(k, vars.len());
+        let mut k = 0usize;
+        v.visit_mut(|slot| {
+            match slot {
+                Slot::Real(p) => *p = -(k as f64),
+                Slot::Integer(p) => *p = -(k as i32),
+                Slot::Boolean(p) => *p = k.is_multiple_of(2),
+            }
+            k += 1;
+        });
+        for (k, info) in vars.iter().enumerate() {
+            match info.ty {
+                VarType::Real => assert_eq!(v.real(info.vr), Some(-(k as f64))),
+                VarType::Integer => assert_eq!(v.integer(info.vr), Some(-(k as i32))),
+                VarType::Boolean => assert_eq!(v.boolean(info.vr), Some(k.is_multiple_of(2))),
+            }
+        }
+    }
+    check::<inv::Values>();
+    check::<std_::Values>();
+    check::<two::Values>();
+}
+
+/// A restored state shares the built plant (elastic thread model, roller parameters) of the
+/// model it is restored into exactly when its parameters are bitwise the ones that plant was
+/// built from; otherwise the plant is built from the state's parameters. Either way the
+/// restored model continues as the saved one does, bit for bit (compared through the saved
+/// bytes: every variable and the whole simulation state).
+#[test]
+fn restored_states_share_the_plant_only_with_the_same_parameters() {
+    let saved = |m: &Model<inv::Values>| {
+        let mut bytes = Vec::new();
+        m.save(&mut bytes);
+        bytes
+    };
+    let plant = |m: &Model<inv::Values>, n: &Model<inv::Values>| {
+        m.simulation()
+            .unwrap()
+            .shares_plant(n.simulation().unwrap())
+    };
+    let mut a = roller::<inv::Values>(1);
+    a.initialize(0.0).unwrap();
+    run(&mut a, 0.01, 1e-4);
+    let bytes = saved(&a);
+
+    // Into the model it came from: the plant is shared, nothing rebuilt.
+    let mut b = a.restored(&mut bytes.as_slice()).unwrap();
+    assert!(plant(&b, &a));
+    assert_eq!(saved(&b), bytes);
+
+    // Into a model built with another load mass and fewer engaged threads (another thread
+    // model): the state's parameters win and the plant is built from them.
+    let mut other = roller::<inv::Values>(1);
+    other.values.load.mass = 8.0;
+    other.values.stage.engaged_threads = 10;
+    other.initialize(0.0).unwrap();
+    run(&mut other, 0.01, 1e-4);
+    let mut c = other.restored(&mut bytes.as_slice()).unwrap();
+    assert!(!plant(&c, &other));
+    assert_eq!(c.values.load.mass, 5.0);
+    assert_eq!(c.values.stage.engaged_threads, 12);
+    assert_eq!(saved(&c), bytes);
+    // The other parameters do change the run (a plant wrongly shared would show below).
+    assert_ne!(
+        other.values.stage.thread_axial_force.to_bits(),
+        a.values.stage.thread_axial_force.to_bits()
+    );
+
+    // A tunable parameter changed since the plant was built: not those parameters, so the
+    // plant is built again (conservative: the rule is the exact parameters).
+    let mut tuned = a.clone();
+    tuned.values.strength.required_safety_factor += 0.5;
+    let d = a.restored(&mut saved(&tuned).as_slice()).unwrap();
+    assert!(!plant(&d, &a));
+
+    // Into a model never initialized (no plant to share): built, and the same state.
+    let fresh = roller::<inv::Values>(1);
+    let mut e = fresh.restored(&mut bytes.as_slice()).unwrap();
+    assert_eq!(saved(&e), bytes);
+
+    for m in [&mut a, &mut b, &mut c, &mut e] {
+        run(m, 0.015, 1e-4);
+    }
+    let end = saved(&a);
+    assert_ne!(end, bytes);
+    assert_eq!(saved(&b), end, "restored sharing the plant");
+    assert_eq!(saved(&c), end, "restored into a model of other parameters");
+    assert_eq!(saved(&e), end, "restored into a new model");
+
+    // Non-finite values are refused on both paths: an input (the parameters being those of
+    // a's plant, it would share it) and a parameter (it would be built).
+    let mut bad = a.clone();
+    bad.values.load.force = f64::NAN;
+    let e = a.restored(&mut saved(&bad).as_slice()).err().unwrap();
+    assert!(e.contains("load.force is not finite"), "{e}");
+    let mut bad = a.clone();
+    bad.values.stage.pitch = f64::INFINITY;
+    let e = a.restored(&mut saved(&bad).as_slice()).err().unwrap();
+    assert!(e.contains("pitch is not finite"), "{e}");
+
+    // A state whose variable map claims one more value is refused (it runs out of bytes),
+    // as is one that claims one fewer (bytes left over or misread flags).
+    let map = 4; // after the table length
+    let mut more = bytes.clone();
+    let k = (0..inv::VARIABLES.len())
+        .find(|&k| more[map + k / 8] & (1 << (k % 8)) == 0)
+        .unwrap();
+    more[map + k / 8] |= 1 << (k % 8);
+    assert!(a.restored(&mut more.as_slice()).is_err());
+    let mut fewer = bytes.clone();
+    let k = (0..inv::VARIABLES.len())
+        .find(|&k| fewer[map + k / 8] & (1 << (k % 8)) != 0)
+        .unwrap();
+    fewer[map + k / 8] &= !(1 << (k % 8));
+    let mut rest = fewer.as_slice();
+    assert!(a.restored(&mut rest).is_err() || !rest.is_empty());
 }
 
 #[test]
