@@ -1159,25 +1159,18 @@ impl Esdirk {
         self.fit_to(sys);
         let co = self.tableau.coefficients();
         // Equal substeps, a hair of rounding in t1 - t0 not counted as one more.
-        let steps = crate::integrator::Rk4::substeps((t1 - t0) * (1.0 - 1e-12), max_step);
-        let hs = (t1 - t0) / steps as f64;
+        let (steps, hs) = crate::integrator::Rk4::plan(
+            t0,
+            t1,
+            (t1 - t0) * (1.0 - 1e-12),
+            max_step,
+            max_substeps,
+        )?;
         let fail = |t: f64, done: u64, cause: FailureCause| StepFailure {
             last_good_time: t,
             substeps_done: done,
             cause,
         };
-        if steps > max_substeps {
-            return Err(fail(
-                t0,
-                0,
-                FailureCause::WorkLimit {
-                    steps,
-                    rhs_evaluations: 0,
-                    limit: max_substeps,
-                    h: hs,
-                },
-            ));
-        }
         sys.rhs(t0, &y[..n], &mut self.f0[..n]);
         self.counters.rhs_evaluations += 1;
         self.previous_unconverged = self.unconverged;

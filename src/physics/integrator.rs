@@ -209,6 +209,34 @@ impl Rk4 {
         }
     }
 
+    /// The equal substeps of a fixed-step call from `t0` to `t1`, counted from `span` (t1 -
+    /// t0, or a hair less where rounding must not add one): their number and length, or the
+    /// refusal, before any work, of a call that needs more than `max_substeps`
+    /// ([`FailureCause::WorkLimit`]): its cost is known in advance.
+    pub(crate) fn plan(
+        t0: f64,
+        t1: f64,
+        span: f64,
+        max_step: f64,
+        max_substeps: u64,
+    ) -> Result<(u64, f64), StepFailure> {
+        let steps = Self::substeps(span, max_step);
+        let hs = (t1 - t0) / steps as f64;
+        if steps > max_substeps {
+            return Err(StepFailure {
+                last_good_time: t0,
+                substeps_done: 0,
+                cause: FailureCause::WorkLimit {
+                    steps,
+                    rhs_evaluations: 0,
+                    limit: max_substeps,
+                    h: hs,
+                },
+            });
+        }
+        Ok((steps, hs))
+    }
+
     /// Advance `y` from `t0` to exactly `t1`; returns the substeps taken.
     /// Without an observer: the tests' entry.
     #[cfg(test)]
@@ -252,21 +280,7 @@ impl Rk4 {
                 &mut self.start,
             ],
         );
-        let h_total = t1 - t0;
-        let steps = Self::substeps(h_total, max_step);
-        let hs = h_total / steps as f64;
-        if steps > max_substeps {
-            return Err(StepFailure {
-                last_good_time: t0,
-                substeps_done: 0,
-                cause: FailureCause::WorkLimit {
-                    steps,
-                    rhs_evaluations: 0,
-                    limit: max_substeps,
-                    h: hs,
-                },
-            });
-        }
+        let (steps, hs) = Self::plan(t0, t1, t1 - t0, max_step, max_substeps)?;
         let clock = deadline(max_wall_time);
         for i in 0..steps {
             let t = t0 + i as f64 * hs;

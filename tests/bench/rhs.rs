@@ -25,6 +25,8 @@
 //!   built with symbols, `CARGO_PROFILE_BENCH_STRIP=none`, then Ir / n);
 //! - `RHS_BENCH_REPEATS=<k>`: k repeats (default 5).
 
+#[path = "machine.rs"]
+mod machine;
 use rollerscrew::bindings::roller_screws::{Mechanism, Model};
 use rollerscrew::generated::{
     inverted_roller_screw as inv, roller_screw as std_rs, two_stage_roller_screw as two,
@@ -191,13 +193,7 @@ fn case<V: Mechanism>(key: &str, model: i32, method: i32) -> Figures {
 }
 
 fn main() {
-    let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
-    let cpu = cpuinfo
-        .lines()
-        .find(|l| l.starts_with("model name"))
-        .and_then(|l| l.split(':').nth(1))
-        .map(|s| s.trim().to_string())
-        .unwrap_or_else(|| "unknown CPU".into());
+    let (cpu, _) = machine::cpu();
     let only: Option<Vec<String>> = std::env::var("RHS_BENCH_CASES")
         .ok()
         .map(|s| s.split(',').map(|c| c.trim().to_string()).collect());

@@ -23,6 +23,8 @@
 //! Jacobian evaluations of the implicit methods. The accuracy of each setting against a
 //! tight reference run is `cargo bench --bench solvers`'s.
 
+#[path = "machine.rs"]
+mod machine;
 use rollerscrew::bindings::roller_screws::{Mechanism, Model};
 use rollerscrew::generated::inverted_roller_screw as inv;
 use rollerscrew::registry::{FmuEntry, FMUS};
@@ -183,17 +185,7 @@ fn row(case: &str, fmu: &str, model: i32, solver: &str, sim: f64, f: &Figures) {
 }
 
 fn main() {
-    let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
-    let cpu = cpuinfo
-        .lines()
-        .find(|l| l.starts_with("model name"))
-        .and_then(|l| l.split(':').nth(1))
-        .map(|s| s.trim().to_string())
-        .unwrap_or_else(|| "unknown CPU".into());
-    let cores = cpuinfo
-        .lines()
-        .filter(|l| l.starts_with("processor"))
-        .count();
+    let (cpu, cores) = machine::cpu();
     println!(
         "machine: {cpu}, {cores} cores (/proc/cpuinfo); one core used; in process (Model::step), \
          communication step 1 ms; best of {RUNS}"

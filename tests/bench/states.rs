@@ -22,6 +22,9 @@
 //! Each figure is measured in 5 repetitions; min and median printed. `STATES_ONLY=<id>` runs
 //! one FMU.
 
+#[path = "machine.rs"]
+mod machine;
+use machine::cpu;
 use rollerscrew::bindings::roller_screws::Model;
 use rollerscrew::fmi::types::*;
 use rollerscrew::fmi::*;
@@ -60,17 +63,6 @@ unsafe impl GlobalAlloc for Counting {
 static ALLOC: Counting = Counting;
 
 const REPS: usize = 5;
-
-fn cpu() -> (String, usize) {
-    let text = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
-    let name = text
-        .lines()
-        .find(|l| l.starts_with("model name"))
-        .and_then(|l| l.split(':').nth(1))
-        .map_or("unknown CPU".to_string(), |s| s.trim().to_string());
-    let cores = text.lines().filter(|l| l.starts_with("processor")).count();
-    (name, cores)
-}
 
 struct Inst {
     c: Fmi2Component,
