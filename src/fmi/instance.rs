@@ -495,7 +495,7 @@ impl Instance {
             FailureCause::BeyondContactLaw { .. } => format!(" ({})", names.overload),
             FailureCause::NonFiniteState { .. } => match names.fixed_step {
                 Some(fixed) => format!(
-                    " (the fixed-step profile: {fixed} may lie above the stability limit of the equations; the roller level needs about 4e-6 s)"
+                    " (the fixed-step profile: {fixed} may lie above the stability limit of the equations for RK4, which a warning names when it does (at roller level about 2e-6 s during the ramp), or beyond what the fixed-step implicit method's two Newton iterations follow (at roller level: use the adaptive solver.method = 2))"
                 ),
                 None => String::new(),
             },
