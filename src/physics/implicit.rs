@@ -488,6 +488,42 @@ impl BlockLu {
     }
 }
 
+/// Stores column j of a finite-difference Jacobian, (f - base) / dh, in the block layout: a
+/// border column's block rows in B, a block column's own rows in A (its other blocks' rows
+/// must be zero: true if they are not, the blocks are coupled), the border's rows in C | D.
+fn store_column(
+    st: &Structure,
+    jac: &mut Arrow,
+    f: &[f64],
+    base: &[f64],
+    j: usize,
+    dh: f64,
+) -> bool {
+    let s = st.border.len();
+    let n = st.dim();
+    let (bj, lj) = st.owner[j];
+    let mut coupled = false;
+    for (k, &(start, len)) in st.blocks.iter().enumerate() {
+        let o = jac.offsets[k];
+        let lda = len + s;
+        for i in 0..len {
+            let d = (f[start + i] - base[start + i]) / dh;
+            if bj == usize::MAX {
+                jac.values[o + i * lda + len + lj] = d;
+            } else if bj == k {
+                jac.values[o + i * lda + lj] = d;
+            } else if d != 0.0 {
+                coupled = true;
+            }
+        }
+    }
+    let bo = jac.border_offset;
+    for (r, &gi) in st.border.iter().enumerate() {
+        jac.values[bo + r * n + j] = (f[gi] - base[gi]) / dh;
+    }
+    coupled
+}
+
 /// An ESDIRK integrator: the tableau, what carries over between calls (step control, the
 /// Jacobian and the step it was factored at), and scratch. A clone copies the first two and
 /// rebuilds the factorization from them when it next steps.
@@ -685,15 +721,13 @@ impl Esdirk {
                 self.lu = BlockLu::default();
             }
             let st = &self.structure;
-            let s = st.border.len();
             let mut coupled = false;
             self.work[..n].copy_from_slice(&y[..n]);
             // Block 0's own terms at y: whether the system offers them, and block 0's base.
             let masked = !st.blocks.is_empty() && sys.rhs_block(0, t, &y[..n], &mut self.base[..n]);
             let mut evaluations = masked as u64;
             for j in 0..n {
-                let (bj, lj) = st.owner[j];
-                if masked && bj != usize::MAX {
+                if masked && st.owner[j].0 != usize::MAX {
                     continue;
                 }
                 let yj = y[j];
@@ -704,24 +738,7 @@ impl Esdirk {
                 sys.rhs(t, &self.work[..n], &mut self.f[..n]);
                 evaluations += 1;
                 self.work[j] = yj;
-                for (k, &(start, len)) in st.blocks.iter().enumerate() {
-                    let o = self.jac.offsets[k];
-                    let lda = len + s;
-                    for i in 0..len {
-                        let d = (self.f[start + i] - self.f0[start + i]) / dh;
-                        if bj == usize::MAX {
-                            self.jac.values[o + i * lda + len + lj] = d;
-                        } else if bj == k {
-                            self.jac.values[o + i * lda + lj] = d;
-                        } else if d != 0.0 {
-                            coupled = true;
-                        }
-                    }
-                }
-                let bo = self.jac.border_offset;
-                for (r, &gi) in st.border.iter().enumerate() {
-                    self.jac.values[bo + r * n + j] = (self.f[gi] - self.f0[gi]) / dh;
-                }
+                coupled |= store_column(st, &mut self.jac, &self.f[..n], &self.f0[..n], j, dh);
             }
             if masked {
                 for (k, &(start, len)) in st.blocks.iter().enumerate() {
@@ -729,30 +746,15 @@ impl Esdirk {
                         sys.rhs_block(k, t, &self.work[..n], &mut self.base[..n]);
                         evaluations += 1;
                     }
-                    let o = self.jac.offsets[k];
-                    let lda = len + s;
-                    for lj in 0..len {
-                        let j = start + lj;
+                    for j in start..start + len {
                         let yj = y[j];
                         let dh = 1.5e-8 * yj.abs().max(self.nominal[j]);
                         self.work[j] = yj + dh;
                         sys.rhs_block(k, t, &self.work[..n], &mut self.f[..n]);
                         evaluations += 1;
                         self.work[j] = yj;
-                        for (q, &(qs, ql)) in st.blocks.iter().enumerate() {
-                            for i in 0..ql {
-                                let d = (self.f[qs + i] - self.base[qs + i]) / dh;
-                                if q == k {
-                                    self.jac.values[o + i * lda + lj] = d;
-                                } else if d != 0.0 {
-                                    coupled = true;
-                                }
-                            }
-                        }
-                        let bo = self.jac.border_offset;
-                        for (r, &gi) in st.border.iter().enumerate() {
-                            self.jac.values[bo + r * n + j] = (self.f[gi] - self.base[gi]) / dh;
-                        }
+                        coupled |=
+                            store_column(st, &mut self.jac, &self.f[..n], &self.base[..n], j, dh);
                     }
                 }
             }
@@ -1158,14 +1160,7 @@ impl Esdirk {
         let n = sys.dim();
         self.fit_to(sys);
         let co = self.tableau.coefficients();
-        // Equal substeps, a hair of rounding in t1 - t0 not counted as one more.
-        let (steps, hs) = crate::integrator::Rk4::plan(
-            t0,
-            t1,
-            (t1 - t0) * (1.0 - 1e-12),
-            max_step,
-            max_substeps,
-        )?;
+        let (steps, hs) = crate::integrator::Rk4::plan(t0, t1, max_step, max_substeps)?;
         let fail = |t: f64, done: u64, cause: FailureCause| StepFailure {
             last_good_time: t,
             substeps_done: done,

@@ -200,8 +200,10 @@ fn fit(n: usize, vs: &mut [&mut Vec<f64>]) {
 
 impl Rk4 {
     /// Number of equal substeps for a step `h` with substeps no longer than `max_step`.
+    /// A hair of rounding in h (a communication step k dt - (k - 1) dt) does not count as
+    /// one substep more.
     pub fn substeps(h: f64, max_step: f64) -> u64 {
-        let n = (h / max_step).ceil();
+        let n = (h / max_step * (1.0 - 1e-12)).ceil();
         if n.is_finite() && n >= 1.0 {
             n as u64
         } else {
@@ -209,18 +211,16 @@ impl Rk4 {
         }
     }
 
-    /// The equal substeps of a fixed-step call from `t0` to `t1`, counted from `span` (t1 -
-    /// t0, or a hair less where rounding must not add one): their number and length, or the
-    /// refusal, before any work, of a call that needs more than `max_substeps`
+    /// The equal substeps of a fixed-step call from `t0` to `t1`: their number and length, or
+    /// the refusal, before any work, of a call that needs more than `max_substeps`
     /// ([`FailureCause::WorkLimit`]): its cost is known in advance.
     pub(crate) fn plan(
         t0: f64,
         t1: f64,
-        span: f64,
         max_step: f64,
         max_substeps: u64,
     ) -> Result<(u64, f64), StepFailure> {
-        let steps = Self::substeps(span, max_step);
+        let steps = Self::substeps(t1 - t0, max_step);
         let hs = (t1 - t0) / steps as f64;
         if steps > max_substeps {
             return Err(StepFailure {
@@ -280,7 +280,7 @@ impl Rk4 {
                 &mut self.start,
             ],
         );
-        let (steps, hs) = Self::plan(t0, t1, t1 - t0, max_step, max_substeps)?;
+        let (steps, hs) = Self::plan(t0, t1, max_step, max_substeps)?;
         let clock = deadline(max_wall_time);
         for i in 0..steps {
             let t = t0 + i as f64 * hs;

@@ -16,7 +16,6 @@ measures the FMU in process): the InvertedRollerScrew at its defaults, initializ
 Each figure in 5 repetitions, min and median.
 """
 
-import os
 import shutil
 import statistics
 import sys
@@ -27,18 +26,10 @@ from pathlib import Path
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
+from fmpy_speed import cpu  # the machine line, as the other fmpy benchmark prints it
+
 NAME = "InvertedRollerScrew"
 REPS = 5
-
-
-def cpu():
-    try:
-        lines = Path("/proc/cpuinfo").read_text().splitlines()
-    except OSError:
-        return "unknown CPU", os.cpu_count()
-    names = [l.split(":", 1)[1].strip() for l in lines if l.startswith("model name")]
-    cores = sum(1 for l in lines if l.startswith("processor"))
-    return (names[0] if names else "unknown CPU"), cores
 
 
 def per_call(n, f):

@@ -10,15 +10,7 @@ use crate::generated::{
 };
 use std::f64::consts::PI;
 
-/// Communication steps of `h` from the current time to `t_end`.
-fn run<V: Mechanism>(m: &mut Model<V>, t_end: f64, h: f64) {
-    let mut k = (m.time() / h).round() as u64;
-    while m.time() < t_end - 1e-12 {
-        k += 1;
-        let t = (k as f64 * h).min(t_end);
-        m.step(t).unwrap();
-    }
-}
+use super::tests::run;
 
 fn inverted(model: i32) -> Model<inv::Values> {
     let mut m = Model::<inv::Values>::new();

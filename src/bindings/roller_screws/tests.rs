@@ -17,7 +17,7 @@ fn lumped<V: Mechanism>() -> Model<V> {
 }
 
 /// Communication steps of `h` from the current time to `t_end`, points at multiples of h.
-fn run<V: Mechanism>(m: &mut Model<V>, t_end: f64, h: f64) {
+pub(super) fn run<V: Mechanism>(m: &mut Model<V>, t_end: f64, h: f64) {
     let mut k = (m.time() / h).round() as u64;
     while m.time() < t_end - 1e-12 {
         k += 1;
