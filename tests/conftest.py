@@ -19,10 +19,11 @@ def _mechanism(name: str) -> str:
     return m.group(1) if m else ""
 
 
-# The roller screw FMUs (drive and load ports, threads, rollers): every FMU but the
-# non-dimensional gear pair, which the tests of the FMI contract cover with the others and
-# tests/test_gear_pair.py on its own.
-ROLLER_SCREWS = [n for n in FMU_NAMES if _mechanism(n) != "gear pair"]
+# The roller screw FMUs (drive and load ports, threads, rollers). The companion FMUs (the
+# non-dimensional gear pair, the servo motor, the controller, the load profile) are covered by
+# the tests of the FMI contract with the others, and each by test files of its own.
+ROLLER_MECHANISMS = ("standard", "inverted", "two-stage")
+ROLLER_SCREWS = [n for n in FMU_NAMES if _mechanism(n) in ROLLER_MECHANISMS]
 
 
 def fmu_dir() -> Path:

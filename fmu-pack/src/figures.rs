@@ -133,10 +133,10 @@ pub fn run(dir: &Path) -> Result<(), String> {
         done.push(id);
     }
     for e in FMUS {
-        if e.mechanism == "gear pair" {
+        if !matches!(e.mechanism, "standard" | "inverted" | "two-stage") {
             println!(
-                "{}: no thread figures (a gear pair has no threads)",
-                e.model_identifier
+                "{}: no thread figures (a {} has no threads)",
+                e.model_identifier, e.mechanism
             );
         } else if !done.contains(&e.model_identifier) {
             println!(
