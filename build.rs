@@ -39,6 +39,9 @@ struct Unit {
     s: Option<i32>,
     #[serde(rename = "@rad")]
     rad: Option<i32>,
+    /// Ampere (the servo motor's currents, voltages, inductances).
+    #[serde(rename = "@A")]
+    a: Option<i32>,
     #[serde(rename = "Display", default)]
     displays: Vec<Display>,
 }
@@ -863,7 +866,13 @@ fn xml_unit_definitions(x: &mut String, units: &UnitDefs) {
     writeln!(x, "  <UnitDefinitions>").unwrap();
     for u in &units.units {
         let mut base = String::new();
-        for (k, v) in [("kg", u.kg), ("m", u.m), ("s", u.s), ("rad", u.rad)] {
+        for (k, v) in [
+            ("kg", u.kg),
+            ("m", u.m),
+            ("s", u.s),
+            ("A", u.a),
+            ("rad", u.rad),
+        ] {
             if let Some(v) = v {
                 write!(base, r#" {k}="{v}""#).unwrap();
             }

@@ -59,6 +59,19 @@
     </Unit>
     <Unit name="1"/>
     <Unit name="1/s" s="-1"/>
+    <Unit name="m/s2" m="1" s="-2"/>
+    <Unit name="m/s3" m="1" s="-3"/>
+    <Unit name="A" A="1"/>
+    <Unit name="V" kg="1" m="2" s="-3" A="-1"/>
+    <Unit name="Ohm" kg="1" m="2" s="-3" A="-2"/>
+    <Unit name="H" kg="1" m="2" s="-2" A="-2">
+      <Display name="mH" factor="1000"/>
+    </Unit>
+    <Unit name="Wb" kg="1" m="2" s="-2" A="-1"/>
+    <Unit name="W" kg="1" m="2" s="-3">
+      <Display name="kW" factor="0.001"/>
+    </Unit>
+    <Unit name="N.m/A" kg="1" m="2" s="-2" A="-1"/>
   </UnitDefinitions>
 
   <Group name="Drive" doc="Drive port: the driven member (screw of the standard and two-stage PRSM, nut of the inverted PRSM). Positive angles and speeds advance the translating member in +x.">
@@ -656,6 +669,8 @@
     <Var name="velocity" type="Real" unit="m/s" displayUnit="mm/s" causality="output" variability="continuous" description="Axial velocity of the primary nut"
          inputs="" initial="/drive.speedCommand /drive.torqueDriven /ramp.duration @Stage @Roller @Dynamics"/>
   </Group>
+  <!-- The servo motor's groups (ServoMotor.xml) go here. -->
+
   <Group name="GearPair" doc="Non-dimensional gear pair with backlash (Kahraman and Singh 1990; the reduced form of seed 000's ring-gear / roller-gear subsystem): x'' + 2 zeta x' + (1 + eps cos phi) f(x) = F_m + F_h Omega^2 cos phi, phi' = Omega, f(x) = x - 1 (x > 1), 0 (|x| &lt;= 1), x + 1 (x &lt; -1). Time is tau = omega_n t (the FMU's time is non-dimensional), x the dynamic transmission error on the line of action in half-backlashes. The excitation parameters are tunable: a master may change them between communication steps (continuation in a bifurcation sweep); the phase is integrated, so it stays continuous when frequencyRatio changes. One forcing period is 2 pi / frequencyRatio; outputs after a communication step of whole forcing periods are the stroboscopic (Poincare) samples.">
     <Var name="dampingRatio" type="Real" unit="1" causality="parameter" variability="tunable" min="0" max="10" start="0.05"
          description="Damping ratio zeta = c_m / (2 m_e omega_n) of the mesh"/>
@@ -701,4 +716,6 @@
     <Var name="events" type="Integer" causality="output" variability="discrete" inputs="" initial=""
          description="Transitions through x = +-1 (contact loss, drive-flank and back-flank impacts) located since initialization"/>
   </Group>
+
+  <!-- The position controller's and the load profile's groups (PositionController.xml, LoadProfile.xml) go here. -->
 </Tables>

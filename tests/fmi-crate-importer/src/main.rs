@@ -611,6 +611,7 @@ fn check_physics(
                 }
             }
         }
+        // The servo motor's arm goes here.
         "GearPair" => {
             // The default experiment ends after 100 forcing periods at Omega = 1: the phase
             // phi = Omega tau is back at 0 (mod 2 pi, so either side of the wrap).
@@ -623,6 +624,7 @@ fn check_physics(
                 }
             }
         }
+        // The position controller's and the load profile's arms go here.
         other => problems.push(format!(
             "no physics reference for modelIdentifier {other:?} (known: GearPair, RollerScrew, \
              InvertedRollerScrew, TwoStageRollerScrew)"
