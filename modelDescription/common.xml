@@ -670,6 +670,160 @@
          inputs="" initial="/drive.speedCommand /drive.torqueDriven /ramp.duration @Stage @Roller @Dynamics"/>
   </Group>
   <!-- The servo motor's groups (ServoMotor.xml) go here. -->
+  <Group name="ServoMotor" doc="Permanent-magnet synchronous servo motor in the rotor dq frame (amplitude-invariant Park transform; Krause, Wasynczuk and Sudhoff ch. 15): L_d di_d/dt = v_d - R i_d + w_e L_q i_q, L_q di_q/dt = v_q - R i_q - w_e (L_d i_d + psi), w_e = p w_m, T_e = 3/2 p (psi i_q + (L_d - L_q) i_d i_q), with continuous-time PI current loops (pole-zero cancellation, i_d reference 0, q reference from the command limited to currentLimit), decoupling feedforward, the voltage limit |v_dq| &lt;= V_dc / sqrt 3 with d-axis priority and back-calculation anti-windup. Inputs are held over a communication step; outputs are computed from the state and the inputs as currently set.">
+    <Var name="commandIsCurrent" type="Boolean" causality="parameter" variability="fixed" start="false"
+         description="false: the command is torqueCommand, q-current reference = torqueCommand / torqueConstant; true: the command is currentCommand, the q-current reference itself (both limited to currentLimit)"/>
+    <Var name="torqueCommand" type="Real" unit="N.m" causality="input" variability="continuous" start="5"
+         description="Torque command (used when commandIsCurrent = false). The start value 5 N m is the default experiment's torque step at t = 0 (3.125 A, within the voltage limit at standstill); a controller connected to it overrides it"/>
+    <Var name="currentCommand" type="Real" unit="A" causality="input" variability="continuous" start="0"
+         description="q-current command (used when commandIsCurrent = true)"/>
+    <Var name="polePairs" type="Integer" causality="parameter" variability="fixed" min="1" max="100" start="4"
+         description="Pole pairs p: electrical speed w_e = p w_m"/>
+    <Var name="torqueConstant" type="Real" unit="N.m/A" causality="parameter" variability="fixed" min="1e-6" max="1000" start="1.6"
+         description="Torque constant K_t = 3/2 p psi (torque per ampere of q current, amplitude-invariant: the phase current amplitude) at i_d = 0"/>
+    <Var name="fluxLinkage" type="Real" unit="Wb" causality="calculatedParameter" variability="fixed"
+         inputs="" initial="polePairs torqueConstant"
+         description="Permanent-magnet flux linkage psi = 2 K_t / (3 p)"/>
+    <Var name="resistance" type="Real" unit="Ohm" causality="parameter" variability="fixed" min="0" max="1000" start="0.55"
+         description="Phase resistance R (must be positive)"/>
+    <Var name="inductanceD" type="Real" unit="H" displayUnit="mH" causality="parameter" variability="fixed" min="0" max="10" start="6e-3"
+         description="d-axis inductance L_d (must be positive)"/>
+    <Var name="inductanceQ" type="Real" unit="H" displayUnit="mH" causality="parameter" variability="fixed" min="0" max="10" start="6e-3"
+         description="q-axis inductance L_q (must be positive; L_q &gt; L_d: an interior-magnet machine with reluctance torque)"/>
+    <Var name="currentLimit" type="Real" unit="A" causality="parameter" variability="fixed" min="0" max="1e5" start="35"
+         description="Limit of the q-current reference |i_q,ref| (must be positive): the peak torque is torqueConstant x currentLimit (56 N m by default)"/>
+    <Var name="dcLinkVoltage" type="Real" unit="V" causality="parameter" variability="fixed" min="0" max="1e5" start="560"
+         description="DC-link voltage V_dc of the inverter (must be positive; 560 V: a rectified 400 V three-phase supply)"/>
+    <Var name="voltageLimit" type="Real" unit="V" causality="calculatedParameter" variability="fixed"
+         inputs="" initial="dcLinkVoltage"
+         description="Largest voltage amplitude |v_dq| = V_dc / sqrt 3 (space-vector PWM in its linear range)"/>
+    <Var name="ratedSpeed" type="Real" unit="rad/s" displayUnit="rpm" causality="parameter" variability="fixed" min="0" max="1e5" start="1200 rpm"
+         description="Speed at which ratedSpeedVoltageMargin is evaluated (informational: it changes nothing else)"/>
+    <Var name="ratedSpeedVoltageMargin" type="Real" unit="1" causality="calculatedParameter" variability="fixed"
+         inputs="" initial="ratedSpeed polePairs torqueConstant resistance inductanceQ currentLimit dcLinkVoltage"
+         description="voltageLimit over the steady-state voltage |v_dq| at ratedSpeed with i_q = currentLimit, i_d = 0 (v_d = -w_e L_q i_q, v_q = R i_q + w_e psi): above 1 the current loops can drive the full current at that speed"/>
+    <Var name="electromagneticTorque" type="Real" unit="N.m" causality="output" variability="continuous"
+         inputs="" initial=""
+         description="Air-gap torque T_e = 3/2 p (psi i_q + (L_d - L_q) i_d i_q)"/>
+    <Var name="current.d" type="Real" unit="A" causality="output" variability="continuous" inputs="" initial=""
+         description="d-axis current i_d (amplitude-invariant: phase current amplitude)"/>
+    <Var name="current.q" type="Real" unit="A" causality="output" variability="continuous" inputs="" initial=""
+         description="q-axis current i_q"/>
+    <Var name="current.qReference" type="Real" unit="A" causality="output" variability="continuous"
+         inputs="torqueCommand currentCommand" initial="commandIsCurrent torqueConstant currentLimit"
+         description="q-current reference after the current limit"/>
+    <Var name="voltage.d" type="Real" unit="V" causality="output" variability="continuous"
+         inputs="shaft.speed" initial=""
+         description="Applied d-axis voltage v_d (after the voltage limit)"/>
+    <Var name="voltage.q" type="Real" unit="V" causality="output" variability="continuous"
+         inputs="torqueCommand currentCommand shaft.speed"
+         initial="commandIsCurrent torqueConstant polePairs currentLimit inductanceQ dcLinkVoltage currentLoop.bandwidth currentLoop.decoupling shaft.torqueOutput"
+         description="Applied q-axis voltage v_q (after the voltage limit)"/>
+    <Var name="voltageSaturated" type="Integer" causality="output" variability="discrete"
+         inputs="torqueCommand currentCommand shaft.speed"
+         initial="commandIsCurrent torqueConstant polePairs currentLimit inductanceQ dcLinkVoltage currentLoop.bandwidth currentLoop.decoupling shaft.torqueOutput"
+         description="1 while the voltage limit cuts the current controllers' demand (the current cannot follow its reference), 0 otherwise"/>
+    <Var name="electricalPower" type="Real" unit="W" displayUnit="kW" causality="output" variability="continuous"
+         inputs="torqueCommand currentCommand shaft.speed" initial=""
+         description="Electrical input power 3/2 (v_d i_d + v_q i_q)"/>
+    <Var name="copperLoss" type="Real" unit="W" causality="output" variability="continuous" inputs="" initial=""
+         description="Copper loss 3/2 R (i_d^2 + i_q^2)"/>
+    <Var name="frictionLoss" type="Real" unit="W" causality="output" variability="continuous"
+         inputs="shaft.speed" initial="friction.viscous friction.coulomb friction.coulombSpeed shaft.torqueOutput"
+         description="Friction loss T_f(w_m) w_m, plus the coupling damper's c (w_m - w_in)^2 with the compliant coupling"/>
+    <Var name="mechanicalPower" type="Real" unit="W" displayUnit="kW" causality="output" variability="continuous"
+         inputs="shaft.speed shaft.angle shaft.loadTorque"
+         initial="friction.viscous friction.coulomb friction.coulombSpeed shaft.torqueOutput coupling.stiffness"
+         description="Power delivered at the shaft port: shaft.torque times the port's speed (torque output: shaft.speed; speed output: rotor.speed)"/>
+  </Group>
+
+  <Group name="ServoShaft" doc="The motor's shaft port and its causality (structural).">
+    <Var name="torqueOutput" type="Boolean" causality="parameter" variability="fixed" start="true"
+         description="Shaft causality. true: inputs shaft.speed and shaft.angle, output shaft.torque (rigid with coupling.stiffness = 0: the rotor inertia is not integrated, add rotor.inertia to the driven mechanism's inertia; coupling.stiffness &gt; 0: the rotor is integrated and coupled through a spring-damper). false: input shaft.loadTorque, outputs rotor.speed and rotor.angle; rotor.inertia + shaft.loadInertia is integrated"/>
+    <Var name="speed" type="Real" unit="rad/s" displayUnit="rpm" causality="input" variability="continuous" start="0"
+         description="Speed of the driven shaft (torque output; e.g. the screw's drive.speed), held over a step"/>
+    <Var name="angle" type="Real" unit="rad" displayUnit="deg" causality="input" variability="continuous" start="0"
+         description="Angle of the driven shaft (torque output; e.g. the screw's drive.angle); within a step it advances with the held shaft.speed. An angle not set again since the last step is taken as so advanced"/>
+    <Var name="loadTorque" type="Real" unit="N.m" causality="input" variability="continuous" start="0"
+         description="Torque the load takes at the shaft (speed output; e.g. the speed-driven screw's drive.torque), held over a step"/>
+    <Var name="loadInertia" type="Real" unit="kg.m2" causality="parameter" variability="fixed" min="0" max="1e3" start="0"
+         description="Inertia rigidly on the shaft outside the motor, integrated with the rotor when torqueOutput = false (e.g. the inverted screw's nut, 2e-4, which the speed-driven screw does not integrate)"/>
+    <Var name="torque" type="Real" unit="N.m" causality="output" variability="continuous"
+         inputs="speed angle loadTorque" initial="torqueOutput /coupling.stiffness @ServoFriction"
+         description="Torque the motor delivers to the driven shaft: rigid, T_e - T_f(shaft.speed); compliant, k (theta_m - theta_in) + c (w_m - w_in); speed output, shaft.loadTorque (echoed)"/>
+  </Group>
+
+  <Group name="ServoRotor" doc="The motor's rotor.">
+    <Var name="inertia" type="Real" unit="kg.m2" causality="parameter" variability="fixed" min="0" max="1e3" start="1.2e-3"
+         description="Rotor inertia J (integrated with the compliant coupling or the speed output, then it must be positive; with the rigid torque output it is not integrated here)"/>
+    <Var name="speed" type="Real" unit="rad/s" displayUnit="rpm" causality="output" variability="continuous"
+         inputs="/shaft.speed" initial="/shaft.torqueOutput"
+         description="Rotor speed w_m: shaft.speed echoed with the rigid torque output; the integrated rotor's otherwise (compliant coupling: starts at shaft.speed; speed output: starts at rest)"/>
+    <Var name="angle" type="Real" unit="rad" displayUnit="deg" causality="output" variability="continuous"
+         inputs="/shaft.angle /shaft.speed" initial="/shaft.torqueOutput"
+         description="Rotor angle: shaft.angle echoed with the rigid torque output (advanced with the held shaft.speed until set again); the integrated rotor's otherwise (compliant: starts at shaft.angle; speed output: at 0)"/>
+  </Group>
+
+  <Group name="ServoCoupling" doc="Spring-damper between the rotor and the driven shaft with the torque output (split inertia): coupling.stiffness &gt; 0 integrates the rotor.">
+    <Var name="stiffness" type="Real" unit="N.m/rad" causality="parameter" variability="fixed" min="0" max="1e9" start="0"
+         description="Torsional stiffness k of the coupling (torque output; 0: rigid, the rotor is not integrated)"/>
+    <Var name="damping" type="Real" unit="N.m.s/rad" causality="parameter" variability="fixed" min="0" max="1e6" start="0"
+         description="Torsional damping c of the coupling (used with stiffness &gt; 0)"/>
+  </Group>
+
+  <Group name="ServoFriction" doc="Bearing friction of the rotor: T_f(w) = b w + T_c w / sqrt(w^2 + w_s^2), a Coulomb term smoothed below the regularization speed w_s.">
+    <Var name="viscous" type="Real" unit="N.m.s/rad" causality="parameter" variability="fixed" min="0" max="1e3" start="1e-3"
+         description="Viscous friction coefficient b"/>
+    <Var name="coulomb" type="Real" unit="N.m" causality="parameter" variability="fixed" min="0" max="1e4" start="0.1"
+         description="Coulomb friction torque T_c (reached well above coulombSpeed)"/>
+    <Var name="coulombSpeed" type="Real" unit="rad/s" displayUnit="rpm" causality="parameter" variability="fixed" min="1e-6" max="1e4" start="0.5"
+         description="Regularization speed w_s of the Coulomb term (the friction is T_c / sqrt 2 at w_s, slope T_c / w_s through zero)"/>
+  </Group>
+
+  <Group name="ServoCurrentLoop" doc="Continuous-time PI current controllers in the dq frame, designed by pole-zero cancellation (K_p = L w_c, K_i = R w_c: with decoupling the closed loop is w_c / (s + w_c)), with back-calculation anti-windup of tracking time 1 / w_c at the voltage limit.">
+    <Var name="bandwidth" type="Real" unit="rad/s" causality="parameter" variability="fixed" min="0" max="1e7" start="6283.185307179586"
+         description="Closed-loop bandwidth w_c of the current loops [rad/s] (must be positive; default 2 pi 1000)"/>
+    <Var name="decoupling" type="Boolean" causality="parameter" variability="fixed" start="true"
+         description="Feedforward of the speed voltages: -w_e L_q i_q on d, w_e (L_d i_d + psi) on q"/>
+    <Var name="proportionalGainD" type="Real" unit="Ohm" causality="calculatedParameter" variability="fixed"
+         inputs="" initial="bandwidth /inductanceD" description="K_p,d = L_d w_c [V/A]"/>
+    <Var name="proportionalGainQ" type="Real" unit="Ohm" causality="calculatedParameter" variability="fixed"
+         inputs="" initial="bandwidth /inductanceQ" description="K_p,q = L_q w_c [V/A]"/>
+    <Var name="integralTimeD" type="Real" unit="s" causality="calculatedParameter" variability="fixed"
+         inputs="" initial="/inductanceD /resistance" description="Integral time T_i,d = K_p,d / K_i = L_d / R (K_i = R w_c)"/>
+    <Var name="integralTimeQ" type="Real" unit="s" causality="calculatedParameter" variability="fixed"
+         inputs="" initial="/inductanceQ /resistance" description="Integral time T_i,q = K_p,q / K_i = L_q / R"/>
+  </Group>
+
+  <Group name="ServoEnergy" doc="Energy integrals since initialization (states of the integration): electrical = copperLoss + frictionLoss + mechanical + (stored - stored at the start), to the integrator's accuracy.">
+    <Var name="electrical" type="Real" unit="J" causality="output" variability="continuous" inputs="" initial=""
+         description="Electrical energy taken from the inverter, the integral of electricalPower"/>
+    <Var name="copperLoss" type="Real" unit="J" causality="output" variability="continuous" inputs="" initial=""
+         description="Integral of copperLoss"/>
+    <Var name="frictionLoss" type="Real" unit="J" causality="output" variability="continuous" inputs="" initial=""
+         description="Integral of frictionLoss (bearing friction and the coupling damper)"/>
+    <Var name="mechanical" type="Real" unit="J" causality="output" variability="continuous"
+         inputs="/shaft.angle /shaft.speed" initial=""
+         description="Work delivered at the shaft port, the integral of mechanicalPower (with the compliant coupling also the work of a new shaft.angle moving the spring's far end)"/>
+    <Var name="stored" type="Real" unit="J" causality="output" variability="continuous"
+         inputs="/shaft.angle /shaft.speed" initial="/shaft.torqueOutput /coupling.stiffness /rotor.inertia"
+         description="Stored energy: magnetic 3/4 (L_d i_d^2 + L_q i_q^2), plus the rotor's kinetic energy (speed output: with shaft.loadInertia) and the coupling spring's when the rotor is integrated"/>
+  </Group>
+
+  <Group name="ServoSolver" doc="Integration of the motor: adaptive Dormand-Prince 5(4) with error control, the inputs held, every communication point reached exactly. A call that cannot finish (the work or wall-clock limit, a non-finite state) returns fmi2Discard with the last good state kept.">
+    <Var name="relativeTolerance" type="Real" unit="1" causality="parameter" variability="tunable" min="1e-14" max="1e-3" start="1e-8"
+         description="Relative tolerance; absolute: the same times 1 A, 1 V, 1 J, 1 rad, 1 rad/s; a tolerance given to fmi2SetupExperiment replaces it"/>
+    <Var name="maxStepsPerCommunicationStep" type="Integer" causality="parameter" variability="tunable" min="1" start="1000000"
+         description="Work limit of one fmi2DoStep: integrator steps, accepted plus rejected; reaching it returns fmi2Discard"/>
+    <Var name="maxWallTimePerCommunicationStep" type="Real" unit="s" causality="parameter" variability="tunable" min="0" start="20"
+         description="Wall-clock limit of one fmi2DoStep in seconds (0: none); passing it returns fmi2Discard"/>
+    <Var name="steps" type="Integer" causality="output" variability="discrete" inputs="" initial=""
+         description="Accepted integration steps since initialization"/>
+    <Var name="rejectedSteps" type="Integer" causality="output" variability="discrete" inputs="" initial=""
+         description="Rejected integration steps since initialization"/>
+    <Var name="rhsEvaluations" type="Integer" causality="output" variability="discrete" inputs="" initial=""
+         description="Evaluations of the equations since initialization"/>
+  </Group>
 
   <Group name="GearPair" doc="Non-dimensional gear pair with backlash (Kahraman and Singh 1990; the reduced form of seed 000's ring-gear / roller-gear subsystem): x'' + 2 zeta x' + (1 + eps cos phi) f(x) = F_m + F_h Omega^2 cos phi, phi' = Omega, f(x) = x - 1 (x > 1), 0 (|x| &lt;= 1), x + 1 (x &lt; -1). Time is tau = omega_n t (the FMU's time is non-dimensional), x the dynamic transmission error on the line of action in half-backlashes. The excitation parameters are tunable: a master may change them between communication steps (continuation in a bifurcation sweep); the phase is integrated, so it stays continuous when frequencyRatio changes. One forcing period is 2 pi / frequencyRatio; outputs after a communication step of whole forcing periods are the stroboscopic (Poincare) samples.">
     <Var name="dampingRatio" type="Real" unit="1" causality="parameter" variability="tunable" min="0" max="10" start="0.05"

@@ -42,6 +42,7 @@ pub mod member;
 pub mod plant;
 pub mod ramp;
 pub mod rollers;
+pub mod servo_motor;
 pub mod simulation;
 pub mod spectrum;
 pub mod threads;

@@ -1,0 +1,343 @@
+//! Binding of the `ServoMotor` FMU (`modelDescription/ServoMotor.xml`) to its plant,
+//! [`physics::servo_motor`]: the permanent-magnet synchronous motor with its current loops.
+//!
+//! Variables: [`crate::generated::servo_motor`]. The parameters are fixed but the solver
+//! limits, which the plant reads from the table at every step; the shaft causality
+//! (`shaft.torqueOutput`, `coupling.stiffness`) is structural: the plant is built for it at
+//! initialization.
+
+use crate::fmi::adapter::{FmuModel, LimitNames, Note};
+use crate::generated::servo_motor::Values;
+use crate::variables::{load_values, save_values, Store, Value};
+use physics::integrator::StepFailure;
+use physics::servo_motor::{Inputs, Mechanics, Parameters, ServoMotorSim, Settings};
+use physics::trajectory::take_u8;
+
+/// A new model of the `ServoMotor` FMU at the start values of its table.
+pub fn instantiate() -> Box<dyn FmuModel> {
+    let mut m = ServoMotorModel::default();
+    m.update_calculated();
+    Box::new(m)
+}
+
+/// The FMU's values and, once initialized, the plant.
+#[derive(Clone, Debug, Default)]
+pub struct ServoMotorModel {
+    values: Values,
+    sim: Option<ServoMotorSim>,
+}
+
+/// Integer outputs saturate rather than wrap.
+fn count(n: u64) -> i32 {
+    n.min(i32::MAX as u64) as i32
+}
+
+impl ServoMotorModel {
+    fn parameters(&self) -> Parameters {
+        let v = &self.values;
+        let m = &v.servo_motor;
+        let mechanics = if !v.servo_shaft.torque_output {
+            Mechanics::SpeedOutput {
+                load_inertia: v.servo_shaft.load_inertia,
+            }
+        } else if v.servo_coupling.stiffness > 0.0 {
+            Mechanics::Compliant {
+                stiffness: v.servo_coupling.stiffness,
+                damping: v.servo_coupling.damping,
+            }
+        } else {
+            Mechanics::Rigid
+        };
+        Parameters {
+            pole_pairs: f64::from(m.pole_pairs),
+            torque_constant: m.torque_constant,
+            resistance: m.resistance,
+            inductance_d: m.inductance_d,
+            inductance_q: m.inductance_q,
+            current_limit: m.current_limit,
+            dc_link_voltage: m.dc_link_voltage,
+            rotor_inertia: v.servo_rotor.inertia,
+            viscous_friction: v.servo_friction.viscous,
+            coulomb_friction: v.servo_friction.coulomb,
+            coulomb_speed: v.servo_friction.coulomb_speed,
+            bandwidth: v.servo_current_loop.bandwidth,
+            decoupling: v.servo_current_loop.decoupling,
+            anti_windup: true,
+            command_is_current: m.command_is_current,
+            mechanics,
+        }
+    }
+
+    fn inputs(&self) -> Inputs {
+        let v = &self.values;
+        Inputs {
+            torque_command: v.servo_motor.torque_command,
+            current_command: v.servo_motor.current_command,
+            speed: v.servo_shaft.speed,
+            angle: v.servo_shaft.angle,
+            load_torque: v.servo_shaft.load_torque,
+        }
+    }
+
+    fn settings(&self) -> Settings {
+        let s = &self.values.servo_solver;
+        Settings {
+            relative_tolerance: s.relative_tolerance.clamp(1e-14, 1e-3),
+            max_steps: s.max_steps_per_communication_step.max(1) as u64,
+            max_wall_time: s.max_wall_time_per_communication_step,
+        }
+    }
+
+    /// The calculated parameters from the parameters (their formulas: the table).
+    fn update_calculated(&mut self) {
+        let p = self.parameters();
+        let rated = self.values.servo_motor.rated_speed;
+        let (kp_d, kp_q) = p.proportional_gains();
+        let m = &mut self.values.servo_motor;
+        m.flux_linkage = p.flux_linkage();
+        m.voltage_limit = p.voltage_limit();
+        // Steady state at the rated speed and the current limit, i_d = 0 (Krause et al.
+        // ch. 15): v_d = -w_e L_q i_q, v_q = R i_q + w_e psi.
+        let w_e = p.pole_pairs * rated;
+        let i = p.current_limit;
+        let v = (w_e * p.inductance_q * i).hypot(p.resistance * i + w_e * p.flux_linkage());
+        m.rated_speed_voltage_margin = if v > 0.0 {
+            p.voltage_limit() / v
+        } else {
+            0.0
+        };
+        let c = &mut self.values.servo_current_loop;
+        c.proportional_gain_d = kp_d;
+        c.proportional_gain_q = kp_q;
+        c.integral_time_d = p.inductance_d / p.resistance;
+        c.integral_time_q = p.inductance_q / p.resistance;
+    }
+}
+
+impl FmuModel for ServoMotorModel {
+    crate::fmi::adapter::table_access!(Values);
+
+    /// The ranges are the table's (checked on every set); what is left: finite values, the
+    /// quantities that must be positive, and what the causality needs.
+    fn validate(&self) -> Result<Vec<Note>, String> {
+        let mut bad = None;
+        let mut k = 0;
+        self.values.visit(|x, _| {
+            if let Value::Real(a) = x {
+                if !a.is_finite() && bad.is_none() {
+                    bad = Some(Values::variables()[k].name);
+                }
+            }
+            k += 1;
+        });
+        if let Some(name) = bad {
+            return Err(format!("{name} is not a finite number"));
+        }
+        let v = &self.values;
+        let m = &v.servo_motor;
+        let positive = [
+            ("polePairs", f64::from(m.pole_pairs)),
+            ("torqueConstant", m.torque_constant),
+            ("resistance", m.resistance),
+            ("inductanceD", m.inductance_d),
+            ("inductanceQ", m.inductance_q),
+            ("currentLimit", m.current_limit),
+            ("dcLinkVoltage", m.dc_link_voltage),
+            ("currentLoop.bandwidth", v.servo_current_loop.bandwidth),
+            ("friction.coulombSpeed", v.servo_friction.coulomb_speed),
+        ];
+        for (name, x) in positive {
+            if x <= 0.0 {
+                return Err(format!("{name} = {x} must be positive"));
+            }
+        }
+        let non_negative = [
+            ("rotor.inertia", v.servo_rotor.inertia),
+            ("shaft.loadInertia", v.servo_shaft.load_inertia),
+            ("coupling.stiffness", v.servo_coupling.stiffness),
+            ("coupling.damping", v.servo_coupling.damping),
+            ("friction.viscous", v.servo_friction.viscous),
+            ("friction.coulomb", v.servo_friction.coulomb),
+            ("ratedSpeed", m.rated_speed),
+            (
+                "solver.maxWallTimePerCommunicationStep",
+                v.servo_solver.max_wall_time_per_communication_step,
+            ),
+        ];
+        for (name, x) in non_negative {
+            if x < 0.0 {
+                return Err(format!("{name} = {x} must not be negative"));
+            }
+        }
+        let rtol = v.servo_solver.relative_tolerance;
+        if !(1e-14..=1e-3).contains(&rtol) {
+            return Err(format!(
+                "solver.relativeTolerance = {rtol} must lie in [1e-14, 1e-3]"
+            ));
+        }
+        let mut notes = Vec::new();
+        match self.parameters().mechanics {
+            Mechanics::Compliant { .. } if v.servo_rotor.inertia <= 0.0 => {
+                return Err(format!(
+                    "rotor.inertia = {} must be positive: with coupling.stiffness > 0 the rotor is integrated",
+                    v.servo_rotor.inertia
+                ));
+            }
+            Mechanics::SpeedOutput { load_inertia }
+                if v.servo_rotor.inertia + load_inertia <= 0.0 =>
+            {
+                return Err(format!(
+                    "rotor.inertia + shaft.loadInertia = {} must be positive: with shaft.torqueOutput = false the rotor is integrated",
+                    v.servo_rotor.inertia + load_inertia
+                ));
+            }
+            Mechanics::Rigid if v.servo_coupling.damping > 0.0 => {
+                notes.push(Note::Info(format!(
+                    "coupling.damping = {} has no effect with coupling.stiffness = 0 (rigid coupling)",
+                    v.servo_coupling.damping
+                )));
+            }
+            _ => {}
+        }
+        Ok(notes)
+    }
+
+    fn initialize(&mut self, start_time: f64) -> Result<Vec<Note>, String> {
+        let notes = self.validate()?;
+        self.update_calculated();
+        self.sim = Some(ServoMotorSim::new(
+            &self.parameters(),
+            start_time,
+            &self.inputs(),
+        ));
+        self.update_outputs();
+        Ok(notes)
+    }
+
+    fn step(&mut self, t_end: f64) -> Result<(), StepFailure> {
+        let (p, s, u) = (self.parameters(), self.settings(), self.inputs());
+        let sim = self.sim.as_mut().expect("step before initialize");
+        let r = sim.step(&p, &s, &u, t_end);
+        self.update_outputs();
+        r
+    }
+
+    fn describe_state(&self) -> String {
+        match &self.sim {
+            Some(s) => {
+                let o = s.outputs(&self.parameters(), &self.inputs());
+                format!(
+                    "i_d = {:.4} A, i_q = {:.4} A (reference {:.4} A), v_d = {:.2} V, v_q = {:.2} V{}, rotor speed {:.3} rad/s, shaft torque {:.4} N m",
+                    o.current_d,
+                    o.current_q,
+                    o.current_reference,
+                    o.voltage_d,
+                    o.voltage_q,
+                    if o.saturated { " (voltage limit)" } else { "" },
+                    o.rotor_speed,
+                    o.shaft_torque
+                )
+            }
+            None => "not initialized".into(),
+        }
+    }
+
+    fn limit_names(&self) -> LimitNames {
+        LimitNames {
+            min_step: "none (the step floor is where the time rounds)",
+            max_steps: "solver.maxStepsPerCommunicationStep",
+            max_wall_time: "solver.maxWallTimePerCommunicationStep",
+            overload: "none",
+            fixed_step: None,
+        }
+    }
+
+    fn time(&self) -> f64 {
+        self.sim.as_ref().map_or(0.0, |s| s.time)
+    }
+
+    fn update_outputs(&mut self) {
+        let (p, u) = (self.parameters(), self.inputs());
+        let Some(s) = &self.sim else { return };
+        let o = s.outputs(&p, &u);
+        let (e_el, e_cu, e_fr, e_me) = s.energies(&p, &u);
+        let c = s.counters();
+        let v = &mut self.values;
+        let m = &mut v.servo_motor;
+        m.electromagnetic_torque = o.electromagnetic_torque;
+        m.current_d = o.current_d;
+        m.current_q = o.current_q;
+        m.current_q_reference = o.current_reference;
+        m.voltage_d = o.voltage_d;
+        m.voltage_q = o.voltage_q;
+        m.voltage_saturated = o.saturated as i32;
+        m.electrical_power = o.electrical_power;
+        m.copper_loss = o.copper_loss;
+        m.friction_loss = o.friction_loss;
+        m.mechanical_power = o.mechanical_power;
+        v.servo_shaft.torque = o.shaft_torque;
+        v.servo_rotor.speed = o.rotor_speed;
+        v.servo_rotor.angle = o.rotor_angle;
+        let e = &mut v.servo_energy;
+        (e.electrical, e.copper_loss, e.friction_loss, e.mechanical) = (e_el, e_cu, e_fr, e_me);
+        e.stored = o.stored_energy;
+        let so = &mut v.servo_solver;
+        so.steps = count(c.accepted);
+        so.rejected_steps = count(c.rejected);
+        so.rhs_evaluations = count(c.rhs_evaluations);
+    }
+
+    fn save(&self, out: &mut Vec<u8>) {
+        save_values(&self.values, out);
+        out.push(self.sim.is_some() as u8);
+        if let Some(s) = &self.sim {
+            s.save(out);
+        }
+    }
+
+    fn load(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
+        let m = self.restored(bytes)?;
+        *self = m;
+        Ok(())
+    }
+
+    fn restore(&self, bytes: &mut &[u8]) -> Result<Box<dyn FmuModel>, String> {
+        Ok(Box::new(self.restored(bytes)?))
+    }
+
+    fn take_notes(&mut self) -> Vec<Note> {
+        Vec::new()
+    }
+
+    fn clone_box(&self) -> Box<dyn FmuModel> {
+        Box::new(self.clone())
+    }
+
+    fn fresh(&self) -> Box<dyn FmuModel> {
+        instantiate()
+    }
+}
+
+impl ServoMotorModel {
+    /// A model from a state written by `save`; the restored values are validated and the
+    /// plant's causality must be the parameters'.
+    fn restored(&self, bytes: &mut &[u8]) -> Result<ServoMotorModel, String> {
+        let mut m = ServoMotorModel::default();
+        load_values(&mut m.values, bytes)?;
+        m.validate()
+            .map_err(|e| format!("restored parameters are invalid: {e}"))?;
+        m.update_calculated();
+        m.sim = match take_u8(bytes)? {
+            0 => None,
+            1 => {
+                let s = ServoMotorSim::load(bytes)?;
+                if !s.built_for(&m.parameters()) {
+                    return Err("restored motor state does not match its shaft causality".into());
+                }
+                Some(s)
+            }
+            b => return Err(format!("bad initialized flag {b}")),
+        };
+        Ok(m)
+    }
+}

@@ -1,0 +1,713 @@
+//! A permanent-magnet synchronous servo motor with its current loops, as a plant of its own
+//! (the `ServoMotor` FMU). The model knows nothing of FMI.
+//!
+//! Electrical part, rotor dq frame with the amplitude-invariant Park transform (Krause,
+//! Wasynczuk, Sudhoff, "Analysis of Electric Machinery and Drive Systems", ch. 15, the
+//! permanent-magnet AC machine in the rotor reference frame):
+//!
+//! ```text
+//! L_d di_d/dt = v_d - R i_d + w_e L_q i_q
+//! L_q di_q/dt = v_q - R i_q - w_e (L_d i_d + psi)          w_e = p w_m
+//! T_e = 3/2 p (psi i_q + (L_d - L_q) i_d i_q)
+//! P_el = 3/2 (v_d i_d + v_q i_q),  P_cu = 3/2 R (i_d^2 + i_q^2),  W_mag = 3/4 (L_d i_d^2 + L_q i_q^2)
+//! ```
+//!
+//! so that P_el = P_cu + T_e w_m + dW_mag/dt (the power balance of the machine).
+//!
+//! Current controller, continuous time, PI per axis designed by pole-zero cancellation
+//! (Schroeder, "Elektrische Antriebe - Regelung von Antriebssystemen", the current loop of
+//! the synchronous machine; Krause et al. ch. 15): K_p = L w_c, K_i = R w_c, so that with
+//! the decoupling feedforward the closed loop is the first-order lag w_c / (s + w_c):
+//!
+//! ```text
+//! v_d* = K_p,d e_d + x_d - w_e L_q i_q             e_d = 0 - i_d
+//! v_q* = K_p,q e_q + x_q + w_e (L_d i_d + psi)     e_q = i_q,ref - i_q
+//! ```
+//!
+//! (the feedforward terms only with `decoupling`). Voltage limit of space-vector PWM in its
+//! linear range, |v_dq| <= V_dc / sqrt 3 (Schroeder; Krause et al.), with d-axis priority:
+//! v_d = clamp(v_d*, V_max), v_q = clamp(v_q*, sqrt(V_max^2 - v_d^2)). Anti-windup by
+//! back-calculation (Astrom and Hagglund, "Advanced PID Control", 3.5) with the tracking
+//! time T_t = 1 / w_c: dx/dt = K_i e + w_c (v - v*). In saturation the integrator then stays
+//! within K_i e / w_c = R e of the applied voltage, instead of growing without bound.
+//!
+//! Friction T_f(w) = b w + T_c w / sqrt(w^2 + w_s^2): viscous plus a Coulomb term smoothed
+//! below the regularization speed w_s (an algebraic smooth sign: T_c sign(w) for |w| >> w_s,
+//! slope T_c / w_s through zero; smooth, so the adaptive integrator needs no events).
+//!
+//! Mechanical part by causality ([`Mechanics`]):
+//! - [`Mechanics::Rigid`]: the shaft's speed and angle are held inputs, no mechanical state;
+//!   the shaft torque is T_e - T_f(w_in). The rotor inertia belongs to whoever integrates the
+//!   shaft (add it to the driven mechanism's inertia).
+//! - [`Mechanics::Compliant`]: the rotor is integrated, J dw_m/dt = T_e - T_f(w_m) - T_s,
+//!   coupled to the input shaft by a spring-damper T_s = k (theta_m - theta_in) + c (w_m - w_in);
+//!   within a call the input angle advances with the held input speed,
+//!   theta_in(t) = theta_in,k + w_in,k (t - t_k).
+//! - [`Mechanics::SpeedOutput`]: the rotor and the load inertia are integrated,
+//!   (J + J_load) dw_m/dt = T_e - T_f(w_m) - T_load with the held load torque.
+//!
+//! Energy integrals are states (E_el, E_cu, E_fr, E_mech), so that, to the integrator's
+//! accuracy, E_el = E_cu + E_fr + E_mech + (W - W_0) with W the stored energy: magnetic, plus
+//! the kinetic 1/2 J w_m^2 (speed output: (J + J_load)) and the spring's 1/2 k dtheta^2 when
+//! the rotor is integrated. E_fr includes the coupling damper's c (w_m - w_in)^2. A new input
+//! angle at a communication point moves the spring's far end at once: the work that jump
+//! does, the drop of the spring energy, is booked into E_mech (work delivered through the
+//! shaft), so the balance holds across communication points too.
+//!
+//! One call of [`ServoMotorSim::step`]: inputs held, Dormand-Prince 5(4) with error control
+//! from the current time to exactly `t_end` ([`crate::integrator`]).
+
+use crate::integrator::{Counters, Dopri5, Nominal, OdeSystem, StepFailure, Tolerance};
+use crate::trajectory::{take_f64, take_u64, take_u8};
+
+/// The motor shaft's causality and the parameters of its mechanical part.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Mechanics {
+    /// Torque output, rigid coupling: speed and angle are inputs, no mechanical state.
+    Rigid,
+    /// Torque output through a spring-damper to the input shaft; the rotor is integrated.
+    Compliant {
+        /// Torsional stiffness k [N m/rad] (positive).
+        stiffness: f64,
+        /// Torsional damping c [N m s/rad] (non-negative).
+        damping: f64,
+    },
+    /// Speed output: the load torque is an input; rotor plus load inertia integrated.
+    SpeedOutput {
+        /// Inertia rigidly on the shaft outside the motor [kg m2] (non-negative).
+        load_inertia: f64,
+    },
+}
+
+impl Mechanics {
+    /// Whether the rotor's angle and speed are states.
+    pub fn integrates_rotor(self) -> bool {
+        !matches!(self, Mechanics::Rigid)
+    }
+
+    fn code(self) -> u8 {
+        match self {
+            Mechanics::Rigid => 0,
+            Mechanics::Compliant { .. } => 1,
+            Mechanics::SpeedOutput { .. } => 2,
+        }
+    }
+}
+
+/// The motor's parameters, SI units. Defaults: a motor sized for the inverted roller screw at
+/// 1200 rpm against 20 kN (about 18.3 N m); see the FMU documentation for the sizing.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Parameters {
+    /// Pole pairs p [-] (default 4).
+    pub pole_pairs: f64,
+    /// Torque constant K_t = 3/2 p psi [N m/A] (default 1.6), q-current amplitude.
+    pub torque_constant: f64,
+    /// Phase resistance R [Ohm] (default 0.55).
+    pub resistance: f64,
+    /// d-axis inductance L_d [H] (default 6e-3).
+    pub inductance_d: f64,
+    /// q-axis inductance L_q [H] (default 6e-3).
+    pub inductance_q: f64,
+    /// Limit of the q-current reference |i_q,ref| [A] (default 35).
+    pub current_limit: f64,
+    /// DC-link voltage V_dc [V] (default 560); voltage limit V_dc / sqrt 3.
+    pub dc_link_voltage: f64,
+    /// Rotor inertia J [kg m2] (default 1.2e-3).
+    pub rotor_inertia: f64,
+    /// Viscous friction b [N m s/rad] (default 1e-3).
+    pub viscous_friction: f64,
+    /// Coulomb friction T_c [N m] (default 0.1).
+    pub coulomb_friction: f64,
+    /// Regularization speed w_s of the Coulomb term [rad/s] (default 0.5).
+    pub coulomb_speed: f64,
+    /// Current-loop bandwidth w_c [rad/s] (default 2 pi 1000).
+    pub bandwidth: f64,
+    /// Decoupling feedforward of the speed-voltages (default true).
+    pub decoupling: bool,
+    /// Back-calculation anti-windup (default true; off only to show what it prevents).
+    pub anti_windup: bool,
+    /// The command is the q-current reference [A] (true) or a torque [N m] (false, default).
+    pub command_is_current: bool,
+    /// The shaft's causality (default rigid torque output).
+    pub mechanics: Mechanics,
+}
+
+impl Default for Parameters {
+    fn default() -> Self {
+        Parameters {
+            pole_pairs: 4.0,
+            torque_constant: 1.6,
+            resistance: 0.55,
+            inductance_d: 6e-3,
+            inductance_q: 6e-3,
+            current_limit: 35.0,
+            dc_link_voltage: 560.0,
+            rotor_inertia: 1.2e-3,
+            viscous_friction: 1e-3,
+            coulomb_friction: 0.1,
+            coulomb_speed: 0.5,
+            bandwidth: std::f64::consts::TAU * 1000.0,
+            decoupling: true,
+            anti_windup: true,
+            command_is_current: false,
+            mechanics: Mechanics::Rigid,
+        }
+    }
+}
+
+impl Parameters {
+    /// Permanent-magnet flux linkage psi = 2 K_t / (3 p) [Wb] (from T_e = 3/2 p psi i_q).
+    pub fn flux_linkage(&self) -> f64 {
+        2.0 * self.torque_constant / (3.0 * self.pole_pairs)
+    }
+
+    /// Voltage limit |v_dq| <= V_dc / sqrt 3 (space-vector PWM, linear range) [V].
+    pub fn voltage_limit(&self) -> f64 {
+        self.dc_link_voltage / 3f64.sqrt()
+    }
+
+    /// Proportional gains K_p = L w_c of the d and q loops [V/A] (pole-zero cancellation).
+    pub fn proportional_gains(&self) -> (f64, f64) {
+        (
+            self.inductance_d * self.bandwidth,
+            self.inductance_q * self.bandwidth,
+        )
+    }
+
+    /// Integral gain K_i = R w_c of both loops [V/(A s)] (pole-zero cancellation).
+    pub fn integral_gain(&self) -> f64 {
+        self.resistance * self.bandwidth
+    }
+
+    /// Friction torque T_f(w) = b w + T_c w / sqrt(w^2 + w_s^2) [N m].
+    pub fn friction(&self, w: f64) -> f64 {
+        let coulomb = if self.coulomb_friction == 0.0 {
+            0.0
+        } else {
+            self.coulomb_friction * w / (w * w + self.coulomb_speed * self.coulomb_speed).sqrt()
+        };
+        self.viscous_friction * w + coulomb
+    }
+
+    /// The q-current reference from a command: torque / K_t (or the current itself), limited
+    /// to the current limit [A].
+    pub fn current_reference(&self, u: &Inputs) -> f64 {
+        let raw = if self.command_is_current {
+            u.current_command
+        } else {
+            u.torque_command / self.torque_constant
+        };
+        raw.clamp(-self.current_limit, self.current_limit)
+    }
+
+    /// Inertia integrated with the rotor [kg m2] (0 when not integrated).
+    pub fn integrated_inertia(&self) -> f64 {
+        match self.mechanics {
+            Mechanics::Rigid => 0.0,
+            Mechanics::Compliant { .. } => self.rotor_inertia,
+            Mechanics::SpeedOutput { load_inertia } => self.rotor_inertia + load_inertia,
+        }
+    }
+}
+
+/// The inputs, held over a call.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Inputs {
+    /// Torque command [N m] (unless the command is a current).
+    pub torque_command: f64,
+    /// q-current command [A] (when the command is a current).
+    pub current_command: f64,
+    /// Input shaft speed [rad/s] (torque output).
+    pub speed: f64,
+    /// Input shaft angle [rad] (torque output).
+    pub angle: f64,
+    /// Load torque the shaft takes [N m] (speed output).
+    pub load_torque: f64,
+}
+
+/// Error control and limits of one call.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    /// Relative tolerance; absolute: this times each state's scale (1 A, 1 V, 1 J, 1 rad,
+    /// 1 rad/s) [-].
+    pub relative_tolerance: f64,
+    /// Steps (accepted plus rejected) per call [-].
+    pub max_steps: u64,
+    /// Wall-clock limit per call [s] (0: none).
+    pub max_wall_time: f64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            relative_tolerance: 1e-8,
+            max_steps: 1_000_000,
+            max_wall_time: 20.0,
+        }
+    }
+}
+
+// State layout.
+const ID: usize = 0;
+const IQ: usize = 1;
+const XD: usize = 2;
+const XQ: usize = 3;
+const EEL: usize = 4;
+const ECU: usize = 5;
+const EFR: usize = 6;
+const EME: usize = 7;
+const TH: usize = 8;
+const OM: usize = 9;
+/// Largest state dimension (rotor integrated).
+const DIM: usize = 10;
+
+/// Everything the motor computes at one instant (state, inputs, input angle).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Snapshot {
+    /// d and q currents [A].
+    pub current_d: f64,
+    /// q current [A].
+    pub current_q: f64,
+    /// q-current reference after the limit [A].
+    pub current_reference: f64,
+    /// Applied d voltage (after the limit) [V].
+    pub voltage_d: f64,
+    /// Applied q voltage (after the limit) [V].
+    pub voltage_q: f64,
+    /// The controller's unlimited d voltage [V].
+    pub demand_d: f64,
+    /// The controller's unlimited q voltage [V].
+    pub demand_q: f64,
+    /// Whether the voltage limit cuts the controller's demand.
+    pub saturated: bool,
+    /// Air-gap torque T_e [N m].
+    pub electromagnetic_torque: f64,
+    /// Friction torque at the rotor speed [N m].
+    pub friction_torque: f64,
+    /// Torque the motor delivers at the shaft port [N m] (speed output: the load torque).
+    pub shaft_torque: f64,
+    /// Rotor speed w_m [rad/s].
+    pub rotor_speed: f64,
+    /// Rotor angle [rad].
+    pub rotor_angle: f64,
+    /// Speed of the shaft port: the input speed (torque output) or the rotor's [rad/s].
+    pub port_speed: f64,
+    /// Electrical power 3/2 (v_d i_d + v_q i_q) [W].
+    pub electrical_power: f64,
+    /// Copper loss 3/2 R (i_d^2 + i_q^2) [W].
+    pub copper_loss: f64,
+    /// Friction loss T_f w_m plus the coupling damper's c (w_m - w_in)^2 [W].
+    pub friction_loss: f64,
+    /// Mechanical power delivered at the shaft port, shaft torque x port speed [W].
+    pub mechanical_power: f64,
+    /// Stored energy: magnetic, kinetic and spring [J].
+    pub stored_energy: f64,
+}
+
+/// Evaluates the motor at (y, inputs) with the input angle `angle_in`.
+fn evaluate(p: &Parameters, u: &Inputs, angle_in: f64, y: &[f64]) -> Snapshot {
+    let (i_d, i_q) = (y[ID], y[IQ]);
+    let (rotor_speed, rotor_angle) = if p.mechanics.integrates_rotor() {
+        (y[OM], y[TH])
+    } else {
+        (u.speed, angle_in)
+    };
+    let w_e = p.pole_pairs * rotor_speed;
+    let psi = p.flux_linkage();
+    let (kp_d, kp_q) = p.proportional_gains();
+    let i_ref = p.current_reference(u);
+    // PI per axis (pole-zero cancellation), i_d reference 0, plus the decoupling
+    // feedforward (Krause et al. ch. 15; Schroeder).
+    let (ff_d, ff_q) = if p.decoupling {
+        (
+            -w_e * p.inductance_q * i_q,
+            w_e * (p.inductance_d * i_d + psi),
+        )
+    } else {
+        (0.0, 0.0)
+    };
+    let demand_d = kp_d * (0.0 - i_d) + y[XD] + ff_d;
+    let demand_q = kp_q * (i_ref - i_q) + y[XQ] + ff_q;
+    // |v| <= V_dc / sqrt 3 with d-axis priority.
+    let v_max = p.voltage_limit();
+    let voltage_d = demand_d.clamp(-v_max, v_max);
+    let vq_max = (v_max * v_max - voltage_d * voltage_d).max(0.0).sqrt();
+    let voltage_q = demand_q.clamp(-vq_max, vq_max);
+    let saturated = voltage_d != demand_d || voltage_q != demand_q;
+    // Krause et al. ch. 15: T_e = 3/2 p (psi i_q + (L_d - L_q) i_d i_q).
+    let electromagnetic_torque =
+        1.5 * p.pole_pairs * (psi * i_q + (p.inductance_d - p.inductance_q) * i_d * i_q);
+    let friction_torque = p.friction(rotor_speed);
+    let magnetic = 0.75 * (p.inductance_d * i_d * i_d + p.inductance_q * i_q * i_q);
+    let (shaft_torque, port_speed, damper_loss, mechanical_stored) = match p.mechanics {
+        Mechanics::Rigid => (electromagnetic_torque - friction_torque, u.speed, 0.0, 0.0),
+        Mechanics::Compliant { stiffness, damping } => {
+            let twist = rotor_angle - angle_in;
+            let slip = rotor_speed - u.speed;
+            (
+                stiffness * twist + damping * slip,
+                u.speed,
+                damping * slip * slip,
+                0.5 * p.rotor_inertia * rotor_speed * rotor_speed + 0.5 * stiffness * twist * twist,
+            )
+        }
+        Mechanics::SpeedOutput { .. } => (
+            u.load_torque,
+            rotor_speed,
+            0.0,
+            0.5 * p.integrated_inertia() * rotor_speed * rotor_speed,
+        ),
+    };
+    Snapshot {
+        current_d: i_d,
+        current_q: i_q,
+        current_reference: i_ref,
+        voltage_d,
+        voltage_q,
+        demand_d,
+        demand_q,
+        saturated,
+        electromagnetic_torque,
+        friction_torque,
+        shaft_torque,
+        rotor_speed,
+        rotor_angle,
+        port_speed,
+        electrical_power: 1.5 * (voltage_d * i_d + voltage_q * i_q),
+        copper_loss: 1.5 * p.resistance * (i_d * i_d + i_q * i_q),
+        friction_loss: friction_torque * rotor_speed + damper_loss,
+        mechanical_power: shaft_torque * port_speed,
+        stored_energy: magnetic + mechanical_stored,
+    }
+}
+
+/// The equations of one call: inputs held, the input angle advancing with the held speed.
+struct Equations<'a> {
+    p: &'a Parameters,
+    u: &'a Inputs,
+    /// Input angle at `t0` [rad].
+    angle0: f64,
+    t0: f64,
+}
+
+impl OdeSystem for Equations<'_> {
+    fn dim(&self) -> usize {
+        if self.p.mechanics.integrates_rotor() {
+            DIM
+        } else {
+            EME + 1
+        }
+    }
+
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let p = self.p;
+        let angle_in = self.angle0 + self.u.speed * (t - self.t0);
+        let s = evaluate(p, self.u, angle_in, y);
+        let w_e = p.pole_pairs * s.rotor_speed;
+        let psi = p.flux_linkage();
+        // Krause et al. ch. 15, the PMSM voltage equations in the rotor frame.
+        dy[ID] = (s.voltage_d - p.resistance * s.current_d + w_e * p.inductance_q * s.current_q)
+            / p.inductance_d;
+        dy[IQ] =
+            (s.voltage_q - p.resistance * s.current_q - w_e * (p.inductance_d * s.current_d + psi))
+                / p.inductance_q;
+        // PI integrators with back-calculation (Astrom and Hagglund 3.5), T_t = 1 / w_c.
+        let ki = p.integral_gain();
+        let aw = if p.anti_windup { p.bandwidth } else { 0.0 };
+        dy[XD] = ki * (0.0 - s.current_d) + aw * (s.voltage_d - s.demand_d);
+        dy[XQ] = ki * (s.current_reference - s.current_q) + aw * (s.voltage_q - s.demand_q);
+        dy[EEL] = s.electrical_power;
+        dy[ECU] = s.copper_loss;
+        dy[EFR] = s.friction_loss;
+        dy[EME] = s.mechanical_power;
+        if p.mechanics.integrates_rotor() {
+            // Newton's law for the rotor (and the load inertia when the speed is the output).
+            let load = match p.mechanics {
+                Mechanics::SpeedOutput { .. } => self.u.load_torque,
+                _ => s.shaft_torque,
+            };
+            dy[TH] = s.rotor_speed;
+            dy[OM] = (s.electromagnetic_torque - s.friction_torque - load) / p.integrated_inertia();
+        }
+    }
+}
+
+impl Nominal for Equations<'_> {
+    fn nominal(&self, _i: usize) -> f64 {
+        // 1 A, 1 V, 1 J, 1 rad, 1 rad/s.
+        1.0
+    }
+}
+
+/// The motor's state and its integrator.
+#[derive(Clone, Debug)]
+pub struct ServoMotorSim {
+    /// Time [s].
+    pub time: f64,
+    y: [f64; DIM],
+    /// Mechanics the state was built for (its code must match at every call).
+    mechanics: u8,
+    /// The inputs of the last call (or of the start).
+    held: Inputs,
+    /// Input angle at the start of the last call [rad].
+    held_angle: f64,
+    /// Time the last call started [s].
+    held_time: f64,
+    /// Stored energy at the start [J].
+    pub stored_at_start: f64,
+    dopri: Dopri5,
+}
+
+impl ServoMotorSim {
+    /// At rest electrically (currents and integrators zero) at time t0; with the compliant
+    /// coupling the rotor starts with the input shaft's angle and speed (unstrained), with the
+    /// speed output at rest at angle 0.
+    pub fn new(p: &Parameters, t0: f64, u: &Inputs) -> ServoMotorSim {
+        let mut y = [0.0; DIM];
+        if let Mechanics::Compliant { .. } = p.mechanics {
+            y[TH] = u.angle;
+            y[OM] = u.speed;
+        }
+        let mut s = ServoMotorSim {
+            time: t0,
+            y,
+            mechanics: p.mechanics.code(),
+            held: *u,
+            held_angle: u.angle,
+            held_time: t0,
+            stored_at_start: 0.0,
+            dopri: Dopri5::default(),
+        };
+        s.stored_at_start = s.outputs(p, u).stored_energy;
+        s
+    }
+
+    /// Integrator counters since the start.
+    pub fn counters(&self) -> Counters {
+        self.dopri.counters
+    }
+
+    /// The input angle the motor assumes now: the held one advanced with the held speed when
+    /// `u` is the held input (not set since the last call), otherwise `u`'s.
+    fn angle_in(&self, u: &Inputs) -> f64 {
+        if u.angle.to_bits() == self.held.angle.to_bits()
+            && u.speed.to_bits() == self.held.speed.to_bits()
+        {
+            self.held_angle + self.held.speed * (self.time - self.held_time)
+        } else {
+            u.angle
+        }
+    }
+
+    /// The motor's quantities now, with the inputs `u`.
+    pub fn outputs(&self, p: &Parameters, u: &Inputs) -> Snapshot {
+        evaluate(p, u, self.angle_in(u), &self.y)
+    }
+
+    /// Energy integrals since the start with the inputs `u`: (electrical, copper, friction,
+    /// mechanical) [J]. The mechanical work includes that of a new input angle (compliant
+    /// coupling), which the next call books, so the balance holds whenever it is read.
+    pub fn energies(&self, p: &Parameters, u: &Inputs) -> (f64, f64, f64, f64) {
+        (
+            self.y[EEL],
+            self.y[ECU],
+            self.y[EFR],
+            self.y[EME] + self.angle_jump_work(p, u),
+        )
+    }
+
+    /// Work delivered when the spring's far end jumps from the angle the motor assumes to
+    /// the input's (compliant coupling; 0 otherwise): the spring energy the jump frees [J].
+    fn angle_jump_work(&self, p: &Parameters, u: &Inputs) -> f64 {
+        match p.mechanics {
+            Mechanics::Compliant { stiffness, .. } => {
+                let assumed = self.held_angle + self.held.speed * (self.time - self.held_time);
+                let (a, b) = (self.y[TH] - assumed, self.y[TH] - self.angle_in(u));
+                0.5 * stiffness * (a * a - b * b)
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// Whether this state was built for the causality of `p`.
+    pub fn built_for(&self, p: &Parameters) -> bool {
+        p.mechanics.code() == self.mechanics
+    }
+
+    /// Advances to exactly `t_end` with the inputs `u` held. On failure the state is the last
+    /// good one, at the failure's `last_good_time`.
+    pub fn step(
+        &mut self,
+        p: &Parameters,
+        s: &Settings,
+        u: &Inputs,
+        t_end: f64,
+    ) -> Result<(), StepFailure> {
+        assert_eq!(
+            p.mechanics.code(),
+            self.mechanics,
+            "the shaft causality is structural"
+        );
+        let angle_new = self.angle_in(u);
+        // The spring's far end jumps from the angle assumed to the new input: the work of
+        // that jump (the spring energy it frees) is delivered through the shaft.
+        self.y[EME] += self.angle_jump_work(p, u);
+        self.held = *u;
+        self.held_angle = angle_new;
+        self.held_time = self.time;
+        if t_end <= self.time {
+            return Ok(());
+        }
+        let sys = Equations {
+            p,
+            u,
+            angle0: angle_new,
+            t0: self.time,
+        };
+        let tol = Tolerance {
+            relative: s.relative_tolerance,
+            max_step: f64::INFINITY,
+            min_step: 0.0,
+            max_steps: s.max_steps.max(1),
+            max_wall_time: s.max_wall_time,
+        };
+        let n = sys.dim();
+        let mut y = self.y;
+        let r =
+            self.dopri
+                .advance_observed(&sys, self.time, t_end, &mut y[..n], tol, &mut |_, _| {});
+        self.y = y;
+        match r {
+            Ok(_) => {
+                // The end time is assigned, not accumulated.
+                self.time = t_end;
+                Ok(())
+            }
+            Err(e) => {
+                self.time = e.last_good_time;
+                Err(e)
+            }
+        }
+    }
+
+    /// Appends the state (time, state vector, held inputs, the integrator's step control).
+    pub fn save(&self, out: &mut Vec<u8>) {
+        out.push(self.mechanics);
+        let d = &self.dopri;
+        let h = &self.held;
+        let reals = self.y.iter().copied().chain([
+            self.time,
+            h.torque_command,
+            h.current_command,
+            h.speed,
+            h.angle,
+            h.load_torque,
+            self.held_angle,
+            self.held_time,
+            self.stored_at_start,
+            d.step,
+            d.last_error,
+        ]);
+        for x in reals {
+            out.extend_from_slice(&x.to_bits().to_le_bytes());
+        }
+        let c = d.counters;
+        for n in [c.accepted, c.rejected, c.rhs_evaluations] {
+            out.extend_from_slice(&n.to_le_bytes());
+        }
+    }
+
+    /// A state written by [`ServoMotorSim::save`].
+    pub fn load(bytes: &mut &[u8]) -> Result<ServoMotorSim, String> {
+        let mechanics = take_u8(bytes)?;
+        if mechanics > 2 {
+            return Err(format!("bad servo motor causality code {mechanics}"));
+        }
+        let mut v = [0.0; DIM + 11];
+        for x in v.iter_mut() {
+            *x = take_f64(bytes)?;
+        }
+        if !v.iter().all(|x| x.is_finite()) || v[DIM + 9] < 0.0 {
+            return Err("servo motor state holds invalid values".into());
+        }
+        let mut n = [0u64; 3];
+        for k in n.iter_mut() {
+            *k = take_u64(bytes)?;
+        }
+        let mut y = [0.0; DIM];
+        y.copy_from_slice(&v[..DIM]);
+        let r = &v[DIM..];
+        let mut dopri = Dopri5::default();
+        dopri.step = r[9];
+        dopri.last_error = r[10];
+        dopri.counters = Counters {
+            accepted: n[0],
+            rejected: n[1],
+            rhs_evaluations: n[2],
+        };
+        Ok(ServoMotorSim {
+            time: r[0],
+            y,
+            mechanics,
+            held: Inputs {
+                torque_command: r[1],
+                current_command: r[2],
+                speed: r[3],
+                angle: r[4],
+                load_torque: r[5],
+            },
+            held_angle: r[6],
+            held_time: r[7],
+            stored_at_start: r[8],
+            dopri,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(sim: &mut ServoMotorSim, p: &Parameters, u: &Inputs, t_end: f64, dt: f64) {
+        let s = Settings {
+            relative_tolerance: 1e-10,
+            ..Settings::default()
+        };
+        let t0 = sim.time;
+        let n = ((t_end - t0) / dt).round() as usize;
+        for k in 1..=n {
+            sim.step(p, &s, u, t0 + k as f64 * dt).unwrap();
+        }
+    }
+
+    /// Locked rotor, no voltage limit: with pole-zero cancellation the closed current loop is
+    /// w_c / (s + w_c), i_q(t) = i_ref (1 - exp(-w_c t)), and i_d stays 0.
+    #[test]
+    fn locked_rotor_current_follows_the_first_order_closed_form() {
+        let p = Parameters {
+            dc_link_voltage: 1e5,
+            ..Parameters::default()
+        };
+        let u = Inputs {
+            torque_command: 18.0,
+            ..Inputs::default()
+        };
+        let i_ref = 18.0 / 1.6;
+        let mut sim = ServoMotorSim::new(&p, 0.0, &u);
+        let s = Settings {
+            relative_tolerance: 1e-10,
+            ..Settings::default()
+        };
+        let mut worst: f64 = 0.0;
+        for k in 1..=200 {
+            let t = k as f64 * 2e-5;
+            sim.step(&p, &s, &u, t).unwrap();
+            let o = sim.outputs(&p, &u);
+            let exact = i_ref * (1.0 - (-p.bandwidth * t).exp());
+            worst = worst.max((o.current_q - exact).abs() / i_ref);
+            assert!(o.current_d.abs() < 1e-12, "{}", o.current_d);
+            assert!(!o.saturated);
+        }
+        assert!(worst < 1e-6, "{worst:e}");
+    }
+}
