@@ -341,3 +341,177 @@ impl ServoMotorModel {
         Ok(m)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn vr(name: &str) -> u32 {
+        Values::variables()
+            .iter()
+            .find(|v| v.name == name)
+            .unwrap_or_else(|| panic!("no variable {name}"))
+            .vr
+    }
+
+    fn set(m: &mut ServoMotorModel, name: &str, x: f64) {
+        *m.real_mut(vr(name)).unwrap() = x;
+    }
+
+    fn get(m: &ServoMotorModel, name: &str) -> f64 {
+        let r = vr(name);
+        m.real(r)
+            .or_else(|| m.integer(r).map(f64::from))
+            .or_else(|| m.boolean(r).map(|b| f64::from(u8::from(b))))
+            .unwrap()
+    }
+
+    fn run(m: &mut ServoMotorModel, t_end: f64, dt: f64) {
+        let t0 = m.time();
+        let n = ((t_end - t0) / dt).round() as usize;
+        for k in 1..=n {
+            m.step(t0 + k as f64 * dt).unwrap();
+        }
+    }
+
+    /// The calculated parameters, by hand from the defaults: psi = 2 K_t / (3 p),
+    /// V_max = V_dc / sqrt 3, K_p = L w_c, T_i = L / R, and the voltage margin at 1200 rpm
+    /// and 35 A: V_max / |(-w_e L_q I, R I + w_e psi)|.
+    #[test]
+    fn calculated_parameters_are_the_formulas_by_hand() {
+        let m = instantiate();
+        let r = |name: &str| {
+            let v = Values::variables().iter().find(|v| v.name == name).unwrap();
+            m.real(v.vr).unwrap()
+        };
+        let psi = 2.0 * 1.6 / 12.0;
+        assert!((r("fluxLinkage") - psi).abs() < 1e-15);
+        assert!((r("voltageLimit") - 560.0 / 3f64.sqrt()).abs() < 1e-12);
+        let wc = 2.0 * std::f64::consts::PI * 1000.0;
+        assert!((r("currentLoop.proportionalGainD") - 6e-3 * wc).abs() < 1e-12);
+        assert!((r("currentLoop.proportionalGainQ") - 6e-3 * wc).abs() < 1e-12);
+        assert!((r("currentLoop.integralTimeQ") - 6e-3 / 0.55).abs() < 1e-15);
+        let w_e = 4.0 * 1200.0 * std::f64::consts::PI / 30.0;
+        let v = (w_e * 6e-3 * 35.0).hypot(0.55 * 35.0 + w_e * psi);
+        assert!((r("ratedSpeedVoltageMargin") - 560.0 / 3f64.sqrt() / v).abs() < 1e-12);
+        // 186 V of 323 V: the default motor reaches its peak current at 1200 rpm.
+        assert!(r("ratedSpeedVoltageMargin") > 1.7);
+    }
+
+    /// Torque output at a constant shaft speed through the binding: the steady shaft torque
+    /// is K_t i_q - b w - T_c w / sqrt(w^2 + w_s^2); a new shaft.speed set after the step
+    /// changes the torque at once by the friction difference (direct feedthrough), and the
+    /// rotor outputs echo the inputs.
+    #[test]
+    fn rigid_torque_output_shaft_torque_and_its_feedthrough() {
+        let mut m = ServoMotorModel::default();
+        set(&mut m, "torqueCommand", 12.0);
+        set(&mut m, "shaft.speed", 80.0);
+        set(&mut m, "shaft.angle", 1.5);
+        m.initialize(0.0).unwrap();
+        run(&mut m, 0.01, 1e-4);
+        let f = |w: f64| 1e-3 * w + 0.1 * w / (w * w + 0.25).sqrt();
+        let i_q = get(&m, "current.q");
+        assert!((i_q - 7.5).abs() < 1e-6, "{i_q}");
+        assert!((get(&m, "shaft.torque") - (1.6 * i_q - f(80.0))).abs() < 1e-12);
+        assert_eq!(get(&m, "rotor.speed"), 80.0);
+        // Not set again: advanced with the held speed, 1.5 + 80 x 0.01.
+        assert!((get(&m, "rotor.angle") - 2.3).abs() < 1e-12);
+        set(&mut m, "shaft.angle", 2.0);
+        set(&mut m, "shaft.speed", -20.0);
+        m.update_outputs();
+        assert!((get(&m, "shaft.torque") - (1.6 * i_q - f(-20.0))).abs() < 1e-12);
+        assert!((get(&m, "mechanicalPower") - get(&m, "shaft.torque") * -20.0).abs() < 1e-12);
+        assert_eq!(get(&m, "rotor.angle"), 2.0);
+        assert!(get(&m, "solver.steps") > 0.0);
+        assert!(m.describe_state().contains("i_q = 7.5000 A"), "{}", m.describe_state());
+    }
+
+    /// Speed output: the load torque is echoed as the shaft torque, the rotor accelerates.
+    #[test]
+    fn speed_output_integrates_the_rotor_against_the_load_torque() {
+        let mut m = ServoMotorModel::default();
+        *m.boolean_mut(vr("shaft.torqueOutput")).unwrap() = false;
+        set(&mut m, "shaft.loadTorque", 3.0);
+        set(&mut m, "shaft.loadInertia", 2e-4);
+        set(&mut m, "friction.coulomb", 0.0);
+        m.initialize(0.0).unwrap();
+        run(&mut m, 0.02, 1e-4);
+        assert_eq!(get(&m, "shaft.torque"), 3.0);
+        // 2 N m net (less 1e-3 w and the current's 0.16 ms lag) on 1.4e-3 kg m2: 28.6 rad/s.
+        let w = get(&m, "rotor.speed");
+        assert!(w > 27.0 && w < 28.6, "{w}");
+        assert!((get(&m, "mechanicalPower") - 3.0 * w).abs() < 1e-9);
+        let residual = get(&m, "energy.electrical")
+            - get(&m, "energy.copperLoss")
+            - get(&m, "energy.frictionLoss")
+            - get(&m, "energy.mechanical")
+            - get(&m, "energy.stored");
+        assert!(residual.abs() < 1e-8 * get(&m, "energy.electrical"), "{residual:e}");
+    }
+
+    #[test]
+    fn bad_parameters_are_refused_with_their_name() {
+        let cases: [(&str, f64, &str); 6] = [
+            ("resistance", 0.0, "resistance"),
+            ("inductanceQ", 0.0, "inductanceQ"),
+            ("dcLinkVoltage", 0.0, "dcLinkVoltage"),
+            ("currentLoop.bandwidth", 0.0, "bandwidth"),
+            ("coupling.damping", -1.0, "coupling.damping"),
+            ("torqueConstant", f64::NAN, "torqueConstant"),
+        ];
+        for (name, x, word) in cases {
+            let mut m = ServoMotorModel::default();
+            set(&mut m, name, x);
+            let e = m.initialize(0.0).unwrap_err();
+            assert!(e.contains(word), "{name}: {e}");
+        }
+        let mut m = ServoMotorModel::default();
+        set(&mut m, "coupling.stiffness", 1e4);
+        set(&mut m, "rotor.inertia", 0.0);
+        let e = m.validate().unwrap_err();
+        assert!(e.contains("rotor.inertia") && e.contains("coupling.stiffness"), "{e}");
+        let mut m = ServoMotorModel::default();
+        *m.boolean_mut(vr("shaft.torqueOutput")).unwrap() = false;
+        set(&mut m, "rotor.inertia", 0.0);
+        let e = m.validate().unwrap_err();
+        assert!(e.contains("shaft.loadInertia"), "{e}");
+        // The rigid coupling with zero inertia is fine: the rotor is not integrated.
+        let mut m = ServoMotorModel::default();
+        set(&mut m, "rotor.inertia", 0.0);
+        assert!(m.validate().is_ok());
+    }
+
+    #[test]
+    fn a_saved_state_continues_bit_for_bit_and_corrupt_ones_are_refused() {
+        let mut m = ServoMotorModel::default();
+        set(&mut m, "coupling.stiffness", 2e4);
+        set(&mut m, "coupling.damping", 2.0);
+        set(&mut m, "shaft.speed", 30.0);
+        m.initialize(0.0).unwrap();
+        run(&mut m, 0.005, 1e-4);
+        set(&mut m, "shaft.angle", 0.2);
+        m.update_outputs();
+        let mut bytes = Vec::new();
+        m.save(&mut bytes);
+        let mut copy = m.restore(&mut &bytes[..]).unwrap();
+        for k in 1..=30 {
+            let t = 0.005 + k as f64 * 1e-4;
+            m.step(t).unwrap();
+            copy.step(t).unwrap();
+        }
+        for v in Values::variables() {
+            assert_eq!(
+                m.real(v.vr).map(f64::to_bits),
+                copy.real(v.vr).map(f64::to_bits),
+                "{}",
+                v.name
+            );
+        }
+        for cut in 0..bytes.len() {
+            let mut b = &bytes[..cut];
+            let ok = m.restore(&mut b).map(|_| b.is_empty()).unwrap_or(false);
+            assert!(!ok, "a state cut at {cut} bytes was taken whole");
+        }
+    }
+}

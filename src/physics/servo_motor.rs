@@ -28,8 +28,13 @@
 //! linear range, |v_dq| <= V_dc / sqrt 3 (Schroeder; Krause et al.), with d-axis priority:
 //! v_d = clamp(v_d*, V_max), v_q = clamp(v_q*, sqrt(V_max^2 - v_d^2)). Anti-windup by
 //! back-calculation (Astrom and Hagglund, "Advanced PID Control", 3.5) with the tracking
-//! time T_t = 1 / w_c: dx/dt = K_i e + w_c (v - v*). In saturation the integrator then stays
-//! within K_i e / w_c = R e of the applied voltage, instead of growing without bound.
+//! time T_t = T_i = K_p / K_i = L / R: dx/dt = K_i e + (v - v*) / T_i, which is
+//! dx/dt = (v - ff - x) / T_i: the integrator is a first-order filter of the applied voltage
+//! minus the feedforward (the PI's automatic-reset form), bounded by |v| + |ff| instead of
+//! growing without bound; it settles on the resistive drop R i of the actual current. After
+//! the saturation ends the integrator's offset from R i_ref is R (i - i_ref), which excites
+//! the cancelled slow mode (time constant L / R) with only R / (K_p + R) of the current error
+//! (1.4 % by default); a faster tracking time (T_t = 1 / w_c) would leave K_p e instead.
 //!
 //! Friction T_f(w) = b w + T_c w / sqrt(w^2 + w_s^2): viscous plus a Coulomb term smoothed
 //! below the regularization speed w_s (an algebraic smooth sign: T_c sign(w) for |w| >> w_s,
@@ -411,11 +416,17 @@ impl OdeSystem for Equations<'_> {
         dy[IQ] =
             (s.voltage_q - p.resistance * s.current_q - w_e * (p.inductance_d * s.current_d + psi))
                 / p.inductance_q;
-        // PI integrators with back-calculation (Astrom and Hagglund 3.5), T_t = 1 / w_c.
+        // PI integrators with back-calculation (Astrom and Hagglund 3.5) of tracking time
+        // T_t = T_i = L / R: dx/dt = (v - ff - x) / T_i in saturation, the PI's automatic
+        // reset form (the integrator filters the applied voltage).
         let ki = p.integral_gain();
-        let aw = if p.anti_windup { p.bandwidth } else { 0.0 };
-        dy[XD] = ki * (0.0 - s.current_d) + aw * (s.voltage_d - s.demand_d);
-        dy[XQ] = ki * (s.current_reference - s.current_q) + aw * (s.voltage_q - s.demand_q);
+        let (aw_d, aw_q) = if p.anti_windup {
+            (p.resistance / p.inductance_d, p.resistance / p.inductance_q)
+        } else {
+            (0.0, 0.0)
+        };
+        dy[XD] = ki * (0.0 - s.current_d) + aw_d * (s.voltage_d - s.demand_d);
+        dy[XQ] = ki * (s.current_reference - s.current_q) + aw_q * (s.voltage_q - s.demand_q);
         dy[EEL] = s.electrical_power;
         dy[ECU] = s.copper_loss;
         dy[EFR] = s.friction_loss;
@@ -709,5 +720,330 @@ mod tests {
             assert!(!o.saturated);
         }
         assert!(worst < 1e-6, "{worst:e}");
+    }
+
+    const TIGHT: Settings = Settings {
+        relative_tolerance: 1e-10,
+        max_steps: 1_000_000,
+        max_wall_time: 0.0,
+    };
+
+    /// Residual of E_el = E_cu + E_fr + E_mech + (W - W_0), with the energies read as an
+    /// importer would, and the electrical energy.
+    fn balance(sim: &ServoMotorSim, p: &Parameters, u: &Inputs) -> (f64, f64) {
+        let (el, cu, fr, me) = sim.energies(p, u);
+        let stored = sim.outputs(p, u).stored_energy;
+        (el - cu - fr - me - (stored - sim.stored_at_start), el)
+    }
+
+    /// Constant speed, steady state: the integrators hold the resistive drop, and the
+    /// voltages are the machine's steady-state equations, by hand (Krause et al. ch. 15):
+    /// v_q = R i_q + w_e psi, v_d = -w_e L_q i_q; torque K_t i_q; the rigid shaft torque is
+    /// K_t i_q - b w - T_c w / sqrt(w^2 + w_s^2). With and without the decoupling
+    /// feedforward (without it the integrators take the speed voltages over).
+    #[test]
+    fn constant_speed_steady_state_matches_the_machine_equations() {
+        for decoupling in [true, false] {
+            let p = Parameters {
+                decoupling,
+                inductance_q: 8e-3,
+                ..Parameters::default()
+            };
+            let w = 125.66;
+            let u = Inputs {
+                torque_command: 18.3,
+                speed: w,
+                angle: 0.3,
+                ..Inputs::default()
+            };
+            let mut sim = ServoMotorSim::new(&p, 0.0, &u);
+            // The slowest mode without decoupling: the cancelled pole R / L (10.9 ms).
+            run(&mut sim, &p, &u, 0.4, 1e-3);
+            let o = sim.outputs(&p, &u);
+            let i_q = 18.3 / 1.6;
+            let w_e = 4.0 * w;
+            let psi = 2.0 * 1.6 / 12.0;
+            let tol = 1e-7;
+            assert!(
+                (o.current_q - i_q).abs() < tol * i_q,
+                "{decoupling}: {}",
+                o.current_q
+            );
+            assert!(
+                o.current_d.abs() < tol * i_q,
+                "{decoupling}: {}",
+                o.current_d
+            );
+            let v_q = 0.55 * i_q + w_e * psi;
+            let v_d = -w_e * 8e-3 * i_q;
+            assert!(
+                (o.voltage_q - v_q).abs() < 1e-6 * v_q,
+                "{} {v_q}",
+                o.voltage_q
+            );
+            assert!(
+                (o.voltage_d - v_d).abs() < 1e-6 * v_d.abs(),
+                "{} {v_d}",
+                o.voltage_d
+            );
+            assert!(!o.saturated);
+            assert!((o.electromagnetic_torque - 18.3).abs() < 1e-6);
+            let friction = 1e-3 * w + 0.1 * w / (w * w + 0.25f64).sqrt();
+            assert!(
+                (o.shaft_torque - (1.6 * o.current_q - friction)).abs() < 1e-9,
+                "{} {}",
+                o.shaft_torque,
+                1.6 * o.current_q - friction
+            );
+            // Power: electrical = copper + air gap in the steady state.
+            let air_gap = 18.3 * w;
+            assert!((o.electrical_power - (1.5 * 0.55 * i_q * i_q + air_gap)).abs() < 1e-3);
+            assert_eq!(o.rotor_speed, w);
+        }
+    }
+
+    /// Above the base speed the back-EMF alone exceeds V_dc / sqrt 3: the current cannot
+    /// follow, |v| stays on the limit, and the integrators (automatic reset) stay bounded by
+    /// |v| + |ff|; when the speed drops the current is back on its reference within 5 ms.
+    /// Without the anti-windup the same run is still off by more than the reference itself.
+    #[test]
+    fn at_the_voltage_limit_nothing_winds_up_and_the_current_recovers() {
+        let recovery = |anti_windup: bool| -> f64 {
+            let p = Parameters {
+                anti_windup,
+                ..Parameters::default()
+            };
+            let v_max = p.voltage_limit();
+            // 330 rad/s: back-EMF w_e psi = 352 V > 323 V.
+            let mut u = Inputs {
+                torque_command: 18.0,
+                speed: 330.0,
+                ..Inputs::default()
+            };
+            assert!(4.0 * 330.0 * p.flux_linkage() > v_max);
+            let mut sim = ServoMotorSim::new(&p, 0.0, &u);
+            let mut saturated = 0;
+            for k in 1..=200 {
+                sim.step(&p, &TIGHT, &u, k as f64 * 1e-4).unwrap();
+                let o = sim.outputs(&p, &u);
+                if o.saturated {
+                    saturated += 1;
+                    let v = o.voltage_d.hypot(o.voltage_q);
+                    assert!((v - v_max).abs() < 1e-12 * v_max, "{v} {v_max}");
+                }
+                if anti_windup {
+                    // |x| <= |v| + |ff| (+ the settling of the filter from its start).
+                    let w_e = 4.0 * 330.0;
+                    let ff_d = w_e * 6e-3 * o.current_q.abs();
+                    let ff_q = w_e * (6e-3 * o.current_d.abs() + p.flux_linkage());
+                    assert!(sim.y[XD].abs() <= v_max + ff_d, "{}", sim.y[XD]);
+                    assert!(sim.y[XQ].abs() <= v_max + ff_q, "{}", sim.y[XQ]);
+                }
+            }
+            assert!(saturated > 150, "{saturated}");
+            let i_ref = 18.0 / 1.6;
+            let o = sim.outputs(&p, &u);
+            assert!((o.current_q - i_ref).abs() > 0.1 * i_ref, "it followed");
+            // The speed drops to 100 rad/s (w_e psi = 107 V): 5 ms later.
+            u.speed = 100.0;
+            run(&mut sim, &p, &u, 0.025, 1e-4);
+            let o = sim.outputs(&p, &u);
+            ((o.current_q - i_ref).abs() + o.current_d.abs()) / i_ref
+        };
+        let with = recovery(true);
+        assert!(with < 1e-3, "{with:e}");
+        let without = recovery(false);
+        assert!(without > 1.0, "{without:e}");
+    }
+
+    /// Speed output without load: J dw/dt = T_e - b w with T_e = K_t i_ref (1 - exp(-w_c t))
+    /// (the decoupled current loop is first order at any speed): w = T/b (1 - e^(-beta t))
+    /// + C (e^(-w_c t) - e^(-beta t)), beta = b / J, C = T / (J (w_c - beta)).
+    #[test]
+    fn speed_output_no_load_acceleration_matches_the_closed_form() {
+        let p = Parameters {
+            viscous_friction: 0.05,
+            coulomb_friction: 0.0,
+            mechanics: Mechanics::SpeedOutput { load_inertia: 2e-4 },
+            ..Parameters::default()
+        };
+        let u = Inputs {
+            torque_command: 5.0,
+            ..Inputs::default()
+        };
+        let (t0, j, b, a) = (5.0, 1.4e-3, 0.05, p.bandwidth);
+        let beta = b / j;
+        let c = t0 / (j * (a - beta));
+        let mut sim = ServoMotorSim::new(&p, 0.0, &u);
+        let mut worst: f64 = 0.0;
+        for k in 1..=200 {
+            let t = k as f64 * 5e-4;
+            sim.step(&p, &TIGHT, &u, t).unwrap();
+            let o = sim.outputs(&p, &u);
+            let w = t0 / b * (1.0 - (-beta * t).exp()) + c * ((-a * t).exp() - (-beta * t).exp());
+            worst = worst.max((o.rotor_speed - w).abs() / (t0 / b));
+            assert!(!o.saturated);
+            assert_eq!(o.port_speed, o.rotor_speed);
+        }
+        // 0.1 s = 3.6 mechanical time constants J / b: 97.2 % of the final 100 rad/s.
+        let w_end = sim.outputs(&p, &u).rotor_speed;
+        assert!(w_end > 97.0, "{w_end}");
+        assert!(worst < 1e-8, "{worst:e}");
+    }
+
+    /// Compliant coupling against a fixed input angle, no friction, no command: the rotor
+    /// swings at sqrt(k / J) (the decoupled current loop keeps the currents at zero). The
+    /// input angle steps by 1 mrad after the start; the period is measured from the
+    /// interpolated crossings of the spring's rest angle.
+    #[test]
+    fn compliant_coupling_oscillates_at_the_spring_inertia_frequency() {
+        let k = 1e3;
+        let p = Parameters {
+            viscous_friction: 0.0,
+            coulomb_friction: 0.0,
+            mechanics: Mechanics::Compliant {
+                stiffness: k,
+                damping: 0.0,
+            },
+            ..Parameters::default()
+        };
+        let mut u = Inputs {
+            torque_command: 0.0,
+            ..Inputs::default()
+        };
+        let mut sim = ServoMotorSim::new(&p, 0.0, &u);
+        u.angle = 1e-3;
+        let dt = 2e-6;
+        let (mut crossings, mut prev) = (Vec::new(), -1e-3);
+        for n in 1..=50_000 {
+            let t = n as f64 * dt;
+            sim.step(&p, &TIGHT, &u, t).unwrap();
+            let x = sim.outputs(&p, &u).rotor_angle - 1e-3;
+            if prev < 0.0 && x >= 0.0 {
+                crossings.push(t - dt * x / (x - prev));
+            }
+            prev = x;
+        }
+        let periods = (crossings.len() - 1) as f64;
+        let period = (crossings.last().unwrap() - crossings[0]) / periods;
+        let w = std::f64::consts::TAU / period;
+        let exact = (k / 1.2e-3f64).sqrt();
+        eprintln!("{periods} periods, w = {w} against {exact}");
+        assert!(periods >= 10.0);
+        assert!((w / exact - 1.0).abs() < 1e-3, "{w} {exact}");
+        let (r, el) = balance(&sim, &p, &u);
+        assert!(r.abs() < 1e-9, "{r:e} of {el:e}");
+    }
+
+    /// Electrical energy = copper + friction + mechanical + stored change, to 1e-8 of the
+    /// electrical energy, in every causality, with inputs that change at every communication
+    /// point (the compliant coupling's input angle does not follow its speed exactly, so the
+    /// jumps' work is booked too).
+    #[test]
+    fn the_energy_balance_closes_in_every_causality() {
+        let cases = [
+            Mechanics::Rigid,
+            Mechanics::Compliant {
+                stiffness: 5e3,
+                damping: 0.5,
+            },
+            Mechanics::SpeedOutput { load_inertia: 2e-4 },
+        ];
+        for mechanics in cases {
+            let p = Parameters {
+                mechanics,
+                inductance_q: 7e-3,
+                ..Parameters::default()
+            };
+            let mut u = Inputs::default();
+            let mut sim = ServoMotorSim::new(&p, 0.0, &u);
+            let dt = 1e-4;
+            for n in 1..=1000 {
+                let t = n as f64 * dt;
+                u.torque_command = 20.0 * (60.0 * t).sin();
+                u.speed = 100.0 * (30.0 * t).sin();
+                // Not the integral of the speed: the angle input jumps against the held speed.
+                u.angle = -100.0 / 30.0 * (30.0 * t).cos() + 1e-3 * (n % 3) as f64;
+                u.load_torque = 5.0 * (40.0 * t).cos();
+                sim.step(&p, &TIGHT, &u, t).unwrap();
+                // Read before and after the next inputs are set: the balance holds both ways.
+                let (r, el) = balance(&sim, &p, &u);
+                assert!(
+                    r.abs() < 1e-8 * el.abs().max(1.0),
+                    "{mechanics:?} {t}: {r:e}"
+                );
+            }
+            let (r, el) = balance(&sim, &p, &u);
+            eprintln!("{mechanics:?}: residual {r:e} of {el:e} J");
+            assert!(
+                el.abs() > 1.0 && r.abs() < 1e-8 * el.abs(),
+                "{mechanics:?}: {r:e} of {el}"
+            );
+            let (_, cu, fr, me) = sim.energies(&p, &u);
+            assert!(cu > 0.0 && fr > 0.0 && me.abs() > 0.0);
+        }
+    }
+
+    /// A saved state continues bit for bit; truncated or corrupt states are refused.
+    #[test]
+    fn a_saved_state_continues_bit_for_bit_and_truncated_ones_are_refused() {
+        let p = Parameters {
+            mechanics: Mechanics::Compliant {
+                stiffness: 1e4,
+                damping: 1.0,
+            },
+            ..Parameters::default()
+        };
+        let mut u = Inputs {
+            torque_command: 10.0,
+            speed: 50.0,
+            ..Inputs::default()
+        };
+        let mut sim = ServoMotorSim::new(&p, 0.0, &u);
+        run(&mut sim, &p, &u, 0.01, 1e-4);
+        u.angle = 0.4;
+        let mut bytes = Vec::new();
+        sim.save(&mut bytes);
+        let mut b = &bytes[..];
+        let mut copy = ServoMotorSim::load(&mut b).unwrap();
+        assert!(b.is_empty());
+        assert!(copy.built_for(&p) && !copy.built_for(&Parameters::default()));
+        for s in [&mut sim, &mut copy] {
+            run(s, &p, &u, 0.02, 1e-4);
+        }
+        assert_eq!(sim.y.map(f64::to_bits), copy.y.map(f64::to_bits));
+        assert_eq!(sim.counters(), copy.counters());
+        assert_eq!(sim.time.to_bits(), copy.time.to_bits());
+        for cut in 0..bytes.len() {
+            assert!(ServoMotorSim::load(&mut &bytes[..cut]).is_err(), "{cut}");
+        }
+        let mut bad = bytes.clone();
+        bad[0] = 3;
+        assert!(ServoMotorSim::load(&mut &bad[..]).is_err());
+        let mut bad = bytes.clone();
+        bad[1..9].copy_from_slice(&f64::NAN.to_bits().to_le_bytes());
+        assert!(ServoMotorSim::load(&mut &bad[..]).is_err());
+    }
+
+    /// The calculated quantities and the current reference's limit.
+    #[test]
+    fn derived_parameters_and_the_current_limit() {
+        let p = Parameters::default();
+        assert!((p.flux_linkage() - 0.8 / 3.0).abs() < 1e-15);
+        assert!((p.voltage_limit() - 323.316_151_5).abs() < 1e-6);
+        let u = Inputs {
+            torque_command: 100.0,
+            current_command: -50.0,
+            ..Inputs::default()
+        };
+        assert_eq!(p.current_reference(&u), 35.0);
+        let q = Parameters {
+            command_is_current: true,
+            ..p
+        };
+        assert_eq!(q.current_reference(&u), -35.0);
+        assert!((p.friction(0.5) - (5e-4 + 0.1 / 2f64.sqrt())).abs() < 1e-15);
+        assert_eq!(p.friction(0.0), 0.0);
+        assert!((p.friction(-1e6) + 1e3 + 0.1).abs() < 1e-6);
     }
 }
