@@ -10,7 +10,7 @@ from e798066's model: every other column was bit-identical), then regenerated wh
 compliance between supports and engagement came on by default (with memberCompliance false,
 every column of the files before it was reproduced bit for bit; five new outputs); GearPair_ref.csv
 added with the gear pair FMU (`make_reference.py target/test-fmus GearPair`, the others left as they
-were); rustc 1.95.0 release profile,
+were), ServoMotor_ref.csv with the servo motor FMU the same way (`... ServoMotor`); rustc 1.95.0 release profile,
 Debian 12 x86_64 (2-core Xeon), Python 3.11, fmpy 0.3.32, numpy 2.4.6; then
 
     .venv/bin/python tests/reference/make_reference.py target/test-fmus
@@ -26,7 +26,7 @@ behaviour), and the gear meshes' DTE outputs (gearTransmissionError*, gearMeshPh
 first roller's mesh displacement over the backlash, formed from the states the other columns
 already follow, added after the files were made; the phase jumps by 2 pi at each tooth mesh,
 so a round-off shift of a wrap is no regression). Output interval: 0.25 ms for the 0.2 s
-experiments, 5 ms for the two-stage 2.7 s (the default experiments' own 0.1 ms and 1 ms would
+experiments (and the servo motor's 0.05 s), 5 ms for the two-stage 2.7 s (the default experiments' own 0.1 ms and 1 ms would
 give 2 to 3 MB files).
 """
 
@@ -38,9 +38,9 @@ import numpy as np
 from fmpy import read_model_description, simulate_fmu
 
 HERE = Path(__file__).resolve().parent
-FMU_NAMES = ["RollerScrew", "InvertedRollerScrew", "TwoStageRollerScrew", "GearPair"]
+FMU_NAMES = ["RollerScrew", "InvertedRollerScrew", "TwoStageRollerScrew", "GearPair", "ServoMotor"]
 # GearPair: 16 points per forcing period of its default experiment (2 pi at Omega = 1).
-OUTPUT_INTERVAL = {"RollerScrew": 2.5e-4, "InvertedRollerScrew": 2.5e-4, "TwoStageRollerScrew": 5e-3, "GearPair": 0.39269908169872414}
+OUTPUT_INTERVAL = {"RollerScrew": 2.5e-4, "InvertedRollerScrew": 2.5e-4, "TwoStageRollerScrew": 5e-3, "GearPair": 0.39269908169872414, "ServoMotor": 2.5e-4}
 EXCLUDED = re.compile(
     r"ThreadShare\[|(^|\.)roller\[\d+\]\.|^solver\.|^(stroke|speed|rating)\.|(^|\.)gear(TransmissionError\w*|MeshPhase)$"
 )

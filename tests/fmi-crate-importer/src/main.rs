@@ -612,6 +612,24 @@ fn check_physics(
             }
         }
         // The servo motor's arm goes here.
+        "ServoMotor" => {
+            // Default experiment: locked shaft, a 5 N m torque step at t = 0 with K_t =
+            // 1.6 N m/A; after 0.05 s = 314 current-loop time constants the q current is on
+            // its reference 5 / 1.6 A, the shaft torque K_t i_q (no friction at standstill),
+            // and the electrical energy went into copper loss and the magnetic field only.
+            if let Some(v) = get("current.q", problems) {
+                expect_close_to(problems, "current.q", v, 5.0 / 1.6, 1e-9);
+            }
+            if let Some(v) = get("shaft.torque", problems) {
+                expect_close_to(problems, "shaft.torque", v, 5.0, 1e-9);
+            }
+            let el = get("energy.electrical", problems);
+            let cu = get("energy.copperLoss", problems);
+            let stored = get("energy.stored", problems);
+            if let (Some(el), Some(cu), Some(stored)) = (el, cu, stored) {
+                expect_close_to(problems, "energy.copperLoss + energy.stored", cu + stored, el, 1e-8);
+            }
+        }
         "GearPair" => {
             // The default experiment ends after 100 forcing periods at Omega = 1: the phase
             // phi = Omega tau is back at 0 (mod 2 pi, so either side of the wrap).
@@ -627,7 +645,7 @@ fn check_physics(
         // The position controller's and the load profile's arms go here.
         other => problems.push(format!(
             "no physics reference for modelIdentifier {other:?} (known: GearPair, RollerScrew, \
-             InvertedRollerScrew, TwoStageRollerScrew)"
+             InvertedRollerScrew, TwoStageRollerScrew, ServoMotor)"
         )),
     }
 }
