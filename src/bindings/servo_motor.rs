@@ -79,6 +79,8 @@ impl ServoMotorModel {
         }
     }
 
+    /// The solver settings; a tolerance from fmi2SetupExperiment (which may lie outside the
+    /// table's range) is clamped to it.
     fn settings(&self) -> Settings {
         let s = &self.values.servo_solver;
         Settings {
@@ -96,8 +98,8 @@ impl ServoMotorModel {
         let m = &mut self.values.servo_motor;
         m.flux_linkage = p.flux_linkage();
         m.voltage_limit = p.voltage_limit();
-        // Steady state at the rated speed and the current limit, i_d = 0 (Krause et al.
-        // ch. 15): v_d = -w_e L_q i_q, v_q = R i_q + w_e psi.
+        // Steady state at the rated speed and the current limit, i_d = 0 (Krause et al.,
+        // the PM machine in the rotor frame): v_d = -w_e L_q i_q, v_q = R i_q + w_e psi.
         let w_e = p.pole_pairs * rated;
         let i = p.current_limit;
         let v = (w_e * p.inductance_q * i).hypot(p.resistance * i + w_e * p.flux_linkage());
@@ -168,12 +170,6 @@ impl FmuModel for ServoMotorModel {
             if x < 0.0 {
                 return Err(format!("{name} = {x} must not be negative"));
             }
-        }
-        let rtol = v.servo_solver.relative_tolerance;
-        if !(1e-14..=1e-3).contains(&rtol) {
-            return Err(format!(
-                "solver.relativeTolerance = {rtol} must lie in [1e-14, 1e-3]"
-            ));
         }
         let mut notes = Vec::new();
         match self.parameters().mechanics {
@@ -513,5 +509,23 @@ mod tests {
             let ok = m.restore(&mut b).map(|_| b.is_empty()).unwrap_or(false);
             assert!(!ok, "a state cut at {cut} bytes was taken whole");
         }
+    }
+
+    /// The work limit ends a call with the last good state and a description of it.
+    #[test]
+    fn the_work_limit_ends_a_call_with_the_last_good_state() {
+        let mut m = ServoMotorModel::default();
+        *m.integer_mut(vr("solver.maxStepsPerCommunicationStep")).unwrap() = 5;
+        m.initialize(0.0).unwrap();
+        let e = m.step(0.05).unwrap_err();
+        assert!(
+            matches!(e.cause, physics::integrator::FailureCause::WorkLimit { .. }),
+            "{:?}",
+            e.cause
+        );
+        assert!(m.time() > 0.0 && m.time() < 0.05 && m.time() == e.last_good_time);
+        assert!(get(&m, "current.q").is_finite() && get(&m, "current.q") > 0.0);
+        assert!(m.describe_state().contains("i_q = "), "{}", m.describe_state());
+        assert_eq!(m.limit_names().max_steps, "solver.maxStepsPerCommunicationStep");
     }
 }

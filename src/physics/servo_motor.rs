@@ -2,7 +2,7 @@
 //! (the `ServoMotor` FMU). The model knows nothing of FMI.
 //!
 //! Electrical part, rotor dq frame with the amplitude-invariant Park transform (Krause,
-//! Wasynczuk, Sudhoff, "Analysis of Electric Machinery and Drive Systems", ch. 15, the
+//! Wasynczuk, Sudhoff, "Analysis of Electric Machinery and Drive Systems", the
 //! permanent-magnet AC machine in the rotor reference frame):
 //!
 //! ```text
@@ -16,7 +16,7 @@
 //!
 //! Current controller, continuous time, PI per axis designed by pole-zero cancellation
 //! (Schroeder, "Elektrische Antriebe - Regelung von Antriebssystemen", the current loop of
-//! the synchronous machine; Krause et al. ch. 15): K_p = L w_c, K_i = R w_c, so that with
+//! the synchronous machine; Krause et al.): K_p = L w_c, K_i = R w_c, so that with
 //! the decoupling feedforward the closed loop is the first-order lag w_c / (s + w_c):
 //!
 //! ```text
@@ -27,7 +27,7 @@
 //! (the feedforward terms only with `decoupling`). Voltage limit of space-vector PWM in its
 //! linear range, |v_dq| <= V_dc / sqrt 3 (Schroeder; Krause et al.), with d-axis priority:
 //! v_d = clamp(v_d*, V_max), v_q = clamp(v_q*, sqrt(V_max^2 - v_d^2)). Anti-windup by
-//! back-calculation (Astrom and Hagglund, "Advanced PID Control", 3.5) with the tracking
+//! back-calculation (Astrom and Hagglund, "Advanced PID Control", integrator windup) with the tracking
 //! time T_t = T_i = K_p / K_i = L / R: dx/dt = K_i e + (v - v*) / T_i, which is
 //! dx/dt = (v - ff - x) / T_i: the integrator is a first-order filter of the applied voltage
 //! minus the feedforward (the PI's automatic-reset form), bounded by |v| + |ff| instead of
@@ -322,7 +322,7 @@ fn evaluate(p: &Parameters, u: &Inputs, angle_in: f64, y: &[f64]) -> Snapshot {
     let (kp_d, kp_q) = p.proportional_gains();
     let i_ref = p.current_reference(u);
     // PI per axis (pole-zero cancellation), i_d reference 0, plus the decoupling
-    // feedforward (Krause et al. ch. 15; Schroeder).
+    // feedforward (Krause et al.; Schroeder).
     let (ff_d, ff_q) = if p.decoupling {
         (
             -w_e * p.inductance_q * i_q,
@@ -339,7 +339,7 @@ fn evaluate(p: &Parameters, u: &Inputs, angle_in: f64, y: &[f64]) -> Snapshot {
     let vq_max = (v_max * v_max - voltage_d * voltage_d).max(0.0).sqrt();
     let voltage_q = demand_q.clamp(-vq_max, vq_max);
     let saturated = voltage_d != demand_d || voltage_q != demand_q;
-    // Krause et al. ch. 15: T_e = 3/2 p (psi i_q + (L_d - L_q) i_d i_q).
+    // Krause et al.: T_e = 3/2 p (psi i_q + (L_d - L_q) i_d i_q).
     let electromagnetic_torque =
         1.5 * p.pole_pairs * (psi * i_q + (p.inductance_d - p.inductance_q) * i_d * i_q);
     let friction_torque = p.friction(rotor_speed);
@@ -410,13 +410,13 @@ impl OdeSystem for Equations<'_> {
         let s = evaluate(p, self.u, angle_in, y);
         let w_e = p.pole_pairs * s.rotor_speed;
         let psi = p.flux_linkage();
-        // Krause et al. ch. 15, the PMSM voltage equations in the rotor frame.
+        // Krause et al., the PMSM voltage equations in the rotor frame.
         dy[ID] = (s.voltage_d - p.resistance * s.current_d + w_e * p.inductance_q * s.current_q)
             / p.inductance_d;
         dy[IQ] =
             (s.voltage_q - p.resistance * s.current_q - w_e * (p.inductance_d * s.current_d + psi))
                 / p.inductance_q;
-        // PI integrators with back-calculation (Astrom and Hagglund 3.5) of tracking time
+        // PI integrators with back-calculation (Astrom and Hagglund) of tracking time
         // T_t = T_i = L / R: dx/dt = (v - ff - x) / T_i in saturation, the PI's automatic
         // reset form (the integrator filters the applied voltage).
         let ki = p.integral_gain();
@@ -737,7 +737,7 @@ mod tests {
     }
 
     /// Constant speed, steady state: the integrators hold the resistive drop, and the
-    /// voltages are the machine's steady-state equations, by hand (Krause et al. ch. 15):
+    /// voltages are the machine's steady-state equations, by hand (Krause et al.):
     /// v_q = R i_q + w_e psi, v_d = -w_e L_q i_q; torque K_t i_q; the rigid shaft torque is
     /// K_t i_q - b w - T_c w / sqrt(w^2 + w_s^2). With and without the decoupling
     /// feedforward (without it the integrators take the speed voltages over).
