@@ -204,3 +204,23 @@ def test_fmu_state_restores_the_motor_exactly(path):
     assert first == again
     m.s.freeFMUstate(state)
     m.close()
+
+
+def test_the_documented_sizing_is_what_the_generator_computes_now(fmus):
+    # fmu-pack/doc/ServoMotor.md's sizing block is written by fmu-pack/servo_sizing.py from
+    # the FMUs (screw torque from the inverted screw's FMU, the motor's formulas checked
+    # against the motor FMU inside the generator): the page must not be stale.
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    sys.path.insert(0, str(root / "fmu-pack"))
+    import servo_sizing
+
+    s = servo_sizing.sizing(Path(fmus["ServoMotor"]).parent)
+    text = (root / "fmu-pack" / "doc" / "ServoMotor.md").read_text()
+    m = re.search(r"<!-- generated:begin servo-sizing -->\n(.*?)\n<!-- generated:end servo-sizing -->", text, re.S)
+    assert m, "no servo-sizing block"
+    assert m.group(1) == servo_sizing.block(s), "stale: run fmu-pack/servo_sizing.py FMU_DIR --publish"
+    # The rated point: about 18.2 N m (the spec's figure), within the voltage limit.
+    assert 17.5 < s["screw_torque"] < 19.0 and s["voltage_margin"] > 1.5
