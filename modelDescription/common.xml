@@ -718,4 +718,92 @@
   </Group>
 
   <!-- The position controller's and the load profile's groups (PositionController.xml, LoadProfile.xml) go here. -->
+  <Group name="PositionController" doc="Cascaded position and speed control of a servo axis (Ellis, Control System Design Guide; Schroeder, Elektrische Antriebe - Regelung von Antriebssystemen): a profile generator (none, trapezoidal or jerk-limited double S, Biagiotti and Melchiorri ch. 3) turns the position setpoint into a reference; a proportional position loop with velocity feedforward commands the motor speed (limited); a PI speed loop with acceleration (inertia) feedforward commands the motor torque (limited), its integrator protected by back-calculation anti-windup (Astrom and Hagglund, Advanced PID Control). A setpoint that changes while a move runs is queued: the running move finishes at its target, the move to the newest setpoint starts when it ends. Continuous (samplingPeriod = 0: the integrator runs within each communication step with the inputs held) or sampled (samplingPeriod &gt; 0: samples at startTime + k samplingPeriod, outputs held between samples; a sample at a communication point is taken with the inputs present there). The reference starts at rest at the fed-back position of the initialization.">
+    <Var name="positionSetpoint" type="Real" unit="m" displayUnit="mm" causality="input" variability="continuous" start="10 mm"
+         description="Target position of the load; a change starts a move from the current reference (queued while a move runs)"/>
+    <Var name="position" type="Real" unit="m" displayUnit="mm" causality="input" variability="continuous" start="0"
+         description="Measured load position (linear scale: the screw's load.position), fed back when feedback.positionSource = 1"/>
+    <Var name="motorAngle" type="Real" unit="rad" displayUnit="deg" causality="input" variability="continuous" start="0"
+         description="Measured motor angle (encoder: the screw's drive.angle), fed back as feedback.positionOffset + motorAngle lead / 2 pi when feedback.positionSource = 0"/>
+    <Var name="speed" type="Real" unit="rad/s" displayUnit="rpm" causality="input" variability="continuous" start="0"
+         description="Measured motor speed (the screw's drive.speed), the speed loop's feedback"/>
+    <Var name="feedback.positionSource" type="Integer" causality="parameter" variability="fixed" min="0" max="1" start="0"
+         description="Position feedback: 0 the motor encoder (semi-closed loop, position = feedback.positionOffset + motorAngle lead / 2 pi), 1 the linear scale (the position input)"/>
+    <Var name="feedback.positionOffset" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="-100" max="100" start="0"
+         description="Load position at motor angle 0 (encoder feedback only), e.g. the screw's stroke.startPosition to work in its absolute positions"/>
+    <Var name="lead" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0" max="10" start="4.5 mm"
+         description="Load travel per motor revolution (1:1 drive; the inverted screw's lead); must be positive"/>
+    <Var name="profile.type" type="Integer" causality="parameter" variability="fixed" min="0" max="2" start="2"
+         description="Profile generator: 0 none (the reference is the setpoint), 1 trapezoidal velocity (acceleration limited), 2 double S (jerk limited, 7 segments)"/>
+    <Var name="profile.maxSpeed" type="Real" unit="m/s" displayUnit="mm/s" causality="parameter" variability="fixed" min="0" max="100" start="90 mm/s"
+         description="Largest reference speed of a move (default: the inverted screw's rated 1200 rpm x 4.5 mm); must be positive"/>
+    <Var name="profile.maxAcceleration" type="Real" unit="m/s2" causality="parameter" variability="fixed" min="0" max="1e5" start="3"
+         description="Largest reference acceleration of a move; must be positive"/>
+    <Var name="profile.maxJerk" type="Real" unit="m/s3" causality="parameter" variability="fixed" min="0" max="1e8" start="300"
+         description="Largest reference jerk of a double-S move (profile.type = 2); must be positive"/>
+    <Var name="positionLoop.gain" type="Real" unit="1/s" causality="parameter" variability="fixed" min="0" max="1e5" start="157.07963267948966"
+         description="Position loop gain Kv: speed command (load speed) = Kv x tracking error + feedforward; default w_s / 4 with the speed loop's crossover w_s = 2 pi 100 rad/s; must be positive"/>
+    <Var name="speedLoop.velocityFeedforward" type="Real" unit="1" causality="parameter" variability="fixed" min="0" max="1" start="1"
+         description="Share of the reference velocity fed forward to the speed command (1: full feedforward, no following error at constant speed)"/>
+    <Var name="speedLoop.speedLimit" type="Real" unit="rad/s" displayUnit="rpm" causality="parameter" variability="fixed" min="0" max="1e5" start="1440 rpm"
+         description="Limit of the motor speed command, symmetric (default 1.2 x the rated 1200 rpm); must be positive"/>
+    <Var name="speedLoop.gain" type="Real" unit="N.m.s/rad" causality="parameter" variability="fixed" min="0" max="1e6" start="0.8796459430051421"
+         description="Proportional gain Kp of the speed PI: default J w_s with J = 1.4e-3 kg m2 and the crossover w_s = 2 pi 100 rad/s; must be positive"/>
+    <Var name="speedLoop.integralTime" type="Real" unit="s" causality="parameter" variability="fixed" min="0" max="1e4" start="6.366197723675814e-3"
+         description="Integral time Ti of the speed PI, Kp (1 + 1 / (Ti s)): default 4 / w_s, the PI zero two octaves below the crossover; must be positive"/>
+    <Var name="speedLoop.trackingTime" type="Real" unit="s" causality="parameter" variability="fixed" min="0" max="1e4" start="6.366197723675814e-3"
+         description="Back-calculation anti-windup time constant Tt: the integrator is driven by (saturated - unsaturated torque) / Tt as well (default Ti); must be positive and, when sampled, at least samplingPeriod"/>
+    <Var name="feedforward.inertia" type="Real" unit="kg.m2" causality="parameter" variability="fixed" min="0" max="1e3" start="1.4e-3"
+         description="Inertia of the acceleration feedforward: torque += inertia x motor angular acceleration of the reference (default: rotor 1.2e-3 + nut 2e-4 kg m2); 0 switches it off"/>
+    <Var name="feedforward.torque" type="Real" unit="N.m" causality="parameter" variability="fixed" min="-1e4" max="1e4" start="0"
+         description="Constant torque feedforward (e.g. a known load torque), added before the limit"/>
+    <Var name="torqueLimit" type="Real" unit="N.m" causality="parameter" variability="fixed" min="0" max="1e6" start="50"
+         description="Limit of the torque command, symmetric; must be positive"/>
+    <Var name="samplingPeriod" type="Real" unit="s" displayUnit="ms" causality="parameter" variability="fixed" min="0" max="10" start="0"
+         description="0: continuous controller (integrated within each communication step with the inputs held); above 0: sampled at startTime + k samplingPeriod with the outputs held between samples"/>
+    <Var name="torqueCommand" type="Real" unit="N.m" causality="output" variability="continuous"
+         inputs="positionSetpoint position motorAngle speed" initial="position motorAngle speed @PositionController"
+         description="Torque command to the motor (limited to torqueLimit); sampled: that of the last sample"/>
+    <Var name="trackingError" type="Real" unit="m" displayUnit="um" causality="output" variability="continuous"
+         inputs="positionSetpoint position motorAngle" initial="position motorAngle @PositionController"
+         description="Position reference minus fed-back position; sampled: at the last sample"/>
+    <Var name="speedCommand" type="Real" unit="rad/s" displayUnit="rpm" causality="output" variability="continuous"
+         inputs="positionSetpoint position motorAngle" initial="position motorAngle @PositionController"
+         description="Motor speed command of the position loop (limited to speedLoop.speedLimit); sampled: at the last sample"/>
+    <Var name="speedError" type="Real" unit="rad/s" displayUnit="rpm" causality="output" variability="continuous"
+         inputs="positionSetpoint position motorAngle speed" initial="position motorAngle speed @PositionController"
+         description="Speed command minus measured speed; sampled: at the last sample"/>
+    <Var name="torqueSaturated" type="Boolean" causality="output" variability="discrete"
+         inputs="positionSetpoint position motorAngle speed" initial="position motorAngle speed @PositionController"
+         description="true while the unlimited torque command exceeds torqueLimit; sampled: at the last sample"/>
+    <Var name="speedLoop.integral" type="Real" unit="N.m" causality="output" variability="continuous"
+         inputs="" initial=""
+         description="State of the speed PI's integrator (0 at the start); sampled: the value the next sample uses"/>
+    <Var name="positionReference" type="Real" unit="m" displayUnit="mm" causality="output" variability="continuous"
+         inputs="positionSetpoint" initial="position motorAngle @PositionController"
+         description="Position reference of the profile generator at the current time"/>
+    <Var name="velocityReference" type="Real" unit="m/s" displayUnit="mm/s" causality="output" variability="continuous"
+         inputs="positionSetpoint" initial="position motorAngle @PositionController"
+         description="Velocity reference of the profile generator at the current time"/>
+    <Var name="accelerationReference" type="Real" unit="m/s2" causality="output" variability="continuous"
+         inputs="positionSetpoint" initial="position motorAngle @PositionController"
+         description="Acceleration reference of the profile generator at the current time (the trapezoid's jumps: the value after the jump)"/>
+    <Var name="profile.moveStartTime" type="Real" unit="s" causality="output" variability="discrete"
+         inputs="positionSetpoint" initial="position motorAngle @PositionController"
+         description="Start time of the current (or last) move"/>
+    <Var name="profile.moveTime" type="Real" unit="s" causality="output" variability="discrete"
+         inputs="positionSetpoint" initial="position motorAngle @PositionController"
+         description="Duration of the current (or last) move from rest to rest (0 for profile.type = 0 and before the first move); the reference reaches the target exactly at profile.moveStartTime + profile.moveTime"/>
+  </Group>
+
+  <Group name="LoadProfile" doc="A force as a function of time: piecewise linear between the points (profile.time[k], profile.force[k]), k = 1 .. points, held at the first force before the first point and at the last force after the last one. Times are simulation times (not relative to the start time).">
+    <Var name="points" type="Integer" causality="parameter" variability="fixed" min="1" max="16" start="2"
+         description="Number of points of the profile used (1 .. 16): a single point is a constant force"/>
+    <Var name="profile.time" array="16" type="Real" unit="s" causality="parameter" variability="fixed" min="-1e9" max="1e9" start="0"
+         description="Time of the point; the first points times must increase strictly"/>
+    <Var name="profile.force" array="16" type="Real" unit="N" displayUnit="kN" causality="parameter" variability="fixed" min="-1e9" max="1e9" start="0"
+         description="Force at the point (positive in +x; a load that resists forward travel is negative)"/>
+    <Var name="force" type="Real" unit="N" displayUnit="kN" causality="output" variability="continuous" inputs="" initial="@LoadProfile"
+         description="Force of the profile at the current time"/>
+  </Group>
 </Tables>
