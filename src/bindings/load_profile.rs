@@ -151,3 +151,86 @@ impl LoadProfileModel {
         Ok(m)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn vr(name: &str) -> u32 {
+        Values::variables()
+            .iter()
+            .find(|v| v.name == name)
+            .unwrap_or_else(|| panic!("no variable {name}"))
+            .vr
+    }
+
+    fn set(m: &mut LoadProfileModel, name: &str, x: f64) {
+        let r = vr(name);
+        if let Some(v) = m.real_mut(r) {
+            *v = x;
+        } else {
+            *m.integer_mut(r).unwrap() = x as i32;
+        }
+    }
+
+    fn force(m: &LoadProfileModel) -> f64 {
+        m.real(vr("force")).unwrap()
+    }
+
+    /// The default: 0 N at 0 s, -20 kN at 50 ms, held; by hand -8 kN at 20 ms.
+    #[test]
+    fn the_default_ramps_in_20_kn_and_holds_it() {
+        let mut m = LoadProfileModel::default();
+        m.initialize(0.0).unwrap();
+        assert_eq!(force(&m), 0.0);
+        m.step(0.02).unwrap();
+        assert!((force(&m) - -8e3).abs() < 1e-9);
+        m.step(0.05).unwrap();
+        assert_eq!(force(&m), -20e3);
+        m.step(0.2).unwrap();
+        assert_eq!(force(&m), -20e3);
+    }
+
+    #[test]
+    fn three_points_interpolate_and_bad_tables_are_refused() {
+        let mut m = LoadProfileModel::default();
+        set(&mut m, "points", 3.0);
+        set(&mut m, "profile.time[3]", 0.1);
+        set(&mut m, "profile.force[3]", 10e3);
+        m.initialize(0.0).unwrap();
+        // Half way from -20 kN to +10 kN at 75 ms: -5 kN.
+        m.step(0.075).unwrap();
+        assert!((force(&m) - -5e3).abs() < 1e-9);
+        m.step(1.0).unwrap();
+        assert_eq!(force(&m), 10e3);
+        let mut m = LoadProfileModel::default();
+        set(&mut m, "points", 3.0); // profile.time[3] = 0 is not after 0.05
+        let e = m.initialize(0.0).unwrap_err();
+        assert!(e.contains("increase") && e.contains("point 3"), "{e}");
+        let mut m = LoadProfileModel::default();
+        set(&mut m, "profile.force[2]", f64::NAN);
+        assert!(m.initialize(0.0).unwrap_err().contains("profile.force[2]"));
+        let mut m = LoadProfileModel::default();
+        set(&mut m, "points", 0.0);
+        assert!(m.initialize(0.0).unwrap_err().contains("points"));
+    }
+
+    #[test]
+    fn a_saved_state_continues_bit_for_bit_and_corrupt_ones_are_refused() {
+        let mut m = LoadProfileModel::default();
+        m.initialize(0.0).unwrap();
+        m.step(0.0123).unwrap();
+        let mut bytes = Vec::new();
+        m.save(&mut bytes);
+        let mut copy = m.restore(&mut &bytes[..]).unwrap();
+        assert_eq!(copy.real(vr("force")).map(f64::to_bits), Some(force(&m).to_bits()));
+        m.step(0.03).unwrap();
+        copy.step(0.03).unwrap();
+        assert_eq!(copy.real(vr("force")).map(f64::to_bits), Some(force(&m).to_bits()));
+        for cut in 0..bytes.len() {
+            let mut b = &bytes[..cut];
+            let ok = m.restore(&mut b).map(|_| b.is_empty()).unwrap_or(false);
+            assert!(!ok, "a state cut at {cut} bytes was taken whole");
+        }
+    }
+}

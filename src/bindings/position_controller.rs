@@ -29,11 +29,6 @@ pub struct PositionControllerModel {
     sim: Option<Controller>,
 }
 
-/// Integer outputs saturate rather than wrap.
-fn count(n: u64) -> i32 {
-    n.min(i32::MAX as u64) as i32
-}
-
 impl PositionControllerModel {
     /// The plant's parameters (call after `validate`: the codes are then known).
     fn parameters(&self) -> Parameters {
@@ -202,7 +197,6 @@ impl FmuModel for PositionControllerModel {
         let Some(s) = &self.sim else { return };
         let (r, o, m) = s.outputs(&inp);
         let integral = s.integral;
-        let _ = count(s.counters().accepted);
         let c = &mut self.values.position_controller;
         c.torque_command = o.torque_command;
         c.tracking_error = o.tracking_error;
@@ -261,5 +255,122 @@ impl PositionControllerModel {
             b => return Err(format!("bad initialized flag {b}")),
         };
         Ok(m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn vr(name: &str) -> u32 {
+        Values::variables()
+            .iter()
+            .find(|v| v.name == name)
+            .unwrap_or_else(|| panic!("no variable {name}"))
+            .vr
+    }
+
+    fn set(m: &mut PositionControllerModel, name: &str, x: f64) {
+        let r = vr(name);
+        if let Some(v) = m.real_mut(r) {
+            *v = x;
+        } else {
+            *m.integer_mut(r).unwrap() = x as i32;
+        }
+    }
+
+    fn get(m: &PositionControllerModel, name: &str) -> f64 {
+        let r = vr(name);
+        m.real(r)
+            .or_else(|| m.integer(r).map(f64::from))
+            .or_else(|| m.boolean(r).map(|b| b as i32 as f64))
+            .unwrap()
+    }
+
+    /// The default experiment's move: 10 mm double S, 0.151111 s (h / v + v / a + a / j by
+    /// hand), the reference at the target exactly at its end.
+    #[test]
+    fn the_default_move_ends_on_its_target_at_the_time_by_hand() {
+        let mut m = PositionControllerModel::default();
+        m.initialize(0.0).unwrap();
+        let t_move = 0.01 / 0.09 + 0.03 + 0.01;
+        assert!((get(&m, "profile.moveTime") - t_move).abs() < 1e-15);
+        for k in 1..=200 {
+            m.step(k as f64 * 1e-3).unwrap();
+        }
+        assert_eq!(get(&m, "positionReference"), 0.01);
+        assert_eq!(get(&m, "velocityReference"), 0.0);
+        // Measured position 0: the torque command sits at its limit.
+        assert_eq!(get(&m, "torqueCommand"), 50.0);
+        assert_eq!(get(&m, "torqueSaturated"), 1.0);
+    }
+
+    #[test]
+    fn bad_parameters_are_refused_with_their_name() {
+        for (name, x, says) in [
+            ("positionLoop.gain", 0.0, "positionLoop.gain"),
+            ("speedLoop.gain", 0.0, "speedLoop.gain"),
+            ("speedLoop.integralTime", 0.0, "speedLoop.integralTime"),
+            ("torqueLimit", 0.0, "torqueLimit"),
+            ("speedLoop.speedLimit", 0.0, "speedLoop.speedLimit"),
+            ("profile.maxJerk", 0.0, "profile.maxJerk"),
+            ("lead", 0.0, "lead"),
+            ("samplingPeriod", -1e-3, "samplingPeriod"),
+            ("samplingPeriod", 0.01, "trackingTime"),
+            ("speedLoop.velocityFeedforward", 1.5, "velocityFeedforward"),
+            ("profile.type", 3.0, "profile.type"),
+            ("feedback.positionSource", 2.0, "positionSource"),
+            ("feedforward.inertia", f64::NAN, "feedforward.inertia"),
+        ] {
+            let mut m = PositionControllerModel::default();
+            set(&mut m, name, x);
+            let e = m.initialize(0.0).unwrap_err();
+            assert!(e.contains(says), "{name} = {x}: {e}");
+        }
+        let mut m = PositionControllerModel::default();
+        set(&mut m, "speed", f64::NAN);
+        assert!(m.initialize(0.0).unwrap_err().contains("speed"));
+    }
+
+    #[test]
+    fn a_saved_state_continues_bit_for_bit_and_corrupt_ones_are_refused() {
+        for ts in [0.0, 7e-4] {
+            let mut m = PositionControllerModel::default();
+            set(&mut m, "samplingPeriod", ts);
+            set(&mut m, "profile.type", 1.0);
+            m.initialize(0.0).unwrap();
+            // A closed loop by hand: the measured state follows half the reference.
+            let mut t = 0.0;
+            let mut drive = |m: &mut PositionControllerModel, t_end: f64| {
+                while t < t_end - 1e-12 {
+                    let x = get(m, "positionReference") * 0.5;
+                    set(m, "motorAngle", x * std::f64::consts::TAU / 4.5e-3);
+                    set(m, "speed", get(m, "speedCommand") * 0.5);
+                    m.update_outputs();
+                    t += 1e-3;
+                    m.step(t).unwrap();
+                }
+            };
+            drive(&mut m, 0.05);
+            let mut bytes = Vec::new();
+            m.save(&mut bytes);
+            let mut copy = m.restore(&mut &bytes[..]).unwrap();
+            m.step(0.08).unwrap();
+            copy.step(0.08).unwrap();
+            for v in Values::variables() {
+                assert_eq!(
+                    m.real(v.vr).map(f64::to_bits),
+                    copy.real(v.vr).map(f64::to_bits),
+                    "{} (T_s = {ts})",
+                    v.name
+                );
+                assert_eq!(m.boolean(v.vr), copy.boolean(v.vr), "{}", v.name);
+            }
+            for cut in 0..bytes.len() {
+                let mut b = &bytes[..cut];
+                let ok = m.restore(&mut b).map(|_| b.is_empty()).unwrap_or(false);
+                assert!(!ok, "a state cut at {cut} bytes was taken whole");
+            }
+        }
     }
 }

@@ -215,16 +215,16 @@ impl Move {
     /// from the end on, the segment polynomials between (each segment from its start on:
     /// where the trapezoid's acceleration jumps, the value after the jump).
     pub fn at(&self, t: f64) -> Reference {
-        if t >= self.end_time() || self.n == 0 {
-            return Reference {
-                position: self.to,
-                ..Reference::default()
-            };
-        }
         let tau = t - self.start_time;
         if tau < 0.0 {
             return Reference {
                 position: self.from,
+                ..Reference::default()
+            };
+        }
+        if t >= self.end_time() || self.n == 0 {
+            return Reference {
+                position: self.to,
                 ..Reference::default()
             };
         }
@@ -678,5 +678,496 @@ impl Controller {
     /// Counters of the continuous integrator.
     pub fn counters(&self) -> crate::integrator::Counters {
         self.dopri.counters
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const LIM: Limits = Limits {
+        speed: 0.09,
+        acceleration: 3.0,
+        jerk: 300.0,
+    };
+
+    /// The FMU's defaults, from the tuning rule: J = 1.4e-3 kg m2, w_s = 2 pi 100 rad/s.
+    fn defaults() -> Parameters {
+        let ws = TAU * 100.0;
+        Parameters {
+            source: FeedbackSource::Encoder,
+            position_offset: 0.0,
+            lead: 4.5e-3,
+            profile: ProfileType::DoubleS,
+            limits: LIM,
+            kv: ws / 4.0,
+            velocity_feedforward: 1.0,
+            speed_limit: 1.2 * 1200.0 * TAU / 60.0,
+            kp: 1.4e-3 * ws,
+            integral_time: 4.0 / ws,
+            tracking_time: 4.0 / ws,
+            feedforward_inertia: 1.4e-3,
+            feedforward_torque: 0.0,
+            torque_limit: 50.0,
+            sampling_period: 0.0,
+        }
+    }
+
+    fn close(a: f64, b: f64, tol: f64, what: &str) {
+        assert!(
+            (a - b).abs() <= tol,
+            "{what}: {a} against {b} (tolerance {tol})"
+        );
+    }
+
+    /// Simpson's rule of f over [a, b] in n (even) intervals: an integration apart from the
+    /// profile's own polynomials.
+    fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
+        let h = (b - a) / n as f64;
+        let mut s = f(a) + f(b);
+        for i in 1..n {
+            s += f(a + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 };
+        }
+        s * h / 3.0
+    }
+
+    /// The checks every move passes: limits kept, position and velocity continuous (and the
+    /// acceleration for a double S) across every segment boundary, the velocity integrating
+    /// to the displacement segment by segment (Simpson, exact for the cubic position), the
+    /// target exact from the end on.
+    fn check_move(m: &Move, lim: &Limits, kind: ProfileType) {
+        let n = 4000;
+        for i in 0..=n {
+            let r = m.at(m.start_time + m.duration * i as f64 / n as f64);
+            assert!(r.velocity.abs() <= lim.speed * (1.0 + 1e-12), "{r:?}");
+            assert!(
+                r.acceleration.abs() <= lim.acceleration * (1.0 + 1e-12),
+                "{r:?}"
+            );
+            if kind == ProfileType::DoubleS {
+                assert!(r.jerk.abs() <= lim.jerk * (1.0 + 1e-12), "{r:?}");
+            }
+        }
+        let mut bounds: Vec<f64> = vec![m.start_time];
+        let mut t = m.start_time;
+        for d in m.segment_durations {
+            t += d;
+            bounds.push(t);
+        }
+        let eps = 1e-9;
+        for &b in &bounds {
+            let (l, r) = (m.at(b - eps), m.at(b + eps));
+            close(
+                l.position,
+                r.position,
+                2.0 * eps * lim.speed + 1e-15,
+                "position jump",
+            );
+            close(
+                l.velocity,
+                r.velocity,
+                2.0 * eps * lim.acceleration + 1e-15,
+                "velocity jump",
+            );
+            if kind == ProfileType::DoubleS {
+                close(
+                    l.acceleration,
+                    r.acceleration,
+                    2.0 * eps * lim.jerk + 1e-12,
+                    "acceleration jump",
+                );
+            }
+        }
+        for w in bounds.windows(2) {
+            if w[1] > w[0] {
+                let ds = m.at(w[1] - 1e-13).position - m.at(w[0]).position;
+                let iv = simpson(|t| m.at(t).velocity, w[0], w[1] - 1e-13, 8);
+                close(ds, iv, 1e-13, "integral of the velocity over a segment");
+                let dv = m.at(w[1] - 1e-13).velocity - m.at(w[0]).velocity;
+                let ia = simpson(|t| m.at(t).acceleration, w[0], w[1] - 1e-13, 8);
+                close(dv, ia, 1e-11, "integral of the acceleration over a segment");
+            }
+        }
+        let end = m.at(m.end_time());
+        assert_eq!(end.position, m.to);
+        assert_eq!((end.velocity, end.acceleration), (0.0, 0.0));
+        assert_eq!(m.at(m.end_time() + 1.0).position, m.to);
+        close(
+            m.at(m.end_time() - 1e-9).position,
+            m.to,
+            1e-12,
+            "approach of the target",
+        );
+        assert_eq!(m.at(m.start_time - 1.0).position, m.from);
+    }
+
+    #[test]
+    fn double_s_10_mm_move_matches_the_segment_times_and_positions_by_hand() {
+        let m = Move::plan(ProfileType::DoubleS, &LIM, 0.0, 0.01, 0.1);
+        // By hand: v j = 27 >= a^2 = 9: a_max reached, T_j = a/j = 10 ms, T_a = T_j + v/a =
+        // 40 ms; cruise T_v = h/v - T_a = 111.11 - 40 = 71.11 ms; T = h/v + v/a + a/j.
+        let (tj, ta, tv) = (0.01, 0.04, 0.01 / 0.09 - 0.04);
+        close(m.duration, 0.01 / 0.09 + 0.03 + 0.01, 1e-15, "move time");
+        close(m.duration, 0.151_111_111_111_111, 1e-14, "move time");
+        let want = [tj, ta - 2.0 * tj, tj, tv, tj, ta - 2.0 * tj, tj];
+        for (d, w) in m.segment_durations.iter().zip(want) {
+            close(*d, w, 1e-15, "segment duration");
+        }
+        // At T_j: s = j T_j^3 / 6 = 50 um, v = j T_j^2 / 2 = 15 mm/s, a = a_max.
+        let r = m.at(0.1 + tj);
+        close(r.position, 5e-5, 1e-15, "s(T_j)");
+        close(r.velocity, 0.015, 1e-15, "v(T_j)");
+        close(r.acceleration, 3.0, 1e-12, "a(T_j)");
+        // End of the acceleration: v_max, s = v T_a / 2 = 1.8 mm; end of the cruise: 8.2 mm.
+        let r = m.at(0.1 + ta);
+        close(r.position, 1.8e-3, 1e-15, "s(T_a)");
+        close(r.velocity, 0.09, 1e-15, "v(T_a)");
+        close(m.at(0.1 + ta + tv).position, 8.2e-3, 1e-15, "s(T_a + T_v)");
+        // Half way: half the distance (the profile is antisymmetric about its middle).
+        close(m.at(0.1 + m.duration / 2.0).position, 5e-3, 1e-15, "s(T/2)");
+        check_move(&m, &LIM, ProfileType::DoubleS);
+    }
+
+    #[test]
+    fn double_s_degenerate_cases_by_hand() {
+        // v_max not reached, a_max reached (h = 2 mm): T_v = 0 and h = a (T_a - T_j) T_a,
+        // T_a = (T_j + sqrt(T_j^2 + 4 h / a)) / 2 with T_j = a / j = 10 ms.
+        let h = 2e-3;
+        let m = Move::plan(ProfileType::DoubleS, &LIM, 0.0, h, 0.0);
+        let ta = (0.01 + (1e-4f64 + 4.0 * h / 3.0).sqrt()) / 2.0;
+        close(m.duration, 2.0 * ta, 1e-15, "move time, v_max not reached");
+        close(m.at(ta).velocity, 3.0 * (ta - 0.01), 1e-15, "peak velocity");
+        assert!(m.at(ta).velocity < 0.09);
+        check_move(&m, &LIM, ProfileType::DoubleS);
+        // Neither reached (h = 0.1 mm): h = 2 j T_j^3, T = 4 T_j, peak acceleration j T_j.
+        let h = 1e-4;
+        let m = Move::plan(ProfileType::DoubleS, &LIM, 0.0, h, 0.0);
+        let tj = (h / 600.0).cbrt();
+        close(
+            m.duration,
+            4.0 * tj,
+            1e-15,
+            "move time, neither limit reached",
+        );
+        close(
+            m.at(tj).acceleration,
+            300.0 * tj,
+            1e-12,
+            "peak acceleration",
+        );
+        assert!(300.0 * tj < 3.0);
+        check_move(&m, &LIM, ProfileType::DoubleS);
+        // v_max reached but not a_max (v = 20 mm/s: v j = 6 < a^2): T_j = sqrt(v / j),
+        // T_a = 2 T_j, T = h / v + T_a, peak acceleration sqrt(v j).
+        let lim = Limits { speed: 0.02, ..LIM };
+        let m = Move::plan(ProfileType::DoubleS, &lim, 0.0, 0.01, 0.0);
+        let tj = (0.02f64 / 300.0).sqrt();
+        close(
+            m.duration,
+            0.5 + 2.0 * tj,
+            1e-14,
+            "move time, a_max not reached",
+        );
+        close(
+            m.at(tj).acceleration,
+            6f64.sqrt(),
+            1e-12,
+            "peak acceleration",
+        );
+        check_move(&m, &lim, ProfileType::DoubleS);
+        // Backwards: the mirror image of the forward move.
+        let f = Move::plan(ProfileType::DoubleS, &LIM, 0.0, 0.01, 0.0);
+        let b = Move::plan(ProfileType::DoubleS, &LIM, 0.01, 0.0, 0.0);
+        for t in [0.005, 0.03, 0.1, 0.15] {
+            close(
+                b.at(t).position,
+                0.01 - f.at(t).position,
+                1e-17,
+                "mirror position",
+            );
+            close(b.at(t).velocity, -f.at(t).velocity, 0.0, "mirror velocity");
+        }
+        check_move(&b, &LIM, ProfileType::DoubleS);
+    }
+
+    #[test]
+    fn trapezoid_and_triangle_by_hand() {
+        // 10 mm: T_a = v / a = 30 ms, T = h / v + v / a = 141.11 ms.
+        let m = Move::plan(ProfileType::Trapezoidal, &LIM, 0.0, 0.01, 0.0);
+        close(m.duration, 0.01 / 0.09 + 0.03, 1e-15, "trapezoid time");
+        close(m.at(0.03).position, 0.09 * 0.03 / 2.0, 1e-16, "s(T_a)");
+        close(m.at(0.01).acceleration, 3.0, 0.0, "acceleration");
+        close(m.at(0.1).velocity, 0.09, 1e-16, "cruise");
+        close(
+            m.at(m.duration - 0.01).acceleration,
+            -3.0,
+            0.0,
+            "deceleration",
+        );
+        check_move(&m, &LIM, ProfileType::Trapezoidal);
+        // 1 mm: h a = 3e-3 < v^2: triangular, T_a = sqrt(h / a), peak sqrt(h a).
+        let m = Move::plan(ProfileType::Trapezoidal, &LIM, 0.0, 1e-3, 0.0);
+        let ta = (1e-3f64 / 3.0).sqrt();
+        close(m.duration, 2.0 * ta, 1e-15, "triangle time");
+        close(m.at(ta).velocity, (3e-3f64).sqrt(), 1e-15, "triangle peak");
+        check_move(&m, &LIM, ProfileType::Trapezoidal);
+        // No profile: the setpoint at once.
+        let m = Move::plan(ProfileType::Step, &LIM, 0.0, 1e-3, 0.2);
+        assert_eq!(m.duration, 0.0);
+        assert_eq!(m.at(0.2).position, 1e-3);
+        assert_eq!(m.at(0.1).position, 0.0);
+    }
+
+    /// A controller run in steps of `h` to `t_end`, returning the outputs after each step.
+    fn run(p: Parameters, inp: Inputs, h: f64, t_end: f64) -> Vec<(f64, LoopOutput, f64)> {
+        let mut c = Controller::new(
+            p,
+            0.0,
+            &Inputs {
+                setpoint: 0.0,
+                ..inp
+            },
+        );
+        let mut out = vec![];
+        let n = (t_end / h).round() as usize;
+        for i in 1..=n {
+            c.step(&inp, i as f64 * h).unwrap();
+            out.push((c.time, c.outputs(&inp).1, c.integral));
+        }
+        out
+    }
+
+    #[test]
+    fn with_constant_inputs_the_integral_grows_at_kp_over_ti_times_the_speed_error() {
+        // No profile, a 1 um error held, motor at 0.1 rad/s: by hand the speed command is
+        // k Kv e = (2 pi / 4.5 mm) 157.08 / s 1 um = 0.219325 rad/s, the error 0.119325 rad/s,
+        // the integral rate Kp / Ti e_w = 138.17 / s x 0.119325 = 16.487 N m / s.
+        let p = Parameters {
+            profile: ProfileType::Step,
+            ..defaults()
+        };
+        let inp = Inputs {
+            setpoint: 1e-6,
+            speed: 0.1,
+            ..Inputs::default()
+        };
+        let w_c = TAU / 4.5e-3 * (TAU * 100.0 / 4.0) * 1e-6;
+        let e_w = w_c - 0.1;
+        let rate = (1.4e-3 * TAU * 100.0) / (4.0 / (TAU * 100.0)) * e_w;
+        close(rate, 16.487, 1e-3, "rate by hand");
+        for (t, o, i) in run(p, inp, 7e-3, 0.21) {
+            close(i, rate * t, 1e-12 * (1.0 + rate * t), "integral");
+            close(o.speed_error, e_w, 1e-15, "speed error");
+            close(
+                o.torque_command,
+                1.4e-3 * TAU * 100.0 * e_w + rate * t,
+                1e-11,
+                "torque",
+            );
+            assert!(!o.saturated);
+        }
+        // Sampled at 1 ms: forward Euler of a constant is exact, I = k T_s rate after k
+        // samples; a communication point on a sample shows that sample's torque.
+        let ps = Parameters {
+            sampling_period: 1e-3,
+            ..p
+        };
+        for (t, o, i) in run(ps, inp, 1e-3, 0.05) {
+            let k = (t / 1e-3).round();
+            // Samples 0 .. k-1 taken; sample k, due at t, shows with the current integral.
+            close(i, rate * 1e-3 * k, 1e-12, "sampled integral");
+            close(
+                o.torque_command,
+                1.4e-3 * TAU * 100.0 * e_w + rate * 1e-3 * k,
+                1e-12,
+                "sampled torque",
+            );
+        }
+    }
+
+    #[test]
+    fn the_continuous_integral_is_the_quadrature_of_the_speed_error_over_the_profile() {
+        // A 5 um trapezoid (triangular: T_a = sqrt(h / a) = 1.29 ms) with the motor at rest and
+        // unsaturated: I(t) = Ki int_0^t e_w(s) ds with e_w = k (Kv x_r + v_r), by Simpson's
+        // rule on each profile segment (exact for its quadratic), apart from the integrator.
+        // The communication points (every 1 ms) fall inside segments; the acceleration
+        // feedforward jumps at the boundaries.
+        let p = Parameters {
+            profile: ProfileType::Trapezoidal,
+            ..defaults()
+        };
+        let inp = Inputs {
+            setpoint: 5e-6,
+            ..Inputs::default()
+        };
+        let m = Move::plan(ProfileType::Trapezoidal, &LIM, 0.0, 5e-6, 0.0);
+        let k = TAU / 4.5e-3;
+        let e_w = |s: f64| {
+            let r = m.at(s);
+            k * (p.kv * r.position + r.velocity)
+        };
+        let mut cuts = vec![0.0];
+        for d in m.segment_durations.iter().filter(|d| **d > 0.0) {
+            cuts.push(cuts.last().unwrap() + d);
+        }
+        let ki = p.kp / p.integral_time;
+        for (t, o, i) in run(p, inp, 1e-3, 0.006) {
+            let mut q = 0.0;
+            let mut a = 0.0;
+            for &b in cuts.iter().skip(1).chain(std::iter::once(&f64::INFINITY)) {
+                let b = b.min(t);
+                if b > a {
+                    q += simpson(e_w, a, b, 2);
+                }
+                a = b;
+            }
+            close(i, ki * q, 1e-9 * (ki * q).abs().max(1e-3), "integral");
+            assert!(!o.saturated);
+        }
+    }
+
+    #[test]
+    fn the_torque_limit_holds_and_the_back_calculation_bounds_the_integrator() {
+        // 10 mm error, no profile, motor at rest: the speed command sits at its limit w_max,
+        // the torque at its limit, and dI/dt = Ki w_max + (T_max - Kp w_max - I) / Tt, so
+        // I(t) = I* (1 - exp(-t / Tt)) with I* = T_max - Kp w_max + Tt Ki w_max = T_max for
+        // Tt = Ti.
+        let p = Parameters {
+            profile: ProfileType::Step,
+            ..defaults()
+        };
+        let inp = Inputs {
+            setpoint: 0.01,
+            ..Inputs::default()
+        };
+        let tt = p.tracking_time;
+        for (t, o, i) in run(p, inp, 1e-3, 0.1) {
+            assert_eq!(o.torque_command, 50.0);
+            assert!(o.saturated);
+            assert_eq!(o.speed_command, p.speed_limit);
+            close(
+                i,
+                50.0 * (1.0 - (-t / tt).exp()),
+                1e-8,
+                "integral while saturated",
+            );
+            assert!(i <= 50.0);
+        }
+        // Recovery: from I = 50 N m (0.1 s of saturation, 16 Tt: within 6e-6 of 50) the motor
+        // now overshoots at 10 rad/s with the error gone: u = -Kp 10 + I, I falling at
+        // Ki 10 = 1381.7 N m/s, so the torque reverses after (50 - 8.796) / 1381.7 = 29.8 ms.
+        // (Without anti-windup I would be Ki w_max 0.1 s = 2084 N m: 1.5 s to reverse.)
+        let mut c = Controller::new(p, 0.0, &Inputs::default());
+        c.step(&inp, 0.1).unwrap();
+        let rec = Inputs {
+            setpoint: 0.01,
+            motor_angle: 0.01 * TAU / 4.5e-3,
+            speed: 10.0,
+            ..Inputs::default()
+        };
+        let ki = p.kp / p.integral_time;
+        let t_rev = (c.integral - p.kp * 10.0) / (ki * 10.0);
+        close(t_rev, 0.0298, 1e-4, "reversal time by hand");
+        let mut reversed = None;
+        for k in 1..=40 {
+            let t = 0.1 + k as f64 * 1e-3;
+            c.step(&rec, t).unwrap();
+            let o = c.outputs(&rec).1;
+            if t - 0.1 < t_rev {
+                assert!(!o.saturated, "{o:?} at {t}, integral {}", c.integral);
+            }
+            if reversed.is_none() && o.torque_command < 0.0 {
+                reversed = Some(t - 0.1);
+            }
+        }
+        let r = reversed.expect("the torque reverses");
+        assert!(
+            (r - t_rev).abs() <= 1e-3,
+            "reversed after {r} s, by hand {t_rev} s"
+        );
+    }
+
+    #[test]
+    fn sampled_outputs_change_only_on_the_sampling_grid() {
+        // A running double-S move of 2 um, the motor at 0.01 rad/s: the torque changes at every
+        // sample (the integral grows, unsaturated); with samples every 0.7 ms and communication steps of 0.25 ms, the output may
+        // change only across a step holding a sample time k T_s.
+        let p = Parameters {
+            sampling_period: 7e-4,
+            ..defaults()
+        };
+        let inp = Inputs {
+            setpoint: 2e-6,
+            speed: 0.01,
+            ..Inputs::default()
+        };
+        let mut c = Controller::new(p, 0.0, &Inputs::default());
+        let mut last = c.outputs(&inp).1.torque_command;
+        let mut changes = 0;
+        for k in 1..=200 {
+            let (t0, t1) = ((k - 1) as f64 * 2.5e-4, k as f64 * 2.5e-4);
+            c.step(&inp, t1).unwrap();
+            let o = c.outputs(&inp).1.torque_command;
+            // Samples in (t0, t1]: those the step holds (the one at t1 shows already).
+            let holds = (t0 / 7e-4 + 1e-9).floor() != (t1 / 7e-4 + 1e-9).floor();
+            if o != last {
+                assert!(
+                    holds,
+                    "torque changed across [{t0}, {t1}] with no sample in it"
+                );
+                changes += 1;
+            }
+            last = o;
+        }
+        // 50 ms / 0.7 ms: 71 samples after the first, each changing the torque.
+        assert_eq!(changes, 71);
+        // The held value is that of the last sample, t_71 = 49.7 ms: the recurrence
+        // I_k+1 = I_k + T_s dI/dt(t_k) run apart from the controller over the same samples.
+        let m = Move::plan(ProfileType::DoubleS, &LIM, 0.0, 2e-6, 0.0);
+        let mut i = 0.0;
+        let mut u = 0.0;
+        for k in 0..=71 {
+            let o = p.law(&m.at(k as f64 * 7e-4), &inp, i);
+            i += 7e-4 * p.integral_rate(&o);
+            u = o.torque_command;
+            assert!(!o.saturated);
+        }
+        assert_eq!(
+            last, u,
+            "held torque against the recurrence at the last sample"
+        );
+        close(c.integral, i, 0.0, "integral after the last sample");
+    }
+
+    #[test]
+    fn a_setpoint_changed_during_a_move_is_queued_after_it() {
+        let p = defaults();
+        let inp0 = Inputs::default();
+        let mut c = Controller::new(p, 0.0, &inp0);
+        let go = Inputs {
+            setpoint: 0.01,
+            ..inp0
+        };
+        c.step(&go, 0.05).unwrap();
+        let back = Inputs {
+            setpoint: -0.002,
+            ..inp0
+        };
+        // The running move keeps its target and its end time (0.151111 s).
+        let (_, _, m) = c.outputs(&back);
+        assert_eq!((m.to, m.start_time), (0.01, 0.0));
+        let t_end = m.end_time();
+        c.step(&back, 0.3).unwrap();
+        let (r, _, m) = c.outputs(&back);
+        assert_eq!((m.from, m.to, m.start_time), (0.01, -0.002, t_end));
+        // The move back: 12 mm double S, started at the end of the first.
+        let want = Move::plan(ProfileType::DoubleS, &LIM, 0.01, -0.002, t_end);
+        assert_eq!(r, want.at(0.3));
+        close(
+            m.duration,
+            0.012 / 0.09 + 0.03 + 0.01,
+            1e-15,
+            "second move time",
+        );
     }
 }
