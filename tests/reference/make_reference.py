@@ -10,7 +10,8 @@ from e798066's model: every other column was bit-identical), then regenerated wh
 compliance between supports and engagement came on by default (with memberCompliance false,
 every column of the files before it was reproduced bit for bit; five new outputs); GearPair_ref.csv
 added with the gear pair FMU (`make_reference.py target/test-fmus GearPair`, the others left as they
-were); rustc 1.95.0 release profile,
+were); PositionController_ref.csv and LoadProfile_ref.csv added with those FMUs
+(`make_reference.py target/test-fmus PositionController LoadProfile`); rustc 1.95.0 release profile,
 Debian 12 x86_64 (2-core Xeon), Python 3.11, fmpy 0.3.32, numpy 2.4.6; then
 
     .venv/bin/python tests/reference/make_reference.py target/test-fmus
@@ -38,9 +39,11 @@ import numpy as np
 from fmpy import read_model_description, simulate_fmu
 
 HERE = Path(__file__).resolve().parent
-FMU_NAMES = ["RollerScrew", "InvertedRollerScrew", "TwoStageRollerScrew", "GearPair"]
+FMU_NAMES = ["RollerScrew", "InvertedRollerScrew", "TwoStageRollerScrew", "GearPair", "PositionController", "LoadProfile"]
 # GearPair: 16 points per forcing period of its default experiment (2 pi at Omega = 1).
 OUTPUT_INTERVAL = {"RollerScrew": 2.5e-4, "InvertedRollerScrew": 2.5e-4, "TwoStageRollerScrew": 5e-3, "GearPair": 0.39269908169872414}
+# The controller and the load profile: their default experiments' own 1 ms step (0.2 s each).
+OUTPUT_INTERVAL.update({"PositionController": 1e-3, "LoadProfile": 1e-3})
 EXCLUDED = re.compile(
     r"ThreadShare\[|(^|\.)roller\[\d+\]\.|^solver\.|^(stroke|speed|rating)\.|(^|\.)gear(TransmissionError\w*|MeshPhase)$"
 )

@@ -625,9 +625,36 @@ fn check_physics(
             }
         }
         // The position controller's and the load profile's arms go here.
+        "PositionController" => {
+            // The default experiment's 10 mm double-S move (90 mm/s, 3 m/s2, 300 m/s3) takes
+            // h/v + v/a + a/j = 0.151111 s by hand and ends at its target exactly, before the
+            // stop time 0.2 s.
+            if let Some(t) = get("profile.moveTime", problems) {
+                expect_close_to(
+                    problems,
+                    "profile.moveTime",
+                    t,
+                    0.01 / 0.09 + 0.03 + 0.01,
+                    1e-12,
+                );
+            }
+            if let Some(x) = get("positionReference", problems) {
+                if x != 0.01 {
+                    problems.push(format!(
+                        "physics: final positionReference = {x:.17e}, expected the target 0.01 exactly"
+                    ));
+                }
+            }
+        }
+        "LoadProfile" => {
+            // The default table ramps to -20 kN at 50 ms and holds it.
+            if let Some(f) = get("force", problems) {
+                expect_close_to(problems, "force", f, -20e3, 1e-15);
+            }
+        }
         other => problems.push(format!(
             "no physics reference for modelIdentifier {other:?} (known: GearPair, RollerScrew, \
-             InvertedRollerScrew, TwoStageRollerScrew)"
+             InvertedRollerScrew, TwoStageRollerScrew, PositionController, LoadProfile)"
         )),
     }
 }
