@@ -1,7 +1,7 @@
 """The PositionController and LoadProfile FMUs through fmpy, each against an independent answer:
 
 - the default experiment's reference (10 mm double S at 90 mm/s, 3 m/s2, 300 m/s3) against the
-  closed-form segments of Biagiotti and Melchiorri (eq. 3.30, rest to rest), written here apart
+  closed-form segments of Biagiotti and Melchiorri (3.4, rest to rest), written here apart
   from the Rust code (which chains constant-jerk segments);
 - bad parameters refused at initialization, with the offending name in the message;
 - the sampled mode: the torque command changes only at the samples k T_s, held between;
@@ -20,7 +20,7 @@ H, V, A, J = 0.01, 0.09, 3.0, 300.0
 
 
 def double_s(t):
-    """Position and velocity of the rest-to-rest double S (Biagiotti and Melchiorri eq. 3.30a-g,
+    """Position and velocity of the rest-to-rest double S (Biagiotti and Melchiorri 3.4, segment by segment,
     q0 = 0, q1 = H, v0 = v1 = 0) for the case where a_max and v_max are both reached."""
     tj = A / J
     ta = tj + V / A

@@ -13,8 +13,8 @@
 //!  integrator      dI/dt = (Kp / Ti) e_w + (T - u) / Tt     (back-calculation anti-windup)
 //! ```
 //!
-//! The anti-windup is the back-calculation of Astrom and Hagglund (Advanced PID Control, 3.5,
-//! "tracking time constant" Tt): while the torque saturates, the integrator relaxes towards the
+//! The anti-windup is the back-calculation of Astrom and Hagglund (Advanced PID Control,
+//! integrator windup: back-calculation and tracking, time constant Tt): while the torque saturates, the integrator relaxes towards the
 //! value at which the unlimited torque equals the limit plus the proportional part, with time
 //! constant Tt, so it stays bounded.
 //!
@@ -23,14 +23,14 @@
 //! time (Dormand-Prince 5(4), split at the profile's segment boundaries, where the
 //! acceleration feedforward may jump). Sampled mode (`sampling_period` = T_s > 0): the law
 //! above is evaluated at t_k = t_0 + k T_s with the integrator advanced by forward Euler,
-//! I_{k+1} = I_k + T_s dI/dt (Astrom and Hagglund 3.6, the discretization of the integral
-//! part), and the outputs held between samples (zero-order hold). A sample that falls on a
+//! I_{k+1} = I_k + T_s dI/dt (Astrom and Hagglund: the forward-difference approximation of
+//! the integral term), and the outputs held between samples (zero-order hold). A sample that falls on a
 //! communication point is taken with the inputs present there: the outputs after a step are
 //! those of the last sample, and at a sample instant they follow the inputs.
 //!
 //! Profile generator (Biagiotti and Melchiorri, Trajectory Planning for Automatic Machines and
-//! Robots, 3.2.2 "trapezoidal velocity profile" and 3.4 "trajectory with double S velocity
-//! profile"), rest to rest. A new setpoint plans a move from the current reference target; a
+//! Robots, ch. 3: the trapezoidal velocity profile and, 3.4, the trajectory with double S
+//! velocity profile), rest to rest. A new setpoint plans a move from the current reference target; a
 //! setpoint that changes while a move runs is queued: the running move finishes at its
 //! target, and the move to the newest setpoint starts when it ends.
 
@@ -43,7 +43,7 @@ use std::f64::consts::TAU;
 pub enum ProfileType {
     /// No profile: the reference jumps to the setpoint.
     Step,
-    /// Trapezoidal velocity: acceleration limited (Biagiotti and Melchiorri 3.2.2).
+    /// Trapezoidal velocity: acceleration limited (Biagiotti and Melchiorri ch. 3).
     Trapezoidal,
     /// Double S: jerk limited, 7 segments (Biagiotti and Melchiorri 3.4).
     DoubleS,
@@ -108,7 +108,7 @@ pub struct Move {
     /// Duration [s] (0: a step).
     pub duration: f64,
     /// Segment durations of the profile (trapezoid: accelerate, cruise, decelerate; double
-    /// S: the 7 of Biagiotti and Melchiorri fig. 3.18), for the tests and the documentation.
+    /// S: the 7 of Biagiotti and Melchiorri 3.4), for the tests and the documentation.
     pub segment_durations: [f64; 7],
     segments: [Segment; 7],
     n: usize,
@@ -141,8 +141,8 @@ impl Move {
         let spec: Vec<(f64, Option<f64>, f64)> = match kind {
             ProfileType::Step => unreachable!(),
             ProfileType::Trapezoidal => {
-                // Biagiotti and Melchiorri eq. 3.9 (v_max reached: h >= v^2 / a) and 3.10
-                // (triangular: T_a = sqrt(h / a)).
+                // Biagiotti and Melchiorri ch. 3, trapezoidal profile: v_max reached when
+                // h >= v^2 / a (T_a = v / a), else triangular (T_a = sqrt(h / a)).
                 let (ta, tv) = if h * a >= v * v {
                     (v / a, h / v - v / a)
                 } else {
@@ -248,19 +248,19 @@ impl Move {
 /// Jerk time T_j, acceleration time T_a (= deceleration time) and cruise time T_v of a double-S
 /// move of length h from rest to rest (Biagiotti and Melchiorri 3.4.2, v_0 = v_1 = 0).
 pub fn double_s_times(h: f64, v: f64, a: f64, j: f64) -> (f64, f64, f64) {
-    // Case 1, v_max reached (eq. 3.19): a_max reached when v_max j_max >= a_max^2.
+    // Case 1, v_max reached: a_max reached when v_max j_max >= a_max^2.
     let (tj, ta) = if v * j < a * a {
         let tj = (v / j).sqrt();
         (tj, 2.0 * tj)
     } else {
         (a / j, a / j + v / a)
     };
-    // Eq. 3.25 with T_d = T_a: T_v = h / v_max - T_a.
+    // T_v = h / v_max - T_a / 2 - T_d / 2 with T_d = T_a.
     let tv = h / v - ta;
     if tv > 0.0 {
         return (tj, ta, tv);
     }
-    // Case 2, v_max not reached (T_v = 0, eq. 3.26-3.27 with v_0 = v_1 = 0).
+    // Case 2, v_max not reached: T_v = 0, h = a (T_a - T_j) T_a solved for T_a.
     let tj = a / j;
     let delta = a.powi(4) / (j * j) + 4.0 * a * h;
     let ta = (a * a / j + delta.sqrt()) / (2.0 * a);
@@ -382,7 +382,7 @@ impl Parameters {
         }
     }
 
-    /// dI/dt of the back-calculation PI (Astrom and Hagglund 3.5).
+    /// dI/dt of the back-calculation PI (Astrom and Hagglund, integrator windup).
     pub fn integral_rate(&self, o: &LoopOutput) -> f64 {
         self.kp / self.integral_time * o.speed_error
             + (o.torque_command - o.torque_unlimited) / self.tracking_time
