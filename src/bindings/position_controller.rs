@@ -181,7 +181,7 @@ impl FmuModel for PositionControllerModel {
     fn limit_names(&self) -> LimitNames {
         LimitNames {
             min_step: "none (the step floor is where the time rounds)",
-            max_steps: "none (an internal limit of 1e6 integrator steps per communication step)",
+            max_steps: "none (internal limits per communication step: 1e6 integrator steps, continuous; 1e7 samples, sampled)",
             max_wall_time: "none",
             overload: "none",
             fixed_step: None,

@@ -446,6 +446,8 @@ impl Nominal for Loop<'_> {
 const TOLERANCE: f64 = 1e-10;
 /// Work limit of one continuous step (integrator steps).
 const MAX_STEPS: u64 = 1_000_000;
+/// Work limit of one sampled step (samples).
+const MAX_SAMPLES: u64 = 10_000_000;
 
 impl Controller {
     /// At rest at the fed-back position of `inp`, integrator 0, at `start_time`.
@@ -532,6 +534,20 @@ impl Controller {
         };
         if self.params.sampling_period > 0.0 {
             let tol = self.sample_tolerance();
+            // Refused before any work: a step that would take more than MAX_SAMPLES samples.
+            let n = ((t_end - t) / self.params.sampling_period).ceil();
+            if !(n <= MAX_SAMPLES as f64) {
+                return Err(StepFailure {
+                    last_good_time: t,
+                    substeps_done: 0,
+                    cause: FailureCause::WorkLimit {
+                        steps: if n.is_finite() { n as u64 } else { u64::MAX },
+                        rhs_evaluations: 0,
+                        limit: MAX_SAMPLES,
+                        h: self.params.sampling_period,
+                    },
+                });
+            }
             loop {
                 let tk = self.sample_time(self.next_sample);
                 if tk >= t_end - tol {
@@ -1137,6 +1153,26 @@ mod tests {
             "held torque against the recurrence at the last sample"
         );
         close(c.integral, i, 0.0, "integral after the last sample");
+    }
+
+    #[test]
+    fn a_sampled_step_over_the_sample_limit_is_refused_before_any_work() {
+        let p = Parameters {
+            sampling_period: 1e-6,
+            ..defaults()
+        };
+        let mut c = Controller::new(p, 0.0, &Inputs::default());
+        let e = c.step(&Inputs::default(), 100.0).unwrap_err();
+        assert!(matches!(
+            e.cause,
+            FailureCause::WorkLimit {
+                limit: MAX_SAMPLES,
+                ..
+            }
+        ));
+        assert_eq!((c.time, c.next_sample, c.integral), (0.0, 0, 0.0));
+        c.step(&Inputs::default(), 1e-3).unwrap();
+        assert_eq!(c.next_sample, 1000);
     }
 
     #[test]
