@@ -76,15 +76,25 @@ def test_default_experiment_reference_is_the_closed_form_double_s(fmus):
         ("LoadProfile", {"profile.time[2]": 0.0}, "increase"),
     ],
 )
-def test_bad_parameters_are_refused(fmus, name, values, says):
-    messages = []
-
-    def logger(*args):
-        messages.append(args[-1].decode() if isinstance(args[-1], bytes) else str(args[-1]))
-
-    with pytest.raises(Exception):
-        simulate_fmu(fmus[name], start_values=values, logger=logger, debug_logging=True)
-    assert any(says in m for m in messages), messages
+def test_bad_parameters_are_refused(fmus, name, values, says, capfd):
+    # Through an instance of our own, freed at the end: a failed simulate_fmu leaves its instance
+    # and the logger it registered behind, which later log calls in the process would reach.
+    path = fmus[name]
+    md = read_model_description(path)
+    vr = {v.name: v for v in md.modelVariables}
+    s = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=name, instanceName="bad")
+    s.instantiate()
+    try:
+        s.setupExperiment(startTime=0.0)
+        for k, x in values.items():
+            (s.setInteger if vr[k].type == "Integer" else s.setReal)([vr[k].valueReference], [x])
+        s.enterInitializationMode()
+        with pytest.raises(Exception):
+            s.exitInitializationMode()
+    finally:
+        s.freeInstance()
+    out = capfd.readouterr()
+    assert says in out.out + out.err, out
 
 
 def test_sampled_torque_changes_only_at_the_samples(fmus):
