@@ -536,7 +536,7 @@ impl Controller {
             let tol = self.sample_tolerance();
             // Refused before any work: a step that would take more than MAX_SAMPLES samples.
             let n = ((t_end - t) / self.params.sampling_period).ceil();
-            if !(n <= MAX_SAMPLES as f64) {
+            if n.is_nan() || n > MAX_SAMPLES as f64 {
                 return Err(StepFailure {
                     last_good_time: t,
                     substeps_done: 0,
