@@ -1,0 +1,236 @@
+//! Binding of the `LoadProfile` FMU (`modelDescription/LoadProfile.xml`) to its plant,
+//! [`physics::load_profile`]: a piecewise-linear force-time table.
+//!
+//! Variables: [`crate::generated::load_profile`]. The table is fixed: the plant is built at
+//! initialization from the first `points` points; the state is the time alone.
+
+use crate::fmi::adapter::{FmuModel, LimitNames, Note};
+use crate::generated::load_profile::Values;
+use crate::variables::{load_values, save_values, Store, Value};
+use physics::integrator::StepFailure;
+use physics::load_profile::{ForceProfile, MAX_POINTS};
+use physics::trajectory::{take_f64, take_u8};
+
+/// A new model of the `LoadProfile` FMU at the start values of its table.
+pub fn instantiate() -> Box<dyn FmuModel> {
+    Box::new(LoadProfileModel::default())
+}
+
+/// The FMU's values and, once initialized, the profile and the time.
+#[derive(Clone, Debug, Default)]
+pub struct LoadProfileModel {
+    values: Values,
+    sim: Option<(ForceProfile, f64)>,
+}
+
+impl LoadProfileModel {
+    /// The profile of the table's first `points` points, or why it is none.
+    fn profile(&self) -> Result<ForceProfile, String> {
+        let g = &self.values.load_profile;
+        let n = g.points;
+        if !(1..=MAX_POINTS as i32).contains(&n) {
+            return Err(format!("points = {n} must lie in 1 .. {MAX_POINTS}"));
+        }
+        let n = n as usize;
+        ForceProfile::new(&g.profile_time[..n], &g.profile_force[..n])
+            .map_err(|e| format!("profile.time[k], profile.force[k], k = 1 .. {n}: {e}"))
+    }
+}
+
+impl FmuModel for LoadProfileModel {
+    crate::fmi::adapter::table_access!(Values);
+
+    /// Finite values, points in range, the used times strictly increasing.
+    fn validate(&self) -> Result<Vec<Note>, String> {
+        let mut bad = None;
+        let mut k = 0;
+        self.values.visit(|x, _| {
+            if let Value::Real(a) = x {
+                if !a.is_finite() && bad.is_none() {
+                    bad = Some(Values::variables()[k].name);
+                }
+            }
+            k += 1;
+        });
+        if let Some(name) = bad {
+            return Err(format!("{name} is not a finite number"));
+        }
+        self.profile().map(|_| Vec::new())
+    }
+
+    fn initialize(&mut self, start_time: f64) -> Result<Vec<Note>, String> {
+        let notes = self.validate()?;
+        self.sim = Some((self.profile()?, start_time));
+        self.update_outputs();
+        Ok(notes)
+    }
+
+    fn step(&mut self, t_end: f64) -> Result<(), StepFailure> {
+        let sim = self.sim.as_mut().expect("step before initialize");
+        sim.1 = t_end;
+        self.update_outputs();
+        Ok(())
+    }
+
+    fn describe_state(&self) -> String {
+        match &self.sim {
+            Some((p, t)) => format!("t = {t} s, force {} N", p.force(*t)),
+            None => "not initialized".into(),
+        }
+    }
+
+    fn limit_names(&self) -> LimitNames {
+        LimitNames {
+            min_step: "none",
+            max_steps: "none",
+            max_wall_time: "none",
+            overload: "none",
+            fixed_step: None,
+        }
+    }
+
+    fn time(&self) -> f64 {
+        self.sim.as_ref().map_or(0.0, |s| s.1)
+    }
+
+    fn update_outputs(&mut self) {
+        if let Some((p, t)) = &self.sim {
+            self.values.load_profile.force = p.force(*t);
+        }
+    }
+
+    fn save(&self, out: &mut Vec<u8>) {
+        save_values(&self.values, out);
+        out.push(self.sim.is_some() as u8);
+        if let Some((_, t)) = &self.sim {
+            out.extend_from_slice(&t.to_bits().to_le_bytes());
+        }
+    }
+
+    fn load(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
+        let m = self.restored(bytes)?;
+        *self = m;
+        Ok(())
+    }
+
+    fn restore(&self, bytes: &mut &[u8]) -> Result<Box<dyn FmuModel>, String> {
+        Ok(Box::new(self.restored(bytes)?))
+    }
+
+    fn take_notes(&mut self) -> Vec<Note> {
+        Vec::new()
+    }
+
+    fn clone_box(&self) -> Box<dyn FmuModel> {
+        Box::new(self.clone())
+    }
+
+    fn fresh(&self) -> Box<dyn FmuModel> {
+        instantiate()
+    }
+}
+
+impl LoadProfileModel {
+    /// A model from a state written by `save`; the restored values are validated.
+    fn restored(&self, bytes: &mut &[u8]) -> Result<LoadProfileModel, String> {
+        let mut m = LoadProfileModel::default();
+        load_values(&mut m.values, bytes)?;
+        m.validate()
+            .map_err(|e| format!("restored parameters are invalid: {e}"))?;
+        m.sim = match take_u8(bytes)? {
+            0 => None,
+            1 => {
+                let t = take_f64(bytes)?;
+                if !t.is_finite() {
+                    return Err("load profile state holds a non-finite time".into());
+                }
+                Some((m.profile()?, t))
+            }
+            b => return Err(format!("bad initialized flag {b}")),
+        };
+        Ok(m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn vr(name: &str) -> u32 {
+        Values::variables()
+            .iter()
+            .find(|v| v.name == name)
+            .unwrap_or_else(|| panic!("no variable {name}"))
+            .vr
+    }
+
+    fn set(m: &mut LoadProfileModel, name: &str, x: f64) {
+        let r = vr(name);
+        if let Some(v) = m.real_mut(r) {
+            *v = x;
+        } else {
+            *m.integer_mut(r).unwrap() = x as i32;
+        }
+    }
+
+    fn force(m: &LoadProfileModel) -> f64 {
+        m.real(vr("force")).unwrap()
+    }
+
+    /// The default: 0 N at 0 s, -20 kN at 50 ms, held; by hand -8 kN at 20 ms.
+    #[test]
+    fn the_default_ramps_in_20_kn_and_holds_it() {
+        let mut m = LoadProfileModel::default();
+        m.initialize(0.0).unwrap();
+        assert_eq!(force(&m), 0.0);
+        m.step(0.02).unwrap();
+        assert!((force(&m) - -8e3).abs() < 1e-9);
+        m.step(0.05).unwrap();
+        assert_eq!(force(&m), -20e3);
+        m.step(0.2).unwrap();
+        assert_eq!(force(&m), -20e3);
+    }
+
+    #[test]
+    fn three_points_interpolate_and_bad_tables_are_refused() {
+        let mut m = LoadProfileModel::default();
+        set(&mut m, "points", 3.0);
+        set(&mut m, "profile.time[3]", 0.1);
+        set(&mut m, "profile.force[3]", 10e3);
+        m.initialize(0.0).unwrap();
+        // Half way from -20 kN to +10 kN at 75 ms: -5 kN.
+        m.step(0.075).unwrap();
+        assert!((force(&m) - -5e3).abs() < 1e-9);
+        m.step(1.0).unwrap();
+        assert_eq!(force(&m), 10e3);
+        let mut m = LoadProfileModel::default();
+        set(&mut m, "points", 3.0); // profile.time[3] = 0 is not after 0.05
+        let e = m.initialize(0.0).unwrap_err();
+        assert!(e.contains("increase") && e.contains("point 3"), "{e}");
+        let mut m = LoadProfileModel::default();
+        set(&mut m, "profile.force[2]", f64::NAN);
+        assert!(m.initialize(0.0).unwrap_err().contains("profile.force[2]"));
+        let mut m = LoadProfileModel::default();
+        set(&mut m, "points", 0.0);
+        assert!(m.initialize(0.0).unwrap_err().contains("points"));
+    }
+
+    #[test]
+    fn a_saved_state_continues_bit_for_bit_and_corrupt_ones_are_refused() {
+        let mut m = LoadProfileModel::default();
+        m.initialize(0.0).unwrap();
+        m.step(0.0123).unwrap();
+        let mut bytes = Vec::new();
+        m.save(&mut bytes);
+        let mut copy = m.restore(&mut &bytes[..]).unwrap();
+        assert_eq!(copy.real(vr("force")).map(f64::to_bits), Some(force(&m).to_bits()));
+        m.step(0.03).unwrap();
+        copy.step(0.03).unwrap();
+        assert_eq!(copy.real(vr("force")).map(f64::to_bits), Some(force(&m).to_bits()));
+        for cut in 0..bytes.len() {
+            let mut b = &bytes[..cut];
+            let ok = m.restore(&mut b).map(|_| b.is_empty()).unwrap_or(false);
+            assert!(!ok, "a state cut at {cut} bytes was taken whole");
+        }
+    }
+}
