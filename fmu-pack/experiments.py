@@ -26,6 +26,15 @@ from fmpy import read_model_description, simulate_fmu  # noqa: E402
 from fmpy.util import write_csv  # noqa: E402
 
 NAMES = ["RollerScrew", "InvertedRollerScrew", "TwoStageRollerScrew"]  # and GearPair, apart
+# The companion FMUs of the closed loop, and the outputs their default-experiment plots show
+# (each panel a list of outputs sharing an axis).
+COMPANIONS = {
+    "ServoMotor": [["current.qReference", "current.q", "current.d"], ["electromagneticTorque", "shaft.torque"],
+                   ["voltage.q", "voltage.d"], ["electricalPower", "copperLoss", "mechanicalPower"]],
+    "PositionController": [["positionReference"], ["velocityReference"], ["accelerationReference"],
+                           ["torqueCommand"]],
+    "LoadProfile": [["force"]],
+}
 RPM = 60 / (2 * math.pi)
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "fmu-pack" / "doc"
@@ -278,6 +287,9 @@ def main():
             flush=True,
         )
     results["GearPair"] = gear_pair(fmu_dir, out)
+    for name, panels in COMPANIONS.items():
+        if (fmu_dir / f"{name}.fmu").exists():
+            results[name] = companion(fmu_dir, out, name, panels)
     # The inverted default in the lumped model too: the sign conventions of `deflection`.
     name = "InvertedRollerScrew"
     print(f"  {name} again with dynamics.model = 0 (lumped), for the sign conventions ...", flush=True)
@@ -340,6 +352,42 @@ def gear_pair(fmu_dir, out):
     return res
 
 
+def companion(fmu_dir, out, name, panels):
+    """A companion FMU's default experiment (motor, controller, load profile): every output to
+    CSV, the panels' outputs plotted, and the parameters and final outputs the FMU table quotes."""
+    fmu = fmu_dir / f"{name}.fmu"
+    md = read_model_description(str(fmu))
+    exp = md.defaultExperiment
+    stop, step = float(exp.stopTime), float(exp.stepSize or float(exp.stopTime) / 1000)
+    print(f"  {name}: default experiment, {stop:g} s simulated ...", flush=True)
+    t0 = time.perf_counter()
+    r = simulate_fmu(str(fmu), output_interval=step)
+    wall = time.perf_counter() - t0
+    write_csv(str(out / f"{name}.csv"), r)
+    units = {v.name: v.unit or v.declaredType and v.declaredType.unit or "" for v in md.modelVariables}
+    panels = [[n for n in p if n in r.dtype.names] for p in panels]
+    panels = [p for p in panels if p]
+    fig, ax = plt.subplots(len(panels), 1, figsize=(9, 2.4 * len(panels) + 0.6), sharex=True, squeeze=False)
+    for a, p in zip(ax[:, 0], panels):
+        for n in p:
+            a.plot(r["time"], r[n], lw=0.9, label=n)
+        a.set_ylabel(f"[{units.get(p[0]) or '-'}]")
+        a.legend(fontsize=8, loc="best")
+        a.grid(alpha=0.3)
+    ax[-1, 0].set_xlabel("time [s]")
+    fig.suptitle(f"{name} default experiment")
+    fig.tight_layout()
+    fig.savefig(out / f"{name}.png", dpi=110)
+    plt.close(fig)
+    params = {v.name: v.start for v in md.modelVariables
+              if v.causality in ("parameter", "input") and v.start is not None}
+    final = {n: float(r[n][-1]) for p in panels for n in p}
+    print(f"  {name}: {wall:.2f} s wall; at the end " + ", ".join(f"{k} {v:.6g}" for k, v in final.items())
+          + f" -> {out / (name + '.csv')}, {out / (name + '.png')}", flush=True)
+    return {"description": md.description, "model_name": md.modelName, "stop_s": stop, "step_s": step,
+            "parameters": params, "final": final, "wall_s": wall}
+
+
 # ------------------------------------------------------------------ publishing
 
 def _um(x, sign=False):
@@ -386,8 +434,54 @@ def fmu_table(e):
             f"F<sub>h</sub> {p['excitationForce']:g}, Ω {p['frequencyRatio']:g}, from x = {p['x0']:g} at rest | "
             f"{g['periods']:.0f} forcing periods (τ = {g['stop']:.1f}); the response is {kind} and {contact} "
             f"(x from {g['x_min']:.3f} to {g['x_max']:.3f}) |")
+    rows += companion_rows(e)
     return "\n".join(rows)
-    return "\n".join(rows)
+
+
+def companion_rows(e):
+    """The FMU table's rows of the closed loop's companion FMUs, from their default experiments
+    (parameters as the FMU declares them, final outputs as it computed them)."""
+    rows = []
+    m = e.get("ServoMotor")
+    if m:
+        p, f = m["parameters"], m["final"]
+        rows.append(
+            "| `ServoMotor` | permanent-magnet synchronous servo motor in the dq frame with PI current loops "
+            "(decoupling, voltage limit, anti-windup), friction; torque output (rigid or through a compliant "
+            "coupling) or speed output | "
+            f"{int(p['polePairs'])} pole pairs, K<sub>t</sub> {float(p['torqueConstant']):g} N m/A, "
+            f"R {float(p['resistance']):g} Ω, L<sub>d</sub>/L<sub>q</sub> {float(p['inductanceD']) * 1e3:g}/"
+            f"{float(p['inductanceQ']) * 1e3:g} mH, {float(p['currentLimit']):g} A, "
+            f"{float(p['dcLinkVoltage']):g} V DC link, rotor inertia {float(p['rotor.inertia']):g} kg m², "
+            f"current-loop bandwidth "
+            f"{float(p['currentLoop.bandwidth']) / (2 * math.pi):.0f} Hz | "
+            f"a {float(p['torqueCommand']):g} N m command step against a locked shaft for {m['stop_s']:g} s: "
+            f"q current {f['current.q']:.4g} A, torque {f['electromagneticTorque']:.4g} N m at the end |")
+    c = e.get("PositionController")
+    if c:
+        p, f = c["parameters"], c["final"]
+        kind = {0: "no profile", 1: "trapezoidal profile", 2: "jerk-limited (double S) profile"}.get(
+            int(p["profile.type"]), "profile")
+        rows.append(
+            "| `PositionController` | cascaded position (P, velocity feedforward) and speed (PI, acceleration "
+            "feedforward) loops, limits, anti-windup, profile generator, optional sampling | "
+            f"K<sub>v</sub> {float(p['positionLoop.gain']):g} 1/s, speed gain {float(p['speedLoop.gain']):.4g} N m s/rad, "
+            f"T<sub>i</sub> {float(p['speedLoop.integralTime']) * 1e3:.3g} ms, {kind} at "
+            f"{float(p['profile.maxSpeed']) * 1e3:g} mm/s, {float(p['profile.maxAcceleration']):g} m/s², "
+            f"{float(p['profile.maxJerk']):g} m/s³, torque limit {float(p['torqueLimit']):g} N m | "
+            f"the reference of a move to {float(p['positionSetpoint']) * 1e3:g} mm with the measurements at rest "
+            f"(open loop) for {c['stop_s']:g} s: reference {f['positionReference'] * 1e3:.4f} mm at the end |")
+    lp = e.get("LoadProfile")
+    if lp:
+        p, f = lp["parameters"], lp["final"]
+        n = int(p["points"])
+        pts = ", ".join(f"{float(p[f'profile.time[{k}]']) * 1e3:g} ms: {_m(float(p[f'profile.force[{k}]']) / 1e3, 'g')} kN"
+                        for k in range(1, n + 1))
+        rows.append(
+            "| `LoadProfile` | a force as a piecewise-linear time table (up to 16 points, held outside): "
+            f"the closed loop's load | {n} points ({pts}) | {lp['stop_s']:g} s; force "
+            f"{_m(f['force'] / 1e3, '.4g')} kN at the end |")
+    return rows
 
 
 def sign_table(e):
