@@ -1,0 +1,197 @@
+"""The servo axis: `PositionController` -> `ServoMotor` -> `InvertedRollerScrew` <- `LoadProfile`.
+
+Two causalities of the motor-screw coupling (the controller and the load are the same):
+
+- "torque" (the recommended one, `ServoAxis.ssp`): the motor outputs `shaft.torque` (air-gap
+  torque minus friction at the measured speed), the screw is torque-driven and integrates the
+  drive inertia = nut + rotor (the motor's rotor is rigid on the nut and not integrated in the
+  motor); the screw's `drive.speed` / `drive.angle` go back to the motor and to the controller
+  (speed, encoder angle), its `load.position` to the controller (linear scale).
+- "speed" (`ServoAxisSpeedCoupled.ssp`): the motor integrates rotor + `shaft.loadInertia` (the
+  nut) and outputs `shaft.speed` / `shaft.angle`; the screw is speed-driven and returns the
+  reaction `drive.torque` to the motor's `shaft.loadTorque`; the controller measures the motor.
+- "split": the torque-output motor with a torsional coupling (`coupling.stiffness` > 0,
+  `coupling.damping`): the motor integrates its own rotor, the screw only the nut; the
+  controller measures the motor (its encoder), the coupling torque drives the screw.
+
+The scenario (the closed-loop test): the load ramps to 20 kN resisting in 50 ms (LoadProfile's
+default), the set point steps 0 -> 10 mm at 0.1 s (a system input), the controller's
+trapezoidal profile moves at the rated 90 mm/s (1200 rpm x 4.5 mm lead), the run ends at 0.5 s.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from .component import Component
+from .master import Connection
+from .system import ComponentSpec, SystemDescription, build_master
+
+SETPOINT = 0.010  # m
+SETPOINT_TIME = 0.1  # s
+STOP_TIME = 0.5  # s
+RATED_SPEED = 0.09  # m/s: 1200 rpm x 4.5 mm (the inverted screw's rated speed)
+NAMES = ("ServoMotor", "PositionController", "LoadProfile", "InvertedRollerScrew")
+
+# Gauss-Seidel orders: the component whose coupling outputs are states (no feedthrough
+# within the step) first, the feedthrough components after it (see cosim.master).
+GS_ORDER = {
+    "torque": ["load", "screw", "controller", "motor"],
+    "split": ["load", "screw", "motor", "controller"],
+    "speed": ["load", "motor", "screw", "controller"],
+}
+
+
+def setpoint(t):
+    """The position set point: 0 before SETPOINT_TIME, SETPOINT from it on (the comparison
+    allows for the accumulated communication time t = k h being a few ulp off)."""
+    return SETPOINT if t >= SETPOINT_TIME - 1e-9 else 0.0
+
+
+SIGNALS = {"positionSetpoint": setpoint}
+
+
+def fmu_paths(fmu_dir) -> dict:
+    d = Path(fmu_dir)
+    paths = {n: str(d / f"{n}.fmu") for n in NAMES}
+    missing = [p for p in paths.values() if not os.path.isfile(p)]
+    if missing:
+        raise FileNotFoundError(f"FMUs not found: {missing} (build them with "
+                                "`cargo run --release -q -p fmu-pack -- <dir>`)")
+    return paths
+
+
+def _start(md_path, name):
+    from .component import extract_fmu
+
+    md = extract_fmu(md_path)[1]
+    for v in md.modelVariables:
+        if v.name == name:
+            return float(v.start)
+    raise KeyError(f"{md_path}: no variable {name}")
+
+
+def calculated(fmu, parameters, names):
+    """Calculated parameters of an FMU under `parameters` (instantiate, initialize, read)."""
+    c = Component("probe", fmu, parameters)
+    try:
+        c.setup(0.0)
+        c.exit_initialization()
+        return dict(zip(names, c.get(tuple(names))))
+    finally:
+        c.close()
+
+
+def servo_axis(fmus: dict, causality="torque", position_source=1, screw_model=0,
+               coupling_stiffness=0.0, coupling_damping=0.0, step_size=1e-4, overrides=None,
+               name=None) -> SystemDescription:
+    """The servo axis as a SystemDescription. fmus: {modelIdentifier: path}. causality:
+    "torque", "speed" or "split" (module docstring). position_source: 0 motor encoder
+    (semi-closed loop), 1 linear scale. screw_model: the screw's dynamics.model (0 lumped,
+    1 roller level). overrides: {component: {variable: value}} applied last."""
+    if causality not in GS_ORDER:
+        raise ValueError(f"causality: one of {list(GS_ORDER)}, not {causality!r}")
+    if causality == "split" and not coupling_stiffness > 0:
+        raise ValueError("the split-inertia case needs coupling_stiffness > 0")
+    screw_fmu, motor_fmu = fmus["InvertedRollerScrew"], fmus["ServoMotor"]
+    nut = _start(screw_fmu, "drive.inertia")  # the nut's inertia (the screw's default)
+    rotor = _start(motor_fmu, "rotor.inertia")
+    if overrides and "rotor.inertia" in overrides.get("motor", {}):
+        rotor = float(overrides["motor"]["rotor.inertia"])
+    if overrides and "drive.inertia" in overrides.get("screw", {}) and causality == "speed":
+        nut = float(overrides["screw"]["drive.inertia"])
+    screw_p = {"drive.torqueDriven": causality != "speed", "ramp.duration": 0.0,
+               "dynamics.model": int(screw_model)}
+    motor_p = {"shaft.torqueOutput": causality != "speed"}
+    if causality == "torque":
+        screw_p["drive.inertia"] = nut + rotor  # the rotor rides rigidly on the nut
+    elif causality == "split":
+        screw_p["drive.inertia"] = nut
+        motor_p["coupling.stiffness"] = float(coupling_stiffness)
+        motor_p["coupling.damping"] = float(coupling_damping)
+    else:
+        motor_p["shaft.loadInertia"] = nut
+    lead = calculated(screw_fmu, {"dynamics.model": int(screw_model)}, ["lead"])["lead"]
+    ctrl_p = {"lead": lead, "feedback.positionSource": int(position_source),
+              "profile.type": 1, "profile.maxSpeed": RATED_SPEED}
+    load_p = {}
+    params = {"controller": ctrl_p, "motor": motor_p, "screw": screw_p, "load": load_p}
+    for comp, values in (overrides or {}).items():
+        params[comp].update(values)
+    comps = {
+        "load": ComponentSpec(fmus["LoadProfile"], params["load"]),
+        "controller": ComponentSpec(fmus["PositionController"], params["controller"]),
+        "motor": ComponentSpec(motor_fmu, params["motor"]),
+        "screw": ComponentSpec(screw_fmu, params["screw"]),
+    }
+    C = Connection
+    conns = [C("load", "force", "screw", "load.force"),
+             C("controller", "torqueCommand", "motor", "torqueCommand"),
+             C("screw", "load.position", "controller", "position")]
+    if causality == "torque":
+        conns += [C("motor", "shaft.torque", "screw", "drive.torqueCommand"),
+                  C("screw", "drive.speed", "motor", "shaft.speed"),
+                  C("screw", "drive.angle", "motor", "shaft.angle"),
+                  C("screw", "drive.speed", "controller", "speed"),
+                  C("screw", "drive.angle", "controller", "motorAngle")]
+    elif causality == "split":
+        conns += [C("motor", "shaft.torque", "screw", "drive.torqueCommand"),
+                  C("screw", "drive.speed", "motor", "shaft.speed"),
+                  C("screw", "drive.angle", "motor", "shaft.angle"),
+                  C("motor", "shaft.speed", "controller", "speed"),
+                  C("motor", "shaft.angle", "controller", "motorAngle")]
+    else:
+        conns += [C("motor", "shaft.speed", "screw", "drive.speedCommand"),
+                  C("screw", "drive.torque", "motor", "shaft.loadTorque"),
+                  C("motor", "shaft.speed", "controller", "speed"),
+                  C("motor", "shaft.angle", "controller", "motorAngle")]
+    outputs = {
+        "screw": ["transmissionError", "rigidPosition", "load.velocity", "energy.driveWork",
+                  "energy.loadWork", "energy.dissipated", "energy.stored"],
+        "motor": ["electromagneticTorque", "current.q", "current.d", "electricalPower",
+                  "energy.electrical", "energy.copperLoss", "energy.frictionLoss",
+                  "energy.mechanical", "energy.stored"],
+        "controller": ["positionReference", "velocityReference", "trackingError"],
+    }
+    if causality != "speed":
+        outputs["screw"].insert(0, "drive.torque")
+    else:
+        outputs["screw"][:0] = ["drive.speed", "drive.angle"]
+        outputs["motor"].insert(0, "shaft.torque")
+    if causality == "torque":
+        outputs["motor"].insert(0, "shaft.speed")
+    # keep only the outputs the FMUs have (an older FMU may lack one)
+    for comp, vars_ in outputs.items():
+        from .component import extract_fmu
+
+        names = {v.name for v in extract_fmu(comps[comp].fmu)[1].modelVariables}
+        outputs[comp] = [v for v in vars_ if v in names]
+    default = {"torque": "ServoAxis", "speed": "ServoAxisSpeedCoupled", "split": "ServoAxisSplitInertia"}
+    descr = {
+        "torque": "Servo axis, torque coupling: motor shaft.torque -> torque-driven inverted "
+                  "roller screw (drive inertia = nut + rotor), drive speed/angle -> motor and controller",
+        "speed": "Servo axis, speed coupling: motor shaft.speed (rotor + nut inertia) -> "
+                 "speed-driven inverted roller screw, its drive.torque -> motor shaft.loadTorque",
+        "split": "Servo axis, split inertia: motor rotor and screw nut joined by a torsional "
+                 "coupling (stiffness, damping) computed in the motor",
+    }
+    return SystemDescription(name=name or default[causality], components=comps, connections=conns,
+                             inputs={"positionSetpoint": ("controller.positionSetpoint", "m")},
+                             outputs=outputs, start_time=0.0, stop_time=STOP_TIME,
+                             step_size=step_size, description=descr[causality])
+
+
+def run(desc: SystemDescription, h=None, scheme="jacobi", stop_time=None, causality=None,
+        record=(), initial_inputs="propagate", signals=None):
+    """Build, initialize, run fixed-step, close: (result array, master stats, doSteps)."""
+    m = build_master(desc, signals=SIGNALS if signals is None else signals, record=record)
+    try:
+        m.initialize(desc.start_time, initial_inputs=initial_inputs)
+        order = GS_ORDER[causality] if scheme != "jacobi" and causality else None
+        if scheme != "jacobi" and order is None:
+            raise ValueError("Gauss-Seidel needs the causality (for the order)")
+        res = m.run_fixed(stop_time or desc.stop_time, h or desc.step_size, scheme, order)
+        return res, dict(m.stats), m.do_steps()
+    finally:
+        m.close()
