@@ -44,6 +44,7 @@ pub mod plant;
 pub mod position_controller;
 pub mod ramp;
 pub mod rollers;
+pub mod servo_motor;
 pub mod simulation;
 pub mod spectrum;
 pub mod threads;
