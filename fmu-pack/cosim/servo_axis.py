@@ -8,11 +8,12 @@ Two causalities of the motor-screw coupling (the controller and the load are the
   motor); the screw's `drive.speed` / `drive.angle` go back to the motor and to the controller
   (speed, encoder angle), its `load.position` to the controller (linear scale).
 - "speed" (`ServoAxisSpeedCoupled.ssp`): the motor integrates rotor + `shaft.loadInertia` (the
-  nut) and outputs `shaft.speed` / `shaft.angle`; the screw is speed-driven and returns the
+  nut) and outputs `rotor.speed` / `rotor.angle`; the screw is speed-driven and returns the
   reaction `drive.torque` to the motor's `shaft.loadTorque`; the controller measures the motor.
 - "split": the torque-output motor with a torsional coupling (`coupling.stiffness` > 0,
   `coupling.damping`): the motor integrates its own rotor, the screw only the nut; the
-  controller measures the motor (its encoder), the coupling torque drives the screw.
+  controller measures the motor (its encoder: `rotor.speed` / `rotor.angle`), the coupling
+  torque drives the screw.
 
 The scenario (the closed-loop test): the load ramps to 20 kN resisting in 50 ms (LoadProfile's
 default), the set point steps 0 -> 10 mm at 0.1 s (a system input), the controller's
@@ -43,13 +44,46 @@ GS_ORDER = {
 }
 
 
-def setpoint(t):
-    """The position set point: 0 before SETPOINT_TIME, SETPOINT from it on (the comparison
-    allows for the accumulated communication time t = k h being a few ulp off)."""
-    return SETPOINT if t >= SETPOINT_TIME - 1e-9 else 0.0
+class Setpoint:
+    """The position set point: `initial` before SETPOINT_TIME, SETPOINT from it on (the
+    comparison allows for the accumulated communication time t = k h being a few ulp off).
+
+    `initial` is the screw's load position at the initialization (`initial_position`), about
+    5e-47 m rather than 0 with the linear scale: PositionController (INTERFACE version) plans a
+    move for any difference between the set point and its initial reference (the fed-back
+    position), and a move of 5e-47 m has segments of ~1e-17 s that its integrator rejects
+    (fmi2Discard at the first step). Holding the set point at the initial position avoids
+    that degenerate move; the move to SETPOINT is unchanged."""
+
+    def __init__(self, initial=0.0):
+        self.initial = float(initial)
+
+    def __call__(self, t):
+        return SETPOINT if t >= SETPOINT_TIME - 1e-9 else self.initial
 
 
-SIGNALS = {"positionSetpoint": setpoint}
+setpoint = Setpoint(0.0)
+
+
+def initial_position(desc) -> float:
+    """The screw's load.position at the initialization of `desc` with the load profile's force
+    at the start time (the controller's initial reference with the linear scale)."""
+    screw = desc.components["screw"]
+    params = dict(screw.parameters)
+    params["load.force"] = 0.0  # LoadProfile's default starts at 0 N
+    return calculated(screw.fmu, params, ["load.position"])["load.position"]
+
+
+def signals(desc) -> dict:
+    """{"positionSetpoint": Setpoint(x0)} for `build_master`, x0 the controller's fed-back
+    position at the initialization: the screw's initial load position with the linear scale,
+    feedback.positionOffset (+ lead x the initial drive angle 0) with the encoder."""
+    cp = desc.components["controller"].parameters
+    if int(cp.get("feedback.positionSource", 0)) == 0:
+        x0 = float(cp.get("feedback.positionOffset", 0.0))
+    else:
+        x0 = initial_position(desc)
+    return {"positionSetpoint": Setpoint(x0)}
 
 
 def fmu_paths(fmu_dir) -> dict:
@@ -139,17 +173,17 @@ def servo_axis(fmus: dict, causality="torque", position_source=1, screw_model=0,
         conns += [C("motor", "shaft.torque", "screw", "drive.torqueCommand"),
                   C("screw", "drive.speed", "motor", "shaft.speed"),
                   C("screw", "drive.angle", "motor", "shaft.angle"),
-                  C("motor", "shaft.speed", "controller", "speed"),
-                  C("motor", "shaft.angle", "controller", "motorAngle")]
+                  C("motor", "rotor.speed", "controller", "speed"),
+                  C("motor", "rotor.angle", "controller", "motorAngle")]
     else:
-        conns += [C("motor", "shaft.speed", "screw", "drive.speedCommand"),
+        conns += [C("motor", "rotor.speed", "screw", "drive.speedCommand"),
                   C("screw", "drive.torque", "motor", "shaft.loadTorque"),
-                  C("motor", "shaft.speed", "controller", "speed"),
-                  C("motor", "shaft.angle", "controller", "motorAngle")]
+                  C("motor", "rotor.speed", "controller", "speed"),
+                  C("motor", "rotor.angle", "controller", "motorAngle")]
     outputs = {
         "screw": ["transmissionError", "rigidPosition", "load.velocity", "energy.driveWork",
                   "energy.loadWork", "energy.dissipated", "energy.stored"],
-        "motor": ["electromagneticTorque", "current.q", "current.d", "electricalPower",
+        "motor": ["electromagneticTorque", "current.q", "current.d", "voltageSaturated", "electricalPower",
                   "energy.electrical", "energy.copperLoss", "energy.frictionLoss",
                   "energy.mechanical", "energy.stored"],
         "controller": ["positionReference", "velocityReference", "trackingError"],
@@ -159,8 +193,6 @@ def servo_axis(fmus: dict, causality="torque", position_source=1, screw_model=0,
     else:
         outputs["screw"][:0] = ["drive.speed", "drive.angle"]
         outputs["motor"].insert(0, "shaft.torque")
-    if causality == "torque":
-        outputs["motor"].insert(0, "shaft.speed")
     # keep only the outputs the FMUs have (an older FMU may lack one)
     for comp, vars_ in outputs.items():
         from .component import extract_fmu
@@ -171,7 +203,7 @@ def servo_axis(fmus: dict, causality="torque", position_source=1, screw_model=0,
     descr = {
         "torque": "Servo axis, torque coupling: motor shaft.torque -> torque-driven inverted "
                   "roller screw (drive inertia = nut + rotor), drive speed/angle -> motor and controller",
-        "speed": "Servo axis, speed coupling: motor shaft.speed (rotor + nut inertia) -> "
+        "speed": "Servo axis, speed coupling: motor rotor.speed (rotor + nut inertia) -> "
                  "speed-driven inverted roller screw, its drive.torque -> motor shaft.loadTorque",
         "split": "Servo axis, split inertia: motor rotor and screw nut joined by a torsional "
                  "coupling (stiffness, damping) computed in the motor",
@@ -185,7 +217,8 @@ def servo_axis(fmus: dict, causality="torque", position_source=1, screw_model=0,
 def run(desc: SystemDescription, h=None, scheme="jacobi", stop_time=None, causality=None,
         record=(), initial_inputs="propagate", signals=None):
     """Build, initialize, run fixed-step, close: (result array, master stats, doSteps)."""
-    m = build_master(desc, signals=SIGNALS if signals is None else signals, record=record)
+    m = build_master(desc, signals=globals()["signals"](desc) if signals is None else signals,
+                     record=record)
     try:
         m.initialize(desc.start_time, initial_inputs=initial_inputs)
         order = GS_ORDER[causality] if scheme != "jacobi" and causality else None
