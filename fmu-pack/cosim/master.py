@@ -16,19 +16,22 @@ another) and runs them with
   inputs (the controller, the motor's `shaft.torque`) then see the plant's measurement of the
   same communication point, and only the plant's own inputs lag by one step. For the servo
   axis: load profile (a function of time), screw, controller, motor (`servo_axis.GS_ORDER`).
-- `run_variable(stop, h0, tol, ...)`: a variable-step master with step doubling (Richardson's
+- `run_variable(stop, h0, rtol, ...)`: a variable-step master with step doubling (Richardson's
   local error estimate on the coupling variables). From a communication point t, every
   component's state is saved (fmi2GetFMUstate); the macro step h is taken once, the states are
   restored (fmi2SetFMUstate) and the same interval is taken as two steps h/2. The coupling
   outputs of the two answers differ by about the local error of the half-step answer (the
-  coupling error of a zero-order hold is O(h^2) per step, so y_h - y_{h/2} = C h^2 (1 - 1/2) =
-  C h^2 / 2 = the error of y_{h/2}); the half-step answer is kept when the weighted RMS norm of
-  the difference is at most 1 (weights 1 / (atol_i + rtol |y_i|), atol_i = rtol x nominal_i).
-  Otherwise the step is rejected: every component is restored to t and h shrinks. The next step
-  is h (safety / err)^(1/2), limited to [0.2, 4] h and [h_min, h_max] (Hairer, Norsett,
-  Wanner, "Solving ODEs I", II.4, the standard controller for a method of local order 2). A
-  failed doStep (fmi2Discard/fmi2Error of one component) counts as a rejection with h / 4.
-  Counters: `stats` (accepted, rejected, macro steps, doSteps per component).
+  coupling error of a zero-order hold is C h^2 per step, two half steps make 2 C (h/2)^2, so
+  y_h - y_{h/2} = C h^2 / 2 = the error of y_{h/2}); the half-step answer is kept when the
+  largest weighed difference (weights 1 / (rtol (nominal_i + |y_i|))) is at most 1, or its
+  RMS with norm="rms". Otherwise the step is rejected: every component is restored to t and h
+  shrinks. The next step is h (safety / err)^(1/2), limited to [0.2, 4] h and [h_min, h_max]
+  (Hairer, Norsett, Wanner, "Solving Ordinary Differential Equations I", II.4: the standard
+  controller for a local error O(h^2)). A failed doStep (fmi2Discard/fmi2Error of one
+  component) counts as a rejection with h / 4. Counters: `stats` (accepted, rejected, failed,
+  macro steps, doSteps per component). One attempt costs three macro steps, so it pays where
+  the demands differ by more than that factor: a short transient in a long quiet phase (the
+  load-step study of closed_loop.py), not a run that is busy a third of its time.
 
 Results are numpy structured arrays: field `time` and one field per recorded variable
 `"component.variable"` (`to_dataframe` gives a pandas DataFrame).
@@ -275,11 +278,20 @@ class Master:
             c.free_state(saved[0][n])
 
     def run_variable(self, stop_time, h0, rtol=1e-3, h_min=1e-7, h_max=None, safety=0.9,
-                     scheme="jacobi", order=None, breakpoints=()):
+                     scheme="jacobi", order=None, breakpoints=(), norm="max"):
         """Variable-step run with step doubling and rollback (see the module docstring).
-        breakpoints: times the steps land on (e.g. a set-point step), so a discontinuity of an
-        input is not smeared over a step. Returns the structured array of the accepted
-        communication points; `stats` counts accepted/rejected/failed steps and doSteps."""
+
+        rtol: the relative tolerance; the error of a coupling value is weighed by
+        1 / (rtol (nominal + |y|)). norm: "max" (the largest weighed error of the coupling
+        values, the default) or "rms". h_min, h_max: the step limits (h_max below the scheme's
+        stability limit: in a quiet phase the local error is tiny, and an unstable mode grows
+        from round-off before the estimate sees it). breakpoints: times the steps land on (a
+        set-point step, the corners of a load ramp), so a kink or jump of an input is not
+        smeared over a step. Returns the structured array of the accepted communication points;
+        `stats` counts accepted/rejected/failed steps and doSteps (per component) and keeps
+        the accepted step sizes."""
+        if norm not in ("rms", "max"):
+            raise ValueError(f"norm: 'rms' or 'max', not {norm!r}")
         order = self._check_order(scheme, order)
         for c in self.components.values():
             if not c.can_get_set_state:
@@ -289,7 +301,8 @@ class Master:
         bps = sorted(b for b in breakpoints if b > self.time)
         rows = [self.initial_row]
         steps0 = {n: c.do_steps for n, c in self.components.items()}
-        order_exp = 0.5  # local error O(h^2)
+        order_exp = 0.5  # the local error of the zero-order hold: O(h^2)
+        self.stats.setdefault("h_accepted", [])
         while self.time < stop_time - 1e-9 * h_max:
             t = self.time
             h = min(h, h_max, stop_time - t)
@@ -300,11 +313,11 @@ class Master:
             saved = self._save()
             try:
                 self.step(h, scheme, order)
-                big = self._coupled_values(self.y)
+                a = self._coupled_values(self.y)
                 self._restore(saved)
                 self.step(h / 2, scheme, order)
                 self.step(h / 2, scheme, order)
-                half = self._coupled_values(self.y)
+                b = self._coupled_values(self.y)
             except CosimError:
                 self._restore(saved)
                 self._free(saved)
@@ -313,14 +326,20 @@ class Master:
                     raise
                 h /= 4
                 continue
-            scale = rtol * (self._nominal + np.maximum(np.abs(big), np.abs(half)))
-            err = float(np.sqrt(np.mean(((half - big) / scale) ** 2))) if big.size else 0.0
+            scale = rtol * (self._nominal + np.maximum(np.abs(a), np.abs(b)))
+            if not a.size:
+                err = 0.0
+            elif norm == "rms":
+                err = float(np.sqrt(np.mean(((b - a) / scale) ** 2)))
+            else:
+                err = float(np.max(np.abs((b - a) / scale)))
             if not math.isfinite(err):
                 err = 1e6
             fac = 4.0 if err == 0 else min(4.0, max(0.2, safety * err ** -order_exp))
             if err <= 1.0 or h <= h_min * (1 + 1e-9):
                 self._free(saved)
                 self.stats["accepted"] += 1
+                self.stats["h_accepted"].append(h)
                 rows.append(self._row())
                 h = max(h_min, h * fac)
             else:

@@ -74,12 +74,14 @@ def initial_position(desc) -> float:
     return calculated(screw.fmu, params, ["load.position"])["load.position"]
 
 
-def signals(desc) -> dict:
+def signals(desc, initial_inputs="propagate") -> dict:
     """{"positionSetpoint": Setpoint(x0)} for `build_master`, x0 the controller's fed-back
     position at the initialization: the screw's initial load position with the linear scale,
-    feedback.positionOffset (+ lead x the initial drive angle 0) with the encoder."""
+    feedback.positionOffset (+ lead x the initial drive angle 0) with the encoder; with
+    initial_inputs="zero" (fmpy's simulate_ssp) the controller initializes with its inputs'
+    start values (0), so x0 = feedback.positionOffset either way."""
     cp = desc.components["controller"].parameters
-    if int(cp.get("feedback.positionSource", 0)) == 0:
+    if int(cp.get("feedback.positionSource", 0)) == 0 or initial_inputs == "zero":
         x0 = float(cp.get("feedback.positionOffset", 0.0))
     else:
         x0 = initial_position(desc)
@@ -148,7 +150,7 @@ def servo_axis(fmus: dict, causality="torque", position_source=1, screw_model=0,
         motor_p["shaft.loadInertia"] = nut
     lead = calculated(screw_fmu, {"dynamics.model": int(screw_model)}, ["lead"])["lead"]
     ctrl_p = {"lead": lead, "feedback.positionSource": int(position_source),
-              "profile.type": 1, "profile.maxSpeed": RATED_SPEED}
+              "profile.type": 2, "profile.maxSpeed": RATED_SPEED}
     load_p = {}
     params = {"controller": ctrl_p, "motor": motor_p, "screw": screw_p, "load": load_p}
     for comp, values in (overrides or {}).items():
@@ -217,7 +219,8 @@ def servo_axis(fmus: dict, causality="torque", position_source=1, screw_model=0,
 def run(desc: SystemDescription, h=None, scheme="jacobi", stop_time=None, causality=None,
         record=(), initial_inputs="propagate", signals=None):
     """Build, initialize, run fixed-step, close: (result array, master stats, doSteps)."""
-    m = build_master(desc, signals=globals()["signals"](desc) if signals is None else signals,
+    m = build_master(desc, signals=(globals()["signals"](desc, initial_inputs) if signals is None
+                                    else signals),
                      record=record)
     try:
         m.initialize(desc.start_time, initial_inputs=initial_inputs)
