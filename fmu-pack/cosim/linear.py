@@ -49,6 +49,7 @@ class Lti:
     D: np.ndarray
     inputs: tuple
     outputs: tuple
+    reset: tuple = ()  # states set to 0 at the start of every step (not carried over)
 
     def discrete(self, h):
         n, m = self.B.shape
@@ -63,7 +64,8 @@ def amplification(subsystems, connections, h, scheme="jacobi", order=None):
     co-simulation. connections: ("a.out", "b.in") pairs; every input must be connected."""
     subs = list(subsystems)
     names = [s.name for s in subs]
-    nx = [s.A.shape[0] for s in subs]
+    keep = [[k for k in range(s.A.shape[0]) if k not in s.reset] for s in subs]
+    nx = [len(k) for k in keep]
     ny = [s.C.shape[0] for s in subs]
     xo = np.cumsum([0] + nx)
     yo = np.cumsum([0] + ny)
@@ -98,11 +100,11 @@ def amplification(subsystems, connections, h, scheme="jacobi", order=None):
         phi, gam = disc[i]
         src = y_map if scheme != "jacobi" else np.hstack([np.zeros((NY, NX)), np.eye(NY)])
         u_map = S[name] @ src  # u_i as a map of z(t)
-        x_sel = np.zeros((nx[i], N))
-        x_sel[:, xo[i]:xo[i + 1]] = np.eye(nx[i])
+        x_sel = np.zeros((s.A.shape[0], N))  # the full state at t: the reset ones 0
+        x_sel[keep[i], xo[i] + np.arange(nx[i])] = 1.0
         x_new = phi @ x_sel + gam @ u_map
         y_new = s.C @ x_new + s.D @ u_map
-        M[xo[i]:xo[i + 1]] = x_new
+        M[xo[i]:xo[i + 1]] = x_new[keep[i]]
         M[NX + yo[i]:NX + yo[i + 1]] = y_new
         if scheme != "jacobi":
             y_map = y_map.copy()
