@@ -612,6 +612,24 @@ fn check_physics(
             }
         }
         // The servo motor's arm goes here.
+        "ServoMotor" => {
+            // Default experiment: locked shaft, a 5 N m torque step at t = 0 with K_t =
+            // 1.6 N m/A; after 0.05 s = 314 current-loop time constants the q current is on
+            // its reference 5 / 1.6 A, the shaft torque K_t i_q (no friction at standstill),
+            // and the electrical energy went into copper loss and the magnetic field only.
+            if let Some(v) = get("current.q", problems) {
+                expect_close_to(problems, "current.q", v, 5.0 / 1.6, 1e-9);
+            }
+            if let Some(v) = get("shaft.torque", problems) {
+                expect_close_to(problems, "shaft.torque", v, 5.0, 1e-9);
+            }
+            let el = get("energy.electrical", problems);
+            let cu = get("energy.copperLoss", problems);
+            let stored = get("energy.stored", problems);
+            if let (Some(el), Some(cu), Some(stored)) = (el, cu, stored) {
+                expect_close_to(problems, "energy.copperLoss + energy.stored", cu + stored, el, 1e-8);
+            }
+        }
         "GearPair" => {
             // The default experiment ends after 100 forcing periods at Omega = 1: the phase
             // phi = Omega tau is back at 0 (mod 2 pi, so either side of the wrap).
@@ -625,9 +643,37 @@ fn check_physics(
             }
         }
         // The position controller's and the load profile's arms go here.
+        "PositionController" => {
+            // The default experiment's 10 mm double-S move (90 mm/s, 3 m/s2, 300 m/s3) takes
+            // h/v + v/a + a/j = 0.151111 s by hand and ends at its target exactly, before the
+            // stop time 0.2 s.
+            if let Some(t) = get("profile.moveTime", problems) {
+                expect_close_to(
+                    problems,
+                    "profile.moveTime",
+                    t,
+                    0.01 / 0.09 + 0.03 + 0.01,
+                    1e-12,
+                );
+            }
+            if let Some(x) = get("positionReference", problems) {
+                if x != 0.01 {
+                    problems.push(format!(
+                        "physics: final positionReference = {x:.17e}, expected the target 0.01 exactly"
+                    ));
+                }
+            }
+        }
+        "LoadProfile" => {
+            // The default table ramps to -20 kN at 50 ms and holds it.
+            if let Some(f) = get("force", problems) {
+                expect_close_to(problems, "force", f, -20e3, 1e-15);
+            }
+        }
         other => problems.push(format!(
             "no physics reference for modelIdentifier {other:?} (known: GearPair, RollerScrew, \
-             InvertedRollerScrew, TwoStageRollerScrew)"
+             InvertedRollerScrew, TwoStageRollerScrew, ServoMotor, PositionController, \
+             LoadProfile)"
         )),
     }
 }
