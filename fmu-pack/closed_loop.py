@@ -477,6 +477,14 @@ def _ms(x):
     return f"{x * 1e3:.3g} ms"
 
 
+def _bracket(lo, hi):
+    return f"{lo * 1e3:.3g}-{hi * 1e3:.3g} ms"
+
+
+def _overshoot(x):
+    return f"overshoot {x * 1e6:.2f} µm" if x > 0 else "no overshoot"
+
+
 def readme_block(res, stab):
     cl = res["closed_loop"]
     e = cl["energy"]
@@ -488,8 +496,8 @@ def readme_block(res, stab):
         f"`ServoAxis.ssp` (the torque-output motor driving the torque-driven inverted screw, the "
         f"roller-level model, the linear scale) run by the master at h = {_ms(cl['step'])} "
         f"(Jacobi): the load settles within ±{BAND * 1e6:.0f} µm of 10 mm "
-        f"{cl['settling_time'] * 1e3:.0f} ms after the set-point step, with an overshoot of "
-        f"{cl['overshoot'] * 1e6:.2f} µm, and ends {cl['final_error'] * 1e6:+.3f} µm off; "
+        f"{cl['settling_time'] * 1e3:.0f} ms after the set-point step (the reference takes "
+        f"151 ms), {_overshoot(cl['overshoot'])}, and ends {cl['final_error'] * 1e9:+.1f} nm off; "
         f"peak torque {cl['peak_torque']:.1f} N m (q current {cl['peak_current_q']:.1f} A) at "
         f"{cl['peak_speed_rpm']:.0f} rpm. With the motor encoder instead (semi-closed loop) the "
         f"load ends {cl['encoder_final_error'] * 1e6:+.2f} µm off: the screw's transmission "
@@ -497,12 +505,14 @@ def readme_block(res, stab):
         f"residual {e['relative']:+.1e} of the {e['electrical']:.0f} J drawn (the lumped screw: "
         f"{en[1]['relative']:+.1e} at 0.1 ms, {en[2]['relative']:+.1e} at 0.05 ms: the "
         f"coupling's first-order error). fmpy's `simulate_ssp` and the master's Jacobi agree "
-        f"to {res['fmpy']['max_abs_difference']:.1g} (bit for bit) over "
+        f"bit for bit (largest difference {res['fmpy']['max_abs_difference']:.1g}) over "
         f"{res['fmpy']['rows']} steps. Communication-step limits (lumped screw, Jacobi): torque "
-        f"coupling {_ms(tj['h_stable'])}-{_ms(tj['h_unstable'])} (linear estimate "
-        f"{_ms(tj['linear_estimate'])}), speed coupling {_ms(sj['h_stable'])}-"
-        f"{_ms(sj['h_unstable'])} ({_ms(sj['linear_estimate'])}), split inertia at 2000 N m/rad "
-        f"{_ms(pj['h_stable'])}-{_ms(pj['h_unstable'])} ({_ms(pj['linear_estimate'])}). The "
+        f"coupling {_bracket(tj['h_stable'], tj['h_unstable'])} (linear estimate "
+        f"{_ms(tj['linear_estimate'])}), speed coupling {_bracket(sj['h_stable'], sj['h_unstable'])} "
+        f"({_ms(sj['linear_estimate'])}), split inertia at 2000 N m/rad "
+        f"{_bracket(pj['h_stable'], pj['h_unstable'])} ({_ms(pj['linear_estimate'])}); with "
+        f"Gauss-Seidel (screw first) the torque coupling takes "
+        f"{_bracket(lim[('torque', 'gauss-seidel')]['h_stable'], lim[('torque', 'gauss-seidel')]['h_unstable'])}. The "
         f"variable-step master (step doubling, FMU-state rollback) on a 20 kN load step while "
         f"holding: {v['do_steps']} doSteps per FMU for a torque error of "
         f"{v['errors']['motor.shaft.torque']:.2g} N m, where the fixed step with as many reaches "
@@ -563,7 +573,7 @@ def doc_block(res, stab):
         "reference from 10 and 5 µs):\n\n" + "\n".join(var_rows)
         + f"\n\nThe closed loop (roller-level screw, linear scale, h = {_ms(cl['step'])}): settled "
         f"within ±{BAND * 1e6:.0f} µm {cl['settling_time'] * 1e3:.0f} ms after the step, "
-        f"overshoot {cl['overshoot'] * 1e6:.2f} µm, final error {cl['final_error'] * 1e6:+.3f} µm, "
+        f"{_overshoot(cl['overshoot'])}, final error {cl['final_error'] * 1e9:+.1f} nm, "
         f"largest tracking error during the move {cl['max_tracking_error_move'] * 1e6:.1f} µm; "
         f"with the encoder the final error {cl['encoder_final_error'] * 1e6:+.3f} µm against the "
         f"transmission error {cl['encoder_final_te'] * 1e6:+.3f} µm."
