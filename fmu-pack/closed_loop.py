@@ -305,8 +305,8 @@ def hold_signals(desc):
     return {"positionSetpoint": lambda t: x0}
 
 
-def fixed_run(desc, h, stop=LOAD_STEP_STOP):
-    m = build_master(desc, signals=hold_signals(desc))
+def fixed_run(desc, h, stop=LOAD_STEP_STOP, signals=None):
+    m = build_master(desc, signals=signals or hold_signals(desc))
     try:
         m.initialize(0.0)
         r = m.run_fixed(stop, h)
@@ -315,22 +315,23 @@ def fixed_run(desc, h, stop=LOAD_STEP_STOP):
         m.close()
 
 
-def variable_run(desc, rtol, h_max=4e-4, stop=LOAD_STEP_STOP):
-    m = build_master(desc, signals=hold_signals(desc), nominals=NOMINALS)
+def variable_run(desc, rtol, h_max=4e-4, stop=LOAD_STEP_STOP, signals=None,
+                 breakpoints=LOAD_STEP_BREAKS):
+    m = build_master(desc, signals=signals or hold_signals(desc), nominals=NOMINALS)
     try:
         m.initialize(0.0)
         r = m.run_variable(stop, 1e-4, rtol=rtol, h_min=1e-6, h_max=h_max,
-                           breakpoints=LOAD_STEP_BREAKS)
+                           breakpoints=breakpoints)
         return r, dict(m.stats)
     finally:
         m.close()
 
 
-def richardson_reference(desc, h=1e-5, stop=LOAD_STEP_STOP):
+def richardson_reference(desc, h=1e-5, stop=LOAD_STEP_STOP, signals=None):
     """2 y(h/2) - y(h) on the grid of h (the fixed-step Jacobi's error is O(h)): a reference
     with an O(h^2) error, and the size of the correction (the error of y(h/2) itself)."""
-    a, _ = fixed_run(desc, h, stop)
-    b, _ = fixed_run(desc, h / 2, stop)
+    a, _ = fixed_run(desc, h, stop, signals)
+    b, _ = fixed_run(desc, h / 2, stop, signals)
     ref = {"time": a["time"]}
     corr = {}
     for k in VAR_NAMES:
@@ -376,7 +377,22 @@ def variable_study(fmus):
             "errors " + ", ".join(f"{k.split('.', 1)[1]} {row['errors'][k]:.3g}" for k in VAR_NAMES)
             + f"; fixed h = {row['fixed_same_count_h'] * 1e6:.0f} us (the same count): "
             + ", ".join(f"{row['fixed_same_count_errors'][k]:.3g}" for k in VAR_NAMES))
-    return {"reference_correction": corr, "fixed": fixed, "variable": var,
+    # The same on the closed-loop scenario (the move; lumped screw): busy for about half the run
+    mv = SA.servo_axis(fmus, "torque", position_source=1, screw_model=0)
+    sig = SA.signals(mv)
+    mref, _ = richardson_reference(mv, 2e-5, mv.stop_time, sig)
+    r, st = variable_run(mv, 1e-2, stop=mv.stop_time, signals=sig,
+                         breakpoints=(0.05, SA.SETPOINT_TIME))
+    n = st["do_steps"]["screw"]
+    rf, _ = fixed_run(mv, mv.stop_time / n, mv.stop_time, sig)
+    move = {"rtol": 1e-2, "do_steps": n, "rejected": st["rejected"],
+            "errors": errors_against(mref, r), "fixed_same_count_h": mv.stop_time / n,
+            "fixed_same_count_errors": errors_against(mref, rf)}
+    log(f"  the move (0.5 s), variable step rtol 0.01: {n} doSteps per FMU; errors "
+        + ", ".join(f"{k.split('.', 1)[1]} {move['errors'][k]:.3g}" for k in VAR_NAMES)
+        + "; fixed with as many: " + ", ".join(f"{move['fixed_same_count_errors'][k]:.3g}"
+                                                for k in VAR_NAMES))
+    return {"reference_correction": corr, "fixed": fixed, "variable": var, "move": move,
             "stop": LOAD_STEP_STOP, "nominals": NOMINALS}
 
 
@@ -558,6 +574,15 @@ def doc_block(res, stab):
         var_rows.append(f"| fixed, the same count (h = {x['fixed_same_count_h'] * 1e6:.1f} µs) | "
                         f"{x['do_steps']} | {ef['screw.load.position'] * 1e6:.3f} µm | "
                         f"{ef['motor.shaft.torque']:.3f} N m | {ef['screw.drive.speed']:.3f} rad/s |")
+    mv = v.get("move")
+    if mv:
+        er, ef = mv["errors"], mv["fixed_same_count_errors"]
+        var_rows.append(f"| the move (0.5 s), variable, rtol {mv['rtol']:g} | {mv['do_steps']} | "
+                        f"{er['screw.load.position'] * 1e6:.3f} µm | {er['motor.shaft.torque']:.3f} N m | "
+                        f"{er['screw.drive.speed']:.3f} rad/s |")
+        var_rows.append(f"| the move, fixed, the same count (h = {mv['fixed_same_count_h'] * 1e6:.1f} µs) | "
+                        f"{mv['do_steps']} | {ef['screw.load.position'] * 1e6:.3f} µm | "
+                        f"{ef['motor.shaft.torque']:.3f} N m | {ef['screw.drive.speed']:.3f} rad/s |")
     cf0 = stab[0]["closed_form"]
     return (
         "Measured by `fmu-pack/closed_loop.py` (lumped screw for the sweeps and the energy and "
@@ -570,7 +595,8 @@ def doc_block(res, stab):
         + "\n".join(en_rows)
         + f"\n\nVariable against fixed step on the 20 kN load step while holding ({v['stop']:g} s; "
         "the largest error over the run against the Richardson-extrapolated fixed-step "
-        "reference from 10 and 5 µs):\n\n" + "\n".join(var_rows)
+        "reference from 10 and 5 µs), and on the closed-loop move (reference from 20 and "
+        "10 µs), where it does not pay:\n\n" + "\n".join(var_rows)
         + f"\n\nThe closed loop (roller-level screw, linear scale, h = {_ms(cl['step'])}): settled "
         f"within ±{BAND * 1e6:.0f} µm {cl['settling_time'] * 1e3:.0f} ms after the step, "
         f"{_overshoot(cl['overshoot'])}, final error {cl['final_error'] * 1e9:+.1f} nm, "

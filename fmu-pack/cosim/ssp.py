@@ -83,7 +83,7 @@ def write_ssp(desc: SystemDescription, path) -> str:
         typ = {"Enumeration": "Integer"}.get(var.type, var.type)
         t = E["ssc"](typ)
         u = _unit(var) if typ == "Real" else None
-        if u:
+        if u in _UNITS:  # only units the Units element defines
             t.set("unit", u)
             units_used.add(u)
         c.append(t)
@@ -94,8 +94,8 @@ def write_ssp(desc: SystemDescription, path) -> str:
         conns = E["ssd"]("Connectors")
         for cname, (target, _unit_name) in desc.inputs.items():
             comp, var = target.split(".", 1)
-            conns.append(connector(cname, "input", mds[comp].modelVariables and
-                                   {v.name: v for v in mds[comp].modelVariables}[var]))
+            variables = {v.name: v for v in mds[comp].modelVariables}
+            conns.append(connector(cname, "input", variables[var]))
         system.append(conns)
     # one system-level parameter binding: the .ssv file
     ssv_name = f"resources/{desc.name}.ssv"
@@ -148,7 +148,7 @@ def write_ssp(desc: SystemDescription, path) -> str:
             p = E["ssv"]("Parameter", name=f"{name}.{k}")
             t = E["ssv"](typ, value=_fmt(value, typ))
             u = _unit(v) if typ == "Real" else None
-            if u:
+            if u in _UNITS:
                 t.set("unit", u)
                 ssv_units.add(u)
             p.append(t)
