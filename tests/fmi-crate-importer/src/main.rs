@@ -627,7 +627,13 @@ fn check_physics(
             let cu = get("energy.copperLoss", problems);
             let stored = get("energy.stored", problems);
             if let (Some(el), Some(cu), Some(stored)) = (el, cu, stored) {
-                expect_close_to(problems, "energy.copperLoss + energy.stored", cu + stored, el, 1e-8);
+                expect_close_to(
+                    problems,
+                    "energy.copperLoss + energy.stored",
+                    cu + stored,
+                    el,
+                    1e-8,
+                );
             }
         }
         "GearPair" => {
@@ -672,7 +678,8 @@ fn check_physics(
         }
         other => problems.push(format!(
             "no physics reference for modelIdentifier {other:?} (known: GearPair, RollerScrew, \
-             InvertedRollerScrew, TwoStageRollerScrew, ServoMotor, PositionController, LoadProfile)"
+             InvertedRollerScrew, TwoStageRollerScrew, ServoMotor, PositionController, \
+             LoadProfile)"
         )),
     }
 }
