@@ -49,11 +49,9 @@ class Setpoint:
     comparison allows for the accumulated communication time t = k h being a few ulp off).
 
     `initial` is the screw's load position at the initialization (`initial_position`), about
-    5e-47 m rather than 0 with the linear scale: PositionController (INTERFACE version) plans a
-    move for any difference between the set point and its initial reference (the fed-back
-    position), and a move of 5e-47 m has segments of ~1e-17 s that its integrator rejects
-    (fmi2Discard at the first step). Holding the set point at the initial position avoids
-    that degenerate move; the move to SETPOINT is unchanged."""
+    5e-47 m rather than 0 with the linear scale: the axis holds where it stands until the
+    step, as a machine's set point would (PositionController takes a difference below a
+    picometre as a step, so 0 would do as well); the move to SETPOINT is unchanged."""
 
     def __init__(self, initial=0.0):
         self.initial = float(initial)

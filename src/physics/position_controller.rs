@@ -114,6 +114,9 @@ pub struct Move {
     n: usize,
 }
 
+/// Moves shorter than this [m] (a picometre, far below any encoder's resolution) are steps.
+pub const MIN_MOVE: f64 = 1e-12;
+
 impl Move {
     /// At rest at `position` (the last move ended before `time`).
     pub fn rest(position: f64, time: f64) -> Move {
@@ -133,7 +136,10 @@ impl Move {
         let h = (to - from).abs();
         let mut m = Move::rest(from, start_time);
         m.to = to;
-        if h == 0.0 || kind == ProfileType::Step {
+        // A move below MIN_MOVE is taken as a step: its segments would last ~(h/j)^(1/3) or
+        // less, down to where time rounds (a set point equal to the start position up to
+        // rounding, 5e-47 m, planned 1e-17 s segments that no step could resolve).
+        if h < MIN_MOVE || kind == ProfileType::Step {
             return m;
         }
         let (v, a, j) = (lim.speed, lim.acceleration, lim.jerk);
@@ -1173,6 +1179,38 @@ mod tests {
         assert_eq!((c.time, c.next_sample, c.integral), (0.0, 0, 0.0));
         c.step(&Inputs::default(), 1e-3).unwrap();
         assert_eq!(c.next_sample, 1000);
+    }
+
+    /// A set point off the start position by rounding only (the screw's load position at its
+    /// start, 5e-47 m, fed back through the linear scale) is a step, not a move of 1e-17 s
+    /// segments that no integrator step resolves: the controller steps on, and a real move
+    /// after it is planned as usual.
+    #[test]
+    fn a_setpoint_off_by_rounding_is_a_step_and_the_loop_runs_on() {
+        let p = Parameters {
+            source: FeedbackSource::Scale,
+            ..defaults()
+        };
+        let inp = Inputs {
+            setpoint: 5e-47,
+            position: 0.0,
+            motor_angle: 0.0,
+            speed: 0.0,
+        };
+        let mut c = Controller::new(p, 0.0, &inp);
+        let tiny = Move::plan(ProfileType::DoubleS, &LIM, 0.0, 5e-47, 0.0);
+        assert_eq!(tiny.end_time(), 0.0, "a rounding-size move takes no time");
+        for i in 1..=100 {
+            c.step(&inp, i as f64 * 1e-4)
+                .expect("a step after a rounding-size set point");
+        }
+        let real = Move::plan(ProfileType::DoubleS, &LIM, 0.0, 0.01, 0.0);
+        close(
+            real.end_time(),
+            0.01 / 0.09 + 0.09 / 3.0 + 3.0 / 300.0,
+            1e-12,
+            "10 mm move time",
+        );
     }
 
     #[test]
