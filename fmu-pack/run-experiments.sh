@@ -6,7 +6,9 @@
 # the efficiency study (efficiency.md/.json, efficiency_lead.png) and the transmission-error
 # budget (te_budget.md/.json, <id>_te_accuracy.png), and seed 000's nonlinear study on the
 # GearPair and standard FMUs (nonlinear_study.json, GearPair_*.png, RollerScrew_gear_dte.png,
-# Parquet tables).
+# Parquet tables), the servo motor's sizing against the inverted screw (servo_sizing.json) and the
+# closed-loop co-simulation of the servo axis (controller, motor, inverted screw, load profile:
+# ServoAxis.ssp, closed_loop.csv/.png/.json, the communication-step stability study).
 # Then publishes the run: the numbers the README and the documentation quote are rewritten
 # from it (blocks between <!-- generated:begin/end --> markers), the validation page and the
 # plots copied into fmu-pack/doc/; finally the FMUs are packed again with their documentation.
@@ -15,7 +17,7 @@ set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/python-env.sh"
 cd "$ROOT"
 RESULTS="${1:-results}"
-stage() { echo "== [$1/9] $2 ($SECONDS s so far)"; }
+stage() { echo "== [$1/10] $2 ($SECONDS s so far)"; }
 stage 1 "building the library and packing dist/*.fmu (cargo; the first build takes longest)"
 cargo run --release -q -p fmu-pack -- dist
 stage 2 "thread figures of the default designs (stiffness, load shares, buckling) -> $RESULTS"
@@ -30,9 +32,14 @@ stage 6 "transmission-error budget: each source, both geometries, 300/1200 rpm, 
 "$PY" fmu-pack/te_budget.py dist "$RESULTS"
 stage 7 "seed 000's nonlinear study: GearPair bifurcation, responses, basins; roller gear DTE of the standard FMU"
 "$PY" fmu-pack/nonlinear_study.py dist "$RESULTS"
-stage 8 "publishing the run into README.md and fmu-pack/doc/"
+stage 8 "closed-loop co-simulation: the servo motor's sizing, the servo axis through its SSP (fmpy and the master), energy balance, variable step, step limits"
+"$PY" fmu-pack/servo_sizing.py dist "$RESULTS"
+"$PY" fmu-pack/closed_loop.py "$RESULTS" --fmu-dir dist
+stage 9 "publishing the run into README.md and fmu-pack/doc/"
 "$PY" fmu-pack/experiments.py --publish "$RESULTS"
 "$PY" fmu-pack/nonlinear_study.py --publish "$RESULTS"
-stage 9 "packing the FMUs with their documentation and plots"
+"$PY" fmu-pack/servo_sizing.py dist "$RESULTS" --publish
+"$PY" fmu-pack/closed_loop.py "$RESULTS" --fmu-dir dist --from-results --publish README.md
+stage 10 "packing the FMUs with their documentation and plots"
 cargo run --release -q -p fmu-pack -- dist --no-build --assets "$RESULTS"
 echo "FMUs in $ROOT/dist, results and plots in $(cd "$RESULTS" && pwd) ($SECONDS s in all)"

@@ -10,8 +10,8 @@ steady-state formulas of the PMSM in the rotor frame (Krause et al. ch. 15; i_d 
 and, as a check of the formulas, the ServoMotor FMU itself run at that speed and torque
 (rigid torque output), whose steady outputs must agree.
 
-usage: python fmu-pack/servo_sizing.py FMU_DIR [--publish]
-       (writes results/servo_sizing.json; --publish rewrites the block `servo-sizing` of
+usage: python fmu-pack/servo_sizing.py FMU_DIR [OUT_DIR] [--publish]
+       (writes OUT_DIR/servo_sizing.json, OUT_DIR by default results/; --publish rewrites the block `servo-sizing` of
        fmu-pack/doc/ServoMotor.md)
 """
 
@@ -157,10 +157,11 @@ def block(s):
 
 
 def main(argv):
-    fmu_dir = argv[0] if argv else "target/test-fmus"
+    pos = [a for a in argv if not a.startswith("--")]
+    fmu_dir = pos[0] if pos else "target/test-fmus"
     s = sizing(fmu_dir)
-    out = ROOT / "results"
-    out.mkdir(exist_ok=True)
+    out = Path(pos[1]) if len(pos) > 1 else ROOT / "results"
+    out.mkdir(parents=True, exist_ok=True)
     (out / "servo_sizing.json").write_text(json.dumps(s, indent=1))
     print(block(s))
     if "--publish" in argv:
