@@ -473,20 +473,10 @@ def plot_stability(rows, fmus, path):
 
 # ---- publishing ------------------------------------------------------------------------------
 def rewrite_blocks(path, blocks):
-    import re
+    """The generated blocks of `path` rewritten: experiments.py's function (the one format)."""
+    from experiments import rewrite_blocks as rewrite
 
-    path = Path(path)
-    text = path.read_text()
-    missing = []
-    for name, body in blocks.items():
-        pat = re.compile(r"(<!-- generated:begin %s -->\n)(.*?)(<!-- generated:end %s -->)"
-                         % (re.escape(name), re.escape(name)), re.S)
-        if not pat.search(text):
-            missing.append(name)
-            continue
-        text = pat.sub(lambda m: m.group(1) + body.rstrip("\n") + "\n" + m.group(3), text)
-    path.write_text(text)
-    return missing
+    return rewrite(path, blocks)
 
 
 def _ms(x):

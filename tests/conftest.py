@@ -27,7 +27,8 @@ ROLLER_SCREWS = [n for n in FMU_NAMES if _mechanism(n) in ROLLER_MECHANISMS]
 
 
 def fmu_dir() -> Path:
-    return Path(os.environ.get("FMU_DIR", ROOT / "target" / "test-fmus"))
+    # Absolute, so that a relative FMU_DIR holds in child processes run in other folders.
+    return Path(os.environ.get("FMU_DIR", ROOT / "target" / "test-fmus")).resolve()
 
 
 @pytest.fixture(scope="session")

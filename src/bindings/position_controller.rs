@@ -219,27 +219,7 @@ impl FmuModel for PositionControllerModel {
         }
     }
 
-    fn load(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
-        let m = self.restored(bytes)?;
-        *self = m;
-        Ok(())
-    }
-
-    fn restore(&self, bytes: &mut &[u8]) -> Result<Box<dyn FmuModel>, String> {
-        Ok(Box::new(self.restored(bytes)?))
-    }
-
-    fn take_notes(&mut self) -> Vec<Note> {
-        Vec::new()
-    }
-
-    fn clone_box(&self) -> Box<dyn FmuModel> {
-        Box::new(self.clone())
-    }
-
-    fn fresh(&self) -> Box<dyn FmuModel> {
-        instantiate()
-    }
+    crate::fmi::adapter::self_contained_state!();
 }
 
 impl PositionControllerModel {

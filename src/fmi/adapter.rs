@@ -96,6 +96,35 @@ macro_rules! table_access {
 }
 pub(crate) use table_access;
 
+/// The [`FmuModel`] methods of a model that is one value holding its whole state (no plant
+/// shared between instances, no notes): `load`, `restore`, `take_notes`, `clone_box` and
+/// `fresh`, for a `Clone` type with `fn restored(&self, bytes: &mut &[u8]) -> Result<Self,
+/// String>` (a model from a state written by `save`, validated) and an `instantiate()` in scope.
+macro_rules! self_contained_state {
+    () => {
+        fn load(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
+            *self = self.restored(bytes)?;
+            Ok(())
+        }
+        fn restore(
+            &self,
+            bytes: &mut &[u8],
+        ) -> Result<Box<dyn $crate::fmi::adapter::FmuModel>, String> {
+            Ok(Box::new(self.restored(bytes)?))
+        }
+        fn take_notes(&mut self) -> Vec<$crate::fmi::adapter::Note> {
+            Vec::new()
+        }
+        fn clone_box(&self) -> Box<dyn $crate::fmi::adapter::FmuModel> {
+            Box::new(self.clone())
+        }
+        fn fresh(&self) -> Box<dyn $crate::fmi::adapter::FmuModel> {
+            instantiate()
+        }
+    };
+}
+pub(crate) use self_contained_state;
+
 /// A new model of the FMU whose GUID this is (looked up in the registry), or None.
 pub fn model_for_guid(guid: &str) -> Option<Box<dyn FmuModel>> {
     crate::registry::find_by_guid(guid).map(|e| (e.instantiate)())
