@@ -578,7 +578,8 @@ def doc_block(res, stab):
         "Measured by `fmu-pack/closed_loop.py` (lumped screw for the sweeps and the energy and "
         "variable-step studies, the roller-level screw for the closed-loop figure). The speed "
         f"loop's crossover w_c = Kp / J = {cf0['crossover']:.0f} rad/s, its phase margin without "
-        f"the co-simulation's delay {cf0['phase_margin_deg']:.0f}°.\n\n"
+        f"the co-simulation's delay {cf0['phase_margin_deg']:.0f}° with the PI, the current loop "
+        "and the position loop inside it (the speed loop alone has more: PositionController.md).\n\n"
         + "\n".join(rows)
         + "\n\nEnergy balance across the three FMUs (electrical = copper + friction + screw "
         "dissipation - load work + stored changes), 0.5 s scenario, lumped screw:\n\n"
