@@ -1,7 +1,7 @@
 //! A second, independent FMI 2.0 Co-Simulation importer for the roller screw FMUs.
 //!
 //! fmpy already validates and simulates the FMUs; this importer goes through the
-//! `fmi` crate from crates.io instead, whose model description schema is strict
+//! `fmi` crate from the Rust package registry instead, whose model description schema is strict
 //! (unknown attributes and elements are parse errors) and whose bindings load the
 //! binary through libloading. It catches the class of problems fmpy tolerates.
 //!
