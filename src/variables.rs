@@ -102,6 +102,25 @@ pub fn display_factor(unit: &str, display_unit: &str) -> Option<f64> {
         .map(|(_, f)| *f)
 }
 
+/// Refuses a table holding a Real that is not a finite number, naming the first one (the
+/// companion FMUs' first parameter check).
+pub fn check_finite<V: Store>(values: &V) -> Result<(), String> {
+    let mut bad = None;
+    let mut k = 0;
+    values.visit(|x, _| {
+        if let Value::Real(a) = x {
+            if !a.is_finite() && bad.is_none() {
+                bad = Some(V::variables()[k].name);
+            }
+        }
+        k += 1;
+    });
+    match bad {
+        Some(name) => Err(format!("{name} is not a finite number")),
+        None => Ok(()),
+    }
+}
+
 /// Appends the values of `v` that differ from their start values (`V::default()`): the
 /// number of variables, a bitmap over the table, then those values in table order. The FMU
 /// state of every binding begins with it; [`load_values`] reads it back.

@@ -6,7 +6,7 @@
 
 use crate::fmi::adapter::{FmuModel, LimitNames, Note};
 use crate::generated::gear_pair::Values;
-use crate::variables::{load_values, save_values, Store, Value};
+use crate::variables::{load_values, save_values};
 use physics::gear_pair::{GearPairSim, Parameters, Settings};
 use physics::integrator::StepFailure;
 use physics::trajectory::take_u8;
@@ -57,19 +57,7 @@ impl FmuModel for GearPairModel {
     /// The ranges are the table's (checked on every set); what is left: finite values and
     /// a tolerance the integrator can meet.
     fn validate(&self) -> Result<Vec<Note>, String> {
-        let mut bad = None;
-        let mut k = 0;
-        self.values.visit(|x, _| {
-            if let Value::Real(a) = x {
-                if !a.is_finite() && bad.is_none() {
-                    bad = Some(Values::variables()[k].name);
-                }
-            }
-            k += 1;
-        });
-        if let Some(name) = bad {
-            return Err(format!("{name} is not a finite number"));
-        }
+        crate::variables::check_finite(&self.values)?;
         let g = &self.values.gear_pair;
         if g.frequency_ratio <= 0.0 {
             return Err(format!(
@@ -171,6 +159,7 @@ impl GearPairModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::variables::Store;
     use std::f64::consts::TAU;
 
     fn set(m: &mut GearPairModel, name: &str, x: f64) {

@@ -6,7 +6,7 @@
 
 use crate::fmi::adapter::{FmuModel, LimitNames, Note};
 use crate::generated::load_profile::Values;
-use crate::variables::{load_values, save_values, Store, Value};
+use crate::variables::{load_values, save_values};
 use physics::integrator::StepFailure;
 use physics::load_profile::{ForceProfile, MAX_POINTS};
 use physics::trajectory::{take_f64, take_u8};
@@ -42,19 +42,7 @@ impl FmuModel for LoadProfileModel {
 
     /// Finite values, points in range, the used times strictly increasing.
     fn validate(&self) -> Result<Vec<Note>, String> {
-        let mut bad = None;
-        let mut k = 0;
-        self.values.visit(|x, _| {
-            if let Value::Real(a) = x {
-                if !a.is_finite() && bad.is_none() {
-                    bad = Some(Values::variables()[k].name);
-                }
-            }
-            k += 1;
-        });
-        if let Some(name) = bad {
-            return Err(format!("{name} is not a finite number"));
-        }
+        crate::variables::check_finite(&self.values)?;
         self.profile().map(|_| Vec::new())
     }
 
@@ -135,6 +123,7 @@ impl LoadProfileModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::variables::Store;
 
     fn vr(name: &str) -> u32 {
         Values::variables()

@@ -10,7 +10,7 @@
 
 use crate::fmi::adapter::{FmuModel, LimitNames, Note};
 use crate::generated::position_controller::Values;
-use crate::variables::{load_values, save_values, Store, Value};
+use crate::variables::{load_values, save_values};
 use physics::integrator::StepFailure;
 use physics::position_controller::{
     Controller, FeedbackSource, Inputs, Limits, Parameters, ProfileType,
@@ -77,19 +77,7 @@ impl FmuModel for PositionControllerModel {
     /// Finite values; positive gains, limits and lead; a sampling period the back-calculation
     /// can follow; the codes in range (checked again for restored states).
     fn validate(&self) -> Result<Vec<Note>, String> {
-        let mut bad = None;
-        let mut k = 0;
-        self.values.visit(|x, _| {
-            if let Value::Real(a) = x {
-                if !a.is_finite() && bad.is_none() {
-                    bad = Some(Values::variables()[k].name);
-                }
-            }
-            k += 1;
-        });
-        if let Some(name) = bad {
-            return Err(format!("{name} is not a finite number"));
-        }
+        crate::variables::check_finite(&self.values)?;
         let c = &self.values.position_controller;
         for (name, x) in [
             ("lead", c.lead),
@@ -241,6 +229,7 @@ impl PositionControllerModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::variables::Store;
 
     fn vr(name: &str) -> u32 {
         Values::variables()

@@ -8,7 +8,7 @@
 
 use crate::fmi::adapter::{FmuModel, LimitNames, Note};
 use crate::generated::servo_motor::Values;
-use crate::variables::{load_values, save_values, Store, Value};
+use crate::variables::{load_values, save_values};
 use physics::integrator::StepFailure;
 use physics::servo_motor::{Inputs, Mechanics, Parameters, ServoMotorSim, Settings};
 use physics::trajectory::take_u8;
@@ -122,19 +122,7 @@ impl FmuModel for ServoMotorModel {
     /// The ranges are the table's (checked on every set); what is left: finite values, the
     /// quantities that must be positive, and what the causality needs.
     fn validate(&self) -> Result<Vec<Note>, String> {
-        let mut bad = None;
-        let mut k = 0;
-        self.values.visit(|x, _| {
-            if let Value::Real(a) = x {
-                if !a.is_finite() && bad.is_none() {
-                    bad = Some(Values::variables()[k].name);
-                }
-            }
-            k += 1;
-        });
-        if let Some(name) = bad {
-            return Err(format!("{name} is not a finite number"));
-        }
+        crate::variables::check_finite(&self.values)?;
         let v = &self.values;
         let m = &v.servo_motor;
         let positive = [
@@ -321,6 +309,7 @@ impl ServoMotorModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::variables::Store;
 
     fn vr(name: &str) -> u32 {
         Values::variables()
