@@ -159,24 +159,9 @@ impl GearPairModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fmi::adapter::by_name::{get, set};
     use crate::variables::Store;
     use std::f64::consts::TAU;
-
-    fn set(m: &mut GearPairModel, name: &str, x: f64) {
-        let vr = Values::variables()
-            .iter()
-            .find(|v| v.name == name)
-            .unwrap()
-            .vr;
-        *m.real_mut(vr).unwrap() = x;
-    }
-
-    fn get(m: &GearPairModel, name: &str) -> f64 {
-        let v = Values::variables().iter().find(|v| v.name == name).unwrap();
-        m.real(v.vr)
-            .or_else(|| m.integer(v.vr).map(f64::from))
-            .unwrap()
-    }
 
     /// Poincare samples after whole forcing periods: the phase output returns to phase0, and
     /// the outputs are what the plant holds.

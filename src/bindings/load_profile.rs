@@ -123,23 +123,11 @@ impl LoadProfileModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fmi::adapter::by_name::{self, set};
     use crate::variables::Store;
 
     fn vr(name: &str) -> u32 {
-        Values::variables()
-            .iter()
-            .find(|v| v.name == name)
-            .unwrap_or_else(|| panic!("no variable {name}"))
-            .vr
-    }
-
-    fn set(m: &mut LoadProfileModel, name: &str, x: f64) {
-        let r = vr(name);
-        if let Some(v) = m.real_mut(r) {
-            *v = x;
-        } else {
-            *m.integer_mut(r).unwrap() = x as i32;
-        }
+        by_name::vr(Values::variables(), name)
     }
 
     fn force(m: &LoadProfileModel) -> f64 {

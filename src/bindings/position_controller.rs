@@ -229,32 +229,8 @@ impl PositionControllerModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fmi::adapter::by_name::{get, set};
     use crate::variables::Store;
-
-    fn vr(name: &str) -> u32 {
-        Values::variables()
-            .iter()
-            .find(|v| v.name == name)
-            .unwrap_or_else(|| panic!("no variable {name}"))
-            .vr
-    }
-
-    fn set(m: &mut PositionControllerModel, name: &str, x: f64) {
-        let r = vr(name);
-        if let Some(v) = m.real_mut(r) {
-            *v = x;
-        } else {
-            *m.integer_mut(r).unwrap() = x as i32;
-        }
-    }
-
-    fn get(m: &PositionControllerModel, name: &str) -> f64 {
-        let r = vr(name);
-        m.real(r)
-            .or_else(|| m.integer(r).map(f64::from))
-            .or_else(|| m.boolean(r).map(|b| b as i32 as f64))
-            .unwrap()
-    }
 
     /// The default experiment's move: 10 mm double S, 0.151111 s (h / v + v / a + a / j by
     /// hand), the reference at the target exactly at its end.

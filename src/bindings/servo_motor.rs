@@ -309,26 +309,11 @@ impl ServoMotorModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fmi::adapter::by_name::{self, get, set};
     use crate::variables::Store;
 
     fn vr(name: &str) -> u32 {
-        Values::variables()
-            .iter()
-            .find(|v| v.name == name)
-            .unwrap_or_else(|| panic!("no variable {name}"))
-            .vr
-    }
-
-    fn set(m: &mut ServoMotorModel, name: &str, x: f64) {
-        *m.real_mut(vr(name)).unwrap() = x;
-    }
-
-    fn get(m: &ServoMotorModel, name: &str) -> f64 {
-        let r = vr(name);
-        m.real(r)
-            .or_else(|| m.integer(r).map(f64::from))
-            .or_else(|| m.boolean(r).map(|b| f64::from(u8::from(b))))
-            .unwrap()
+        by_name::vr(Values::variables(), name)
     }
 
     fn run(m: &mut ServoMotorModel, t_end: f64, dt: f64) {

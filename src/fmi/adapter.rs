@@ -129,3 +129,39 @@ pub(crate) use self_contained_state;
 pub fn model_for_guid(guid: &str) -> Option<Box<dyn FmuModel>> {
     crate::registry::find_by_guid(guid).map(|e| (e.instantiate)())
 }
+
+/// Access by variable name for the bindings' in-process tests.
+#[cfg(test)]
+pub(crate) mod by_name {
+    use super::FmuModel;
+    use crate::variables::VarInfo;
+
+    /// The value reference of `name` in `vars`.
+    pub fn vr(vars: &[VarInfo], name: &str) -> u32 {
+        vars.iter()
+            .find(|v| v.name == name)
+            .unwrap_or_else(|| panic!("no variable {name}"))
+            .vr
+    }
+
+    /// Sets a Real, an Integer (`x` truncated) or a Boolean (`x` != 0) by name.
+    pub fn set<M: FmuModel + ?Sized>(m: &mut M, name: &str, x: f64) {
+        let r = vr(m.variables(), name);
+        if let Some(v) = m.real_mut(r) {
+            *v = x;
+        } else if let Some(v) = m.integer_mut(r) {
+            *v = x as i32;
+        } else {
+            *m.boolean_mut(r).unwrap() = x != 0.0;
+        }
+    }
+
+    /// A Real, Integer or Boolean (0 or 1) by name.
+    pub fn get<M: FmuModel + ?Sized>(m: &M, name: &str) -> f64 {
+        let r = vr(m.variables(), name);
+        m.real(r)
+            .or_else(|| m.integer(r).map(f64::from))
+            .or_else(|| m.boolean(r).map(|b| f64::from(u8::from(b))))
+            .unwrap()
+    }
+}
