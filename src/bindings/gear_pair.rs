@@ -4,12 +4,19 @@
 //! Variables: [`crate::generated::gear_pair`]; the excitation parameters are tunable, so the
 //! plant reads them from the variable table at every step (no copy to keep in sync).
 
-use crate::fmi::adapter::{FmuModel, LimitNames, Note};
+use crate::fmi::adapter::{Discard, FmuModel, Note, SolverNames};
 use crate::generated::gear_pair::Values;
 use crate::variables::{load_values, save_values};
 use physics::gear_pair::{GearPairSim, Parameters, Settings};
-use physics::integrator::StepFailure;
 use physics::trajectory::take_u8;
+
+/// The settings that set the integrator's limits, for a discard's message.
+const SOLVER_NAMES: SolverNames = SolverNames {
+    min_step: "none (the step floor is where the time rounds)",
+    max_steps: "solver.maxStepsPerCommunicationStep",
+    max_wall_time: "solver.maxWallTimePerCommunicationStep",
+    non_finite_hint: None,
+};
 
 /// A new model of the `GearPair` FMU at the start values of its table.
 pub fn instantiate() -> Box<dyn FmuModel> {
@@ -82,43 +89,33 @@ impl FmuModel for GearPairModel {
         Ok(notes)
     }
 
-    fn step(&mut self, t_end: f64) -> Result<(), StepFailure> {
+    fn step(&mut self, t_end: f64) -> Result<(), Discard> {
         let (p, s) = (self.parameters(), self.settings());
         let sim = self.sim.as_mut().expect("step before initialize");
         let r = sim.step(&p, &s, t_end);
         self.update_outputs();
-        r
+        r.map_err(|f| Discard::from_integrator(&f, &SOLVER_NAMES))
     }
 
     fn describe_state(&self) -> String {
         match &self.sim {
             Some(s) => format!(
                 "x = {:.6}, v = {:.6}, phase {:.4} rad, contact {:?}",
-                s.x, s.v, s.phase, s.contact
+                s.x(), s.v(), s.phase, s.contact
             ),
             None => "not initialized".into(),
         }
     }
 
-    fn limit_names(&self) -> LimitNames {
-        LimitNames {
-            min_step: "none (the step floor is where the time rounds)",
-            max_steps: "solver.maxStepsPerCommunicationStep",
-            max_wall_time: "solver.maxWallTimePerCommunicationStep",
-            overload: "none",
-            fixed_step: None,
-        }
-    }
-
     fn time(&self) -> f64 {
-        self.sim.as_ref().map_or(0.0, |s| s.time)
+        self.sim.as_ref().map_or(0.0, |s| s.time())
     }
 
     fn update_outputs(&mut self) {
         let p = self.parameters();
         let Some(s) = &self.sim else { return };
         let g = &mut self.values.gear_pair;
-        (g.x, g.v, g.excitation_phase) = (s.x, s.v, s.phase);
+        (g.x, g.v, g.excitation_phase) = (s.x(), s.v(), s.phase);
         g.mesh_force = s.mesh_force(&p);
         g.contact_state = s.contact as i32;
         let c = s.counters();
@@ -177,10 +174,10 @@ mod tests {
             assert!((get(&m, "excitationPhase") - 1.0).abs() < 1e-11);
         }
         let s = m.sim.as_ref().unwrap();
-        assert_eq!(get(&m, "x"), s.x);
+        assert_eq!(get(&m, "x"), s.x());
         assert_eq!(get(&m, "contactState"), s.contact as i32 as f64);
         assert!(get(&m, "solver.events") > 0.0 && get(&m, "solver.steps") > 0.0);
-        let f = (1.0 + 0.2 * 1f64.cos()) * physics::gear_pair::Contact::of(s.x).restoring(s.x);
+        let f = (1.0 + 0.2 * 1f64.cos()) * physics::gear_pair::Contact::of(s.x()).restoring(s.x());
         assert!((get(&m, "meshForce") - f).abs() < 1e-12 * f.abs().max(1.0));
     }
 

@@ -4,10 +4,9 @@
 //! Variables: [`crate::generated::load_profile`]. The table is fixed: the plant is built at
 //! initialization from the first `points` points; the state is the time alone.
 
-use crate::fmi::adapter::{FmuModel, LimitNames, Note};
+use crate::fmi::adapter::{Discard, FmuModel, Note};
 use crate::generated::load_profile::Values;
 use crate::variables::{load_values, save_values};
-use physics::integrator::StepFailure;
 use physics::load_profile::{ForceProfile, MAX_POINTS};
 use physics::trajectory::{take_f64, take_u8};
 
@@ -53,7 +52,7 @@ impl FmuModel for LoadProfileModel {
         Ok(notes)
     }
 
-    fn step(&mut self, t_end: f64) -> Result<(), StepFailure> {
+    fn step(&mut self, t_end: f64) -> Result<(), Discard> {
         let sim = self.sim.as_mut().expect("step before initialize");
         sim.1 = t_end;
         self.update_outputs();
@@ -64,16 +63,6 @@ impl FmuModel for LoadProfileModel {
         match &self.sim {
             Some((p, t)) => format!("t = {t} s, force {} N", p.force(*t)),
             None => "not initialized".into(),
-        }
-    }
-
-    fn limit_names(&self) -> LimitNames {
-        LimitNames {
-            min_step: "none",
-            max_steps: "none",
-            max_wall_time: "none",
-            overload: "none",
-            fixed_step: None,
         }
     }
 

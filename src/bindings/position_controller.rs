@@ -8,14 +8,21 @@
 //! at once in the references, a new measurement in the loop outputs (continuous mode, or a
 //! sample due at that instant).
 
-use crate::fmi::adapter::{FmuModel, LimitNames, Note};
+use crate::fmi::adapter::{Discard, FmuModel, Note, SolverNames};
 use crate::generated::position_controller::Values;
 use crate::variables::{load_values, save_values};
-use physics::integrator::StepFailure;
 use physics::position_controller::{
     Controller, FeedbackSource, Inputs, Limits, Parameters, ProfileType,
 };
 use physics::trajectory::take_u8;
+
+/// The settings that set the integrator's limits, for a discard's message.
+const SOLVER_NAMES: SolverNames = SolverNames {
+    min_step: "none (the step floor is where the time rounds)",
+    max_steps: "none (internal limits per communication step: 1e6 integrator steps, continuous; 1e7 samples, sampled)",
+    max_wall_time: "none",
+    non_finite_hint: None,
+};
 
 /// A new model of the `PositionController` FMU at the start values of its table.
 pub fn instantiate() -> Box<dyn FmuModel> {
@@ -148,43 +155,33 @@ impl FmuModel for PositionControllerModel {
         Ok(notes)
     }
 
-    fn step(&mut self, t_end: f64) -> Result<(), StepFailure> {
+    fn step(&mut self, t_end: f64) -> Result<(), Discard> {
         let inp = self.inputs();
         let sim = self.sim.as_mut().expect("step before initialize");
         let r = sim.step(&inp, t_end);
         self.update_outputs();
-        r
+        r.map_err(|f| Discard::from_integrator(&f, &SOLVER_NAMES))
     }
 
     fn describe_state(&self) -> String {
         match &self.sim {
             Some(s) => format!(
                 "integral {:.6} N m, move from {:.6e} m to {:.6e} m at {:.6} s for {:.6} s, next sample {}",
-                s.integral, s.plan.from, s.plan.to, s.plan.start_time, s.plan.duration, s.next_sample
+                s.integral(), s.plan.from, s.plan.to, s.plan.start_time, s.plan.duration, s.next_sample
             ),
             None => "not initialized".into(),
         }
     }
 
-    fn limit_names(&self) -> LimitNames {
-        LimitNames {
-            min_step: "none (the step floor is where the time rounds)",
-            max_steps: "none (internal limits per communication step: 1e6 integrator steps, continuous; 1e7 samples, sampled)",
-            max_wall_time: "none",
-            overload: "none",
-            fixed_step: None,
-        }
-    }
-
     fn time(&self) -> f64 {
-        self.sim.as_ref().map_or(0.0, |s| s.time)
+        self.sim.as_ref().map_or(0.0, |s| s.time())
     }
 
     fn update_outputs(&mut self) {
         let inp = self.inputs();
         let Some(s) = &self.sim else { return };
         let (r, o, m) = s.outputs(&inp);
-        let integral = s.integral;
+        let integral = s.integral();
         let c = &mut self.values.position_controller;
         c.torque_command = o.torque_command;
         c.tracking_error = o.tracking_error;

@@ -6,12 +6,19 @@
 //! (`shaft.torqueOutput`, `coupling.stiffness`) is structural: the plant is built for it at
 //! initialization.
 
-use crate::fmi::adapter::{FmuModel, LimitNames, Note};
+use crate::fmi::adapter::{Discard, FmuModel, Note, SolverNames};
 use crate::generated::servo_motor::Values;
 use crate::variables::{load_values, save_values};
-use physics::integrator::StepFailure;
 use physics::servo_motor::{Inputs, Mechanics, Parameters, ServoMotorSim, Settings};
 use physics::trajectory::take_u8;
+
+/// The settings that set the integrator's limits, for a discard's message.
+const SOLVER_NAMES: SolverNames = SolverNames {
+    min_step: "none (the step floor is where the time rounds)",
+    max_steps: "solver.maxStepsPerCommunicationStep",
+    max_wall_time: "solver.maxWallTimePerCommunicationStep",
+    non_finite_hint: None,
+};
 
 /// A new model of the `ServoMotor` FMU at the start values of its table.
 pub fn instantiate() -> Box<dyn FmuModel> {
@@ -198,12 +205,12 @@ impl FmuModel for ServoMotorModel {
         Ok(notes)
     }
 
-    fn step(&mut self, t_end: f64) -> Result<(), StepFailure> {
+    fn step(&mut self, t_end: f64) -> Result<(), Discard> {
         let (p, s, u) = (self.parameters(), self.settings(), self.inputs());
         let sim = self.sim.as_mut().expect("step before initialize");
         let r = sim.step(&p, &s, &u, t_end);
         self.update_outputs();
-        r
+        r.map_err(|f| Discard::from_integrator(&f, &SOLVER_NAMES))
     }
 
     fn describe_state(&self) -> String {
@@ -226,18 +233,8 @@ impl FmuModel for ServoMotorModel {
         }
     }
 
-    fn limit_names(&self) -> LimitNames {
-        LimitNames {
-            min_step: "none (the step floor is where the time rounds)",
-            max_steps: "solver.maxStepsPerCommunicationStep",
-            max_wall_time: "solver.maxWallTimePerCommunicationStep",
-            overload: "none",
-            fixed_step: None,
-        }
-    }
-
     fn time(&self) -> f64 {
-        self.sim.as_ref().map_or(0.0, |s| s.time)
+        self.sim.as_ref().map_or(0.0, |s| s.time())
     }
 
     fn update_outputs(&mut self) {
@@ -472,14 +469,15 @@ mod tests {
         *m.integer_mut(vr("solver.maxStepsPerCommunicationStep")).unwrap() = 5;
         m.initialize(0.0).unwrap();
         let e = m.step(0.05).unwrap_err();
+        // The work limit's sentence, with the setting that sets it.
         assert!(
-            matches!(e.cause, physics::integrator::FailureCause::WorkLimit { .. }),
-            "{:?}",
+            e.cause.starts_with("the work limit of 5 steps per call was reached")
+                && e.cause.ends_with(" (solver.maxStepsPerCommunicationStep)"),
+            "{}",
             e.cause
         );
         assert!(m.time() > 0.0 && m.time() < 0.05 && m.time() == e.last_good_time);
         assert!(get(&m, "current.q").is_finite() && get(&m, "current.q") > 0.0);
         assert!(m.describe_state().contains("i_q = "), "{}", m.describe_state());
-        assert_eq!(m.limit_names().max_steps, "solver.maxStepsPerCommunicationStep");
     }
 }

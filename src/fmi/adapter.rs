@@ -2,7 +2,7 @@
 //! mechanism by GUID (from [`crate::registry`]).
 
 use crate::variables::VarInfo;
-use physics::integrator::StepFailure;
+use physics::integrator::{FailureCause, StepFailure, MAX_REJECTIONS};
 
 /// A message from parameter checks: information (logged under logEvents) or a warning.
 #[derive(Clone, Debug, PartialEq)]
@@ -11,20 +11,51 @@ pub enum Note {
     Warning(String),
 }
 
-/// The variable names of the integrator limits, for messages.
+/// A step the model could not complete, as the model tells it: the FMI layer adds the call,
+/// the state and how to go on (fmi2Discard's message).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Discard {
+    /// Time of the last good state, where the model stays [s].
+    pub last_good_time: f64,
+    /// Steps accepted in the call before it stopped [-].
+    pub accepted_steps: u64,
+    /// The cause in one sentence, with the setting that sets its limit in brackets.
+    pub cause: String,
+}
+
+/// The settings that set an integrator's limits, named for a discard's message.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct LimitNames {
+pub struct SolverNames {
     /// The step-size floor.
     pub min_step: &'static str,
     /// The work limit per communication step.
     pub max_steps: &'static str,
     /// The wall-clock limit per communication step.
     pub max_wall_time: &'static str,
-    /// The contact-pressure limit past which the model is not trusted.
-    pub overload: &'static str,
-    /// The fixed-step profile's substep, named with its value, when that profile runs (a
-    /// non-finite state then most likely means a substep above the stability limit).
-    pub fixed_step: Option<String>,
+    /// What most likely turned the state non-finite, when the plant knows (its fixed-step
+    /// profile's stability limit, say).
+    pub non_finite_hint: Option<String>,
+}
+
+impl Discard {
+    /// The integrator gave up: its cause, with the setting that sets the limit it met.
+    pub fn from_integrator(f: &StepFailure, names: &SolverNames) -> Discard {
+        let limit = match f.cause {
+            FailureCause::StepBelowFloor { .. } => format!(" ({})", names.min_step),
+            FailureCause::WorkLimit { .. } => format!(" ({})", names.max_steps),
+            FailureCause::WallTimeLimit { .. } => format!(" ({})", names.max_wall_time),
+            FailureCause::TooManyRejections { .. } => format!(" (at most {MAX_REJECTIONS})"),
+            FailureCause::NonFiniteState { .. } => names
+                .non_finite_hint
+                .as_ref()
+                .map_or_else(String::new, |hint| format!(" ({hint})")),
+        };
+        Discard {
+            last_good_time: f.last_good_time,
+            accepted_steps: f.substeps_done,
+            cause: format!("{}{limit}", f.cause),
+        }
+    }
 }
 
 /// What the FMI layer needs of a model: value access by reference, the parameter checks,
@@ -42,12 +73,12 @@ pub trait FmuModel: Send {
     fn boolean_mut(&mut self, vr: u32) -> Option<&mut bool>;
     fn validate(&self) -> Result<Vec<Note>, String>;
     fn initialize(&mut self, start_time: f64) -> Result<Vec<Note>, String>;
-    fn step(&mut self, t_end: f64) -> Result<(), StepFailure>;
+    /// Advances to exactly `t_end` with the inputs held; on failure the model stays at the
+    /// discard's last good time.
+    fn step(&mut self, t_end: f64) -> Result<(), Discard>;
     /// The physical state at the current time in one line (load, speeds, thread forces and
     /// contact pressures), for the message of a failed step.
     fn describe_state(&self) -> String;
-    /// The names of the settings that set a failure's limit, for its message.
-    fn limit_names(&self) -> LimitNames;
     fn time(&self) -> f64;
     fn update_outputs(&mut self);
     fn save(&self, out: &mut Vec<u8>);

@@ -2,10 +2,9 @@
 //! states, around a model that knows nothing of FMI.
 
 use super::adapter::Note;
-use super::adapter::{model_for_guid, FmuModel};
+use super::adapter::{model_for_guid, Discard, FmuModel};
 use super::types::*;
 use crate::variables::{Causality, VarInfo, VarType, Variability};
-use physics::integrator::{FailureCause, StepFailure, MAX_REJECTIONS};
 use std::collections::HashSet;
 use std::ffi::{CStr, CString};
 
@@ -19,7 +18,7 @@ const SERIAL_MAGIC: &[u8; 8] = b"PRSMSTAT";
 // state vector, one solver's control state).
 // 4: the model payload holds only the variables that differ from their start values (a
 // bitmap over the variable table, then those values); the checksum goes a word at a time.
-const SERIAL_VERSION: u32 = 4;
+const SERIAL_VERSION: u32 = 5;
 
 /// States of the FMI 2.0 Co-Simulation state machine (the standard's 4.2.4), as far as a
 /// synchronous slave reaches them.
@@ -483,28 +482,14 @@ impl Instance {
         }
     }
 
-    /// The message of a discarded step: the cause with the setting that sets its limit,
-    /// where the model stays, its physical state there, and how to go on.
-    fn failure_message(&self, t: f64, t_end: f64, f: &StepFailure) -> String {
-        let names = self.model.limit_names();
-        let limit = match f.cause {
-            FailureCause::StepBelowFloor { .. } => format!(" ({})", names.min_step),
-            FailureCause::WorkLimit { .. } => format!(" ({})", names.max_steps),
-            FailureCause::WallTimeLimit { .. } => format!(" ({})", names.max_wall_time),
-            FailureCause::TooManyRejections { .. } => format!(" (at most {MAX_REJECTIONS})"),
-            FailureCause::BeyondContactLaw { .. } => format!(" ({})", names.overload),
-            FailureCause::NonFiniteState { .. } => match names.fixed_step {
-                Some(fixed) => format!(
-                    " (the fixed-step profile: {fixed} may lie above the stability limit of the equations for RK4, which a warning names when it does (at roller level about 2e-6 s during the ramp), or beyond what the fixed-step implicit method's two Newton iterations follow (at roller level: use the adaptive solver.method = 2))"
-                ),
-                None => String::new(),
-            },
-        };
+    /// The message of a discarded step: the model's cause (with the setting that sets its
+    /// limit), where the model stays, its physical state there, and how to go on.
+    fn failure_message(&self, t: f64, t_end: f64, f: &Discard) -> String {
         format!(
-            "fmi2DoStep from {t} s to {t_end} s discarded: {}{limit} at t = {} s after {} accepted steps in this call. The FMU stays at its last successful time {} s (fmi2GetRealStatus(fmi2LastSuccessfulTime)), outputs there; {}. To go on: fmi2SetFMUstate to a state saved before (and a shorter communication step, other inputs or limits), fmi2Reset, or fmi2Terminate",
+            "fmi2DoStep from {t} s to {t_end} s discarded: {} at t = {} s after {} accepted steps in this call. The FMU stays at its last successful time {} s (fmi2GetRealStatus(fmi2LastSuccessfulTime)), outputs there; {}. To go on: fmi2SetFMUstate to a state saved before (and a shorter communication step, other inputs or limits), fmi2Reset, or fmi2Terminate",
             f.cause,
             f.last_good_time,
-            f.substeps_done,
+            f.accepted_steps,
             f.last_good_time,
             self.model.describe_state(),
         )

@@ -13,19 +13,19 @@
 //! changes `frequencyRatio` between calls (continuation in a bifurcation sweep) keeps the
 //! phase continuous; from phase0 = 0 at tau = 0 with a constant Omega, phi = Omega tau.
 //!
-//! One call of [`GearPairSim::step`], in this order:
+//! One call of [`GearPairSim::step`], in this order (the trajectory's `advance_switched`
+//! drives it, the plant gives the segments, their guards and the switch):
 //! 1. the contact state (drive flank, backlash, back flank) fixes the branch of f, so the
 //!    equations are smooth within a segment;
 //! 2. Dormand-Prince 5(4) integrates the segment until the contact state's switching function
-//!    turns negative ([`crate::integrator`]'s `advance_to_event`: the crossing of x = +-1 is
+//!    turns negative (DOPRI5's event location: the crossing of x = +-1 is
 //!    bracketed on the step's continuous extension and the state there taken from a step of
 //!    its own): the transition is located, not smeared over a step;
 //! 3. the contact state switches and the next segment starts there, until the end time.
 
-use crate::integrator::{
-    Counters, Dopri5, FailureCause, Nominal, OdeSystem, StepFailure, Tolerance,
-};
-use crate::trajectory::{take_f64, take_u64, take_u8};
+use crate::integrator::{Counters, Nominal, OdeSystem, StepFailure};
+use crate::simulation::Method;
+use crate::trajectory::{take_f64, take_u64, take_u8, Switched, Trajectory};
 use std::f64::consts::TAU;
 
 /// The gear pair's non-dimensional parameters (defaults: a point of the period-doubling
@@ -91,7 +91,7 @@ impl Contact {
     }
 
     /// Switching function: positive while x stays in this state.
-    fn guard(self, x: f64) -> f64 {
+    fn guard_of(self, x: f64) -> f64 {
         match self {
             Contact::Back => -1.0 - x,
             Contact::Gap => (1.0 - x) * (1.0 + x),
@@ -164,6 +164,21 @@ pub struct Settings {
     pub max_wall_time: f64,
 }
 
+impl Settings {
+    /// The integrator's settings for a shortest period `shortest` [-]: no step floor but
+    /// where the time rounds.
+    fn integrator(&self, shortest: f64) -> crate::integrator::Settings {
+        crate::integrator::Settings {
+            relative_tolerance: self.relative_tolerance,
+            max_step: self.max_step_fraction * shortest,
+            fixed_step: 0.0,
+            min_step: 0.0,
+            max_steps: self.max_steps,
+            max_wall_time: self.max_wall_time,
+        }
+    }
+}
+
 impl Default for Settings {
     fn default() -> Self {
         Settings {
@@ -175,172 +190,144 @@ impl Default for Settings {
     }
 }
 
-/// The gear pair's state and its integrator.
+/// The gear pair's state: time tau and y = (x, x') in its trajectory (with the integrator),
+/// the excitation phase and the contact state.
 #[derive(Clone, Debug)]
 pub struct GearPairSim {
-    /// Time tau [-].
-    pub time: f64,
-    /// Displacement x [half-backlashes].
-    pub x: f64,
-    /// Rate x' = dx/dtau [half-backlashes].
-    pub v: f64,
+    traj: Trajectory,
     /// Excitation phase phi modulo 2 pi [rad].
     pub phase: f64,
     /// Which flanks touch.
     pub contact: Contact,
     /// Transitions located since the start [-].
     pub events: u64,
-    dopri: Dopri5,
+}
+
+/// The gear pair over one call, as a piecewise-smooth plant: the contact state fixes the
+/// segment's branch of f, and the phase runs from `phase` at `tau0`.
+struct Segments<'a> {
+    p: &'a Parameters,
+    contact: Contact,
+    events: u64,
+    tau0: f64,
+    phase: f64,
+}
+
+impl Switched for Segments<'_> {
+    type Segment<'b>
+        = Segment<'b>
+    where
+        Self: 'b;
+    fn segment(&self) -> Segment<'_> {
+        Segment {
+            p: self.p,
+            contact: self.contact,
+            tau0: self.tau0,
+            phase: self.phase,
+        }
+    }
+    fn guard(&self, _t: f64, y: &[f64]) -> f64 {
+        self.contact.guard_of(y[0])
+    }
+    fn switch(&mut self, _t: f64, y: &[f64]) {
+        self.contact = self.contact.next(y[0]);
+        self.events += 1;
+    }
 }
 
 impl GearPairSim {
     /// At rest or moving: state (x0, v0) and phase phase0 at time tau0.
     pub fn new(tau0: f64, x0: f64, v0: f64, phase0: f64) -> GearPairSim {
+        let mut traj = Trajectory::new(2, Method::Dopri5, Settings::default().integrator(1.0));
+        traj.restart(tau0);
+        traj.state_mut().copy_from_slice(&[x0, v0]);
         GearPairSim {
-            time: tau0,
-            x: x0,
-            v: v0,
+            traj,
             phase: phase0.rem_euclid(TAU),
             contact: Contact::of(x0),
             events: 0,
-            dopri: Dopri5::default(),
         }
+    }
+
+    /// Time tau [-].
+    pub fn time(&self) -> f64 {
+        self.traj.time()
+    }
+
+    /// Displacement x [half-backlashes].
+    pub fn x(&self) -> f64 {
+        self.traj.state()[0]
+    }
+
+    /// Rate x' = dx/dtau [half-backlashes].
+    pub fn v(&self) -> f64 {
+        self.traj.state()[1]
     }
 
     /// Integrator counters since the start (steps, rejections, evaluations).
     pub fn counters(&self) -> Counters {
-        self.dopri.counters
+        self.traj.counters().0
     }
 
     /// Mesh force (1 + eps cos phi) f(x), in units of k_m b [-].
     pub fn mesh_force(&self, p: &Parameters) -> f64 {
-        (1.0 + p.stiffness_variation * self.phase.cos()) * self.contact.restoring(self.x)
+        (1.0 + p.stiffness_variation * self.phase.cos()) * self.contact.restoring(self.x())
     }
 
     /// Advances to `t_end` (see the module's step order). On failure the state is the last
     /// good one, at the failure's `last_good_time`.
     pub fn step(&mut self, p: &Parameters, s: &Settings, t_end: f64) -> Result<(), StepFailure> {
         let w = p.frequency_ratio;
-        let (tau0, phase0) = (self.time, self.phase);
+        let (tau0, phase0) = (self.time(), self.phase);
         let shortest = TAU / w.max(1.0);
-        let steps_at_start = self.dopri.counters.accepted + self.dopri.counters.rejected;
-        let events_at_start = self.events;
-        let mut y = [self.x, self.v];
-        let mut t = self.time;
-        let mut result = Ok(());
-        while t < t_end {
-            let used = self.dopri.counters.accepted + self.dopri.counters.rejected - steps_at_start
-                + (self.events - events_at_start);
-            let tol = Tolerance {
-                relative: s.relative_tolerance,
-                max_step: s.max_step_fraction * shortest,
-                min_step: 0.0,
-                max_steps: s.max_steps.saturating_sub(used).max(1),
-                max_wall_time: s.max_wall_time,
-            };
-            let seg = Segment {
-                p,
-                contact: self.contact,
-                tau0,
-                phase: phase0,
-            };
-            let contact = self.contact;
-            match self
-                .dopri
-                .advance_to_event(&seg, t, t_end, &mut y, tol, &|_, y| contact.guard(y[0]))
-            {
-                Ok((reached, event)) => {
-                    t = reached;
-                    if event {
-                        self.contact = contact.next(y[0]);
-                        self.events += 1;
-                        if used >= s.max_steps {
-                            result = Err(StepFailure {
-                                last_good_time: t,
-                                substeps_done: 0,
-                                cause: FailureCause::WorkLimit {
-                                    steps: used,
-                                    rhs_evaluations: 0,
-                                    limit: s.max_steps,
-                                    h: 0.0,
-                                },
-                            });
-                            break;
-                        }
-                    }
-                }
-                Err(e) => {
-                    t = e.last_good_time;
-                    result = Err(e);
-                    break;
-                }
-            }
-        }
-        // The end time is assigned, not accumulated.
-        self.time = if result.is_ok() { t_end } else { t };
-        self.phase = (phase0 + w * (self.time - tau0)).rem_euclid(TAU);
-        [self.x, self.v] = y;
+        self.traj.set_settings(s.integrator(shortest));
+        let mut plant = Segments {
+            p,
+            contact: self.contact,
+            events: self.events,
+            tau0,
+            phase: phase0,
+        };
+        let result = self.traj.advance_switched(&mut plant, t_end).map(|_| ());
+        (self.contact, self.events) = (plant.contact, plant.events);
+        self.phase = (phase0 + w * (self.time() - tau0)).rem_euclid(TAU);
         result
     }
 
-    /// Appends the state (time, x, v, phase, contact, events, the integrator's step control).
+    /// Appends the state (the trajectory, phase, contact, events).
     pub fn save(&self, out: &mut Vec<u8>) {
-        let d = &self.dopri;
-        for x in [self.time, self.x, self.v, self.phase, d.step, d.last_error] {
-            out.extend_from_slice(&x.to_bits().to_le_bytes());
-        }
+        self.traj.save(out);
+        out.extend_from_slice(&self.phase.to_bits().to_le_bytes());
         out.push(self.contact.code());
-        let c = d.counters;
-        for n in [self.events, c.accepted, c.rejected, c.rhs_evaluations] {
-            out.extend_from_slice(&n.to_le_bytes());
-        }
+        out.extend_from_slice(&self.events.to_le_bytes());
     }
 
     /// A state written by [`GearPairSim::save`].
     pub fn load(bytes: &mut &[u8]) -> Result<GearPairSim, String> {
-        let mut v = [0.0; 6];
-        for x in v.iter_mut() {
-            *x = take_f64(bytes)?;
-        }
-        let [time, x, rate, phase, step, last_error] = v;
-        if !v.iter().all(|x| x.is_finite()) || !(0.0..TAU).contains(&phase) || step < 0.0 {
+        let mut sim = GearPairSim::new(0.0, 0.0, 0.0, 0.0);
+        sim.traj.load(bytes)?;
+        let phase = take_f64(bytes)?;
+        if !(0.0..TAU).contains(&phase) {
             return Err("gear pair state holds invalid values".into());
         }
-        let contact = Contact::from_code(take_u8(bytes)?).ok_or("bad gear pair contact state")?;
-        let mut n = [0u64; 4];
-        for k in n.iter_mut() {
-            *k = take_u64(bytes)?;
-        }
-        let mut dopri = Dopri5::default();
-        dopri.step = step;
-        dopri.last_error = last_error;
-        dopri.counters = Counters {
-            accepted: n[1],
-            rejected: n[2],
-            rhs_evaluations: n[3],
-        };
-        Ok(GearPairSim {
-            time,
-            x,
-            v: rate,
-            phase,
-            contact,
-            events: n[0],
-            dopri,
-        })
+        sim.phase = phase;
+        sim.contact = Contact::from_code(take_u8(bytes)?).ok_or("bad gear pair contact state")?;
+        sim.events = take_u64(bytes)?;
+        Ok(sim)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::integrator::FailureCause;
     use approx::assert_relative_eq;
     use std::f64::consts::PI;
 
     fn run(p: &Parameters, sim: &mut GearPairSim, t_end: f64, dt: f64) {
         let s = Settings::default();
-        let n = ((t_end - sim.time) / dt).round() as usize;
-        let t0 = sim.time;
+        let n = ((t_end - sim.time()) / dt).round() as usize;
+        let t0 = sim.time();
         for k in 1..=n {
             sim.step(p, &s, t0 + k as f64 * dt).unwrap();
         }
@@ -399,7 +386,7 @@ mod tests {
                 let t = k as f64 * 0.7;
                 sim.step(&p, s, t).unwrap();
                 let (x, v) = exact(t);
-                worst = worst.max((sim.x - x).abs()).max((sim.v - v).abs());
+                worst = worst.max((sim.x() - x).abs()).max((sim.v() - v).abs());
             }
             // 140 time units: 9 cycles of 4 transitions, and 3 of the tenth, all located.
             assert_eq!(sim.events, 39, "{}", sim.events);
@@ -421,8 +408,8 @@ mod tests {
         };
         // E = v^2/2 + V(x) - F_m x, V = (x - 1)^2/2 (x > 1), (x + 1)^2/2 (x < -1), 0 between.
         let energy = |s: &GearPairSim| {
-            let f = Contact::of(s.x).restoring(s.x);
-            0.5 * s.v * s.v + 0.5 * f * f - p.mean_force * s.x
+            let f = Contact::of(s.x()).restoring(s.x());
+            0.5 * s.v() * s.v() + 0.5 * f * f - p.mean_force * s.x()
         };
         // A smeared transition leaks O(step x penetration) per impact; a located one leaves
         // the integration error, which falls with the tolerance.
@@ -461,11 +448,11 @@ mod tests {
             let t = 300.0 + 0.25 * k as f64;
             sim.step(&p, &Settings::default(), t).unwrap();
             let x = 1.0 + p.mean_force + amp * (w * t - lag).cos();
-            worst = worst.max((sim.x - x).abs());
+            worst = worst.max((sim.x() - x).abs());
         }
         assert_eq!(sim.events, 0);
         assert!(worst < 1e-9, "{worst:e}");
-        assert_relative_eq!(sim.phase, (w * sim.time).rem_euclid(TAU), epsilon = 1e-9);
+        assert_relative_eq!(sim.phase, (w * sim.time()).rem_euclid(TAU), epsilon = 1e-9);
     }
 
     /// The phase stays continuous when Omega changes between calls, and the state round trip
@@ -488,12 +475,12 @@ mod tests {
         let mut b = &bytes[..];
         let mut copy = GearPairSim::load(&mut b).unwrap();
         assert!(b.is_empty());
-        let t = sim.time + 50.0;
+        let t = sim.time() + 50.0;
         sim.step(&q, &Settings::default(), t).unwrap();
         copy.step(&q, &Settings::default(), t).unwrap();
         assert_eq!(
-            (sim.x.to_bits(), sim.v.to_bits()),
-            (copy.x.to_bits(), copy.v.to_bits())
+            (sim.x().to_bits(), sim.v().to_bits()),
+            (copy.x().to_bits(), copy.v().to_bits())
         );
         assert_eq!(sim.counters(), copy.counters());
         // Truncated or invalid states are refused.
@@ -501,7 +488,8 @@ mod tests {
             assert!(GearPairSim::load(&mut &bytes[..cut]).is_err());
         }
         let mut bad = bytes.clone();
-        bad[48] = 7; // contact code
+        let contact = bytes.len() - 9; // the contact code, before the u64 event count
+        bad[contact] = 7;
         assert!(GearPairSim::load(&mut &bad[..]).is_err());
     }
 
@@ -520,7 +508,7 @@ mod tests {
             "{:?}",
             e.cause
         );
-        assert!(sim.time < 1e4 && sim.time == e.last_good_time);
-        assert!(sim.x.is_finite() && sim.v.is_finite());
+        assert!(sim.time() < 1e4 && sim.time() == e.last_good_time);
+        assert!(sim.x().is_finite() && sim.v().is_finite());
     }
 }

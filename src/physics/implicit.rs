@@ -47,9 +47,13 @@
 //! and the stage vectors are scratch, rebuilt from the state.
 
 use crate::integrator::{
-    Budget, Control, Counters, FailureCause, Nominal, OdeSystem, StepControl, StepFailure,
-    Tolerance,
+    run_adaptive, run_fixed, AdaptiveMethod, Control, Counters, FailureCause, FixedLimits,
+    FixedMethod, Integrator, Nominal, OdeSystem, Settings, StepControl, StepFailure, Tolerance,
+    Tried,
 };
+
+/// Newton iterations per stage of the fixed-step implicit profile.
+pub const FIXED_NEWTON_ITERATIONS: u32 = 2;
 
 /// Largest relative change of h that reuses the factorization.
 const REFACTOR: f64 = 0.2;
@@ -554,6 +558,15 @@ pub(crate) struct Esdirk {
     /// before (at or above 1 in both: the fixed count does not converge).
     pub unconverged: f64,
     pub previous_unconverged: f64,
+    /// Within a call: the Jacobian is fresh (evaluated since the last accepted step), the
+    /// step before was rejected, the cap on h after a Newton failure at a fresh Jacobian, the
+    /// error norm and Newton rate of the step tried last, and the evaluations at the call's
+    /// start.
+    fresh: bool,
+    rejected_last: bool,
+    newton_limit: f64,
+    tried: (f64, f64),
+    evaluations_at_start: u64,
     // Scratch.
     lu: BlockLu,
     lu_valid: bool,
@@ -615,6 +628,11 @@ impl Esdirk {
             rate: 1.0,
             unconverged: 0.0,
             previous_unconverged: 0.0,
+            fresh: false,
+            rejected_last: false,
+            newton_limit: f64::INFINITY,
+            tried: (0.0, 0.0),
+            evaluations_at_start: 0,
             lu: BlockLu::default(),
             lu_valid: false,
             k: Vec::new(),
@@ -636,29 +654,6 @@ impl Esdirk {
         self.dense = o.dense;
         self.unconverged = o.unconverged;
         self
-    }
-
-    /// Step control state for [`crate::integrator::Integrator::control`].
-    pub fn control(&self) -> Control {
-        Control {
-            step: self.step,
-            last_error: if self.last_error > 0.0 {
-                self.last_error
-            } else {
-                1e-4
-            },
-            counters: self.counters,
-        }
-    }
-
-    /// Restores the step control from [`Esdirk::control`].
-    pub fn set_control(&mut self, c: Control) {
-        (self.step, self.counters) = (c.step, c.counters);
-        self.last_error = if c.last_error == 1e-4 {
-            0.0
-        } else {
-            c.last_error
-        };
     }
 
     /// Sizes the scratch to the system and builds its structure (after a restore, with the
@@ -1017,7 +1012,7 @@ impl Esdirk {
     }
 
     /// Advances `y` from `t0` to exactly `t1` with local error control, calling
-    /// `observe(t, y)` after every accepted step.
+    /// `observe(t, y)` after every accepted step ([`run_adaptive`] with this method's step).
     pub fn advance_observed<S: OdeSystem + Nominal>(
         &mut self,
         sys: &S,
@@ -1027,182 +1022,319 @@ impl Esdirk {
         tol: Tolerance,
         observe: &mut dyn FnMut(f64, &[f64]),
     ) -> Result<u64, StepFailure> {
-        let n = sys.dim();
-        self.fit_to(sys);
-        let co = self.tableau.coefficients();
-        let exponent = 1.0 / (co.error_order + 1.0);
-        let rtol = tol.relative;
-        let mut t = t0;
-        let mut h = StepControl::first(self.step, t0, t1, tol.max_step);
-        let mut accepted = 0u64;
-        let mut failures = 0u32;
-        let budget = Budget::new(&tol, self.counters);
-        let fail = |t: f64, accepted: u64, cause: FailureCause| StepFailure {
-            last_good_time: t,
-            substeps_done: accepted,
-            cause,
-        };
-        sys.rhs(t, &y[..n], &mut self.f0[..n]);
-        self.counters.rhs_evaluations += 1;
-        let mut fresh = false;
-        let mut rejected_last = false;
-        // After a Newton failure at a fresh Jacobian, the step grows back by 1.5 per step.
-        let mut newton_limit = f64::INFINITY;
-        while t < t1 {
-            StepControl::above_floor(h, t, tol.min_step)
-                .and_then(|_| budget.check(&self.counters, h.min(tol.max_step)))
-                .map_err(|c| fail(t, accepted, c))?;
-            let (hc, last) = StepControl::clip(h, t, t1, tol.max_step);
-            h = hc;
-            if self.jac_stale || self.jac.values.is_empty() {
-                if !self.jacobian(sys, t, y) {
-                    return Err(fail(t, accepted, FailureCause::NonFiniteState { h }));
-                }
-                fresh = true;
-            }
-            match self.attempt(sys, t, h, y, rtol, None) {
-                Err(non_finite) => {
-                    // Newton failed: a new Jacobian first, then a smaller step.
-                    self.counters.rejected += 1;
-                    failures += 1;
-                    if fresh {
-                        h *= 0.25;
-                        newton_limit = h;
-                    } else {
-                        self.jac_stale = true;
-                    }
-                    StepControl::give_up(h, t, failures, tol.min_step, non_finite)
-                        .map_err(|c| fail(t, accepted, c))?;
-                    rejected_last = true;
-                }
-                Ok((err, rate)) if err <= 1.0 => {
-                    y[..n].copy_from_slice(&self.z[..n]);
-                    let kl = &self.k[co.stages - 1];
-                    self.f0[..n].copy_from_slice(&kl[..n]);
-                    t = if last { t1 } else { t + h };
-                    accepted += 1;
-                    self.counters.accepted += 1;
-                    failures = 0;
-                    fresh = false;
-                    observe(t, &y[..n]);
-                    // PI control (Gustafsson; Hairer and Wanner IV.2, eq. 2.43c with the
-                    // exponents 0.7/k and 0.4/k, k = error order + 1).
-                    let e = err.max(1e-10);
-                    let mut quot = (e.powf(0.7 * exponent) / 0.9).clamp(0.2, 5.0);
-                    if self.last_error > 0.0 {
-                        quot = (quot / self.last_error.powf(0.4 * exponent)).clamp(0.2, 5.0);
-                    }
-                    let mut proposal = (h / quot).min(newton_limit);
-                    if rejected_last {
-                        proposal = proposal.min(h);
-                    }
-                    newton_limit *= 1.5;
-                    if proposal >= h && proposal <= 1.2 * h {
-                        proposal = h;
-                    }
-                    self.last_step = h;
-                    self.last_error = e.max(1e-4);
-                    self.step = if last {
-                        proposal.max(self.step)
-                    } else {
-                        proposal
-                    };
-                    h = self.step;
-                    rejected_last = false;
-                    if rate > SLOW_RATE {
-                        self.jac_stale = true;
-                    }
-                }
-                Ok((err, _)) => {
-                    let control = StepControl { exponent };
-                    h = control.reject(
-                        &mut self.counters,
-                        &mut failures,
-                        h,
-                        err,
-                        !err.is_finite(),
-                        t,
-                        accepted,
-                        tol.min_step,
-                    )?;
-                    self.step = h;
-                    rejected_last = true;
-                    // The error filter M^-1 needs a current J: with a stale one (a stiffness
-                    // from before a stick-slip or contact change) it leaves the stiff
-                    // components' estimate unfiltered (Hairer and Wanner IV.8: RADAU5 also
-                    // evaluates J anew after a rejection).
-                    if !fresh {
-                        self.jac_stale = true;
-                    }
-                }
-            }
-        }
-        Ok(accepted)
+        run_adaptive(self, sys, t0, t1, y, tol, observe, None).map(|(_, _, accepted)| accepted)
     }
 
     /// Advances `y` from `t0` to exactly `t1` in equal substeps no longer than `max_step`,
-    /// `newton` iterations per stage, no error control: a cost known in advance (a Jacobian
-    /// every [`FIXED_JACOBIAN_EVERY`] substeps, counted over calls, and a factorization when
-    /// it or the substep changes). Refuses a call of more than `max_substeps` substeps before
-    /// any work, like RK4; a non-finite state rolls back the substep and fails.
-    #[allow(clippy::too_many_arguments)]
+    /// [`FIXED_NEWTON_ITERATIONS`] iterations per stage, no error control: a cost known in
+    /// advance (a Jacobian every [`FIXED_JACOBIAN_EVERY`] substeps, counted over calls, and a
+    /// factorization when it or the substep changes). Refuses a call of more than
+    /// `max_substeps` substeps before any work, like RK4, and stops past the wall-clock limit
+    /// like it; a non-finite state fails the substep ([`run_fixed`] with this method's
+    /// substep).
     pub fn fixed<S: OdeSystem + Nominal>(
         &mut self,
         sys: &S,
         t0: f64,
         t1: f64,
         y: &mut [f64],
-        max_step: f64,
-        newton: u32,
-        max_substeps: u64,
+        limits: FixedLimits,
         observe: &mut dyn FnMut(f64, &[f64]),
     ) -> Result<u64, StepFailure> {
+        run_fixed(self, sys, t0, t1, y, limits, observe)
+    }
+
+    /// PI control of the step after an accepted step h with error norm `err` (Gustafsson;
+    /// Hairer and Wanner IV.2, eq. 2.43c with the exponents 0.7/k and 0.4/k, k = error order
+    /// + 1), capped after a Newton failure, h kept when it would grow by less than 20 %.
+    fn next_step(&mut self, h: f64, err: f64, last: bool) -> f64 {
+        let exponent = 1.0 / (self.tableau.coefficients().error_order + 1.0);
+        let e = err.max(1e-10);
+        let mut quot = (e.powf(0.7 * exponent) / 0.9).clamp(0.2, 5.0);
+        if self.last_error > 0.0 {
+            quot = (quot / self.last_error.powf(0.4 * exponent)).clamp(0.2, 5.0);
+        }
+        let mut proposal = (h / quot).min(self.newton_limit);
+        if self.rejected_last {
+            proposal = proposal.min(h);
+        }
+        self.newton_limit *= 1.5;
+        if proposal >= h && proposal <= 1.2 * h {
+            proposal = h;
+        }
+        self.last_step = h;
+        self.last_error = e.max(1e-4);
+        self.step = if last {
+            proposal.max(self.step)
+        } else {
+            proposal
+        };
+        self.step
+    }
+}
+
+impl<S: OdeSystem + Nominal> AdaptiveMethod<S> for Esdirk {
+    fn begin(&mut self, sys: &S, t0: f64, y: &[f64]) {
         let n = sys.dim();
         self.fit_to(sys);
-        let co = self.tableau.coefficients();
-        let (steps, hs) = crate::integrator::Rk4::plan(t0, t1, max_step, max_substeps)?;
-        let fail = |t: f64, done: u64, cause: FailureCause| StepFailure {
-            last_good_time: t,
-            substeps_done: done,
-            cause,
-        };
         sys.rhs(t0, &y[..n], &mut self.f0[..n]);
         self.counters.rhs_evaluations += 1;
+        self.fresh = false;
+        self.rejected_last = false;
+        // After a Newton failure at a fresh Jacobian, the step grows back by 1.5 per step.
+        self.newton_limit = f64::INFINITY;
+    }
+
+    fn counters(&self) -> Counters {
+        self.counters
+    }
+
+    fn proposal(&self) -> f64 {
+        self.step
+    }
+
+    fn try_step(
+        &mut self,
+        sys: &S,
+        t: f64,
+        h: f64,
+        y: &[f64],
+        tol: &Tolerance,
+        streak: &mut u32,
+        accepted: u64,
+    ) -> Result<Tried, StepFailure> {
+        let fail = |cause: FailureCause| StepFailure {
+            last_good_time: t,
+            substeps_done: accepted,
+            cause,
+        };
+        if self.jac_stale || self.jac.values.is_empty() {
+            if !self.jacobian(sys, t, y) {
+                return Err(fail(FailureCause::NonFiniteState { h }));
+            }
+            self.fresh = true;
+        }
+        match self.attempt(sys, t, h, y, tol.relative, None) {
+            Err(non_finite) => {
+                // Newton failed: a new Jacobian first, then a smaller step.
+                self.counters.rejected += 1;
+                *streak += 1;
+                let mut h = h;
+                if self.fresh {
+                    h *= 0.25;
+                    self.newton_limit = h;
+                } else {
+                    self.jac_stale = true;
+                }
+                StepControl::give_up(h, t, *streak, tol.min_step, non_finite).map_err(fail)?;
+                self.rejected_last = true;
+                Ok(Tried::Retry(h))
+            }
+            Ok((err, rate)) if err <= 1.0 => {
+                self.tried = (err, rate);
+                Ok(Tried::Passed)
+            }
+            Ok((err, _)) => {
+                let exponent = 1.0 / (self.tableau.coefficients().error_order + 1.0);
+                let control = StepControl { exponent };
+                let h = control.reject(
+                    &mut self.counters,
+                    streak,
+                    h,
+                    err,
+                    !err.is_finite(),
+                    t,
+                    accepted,
+                    tol.min_step,
+                )?;
+                self.step = h;
+                self.rejected_last = true;
+                // The error filter M^-1 needs a current J: with a stale one (a stiffness
+                // from before a stick-slip or contact change) it leaves the stiff
+                // components' estimate unfiltered (Hairer and Wanner IV.8: RADAU5 also
+                // evaluates J anew after a rejection).
+                if !self.fresh {
+                    self.jac_stale = true;
+                }
+                Ok(Tried::Retry(h))
+            }
+        }
+    }
+
+    fn reached(&self) -> &[f64] {
+        &self.z
+    }
+
+    fn accept(&mut self, h: f64, last: bool) -> f64 {
+        let n = self.z.len();
+        let stages = self.tableau.coefficients().stages;
+        let (f0, k) = (&mut self.f0, &self.k);
+        f0[..n].copy_from_slice(&k[stages - 1][..n]);
+        self.counters.accepted += 1;
+        self.fresh = false;
+        let (err, rate) = self.tried;
+        let next = self.next_step(h, err, last);
+        self.rejected_last = false;
+        if rate > SLOW_RATE {
+            self.jac_stale = true;
+        }
+        next
+    }
+}
+
+impl<S: OdeSystem + Nominal> FixedMethod<S> for Esdirk {
+    fn begin(&mut self, sys: &S, t0: f64, y: &[f64]) {
+        let n = sys.dim();
+        self.fit_to(sys);
+        sys.rhs(t0, &y[..n], &mut self.f0[..n]);
+        self.counters.rhs_evaluations += 1;
+        self.evaluations_at_start = self.counters.rhs_evaluations;
         self.previous_unconverged = self.unconverged;
         self.unconverged = 0.0;
-        for i in 0..steps {
-            let t = t0 + i as f64 * hs;
-            let t_end = if i + 1 == steps {
-                t1
-            } else {
-                t0 + (i + 1) as f64 * hs
-            };
-            let h = t_end - t;
-            // A Jacobian every FIXED_JACOBIAN_EVERY substeps (counted over calls), and at a
-            // call's start when Newton contracted slowly in the call before: a bounded cost.
-            let refresh = self.jac.values.is_empty()
-                || self.counters.accepted.is_multiple_of(FIXED_JACOBIAN_EVERY)
-                || (i == 0 && self.previous_unconverged > FIXED_SLOW_RATE);
-            if refresh && !self.jacobian(sys, t, y) {
-                return Err(fail(t, i, FailureCause::NonFiniteState { h }));
-            }
-            let ok = match self.attempt(sys, t, h, y, FIXED_YARDSTICK, Some(newton)) {
-                Ok((_, last_increment)) => {
-                    self.unconverged = self.unconverged.max(last_increment);
-                    self.z[..n].iter().all(|v| v.is_finite())
-                }
-                Err(_) => false,
-            };
-            if !ok {
-                return Err(fail(t, i, FailureCause::NonFiniteState { h }));
-            }
-            y[..n].copy_from_slice(&self.z[..n]);
-            let kl = &self.k[co.stages - 1];
-            self.f0[..n].copy_from_slice(&kl[..n]);
-            self.counters.accepted += 1;
-            observe(t_end, &y[..n]);
+    }
+
+    fn evaluations_in_call(&self, _substeps: u64) -> u64 {
+        self.counters.rhs_evaluations - self.evaluations_at_start
+    }
+
+    fn substep(
+        &mut self,
+        sys: &S,
+        i: u64,
+        t: f64,
+        t_end: f64,
+        y: &mut [f64],
+    ) -> Result<(), FailureCause> {
+        let n = sys.dim();
+        let h = t_end - t;
+        // A Jacobian every FIXED_JACOBIAN_EVERY substeps (counted over calls), and at a
+        // call's start when Newton contracted slowly in the call before: a bounded cost.
+        let refresh = self.jac.values.is_empty()
+            || self.counters.accepted.is_multiple_of(FIXED_JACOBIAN_EVERY)
+            || (i == 0 && self.previous_unconverged > FIXED_SLOW_RATE);
+        if refresh && !self.jacobian(sys, t, y) {
+            return Err(FailureCause::NonFiniteState { h });
         }
-        Ok(steps)
+        let ok = match self.attempt(sys, t, h, y, FIXED_YARDSTICK, Some(FIXED_NEWTON_ITERATIONS)) {
+            Ok((_, last_increment)) => {
+                self.unconverged = self.unconverged.max(last_increment);
+                self.z[..n].iter().all(|v| v.is_finite())
+            }
+            Err(_) => false,
+        };
+        if !ok {
+            return Err(FailureCause::NonFiniteState { h });
+        }
+        y[..n].copy_from_slice(&self.z[..n]);
+        let stages = self.tableau.coefficients().stages;
+        let kl = &self.k[stages - 1];
+        self.f0[..n].copy_from_slice(&kl[..n]);
+        self.counters.accepted += 1;
+        Ok(())
+    }
+}
+
+impl Integrator for Esdirk {
+    fn advance_to<S: OdeSystem + Nominal>(
+        &mut self,
+        sys: &S,
+        t0: f64,
+        t1: f64,
+        y: &mut [f64],
+        settings: &Settings,
+        observe: &mut dyn FnMut(f64, &[f64]),
+    ) -> Result<u64, StepFailure> {
+        self.advance_observed(sys, t0, t1, y, settings.tolerance(), observe)
+    }
+
+    fn control(&self) -> Control {
+        Control {
+            step: self.step,
+            last_error: if self.last_error > 0.0 {
+                self.last_error
+            } else {
+                1e-4
+            },
+            counters: self.counters,
+        }
+    }
+
+    fn set_control(&mut self, c: Control) {
+        (self.step, self.counters) = (c.step, c.counters);
+        self.last_error = if c.last_error == 1e-4 {
+            0.0
+        } else {
+            c.last_error
+        };
+    }
+
+    fn linear_algebra(&self) -> (u64, u64) {
+        (self.jacobians, self.factorizations)
+    }
+
+    fn save_memory(&self, out: &mut Vec<u8>) {
+        self.save(out)
+    }
+
+    fn load_memory(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
+        self.load(bytes)
+    }
+}
+
+/// The fixed-step implicit profile: TR-BDF2 in equal substeps with
+/// [`FIXED_NEWTON_ITERATIONS`] Newton iterations per stage ([`Esdirk::fixed`]).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct FixedImplicit(pub(crate) Esdirk);
+
+impl Integrator for FixedImplicit {
+    fn advance_to<S: OdeSystem + Nominal>(
+        &mut self,
+        sys: &S,
+        t0: f64,
+        t1: f64,
+        y: &mut [f64],
+        settings: &Settings,
+        observe: &mut dyn FnMut(f64, &[f64]),
+    ) -> Result<u64, StepFailure> {
+        let limits = FixedLimits {
+            max_step: settings.fixed_step,
+            max_substeps: settings.max_steps,
+            max_wall_time: settings.max_wall_time,
+        };
+        self.0.fixed(sys, t0, t1, y, limits, observe)
+    }
+
+    fn control(&self) -> Control {
+        self.0.control()
+    }
+
+    fn set_control(&mut self, c: Control) {
+        self.0.set_control(c)
+    }
+
+    fn linear_algebra(&self) -> (u64, u64) {
+        self.0.linear_algebra()
+    }
+
+    fn save_memory(&self, out: &mut Vec<u8>) {
+        self.0.save(out)
+    }
+
+    fn load_memory(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
+        self.0.load(bytes)
+    }
+
+    /// The substep bound, the counters of the substeps.
+    fn step_size(&self, settings: &Settings) -> f64 {
+        settings.fixed_step
+    }
+
+    fn unconverged(&self) -> f64 {
+        if self.0.previous_unconverged >= 1.0 {
+            self.0.unconverged
+        } else {
+            0.0
+        }
     }
 }
 

@@ -72,17 +72,6 @@ pub enum FailureCause {
         /// Step size at that point [s].
         h: f64,
     },
-    /// Not the integrator's: the step was not started, because a stage's peak contact
-    /// pressure `pressure` [Pa] (at thread load `load` [N]) already lay above `limit` [Pa],
-    /// past which the elastic contact law does not hold (the binding's pressure limit).
-    BeyondContactLaw {
-        /// Thread load of the stage [N].
-        load: f64,
-        /// Peak Hertz pressure on its flanks [Pa].
-        pressure: f64,
-        /// The limit [Pa].
-        limit: f64,
-    },
     /// The call ran longer than [`Settings::max_wall_time`] (read every 64 steps): the only
     /// limit that depends on the machine.
     WallTimeLimit {
@@ -101,17 +90,6 @@ impl std::fmt::Display for FailureCause {
     /// A sentence without the parameter names (the FMI layer adds them).
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match *self {
-            FailureCause::BeyondContactLaw {
-                load,
-                pressure,
-                limit,
-            } => write!(
-                f,
-                "the step was not started: at a thread load of {:.1} kN the peak contact pressure {:.0} MPa lies above the limit {:.0} MPa, past which the flanks deform plastically and the elastic contact law does not hold",
-                load * 1e-3,
-                pressure * 1e-6,
-                limit * 1e-6
-            ),
             FailureCause::NonFiniteState { h } => write!(
                 f,
                 "the state or its derivative turned non-finite (NaN or infinite), at the step size {h:.3e} s tried last"
@@ -175,15 +153,15 @@ pub(crate) struct Rk4 {
     k4: Vec<f64>,
     tmp: Vec<f64>,
     start: Vec<f64>,
-    /// Evaluations spent on stability estimates ([`Rk4::fastest_mode`]) since the start: part
-    /// of the state (the substeps' four each are counted by the trajectory).
-    pub extra_evaluations: u64,
+    /// Evaluations of the right-hand side since the start: four per completed substep and
+    /// those of the stability estimates ([`Rk4::fastest_mode`]); part of the state.
+    pub evaluations: u64,
 }
 
 impl Clone for Rk4 {
     fn clone(&self) -> Self {
         Self {
-            extra_evaluations: self.extra_evaluations,
+            evaluations: self.evaluations,
             ..Self::default()
         }
     }
@@ -256,7 +234,7 @@ impl Rk4 {
     /// `max_substeps` substeps is refused before any work ([`FailureCause::WorkLimit`], `y`
     /// unchanged): its cost is known in advance. One that runs past `max_wall_time` seconds
     /// (if positive) stops after a multiple of 64 substeps with that state.
-    #[allow(clippy::needless_range_loop, clippy::too_many_arguments)] // stage arrays indexed together
+    #[allow(clippy::too_many_arguments)] // the fixed-step loop's arguments, passed through
     pub fn advance_observed<S: OdeSystem>(
         &mut self,
         sys: &S,
@@ -268,9 +246,19 @@ impl Rk4 {
         max_wall_time: f64,
         observe: &mut dyn FnMut(f64, &[f64]),
     ) -> Result<u64, StepFailure> {
-        let n = sys.dim();
+        let limits = FixedLimits {
+            max_step,
+            max_substeps,
+            max_wall_time,
+        };
+        run_fixed(self, sys, t0, t1, y, limits, observe)
+    }
+}
+
+impl<S: OdeSystem> FixedMethod<S> for Rk4 {
+    fn begin(&mut self, sys: &S, _t0: f64, _y: &[f64]) {
         fit(
-            n,
+            sys.dim(),
             &mut [
                 &mut self.k1,
                 &mut self.k2,
@@ -280,52 +268,115 @@ impl Rk4 {
                 &mut self.start,
             ],
         );
-        let (steps, hs) = Self::plan(t0, t1, max_step, max_substeps)?;
-        let clock = deadline(max_wall_time);
-        for i in 0..steps {
-            let t = t0 + i as f64 * hs;
-            past_deadline(clock, i, 4 * i, hs).map_err(|cause| StepFailure {
-                last_good_time: t,
-                substeps_done: i,
-                cause,
-            })?;
-            let t_end = if i + 1 == steps {
-                t1
-            } else {
-                t0 + (i + 1) as f64 * hs
-            };
-            let h = t_end - t;
-            self.start[..n].copy_from_slice(&y[..n]);
-            sys.rhs(t, &y[..n], &mut self.k1[..n]);
-            for j in 0..n {
-                self.tmp[j] = y[j] + 0.5 * h * self.k1[j];
-            }
-            sys.rhs(t + 0.5 * h, &self.tmp[..n], &mut self.k2[..n]);
-            for j in 0..n {
-                self.tmp[j] = y[j] + 0.5 * h * self.k2[j];
-            }
-            sys.rhs(t + 0.5 * h, &self.tmp[..n], &mut self.k3[..n]);
-            for j in 0..n {
-                self.tmp[j] = y[j] + h * self.k3[j];
-            }
-            sys.rhs(t_end, &self.tmp[..n], &mut self.k4[..n]);
-            let mut finite = true;
-            for j in 0..n {
-                y[j] += h / 6.0 * (self.k1[j] + 2.0 * self.k2[j] + 2.0 * self.k3[j] + self.k4[j]);
-                finite &= y[j].is_finite();
-            }
-            if !finite {
-                y[..n].copy_from_slice(&self.start[..n]);
-                return Err(StepFailure {
-                    last_good_time: t,
-                    substeps_done: i,
-                    cause: FailureCause::NonFiniteState { h },
-                });
-            }
-            observe(t_end, &y[..n]);
-        }
-        Ok(steps)
     }
+
+    fn evaluations_in_call(&self, substeps: u64) -> u64 {
+        4 * substeps
+    }
+
+    /// One classical Runge-Kutta 4 substep (Hairer et al. I, II.1, Table 1.2); a non-finite
+    /// result rolls `y` back to the substep's start.
+    #[allow(clippy::needless_range_loop)] // stage arrays indexed together
+    fn substep(
+        &mut self,
+        sys: &S,
+        _i: u64,
+        t: f64,
+        t_end: f64,
+        y: &mut [f64],
+    ) -> Result<(), FailureCause> {
+        let n = sys.dim();
+        let h = t_end - t;
+        self.start[..n].copy_from_slice(&y[..n]);
+        sys.rhs(t, &y[..n], &mut self.k1[..n]);
+        for j in 0..n {
+            self.tmp[j] = y[j] + 0.5 * h * self.k1[j];
+        }
+        sys.rhs(t + 0.5 * h, &self.tmp[..n], &mut self.k2[..n]);
+        for j in 0..n {
+            self.tmp[j] = y[j] + 0.5 * h * self.k2[j];
+        }
+        sys.rhs(t + 0.5 * h, &self.tmp[..n], &mut self.k3[..n]);
+        for j in 0..n {
+            self.tmp[j] = y[j] + h * self.k3[j];
+        }
+        sys.rhs(t_end, &self.tmp[..n], &mut self.k4[..n]);
+        let mut finite = true;
+        for j in 0..n {
+            y[j] += h / 6.0 * (self.k1[j] + 2.0 * self.k2[j] + 2.0 * self.k3[j] + self.k4[j]);
+            finite &= y[j].is_finite();
+        }
+        if !finite {
+            y[..n].copy_from_slice(&self.start[..n]);
+            return Err(FailureCause::NonFiniteState { h });
+        }
+        self.evaluations += 4;
+        Ok(())
+    }
+}
+
+/// The limits of a fixed-step call: the longest substep [s], the substeps allowed, the
+/// wall-clock limit [s] (0: none).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct FixedLimits {
+    pub max_step: f64,
+    pub max_substeps: u64,
+    pub max_wall_time: f64,
+}
+
+/// One fixed-step method's substep; the loop around it is [`run_fixed`], written once.
+pub(crate) trait FixedMethod<S: OdeSystem> {
+    /// Sizes the scratch and prepares the call from (t0, y) (after the call was planned).
+    fn begin(&mut self, sys: &S, t0: f64, y: &[f64]);
+    /// Right-hand-side evaluations spent in this call after `substeps` substeps (for the
+    /// wall-clock limit's message).
+    fn evaluations_in_call(&self, substeps: u64) -> u64;
+    /// Substep `i` of the call, from (t, y) to `t_end` (its size t_end - t), into `y`; on
+    /// failure `y` is the substep's start.
+    fn substep(
+        &mut self,
+        sys: &S,
+        i: u64,
+        t: f64,
+        t_end: f64,
+        y: &mut [f64],
+    ) -> Result<(), FailureCause>;
+}
+
+/// The fixed-step loop of every fixed-step method: the call planned (refused before any
+/// work when it needs more than `max_substeps`), equal substeps whose ends are computed from
+/// t0 (not accumulated; the last one is t1 itself), the wall clock read every 64 substeps,
+/// `observe(t, y)` after every substep.
+pub(crate) fn run_fixed<S: OdeSystem, M: FixedMethod<S>>(
+    m: &mut M,
+    sys: &S,
+    t0: f64,
+    t1: f64,
+    y: &mut [f64],
+    limits: FixedLimits,
+    observe: &mut dyn FnMut(f64, &[f64]),
+) -> Result<u64, StepFailure> {
+    let n = sys.dim();
+    let (steps, hs) = Rk4::plan(t0, t1, limits.max_step, limits.max_substeps)?;
+    m.begin(sys, t0, y);
+    let clock = deadline(limits.max_wall_time);
+    for i in 0..steps {
+        let t = t0 + i as f64 * hs;
+        let fail = |cause| StepFailure {
+            last_good_time: t,
+            substeps_done: i,
+            cause,
+        };
+        past_deadline(clock, i, m.evaluations_in_call(i), hs).map_err(fail)?;
+        let t_end = if i + 1 == steps {
+            t1
+        } else {
+            t0 + (i + 1) as f64 * hs
+        };
+        m.substep(sys, i, t, t_end, y).map_err(fail)?;
+        observe(t_end, &y[..n]);
+    }
+    Ok(steps)
 }
 
 /// RK4's stability boundary on the negative real axis (2.785) and the imaginary axis
@@ -369,7 +420,7 @@ impl Rk4 {
             let w = self.k2[..n].iter().map(|v| v * v).sum::<f64>().sqrt();
             estimate = w / norm;
         }
-        self.extra_evaluations += 13;
+        self.evaluations += 13;
         if estimate.is_finite() {
             estimate
         } else {
@@ -378,9 +429,11 @@ impl Rk4 {
     }
 }
 
-/// What every integrator offers: advance a system from t0 to exactly t1, and the step
-/// control state that carries over between calls (part of a simulation's state; the scratch
-/// is not).
+/// What every integrator offers (RK4, DOPRI5, the adaptive ESDIRK methods, the fixed-step
+/// implicit profile): advance a system from t0 to exactly t1 under the per-call limits of
+/// [`Settings`], and the memory that carries over between calls (the step control, for the
+/// implicit methods the Jacobian too: part of a simulation's state; the scratch is not).
+/// [`crate::trajectory::Trajectory`] drives every plant through it.
 pub(crate) trait Integrator {
     /// Advances `y` from `t0` to exactly `t1`; returns the (sub)steps taken.
     /// `observe(t, y)` is called after every accepted step.
@@ -395,10 +448,48 @@ pub(crate) trait Integrator {
     ) -> Result<u64, StepFailure>
     where
         Self: Sized;
+    /// Advances `y` from `t0` towards `t1` and stops at the first event of `guard` (DOPRI5's
+    /// implementation says how it is located): (time reached, event, accepted steps). Only a
+    /// method with a continuous extension locates events; the plants that need it (the gear
+    /// pair) choose DOPRI5.
+    fn advance_to_event<S: OdeSystem + Nominal>(
+        &mut self,
+        _sys: &S,
+        _t0: f64,
+        _t1: f64,
+        _y: &mut [f64],
+        _settings: &Settings,
+        _guard: Guard<'_>,
+    ) -> Result<(f64, bool, u64), StepFailure>
+    where
+        Self: Sized,
+    {
+        unreachable!("event location needs a continuous extension (DOPRI5)")
+    }
     /// The step control state.
     fn control(&self) -> Control;
     /// Restores a step control state from [`Integrator::control`].
     fn set_control(&mut self, c: Control);
+    /// Jacobian evaluations and factorizations since the start (0 for explicit methods).
+    fn linear_algebra(&self) -> (u64, u64) {
+        (0, 0)
+    }
+    /// Appends what carries over between calls besides [`Control`] (none by default).
+    fn save_memory(&self, _out: &mut Vec<u8>) {}
+    /// Restores what [`Integrator::save_memory`] wrote.
+    fn load_memory(&mut self, _bytes: &mut &[u8]) -> Result<(), String> {
+        Ok(())
+    }
+    /// The current step size [s]: the proposal of the adaptive methods, the substep bound of
+    /// the fixed-step ones.
+    fn step_size(&self, _settings: &Settings) -> f64 {
+        self.control().step
+    }
+    /// A fixed-step implicit method's persistent Newton contraction rate at or above 1 (see
+    /// [`crate::trajectory::Trajectory::unconverged`]); 0 for the others.
+    fn unconverged(&self) -> f64 {
+        0.0
+    }
 }
 
 /// The step control state of an integrator.
@@ -471,13 +562,17 @@ impl Integrator for Rk4 {
             step: 0.0,
             last_error: 1e-4,
             counters: Counters {
-                rhs_evaluations: self.extra_evaluations,
+                rhs_evaluations: self.evaluations,
                 ..Counters::default()
             },
         }
     }
     fn set_control(&mut self, c: Control) {
-        self.extra_evaluations = c.counters.rhs_evaluations;
+        self.evaluations = c.counters.rhs_evaluations;
+    }
+    /// The substep bound.
+    fn step_size(&self, settings: &Settings) -> f64 {
+        settings.fixed_step
     }
 }
 
@@ -492,6 +587,30 @@ impl Integrator for Dopri5 {
         observe: &mut dyn FnMut(f64, &[f64]),
     ) -> Result<u64, StepFailure> {
         self.advance_observed(sys, t0, t1, y, settings.tolerance(), observe)
+    }
+    /// Advances `y` from `t0` towards `t1` like [`Integrator::advance_to`], but stops at an
+    /// event: the first time the switching function `guard(t, y)` turns negative (a surface
+    /// of a piecewise-smooth system; `guard` is positive, or taken as such, at t0). After each
+    /// accepted step whose end lies past the surface, the crossing is bracketed on the
+    /// step's continuous extension (Illinois regula falsi to rounding in t; Hairer et al.
+    /// II.6 on event location with dense output), and the state at the bracket's far end is
+    /// computed by a Dormand-Prince step from the step's start (5th order, not the 4th of the
+    /// extension): so `y` lies on the surface to the local error, on its far side. The
+    /// equations on the near side must be smooth a little past the surface (they are
+    /// evaluated there). Returns the time reached (t1 when no event came first), whether it
+    /// is an event, and the steps accepted. Crossings that enter and leave within one step are not seen: the step
+    /// is bounded by `settings.max_step`.
+    fn advance_to_event<S: OdeSystem + Nominal>(
+        &mut self,
+        sys: &S,
+        t0: f64,
+        t1: f64,
+        y: &mut [f64],
+        settings: &Settings,
+        guard: Guard<'_>,
+    ) -> Result<(f64, bool, u64), StepFailure> {
+        let tol = settings.tolerance();
+        run_adaptive(self, sys, t0, t1, y, tol, &mut |_, _| {}, Some(guard))
     }
     fn control(&self) -> Control {
         Control {
@@ -587,7 +706,7 @@ const E: [f64; 7] = [
 ];
 
 /// A switching function g(t, y) of a piecewise-smooth system: an event where it turns negative
-/// ([`Dopri5::advance_to_event`]).
+/// ([`Integrator::advance_to_event`]).
 pub(crate) type Guard<'a> = &'a dyn Fn(f64, &[f64]) -> f64;
 
 /// Coefficients of the continuous extension (dopri5's D1..D7, Hairer et al. II.6), D2 = 0.
@@ -619,6 +738,10 @@ pub(crate) struct Dopri5 {
     /// Error norm of the last accepted step (PI control). Part of the state.
     pub last_error: f64,
     pub counters: Counters,
+    /// Within a call: the error norm of the step tried last, and whether the step before
+    /// it was rejected (the PI control's memory of a rejection).
+    tried_error: f64,
+    rejected_last: bool,
 }
 
 impl Default for Dopri5 {
@@ -631,6 +754,8 @@ impl Default for Dopri5 {
             step: 0.0,
             last_error: 1e-4,
             counters: Counters::default(),
+            tried_error: 0.0,
+            rejected_last: false,
         }
     }
 }
@@ -870,8 +995,7 @@ impl Dopri5 {
         tol: Tolerance,
         observe: &mut dyn FnMut(f64, &[f64]),
     ) -> Result<u64, StepFailure> {
-        self.run(sys, t0, t1, y, tol, observe, None)
-            .map(|(_, _, accepted)| accepted)
+        run_adaptive(self, sys, t0, t1, y, tol, observe, None).map(|(_, _, accepted)| accepted)
     }
 
     /// Sizes the scratch to the system.
@@ -975,104 +1099,6 @@ impl Dopri5 {
         }
     }
 
-    /// Advances `y` from `t0` towards `t1` like [`Dopri5::advance_observed`], but stops at an
-    /// event: the first time the switching function `guard(t, y)` turns negative (a surface
-    /// of a piecewise-smooth system; `guard` is positive, or taken as such, at t0). After each
-    /// accepted step whose end lies past the surface, the crossing is bracketed on the
-    /// step's continuous extension (Illinois regula falsi to rounding in t; Hairer et al.
-    /// II.6 on event location with dense output), and the state at the bracket's far end is
-    /// computed by a Dormand-Prince step from the step's start (5th order, not the 4th of the
-    /// extension): so `y` lies on the surface to the local error, on its far side. The
-    /// equations on the near side must be smooth a little past the surface (they are
-    /// evaluated there). Returns the time reached (t1 when no event came first) and whether
-    /// it is an event. Crossings that enter and leave within one step are not seen: the step
-    /// is bounded by `tol.max_step`.
-    pub fn advance_to_event<S: OdeSystem + Nominal>(
-        &mut self,
-        sys: &S,
-        t0: f64,
-        t1: f64,
-        y: &mut [f64],
-        tol: Tolerance,
-        guard: &dyn Fn(f64, &[f64]) -> f64,
-    ) -> Result<(f64, bool), StepFailure> {
-        self.run(sys, t0, t1, y, tol, &mut |_, _| {}, Some(guard))
-            .map(|(t, event, _)| (t, event))
-    }
-
-    /// The step loop of both entries: from `t0` to `t1`, or to the first event of `guard`
-    /// (see [`Dopri5::advance_to_event`]); (time reached, event, accepted steps).
-    #[allow(clippy::too_many_arguments)] // the two entries' arguments, passed through
-    fn run<S: OdeSystem + Nominal>(
-        &mut self,
-        sys: &S,
-        t0: f64,
-        t1: f64,
-        y: &mut [f64],
-        tol: Tolerance,
-        observe: &mut dyn FnMut(f64, &[f64]),
-        guard: Option<Guard<'_>>,
-    ) -> Result<(f64, bool, u64), StepFailure> {
-        let n = sys.dim();
-        self.fit_scratch(n);
-        let rtol = tol.relative;
-        let mut t = t0;
-        let mut h = StepControl::first(self.step, t0, t1, tol.max_step);
-        let mut accepted = 0u64;
-        let mut fail_streak = 0u32;
-        let budget = Budget::new(&tol, self.counters);
-        // First same as last: stage 7 of an accepted step is stage 1 of the next. Each call
-        // starts afresh, so that the inputs held over it are used throughout.
-        sys.rhs(t, &y[..n], &mut self.k[0][..n]);
-        self.counters.rhs_evaluations += 1;
-        let mut rejected_last = false;
-        while t < t1 {
-            // The proposal (not a last step cut to end on t1) against the floor, the budget.
-            StepControl::above_floor(h, t, tol.min_step)
-                .and_then(|_| budget.check(&self.counters, h.min(tol.max_step)))
-                .map_err(|cause| StepFailure {
-                    last_good_time: t,
-                    substeps_done: accepted,
-                    cause,
-                })?;
-            let (hc, last) = StepControl::clip(h, t, t1, tol.max_step);
-            h = hc;
-            let en = self.attempt(sys, t, h, y, rtol);
-            if en > 1.0 {
-                rejected_last = true;
-                h = DOPRI5_CONTROL.reject(
-                    &mut self.counters,
-                    &mut fail_streak,
-                    h,
-                    en,
-                    !en.is_finite(),
-                    t,
-                    accepted,
-                    tol.min_step,
-                )?;
-                self.step = h;
-                continue;
-            }
-            let t_end = if last { t1 } else { t + h };
-            if let Some(guard) = guard {
-                if guard(t_end, &self.y_new[..n]) < 0.0 {
-                    let te = self.locate(sys, t, h, t_end, y, rtol, guard);
-                    y[..n].copy_from_slice(&self.y_new[..n]);
-                    self.accepted(h, en, false, rejected_last);
-                    return Ok((te, true, accepted + 1));
-                }
-            }
-            y[..n].copy_from_slice(&self.y_new[..n]);
-            t = t_end;
-            accepted += 1;
-            fail_streak = 0;
-            observe(t, &y[..n]);
-            h = self.accepted(h, en, last, rejected_last);
-            rejected_last = false;
-        }
-        Ok((t1, false, accepted))
-    }
-
     /// The time where `guard` turns negative within the step just tried from (t, y) with h
     /// (ending at `t_end`, where it is negative), and in `y_new` the state there: Illinois on
     /// G(theta) = guard(t + theta h, dense(theta)) with G(0) taken positive, then a step of
@@ -1121,6 +1147,192 @@ impl Dopri5 {
         }
         self.attempt(sys, t, b * h, y, rtol);
         t + b * h
+    }
+}
+
+/// What a tried step of an adaptive method came to.
+pub(crate) enum Tried {
+    /// The step passed: its state is [`AdaptiveMethod::reached`].
+    Passed,
+    /// The step was rejected: try again with this step size [s].
+    Retry(f64),
+}
+
+/// One adaptive method's step, its error test and its step-size control; the loop around it
+/// is [`run_adaptive`], written once for every adaptive method.
+pub(crate) trait AdaptiveMethod<S: OdeSystem + Nominal> {
+    /// Sizes the scratch and evaluates f(t0, y) (counted): the start of every call, so that
+    /// the inputs held over the call are used throughout.
+    fn begin(&mut self, sys: &S, t0: f64, y: &[f64]);
+    /// The counters since the start.
+    fn counters(&self) -> Counters;
+    /// The step proposed at the end of the last call (0: none yet).
+    fn proposal(&self) -> f64;
+    /// Tries the step h from (t, y): passed, rejected with the step to retry, or given up.
+    /// `streak` counts the rejections in a row, `accepted` the steps accepted in this call
+    /// (for a failure's report).
+    #[allow(clippy::too_many_arguments)] // the step's facts, passed as they are
+    fn try_step(
+        &mut self,
+        sys: &S,
+        t: f64,
+        h: f64,
+        y: &[f64],
+        tol: &Tolerance,
+        streak: &mut u32,
+        accepted: u64,
+    ) -> Result<Tried, StepFailure>;
+    /// The state at the end of the step that passed last.
+    fn reached(&self) -> &[f64];
+    /// Book-keeping of the passed step h (`last`: it ends the call): the next step to try.
+    fn accept(&mut self, h: f64, last: bool) -> f64;
+    /// Where `guard` turns negative within the step just passed from (t, y) with h (ending at
+    /// `t_end`, where it is negative); leaves in [`AdaptiveMethod::reached`] the state there.
+    /// Only a method with a continuous extension offers it (DOPRI5); [`run_adaptive`] calls it
+    /// only with a guard, which only the event entry of such a method passes.
+    #[allow(clippy::too_many_arguments)]
+    fn locate(
+        &mut self,
+        _sys: &S,
+        _t: f64,
+        _h: f64,
+        _t_end: f64,
+        _y: &[f64],
+        _rtol: f64,
+        _guard: Guard<'_>,
+    ) -> f64 {
+        unreachable!("event location needs a continuous extension (DOPRI5)")
+    }
+}
+
+/// The step loop of every adaptive method, from `t0` to `t1`, or to the first event of
+/// `guard` (see [`Integrator::advance_to_event`]): before each step the proposal against the
+/// floor and the call's budget (steps, wall clock), the step cut to end exactly on t1, the
+/// method's try, and after an accepted step `observe(t, y)`. Returns (time reached, event,
+/// accepted steps).
+#[allow(clippy::too_many_arguments)] // the entries' arguments, passed through
+pub(crate) fn run_adaptive<S: OdeSystem + Nominal, M: AdaptiveMethod<S>>(
+    m: &mut M,
+    sys: &S,
+    t0: f64,
+    t1: f64,
+    y: &mut [f64],
+    tol: Tolerance,
+    observe: &mut dyn FnMut(f64, &[f64]),
+    guard: Option<Guard<'_>>,
+) -> Result<(f64, bool, u64), StepFailure> {
+    let n = sys.dim();
+    let mut t = t0;
+    let mut h = StepControl::first(m.proposal(), t0, t1, tol.max_step);
+    let mut accepted = 0u64;
+    let mut streak = 0u32;
+    let budget = Budget::new(&tol, m.counters());
+    m.begin(sys, t0, y);
+    while t < t1 {
+        // The proposal (not a last step cut to end on t1) against the floor, the budget.
+        StepControl::above_floor(h, t, tol.min_step)
+            .and_then(|_| budget.check(&m.counters(), h.min(tol.max_step)))
+            .map_err(|cause| StepFailure {
+                last_good_time: t,
+                substeps_done: accepted,
+                cause,
+            })?;
+        let (hc, last) = StepControl::clip(h, t, t1, tol.max_step);
+        h = hc;
+        if let Tried::Retry(next) = m.try_step(sys, t, h, y, &tol, &mut streak, accepted)? {
+            h = next;
+            continue;
+        }
+        let t_end = if last { t1 } else { t + h };
+        if let Some(guard) = guard {
+            if guard(t_end, &m.reached()[..n]) < 0.0 {
+                let te = m.locate(sys, t, h, t_end, y, tol.relative, guard);
+                y[..n].copy_from_slice(&m.reached()[..n]);
+                m.accept(h, false);
+                return Ok((te, true, accepted + 1));
+            }
+        }
+        y[..n].copy_from_slice(&m.reached()[..n]);
+        t = t_end;
+        accepted += 1;
+        streak = 0;
+        observe(t, &y[..n]);
+        h = m.accept(h, last);
+    }
+    Ok((t1, false, accepted))
+}
+
+impl<S: OdeSystem + Nominal> AdaptiveMethod<S> for Dopri5 {
+    fn begin(&mut self, sys: &S, t0: f64, y: &[f64]) {
+        let n = sys.dim();
+        self.fit_scratch(n);
+        // First same as last: stage 7 of an accepted step is stage 1 of the next.
+        sys.rhs(t0, &y[..n], &mut self.k[0][..n]);
+        self.counters.rhs_evaluations += 1;
+        self.rejected_last = false;
+    }
+
+    fn counters(&self) -> Counters {
+        self.counters
+    }
+
+    fn proposal(&self) -> f64 {
+        self.step
+    }
+
+    fn try_step(
+        &mut self,
+        sys: &S,
+        t: f64,
+        h: f64,
+        y: &[f64],
+        tol: &Tolerance,
+        streak: &mut u32,
+        accepted: u64,
+    ) -> Result<Tried, StepFailure> {
+        let en = self.attempt(sys, t, h, y, tol.relative);
+        self.tried_error = en;
+        // Written as the error test fails, so that a NaN norm passes as it always has.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+        if !(en > 1.0) {
+            return Ok(Tried::Passed);
+        }
+        self.rejected_last = true;
+        let h = DOPRI5_CONTROL.reject(
+            &mut self.counters,
+            streak,
+            h,
+            en,
+            !en.is_finite(),
+            t,
+            accepted,
+            tol.min_step,
+        )?;
+        self.step = h;
+        Ok(Tried::Retry(h))
+    }
+
+    fn reached(&self) -> &[f64] {
+        &self.y_new
+    }
+
+    fn accept(&mut self, h: f64, last: bool) -> f64 {
+        let next = self.accepted(h, self.tried_error, last, self.rejected_last);
+        self.rejected_last = false;
+        next
+    }
+
+    fn locate(
+        &mut self,
+        sys: &S,
+        t: f64,
+        h: f64,
+        t_end: f64,
+        y: &[f64],
+        rtol: f64,
+        guard: Guard<'_>,
+    ) -> f64 {
+        Dopri5::locate(self, sys, t, h, t_end, y, rtol, guard)
     }
 }
 

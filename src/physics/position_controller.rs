@@ -34,8 +34,9 @@
 //! setpoint that changes while a move runs is queued: the running move finishes at its
 //! target, and the move to the newest setpoint starts when it ends.
 
-use crate::integrator::{Dopri5, FailureCause, Nominal, OdeSystem, StepFailure, Tolerance};
-use crate::trajectory::{take_f64, take_u64, take_u8};
+use crate::integrator::{FailureCause, Nominal, OdeSystem, Settings, StepFailure};
+use crate::simulation::Method;
+use crate::trajectory::{take_f64, take_u64, take_u8, Trajectory};
 use std::f64::consts::TAU;
 
 /// Which profile a move follows.
@@ -400,19 +401,16 @@ impl Parameters {
 pub struct Controller {
     /// Parameters (fixed over a run).
     pub params: Parameters,
-    /// Current time [s].
-    pub time: f64,
+    /// Time and the speed PI integrator [N m] (the state vector), with the integrator.
+    traj: Trajectory,
     /// Start time [s] (the sampling grid's origin).
     pub start_time: f64,
-    /// Speed PI integrator [N m].
-    pub integral: f64,
     /// Current (or last) move.
     pub plan: Move,
     /// Index of the next sample not taken yet (sampled mode).
     pub next_sample: u64,
     /// Outputs of the last sample taken (sampled mode).
     pub held: LoopOutput,
-    dopri: Dopri5,
 }
 
 /// The integrator's equation over a step with held inputs (continuous mode).
@@ -452,6 +450,17 @@ impl Nominal for Loop<'_> {
 const TOLERANCE: f64 = 1e-10;
 /// Work limit of one continuous step (integrator steps).
 const MAX_STEPS: u64 = 1_000_000;
+
+/// The continuous integrator's settings: [`TOLERANCE`], [`MAX_STEPS`], no largest step, no
+/// step floor but where the time rounds, no wall-clock limit.
+const SETTINGS: Settings = Settings {
+    relative_tolerance: TOLERANCE,
+    max_step: f64::INFINITY,
+    fixed_step: 0.0,
+    min_step: 0.0,
+    max_steps: MAX_STEPS,
+    max_wall_time: 0.0,
+};
 /// Work limit of one sampled step (samples).
 const MAX_SAMPLES: u64 = 10_000_000;
 
@@ -459,28 +468,38 @@ impl Controller {
     /// At rest at the fed-back position of `inp`, integrator 0, at `start_time`.
     pub fn new(params: Parameters, start_time: f64, inp: &Inputs) -> Controller {
         let x = params.feedback(inp);
+        let mut traj = Trajectory::new(1, Method::Dopri5, SETTINGS);
+        traj.restart(start_time);
         Controller {
             params,
-            time: start_time,
+            traj,
             start_time,
-            integral: 0.0,
             plan: Move::rest(x, start_time),
             next_sample: 0,
             held: LoopOutput::default(),
-            dopri: Dopri5::default(),
         }
+    }
+
+    /// Current time [s].
+    pub fn time(&self) -> f64 {
+        self.traj.time()
+    }
+
+    /// Speed PI integrator [N m].
+    pub fn integral(&self) -> f64 {
+        self.traj.state()[0]
     }
 
     /// The move at the current time with setpoint `setpoint`: the current one while it runs
     /// or when the setpoint is its target, else a new one from its target, starting now.
     pub fn move_for(&self, setpoint: f64) -> Move {
-        if self.time >= self.plan.end_time() && setpoint != self.plan.to {
+        if self.time() >= self.plan.end_time() && setpoint != self.plan.to {
             Move::plan(
                 self.params.profile,
                 &self.params.limits,
                 self.plan.to,
                 setpoint,
-                self.time,
+                self.time(),
             )
         } else {
             self.plan
@@ -494,13 +513,13 @@ impl Controller {
 
     /// A sample within this of a time is at that time [s].
     fn sample_tolerance(&self) -> f64 {
-        1e-9 * self.params.sampling_period.max(self.time.abs() * 1e-6)
+        1e-9 * self.params.sampling_period.max(self.time().abs() * 1e-6)
     }
 
     /// Whether a sample not taken yet falls on the current time (sampled mode).
     pub fn sample_pending(&self) -> bool {
         self.params.sampling_period > 0.0
-            && (self.sample_time(self.next_sample) - self.time).abs() <= self.sample_tolerance()
+            && (self.sample_time(self.next_sample) - self.time()).abs() <= self.sample_tolerance()
     }
 
     /// The references and the loop outputs at the current time with inputs `inp`, without
@@ -508,9 +527,9 @@ impl Controller {
     /// sample at this instant if one is due, else the held outputs.
     pub fn outputs(&self, inp: &Inputs) -> (Reference, LoopOutput, Move) {
         let m = self.move_for(inp.setpoint);
-        let r = m.at(self.time);
+        let r = m.at(self.time());
         let o = if self.params.sampling_period == 0.0 || self.sample_pending() {
-            self.params.law(&r, inp, self.integral)
+            self.params.law(&r, inp, self.integral())
         } else {
             self.held
         };
@@ -520,7 +539,7 @@ impl Controller {
     /// Advances to `t_end` with the inputs `inp` held. On failure (continuous mode only: the
     /// integrator gave up) the state is that at the failure's last good time.
     pub fn step(&mut self, inp: &Inputs, t_end: f64) -> Result<(), StepFailure> {
-        let t = self.time;
+        let t = self.time();
         self.plan = self.move_for(inp.setpoint);
         // A setpoint that differs from a running move's target: queued after it.
         let next = (inp.setpoint != self.plan.to).then(|| {
@@ -559,8 +578,11 @@ impl Controller {
                 if tk >= t_end - tol {
                     break;
                 }
-                let o = self.params.law(&sys.reference(tk), inp, self.integral);
-                self.integral += self.params.sampling_period * self.params.integral_rate(&o);
+                let o = self
+                    .params
+                    .law(&sys.reference(tk), inp, self.traj.state()[0]);
+                self.traj.state_mut()[0] +=
+                    self.params.sampling_period * self.params.integral_rate(&o);
                 self.held = o;
                 self.next_sample += 1;
             }
@@ -573,39 +595,13 @@ impl Controller {
             }
             cuts.sort_by(f64::total_cmp);
             cuts.push(t_end);
-            let tol = Tolerance {
-                relative: TOLERANCE,
-                max_step: f64::INFINITY,
-                min_step: 0.0,
-                max_steps: MAX_STEPS,
-                max_wall_time: 0.0,
-            };
-            let mut y = [self.integral];
-            let mut t0 = t;
+            // DOPRI5 accepts no step with a non-finite value (its error norm is infinite
+            // then): the integrator stays finite, or the call fails with the last good state.
             for &t1 in &cuts {
-                if t1 <= t0 {
-                    continue;
-                }
-                if let Err(f) =
-                    self.dopri
-                        .advance_observed(&sys, t0, t1, &mut y, tol, &mut |_, _| {})
-                {
-                    self.integral = y[0];
-                    self.time = f.last_good_time;
-                    return Err(f);
-                }
-                t0 = t1;
+                self.traj.advance(&sys, t1, &mut |_, _| {})?;
             }
-            if !y[0].is_finite() {
-                return Err(StepFailure {
-                    last_good_time: t,
-                    substeps_done: 0,
-                    cause: FailureCause::NonFiniteState { h: t_end - t },
-                });
-            }
-            self.integral = y[0];
         }
-        self.time = t_end;
+        self.traj.jump_to(t_end);
         if let Some(n) = next {
             if t_end >= n.start_time {
                 self.plan = n;
@@ -614,14 +610,13 @@ impl Controller {
         Ok(())
     }
 
-    /// Appends the state (time, start time, integrator, the move, the sampling state, the
-    /// integrator's step control).
+    /// Appends the state (the trajectory: time, integrator and the step control; the start
+    /// time, the move, the sampling state).
     pub fn save(&self, out: &mut Vec<u8>) {
+        self.traj.save(out);
         let h = &self.held;
         for x in [
-            self.time,
             self.start_time,
-            self.integral,
             self.plan.start_time,
             self.plan.from,
             self.plan.to,
@@ -630,27 +625,23 @@ impl Controller {
             h.speed_error,
             h.torque_unlimited,
             h.torque_command,
-            self.dopri.step,
-            self.dopri.last_error,
         ] {
             out.extend_from_slice(&x.to_bits().to_le_bytes());
         }
         out.push(h.saturated as u8);
         out.extend_from_slice(&self.next_sample.to_le_bytes());
-        let c = self.dopri.counters;
-        for n in [c.accepted, c.rejected, c.rhs_evaluations] {
-            out.extend_from_slice(&n.to_le_bytes());
-        }
     }
 
     /// A state written by [`Controller::save`], with the run's parameters (the move is
     /// planned again from its ends: the same arithmetic, the same bits).
     pub fn load(params: Parameters, bytes: &mut &[u8]) -> Result<Controller, String> {
-        let mut v = [0.0; 13];
+        let mut traj = Trajectory::new(1, Method::Dopri5, SETTINGS);
+        traj.load(bytes)?;
+        let mut v = [0.0; 9];
         for x in v.iter_mut() {
             *x = take_f64(bytes)?;
         }
-        if !v.iter().all(|x| x.is_finite()) || v[11] < 0.0 {
+        if !v.iter().all(|x| x.is_finite()) {
             return Err("controller state holds invalid values".into());
         }
         let saturated = match take_u8(bytes)? {
@@ -659,20 +650,7 @@ impl Controller {
             b => return Err(format!("bad saturation flag {b}")),
         };
         let next_sample = take_u64(bytes)?;
-        let mut n = [0u64; 3];
-        for k in n.iter_mut() {
-            *k = take_u64(bytes)?;
-        }
-        let [time, start_time, integral, m_start, from, to, te, sc, se, tu, tc, step, last_error] =
-            v;
-        let mut dopri = Dopri5::default();
-        dopri.step = step;
-        dopri.last_error = last_error;
-        dopri.counters = crate::integrator::Counters {
-            accepted: n[0],
-            rejected: n[1],
-            rhs_evaluations: n[2],
-        };
+        let [start_time, m_start, from, to, te, sc, se, tu, tc] = v;
         let plan = if from == to {
             Move::rest(to, m_start)
         } else {
@@ -680,9 +658,8 @@ impl Controller {
         };
         Ok(Controller {
             params,
-            time,
+            traj,
             start_time,
-            integral,
             plan,
             next_sample,
             held: LoopOutput {
@@ -693,13 +670,12 @@ impl Controller {
                 torque_command: tc,
                 saturated,
             },
-            dopri,
         })
     }
 
     /// Counters of the continuous integrator.
     pub fn counters(&self) -> crate::integrator::Counters {
-        self.dopri.counters
+        self.traj.counters().0
     }
 }
 
@@ -954,7 +930,7 @@ mod tests {
         let n = (t_end / h).round() as usize;
         for i in 1..=n {
             c.step(&inp, i as f64 * h).unwrap();
-            out.push((c.time, c.outputs(&inp).1, c.integral));
+            out.push((c.time(), c.outputs(&inp).1, c.integral()));
         }
         out
     }
@@ -1088,7 +1064,7 @@ mod tests {
             ..Inputs::default()
         };
         let ki = p.kp / p.integral_time;
-        let t_rev = (c.integral - p.kp * 10.0) / (ki * 10.0);
+        let t_rev = (c.integral() - p.kp * 10.0) / (ki * 10.0);
         close(t_rev, 0.0298, 1e-4, "reversal time by hand");
         let mut reversed = None;
         for k in 1..=40 {
@@ -1096,7 +1072,7 @@ mod tests {
             c.step(&rec, t).unwrap();
             let o = c.outputs(&rec).1;
             if t - 0.1 < t_rev {
-                assert!(!o.saturated, "{o:?} at {t}, integral {}", c.integral);
+                assert!(!o.saturated, "{o:?} at {t}, integral {}", c.integral());
             }
             if reversed.is_none() && o.torque_command < 0.0 {
                 reversed = Some(t - 0.1);
@@ -1158,7 +1134,7 @@ mod tests {
             last, u,
             "held torque against the recurrence at the last sample"
         );
-        close(c.integral, i, 0.0, "integral after the last sample");
+        close(c.integral(), i, 0.0, "integral after the last sample");
     }
 
     #[test]
@@ -1176,7 +1152,7 @@ mod tests {
                 ..
             }
         ));
-        assert_eq!((c.time, c.next_sample, c.integral), (0.0, 0, 0.0));
+        assert_eq!((c.time(), c.next_sample, c.integral()), (0.0, 0, 0.0));
         c.step(&Inputs::default(), 1e-3).unwrap();
         assert_eq!(c.next_sample, 1000);
     }

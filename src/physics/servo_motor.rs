@@ -62,8 +62,9 @@
 //! One call of [`ServoMotorSim::step`]: inputs held, Dormand-Prince 5(4) with error control
 //! from the current time to exactly `t_end` ([`crate::integrator`]).
 
-use crate::integrator::{Counters, Dopri5, Nominal, OdeSystem, StepFailure, Tolerance};
-use crate::trajectory::{take_f64, take_u64, take_u8};
+use crate::integrator::{Counters, Nominal, OdeSystem, StepFailure};
+use crate::simulation::Method;
+use crate::trajectory::{take_f64, take_u8, Trajectory};
 
 /// The motor shaft's causality and the parameters of its mechanical part.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -240,6 +241,21 @@ pub struct Settings {
     pub max_steps: u64,
     /// Wall-clock limit per call [s] (0: none).
     pub max_wall_time: f64,
+}
+
+impl Settings {
+    /// The integrator's settings: no largest step, no step floor but where the time rounds,
+    /// at least one step per call.
+    fn integrator(&self) -> crate::integrator::Settings {
+        crate::integrator::Settings {
+            relative_tolerance: self.relative_tolerance,
+            max_step: f64::INFINITY,
+            fixed_step: 0.0,
+            min_step: 0.0,
+            max_steps: self.max_steps.max(1),
+            max_wall_time: self.max_wall_time,
+        }
+    }
 }
 
 impl Default for Settings {
@@ -453,9 +469,8 @@ impl Nominal for Equations<'_> {
 /// The motor's state and its integrator.
 #[derive(Clone, Debug)]
 pub struct ServoMotorSim {
-    /// Time [s].
-    pub time: f64,
-    y: [f64; DIM],
+    /// Time and state vector, with the integrator.
+    traj: Trajectory,
     /// Mechanics the state was built for (its code must match at every call).
     mechanics: u8,
     /// The inputs of the last call (or of the start).
@@ -466,7 +481,6 @@ pub struct ServoMotorSim {
     held_time: f64,
     /// Stored energy at the start [J].
     pub stored_at_start: f64,
-    dopri: Dopri5,
 }
 
 impl ServoMotorSim {
@@ -479,15 +493,16 @@ impl ServoMotorSim {
             y[TH] = u.angle;
             y[OM] = u.speed;
         }
+        let mut traj = Trajectory::new(DIM, Method::Dopri5, Settings::default().integrator());
+        traj.restart(t0);
+        traj.state_mut().copy_from_slice(&y);
         let mut s = ServoMotorSim {
-            time: t0,
-            y,
+            traj,
             mechanics: p.mechanics.code(),
             held: *u,
             held_angle: u.angle,
             held_time: t0,
             stored_at_start: 0.0,
-            dopri: Dopri5::default(),
         };
         s.stored_at_start = s.outputs(p, u).stored_energy;
         s
@@ -495,7 +510,12 @@ impl ServoMotorSim {
 
     /// Integrator counters since the start.
     pub fn counters(&self) -> Counters {
-        self.dopri.counters
+        self.traj.counters().0
+    }
+
+    /// Time [s].
+    pub fn time(&self) -> f64 {
+        self.traj.time()
     }
 
     /// The input angle the motor assumes now: the held one advanced with the held speed when
@@ -504,7 +524,7 @@ impl ServoMotorSim {
         if u.angle.to_bits() == self.held.angle.to_bits()
             && u.speed.to_bits() == self.held.speed.to_bits()
         {
-            self.held_angle + self.held.speed * (self.time - self.held_time)
+            self.held_angle + self.held.speed * (self.time() - self.held_time)
         } else {
             u.angle
         }
@@ -512,7 +532,7 @@ impl ServoMotorSim {
 
     /// The motor's quantities now, with the inputs `u`.
     pub fn outputs(&self, p: &Parameters, u: &Inputs) -> Snapshot {
-        evaluate(p, u, self.angle_in(u), &self.y)
+        evaluate(p, u, self.angle_in(u), &self.traj.state())
     }
 
     /// Energy integrals since the start with the inputs `u`: (electrical, copper, friction,
@@ -520,10 +540,10 @@ impl ServoMotorSim {
     /// coupling), which the next call books, so the balance holds whenever it is read.
     pub fn energies(&self, p: &Parameters, u: &Inputs) -> (f64, f64, f64, f64) {
         (
-            self.y[EEL],
-            self.y[ECU],
-            self.y[EFR],
-            self.y[EME] + self.angle_jump_work(p, u),
+            self.traj.state()[EEL],
+            self.traj.state()[ECU],
+            self.traj.state()[EFR],
+            self.traj.state()[EME] + self.angle_jump_work(p, u),
         )
     }
 
@@ -532,8 +552,11 @@ impl ServoMotorSim {
     fn angle_jump_work(&self, p: &Parameters, u: &Inputs) -> f64 {
         match p.mechanics {
             Mechanics::Compliant { stiffness, .. } => {
-                let assumed = self.held_angle + self.held.speed * (self.time - self.held_time);
-                let (a, b) = (self.y[TH] - assumed, self.y[TH] - self.angle_in(u));
+                let assumed = self.held_angle + self.held.speed * (self.time() - self.held_time);
+                let (a, b) = (
+                    self.traj.state()[TH] - assumed,
+                    self.traj.state()[TH] - self.angle_in(u),
+                );
                 0.5 * stiffness * (a * a - b * b)
             }
             _ => 0.0,
@@ -562,52 +585,29 @@ impl ServoMotorSim {
         let angle_new = self.angle_in(u);
         // The spring's far end jumps from the angle assumed to the new input: the work of
         // that jump (the spring energy it frees) is delivered through the shaft.
-        self.y[EME] += self.angle_jump_work(p, u);
+        self.traj.state_mut()[EME] += self.angle_jump_work(p, u);
         self.held = *u;
         self.held_angle = angle_new;
-        self.held_time = self.time;
-        if t_end <= self.time {
+        self.held_time = self.time();
+        if t_end <= self.time() {
             return Ok(());
         }
         let sys = Equations {
             p,
             u,
             angle0: angle_new,
-            t0: self.time,
+            t0: self.time(),
         };
-        let tol = Tolerance {
-            relative: s.relative_tolerance,
-            max_step: f64::INFINITY,
-            min_step: 0.0,
-            max_steps: s.max_steps.max(1),
-            max_wall_time: s.max_wall_time,
-        };
-        let n = sys.dim();
-        let mut y = self.y;
-        let r =
-            self.dopri
-                .advance_observed(&sys, self.time, t_end, &mut y[..n], tol, &mut |_, _| {});
-        self.y = y;
-        match r {
-            Ok(_) => {
-                // The end time is assigned, not accumulated.
-                self.time = t_end;
-                Ok(())
-            }
-            Err(e) => {
-                self.time = e.last_good_time;
-                Err(e)
-            }
-        }
+        self.traj.set_settings(s.integrator());
+        self.traj.advance(&sys, t_end, &mut |_, _| {}).map(|_| ())
     }
 
     /// Appends the state (time, state vector, held inputs, the integrator's step control).
     pub fn save(&self, out: &mut Vec<u8>) {
         out.push(self.mechanics);
-        let d = &self.dopri;
+        self.traj.save(out);
         let h = &self.held;
-        let reals = self.y.iter().copied().chain([
-            self.time,
+        for x in [
             h.torque_command,
             h.current_command,
             h.speed,
@@ -616,15 +616,8 @@ impl ServoMotorSim {
             self.held_angle,
             self.held_time,
             self.stored_at_start,
-            d.step,
-            d.last_error,
-        ]);
-        for x in reals {
+        ] {
             out.extend_from_slice(&x.to_bits().to_le_bytes());
-        }
-        let c = d.counters;
-        for n in [c.accepted, c.rejected, c.rhs_evaluations] {
-            out.extend_from_slice(&n.to_le_bytes());
         }
     }
 
@@ -634,43 +627,28 @@ impl ServoMotorSim {
         if mechanics > 2 {
             return Err(format!("bad servo motor causality code {mechanics}"));
         }
-        let mut v = [0.0; DIM + 11];
-        for x in v.iter_mut() {
+        let mut traj = Trajectory::new(DIM, Method::Dopri5, Settings::default().integrator());
+        traj.load(bytes)?;
+        let mut r = [0.0; 8];
+        for x in r.iter_mut() {
             *x = take_f64(bytes)?;
         }
-        if !v.iter().all(|x| x.is_finite()) || v[DIM + 9] < 0.0 {
+        if !r.iter().all(|x| x.is_finite()) {
             return Err("servo motor state holds invalid values".into());
         }
-        let mut n = [0u64; 3];
-        for k in n.iter_mut() {
-            *k = take_u64(bytes)?;
-        }
-        let mut y = [0.0; DIM];
-        y.copy_from_slice(&v[..DIM]);
-        let r = &v[DIM..];
-        let mut dopri = Dopri5::default();
-        dopri.step = r[9];
-        dopri.last_error = r[10];
-        dopri.counters = Counters {
-            accepted: n[0],
-            rejected: n[1],
-            rhs_evaluations: n[2],
-        };
         Ok(ServoMotorSim {
-            time: r[0],
-            y,
+            traj,
             mechanics,
             held: Inputs {
-                torque_command: r[1],
-                current_command: r[2],
-                speed: r[3],
-                angle: r[4],
-                load_torque: r[5],
+                torque_command: r[0],
+                current_command: r[1],
+                speed: r[2],
+                angle: r[3],
+                load_torque: r[4],
             },
-            held_angle: r[6],
-            held_time: r[7],
-            stored_at_start: r[8],
-            dopri,
+            held_angle: r[5],
+            held_time: r[6],
+            stored_at_start: r[7],
         })
     }
 }
@@ -684,7 +662,7 @@ mod tests {
             relative_tolerance: 1e-10,
             ..Settings::default()
         };
-        let t0 = sim.time;
+        let t0 = sim.time();
         let n = ((t_end - t0) / dt).round() as usize;
         for k in 1..=n {
             sim.step(p, &s, u, t0 + k as f64 * dt).unwrap();
@@ -836,8 +814,16 @@ mod tests {
                     let w_e = 4.0 * 330.0;
                     let ff_d = w_e * 6e-3 * o.current_q.abs();
                     let ff_q = w_e * (6e-3 * o.current_d.abs() + p.flux_linkage());
-                    assert!(sim.y[XD].abs() <= v_max + ff_d, "{}", sim.y[XD]);
-                    assert!(sim.y[XQ].abs() <= v_max + ff_q, "{}", sim.y[XQ]);
+                    assert!(
+                        sim.traj.state()[XD].abs() <= v_max + ff_d,
+                        "{}",
+                        sim.traj.state()[XD]
+                    );
+                    assert!(
+                        sim.traj.state()[XQ].abs() <= v_max + ff_q,
+                        "{}",
+                        sim.traj.state()[XQ]
+                    );
                 }
             }
             assert!(saturated > 150, "{saturated}");
@@ -1011,9 +997,14 @@ mod tests {
         for s in [&mut sim, &mut copy] {
             run(s, &p, &u, 0.02, 1e-4);
         }
-        assert_eq!(sim.y.map(f64::to_bits), copy.y.map(f64::to_bits));
+        assert!(sim
+            .traj
+            .state()
+            .iter()
+            .zip(copy.traj.state())
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
         assert_eq!(sim.counters(), copy.counters());
-        assert_eq!(sim.time.to_bits(), copy.time.to_bits());
+        assert_eq!(sim.time().to_bits(), copy.time().to_bits());
         for cut in 0..bytes.len() {
             assert!(ServoMotorSim::load(&mut &bytes[..cut]).is_err(), "{cut}");
         }

@@ -3,13 +3,10 @@
 //! the chosen [`Method`], counts the steps, and saves and restores all of it (the solver's
 //! step control included, its scratch not).
 
-use crate::implicit::{Esdirk, Tableau};
-use crate::integrator::{Control, Counters, Dopri5, Integrator, Nominal, OdeSystem, Rk4};
-use crate::integrator::{Settings, StepFailure};
+use crate::implicit::{Esdirk, FixedImplicit, Tableau};
+use crate::integrator::{Control, Counters, Dopri5, FailureCause, Integrator, Nominal};
+use crate::integrator::{OdeSystem, Rk4, Settings, StepFailure};
 use crate::simulation::Method;
-
-/// Newton iterations per stage of the fixed-step implicit profile.
-pub const FIXED_NEWTON_ITERATIONS: u32 = 2;
 
 /// The chosen integrator, whose step control state is part of the simulation state.
 #[derive(Clone, Debug)]
@@ -19,7 +16,19 @@ enum Solver {
     /// Adaptive ESDIRK.
     Implicit(Esdirk),
     /// Fixed-step ESDIRK with a fixed Newton count.
-    ImplicitFixed(Esdirk),
+    ImplicitFixed(FixedImplicit),
+}
+
+/// `$body` with `$s` bound to the chosen integrator, whichever it is.
+macro_rules! each {
+    ($solver:expr, $s:ident => $body:expr) => {
+        match $solver {
+            Solver::Dopri5($s) => $body,
+            Solver::Rk4($s) => $body,
+            Solver::Implicit($s) => $body,
+            Solver::ImplicitFixed($s) => $body,
+        }
+    };
 }
 
 impl Solver {
@@ -30,61 +39,24 @@ impl Solver {
             Method::TrBdf2 => Solver::Implicit(Esdirk::new(Tableau::TrBdf2)),
             Method::Esdirk3 => Solver::Implicit(Esdirk::new(Tableau::Esdirk3)),
             Method::Esdirk4 => Solver::Implicit(Esdirk::new(Tableau::Esdirk4)),
-            Method::ImplicitFixed => Solver::ImplicitFixed(Esdirk::new(Tableau::TrBdf2)),
+            Method::ImplicitFixed => Solver::ImplicitFixed(FixedImplicit::default()),
         }
     }
+}
 
-    fn advance<S: OdeSystem + Nominal>(
-        &mut self,
-        sys: &S,
-        t0: f64,
-        t1: f64,
-        y: &mut [f64],
-        settings: &Settings,
-        observe: &mut dyn FnMut(f64, &[f64]),
-    ) -> Result<u64, StepFailure> {
-        match self {
-            Solver::Dopri5(s) => s.advance_to(sys, t0, t1, y, settings, observe),
-            Solver::Rk4(s) => s.advance_to(sys, t0, t1, y, settings, observe),
-            Solver::Implicit(s) => {
-                s.advance_observed(sys, t0, t1, y, settings.tolerance(), observe)
-            }
-            Solver::ImplicitFixed(s) => s.fixed(
-                sys,
-                t0,
-                t1,
-                y,
-                settings.fixed_step,
-                FIXED_NEWTON_ITERATIONS,
-                settings.max_steps,
-                observe,
-            ),
-        }
-    }
-
-    fn control(&self) -> Control {
-        match self {
-            Solver::Dopri5(s) => s.control(),
-            Solver::Rk4(s) => s.control(),
-            Solver::Implicit(s) | Solver::ImplicitFixed(s) => s.control(),
-        }
-    }
-
-    fn set_control(&mut self, c: Control) {
-        match self {
-            Solver::Dopri5(s) => s.set_control(c),
-            Solver::Rk4(s) => s.set_control(c),
-            Solver::Implicit(s) | Solver::ImplicitFixed(s) => s.set_control(c),
-        }
-    }
-
-    /// Jacobian evaluations and factorizations (0 for the explicit methods).
-    fn linear_algebra(&self) -> (u64, u64) {
-        match self {
-            Solver::Implicit(s) | Solver::ImplicitFixed(s) => (s.jacobians, s.factorizations),
-            _ => (0, 0),
-        }
-    }
+/// A piecewise-smooth plant: smooth equations between events, a switch of its discrete
+/// state at each ([`Trajectory::advance_switched`]; the gear pair's contact states).
+pub(crate) trait Switched {
+    /// The equations of the current segment (fixed by the discrete state).
+    type Segment<'a>: OdeSystem + Nominal
+    where
+        Self: 'a;
+    /// The current segment's equations.
+    fn segment(&self) -> Self::Segment<'_>;
+    /// Switching function of the current segment: positive while it holds.
+    fn guard(&self, t: f64, y: &[f64]) -> f64;
+    /// The discrete state entered at an event at (t, y).
+    fn switch(&mut self, t: f64, y: &[f64]);
 }
 
 /// The state of a plant over time, with its solver.
@@ -164,10 +136,8 @@ impl Trajectory {
             let h = span / Rk4::substeps(span, settings.fixed_step) as f64;
             self.stability = h * fastest;
         }
-        match self
-            .solver
-            .advance(sys, self.time, t_end, &mut self.y, &settings, observe)
-        {
+        let (t0, y) = (self.time, &mut self.y);
+        match each!(&mut self.solver, s => s.advance_to(sys, t0, t_end, y, &settings, observe)) {
             Ok(n) => {
                 self.steps += n;
                 self.time = t_end;
@@ -182,23 +152,82 @@ impl Trajectory {
     }
 
     /// Steps taken since the start (RK4: substeps), rejected steps and right-hand-side
-    /// evaluations, and the current step size [s].
+    /// evaluations, and the current step size [s] (the fixed-step methods: the substep bound).
     pub fn counters(&self) -> (Counters, f64) {
-        let (mut c, h) = match &self.solver {
-            // RK4: four evaluations per substep, the substep bound.
-            Solver::Rk4(s) => (
-                Counters {
-                    accepted: self.steps,
-                    rejected: 0,
-                    rhs_evaluations: 4 * self.steps + s.extra_evaluations,
-                },
-                self.settings.fixed_step,
-            ),
-            Solver::ImplicitFixed(s) => (s.counters, self.settings.fixed_step),
-            s => (s.control().counters, s.control().step),
-        };
+        let mut c = each!(&self.solver, s => s.control()).counters;
         c.accepted = self.steps;
-        (c, h)
+        (c, each!(&self.solver, s => s.step_size(&self.settings)))
+    }
+
+    /// Advances a piecewise-smooth plant from the current time to exactly `t_end`: segment by
+    /// segment, each integrated until its guard turns negative (the event located on the
+    /// step's continuous extension, DOPRI5 only), where the plant switches and the next
+    /// segment starts. The work limit [`Settings::max_steps`] counts the steps (accepted plus
+    /// rejected) and the events of the whole call. Returns the events located. On failure the
+    /// state is the last good one and the time is where it was reached.
+    pub(crate) fn advance_switched<P: Switched>(
+        &mut self,
+        plant: &mut P,
+        t_end: f64,
+    ) -> Result<u64, StepFailure> {
+        let settings = self.settings;
+        let steps = |s: &Solver| {
+            let c = each!(s, s => s.control()).counters;
+            c.accepted + c.rejected
+        };
+        let steps_at_start = steps(&self.solver);
+        let mut events = 0u64;
+        while self.time < t_end {
+            let used = steps(&self.solver) - steps_at_start + events;
+            let limited = Settings {
+                max_steps: settings.max_steps.saturating_sub(used).max(1),
+                ..settings
+            };
+            let (t0, y) = (self.time, &mut self.y);
+            let result = {
+                let seg = plant.segment();
+                let guard = |t: f64, y: &[f64]| plant.guard(t, y);
+                each!(&mut self.solver, s => Integrator::advance_to_event(s, &seg, t0, t_end, y, &limited, &guard))
+            };
+            match result {
+                Ok((reached, event, n)) => {
+                    self.steps += n;
+                    self.time = reached;
+                    if event {
+                        plant.switch(reached, &self.y);
+                        events += 1;
+                        if used >= settings.max_steps {
+                            return Err(StepFailure {
+                                last_good_time: reached,
+                                substeps_done: 0,
+                                cause: FailureCause::WorkLimit {
+                                    steps: used,
+                                    rhs_evaluations: 0,
+                                    limit: settings.max_steps,
+                                    h: 0.0,
+                                },
+                            });
+                        }
+                    }
+                }
+                Err(e) => {
+                    self.steps += e.substeps_done;
+                    self.time = e.last_good_time;
+                    return Err(e);
+                }
+            }
+        }
+        // The end time is assigned, not accumulated.
+        self.time = t_end;
+        Ok(events)
+    }
+
+    /// Moves the time to `t` without integrating, for a plant whose state changes only at
+    /// samples (the sampled position controller); time only moves forward.
+    pub fn jump_to(&mut self, t: f64) {
+        if t > self.time {
+            self.time = t;
+        }
     }
 
     /// Appends the trajectory: dimension, state, time, steps, the solver's step control.
@@ -208,7 +237,7 @@ impl Trajectory {
             out.extend_from_slice(&x.to_bits().to_le_bytes());
         }
         out.extend_from_slice(&self.steps.to_le_bytes());
-        let c = self.solver.control();
+        let c = each!(&self.solver, s => s.control());
         for x in [c.step, c.last_error] {
             out.extend_from_slice(&x.to_bits().to_le_bytes());
         }
@@ -219,9 +248,7 @@ impl Trajectory {
         ] {
             out.extend_from_slice(&x.to_le_bytes());
         }
-        if let Solver::Implicit(s) | Solver::ImplicitFixed(s) = &self.solver {
-            s.save(out);
-        }
+        each!(&self.solver, s => s.save_memory(out));
     }
 
     /// RK4: h |lambda| of the fastest mode at the start of the last call, against
@@ -234,15 +261,12 @@ impl Trajectory {
     /// in the last call, if it was at least 1 in the call before too (persistent: the fixed
     /// count does not converge), else 0; 0 for the other methods.
     pub fn unconverged(&self) -> f64 {
-        match &self.solver {
-            Solver::ImplicitFixed(s) if s.previous_unconverged >= 1.0 => s.unconverged,
-            _ => 0.0,
-        }
+        each!(&self.solver, s => s.unconverged())
     }
 
     /// Jacobian evaluations and factorizations of the implicit methods since the start.
     pub fn linear_algebra(&self) -> (u64, u64) {
-        self.solver.linear_algebra()
+        each!(&self.solver, s => s.linear_algebra())
     }
 
     /// Restores what [`Trajectory::save`] wrote for a plant of the same dimension; on error
@@ -277,14 +301,13 @@ impl Trajectory {
             rhs_evaluations: take_u64(bytes)?,
         };
         let mut solver = self.solver.clone();
-        solver.set_control(Control {
+        let control = Control {
             step,
             last_error,
             counters,
-        });
-        if let Solver::Implicit(s) | Solver::ImplicitFixed(s) = &mut solver {
-            s.load(bytes)?;
-        }
+        };
+        each!(&mut solver, s => s.set_control(control));
+        each!(&mut solver, s => s.load_memory(bytes))?;
         self.y = y;
         (self.time, self.steps) = (time, steps);
         self.solver = solver;
@@ -319,4 +342,89 @@ pub fn take_f64(bytes: &mut &[u8]) -> Result<f64, String> {
 /// Reads one byte from the front of `bytes`.
 pub fn take_u8(bytes: &mut &[u8]) -> Result<u8, String> {
     Ok(take(bytes, 1)?[0])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::integrator::tests::Osc;
+
+    const METHODS: [Method; 6] = [
+        Method::Dopri5,
+        Method::Rk4,
+        Method::TrBdf2,
+        Method::Esdirk3,
+        Method::Esdirk4,
+        Method::ImplicitFixed,
+    ];
+
+    fn settings(max_wall_time: f64) -> Settings {
+        Settings {
+            relative_tolerance: 1e-6,
+            max_step: 1e-3,
+            fixed_step: 1e-3,
+            min_step: 0.0,
+            max_steps: u64::MAX,
+            max_wall_time,
+        }
+    }
+
+    /// Every method, through the one stepper, stops at the first clock reading past the
+    /// wall-clock limit (after 64 steps: a nanosecond has passed by then), keeps the last
+    /// good state at the time it reports, and completes the same call without the limit.
+    #[test]
+    fn every_method_stops_at_the_wall_clock_limit_with_the_last_good_state() {
+        let sys = Osc(10.0);
+        for method in METHODS {
+            let mut traj = Trajectory::new(2, method, settings(1e-9));
+            traj.state_mut().copy_from_slice(&[1.0, 0.0]);
+            let e = traj.advance(&sys, 1.0, &mut |_, _| {}).unwrap_err();
+            assert!(
+                matches!(e.cause, FailureCause::WallTimeLimit { seconds, steps: 64, .. } if seconds == 1e-9),
+                "{method:?}: {:?}",
+                e.cause
+            );
+            assert!(
+                e.last_good_time > 0.0 && e.last_good_time < 1.0,
+                "{method:?}"
+            );
+            assert_eq!(traj.time(), e.last_good_time, "{method:?}");
+            // The state is the solution at the time reached, to the method's accuracy.
+            let x = traj.state()[0];
+            let exact = (10.0 * e.last_good_time).cos();
+            assert!((x - exact).abs() < 1e-2, "{method:?}: {x} against {exact}");
+            traj.set_settings(settings(0.0));
+            assert!(
+                traj.advance(&sys, 1.0, &mut |_, _| {}).unwrap(),
+                "{method:?}"
+            );
+            assert_eq!(traj.time(), 1.0);
+        }
+    }
+
+    /// A saved trajectory restores to the same bits, and continues bit-identically, for
+    /// every method (the step control and the implicit methods' Jacobian included).
+    #[test]
+    fn every_method_restores_bit_identically() {
+        let sys = Osc(10.0);
+        for method in METHODS {
+            let mut traj = Trajectory::new(2, method, settings(0.0));
+            traj.state_mut().copy_from_slice(&[1.0, 0.0]);
+            traj.advance(&sys, 0.3, &mut |_, _| {}).unwrap();
+            let mut bytes = Vec::new();
+            traj.save(&mut bytes);
+            let mut copy = Trajectory::new(2, method, settings(0.0));
+            let mut b = &bytes[..];
+            copy.load(&mut b).unwrap();
+            assert!(b.is_empty(), "{method:?}");
+            traj.advance(&sys, 0.7, &mut |_, _| {}).unwrap();
+            copy.advance(&sys, 0.7, &mut |_, _| {}).unwrap();
+            let bits = |t: &Trajectory| t.state().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&traj), bits(&copy), "{method:?}");
+            assert_eq!(traj.counters(), copy.counters(), "{method:?}");
+            for cut in 0..bytes.len() {
+                assert!(copy.load(&mut &bytes[..cut]).is_err(), "{method:?} {cut}");
+            }
+        }
+    }
 }

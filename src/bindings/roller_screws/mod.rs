@@ -22,7 +22,7 @@ use crate::variables::{load_values, save_values, Causality, Store, Value};
 use drivetrain::{Snapshot, MAX_STAGES};
 use kinematics::RollerSpeeds;
 use physics::envelope::{self, EndStops};
-use physics::integrator::{FailureCause, Settings, StepFailure};
+use physics::integrator::{Settings, StepFailure};
 use physics::simulation::{
     take_u8, Assembly, Method, ModelKind, Outputs, Simulation, StageRollerOutputs, StageSetup,
 };
@@ -30,7 +30,7 @@ use rollers::ThreadSideForces;
 use std::sync::Arc;
 
 pub use crate::fmi::adapter::Note;
-use crate::fmi::adapter::{FmuModel, LimitNames};
+use crate::fmi::adapter::{Discard, FmuModel, SolverNames};
 
 /// What a mechanism adds to the common drive train: its leads, roller kinematics and masses.
 /// Implemented for the generated `Values` of each roller screw FMU in its binding file.
@@ -1026,7 +1026,7 @@ impl<V: Mechanism> Model<V> {
 
     /// Advances from the current time to exactly `t_end` with the inputs held.
     /// On failure the state is the last good one and the time is where it was reached.
-    pub fn step(&mut self, t_end: f64) -> Result<(), StepFailure> {
+    pub fn step(&mut self, t_end: f64) -> Result<(), StepError> {
         let held = Self::held(&self.values);
         // Past material.pressureLimit the flanks deform plastically and the elastic contact
         // law no longer holds: a run that has got there (a drive pressing the member into an
@@ -1035,14 +1035,11 @@ impl<V: Mechanism> Model<V> {
         for i in 0..V::STAGES {
             let st = self.values.stage(i);
             if st.max_contact_pressure > limit {
-                return Err(StepFailure {
-                    last_good_time: self.time(),
-                    substeps_done: 0,
-                    cause: FailureCause::BeyondContactLaw {
-                        load: st.thread_axial_force.abs(),
-                        pressure: st.max_contact_pressure,
-                        limit,
-                    },
+                return Err(StepError::BeyondContactLaw {
+                    time: self.time(),
+                    load: st.thread_axial_force.abs(),
+                    pressure: st.max_contact_pressure,
+                    limit,
                 });
             }
         }
@@ -1070,12 +1067,12 @@ impl<V: Mechanism> Model<V> {
             self.warn_latched(WARN_FIXED_NEWTON, true, || {
                 format!(
                     "t = {t0} s: the fixed-step implicit method's {} Newton iterations per stage do not converge at solver.fixedStep = {h} s (their last contraction rate is {unconverged:.3} in this communication step and at least 1 in the one before); the results may be wrong. Use a smaller solver.fixedStep or the adaptive solver.method = 2",
-                    physics::trajectory::FIXED_NEWTON_ITERATIONS
+                    physics::implicit::FIXED_NEWTON_ITERATIONS
                 )
             });
         }
         self.update_outputs();
-        result
+        result.map_err(StepError::Integrator)
     }
 
     /// The physical state at the current time in one line, from the inputs and the outputs
@@ -1547,6 +1544,81 @@ impl<V: Mechanism> Model<V> {
     }
 }
 
+/// Why a roller screw's step failed: the integrator gave up, or the model was already past
+/// the range of its contact law.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StepError {
+    /// The integrator gave up (the state is the last good one).
+    Integrator(StepFailure),
+    /// The step was not started at `time` [s]: a stage's peak contact pressure `pressure`
+    /// \[Pa\] (at thread load `load` \[N\]) already lay above `limit` \[Pa\]
+    /// (material.pressureLimit), past which the elastic contact law does not hold.
+    BeyondContactLaw {
+        /// Time of the refused step's start \[s\].
+        time: f64,
+        /// Thread load of the stage \[N\].
+        load: f64,
+        /// Peak Hertz pressure on its flanks \[Pa\].
+        pressure: f64,
+        /// The limit \[Pa\].
+        limit: f64,
+    },
+}
+
+impl std::fmt::Display for StepError {
+    /// A sentence without the parameter names (the discard adds them).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            StepError::Integrator(e) => write!(f, "{}", e.cause),
+            StepError::BeyondContactLaw {
+                load,
+                pressure,
+                limit,
+                ..
+            } => write!(
+                f,
+                "the step was not started: at a thread load of {:.1} kN the peak contact pressure {:.0} MPa lies above the limit {:.0} MPa, past which the flanks deform plastically and the elastic contact law does not hold",
+                load * 1e-3,
+                pressure * 1e-6,
+                limit * 1e-6
+            ),
+        }
+    }
+}
+
+impl<V: Mechanism> Model<V> {
+    /// A failed step as the FMI layer reports it: the cause with the setting that sets its
+    /// limit (the fixed-step profiles: their substep, the likely cause of a non-finite state).
+    fn discard(&self, e: &StepError) -> Discard {
+        match *e {
+            StepError::Integrator(f) => {
+                let solver = self.values.solver();
+                let fixed = matches!(
+                    Method::from_code(solver.method),
+                    Some(Method::Rk4 | Method::ImplicitFixed)
+                );
+                let names = SolverNames {
+                    min_step: "solver.minStepSize, times relativeTolerance / 1e-6 below 1e-6",
+                    max_steps: "solver.maxStepsPerCommunicationStep",
+                    max_wall_time: "solver.maxWallTimePerCommunicationStep",
+                    non_finite_hint: fixed.then(|| {
+                        format!(
+                            "the fixed-step profile: solver.fixedStep = {} s may lie above the stability limit of the equations for RK4, which a warning names when it does (at roller level about 2e-6 s during the ramp), or beyond what the fixed-step implicit method's two Newton iterations follow (at roller level: use the adaptive solver.method = 2)",
+                            solver.fixed_step
+                        )
+                    }),
+                };
+                Discard::from_integrator(&f, &names)
+            }
+            StepError::BeyondContactLaw { time, .. } => Discard {
+                last_good_time: time,
+                accepted_steps: 0,
+                cause: format!("{e} (material.pressureLimit)"),
+            },
+        }
+    }
+}
+
 /// The FMI layer's view of a roller screw model.
 impl<V: Mechanism> FmuModel for Model<V> {
     crate::fmi::adapter::table_access!(V);
@@ -1556,24 +1628,11 @@ impl<V: Mechanism> FmuModel for Model<V> {
     fn initialize(&mut self, start_time: f64) -> Result<Vec<Note>, String> {
         Model::initialize(self, start_time)
     }
-    fn step(&mut self, t_end: f64) -> Result<(), StepFailure> {
-        Model::step(self, t_end)
+    fn step(&mut self, t_end: f64) -> Result<(), Discard> {
+        Model::step(self, t_end).map_err(|e| self.discard(&e))
     }
     fn describe_state(&self) -> String {
         Model::describe_state(self)
-    }
-    fn limit_names(&self) -> LimitNames {
-        LimitNames {
-            min_step: "solver.minStepSize, times relativeTolerance / 1e-6 below 1e-6",
-            max_steps: "solver.maxStepsPerCommunicationStep",
-            max_wall_time: "solver.maxWallTimePerCommunicationStep",
-            overload: "material.pressureLimit",
-            fixed_step: matches!(
-                Method::from_code(self.values.solver().method),
-                Some(Method::Rk4 | Method::ImplicitFixed)
-            )
-            .then(|| format!("solver.fixedStep = {} s", self.values.solver().fixed_step)),
-        }
     }
     fn time(&self) -> f64 {
         Model::time(self)

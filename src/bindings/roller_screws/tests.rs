@@ -2043,14 +2043,14 @@ fn a_step_beyond_the_contact_law_is_not_started_and_the_model_stays() {
         }
     };
     let t = m.time();
-    assert_eq!(failure.last_good_time, t);
-    assert_eq!(failure.substeps_done, 0);
-    match failure.cause {
-        physics::integrator::FailureCause::BeyondContactLaw {
+    match failure {
+        StepError::BeyondContactLaw {
+            time,
             load,
             pressure,
             limit,
         } => {
+            assert_eq!(time, t);
             assert_eq!(limit, 1.5e9);
             assert!(pressure > limit && pressure == m.values.stage.max_contact_pressure);
             assert_relative_eq!(
@@ -2061,7 +2061,7 @@ fn a_step_beyond_the_contact_law_is_not_started_and_the_model_stays() {
         }
         other => panic!("{other:?}"),
     }
-    let text = failure.cause.to_string();
+    let text = failure.to_string();
     assert!(
         text.contains("peak contact pressure") && text.contains("1500 MPa"),
         "{text}"
