@@ -377,7 +377,23 @@ fn write_groups(rs: &mut String, common: &Tables) {
     writeln!(rs, "}}").unwrap();
 }
 
-/// Writes `UNITS` (each unit's display units and factors) and `GROUP_DOCS`, for the docs.
+/// The capability flags of `<CoSimulation>`, the same for every FMU, in the order written:
+/// one list for modelDescription.xml and, as `COSIMULATION`, for the documentation page.
+const COSIMULATION: [(&str, &str); 10] = [
+    ("needsExecutionTool", "false"),
+    ("canHandleVariableCommunicationStepSize", "true"),
+    ("canInterpolateInputs", "false"),
+    ("maxOutputDerivativeOrder", "0"),
+    ("canRunAsynchronuously", "false"),
+    ("canBeInstantiatedOnlyOncePerProcess", "false"),
+    ("canNotUseMemoryManagementFunctions", "true"),
+    ("canGetAndSetFMUstate", "true"),
+    ("canSerializeFMUstate", "true"),
+    ("providesDirectionalDerivative", "false"),
+];
+
+/// Writes `UNITS` (each unit's display units and factors), `GROUP_DOCS` and `COSIMULATION`
+/// (the capability flags of every modelDescription.xml), for the docs.
 fn write_units(rs: &mut String, common: &Tables) {
     writeln!(rs, "pub static UNITS: &[(&str, &[(&str, f64)])] = &[").unwrap();
     for u in &common.units.units {
@@ -394,6 +410,11 @@ fn write_units(rs: &mut String, common: &Tables) {
         writeln!(rs, "    ({:?}, {:?}),", g.name, g.doc).unwrap();
     }
     writeln!(rs, "];").unwrap();
+    writeln!(
+        rs,
+        "pub static COSIMULATION: &[(&str, &str)] = &{COSIMULATION:?};"
+    )
+    .unwrap();
 }
 
 /// Reads `modelDescription/<id>.xml`, whose modelIdentifier must be `id`.
@@ -839,11 +860,11 @@ fn model_description(fmu: &Fmu, flat: &[Flat], units: &UnitDefs) -> String {
         e(&fmu.description)
     )
     .unwrap();
-    writeln!(
-        x,
-        r#"  <CoSimulation modelIdentifier="{id}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#
-    )
-    .unwrap();
+    write!(x, r#"  <CoSimulation modelIdentifier="{id}""#).unwrap();
+    for (k, v) in COSIMULATION {
+        write!(x, r#" {k}="{v}""#).unwrap();
+    }
+    writeln!(x, "/>").unwrap();
     xml_unit_definitions(&mut x, units);
     xml_log_categories(&mut x);
     writeln!(

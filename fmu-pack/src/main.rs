@@ -265,7 +265,7 @@ fn run() -> Result<(), String> {
             }
         }
         let names: Vec<String> = assets.iter().map(|(n, _)| n.clone()).collect();
-        let html = docs::index_html(id, &names);
+        let html = docs::index_html(fmu, &names);
         write_fmu(&out, id, xml, &so, &extra, &html, &assets)?;
     }
     Ok(())
