@@ -8,7 +8,8 @@
 //!   COSIMULATION`, the list build.rs writes into every modelDescription.xml;
 //! - its prose, read at pack time from `fmu-pack/doc/<modelIdentifier>.md` (Markdown). The
 //!   prose may pull in shared pages with a line `<!-- include physics.md -->`; those are
-//!   rendered in place as sections of the page (links to them become in-page links).
+//!   rendered in place as sections of the page, each once (links to them become in-page
+//!   links).
 //!
 //! An FMU without a prose file gets the generic page: what its registry entry says and
 //! nothing else. The prose is CommonMark with GitHub's tables, parsed by `pulldown-cmark`,
