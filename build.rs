@@ -330,11 +330,17 @@ fn main() {
     println!("cargo:rerun-if-changed=build.rs");
 }
 
+/// Text for a generated doc comment: the brackets escaped, so rustdoc reads a unit such as
+/// `[m]` or a name such as `roller[#]` as text, not as an intra-doc link.
+fn doc_text(s: &str) -> String {
+    s.replace('[', "\\[").replace(']', "\\]")
+}
+
 /// Writes `mod groups`: one struct per group of `common.xml`, with its `Default` (the starts).
 fn write_groups(rs: &mut String, common: &Tables) {
     writeln!(rs, "pub mod groups {{").unwrap();
     for g in &common.groups {
-        writeln!(rs, "    /// {}", g.doc).unwrap();
+        writeln!(rs, "    /// {}", doc_text(&g.doc)).unwrap();
         writeln!(
             rs,
             "    #[derive(Clone, Debug, PartialEq)]\n    pub struct {} {{",
@@ -345,8 +351,11 @@ fn write_groups(rs: &mut String, common: &Tables) {
             let unit = v.unit.as_deref().unwrap_or("1");
             writeln!(
                 rs,
-                "        /// {} [{}] ({}, {})",
-                v.description, unit, v.causality, v.variability
+                "        /// {} \\[{}\\] ({}, {})",
+                doc_text(&v.description),
+                doc_text(unit),
+                v.causality,
+                v.variability
             )
             .unwrap();
             match v.array {
@@ -518,7 +527,7 @@ fn write_fmu_module(rs: &mut String, fmu: &Fmu, flat: &[Flat], guid: &str, units
     writeln!(
         rs,
         "\n/// Variables of the `{id}` FMU ({}).",
-        fmu.model_name
+        doc_text(&fmu.model_name)
     )
     .unwrap();
     writeln!(
