@@ -8,18 +8,18 @@
 use crate::ramp::step;
 
 /// f_n = k d^m1 + c (d'/|d'|) |d'|^m2 d^m3 for penetration d > 0, never pulling
-/// (seed 001 Table 2). SI units: k [N/m^m1], c [N (s/m)^m2 / m^m3].
+/// (seed 001 Table 2). SI units: k \[N/m^m1\], c \[N (s/m)^m2 / m^m3\].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Penalty {
-    /// Contact stiffness k [N/m^m1].
+    /// Contact stiffness k \[N/m^m1\].
     pub stiffness: f64,
-    /// Damping coefficient c [N (s/m)^m2 / m^m3].
+    /// Damping coefficient c \[N (s/m)^m2 / m^m3\].
     pub damping: f64,
-    /// Exponent m1 of the penetration in the elastic term [-].
+    /// Exponent m1 of the penetration in the elastic term \[-\].
     pub m1: f64,
-    /// Exponent m2 of the penetration rate in the damping term [-].
+    /// Exponent m2 of the penetration rate in the damping term \[-\].
     pub m2: f64,
-    /// Exponent m3 of the penetration in the damping term [-].
+    /// Exponent m3 of the penetration in the damping term \[-\].
     pub m3: f64,
 }
 
@@ -38,7 +38,7 @@ impl Penalty {
         }
     }
 
-    /// Normal force at penetration `d` [m] and penetration rate `d_rate` [m/s].
+    /// Normal force at penetration `d` \[m\] and penetration rate `d_rate` \[m/s\].
     /// The law written out, the reference for [`penalty_energy`]'s force.
     fn force(&self, d: f64, d_rate: f64) -> f64 {
         if d <= 0.0 {
@@ -57,13 +57,13 @@ impl Penalty {
 /// |v| < v_s: STEP(v, -v_s, -mu_s, v_s, mu_s), which passes through zero at v = 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Friction {
-    /// Static friction coefficient mu_s [-].
+    /// Static friction coefficient mu_s \[-\].
     pub static_coefficient: f64,
-    /// Dynamic friction coefficient mu_d [-].
+    /// Dynamic friction coefficient mu_d \[-\].
     pub dynamic_coefficient: f64,
-    /// Slip speed v_s at which the static coefficient is reached [m/s].
+    /// Slip speed v_s at which the static coefficient is reached \[m/s\].
     pub static_velocity: f64,
-    /// Slip speed v_d from which the dynamic coefficient holds [m/s].
+    /// Slip speed v_d from which the dynamic coefficient holds \[m/s\].
     pub dynamic_velocity: f64,
 }
 
@@ -109,13 +109,13 @@ pub struct Laws {
     pub penalty: Penalty,
     /// Friction law of those contacts, and the sliding limit of the thread contacts' creep law.
     pub friction: Friction,
-    /// Creep (presliding) displacement scale s0 of the thread contacts [m]: the stick
+    /// Creep (presliding) displacement scale s0 of the thread contacts \[m\]: the stick
     /// stiffness is N / s0.
     pub creep_length: f64,
-    /// Damping time of the creep spring [s].
+    /// Damping time of the creep spring \[s\].
     pub creep_damping: f64,
     /// Rolling length over which a rolling contact renews its surface and forgets its creep
-    /// (about the contact width) [m].
+    /// (about the contact width) \[m\].
     pub rolling_length: f64,
 }
 

@@ -6,11 +6,11 @@
 /// One roller screw stage: thread and gear geometry, compliance, clearances and masses.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StageDesign {
-    /// Screw thread pitch diameter d_s [m].
+    /// Screw thread pitch diameter d_s \[m\].
     pub screw_pitch_diameter: f64,
-    /// Roller thread pitch diameter d_r [m].
+    /// Roller thread pitch diameter d_r \[m\].
     pub roller_pitch_diameter: f64,
-    /// Thread pitch P, common to screw, rollers and nut [m].
+    /// Thread pitch P, common to screw, rollers and nut \[m\].
     pub pitch: f64,
     /// Screw thread starts n_s.
     pub screw_starts: i32,
@@ -18,73 +18,73 @@ pub struct StageDesign {
     pub roller_starts: i32,
     /// Nut thread starts n_n.
     pub nut_starts: i32,
-    /// Thread flank angle beta from the radial plane [rad].
+    /// Thread flank angle beta from the radial plane \[rad\].
     pub flank_angle: f64,
     /// Number of rollers.
     pub roller_count: i32,
-    /// Module of the synchronizing gears [m].
+    /// Module of the synchronizing gears \[m\].
     pub gear_module: f64,
     /// Teeth of each roller gear.
     pub roller_gear_teeth: i32,
     /// Teeth of the gear the roller gears mesh with (ring gear or screw gear).
     pub mating_gear_teeth: i32,
-    /// Axial damping of the stage's thread contacts [N s/m].
+    /// Axial damping of the stage's thread contacts \[N s/m\].
     pub axial_damping: f64,
     /// Engaged threads per roller and side.
     pub engaged_threads: i32,
     /// Tooth height from root to pitch line over the pitch, h_f / P.
     pub dedendum_ratio: f64,
-    /// Outer diameter of the nut body [m].
+    /// Outer diameter of the nut body \[m\].
     pub nut_outer_diameter: f64,
-    /// Bore of a hollow screw (0: solid) [m].
+    /// Bore of a hollow screw (0: solid) \[m\].
     pub screw_bore: f64,
-    /// Length of the screw as a column (buckling) [m].
+    /// Length of the screw as a column (buckling) \[m\].
     pub screw_length: f64,
     /// Screw load and nut support at the same end of the engagement.
     pub same_side_loading: bool,
-    /// Extra axial clearance of the first nut-side thread, tapering to zero [m].
+    /// Extra axial clearance of the first nut-side thread, tapering to zero \[m\].
     pub thread_relief: f64,
     /// Threads over which `thread_relief` tapers to zero.
     pub thread_relief_threads: i32,
-    /// Lead error of the nut thread per thread [m].
+    /// Lead error of the nut thread per thread \[m\].
     pub pitch_error: f64,
-    /// Extra axial clearance of each nut-side thread from the supported end [m]; its length
+    /// Extra axial clearance of each nut-side thread from the supported end \[m\]; its length
     /// is the most threads the model takes.
     pub nut_thread_modification: Vec<f64>,
-    /// Extra axial clearance of each screw-side thread from the supported end [m].
+    /// Extra axial clearance of each screw-side thread from the supported end \[m\].
     pub screw_thread_modification: Vec<f64>,
-    /// Axial play of each roller thread contact between its flanks (roller level) [m].
+    /// Axial play of each roller thread contact between its flanks (roller level) \[m\].
     pub thread_clearance: f64,
-    /// Face width of each synchronizing gear [m].
+    /// Face width of each synchronizing gear \[m\].
     pub gear_face_width: f64,
-    /// Pressure angle of the synchronizing gears [rad].
+    /// Pressure angle of the synchronizing gears \[rad\].
     pub gear_pressure_angle: f64,
-    /// Total backlash of each roller gear mesh on the line of action [m].
+    /// Total backlash of each roller gear mesh on the line of action \[m\].
     pub gear_backlash: f64,
-    /// Single tooth-pair mesh stiffness per face width c' [N/m^2].
+    /// Single tooth-pair mesh stiffness per face width c' \[N/m^2\].
     pub gear_tooth_stiffness: f64,
-    /// Damping of each gear mesh on the line of action [N s/m].
+    /// Damping of each gear mesh on the line of action \[N s/m\].
     pub gear_damping: f64,
-    /// Seed 000's meshing-impact velocity v_m (0: off) [m/s], used with perfect gears
+    /// Seed 000's meshing-impact velocity v_m (0: off) \[m/s\], used with perfect gears
     /// (`gear_accuracy_grade` 0).
     pub gear_impact_velocity: f64,
     /// ISO 1328-1:1995 flank tolerance grade of the roller and mating gears (0: perfect
     /// gears; 1 to 12: the grade's single pitch and profile deviations excite the mesh and
     /// set the meshing-impact velocity, gear.rs).
     pub gear_accuracy_grade: i32,
-    /// Duration t_m of the meshing-impact pulse [s].
+    /// Duration t_m of the meshing-impact pulse \[s\].
     pub gear_impact_duration: f64,
-    /// Diameter of the roller journals [m].
+    /// Diameter of the roller journals \[m\].
     pub journal_diameter: f64,
-    /// Radial clearance of a journal in its cage hole [m].
+    /// Radial clearance of a journal in its cage hole \[m\].
     pub journal_clearance: f64,
-    /// Axial clearance of the cage between the washers, each side [m].
+    /// Axial clearance of the cage between the washers, each side \[m\].
     pub washer_clearance: f64,
-    /// Mass of the cage [kg].
+    /// Mass of the cage \[kg\].
     pub cage_mass: f64,
-    /// Rotational inertia of the cage about the screw axis [kg m^2].
+    /// Rotational inertia of the cage about the screw axis \[kg m^2\].
     pub cage_inertia: f64,
-    /// Largest stage load of the precomputed force-deflection curve [N].
+    /// Largest stage load of the precomputed force-deflection curve \[N\].
     pub max_load: f64,
     /// Lead errors of the screw's thread (perfect: [`LeadError::default`]).
     pub screw_lead_error: LeadError,
@@ -99,13 +99,13 @@ pub struct StageDesign {
     /// Whether the discrete thread engagement is modelled (engagement.rs).
     pub discrete_engagement: bool,
     /// Threaded length of the roller in contact (0: engaged_threads pitches, see
-    /// [`StageDesign::engagement`]) [m].
+    /// [`StageDesign::engagement`]) \[m\].
     pub roller_thread_length: f64,
     /// Chamfer (relief) at each end of the roller thread over which a ridge's contact ramps
-    /// in [m].
+    /// in \[m\].
     pub thread_chamfer: f64,
     /// Most phase groups the representative-roller model simulates; above it, one roller with
-    /// the mean engagement of all [-].
+    /// the mean engagement of all \[-\].
     pub max_phase_groups: i32,
 }
 
@@ -116,15 +116,15 @@ pub struct StageDesign {
 ///   delta_r = e cos(chi - phase)   (outward from the member's axis).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RadialRunout {
-    /// Eccentricity e (TIR / 2) [m].
+    /// Eccentricity e (TIR / 2) \[m\].
     pub eccentricity: f64,
-    /// Material angle of the offset [rad].
+    /// Material angle of the offset \[rad\].
     pub phase: f64,
 }
 
 impl RadialRunout {
-    /// The radial offset delta_r [m] of the thread surface at material angle chi and its
-    /// derivative along chi [m/rad].
+    /// The radial offset delta_r \[m\] of the thread surface at material angle chi and its
+    /// derivative along chi \[m/rad\].
     #[inline(always)]
     pub fn at(&self, chi: f64) -> (f64, f64) {
         let (s, c) = (chi - self.phase).sin_cos();
@@ -166,10 +166,10 @@ impl RadialRunout {
 /// Manufacturing errors of one roller (fmu-pack/doc/physics.md, Manufacturing errors).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RollerError {
-    /// Deviation of the roller's pitch diameter from the nominal d_r (positive: larger) [m];
+    /// Deviation of the roller's pitch diameter from the nominal d_r (positive: larger) \[m\];
     /// its flanks stand Delta d / 2 further out radially into both the screw and the nut.
     pub pitch_diameter_deviation: f64,
-    /// Cumulative pitch deviation of the roller thread: axial error per axial length [-];
+    /// Cumulative pitch deviation of the roller thread: axial error per axial length \[-\];
     /// the flank at station xi from the roller centre lies axially off by this times xi.
     pub pitch_deviation: f64,
 }
@@ -206,19 +206,19 @@ impl RollerError {
 /// to peak).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LeadError {
-    /// Cumulative lead deviation: axial error per axial length [-].
+    /// Cumulative lead deviation: axial error per axial length \[-\].
     pub deviation: f64,
-    /// Amplitude of the periodic deviation [m].
+    /// Amplitude of the periodic deviation \[m\].
     pub amplitude: f64,
-    /// Harmonic order of the periodic deviation per member revolution [-].
+    /// Harmonic order of the periodic deviation per member revolution \[-\].
     pub order: i32,
-    /// Phase of the periodic deviation [rad].
+    /// Phase of the periodic deviation \[rad\].
     pub phase: f64,
 }
 
 /// ISO 3408-3 tolerance classes as ball screw catalogues reproduce them: the permissible
 /// travel variation within 300 mm of travel, v_300p, and within one revolution, v_2pi p
-/// (defined for the positioning classes P1, P3 and P5 only) [m]. Our copy of the standard was
+/// (defined for the positioning classes P1, P3 and P5 only) \[m\]. Our copy of the standard was
 /// not at hand; the catalogue values are cited in fmu-pack/doc/references.md.
 pub fn iso3408_class(class: i32) -> Option<(f64, f64)> {
     Some(match class {
@@ -245,8 +245,8 @@ impl LeadError {
         })
     }
 
-    /// The axial error e [m] and its partial derivatives along the material angle chi [m/rad]
-    /// and the material axial position zeta [-].
+    /// The axial error e \[m\] and its partial derivatives along the material angle chi \[m/rad\]
+    /// and the material axial position zeta \[-\].
     #[inline(always)]
     pub fn at(&self, chi: f64, zeta: f64) -> (f64, f64, f64) {
         let k = self.order as f64;
@@ -319,7 +319,7 @@ impl LeadError {
 }
 
 impl StageDesign {
-    /// Nut pitch diameter d_n = d_s + 2 d_r (assembly condition) [m].
+    /// Nut pitch diameter d_n = d_s + 2 d_r (assembly condition) \[m\].
     pub fn nut_pitch_diameter(&self) -> f64 {
         crate::kinematics::nut_pitch_diameter(self.screw_pitch_diameter, self.roller_pitch_diameter)
     }
@@ -370,22 +370,22 @@ impl StageDesign {
 /// Material of screw, rollers and nut.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Material {
-    /// Density [kg/m^3].
+    /// Density \[kg/m^3\].
     pub density: f64,
-    /// Young's modulus E [Pa].
+    /// Young's modulus E \[Pa\].
     pub youngs_modulus: f64,
     /// Poisson's ratio nu.
     pub poisson_ratio: f64,
-    /// Yield strength, the short-column critical stress of seed 003 [Pa].
+    /// Yield strength, the short-column critical stress of seed 003 \[Pa\].
     pub yield_strength: f64,
-    /// Intermediate-column constant a of sigma_c = a - b lambda [Pa].
+    /// Intermediate-column constant a of sigma_c = a - b lambda \[Pa\].
     pub buckling_a: f64,
-    /// Intermediate-column constant b of sigma_c = a - b lambda [Pa].
+    /// Intermediate-column constant b of sigma_c = a - b lambda \[Pa\].
     pub buckling_b: f64,
     /// Slenderness above which Euler's formula applies.
     pub proportional_slenderness: f64,
     /// Allowable Hertz peak pressure of the thread contacts, the static capacity's criterion
-    /// (ISO 76: 4200 MPa for point contact of bearing steel) [Pa].
+    /// (ISO 76: 4200 MPa for point contact of bearing steel) \[Pa\].
     pub allowable_pressure: f64,
 }
 

@@ -44,27 +44,27 @@ pub const MAX_STAGES: usize = 2;
 /// Parameters and held inputs of the drive train over one communication step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DriveTrain<'a> {
-    /// Number of stages in series, 1 to [`MAX_STAGES`] [-].
+    /// Number of stages in series, 1 to [`MAX_STAGES`] \[-\].
     pub stages: usize,
-    /// Lead of each stage [m/rev].
+    /// Lead of each stage \[m/rev\].
     pub lead: [f64; MAX_STAGES],
-    /// Force-deflection curve of each stage's threads [N(m)].
+    /// Force-deflection curve of each stage's threads \[N(m)\].
     pub curve: [&'a SpringCurve; MAX_STAGES],
-    /// Axial damping of each stage's threads [N s/m].
+    /// Axial damping of each stage's threads \[N s/m\].
     pub damping: [f64; MAX_STAGES],
-    /// Mass moved by each stage [kg]; the last is the payload.
+    /// Mass moved by each stage \[kg\]; the last is the payload.
     pub mass: [f64; MAX_STAGES],
     /// Thread friction of each stage as a lossy gear: forward and back-driven efficiency
     /// (closed form of [`crate::efficiency`], from the flank kinematics and the roller level's
-    /// friction law; (1, 1) without friction) [-].
+    /// friction law; (1, 1) without friction) \[-\].
     pub efficiency: [(f64, f64); MAX_STAGES],
     /// Drive speed below which the loss torque fades to zero with the speed (the friction
-    /// law's static slip speed, turned into drive speed through the lead) [rad/s].
+    /// law's static slip speed, turned into drive speed through the lead) \[rad/s\].
     pub loss_speed: [f64; MAX_STAGES],
     /// Lead errors of each stage's threads as the lumped model sees them (none: perfect).
     pub errors: [Option<LumpedLeadErrors>; MAX_STAGES],
     /// Run-out and per-roller errors of each stage (none: perfect), with the lever
-    /// x_n - x_s of the roller's pitch deviation at the held load [m].
+    /// x_n - x_s of the roller's pitch deviation at the held load \[m\].
     pub roller_errors: [Option<(&'a LumpedRollerErrors, f64)>; MAX_STAGES],
     /// Each stage's long member between support and engagement (none: rigid).
     pub member: [Option<MemberSpring>; MAX_STAGES],
@@ -72,7 +72,7 @@ pub struct DriveTrain<'a> {
     pub engagement: [Option<&'a LumpedEngagement>; MAX_STAGES],
     /// A point (w, f(w), f'(w)) of each stage's curve near where it runs, at the deflection of
     /// the held load: where the compliant member's series solve starts (member.rs
-    /// series_share_near; zeros: at the linear estimate) [m], [N], [N/m].
+    /// series_share_near; zeros: at the linear estimate) \[m\], \[N\], \[N/m\].
     pub operating: [(f64, f64, f64); MAX_STAGES],
     /// Drive and load inputs, held over the step.
     pub held: Held,
@@ -94,20 +94,20 @@ pub struct LumpedLeadErrors {
     pub screw: crate::design::LeadError,
     /// The nut's.
     pub nut: crate::design::LeadError,
-    /// Orbit per drive rotation c [-].
+    /// Orbit per drive rotation c \[-\].
     pub orbit: f64,
-    /// Rotation of screw and nut per drive rotation (1 or 0) [-].
+    /// Rotation of screw and nut per drive rotation (1 or 0) \[-\].
     pub screw_turns: f64,
-    /// Nut [-].
+    /// Nut \[-\].
     pub nut_turns: f64,
     /// The rollers travel with the nut (standard) or with the screw (inverted).
     pub carrier_is_nut: bool,
-    /// s: +1 where the screw translates, -1 where the nut does [-].
+    /// s: +1 where the screw translates, -1 where the nut does \[-\].
     pub sign: f64,
 }
 
 impl LumpedLeadErrors {
-    /// delta [m], d delta / d phi [m/rad] and d delta / d zeta [-] at drive angle phi and
+    /// delta \[m\], d delta / d phi \[m/rad\] and d delta / d zeta \[-\] at drive angle phi and
     /// stage travel zeta.
     pub fn at(&self, phi: f64, zeta: f64) -> (f64, f64, f64) {
         let (ws, wn) = if self.carrier_is_nut {
@@ -143,29 +143,29 @@ impl LumpedLeadErrors {
 /// the stage the sum; the stored energy is the sum of the flanks' energies.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LumpedRollerErrors {
-    /// Number of rollers n [-].
+    /// Number of rollers n \[-\].
     pub rollers: usize,
-    /// tan(beta) [-].
+    /// tan(beta) \[-\].
     pub tan_beta: f64,
-    /// Pitch diameter deviation Delta d_j of each roller [m].
+    /// Pitch diameter deviation Delta d_j of each roller \[m\].
     pub pitch_diameter_deviation: Vec<f64>,
-    /// Pitch deviation eps_j of each roller [-].
+    /// Pitch deviation eps_j of each roller \[-\].
     pub pitch_deviation: Vec<f64>,
-    /// Pitch deviation the roller's tilt takes up, tan(beta) g_max [-].
+    /// Pitch deviation the roller's tilt takes up, tan(beta) g_max \[-\].
     pub absorbed_pitch_deviation: f64,
     /// Radial run-out of screw and nut.
     pub runouts: [crate::design::RadialRunout; 2],
-    /// Orbit per drive rotation c [-].
+    /// Orbit per drive rotation c \[-\].
     pub orbit: f64,
-    /// Rotation of screw and nut per drive rotation (1 or 0) [-].
+    /// Rotation of screw and nut per drive rotation (1 or 0) \[-\].
     pub turns: [f64; 2],
-    /// s: +1 where the screw translates, -1 where the nut does [-].
+    /// s: +1 where the screw translates, -1 where the nut does \[-\].
     pub sign: f64,
 }
 
 /// One roller's load in the lumped model (see [`LumpedRollerErrors`]): the net axial force
-/// on its loaded flank [N], the sum of both flanks' forces (the weight of the interference's
-/// rate in the power) [N] and its stored energy [J], at stage deflection u with offsets
+/// on its loaded flank \[N\], the sum of both flanks' forces (the weight of the interference's
+/// rate in the power) \[N\] and its stored energy \[J\], at stage deflection u with offsets
 /// (a, b) and the stage curve over n (`scale` = 1 / n).
 #[inline(always)]
 fn roller_flanks(curve: &SpringCurve, scale: f64, u: f64, a: f64, b: f64) -> (f64, f64, f64) {
@@ -187,8 +187,8 @@ fn roller_flanks(curve: &SpringCurve, scale: f64, u: f64, a: f64, b: f64) -> (f6
 }
 
 impl LumpedRollerErrors {
-    /// Roller j's interference a_j [m], its rate along the drive angle d a_j / d phi [m/rad],
-    /// and its axial shift b_j [m] at drive angle phi with the pitch lever x_n - x_s [m].
+    /// Roller j's interference a_j \[m\], its rate along the drive angle d a_j / d phi \[m/rad\],
+    /// and its axial shift b_j \[m\] at drive angle phi with the pitch lever x_n - x_s \[m\].
     pub fn offsets(&self, j: usize, phi: f64, lever: f64) -> (f64, f64, f64) {
         let h = TAU * j as f64 / self.rollers.max(1) as f64;
         let dd = self.pitch_diameter_deviation.get(j).copied().unwrap_or(0.0);
@@ -208,8 +208,8 @@ impl LumpedRollerErrors {
         )
     }
 
-    /// The stage's elastic force [N], the torque of the interferences' rates on the drive
-    /// (d E / d phi at fixed u) [N m] and the stored energy [J] at deflection u.
+    /// The stage's elastic force \[N\], the torque of the interferences' rates on the drive
+    /// (d E / d phi at fixed u) \[N m\] and the stored energy \[J\] at deflection u.
     pub fn stage(&self, curve: &SpringCurve, u: f64, phi: f64, lever: f64) -> (f64, f64, f64) {
         let scale = 1.0 / self.rollers.max(1) as f64;
         let (mut f, mut t, mut e) = (0.0, 0.0, 0.0);
@@ -223,7 +223,7 @@ impl LumpedRollerErrors {
         (f, t, e)
     }
 
-    /// Each roller's load f_j(u) at deflection u [N].
+    /// Each roller's load f_j(u) at deflection u \[N\].
     pub fn roller_loads(&self, curve: &SpringCurve, u: f64, phi: f64, lever: f64) -> Vec<f64> {
         let scale = 1.0 / self.rollers.max(1) as f64;
         (0..self.rollers)
@@ -297,9 +297,9 @@ const TAU: f64 = 2.0 * PI;
 pub struct LumpedEngagement {
     /// The window of one roller side.
     pub window: crate::engagement::Engagement,
-    /// Phase of each roller's screw-side and nut-side member helix at drive angle 0 [m].
+    /// Phase of each roller's screw-side and nut-side member helix at drive angle 0 \[m\].
     pub offsets: Vec<f64>,
-    /// d phase / d phi [m/rad].
+    /// d phase / d phi \[m/rad\].
     pub rate: f64,
     /// kappa_st and d kappa_st / d phase at TABLE nodes over one pitch of phase, from the
     /// exact sum (the sum over 2n offsets costs 2n window evaluations, 40 times the rest of
@@ -326,7 +326,7 @@ impl LumpedEngagement {
         }
     }
 
-    /// kappa_st and d kappa_st / d phi [1/rad] at drive angle phi.
+    /// kappa_st and d kappa_st / d phi \[1/rad\] at drive angle phi.
     pub fn at(&self, phi: f64) -> (f64, f64) {
         let s = self.rate * phi;
         if !s.is_finite() {
@@ -370,27 +370,27 @@ impl LumpedEngagement {
 /// inertia, the ramp. Shared by the lumped and the roller-level drive trains.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Held {
-    /// Drive-side inertia [kg m^2] (torque-driven only).
+    /// Drive-side inertia \[kg m^2\] (torque-driven only).
     pub inertia: f64,
     /// true: the drive is torque-driven (its speed a state); false: speed-driven.
     pub torque_driven: bool,
-    /// Commanded drive speed omega_cmd (speed-driven) [rad/s].
+    /// Commanded drive speed omega_cmd (speed-driven) \[rad/s\].
     pub speed_command: f64,
-    /// Commanded drive torque T_cmd (torque-driven) [N m].
+    /// Commanded drive torque T_cmd (torque-driven) \[N m\].
     pub torque_command: f64,
-    /// External axial force F_ext on the last member (the load), positive in +x [N].
+    /// External axial force F_ext on the last member (the load), positive in +x \[N\].
     pub external_force: f64,
-    /// Time the ramp starts at [s].
+    /// Time the ramp starts at \[s\].
     pub start_time: f64,
-    /// Duration of the ramp r(t) from 0 to 1 [s] (0: no ramp).
+    /// Duration of the ramp r(t) from 0 to 1 \[s\] (0: no ramp).
     pub ramp_duration: f64,
     /// Axial damping of each stage (tunable while running; the lumped model reads it every
-    /// step) [N s/m].
+    /// step) \[N s/m\].
     pub stage_damping: [f64; MAX_STAGES],
 }
 
 impl Held {
-    /// Ramp factor r(t) in [0, 1] at time `t` [s]: scales the commands and the external force.
+    /// Ramp factor r(t) in [0, 1] at time `t` \[s\]: scales the commands and the external force.
     pub fn ramp(&self, t: f64) -> f64 {
         ramp_factor(t - self.start_time, self.ramp_duration)
     }
@@ -411,27 +411,27 @@ pub(crate) const fn dim(stages: usize) -> usize {
     5 + 2 * stages
 }
 
-/// State index of the drive angle phi [rad] (the indices below place the rest).
+/// State index of the drive angle phi \[rad\] (the indices below place the rest).
 pub(crate) const PHI: usize = 0;
-/// State index of the drive speed omega [rad/s].
+/// State index of the drive speed omega \[rad/s\].
 pub(crate) const OMEGA: usize = 1;
-/// State index of the position of the axial member that stage i (0-based) moves [m].
+/// State index of the position of the axial member that stage i (0-based) moves \[m\].
 pub(crate) const fn x(i: usize) -> usize {
     2 + 2 * i
 }
-/// State index of the velocity of the axial member that stage i (0-based) moves [m/s].
+/// State index of the velocity of the axial member that stage i (0-based) moves \[m/s\].
 pub(crate) const fn v(i: usize) -> usize {
     3 + 2 * i
 }
-/// State index of the drive work integral [J].
+/// State index of the drive work integral \[J\].
 pub(crate) const fn drive_work(stages: usize) -> usize {
     2 + 2 * stages
 }
-/// State index of the load work integral (work of the external force) [J].
+/// State index of the load work integral (work of the external force) \[J\].
 pub(crate) const fn load_work(stages: usize) -> usize {
     3 + 2 * stages
 }
-/// State index of the energy dissipated by the dampers [J].
+/// State index of the energy dissipated by the dampers \[J\].
 pub(crate) const fn dissipated(stages: usize) -> usize {
     4 + 2 * stages
 }
@@ -439,24 +439,24 @@ pub(crate) const fn dissipated(stages: usize) -> usize {
 /// Everything the outputs need at one instant.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Snapshot {
-    /// Ramp factor r(t) [-].
+    /// Ramp factor r(t) \[-\].
     pub ramp: f64,
-    /// Drive speed omega [rad/s].
+    /// Drive speed omega \[rad/s\].
     pub drive_speed: f64,
-    /// Torque the threads take from the drive, T_m = sum L_i F_i / (2 pi) [N m].
+    /// Torque the threads take from the drive, T_m = sum L_i F_i / (2 pi) \[N m\].
     pub drive_torque: f64,
-    /// Deflection of each stage's threads [m] (the whole compliance u_i less the member's).
+    /// Deflection of each stage's threads \[m\] (the whole compliance u_i less the member's).
     pub deflection: [f64; MAX_STAGES],
-    /// Deflection of each stage's long member between support and engagement, C_i F_i [m], in
+    /// Deflection of each stage's long member between support and engagement, C_i F_i \[m\], in
     /// the sense of the thread deflection (roller level: the engagement body's displacement
     /// on its spring, against the thread force on the translating member).
     pub member_deflection: [f64; MAX_STAGES],
-    /// Thread axial force F_i of each stage on the member it moves (spring plus damping) [N].
+    /// Thread axial force F_i of each stage on the member it moves (spring plus damping) \[N\].
     pub thread_force: [f64; MAX_STAGES],
-    /// Position of the last member on the rigid kinematics, sum L_i phi / (2 pi) [m].
+    /// Position of the last member on the rigid kinematics, sum L_i phi / (2 pi) \[m\].
     pub rigid_position: f64,
     /// Stored energy: the threads' elastic energy, the axial members' kinetic energy and,
-    /// torque-driven, the drive inertia's [J].
+    /// torque-driven, the drive inertia's \[J\].
     pub stored_energy: f64,
 }
 
@@ -472,7 +472,7 @@ struct StageForces {
     du_dphi: [f64; MAX_STAGES],
     g: [f64; MAX_STAGES],
     /// The threads' torque d E / d phi at fixed u (the per-roller errors' interferences,
-    /// the engagement's E kappa') [N m] and their stored energy [J].
+    /// the engagement's E kappa') \[N m\] and their stored energy \[J\].
     t_err: [f64; MAX_STAGES],
     energy: [f64; MAX_STAGES],
     w: [f64; MAX_STAGES],
@@ -500,7 +500,7 @@ impl DriveTrain<'_> {
         ideal_torque.abs() * sgn * c
     }
 
-    /// Ramp factor r(t) of the held inputs at time `t` [s].
+    /// Ramp factor r(t) of the held inputs at time `t` \[s\].
     pub fn ramp(&self, t: f64) -> f64 {
         self.held.ramp(t)
     }
@@ -583,7 +583,7 @@ impl DriveTrain<'_> {
         sf
     }
 
-    /// The output quantities at time `t` [s] and state `y`.
+    /// The output quantities at time `t` \[s\] and state `y`.
     pub fn snapshot(&self, t: f64, y: &[f64]) -> Snapshot {
         let omega = self.drive_speed(t, y);
         let sf = self.stage_forces(y, omega);

@@ -20,28 +20,28 @@ use std::f64::consts::TAU;
 /// Loss of one thread side at the rigid speeds.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SideLoss {
-    /// Sliding speed at the contact point, in the tangent plane [m/s].
+    /// Sliding speed at the contact point, in the tangent plane \[m/s\].
     pub slip: f64,
-    /// Spin about the contact normal [rad/s].
+    /// Spin about the contact normal \[rad/s\].
     pub spin: f64,
-    /// Spin ratio kappa [-].
+    /// Spin ratio kappa \[-\].
     pub kappa: f64,
-    /// Normal force of one roller's side [N].
+    /// Normal force of one roller's side \[N\].
     pub normal: f64,
-    /// Dissipated power of the side, all rollers [W].
+    /// Dissipated power of the side, all rollers \[W\].
     pub power: f64,
 }
 
 /// The closed-form estimate of one stage at a drive speed and load.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StageEfficiency {
-    /// Speed of the translating member against the other [m/s].
+    /// Speed of the translating member against the other \[m/s\].
     pub speed: f64,
     /// Screw side, nut side.
     pub sides: [SideLoss; 2],
-    /// Forward efficiency F v / (F v + P_loss) [-].
+    /// Forward efficiency F v / (F v + P_loss) \[-\].
     pub forward: f64,
-    /// Back-driven efficiency (F v - P_loss) / (F v) [-]; at most zero means self-locking.
+    /// Back-driven efficiency (F v - P_loss) / (F v) \[-\]; at most zero means self-locking.
     pub backward: f64,
 }
 
@@ -77,9 +77,9 @@ pub fn rigid_speeds(st: &Stage, drive_speed: f64) -> [f64; 6] {
     [orbit, spin, z, ws, wn, if screw_moves { zs } else { zn }]
 }
 
-/// The closed-form efficiency of a stage at drive speed `drive_speed` [rad/s] and axial load
-/// `force` [N] (magnitude) for the friction coefficient `mu` (the sliding value) and the
-/// creep law's static slip speed `v_s` [m/s].
+/// The closed-form efficiency of a stage at drive speed `drive_speed` \[rad/s\] and axial load
+/// `force` \[N\] (magnitude) for the friction coefficient `mu` (the sliding value) and the
+/// creep law's static slip speed `v_s` \[m/s\].
 ///
 /// Normal forces from the statics of one roller in its axial section (fmu-pack/doc/physics.md,
 /// Efficiency): the loaded flanks of the two sides are parallel, so the sliding side's

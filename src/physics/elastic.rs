@@ -21,28 +21,28 @@
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
 
-/// Elastic constants [Pa], [-].
+/// Elastic constants \[Pa\], \[-\].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Material {
-    /// Young's modulus E [Pa].
+    /// Young's modulus E \[Pa\].
     pub youngs_modulus: f64,
-    /// Poisson's ratio nu [-].
+    /// Poisson's ratio nu \[-\].
     pub poisson_ratio: f64,
 }
 
 /// Straight-flank tooth proportions (Yamamoto): a root thickness, b thickness at the load
-/// line, c root-to-load-line height, all axial or radial lengths [m].
+/// line, c root-to-load-line height, all axial or radial lengths \[m\].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tooth {
-    /// Thread pitch P [m].
+    /// Thread pitch P \[m\].
     pub pitch: f64,
-    /// Flank angle beta from the radial plane [rad].
+    /// Flank angle beta from the radial plane \[rad\].
     pub flank_angle: f64,
-    /// Tooth thickness a at the root [m].
+    /// Tooth thickness a at the root \[m\].
     pub a: f64,
-    /// Tooth thickness b at the load line [m].
+    /// Tooth thickness b at the load line \[m\].
     pub b: f64,
-    /// Height c from the root to the load line [m].
+    /// Height c from the root to the load line \[m\].
     pub c: f64,
 }
 
@@ -61,7 +61,7 @@ impl Tooth {
     }
 
     /// Bending, shear, root tilt and root shear displacements of the load point per unit W
-    /// [m per N/m] (Yamamoto).
+    /// \[m per N/m\] (Yamamoto).
     pub fn compliances(&self, m: &Material) -> [f64; 4] {
         let (e, nu) = (m.youngs_modulus, m.poisson_ratio);
         let Tooth {
@@ -115,7 +115,7 @@ pub(crate) enum Body {
     Hollow { bore: f64 },
 }
 
-/// Axial displacement from radial dilation per unit W [m per N/m] (Yamamoto):
+/// Axial displacement from radial dilation per unit W \[m per N/m\] (Yamamoto):
 /// nut [(D_o^2 + D^2)/(D_o^2 - D^2) + nu], solid (1 - nu), hollow [(D^2 + D_i^2)/(D^2 - D_i^2) - nu],
 /// times (tan^2(beta)/2)(D/P)/E. (Seed 000 writes 1/(2 tan^2 beta); the same at 45 deg.)
 pub(crate) fn radial_compliance(
@@ -160,25 +160,25 @@ pub(crate) fn elliptic_ke(m: f64) -> (f64, f64) {
 /// curvature sum and difference and effective modulus.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hertz {
-    /// Curvature sum [1/m].
+    /// Curvature sum \[1/m\].
     pub sum_rho: f64,
     /// Curvature difference F(rho) in [0, 1).
     pub f_rho: f64,
-    /// E' with 2/E' = (1 - nu1^2)/E1 + (1 - nu2^2)/E2 [Pa].
+    /// E' with 2/E' = (1 - nu1^2)/E1 + (1 - nu2^2)/E2 \[Pa\].
     pub e_prime: f64,
     /// Ellipticity a/b.
     pub kappa: f64,
-    /// Semi-axis coefficient a* [-]: a = a* (3 Q / (E' sum_rho))^(1/3).
+    /// Semi-axis coefficient a* \[-\]: a = a* (3 Q / (E' sum_rho))^(1/3).
     pub a_star: f64,
-    /// Semi-axis coefficient b* [-]: b = b* (3 Q / (E' sum_rho))^(1/3).
+    /// Semi-axis coefficient b* \[-\]: b = b* (3 Q / (E' sum_rho))^(1/3).
     pub b_star: f64,
-    /// Approach coefficient delta* [-]: delta = delta* (3 Q / (E' sum_rho))^(2/3) sum_rho / 2.
+    /// Approach coefficient delta* \[-\]: delta = delta* (3 Q / (E' sum_rho))^(2/3) sum_rho / 2.
     pub delta_star: f64,
 }
 
 impl Hertz {
-    /// The contact of curvature sum `sum_rho` [1/m], curvature difference `f_rho` [-] and
-    /// effective modulus `e_prime` [Pa]: solves the ellipticity kappa and the coefficients a*,
+    /// The contact of curvature sum `sum_rho` \[1/m\], curvature difference `f_rho` \[-\] and
+    /// effective modulus `e_prime` \[Pa\]: solves the ellipticity kappa and the coefficients a*,
     /// b*, delta*.
     pub fn new(sum_rho: f64, f_rho: f64, e_prime: f64) -> Hertz {
         let kappa = Self::solve_kappa(f_rho);
@@ -222,18 +222,18 @@ impl Hertz {
         3.0 * q / (self.e_prime * self.sum_rho)
     }
 
-    /// Normal approach under normal load q [m].
+    /// Normal approach under normal load q \[m\].
     pub fn approach(&self, q: f64) -> f64 {
         self.delta_star * self.scale(q.max(0.0)).powf(2.0 / 3.0) * self.sum_rho / 2.0
     }
 
-    /// Semi-axes (a, b) of the contact ellipse [m].
+    /// Semi-axes (a, b) of the contact ellipse \[m\].
     pub(crate) fn semi_axes(&self, q: f64) -> (f64, f64) {
         let s = self.scale(q.max(0.0)).cbrt();
         (self.a_star * s, self.b_star * s)
     }
 
-    /// Peak pressure 3 q / (2 pi a b) [Pa].
+    /// Peak pressure 3 q / (2 pi a b) \[Pa\].
     pub(crate) fn peak_pressure(&self, q: f64) -> f64 {
         let (a, b) = self.semi_axes(q);
         if q <= 0.0 {
@@ -265,9 +265,9 @@ pub(crate) fn nut_roller_curvature(r_n: f64, r_r: f64, beta: f64) -> (f64, f64) 
 /// w(Q) = tooth Q + hertz Q^(2/3), with Q the axial load of the contact.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct ContactLaw {
-    /// Axial tooth compliance of both teeth per contact [m/N].
+    /// Axial tooth compliance of both teeth per contact \[m/N\].
     pub tooth: f64,
-    /// Hertz coefficient of the axial approach [m / N^(2/3)].
+    /// Hertz coefficient of the axial approach \[m / N^(2/3)\].
     pub hertz: f64,
 }
 
@@ -306,7 +306,7 @@ impl ContactLaw {
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct RollerSector {
     pub threads: usize,
-    /// Axial stiffness of one pitch of the screw, roller and nut bodies, per roller share [N/m].
+    /// Axial stiffness of one pitch of the screw, roller and nut bodies, per roller share \[N/m\].
     pub screw_segment: f64,
     pub roller_segment: f64,
     pub nut_segment: f64,
@@ -314,7 +314,7 @@ pub(crate) struct RollerSector {
     pub same_side: bool,
     pub screw_contact: ContactLaw,
     pub nut_contact: ContactLaw,
-    /// Initial axial clearance of each thread contact (modifications, pitch errors) [m].
+    /// Initial axial clearance of each thread contact (modifications, pitch errors) \[m\].
     pub screw_gap: Vec<f64>,
     pub nut_gap: Vec<f64>,
 }
@@ -322,12 +322,12 @@ pub(crate) struct RollerSector {
 /// Solution of the load distribution of one roller.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Distribution {
-    /// Axial load of each thread contact, from the supported end of the nut [N].
+    /// Axial load of each thread contact, from the supported end of the nut \[N\].
     pub screw_side: Vec<f64>,
     pub nut_side: Vec<f64>,
-    /// Axial displacement of the screw's load point relative to the nut support [m].
+    /// Axial displacement of the screw's load point relative to the nut support \[m\].
     pub displacement: f64,
-    /// Tangent stiffness dF/du of the roller's share [N/m].
+    /// Tangent stiffness dF/du of the roller's share \[N/m\].
     pub stiffness: f64,
     pub iterations: usize,
 }

@@ -79,11 +79,11 @@ pub(crate) fn rem_euclid(x: f64, p: f64) -> f64 {
 pub struct Engagement {
     /// Whether the discrete engagement is modelled (false: kappa = 1).
     pub on: bool,
-    /// Thread pitch P [m].
+    /// Thread pitch P \[m\].
     pub pitch: f64,
-    /// Threaded length of the roller in contact L [m].
+    /// Threaded length of the roller in contact L \[m\].
     pub length: f64,
-    /// Length c of the chamfer (relief) at each end over which a ridge's contact ramps in [m].
+    /// Length c of the chamfer (relief) at each end over which a ridge's contact ramps in \[m\].
     pub chamfer: f64,
 }
 
@@ -98,7 +98,7 @@ impl Engagement {
         }
     }
 
-    /// The window w(xi) and dw/dxi at axial position xi from the roller centre [-], [1/m].
+    /// The window w(xi) and dw/dxi at axial position xi from the roller centre \[-\], \[1/m\].
     #[inline(always)]
     pub fn window(&self, xi: f64) -> (f64, f64) {
         let a = xi.abs();
@@ -115,7 +115,7 @@ impl Engagement {
     }
 
     /// The engaged ridge count N_eff = sum_k w(phase + k P) and its derivative along the
-    /// phase [1/m].
+    /// phase \[1/m\].
     #[inline(always)]
     pub fn ridges(&self, phase: f64) -> (f64, f64) {
         let p = self.pitch;
@@ -152,12 +152,12 @@ impl Engagement {
         (n, dn)
     }
 
-    /// Mean engaged ridge count N_mean = (L - c) / P [-].
+    /// Mean engaged ridge count N_mean = (L - c) / P \[-\].
     pub fn mean(&self) -> f64 {
         (self.length - self.chamfer) / self.pitch
     }
 
-    /// kappa = N_eff / N_mean and d kappa / d phase [1/m] (1 and 0 when off).
+    /// kappa = N_eff / N_mean and d kappa / d phase \[1/m\] (1 and 0 when off).
     #[inline(always)]
     pub fn factor(&self, phase: f64) -> (f64, f64) {
         if !self.on {
@@ -168,7 +168,7 @@ impl Engagement {
         (n / m, dn / m)
     }
 
-    /// The mean of kappa over the phase offsets `offsets` [m] and its derivative.
+    /// The mean of kappa over the phase offsets `offsets` \[m\] and its derivative.
     #[inline(always)]
     pub fn mean_factor(&self, phase: f64, offsets: &[f64]) -> (f64, f64) {
         if !self.on {
@@ -187,7 +187,7 @@ impl Engagement {
         (k / n, dk / n)
     }
 
-    /// Peak to peak of kappa over one pitch of phase, sampled at 512 points [-].
+    /// Peak to peak of kappa over one pitch of phase, sampled at 512 points \[-\].
     pub fn fluctuation(&self) -> f64 {
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         for i in 0..512 {

@@ -11,30 +11,30 @@ use crate::threads::{Segment, StageElastic};
 /// (linear spring and damper, the force never pulling) at each end of the stroke.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EndStops {
-    /// Position of the translating member at the backward (-x) end of its stroke [m].
+    /// Position of the translating member at the backward (-x) end of its stroke \[m\].
     pub back: f64,
-    /// Position at the forward (+x) end [m].
+    /// Position at the forward (+x) end \[m\].
     pub forward: f64,
-    /// Stiffness k of each stop [N/m] (0: no stop force).
+    /// Stiffness k of each stop \[N/m\] (0: no stop force).
     pub stiffness: f64,
-    /// Damping c of each stop while in contact [N s/m].
+    /// Damping c of each stop while in contact \[N s/m\].
     pub damping: f64,
 }
 
-/// Penetration over which an end stop's damping fades in [m]: 1 um, a small part of the
+/// Penetration over which an end stop's damping fades in \[m\]: 1 um, a small part of the
 /// static penetration under a full load at the default stiffness (20 um at 20 kN).
 pub const DAMPING_DEPTH: f64 = 1e-6;
 
 /// What an end stop does at one instant.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StopContact {
-    /// Force of the stops on the translating member, positive in +x [N].
+    /// Force of the stops on the translating member, positive in +x \[N\].
     pub force: f64,
-    /// Elastic energy stored in the stop, k delta^2 / 2 [J].
+    /// Elastic energy stored in the stop, k delta^2 / 2 \[J\].
     pub potential: f64,
-    /// Power dissipated by the stop's damper [W] (never negative).
+    /// Power dissipated by the stop's damper \[W\] (never negative).
     pub dissipation: f64,
-    /// Penetration delta into the stop it touches [m] (0: free).
+    /// Penetration delta into the stop it touches \[m\] (0: free).
     pub penetration: f64,
     /// Which stop: -1 backward, +1 forward, 0 none.
     pub end: i8,
@@ -51,7 +51,7 @@ impl EndStops {
         }
     }
 
-    /// The stop contact of the member at position `x` [m] and velocity `v` [m/s]: `None` when
+    /// The stop contact of the member at position `x` \[m\] and velocity `v` \[m/s\]: `None` when
     /// it touches neither stop (so that a free member's equations are not changed by a
     /// single bit).
     ///
@@ -88,17 +88,17 @@ impl EndStops {
 /// clamped-free 3.5160, pinned-pinned pi^2 = 9.8696, clamped-pinned 15.418, clamped-clamped
 /// 22.373.
 pub const SUPPORT_FIXED_FREE: f64 = 3.5160;
-/// Pinned-pinned (simply supported) [-].
+/// Pinned-pinned (simply supported) \[-\].
 pub const SUPPORT_SIMPLE: f64 = std::f64::consts::PI * std::f64::consts::PI;
-/// Clamped-pinned [-].
+/// Clamped-pinned \[-\].
 pub const SUPPORT_FIXED_SIMPLE: f64 = 15.418;
-/// Clamped-clamped [-].
+/// Clamped-clamped \[-\].
 pub const SUPPORT_FIXED_FIXED: f64 = 22.373;
 
 /// First critical (whirling) speed of a rotating screw as a uniform Euler-Bernoulli beam
-/// [rad/s]: omega_1 = (beta_1 L)^2 sqrt(E I / (rho A L^4)) (Blevins Table 8-1; Timoshenko,
+/// \[rad/s\]: omega_1 = (beta_1 L)^2 sqrt(E I / (rho A L^4)) (Blevins Table 8-1; Timoshenko,
 /// Vibration Problems in Engineering, 5.3), with `support_factor` = (beta_1 L)^2, the
-/// section of `segment` (root diameter and bore), E [Pa] and rho [kg/m^3].
+/// section of `segment` (root diameter and bore), E \[Pa\] and rho \[kg/m^3\].
 pub fn whirl_speed(
     support_factor: f64,
     youngs_modulus: f64,
@@ -109,9 +109,9 @@ pub fn whirl_speed(
     support_factor / l2 * (youngs_modulus * segment.inertia / (density * segment.area)).sqrt()
 }
 
-/// Static load capacity of a stage [N]: the stage axial load at which the Hertz peak
+/// Static load capacity of a stage \[N\]: the stage axial load at which the Hertz peak
 /// pressure of the most heavily loaded thread contact (screw or nut side, with the load
-/// distribution over the threads) reaches `allowable_pressure` [Pa] (the ISO 76 criterion
+/// distribution over the threads) reaches `allowable_pressure` \[Pa\] (the ISO 76 criterion
 /// of the basic static load rating: 4200 MPa for point contact of bearing steel). Solved by
 /// bisection on the elastic model's [`StageElastic::state`], whose peak pressure rises
 /// monotonically with the load.
@@ -138,7 +138,7 @@ pub fn static_capacity(el: &StageElastic, allowable_pressure: f64) -> f64 {
     0.5 * (lo + hi)
 }
 
-/// Lundberg-Palmgren's basic dynamic capacity of one point contact of a raceway [N]
+/// Lundberg-Palmgren's basic dynamic capacity of one point contact of a raceway \[N\]
 /// (Lundberg and Palmgren 1947; in Harris and Kotzalas, Rolling Bearing Analysis, Eq. of
 /// Q_c): Q_c = 98.1 (2 f / (2 f - 1))^0.41 (1 -+ gamma)^1.39 / (1 +- gamma)^(1/3)
 /// (gamma / cos alpha)^0.3 D^1.8 Z^(-1/3), N with D in mm; upper signs for the convex
@@ -173,7 +173,7 @@ pub fn combine_ratings(ratings: &[f64]) -> f64 {
         .powf(-0.3)
 }
 
-/// Basic dynamic axial load rating C_a of a stage [N]: the axial load for a rating life of
+/// Basic dynamic axial load rating C_a of a stage \[N\]: the axial load for a rating life of
 /// 10^6 drive revolutions (relative revolutions of screw and nut) with 90 % reliability.
 ///
 /// The stage is read as a thrust "ball" bearing (assumption, see physics.md): the rollers'
@@ -221,11 +221,11 @@ pub fn dynamic_rating(design: &StageDesign, el: &StageElastic) -> f64 {
     c
 }
 
-/// Largest rating life reported (no load, or no revolutions) [rev] or [s].
+/// Largest rating life reported (no load, or no revolutions) \[rev\] or \[s\].
 pub const LIFE_CAP: f64 = 1e20;
 
 /// Basic rating life L10 = (C_a / F_m)^3 10^6 revolutions (Lundberg-Palmgren, ISO 281 for
-/// point contact, ISO 3408-5 for ball screws) at the cubic mean load F_m [N]; capped at
+/// point contact, ISO 3408-5 for ball screws) at the cubic mean load F_m \[N\]; capped at
 /// [`LIFE_CAP`].
 pub fn rating_life(dynamic_rating: f64, mean_load: f64) -> f64 {
     if mean_load <= 0.0 {
@@ -239,17 +239,17 @@ pub fn rating_life(dynamic_rating: f64, mean_load: f64) -> f64 {
 /// step by the trapezoidal rule in the drive angle.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LoadStats {
-    /// Integral of |F|^3 over the drive revolutions [N^3 rev].
+    /// Integral of |F|^3 over the drive revolutions \[N^3 rev\].
     pub integral: f64,
-    /// Drive revolutions, |dphi| / (2 pi) summed [rev].
+    /// Drive revolutions, |dphi| / (2 pi) summed \[rev\].
     pub revolutions: f64,
-    /// Drive angle [rad] and |F|^3 [N^3] at the last accepted step.
+    /// Drive angle \[rad\] and |F|^3 \[N^3\] at the last accepted step.
     pub last_angle: f64,
-    /// |F|^3 at the last accepted step [N^3].
+    /// |F|^3 at the last accepted step \[N^3\].
     pub last_cube: f64,
-    /// First contact with the backward and the forward stop: time [s] (NaN: none yet).
+    /// First contact with the backward and the forward stop: time \[s\] (NaN: none yet).
     pub hit_time: [f64; 2],
-    /// The member's position at that contact [m].
+    /// The member's position at that contact \[m\].
     pub hit_position: [f64; 2],
 }
 
@@ -265,7 +265,7 @@ impl LoadStats {
         }
     }
 
-    /// Adds an accepted step ending at drive angle `angle` [rad] with load `load` [N].
+    /// Adds an accepted step ending at drive angle `angle` \[rad\] with load `load` \[N\].
     pub fn add(&mut self, angle: f64, load: f64) {
         let cube = load.abs().powi(3);
         let dn = (angle - self.last_angle).abs() / (2.0 * std::f64::consts::PI);
@@ -284,7 +284,7 @@ impl LoadStats {
         }
     }
 
-    /// F_m [N] (0 before the drive has turned).
+    /// F_m \[N\] (0 before the drive has turned).
     pub fn mean_load(&self) -> f64 {
         if self.revolutions > 0.0 {
             (self.integral / self.revolutions).cbrt()

@@ -41,22 +41,22 @@ use std::sync::OnceLock;
 pub struct FlankPair {
     /// The screw side (external member) or the nut side (internal member).
     pub screw_side: bool,
-    /// Pitch radius of the member [m].
+    /// Pitch radius of the member \[m\].
     pub member_radius: f64,
-    /// Pitch radius of the roller [m].
+    /// Pitch radius of the roller \[m\].
     pub roller_radius: f64,
-    /// Signed lead of the member (right hand positive) [m/rev].
+    /// Signed lead of the member (right hand positive) \[m/rev\].
     pub member_lead: f64,
-    /// Signed lead of the roller [m/rev].
+    /// Signed lead of the roller \[m/rev\].
     pub roller_lead: f64,
-    /// Flank angle beta from the radial plane [rad].
+    /// Flank angle beta from the radial plane \[rad\].
     pub flank_angle: f64,
 }
 
 /// The contact of one flank: point, normal and tangent basis in the roller's local frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FlankContact {
-    /// Contact point (x, y) in the plane of the axes' normal [m]; the axial coordinate
+    /// Contact point (x, y) in the plane of the axes' normal \[m\]; the axial coordinate
     /// follows the thread phase and does not enter the velocities.
     pub point: [f64; 2],
     /// Unit normal of the flanks there, oriented with a positive axial component.
@@ -75,7 +75,7 @@ impl FlankPair {
         }
     }
 
-    /// Orbit radius R: the roller axis' distance from the member axis [m].
+    /// Orbit radius R: the roller axis' distance from the member axis \[m\].
     fn orbit_radius(&self) -> f64 {
         if self.screw_side {
             self.member_radius + self.roller_radius
@@ -84,7 +84,7 @@ impl FlankPair {
         }
     }
 
-    /// Profile radius of the roller flank, r_r / sin(beta) [m].
+    /// Profile radius of the roller flank, r_r / sin(beta) \[m\].
     fn roller_profile_radius(&self) -> f64 {
         self.roller_radius / self.flank_angle.sin()
     }
@@ -101,7 +101,7 @@ impl FlankPair {
     }
 
     /// Axial heights of the member flank surface and of the roller flank surface of flank
-    /// `sg` at (x, y), both from the thread phase origin (module documentation) [m].
+    /// `sg` at (x, y), both from the thread phase origin (module documentation) \[m\].
     pub fn surfaces(&self, sg: f64, x: f64, y: f64) -> (f64, f64) {
         let s = self.sign();
         let tb = self.flank_angle.tan();
@@ -119,7 +119,7 @@ impl FlankPair {
         (c_m + sg * s * h_m, c_r - sg * s * t_r)
     }
 
-    /// Penetration of flank `sg` at (x, y) up to a constant [m].
+    /// Penetration of flank `sg` at (x, y) up to a constant \[m\].
     pub fn penetration(&self, sg: f64, x: f64, y: f64) -> f64 {
         let (zm, zr) = self.surfaces(sg, x, y);
         sg * self.sign() * (zm - zr)
@@ -209,17 +209,17 @@ impl FlankPair {
 /// generalized force per unit friction force along t on that coordinate.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SlipRow {
-    /// Per radial float rate of the roller axis [m/s per m/s].
+    /// Per radial float rate of the roller axis \[m/s per m/s\].
     pub float: f64,
-    /// Per orbit rate [m/s per rad/s].
+    /// Per orbit rate \[m/s per rad/s\].
     pub orbit: f64,
-    /// Per absolute spin rate of the roller [m/s per rad/s].
+    /// Per absolute spin rate of the roller \[m/s per rad/s\].
     pub spin: f64,
-    /// Per axial velocity of the roller [-].
+    /// Per axial velocity of the roller \[-\].
     pub axial: f64,
-    /// Per rotation rate of the member [m/s per rad/s].
+    /// Per rotation rate of the member \[m/s per rad/s\].
     pub member_rotation: f64,
-    /// Per axial velocity of the member [-].
+    /// Per axial velocity of the member \[-\].
     pub member_axial: f64,
 }
 

@@ -11,13 +11,13 @@ use std::f64::consts::PI;
 /// external gear (the inverted PRSM's screw gear).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GearPair {
-    /// Module m [m].
+    /// Module m \[m\].
     pub module: f64,
-    /// Teeth of the roller gear z_1 [-].
+    /// Teeth of the roller gear z_1 \[-\].
     pub roller_teeth: i32,
-    /// Teeth of the mating gear z_2 (ring gear or screw gear) [-].
+    /// Teeth of the mating gear z_2 (ring gear or screw gear) \[-\].
     pub mating_teeth: i32,
-    /// Pressure angle alpha [rad].
+    /// Pressure angle alpha \[rad\].
     pub pressure_angle: f64,
     /// true: the roller gear meshes inside a ring gear; false: on an external gear.
     pub internal: bool,
@@ -49,7 +49,7 @@ impl GearPair {
 /// each mesh period the fraction eps - 1 has two pairs in contact (fmu-pack/doc/physics.md).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct MeshStiffness {
-    /// Stiffness of one tooth pair [N/m].
+    /// Stiffness of one tooth pair \[N/m\].
     pub single_pair: f64,
     pub contact_ratio: f64,
 }
@@ -57,7 +57,7 @@ pub(crate) struct MeshStiffness {
 /// The sharp square wave and its mean: the tests' reference for [`MeshStiffness::smooth`].
 #[cfg(test)]
 impl MeshStiffness {
-    /// Stiffness at mesh phase `phase` (mesh periods; any real) [N/m].
+    /// Stiffness at mesh phase `phase` (mesh periods; any real) \[N/m\].
     pub(crate) fn at(&self, phase: f64) -> f64 {
         let frac = phase - phase.floor();
         let pairs = self.contact_ratio.floor();
@@ -65,7 +65,7 @@ impl MeshStiffness {
         self.single_pair * if frac < extra { pairs + 1.0 } else { pairs }
     }
 
-    /// Mean over a mesh period: eps times one pair [N/m].
+    /// Mean over a mesh period: eps times one pair \[N/m\].
     pub(crate) fn mean(&self) -> f64 {
         self.single_pair * self.contact_ratio
     }
@@ -125,8 +125,8 @@ pub fn backlash(x: f64, half_backlash: f64) -> f64 {
 /// Seed 000's meshing impact, F_max = v_m sqrt(b I1 I2 / ((I1 r_R^2 + I2 r_G^2) l)), in the
 /// limit where the mating gear does not turn relative to the carrier's drive (I2 -> infinity):
 /// F_max = v_m sqrt(b I1 / (r_R^2 l)) = v_m sqrt(b c' I1) / r_R with l = 1 / c' the compliance
-/// per face width. `impact_velocity` v_m [m/s], `face_width` b [m], `tooth_stiffness` c' per
-/// face width [N/m^2], `roller_inertia` I1 [kg m^2], `roller_base_radius` r_R [m].
+/// per face width. `impact_velocity` v_m \[m/s\], `face_width` b \[m\], `tooth_stiffness` c' per
+/// face width \[N/m^2\], `roller_inertia` I1 \[kg m^2\], `roller_base_radius` r_R \[m\].
 pub(crate) fn impact_peak_force(
     impact_velocity: f64,
     face_width: f64,
@@ -138,7 +138,7 @@ pub(crate) fn impact_peak_force(
 }
 
 /// The meshing-impact pulse at time `t` after a tooth pair engages: a half sine of height
-/// `peak` [N] over `duration` [s], zero outside.
+/// `peak` \[N\] over `duration` \[s\], zero outside.
 pub(crate) fn impact_pulse(peak: f64, duration: f64, t: f64) -> f64 {
     if t <= 0.0 || t >= duration {
         0.0
@@ -158,20 +158,20 @@ pub(crate) fn impact_pulse(peak: f64, duration: f64, t: f64) -> f64 {
 /// n + 1 engages, the steps smoothed as the stiffness's so that e is C1 in the phase.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub(crate) struct MeshErrors {
-    /// Amplitude A of the profile part on the line of action [m].
+    /// Amplitude A of the profile part on the line of action \[m\].
     pub profile_amplitude: f64,
-    /// Tooth place deviation p of the roller gear's teeth on the line of action [m].
+    /// Tooth place deviation p of the roller gear's teeth on the line of action \[m\].
     pub roller_pitch: f64,
-    /// Tooth place deviation p of the mating gear's teeth on the line of action [m].
+    /// Tooth place deviation p of the mating gear's teeth on the line of action \[m\].
     pub mating_pitch: f64,
-    /// Teeth of the roller gear and of the mating gear [-].
+    /// Teeth of the roller gear and of the mating gear \[-\].
     pub roller_teeth: i64,
-    /// Teeth of the mating gear [-].
+    /// Teeth of the mating gear \[-\].
     pub mating_teeth: i64,
 }
 
 impl MeshErrors {
-    /// Error e of tooth pair n [m].
+    /// Error e of tooth pair n \[m\].
     fn pair(&self, n: i64, mating_offset: i64) -> f64 {
         let alt = |i: i64, z: i64| {
             if i.rem_euclid(z.max(1)) % 2 == 0 {
@@ -184,7 +184,7 @@ impl MeshErrors {
             + self.mating_pitch * alt(n + mating_offset, self.mating_teeth)
     }
 
-    /// e [m] and de/dphase [m per mesh period] at mesh phase `phase` (mesh periods), contact
+    /// e \[m\] and de/dphase \[m per mesh period\] at mesh phase `phase` (mesh periods), contact
     /// ratio `contact_ratio`, transitions `width` wide (mesh periods), for a roller whose pair 0
     /// meets the mating gear's tooth `mating_offset`.
     pub fn at(&self, phase: f64, contact_ratio: f64, width: f64, mating_offset: i64) -> (f64, f64) {
@@ -236,15 +236,15 @@ impl MeshErrors {
 /// mesh's transmission-error excitation and seed 000's impact velocity.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct GradeErrors {
-    /// Tolerances of the roller gear (reference diameter m z_R) [m].
+    /// Tolerances of the roller gear (reference diameter m z_R) \[m\].
     pub roller: Option<GearTolerances>,
-    /// Tolerances of the mating gear (screw gear or ring gear, m z_M) [m].
+    /// Tolerances of the mating gear (screw gear or ring gear, m z_M) \[m\].
     pub mating: Option<GearTolerances>,
     /// The next flank's lead on the line of action that makes a pair engage early:
     /// (f_pt,R + f_pt,M) cos(alpha), the two base pitch deviations (f_pb ~ f_pt cos(alpha))
-    /// adding in the worst case [m].
+    /// adding in the worst case \[m\].
     pub engagement_lead: f64,
-    /// Impact velocity v_m per unit mesh rate [m/s per 1/s] ([`GearPair::early_engagement`]).
+    /// Impact velocity v_m per unit mesh rate \[m/s per 1/s\] ([`GearPair::early_engagement`]).
     pub impact_velocity_per_mesh_rate: f64,
     pub(crate) mesh: MeshErrors,
 }
@@ -289,20 +289,20 @@ impl GradeErrors {
     }
 }
 
-/// Tolerances of one gear from its ISO 1328-1:1995 flank tolerance grade [m].
+/// Tolerances of one gear from its ISO 1328-1:1995 flank tolerance grade \[m\].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GearTolerances {
-    /// Single pitch deviation f_pt (the limit of +-f_pt) [m].
+    /// Single pitch deviation f_pt (the limit of +-f_pt) \[m\].
     pub single_pitch: f64,
-    /// Total profile deviation F_alpha [m].
+    /// Total profile deviation F_alpha \[m\].
     pub profile: f64,
 }
 
-/// ISO 1328-1:1995 range limits of the reference diameter d [mm] (upper limits inclusive).
+/// ISO 1328-1:1995 range limits of the reference diameter d \[mm\] (upper limits inclusive).
 const ISO1328_DIAMETERS_MM: [f64; 13] = [
     5.0, 20.0, 50.0, 125.0, 280.0, 560.0, 1000.0, 1600.0, 2500.0, 4000.0, 6000.0, 8000.0, 10000.0,
 ];
-/// ISO 1328-1:1995 range limits of the module m [mm] (upper limits inclusive).
+/// ISO 1328-1:1995 range limits of the module m \[mm\] (upper limits inclusive).
 const ISO1328_MODULES_MM: [f64; 9] = [0.5, 2.0, 3.5, 6.0, 10.0, 16.0, 25.0, 40.0, 70.0];
 
 /// Geometric mean of the ISO 1328-1:1995 range holding `x` (limits inclusive at the top, the
@@ -318,7 +318,7 @@ fn iso1328_range_mean(x: f64, limits: &[f64]) -> Option<f64> {
         .map(|w| (w[0] * w[1]).sqrt())
 }
 
-/// ISO 1328-1:1995's rounding of a tolerance [um]: above 10 um to whole micrometres, from 5 to
+/// ISO 1328-1:1995's rounding of a tolerance \[um\]: above 10 um to whole micrometres, from 5 to
 /// 10 um to 0.5 um, below 5 um to 0.1 um.
 pub fn iso1328_round(um: f64) -> f64 {
     if um > 10.0 {
@@ -334,9 +334,9 @@ pub fn iso1328_round(um: f64) -> f64 {
 pub const ISO1328_GRADES: std::ops::RangeInclusive<i32> = 1..=12;
 
 /// Tolerances of a gear of flank tolerance grade `grade` (ISO 1328-1:1995, grades 1..12),
-/// module `module` [m] and reference diameter `diameter` [m]: the grade-5 formulas
-/// f_pt = 0.3 (m + 0.4 sqrt(d)) + 4 and F_alpha = 3.2 sqrt(m) + 0.22 sqrt(d) + 0.7 [um, m and
-/// d in mm, each the geometric mean of its range's limits], times the step sqrt(2) per grade,
+/// module `module` \[m\] and reference diameter `diameter` \[m\]: the grade-5 formulas
+/// f_pt = 0.3 (m + 0.4 sqrt(d)) + 4 and F_alpha = 3.2 sqrt(m) + 0.22 sqrt(d) + 0.7 \[um, m and
+/// d in mm, each the geometric mean of its range's limits\], times the step sqrt(2) per grade,
 /// 2^((Q - 5) / 2), then rounded ([`iso1328_round`]). None for a grade or size outside the
 /// standard (m 0.5 to 70 mm, d 5 to 10000 mm).
 pub fn iso1328_tolerances(grade: i32, module: f64, diameter: f64) -> Option<GearTolerances> {
@@ -360,25 +360,25 @@ pub fn iso1328_tolerances(grade: i32, module: f64, diameter: f64) -> Option<Gear
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EarlyEngagement {
     /// Impact velocity: the normal relative velocity of the two flanks at the first contact
-    /// point [m/s] per unit mesh rate [1/s] (m).
+    /// point \[m/s\] per unit mesh rate \[1/s\] (m).
     pub velocity: f64,
     /// The first contact point, in a frame with the roller gear's centre at the origin and the
-    /// pitch point at (r_roller, 0) [m].
+    /// pitch point at (r_roller, 0) \[m\].
     pub point: [f64; 2],
-    /// Centre of the driver and of the driven gear in that frame [m].
+    /// Centre of the driver and of the driven gear in that frame \[m\].
     pub driver_centre: [f64; 2],
-    /// Centre of the driven gear [m].
+    /// Centre of the driven gear \[m\].
     pub driven_centre: [f64; 2],
-    /// Angular velocities of driver and driven gear per unit mesh rate [rad] (signed,
+    /// Angular velocities of driver and driven gear per unit mesh rate \[rad\] (signed,
     /// counter-clockwise positive).
     pub driver_speed: f64,
-    /// Driven gear [rad].
+    /// Driven gear \[rad\].
     pub driven_speed: f64,
     /// Time of the first contact before the ideal engagement, in mesh periods (negative).
     pub time: f64,
-    /// Base radius of the driver [m].
+    /// Base radius of the driver \[m\].
     pub driver_base_radius: f64,
-    /// The ideal engagement point on the line of action [m].
+    /// The ideal engagement point on the line of action \[m\].
     pub ideal_point: [f64; 2],
 }
 
@@ -513,8 +513,8 @@ impl GearPair {
         }
     }
 
-    /// Seed 000's impact velocity per unit mesh rate [m/s per 1/s = m] for a lead of the next
-    /// flank `lead` [m]: the larger of the two ways round (roller gear driving or driven).
+    /// Seed 000's impact velocity per unit mesh rate \[m/s per 1/s = m\] for a lead of the next
+    /// flank `lead` \[m\]: the larger of the two ways round (roller gear driving or driven).
     pub fn impact_velocity_per_mesh_rate(&self, lead: f64) -> f64 {
         if lead <= 0.0 {
             return 0.0;
@@ -535,15 +535,15 @@ fn v_norm(v: [f64; 2]) -> f64 {
 /// k(tau) = 1 + eps cos(Omega tau), f the unit backlash function.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Oscillator {
-    /// Damping ratio zeta [-].
+    /// Damping ratio zeta \[-\].
     pub zeta: f64,
-    /// Relative amplitude eps of the mesh stiffness variation [-].
+    /// Relative amplitude eps of the mesh stiffness variation \[-\].
     pub stiffness_variation: f64,
-    /// Mean force F_m (non-dimensional) [-].
+    /// Mean force F_m (non-dimensional) \[-\].
     pub mean_force: f64,
-    /// Amplitude F_h of the alternating excitation (non-dimensional) [-].
+    /// Amplitude F_h of the alternating excitation (non-dimensional) \[-\].
     pub alternating_force: f64,
-    /// Excitation frequency Omega, per unit of the natural frequency [-].
+    /// Excitation frequency Omega, per unit of the natural frequency \[-\].
     pub frequency: f64,
 }
 
@@ -579,7 +579,7 @@ pub enum Regime {
     DoubleSided,
 }
 
-/// Impact regime of a steady response from its smallest displacement `min_x` [half-backlashes].
+/// Impact regime of a steady response from its smallest displacement `min_x` \[half-backlashes\].
 pub fn regime(min_x: f64) -> Regime {
     if min_x > 1.0 {
         Regime::NoImpact
@@ -671,7 +671,7 @@ mod tests {
     }
 
     /// ISO 1328-1:1995 Tables 1 (+-f_pt) and 2 (F_alpha), grades 0 to 12, for 5 <= d <= 20 mm
-    /// and 20 < d <= 50 mm at 0.5 <= m <= 2 mm [um], as printed in the standard (quoted from
+    /// and 20 < d <= 50 mm at 0.5 <= m <= 2 mm \[um\], as printed in the standard (quoted from
     /// the printed tables: no public copy was found to check them against).
     #[test]
     fn iso1328_formulas_reproduce_the_printed_tables() {

@@ -32,16 +32,16 @@ use std::f64::consts::TAU;
 /// route studied in the documentation; every one may change between calls).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Parameters {
-    /// Damping ratio zeta = c_m / (2 m_e omega_n) [-].
+    /// Damping ratio zeta = c_m / (2 m_e omega_n) \[-\].
     pub damping_ratio: f64,
-    /// Relative amplitude eps of the mesh-stiffness variation, below 1 [-].
+    /// Relative amplitude eps of the mesh-stiffness variation, below 1 \[-\].
     pub stiffness_variation: f64,
-    /// Mean force F_m = F_m,dim / (k_m b) [-].
+    /// Mean force F_m = F_m,dim / (k_m b) \[-\].
     pub mean_force: f64,
     /// Amplitude F_h of the excitation F_h Omega^2 cos phi (a transmission-error excitation
-    /// e(t) of amplitude F_h b: m_e e'' / (k_m b)) [-].
+    /// e(t) of amplitude F_h b: m_e e'' / (k_m b)) \[-\].
     pub excitation_force: f64,
-    /// Excitation frequency Omega = omega_mesh / omega_n [-].
+    /// Excitation frequency Omega = omega_mesh / omega_n \[-\].
     pub frequency_ratio: f64,
 }
 
@@ -69,7 +69,7 @@ pub enum Contact {
 }
 
 impl Contact {
-    /// The contact state of a displacement x [half-backlashes] (on a flank: the backlash).
+    /// The contact state of a displacement x \[half-backlashes\] (on a flank: the backlash).
     pub fn of(x: f64) -> Contact {
         if x > 1.0 {
             Contact::Drive
@@ -153,14 +153,14 @@ impl Nominal for Segment<'_> {
 /// Error control and limits of the gear pair's integration.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Settings {
-    /// Relative tolerance (absolute: the same, the states being of order one) [-].
+    /// Relative tolerance (absolute: the same, the states being of order one) \[-\].
     pub relative_tolerance: f64,
     /// Largest step, a fraction of the shorter of the natural and the forcing period, so
-    /// that no transition in and out within one step goes unseen [-].
+    /// that no transition in and out within one step goes unseen \[-\].
     pub max_step_fraction: f64,
-    /// Steps (accepted plus rejected) and located transitions per call [-].
+    /// Steps (accepted plus rejected) and located transitions per call \[-\].
     pub max_steps: u64,
-    /// Wall-clock limit per call [s] (0: none).
+    /// Wall-clock limit per call \[s\] (0: none).
     pub max_wall_time: f64,
 }
 
@@ -178,17 +178,17 @@ impl Default for Settings {
 /// The gear pair's state and its integrator.
 #[derive(Clone, Debug)]
 pub struct GearPairSim {
-    /// Time tau [-].
+    /// Time tau \[-\].
     pub time: f64,
-    /// Displacement x [half-backlashes].
+    /// Displacement x \[half-backlashes\].
     pub x: f64,
-    /// Rate x' = dx/dtau [half-backlashes].
+    /// Rate x' = dx/dtau \[half-backlashes\].
     pub v: f64,
-    /// Excitation phase phi modulo 2 pi [rad].
+    /// Excitation phase phi modulo 2 pi \[rad\].
     pub phase: f64,
     /// Which flanks touch.
     pub contact: Contact,
-    /// Transitions located since the start [-].
+    /// Transitions located since the start \[-\].
     pub events: u64,
     dopri: Dopri5,
 }
@@ -212,7 +212,7 @@ impl GearPairSim {
         self.dopri.counters
     }
 
-    /// Mesh force (1 + eps cos phi) f(x), in units of k_m b [-].
+    /// Mesh force (1 + eps cos phi) f(x), in units of k_m b \[-\].
     pub fn mesh_force(&self, p: &Parameters) -> f64 {
         (1.0 + p.stiffness_variation * self.phase.cos()) * self.contact.restoring(self.x)
     }

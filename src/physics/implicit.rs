@@ -6,9 +6,9 @@
 //! Tableaus ([`Tableau`]):
 //! - TR-BDF2 (Hosea and Shampine, Appl. Numer. Math. 20, 1996): order 2, embedded 3, two
 //!   implicit stages;
-//! - ESDIRK3(2)4L[2]SA (Kennedy and Carpenter, Appl. Numer. Math. 44, 2003, the implicit part
-//!   of ARK3(2)4L[2]SA): order 3, embedded 2, three implicit stages;
-//! - ESDIRK4(3)6L[2]SA (the same paper, ARK4(3)6L[2]SA): order 4, embedded 3, five implicit
+//! - ESDIRK3(2)4L\[2\]SA (Kennedy and Carpenter, Appl. Numer. Math. 44, 2003, the implicit part
+//!   of ARK3(2)4L\[2\]SA): order 3, embedded 2, three implicit stages;
+//! - ESDIRK4(3)6L\[2\]SA (the same paper, ARK4(3)6L\[2\]SA): order 4, embedded 3, five implicit
 //!   stages.
 //!
 //! One step, written once:
@@ -80,9 +80,9 @@ const MAX_BLOCK: usize = 64;
 pub enum Tableau {
     /// TR-BDF2, order 2.
     TrBdf2,
-    /// ESDIRK3(2)4L[2]SA, order 3.
+    /// ESDIRK3(2)4L\[2\]SA, order 3.
     Esdirk3,
-    /// ESDIRK4(3)6L[2]SA, order 4.
+    /// ESDIRK4(3)6L\[2\]SA, order 4.
     Esdirk4,
 }
 

@@ -38,7 +38,7 @@ pub enum FailureCause {
     /// The state or its derivative turned non-finite (NaN or infinite): at RK4's substep
     /// `h`, or at every step the adaptive methods tried down to `h`.
     NonFiniteState {
-        /// Last step size tried [s].
+        /// Last step size tried \[s\].
         h: f64,
     },
     /// The step size `h` the control proposed (after a rejected step, or an accepted one)
@@ -46,53 +46,53 @@ pub enum FailureCause {
     /// below which t + h rounds to t). A last step cut to end on the call's end time may be
     /// shorter.
     StepBelowFloor {
-        /// Step size the control proposed [s].
+        /// Step size the control proposed \[s\].
         h: f64,
-        /// The floor [s].
+        /// The floor \[s\].
         floor: f64,
     },
     /// More than [`MAX_REJECTIONS`] steps in a row were rejected (error test or, TR-BDF2,
     /// Newton failure); `h` is the step size that would have been tried next.
     TooManyRejections {
-        /// Rejections in a row [-].
+        /// Rejections in a row \[-\].
         count: u32,
-        /// Step size proposed after the last rejection [s].
+        /// Step size proposed after the last rejection \[s\].
         h: f64,
     },
     /// The call would take more steps (accepted plus rejected; RK4: substeps) than
     /// [`Settings::max_steps`]: `steps` were taken (RK4: would be needed) with
     /// `rhs_evaluations` evaluations of the equations in this call.
     WorkLimit {
-        /// Steps taken in this call (RK4: substeps the call would need) [-].
+        /// Steps taken in this call (RK4: substeps the call would need) \[-\].
         steps: u64,
-        /// Right-hand-side evaluations in this call [-].
+        /// Right-hand-side evaluations in this call \[-\].
         rhs_evaluations: u64,
-        /// The limit [-].
+        /// The limit \[-\].
         limit: u64,
-        /// Step size at that point [s].
+        /// Step size at that point \[s\].
         h: f64,
     },
     /// Not the integrator's: the step was not started, because a stage's peak contact
-    /// pressure `pressure` [Pa] (at thread load `load` [N]) already lay above `limit` [Pa],
+    /// pressure `pressure` \[Pa\] (at thread load `load` \[N\]) already lay above `limit` \[Pa\],
     /// past which the elastic contact law does not hold (the binding's pressure limit).
     BeyondContactLaw {
-        /// Thread load of the stage [N].
+        /// Thread load of the stage \[N\].
         load: f64,
-        /// Peak Hertz pressure on its flanks [Pa].
+        /// Peak Hertz pressure on its flanks \[Pa\].
         pressure: f64,
-        /// The limit [Pa].
+        /// The limit \[Pa\].
         limit: f64,
     },
     /// The call ran longer than [`Settings::max_wall_time`] (read every 64 steps): the only
     /// limit that depends on the machine.
     WallTimeLimit {
-        /// The limit [s].
+        /// The limit \[s\].
         seconds: f64,
-        /// Steps taken in this call (RK4: substeps) [-].
+        /// Steps taken in this call (RK4: substeps) \[-\].
         steps: u64,
-        /// Right-hand-side evaluations in this call [-].
+        /// Right-hand-side evaluations in this call \[-\].
         rhs_evaluations: u64,
-        /// Step size at that point [s].
+        /// Step size at that point \[s\].
         h: f64,
     },
 }
@@ -157,9 +157,9 @@ impl std::fmt::Display for FailureCause {
 /// `last_good_time` (the last accepted step; the call's start time if none was).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepFailure {
-    /// Time of the last good state [s].
+    /// Time of the last good state \[s\].
     pub last_good_time: f64,
-    /// Substeps completed before the failure [-].
+    /// Substeps completed before the failure \[-\].
     pub substeps_done: u64,
     /// Why the integrator gave up.
     pub cause: FailureCause,
@@ -404,7 +404,7 @@ pub(crate) trait Integrator {
 /// The step control state of an integrator.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Control {
-    /// Proposed next step [s] (0: not started).
+    /// Proposed next step \[s\] (0: not started).
     pub step: f64,
     /// Error norm of the last accepted step (DOPRI5's PI control; 1e-4 otherwise).
     pub last_error: f64,
@@ -417,18 +417,18 @@ pub(crate) struct Control {
 pub struct Settings {
     /// Relative tolerance of the adaptive methods.
     pub relative_tolerance: f64,
-    /// Largest step of the adaptive methods [s].
+    /// Largest step of the adaptive methods \[s\].
     pub max_step: f64,
-    /// Largest substep of RK4 [s].
+    /// Largest substep of RK4 \[s\].
     pub fixed_step: f64,
-    /// Floor of the adaptive methods' step size [s]: a proposed step below it (after a
+    /// Floor of the adaptive methods' step size \[s\]: a proposed step below it (after a
     /// rejection, or an accepted step) ends the call with [`FailureCause::StepBelowFloor`]
     /// (0: only the relative floor 1e-15 |t|, below which t + h rounds to t).
     pub min_step: f64,
     /// Work limit of one call (one communication step): steps, accepted plus rejected, of
     /// the adaptive methods, substeps of RK4 ([`FailureCause::WorkLimit`]).
     pub max_steps: u64,
-    /// Wall-clock limit of one call [s], read every 64 steps (0: none;
+    /// Wall-clock limit of one call \[s\], read every 64 steps (0: none;
     /// [`FailureCause::WallTimeLimit`]).
     pub max_wall_time: f64,
 }
@@ -510,11 +510,11 @@ impl Integrator for Dopri5 {
 pub(crate) struct Tolerance {
     pub relative: f64,
     pub max_step: f64,
-    /// Step-size floor [s].
+    /// Step-size floor \[s\].
     pub min_step: f64,
     /// Steps, accepted plus rejected, per call.
     pub max_steps: u64,
-    /// Wall-clock limit per call [s] (0: none).
+    /// Wall-clock limit per call \[s\] (0: none).
     pub max_wall_time: f64,
 }
 
@@ -535,11 +535,11 @@ impl Default for Tolerance {
 /// Counters of an adaptive integration.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Counters {
-    /// Accepted steps [-].
+    /// Accepted steps \[-\].
     pub accepted: u64,
-    /// Rejected steps [-].
+    /// Rejected steps \[-\].
     pub rejected: u64,
-    /// Evaluations of the right-hand side [-].
+    /// Evaluations of the right-hand side \[-\].
     pub rhs_evaluations: u64,
 }
 

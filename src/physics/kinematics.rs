@@ -9,9 +9,9 @@ use std::f64::consts::PI;
 /// Roller orbit and spin speeds of one stage at a given drive speed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RollerSpeeds {
-    /// Orbit (revolution) speed of the roller axes about the screw axis [rad/s].
+    /// Orbit (revolution) speed of the roller axes about the screw axis \[rad/s\].
     pub orbit: f64,
-    /// Spin of the roller about its own axis relative to the carrier or cage [rad/s],
+    /// Spin of the roller about its own axis relative to the carrier or cage \[rad/s\],
     /// positive for positive drive speed (the seeds' magnitude convention).
     pub spin: f64,
 }
@@ -106,7 +106,7 @@ pub(crate) fn default_roller_count(
 /// P (alpha - psi) / (2 pi) with its orbit alpha and absolute spin psi. So
 ///   u_s = z_S - z_r + [L_s (alpha - theta_S) - P (alpha - psi)] / (2 pi)   (screw side)
 ///   u_n = z_r - z_N + [P (alpha - psi) - L_n (alpha - theta_N)] / (2 pi)   (nut side)
-/// and their rates for given speeds are returned (screw side, nut side) [m/s]. The thread
+/// and their rates for given speeds are returned (screw side, nut side) \[m/s\]. The thread
 /// phases of the roller-level contacts (rollers/contacts.rs) follow this relation; its test
 /// checks which thread hands the seeds' designs need.
 #[cfg(test)]

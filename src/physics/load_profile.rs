@@ -45,7 +45,7 @@ impl ForceProfile {
         })
     }
 
-    /// The force at time `t` [N].
+    /// The force at time `t` \[N\].
     pub fn force(&self, t: f64) -> f64 {
         let (ts, fs) = (&self.times, &self.forces);
         let n = ts.len();

@@ -25,19 +25,19 @@ use crate::threads::SpringCurve;
 /// The long member of a stage between its support and the engagement as an axial spring.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MemberSpring {
-    /// Axial rigidity E A of the member's section [N].
+    /// Axial rigidity E A of the member's section \[N\].
     pub axial_rigidity: f64,
-    /// Stage travel zeta_0 at which the free length is zero [m] (the support's position
+    /// Stage travel zeta_0 at which the free length is zero \[m\] (the support's position
     /// minus the stage's start position, in the stroke coordinate).
     pub origin: f64,
-    /// Mass of the engagement region on the spring (roller level) [kg]: the member over the
+    /// Mass of the engagement region on the spring (roller level) \[kg\]: the member over the
     /// engaged length plus a third of the free length at the start (Rayleigh's energy method
     /// with the static, linear displacement of a bar fixed at one end: its kinetic energy is
     /// that of a third of its mass moving with the loaded end; Rayleigh, The Theory of Sound;
     /// Timoshenko, Vibration Problems in Engineering, Rayleigh's method), held constant so
     /// that the kinetic energy does not depend on the position.
     pub mass: f64,
-    /// Damping parallel to the spring at roller level [N s/m]: the stage's axial damping
+    /// Damping parallel to the spring at roller level \[N s/m\]: the stage's axial damping
     /// (the lumped model's damper spans threads and member alike; without it the engagement
     /// body, the rollers and the translating member would ring on the member spring with
     /// nothing to damp them).
@@ -45,12 +45,12 @@ pub struct MemberSpring {
 }
 
 impl MemberSpring {
-    /// Free length L = |zeta - zeta_0| at stage travel `zeta` [m].
+    /// Free length L = |zeta - zeta_0| at stage travel `zeta` \[m\].
     pub fn length(&self, zeta: f64) -> f64 {
         (zeta - self.origin).abs()
     }
 
-    /// Compliance C = L / (E A) [m/N] and dC / dzeta [1/N] at stage travel `zeta`.
+    /// Compliance C = L / (E A) \[m/N\] and dC / dzeta \[1/N\] at stage travel `zeta`.
     pub fn compliance(&self, zeta: f64) -> (f64, f64) {
         let d = zeta - self.origin;
         (
@@ -59,7 +59,7 @@ impl MemberSpring {
         )
     }
 
-    /// Stiffness k = E A / L [N/m] at stage travel `zeta` (infinite at the support).
+    /// Stiffness k = E A / L \[N/m\] at stage travel `zeta` (infinite at the support).
     pub fn stiffness(&self, zeta: f64) -> f64 {
         self.axial_rigidity / self.length(zeta)
     }

@@ -64,31 +64,31 @@ impl ProfileType {
 /// Kinematic limits of a move (magnitudes, positive).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Limits {
-    /// Largest speed [m/s].
+    /// Largest speed \[m/s\].
     pub speed: f64,
-    /// Largest acceleration [m/s2].
+    /// Largest acceleration \[m/s2\].
     pub acceleration: f64,
-    /// Largest jerk [m/s3] (double S only).
+    /// Largest jerk \[m/s3\] (double S only).
     pub jerk: f64,
 }
 
 /// Position, velocity, acceleration and jerk of a reference at one time.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Reference {
-    /// Position [m].
+    /// Position \[m\].
     pub position: f64,
-    /// Velocity [m/s].
+    /// Velocity \[m/s\].
     pub velocity: f64,
-    /// Acceleration [m/s2].
+    /// Acceleration \[m/s2\].
     pub acceleration: f64,
-    /// Jerk [m/s3].
+    /// Jerk \[m/s3\].
     pub jerk: f64,
 }
 
 /// One segment of a move: constant jerk from its start state (displacement along the move).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct Segment {
-    /// Start, relative to the move's start [s].
+    /// Start, relative to the move's start \[s\].
     t0: f64,
     s0: f64,
     v0: f64,
@@ -99,13 +99,13 @@ struct Segment {
 /// A move from rest at `from` to rest at `to`, starting at `start_time`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Move {
-    /// Start time [s].
+    /// Start time \[s\].
     pub start_time: f64,
-    /// Start position [m].
+    /// Start position \[m\].
     pub from: f64,
-    /// Target position [m].
+    /// Target position \[m\].
     pub to: f64,
-    /// Duration [s] (0: a step).
+    /// Duration \[s\] (0: a step).
     pub duration: f64,
     /// Segment durations of the profile (trapezoid: accelerate, cruise, decelerate; double
     /// S: the 7 of Biagiotti and Melchiorri 3.4), for the tests and the documentation.
@@ -114,7 +114,7 @@ pub struct Move {
     n: usize,
 }
 
-/// Moves shorter than this [m] (a picometre, far below any encoder's resolution) are steps.
+/// Moves shorter than this \[m\] (a picometre, far below any encoder's resolution) are steps.
 pub const MIN_MOVE: f64 = 1e-12;
 
 impl Move {
@@ -198,7 +198,7 @@ impl Move {
         m
     }
 
-    /// End time [s].
+    /// End time \[s\].
     pub fn end_time(&self) -> f64 {
         self.start_time + self.duration
     }
@@ -292,73 +292,73 @@ pub enum FeedbackSource {
 pub struct Parameters {
     /// Position feedback.
     pub source: FeedbackSource,
-    /// Load position at motor angle 0 [m] (encoder feedback).
+    /// Load position at motor angle 0 \[m\] (encoder feedback).
     pub position_offset: f64,
-    /// Load travel per motor revolution [m].
+    /// Load travel per motor revolution \[m\].
     pub lead: f64,
     /// Profile generator.
     pub profile: ProfileType,
     /// Limits of the profile.
     pub limits: Limits,
-    /// Position loop gain Kv [1/s].
+    /// Position loop gain Kv \[1/s\].
     pub kv: f64,
-    /// Velocity feedforward share [-].
+    /// Velocity feedforward share \[-\].
     pub velocity_feedforward: f64,
-    /// Speed command limit [rad/s].
+    /// Speed command limit \[rad/s\].
     pub speed_limit: f64,
-    /// Speed PI proportional gain Kp [N m s/rad].
+    /// Speed PI proportional gain Kp \[N m s/rad\].
     pub kp: f64,
-    /// Integral time Ti [s].
+    /// Integral time Ti \[s\].
     pub integral_time: f64,
-    /// Back-calculation time constant Tt [s].
+    /// Back-calculation time constant Tt \[s\].
     pub tracking_time: f64,
-    /// Acceleration feedforward inertia [kg m2].
+    /// Acceleration feedforward inertia \[kg m2\].
     pub feedforward_inertia: f64,
-    /// Constant torque feedforward [N m].
+    /// Constant torque feedforward \[N m\].
     pub feedforward_torque: f64,
-    /// Torque command limit [N m].
+    /// Torque command limit \[N m\].
     pub torque_limit: f64,
-    /// Sampling period [s] (0: continuous).
+    /// Sampling period \[s\] (0: continuous).
     pub sampling_period: f64,
 }
 
 /// The measured inputs and the setpoint (held over a communication step).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Inputs {
-    /// Position setpoint [m].
+    /// Position setpoint \[m\].
     pub setpoint: f64,
-    /// Linear scale [m].
+    /// Linear scale \[m\].
     pub position: f64,
-    /// Motor angle [rad].
+    /// Motor angle \[rad\].
     pub motor_angle: f64,
-    /// Motor speed [rad/s].
+    /// Motor speed \[rad/s\].
     pub speed: f64,
 }
 
 /// What the loops put out at one evaluation.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LoopOutput {
-    /// Reference minus fed-back position [m].
+    /// Reference minus fed-back position \[m\].
     pub tracking_error: f64,
-    /// Speed command, limited [rad/s].
+    /// Speed command, limited \[rad/s\].
     pub speed_command: f64,
-    /// Speed command minus measured speed [rad/s].
+    /// Speed command minus measured speed \[rad/s\].
     pub speed_error: f64,
-    /// Unlimited torque command u [N m].
+    /// Unlimited torque command u \[N m\].
     pub torque_unlimited: f64,
-    /// Torque command, limited [N m].
+    /// Torque command, limited \[N m\].
     pub torque_command: f64,
     /// |u| above the limit.
     pub saturated: bool,
 }
 
 impl Parameters {
-    /// Motor angle per load travel, 2 pi / lead [rad/m].
+    /// Motor angle per load travel, 2 pi / lead \[rad/m\].
     fn k(&self) -> f64 {
         TAU / self.lead
     }
 
-    /// The fed-back position [m].
+    /// The fed-back position \[m\].
     pub fn feedback(&self, inp: &Inputs) -> f64 {
         match self.source {
             FeedbackSource::Encoder => self.position_offset + inp.motor_angle / self.k(),
@@ -400,11 +400,11 @@ impl Parameters {
 pub struct Controller {
     /// Parameters (fixed over a run).
     pub params: Parameters,
-    /// Current time [s].
+    /// Current time \[s\].
     pub time: f64,
-    /// Start time [s] (the sampling grid's origin).
+    /// Start time \[s\] (the sampling grid's origin).
     pub start_time: f64,
-    /// Speed PI integrator [N m].
+    /// Speed PI integrator \[N m\].
     pub integral: f64,
     /// Current (or last) move.
     pub plan: Move,
@@ -487,12 +487,12 @@ impl Controller {
         }
     }
 
-    /// Time of sample k [s].
+    /// Time of sample k \[s\].
     fn sample_time(&self, k: u64) -> f64 {
         self.start_time + k as f64 * self.params.sampling_period
     }
 
-    /// A sample within this of a time is at that time [s].
+    /// A sample within this of a time is at that time \[s\].
     fn sample_tolerance(&self) -> f64 {
         1e-9 * self.params.sampling_period.max(self.time.abs() * 1e-6)
     }

@@ -72,14 +72,14 @@ pub enum Mechanics {
     Rigid,
     /// Torque output through a spring-damper to the input shaft; the rotor is integrated.
     Compliant {
-        /// Torsional stiffness k [N m/rad] (positive).
+        /// Torsional stiffness k \[N m/rad\] (positive).
         stiffness: f64,
-        /// Torsional damping c [N m s/rad] (non-negative).
+        /// Torsional damping c \[N m s/rad\] (non-negative).
         damping: f64,
     },
     /// Speed output: the load torque is an input; rotor plus load inertia integrated.
     SpeedOutput {
-        /// Inertia rigidly on the shaft outside the motor [kg m2] (non-negative).
+        /// Inertia rigidly on the shaft outside the motor \[kg m2\] (non-negative).
         load_inertia: f64,
     },
 }
@@ -103,35 +103,35 @@ impl Mechanics {
 /// 1200 rpm against 20 kN (about 18.3 N m); see the FMU documentation for the sizing.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Parameters {
-    /// Pole pairs p [-] (default 4).
+    /// Pole pairs p \[-\] (default 4).
     pub pole_pairs: f64,
-    /// Torque constant K_t = 3/2 p psi [N m/A] (default 1.6), q-current amplitude.
+    /// Torque constant K_t = 3/2 p psi \[N m/A\] (default 1.6), q-current amplitude.
     pub torque_constant: f64,
-    /// Phase resistance R [Ohm] (default 0.55).
+    /// Phase resistance R \[Ohm\] (default 0.55).
     pub resistance: f64,
-    /// d-axis inductance L_d [H] (default 6e-3).
+    /// d-axis inductance L_d \[H\] (default 6e-3).
     pub inductance_d: f64,
-    /// q-axis inductance L_q [H] (default 6e-3).
+    /// q-axis inductance L_q \[H\] (default 6e-3).
     pub inductance_q: f64,
-    /// Limit of the q-current reference |i_q,ref| [A] (default 35).
+    /// Limit of the q-current reference |i_q,ref| \[A\] (default 35).
     pub current_limit: f64,
-    /// DC-link voltage V_dc [V] (default 560); voltage limit V_dc / sqrt 3.
+    /// DC-link voltage V_dc \[V\] (default 560); voltage limit V_dc / sqrt 3.
     pub dc_link_voltage: f64,
-    /// Rotor inertia J [kg m2] (default 1.2e-3).
+    /// Rotor inertia J \[kg m2\] (default 1.2e-3).
     pub rotor_inertia: f64,
-    /// Viscous friction b [N m s/rad] (default 1e-3).
+    /// Viscous friction b \[N m s/rad\] (default 1e-3).
     pub viscous_friction: f64,
-    /// Coulomb friction T_c [N m] (default 0.1).
+    /// Coulomb friction T_c \[N m\] (default 0.1).
     pub coulomb_friction: f64,
-    /// Regularization speed w_s of the Coulomb term [rad/s] (default 0.5).
+    /// Regularization speed w_s of the Coulomb term \[rad/s\] (default 0.5).
     pub coulomb_speed: f64,
-    /// Current-loop bandwidth w_c [rad/s] (default 2 pi 1000).
+    /// Current-loop bandwidth w_c \[rad/s\] (default 2 pi 1000).
     pub bandwidth: f64,
     /// Decoupling feedforward of the speed-voltages (default true).
     pub decoupling: bool,
     /// Back-calculation anti-windup (default true; off only to show what it prevents).
     pub anti_windup: bool,
-    /// The command is the q-current reference [A] (true) or a torque [N m] (false, default).
+    /// The command is the q-current reference \[A\] (true) or a torque \[N m\] (false, default).
     pub command_is_current: bool,
     /// The shaft's causality (default rigid torque output).
     pub mechanics: Mechanics,
@@ -161,17 +161,17 @@ impl Default for Parameters {
 }
 
 impl Parameters {
-    /// Permanent-magnet flux linkage psi = 2 K_t / (3 p) [Wb] (from T_e = 3/2 p psi i_q).
+    /// Permanent-magnet flux linkage psi = 2 K_t / (3 p) \[Wb\] (from T_e = 3/2 p psi i_q).
     pub fn flux_linkage(&self) -> f64 {
         2.0 * self.torque_constant / (3.0 * self.pole_pairs)
     }
 
-    /// Voltage limit |v_dq| <= V_dc / sqrt 3 (space-vector PWM, linear range) [V].
+    /// Voltage limit |v_dq| <= V_dc / sqrt 3 (space-vector PWM, linear range) \[V\].
     pub fn voltage_limit(&self) -> f64 {
         self.dc_link_voltage / 3f64.sqrt()
     }
 
-    /// Proportional gains K_p = L w_c of the d and q loops [V/A] (pole-zero cancellation).
+    /// Proportional gains K_p = L w_c of the d and q loops \[V/A\] (pole-zero cancellation).
     pub fn proportional_gains(&self) -> (f64, f64) {
         (
             self.inductance_d * self.bandwidth,
@@ -179,12 +179,12 @@ impl Parameters {
         )
     }
 
-    /// Integral gain K_i = R w_c of both loops [V/(A s)] (pole-zero cancellation).
+    /// Integral gain K_i = R w_c of both loops \[V/(A s)\] (pole-zero cancellation).
     pub fn integral_gain(&self) -> f64 {
         self.resistance * self.bandwidth
     }
 
-    /// Friction torque T_f(w) = b w + T_c w / sqrt(w^2 + w_s^2) [N m].
+    /// Friction torque T_f(w) = b w + T_c w / sqrt(w^2 + w_s^2) \[N m\].
     pub fn friction(&self, w: f64) -> f64 {
         let coulomb = if self.coulomb_friction == 0.0 {
             0.0
@@ -195,7 +195,7 @@ impl Parameters {
     }
 
     /// The q-current reference from a command: torque / K_t (or the current itself), limited
-    /// to the current limit [A].
+    /// to the current limit \[A\].
     pub fn current_reference(&self, u: &Inputs) -> f64 {
         let raw = if self.command_is_current {
             u.current_command
@@ -205,7 +205,7 @@ impl Parameters {
         raw.clamp(-self.current_limit, self.current_limit)
     }
 
-    /// Inertia integrated with the rotor [kg m2] (0 when not integrated).
+    /// Inertia integrated with the rotor \[kg m2\] (0 when not integrated).
     pub fn integrated_inertia(&self) -> f64 {
         match self.mechanics {
             Mechanics::Rigid => 0.0,
@@ -218,15 +218,15 @@ impl Parameters {
 /// The inputs, held over a call.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Inputs {
-    /// Torque command [N m] (unless the command is a current).
+    /// Torque command \[N m\] (unless the command is a current).
     pub torque_command: f64,
-    /// q-current command [A] (when the command is a current).
+    /// q-current command \[A\] (when the command is a current).
     pub current_command: f64,
-    /// Input shaft speed [rad/s] (torque output).
+    /// Input shaft speed \[rad/s\] (torque output).
     pub speed: f64,
-    /// Input shaft angle [rad] (torque output).
+    /// Input shaft angle \[rad\] (torque output).
     pub angle: f64,
-    /// Load torque the shaft takes [N m] (speed output).
+    /// Load torque the shaft takes \[N m\] (speed output).
     pub load_torque: f64,
 }
 
@@ -234,11 +234,11 @@ pub struct Inputs {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Settings {
     /// Relative tolerance; absolute: this times each state's scale (1 A, 1 V, 1 J, 1 rad,
-    /// 1 rad/s) [-].
+    /// 1 rad/s) \[-\].
     pub relative_tolerance: f64,
-    /// Steps (accepted plus rejected) per call [-].
+    /// Steps (accepted plus rejected) per call \[-\].
     pub max_steps: u64,
-    /// Wall-clock limit per call [s] (0: none).
+    /// Wall-clock limit per call \[s\] (0: none).
     pub max_wall_time: f64,
 }
 
@@ -269,43 +269,43 @@ const DIM: usize = 10;
 /// Everything the motor computes at one instant (state, inputs, input angle).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Snapshot {
-    /// d and q currents [A].
+    /// d and q currents \[A\].
     pub current_d: f64,
-    /// q current [A].
+    /// q current \[A\].
     pub current_q: f64,
-    /// q-current reference after the limit [A].
+    /// q-current reference after the limit \[A\].
     pub current_reference: f64,
-    /// Applied d voltage (after the limit) [V].
+    /// Applied d voltage (after the limit) \[V\].
     pub voltage_d: f64,
-    /// Applied q voltage (after the limit) [V].
+    /// Applied q voltage (after the limit) \[V\].
     pub voltage_q: f64,
-    /// The controller's unlimited d voltage [V].
+    /// The controller's unlimited d voltage \[V\].
     pub demand_d: f64,
-    /// The controller's unlimited q voltage [V].
+    /// The controller's unlimited q voltage \[V\].
     pub demand_q: f64,
     /// Whether the voltage limit cuts the controller's demand.
     pub saturated: bool,
-    /// Air-gap torque T_e [N m].
+    /// Air-gap torque T_e \[N m\].
     pub electromagnetic_torque: f64,
-    /// Friction torque at the rotor speed [N m].
+    /// Friction torque at the rotor speed \[N m\].
     pub friction_torque: f64,
-    /// Torque the motor delivers at the shaft port [N m] (speed output: the load torque).
+    /// Torque the motor delivers at the shaft port \[N m\] (speed output: the load torque).
     pub shaft_torque: f64,
-    /// Rotor speed w_m [rad/s].
+    /// Rotor speed w_m \[rad/s\].
     pub rotor_speed: f64,
-    /// Rotor angle [rad].
+    /// Rotor angle \[rad\].
     pub rotor_angle: f64,
-    /// Speed of the shaft port: the input speed (torque output) or the rotor's [rad/s].
+    /// Speed of the shaft port: the input speed (torque output) or the rotor's \[rad/s\].
     pub port_speed: f64,
-    /// Electrical power 3/2 (v_d i_d + v_q i_q) [W].
+    /// Electrical power 3/2 (v_d i_d + v_q i_q) \[W\].
     pub electrical_power: f64,
-    /// Copper loss 3/2 R (i_d^2 + i_q^2) [W].
+    /// Copper loss 3/2 R (i_d^2 + i_q^2) \[W\].
     pub copper_loss: f64,
-    /// Friction loss T_f w_m plus the coupling damper's c (w_m - w_in)^2 [W].
+    /// Friction loss T_f w_m plus the coupling damper's c (w_m - w_in)^2 \[W\].
     pub friction_loss: f64,
-    /// Mechanical power delivered at the shaft port, shaft torque x port speed [W].
+    /// Mechanical power delivered at the shaft port, shaft torque x port speed \[W\].
     pub mechanical_power: f64,
-    /// Stored energy: magnetic, kinetic and spring [J].
+    /// Stored energy: magnetic, kinetic and spring \[J\].
     pub stored_energy: f64,
 }
 
@@ -390,7 +390,7 @@ fn evaluate(p: &Parameters, u: &Inputs, angle_in: f64, y: &[f64]) -> Snapshot {
 struct Equations<'a> {
     p: &'a Parameters,
     u: &'a Inputs,
-    /// Input angle at `t0` [rad].
+    /// Input angle at `t0` \[rad\].
     angle0: f64,
     t0: f64,
 }
@@ -453,18 +453,18 @@ impl Nominal for Equations<'_> {
 /// The motor's state and its integrator.
 #[derive(Clone, Debug)]
 pub struct ServoMotorSim {
-    /// Time [s].
+    /// Time \[s\].
     pub time: f64,
     y: [f64; DIM],
     /// Mechanics the state was built for (its code must match at every call).
     mechanics: u8,
     /// The inputs of the last call (or of the start).
     held: Inputs,
-    /// Input angle at the start of the last call [rad].
+    /// Input angle at the start of the last call \[rad\].
     held_angle: f64,
-    /// Time the last call started [s].
+    /// Time the last call started \[s\].
     held_time: f64,
-    /// Stored energy at the start [J].
+    /// Stored energy at the start \[J\].
     pub stored_at_start: f64,
     dopri: Dopri5,
 }
@@ -516,7 +516,7 @@ impl ServoMotorSim {
     }
 
     /// Energy integrals since the start with the inputs `u`: (electrical, copper, friction,
-    /// mechanical) [J]. The mechanical work includes that of a new input angle (compliant
+    /// mechanical) \[J\]. The mechanical work includes that of a new input angle (compliant
     /// coupling), which the next call books, so the balance holds whenever it is read.
     pub fn energies(&self, p: &Parameters, u: &Inputs) -> (f64, f64, f64, f64) {
         (
@@ -528,7 +528,7 @@ impl ServoMotorSim {
     }
 
     /// Work delivered when the spring's far end jumps from the angle the motor assumes to
-    /// the input's (compliant coupling; 0 otherwise): the spring energy the jump frees [J].
+    /// the input's (compliant coupling; 0 otherwise): the spring energy the jump frees \[J\].
     fn angle_jump_work(&self, p: &Parameters, u: &Inputs) -> f64 {
         match p.mechanics {
             Mechanics::Compliant { stiffness, .. } => {

@@ -69,9 +69,9 @@ pub enum Method {
     Rk4,
     /// Adaptive implicit TR-BDF2 (order 2).
     TrBdf2,
-    /// Adaptive implicit ESDIRK3(2)4L[2]SA (order 3).
+    /// Adaptive implicit ESDIRK3(2)4L\[2\]SA (order 3).
     Esdirk3,
-    /// Adaptive implicit ESDIRK4(3)6L[2]SA (order 4).
+    /// Adaptive implicit ESDIRK4(3)6L\[2\]SA (order 4).
     Esdirk4,
     /// Fixed-step implicit TR-BDF2 with a fixed Newton count (real-time profile).
     ImplicitFixed,
@@ -99,9 +99,9 @@ pub struct StageSetup {
     pub design: StageDesign,
     /// Which members turn and translate, thread hands, gear type.
     pub layout: RollerLayout,
-    /// Travel of the stage's translating member per drive revolution [m].
+    /// Travel of the stage's translating member per drive revolution \[m\].
     pub lead: f64,
-    /// Mass the stage moves [kg].
+    /// Mass the stage moves \[kg\].
     pub moved_mass: f64,
     /// The long member between its support and the engagement (member.rs; None: rigid).
     pub member: Option<MemberSpring>,
@@ -116,7 +116,7 @@ pub struct Assembly {
     pub material: Material,
     /// Contact and friction laws of the roller level.
     pub laws: Laws,
-    /// Width of the gear mesh stiffness transitions [mesh periods].
+    /// Width of the gear mesh stiffness transitions \[mesh periods\].
     pub mesh_transition: f64,
     /// Which equations run.
     pub model: ModelKind,
@@ -142,9 +142,9 @@ struct Built {
     friction: Vec<rollers::Stage>,
     /// Where the roller level's states sit (unused by the lumped model).
     layout: rollers::Layout,
-    /// Static load capacity of each stage [N] (envelope::static_capacity).
+    /// Static load capacity of each stage \[N\] (envelope::static_capacity).
     static_capacity: Vec<f64>,
-    /// Dynamic load rating of each stage [N] (envelope::dynamic_rating).
+    /// Dynamic load rating of each stage \[N\] (envelope::dynamic_rating).
     dynamic_rating: Vec<f64>,
     /// The last load the stages' closed-form efficiencies were evaluated at, and them: the
     /// load is held over a communication step, so the lumped model evaluates them once per
@@ -220,12 +220,12 @@ struct TeStats {
     count: u64,
     min: f64,
     max: f64,
-    /// Integral of TE over the window [m s] and the window's length [s].
+    /// Integral of TE over the window \[m s\] and the window's length \[s\].
     integral: f64,
     span: f64,
     last_time: f64,
     last_value: f64,
-    /// Drive and load work when the window opened [J].
+    /// Drive and load work when the window opened \[J\].
     drive_work0: f64,
     load_work0: f64,
 }
@@ -275,39 +275,39 @@ impl TeStats {
 /// Transmission-error statistics after the ramp (zero before the window opens).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct TeSummary {
-    /// Smallest transmission error over the accepted steps after the ramp [m].
+    /// Smallest transmission error over the accepted steps after the ramp \[m\].
     pub min: f64,
-    /// Largest transmission error [m].
+    /// Largest transmission error \[m\].
     pub max: f64,
-    /// Time average (trapezoidal) [m].
+    /// Time average (trapezoidal) \[m\].
     pub mean: f64,
-    /// Amplitudes at the orders of [`Simulation::spectrum_orders`] [m].
+    /// Amplitudes at the orders of [`Simulation::spectrum_orders`] \[m\].
     pub orders: [f64; spectrum::ORDERS],
 }
 
 /// Roller-level quantities of one stage: means over the rollers.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StageRollerOutputs {
-    /// Normal thread contact force per roller, screw and nut side [N].
+    /// Normal thread contact force per roller, screw and nut side \[N\].
     pub screw_contact: f64,
-    /// Nut side [N].
+    /// Nut side \[N\].
     pub nut_contact: f64,
-    /// Friction force magnitude per roller, screw and nut side [N].
+    /// Friction force magnitude per roller, screw and nut side \[N\].
     pub screw_friction: f64,
-    /// Nut side [N].
+    /// Nut side \[N\].
     pub nut_friction: f64,
-    /// Gear forces at the left and right roller ends, signed by the flank [N].
+    /// Gear forces at the left and right roller ends, signed by the flank \[N\].
     pub gear: [f64; 2],
-    /// Journal forces, left and right [N].
+    /// Journal forces, left and right \[N\].
     pub journal: [f64; 2],
     /// The first simulated roller's gear meshes (not a mean): transmission error over the half
     /// backlash, its rate, the mesh phase.
     pub mesh: rollers::GearMesh,
-    /// Mean orbit and spin speeds of the simulated rollers, and the cage speed [rad/s].
+    /// Mean orbit and spin speeds of the simulated rollers, and the cage speed \[rad/s\].
     pub orbit_speed: f64,
-    /// Spin relative to the carrier frame, positive for forward drive [rad/s].
+    /// Spin relative to the carrier frame, positive for forward drive \[rad/s\].
     pub spin_speed: f64,
-    /// Cage speed [rad/s].
+    /// Cage speed \[rad/s\].
     pub cage_speed: f64,
     /// The screw side's flank forces, friction and sliding, mean over the rollers.
     pub screw: rollers::ThreadSideForces,
@@ -320,24 +320,24 @@ pub struct StageRollerOutputs {
 pub struct Outputs {
     /// The plant in the lumped model's terms.
     pub snapshot: Snapshot,
-    /// Drive angle [rad].
+    /// Drive angle \[rad\].
     pub drive_angle: f64,
-    /// Position and velocity of each axial member (the last is the load) [m], [m/s].
+    /// Position and velocity of each axial member (the last is the load) \[m\], \[m/s\].
     pub member_position: [f64; MAX_STAGES],
-    /// Velocity of each axial member [m/s].
+    /// Velocity of each axial member \[m/s\].
     pub member_velocity: [f64; MAX_STAGES],
-    /// Free length of each stage's long member from its support to the engagement [m] (0:
+    /// Free length of each stage's long member from its support to the engagement \[m\] (0:
     /// rigid member).
     pub member_length: [f64; MAX_STAGES],
-    /// Axial stiffness E A / L of each stage's long member [N/m] (infinite: rigid).
+    /// Axial stiffness E A / L of each stage's long member \[N/m\] (infinite: rigid).
     pub member_stiffness: [f64; MAX_STAGES],
-    /// Drive work, load work and dissipated energy since the start [J].
+    /// Drive work, load work and dissipated energy since the start \[J\].
     pub drive_work: f64,
-    /// Load work [J].
+    /// Load work \[J\].
     pub load_work: f64,
-    /// Dissipated energy [J].
+    /// Dissipated energy \[J\].
     pub dissipated: f64,
-    /// Transmission error: last member's position minus the rigid-body position [m].
+    /// Transmission error: last member's position minus the rigid-body position \[m\].
     pub transmission_error: f64,
     /// Statistics after the ramp, if the window has opened.
     pub te: Option<TeSummary>,
@@ -348,20 +348,20 @@ pub struct Outputs {
     pub closed_form_efficiency: (f64, f64),
     /// Integration steps taken since the start, rejected steps, right-hand-side evaluations.
     pub counters: Counters,
-    /// The integrator's current step size [s].
+    /// The integrator's current step size \[s\].
     pub step_size: f64,
     /// Jacobian evaluations and factorizations of the iteration matrix (implicit methods).
     pub linear_algebra: (u64, u64),
     /// Roller level: per stage.
     pub rollers: Option<[StageRollerOutputs; MAX_STAGES]>,
-    /// Two-stage roller level: thrust bearing force [N] and hexagon torque [N m].
+    /// Two-stage roller level: thrust bearing force \[N\] and hexagon torque \[N m\].
     pub coupling: (f64, f64),
     /// The end stop the translating member touches, if any.
     pub stop: StopContact,
     /// Load-sharing factor of each stage: the largest roller's thread load over the mean
-    /// (1: equal sharing) [-].
+    /// (1: equal sharing) \[-\].
     pub load_sharing: [f64; MAX_STAGES],
-    /// Each roller's thread load over the mean, per stage (empty: all equal) [-].
+    /// Each roller's thread load over the mean, per stage (empty: all equal) \[-\].
     pub roller_shares: [Vec<f64>; MAX_STAGES],
     /// Cubic-mean load statistics over the drive revolutions and the first stop contacts.
     pub load: LoadStats,
@@ -634,18 +634,18 @@ impl Simulation {
         (1.0 / inv, back)
     }
 
-    /// Static load capacity of each stage [N]: the axial load at which the most heavily
+    /// Static load capacity of each stage \[N\]: the axial load at which the most heavily
     /// loaded thread contact reaches the material's allowable Hertz pressure.
     pub fn static_capacity(&self) -> &[f64] {
         &self.built.static_capacity
     }
 
-    /// Dynamic load rating of each stage [N] (10^6 drive revolutions, 90 % reliability).
+    /// Dynamic load rating of each stage \[N\] (10^6 drive revolutions, 90 % reliability).
     pub fn dynamic_rating(&self) -> &[f64] {
         &self.built.dynamic_rating
     }
 
-    /// Time the simulation was initialized at [s].
+    /// Time the simulation was initialized at \[s\].
     pub fn start_time(&self) -> f64 {
         self.start_time
     }
@@ -681,13 +681,13 @@ impl Simulation {
         self.traj.state()
     }
 
-    /// Current time [s].
+    /// Current time \[s\].
     pub fn time(&self) -> f64 {
         self.traj.time()
     }
 
     /// Energy stored at the start, for the balance drive work + load work = dissipated +
-    /// stored - this [J].
+    /// stored - this \[J\].
     pub fn stored_at_start(&self) -> f64 {
         self.stored_at_start
     }
@@ -975,7 +975,7 @@ impl Simulation {
         out
     }
 
-    /// Each roller's thread load of stage i [N] (fmu-pack/doc/physics.md, Manufacturing
+    /// Each roller's thread load of stage i \[N\] (fmu-pack/doc/physics.md, Manufacturing
     /// errors): with every roller simulated, the mean of its screw-side and nut-side axial
     /// thread forces; with the lumped model, each roller's load at the stage deflection;
     /// with representative rollers, the quasi-static solve of the rollers in parallel at
@@ -1023,7 +1023,7 @@ impl Simulation {
     }
 
     /// Per-roller outputs of stage i, roller k (a representative roller stands for every
-    /// roller): screw and nut contact forces [N], orbit and spin speeds [rad/s]; zero for a
+    /// roller): screw and nut contact forces \[N\], orbit and spin speeds \[rad/s\]; zero for a
     /// roller the stage does not have.
     pub fn roller(&self, i: usize, k: usize) -> (f64, f64, f64, f64) {
         let Some(st) = self.built.rollers.get(i) else {
@@ -1179,7 +1179,7 @@ fn drive_view<'a>(built: &'a Built, start_time: f64, held: &Held) -> DriveTrain<
 }
 
 /// The lever x_n - x_s of a roller's pitch deviation in the lumped model: the load centres
-/// of the nut-side and screw-side threads from the roller centre at the held load [m].
+/// of the nut-side and screw-side threads from the roller centre at the held load \[m\].
 fn pitch_lever(e: &StageElastic, external_force: f64) -> f64 {
     let (hs, hn) = e.halves(external_force);
     let centre = |h: &[(f64, f64); 2]| h.iter().map(|(w, xi)| w * xi).sum::<f64>();

@@ -63,15 +63,15 @@ fn stage_kinematics(s: &StageDesign, layout: &RollerLayout) -> (f64, f64, f64) {
 pub struct Angles {
     /// Roller count n, mating teeth z, gear member's rotation per drive rotation g.
     pub rollers: f64,
-    /// Mating gear teeth z [-].
+    /// Mating gear teeth z \[-\].
     pub teeth: f64,
-    /// 1 when the gear member turns with the drive, 0 when fixed [-].
+    /// 1 when the gear member turns with the drive, 0 when fixed \[-\].
     pub gear_turns: f64,
-    /// Signs that make the spin and mesh angles grow with the drive angle [-].
+    /// Signs that make the spin and mesh angles grow with the drive angle \[-\].
     pub spin_sign: f64,
-    /// Sign of the mesh angle [-].
+    /// Sign of the mesh angle \[-\].
     pub mesh_sign: f64,
-    /// The engagement order's multiple of the spin order [-].
+    /// The engagement order's multiple of the spin order \[-\].
     pub engagement: f64,
 }
 
@@ -182,7 +182,7 @@ impl Spectrum {
     }
 
     /// Amplitudes A_k = 2 |S_k| / Phi with the least-squares line a + b p over the window
-    /// taken out (its coefficients a U_k + b V_k) [same unit as e]; zero until the window
+    /// taken out (its coefficients a U_k + b V_k) \[same unit as e\]; zero until the window
     /// spans an angle.
     pub fn amplitudes(&self) -> [f64; ORDERS] {
         let phi = self.span;

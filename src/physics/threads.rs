@@ -16,18 +16,18 @@ pub(crate) const CURVE_POINTS: usize = 33;
 /// obey the same law, so reversing the load mirrors the curve.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SpringCurve {
-    /// Deflections of the curve points [m].
+    /// Deflections of the curve points \[m\].
     pub u: Vec<f64>,
-    /// Forces at the points [N].
+    /// Forces at the points \[N\].
     pub f: Vec<f64>,
-    /// Tangent stiffnesses dF/du at the points [N/m].
+    /// Tangent stiffnesses dF/du at the points \[N/m\].
     pub s: Vec<f64>,
-    /// Elastic energy stored at each point [J].
+    /// Elastic energy stored at each point \[J\].
     pub e: Vec<f64>,
     /// Segment lookup: bucket b of BUCKETS equal parts of [0, u_last] starts in this segment
     /// (the force is evaluated millions of times per run; a binary search cost a fifth of it).
     buckets: Vec<u16>,
-    /// BUCKETS / u_last: the bucket of a deflection by one product [1/m].
+    /// BUCKETS / u_last: the bucket of a deflection by one product \[1/m\].
     bucket_scale: f64,
     /// The points (u, f, s, e) side by side, what an evaluation reads (one cache line and one
     /// bounds check per segment instead of eight); built once from the fields above, which
@@ -225,7 +225,7 @@ impl SpringCurve {
         (0.5 * (lo + hi)).copysign(f)
     }
 
-    /// Force at the last curve point, the end of the solved range [N].
+    /// Force at the last curve point, the end of the solved range \[N\].
     pub fn max_force(&self) -> f64 {
         *self.f.last().unwrap()
     }
@@ -237,13 +237,13 @@ pub(crate) type Halves = [(f64, f64); 2];
 /// The elastic model of one stage, built once from its parameters.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StageElastic {
-    /// Force-deflection curve of the whole stage (all rollers) [N(m)].
+    /// Force-deflection curve of the whole stage (all rollers) \[N(m)\].
     pub curve: SpringCurve,
-    /// Stage loads of the curve points and the thread shares at each [N], [-].
+    /// Stage loads of the curve points and the thread shares at each \[N\], \[-\].
     pub loads: Vec<f64>,
-    /// Load share of each nut-side thread at each curve point [-].
+    /// Load share of each nut-side thread at each curve point \[-\].
     pub nut_shares: Vec<Vec<f64>>,
-    /// Screw side [-].
+    /// Screw side \[-\].
     pub screw_shares: Vec<Vec<f64>>,
     /// Hertz contact of the screw-roller flanks.
     pub hertz_screw: Hertz,
@@ -251,43 +251,43 @@ pub struct StageElastic {
     pub hertz_nut: Hertz,
     /// Tooth proportions of the threads, loaded at the pitch line.
     pub tooth: Tooth,
-    /// Number of rollers [-].
+    /// Number of rollers \[-\].
     pub rollers: usize,
     /// cos(beta) cos(lambda) of the screw and nut sides: axial to normal load.
     pub screw_axial_to_normal: f64,
-    /// Nut side [-].
+    /// Nut side \[-\].
     pub nut_axial_to_normal: f64,
-    /// Pitch diameter of the screw [m].
+    /// Pitch diameter of the screw \[m\].
     pub screw_pitch_diameter: f64,
-    /// Pitch diameter of the rollers [m].
+    /// Pitch diameter of the rollers \[m\].
     pub roller_pitch_diameter: f64,
-    /// Pitch diameter of the nut [m].
+    /// Pitch diameter of the nut \[m\].
     pub nut_pitch_diameter: f64,
-    /// Screw core sections for the strength check [m^2], [m], [m].
+    /// Screw core sections for the strength check \[m^2\], \[m\], \[m\].
     pub core_area_pitch: f64,
-    /// Screw root diameter [m].
+    /// Screw root diameter \[m\].
     pub root_diameter: f64,
-    /// Screw bore (0: solid) [m].
+    /// Screw bore (0: solid) \[m\].
     pub bore: f64,
-    /// Force-deflection curves of one roller's screw side and nut side [N(m)]: the stage
+    /// Force-deflection curves of one roller's screw side and nut side \[N(m)\]: the stage
     /// curve per roller, its deflection split between the sides in the ratio of their
     /// contact approaches (tooth + Hertz) at the mean thread load. In series they give the
     /// stage curve back exactly: n F_side(phi_s u) = F(u) with phi_s + phi_n = 1.
     pub screw_side: SpringCurve,
-    /// Nut side [N(m)].
+    /// Nut side \[N(m)\].
     pub nut_side: SpringCurve,
-    /// Thread pitch P [m].
+    /// Thread pitch P \[m\].
     pub pitch: f64,
 }
 
 /// What the stage's threads do at one load.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ThreadState {
-    /// Tangent stiffness dF/du of the stage at the deflection [N/m].
+    /// Tangent stiffness dF/du of the stage at the deflection \[N/m\].
     pub stiffness: f64,
-    /// Largest Hertz peak pressure of the screw and nut flanks [Pa].
+    /// Largest Hertz peak pressure of the screw and nut flanks \[Pa\].
     pub max_contact_pressure: f64,
-    /// Largest tooth root bending stress of screw, roller and nut [Pa].
+    /// Largest tooth root bending stress of screw, roller and nut \[Pa\].
     pub root_stress: f64,
 }
 
@@ -583,7 +583,7 @@ impl StageElastic {
 
     /// The threads of each side split into the half towards the nut's supported end (+) and
     /// the other (-), at stage load `f`: [(share, station) of the - half, of the + half] for the
-    /// screw side and the nut side; stations from the engagement's centre [m]. The middle
+    /// screw side and the nut side; stations from the engagement's centre \[m\]. The middle
     /// thread of an odd count is shared by both halves.
     pub fn halves(&self, f: f64) -> (Halves, Halves) {
         let (j, w) = self.bracket(f);
@@ -676,22 +676,22 @@ impl StageElastic {
 /// Column buckling result.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Column {
-    /// Slenderness ratio lambda = mu_1 mu_2 L / i [-].
+    /// Slenderness ratio lambda = mu_1 mu_2 L / i \[-\].
     pub slenderness: f64,
-    /// Length factor mu_2 of a stepped column (1: uniform) [-].
+    /// Length factor mu_2 of a stepped column (1: uniform) \[-\].
     pub length_factor_ratio: f64,
-    /// Critical load [N].
+    /// Critical load \[N\].
     pub critical_load: f64,
 }
 
 /// One column segment: second moment of area, area, length.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Segment {
-    /// Second moment of area [m^4].
+    /// Second moment of area \[m^4\].
     pub inertia: f64,
-    /// Cross-section area [m^2].
+    /// Cross-section area \[m^2\].
     pub area: f64,
-    /// Length [m].
+    /// Length \[m\].
     pub length: f64,
 }
 

@@ -132,7 +132,7 @@ impl Trajectory {
         &mut self.y
     }
 
-    /// Current time [s].
+    /// Current time \[s\].
     pub fn time(&self) -> f64 {
         self.time
     }
@@ -182,7 +182,7 @@ impl Trajectory {
     }
 
     /// Steps taken since the start (RK4: substeps), rejected steps and right-hand-side
-    /// evaluations, and the current step size [s].
+    /// evaluations, and the current step size \[s\].
     pub fn counters(&self) -> (Counters, f64) {
         let (mut c, h) = match &self.solver {
             // RK4: four evaluations per substep, the substep bound.

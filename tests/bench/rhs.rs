@@ -36,7 +36,7 @@ use std::time::Instant;
 const H: f64 = 1e-3;
 /// States kept (one after each of the last communication steps).
 const STATES: usize = 16;
-/// Target wall time of one repeat [s].
+/// Target wall time of one repeat \[s\].
 const REPEAT_TIME: f64 = 0.2;
 
 type States = Vec<(f64, Vec<f64>)>;

@@ -5,7 +5,7 @@
 //! communication step, once with a tight-tolerance reference (DOPRI5 at rtol 1e-9) and once
 //! per given configuration, and prints, per configuration: the wall time (best of 3), the
 //! real-time factor, right-hand-side and Jacobian evaluations, steps, and the largest deviation
-//! from the reference over every communication point of the transmission error [um], the
+//! from the reference over every communication point of the transmission error \[um\], the
 //! efficiency and the screw- and nut-side contact forces [relative to the reference's largest
 //! value]. Default: the inverted FMU, models 1 and 2 with every method at the default tolerance.
 
@@ -21,7 +21,7 @@ const OUTPUTS: [&str; 4] = [
 ];
 
 struct Run {
-    /// Energy account's residual at the end over the drive work [-].
+    /// Energy account's residual at the end over the drive work \[-\].
     energy: f64,
     wall: f64,
     worst_step: f64,

@@ -36,13 +36,13 @@ const RUNS: usize = 3;
 struct Run {
     wall: f64,
     step_times: Vec<f64>,
-    /// Transmission error at every communication point [m].
+    /// Transmission error at every communication point \[m\].
     trace: Vec<f64>,
     jacobians: i32,
     rhs: i32,
     steps: i32,
     rejected: i32,
-    /// Mean transmission error over the steady window [m], and whether every step succeeded.
+    /// Mean transmission error over the steady window \[m\], and whether every step succeeded.
     te_mean: f64,
     ok: bool,
 }

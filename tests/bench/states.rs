@@ -137,7 +137,7 @@ fn min_median(mut v: Vec<f64>) -> (f64, f64) {
     (v[0], v[v.len() / 2])
 }
 
-/// Mean time per call of `f` over `n` calls [s].
+/// Mean time per call of `f` over `n` calls \[s\].
 fn per_call(n: usize, mut f: impl FnMut()) -> f64 {
     let t = Instant::now();
     for _ in 0..n {

@@ -21,7 +21,7 @@ fn inverted(model: i32) -> Model<inv::Values> {
     m
 }
 
-/// Net axial load of a roller: the mean of its screw-side and nut-side axial forces [N].
+/// Net axial load of a roller: the mean of its screw-side and nut-side axial forces \[N\].
 fn roller_load(f: &rollers::RollerForces) -> f64 {
     0.5 * (f.screw_axial.abs() + f.nut_axial.abs())
 }
@@ -44,7 +44,7 @@ fn bisect(g: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
 /// side, nut side]), a flank carrying the side curve's force of its approach (nothing with a
 /// gap); the sides carry the same net force, their approaches add to the roller's total
 /// U + d_j on the loaded flank (d_j an axial offset); all rollers at one common U carrying
-/// `total` together. Returns each roller's net load [N].
+/// `total` together. Returns each roller's net load \[N\].
 fn parallel_rollers(
     screw: &threads::SpringCurve,
     nut: &threads::SpringCurve,

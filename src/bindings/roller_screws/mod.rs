@@ -57,7 +57,7 @@ pub trait Mechanism: Store + Default + Clone + Send + 'static {
     fn speed(&self) -> &groups::Speed;
     fn speed_mut(&mut self) -> &mut groups::Speed;
     fn rating_mut(&mut self) -> &mut groups::Rating;
-    /// Stroke of stage i [m]: how far its translating member can travel relative to the
+    /// Stroke of stage i \[m\]: how far its translating member can travel relative to the
     /// member it runs on. Standard PRSM (the default): the nut with its rollers along the
     /// screw's threaded length, screwLength - nutLength.
     fn stage_stroke(&self, i: usize) -> f64 {
@@ -76,11 +76,11 @@ pub trait Mechanism: Store + Default + Clone + Send + 'static {
     fn rollers(&self, i: usize) -> &groups::Roller;
     fn stage(&self, i: usize) -> &groups::Stage;
     fn stage_mut(&mut self, i: usize) -> &mut groups::Stage;
-    /// Lead of stage i [m]: travel of its translating member per drive revolution.
+    /// Lead of stage i \[m\]: travel of its translating member per drive revolution.
     fn stage_lead(&self, i: usize) -> f64;
-    /// Roller orbit and spin of stage i at the drive speed [rad/s].
+    /// Roller orbit and spin of stage i at the drive speed \[rad/s\].
     fn roller_speeds(&self, i: usize, drive_speed: f64) -> RollerSpeeds;
-    /// Mass moved by stage i [kg].
+    /// Mass moved by stage i \[kg\].
     fn stage_mass(&self, i: usize) -> f64;
     /// Pitch diameter the mating gear should have (module x teeth): the nut's for ring gears,
     /// the screw's for the inverted PRSM's screw gears.
@@ -311,7 +311,7 @@ impl<V: Mechanism> Model<V> {
         Self::default()
     }
 
-    /// Current time [s] (0 before initialization).
+    /// Current time \[s\] (0 before initialization).
     pub fn time(&self) -> f64 {
         self.sim.as_ref().map_or(0.0, |s| s.time())
     }
@@ -421,7 +421,7 @@ impl<V: Mechanism> Model<V> {
         }
     }
 
-    /// Start position of stage i in its own stroke coordinate [m]: stroke.startPosition for a
+    /// Start position of stage i in its own stroke coordinate \[m\]: stroke.startPosition for a
     /// single stage; the two-stage's stages start at the same fraction of their strokes.
     fn stage_start(v: &V, i: usize) -> f64 {
         v.stroke().start_position * v.stage_stroke(i) / Self::stroke_length(v)
@@ -461,7 +461,7 @@ impl<V: Mechanism> Model<V> {
         })
     }
 
-    /// Usable stroke of the translating member [m]: the stages' strokes add (the two-stage
+    /// Usable stroke of the translating member \[m\]: the stages' strokes add (the two-stage
     /// push rod travels with both).
     fn stroke_length(v: &V) -> f64 {
         (0..V::STAGES).map(|i| v.stage_stroke(i)).sum()
@@ -569,7 +569,7 @@ impl<V: Mechanism> Model<V> {
         self.values.speed_mut().critical_speed = critical;
     }
 
-    /// First critical (whirling) speed of the screw(s) [rad/s]: each column segment (a screw
+    /// First critical (whirling) speed of the screw(s) \[rad/s\]: each column segment (a screw
     /// at its root diameter and bore, over its length) as a beam on the supports of
     /// speed.supportFactor, the lowest.
     fn critical_speed(&self) -> f64 {
@@ -1606,7 +1606,7 @@ mod error_tests;
 #[cfg(test)]
 mod tests;
 
-/// Seed 000's omega = sqrt(k_m (1/m_q + 1/m_n)) of a stage's roller gear mesh [rad/s]: the
+/// Seed 000's omega = sqrt(k_m (1/m_q + 1/m_n)) of a stage's roller gear mesh \[rad/s\]: the
 /// mean mesh stiffness k_m = c' b eps_alpha (the single/double pair wave's mean), the roller
 /// gear's equivalent mass m_q = I_r / r_b^2, the mating member not turning (1/m_n = 0).
 fn gear_natural_frequency(s: &groups::Stage, roller_polar_inertia: f64, internal: bool) -> f64 {

@@ -2355,7 +2355,7 @@ fn gear_errors_keep_the_energy_account_closed() {
 
 /// Cross-section of the long member by hand from the parameters: the screw's root section
 /// less its bore (standard: the rollers travel with the nut), or the nut body between its
-/// root and outer diameters (inverted) [m^2].
+/// root and outer diameters (inverted) \[m^2\].
 fn member_area_by_hand(s: &groups::Stage, screw: bool) -> f64 {
     let hf = s.dedendum_ratio * s.pitch;
     if screw {

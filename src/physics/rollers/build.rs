@@ -33,15 +33,15 @@ pub struct RollerLayout {
 /// whether screw, nut and the gear member turn with the drive (1) or not (0).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RigidRatios {
-    /// Orbit per drive rotation [-].
+    /// Orbit per drive rotation \[-\].
     pub orbit: f64,
-    /// Absolute spin minus orbit per drive rotation [-].
+    /// Absolute spin minus orbit per drive rotation \[-\].
     pub spin: f64,
-    /// Screw rotation per drive rotation [-].
+    /// Screw rotation per drive rotation \[-\].
     pub screw_turns: f64,
-    /// Nut rotation per drive rotation [-].
+    /// Nut rotation per drive rotation \[-\].
     pub nut_turns: f64,
-    /// Gear member rotation per drive rotation [-].
+    /// Gear member rotation per drive rotation \[-\].
     pub gear_turns: f64,
 }
 
@@ -110,7 +110,7 @@ pub fn flank_pair(s: &StageDesign, lay: &RollerLayout, screw: bool) -> FlankPair
     }
 }
 
-/// Roller mass and inertias [kg], [kg m^2]: a cylinder of the roller pitch diameter over the
+/// Roller mass and inertias \[kg\], \[kg m^2\]: a cylinder of the roller pitch diameter over the
 /// threads and both gears, and two journals one diameter long.
 pub fn roller_inertia(s: &StageDesign, density: f64) -> (f64, f64, f64) {
     let r = 0.5 * s.roller_pitch_diameter;

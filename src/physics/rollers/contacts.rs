@@ -42,7 +42,7 @@ struct StageLoad {
 /// Positions and rates of one roller, the orbit angle taken from its home position.
 #[derive(Clone, Copy)]
 struct Pose {
-    /// Home orbit angle of the roller (the orbit angle `al` is taken from it) [rad].
+    /// Home orbit angle of the roller (the orbit angle `al` is taken from it) \[rad\].
     home: f64,
     al: f64,
     ald: f64,
@@ -89,11 +89,11 @@ struct Frame {
 
 /// Results of one evaluation of all contacts.
 pub(super) struct ContactSums {
-    /// Generalized force on the drive angle [N m].
+    /// Generalized force on the drive angle \[N m\].
     pub drive_q: f64,
-    /// Dissipated power [W].
+    /// Dissipated power \[W\].
     pub dissipation: f64,
-    /// Stored potential energy [J] (of the threads only when asked for).
+    /// Stored potential energy \[J\] (of the threads only when asked for).
     pub potential: f64,
 }
 
@@ -572,9 +572,9 @@ impl RollerTrain<'_> {
     }
 }
 
-/// What a thread side's friction returns: the creep forces along t1, t2 [N], the friction
-/// force on the roller in (radial, tangential, axial) [N], the spin moment [N m], the sliding
-/// speed [m/s], the creep state's rates.
+/// What a thread side's friction returns: the creep forces along t1, t2 \[N\], the friction
+/// force on the roller in (radial, tangential, axial) \[N\], the spin moment \[N m\], the sliding
+/// speed \[m/s\], the creep state's rates.
 struct SideFriction {
     f1: f64,
     f2: f64,
@@ -640,7 +640,7 @@ impl RollerTrain<'_> {
     /// the right-hand side never forms them), into `forces[i][j].mesh`: at each roller end the
     /// mesh displacement over the half backlash the centre distance leaves, x = delta / b (so
     /// that the flanks close at x = +-1, positive past +1 where gearForceLeft/Right is
-    /// positive), and its rate x' = (delta' - x b') / b [1/s], both 0 where b <= 0 (no
+    /// positive), and its rate x' = (delta' - x b') / b \[1/s\], both 0 where b <= 0 (no
     /// backlash, or the centre distance has closed it); and the mesh phase 2 pi frac(s phase),
     /// s = +1 with screw gears, -1 with ring gears (the seeds' sign of the spin relative to
     /// the carrier), so that it advances for forward drive (both ends share it).

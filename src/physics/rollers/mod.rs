@@ -60,31 +60,31 @@ use std::f64::consts::PI;
 
 /// The state slots of one simulated roller, from its first state.
 pub mod roller {
-    /// Orbit angle alpha about the screw axis [rad] and its rate [rad/s].
+    /// Orbit angle alpha about the screw axis \[rad\] and its rate \[rad/s\].
     pub const ORBIT: usize = 0;
     /// Rate of [`ORBIT`].
     pub const ORBIT_RATE: usize = 1;
-    /// Absolute spin angle psi about the roller's own axis [rad].
+    /// Absolute spin angle psi about the roller's own axis \[rad\].
     pub const SPIN: usize = 2;
     /// Rate of [`SPIN`].
     pub const SPIN_RATE: usize = 3;
-    /// Axial position z [m].
+    /// Axial position z \[m\].
     pub const AXIAL: usize = 4;
     /// Rate of [`AXIAL`].
     pub const AXIAL_RATE: usize = 5;
-    /// Skew gamma_t, rotation about the radial axis [rad].
+    /// Skew gamma_t, rotation about the radial axis \[rad\].
     pub(crate) const SKEW: usize = 6;
     /// Rate of [`SKEW`].
     pub(crate) const SKEW_RATE: usize = 7;
-    /// Tangential creep state of the screw-side thread contact (two components) [m].
+    /// Tangential creep state of the screw-side thread contact (two components) \[m\].
     pub(crate) const SCREW_CREEP: usize = 8;
-    /// Tangential creep state of the nut-side thread contact (two components) [m].
+    /// Tangential creep state of the nut-side thread contact (two components) \[m\].
     pub(crate) const NUT_CREEP: usize = 10;
-    /// Radial float e [m].
+    /// Radial float e \[m\].
     pub const FLOAT: usize = 12;
     /// Rate of [`FLOAT`].
     pub(crate) const FLOAT_RATE: usize = 13;
-    /// Tilt gamma_r in the radial-axial plane [rad].
+    /// Tilt gamma_r in the radial-axial plane \[rad\].
     pub const TILT: usize = 14;
     /// Rate of [`TILT`].
     pub(crate) const TILT_RATE: usize = 15;
@@ -100,13 +100,13 @@ pub mod roller {
 /// The state slots of a rigid body that turns and slides on the screw axis (a cage, or the
 /// two-stage's secondary screw), from its first state.
 pub mod body {
-    /// Angle [rad].
+    /// Angle \[rad\].
     pub(crate) const ANGLE: usize = 0;
-    /// Angular velocity [rad/s].
+    /// Angular velocity \[rad/s\].
     pub(crate) const SPEED: usize = 1;
-    /// Axial position [m].
+    /// Axial position \[m\].
     pub(crate) const POSITION: usize = 2;
-    /// Axial velocity [m/s].
+    /// Axial velocity \[m/s\].
     pub(crate) const VELOCITY: usize = 3;
     /// States per body.
     pub(crate) const LEN: usize = 4;
@@ -143,17 +143,17 @@ pub enum Axial {
 /// axial member 0. States at the end of the vector: angle, speed, position, velocity.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Coupling {
-    /// Torsional stiffness of the hexagon between drive and secondary screw [N m/rad].
+    /// Torsional stiffness of the hexagon between drive and secondary screw \[N m/rad\].
     pub hexagon_stiffness: f64,
-    /// Torsional damping of the hexagon [N m s/rad].
+    /// Torsional damping of the hexagon \[N m s/rad\].
     pub hexagon_damping: f64,
-    /// Polar moment of inertia of the secondary screw [kg m^2].
+    /// Polar moment of inertia of the secondary screw \[kg m^2\].
     pub screw_inertia: f64,
-    /// Axial stiffness of the thrust bearing [N/m].
+    /// Axial stiffness of the thrust bearing \[N/m\].
     pub bearing_stiffness: f64,
-    /// Axial damping of the thrust bearing [N s/m].
+    /// Axial damping of the thrust bearing \[N s/m\].
     pub bearing_damping: f64,
-    /// Mass of the secondary screw [kg].
+    /// Mass of the secondary screw \[kg\].
     pub screw_mass: f64,
 }
 
@@ -172,32 +172,32 @@ pub struct Member {
 pub(crate) struct Gears {
     /// true: mating gear is the nut's ring gear; false: the screw's gear.
     pub internal: bool,
-    /// Base radius of the mating gear [m].
+    /// Base radius of the mating gear \[m\].
     pub mating_base_radius: f64,
-    /// Base radius of the roller gear [m].
+    /// Base radius of the roller gear \[m\].
     pub roller_base_radius: f64,
-    /// Teeth of the roller gear [-].
+    /// Teeth of the roller gear \[-\].
     pub roller_teeth: f64,
-    /// Teeth of the mating gear [-].
+    /// Teeth of the mating gear \[-\].
     pub mating_teeth: f64,
-    /// Half the total backlash on the line of action [m].
+    /// Half the total backlash on the line of action \[m\].
     pub half_backlash: f64,
     /// Time-varying mesh stiffness on the line of action.
     pub stiffness: MeshStiffness,
-    /// Width of the single/double pair transitions [mesh periods].
+    /// Width of the single/double pair transitions \[mesh periods\].
     pub transition: f64,
-    /// Mesh damping on the line of action [N s/m].
+    /// Mesh damping on the line of action \[N s/m\].
     pub damping: f64,
-    /// sin(alpha) of the pressure angle alpha [-].
+    /// sin(alpha) of the pressure angle alpha \[-\].
     pub sin_pressure_angle: f64,
-    /// Axial station of the two gears from the roller centre (left -, right +) [m].
+    /// Axial station of the two gears from the roller centre (left -, right +) \[m\].
     pub station: f64,
-    /// Seed 000's meshing impact: peak force F_max [N] and duration t_m [s] of the half-sine
+    /// Seed 000's meshing impact: peak force F_max \[N\] and duration t_m \[s\] of the half-sine
     /// pulse at each tooth engagement (0: off).
     pub impact_peak: f64,
-    /// Duration t_m of the pulse [s].
+    /// Duration t_m of the pulse \[s\].
     pub impact_duration: f64,
-    /// Peak force of the pulse per unit mesh rate [N s] from the gear accuracy grade (the
+    /// Peak force of the pulse per unit mesh rate \[N s\] from the gear accuracy grade (the
     /// grade's impact velocity grows with the mesh rate; 0: off).
     pub impact_peak_per_rate: f64,
     /// Transmission-error excitation of the mesh from the gear accuracy grade.
@@ -208,7 +208,7 @@ pub(crate) struct Gears {
 /// [`Stage::build`], rollers/build.rs).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Stage {
-    /// Number of rollers of the stage [-].
+    /// Number of rollers of the stage \[-\].
     pub rollers: usize,
     /// Rollers with their own states: all of them, one per phase group (the first G rollers,
     /// G = phase groups), or one.
@@ -220,29 +220,29 @@ pub struct Stage {
     /// The member the rollers and the cage travel with (the gear member), carrying the
     /// washers that bound the cage axially.
     pub carrier_is_nut: bool,
-    /// Pitch radius of the screw [m].
+    /// Pitch radius of the screw \[m\].
     pub screw_radius: f64,
-    /// Pitch radius of the rollers [m].
+    /// Pitch radius of the rollers \[m\].
     pub roller_radius: f64,
-    /// Pitch radius of the nut [m].
+    /// Pitch radius of the nut \[m\].
     pub nut_radius: f64,
-    /// Signed leads [m/rev]: screw, nut, roller (right hand positive).
+    /// Signed leads \[m/rev\]: screw, nut, roller (right hand positive).
     pub screw_lead: f64,
-    /// Nut lead, signed [m/rev].
+    /// Nut lead, signed \[m/rev\].
     pub nut_lead: f64,
-    /// Roller lead (single start: the pitch), signed [m/rev].
+    /// Roller lead (single start: the pitch), signed \[m/rev\].
     pub roller_lead: f64,
-    /// sin(beta) of the flank angle beta [-].
+    /// sin(beta) of the flank angle beta \[-\].
     pub sin_beta: f64,
     /// Axial to normal force: cos(beta) cos(lambda) of the screw and nut sides.
     pub screw_axial_to_normal: f64,
-    /// Nut side [-].
+    /// Nut side \[-\].
     pub nut_axial_to_normal: f64,
-    /// Damping of each thread contact (one roller, one side) [N s/m].
+    /// Damping of each thread contact (one roller, one side) \[N s/m\].
     pub thread_damping: f64,
-    /// tan(beta) of the flank angle beta [-].
+    /// tan(beta) of the flank angle beta \[-\].
     pub tan_beta: f64,
-    /// Axial play of each thread contact between its two flanks [m].
+    /// Axial play of each thread contact between its two flanks \[m\].
     pub thread_clearance: f64,
     /// Lead errors of the screw's and the nut's thread; with representative rollers, their
     /// mean over the rollers each stands for (design.rs LeadError::mean_over_group: the same
@@ -256,8 +256,8 @@ pub struct Stage {
     pub roller_errors: Vec<crate::design::RollerError>,
     /// The engagement window of each roller side (engagement.rs).
     pub engagement: crate::engagement::Engagement,
-    /// Phase offsets [m] of the rollers each simulated roller stands for, relative to its own
-    /// phase, screw side and nut side: [0] for every roller simulated or one per phase group
+    /// Phase offsets \[m\] of the rollers each simulated roller stands for, relative to its own
+    /// phase, screw side and nut side: \[0\] for every roller simulated or one per phase group
     /// (the group's rollers share the phase), the offsets L_m (k - j) / n of every roller k
     /// when one roller stands for a stage with more groups than the cap (its stiffness is the
     /// exact mean of theirs).
@@ -265,29 +265,29 @@ pub struct Stage {
     /// Flank contact kinematics: screw side, nut side; flank +1, flank -1.
     pub flanks: [[FlankKinematics; 2]; 2],
     /// Radius of one thread contact's patch for the spin friction per cube root of the
-    /// side's normal force, screw side and nut side [m / N^(1/3)]: 2 a E(e) / pi of the Hertz
+    /// side's normal force, screw side and nut side \[m / N^(1/3)\]: 2 a E(e) / pi of the Hertz
     /// ellipse (the circle with the same pure-spin moment) at the mean load per thread.
     pub spin_radius: [f64; 2],
     pub(crate) gears: Gears,
     /// Journals: axial station (left -, right +), radius, radial clearance in the cage hole.
     pub journal_station: f64,
-    /// Journal radius [m].
+    /// Journal radius \[m\].
     pub journal_radius: f64,
-    /// Radial clearance of a journal in its cage hole [m].
+    /// Radial clearance of a journal in its cage hole \[m\].
     pub journal_clearance: f64,
-    /// Axial clearance between the cage faces and the washers [m].
+    /// Axial clearance between the cage faces and the washers \[m\].
     pub washer_clearance: f64,
-    /// Radius at which the cage-washer contacts act (the orbit radius) [m].
+    /// Radius at which the cage-washer contacts act (the orbit radius) \[m\].
     pub washer_radius: f64,
-    /// Mass of one roller with its journals [kg].
+    /// Mass of one roller with its journals \[kg\].
     pub roller_mass: f64,
-    /// Polar moment of inertia of one roller about its own axis [kg m^2].
+    /// Polar moment of inertia of one roller about its own axis \[kg m^2\].
     pub roller_polar_inertia: f64,
-    /// Moment of inertia of one roller about a transverse axis through its centre [kg m^2].
+    /// Moment of inertia of one roller about a transverse axis through its centre \[kg m^2\].
     pub roller_transverse_inertia: f64,
-    /// Mass of the cage [kg].
+    /// Mass of the cage \[kg\].
     pub cage_mass: f64,
-    /// Polar moment of inertia of the cage [kg m^2].
+    /// Polar moment of inertia of the cage \[kg m^2\].
     pub cage_inertia: f64,
 }
 
@@ -327,13 +327,13 @@ pub(crate) struct RollerTrain<'a> {
     pub curves: [(&'a SpringCurve, &'a SpringCurve); 2],
     /// The two thread stations of each side of each stage, screw side then nut side: (share
     /// of the side's load, axial station from the roller centre towards the nut's supported
-    /// end [m]), from the elastic model's load distribution at the held load.
+    /// end \[m\]), from the elastic model's load distribution at the held load.
     pub halves: [Halves; 2],
     pub laws: Laws,
     /// Axial members: masses; the last carries the external force.
     pub members: usize,
     pub mass: [f64; 2],
-    /// Lead of each stage [m/rev] (the rigid-body position).
+    /// Lead of each stage \[m/rev\] (the rigid-body position).
     pub lead: [f64; 2],
     pub held: Held,
     pub coupling: Option<Coupling>,
@@ -408,25 +408,25 @@ pub(crate) type Halves = ([(f64, f64); 2], [(f64, f64); 2]);
 /// Forces of one roller at one instant (outputs).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RollerForces {
-    /// Normal thread contact forces [N].
+    /// Normal thread contact forces \[N\].
     pub screw_contact: f64,
-    /// Nut side [N].
+    /// Nut side \[N\].
     pub nut_contact: f64,
-    /// Axial thread forces, signed (on the roller from the screw / nut side) [N].
+    /// Axial thread forces, signed (on the roller from the screw / nut side) \[N\].
     pub screw_axial: f64,
-    /// Nut side [N].
+    /// Nut side \[N\].
     pub nut_axial: f64,
-    /// Gear forces on the line of action at the left and right roller ends, signed by flank [N].
+    /// Gear forces on the line of action at the left and right roller ends, signed by flank \[N\].
     pub gear: [f64; 2],
-    /// Journal contact forces, left and right [N].
+    /// Journal contact forces, left and right \[N\].
     pub journal: [f64; 2],
     /// The gear meshes' transmission error and phase (formed by the outputs only).
     pub mesh: GearMesh,
-    /// Mean axial thread deflection of the roller: screw-side plus nut-side approach [m].
+    /// Mean axial thread deflection of the roller: screw-side plus nut-side approach \[m\].
     pub deflection: f64,
-    /// Friction forces of the thread contacts (magnitudes) [N].
+    /// Friction forces of the thread contacts (magnitudes) \[N\].
     pub screw_friction: f64,
-    /// Nut side [N].
+    /// Nut side \[N\].
     pub nut_friction: f64,
     /// The screw side's flank forces and friction in detail.
     pub screw: ThreadSideForces,
@@ -440,27 +440,27 @@ pub struct RollerForces {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct GearMesh {
     /// delta / b at the left and right ends: the flanks close at +-1, positive past +1 on
-    /// the flank that drives the roller forward (gearForceLeft/Right positive) [-].
+    /// the flank that drives the roller forward (gearForceLeft/Right positive) \[-\].
     pub transmission_error: [f64; 2],
-    /// Rate of [`GearMesh::transmission_error`] [1/s].
+    /// Rate of [`GearMesh::transmission_error`] \[1/s\].
     pub transmission_error_rate: [f64; 2],
-    /// Mesh phase in [0, 2 pi), advancing for forward drive (both ends share it) [rad].
+    /// Mesh phase in [0, 2 pi), advancing for forward drive (both ends share it) \[rad\].
     pub phase: f64,
 }
 
 /// One thread side of one roller in detail (outputs).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ThreadSideForces {
-    /// Normal force of the side, both flanks [N].
+    /// Normal force of the side, both flanks \[N\].
     pub normal: f64,
-    /// Normal forces of flank +1 (the one the approach u loads) and of flank -1 [N].
+    /// Normal forces of flank +1 (the one the approach u loads) and of flank -1 \[N\].
     pub flanks: [f64; 2],
     /// Friction force on the roller: radial (outward), tangential (sense of the orbit),
-    /// axial [N].
+    /// axial \[N\].
     pub friction: [f64; 3],
-    /// Spin (pivoting) friction moment about the contact normal [N m].
+    /// Spin (pivoting) friction moment about the contact normal \[N m\].
     pub spin_moment: f64,
-    /// Sliding speed at the contact point, in the tangent plane [m/s].
+    /// Sliding speed at the contact point, in the tangent plane \[m/s\].
     pub slip: f64,
 }
 
@@ -498,29 +498,29 @@ impl ThreadSideForces {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FlankKinematics {
     /// Offset of the contact point from the pitch point on the line of centres: radial,
-    /// tangential [m].
+    /// tangential \[m\].
     pub offset: [f64; 2],
     /// Sliding velocity coefficients along t1 (circumferential) and t2 (up the flank).
     pub rows: [crate::flank::SlipRow; 2],
-    /// Axial component n_z of the unit normal [-].
+    /// Axial component n_z of the unit normal \[-\].
     pub normal_axial: f64,
 }
 
 /// Everything the outputs need at one instant.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Snapshot {
-    /// Ramp factor r(t) [-].
+    /// Ramp factor r(t) \[-\].
     pub ramp: f64,
-    /// Drive speed omega [rad/s].
+    /// Drive speed omega \[rad/s\].
     pub drive_speed: f64,
-    /// Drive torque: the ramped command (torque-driven) or the torque the mechanism takes [N
-    /// m].
+    /// Drive torque: the ramped command (torque-driven) or the torque the mechanism takes \[N
+    /// m\].
     pub drive_torque: f64,
-    /// Stored energy, elastic and kinetic [J].
+    /// Stored energy, elastic and kinetic \[J\].
     pub stored_energy: f64,
-    /// Load power (external force times velocity) and drive power [W].
+    /// Load power (external force times velocity) and drive power \[W\].
     pub load_power: f64,
-    /// Drive power [W].
+    /// Drive power \[W\].
     pub drive_power: f64,
 }
 

@@ -59,8 +59,8 @@ impl RollerTrain<'_> {
         out
     }
 
-    /// The two-stage coupling at drive speed `omega`: thrust bearing force [N] and hexagon
-    /// torque [N m] (zero without a coupling).
+    /// The two-stage coupling at drive speed `omega`: thrust bearing force \[N\] and hexagon
+    /// torque \[N m\] (zero without a coupling).
     pub(crate) fn coupling_forces(&self, y: &[f64], omega: f64) -> (f64, f64) {
         let Some(cp) = &self.coupling else {
             return (0.0, 0.0);
