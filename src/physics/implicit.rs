@@ -16,11 +16,11 @@
 //!    differences, one right-hand side per state) only when Newton converged slowly or failed
 //!    with it (Hairer and Wanner, Solving ODEs II, IV.8: the strategy of RADAU5);
 //! 2. the iteration matrix M = I - h gamma J: factored anew only when J is new or h moved more
-//!    than [`REFACTOR`] away from the h it was factored with (a modified Newton converges with a
+//!    than `REFACTOR` away from the h it was factored with (a modified Newton converges with a
 //!    slightly wrong M, a new factorization costs more than an iteration);
 //! 3. stages: z_i = y + h sum_(j<i) a_ij k_j + h gamma k_i by modified Newton from the
 //!    predictor z_i = base_i + h gamma k_(i-1), stopped by Hairer's rate test
-//!    (eta ||dz|| <= [`NEWTON_TOL`], eta = theta / (1 - theta)); the stage derivative is
+//!    (eta ||dz|| <= `NEWTON_TOL`, eta = theta / (1 - theta)); the stage derivative is
 //!    k_i = f(z_i), one evaluation more than (z_i - base_i) / (h gamma) but free of the Newton
 //!    error divided by h gamma (with it, the error estimate had a floor no step lowers);
 //! 4. error: h sum (b_j - b^_j) k_j filtered by M^-1 (Shampine's filter: bounded on stiff
@@ -32,13 +32,13 @@
 //!    last stage.
 //!
 //! The linear algebra follows the block structure the system declares
-//! ([`OdeSystem::block`]: blocks of states coupled only to the border, the states in no block;
+//! (`OdeSystem::block`: blocks of states coupled only to the border, the states in no block;
 //! the rollers, coupled to one another only through screw, nut and cage): a block-bordered LU
 //! (each block's LU, the Schur complement of the border), O(blocks x block^2 x border) instead
 //! of O(n^3), and a solve O(n x (block + border)) instead of O(n^2). A Jacobian whose blocks turn
 //! out coupled falls back to one dense border (checked at every evaluation).
 //!
-//! Fixed-step mode ([`Esdirk::fixed`]): equal substeps no longer than a given h, a fixed
+//! Fixed-step mode (`Esdirk::fixed`): equal substeps no longer than a given h, a fixed
 //! number of Newton iterations per stage, the Jacobian refreshed every [`FIXED_JACOBIAN_EVERY`]
 //! substeps: a cost per communication step known in advance, for real time.
 //!
@@ -64,7 +64,7 @@ const SLOW_RATE: f64 = 0.3;
 const FIXED_YARDSTICK: f64 = 1e-3;
 
 /// Substeps between Jacobian evaluations in fixed-step mode, counted over calls (and one at
-/// the start of a call after one whose Newton contracted slower than [`FIXED_SLOW_RATE`]: the
+/// the start of a call after one whose Newton contracted slower than `FIXED_SLOW_RATE`: the
 /// stiffness of the thread curves grows by orders of magnitude over the ramp).
 pub const FIXED_JACOBIAN_EVERY: u64 = 10;
 /// Contraction rate of the fixed Newton count above which the next call starts with a new
