@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Runs every test: cargo's (physics, in-process FMI calls), then builds the FMUs and runs the
-# pytest suite through fmpy and through a second importer (the fmi crate). Installs what it
-# needs: the Python environment in .venv and, as root, Debian's libclang-dev for the fmi
-# crate's bindgen.
+# Runs every test: the lint gates (rustfmt, clippy, rustdoc), cargo's tests (physics,
+# in-process FMI calls), then builds the FMUs and runs the pytest suite through fmpy and
+# through a second importer (the fmi crate). Installs what it needs: the Python environment
+# in .venv and, as root, Debian's libclang-dev for the fmi crate's bindgen.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/../fmu-pack/python-env.sh"
 cd "$ROOT"
@@ -17,6 +17,15 @@ if ! dpkg -s libclang-dev >/dev/null 2>&1; then
 fi
 # An existing .venv from before pytest-xdist or the analysis packages were listed: complete it.
 "$PY" -c "import xdist, pandas, pyarrow, tqdm, distributed" 2>/dev/null || "$PY" -m pip install --quiet -r tests/requirements.txt
+# Lint gates, before the tests: formatting, clippy's lints and rustdoc's (broken intra-doc
+# links) are errors. Release profile, as the build below, so clippy and rustdoc reuse its
+# build scripts' runs (the generated variable tables) and proc macros.
+echo "cargo fmt --all --check"
+cargo fmt --all --check
+echo "cargo clippy --release --workspace --all-targets -- -D warnings"
+cargo clippy --release --workspace --all-targets -- -D warnings
+echo "RUSTDOCFLAGS=\"-D warnings\" cargo doc --release --no-deps --workspace"
+RUSTDOCFLAGS="-D warnings" cargo doc --release --no-deps --workspace
 # One build serves both: the release profile is what the FMUs ship, and cargo resolves the
 # same features for the workspace's tests as for fmu-pack, so packing rebuilds nothing.
 cargo test --release --workspace
