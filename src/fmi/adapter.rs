@@ -15,9 +15,9 @@ pub enum Note {
 /// the state and how to go on (fmi2Discard's message).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Discard {
-    /// Time of the last good state, where the model stays [s].
+    /// Time of the last good state, where the model stays \[s\].
     pub last_good_time: f64,
-    /// Steps accepted in the call before it stopped [-].
+    /// Steps accepted in the call before it stopped \[-\].
     pub accepted_steps: u64,
     /// The cause in one sentence, with the setting that sets its limit in brackets.
     pub cause: String,

@@ -104,7 +104,7 @@ impl Trajectory {
         &mut self.y
     }
 
-    /// Current time [s].
+    /// Current time \[s\].
     pub fn time(&self) -> f64 {
         self.time
     }
@@ -152,7 +152,7 @@ impl Trajectory {
     }
 
     /// Steps taken since the start (RK4: substeps), rejected steps and right-hand-side
-    /// evaluations, and the current step size [s] (the fixed-step methods: the substep bound).
+    /// evaluations, and the current step size \[s\] (the fixed-step methods: the substep bound).
     pub fn counters(&self) -> (Counters, f64) {
         let mut c = each!(&self.solver, s => s.control()).counters;
         c.accepted = self.steps;
