@@ -153,7 +153,7 @@ pub fn save_values<V: Store + Default>(v: &V, out: &mut Vec<u8>) {
 /// the state leaves out (a new model's). Refuses a state of another table, a truncated or
 /// corrupt one.
 pub fn load_values<V: Store>(v: &mut V, bytes: &mut &[u8]) -> Result<(), String> {
-    use physics::trajectory::{take_f64, take_u32, take_u8};
+    use physics::ode::codec::{take_f64, take_u32, take_u8};
     let vars = V::variables();
     let n = take_u32(bytes)? as usize;
     if n != vars.len() {

@@ -8,7 +8,7 @@ use crate::fmi::adapter::{Discard, FmuModel, Note, SolverNames};
 use crate::generated::gear_pair::Values;
 use crate::variables::{load_values, save_values};
 use physics::gear_pair::{GearPairSim, Parameters, Settings};
-use physics::trajectory::take_u8;
+use physics::ode::codec::take_u8;
 
 /// The settings that set the integrator's limits, for a discard's message.
 const SOLVER_NAMES: SolverNames = SolverNames {

@@ -8,7 +8,7 @@ use crate::fmi::adapter::{Discard, FmuModel, Note};
 use crate::generated::load_profile::Values;
 use crate::variables::{load_values, save_values};
 use physics::load_profile::{ForceProfile, MAX_POINTS};
-use physics::trajectory::{take_f64, take_u8};
+use physics::ode::codec::{take_f64, take_u8};
 
 /// A new model of the `LoadProfile` FMU at the start values of its table.
 pub fn instantiate() -> Box<dyn FmuModel> {

@@ -14,7 +14,7 @@ use crate::variables::{load_values, save_values};
 use physics::position_controller::{
     Controller, FeedbackSource, Inputs, Limits, Parameters, ProfileType,
 };
-use physics::trajectory::take_u8;
+use physics::ode::codec::take_u8;
 
 /// The settings that set the integrator's limits, for a discard's message.
 const SOLVER_NAMES: SolverNames = SolverNames {

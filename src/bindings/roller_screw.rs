@@ -12,8 +12,8 @@ use crate::generated::roller_screw;
 use super::roller_screws::mechanisms::{common_groups, single_stage, standard_helix_note};
 use super::roller_screws::{Mechanism, Model, Note, RollerLayout};
 use crate::generated::groups;
-use physics::kinematics::{self, RollerSpeeds};
-use physics::rollers::{Axial, Rotation};
+use physics::roller_screw::kinematics::{self, RollerSpeeds};
+use physics::roller_screw::rollers::{Axial, Rotation};
 
 /// A new model of the `RollerScrew` FMU at the start values of its table.
 pub fn instantiate() -> Box<dyn FmuModel> {

@@ -10,7 +10,7 @@ use crate::fmi::adapter::{Discard, FmuModel, Note, SolverNames};
 use crate::generated::servo_motor::Values;
 use crate::variables::{load_values, save_values};
 use physics::servo_motor::{Inputs, Mechanics, Parameters, ServoMotorSim, Settings};
-use physics::trajectory::take_u8;
+use physics::ode::codec::take_u8;
 
 /// The settings that set the integrator's limits, for a discard's message.
 const SOLVER_NAMES: SolverNames = SolverNames {

@@ -12,9 +12,9 @@ use crate::generated::two_stage_roller_screw;
 use super::roller_screws::mechanisms::{common_groups, standard_helix_note};
 use super::roller_screws::{Mechanism, Model, Note, RollerLayout};
 use crate::generated::groups;
-use physics::kinematics::{self, RollerSpeeds};
-use physics::rollers::{Axial, Coupling, Rotation};
-use physics::threads;
+use physics::roller_screw::kinematics::{self, RollerSpeeds};
+use physics::roller_screw::rollers::{Axial, Coupling, Rotation};
+use physics::roller_screw::threads;
 
 /// A new model of the `TwoStageRollerScrew` FMU at the start values of its table.
 pub fn instantiate() -> Box<dyn FmuModel> {
@@ -112,7 +112,7 @@ impl Mechanism for two_stage_roller_screw::Values {
             &self.roller2
         }
     }
-    fn write_members(&mut self, out: &physics::simulation::Outputs) {
+    fn write_members(&mut self, out: &physics::roller_screw::simulation::Outputs) {
         self.intermediate.position = out.member_position[0];
         self.intermediate.velocity = out.member_velocity[0];
     }

@@ -2,7 +2,7 @@
 //! mechanism by GUID (from [`crate::registry`]).
 
 use crate::variables::VarInfo;
-use physics::integrator::{FailureCause, StepFailure, MAX_REJECTIONS};
+use physics::ode::{FailureCause, StepFailure, MAX_REJECTIONS};
 
 /// A message from parameter checks: information (logged under logEvents) or a warning.
 #[derive(Clone, Debug, PartialEq)]

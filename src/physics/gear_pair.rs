@@ -23,9 +23,10 @@
 //!    its own): the transition is located, not smeared over a step;
 //! 3. the contact state switches and the next segment starts there, until the end time.
 
-use crate::integrator::{Counters, Nominal, OdeSystem, StepFailure};
-use crate::simulation::Method;
-use crate::trajectory::{take_f64, take_u64, take_u8, Switched, Trajectory};
+use crate::ode::codec::{take_f64, take_u64, take_u8};
+use crate::ode::trajectory::Method;
+use crate::ode::trajectory::{Switched, Trajectory};
+use crate::ode::{Counters, Nominal, OdeSystem, StepFailure};
 use std::f64::consts::TAU;
 
 /// The gear pair's non-dimensional parameters (defaults: a point of the period-doubling
@@ -167,8 +168,8 @@ pub struct Settings {
 impl Settings {
     /// The integrator's settings for a shortest period `shortest` \[-\]: no step floor but
     /// where the time rounds.
-    fn integrator(&self, shortest: f64) -> crate::integrator::Settings {
-        crate::integrator::Settings {
+    fn integrator(&self, shortest: f64) -> crate::ode::Settings {
+        crate::ode::Settings {
             relative_tolerance: self.relative_tolerance,
             max_step: self.max_step_fraction * shortest,
             fixed_step: 0.0,
@@ -320,7 +321,7 @@ impl GearPairSim {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::integrator::FailureCause;
+    use crate::ode::FailureCause;
     use approx::assert_relative_eq;
     use std::f64::consts::PI;
 

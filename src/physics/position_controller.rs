@@ -34,9 +34,10 @@
 //! setpoint that changes while a move runs is queued: the running move finishes at its
 //! target, and the move to the newest setpoint starts when it ends.
 
-use crate::integrator::{FailureCause, Nominal, OdeSystem, Settings, StepFailure};
-use crate::simulation::Method;
-use crate::trajectory::{take_f64, take_u64, take_u8, Trajectory};
+use crate::ode::codec::{take_f64, take_u64, take_u8};
+use crate::ode::trajectory::Method;
+use crate::ode::trajectory::Trajectory;
+use crate::ode::{FailureCause, Nominal, OdeSystem, Settings, StepFailure};
 use std::f64::consts::TAU;
 
 /// Which profile a move follows.
@@ -674,7 +675,7 @@ impl Controller {
     }
 
     /// Counters of the continuous integrator.
-    pub fn counters(&self) -> crate::integrator::Counters {
+    pub fn counters(&self) -> crate::ode::Counters {
         self.traj.counters().0
     }
 }

@@ -60,11 +60,12 @@
 //! shaft), so the balance holds across communication points too.
 //!
 //! One call of [`ServoMotorSim::step`]: inputs held, Dormand-Prince 5(4) with error control
-//! from the current time to exactly `t_end` ([`crate::integrator`]).
+//! from the current time to exactly `t_end` ([`crate::ode`]).
 
-use crate::integrator::{Counters, Nominal, OdeSystem, StepFailure};
-use crate::simulation::Method;
-use crate::trajectory::{take_f64, take_u8, Trajectory};
+use crate::ode::codec::{take_f64, take_u8};
+use crate::ode::trajectory::Method;
+use crate::ode::trajectory::Trajectory;
+use crate::ode::{Counters, Nominal, OdeSystem, StepFailure};
 
 /// The motor shaft's causality and the parameters of its mechanical part.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -246,8 +247,8 @@ pub struct Settings {
 impl Settings {
     /// The integrator's settings: no largest step, no step floor but where the time rounds,
     /// at least one step per call.
-    fn integrator(&self) -> crate::integrator::Settings {
-        crate::integrator::Settings {
+    fn integrator(&self) -> crate::ode::Settings {
+        crate::ode::Settings {
             relative_tolerance: self.relative_tolerance,
             max_step: f64::INFINITY,
             fixed_step: 0.0,

@@ -5,7 +5,7 @@
 
 use super::Note;
 use crate::generated::groups;
-use physics::kinematics;
+use physics::roller_screw::kinematics;
 
 /// The accessors of the variable groups every roller screw FMU has.
 macro_rules! common_groups {

@@ -2,9 +2,9 @@
 //! (parameters, inputs, outputs: the generated `Values`) and, once initialized, the physics
 //! [`Simulation`] built from them. It is the only layer that reads the variable groups.
 //!
-//! Step order, written once (the physics' own order is in `physics::simulation`):
+//! Step order, written once (the physics' own order is in `physics::roller_screw::simulation`):
 //! 1. parameters -> design: [`Model::validate`] checks every parameter with a message naming
-//!    it; the parameters become a [`physics::simulation::Assembly`] (stage designs, layouts,
+//!    it; the parameters become a [`physics::roller_screw::simulation::Assembly`] (stage designs, layouts,
 //!    leads, masses, laws, model and method enums parsed once) and integrator settings;
 //! 2. inputs -> held inputs: drive command and causality, load, ramp, tunable damping;
 //! 3. [`Simulation::step`] advances to exactly t + h;
@@ -15,16 +15,20 @@
 //! Each FMU's own mechanism (the [`Mechanism`] impl of its `Values`) is in its binding file.
 
 pub mod mechanisms;
-pub use physics::{contact, drivetrain, elastic, gear, kinematics, ramp, rollers, threads};
+pub use physics::roller_screw::{
+    contact, drivetrain, elastic, gear, kinematics, ramp, rollers, threads,
+};
 
 use crate::generated::groups;
 use crate::variables::{load_values, save_values, Causality, Store, Value};
 use drivetrain::{Snapshot, MAX_STAGES};
 use kinematics::RollerSpeeds;
-use physics::envelope::{self, EndStops};
-use physics::integrator::{Settings, StepFailure};
-use physics::simulation::{
-    take_u8, Assembly, Method, ModelKind, Outputs, Simulation, StageRollerOutputs, StageSetup,
+use physics::ode::codec::take_u8;
+use physics::ode::trajectory::Method;
+use physics::ode::{Settings, StepFailure};
+use physics::roller_screw::envelope::{self, EndStops};
+use physics::roller_screw::simulation::{
+    Assembly, ModelKind, Outputs, Simulation, StageRollerOutputs, StageSetup,
 };
 use rollers::ThreadSideForces;
 use std::sync::Arc;
@@ -107,7 +111,7 @@ pub trait Mechanism: Store + Default + Clone + Send + 'static {
     }
 }
 
-pub use physics::rollers::{roller_inertia, RollerLayout};
+pub use physics::roller_screw::rollers::{roller_inertia, RollerLayout};
 
 /// The physics design of a stage from its parameters.
 /// A member's lead error: a tolerance class, when chosen, stands for its own parameters.
@@ -117,21 +121,26 @@ fn lead_error(
     amplitude: f64,
     order: i32,
     phase: f64,
-) -> physics::design::LeadError {
-    physics::design::LeadError::of_class(class, phase).unwrap_or(physics::design::LeadError {
-        deviation,
-        amplitude,
-        order,
-        phase,
-    })
+) -> physics::roller_screw::design::LeadError {
+    physics::roller_screw::design::LeadError::of_class(class, phase).unwrap_or(
+        physics::roller_screw::design::LeadError {
+            deviation,
+            amplitude,
+            order,
+            phase,
+        },
+    )
 }
 
 /// The manufacturing errors of stage `s`'s rollers from their per-roller parameters (the
 /// first rollerCount; validation holds the rest at zero).
-pub fn roller_errors(s: &groups::Stage, r: &groups::Roller) -> Vec<physics::design::RollerError> {
+pub fn roller_errors(
+    s: &groups::Stage,
+    r: &groups::Roller,
+) -> Vec<physics::roller_screw::design::RollerError> {
     let n = (s.roller_count.max(0) as usize).min(r.roller_pitch_diameter_deviation.len());
     (0..n)
-        .map(|k| physics::design::RollerError {
+        .map(|k| physics::roller_screw::design::RollerError {
             pitch_diameter_deviation: r.roller_pitch_diameter_deviation[k],
             pitch_deviation: r.roller_pitch_deviation[k],
         })
@@ -142,8 +151,8 @@ pub fn roller_errors(s: &groups::Stage, r: &groups::Roller) -> Vec<physics::desi
 pub fn stage_design_with_rollers(
     s: &groups::Stage,
     r: &groups::Roller,
-) -> physics::design::StageDesign {
-    physics::design::StageDesign {
+) -> physics::roller_screw::design::StageDesign {
+    physics::roller_screw::design::StageDesign {
         roller_errors: roller_errors(s, r),
         ..stage_design(s)
     }
@@ -151,8 +160,8 @@ pub fn stage_design_with_rollers(
 
 /// The physics design of a stage from its parameters (perfect rollers: the per-roller
 /// errors are added by [`stage_design_with_rollers`]).
-pub fn stage_design(s: &groups::Stage) -> physics::design::StageDesign {
-    physics::design::StageDesign {
+pub fn stage_design(s: &groups::Stage) -> physics::roller_screw::design::StageDesign {
+    physics::roller_screw::design::StageDesign {
         screw_pitch_diameter: s.screw_pitch_diameter,
         roller_pitch_diameter: s.roller_pitch_diameter,
         pitch: s.pitch,
@@ -205,11 +214,11 @@ pub fn stage_design(s: &groups::Stage) -> physics::design::StageDesign {
             s.nut_lead_error_order,
             s.nut_lead_error_phase,
         ),
-        screw_runout: physics::design::RadialRunout {
+        screw_runout: physics::roller_screw::design::RadialRunout {
             eccentricity: s.screw_runout,
             phase: s.screw_runout_phase,
         },
-        nut_runout: physics::design::RadialRunout {
+        nut_runout: physics::roller_screw::design::RadialRunout {
             eccentricity: s.nut_runout,
             phase: s.nut_runout_phase,
         },
@@ -222,8 +231,8 @@ pub fn stage_design(s: &groups::Stage) -> physics::design::StageDesign {
 }
 
 /// The physics material from its parameters.
-pub fn material(m: &groups::Material) -> physics::design::Material {
-    physics::design::Material {
+pub fn material(m: &groups::Material) -> physics::roller_screw::design::Material {
+    physics::roller_screw::design::Material {
         density: m.density,
         youngs_modulus: m.youngs_modulus,
         poisson_ratio: m.poisson_ratio,
@@ -414,9 +423,9 @@ impl<V: Mechanism> Model<V> {
             material: material(v.material()),
             laws: Self::laws(v),
             mesh_transition: d.mesh_transition,
-            model: ModelKind::from_code(d.model).unwrap_or(ModelKind::Lumped),
+            model: model_of(d.model).unwrap_or(ModelKind::Lumped),
             coupling: v.coupling(),
-            method: Method::from_code(v.solver().method).unwrap_or(Method::Dopri5),
+            method: method_of(v.solver().method).unwrap_or(Method::Dopri5),
             stops: Self::stops(v),
         }
     }
@@ -432,7 +441,7 @@ impl<V: Mechanism> Model<V> {
     /// less its bore where the rollers travel with the nut (standard stages: the screw is the
     /// long member) or the nut body between its root and outer diameters (inverted: the
     /// nut is); the free length's zero at the support, in the stage travel from the start.
-    fn member_spring(v: &V, i: usize) -> Option<physics::member::MemberSpring> {
+    fn member_spring(v: &V, i: usize) -> Option<physics::roller_screw::member::MemberSpring> {
         let s = v.stage(i);
         if !s.member_compliance {
             return None;
@@ -453,7 +462,7 @@ impl<V: Mechanism> Model<V> {
         // Engaged length plus a third of the free length at the start (member.rs).
         let engaged = s.engaged_threads.max(1) as f64 * s.pitch;
         let free = (start - s.member_support_position).abs();
-        Some(physics::member::MemberSpring {
+        Some(physics::roller_screw::member::MemberSpring {
             axial_rigidity: m.youngs_modulus * area,
             origin: s.member_support_position - start,
             mass: m.density * area * (engaged + free / 3.0),
@@ -501,7 +510,7 @@ impl<V: Mechanism> Model<V> {
 
     /// Calculated parameters from the parameters.
     pub fn update_calculated(&mut self) {
-        let orders = physics::spectrum::orders(
+        let orders = physics::roller_screw::spectrum::orders(
             &stage_design(self.values.stage(0)),
             &self.values.roller_layout(0),
         );
@@ -631,10 +640,10 @@ impl<V: Mechanism> Model<V> {
         self.validate_finite()?;
         positive("load.mass", v.load().mass)?;
         let d = v.dynamics();
-        if ModelKind::from_code(d.model).is_none() {
+        if model_of(d.model).is_none() {
             return Err(format!("dynamics.model must be 0, 1 or 2, is {}", d.model));
         }
-        if Method::from_code(v.solver().method).is_none() {
+        if method_of(v.solver().method).is_none() {
             return Err(format!(
                 "solver.method must be 0, 1 or 2, is {}",
                 v.solver().method
@@ -815,7 +824,7 @@ impl<V: Mechanism> Model<V> {
             }
         }
         if s.lead_accuracy_class != 0
-            && physics::design::iso3408_class(s.lead_accuracy_class).is_none()
+            && physics::roller_screw::design::iso3408_class(s.lead_accuracy_class).is_none()
         {
             return Err(format!(
                 "{p}leadAccuracyClass {} is not an ISO 3408-3 class: 0 (the lead-error parameters as set), 1, 3, 5 (P) or 7, 9, 10 (T)",
@@ -1051,14 +1060,14 @@ impl<V: Mechanism> Model<V> {
         let result = sim.step(&held, t_end);
         let margin = sim.rk4_stability();
         let unconverged = sim.fixed_step_unconverged();
-        if margin > physics::integrator::RK4_STABILITY {
+        if margin > physics::ode::RK4_STABILITY {
             let h = self.values.solver().fixed_step;
             self.warn_latched(WARN_RK4_STABILITY, true, || {
                 format!(
                     "t = {t0} s: solver.fixedStep = {h} s is beyond the fixed-step Runge-Kutta 4's stability limit here: the fastest mode of the equations (|lambda| = {:.4e} 1/s, estimated at the step's start) gives h |lambda| = {margin:.3} > {} (limit about {:.3e} s); the results may be wrong without turning non-finite. Use a smaller solver.fixedStep, or solver.method = 5 (fixed-step implicit, no such limit) or 2 (adaptive implicit)",
                     margin / h.min(t_end - t0),
-                    physics::integrator::RK4_STABILITY,
-                    physics::integrator::RK4_STABILITY * h.min(t_end - t0) / margin,
+                    physics::ode::RK4_STABILITY,
+                    physics::ode::RK4_STABILITY * h.min(t_end - t0) / margin,
                 )
             });
         }
@@ -1067,7 +1076,7 @@ impl<V: Mechanism> Model<V> {
             self.warn_latched(WARN_FIXED_NEWTON, true, || {
                 format!(
                     "t = {t0} s: the fixed-step implicit method's {} Newton iterations per stage do not converge at solver.fixedStep = {h} s (their last contraction rate is {unconverged:.3} in this communication step and at least 1 in the one before); the results may be wrong. Use a smaller solver.fixedStep or the adaptive solver.method = 2",
-                    physics::implicit::FIXED_NEWTON_ITERATIONS
+                    physics::ode::implicit::FIXED_NEWTON_ITERATIONS
                 )
             });
         }
@@ -1544,6 +1553,29 @@ impl<V: Mechanism> Model<V> {
     }
 }
 
+/// The integration method of the `solver.method` code (0 to 5).
+pub fn method_of(code: i32) -> Option<Method> {
+    match code {
+        0 => Some(Method::Dopri5),
+        1 => Some(Method::Rk4),
+        2 => Some(Method::TrBdf2),
+        3 => Some(Method::Esdirk3),
+        4 => Some(Method::Esdirk4),
+        5 => Some(Method::ImplicitFixed),
+        _ => None,
+    }
+}
+
+/// The model of the `dynamics.model` code (0 to 2).
+pub fn model_of(code: i32) -> Option<ModelKind> {
+    match code {
+        0 => Some(ModelKind::Lumped),
+        1 => Some(ModelKind::RepresentativeRoller),
+        2 => Some(ModelKind::EveryRoller),
+        _ => None,
+    }
+}
+
 /// Why a roller screw's step failed: the integrator gave up, or the model was already past
 /// the range of its contact law.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -1594,7 +1626,7 @@ impl<V: Mechanism> Model<V> {
             StepError::Integrator(f) => {
                 let solver = self.values.solver();
                 let fixed = matches!(
-                    Method::from_code(solver.method),
+                    method_of(solver.method),
                     Some(Method::Rk4 | Method::ImplicitFixed)
                 );
                 let names = SolverNames {

@@ -1080,8 +1080,8 @@ fn a_sides_force_at_fixed_approach_follows_the_engaged_ridge_count() {
     for i in 0..samples {
         let z = p * i as f64 / samples as f64;
         let mut y = y0.clone();
-        y[o + physics::rollers::roller::AXIAL] = z;
-        y[o + physics::rollers::roller::SPIN] = 2.0 * PI * (d + z) / p;
+        y[o + physics::roller_screw::rollers::roller::AXIAL] = z;
+        y[o + physics::roller_screw::rollers::roller::SPIN] = 2.0 * PI * (d + z) / p;
         let f = sim.roller_forces_at(&held, &y);
         screw.push(f[0][0].screw_contact);
         nut.push(f[0][0].nut_contact);
@@ -1118,8 +1118,8 @@ fn a_sides_force_at_fixed_approach_follows_the_engaged_ridge_count() {
         .map(|i| {
             let z = p * i as f64 / 8.0;
             let mut y = y0.clone();
-            y[o + physics::rollers::roller::AXIAL] = z;
-            y[o + physics::rollers::roller::SPIN] = 2.0 * PI * (d + z) / p;
+            y[o + physics::roller_screw::rollers::roller::AXIAL] = z;
+            y[o + physics::roller_screw::rollers::roller::SPIN] = 2.0 * PI * (d + z) / p;
             sim.roller_forces_at(&held, &y)[0][0].screw_contact
         })
         .collect();
@@ -1371,14 +1371,14 @@ fn window_efficiency<V: Mechanism>(m: &mut Model<V>, t_a: f64, t_b: f64, h: f64)
     }
 }
 
-/// The closed-form efficiency (physics::efficiency) of a model's stages, forward and back:
+/// The closed-form efficiency (physics::roller_screw::efficiency) of a model's stages, forward and back:
 /// the stages in series share the load, so 1/eta = sum (v_i / v) / eta_i.
 fn closed_form<V: Mechanism>(m: &Model<V>, w: f64, f: f64, mu: f64) -> (f64, f64) {
     let sim = m.sim.as_ref().unwrap();
     let es: Vec<_> = sim
         .roller_stages()
         .iter()
-        .map(|st| physics::efficiency::stage_efficiency(st, w, f, mu, 1e-3))
+        .map(|st| physics::roller_screw::efficiency::stage_efficiency(st, w, f, mu, 1e-3))
         .collect();
     let v: f64 = es.iter().map(|e| e.speed).sum();
     let fwd = v / es.iter().map(|e| e.speed / e.forward).sum::<f64>();
@@ -1389,7 +1389,7 @@ fn closed_form<V: Mechanism>(m: &Model<V>, w: f64, f: f64, mu: f64) -> (f64, f64
 #[test]
 fn efficiency_follows_the_closed_form_of_the_flank_kinematics() {
     // The roller level (every force from the contacts, the gears, journals and washers
-    // included) against the closed form of physics::efficiency (the flank kinematics, the
+    // included) against the closed form of physics::roller_screw::efficiency (the flank kinematics, the
     // friction law, the statics of one roller), driving forward and back-driven (speed
     // reversed, the load pushing), at seed 001's friction and at half of it. Printed for the
     // validation page.
@@ -1602,7 +1602,7 @@ fn the_inverted_nut_side_slides_and_the_screw_side_rolls() {
     assert_relative_eq!(st.flanks[1][0].offset[1], 0.476e-3, max_relative = 2e-3);
     assert!(st.flanks[0][0].offset[1].abs() < 1e-9);
     let wn = 1200.0 * 2.0 * PI / 60.0;
-    let e = physics::efficiency::stage_efficiency(st, wn, 20e3, 0.1, 1e-3);
+    let e = physics::roller_screw::efficiency::stage_efficiency(st, wn, 20e3, 0.1, 1e-3);
     let v_screw = wn * 4.5e-3 / (2.0 * PI);
     assert_relative_eq!(
         e.sides[1].slip,
@@ -1616,7 +1616,7 @@ fn the_inverted_nut_side_slides_and_the_screw_side_rolls() {
     let slide = e.sides[1].slip;
     let v_c = d.dynamic_friction * d.creep_length * v_roll / d.rolling_length;
     let kappa = e.sides[1].kappa;
-    let (phi_f, _) = physics::flank::SpinSlide::get().at(kappa);
+    let (phi_f, _) = physics::roller_screw::flank::SpinSlide::get().at(kappa);
     let n_nut = out_nut.normal;
     let expected = d.dynamic_friction * n_nut * slide / (slide + v_c) * phi_f;
     let s = &m.values.stage;
@@ -2668,8 +2668,8 @@ fn flank_sample<V: Mechanism>(m: &mut Model<V>, internal: bool) -> FlankSample {
     let sim = m.sim.as_ref().unwrap();
     let y = sim.roller_states(0, 0).unwrap();
     let (e, gr) = (
-        y[physics::rollers::roller::FLOAT],
-        y[physics::rollers::roller::TILT],
+        y[physics::roller_screw::rollers::roller::FLOAT],
+        y[physics::roller_screw::rollers::roller::TILT],
     );
     let xi = 0.5 * (st.engaged_threads as f64 * st.pitch + st.gear_face_width);
     let kappa = if internal { -1.0 } else { 1.0 };
@@ -2867,7 +2867,7 @@ fn gear_mesh_phase_wraps_once_per_tooth_mesh() {
         } else {
             count(roller::<inv::Values>(1), 0.3)
         };
-        assert_eq!(physics::rollers::roller::ORBIT, 0);
+        assert_eq!(physics::roller_screw::rollers::roller::ORBIT, 0);
         let z = st.mating_gear_teeth as f64;
         let (ds, dr) = (st.screw_pitch_diameter, st.roller_pitch_diameter);
         let ratio = if internal {
@@ -3034,8 +3034,8 @@ fn every_roller_reports_its_own_gear_dte() {
             levels[pairs as usize - 1] += 1;
             let y = sim.roller_states(0, j).unwrap();
             let (e, gr) = (
-                y[physics::rollers::roller::FLOAT],
-                y[physics::rollers::roller::TILT],
+                y[physics::roller_screw::rollers::roller::FLOAT],
+                y[physics::roller_screw::rollers::roller::TILT],
             );
             let f = sim.roller_forces()[0][j].gear;
             let x = [

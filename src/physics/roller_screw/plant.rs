@@ -1,11 +1,11 @@
 //! The interface every model of the drive train offers a simulation: equations (through
 //! `OdeSystem`), error scales (`Nominal`), an initial state, and outputs from a state.
-//! Implemented by the lumped drive train ([`crate::drivetrain::DriveTrain`]) and the roller
+//! Implemented by the lumped drive train ([`crate::roller_screw::drivetrain::DriveTrain`]) and the roller
 //! train (`rollers::RollerTrain`); a new mechanism adds a plant of its own.
 
-use crate::drivetrain::Snapshot;
-use crate::integrator::{Nominal, OdeSystem};
-use crate::rollers::RollerForces;
+use crate::ode::{Nominal, OdeSystem};
+use crate::roller_screw::drivetrain::Snapshot;
+use crate::roller_screw::rollers::RollerForces;
 
 /// A model of the drive train over one communication step (its inputs held).
 pub(crate) trait Plant: OdeSystem + Nominal {

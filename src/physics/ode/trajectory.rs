@@ -3,10 +3,27 @@
 //! the chosen [`Method`], counts the steps, and saves and restores all of it (the solver's
 //! step control included, its scratch not).
 
-use crate::implicit::{Esdirk, FixedImplicit, Tableau};
-use crate::integrator::{Control, Counters, Dopri5, FailureCause, Integrator, Nominal};
-use crate::integrator::{OdeSystem, Rk4, Settings, StepFailure};
-use crate::simulation::Method;
+use crate::ode::codec::{take_f64, take_u32, take_u64};
+use crate::ode::implicit::{Esdirk, FixedImplicit, Tableau};
+use crate::ode::{Control, Counters, Dopri5, FailureCause, Integrator, Nominal};
+use crate::ode::{OdeSystem, Rk4, Settings, StepFailure};
+
+/// The integration method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Adaptive Dormand-Prince 5(4).
+    Dopri5,
+    /// Fixed-substep Runge-Kutta 4.
+    Rk4,
+    /// Adaptive implicit TR-BDF2 (order 2).
+    TrBdf2,
+    /// Adaptive implicit ESDIRK3(2)4L\[2\]SA (order 3).
+    Esdirk3,
+    /// Adaptive implicit ESDIRK4(3)6L\[2\]SA (order 4).
+    Esdirk4,
+    /// Fixed-step implicit TR-BDF2 with a fixed Newton count (real-time profile).
+    ImplicitFixed,
+}
 
 /// The chosen integrator, whose step control state is part of the simulation state.
 #[derive(Clone, Debug)]
@@ -252,7 +269,7 @@ impl Trajectory {
     }
 
     /// RK4: h |lambda| of the fastest mode at the start of the last call, against
-    /// [`crate::integrator::RK4_STABILITY`] (0 for the other methods).
+    /// [`crate::ode::RK4_STABILITY`] (0 for the other methods).
     pub fn stability(&self) -> f64 {
         self.stability
     }
@@ -315,39 +332,10 @@ impl Trajectory {
     }
 }
 
-fn take<'a>(bytes: &mut &'a [u8], n: usize) -> Result<&'a [u8], String> {
-    if bytes.len() < n {
-        return Err("state is truncated".into());
-    }
-    let (a, b) = bytes.split_at(n);
-    *bytes = b;
-    Ok(a)
-}
-
-/// Reads a little-endian u32 from the front of `bytes`.
-pub fn take_u32(bytes: &mut &[u8]) -> Result<u32, String> {
-    Ok(u32::from_le_bytes(take(bytes, 4)?.try_into().unwrap()))
-}
-
-/// Reads a little-endian u64 from the front of `bytes`.
-pub fn take_u64(bytes: &mut &[u8]) -> Result<u64, String> {
-    Ok(u64::from_le_bytes(take(bytes, 8)?.try_into().unwrap()))
-}
-
-/// Reads a little-endian f64 from the front of `bytes`.
-pub fn take_f64(bytes: &mut &[u8]) -> Result<f64, String> {
-    Ok(f64::from_bits(take_u64(bytes)?))
-}
-
-/// Reads one byte from the front of `bytes`.
-pub fn take_u8(bytes: &mut &[u8]) -> Result<u8, String> {
-    Ok(take(bytes, 1)?[0])
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::integrator::tests::Osc;
+    use crate::ode::tests::Osc;
 
     const METHODS: [Method; 6] = [
         Method::Dopri5,

@@ -1,11 +1,11 @@
 //! From a stage's parameters to its elastic thread model: the force-deflection curve of the
 //! stage (all rollers), the load share of every thread along it, contact pressure and root
-//! stress (formulas in [`crate::elastic`]), and strength and buckling of the screws
+//! stress (formulas in [`crate::roller_screw::elastic`]), and strength and buckling of the screws
 //! (seed 003; Timoshenko and Gere for the stepped column).
 
-use crate::design::{self, StageDesign};
-use crate::elastic::{self, Body, ContactLaw, Hertz, Material, RollerSector, Tooth};
-use crate::kinematics;
+use crate::roller_screw::design::{self, StageDesign};
+use crate::roller_screw::elastic::{self, Body, ContactLaw, Hertz, Material, RollerSector, Tooth};
+use crate::roller_screw::kinematics;
 use std::f64::consts::PI;
 
 /// Points of the precomputed force-deflection curve.

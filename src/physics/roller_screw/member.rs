@@ -20,7 +20,7 @@
 //! roller level the long member's engagement region is a body of its own on that spring
 //! (rollers/mod.rs), with a lumped mass (see [`MemberSpring::mass`]).
 
-use crate::threads::SpringCurve;
+use crate::roller_screw::threads::SpringCurve;
 
 /// The long member of a stage between its support and the engagement as an axial spring.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,11 +1,11 @@
 //! Penalty contact and velocity-dependent friction of seeds 001/002 (RecurDyn) with the
-//! ADAMS STEP interpolation ([`crate::ramp::step`]), which the roller-level dynamics
-//! ([`crate::rollers`]) use for the roller journal-cage hole and cage face-washer contacts;
+//! ADAMS STEP interpolation ([`crate::roller_screw::ramp::step`]), which the roller-level dynamics
+//! ([`crate::roller_screw::rollers`]) use for the roller journal-cage hole and cage face-washer contacts;
 //! and the thread contacts' creep law (LuGre form with seed 001's mu(v) as its sliding limit
 //! and Kalker's rolling renewal). The threads' normal forces come from the elastic thread
-//! model ([`crate::threads`]), the gears' from [`crate::gear`].
+//! model ([`crate::roller_screw::threads`]), the gears' from [`crate::roller_screw::gear`].
 
-use crate::ramp::step;
+use crate::roller_screw::ramp::step;
 
 /// f_n = k d^m1 + c (d'/|d'|) |d'|^m2 d^m3 for penetration d > 0, never pulling
 /// (seed 001 Table 2). SI units: k \[N/m^m1\], c \[N (s/m)^m2 / m^m3\].

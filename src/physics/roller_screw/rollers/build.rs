@@ -2,12 +2,12 @@
 //! roller's mass and inertias, the gears and journals.
 
 use super::{Axial, FlankKinematics, Gears, Member, Rotation, Stage};
-use crate::design::StageDesign;
-use crate::elastic;
-use crate::flank::FlankPair;
-use crate::gear;
-use crate::kinematics;
-use crate::threads::StageElastic;
+use crate::roller_screw::design::StageDesign;
+use crate::roller_screw::elastic;
+use crate::roller_screw::flank::FlankPair;
+use crate::roller_screw::gear;
+use crate::roller_screw::kinematics;
+use crate::roller_screw::threads::StageElastic;
 use std::f64::consts::PI;
 
 /// How a stage sits in the roller-level model: members, gear type, thread hands.
@@ -218,7 +218,10 @@ impl Stage {
                 (0..simulated)
                     .map(|j| {
                         let group: Vec<usize> = (j..n).step_by(simulated).collect();
-                        crate::design::RollerError::mean_over(&s.roller_errors, &group)
+                        crate::roller_screw::design::RollerError::mean_over(
+                            &s.roller_errors,
+                            &group,
+                        )
                     })
                     .collect()
             },

@@ -321,23 +321,26 @@ impl LeadError {
 impl StageDesign {
     /// Nut pitch diameter d_n = d_s + 2 d_r (assembly condition) \[m\].
     pub fn nut_pitch_diameter(&self) -> f64 {
-        crate::kinematics::nut_pitch_diameter(self.screw_pitch_diameter, self.roller_pitch_diameter)
+        crate::roller_screw::kinematics::nut_pitch_diameter(
+            self.screw_pitch_diameter,
+            self.roller_pitch_diameter,
+        )
     }
 
     /// The engagement window of a roller side (engagement.rs): the threaded length as set, or
     /// engaged_threads P (the roller thread length engaged_threads stands for), whose mean
     /// ridge count (L - c) / P = engaged_threads - c / P is not whole unless the chamfer is
     /// whole pitches.
-    pub fn engagement(&self) -> crate::engagement::Engagement {
+    pub fn engagement(&self) -> crate::roller_screw::engagement::Engagement {
         if !self.discrete_engagement {
-            return crate::engagement::Engagement::off(self.pitch);
+            return crate::roller_screw::engagement::Engagement::off(self.pitch);
         }
         let length = if self.roller_thread_length > 0.0 {
             self.roller_thread_length
         } else {
             self.engaged_threads.max(1) as f64 * self.pitch
         };
-        crate::engagement::Engagement {
+        crate::roller_screw::engagement::Engagement {
             on: true,
             pitch: self.pitch,
             length,
@@ -345,9 +348,9 @@ impl StageDesign {
         }
     }
 
-    /// The number of phase groups of the stage's rollers ([`crate::engagement::phase_groups`]).
+    /// The number of phase groups of the stage's rollers ([`crate::roller_screw::engagement::phase_groups`]).
     pub fn phase_groups(&self) -> usize {
-        crate::engagement::phase_groups(
+        crate::roller_screw::engagement::phase_groups(
             self.roller_count.max(1) as u64,
             self.screw_starts.unsigned_abs() as u64,
             self.nut_starts.unsigned_abs() as u64,

@@ -29,13 +29,13 @@
 //! dE_i/dzeta_i = -F_i^2 C_i' / 2, so member i feels F_i (1 - g_i) + F_i^2 C_i' / 2 and member
 //! i - 1 the opposite of the second term.
 
-use crate::envelope::EndStops;
-use crate::integrator::{Nominal, OdeSystem};
-use crate::member::{series_share_near, MemberSpring};
-use crate::plant::Plant;
-use crate::ramp::ramp_factor;
-use crate::rollers::RollerForces;
-use crate::threads::SpringCurve;
+use crate::ode::{Nominal, OdeSystem};
+use crate::roller_screw::envelope::EndStops;
+use crate::roller_screw::member::{series_share_near, MemberSpring};
+use crate::roller_screw::plant::Plant;
+use crate::roller_screw::ramp::ramp_factor;
+use crate::roller_screw::rollers::RollerForces;
+use crate::roller_screw::threads::SpringCurve;
 use std::f64::consts::PI;
 
 /// Most stages in series (the two-stage PRSM).
@@ -55,7 +55,7 @@ pub struct DriveTrain<'a> {
     /// Mass moved by each stage \[kg\]; the last is the payload.
     pub mass: [f64; MAX_STAGES],
     /// Thread friction of each stage as a lossy gear: forward and back-driven efficiency
-    /// (closed form of [`crate::efficiency`], from the flank kinematics and the roller level's
+    /// (closed form of [`crate::roller_screw::efficiency`], from the flank kinematics and the roller level's
     /// friction law; (1, 1) without friction) \[-\].
     pub efficiency: [(f64, f64); MAX_STAGES],
     /// Drive speed below which the loss torque fades to zero with the speed (the friction
@@ -91,9 +91,9 @@ pub struct DriveTrain<'a> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LumpedLeadErrors {
     /// The screw's error, mean over the rollers.
-    pub screw: crate::design::LeadError,
+    pub screw: crate::roller_screw::design::LeadError,
     /// The nut's.
-    pub nut: crate::design::LeadError,
+    pub nut: crate::roller_screw::design::LeadError,
     /// Orbit per drive rotation c \[-\].
     pub orbit: f64,
     /// Rotation of screw and nut per drive rotation (1 or 0) \[-\].
@@ -154,7 +154,7 @@ pub struct LumpedRollerErrors {
     /// Pitch deviation the roller's tilt takes up, tan(beta) g_max \[-\].
     pub absorbed_pitch_deviation: f64,
     /// Radial run-out of screw and nut.
-    pub runouts: [crate::design::RadialRunout; 2],
+    pub runouts: [crate::roller_screw::design::RadialRunout; 2],
     /// Orbit per drive rotation c \[-\].
     pub orbit: f64,
     /// Rotation of screw and nut per drive rotation (1 or 0) \[-\].
@@ -296,7 +296,7 @@ const TAU: f64 = 2.0 * PI;
 #[derive(Clone, Debug, PartialEq)]
 pub struct LumpedEngagement {
     /// The window of one roller side.
-    pub window: crate::engagement::Engagement,
+    pub window: crate::roller_screw::engagement::Engagement,
     /// Phase of each roller's screw-side and nut-side member helix at drive angle 0 \[m\].
     pub offsets: Vec<f64>,
     /// d phase / d phi \[m/rad\].
@@ -314,7 +314,11 @@ impl LumpedEngagement {
     const TABLE: usize = 512;
 
     /// The stage's engagement from its window, the offsets and the phases' common rate.
-    pub fn new(window: crate::engagement::Engagement, offsets: Vec<f64>, rate: f64) -> Self {
+    pub fn new(
+        window: crate::roller_screw::engagement::Engagement,
+        offsets: Vec<f64>,
+        rate: f64,
+    ) -> Self {
         let table = (0..Self::TABLE)
             .map(|k| window.mean_factor(window.pitch * k as f64 / Self::TABLE as f64, &offsets))
             .collect();
@@ -334,7 +338,7 @@ impl LumpedEngagement {
         }
         let p = self.window.pitch;
         let h = p / Self::TABLE as f64;
-        let x = crate::engagement::rem_euclid(s, p) / h;
+        let x = crate::roller_screw::engagement::rem_euclid(s, p) / h;
         // x >= 0: the conversion truncates, as floor would (without the library call).
         let i = (x as usize).min(Self::TABLE - 1);
         let t = x - i as f64;
@@ -496,7 +500,7 @@ impl DriveTrain<'_> {
             1.0 - eta_b
         };
         let w = self.loss_speed[i];
-        let sgn = crate::ramp::step(omega, -w, -1.0, w, 1.0);
+        let sgn = crate::roller_screw::ramp::step(omega, -w, -1.0, w, 1.0);
         ideal_torque.abs() * sgn * c
     }
 
@@ -558,7 +562,7 @@ impl DriveTrain<'_> {
                     // kappa f(w) = (u - w) / c is the curve's series with the compliance c kappa,
                     // solved by the curve's Newton iteration; the errors need the general one.
                     let w = if self.roller_errors[i].is_some() {
-                        crate::member::series_by(|w| threads(w).0, c, sf.u[i])
+                        crate::roller_screw::member::series_by(|w| threads(w).0, c, sf.u[i])
                     } else {
                         series_share_near(self.curve[i], c * kappa, sf.u[i], self.operating[i])
                     };
@@ -729,7 +733,7 @@ mod tests {
     fn the_engagement_table_is_the_exact_sum_and_its_derivative_its_slope() {
         // The inverted default's window (P 1.5 mm, L 18 mm, c 0.3 P so that the stage's sum
         // keeps its third harmonic) and nine rollers' offsets L_m j / n on both sides.
-        let window = crate::engagement::Engagement {
+        let window = crate::roller_screw::engagement::Engagement {
             on: true,
             pitch: 1.5e-3,
             length: 18e-3,

@@ -1,14 +1,26 @@
-//! Time integration, apart from the equations. All three integrators own only preallocated
-//! scratch, allocate nothing per step, and end exactly on the requested time (the last step
-//! is cut to it, the end time is assigned, not accumulated).
+//! Time integration, apart from the equations. Every method implements `Integrator`,
+//! owns only preallocated scratch, allocates nothing per step, and ends exactly on the
+//! requested time (the last step is cut to it, the end time is assigned, not accumulated).
 //!
 //! - `Dopri5`: adaptive, error-controlled Dormand-Prince 5(4) (Hairer, Norsett, Wanner,
-//!   Solving ODEs I, II.4 and II.5): the default. Its step-size proposal carries over between
-//!   communication steps and is part of the model state.
+//!   Solving ODEs I, II.4 and II.5), with event location on its continuous extension: the
+//!   default. Its step-size proposal carries over between communication steps and is part of
+//!   the model state.
 //! - `Rk4`: classical Runge-Kutta 4 in equal substeps no longer than `max_step`: the
 //!   real-time profile, with a fixed cost per communication step.
-//! - the implicit ESDIRK methods (TR-BDF2 and higher orders, adaptive or fixed-step) are in
-//!   [`crate::implicit`]; they share this module's step control, budget and failure causes.
+//! - the implicit ESDIRK methods (TR-BDF2 and higher orders, adaptive, and the fixed-step
+//!   profile) are in [`implicit`].
+//!
+//! The loops are written once: `run_adaptive` (every adaptive method: floor, budget, the
+//! last step cut to t1, events) and `run_fixed` (every fixed-step method: the call planned
+//! and refused before any work past its limit, the wall clock read every 64 substeps); a
+//! method supplies only its step. [`trajectory::Trajectory`] drives every plant through
+//! them; [`codec`] reads and writes saved states. Failures are the integrator's own
+//! ([`FailureCause`]); a plant words its own causes and hints.
+
+pub mod codec;
+pub mod implicit;
+pub mod trajectory;
 
 /// Largest state dimension any model in this crate uses.
 pub(crate) const MAX_DIM: usize = 512;
@@ -433,7 +445,7 @@ impl Rk4 {
 /// implicit profile): advance a system from t0 to exactly t1 under the per-call limits of
 /// [`Settings`], and the memory that carries over between calls (the step control, for the
 /// implicit methods the Jacobian too: part of a simulation's state; the scratch is not).
-/// [`crate::trajectory::Trajectory`] drives every plant through it.
+/// [`crate::ode::trajectory::Trajectory`] drives every plant through it.
 pub(crate) trait Integrator {
     /// Advances `y` from `t0` to exactly `t1`; returns the (sub)steps taken.
     /// `observe(t, y)` is called after every accepted step.
@@ -486,7 +498,7 @@ pub(crate) trait Integrator {
         self.control().step
     }
     /// A fixed-step implicit method's persistent Newton contraction rate at or above 1 (see
-    /// [`crate::trajectory::Trajectory::unconverged`]); 0 for the others.
+    /// [`crate::ode::trajectory::Trajectory::unconverged`]); 0 for the others.
     fn unconverged(&self) -> f64 {
         0.0
     }
@@ -1340,7 +1352,7 @@ impl<S: OdeSystem + Nominal> AdaptiveMethod<S> for Dopri5 {
 pub(crate) mod tests {
     use super::*;
     #[allow(unused_imports)]
-    use crate::implicit::Esdirk as TrBdf2;
+    use crate::ode::implicit::Esdirk as TrBdf2;
     use approx::assert_relative_eq;
 
     /// Harmonic oscillator x'' = -w^2 x.
@@ -1524,7 +1536,7 @@ pub(crate) mod tests {
 #[cfg(test)]
 mod stiff_tests {
     use super::*;
-    use crate::implicit::Esdirk as TrBdf2;
+    use crate::ode::implicit::Esdirk as TrBdf2;
     use approx::assert_relative_eq;
 
     /// Prothero-Robinson: y' = -L (y - cos t) - sin t, exact y = cos t, stiff for large L.
@@ -1598,7 +1610,7 @@ mod stiff_tests {
             2
         }
         fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
-            let f = crate::contact::Friction::seed001();
+            let f = crate::roller_screw::contact::Friction::seed001();
             let (m, k, n, belt) = (1e-3, 1e3, 10.0, 0.01);
             dy[0] = y[1];
             dy[1] = (-k * y[0] - f.coefficient(y[1] - belt) * n) / m;
@@ -1647,7 +1659,7 @@ mod stiff_tests {
 #[cfg(test)]
 mod limit_tests {
     use super::*;
-    use crate::implicit::Esdirk as TrBdf2;
+    use crate::ode::implicit::Esdirk as TrBdf2;
     use approx::assert_relative_eq;
 
     /// Prothero-Robinson as in stiff_tests: stiff, so an explicit method is stability-limited

@@ -28,7 +28,7 @@
 //! the elastic model's load distribution includes is scaled along with them, an upper bound
 //! of the fluctuation).
 
-use crate::exact;
+use crate::roller_screw::exact;
 use std::f64::consts::PI;
 
 /// `x.rem_euclid(p)` bit for bit for p > 0, without the library's remainder (a bit-by-bit long

@@ -1,6 +1,6 @@
 //! Closed-form efficiency of a stage from the flank contact kinematics and the friction law
 //! (fmu-pack/doc/physics.md, Efficiency): the rigid speeds make the sliding velocity v_t and
-//! the spin w_n at each side's contact point ([`crate::flank`]); with the load F shared by
+//! the spin w_n at each side's contact point ([`crate::roller_screw::flank`]); with the load F shared by
 //! the n rollers, each side's normal force is N = F / (n c) (c = cos(beta) cos(lambda), the
 //! axial share of the normal), and sliding with spin over the Hertz patch dissipates
 //! mu N (|v_t| phi_F(kappa) + a |w_n| phi_M(kappa)) per roller and side (Johnson's slide and
@@ -12,9 +12,9 @@
 //! traction, and the gears, journals and washers: the roller-level model includes all of
 //! them, and the tests compare the two.
 
-use crate::flank::SpinSlide;
-use crate::kinematics;
-use crate::rollers::{Axial, Rotation, Stage};
+use crate::roller_screw::flank::SpinSlide;
+use crate::roller_screw::kinematics;
+use crate::roller_screw::rollers::{Axial, Rotation, Stage};
 use std::f64::consts::TAU;
 
 /// Loss of one thread side at the rigid speeds.

@@ -3,7 +3,7 @@
 //! Singh (Non-linear dynamics of a spur gear pair, J. Sound Vib. 142, 1990) for the nonlinear
 //! vibration studies (tested here; for a coming gear-pair FMU).
 
-use crate::integrator::{Nominal, OdeSystem};
+use crate::ode::{Nominal, OdeSystem};
 use std::f64::consts::PI;
 
 /// A spur pair of module m and standard proportions (addendum m) at pressure angle alpha.
@@ -77,8 +77,8 @@ impl MeshStiffness {
     /// from the energy k(phase) f(x)^2 / 2, so the stiffness must be differentiable for the
     /// energy balance to close. Tends to [`MeshStiffness::at`] as the width goes to zero.
     pub fn smooth(&self, phase: f64, width: f64) -> (f64, f64) {
-        let frac = phase - crate::exact::floor(phase);
-        let pairs = crate::exact::floor(self.contact_ratio);
+        let frac = phase - crate::roller_screw::exact::floor(phase);
+        let pairs = crate::roller_screw::exact::floor(self.contact_ratio);
         let extra = self.contact_ratio - pairs;
         let w = width.min(0.5 * extra).min(0.5 * (1.0 - extra));
         if extra <= 0.0 || w <= 0.0 {
@@ -199,14 +199,14 @@ impl MeshErrors {
         if self.roller_pitch == 0.0 && self.mating_pitch == 0.0 {
             return (e, de);
         }
-        let extra = contact_ratio - crate::exact::floor(contact_ratio);
+        let extra = contact_ratio - crate::roller_screw::exact::floor(contact_ratio);
         let mut w = width.min(0.5 * extra).min(0.5 * (1.0 - extra));
         if w <= 0.0 {
             w = width.clamp(1e-6, 0.25);
         }
         // The stiffness's transitions, so that the errors switch with the pairs.
         let sigma = |x: f64| pair_transition(x, w);
-        let base = crate::exact::floor(phase) as i64;
+        let base = crate::roller_screw::exact::floor(phase) as i64;
         for n in base - 2..=base + 1 {
             let x = phase - n as f64;
             // w_n = [s(x) + s(x - extra) - s(x - 1) - s(x - 1 - extra)] / 2; sum over n is 1.
@@ -252,7 +252,7 @@ pub struct GradeErrors {
 impl GradeErrors {
     /// From a stage design's `gear_accuracy_grade` (0 or a size outside ISO 1328-1: all zero;
     /// the bindings reject those with a message).
-    pub fn of(s: &crate::design::StageDesign, internal: bool) -> GradeErrors {
+    pub fn of(s: &crate::roller_screw::design::StageDesign, internal: bool) -> GradeErrors {
         let q = s.gear_accuracy_grade;
         let roller =
             iso1328_tolerances(q, s.gear_module, s.gear_module * s.roller_gear_teeth as f64);
@@ -593,7 +593,7 @@ pub fn regime(min_x: f64) -> Regime {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::integrator::{Dopri5, Tolerance};
+    use crate::ode::{Dopri5, Tolerance};
     use approx::assert_relative_eq;
 
     #[test]

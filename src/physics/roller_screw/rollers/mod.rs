@@ -1,10 +1,10 @@
 //! Roller-level dynamics: every roller (or one representative roller) of every stage with its
 //! own degrees of freedom, coupled to screw, nut and cage only through contact forces, as in
 //! seeds 001/002's multibody model, with seed 000's gear mesh (time-varying stiffness,
-//! backlash) and the elastic thread model's curves ([`crate::threads`]).
+//! backlash) and the elastic thread model's curves ([`crate::roller_screw::threads`]).
 //!
 //! Degrees of freedom. Global: drive angle and speed, the axial members (positions,
-//! velocities), three energy integrals (the prefix is [`crate::drivetrain`]'s layout). Per
+//! velocities), three energy integrals (the prefix is [`crate::roller_screw::drivetrain`]'s layout). Per
 //! stage: the cage (rotation, axial position) and per simulated roller its orbit angle
 //! alpha, absolute spin psi, axial position z, skew gamma_t (rotation about the radial axis:
 //! the tangential position at axial station xi is R alpha + gamma_t xi), radial float e and
@@ -49,13 +49,13 @@ mod outputs;
 
 pub use build::{flank_pair, roller_inertia, RigidRatios, RollerLayout};
 
-use crate::contact::Laws;
-use crate::drivetrain::{dissipated, drive_work, load_work, v, x, Held};
-use crate::envelope::EndStops;
-use crate::gear::MeshStiffness;
-use crate::integrator::{Nominal, OdeSystem};
-use crate::member::MemberSpring;
-use crate::threads::SpringCurve;
+use crate::ode::{Nominal, OdeSystem};
+use crate::roller_screw::contact::Laws;
+use crate::roller_screw::drivetrain::{dissipated, drive_work, load_work, v, x, Held};
+use crate::roller_screw::envelope::EndStops;
+use crate::roller_screw::gear::MeshStiffness;
+use crate::roller_screw::member::MemberSpring;
+use crate::roller_screw::threads::SpringCurve;
 use std::f64::consts::PI;
 
 /// The state slots of one simulated roller, from its first state.
@@ -201,7 +201,7 @@ pub(crate) struct Gears {
     /// grade's impact velocity grows with the mesh rate; 0: off).
     pub impact_peak_per_rate: f64,
     /// Transmission-error excitation of the mesh from the gear accuracy grade.
-    pub errors: crate::gear::MeshErrors,
+    pub errors: crate::roller_screw::gear::MeshErrors,
 }
 
 /// Parameters of one stage's roller-level model (value type; built from the stage's design by
@@ -247,15 +247,15 @@ pub struct Stage {
     /// Lead errors of the screw's and the nut's thread; with representative rollers, their
     /// mean over the rollers each stands for (design.rs LeadError::mean_over_group: the same
     /// for every phase group, whose rollers are equally spaced).
-    pub lead_errors: [crate::design::LeadError; 2],
+    pub lead_errors: [crate::roller_screw::design::LeadError; 2],
     /// Radial run-out of the screw's and the nut's thread; with a representative roller, the
     /// mean the rollers it stands for see (design.rs RadialRunout::mean_over).
-    pub runouts: [crate::design::RadialRunout; 2],
+    pub runouts: [crate::roller_screw::design::RadialRunout; 2],
     /// Errors of each simulated roller; with a representative roller, the mean of the rollers
     /// it stands for (design.rs RollerError::mean_over).
-    pub roller_errors: Vec<crate::design::RollerError>,
+    pub roller_errors: Vec<crate::roller_screw::design::RollerError>,
     /// The engagement window of each roller side (engagement.rs).
-    pub engagement: crate::engagement::Engagement,
+    pub engagement: crate::roller_screw::engagement::Engagement,
     /// Phase offsets \[m\] of the rollers each simulated roller stands for, relative to its own
     /// phase, screw side and nut side: \[0\] for every roller simulated or one per phase group
     /// (the group's rollers share the phase), the offsets L_m (k - j) / n of every roller k
@@ -310,12 +310,13 @@ impl Stage {
     /// Mesh phase offset of roller j: the mating gear's teeth passed between roller 0 and j.
     pub(crate) fn mesh_offset(&self, j: usize) -> f64 {
         let t = self.gears.mating_teeth * j as f64 / self.rollers as f64;
-        t - crate::exact::floor(t)
+        t - crate::roller_screw::exact::floor(t)
     }
     /// The mating gear's tooth that roller j's pair 0 meets (whole teeth passed between
     /// roller 0 and j).
     pub(crate) fn mesh_tooth_offset(&self, j: usize) -> i64 {
-        crate::exact::floor(self.gears.mating_teeth * j as f64 / self.rollers as f64) as i64
+        crate::roller_screw::exact::floor(self.gears.mating_teeth * j as f64 / self.rollers as f64)
+            as i64
     }
 }
 
@@ -371,7 +372,7 @@ impl Layout {
     /// The layout of `members` axial members, these stages, an optional coupling and the
     /// stages' compliant members (`springs`).
     pub fn new(members: usize, stages: &[Stage], coupling: bool, springs: [bool; 2]) -> Layout {
-        let prefix = crate::drivetrain::dim(members);
+        let prefix = crate::roller_screw::drivetrain::dim(members);
         let mut stage = [0; 2];
         let mut next = prefix;
         for (i, st) in stages.iter().enumerate() {
@@ -492,7 +493,7 @@ impl ThreadSideForces {
     }
 }
 
-/// The flank contact of one thread flank in the model's terms (from [`crate::flank`]): the
+/// The flank contact of one thread flank in the model's terms (from [`crate::roller_screw::flank`]): the
 /// sliding velocity's components along the two tangents and the normal's axial component
 /// (the spin about the normal is n_z (psi' - th_m')).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -501,7 +502,7 @@ pub struct FlankKinematics {
     /// tangential \[m\].
     pub offset: [f64; 2],
     /// Sliding velocity coefficients along t1 (circumferential) and t2 (up the flank).
-    pub rows: [crate::flank::SlipRow; 2],
+    pub rows: [crate::roller_screw::flank::SlipRow; 2],
     /// Axial component n_z of the unit normal \[-\].
     pub normal_axial: f64,
 }
@@ -584,7 +585,7 @@ impl RollerTrain<'_> {
         let c = self.coupling_offset();
         match m.rotation {
             Rotation::Drive => {
-                s.theta = y[crate::drivetrain::PHI];
+                s.theta = y[crate::roller_screw::drivetrain::PHI];
                 s.omega = omega;
                 s.rot = DRIVE_SLOT;
             }
@@ -695,7 +696,7 @@ impl RollerTrain<'_> {
     pub fn initial(&self, t: f64, y: &mut [f64]) {
         y[..self.dim()].iter_mut().for_each(|e| *e = 0.0);
         let omega = self.drive_speed(t, y);
-        y[crate::drivetrain::OMEGA] = omega;
+        y[crate::roller_screw::drivetrain::OMEGA] = omega;
         for (i, st) in self.stages.iter().enumerate() {
             for j in 0..st.simulated {
                 y[self.roller_offset(i, j)] = st.home_angle(j);
@@ -717,7 +718,7 @@ impl RollerTrain<'_> {
             if let (Some(cp), Axial::Coupled) = (&self.coupling, st.screw.axial) {
                 // The bearing carries the load: k (x_0 - x_2) = -F; the hexagon turns with the
                 // drive (its static twist settles in the first steps).
-                y[c + body::ANGLE] = y[crate::drivetrain::PHI];
+                y[c + body::ANGLE] = y[crate::roller_screw::drivetrain::PHI];
                 y[c + body::SPEED] = omega;
                 y[c + body::POSITION] = y[x(0)] + force / cp.bearing_stiffness;
                 y[c + body::VELOCITY] = y[v(0)];
@@ -896,14 +897,14 @@ impl OdeSystem for RollerTrain<'_> {
                 dy[e + 1] /= m.mass;
             }
         }
-        dy[crate::drivetrain::PHI] = omega;
+        dy[crate::roller_screw::drivetrain::PHI] = omega;
         let m = self.members;
         let drive_power = if self.held.torque_driven {
-            dy[crate::drivetrain::OMEGA] =
+            dy[crate::roller_screw::drivetrain::OMEGA] =
                 (r * self.held.torque_command + drive_q) / self.held.inertia;
             r * self.held.torque_command * omega
         } else {
-            dy[crate::drivetrain::OMEGA] = 0.0;
+            dy[crate::roller_screw::drivetrain::OMEGA] = 0.0;
             -drive_q * omega
         };
         dy[drive_work(m)] = drive_power;

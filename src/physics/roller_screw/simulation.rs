@@ -17,25 +17,27 @@
 //!    (drive torque, thread forces, deflections, energy) and, at roller level, every roller's
 //!    contact forces and speeds.
 
-use crate::contact::Laws;
-use crate::design::{Material, StageDesign};
-use crate::drivetrain::{
+use crate::ode::{Counters, Settings, StepFailure, MAX_DIM};
+use crate::roller_screw::contact::Laws;
+use crate::roller_screw::design::{Material, StageDesign};
+use crate::roller_screw::drivetrain::{
     self, DriveTrain, Held, LumpedEngagement, LumpedLeadErrors, LumpedRollerErrors, Snapshot,
     MAX_STAGES,
 };
-use crate::efficiency;
-use crate::envelope::{self, EndStops, LoadStats, StopContact};
-use crate::integrator::{Counters, Settings, StepFailure, MAX_DIM};
-use crate::member::MemberSpring;
-use crate::plant::Plant;
-use crate::rollers::{self, roller, Coupling, RollerForces, RollerLayout, RollerTrain};
-use crate::spectrum::{self, Spectrum};
-use crate::threads::{SpringCurve, StageElastic};
+use crate::roller_screw::efficiency;
+use crate::roller_screw::envelope::{self, EndStops, LoadStats, StopContact};
+use crate::roller_screw::member::MemberSpring;
+use crate::roller_screw::plant::Plant;
+use crate::roller_screw::rollers::{
+    self, roller, Coupling, RollerForces, RollerLayout, RollerTrain,
+};
+use crate::roller_screw::spectrum::{self, Spectrum};
+use crate::roller_screw::threads::{SpringCurve, StageElastic};
 use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
 
-use crate::trajectory::Trajectory;
-pub use crate::trajectory::{take_f64, take_u32, take_u64, take_u8};
+use crate::ode::codec::{take_f64, take_u64};
+use crate::ode::trajectory::{Method, Trajectory};
 
 /// Which equations of motion run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -46,50 +48,6 @@ pub enum ModelKind {
     RepresentativeRoller,
     /// Roller level with every roller.
     EveryRoller,
-}
-
-impl ModelKind {
-    /// From the code of the `dynamics.model` parameter (0, 1, 2).
-    pub fn from_code(code: i32) -> Option<ModelKind> {
-        match code {
-            0 => Some(ModelKind::Lumped),
-            1 => Some(ModelKind::RepresentativeRoller),
-            2 => Some(ModelKind::EveryRoller),
-            _ => None,
-        }
-    }
-}
-
-/// The integration method.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Method {
-    /// Adaptive Dormand-Prince 5(4).
-    Dopri5,
-    /// Fixed-substep Runge-Kutta 4.
-    Rk4,
-    /// Adaptive implicit TR-BDF2 (order 2).
-    TrBdf2,
-    /// Adaptive implicit ESDIRK3(2)4L\[2\]SA (order 3).
-    Esdirk3,
-    /// Adaptive implicit ESDIRK4(3)6L\[2\]SA (order 4).
-    Esdirk4,
-    /// Fixed-step implicit TR-BDF2 with a fixed Newton count (real-time profile).
-    ImplicitFixed,
-}
-
-impl Method {
-    /// From the code of the `solver.method` parameter (0, 1, 2).
-    pub fn from_code(code: i32) -> Option<Method> {
-        match code {
-            0 => Some(Method::Dopri5),
-            1 => Some(Method::Rk4),
-            2 => Some(Method::TrBdf2),
-            3 => Some(Method::Esdirk3),
-            4 => Some(Method::Esdirk4),
-            5 => Some(Method::ImplicitFixed),
-            _ => None,
-        }
-    }
 }
 
 /// One stage of an assembly: its design, how it sits, its lead and the mass it moves.
@@ -344,7 +302,7 @@ pub struct Outputs {
     /// Efficiency over the window after the ramp (0 before it has work to compare).
     pub efficiency: f64,
     /// Closed-form efficiency of the assembly at the held load, forward and back-driven
-    /// ([`crate::efficiency`]; the stages in series share the load).
+    /// ([`crate::roller_screw::efficiency`]; the stages in series share the load).
     pub closed_form_efficiency: (f64, f64),
     /// Integration steps taken since the start, rejected steps, right-hand-side evaluations.
     pub counters: Counters,
@@ -530,7 +488,9 @@ impl Simulation {
             let rn = 0.5 * d.nut_pitch_diameter();
             let orbit = (rs * r.screw_turns + rn * r.nut_turns) / (2.0 * (rs + rr));
             let spin = (rn * r.nut_turns - rs * r.screw_turns) / (2.0 * rr);
-            let lead = |starts: i32| lay.member_hand * crate::kinematics::lead(starts, d.pitch);
+            let lead = |starts: i32| {
+                lay.member_hand * crate::roller_screw::kinematics::lead(starts, d.pitch)
+            };
             let (ls, ln) = (lead(d.screw_starts), lead(d.nut_starts));
             let offsets = (0..n)
                 .map(|j| ls * j as f64 / n as f64)
@@ -704,7 +664,7 @@ impl Simulation {
         let d = self.roller_train(held);
         let n = self.traj.state().len();
         let (a, b, dense) =
-            crate::implicit::jacobians_both_ways(&d, self.traj.time(), self.traj.state());
+            crate::ode::implicit::jacobians_both_ways(&d, self.traj.time(), self.traj.state());
         let mut worst: f64 = 0.0;
         for i in 0..n {
             let row = &b[i * n..(i + 1) * n];
@@ -725,7 +685,7 @@ impl Simulation {
     }
 
     /// RK4: h |lambda| of the fastest mode at the start of the last step, against
-    /// [`crate::integrator::RK4_STABILITY`] (0 for the other methods).
+    /// [`crate::ode::RK4_STABILITY`] (0 for the other methods).
     pub fn rk4_stability(&self) -> f64 {
         self.traj.stability()
     }

@@ -12,8 +12,8 @@
 //! orders when the window is not a whole number of periods. Trapezoidal in phi over the
 //! accepted steps (fmu-pack/doc/physics.md, Transmission error spectrum).
 
-use crate::design::StageDesign;
-use crate::rollers::RollerLayout;
+use crate::roller_screw::design::StageDesign;
+use crate::roller_screw::rollers::RollerLayout;
 
 /// How many orders are tracked: drive (1x), orbit, roller pass, roller spin, gear mesh, the
 /// stage's thread engagement.
@@ -44,7 +44,7 @@ pub fn orders(s: &StageDesign, layout: &RollerLayout) -> [f64; ORDERS] {
 /// n / gcd(n, n_s); the lower of the screw's and the nut's. With n_s = n_n and a mating
 /// tooth count that is a multiple of gcd(n, n_s) it is the number of phase groups.
 pub fn engagement_multiple(s: &StageDesign) -> f64 {
-    use crate::engagement::gcd;
+    use crate::roller_screw::engagement::gcd;
     let n = s.roller_count.max(1) as u64;
     let side = |starts: i32| n / gcd(n, starts.unsigned_abs() as u64);
     side(s.screw_starts).min(side(s.nut_starts)) as f64

@@ -2,9 +2,9 @@
 //! model's terms), the means over each stage's rollers, the two-stage coupling's forces.
 
 use super::{body, roller, Axial, RollerForces, RollerTrain, Stage, ThreadSideForces};
-use crate::drivetrain::{v, x, Snapshot, MAX_STAGES, PHI};
-use crate::plant::Plant;
-use crate::simulation::StageRollerOutputs;
+use crate::roller_screw::drivetrain::{v, x, Snapshot, MAX_STAGES, PHI};
+use crate::roller_screw::plant::Plant;
+use crate::roller_screw::simulation::StageRollerOutputs;
 use std::f64::consts::PI;
 
 impl Stage {

@@ -9,10 +9,10 @@ use super::{
     body, roller, Acc, MemberState, RollerForces, RollerTrain, Stage, DRIVE_SLOT, NO_SLOT, TAU,
 };
 use super::{GearMesh, ThreadSideForces};
-use crate::contact::{creep, norm2, penalty_energy, sliding, Laws};
-use crate::drivetrain::{v, x, PHI};
-use crate::flank::{SlipRow, SpinSlide};
-use crate::threads::SpringCurve;
+use crate::roller_screw::contact::{creep, norm2, penalty_energy, sliding, Laws};
+use crate::roller_screw::drivetrain::{v, x, PHI};
+use crate::roller_screw::flank::{SlipRow, SpinSlide};
+use crate::roller_screw::threads::SpringCurve;
 
 /// Generalized forces on one roller's coordinates: orbit, spin, axial, skew, float, tilt.
 #[derive(Default)]
@@ -207,7 +207,7 @@ impl RollerTrain<'_> {
     fn member_spring(
         &self,
         i: usize,
-        m: &crate::member::MemberSpring,
+        m: &crate::roller_screw::member::MemberSpring,
         y: &[f64],
         frame: &mut Frame,
         acc: Option<&mut Acc>,
@@ -671,7 +671,7 @@ impl RollerTrain<'_> {
                     }
                 }
                 let cycles = sign * mp.phase;
-                let phase = TAU * (cycles - crate::exact::floor(cycles));
+                let phase = TAU * (cycles - crate::roller_screw::exact::floor(cycles));
                 out.phase = if phase < TAU { phase } else { 0.0 };
                 f.mesh = out;
             }
@@ -720,10 +720,10 @@ fn gear_meshes(
             let damp = g.damping * pend;
             let impact = if g.impact_peak > 0.0 || g.impact_peak_per_rate > 0.0 {
                 let rate = phase_rate.abs();
-                let tau = (phase - crate::exact::floor(phase)) / rate.max(1e-300);
+                let tau = (phase - crate::roller_screw::exact::floor(phase)) / rate.max(1e-300);
                 // The grade's impact velocity grows with the mesh rate: v_m = c_v rate.
                 let peak = g.impact_peak + g.impact_peak_per_rate * rate;
-                crate::gear::impact_pulse(peak, g.impact_duration, tau)
+                crate::roller_screw::gear::impact_pulse(peak, g.impact_duration, tau)
             } else {
                 0.0
             };

@@ -46,7 +46,7 @@
 //! control) is part of the state: a restored state continues bit-identically. The factorization
 //! and the stage vectors are scratch, rebuilt from the state.
 
-use crate::integrator::{
+use crate::ode::{
     run_adaptive, run_fixed, AdaptiveMethod, Control, Counters, FailureCause, FixedLimits,
     FixedMethod, Integrator, Nominal, OdeSystem, Settings, StepControl, StepFailure, Tolerance,
     Tried,
@@ -808,7 +808,7 @@ impl Esdirk {
     /// system; a Jacobian whose size does not fit it is evaluated anew); on error `self` is
     /// unchanged.
     pub fn load(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
-        use crate::trajectory::{take_f64, take_u64, take_u8};
+        use crate::ode::codec::{take_f64, take_u64, take_u8};
         let [last_step, last_error, factored, rate, unconverged] = [
             take_f64(bytes)?,
             take_f64(bytes)?,
@@ -1403,7 +1403,7 @@ pub(crate) fn jacobians_both_ways<S: OdeSystem + Nominal>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::integrator::tests::Osc;
+    use crate::ode::tests::Osc;
 
     /// The order conditions of each tableau, to rounding: row sums equal c; b (the last row,
     /// stiffly accurate) to its order, b^ to the embedded order (Hairer, Norsett and Wanner I,

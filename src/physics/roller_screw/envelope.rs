@@ -4,8 +4,8 @@
 //! `fmu-pack/doc/references.md`; the formulas and their assumptions are in
 //! `fmu-pack/doc/physics.md`, section "Operating envelope".
 
-use crate::design::StageDesign;
-use crate::threads::{Segment, StageElastic};
+use crate::roller_screw::design::StageDesign;
+use crate::roller_screw::threads::{Segment, StageElastic};
 
 /// The two end stops of the translating member against the fixed frame: a penalty contact
 /// (linear spring and damper, the force never pulling) at each end of the stroke.
@@ -465,7 +465,7 @@ mod tests {
     }
 
     /// Seed 001's inverted design (the InvertedRollerScrew defaults).
-    fn inverted() -> (StageDesign, crate::design::Material) {
+    fn inverted() -> (StageDesign, crate::roller_screw::design::Material) {
         let design = StageDesign {
             screw_pitch_diameter: 22.5e-3,
             roller_pitch_diameter: 7.5e-3,
@@ -515,7 +515,7 @@ mod tests {
             thread_chamfer: 0.75e-3,
             max_phase_groups: 4,
         };
-        let material = crate::design::Material {
+        let material = crate::roller_screw::design::Material {
             density: 7850.0,
             youngs_modulus: 212e9,
             poisson_ratio: 0.29,

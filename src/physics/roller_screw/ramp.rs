@@ -3,7 +3,7 @@
 //! (STEP = h0 + (h1 - h0) z^2 (3 - 2 z)).
 
 /// ADAMS STEP(x, x0, h0, x1, h1) = h0 + (h1 - h0) z^2 (3 - 2 z), z = (x - x0)/(x1 - x0)
-/// clamped to [0, 1]; also the interpolation of the friction law ([`crate::contact`]).
+/// clamped to [0, 1]; also the interpolation of the friction law ([`crate::roller_screw::contact`]).
 pub fn step(x: f64, x0: f64, h0: f64, x1: f64, h1: f64) -> f64 {
     if x <= x0 {
         return h0;
