@@ -166,27 +166,273 @@ fn static_deflection_is_the_thread_models() {
     );
 }
 
-#[test]
-fn stiffness_rises_with_load_and_lies_in_the_reported_range() {
-    // Published axial stiffness of roller screw nuts of 20 to 30 mm screws is of the order of
-    // a few hundred to about 1500 N/um (catalogue values); ours at 20 kN:
-    for k in [
-        {
-            let mut m = lumped::<inv::Values>();
-            m.initialize(0.0).unwrap();
-            let c = &m.elastic()[0].curve;
-            (c.force(c.deflection(5e3)).1, c.force(c.deflection(20e3)).1)
-        },
-        {
-            let mut m = lumped::<std_::Values>();
-            m.initialize(0.0).unwrap();
-            let c = &m.elastic()[0].curve;
-            (c.force(c.deflection(5e3)).1, c.force(c.deflection(20e3)).1)
-        },
-    ] {
-        assert!(k.1 > k.0, "stiffness must rise with load: {k:?}");
-        assert!(k.1 > 200e6 && k.1 < 2000e6, "{} N/um", k.1 * 1e-6);
+/// The complete elliptic integrals K(m), E(m) of parameter m < 1 by the arithmetic-geometric
+/// mean (Abramowitz and Stegun 17.6.1-17.6.4).
+fn agm_elliptic(m: f64) -> (f64, f64) {
+    let (mut a, mut b) = (1.0f64, (1.0 - m).sqrt());
+    let (mut sum, mut pow) = (0.5 * m, 0.5);
+    for _ in 0..40 {
+        let c = 0.5 * (a - b);
+        (a, b) = (0.5 * (a + b), (a * b).sqrt());
+        pow *= 2.0;
+        sum += pow * c * c;
     }
+    let k = PI / (2.0 * a);
+    (k, k * (1.0 - sum))
+}
+
+/// Solves a x = b by Gaussian elimination with partial pivoting.
+fn gauss_solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
+    let n = b.len();
+    for c in 0..n {
+        let p = (c..n)
+            .max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))
+            .unwrap();
+        a.swap(c, p);
+        b.swap(c, p);
+        let pivot = a[c].clone();
+        for r in c + 1..n {
+            let f = a[r][c] / pivot[c];
+            for (x, y) in a[r][c..].iter_mut().zip(&pivot[c..]) {
+                *x -= f * y;
+            }
+            b[r] -= f * b[c];
+        }
+    }
+    let mut x = vec![0.0; n];
+    for r in (0..n).rev() {
+        let s: f64 = (r + 1..n).map(|k| a[r][k] * x[k]).sum();
+        x[r] = (b[r] - s) / a[r][r];
+    }
+    x
+}
+
+/// The stage's tangent axial stiffness dF/du [N/m] at the axial load `force` [N], solved here
+/// from the stage's parameters alone with the equations of fmu-pack/doc/physics.md (Elastic
+/// threads; the formulas of /work/shared/reference/physics.md): Yamamoto's tooth terms
+/// d1..d4 and the radial term d5 of each body, smeared over the thread turn (W = c Q / pi D);
+/// Harris's Hertz approach with the ellipticity solved from F(rho) and K, E by the AGM, the
+/// normal load Q / (cos b cos l) projected back axially; one roller's network of bars (E A / P,
+/// the screw and nut sections shared among the rollers, the nut held at its first thread by
+/// half a pitch of its body) and compression-only contacts, solved by Newton; all rollers alike.
+/// Written apart from physics::elastic and physics::threads, so that the two agree only if the
+/// code computes what the documentation says.
+fn documented_thread_stiffness(s: &groups::Stage, mat: &groups::Material, force: f64) -> f64 {
+    let (e, nu, beta, p) = (
+        mat.youngs_modulus,
+        mat.poisson_ratio,
+        s.flank_angle,
+        s.pitch,
+    );
+    let (ds, dr, d_out, bore) = (
+        s.screw_pitch_diameter,
+        s.roller_pitch_diameter,
+        s.nut_outer_diameter,
+        s.screw_bore,
+    );
+    let dn = ds + 2.0 * dr;
+    let (rollers, threads) = (s.roller_count as f64, s.engaged_threads as usize);
+    // The tooth at the pitch line: b = P/2, c = h_f, a = b + 2 c tan(beta).
+    let (tb, hf) = (beta.tan(), s.dedendum_ratio * p);
+    let (b, c) = (0.5 * p, hf);
+    let a = b + 2.0 * c * tb;
+    let k2 = 1.0 - nu * nu;
+    let teeth = k2 * 3.0 / (4.0 * e)
+        * ((1.0 - (2.0 - b / a).powi(2) + 2.0 * (a / b).ln()) / tb.powi(3)
+            - 4.0 * (c / a).powi(2) * tb)
+        + (1.0 + nu) * 6.0 / (5.0 * e) / tb * (a / b).ln()
+        + k2 * 12.0 * c / (PI * e * a * a) * (c - 0.5 * b * tb)
+        + k2 * 2.0 / (PI * e)
+            * ((p / a) * ((p + 0.5 * a) / (p - 0.5 * a)).ln()
+                + 0.5 * (4.0 * p * p / (a * a) - 1.0).ln());
+    let radial = |factor: f64, d: f64| factor * 0.5 * tb * tb * (d / p) / e;
+    let screw_factor = if bore > 0.0 {
+        (ds * ds + bore * bore) / (ds * ds - bore * bore) - nu
+    } else {
+        1.0 - nu
+    };
+    let nut_factor = (d_out * d_out + dn * dn) / (d_out * d_out - dn * dn) + nu;
+    // Axial compliance per point contact of axial load Q: W = contacts Q / (pi D).
+    let screw_t = (teeth + radial(screw_factor, ds)) * rollers / (PI * ds);
+    let roller_t = (teeth + radial(1.0 - nu, dr)) / (PI * dr);
+    let nut_t = (teeth + radial(nut_factor, dn)) * rollers / (PI * dn);
+    // Hertz: normal approach delta* (3 Q / (E' sum))^(2/3) sum / 2 at normal load Q; the axial
+    // load Q_a is the normal load Q_a / c_x, whose approach is seen axially divided by c_x.
+    let e_prime = e / k2;
+    let hertz = |sum: f64, f_rho: f64, starts: i32, d: f64| {
+        let f_of = |kappa: f64| {
+            let (kk, ee) = agm_elliptic(1.0 - 1.0 / (kappa * kappa));
+            ((kappa * kappa + 1.0) * ee - 2.0 * kk) / ((kappa * kappa - 1.0) * ee)
+        };
+        let (mut lo, mut hi) = (1.0 + 1e-9, 50.0);
+        for _ in 0..100 {
+            let mid = 0.5 * (lo + hi);
+            if f_of(mid) < f_rho {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let kappa = 0.5 * (lo + hi);
+        let (kk, ee) = agm_elliptic(1.0 - 1.0 / (kappa * kappa));
+        let delta_star = 2.0 * kk / PI * (PI / (2.0 * kappa * kappa * ee)).cbrt();
+        let cx = beta.cos() * (starts as f64 * p / (PI * d)).atan().cos();
+        delta_star * (3.0 / (e_prime * sum)).powf(2.0 / 3.0) * 0.5 * sum * cx.powf(-5.0 / 3.0)
+    };
+    let (rs, rr, rn) = (0.5 * ds, 0.5 * dr, 0.5 * dn);
+    let sin_b = beta.sin();
+    // Contact laws w(Q) = t Q + h Q^(2/3), screw side and nut side, both with the roller tooth.
+    let laws = [
+        (
+            screw_t + roller_t,
+            hertz(
+                sin_b * (2.0 / rr + 1.0 / rs),
+                rr / (2.0 * rs + rr),
+                s.screw_starts,
+                ds,
+            ),
+        ),
+        (
+            nut_t + roller_t,
+            hertz(
+                sin_b * (2.0 / rr - 1.0 / rn),
+                rr / (2.0 * rn - rr),
+                s.nut_starts,
+                dn,
+            ),
+        ),
+    ];
+    let load_of = |(t, h): (f64, f64), w: f64| -> (f64, f64) {
+        if w <= 0.0 {
+            return (0.0, 0.0);
+        }
+        // s = Q^(1/3): t s^3 + h s^2 = w.
+        let mut x = (w / t).cbrt().min((w / h).sqrt());
+        for _ in 0..100 {
+            let dx = (t * x * x * x + h * x * x - w) / (3.0 * t * x * x + 2.0 * h * x);
+            x -= dx;
+            if dx.abs() <= 1e-15 * x {
+                break;
+            }
+        }
+        (x * x * x, 1.0 / (t + 2.0 / 3.0 * h / x))
+    };
+    let area = |o: f64, i: f64| PI / 4.0 * (o * o - i * i);
+    let bars = [
+        e * area(ds - 2.0 * hf, bore) / rollers / p,
+        e * area(dr - 2.0 * hf, 0.0) / p,
+        e * area(d_out, dn + 2.0 * hf) / rollers / p,
+    ];
+    // Nodes 3 i + body (screw 0, roller 1, nut 2) at thread i from the nut's supported end.
+    let dim = 3 * threads;
+    let load_node = if s.same_side_loading {
+        0
+    } else {
+        3 * (threads - 1)
+    };
+    let per_roller = force / rollers;
+    let assemble = |u: &[f64]| {
+        let mut k = vec![vec![0.0; dim]; dim];
+        let mut r = vec![0.0; dim];
+        r[load_node] = per_roller;
+        // A spring between nodes i and j (j None: ground) of tangent kt carrying tension f.
+        let mut spring = |i: usize, j: Option<usize>, kt: f64, f: f64| {
+            k[i][i] += kt;
+            r[i] += f;
+            if let Some(j) = j {
+                k[j][j] += kt;
+                k[i][j] -= kt;
+                k[j][i] -= kt;
+                r[j] -= f;
+            }
+        };
+        for i in 0..threads {
+            for (body, &kb) in bars.iter().enumerate() {
+                let (n0, n1) = (3 * i + body, 3 * i + 3 + body);
+                if i + 1 < threads {
+                    spring(n0, Some(n1), kb, kb * (u[n1] - u[n0]));
+                }
+            }
+            for (side, &law) in laws.iter().enumerate() {
+                // screw flank pushes the roller, roller flank pushes the nut (in +x)
+                let (hi, lo) = (3 * i + side, 3 * i + side + 1);
+                let (q, dq) = load_of(law, u[hi] - u[lo]);
+                spring(lo, Some(hi), dq, q);
+            }
+        }
+        spring(2, None, 2.0 * bars[2], -2.0 * bars[2] * u[2]);
+        (k, r)
+    };
+    // Start with every thread at the even share; Newton (a few steps).
+    let even = per_roller / threads as f64;
+    let approach = |(t, h): (f64, f64)| t * even + h * even.powf(2.0 / 3.0);
+    let mut u = vec![0.0; dim];
+    for i in 0..threads {
+        u[3 * i + 1] = approach(laws[1]);
+        u[3 * i] = u[3 * i + 1] + approach(laws[0]);
+    }
+    for iteration in 0.. {
+        let (k, r) = assemble(&u);
+        if r.iter().fold(0.0f64, |m, x| m.max(x.abs())) <= 1e-10 * per_roller {
+            let mut unit = vec![0.0; dim];
+            unit[load_node] = 1.0;
+            return rollers / gauss_solve(k, unit)[load_node];
+        }
+        assert!(
+            iteration < 50,
+            "the documented load distribution did not converge"
+        );
+        let du = gauss_solve(k, r);
+        u.iter_mut().zip(&du).for_each(|(x, d)| *x += d);
+    }
+    unreachable!()
+}
+
+#[test]
+fn stiffness_is_the_documented_load_distributions() {
+    // The stage's tangent stiffness at 20 kN as the models use it (the cubic Hermite curve of
+    // physics::threads, built at initialization from Newton solves at 33 loads to maxLoad and
+    // read at the curve's own deflection of 20 kN) against documented_thread_stiffness, the
+    // same equations solved here from the parameters by separate code. Both solve to a residual
+    // of 1e-10 of the load; what remains is the curve's interpolation between its solved loads
+    // (4.75 and 5.86 kN, 18.98 and 21.15 kN at the default maxLoad of 60 kN): measured 1.2e-5
+    // at 5 kN, 1e-6 at 20 kN (inverted 645.069 / 914.380 N/um, standard 744.504 / 1066.515).
+    // 1e-4 breaks for any term of the model left out or misweighted: measured by changing the
+    // separate solution, dropping the root tilt d3 (the smallest tooth term) moves the 20 kN
+    // stiffness by 2e-4, dropping the bending d1 by 9e-4, the screw bar at the pitch instead of
+    // the root diameter by 3e-3, the nut's section shared among one roller more by 3e-3.
+    fn check<V: Mechanism>(name: &str) {
+        let mut m = lumped::<V>();
+        m.initialize(0.0).unwrap();
+        let s = m.values.stage(0).clone();
+        // The independent solution has no thread modifications: the defaults have none.
+        assert!(
+            s.thread_relief == 0.0
+                && s.pitch_error == 0.0
+                && s.nut_thread_modification.iter().all(|&g| g == 0.0)
+                && s.screw_thread_modification.iter().all(|&g| g == 0.0),
+            "{name}: thread modifications"
+        );
+        let c = &m.elastic()[0].curve;
+        let (k5, k20) = (c.force(c.deflection(5e3)).1, c.force(c.deflection(20e3)).1);
+        let (d5, d20) = (
+            documented_thread_stiffness(&s, m.values.material(), 5e3),
+            documented_thread_stiffness(&s, m.values.material(), 20e3),
+        );
+        eprintln!(
+            "{name}: model {:.3} / {:.3} N/um, documented equations {:.3} / {:.3} N/um at 5 / 20 kN",
+            k5 * 1e-6,
+            k20 * 1e-6,
+            d5 * 1e-6,
+            d20 * 1e-6
+        );
+        assert_relative_eq!(k20, d20, max_relative = 1e-4);
+        assert_relative_eq!(k5, d5, max_relative = 1e-4);
+        // Hertz stiffens the contacts with load (Q^(2/3)).
+        assert!(k20 > k5, "{name}: stiffness must rise with load");
+    }
+    check::<inv::Values>("inverted");
+    check::<std_::Values>("standard");
 }
 
 #[test]
