@@ -1946,32 +1946,73 @@ fn torque_driven_run_accelerates_against_the_load() {
         Status::Ok
     );
     assert_eq!(b, FMI2_TRUE);
-    // The load torque at the nut: 20 kN * 4.5 mm / 2 pi = 14.3 N m < 20 N m.
-    let load_torque = 20e3 * inst.real("lead") / (2.0 * PI);
-    assert_rel(load_torque, 14.323_944_878_270_58, 1e-12, "load torque");
-    // The default dynamics.model is the roller level (1): in torque causality it reports as
-    // drive.torque the torque applied to the drive, the command times the ramp factor (the
-    // lumped model would report the threads' torque instead). Mid-ramp, at t = 0.03 s of the
-    // 0.1 s ramp, the factor is the cubic STEP 3 z^2 - 2 z^3 at z = 0.3, i.e. 0.216.
+    // Which way the drive must run: the load torque at the nut F L / 2 pi, with the lead
+    // L = n_n P of the threads (computed here, not read), takes F L / (2 pi eta) of drive
+    // torque forward with the flank friction and gives back F L eta' / (2 pi) when it drives
+    // the screw back (eta, eta' the closed-form efficiencies the FMU reports). 20 N m is above
+    // the first, so the drive accelerates forward; 5 N m (below) is under the second, so the
+    // load runs it back.
+    let lead = inst.integer("nutStarts") as f64 * inst.real("pitch");
+    assert_rel(inst.real("lead"), lead, 1e-15, "lead = nutStarts pitch");
+    let load_torque = -inst.real("load.force") * lead / (2.0 * PI);
+    let (eta, eta_back) = (
+        inst.real("energy.forwardEfficiency"),
+        inst.real("energy.backDrivenEfficiency"),
+    );
+    assert!(
+        load_torque / eta < 20.0 && load_torque * eta_back > 5.0,
+        "forward {} N m, back-driven {} N m",
+        load_torque / eta,
+        load_torque * eta_back
+    );
+    eprintln!(
+        "torque needed forward {:.3} N m, given back {:.3} N m",
+        load_torque / eta,
+        load_torque * eta_back
+    );
+    // The default dynamics.model is the roller level (1): in torque causality it applies to
+    // the drive the command times the ramp factor (the cubic STEP 3 z^2 - 2 z^3 of the 0.1 s
+    // ramp), and reports it as drive.torque. What the drive receives is checked through the
+    // work: energy.driveWork, integrated inside the FMU at every integrator step, against the
+    // work of the command times that STEP computed here over the sampled drive.speed
+    // (trapezoidal rule on the 1e-4 s points: measured 3.4e-7 from the FMU's, so 1e-5; a
+    // command applied without the ramp, or 1 % off, is far outside). The mid-ramp point checks
+    // ramp.factor itself.
     assert_eq!(inst.integer("dynamics.model"), 1);
     let duration = inst.real("ramp.duration");
     assert_rel(duration, 0.1, 0.0, "ramp.duration");
-    inst.run(0.0, 300, 1e-4);
-    let z = 0.03 / duration;
-    let ramp = z * z * (3.0 - 2.0 * z);
-    assert_rel(
-        inst.real("ramp.factor"),
-        ramp,
-        1e-12,
-        "ramp.factor mid-ramp",
+    let applied = |t: f64| {
+        let z = (t / duration).clamp(0.0, 1.0);
+        20.0 * z * z * (3.0 - 2.0 * z)
+    };
+    let (dt, mut work, mut reported) = (1e-4, 0.0, 0.0);
+    let (mut power, mut reported_power) = (0.0, 0.0);
+    for k in 0..2000 {
+        let t = k as f64 * dt;
+        assert_eq!(inst.step(t, dt), Status::Ok, "{:#?}", inst.log.entries());
+        let w = inst.real("drive.speed");
+        let (p, q) = (applied(t + dt) * w, inst.real("drive.torque") * w);
+        work += 0.5 * (power + p) * dt;
+        reported += 0.5 * (reported_power + q) * dt;
+        (power, reported_power) = (p, q);
+        if k + 1 == 300 {
+            let z = 0.03 / duration;
+            assert_rel(
+                inst.real("ramp.factor"),
+                z * z * (3.0 - 2.0 * z),
+                1e-12,
+                "ramp.factor mid-ramp",
+            );
+        }
+    }
+    let drive_work = inst.real("energy.driveWork");
+    eprintln!(
+        "drive work: FMU {drive_work} J, command times STEP over the speed {work} J, \
+         drive.torque over the speed {reported} J"
     );
-    assert_rel(
-        inst.real("drive.torque"),
-        20.0 * ramp,
-        1e-12,
-        "drive.torque mid-ramp",
-    );
-    inst.run(0.03, 1700, 1e-4);
+    assert_rel(drive_work, work, 1e-5, "drive work of the ramped command");
+    // drive.torque reports that torque: its work over the same points is the same.
+    assert_rel(drive_work, reported, 1e-5, "drive work of drive.torque");
     let (w, v) = (inst.real("drive.speed"), inst.real("load.velocity"));
     assert!(w > 0.0, "drive.speed {w}");
     assert!(v > 0.0, "load.velocity {v}");
@@ -1984,15 +2025,9 @@ fn torque_driven_run_accelerates_against_the_load() {
         0.0,
         "ramp.factor after the ramp",
     );
-    assert_rel(
-        inst.real("drive.torque"),
-        20.0,
-        1e-12,
-        "drive.torque after the ramp",
-    );
     assert_eq!(inst.log.count_errors(), 0, "{:#?}", inst.log.entries());
 
-    // The same with a torque below the load torque: the drive runs backwards.
+    // The same with 5 N m, below the torque the load gives back: the drive runs backwards.
     inst.reset();
     roomy(&inst);
     assert_eq!(inst.set_boolean("drive.torqueDriven", true), Status::Ok);
