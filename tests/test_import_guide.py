@@ -11,6 +11,9 @@ What the page quotes must exist, and with the properties it states:
   the FMU the script loads for that component;
 - repository files, FMU entries and relative links (with their anchors) exist;
 - the Python examples run on the built FMUs, and what they print about themselves holds.
+- the fmpy version the page names is the one pinned and run; an FMU without a binary for the
+  platform is refused with the message the page quotes; fmu-pack's `--extra-binary` packs and
+  refuses what the page says it does.
 
 The FMUs checked are those of `modelDescription/` (conftest's FMU_NAMES, built into FMU_DIR);
 the port table's FMUs that are not among them are skipped with a message naming them, so the
@@ -24,6 +27,7 @@ import zipfile
 from functools import lru_cache
 from pathlib import Path
 
+import numpy as np
 import pytest
 from fmpy import read_model_description
 
@@ -101,10 +105,74 @@ CAPABILITIES = dict(re.findall(r"^\| `(\w+)` \| (\w+) \|",
                                TEXT.split("### Capability flags", 1)[1].split("\n#", 1)[0], re.M))
 
 
-def test_the_page_says_what_it_checked_and_what_not():
-    # The page's claim about this test and about the tools not run must stay true to it.
-    assert "tests/test_import_guide.py" in TEXT
-    assert "were **not run here**" in TEXT
+def test_the_fmpy_the_page_names_is_the_one_the_tests_run():
+    # The page's fmpy steps, error messages and platform rules are those of the fmpy version it
+    # names ("The fmpy steps were run (fmpy 0.3.32, the version in tests/requirements.txt)"):
+    # every version the page names must be the one pinned and the one these tests import.
+    import fmpy
+
+    named = set(re.findall(r"fmpy (\d+\.\d+\.\d+)", TEXT))
+    pinned = re.findall(r"^fmpy==(\S+)$", (ROOT / "tests" / "requirements.txt").read_text(), re.M)
+    assert named and pinned == [fmpy.__version__] and named == set(pinned), (named, pinned, fmpy.__version__)
+
+
+def test_an_fmu_without_a_binary_for_the_platform_is_refused_as_the_page_quotes(tmp_path, fmus):
+    # "On Windows or macOS an importer finds no binary for its platform and refuses the FMU
+    # (fmpy 0.3.32: "The FMU cannot be simulated on the current platform (win64)."": the
+    # same FMU with its only binary moved to another platform's folder, on this machine.
+    from fmpy import platform, simulate_fmu
+
+    quoted = re.search(r'"(The FMU cannot be simulated on the current platform) \((\w+)\)\."',
+                       " ".join(TEXT.split()))
+    assert quoted, "the page's quote of fmpy's message"
+    src, dst = fmus["GearPair"], tmp_path / "GearPair.fmu"
+    other = "win64" if platform != "win64" else "linux64"
+    with zipfile.ZipFile(src) as a, zipfile.ZipFile(dst, "w") as b:
+        for item in a.infolist():
+            name = item.filename.replace(f"binaries/{platform}/", f"binaries/{other}/")
+            b.writestr(name, a.read(item.filename))
+    with pytest.raises(Exception) as e:
+        simulate_fmu(str(dst))
+    assert str(e.value) == f"{quoted.group(1)} ({platform}).", str(e.value)
+
+
+def _fmu_pack(out, *extra):
+    """fmu-pack as the page runs it (cargo run --release -p fmu-pack -- OUT --extra-binary ...),
+    with --no-build: the library is the one the FMUs under test were built from."""
+    args = ["cargo", "run", "--release", "-q", "-p", "fmu-pack", "--", str(out), "--no-build"]
+    for e in extra:
+        args += ["--extra-binary", e]
+    return subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=600)
+
+
+def test_extra_binary_packs_and_refuses_as_the_page_says(tmp_path, fmus):
+    # The page: "Each --extra-binary PLATFORM=LIBRARY (repeatable) adds
+    # binaries/PLATFORM/<modelIdentifier>.dll (for win*), .dylib (for darwin*) or .so to each
+    # FMU. It refuses linux64 (fmu-pack packs its own), a file whose format does not fit the
+    # platform (a PE file for Windows, ELF for Linux, Mach-O for macOS), and a file that does not
+    # export fmi2DoStep; for a folder name FMI 2.0 does not standardize it packs the file and
+    # prints a note." The library at hand is this machine's ELF build, taken from an FMU.
+    assert "--extra-binary PLATFORM=LIBRARY" in TEXT
+    lib = tmp_path / "librollerscrew.so"
+    with zipfile.ZipFile(fmus["GearPair"]) as z:
+        lib.write_bytes(z.read("binaries/linux64/GearPair.so"))
+    elf_as_dll = tmp_path / "rollerscrew.dll"
+    elf_as_dll.write_bytes(lib.read_bytes())
+    numpy_ext = next(Path(np.__file__).parent.rglob("*.so"))  # an ELF library without fmi2DoStep
+    for extra, reason in ((f"linux64={lib}", "linux64"), (f"win64={elf_as_dll}", "needs a .dll"),
+                          (f"linux32={numpy_ext}", "fmi2DoStep")):
+        out = tmp_path / "refused"
+        r = _fmu_pack(out, extra)
+        assert r.returncode != 0 and reason in r.stderr, (extra, r.returncode, r.stderr)
+        assert not out.exists(), f"{extra}: refused, but {out} was written"
+    out = tmp_path / "packed"
+    r = _fmu_pack(out, f"aarch64-linux={lib}")
+    assert r.returncode == 0, r.stderr
+    assert "aarch64-linux is not a platform folder FMI 2.0 defines" in r.stdout, r.stdout
+    for name in FMU_NAMES:
+        with zipfile.ZipFile(out / f"{name}.fmu") as z:
+            assert z.read(f"binaries/aarch64-linux/{name}.so") == lib.read_bytes(), name
+            assert f"binaries/linux64/{name}.so" in z.namelist(), name
 
 
 @pytest.mark.parametrize("fmu", sorted(PORTS))
