@@ -271,27 +271,93 @@ def test_grid_bad_input():
     assert list(g.locate([[0.1, 0.1], [np.nan, 0.5], [2.0, 0.5]])) == [0, g.sink, g.sink]
 
 
-def test_plots_write_files(tmp_path):
+def test_plots_show_the_known_answers(tmp_path, monkeypatch):
+    # Each figure must show the analysis results it is given, and these are systems with known
+    # answers: what the figures hold (their lines and images, captured as they are saved) is
+    # compared with them.
     from nonlinear import plots
 
+    shown = {}
+    save = plots._save
+
+    def capture(fig, path):
+        shown[Path(path).stem] = [([ln.get_xydata() for ln in ax.get_lines()],
+                                   [im.get_array() for im in ax.get_images()]) for ax in fig.axes]
+        return save(fig, path)
+
+    monkeypatch.setattr(plots, "_save", capture)
+
+    # The double well x'' + delta x' - x + x^3 = 0 is odd in (x, v): its stable foci (+-1, 0)
+    # are the only attractors, and the basins of the box symmetric about the origin are images
+    # of each other under (x, v) -> (-x, -v), half of the box each. (A transient of 30 mapping
+    # periods: after 10 the samples still spiral in, 1e-4 from the foci, and are not found
+    # periodic.)
     s = DoubleWell(T=3.0)
-    m = cm.cell_map(s, cm.Grid((-2, -2), (2, 2), (10, 10), phase=None), transient=10, samples=10)
-    u = LinearOscillator()
-    u.start()
+    m = cm.cell_map(s, cm.Grid((-2, -2), (2, 2), (10, 10), phase=None), transient=30, samples=10)
+    rb = cm.refine_boundaries(s, m, factor=2, max_periods=5)
+    # A linear oscillator started on its analytic steady state (linear_steady) stays on it.
+    zeta, F, Om = 0.1, 1.0, 1.3
+    xs, amp = linear_steady(zeta, F, Om)
+    H = F / complex(1.0 - Om**2, 2.0 * zeta * Om)
+    u = LinearOscillator(zeta=zeta, F=F, Omega=Om)
+    u.start(state=tuple(xs))
     p = an.poincare(u, 5, 20)
     tr = an.trajectory(u, 2, 32)
     sp = an.spectrum(tr.states[:-1, 0], u.period() / 32, u.period())
+    t_start = u.time
     r = an.largest_lyapunov(u, periods=5, transient=0)
-    rb = cm.refine_boundaries(s, m, factor=2, max_periods=5)
     out = [plots.basins(m, tmp_path / "b.png"), plots.poincare_section(p, tmp_path / "p.png"),
            plots.basins(m, tmp_path / "br.png", refined=rb),
            plots.phase_portrait(tr, tmp_path / "pp.png", sections=p),
            plots.time_history(tr, tmp_path / "t.png", period=u.period()),
            plots.spectrum_plot(sp, tmp_path / "s.png"),
-           plots.lyapunov_convergence(r, tmp_path / "l.png", reference=-0.1),
+           plots.lyapunov_convergence(r, tmp_path / "l.png", reference=-zeta),
            plots.response_panels(tr, p, sp, tmp_path / "r.png", title="t", period=u.period())]
     for f in out:
         assert f.stat().st_size > 1000 and f.read_bytes()[:4] == b"\x89PNG"
+
+    # Basins: two attractor markers at the foci, labelled P1, half the box each, the image
+    # (attractor 1 or 2 per cell) its own mirror with the two swapped; the refined image too.
+    (lines, images), = shown["b"]
+    foci = sorted(tuple(np.round(ln[-1], 6)) for ln in lines if len(ln))
+    assert foci == [(-1.0, 0.0), (1.0, 0.0)], foci
+    assert m.attractors.labels[1:] == ["P1", "P1"]
+    assert list(m.fractions) == [0.0, 0.5, 0.5]
+    (a,) = images
+    assert set(np.unique(a)) == {1, 2} and np.array_equal(a[::-1, ::-1], 3 - a)
+    (_, (fine,)), = shown["br"]
+    resolved = ~np.ma.getmaskarray(fine) & ~np.ma.getmaskarray(fine[::-1, ::-1])
+    assert resolved.mean() > 0.9
+    assert np.array_equal(np.asarray(fine)[::-1, ::-1][resolved], 3 - np.asarray(fine)[resolved])
+    # Poincare section: every point on the analytic steady state (RK4, 200 steps a period:
+    # measured 2e-8 off).
+    (pts,), _ = shown["p"][0]
+    np.testing.assert_allclose(pts, np.tile(xs, (20, 1)), atol=1e-6)
+    # Time history: x(t) = Re(H exp(i Omega t)) at the plotted times (in periods from the start).
+    (hist,), _ = shown["t"][0]
+    t = tr.time[0] + hist[:, 0] * u.period()
+    np.testing.assert_allclose(hist[:, 1], (H * np.exp(1j * Om * t)).real, atol=1e-6)
+    # Phase portrait: the ellipse (x / |H|)^2 + (v / (Omega |H|))^2 = 1, the section on it.
+    orbit, sections = shown["pp"][0][0]
+    np.testing.assert_allclose((orbit[:, 0] / amp) ** 2 + (orbit[:, 1] / (Om * amp)) ** 2, 1.0,
+                               atol=1e-6)
+    np.testing.assert_allclose(sections, np.tile(xs, (20, 1)), atol=1e-6)
+    # Spectrum: whole periods put the response on a bin, which the Hann window reads as its
+    # amplitude |H| at order 1; the plotted peak.
+    (spec,), _ = shown["s"][0]
+    k = np.argmax(spec[:, 1])
+    assert spec[k, 0] == pytest.approx(1.0) and spec[k, 1] == pytest.approx(amp, rel=1e-6)
+    # Lyapunov: every exponent of the linear system is -zeta; over a finite time t the estimate
+    # is off by at most ln(cond V) / t (V the eigenvectors: the perturbation's norm swings by
+    # at most cond V about exp(-zeta t)); the plotted running estimate and the reference line.
+    lam = complex(-zeta, math.sqrt(1.0 - zeta**2))
+    bound = math.log(np.linalg.cond(np.array([[1.0, 1.0], [lam, lam.conjugate()]])))
+    (running, zero, reference), _ = shown["l"][0]
+    np.testing.assert_array_equal(running[:, 1], r.running)
+    elapsed = running[-1, 0] - t_start
+    assert elapsed == pytest.approx(5 * u.period())
+    assert abs(running[-1, 1] + zeta) <= bound / elapsed, (running[-1], bound / elapsed)
+    assert reference[0, 1] == -zeta and zero[0, 1] == 0.0
 
 
 # ---------------------------------------------------------------- the GearPair FMU
