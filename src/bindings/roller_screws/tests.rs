@@ -209,14 +209,15 @@ fn gauss_solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
 
 /// The stage's tangent axial stiffness dF/du [N/m] at the axial load `force` [N], solved here
 /// from the stage's parameters alone with the equations of fmu-pack/doc/physics.md (Elastic
-/// threads; the formulas of /work/shared/reference/physics.md): Yamamoto's tooth terms
-/// d1..d4 and the radial term d5 of each body, smeared over the thread turn (W = c Q / pi D);
-/// Harris's Hertz approach with the ellipticity solved from F(rho) and K, E by the AGM, the
-/// normal load Q / (cos b cos l) projected back axially; one roller's network of bars (E A / P,
-/// the screw and nut sections shared among the rollers, the nut held at its first thread by
-/// half a pitch of its body) and compression-only contacts, solved by Newton; all rollers alike.
-/// Written apart from physics::elastic and physics::threads, so that the two agree only if the
-/// code computes what the documentation says.
+/// threads): Yamamoto's tooth terms d1..d4 and the radial term d5 of each body, smeared over
+/// the thread turn (W = c Q / pi D); Harris's Hertz approach with the ellipticity solved from
+/// F(rho) and K, E by the AGM, the normal load Q / (cos b cos l) projected back axially; one
+/// roller's network of bars (E A / P, the screw and nut sections shared among the rollers) and
+/// compression-only contacts, solved by Newton; all rollers alike. The page says the nut is
+/// supported at its first thread; how (half a pitch of its body between the support face and
+/// that thread) is taken from physics::elastic, the one detail not from the page. Written apart
+/// from physics::elastic and physics::threads, so that the two agree only if the code computes
+/// what the documentation says.
 fn documented_thread_stiffness(s: &groups::Stage, mat: &groups::Material, force: f64) -> f64 {
     let (e, nu, beta, p) = (
         mat.youngs_modulus,
