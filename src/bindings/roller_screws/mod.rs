@@ -28,7 +28,7 @@ use physics::ode::trajectory::Method;
 use physics::ode::{Settings, StepFailure};
 use physics::roller_screw::envelope::{self, EndStops};
 use physics::roller_screw::simulation::{
-    Assembly, ModelKind, Outputs, Simulation, StageRollerOutputs, StageSetup,
+    Assembly, BuildError, ModelKind, Outputs, Simulation, StageRollerOutputs, StageSetup,
 };
 use rollers::ThreadSideForces;
 use std::sync::Arc;
@@ -998,7 +998,8 @@ impl<V: Mechanism> Model<V> {
     /// the (ramped) load, then the outputs. Call after the parameters are final.
     pub fn initialize(&mut self, start_time: f64) -> Result<Vec<Note>, String> {
         let notes = self.validate()?;
-        let mut sim = Simulation::new(Self::assembly(&self.values), Self::settings(&self.values))?;
+        let mut sim = Simulation::new(Self::assembly(&self.values), Self::settings(&self.values))
+            .map_err(|e| build_message(&e))?;
         self.write_column();
         self.write_ratings(&sim);
         self.warned = [false; WARNINGS];
@@ -1543,7 +1544,8 @@ impl<V: Mechanism> Model<V> {
                 None => {
                     m.validate().map_err(invalid)?;
                     m.plant_parameters = Arc::new(Self::parameter_bits(&m.values));
-                    Simulation::new(Self::assembly(&m.values), settings)?
+                    Simulation::new(Self::assembly(&m.values), settings)
+                        .map_err(|e| build_message(&e))?
                 }
             };
             sim.load(bytes)?;
@@ -1563,6 +1565,23 @@ pub fn method_of(code: i32) -> Option<Method> {
         4 => Some(Method::Esdirk4),
         5 => Some(Method::ImplicitFixed),
         _ => None,
+    }
+}
+
+/// A simulation that cannot be built, in the FMU's terms: the stage named as its variables'
+/// prefix (`stage1:`, ... on the two-stage screw), the model by its parameter.
+fn build_message(e: &BuildError) -> String {
+    match e {
+        BuildError::Stage {
+            index,
+            stages,
+            error,
+        } if *stages > 1 => format!("stage{}: {error}", index + 1),
+        BuildError::Stage { error, .. } => error.clone(),
+        BuildError::TooManyStates { dim } => format!(
+            "the roller-level model needs {dim} states, more than the {} this build holds: use fewer rollers or dynamics.model = 1",
+            physics::ode::MAX_DIM
+        ),
     }
 }
 

@@ -23,7 +23,7 @@ pub mod implicit;
 pub mod trajectory;
 
 /// Largest state dimension any model in this crate uses.
-pub(crate) const MAX_DIM: usize = 512;
+pub const MAX_DIM: usize = 512;
 
 /// A first-order ODE system y' = f(t, y) of dimension `dim() <= MAX_DIM`.
 pub(crate) trait OdeSystem {

@@ -86,6 +86,161 @@ pub struct Assembly {
     pub stops: EndStops,
 }
 
+/// Why a simulation cannot be built from an assembly.
+#[derive(Clone, Debug, PartialEq)]
+pub enum BuildError {
+    /// Stage `index` (from 0) of `stages` has a design its thread model refuses.
+    Stage {
+        /// The stage, from 0.
+        index: usize,
+        /// Stages of the assembly.
+        stages: usize,
+        /// What the thread model says.
+        error: String,
+    },
+    /// The roller-level model needs `dim` states, more than [`MAX_DIM`].
+    TooManyStates {
+        /// States needed.
+        dim: usize,
+    },
+}
+
+/// Each stage's thread elasticity (load distribution and force-deflection curves).
+fn elastic_stages(assembly: &Assembly) -> Result<Vec<StageElastic>, BuildError> {
+    let stages = assembly.stages.len();
+    let mut elastic = Vec::with_capacity(stages);
+    for (index, st) in assembly.stages.iter().enumerate() {
+        elastic.push(
+            StageElastic::build(&st.design, &assembly.material).map_err(|error| {
+                BuildError::Stage {
+                    index,
+                    stages,
+                    error,
+                }
+            })?,
+        );
+    }
+    Ok(elastic)
+}
+
+/// The roller-level parameters of every stage: every roller, or one representative.
+fn roller_stages(
+    assembly: &Assembly,
+    elastic: &[StageElastic],
+    every_roller: bool,
+) -> Vec<rollers::Stage> {
+    assembly
+        .stages
+        .iter()
+        .zip(elastic)
+        .map(|(st, el)| {
+            rollers::Stage::build(
+                &st.design,
+                &st.layout,
+                el,
+                every_roller,
+                assembly.material.density,
+                assembly.mesh_transition,
+            )
+        })
+        .collect()
+}
+
+/// Each stage's lead errors as the lumped model takes them (means over the rollers), None
+/// for a stage without.
+fn lumped_lead_errors(assembly: &Assembly) -> [Option<LumpedLeadErrors>; MAX_STAGES] {
+    let mut lumped_errors = [None; MAX_STAGES];
+    for (i, st) in assembly.stages.iter().enumerate() {
+        let d = &st.design;
+        if d.screw_lead_error.is_zero() && d.nut_lead_error.is_zero() {
+            continue;
+        }
+        let n = d.roller_count.max(1) as usize;
+        let lay = &st.layout;
+        let r = lay.ratios(d);
+        lumped_errors[i] = Some(LumpedLeadErrors {
+            screw: d.screw_lead_error.mean_over(n),
+            nut: d.nut_lead_error.mean_over(n),
+            orbit: r.orbit,
+            screw_turns: r.screw_turns,
+            nut_turns: r.nut_turns,
+            carrier_is_nut: lay.carrier_is_nut,
+            // The member the rollers travel with is the one that translates against the
+            // other (standard: the nut, inverted: the screw).
+            sign: if lay.carrier_is_nut { -1.0 } else { 1.0 },
+        });
+    }
+    lumped_errors
+}
+
+/// Each stage's roller errors and run-outs as the lumped model takes them, None for a stage
+/// without.
+fn lumped_roller_errors(assembly: &Assembly) -> [Option<LumpedRollerErrors>; MAX_STAGES] {
+    std::array::from_fn(|i| {
+        let st = assembly.stages.get(i)?;
+        let d = &st.design;
+        if d.screw_runout.is_zero()
+            && d.nut_runout.is_zero()
+            && d.roller_errors.iter().all(|e| e.is_zero())
+        {
+            return None;
+        }
+        let n = d.roller_count.max(1) as usize;
+        let r = st.layout.ratios(d);
+        let err = |j: usize| d.roller_errors.get(j).copied().unwrap_or_default();
+        Some(LumpedRollerErrors {
+            rollers: n,
+            tan_beta: d.flank_angle.tan(),
+            pitch_diameter_deviation: (0..n).map(|j| err(j).pitch_diameter_deviation).collect(),
+            pitch_deviation: (0..n).map(|j| err(j).pitch_deviation).collect(),
+            // The journals' station as the roller level places them (rollers/build.rs).
+            absorbed_pitch_deviation: d.flank_angle.tan() * d.journal_clearance
+                / (0.5 * d.engaged_threads.max(1) as f64 * d.pitch
+                    + d.gear_face_width
+                    + 0.5 * d.journal_diameter),
+            runouts: [d.screw_runout, d.nut_runout],
+            orbit: r.orbit,
+            turns: [r.screw_turns, r.nut_turns],
+            sign: if st.layout.carrier_is_nut { -1.0 } else { 1.0 },
+        })
+    })
+}
+
+/// Each stage's discrete engagement as the lumped model takes it, None where it is off.
+fn lumped_engagements(assembly: &Assembly) -> [Option<LumpedEngagement>; 2] {
+    let mut lumped_engagement = [None, None];
+    for (i, st) in assembly.stages.iter().enumerate() {
+        let d = &st.design;
+        let window = d.engagement();
+        if !window.on {
+            continue;
+        }
+        let n = d.roller_count.max(1) as usize;
+        let lay = &st.layout;
+        let r = lay.ratios(d);
+        let (rs, rr) = (0.5 * d.screw_pitch_diameter, 0.5 * d.roller_pitch_diameter);
+        let rn = 0.5 * d.nut_pitch_diameter();
+        let orbit = (rs * r.screw_turns + rn * r.nut_turns) / (2.0 * (rs + rr));
+        let spin = (rn * r.nut_turns - rs * r.screw_turns) / (2.0 * rr);
+        let lead =
+            |starts: i32| lay.member_hand * crate::roller_screw::kinematics::lead(starts, d.pitch);
+        let (ls, ln) = (lead(d.screw_starts), lead(d.nut_starts));
+        let offsets = (0..n)
+            .map(|j| ls * j as f64 / n as f64)
+            .chain((0..n).map(|j| ln * j as f64 / n as f64))
+            .collect();
+        lumped_engagement[i] = Some(LumpedEngagement::new(
+            window,
+            offsets,
+            // P_r (alpha - psi) / 2 pi per drive radian, the rates the roller level starts
+            // from (rollers/mod.rs initial): R alpha' = (r_s w_S + r_n w_N) / 2,
+            // r_r psi' = (r_n w_N - r_s w_S) / 2.
+            lay.roller_hand * d.pitch * (orbit - spin) / TAU,
+        ));
+    }
+    lumped_engagement
+}
+
 /// Each stage's curve point (w, f(w), f'(w)) at the held load (DriveTrain::operating).
 type OperatingPoints = [(f64, f64, f64); MAX_STAGES];
 
@@ -367,49 +522,25 @@ fn fallback() -> &'static SpringCurve {
 impl Simulation {
     /// Builds the thread model of every stage and, at roller level, the roller parameters;
     /// Err names the stage whose design cannot be built, or a state too large.
-    pub fn new(assembly: Assembly, settings: Settings) -> Result<Simulation, String> {
+    pub fn new(assembly: Assembly, settings: Settings) -> Result<Simulation, BuildError> {
         let n = assembly.stages.len();
-        let mut elastic = Vec::with_capacity(n);
-        for (i, st) in assembly.stages.iter().enumerate() {
-            let prefix = if n > 1 {
-                format!("stage{}: ", i + 1)
-            } else {
-                String::new()
-            };
-            elastic.push(
-                StageElastic::build(&st.design, &assembly.material)
-                    .map_err(|e| format!("{prefix}{e}"))?,
-            );
-        }
+        let elastic = elastic_stages(&assembly)?;
         // The roller-level parameters: every roller or one representative; the lumped model's
         // lossy gear needs the representative's flank kinematics too.
-        let build = |every_roller: bool| -> Vec<rollers::Stage> {
-            assembly
-                .stages
-                .iter()
-                .zip(&elastic)
-                .map(|(st, el)| {
-                    rollers::Stage::build(
-                        &st.design,
-                        &st.layout,
-                        el,
-                        every_roller,
-                        assembly.material.density,
-                        assembly.mesh_transition,
-                    )
-                })
-                .collect()
-        };
         let rollers = if assembly.model == ModelKind::Lumped {
             Vec::new()
         } else {
-            build(assembly.model == ModelKind::EveryRoller)
+            roller_stages(
+                &assembly,
+                &elastic,
+                assembly.model == ModelKind::EveryRoller,
+            )
         };
         // The representative-roller model's stages already are what the lossy gear needs.
         let friction = if assembly.model == ModelKind::RepresentativeRoller {
             rollers.clone()
         } else {
-            build(false)
+            roller_stages(&assembly, &elastic, false)
         };
         let springs =
             std::array::from_fn(|i| assembly.stages.get(i).is_some_and(|st| st.member.is_some()));
@@ -420,91 +551,11 @@ impl Simulation {
             layout.dim
         };
         if dim > MAX_DIM {
-            return Err(format!(
-                "the roller-level model needs {dim} states, more than the {MAX_DIM} this build holds: use fewer rollers or dynamics.model = 1"
-            ));
+            return Err(BuildError::TooManyStates { dim });
         }
-        let mut lumped_errors = [None; MAX_STAGES];
-        for (i, st) in assembly.stages.iter().enumerate() {
-            let d = &st.design;
-            if d.screw_lead_error.is_zero() && d.nut_lead_error.is_zero() {
-                continue;
-            }
-            let n = d.roller_count.max(1) as usize;
-            let lay = &st.layout;
-            let r = lay.ratios(d);
-            lumped_errors[i] = Some(LumpedLeadErrors {
-                screw: d.screw_lead_error.mean_over(n),
-                nut: d.nut_lead_error.mean_over(n),
-                orbit: r.orbit,
-                screw_turns: r.screw_turns,
-                nut_turns: r.nut_turns,
-                carrier_is_nut: lay.carrier_is_nut,
-                // The member the rollers travel with is the one that translates against the
-                // other (standard: the nut, inverted: the screw).
-                sign: if lay.carrier_is_nut { -1.0 } else { 1.0 },
-            });
-        }
-        let roller_errors = std::array::from_fn(|i| {
-            let st = assembly.stages.get(i)?;
-            let d = &st.design;
-            if d.screw_runout.is_zero()
-                && d.nut_runout.is_zero()
-                && d.roller_errors.iter().all(|e| e.is_zero())
-            {
-                return None;
-            }
-            let n = d.roller_count.max(1) as usize;
-            let r = st.layout.ratios(d);
-            let err = |j: usize| d.roller_errors.get(j).copied().unwrap_or_default();
-            Some(LumpedRollerErrors {
-                rollers: n,
-                tan_beta: d.flank_angle.tan(),
-                pitch_diameter_deviation: (0..n).map(|j| err(j).pitch_diameter_deviation).collect(),
-                pitch_deviation: (0..n).map(|j| err(j).pitch_deviation).collect(),
-                // The journals' station as the roller level places them (rollers/build.rs).
-                absorbed_pitch_deviation: d.flank_angle.tan() * d.journal_clearance
-                    / (0.5 * d.engaged_threads.max(1) as f64 * d.pitch
-                        + d.gear_face_width
-                        + 0.5 * d.journal_diameter),
-                runouts: [d.screw_runout, d.nut_runout],
-                orbit: r.orbit,
-                turns: [r.screw_turns, r.nut_turns],
-                sign: if st.layout.carrier_is_nut { -1.0 } else { 1.0 },
-            })
-        });
-
-        let mut lumped_engagement = [None, None];
-        for (i, st) in assembly.stages.iter().enumerate() {
-            let d = &st.design;
-            let window = d.engagement();
-            if !window.on {
-                continue;
-            }
-            let n = d.roller_count.max(1) as usize;
-            let lay = &st.layout;
-            let r = lay.ratios(d);
-            let (rs, rr) = (0.5 * d.screw_pitch_diameter, 0.5 * d.roller_pitch_diameter);
-            let rn = 0.5 * d.nut_pitch_diameter();
-            let orbit = (rs * r.screw_turns + rn * r.nut_turns) / (2.0 * (rs + rr));
-            let spin = (rn * r.nut_turns - rs * r.screw_turns) / (2.0 * rr);
-            let lead = |starts: i32| {
-                lay.member_hand * crate::roller_screw::kinematics::lead(starts, d.pitch)
-            };
-            let (ls, ln) = (lead(d.screw_starts), lead(d.nut_starts));
-            let offsets = (0..n)
-                .map(|j| ls * j as f64 / n as f64)
-                .chain((0..n).map(|j| ln * j as f64 / n as f64))
-                .collect();
-            lumped_engagement[i] = Some(LumpedEngagement::new(
-                window,
-                offsets,
-                // P_r (alpha - psi) / 2 pi per drive radian, the rates the roller level starts
-                // from (rollers/mod.rs initial): R alpha' = (r_s w_S + r_n w_N) / 2,
-                // r_r psi' = (r_n w_N - r_s w_S) / 2.
-                lay.roller_hand * d.pitch * (orbit - spin) / TAU,
-            ));
-        }
+        let lumped_errors = lumped_lead_errors(&assembly);
+        let roller_errors = lumped_roller_errors(&assembly);
+        let lumped_engagement = lumped_engagements(&assembly);
         let allowable = assembly.material.allowable_pressure;
         let static_capacity = elastic
             .iter()
