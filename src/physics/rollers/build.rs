@@ -144,30 +144,11 @@ impl Stage {
         } else {
             s.representatives()
         };
-        // The rollers representative 0 stands for: every simulated-th (its phase group, or
-        // all of them when one stands for the stage).
-        let members: Vec<usize> = (0..n).step_by(simulated).collect();
         let screw_lead = lay.member_hand * kinematics::lead(s.screw_starts, s.pitch);
         let nut_lead = lay.member_hand * kinematics::lead(s.nut_starts, s.pitch);
-        let offsets = |lead: f64| -> Vec<f64> {
-            if simulated == 1 && n > 1 && s.phase_groups() > 1 {
-                // Roller k's helix phase: L_m (2 pi k / n) / 2 pi further.
-                (0..n).map(|k| lead * k as f64 / n as f64).collect()
-            } else {
-                vec![0.0]
-            }
-        };
         let (m, polar, transverse) = roller_inertia(s, density);
         let threaded = s.engaged_threads.max(1) as f64 * s.pitch;
-        let pair = gear::GearPair {
-            module: s.gear_module,
-            roller_teeth: s.roller_gear_teeth,
-            mating_teeth: s.mating_gear_teeth,
-            pressure_angle: s.gear_pressure_angle,
-            internal: lay.internal_gears,
-        };
-        let cos_a = s.gear_pressure_angle.cos();
-        let gear_errors = gear::GradeErrors::of(s, lay.internal_gears);
+        let errors = SimulatedErrors::of(s, n, simulated, simulated_all);
         Stage {
             rollers: n,
             simulated,
@@ -188,97 +169,14 @@ impl Stage {
             thread_damping: 2.0 * s.axial_damping / n as f64,
             tan_beta: s.flank_angle.tan(),
             thread_clearance: s.thread_clearance,
-            lead_errors: [s.screw_lead_error, s.nut_lead_error].map(|e| {
-                if simulated_all {
-                    e
-                } else {
-                    e.mean_over_group(n, &members, 0)
-                }
-            }),
-            runouts: [s.screw_runout, s.nut_runout].map(|r| {
-                if simulated_all {
-                    r
-                } else {
-                    // Representative 0 (home angle 0) stands for `members`; the others'
-                    // groups are the same set turned, and each meets the mean at its own
-                    // angle (as the lead errors).
-                    let homes: Vec<f64> = members
-                        .iter()
-                        .map(|&j| 2.0 * PI * j as f64 / n as f64)
-                        .collect();
-                    r.mean_over(&homes, 0.0)
-                }
-            }),
-            roller_errors: if simulated_all {
-                (0..n)
-                    .map(|j| s.roller_errors.get(j).copied().unwrap_or_default())
-                    .collect()
-            } else {
-                // Representative j stands for rollers j, j + simulated, ...
-                (0..simulated)
-                    .map(|j| {
-                        let group: Vec<usize> = (j..n).step_by(simulated).collect();
-                        crate::design::RollerError::mean_over(&s.roller_errors, &group)
-                    })
-                    .collect()
-            },
+            lead_errors: errors.lead,
+            runouts: errors.runout,
+            roller_errors: errors.roller,
             engagement: s.engagement(),
-            phase_offsets: [offsets(screw_lead), offsets(nut_lead)],
-            flanks: [true, false].map(|screw| {
-                let pair = flank_pair(s, lay, screw);
-                [1.0, -1.0].map(|sg| {
-                    let c = pair.contact(sg);
-                    let pitch_point = if screw {
-                        0.5 * s.screw_pitch_diameter
-                    } else {
-                        0.5 * s.nut_pitch_diameter()
-                    };
-                    FlankKinematics {
-                        offset: [c.point[0] - pitch_point, c.point[1]],
-                        rows: pair.rows(&c),
-                        normal_axial: c.normal[2],
-                    }
-                })
-            }),
-            spin_radius: [&el.hertz_screw, &el.hertz_nut].map(|h| {
-                // a = a* (3 Q / (E' sum_rho))^(1/3) per contact at Q = N / threads (Harris).
-                let (_, e) = elastic::elliptic_ke(1.0 - 1.0 / (h.kappa * h.kappa));
-                let per_thread = 3.0 / (h.e_prime * h.sum_rho * s.engaged_threads.max(1) as f64);
-                2.0 * e / PI * h.a_star * per_thread.cbrt()
-            }),
-            gears: Gears {
-                internal: lay.internal_gears,
-                mating_base_radius: 0.5 * s.gear_module * s.mating_gear_teeth as f64 * cos_a,
-                roller_base_radius: 0.5 * s.gear_module * s.roller_gear_teeth as f64 * cos_a,
-                roller_teeth: s.roller_gear_teeth as f64,
-                mating_teeth: s.mating_gear_teeth as f64,
-                half_backlash: 0.5 * s.gear_backlash,
-                stiffness: gear::MeshStiffness {
-                    single_pair: s.gear_tooth_stiffness * s.gear_face_width,
-                    contact_ratio: pair.contact_ratio(),
-                },
-                transition: mesh_transition,
-                damping: s.gear_damping,
-                sin_pressure_angle: s.gear_pressure_angle.sin(),
-                station: 0.5 * threaded + 0.5 * s.gear_face_width,
-                // The mating gear does not turn relative to the carrier's drive here.
-                impact_peak: gear::impact_peak_force(
-                    s.gear_impact_velocity,
-                    s.gear_face_width,
-                    s.gear_tooth_stiffness,
-                    polar,
-                    0.5 * s.gear_module * s.roller_gear_teeth as f64 * cos_a,
-                ),
-                impact_duration: s.gear_impact_duration,
-                impact_peak_per_rate: gear::impact_peak_force(
-                    gear_errors.impact_velocity_per_mesh_rate,
-                    s.gear_face_width,
-                    s.gear_tooth_stiffness,
-                    polar,
-                    0.5 * s.gear_module * s.roller_gear_teeth as f64 * cos_a,
-                ),
-                errors: gear_errors.mesh,
-            },
+            phase_offsets: [screw_lead, nut_lead].map(|lead| phase_offsets(s, n, simulated, lead)),
+            flanks: flank_kinematics(s, lay),
+            spin_radius: spin_radii(s, el),
+            gears: gears(s, lay, polar, threaded, mesh_transition),
             journal_station: 0.5 * threaded + s.gear_face_width + 0.5 * s.journal_diameter,
             journal_radius: 0.5 * s.journal_diameter,
             journal_clearance: s.journal_clearance,
@@ -290,5 +188,151 @@ impl Stage {
             cage_mass: s.cage_mass,
             cage_inertia: s.cage_inertia,
         }
+    }
+}
+
+/// The manufacturing errors the simulated rollers see: the members' lead errors and run-outs
+/// and each simulated roller's own errors, as designed with every roller simulated, else the
+/// means over the rollers each representative stands for.
+struct SimulatedErrors {
+    lead: [crate::design::LeadError; 2],
+    runout: [crate::design::RadialRunout; 2],
+    roller: Vec<crate::design::RollerError>,
+}
+
+impl SimulatedErrors {
+    /// The errors of `simulated` of the stage's `n` rollers.
+    fn of(s: &StageDesign, n: usize, simulated: usize, simulated_all: bool) -> SimulatedErrors {
+        if simulated_all {
+            return SimulatedErrors {
+                lead: [s.screw_lead_error, s.nut_lead_error],
+                runout: [s.screw_runout, s.nut_runout],
+                roller: (0..n)
+                    .map(|j| s.roller_errors.get(j).copied().unwrap_or_default())
+                    .collect(),
+            };
+        }
+        // The rollers representative 0 stands for: every simulated-th (its phase group, or
+        // all of them when one stands for the stage).
+        let members: Vec<usize> = (0..n).step_by(simulated).collect();
+        SimulatedErrors {
+            lead: [s.screw_lead_error, s.nut_lead_error].map(|e| e.mean_over_group(n, &members, 0)),
+            runout: [s.screw_runout, s.nut_runout].map(|r| {
+                // Representative 0 (home angle 0) stands for `members`; the others' groups
+                // are the same set turned, and each meets the mean at its own angle (as the
+                // lead errors).
+                let homes: Vec<f64> = members
+                    .iter()
+                    .map(|&j| 2.0 * PI * j as f64 / n as f64)
+                    .collect();
+                r.mean_over(&homes, 0.0)
+            }),
+            // Representative j stands for rollers j, j + simulated, ...
+            roller: (0..simulated)
+                .map(|j| {
+                    let group: Vec<usize> = (j..n).step_by(simulated).collect();
+                    crate::design::RollerError::mean_over(&s.roller_errors, &group)
+                })
+                .collect(),
+        }
+    }
+}
+
+/// The phase offsets [m] of the rollers a simulated roller stands for on a member of this
+/// signed lead (Stage::phase_offsets): [0], or the offset of every roller when one roller
+/// stands for a stage of several phase groups.
+fn phase_offsets(s: &StageDesign, n: usize, simulated: usize, lead: f64) -> Vec<f64> {
+    if simulated == 1 && n > 1 && s.phase_groups() > 1 {
+        // Roller k's helix phase: L_m (2 pi k / n) / 2 pi further.
+        (0..n).map(|k| lead * k as f64 / n as f64).collect()
+    } else {
+        vec![0.0]
+    }
+}
+
+/// The flank contact kinematics of the screw side and the nut side, flank +1 and flank -1
+/// (flank.rs' contact search on the layout's flank pairs), offsets from the pitch point.
+fn flank_kinematics(s: &StageDesign, lay: &RollerLayout) -> [[FlankKinematics; 2]; 2] {
+    [true, false].map(|screw| {
+        let pair = flank_pair(s, lay, screw);
+        [1.0, -1.0].map(|sg| {
+            let c = pair.contact(sg);
+            let pitch_point = if screw {
+                0.5 * s.screw_pitch_diameter
+            } else {
+                0.5 * s.nut_pitch_diameter()
+            };
+            FlankKinematics {
+                offset: [c.point[0] - pitch_point, c.point[1]],
+                rows: pair.rows(&c),
+                normal_axial: c.normal[2],
+            }
+        })
+    })
+}
+
+/// Spin friction patch radius per cube root of the side's normal force, screw side and nut
+/// side (Stage::spin_radius), from the thread model's Hertz contacts.
+fn spin_radii(s: &StageDesign, el: &StageElastic) -> [f64; 2] {
+    [&el.hertz_screw, &el.hertz_nut].map(|h| {
+        // a = a* (3 Q / (E' sum_rho))^(1/3) per contact at Q = N / threads (Harris).
+        let (_, e) = elastic::elliptic_ke(1.0 - 1.0 / (h.kappa * h.kappa));
+        let per_thread = 3.0 / (h.e_prime * h.sum_rho * s.engaged_threads.max(1) as f64);
+        2.0 * e / PI * h.a_star * per_thread.cbrt()
+    })
+}
+
+/// The synchronizing gears of a stage (seed 000's mesh, gear.rs): base radii, backlash, the
+/// time-varying stiffness, damping, the meshing impact and the grade's transmission errors;
+/// `polar` is the roller's polar inertia (the impact's), `threaded` the threaded length
+/// between the two gears [m].
+fn gears(
+    s: &StageDesign,
+    lay: &RollerLayout,
+    polar: f64,
+    threaded: f64,
+    mesh_transition: f64,
+) -> Gears {
+    let pair = gear::GearPair {
+        module: s.gear_module,
+        roller_teeth: s.roller_gear_teeth,
+        mating_teeth: s.mating_gear_teeth,
+        pressure_angle: s.gear_pressure_angle,
+        internal: lay.internal_gears,
+    };
+    let cos_a = s.gear_pressure_angle.cos();
+    let gear_errors = gear::GradeErrors::of(s, lay.internal_gears);
+    Gears {
+        internal: lay.internal_gears,
+        mating_base_radius: 0.5 * s.gear_module * s.mating_gear_teeth as f64 * cos_a,
+        roller_base_radius: 0.5 * s.gear_module * s.roller_gear_teeth as f64 * cos_a,
+        roller_teeth: s.roller_gear_teeth as f64,
+        mating_teeth: s.mating_gear_teeth as f64,
+        half_backlash: 0.5 * s.gear_backlash,
+        stiffness: gear::MeshStiffness {
+            single_pair: s.gear_tooth_stiffness * s.gear_face_width,
+            contact_ratio: pair.contact_ratio(),
+        },
+        transition: mesh_transition,
+        damping: s.gear_damping,
+        sin_pressure_angle: s.gear_pressure_angle.sin(),
+        station: 0.5 * threaded + 0.5 * s.gear_face_width,
+        // The mating gear does not turn relative to the carrier's drive here.
+        impact_peak: gear::impact_peak_force(
+            s.gear_impact_velocity,
+            s.gear_face_width,
+            s.gear_tooth_stiffness,
+            polar,
+            0.5 * s.gear_module * s.roller_gear_teeth as f64 * cos_a,
+        ),
+        impact_duration: s.gear_impact_duration,
+        impact_peak_per_rate: gear::impact_peak_force(
+            gear_errors.impact_velocity_per_mesh_rate,
+            s.gear_face_width,
+            s.gear_tooth_stiffness,
+            polar,
+            0.5 * s.gear_module * s.roller_gear_teeth as f64 * cos_a,
+        ),
+        errors: gear_errors.mesh,
     }
 }
