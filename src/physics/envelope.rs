@@ -325,7 +325,7 @@ impl LoadStats {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use approx::assert_relative_eq;
     use std::f64::consts::PI;
@@ -464,8 +464,9 @@ mod tests {
         );
     }
 
-    /// Seed 001's inverted design (the InvertedRollerScrew defaults).
-    fn inverted() -> (StageDesign, crate::design::Material) {
+    /// Seed 001's inverted design (the InvertedRollerScrew defaults; rollers/contacts.rs'
+    /// tests build their stage from it too).
+    pub(crate) fn inverted() -> (StageDesign, crate::design::Material) {
         let design = StageDesign {
             screw_pitch_diameter: 22.5e-3,
             roller_pitch_diameter: 7.5e-3,

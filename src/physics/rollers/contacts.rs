@@ -1,5 +1,10 @@
-//! Every contact of the roller level, one function per kind, in the step order of the module
-//! documentation: geometry (gaps and slips from the states), force law, generalized forces.
+//! Every contact of the roller level, in the step order of the module documentation: geometry
+//! (gaps and slips from the states), force law, generalized forces. The thread contacts take
+//! the steps as functions of their own, one code path for the screw side and the nut side (the
+//! side as data, [`ThreadSide`]): [`station_geometry`], [`flank_force`], [`add_station`] (and
+//! [`engagement_factor`], [`add_engagement`] for the discrete engagement); their creep friction
+//! ([`RollerTrain::thread_friction`]) and the gear meshes, journals and washers, a few lines
+//! per step, take the three in one function per kind.
 //! Each contact adds its force times the partial derivatives of its gap to the accumulators,
 //! so the forces are exact gradients of the stored energy. The accumulation order is fixed
 //! (threads, gears, journals per roller; washers per stage; the coupling last): floating-point
@@ -29,10 +34,10 @@ struct RollerLoad {
 /// the stage weight at the end), and the stage's dissipated power and stored energy.
 #[derive(Default)]
 struct StageLoad {
-    screw_rotation: f64,
-    screw_axial: f64,
-    nut_rotation: f64,
-    nut_axial: f64,
+    /// On the screw's and the nut's rotation ([`SCREW`], [`NUT`]).
+    member_rotation: [f64; 2],
+    /// On the screw's and the nut's axial position.
+    member_axial: [f64; 2],
     cage_rotation: f64,
     cage_axial: f64,
     dissipation: f64,
@@ -87,6 +92,18 @@ struct Frame {
     cage: [f64; body::LEN],
 }
 
+impl Frame {
+    /// The member of thread side `index` ([`SCREW`], [`NUT`]).
+    #[inline(always)]
+    fn member(&self, index: usize) -> MemberState {
+        if index == SCREW {
+            self.screw
+        } else {
+            self.nut
+        }
+    }
+}
+
 /// Results of one evaluation of all contacts.
 pub(super) struct ContactSums {
     /// Generalized force on the drive angle [N m].
@@ -124,6 +141,11 @@ impl RollerTrain<'_> {
             if let Some(m) = &self.member_springs[i] {
                 self.member_spring(i, m, y, &mut frame, acc.as_deref_mut(), &mut sums);
             }
+            let (curve_s, curve_n) = self.curves[i];
+            let sides = [
+                ThreadSide::of(st, SCREW, curve_s, &self.halves[i].0),
+                ThreadSide::of(st, NUT, curve_n, &self.halves[i].1),
+            ];
             let mut load = StageLoad::default();
             for j in 0..st.simulated {
                 if self.only.is_some_and(|only| only != (i, j)) {
@@ -133,19 +155,13 @@ impl RollerTrain<'_> {
                 let p = Pose::read(y, o, st.home_angle(j));
                 let mut q = RollerLoad::default();
                 let mut out = RollerForces::default();
-                for screw in [true, false] {
-                    let k0 = o + if screw {
-                        roller::SCREW_CREEP
-                    } else {
-                        roller::NUT_CREEP
-                    };
+                for side in &sides {
+                    let k0 = o + [roller::SCREW_CREEP, roller::NUT_CREEP][side.index];
                     let creep_rates = self.thread_side(
-                        i,
+                        side,
                         j,
-                        st,
                         &frame,
                         &p,
-                        screw,
                         [y[k0], y[k0 + 1]],
                         energy,
                         &mut q,
@@ -245,231 +261,85 @@ impl RollerTrain<'_> {
     /// One thread side of one roller: at two stations xi_h carrying the shares w_h of the
     /// elastic model's load distribution, both flanks as compression-only contacts,
     ///   x1 = u - rho - c/2, x2 = -u - rho - c/2, V = w_h (E(x1) + E(x2)),
-    /// u the axial approach of the thread phases (kinematics.rs) with a = alpha + gamma_t xi / R,
-    /// rho = +-(e + gamma_r xi) tan(beta) the radial opening (outward opens the screw side,
-    /// closes the nut side):
-    ///   screw side: u_s = z_S - z + [L_s (a - th_S) - P_r (a - psi)] / 2pi,
-    ///   nut side:   u_n = z - z_N + [P_r (a - psi) - L_n (a - th_N)] / 2pi;
-    /// the discrete engagement scales V by kappa(phase) (engagement.rs); then the creep
-    /// friction at the side's load centre. Returns the creep state's rates.
+    /// per station the geometry ([`station_geometry`]), the force law ([`flank_force`]) and
+    /// the generalized forces ([`add_station`]); the discrete engagement scales V by
+    /// kappa(phase) (engagement.rs, [`engagement_factor`], [`add_engagement`]); then the creep
+    /// friction at the side's load centre ([`RollerTrain::thread_friction`]). Returns the
+    /// creep state's rates.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn thread_side(
         &self,
-        i: usize,
+        side: &ThreadSide,
         j: usize,
-        st: &Stage,
         f: &Frame,
         p: &Pose,
-        screw: bool,
         creep_state: [f64; 2],
         energy: bool,
         q: &mut RollerLoad,
         load: &mut StageLoad,
         out: &mut RollerForces,
     ) -> [f64; 2] {
-        let (curve_s, curve_n) = self.curves[i];
-        let (curve, halves): (&SpringCurve, _) = if screw {
-            (curve_s, &self.halves[i].0)
-        } else {
-            (curve_n, &self.halves[i].1)
-        };
-        let m = if screw { f.screw } else { f.nut };
-        let r_orb = st.orbit_radius();
-        let (ls, ln, lr) = (st.screw_lead, st.nut_lead, st.roller_lead);
-        let tb = st.tan_beta;
-        // du/d(alpha), du/d(psi), du/d(theta_member), du/d(z), du/d(z_member)
-        let (da, dp, dm, dz, dzm) = if screw {
-            ((ls - lr) / TAU, lr / TAU, -ls / TAU, -1.0, 1.0)
-        } else {
-            ((lr - ln) / TAU, -lr / TAU, ln / TAU, 1.0, -1.0)
-        };
-        let rho_sign = if screw { 1.0 } else { -1.0 };
-        // The roller's own errors (design.rs RollerError) and the member's radial run-out
-        // (design.rs RadialRunout), physics.md, Manufacturing errors.
+        let st = side.stage;
+        let m = f.member(side.index);
+        // The roller's own errors (design.rs RollerError), physics.md, Manufacturing errors.
         let rerr = st.roller_errors.get(j).copied().unwrap_or_default();
-        let runout = &st.runouts[usize::from(!screw)];
-        // Discrete engagement (engagement.rs): the phase of the member's helix at the roller's
-        // orbit angle in the roller's frame, phase = (z_m - z) + L_m (home + alpha - th_m) /
-        // 2 pi, scales the side's stiffness by kappa(phase); V = kappa sum_h w_h E(x), so the
-        // generalized forces take kappa times the curve's plus -E kappa' dphase/dq.
-        let lm = if screw { ls } else { ln };
-        let eng = &st.engagement;
-        let (kappa, dkappa) = if eng.on {
-            let phase = m.z - p.z + lm * (p.home + p.al - m.theta) / TAU;
-            eng.mean_factor(phase, &st.phase_offsets[usize::from(!screw)])
-        } else {
-            (1.0, 0.0)
-        };
-        let mut curve_energy = 0.0;
-        let (mut normal, mut axial, mut station_n) = (0.0, 0.0, 0.0);
-        let mut flank_normal = [0.0f64; 2];
-        for &(wh0, xi) in halves.iter() {
+        let (kappa, dkappa) = engagement_factor(side, &m, p);
+        let on = st.engagement.on;
+        // The curve's energy only where it enters (the engagement's kappa') or is asked for.
+        let with_energy = energy || dkappa != 0.0;
+        let mut sums = SideSums::default();
+        for &(wh0, xi) in side.stations.iter() {
             if wh0 <= 0.0 {
                 continue;
             }
-            let wh = if eng.on { wh0 * kappa } else { wh0 };
-            let a = p.al + p.ga * xi / r_orb;
-            let ad = p.ald + p.gad * xi / r_orb;
-            let (u, ud) = if screw {
-                (
-                    m.z - p.z + (ls * (a - m.theta) - lr * (a - p.ps)) / TAU,
-                    m.vz - p.zd + (ls * (ad - m.omega) - lr * (ad - p.psd)) / TAU,
-                )
-            } else {
-                (
-                    p.z - m.z + (lr * (a - p.ps) - ln * (a - m.theta)) / TAU,
-                    p.zd - m.vz + (lr * (ad - p.psd) - ln * (ad - m.omega)) / TAU,
-                )
-            };
-            // Lead errors of the member's thread (design.rs LeadError): the flank lies off by
-            // e(chi, zeta) at the contact's material angle chi = a - th_m and axial position
-            // zeta = z + xi - z_m; the screw's enters u_s as +e, the nut's u_n as -e.
-            let err = &st.lead_errors[usize::from(!screw)];
-            let (u, ud, da, dm, dz, dzm) = if err.is_zero() {
-                (u, ud, da, dm, dz, dzm)
-            } else {
-                let sigma = if screw { 1.0 } else { -1.0 };
-                let (e, e_chi, e_zeta) = err.at(p.home + a - m.theta, p.z + xi - m.z);
-                (
-                    u + sigma * e,
-                    ud + sigma * (e_chi * (ad - m.omega) + e_zeta * (p.zd - m.vz)),
-                    da + sigma * e_chi,
-                    dm - sigma * e_chi,
-                    dz + sigma * e_zeta,
-                    dzm - sigma * e_zeta,
-                )
-            };
-            // Pitch deviation of the roller: its flank at station xi lies axially off by
-            // eps xi, which enters u_s as -eps xi and u_n as +eps xi (like the roller's z).
-            let u = u - rho_sign * rerr.pitch_deviation * xi;
-            out.deflection += wh0 * u;
-            let rho = rho_sign * (p.e + p.gr * xi) * tb;
-            let rhod = rho_sign * (p.ed + p.grd * xi) * tb;
-            // Radial interference of the flanks: the roller's pitch radius deviation d_d / 2 and
-            // the member surface's run-out towards the roller, +delta_r for the screw, -delta_r
-            // for the nut, at the contact's material angle chi = home + a - th_m; each closes
-            // both flanks by its radial amount times tan(beta), as the float e does.
-            let (rho, rhod, drho_da, drho_dm) = if runout.is_zero() {
-                let c = tb * 0.5 * rerr.pitch_diameter_deviation;
-                (rho - c, rhod, 0.0, 0.0)
-            } else {
-                let (dr, dr_chi) = runout.at(p.home + a - m.theta);
-                let c = tb * (0.5 * rerr.pitch_diameter_deviation + rho_sign * dr);
-                // d rho / d chi; chi grows with a and falls with th_m.
-                let k = -tb * rho_sign * dr_chi;
-                (rho - c, rhod + k * (ad - m.omega), k, -k)
-            };
-            let half_c = 0.5 * st.thread_clearance;
+            let wh = if on { wh0 * kappa } else { wh0 };
+            let g = station_geometry(side, &m, p, &rerr, xi);
+            out.deflection += wh0 * g.u;
             let c_h = wh * st.thread_damping;
-            let mut f_ax = 0.0;
-            let mut f_rad = 0.0;
-            for (fl, sg, x, xd) in [
-                (0usize, 1.0, u - rho - half_c, ud - rhod),
-                (1, -1.0, -u - rho - half_c, -ud - rhod),
-            ] {
-                if x > 0.0 {
-                    // The curve's energy only where it enters (the engagement's kappa') or is
-                    // asked for, from the force's segment lookup.
-                    let with_energy = energy || dkappa != 0.0;
-                    let (fx, e) = if with_energy {
-                        curve.force_energy(x)
-                    } else {
-                        (curve.force(x).0, 0.0)
-                    };
-                    let fe = wh * fx;
-                    flank_normal[fl] += fe;
-                    let f = fe + c_h * xd;
-                    if with_energy {
-                        if energy {
-                            load.potential += wh * e;
-                        }
-                        curve_energy += wh0 * e;
-                    }
-                    load.dissipation += c_h * xd * xd;
-                    f_ax += sg * f;
-                    f_rad += f;
-                    normal += fe;
-                    axial += sg * fe;
-                    station_n += fe * xi;
-                }
-            }
-            // Q = -f_ax du/dq + f_rad drho/dq
-            q.orbit -= f_ax * da;
-            q.skew -= f_ax * da * xi / r_orb;
-            q.spin -= f_ax * dp;
-            q.axial -= f_ax * dz;
-            let q_rot = -f_ax * dm + f_rad * drho_dm;
-            let q_ax = -f_ax * dzm;
-            if screw {
-                load.screw_rotation += q_rot;
-                load.screw_axial += q_ax;
-            } else {
-                load.nut_rotation += q_rot;
-                load.nut_axial += q_ax;
-            }
-            q.float += f_rad * rho_sign * tb;
-            q.tilt += f_rad * rho_sign * tb * xi;
-            if drho_da != 0.0 {
-                q.orbit += f_rad * drho_da;
-                q.skew += f_rad * drho_da * xi / r_orb;
-            }
+            let flanks = g
+                .gaps
+                .map(|[x, xd]| flank_force(side.curve, wh, c_h, x, xd, with_energy));
+            let weights = StationWeights {
+                wh,
+                wh0,
+                xi,
+                energy,
+                with_energy,
+            };
+            add_station(side, &g, &flanks, &weights, &mut sums, q, load);
         }
         if dkappa != 0.0 {
-            // -E kappa' dphase/dq: dphase/d(alpha) = L_m / 2 pi, d/d(th_m) = -L_m / 2 pi,
-            // d/dz = -1, d/dz_m = +1.
-            let g = curve_energy * dkappa;
-            q.orbit -= g * lm / TAU;
-            q.axial += g;
-            if screw {
-                load.screw_rotation += g * lm / TAU;
-                load.screw_axial -= g;
-            } else {
-                load.nut_rotation += g * lm / TAU;
-                load.nut_axial -= g;
-            }
+            add_engagement(side, sums.curve_energy * dkappa, q, load);
         }
-        let to_normal = if screw {
-            st.screw_axial_to_normal
-        } else {
-            st.nut_axial_to_normal
-        };
-        let n_side = normal / to_normal;
-        let xs = if normal > 0.0 {
-            station_n / normal
-        } else {
-            0.0
-        };
-        let weight = if normal > 0.0 {
-            flank_normal[0] / normal
-        } else {
-            1.0
-        };
-        let fr = self.thread_friction(st, &m, p, screw, n_side, weight, xs, creep_state, q, load);
-        let side = ThreadSideForces {
-            normal: n_side,
-            flanks: [flank_normal[0] / to_normal, flank_normal[1] / to_normal],
+        let centre = sums.centre(side);
+        let fr = self.thread_friction(side, &m, p, &centre, creep_state, q, load);
+        let detail = ThreadSideForces {
+            normal: centre.normal,
+            flanks: [
+                sums.flank_normal[0] / side.axial_to_normal,
+                sums.flank_normal[1] / side.axial_to_normal,
+            ],
             friction: fr.components,
             spin_moment: fr.spin_moment,
             slip: fr.slip,
         };
-        if screw {
-            out.screw_contact = n_side;
-            out.screw_axial = axial;
-            out.screw_friction = norm2(fr.f1, fr.f2);
-            out.screw = side;
-        } else {
-            out.nut_contact = n_side;
-            out.nut_axial = -axial;
-            out.nut_friction = norm2(fr.f1, fr.f2);
-            out.nut = side;
-        }
+        // The axial force on the roller: +sum over the screw side's flanks, - the nut side's
+        // (du/dz = -1, +1).
+        record_side(
+            out,
+            side.index,
+            centre.normal,
+            side.sign * sums.axial,
+            norm2(fr.f1, fr.f2),
+            detail,
+        );
         fr.rates
     }
 
-    /// Friction of a thread side at its load centre xs (flank.rs): the sliding velocity of
-    /// the roller against the member at the flanks' contact point, in the tangent plane
-    /// (t1 circumferential, t2 up the flank; the two flanks' geometry blended by their loads,
+    /// Friction of a thread side at its load centre (flank.rs): the sliding velocity of the
+    /// roller against the member at the flanks' contact point, in the tangent plane (t1
+    /// circumferential, t2 up the flank; the two flanks' geometry blended by their loads,
     /// `weight` on flank +1), drives the creep law (contact.rs), which relaxes over the
     /// rolling length; the spin about the normal, n_z (psi' - th_m'), and the sliding share
     /// the patch (Johnson's slide and spin, flank.rs): the creep force times phi_F(kappa),
@@ -481,25 +351,19 @@ impl RollerTrain<'_> {
     #[inline(always)]
     fn thread_friction(
         &self,
-        st: &Stage,
+        side: &ThreadSide,
         m: &MemberState,
         p: &Pose,
-        screw: bool,
-        n_side: f64,
-        weight: f64,
-        xs: f64,
+        centre: &LoadCentre,
         creep_state: [f64; 2],
         q: &mut RollerLoad,
         load: &mut StageLoad,
     ) -> SideFriction {
-        let side = usize::from(!screw);
-        let k = &st.flanks[side];
+        let st = side.stage;
+        let (n_side, weight, xs) = (centre.normal, centre.weight, centre.station);
+        let k = &st.flanks[side.index];
         let r_orb = st.orbit_radius();
-        let rm = if screw {
-            st.screw_radius
-        } else {
-            st.nut_radius
-        };
+        let rm = side.radius;
         let rr = st.roller_radius;
         let (w0, w1) = (weight, 1.0 - weight);
         let rows = [
@@ -529,7 +393,7 @@ impl RollerTrain<'_> {
         );
         // Slide and spin share the patch: one contact's radius at the mean load per thread.
         let spin = n_z * (p.psd - m.omega);
-        let a = st.spin_radius[side] * n_side.max(0.0).cbrt();
+        let a = st.spin_radius[side.index] * n_side.max(0.0).cbrt();
         let vs = self.laws.friction.static_velocity;
         let kappa = spin.abs() * a / (norm2(v1, v2) + vs);
         let (phi_f, phi_m) = SpinSlide::get().at(kappa);
@@ -549,13 +413,8 @@ impl RollerTrain<'_> {
         let member_rotation =
             -(f1 * rows[0].member_rotation + f2 * rows[1].member_rotation) + moment * n_z;
         let member_axial = -(f1 * rows[0].member_axial + f2 * rows[1].member_axial);
-        if screw {
-            load.screw_rotation += member_rotation;
-            load.screw_axial += member_axial;
-        } else {
-            load.nut_rotation += member_rotation;
-            load.nut_axial += member_axial;
-        }
+        load.member_rotation[side.index] += member_rotation;
+        load.member_axial[side.index] += member_axial;
         let on_roller = |c: fn(&SlipRow) -> f64| -(f1 * c(&rows[0]) + f2 * c(&rows[1]));
         SideFriction {
             f1,
@@ -570,6 +429,445 @@ impl RollerTrain<'_> {
             rates: [zd1, zd2],
         }
     }
+}
+
+/// Index of the screw side and of the nut side in a stage's per-side arrays (curves,
+/// stations, lead errors, run-outs, flanks, spin radii) and in a stage load's member
+/// reactions.
+const SCREW: usize = 0;
+/// See [`SCREW`].
+const NUT: usize = 1;
+
+/// One thread side of a stage as data, built once per stage evaluation ([`ThreadSide::of`]):
+/// which member the rollers touch there, its sign conventions and its parameters, so that one
+/// code path serves both sides.
+#[derive(Clone, Copy)]
+struct ThreadSide<'s> {
+    /// The stage.
+    stage: &'s Stage,
+    /// [`SCREW`] or [`NUT`].
+    index: usize,
+    /// +1 on the screw side, -1 on the nut side (physics.md, Thread contacts): the member's
+    /// lead error enters the approach u with it, the roller's pitch deviation against it, and
+    /// the radial opening rho = sign (e + gamma_r xi) tan(beta) with it (an outward float
+    /// opens the screw side, closes the nut side).
+    sign: f64,
+    /// Which of (member, roller) is the inner body of the thread pair (the screw inside the
+    /// roller: 0; the roller inside the nut: 1): u = z_in - z_out + [L_in (a - th_in) - L_out
+    /// (a - th_out)] / 2 pi.
+    inner: usize,
+    /// Signed lead of the member's thread [m/rev].
+    lead: f64,
+    /// Pitch radius of the member [m].
+    radius: f64,
+    /// Axial to normal force of the side, cos(beta) cos(lambda) [-].
+    axial_to_normal: f64,
+    /// The partial derivatives of the ideal threads' approach u.
+    du: Partials,
+    /// The side's per-roller spring curve (threads.rs).
+    curve: &'s SpringCurve,
+    /// The side's two stations: (share of the side's load, axial station xi [m]).
+    stations: &'s [(f64, f64); 2],
+}
+
+/// Partial derivatives of a thread side's approach u along the roller's orbit angle alpha,
+/// its spin psi, the member's angle th_m, the roller's axial position z and the member's z_m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Partials {
+    orbit: f64,
+    spin: f64,
+    member_rotation: f64,
+    axial: f64,
+    member_axial: f64,
+}
+
+impl<'s> ThreadSide<'s> {
+    /// Side `index` of stage st with its curve and stations. The approach (kinematics.rs):
+    ///   screw side: u_s = z_S - z + [L_s (a - th_S) - P_r (a - psi)] / 2pi,
+    ///   nut side:   u_n = z - z_N + [P_r (a - psi) - L_n (a - th_N)] / 2pi,
+    /// and its partial derivatives.
+    fn of(
+        st: &'s Stage,
+        index: usize,
+        curve: &'s SpringCurve,
+        stations: &'s [(f64, f64); 2],
+    ) -> ThreadSide<'s> {
+        let (ls, ln, lr) = (st.screw_lead, st.nut_lead, st.roller_lead);
+        let (sign, inner, lead, radius, axial_to_normal, du) = if index == SCREW {
+            let du = Partials {
+                orbit: (ls - lr) / TAU,
+                spin: lr / TAU,
+                member_rotation: -ls / TAU,
+                axial: -1.0,
+                member_axial: 1.0,
+            };
+            (1.0, 0, ls, st.screw_radius, st.screw_axial_to_normal, du)
+        } else {
+            let du = Partials {
+                orbit: (lr - ln) / TAU,
+                spin: -lr / TAU,
+                member_rotation: ln / TAU,
+                axial: 1.0,
+                member_axial: -1.0,
+            };
+            (-1.0, 1, ln, st.nut_radius, st.nut_axial_to_normal, du)
+        };
+        ThreadSide {
+            stage: st,
+            index,
+            sign,
+            inner,
+            lead,
+            radius,
+            axial_to_normal,
+            du,
+            curve,
+            stations,
+        }
+    }
+}
+
+/// A threaded body of a thread pair: its axial position and helix angle with their rates,
+/// and its signed lead.
+#[derive(Clone, Copy)]
+struct Helix {
+    z: f64,
+    vz: f64,
+    angle: f64,
+    rate: f64,
+    lead: f64,
+}
+
+/// The geometry of one thread side at one station (step 1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct StationGeometry {
+    /// Axial approach u and its rate, with the lead errors and the pitch deviation [m], [m/s].
+    u: f64,
+    ud: f64,
+    /// Radial opening rho of both flanks and its rate, with the radial interferences [m].
+    rho: f64,
+    rhod: f64,
+    /// The partial derivatives of u (the lead errors' included).
+    du: Partials,
+    /// d rho / d alpha and d rho / d th_m (the run-out's) [m/rad].
+    drho_da: f64,
+    drho_dm: f64,
+    /// Gap and gap rate of flank +1 and flank -1: u - rho - c/2, -u - rho - c/2 (closed when
+    /// positive).
+    gaps: [[f64; 2]; 2],
+}
+
+/// Step 1, the geometry of thread side `side` at station xi: u the axial approach of the
+/// thread phases (kinematics.rs, [`ThreadSide::of`]) with a = alpha + gamma_t xi / R, the
+/// member's lead error and the roller's pitch deviation; rho = sign (e + gamma_r xi) tan(beta)
+/// the radial opening, closed by the roller's pitch radius deviation and the member's
+/// run-out.
+#[inline(always)]
+fn station_geometry(
+    side: &ThreadSide,
+    m: &MemberState,
+    p: &Pose,
+    rerr: &crate::design::RollerError,
+    xi: f64,
+) -> StationGeometry {
+    let st = side.stage;
+    let r_orb = st.orbit_radius();
+    let tb = st.tan_beta;
+    let rho_sign = side.sign;
+    let a = p.al + p.ga * xi / r_orb;
+    let ad = p.ald + p.gad * xi / r_orb;
+    let bodies = [
+        Helix {
+            z: m.z,
+            vz: m.vz,
+            angle: m.theta,
+            rate: m.omega,
+            lead: side.lead,
+        },
+        Helix {
+            z: p.z,
+            vz: p.zd,
+            angle: p.ps,
+            rate: p.psd,
+            lead: st.roller_lead,
+        },
+    ];
+    let (hi, ho) = (bodies[side.inner], bodies[1 - side.inner]);
+    let u = hi.z - ho.z + (hi.lead * (a - hi.angle) - ho.lead * (a - ho.angle)) / TAU;
+    let ud = hi.vz - ho.vz + (hi.lead * (ad - hi.rate) - ho.lead * (ad - ho.rate)) / TAU;
+    // Lead errors of the member's thread (design.rs LeadError): the flank lies off by
+    // e(chi, zeta) at the contact's material angle chi = a - th_m and axial position
+    // zeta = z + xi - z_m; the screw's enters u_s as +e, the nut's u_n as -e.
+    let err = &st.lead_errors[side.index];
+    let d = side.du;
+    let (u, ud, du) = if err.is_zero() {
+        (u, ud, d)
+    } else {
+        let sigma = side.sign;
+        let (e, e_chi, e_zeta) = err.at(p.home + a - m.theta, p.z + xi - m.z);
+        (
+            u + sigma * e,
+            ud + sigma * (e_chi * (ad - m.omega) + e_zeta * (p.zd - m.vz)),
+            Partials {
+                orbit: d.orbit + sigma * e_chi,
+                spin: d.spin,
+                member_rotation: d.member_rotation - sigma * e_chi,
+                axial: d.axial + sigma * e_zeta,
+                member_axial: d.member_axial - sigma * e_zeta,
+            },
+        )
+    };
+    // Pitch deviation of the roller: its flank at station xi lies axially off by
+    // eps xi, which enters u_s as -eps xi and u_n as +eps xi (like the roller's z).
+    let u = u - rho_sign * rerr.pitch_deviation * xi;
+    let rho = rho_sign * (p.e + p.gr * xi) * tb;
+    let rhod = rho_sign * (p.ed + p.grd * xi) * tb;
+    // Radial interference of the flanks: the roller's pitch radius deviation d_d / 2 and
+    // the member surface's run-out towards the roller (design.rs RadialRunout), +delta_r for
+    // the screw, -delta_r for the nut, at the contact's material angle chi = home + a - th_m;
+    // each closes both flanks by its radial amount times tan(beta), as the float e does.
+    let runout = &st.runouts[side.index];
+    let (rho, rhod, drho_da, drho_dm) = if runout.is_zero() {
+        let c = tb * 0.5 * rerr.pitch_diameter_deviation;
+        (rho - c, rhod, 0.0, 0.0)
+    } else {
+        let (dr, dr_chi) = runout.at(p.home + a - m.theta);
+        let c = tb * (0.5 * rerr.pitch_diameter_deviation + rho_sign * dr);
+        // d rho / d chi; chi grows with a and falls with th_m.
+        let k = -tb * rho_sign * dr_chi;
+        (rho - c, rhod + k * (ad - m.omega), k, -k)
+    };
+    let half_c = 0.5 * st.thread_clearance;
+    StationGeometry {
+        u,
+        ud,
+        rho,
+        rhod,
+        du,
+        drho_da,
+        drho_dm,
+        gaps: [
+            [u - rho - half_c, ud - rhod],
+            [-u - rho - half_c, -ud - rhod],
+        ],
+    }
+}
+
+/// The discrete engagement (engagement.rs) of a thread side: the phase of the member's helix
+/// at the roller's orbit angle in the roller's frame, phase = (z_m - z) + L_m (home + alpha -
+/// th_m) / 2 pi, scales the side's stiffness by kappa(phase); V = kappa sum_h w_h E(x), so
+/// the generalized forces take kappa times the curve's plus -E kappa' dphase/dq
+/// ([`add_engagement`]). Returns (kappa, kappa'), (1, 0) without discrete engagement.
+#[inline(always)]
+fn engagement_factor(side: &ThreadSide, m: &MemberState, p: &Pose) -> (f64, f64) {
+    let st = side.stage;
+    let lm = side.lead;
+    let eng = &st.engagement;
+    if eng.on {
+        let phase = m.z - p.z + lm * (p.home + p.al - m.theta) / TAU;
+        eng.mean_factor(phase, &st.phase_offsets[side.index])
+    } else {
+        (1.0, 0.0)
+    }
+}
+
+/// Step 2, the force law of one flank at one station.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct FlankForce {
+    /// Whether the gap has closed (x > 0); an open flank's fields are all zero.
+    closed: bool,
+    /// Elastic normal force w E(x)' [N] (E the side's spring curve).
+    elastic: f64,
+    /// With the damping, w E(x)' + c_h x' [N].
+    total: f64,
+    /// Energy E(x) of the curve (unscaled), 0 unless with energy [J].
+    energy: f64,
+    /// Power the damping dissipates, c_h x'^2 [W].
+    dissipation: f64,
+}
+
+/// Step 2: the flank at gap x (rate xd) as a compression-only contact on the side's spring
+/// curve scaled by its share w, with the damping c_h in parallel; the curve's energy from the
+/// force's segment lookup when `with_energy`.
+#[inline(always)]
+fn flank_force(
+    curve: &SpringCurve,
+    w: f64,
+    c_h: f64,
+    x: f64,
+    xd: f64,
+    with_energy: bool,
+) -> FlankForce {
+    if x > 0.0 {
+        let (fx, e) = if with_energy {
+            curve.force_energy(x)
+        } else {
+            (curve.force(x).0, 0.0)
+        };
+        let fe = w * fx;
+        FlankForce {
+            closed: true,
+            elastic: fe,
+            total: fe + c_h * xd,
+            energy: e,
+            dissipation: c_h * xd * xd,
+        }
+    } else {
+        FlankForce::default()
+    }
+}
+
+/// What a station's forces are weighted with: the load share w_h with (wh) and without (wh0)
+/// the engagement factor, the station xi [m], whether the energy is asked for and whether
+/// the curve's energy was formed.
+struct StationWeights {
+    wh: f64,
+    wh0: f64,
+    xi: f64,
+    energy: bool,
+    with_energy: bool,
+}
+
+/// Sums of one thread side over its stations.
+#[derive(Default)]
+struct SideSums {
+    /// sum w_h0 E(x) over the closed flanks (for the engagement's kappa' term) [J].
+    curve_energy: f64,
+    /// Elastic axial force of both flanks, sum over flanks of f_e [N].
+    normal: f64,
+    /// Signed: flank +1 minus flank -1 [N].
+    axial: f64,
+    /// sum f_e xi (the load centre's moment) [N m].
+    station_n: f64,
+    /// Elastic axial force of flank +1 and of flank -1 [N].
+    flank_normal: [f64; 2],
+}
+
+/// Where a thread side's load acts: its normal force [N], the share of flank +1 in it [-]
+/// (1 without load) and the load centre's station xs [m] (0 without load).
+struct LoadCentre {
+    normal: f64,
+    weight: f64,
+    station: f64,
+}
+
+impl SideSums {
+    /// The side's normal force (the axial one over cos(beta) cos(lambda)), flank +1's share
+    /// and its load centre.
+    fn centre(&self, side: &ThreadSide) -> LoadCentre {
+        let normal = self.normal;
+        LoadCentre {
+            normal: normal / side.axial_to_normal,
+            weight: if normal > 0.0 {
+                self.flank_normal[0] / normal
+            } else {
+                1.0
+            },
+            station: if normal > 0.0 {
+                self.station_n / normal
+            } else {
+                0.0
+            },
+        }
+    }
+}
+
+/// Step 3 for one station: the flanks' forces into the side's sums and the stage's energy
+/// and dissipation, and as generalized forces Q = -f_ax du/dq + f_rad drho/dq (f_ax = f_1 -
+/// f_2 along u, f_rad = f_1 + f_2 against rho) onto the roller and the member.
+#[inline(always)]
+fn add_station(
+    side: &ThreadSide,
+    g: &StationGeometry,
+    flanks: &[FlankForce; 2],
+    w: &StationWeights,
+    sums: &mut SideSums,
+    q: &mut RollerLoad,
+    load: &mut StageLoad,
+) {
+    let st = side.stage;
+    let r_orb = st.orbit_radius();
+    let tb = st.tan_beta;
+    let xi = w.xi;
+    let mut f_ax = 0.0;
+    let mut f_rad = 0.0;
+    for (fl, (sg, ff)) in [1.0, -1.0].iter().zip(flanks).enumerate() {
+        if !ff.closed {
+            continue;
+        }
+        let fe = ff.elastic;
+        sums.flank_normal[fl] += fe;
+        if w.with_energy {
+            if w.energy {
+                load.potential += w.wh * ff.energy;
+            }
+            sums.curve_energy += w.wh0 * ff.energy;
+        }
+        load.dissipation += ff.dissipation;
+        f_ax += sg * ff.total;
+        f_rad += ff.total;
+        sums.normal += fe;
+        sums.axial += sg * fe;
+        sums.station_n += fe * xi;
+    }
+    let du = &g.du;
+    q.orbit -= f_ax * du.orbit;
+    q.skew -= f_ax * du.orbit * xi / r_orb;
+    q.spin -= f_ax * du.spin;
+    q.axial -= f_ax * du.axial;
+    let q_rot = -f_ax * du.member_rotation + f_rad * g.drho_dm;
+    let q_ax = -f_ax * du.member_axial;
+    load.member_rotation[side.index] += q_rot;
+    load.member_axial[side.index] += q_ax;
+    let rho_sign = side.sign;
+    q.float += f_rad * rho_sign * tb;
+    q.tilt += f_rad * rho_sign * tb * xi;
+    if g.drho_da != 0.0 {
+        q.orbit += f_rad * g.drho_da;
+        q.skew += f_rad * g.drho_da * xi / r_orb;
+    }
+}
+
+/// Step 3 for the discrete engagement: -E kappa' dphase/dq (g = E kappa'), dphase/d(alpha) =
+/// L_m / 2 pi, d/d(th_m) = -L_m / 2 pi, d/dz = -1, d/dz_m = +1.
+#[inline(always)]
+fn add_engagement(side: &ThreadSide, g: f64, q: &mut RollerLoad, load: &mut StageLoad) {
+    let lm = side.lead;
+    q.orbit -= g * lm / TAU;
+    q.axial += g;
+    load.member_rotation[side.index] += g * lm / TAU;
+    load.member_axial[side.index] -= g;
+}
+
+/// A thread side's outputs into the roller's forces: the normal force, the axial force on
+/// the roller, the friction force's magnitude and the detail.
+fn record_side(
+    out: &mut RollerForces,
+    index: usize,
+    normal: f64,
+    axial: f64,
+    friction: f64,
+    detail: ThreadSideForces,
+) {
+    let (n, a, fr, d) = if index == SCREW {
+        (
+            &mut out.screw_contact,
+            &mut out.screw_axial,
+            &mut out.screw_friction,
+            &mut out.screw,
+        )
+    } else {
+        (
+            &mut out.nut_contact,
+            &mut out.nut_axial,
+            &mut out.nut_friction,
+            &mut out.nut,
+        )
+    };
+    *n = normal;
+    *a = axial;
+    *fr = friction;
+    *d = detail;
 }
 
 /// What a thread side's friction returns: the creep forces along t1, t2 [N], the friction
@@ -740,9 +1038,9 @@ fn gear_meshes(
             q.float += fg * sb_g;
             q.tilt += fg * sb_g * xi;
             if g.internal {
-                load.nut_rotation -= fg * sd * rbg;
+                load.member_rotation[NUT] -= fg * sd * rbg;
             } else {
-                load.screw_rotation -= fg * sd * rbg;
+                load.member_rotation[SCREW] -= fg * sd * rbg;
             }
             flank_force += fg * sd;
         }
@@ -824,18 +1122,18 @@ fn washers(st: &Stage, laws: &Laws, f: &Frame, load: &mut StageLoad) {
             load.dissipation += damp * rate / w;
             load.cage_axial -= fw * sgn / w;
             if st.carrier_is_nut {
-                load.nut_axial += fw * sgn / w;
+                load.member_axial[NUT] += fw * sgn / w;
             } else {
-                load.screw_axial += fw * sgn / w;
+                load.member_axial[SCREW] += fw * sgn / w;
             }
             let vs = st.washer_radius * (om_c - carrier.omega);
             let (f1, _) = sliding(&laws.friction, fw, vs, 0.0);
             load.dissipation += f1 * vs / w;
             load.cage_rotation -= f1 * st.washer_radius / w;
             if st.carrier_is_nut {
-                load.nut_rotation += f1 * st.washer_radius / w;
+                load.member_rotation[NUT] += f1 * st.washer_radius / w;
             } else {
-                load.screw_rotation += f1 * st.washer_radius / w;
+                load.member_rotation[SCREW] += f1 * st.washer_radius / w;
             }
         }
     }
@@ -856,8 +1154,12 @@ fn distribute(
     sums.dissipation += w * load.dissipation;
     sums.potential += w * load.potential;
     let members = [
-        (f.screw, load.screw_rotation, load.screw_axial),
-        (f.nut, load.nut_rotation, load.nut_axial),
+        (
+            f.screw,
+            load.member_rotation[SCREW],
+            load.member_axial[SCREW],
+        ),
+        (f.nut, load.member_rotation[NUT], load.member_axial[NUT]),
     ];
     if let Some(a) = acc {
         a.dy[c0 + body::SPEED] += w * load.cage_rotation;
@@ -878,5 +1180,337 @@ fn distribute(
                 sums.drive_q += w * q_rot;
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Axial, RollerLayout, Rotation};
+    use super::*;
+    use crate::design::{LeadError, RadialRunout, RollerError};
+    use crate::threads::StageElastic;
+    use approx::assert_relative_eq;
+
+    /// Seed 001's inverted design's roller-level stage, every roller simulated, with the
+    /// standard layout (left-hand threads throughout).
+    fn stage() -> Stage {
+        let (d, mat) = crate::envelope::tests::inverted();
+        let el = StageElastic::build(&d, &mat).unwrap();
+        let lay = RollerLayout::standard(Rotation::Drive, Axial::Fixed, Axial::Member(0));
+        Stage::build(&d, &lay, &el, true, mat.density, 0.05)
+    }
+
+    const STATIONS: [(f64, f64); 2] = [(0.5, -2e-3), (0.5, 2e-3)];
+
+    fn pose() -> Pose {
+        Pose {
+            home: 0.3,
+            al: 0.02,
+            ald: 1.5,
+            ps: -0.07,
+            psd: -4.0,
+            z: 3e-6,
+            zd: 1e-4,
+            ga: 1e-4,
+            gad: 2e-3,
+            e: 1e-6,
+            ed: 3e-5,
+            gr: 2e-4,
+            grd: -1e-3,
+        }
+    }
+
+    fn member() -> MemberState {
+        MemberState {
+            theta: 0.11,
+            omega: 2.5,
+            z: -1e-6,
+            vz: 5e-5,
+            rot: DRIVE_SLOT,
+            ax: NO_SLOT,
+        }
+    }
+
+    #[test]
+    fn approach_and_opening_are_the_hand_formulas_at_simple_poses() {
+        let st = stage();
+        let curve = SpringCurve::linear(1e8);
+        let lr = st.roller_lead;
+        let rest = Pose {
+            home: 0.0,
+            al: 0.0,
+            ald: 0.0,
+            ps: 0.0,
+            psd: 0.0,
+            z: 0.0,
+            zd: 0.0,
+            ga: 0.0,
+            gad: 0.0,
+            e: 0.0,
+            ed: 0.0,
+            gr: 0.0,
+            grd: 0.0,
+        };
+        let fixed = MemberState::default();
+        let perfect = RollerError::default();
+        // The roller a quarter turn about its own axis and 2 um up, floated 1 um outward:
+        // u_s = -z + P_r psi / 2 pi, u_n = z - P_r psi / 2 pi; rho = +-e tan(beta).
+        let p = Pose {
+            ps: TAU / 4.0,
+            z: 2e-6,
+            e: 1e-6,
+            ..rest
+        };
+        let tb = st.tan_beta;
+        for (index, sign) in [(SCREW, 1.0), (NUT, -1.0)] {
+            let side = ThreadSide::of(&st, index, &curve, &STATIONS);
+            let g = station_geometry(&side, &fixed, &p, &perfect, 0.0);
+            assert_relative_eq!(g.u, sign * (-2e-6 + lr / 4.0), max_relative = 1e-12);
+            assert_relative_eq!(g.rho, sign * 1e-6 * tb, max_relative = 1e-12);
+            assert_eq!([g.ud, g.rhod], [0.0, 0.0]);
+            // No clearance in this design: the flanks' gaps are +-u - rho.
+            assert_eq!(g.gaps[0][0], g.u - g.rho);
+            assert_eq!(g.gaps[1][0], -g.u - g.rho);
+        }
+        // The member a quarter turn: u_s = -L_s / 4, u_n = +L_n / 4.
+        let turned = MemberState {
+            theta: TAU / 4.0,
+            ..fixed
+        };
+        let s = ThreadSide::of(&st, SCREW, &curve, &STATIONS);
+        let n = ThreadSide::of(&st, NUT, &curve, &STATIONS);
+        let us = station_geometry(&s, &turned, &rest, &perfect, 0.0).u;
+        let un = station_geometry(&n, &turned, &rest, &perfect, 0.0).u;
+        assert_relative_eq!(us, -st.screw_lead / 4.0, max_relative = 1e-12);
+        assert_relative_eq!(un, st.nut_lead / 4.0, max_relative = 1e-12);
+    }
+
+    /// u and rho at the pose moved along one coordinate: (which, step).
+    fn moved(p: &Pose, m: &MemberState, which: usize, h: f64) -> (Pose, MemberState) {
+        let (mut p, mut m) = (*p, *m);
+        match which {
+            0 => p.al += h,
+            1 => p.ps += h,
+            2 => m.theta += h,
+            3 => p.z += h,
+            4 => m.z += h,
+            5 => p.ga += h,
+            6 => p.e += h,
+            _ => p.gr += h,
+        }
+        (p, m)
+    }
+
+    #[test]
+    fn partials_and_rates_of_the_geometry_are_its_derivatives() {
+        let mut st = stage();
+        let curve = SpringCurve::linear(1e8);
+        let rerr = RollerError {
+            pitch_diameter_deviation: 2e-6,
+            pitch_deviation: 1e-4,
+        };
+        let (p, m) = (pose(), member());
+        let xi = 1.5e-3;
+        for errors in [false, true] {
+            if errors {
+                st.lead_errors = [
+                    LeadError {
+                        deviation: 1e-4,
+                        amplitude: 3e-6,
+                        order: 2,
+                        phase: 0.4,
+                    },
+                    LeadError {
+                        deviation: -5e-5,
+                        amplitude: 2e-6,
+                        order: 1,
+                        phase: -1.0,
+                    },
+                ];
+                st.runouts = [
+                    RadialRunout {
+                        eccentricity: 4e-6,
+                        phase: 0.2,
+                    },
+                    RadialRunout {
+                        eccentricity: 3e-6,
+                        phase: 2.0,
+                    },
+                ];
+            }
+            for index in [SCREW, NUT] {
+                let side = ThreadSide::of(&st, index, &curve, &STATIONS);
+                let g = station_geometry(&side, &m, &p, &rerr, xi);
+                let r_orb = st.orbit_radius();
+                // d/dq of (u, rho) by central differences, against the partials (their
+                // truncation and round-off errors far below the tolerance).
+                let fd = |which: usize, h: f64| {
+                    let (pp, mp) = moved(&p, &m, which, h);
+                    let (pm, mm) = moved(&p, &m, which, -h);
+                    let a = station_geometry(&side, &mp, &pp, &rerr, xi);
+                    let b = station_geometry(&side, &mm, &pm, &rerr, xi);
+                    ((a.u - b.u) / (2.0 * h), (a.rho - b.rho) / (2.0 * h))
+                };
+                let tb = st.tan_beta;
+                let expect = [
+                    (g.du.orbit, g.drho_da),
+                    (g.du.spin, 0.0),
+                    (g.du.member_rotation, g.drho_dm),
+                    (g.du.axial, 0.0),
+                    (g.du.member_axial, 0.0),
+                    (g.du.orbit * xi / r_orb, g.drho_da * xi / r_orb),
+                    (0.0, side.sign * tb),
+                    (0.0, side.sign * tb * xi),
+                ];
+                for (which, &(du, drho)) in expect.iter().enumerate() {
+                    let h = if which == 3 || which == 4 || which == 6 {
+                        1e-8
+                    } else {
+                        1e-6
+                    };
+                    let (u_q, rho_q) = fd(which, h);
+                    let what = format!("side {index}, errors {errors}, coordinate {which}");
+                    assert!(
+                        (u_q - du).abs() <= 1e-6 * du.abs() + 1e-10,
+                        "u: {what}: {u_q} vs {du}"
+                    );
+                    assert!(
+                        (rho_q - drho).abs() <= 1e-6 * drho.abs() + 1e-10,
+                        "rho: {what}: {rho_q} vs {drho}"
+                    );
+                }
+                // The rates are the partials times the coordinates' rates (chain rule).
+                let ud = g.du.orbit * (p.ald + p.gad * xi / r_orb)
+                    + g.du.spin * p.psd
+                    + g.du.member_rotation * m.omega
+                    + g.du.axial * p.zd
+                    + g.du.member_axial * m.vz;
+                let rhod = g.drho_da * (p.ald + p.gad * xi / r_orb)
+                    + g.drho_dm * m.omega
+                    + side.sign * tb * (p.ed + p.grd * xi);
+                assert_relative_eq!(g.ud, ud, max_relative = 1e-12, epsilon = 1e-18);
+                assert_relative_eq!(g.rhod, rhod, max_relative = 1e-12, epsilon = 1e-18);
+            }
+        }
+    }
+
+    #[test]
+    fn flank_force_is_the_scaled_curve_plus_damping_and_nothing_when_open() {
+        // A linear curve k x: force k x, energy k x^2 / 2.
+        let (k, w, c, x, xd) = (2e8, 0.25, 30.0, 4e-6, -1e-3);
+        let curve = SpringCurve::linear(k);
+        let f = flank_force(&curve, w, c, x, xd, true);
+        assert!(f.closed);
+        assert_relative_eq!(f.elastic, w * k * x, max_relative = 1e-12);
+        assert_relative_eq!(f.total, w * k * x + c * xd, max_relative = 1e-12);
+        assert_relative_eq!(f.energy, 0.5 * k * x * x, max_relative = 1e-12);
+        assert_relative_eq!(f.dissipation, c * xd * xd, max_relative = 1e-12);
+        // Without the energy: the same forces, no energy.
+        let g = flank_force(&curve, w, c, x, xd, false);
+        assert_eq!((g.elastic, g.total, g.energy), (f.elastic, f.total, 0.0));
+        // An open or just touching flank carries nothing, whatever its rate.
+        for x in [0.0, -1e-6] {
+            assert_eq!(
+                flank_force(&curve, w, c, x, xd, true),
+                FlankForce::default()
+            );
+        }
+    }
+
+    #[test]
+    fn station_forces_do_the_virtual_power_of_the_flank_forces() {
+        let mut st = stage();
+        st.runouts[SCREW] = RadialRunout {
+            eccentricity: 4e-6,
+            phase: 0.2,
+        };
+        st.lead_errors[NUT] = LeadError {
+            deviation: -5e-5,
+            amplitude: 2e-6,
+            order: 1,
+            phase: -1.0,
+        };
+        let curve = SpringCurve::linear(1e8);
+        let (p, m) = (pose(), member());
+        let xi = -1e-3;
+        let flank = |elastic: f64, total: f64| FlankForce {
+            closed: true,
+            elastic,
+            total,
+            energy: 1e-3,
+            dissipation: 0.5,
+        };
+        for index in [SCREW, NUT] {
+            let side = ThreadSide::of(&st, index, &curve, &STATIONS);
+            let g = station_geometry(&side, &m, &p, &RollerError::default(), xi);
+            for flanks in [
+                [flank(120.0, 125.0), flank(40.0, 38.0)],
+                [flank(120.0, 125.0), FlankForce::default()],
+            ] {
+                let w = StationWeights {
+                    wh: 0.4,
+                    wh0: 0.5,
+                    xi,
+                    energy: true,
+                    with_energy: true,
+                };
+                let (mut sums, mut q, mut load) = (
+                    SideSums::default(),
+                    RollerLoad::default(),
+                    StageLoad::default(),
+                );
+                add_station(&side, &g, &flanks, &w, &mut sums, &mut q, &mut load);
+                let (f1, f2) = (flanks[0].total, flanks[1].total);
+                // Q . q' = -(f_1 - f_2) u' + (f_1 + f_2) rho' (Q = -dV/dq, x_1,2 = +-u - rho).
+                let power = q.orbit * p.ald
+                    + q.skew * p.gad
+                    + q.spin * p.psd
+                    + q.axial * p.zd
+                    + q.float * p.ed
+                    + q.tilt * p.grd
+                    + load.member_rotation[index] * m.omega
+                    + load.member_axial[index] * m.vz;
+                let expected = -(f1 - f2) * g.ud + (f1 + f2) * g.rhod;
+                assert_relative_eq!(power, expected, max_relative = 1e-10);
+                assert_eq!(load.member_rotation[1 - index], 0.0);
+                let (e1, e2) = (flanks[0].elastic, flanks[1].elastic);
+                assert_eq!(sums.flank_normal, [e1, e2]);
+                assert_eq!((sums.normal, sums.axial), (e1 + e2, e1 - e2));
+                assert_eq!(sums.station_n, e1 * xi + e2 * xi);
+                let closed = if flanks[1].closed { 2.0 } else { 1.0 };
+                assert_eq!(load.dissipation, 0.5 * closed);
+                assert_relative_eq!(load.potential, 0.4e-3 * closed, max_relative = 1e-12);
+                assert_relative_eq!(sums.curve_energy, 0.5e-3 * closed, max_relative = 1e-12);
+                let c = sums.centre(&side);
+                assert_eq!(c.normal, (e1 + e2) / side.axial_to_normal);
+                assert_eq!(c.weight, e1 / (e1 + e2));
+                assert_relative_eq!(c.station, xi, max_relative = 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn engagement_forces_do_minus_e_kappa_prime_times_the_phase_rate() {
+        let st = stage();
+        let curve = SpringCurve::linear(1e8);
+        let (p, m) = (pose(), member());
+        for index in [SCREW, NUT] {
+            let side = ThreadSide::of(&st, index, &curve, &STATIONS);
+            let (mut q, mut load) = (RollerLoad::default(), StageLoad::default());
+            let g = 0.7;
+            add_engagement(&side, g, &mut q, &mut load);
+            // phase = z_m - z + L_m (home + alpha - th_m) / 2 pi (engagement_factor).
+            let phase_rate = m.vz - p.zd + side.lead * (p.ald - m.omega) / TAU;
+            let power = q.orbit * p.ald
+                + q.axial * p.zd
+                + load.member_rotation[index] * m.omega
+                + load.member_axial[index] * m.vz;
+            assert_relative_eq!(power, -g * phase_rate, max_relative = 1e-12);
+        }
+        // No discrete engagement: kappa = 1, kappa' = 0.
+        let mut off = stage();
+        off.engagement.on = false;
+        let side = ThreadSide::of(&off, SCREW, &curve, &STATIONS);
+        assert_eq!(engagement_factor(&side, &m, &p), (1.0, 0.0));
     }
 }
