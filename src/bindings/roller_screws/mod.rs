@@ -751,8 +751,22 @@ impl<V: Mechanism> Model<V> {
     }
 
     /// The parameters of stage i: positive sizes, consistent geometry; notes for designs that
-    /// contradict the assembly conditions.
+    /// contradict the assembly conditions. The checks run in a fixed order (the first that
+    /// fails names the error): sizes, manufacturing errors, gear accuracy, engagement,
+    /// contacts, counts and geometry.
     fn validate_stage(&self, i: usize, notes: &mut Vec<Note>) -> Result<(), String> {
+        self.validate_stage_sizes(i)?;
+        self.validate_stage_errors(i)?;
+        self.validate_stage_gear_grade(i)?;
+        self.validate_stage_engagement(i)?;
+        self.validate_stage_contacts(i)?;
+        self.validate_stage_geometry(i)?;
+        self.stage_notes(i, notes);
+        Ok(())
+    }
+
+    /// Stage i's sizes, masses and the impact duration: positive.
+    fn validate_stage_sizes(&self, i: usize) -> Result<(), String> {
         let v = &self.values;
         let s = v.stage(i);
         let p = stage_prefix::<V>(i);
@@ -769,6 +783,15 @@ impl<V: Mechanism> Model<V> {
         positive(&format!("{p}cageMass"), s.cage_mass)?;
         positive(&format!("{p}cageInertia"), s.cage_inertia)?;
         positive(&format!("{p}gearImpactDuration"), s.gear_impact_duration)?;
+        Ok(())
+    }
+
+    /// Stage i's manufacturing errors: the members' run-outs and their phases, each roller's
+    /// errors (zero past rollerCount), the lead accuracy class.
+    fn validate_stage_errors(&self, i: usize) -> Result<(), String> {
+        let v = &self.values;
+        let s = v.stage(i);
+        let p = stage_prefix::<V>(i);
         for (name, x, max) in [
             ("screwRunout", s.screw_runout, 1e-3),
             ("nutRunout", s.nut_runout, 1e-3),
@@ -822,6 +845,14 @@ impl<V: Mechanism> Model<V> {
                 s.lead_accuracy_class
             ));
         }
+        Ok(())
+    }
+
+    /// Stage i's gear accuracy grade: an ISO 1328-1 grade, gears within its range, not set
+    /// together with an impact velocity.
+    fn validate_stage_gear_grade(&self, i: usize) -> Result<(), String> {
+        let s = self.values.stage(i);
+        let p = stage_prefix::<V>(i);
         if s.gear_accuracy_grade != 0 {
             if !gear::ISO1328_GRADES.contains(&s.gear_accuracy_grade) {
                 return Err(format!(
@@ -848,6 +879,14 @@ impl<V: Mechanism> Model<V> {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// Stage i's discrete engagement (the chamfer, at least one ridge fully engaged) and its
+    /// phase group cap.
+    fn validate_stage_engagement(&self, i: usize) -> Result<(), String> {
+        let s = self.values.stage(i);
+        let p = stage_prefix::<V>(i);
         if s.discrete_engagement {
             let w = stage_design(s).engagement();
             if !(s.thread_chamfer > 0.0 && 2.0 * s.thread_chamfer <= w.length) {
@@ -869,6 +908,15 @@ impl<V: Mechanism> Model<V> {
                 s.max_phase_groups
             ));
         }
+        Ok(())
+    }
+
+    /// Stage i's contacts: the gears' contact ratio, the journal inside the roller, the
+    /// contact laws' parameters, the thread damping and flank angle.
+    fn validate_stage_contacts(&self, i: usize) -> Result<(), String> {
+        let v = &self.values;
+        let s = v.stage(i);
+        let p = stage_prefix::<V>(i);
         let pair = gear::GearPair {
             module: s.gear_module,
             roller_teeth: s.roller_gear_teeth,
@@ -913,6 +961,15 @@ impl<V: Mechanism> Model<V> {
                 s.flank_angle
             ));
         }
+        Ok(())
+    }
+
+    /// Stage i's counts and the consistency of its geometry: starts, rollers and teeth, the
+    /// engaged threads, single-start rollers, a pitch below the roller diameter, rollers that
+    /// fit on the orbit.
+    fn validate_stage_geometry(&self, i: usize) -> Result<(), String> {
+        let s = self.values.stage(i);
+        let p = stage_prefix::<V>(i);
         for (name, n) in [
             ("screwStarts", s.screw_starts),
             ("nutStarts", s.nut_starts),
@@ -953,7 +1010,6 @@ impl<V: Mechanism> Model<V> {
                 s.roller_pitch_diameter + 2.0 * s.gear_module
             ));
         }
-        self.stage_notes(i, notes);
         Ok(())
     }
 
