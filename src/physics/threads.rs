@@ -361,26 +361,7 @@ impl Geometry {
         let dn = kinematics::nut_pitch_diameter(ds, dr);
         let hf = s.dedendum_ratio * p;
         let tooth = Tooth::at_pitch_line(p, beta, hf);
-        if tooth.a >= p {
-            return Err(format!(
-                "dedendumRatio {} makes the tooth root {:.3e} m thicker than the pitch {p} m",
-                s.dedendum_ratio, tooth.a
-            ));
-        }
-        if s.screw_bore >= ds - 2.0 * hf {
-            return Err(format!(
-                "screwBore {} m is not smaller than the screw root diameter {} m",
-                s.screw_bore,
-                ds - 2.0 * hf
-            ));
-        }
-        if s.nut_outer_diameter <= dn + 2.0 * hf {
-            return Err(format!(
-                "nutOuterDiameter {} m is not larger than the nut root diameter {} m",
-                s.nut_outer_diameter,
-                dn + 2.0 * hf
-            ));
-        }
+        check_dimensions(s, &tooth, dn, hf)?;
         let threads = s.engaged_threads.max(1) as usize;
         let teeth: f64 = tooth.compliances(&m).iter().sum();
         let screw_body = if s.screw_bore > 0.0 {
@@ -413,25 +394,7 @@ impl Geometry {
         let cn = beta.cos() * kinematics::helix_angle(s.nut_starts, p, dn).cos();
         // Axial Hertz approach: normal approach of Q / c, projected: C (Q / c)^(2/3) / c.
         let hertz_axial = |h: &Hertz, c: f64| h.approach(1.0) * c.powf(-5.0 / 3.0);
-        let mut nut_gap = vec![0.0; threads];
-        for (i, g) in nut_gap.iter_mut().enumerate() {
-            let r = s.thread_relief_threads.max(0) as usize;
-            if i < r {
-                *g += s.thread_relief * (1.0 - i as f64 / r as f64);
-            }
-            *g += i as f64 * s.pitch_error;
-        }
-        for (i, g) in nut_gap.iter_mut().enumerate() {
-            *g += s.nut_thread_modification[i];
-        }
-        let mut screw_gap: Vec<f64> = (0..threads)
-            .map(|i| s.screw_thread_modification[i])
-            .collect();
-        // Only differences between threads matter: the tightest contact of each side has none.
-        for gaps in [&mut nut_gap, &mut screw_gap] {
-            let gmin = gaps.iter().cloned().fold(f64::INFINITY, f64::min);
-            gaps.iter_mut().for_each(|g| *g -= gmin);
-        }
+        let (screw_gap, nut_gap) = thread_gaps(s, threads);
         let area = |d_out: f64, d_in: f64| PI / 4.0 * (d_out * d_out - d_in * d_in);
         let e = m.youngs_modulus;
         let sector = RollerSector {
@@ -467,6 +430,60 @@ impl Geometry {
             hf,
         })
     }
+}
+
+/// The tooth and the bodies around it fit: the tooth root thinner than the pitch, the screw's
+/// bore inside its root diameter, the nut's outer diameter outside its root diameter (nut
+/// pitch diameter dn, dedendum hf).
+fn check_dimensions(s: &StageDesign, tooth: &Tooth, dn: f64, hf: f64) -> Result<(), String> {
+    let (p, ds) = (s.pitch, s.screw_pitch_diameter);
+    if tooth.a >= p {
+        return Err(format!(
+            "dedendumRatio {} makes the tooth root {:.3e} m thicker than the pitch {p} m",
+            s.dedendum_ratio, tooth.a
+        ));
+    }
+    if s.screw_bore >= ds - 2.0 * hf {
+        return Err(format!(
+            "screwBore {} m is not smaller than the screw root diameter {} m",
+            s.screw_bore,
+            ds - 2.0 * hf
+        ));
+    }
+    if s.nut_outer_diameter <= dn + 2.0 * hf {
+        return Err(format!(
+            "nutOuterDiameter {} m is not larger than the nut root diameter {} m",
+            s.nut_outer_diameter,
+            dn + 2.0 * hf
+        ));
+    }
+    Ok(())
+}
+
+/// The initial gaps of each engaged thread's contact, screw side and nut side [m]: the nut's
+/// relief over the first thread_relief_threads threads and its pitch error, plus each side's
+/// thread modification, less the side's smallest gap.
+fn thread_gaps(s: &StageDesign, threads: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut nut_gap = vec![0.0; threads];
+    for (i, g) in nut_gap.iter_mut().enumerate() {
+        let r = s.thread_relief_threads.max(0) as usize;
+        if i < r {
+            *g += s.thread_relief * (1.0 - i as f64 / r as f64);
+        }
+        *g += i as f64 * s.pitch_error;
+    }
+    for (i, g) in nut_gap.iter_mut().enumerate() {
+        *g += s.nut_thread_modification[i];
+    }
+    let mut screw_gap: Vec<f64> = (0..threads)
+        .map(|i| s.screw_thread_modification[i])
+        .collect();
+    // Only differences between threads matter: the tightest contact of each side has none.
+    for gaps in [&mut nut_gap, &mut screw_gap] {
+        let gmin = gaps.iter().cloned().fold(f64::INFINITY, f64::min);
+        gaps.iter_mut().for_each(|g| *g -= gmin);
+    }
+    (screw_gap, nut_gap)
 }
 
 /// Solved points of the stage's force-deflection curve, and the thread shares at each.
