@@ -119,14 +119,53 @@ fn stage_losses(
     v_s: f64,
     sense: f64,
 ) -> (f64, [SideLoss; 2]) {
-    let [orbit, spin, z, ws, wn, v_member] = rigid_speeds(st, drive_speed);
-    let screw_moves = st.screw.axial != Axial::Fixed;
+    let speeds = rigid_speeds(st, drive_speed);
+    let v_member = speeds[5];
     let n = st.rollers as f64;
     let tb = st.tan_beta;
     let sin2b = 2.0 * tb / (1.0 + tb * tb);
-    let table = SpinSlide::get();
-    // Slip and spin of each side at the rigid speeds.
-    let kin: [(f64, f64, f64, f64); 2] = std::array::from_fn(|side| {
+    let kin = side_kinematics(st, &speeds);
+    // The sliding side: the one with the larger slip.
+    let sliding = usize::from(kin[1].slip > kin[0].slip);
+    let n0 = |side: usize| force / (n * kin[side].to_normal);
+    let lever = if sense > 0.0 { tb } else { 1.0 / tb };
+    let n_sl = sliding_normal(st, &kin[sliding], sliding, n0(sliding), mu, v_s, lever);
+    let (_, _, pf, _) = patch(st, &kin[sliding], sliding, n_sl, v_s);
+    let f = mu * pf * n_sl;
+    let n_back = f / sin2b;
+    let rolling = 1 - sliding;
+    // Forward: the rolling side's back flank takes f; back-driven, the sliding side's own
+    // back flank (loaded flank N_0 + f cot(2 beta), back flank f / sin(2 beta)).
+    let cot2b = (1.0 - tb * tb) / (2.0 * tb);
+    let flanks = |side: usize| -> [f64; 2] {
+        match (side == sliding, sense > 0.0) {
+            (true, true) => [n_sl, 0.0],
+            (true, false) => [n0(sliding) + f * cot2b, n_back],
+            (false, true) => [n0(rolling) + n_back, n_back],
+            (false, false) => [n0(rolling), 0.0],
+        }
+    };
+    let mut sides = [SideLoss::default(); 2];
+    for side in [sliding, rolling] {
+        sides[side] = side_loss(st, &kin[side], side, flanks(side), n * mu, v_s);
+    }
+    (v_member.abs(), sides)
+}
+
+/// Sliding speed, spin about the normal and axial-to-normal factor cos(beta) cos(lambda) of
+/// one thread side at the rigid speeds (flank +1's contact point, flank.rs).
+#[derive(Clone, Copy)]
+struct SideKinematics {
+    slip: f64,
+    spin: f64,
+    to_normal: f64,
+}
+
+/// The screw side's and the nut side's kinematics at the rigid speeds ([`rigid_speeds`]).
+fn side_kinematics(st: &Stage, speeds: &[f64; 6]) -> [SideKinematics; 2] {
+    let [orbit, spin, z, ws, wn, v_member] = *speeds;
+    let screw_moves = st.screw.axial != Axial::Fixed;
+    std::array::from_fn(|side| {
         let screw = side == 0;
         let fk = &st.flanks[side][0];
         let (w_m, z_m) = match (screw, screw_moves) {
@@ -148,73 +187,84 @@ fn stage_losses(
         } else {
             st.nut_axial_to_normal
         };
-        (
-            slip(0).hypot(slip(1)),
-            fk.normal_axial * (spin - w_m),
-            c,
-            0.0,
-        )
-    });
-    // The sliding side: the one with the larger slip.
-    let sliding = usize::from(kin[1].0 > kin[0].0);
-    let phi = |side: usize, normal: f64| {
-        let a = st.spin_radius[side] * normal.max(0.0).cbrt();
-        let kappa = kin[side].1.abs() * a / (kin[side].0 + v_s);
-        let (pf, pm) = table.at(kappa);
-        (a, kappa, pf, pm)
-    };
-    let n0 = |side: usize| force / (n * kin[side].2);
-    // The sliding side's friction f = mu phi_F N_sl over its whole normal force N_sl; a
-    // fixed point for phi_F at that load (a few passes converge).
-    let lever = if sense > 0.0 { tb } else { 1.0 / tb };
-    let mut n_sl = n0(sliding);
+        SideKinematics {
+            slip: slip(0).hypot(slip(1)),
+            spin: fk.normal_axial * (spin - w_m),
+            to_normal: c,
+        }
+    })
+}
+
+/// Johnson's slide and spin over the patch of one contact of side `side` at normal force
+/// `normal`: the contact radius a, the spin ratio kappa = |w_n| a / (|v_t| + v_s) and the
+/// factors phi_F, phi_M (flank.rs SpinSlide).
+fn patch(
+    st: &Stage,
+    k: &SideKinematics,
+    side: usize,
+    normal: f64,
+    v_s: f64,
+) -> (f64, f64, f64, f64) {
+    let a = st.spin_radius[side] * normal.max(0.0).cbrt();
+    let kappa = k.spin.abs() * a / (k.slip + v_s);
+    let (pf, pm) = SpinSlide::get().at(kappa);
+    (a, kappa, pf, pm)
+}
+
+/// The sliding side's normal force N_sl = N_0 / (1 - mu phi_F lever) (lever tan(beta)
+/// forward, cot(beta) back-driven, [`stage_efficiency`]): its friction f = mu phi_F N_sl acts
+/// over its whole normal force, a fixed point for phi_F at that load (a few passes converge).
+fn sliding_normal(
+    st: &Stage,
+    k: &SideKinematics,
+    side: usize,
+    n0: f64,
+    mu: f64,
+    v_s: f64,
+    lever: f64,
+) -> f64 {
+    let mut n_sl = n0;
     for _ in 0..50 {
-        let (_, _, pf, _) = phi(sliding, n_sl);
+        let (_, _, pf, _) = patch(st, k, side, n_sl, v_s);
         // (At mu phi_F tan(beta) >= 1 the friction would wedge the roller: it jams.)
-        let next = n0(sliding) / (1.0 - mu * pf * lever).max(1e-3);
+        let next = n0 / (1.0 - mu * pf * lever).max(1e-3);
         let done = (next - n_sl).abs() <= 1e-13 * next;
         n_sl = next;
         if done {
             break;
         }
     }
-    let (_, _, pf, _) = phi(sliding, n_sl);
-    let f = mu * pf * n_sl;
-    let n_back = f / sin2b;
-    let rolling = 1 - sliding;
-    // Forward: the rolling side's back flank takes f; back-driven, the sliding side's own
-    // back flank (loaded flank N_0 + f cot(2 beta), back flank f / sin(2 beta)).
-    let cot2b = (1.0 - tb * tb) / (2.0 * tb);
-    let flanks = |side: usize| -> [f64; 2] {
-        match (side == sliding, sense > 0.0) {
-            (true, true) => [n_sl, 0.0],
-            (true, false) => [n0(sliding) + f * cot2b, n_back],
-            (false, true) => [n0(rolling) + n_back, n_back],
-            (false, false) => [n0(rolling), 0.0],
+    n_sl
+}
+
+/// The loss of one side whose flank +1 and flank -1 carry the normal forces `normals`: each
+/// loaded flank dissipates mu N (|v_t| phi_F + a |w_n| phi_M) per roller (`n_mu` = rollers
+/// times mu).
+fn side_loss(
+    st: &Stage,
+    k: &SideKinematics,
+    side: usize,
+    normals: [f64; 2],
+    n_mu: f64,
+    v_s: f64,
+) -> SideLoss {
+    let mut power = 0.0;
+    let mut kappa0 = 0.0;
+    for (f, &nf) in normals.iter().enumerate() {
+        if nf <= 0.0 {
+            continue;
         }
-    };
-    let mut sides = [SideLoss::default(); 2];
-    for side in [sliding, rolling] {
-        let normals = flanks(side);
-        let mut power = 0.0;
-        let mut kappa0 = 0.0;
-        for (k, &nf) in normals.iter().enumerate() {
-            if nf <= 0.0 {
-                continue;
-            }
-            let (a, kappa, pf, pm) = phi(side, nf);
-            if k == 0 {
-                kappa0 = kappa;
-            }
-            power += n * mu * nf * (kin[side].0 * pf + a * kin[side].1.abs() * pm);
+        let (a, kappa, pf, pm) = patch(st, k, side, nf, v_s);
+        if f == 0 {
+            kappa0 = kappa;
         }
-        sides[side] = SideLoss {
-            slip: kin[side].0,
-            spin: kin[side].1,
-            kappa: kappa0,
-            normal: normals[0],
-            power,
-        };
+        power += n_mu * nf * (k.slip * pf + a * k.spin.abs() * pm);
     }
-    (v_member.abs(), sides)
+    SideLoss {
+        slip: k.slip,
+        spin: k.spin,
+        kappa: kappa0,
+        normal: normals[0],
+        power,
+    }
 }
