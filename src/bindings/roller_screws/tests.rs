@@ -207,7 +207,7 @@ fn gauss_solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
     x
 }
 
-/// The stage's tangent axial stiffness dF/du [N/m] at the axial load `force` [N], solved here
+/// The stage's tangent axial stiffness dF/du \[N/m\] at the axial load `force` \[N\], solved here
 /// from the stage's parameters alone with the equations of fmu-pack/doc/physics.md (Elastic
 /// threads): Yamamoto's tooth terms d1..d4 and the radial term d5 of each body, smeared over
 /// the thread turn (W = c Q / pi D); Harris's Hertz approach with the ellipticity solved from
@@ -215,8 +215,8 @@ fn gauss_solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
 /// roller's network of bars (E A / P, the screw and nut sections shared among the rollers) and
 /// compression-only contacts, solved by Newton; all rollers alike. The page says the nut is
 /// supported at its first thread; how (half a pitch of its body between the support face and
-/// that thread) is taken from physics::elastic, the one detail not from the page. Written apart
-/// from physics::elastic and physics::threads, so that the two agree only if the code computes
+/// that thread) is taken from physics::roller_screw::elastic, the one detail not from the page. Written apart
+/// from physics::roller_screw::elastic and physics::roller_screw::threads, so that the two agree only if the code computes
 /// what the documentation says.
 fn documented_thread_stiffness(s: &groups::Stage, mat: &groups::Material, force: f64) -> f64 {
     let (e, nu, beta, p) = (
@@ -392,7 +392,7 @@ fn documented_thread_stiffness(s: &groups::Stage, mat: &groups::Material, force:
 #[test]
 fn stiffness_is_the_documented_load_distributions() {
     // The stage's tangent stiffness at 20 kN as the models use it (the cubic Hermite curve of
-    // physics::threads, built at initialization from Newton solves at 33 loads to maxLoad and
+    // physics::roller_screw::threads, built at initialization from Newton solves at 33 loads to maxLoad and
     // read at the curve's own deflection of 20 kN) against documented_thread_stiffness, the
     // same equations solved here from the parameters by separate code. Both solve to a residual
     // of 1e-10 of the load; what remains is the curve's interpolation between its solved loads
