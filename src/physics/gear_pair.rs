@@ -120,6 +120,29 @@ impl Contact {
     }
 }
 
+/// Impact regime of a steady response (Kahraman and Singh): no impact (x > 1 always), single-sided
+/// (x dips below 1, never below -1), double-sided (x < -1 occurs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Regime {
+    /// No impact: x > 1 throughout, the teeth stay in contact.
+    NoImpact,
+    /// Single-sided impact: x dips below 1 (contact lost), never below -1.
+    SingleSided,
+    /// Double-sided impact: x < -1 occurs (the back flanks hit).
+    DoubleSided,
+}
+
+/// Impact regime of a steady response from its smallest displacement `min_x` \[half-backlashes\].
+pub fn regime(min_x: f64) -> Regime {
+    if min_x > 1.0 {
+        Regime::NoImpact
+    } else if min_x >= -1.0 {
+        Regime::SingleSided
+    } else {
+        Regime::DoubleSided
+    }
+}
+
 /// The equations of one segment: y = (x, x'), phi = phase + Omega (tau - tau0).
 struct Segment<'a> {
     p: &'a Parameters,
@@ -511,5 +534,48 @@ mod tests {
         );
         assert!(sim.time() < 1e4 && sim.time() == e.last_good_time);
         assert!(sim.x().is_finite() && sim.v().is_finite());
+    }
+
+    /// The smallest x over the last fifth of 50 forcing periods, from x = 1 + F_m at rest.
+    fn min_after_transient(p: &Parameters) -> f64 {
+        let period = TAU / p.frequency_ratio;
+        let mut sim = GearPairSim::new(0.0, p.mean_force + 1.0, 0.0, 0.0);
+        let mut min = f64::MAX;
+        for k in 0..400 {
+            sim.step(p, &Settings::default(), (k + 1) as f64 * period / 8.0)
+                .unwrap();
+            if k >= 320 {
+                min = min.min(sim.x());
+            }
+        }
+        min
+    }
+
+    /// Kahraman and Singh's three regimes: no impact under a static load (x settles at
+    /// 1 + F_m / (1 + eps cos) ~ 1.1), contact loss and then back-flank impacts as the
+    /// alternating excitation near resonance grows.
+    #[test]
+    fn the_three_impact_regimes() {
+        let base = Parameters {
+            damping_ratio: 0.05,
+            stiffness_variation: 0.2,
+            mean_force: 0.1,
+            excitation_force: 0.0,
+            frequency_ratio: 0.5,
+        };
+        assert_eq!(regime(min_after_transient(&base)), Regime::NoImpact);
+        let single = Parameters {
+            excitation_force: 0.1,
+            frequency_ratio: 0.9,
+            ..base
+        };
+        let double = Parameters {
+            excitation_force: 1.0,
+            frequency_ratio: 0.9,
+            ..base
+        };
+        let (m1, m2) = (min_after_transient(&single), min_after_transient(&double));
+        assert_ne!(regime(m1), Regime::NoImpact, "min {m1}");
+        assert_eq!(regime(m2), Regime::DoubleSided, "min {m2}");
     }
 }

@@ -926,7 +926,7 @@ impl<V: Mechanism> Model<V> {
         let v = &self.values;
         let s = v.stage(i);
         let p = stage_prefix::<V>(i);
-        let pair = gear::GearPair {
+        let pair = gear::SyncGears {
             module: s.gear_module,
             roller_teeth: s.roller_gear_teeth,
             mating_teeth: s.mating_gear_teeth,
@@ -1776,7 +1776,7 @@ mod tests;
 /// mean mesh stiffness k_m = c' b eps_alpha (the single/double pair wave's mean), the roller
 /// gear's equivalent mass m_q = I_r / r_b^2, the mating member not turning (1/m_n = 0).
 fn gear_natural_frequency(s: &groups::Stage, roller_polar_inertia: f64, internal: bool) -> f64 {
-    let pair = gear::GearPair {
+    let pair = gear::SyncGears {
         module: s.gear_module,
         roller_teeth: s.roller_gear_teeth,
         mating_teeth: s.mating_gear_teeth,

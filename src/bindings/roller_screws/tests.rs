@@ -2528,7 +2528,7 @@ fn a_gear_accuracy_grade_excites_the_mesh_order() {
         // the screw side's creep spring N / s_0 at rest referred to the line of action
         // (/ cos^2 alpha), N the normal force of one roller's screw side, converted by the
         // roller lead p / (2 pi r_b).
-        let pair = gear::GearPair {
+        let pair = gear::SyncGears {
             module: s.gear_module,
             roller_teeth: s.roller_gear_teeth,
             mating_teeth: s.mating_gear_teeth,

@@ -33,13 +33,13 @@ use crate::ode::{Nominal, OdeSystem};
 use crate::roller_screw::envelope::EndStops;
 use crate::roller_screw::member::{series_share_near, MemberSpring};
 use crate::roller_screw::plant::Plant;
-use crate::roller_screw::ramp::ramp_factor;
-use crate::roller_screw::rollers::RollerForces;
 use crate::roller_screw::threads::SpringCurve;
 use std::f64::consts::PI;
 
-/// Most stages in series (the two-stage PRSM).
-pub const MAX_STAGES: usize = 2;
+pub(crate) use crate::roller_screw::plant::{
+    dim, dissipated, drive_work, load_work, v, x, OMEGA, PHI,
+};
+pub use crate::roller_screw::plant::{Held, Snapshot, MAX_STAGES};
 
 /// Parameters and held inputs of the drive train over one communication step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -370,100 +370,6 @@ impl LumpedEngagement {
     }
 }
 
-/// Drive and load over one communication step: inputs held, the drive's causality and
-/// inertia, the ramp. Shared by the lumped and the roller-level drive trains.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Held {
-    /// Drive-side inertia \[kg m^2\] (torque-driven only).
-    pub inertia: f64,
-    /// true: the drive is torque-driven (its speed a state); false: speed-driven.
-    pub torque_driven: bool,
-    /// Commanded drive speed omega_cmd (speed-driven) \[rad/s\].
-    pub speed_command: f64,
-    /// Commanded drive torque T_cmd (torque-driven) \[N m\].
-    pub torque_command: f64,
-    /// External axial force F_ext on the last member (the load), positive in +x \[N\].
-    pub external_force: f64,
-    /// Time the ramp starts at \[s\].
-    pub start_time: f64,
-    /// Duration of the ramp r(t) from 0 to 1 \[s\] (0: no ramp).
-    pub ramp_duration: f64,
-    /// Axial damping of each stage (tunable while running; the lumped model reads it every
-    /// step) \[N s/m\].
-    pub stage_damping: [f64; MAX_STAGES],
-}
-
-impl Held {
-    /// Ramp factor r(t) in [0, 1] at time `t` \[s\]: scales the commands and the external force.
-    pub fn ramp(&self, t: f64) -> f64 {
-        ramp_factor(t - self.start_time, self.ramp_duration)
-    }
-
-    /// Drive speed: the state when torque-driven, else the ramped command.
-    pub fn drive_speed(&self, t: f64, y: &[f64]) -> f64 {
-        if self.torque_driven {
-            y[OMEGA]
-        } else {
-            self.ramp(t) * self.speed_command
-        }
-    }
-}
-
-/// State dimension of the lumped drive train with this many stages: drive angle and speed,
-/// position and velocity per axial member, three energy integrals.
-pub(crate) const fn dim(stages: usize) -> usize {
-    5 + 2 * stages
-}
-
-/// State index of the drive angle phi \[rad\] (the indices below place the rest).
-pub(crate) const PHI: usize = 0;
-/// State index of the drive speed omega \[rad/s\].
-pub(crate) const OMEGA: usize = 1;
-/// State index of the position of the axial member that stage i (0-based) moves \[m\].
-pub(crate) const fn x(i: usize) -> usize {
-    2 + 2 * i
-}
-/// State index of the velocity of the axial member that stage i (0-based) moves \[m/s\].
-pub(crate) const fn v(i: usize) -> usize {
-    3 + 2 * i
-}
-/// State index of the drive work integral \[J\].
-pub(crate) const fn drive_work(stages: usize) -> usize {
-    2 + 2 * stages
-}
-/// State index of the load work integral (work of the external force) \[J\].
-pub(crate) const fn load_work(stages: usize) -> usize {
-    3 + 2 * stages
-}
-/// State index of the energy dissipated by the dampers \[J\].
-pub(crate) const fn dissipated(stages: usize) -> usize {
-    4 + 2 * stages
-}
-
-/// Everything the outputs need at one instant.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Snapshot {
-    /// Ramp factor r(t) \[-\].
-    pub ramp: f64,
-    /// Drive speed omega \[rad/s\].
-    pub drive_speed: f64,
-    /// Torque the threads take from the drive, T_m = sum L_i F_i / (2 pi) \[N m\].
-    pub drive_torque: f64,
-    /// Deflection of each stage's threads \[m\] (the whole compliance u_i less the member's).
-    pub deflection: [f64; MAX_STAGES],
-    /// Deflection of each stage's long member between support and engagement, C_i F_i \[m\], in
-    /// the sense of the thread deflection (roller level: the engagement body's displacement
-    /// on its spring, against the thread force on the translating member).
-    pub member_deflection: [f64; MAX_STAGES],
-    /// Thread axial force F_i of each stage on the member it moves (spring plus damping) \[N\].
-    pub thread_force: [f64; MAX_STAGES],
-    /// Position of the last member on the rigid kinematics, sum L_i phi / (2 pi) \[m\].
-    pub rigid_position: f64,
-    /// Stored energy: the threads' elastic energy, the axial members' kinetic energy and,
-    /// torque-driven, the drive inertia's \[J\].
-    pub stored_energy: f64,
-}
-
 /// Per stage: deflection u, its rate, the thread force, and the lead errors' d delta / d phi
 /// and d delta / d zeta (zero for perfect threads); with a compliant member the threads'
 /// share w of u, the elastic force, the member's compliance and its force term
@@ -720,7 +626,9 @@ impl Plant for DriveTrain<'_> {
     fn initial(&self, t: f64, y: &mut [f64]) {
         self.equilibrium(t, 0.0, y);
     }
-    fn outputs(&self, t: f64, y: &[f64], _forces: Option<&mut [Vec<RollerForces>]>) -> Snapshot {
+    /// No detail beyond the snapshot.
+    type Detail = ();
+    fn outputs(&self, t: f64, y: &[f64], _detail: Option<&mut ()>) -> Snapshot {
         self.snapshot(t, y)
     }
 }

@@ -1,16 +1,15 @@
-//! The synchronizing gear pair: contact ratio, time-varying mesh stiffness, backlash,
-//! meshing impact (seed 000), and the non-dimensional gear-pair oscillator of Kahraman and
-//! Singh (Non-linear dynamics of a spur gear pair, J. Sound Vib. 142, 1990) for the nonlinear
-//! vibration studies (tested here; for a coming gear-pair FMU).
+//! The synchronizing gears of a roller screw (each roller's gear with the ring gear or the
+//! screw gear): contact ratio, time-varying mesh stiffness, backlash, meshing impact (seed
+//! 000), ISO 1328 tolerances and early engagement. The non-dimensional gear pair of the
+//! `GearPair` FMU is a plant of its own ([`crate::gear_pair`]).
 
-use crate::ode::{Nominal, OdeSystem};
 use std::f64::consts::PI;
 
 /// A spur pair of module m and standard proportions (addendum m) at pressure angle alpha.
 /// `internal`: the roller gear meshes inside a ring gear (standard PRSM) instead of on an
 /// external gear (the inverted PRSM's screw gear).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GearPair {
+pub struct SyncGears {
     /// Module m \[m\].
     pub module: f64,
     /// Teeth of the roller gear z_1 \[-\].
@@ -23,7 +22,7 @@ pub struct GearPair {
     pub internal: bool,
 }
 
-impl GearPair {
+impl SyncGears {
     /// Transverse contact ratio (ISO 21771 geometry):
     /// external: [sqrt(ra1^2 - rb1^2) + sqrt(ra2^2 - rb2^2) - a sin(alpha)] / (pi m cos(alpha));
     /// internal: [sqrt(ra1^2 - rb1^2) - sqrt(ra2^2 - rb2^2) + a sin(alpha)] / (pi m cos(alpha)),
@@ -244,7 +243,7 @@ pub struct GradeErrors {
     /// (f_pt,R + f_pt,M) cos(alpha), the two base pitch deviations (f_pb ~ f_pt cos(alpha))
     /// adding in the worst case \[m\].
     pub engagement_lead: f64,
-    /// Impact velocity v_m per unit mesh rate \[m/s per 1/s\] ([`GearPair::early_engagement`]).
+    /// Impact velocity v_m per unit mesh rate \[m/s per 1/s\] ([`SyncGears::early_engagement`]).
     pub impact_velocity_per_mesh_rate: f64,
     pub(crate) mesh: MeshErrors,
 }
@@ -262,7 +261,7 @@ impl GradeErrors {
             return GradeErrors::default();
         };
         let cos_a = s.gear_pressure_angle.cos();
-        let pair = GearPair {
+        let pair = SyncGears {
             module: s.gear_module,
             roller_teeth: s.roller_gear_teeth,
             mating_teeth: s.mating_gear_teeth,
@@ -396,7 +395,7 @@ fn wrap(phi: f64) -> f64 {
     (phi + PI).rem_euclid(2.0 * PI) - PI
 }
 
-impl GearPair {
+impl SyncGears {
     /// The meshing-in impact of rigid involute gears (the early engagement off the line of
     /// action: Li and Wang's meshing-in impact, fmu-pack/doc/physics.md): the driven gear's tip
     /// corner C, turning about its centre, meets the driver's flank advanced by `lead` at the
@@ -530,82 +529,21 @@ fn v_norm(v: [f64; 2]) -> f64 {
     dot(v, v).sqrt()
 }
 
-/// Kahraman and Singh's non-dimensional gear pair:
-/// x'' + 2 zeta x' + k(tau) f(x) = F_m + F_h Omega^2 cos(Omega tau), x in half-backlashes,
-/// k(tau) = 1 + eps cos(Omega tau), f the unit backlash function.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Oscillator {
-    /// Damping ratio zeta \[-\].
-    pub zeta: f64,
-    /// Relative amplitude eps of the mesh stiffness variation \[-\].
-    pub stiffness_variation: f64,
-    /// Mean force F_m (non-dimensional) \[-\].
-    pub mean_force: f64,
-    /// Amplitude F_h of the alternating excitation (non-dimensional) \[-\].
-    pub alternating_force: f64,
-    /// Excitation frequency Omega, per unit of the natural frequency \[-\].
-    pub frequency: f64,
-}
-
-impl OdeSystem for Oscillator {
-    fn dim(&self) -> usize {
-        2
-    }
-    fn rhs(&self, tau: f64, y: &[f64], dy: &mut [f64]) {
-        let w = self.frequency;
-        let k = 1.0 + self.stiffness_variation * (w * tau).cos();
-        dy[0] = y[1];
-        dy[1] = self.mean_force + self.alternating_force * w * w * (w * tau).cos()
-            - 2.0 * self.zeta * y[1]
-            - k * backlash(y[0], 1.0);
-    }
-}
-
-impl Nominal for Oscillator {
-    fn nominal(&self, _i: usize) -> f64 {
-        1.0
-    }
-}
-
-/// Impact regime of a steady response (Kahraman and Singh): no impact (x > 1 always), single-sided
-/// (x dips below 1, never below -1), double-sided (x < -1 occurs).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Regime {
-    /// No impact: x > 1 throughout, the teeth stay in contact.
-    NoImpact,
-    /// Single-sided impact: x dips below 1 (contact lost), never below -1.
-    SingleSided,
-    /// Double-sided impact: x < -1 occurs (the back flanks hit).
-    DoubleSided,
-}
-
-/// Impact regime of a steady response from its smallest displacement `min_x` \[half-backlashes\].
-pub fn regime(min_x: f64) -> Regime {
-    if min_x > 1.0 {
-        Regime::NoImpact
-    } else if min_x >= -1.0 {
-        Regime::SingleSided
-    } else {
-        Regime::DoubleSided
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ode::{Dopri5, Tolerance};
     use approx::assert_relative_eq;
 
     #[test]
     fn contact_ratios_of_the_seed_designs() {
-        let inv = GearPair {
+        let inv = SyncGears {
             module: 0.5e-3,
             roller_teeth: 15,
             mating_teeth: 45,
             pressure_angle: 20f64.to_radians(),
             internal: false,
         };
-        let std_ = GearPair {
+        let std_ = SyncGears {
             module: 0.5e-3,
             roller_teeth: 20,
             mating_teeth: 90,
@@ -618,7 +556,7 @@ mod tests {
         assert!(ei > 1.2 && ei < 2.0, "{ei}");
         assert!(es > 1.2 && es < 2.0, "{es}");
         // Rack limit check: two large equal external gears approach the rack value ~1.9 at 20 deg.
-        let big = GearPair {
+        let big = SyncGears {
             module: 1e-3,
             roller_teeth: 2000,
             mating_teeth: 2000,
@@ -726,7 +664,7 @@ mod tests {
     #[test]
     fn early_engagement_velocity_by_differenced_positions() {
         for internal in [false, true] {
-            let pair = GearPair {
+            let pair = SyncGears {
                 module: 0.5e-3,
                 roller_teeth: if internal { 20 } else { 15 },
                 mating_teeth: if internal { 90 } else { 45 },
@@ -841,7 +779,7 @@ mod tests {
         }
         // v grows with the lead, less than in proportion: the corner's path touches the flank
         // at A (conjugate action: no normal relative velocity on the line of action).
-        let pair = GearPair {
+        let pair = SyncGears {
             module: 0.5e-3,
             roller_teeth: 15,
             mating_teeth: 45,
@@ -899,54 +837,5 @@ mod tests {
                 "phase {ph}: {de} vs {num}"
             );
         }
-    }
-
-    fn min_after_transient(osc: Oscillator) -> f64 {
-        let mut y = [osc.mean_force + 1.0, 0.0];
-        let period = 2.0 * PI / osc.frequency;
-        let mut d = Dopri5::default();
-        let tol = Tolerance {
-            relative: 1e-9,
-            max_step: period / 20.0,
-            ..Default::default()
-        };
-        let mut t = 0.0;
-        let mut min = f64::MAX;
-        for k in 0..400 {
-            let t1 = (k + 1) as f64 * period / 8.0;
-            d.advance(&osc, t, t1, &mut y, tol).unwrap();
-            t = t1;
-            if k >= 320 {
-                min = min.min(y[0]);
-            }
-        }
-        min
-    }
-
-    #[test]
-    fn oscillator_shows_the_three_impact_regimes() {
-        let base = Oscillator {
-            zeta: 0.05,
-            stiffness_variation: 0.2,
-            mean_force: 0.1,
-            alternating_force: 0.0,
-            frequency: 0.5,
-        };
-        // Static: settles at x = 1 + F_m / (1 + eps cos) ~ 1.1 > 1: no impact.
-        assert_eq!(regime(min_after_transient(base)), Regime::NoImpact);
-        // Growing alternating excitation near resonance: contact loss, then back-side impacts.
-        let single = Oscillator {
-            alternating_force: 0.1,
-            frequency: 0.9,
-            ..base
-        };
-        let double = Oscillator {
-            alternating_force: 1.0,
-            frequency: 0.9,
-            ..base
-        };
-        let (m1, m2) = (min_after_transient(single), min_after_transient(double));
-        assert_ne!(regime(m1), Regime::NoImpact, "min {m1}");
-        assert_eq!(regime(m2), Regime::DoubleSided, "min {m2}");
     }
 }

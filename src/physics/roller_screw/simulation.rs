@@ -28,6 +28,7 @@ use crate::roller_screw::efficiency;
 use crate::roller_screw::envelope::{self, EndStops, LoadStats, StopContact};
 use crate::roller_screw::member::MemberSpring;
 use crate::roller_screw::plant::Plant;
+pub use crate::roller_screw::rollers::StageRollerOutputs;
 use crate::roller_screw::rollers::{
     self, roller, Coupling, RollerForces, RollerLayout, RollerTrain,
 };
@@ -396,36 +397,6 @@ pub struct TeSummary {
     pub mean: f64,
     /// Amplitudes at the orders of [`Simulation::spectrum_orders`] \[m\].
     pub orders: [f64; spectrum::ORDERS],
-}
-
-/// Roller-level quantities of one stage: means over the rollers.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct StageRollerOutputs {
-    /// Normal thread contact force per roller, screw and nut side \[N\].
-    pub screw_contact: f64,
-    /// Nut side \[N\].
-    pub nut_contact: f64,
-    /// Friction force magnitude per roller, screw and nut side \[N\].
-    pub screw_friction: f64,
-    /// Nut side \[N\].
-    pub nut_friction: f64,
-    /// Gear forces at the left and right roller ends, signed by the flank \[N\].
-    pub gear: [f64; 2],
-    /// Journal forces, left and right \[N\].
-    pub journal: [f64; 2],
-    /// The first simulated roller's gear meshes (not a mean): transmission error over the half
-    /// backlash, its rate, the mesh phase.
-    pub mesh: rollers::GearMesh,
-    /// Mean orbit and spin speeds of the simulated rollers, and the cage speed \[rad/s\].
-    pub orbit_speed: f64,
-    /// Spin relative to the carrier frame, positive for forward drive \[rad/s\].
-    pub spin_speed: f64,
-    /// Cage speed \[rad/s\].
-    pub cage_speed: f64,
-    /// The screw side's flank forces, friction and sliding, mean over the rollers.
-    pub screw: rollers::ThreadSideForces,
-    /// The nut side's.
-    pub nut: rollers::ThreadSideForces,
 }
 
 /// Outputs of a simulation at its current time.

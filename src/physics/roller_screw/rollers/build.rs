@@ -293,7 +293,7 @@ fn gears(
     threaded: f64,
     mesh_transition: f64,
 ) -> Gears {
-    let pair = gear::GearPair {
+    let pair = gear::SyncGears {
         module: s.gear_module,
         roller_teeth: s.roller_gear_teeth,
         mating_teeth: s.mating_gear_teeth,

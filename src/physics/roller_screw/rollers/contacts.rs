@@ -15,8 +15,8 @@ use super::{
 };
 use super::{GearMesh, ThreadSideForces};
 use crate::roller_screw::contact::{creep, norm2, penalty_energy, sliding, Laws};
-use crate::roller_screw::drivetrain::{v, x, PHI};
 use crate::roller_screw::flank::{SlipRow, SpinSlide};
+use crate::roller_screw::plant::{v, x, PHI};
 use crate::roller_screw::threads::SpringCurve;
 
 /// Generalized forces on one roller's coordinates: orbit, spin, axial, skew, float, tilt.

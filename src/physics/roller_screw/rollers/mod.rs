@@ -4,7 +4,7 @@
 //! backlash) and the elastic thread model's curves ([`crate::roller_screw::threads`]).
 //!
 //! Degrees of freedom. Global: drive angle and speed, the axial members (positions,
-//! velocities), three energy integrals (the prefix is [`crate::roller_screw::drivetrain`]'s layout). Per
+//! velocities), three energy integrals (the prefix is [`crate::roller_screw::plant`]'s layout). Per
 //! stage: the cage (rotation, axial position) and per simulated roller its orbit angle
 //! alpha, absolute spin psi, axial position z, skew gamma_t (rotation about the radial axis:
 //! the tangential position at axial station xi is R alpha + gamma_t xi), radial float e and
@@ -48,13 +48,14 @@ mod contacts;
 mod outputs;
 
 pub use build::{flank_pair, roller_inertia, RigidRatios, RollerLayout};
+pub use outputs::StageRollerOutputs;
 
 use crate::ode::{Nominal, OdeSystem};
 use crate::roller_screw::contact::Laws;
-use crate::roller_screw::drivetrain::{dissipated, drive_work, load_work, v, x, Held};
 use crate::roller_screw::envelope::EndStops;
 use crate::roller_screw::gear::MeshStiffness;
 use crate::roller_screw::member::MemberSpring;
+use crate::roller_screw::plant::{dissipated, drive_work, load_work, v, x, Held};
 use crate::roller_screw::threads::SpringCurve;
 use std::f64::consts::PI;
 
@@ -372,7 +373,7 @@ impl Layout {
     /// The layout of `members` axial members, these stages, an optional coupling and the
     /// stages' compliant members (`springs`).
     pub fn new(members: usize, stages: &[Stage], coupling: bool, springs: [bool; 2]) -> Layout {
-        let prefix = crate::roller_screw::drivetrain::dim(members);
+        let prefix = crate::roller_screw::plant::dim(members);
         let mut stage = [0; 2];
         let mut next = prefix;
         for (i, st) in stages.iter().enumerate() {
@@ -585,7 +586,7 @@ impl RollerTrain<'_> {
         let c = self.coupling_offset();
         match m.rotation {
             Rotation::Drive => {
-                s.theta = y[crate::roller_screw::drivetrain::PHI];
+                s.theta = y[crate::roller_screw::plant::PHI];
                 s.omega = omega;
                 s.rot = DRIVE_SLOT;
             }
@@ -696,7 +697,7 @@ impl RollerTrain<'_> {
     pub fn initial(&self, t: f64, y: &mut [f64]) {
         y[..self.dim()].iter_mut().for_each(|e| *e = 0.0);
         let omega = self.drive_speed(t, y);
-        y[crate::roller_screw::drivetrain::OMEGA] = omega;
+        y[crate::roller_screw::plant::OMEGA] = omega;
         for (i, st) in self.stages.iter().enumerate() {
             for j in 0..st.simulated {
                 y[self.roller_offset(i, j)] = st.home_angle(j);
@@ -718,7 +719,7 @@ impl RollerTrain<'_> {
             if let (Some(cp), Axial::Coupled) = (&self.coupling, st.screw.axial) {
                 // The bearing carries the load: k (x_0 - x_2) = -F; the hexagon turns with the
                 // drive (its static twist settles in the first steps).
-                y[c + body::ANGLE] = y[crate::roller_screw::drivetrain::PHI];
+                y[c + body::ANGLE] = y[crate::roller_screw::plant::PHI];
                 y[c + body::SPEED] = omega;
                 y[c + body::POSITION] = y[x(0)] + force / cp.bearing_stiffness;
                 y[c + body::VELOCITY] = y[v(0)];
@@ -897,14 +898,14 @@ impl OdeSystem for RollerTrain<'_> {
                 dy[e + 1] /= m.mass;
             }
         }
-        dy[crate::roller_screw::drivetrain::PHI] = omega;
+        dy[crate::roller_screw::plant::PHI] = omega;
         let m = self.members;
         let drive_power = if self.held.torque_driven {
-            dy[crate::roller_screw::drivetrain::OMEGA] =
+            dy[crate::roller_screw::plant::OMEGA] =
                 (r * self.held.torque_command + drive_q) / self.held.inertia;
             r * self.held.torque_command * omega
         } else {
-            dy[crate::roller_screw::drivetrain::OMEGA] = 0.0;
+            dy[crate::roller_screw::plant::OMEGA] = 0.0;
             -drive_q * omega
         };
         dy[drive_work(m)] = drive_power;

@@ -2,10 +2,39 @@
 //! model's terms), the means over each stage's rollers, the two-stage coupling's forces.
 
 use super::{body, roller, Axial, RollerForces, RollerTrain, Stage, ThreadSideForces};
-use crate::roller_screw::drivetrain::{v, x, Snapshot, MAX_STAGES, PHI};
 use crate::roller_screw::plant::Plant;
-use crate::roller_screw::simulation::StageRollerOutputs;
+use crate::roller_screw::plant::{v, x, Snapshot, MAX_STAGES, PHI};
 use std::f64::consts::PI;
+
+/// Roller-level quantities of one stage: means over the rollers.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StageRollerOutputs {
+    /// Normal thread contact force per roller, screw and nut side \[N\].
+    pub screw_contact: f64,
+    /// Nut side \[N\].
+    pub nut_contact: f64,
+    /// Friction force magnitude per roller, screw and nut side \[N\].
+    pub screw_friction: f64,
+    /// Nut side \[N\].
+    pub nut_friction: f64,
+    /// Gear forces at the left and right roller ends, signed by the flank \[N\].
+    pub gear: [f64; 2],
+    /// Journal forces, left and right \[N\].
+    pub journal: [f64; 2],
+    /// The first simulated roller's gear meshes (not a mean): transmission error over the half
+    /// backlash, its rate, the mesh phase.
+    pub mesh: super::GearMesh,
+    /// Mean orbit and spin speeds of the simulated rollers, and the cage speed \[rad/s\].
+    pub orbit_speed: f64,
+    /// Spin relative to the carrier frame, positive for forward drive \[rad/s\].
+    pub spin_speed: f64,
+    /// Cage speed \[rad/s\].
+    pub cage_speed: f64,
+    /// The screw side's flank forces, friction and sliding, mean over the rollers.
+    pub screw: ThreadSideForces,
+    /// The nut side's.
+    pub nut: ThreadSideForces,
+}
 
 impl Stage {
     /// Sign that makes the spin relative to the carrier positive for forward drive (the
@@ -113,6 +142,8 @@ impl Plant for RollerTrain<'_> {
         RollerTrain::initial(self, t, y);
     }
 
+    /// Each simulated roller's forces.
+    type Detail = [Vec<RollerForces>];
     fn outputs(&self, t: f64, y: &[f64], forces: Option<&mut [Vec<RollerForces>]>) -> Snapshot {
         let mut local: Vec<Vec<RollerForces>>;
         let forces = match forces {
