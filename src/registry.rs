@@ -14,7 +14,8 @@ pub struct FmuEntry {
     pub model_identifier: &'static str,
     pub model_name: &'static str,
     /// What it models (the table's `mechanism`: "standard", "inverted", "two-stage", "gear
-    /// pair"); the gear pair's time is non-dimensional.
+    /// pair", "servo motor", "controller", "load profile"); the gear pair's time is
+    /// non-dimensional.
     pub mechanism: &'static str,
     pub description: &'static str,
     pub guid: &'static str,

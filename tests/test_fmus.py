@@ -222,7 +222,7 @@ def stepped_fixed_free_euler(e, seg1, seg2):
 
 
 def critical_load(p, stages):
-    """The column's critical load from geometry and material (seed 003, as src/physics/threads.rs
+    """The column's critical load from geometry and material (seed 003, as src/physics/roller_screw/threads.rs
     `column` documents): slenderness lambda = mu_1 mu_2 L / i of the thinnest section at its
     root diameter; sigma_c = pi^2 E / lambda^2 above the proportional slenderness, a - b lambda
     down to the yield strength, then the yield strength; F_c = sigma_c A. The two-stage screw
