@@ -121,6 +121,48 @@ pub fn check_finite<V: Store>(values: &V) -> Result<(), String> {
     }
 }
 
+/// Refuses `x` outside the bounds the variable table declares for `info` (`min` and `max`
+/// inclusive, as in FMI 2.0), naming the variable, the value and the bound. The one wording of
+/// a declared range: the FMI layer's set calls and every binding's validation ([`check_ranges`])
+/// use it.
+pub fn check_bounds(info: &VarInfo, x: f64) -> Result<(), String> {
+    if let Some(min) = info.min {
+        if x < min {
+            return Err(format!("{} = {x} is below its minimum {min}", info.name));
+        }
+    }
+    if let Some(max) = info.max {
+        if x > max {
+            return Err(format!("{} = {x} is above its maximum {max}", info.name));
+        }
+    }
+    Ok(())
+}
+
+/// Refuses a table holding a parameter or input (Real or Integer) outside the range its
+/// `modelDescription` table declares, naming the first in table order ([`check_bounds`]).
+/// Every binding's validation calls it first, after its check that the Reals are finite (a
+/// NaN compares false and passes here), so the ranges are declared once, in the tables; a
+/// binding checks by hand only what a table cannot say (a bound that is itself refused,
+/// relations between variables).
+pub fn check_ranges<V: Store>(values: &V) -> Result<(), String> {
+    let vars = V::variables();
+    let (mut k, mut bad) = (0, None);
+    values.visit(|x, causality| {
+        let settable = matches!(causality, Causality::Parameter | Causality::Input);
+        let x = match x {
+            Value::Real(a) => Some(a),
+            Value::Integer(i) => Some(f64::from(i)),
+            Value::Boolean(_) => None,
+        };
+        if let (true, Some(x), None) = (settable, x, &bad) {
+            bad = check_bounds(&vars[k], x).err();
+        }
+        k += 1;
+    });
+    bad.map_or(Ok(()), Err)
+}
+
 /// Appends the values of `v` that differ from their start values (`V::default()`): the
 /// number of variables, a bitmap over the table, then those values in table order. The FMU
 /// state of every binding begins with it; [`load_values`] reads it back.

@@ -65,19 +65,9 @@ impl FmuModel for GearPairModel {
     /// a tolerance the integrator can meet.
     fn validate(&self) -> Result<Vec<Note>, String> {
         crate::variables::check_finite(&self.values)?;
-        let g = &self.values.gear_pair;
-        if g.frequency_ratio <= 0.0 {
-            return Err(format!(
-                "frequencyRatio = {} must be positive",
-                g.frequency_ratio
-            ));
-        }
-        if !(0.0..1.0).contains(&g.stiffness_variation) {
-            return Err(format!(
-                "stiffnessVariation = {} must lie in [0, 1): the mesh stiffness 1 + eps cos phi must stay positive",
-                g.stiffness_variation
-            ));
-        }
+        // All the gear pair needs is in the table's ranges: frequencyRatio >= 1e-3 > 0, and
+        // stiffnessVariation <= 0.99 < 1 keeps the mesh stiffness 1 + eps cos phi positive.
+        crate::variables::check_ranges(&self.values)?;
         Ok(Vec::new())
     }
 

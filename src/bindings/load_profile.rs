@@ -27,6 +27,8 @@ impl LoadProfileModel {
     fn profile(&self) -> Result<ForceProfile, String> {
         let g = &self.values.load_profile;
         let n = g.points;
+        // The table's range 1 to 16, which validation checks first: kept here as the guard
+        // of the slices below.
         if !(1..=MAX_POINTS as i32).contains(&n) {
             return Err(format!("points = {n} must lie in 1 .. {MAX_POINTS}"));
         }
@@ -39,9 +41,11 @@ impl LoadProfileModel {
 impl FmuModel for LoadProfileModel {
     crate::fmi::adapter::table_access!(Values);
 
-    /// Finite values, points in range, the used times strictly increasing.
+    /// Finite values, within the table's ranges (points among them), the used times strictly
+    /// increasing.
     fn validate(&self) -> Result<Vec<Note>, String> {
         crate::variables::check_finite(&self.values)?;
+        crate::variables::check_ranges(&self.values)?;
         self.profile().map(|_| Vec::new())
     }
 

@@ -85,7 +85,13 @@ impl FmuModel for PositionControllerModel {
     /// can follow; the codes in range (checked again for restored states).
     fn validate(&self) -> Result<Vec<Note>, String> {
         crate::variables::check_finite(&self.values)?;
+        // The table's ranges hold speedLoop.velocityFeedforward in [0, 1], feedforward.inertia
+        // and samplingPeriod (0: continuous) non-negative, profile.type and
+        // feedback.positionSource to their codes.
+        crate::variables::check_ranges(&self.values)?;
         let c = &self.values.position_controller;
+        // The table declares min="0" for these, but 0 itself is refused (no lead, no motion,
+        // no loop): an exclusive bound the XML cannot express.
         for (name, x) in [
             ("lead", c.lead),
             ("profile.maxSpeed", c.profile_max_speed),
@@ -102,40 +108,10 @@ impl FmuModel for PositionControllerModel {
                 return Err(format!("{name} = {x} must be positive"));
             }
         }
-        if !(0.0..=1.0).contains(&c.speed_loop_velocity_feedforward) {
-            return Err(format!(
-                "speedLoop.velocityFeedforward = {} must lie in [0, 1]",
-                c.speed_loop_velocity_feedforward
-            ));
-        }
-        if c.feedforward_inertia < 0.0 {
-            return Err(format!(
-                "feedforward.inertia = {} must not be negative",
-                c.feedforward_inertia
-            ));
-        }
-        if c.sampling_period < 0.0 {
-            return Err(format!(
-                "samplingPeriod = {} must not be negative (0: continuous)",
-                c.sampling_period
-            ));
-        }
         if c.sampling_period > c.speed_loop_tracking_time {
             return Err(format!(
                 "samplingPeriod = {} s exceeds speedLoop.trackingTime = {} s: the sampled back-calculation (forward Euler, factor 1 - T_s / T_t per sample while saturated) would overshoot; raise speedLoop.trackingTime or sample faster",
                 c.sampling_period, c.speed_loop_tracking_time
-            ));
-        }
-        if ProfileType::from_code(c.profile_type).is_none() {
-            return Err(format!(
-                "profile.type = {} must be 0 (none), 1 (trapezoidal) or 2 (double S)",
-                c.profile_type
-            ));
-        }
-        if !(0..=1).contains(&c.feedback_position_source) {
-            return Err(format!(
-                "feedback.positionSource = {} must be 0 (motor encoder) or 1 (linear scale)",
-                c.feedback_position_source
             ));
         }
         Ok(Vec::new())

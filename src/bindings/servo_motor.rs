@@ -130,40 +130,22 @@ impl FmuModel for ServoMotorModel {
     /// quantities that must be positive, and what the causality needs.
     fn validate(&self) -> Result<Vec<Note>, String> {
         crate::variables::check_finite(&self.values)?;
+        crate::variables::check_ranges(&self.values)?;
         let v = &self.values;
         let m = &v.servo_motor;
+        // The table declares min="0" for these, but 0 itself is refused (no winding, no
+        // supply, no loop): an exclusive bound the XML cannot express.
         let positive = [
-            ("polePairs", f64::from(m.pole_pairs)),
-            ("torqueConstant", m.torque_constant),
             ("resistance", m.resistance),
             ("inductanceD", m.inductance_d),
             ("inductanceQ", m.inductance_q),
             ("currentLimit", m.current_limit),
             ("dcLinkVoltage", m.dc_link_voltage),
             ("currentLoop.bandwidth", v.servo_current_loop.bandwidth),
-            ("friction.coulombSpeed", v.servo_friction.coulomb_speed),
         ];
         for (name, x) in positive {
             if x <= 0.0 {
                 return Err(format!("{name} = {x} must be positive"));
-            }
-        }
-        let non_negative = [
-            ("rotor.inertia", v.servo_rotor.inertia),
-            ("shaft.loadInertia", v.servo_shaft.load_inertia),
-            ("coupling.stiffness", v.servo_coupling.stiffness),
-            ("coupling.damping", v.servo_coupling.damping),
-            ("friction.viscous", v.servo_friction.viscous),
-            ("friction.coulomb", v.servo_friction.coulomb),
-            ("ratedSpeed", m.rated_speed),
-            (
-                "solver.maxWallTimePerCommunicationStep",
-                v.servo_solver.max_wall_time_per_communication_step,
-            ),
-        ];
-        for (name, x) in non_negative {
-            if x < 0.0 {
-                return Err(format!("{name} = {x} must not be negative"));
             }
         }
         let mut notes = Vec::new();

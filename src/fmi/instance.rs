@@ -586,17 +586,7 @@ impl Instance {
         if !x.is_finite() {
             return Err(format!("{} = {x}: not a finite number", info.name));
         }
-        if let Some(min) = info.min {
-            if x < min {
-                return Err(format!("{} = {x} is below its minimum {min}", info.name));
-            }
-        }
-        if let Some(max) = info.max {
-            if x > max {
-                return Err(format!("{} = {x} is above its maximum {max}", info.name));
-            }
-        }
-        Ok(())
+        crate::variables::check_bounds(info, x)
     }
 
     /// Sets values atomically: everything is checked before anything changes.

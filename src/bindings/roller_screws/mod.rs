@@ -299,14 +299,10 @@ fn stage_prefix<V: Mechanism>(i: usize) -> String {
     }
 }
 
-/// Err naming the first of `values` that is negative.
-fn non_negative(prefix: &str, values: &[(&str, f64)]) -> Result<(), String> {
-    match values.iter().find(|(_, x)| *x < 0.0) {
-        Some((name, x)) => Err(format!("{prefix}{name} must not be negative, is {x}")),
-        None => Ok(()),
-    }
-}
-
+/// Err unless `x` is positive and finite. For a variable whose table declares `min="0"`
+/// while 0 itself is refused (a size, a mass, a limit): the XML cannot express an exclusive
+/// bound, so the table declares the bound and this the exclusion (negative values are already
+/// refused by [`crate::variables::check_ranges`], with the table's message).
 fn positive(name: &str, x: f64) -> Result<(), String> {
     if x.is_finite() && x > 0.0 {
         Ok(())
@@ -602,7 +598,10 @@ impl<V: Mechanism> Model<V> {
         r.dynamic_load = envelope::combine_ratings(sim.dynamic_rating());
     }
 
-    /// Checks every parameter and input; Err names the first bad one. Notes report
+    /// Checks every parameter and input; Err names the first bad one: first that the Reals
+    /// are finite, then the ranges the variable tables declare
+    /// ([`crate::variables::check_ranges`]), then what the tables cannot say (bounds that are
+    /// refused themselves, relations between variables, the geometry). Notes report
     /// questionable but legal designs.
     pub fn validate(&self) -> Result<Vec<Note>, String> {
         self.validate_globals()?;
@@ -634,41 +633,21 @@ impl<V: Mechanism> Model<V> {
         }
     }
 
-    /// Every real parameter and input finite; drive, load, ramp, solver and contact laws.
+    /// Every real parameter and input finite and within its declared range; drive, load,
+    /// solver and contact laws. The codes of dynamics.model and solver.method are the
+    /// tables' ranges (0 to 2, 0 to 5: [`model_of`], [`method_of`]).
     fn validate_globals(&self) -> Result<(), String> {
         let v = &self.values;
         self.validate_finite()?;
+        crate::variables::check_ranges(v)?;
         positive("load.mass", v.load().mass)?;
         let d = v.dynamics();
-        if model_of(d.model).is_none() {
-            return Err(format!("dynamics.model must be 0, 1 or 2, is {}", d.model));
-        }
-        if method_of(v.solver().method).is_none() {
-            return Err(format!(
-                "solver.method must be 0, 1 or 2, is {}",
-                v.solver().method
-            ));
-        }
-        positive("dynamics.creepLength", d.creep_length)?;
-        positive("dynamics.rollingLength", d.rolling_length)?;
-        positive("dynamics.staticVelocity", d.static_velocity)?;
-        positive("material.density", v.material().density)?;
         if d.dynamic_velocity <= d.static_velocity {
             return Err(format!(
                 "dynamics.dynamicVelocity {} must exceed dynamics.staticVelocity {}",
                 d.dynamic_velocity, d.static_velocity
             ));
         }
-        non_negative(
-            "dynamics.",
-            &[
-                ("contactStiffness", d.contact_stiffness),
-                ("contactDamping", d.contact_damping),
-                ("creepDamping", d.creep_damping),
-                ("staticFriction", d.static_friction),
-                ("dynamicFriction", d.dynamic_friction),
-            ],
-        )?;
         if d.dynamic_friction > 0.0 && d.static_friction <= 0.0 {
             return Err("dynamics.staticFriction must be positive when dynamicFriction is".into());
         }
@@ -676,31 +655,13 @@ impl<V: Mechanism> Model<V> {
             positive("intermediate.secondaryScrewMass", c.screw_mass)?;
             positive("intermediate.secondaryScrewInertia", c.screw_inertia)?;
         }
-        positive("solver.maxStep", v.solver().max_step)?;
-        positive("solver.fixedStep", v.solver().fixed_step)?;
         let sv = v.solver();
-        if !(sv.min_step_size >= 0.0 && sv.min_step_size < sv.max_step) {
+        // min="0" is the table's; the bound above it is solver.maxStep, another variable
+        // (both finite here).
+        if sv.min_step_size >= sv.max_step {
             return Err(format!(
                 "solver.minStepSize {} must lie in [0, solver.maxStep = {})",
                 sv.min_step_size, sv.max_step
-            ));
-        }
-        if sv.max_wall_time_per_communication_step < 0.0 {
-            return Err(format!(
-                "solver.maxWallTimePerCommunicationStep must not be negative, is {}",
-                sv.max_wall_time_per_communication_step
-            ));
-        }
-        if sv.max_steps_per_communication_step < 1 {
-            return Err(format!(
-                "solver.maxStepsPerCommunicationStep must be at least 1, is {}",
-                sv.max_steps_per_communication_step
-            ));
-        }
-        if v.ramp().duration < 0.0 {
-            return Err(format!(
-                "ramp.duration must not be negative, is {}",
-                v.ramp().duration
             ));
         }
         if v.drive().torque_driven {
@@ -743,26 +704,15 @@ impl<V: Mechanism> Model<V> {
                 ));
             }
         }
-        non_negative(
-            "stroke.",
-            &[
-                ("stopStiffness", st.stop_stiffness),
-                ("stopDamping", st.stop_damping),
-            ],
-        )?;
-        positive("speed.supportFactor", v.speed().support_factor)?;
         positive("speed.speedFactorLimit", v.speed().speed_factor_limit)?;
-        positive(
-            "material.allowablePressure",
-            v.material().allowable_pressure,
-        )?;
         Ok(())
     }
 
-    /// The parameters of stage i: positive sizes, consistent geometry; notes for designs that
-    /// contradict the assembly conditions. The checks run in a fixed order (the first that
-    /// fails names the error): sizes, manufacturing errors, gear accuracy, engagement,
-    /// contacts, counts and geometry.
+    /// The parameters of stage i beyond their declared ranges (checked before, by
+    /// [`crate::variables::check_ranges`]): positive sizes, consistent geometry; notes for
+    /// designs that contradict the assembly conditions. The checks run in a fixed order (the
+    /// first that fails names the error): sizes, manufacturing errors, gear accuracy,
+    /// engagement, contacts and geometry.
     fn validate_stage(&self, i: usize, notes: &mut Vec<Note>) -> Result<(), String> {
         self.validate_stage_sizes(i)?;
         self.validate_stage_errors(i)?;
@@ -774,7 +724,8 @@ impl<V: Mechanism> Model<V> {
         Ok(())
     }
 
-    /// Stage i's sizes, masses and the impact duration: positive.
+    /// Stage i's sizes and masses: positive (each declared `min="0"` in the table, 0 itself
+    /// refused: see [`positive`]).
     fn validate_stage_sizes(&self, i: usize) -> Result<(), String> {
         let v = &self.values;
         let s = v.stage(i);
@@ -791,53 +742,26 @@ impl<V: Mechanism> Model<V> {
         positive(&format!("{p}journalDiameter"), s.journal_diameter)?;
         positive(&format!("{p}cageMass"), s.cage_mass)?;
         positive(&format!("{p}cageInertia"), s.cage_inertia)?;
-        positive(&format!("{p}gearImpactDuration"), s.gear_impact_duration)?;
         Ok(())
     }
 
-    /// Stage i's manufacturing errors: the members' run-outs and their phases, each roller's
-    /// errors (zero past rollerCount), the lead accuracy class.
+    /// Stage i's manufacturing errors (their ranges are the tables'): each roller's errors
+    /// zero past rollerCount, the lead accuracy class one of ISO 3408-3's (a set the table's
+    /// range 0 to 10 cannot express).
     fn validate_stage_errors(&self, i: usize) -> Result<(), String> {
         let v = &self.values;
         let s = v.stage(i);
         let p = stage_prefix::<V>(i);
-        for (name, x, max) in [
-            ("screwRunout", s.screw_runout, 1e-3),
-            ("nutRunout", s.nut_runout, 1e-3),
-        ] {
-            if !(x.is_finite() && (0.0..=max).contains(&x)) {
-                return Err(format!(
-                    "{p}{name} (the eccentricity, half the total indicated run-out) must lie in [0, {max}] m, is {x}"
-                ));
-            }
-        }
-        for (name, x) in [
-            ("screwRunoutPhase", s.screw_runout_phase),
-            ("nutRunoutPhase", s.nut_runout_phase),
-        ] {
-            if !(x.is_finite() && x.abs() <= 1e3) {
-                return Err(format!(
-                    "{p}{name} must be finite (|x| <= 1000 rad), is {x}"
-                ));
-            }
-        }
         let r = v.rollers(i);
         let count = s.roller_count.max(0) as usize;
-        for (name, values, max) in [
+        for (name, values) in [
             (
                 "pitchDiameterDeviation",
                 &r.roller_pitch_diameter_deviation[..],
-                1e-4,
             ),
-            ("pitchDeviation", &r.roller_pitch_deviation[..], 1e-3),
+            ("pitchDeviation", &r.roller_pitch_deviation[..]),
         ] {
             for (k, &x) in values.iter().enumerate() {
-                if !(x.is_finite() && x.abs() <= max) {
-                    return Err(format!(
-                        "{p}roller[{}].{name} must lie in [-{max}, {max}], is {x}",
-                        k + 1
-                    ));
-                }
                 if k >= count && x != 0.0 {
                     return Err(format!(
                         "{p}roller[{}].{name} is {x}, but the stage has only rollerCount = {count} rollers: set it to 0 or raise rollerCount",
@@ -857,18 +781,13 @@ impl<V: Mechanism> Model<V> {
         Ok(())
     }
 
-    /// Stage i's gear accuracy grade: an ISO 1328-1 grade, gears within its range, not set
-    /// together with an impact velocity.
+    /// Stage i's gear accuracy grade (0, perfect gears, or an ISO 1328-1 grade 1 to 12: the
+    /// table's range): gears within the standard's range, not set together with an impact
+    /// velocity.
     fn validate_stage_gear_grade(&self, i: usize) -> Result<(), String> {
         let s = self.values.stage(i);
         let p = stage_prefix::<V>(i);
         if s.gear_accuracy_grade != 0 {
-            if !gear::ISO1328_GRADES.contains(&s.gear_accuracy_grade) {
-                return Err(format!(
-                    "{p}gearAccuracyGrade {} is not an ISO 1328-1:1995 flank tolerance grade: 0 (perfect gears) or 1 to 12",
-                    s.gear_accuracy_grade
-                ));
-            }
             for (what, teeth) in [
                 ("roller gear", s.roller_gear_teeth),
                 ("mating gear", s.mating_gear_teeth),
@@ -891,8 +810,8 @@ impl<V: Mechanism> Model<V> {
         Ok(())
     }
 
-    /// Stage i's discrete engagement (the chamfer, at least one ridge fully engaged) and its
-    /// phase group cap.
+    /// Stage i's discrete engagement: the chamfer at most half the threaded length, at least
+    /// one ridge fully engaged.
     fn validate_stage_engagement(&self, i: usize) -> Result<(), String> {
         let s = self.values.stage(i);
         let p = stage_prefix::<V>(i);
@@ -911,17 +830,11 @@ impl<V: Mechanism> Model<V> {
                 ));
             }
         }
-        if s.max_phase_groups < 1 {
-            return Err(format!(
-                "{p}maxPhaseGroups {} must be at least 1",
-                s.max_phase_groups
-            ));
-        }
         Ok(())
     }
 
-    /// Stage i's contacts: the gears' contact ratio, the journal inside the roller, the
-    /// contact laws' parameters, the thread damping and flank angle.
+    /// Stage i's contacts: the gears' contact ratio, the journal inside the roller, the flank
+    /// angle.
     fn validate_stage_contacts(&self, i: usize) -> Result<(), String> {
         let v = &self.values;
         let s = v.stage(i);
@@ -946,24 +859,8 @@ impl<V: Mechanism> Model<V> {
                 s.journal_diameter, s.roller_pitch_diameter
             ));
         }
-        non_negative(
-            &p,
-            &[
-                ("gearBacklash", s.gear_backlash),
-                ("gearToothStiffness", s.gear_tooth_stiffness),
-                ("gearDamping", s.gear_damping),
-                ("journalClearance", s.journal_clearance),
-                ("washerClearance", s.washer_clearance),
-                ("gearImpactVelocity", s.gear_impact_velocity),
-                ("threadClearance", s.thread_clearance),
-            ],
-        )?;
-        if s.axial_damping < 0.0 {
-            return Err(format!(
-                "{p}axialDamping must not be negative, is {}",
-                s.axial_damping
-            ));
-        }
+        // The table declares [0, 1.5]; both ends are refused (no thread, or one at right
+        // angles), exclusive bounds the XML cannot express.
         if !(s.flank_angle > 0.0 && s.flank_angle < 1.5) {
             return Err(format!(
                 "{p}flankAngle must lie in (0, 1.5) rad, is {}",
@@ -973,33 +870,12 @@ impl<V: Mechanism> Model<V> {
         Ok(())
     }
 
-    /// Stage i's counts and the consistency of its geometry: starts, rollers and teeth, the
-    /// engaged threads, single-start rollers, a pitch below the roller diameter, rollers that
-    /// fit on the orbit.
+    /// The consistency of stage i's geometry (its counts, single-start rollers and the
+    /// engaged threads within the model's arrays are the tables' ranges): a pitch below the
+    /// roller diameter, rollers that fit on the orbit.
     fn validate_stage_geometry(&self, i: usize) -> Result<(), String> {
         let s = self.values.stage(i);
         let p = stage_prefix::<V>(i);
-        for (name, n) in [
-            ("screwStarts", s.screw_starts),
-            ("nutStarts", s.nut_starts),
-            ("rollerCount", s.roller_count),
-            ("rollerGearTeeth", s.roller_gear_teeth),
-            ("matingGearTeeth", s.mating_gear_teeth),
-        ] {
-            if n < 1 {
-                return Err(format!("{p}{name} must be at least 1, is {n}"));
-            }
-        }
-        if s.engaged_threads as usize > s.nut_thread_share.len() {
-            return Err(format!(
-                "{p}engagedThreads {} exceeds the model's {} threads",
-                s.engaged_threads,
-                s.nut_thread_share.len()
-            ));
-        }
-        if s.roller_starts != 1 {
-            return Err(format!("{p}rollerStarts must be 1, is {}", s.roller_starts));
-        }
         if s.pitch >= s.roller_pitch_diameter {
             return Err(format!(
                 "inconsistent geometry: {p}pitch {} m is not smaller than the roller pitch diameter {} m",
@@ -1592,8 +1468,10 @@ impl<V: Mechanism> Model<V> {
             let mut sim = match same {
                 Some(s) => {
                     // The parameters were validated when this plant was built from them;
-                    // validation reads nothing else but that every Real is finite.
+                    // validation reads nothing else but that every Real is finite and every
+                    // input within its declared range.
                     m.validate_finite().map_err(invalid)?;
+                    crate::variables::check_ranges(&m.values).map_err(invalid)?;
                     m.plant_parameters = Arc::clone(&self.plant_parameters);
                     s.on_same_plant(settings)
                 }
@@ -1771,6 +1649,8 @@ impl<V: Mechanism> FmuModel for Model<V> {
 mod error_tests;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod validation_tests;
 
 /// Seed 000's omega = sqrt(k_m (1/m_q + 1/m_n)) of a stage's roller gear mesh \[rad/s\]: the
 /// mean mesh stiffness k_m = c' b eps_alpha (the single/double pair wave's mean), the roller

@@ -2564,7 +2564,10 @@ fn a_gear_accuracy_grade_excites_the_mesh_order() {
         m.initialize(0.0).unwrap_err()
     };
     let e = refuse(&|m| m.values.stage.gear_accuracy_grade = 13);
-    assert!(e.contains("gearAccuracyGrade 13"), "{e}");
+    assert!(
+        e.contains("gearAccuracyGrade = 13 is above its maximum 12"),
+        "{e}"
+    );
     let e = refuse(&|m| {
         m.values.stage.gear_accuracy_grade = 5;
         m.values.stage.gear_module = 0.4e-3;

@@ -1,0 +1,102 @@
+//! Tests of the parameter validation: the ranges come from the variable tables
+//! (`crate::variables::check_ranges`, worded as the FMI layer's set calls word them), the
+//! bounds a table cannot express are refused by hand.
+
+use super::*;
+use crate::generated::{
+    inverted_roller_screw as inv, roller_screw as std_, two_stage_roller_screw as two,
+};
+use crate::variables::VarInfo;
+
+fn refusal<V: Mechanism>(set: impl Fn(&mut V)) -> String {
+    let mut m = Model::<V>::new();
+    set(&mut m.values);
+    m.validate().unwrap_err()
+}
+
+#[test]
+fn the_tables_ranges_are_refused_with_the_variable_its_value_and_the_bound() {
+    assert_eq!(
+        refusal::<std_::Values>(|v| v.solver.method = 6),
+        "solver.method = 6 is above its maximum 5"
+    );
+    assert_eq!(
+        refusal::<std_::Values>(|v| v.dynamics.model = -1),
+        "dynamics.model = -1 is below its minimum 0"
+    );
+    assert_eq!(
+        refusal::<std_::Values>(|v| v.stage.axial_damping = -1.0),
+        "axialDamping = -1 is below its minimum 0"
+    );
+    assert_eq!(
+        refusal::<inv::Values>(|v| v.roller.roller_pitch_deviation[1] = 2e-3),
+        "roller[2].pitchDeviation = 0.002 is above its maximum 0.001"
+    );
+    assert_eq!(
+        refusal::<two::Values>(|v| v.stage2.gear_backlash = -1e-6),
+        "stage2.gearBacklash = -0.000001 is below its minimum 0"
+    );
+    assert_eq!(
+        refusal::<inv::Values>(|v| v.stage.gear_accuracy_grade = 13),
+        "gearAccuracyGrade = 13 is above its maximum 12"
+    );
+    // Every code the table allows is a method (the old hand-written message offered 0 to 2).
+    for code in 0..=5 {
+        let mut m = Model::<std_::Values>::new();
+        m.values.solver.method = code;
+        assert!(m.validate().is_ok(), "solver.method = {code}");
+    }
+}
+
+#[test]
+fn bounds_the_tables_cannot_exclude_are_refused_by_hand() {
+    // min="0" in the table: below it the table's message, at it the hand-written one.
+    assert_eq!(
+        refusal::<std_::Values>(|v| v.stage.screw_pitch_diameter = -1e-3),
+        "screwPitchDiameter = -0.001 is below its minimum 0"
+    );
+    assert_eq!(
+        refusal::<std_::Values>(|v| v.stage.screw_pitch_diameter = 0.0),
+        "screwPitchDiameter must be positive and finite, is 0"
+    );
+    assert_eq!(
+        refusal::<std_::Values>(|v| v.load.mass = 0.0),
+        "load.mass must be positive and finite, is 0"
+    );
+    // [0, 1.5] in the table, both ends refused.
+    for beta in [0.0, 1.5] {
+        assert_eq!(
+            refusal::<inv::Values>(|v| v.stage.flank_angle = beta),
+            format!("flankAngle must lie in (0, 1.5) rad, is {beta}")
+        );
+    }
+}
+
+/// The model indexes its per-thread arrays (shares, thread modifications) up to
+/// engagedThreads: every FMU's table must keep it within their capacity, as no hand-written
+/// check does any more.
+#[test]
+fn the_tables_hold_engaged_threads_within_the_arrays() {
+    let capacity = groups::Stage::default().nut_thread_share.len();
+    assert_eq!(
+        capacity,
+        groups::Stage::default().screw_thread_modification.len()
+    );
+    let tables: [&[VarInfo]; 3] = [
+        std_::Values::variables(),
+        inv::Values::variables(),
+        two::Values::variables(),
+    ];
+    let mut seen = 0;
+    for info in tables
+        .iter()
+        .flat_map(|t| t.iter())
+        .filter(|i| i.name.ends_with("engagedThreads"))
+    {
+        let max = info.max.expect("engagedThreads declares a max");
+        assert!(max <= capacity as f64, "{}: max {max}", info.name);
+        assert_eq!(info.min, Some(1.0), "{}", info.name);
+        seen += 1;
+    }
+    assert_eq!(seen, 4);
+}
