@@ -1510,12 +1510,44 @@ fn build_message(e: &BuildError) -> String {
             index,
             stages,
             error,
-        } if *stages > 1 => format!("stage{}: {error}", index + 1),
-        BuildError::Stage { error, .. } => error.clone(),
+        } if *stages > 1 => format!("stage{}: {}", index + 1, thread_message(error)),
+        BuildError::Stage { error, .. } => thread_message(error),
         BuildError::TooManyStates { dim } => format!(
             "the roller-level model needs {dim} states, more than the {} this build holds: use fewer rollers or dynamics.model = 1",
             physics::ode::MAX_DIM
         ),
+    }
+}
+
+/// A thread model the physics refuses, in the FMU's terms: the stage parameter that sets the
+/// quantity at fault (dedendumRatio for the tooth root, screwBore, nutOuterDiameter, maxLoad),
+/// with the values.
+fn thread_message(e: &threads::ThreadError) -> String {
+    use threads::ThreadError as E;
+    match e {
+        E::ToothRootTooThick {
+            dedendum_ratio,
+            root,
+            pitch,
+        } => format!(
+            "dedendumRatio {dedendum_ratio} makes the tooth root {root:.3e} m thicker than the pitch {pitch} m"
+        ),
+        E::BoreTooLarge {
+            bore,
+            root_diameter,
+        } => format!(
+            "screwBore {bore} m is not smaller than the screw root diameter {root_diameter} m"
+        ),
+        E::NutTooThin {
+            outer_diameter,
+            root_diameter,
+        } => format!(
+            "nutOuterDiameter {outer_diameter} m is not larger than the nut root diameter {root_diameter} m"
+        ),
+        E::MaxLoadNotPositive { max_load } => {
+            format!("maxLoad must be positive, is {max_load}")
+        }
+        E::LoadDistribution(cause) => cause.clone(),
     }
 }
 

@@ -1,6 +1,7 @@
 //! Tests of the parameter validation: the ranges come from the variable tables
 //! (`crate::variables::check_ranges`, worded as the FMI layer's set calls word them), the
-//! bounds a table cannot express are refused by hand.
+//! bounds a table cannot express are refused by hand, and the thread model's typed refusals
+//! are worded with the parameter at fault.
 
 use super::*;
 use crate::generated::{
@@ -99,4 +100,75 @@ fn the_tables_hold_engaged_threads_within_the_arrays() {
         seen += 1;
     }
     assert_eq!(seen, 4);
+}
+
+/// The thread model's refusals (physics `ThreadError`) in the words shown before physics
+/// returned a typed error: the parameter, its value, the dimension it contradicts.
+#[test]
+fn thread_model_refusals_name_the_parameter() {
+    let initialize = |m: &mut Model<std_::Values>| m.initialize(0.0).unwrap_err();
+    let fresh = || {
+        let mut m = Model::<std_::Values>::new();
+        m.values.dynamics.model = 0;
+        m
+    };
+    let s = fresh().values.stage.clone();
+    let hf = s.dedendum_ratio * s.pitch;
+
+    let mut m = fresh();
+    m.values.stage.screw_bore = s.screw_pitch_diameter;
+    assert_eq!(
+        initialize(&mut m),
+        format!(
+            "screwBore {} m is not smaller than the screw root diameter {} m",
+            s.screw_pitch_diameter,
+            s.screw_pitch_diameter - 2.0 * hf
+        )
+    );
+
+    let mut m = fresh();
+    let dn = kinematics::nut_pitch_diameter(s.screw_pitch_diameter, s.roller_pitch_diameter);
+    m.values.stage.nut_outer_diameter = dn;
+    assert_eq!(
+        initialize(&mut m),
+        format!(
+            "nutOuterDiameter {dn} m is not larger than the nut root diameter {} m",
+            dn + 2.0 * hf
+        )
+    );
+
+    // At 45 degrees a dedendum of 0.3 pitch makes the root p/2 + 2 hf tan(beta) = 1.1 p.
+    let mut m = fresh();
+    m.values.stage.dedendum_ratio = 0.3;
+    let root = 0.5 * s.pitch + 2.0 * (0.3 * s.pitch) * s.flank_angle.tan();
+    assert_eq!(
+        initialize(&mut m),
+        format!(
+            "dedendumRatio 0.3 makes the tooth root {root:.3e} m thicker than the pitch {} m",
+            s.pitch
+        )
+    );
+
+    // The two-stage screw names the stage as its variables' prefix.
+    let mut m = Model::<two::Values>::new();
+    m.values.dynamics.model = 0;
+    let d = m.values.stage2.screw_pitch_diameter;
+    m.values.stage2.screw_bore = d;
+    let e = m.initialize(0.0).unwrap_err();
+    assert!(
+        e.starts_with(&format!("stage2: screwBore {d} m is not smaller than")),
+        "{e}"
+    );
+
+    // Refusals validation forestalls (maxLoad) or that come from the solver, worded alike.
+    assert_eq!(
+        thread_message(&threads::ThreadError::MaxLoadNotPositive { max_load: 0.0 }),
+        "maxLoad must be positive, is 0"
+    );
+    assert_eq!(
+        thread_message(&threads::ThreadError::LoadDistribution(
+            "singular thread stiffness matrix".into()
+        )),
+        "singular thread stiffness matrix"
+    );
 }

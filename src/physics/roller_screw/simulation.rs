@@ -32,7 +32,7 @@ use crate::roller_screw::rollers::{
     self, roller, Coupling, RollerForces, RollerLayout, RollerTrain,
 };
 use crate::roller_screw::spectrum::{self, Spectrum};
-use crate::roller_screw::threads::{SpringCurve, StageElastic};
+use crate::roller_screw::threads::{SpringCurve, StageElastic, ThreadError};
 use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
 
@@ -96,7 +96,7 @@ pub enum BuildError {
         /// Stages of the assembly.
         stages: usize,
         /// What the thread model says.
-        error: String,
+        error: ThreadError,
     },
     /// The roller-level model needs `dim` states, more than [`MAX_DIM`].
     TooManyStates {

@@ -299,10 +299,49 @@ pub fn material(m: &design::Material) -> Material {
     }
 }
 
+/// Why a stage's thread model cannot be built: the quantity at fault with its values, in the
+/// design's terms (the FMU bindings name the parameters).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ThreadError {
+    /// The tooth root, `root` \[m\] thick at the dedendum ratio `dedendum_ratio` (dedendum
+    /// over pitch), is not thinner than the pitch `pitch` \[m\].
+    ToothRootTooThick {
+        /// Dedendum over pitch.
+        dedendum_ratio: f64,
+        /// Thickness of the tooth at its root \[m\].
+        root: f64,
+        /// Thread pitch \[m\].
+        pitch: f64,
+    },
+    /// The screw's bore `bore` \[m\] is not smaller than its root diameter `root_diameter` \[m\].
+    BoreTooLarge {
+        /// Bore diameter \[m\].
+        bore: f64,
+        /// Screw root diameter \[m\].
+        root_diameter: f64,
+    },
+    /// The nut's outer diameter `outer_diameter` \[m\] is not larger than its root diameter
+    /// `root_diameter` \[m\].
+    NutTooThin {
+        /// Nut outer diameter \[m\].
+        outer_diameter: f64,
+        /// Nut root diameter \[m\].
+        root_diameter: f64,
+    },
+    /// The load the force-deflection curve reaches, `max_load` \[N\], is not positive.
+    MaxLoadNotPositive {
+        /// The design's maximum load \[N\].
+        max_load: f64,
+    },
+    /// The load distribution could not be solved at one of the curve's loads (what the
+    /// solver says, without parameter names).
+    LoadDistribution(String),
+}
+
 impl StageElastic {
     /// Builds the thread model and its force-deflection curve (Newton solves of the load
-    /// distribution at `CURVE_POINTS` loads up to `maxLoad`).
-    pub fn build(s: &StageDesign, mat: &design::Material) -> Result<StageElastic, String> {
+    /// distribution at `CURVE_POINTS` loads up to the design's maximum load).
+    pub fn build(s: &StageDesign, mat: &design::Material) -> Result<StageElastic, ThreadError> {
         let g = Geometry::of(s, mat)?;
         let pts = CurvePoints::solve(&g, s.max_load)?;
         let (screw_side, nut_side) = pts.side_curves(&g, s.max_load);
@@ -353,7 +392,7 @@ struct Geometry {
 impl Geometry {
     /// Checks the tooth and body dimensions and builds the sector: teeth, radial dilation,
     /// Hertz contacts, bar segments, thread modifications.
-    fn of(s: &StageDesign, mat: &design::Material) -> Result<Geometry, String> {
+    fn of(s: &StageDesign, mat: &design::Material) -> Result<Geometry, ThreadError> {
         let m = material(mat);
         let beta = s.flank_angle;
         let (p, n_rollers) = (s.pitch, s.roller_count.max(1) as usize);
@@ -435,27 +474,26 @@ impl Geometry {
 /// The tooth and the bodies around it fit: the tooth root thinner than the pitch, the screw's
 /// bore inside its root diameter, the nut's outer diameter outside its root diameter (nut
 /// pitch diameter dn, dedendum hf).
-fn check_dimensions(s: &StageDesign, tooth: &Tooth, dn: f64, hf: f64) -> Result<(), String> {
+fn check_dimensions(s: &StageDesign, tooth: &Tooth, dn: f64, hf: f64) -> Result<(), ThreadError> {
     let (p, ds) = (s.pitch, s.screw_pitch_diameter);
     if tooth.a >= p {
-        return Err(format!(
-            "dedendumRatio {} makes the tooth root {:.3e} m thicker than the pitch {p} m",
-            s.dedendum_ratio, tooth.a
-        ));
+        return Err(ThreadError::ToothRootTooThick {
+            dedendum_ratio: s.dedendum_ratio,
+            root: tooth.a,
+            pitch: p,
+        });
     }
     if s.screw_bore >= ds - 2.0 * hf {
-        return Err(format!(
-            "screwBore {} m is not smaller than the screw root diameter {} m",
-            s.screw_bore,
-            ds - 2.0 * hf
-        ));
+        return Err(ThreadError::BoreTooLarge {
+            bore: s.screw_bore,
+            root_diameter: ds - 2.0 * hf,
+        });
     }
     if s.nut_outer_diameter <= dn + 2.0 * hf {
-        return Err(format!(
-            "nutOuterDiameter {} m is not larger than the nut root diameter {} m",
-            s.nut_outer_diameter,
-            dn + 2.0 * hf
-        ));
+        return Err(ThreadError::NutTooThin {
+            outer_diameter: s.nut_outer_diameter,
+            root_diameter: dn + 2.0 * hf,
+        });
     }
     Ok(())
 }
@@ -498,10 +536,10 @@ struct CurvePoints {
 
 impl CurvePoints {
     /// Newton solves of the load distribution at loads up to `f_max`, denser near zero.
-    fn solve(g: &Geometry, f_max: f64) -> Result<CurvePoints, String> {
+    fn solve(g: &Geometry, f_max: f64) -> Result<CurvePoints, ThreadError> {
         let (sector, n_rollers) = (&g.sector, g.n_rollers);
         if f_max.is_nan() || f_max <= 0.0 {
-            return Err(format!("maxLoad must be positive, is {f_max}"));
+            return Err(ThreadError::MaxLoadNotPositive { max_load: f_max });
         }
         let mut u = vec![0.0];
         let mut f = vec![0.0];
@@ -514,7 +552,9 @@ impl CurvePoints {
             // Denser near zero, where Hertz makes the curve bend most.
             let load = f_max * (j as f64 / (CURVE_POINTS - 1) as f64).powi(2);
             let per_roller = load / n_rollers as f64;
-            let (d, sol) = sector.solve(per_roller, guess.as_ref())?;
+            let (d, sol) = sector
+                .solve(per_roller, guess.as_ref())
+                .map_err(ThreadError::LoadDistribution)?;
             guess = Some(sol);
             u.push(d.displacement);
             f.push(load);
