@@ -104,11 +104,14 @@ impl Inst {
             e,
             _funcs: funcs,
         };
-        let vr = inst.vr("dynamics.model");
-        let vm = inst.vr("solver.method");
+        // The companion FMUs (servo motor, controller, gear pair, load profile) have neither
+        // variable: they run at their defaults.
+        for (name, value) in [("dynamics.model", model), ("solver.method", method)] {
+            if let Some(v) = inst.e.variables.iter().find(|v| v.name == name) {
+                assert_eq!(unsafe { fmi2SetInteger(c, &v.vr, 1, &value) }, Status::Ok);
+            }
+        }
         unsafe {
-            assert_eq!(fmi2SetInteger(c, &vr, 1, &model), Status::Ok);
-            assert_eq!(fmi2SetInteger(c, &vm, 1, &method), Status::Ok);
             assert_eq!(
                 fmi2SetupExperiment(c, FMI2_FALSE, 0.0, 0.0, FMI2_FALSE, 0.0),
                 Status::Ok
@@ -120,15 +123,6 @@ impl Inst {
             }
         }
         inst
-    }
-
-    fn vr(&self, name: &str) -> u32 {
-        self.e
-            .variables
-            .iter()
-            .find(|v| v.name == name)
-            .unwrap_or_else(|| panic!("{} has no {name}", self.e.model_identifier))
-            .vr
     }
 }
 
@@ -237,7 +231,7 @@ fn bench(e: &'static FmuEntry, model: i32, method: i32) {
     };
     let three: Vec<u32> = ["drive.torque", "load.position", stage]
         .iter()
-        .map(|n| inst.vr(n))
+        .filter_map(|n| e.variables.iter().find(|v| v.name == *n).map(|v| v.vr))
         .collect();
     let all: Vec<u32> = e
         .variables
@@ -247,11 +241,26 @@ fn bench(e: &'static FmuEntry, model: i32, method: i32) {
         .collect();
     // An input set in step-complete mode (the same value again: what it costs, not what it
     // changes).
-    let force = inst.vr("load.force");
+    // The companion FMUs have no load.force: their first Real input instead.
+    let force = e
+        .variables
+        .iter()
+        .find(|v| v.name == "load.force")
+        .or_else(|| {
+            e.variables
+                .iter()
+                .find(|v| v.ty == VarType::Real && v.causality == Causality::Input)
+        })
+        .map(|v| v.vr);
     let mut f0 = 0.0;
-    unsafe { fmi2GetReal(c, &force, 1, &mut f0) };
     let mut sets = Vec::new();
+    // The gear pair has no Real input: NaN for its figure.
     for _ in 0..REPS {
+        let Some(force) = force else {
+            sets.push(f64::NAN);
+            continue;
+        };
+        unsafe { fmi2GetReal(c, &force, 1, &mut f0) };
         sets.push(per_call(2000, || unsafe {
             black_box(fmi2SetReal(c, &force, 1, &f0));
         }));
@@ -261,7 +270,7 @@ fn bench(e: &'static FmuEntry, model: i32, method: i32) {
     let mut ga = Vec::new();
     for _ in 0..REPS {
         g3.push(per_call(200_000, || unsafe {
-            black_box(fmi2GetReal(c, three.as_ptr(), 3, out.as_mut_ptr()));
+            black_box(fmi2GetReal(c, three.as_ptr(), three.len(), out.as_mut_ptr()));
         }));
         ga.push(per_call(50_000, || unsafe {
             black_box(fmi2GetReal(c, all.as_ptr(), all.len(), out.as_mut_ptr()));
