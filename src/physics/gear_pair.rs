@@ -23,10 +23,11 @@
 //!    its own): the transition is located, not smeared over a step;
 //! 3. the contact state switches and the next segment starts there, until the end time.
 
-use crate::ode::codec::{take_f64, take_u64, take_u8};
+use crate::ode::codec;
 use crate::ode::trajectory::Method;
 use crate::ode::trajectory::{Switched, Trajectory};
 use crate::ode::{Counters, Nominal, OdeSystem, StepFailure};
+use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 
 /// The gear pair's non-dimensional parameters (defaults: a point of the period-doubling
@@ -59,7 +60,7 @@ impl Default for Parameters {
 }
 
 /// Which flanks touch: the branch of the backlash function f.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Contact {
     /// Back flanks, x < -1: f = x + 1.
     Back = -1,
@@ -107,16 +108,6 @@ impl Contact {
             Contact::Gap => Contact::Back,
             _ => Contact::Gap,
         }
-    }
-
-    fn code(self) -> u8 {
-        (self as i8 + 1) as u8
-    }
-
-    fn from_code(c: u8) -> Option<Contact> {
-        [Contact::Back, Contact::Gap, Contact::Drive]
-            .get(c as usize)
-            .copied()
     }
 }
 
@@ -193,7 +184,7 @@ impl Default for Settings {
 
 /// The gear pair's state: time tau and y = (x, x') in its trajectory (with the integrator),
 /// the excitation phase and the contact state.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct GearPairSim {
     traj: Trajectory,
     /// Excitation phase phi modulo 2 pi \[rad\].
@@ -295,25 +286,21 @@ impl GearPairSim {
         result
     }
 
-    /// Appends the state (the trajectory, phase, contact, events).
+    /// Appends the state (the codec's format: the trajectory, phase, contact, events).
     pub fn save(&self, out: &mut Vec<u8>) {
-        self.traj.save(out);
-        out.extend_from_slice(&self.phase.to_bits().to_le_bytes());
-        out.push(self.contact.code());
-        out.extend_from_slice(&self.events.to_le_bytes());
+        codec::put(out, self);
     }
 
-    /// A state written by [`GearPairSim::save`].
+    /// A state written by [`GearPairSim::save`], checked: the trajectory's dimension and
+    /// step control, a phase in \[0, 2 pi) (the contact state is checked by the codec).
     pub fn load(bytes: &mut &[u8]) -> Result<GearPairSim, String> {
+        let saved: GearPairSim = codec::take(bytes)?;
         let mut sim = GearPairSim::new(0.0, 0.0, 0.0, 0.0);
-        sim.traj.load(bytes)?;
-        let phase = take_f64(bytes)?;
-        if !(0.0..TAU).contains(&phase) {
+        sim.traj.restore(saved.traj)?;
+        if !(0.0..TAU).contains(&saved.phase) {
             return Err("gear pair state holds invalid values".into());
         }
-        sim.phase = phase;
-        sim.contact = Contact::from_code(take_u8(bytes)?).ok_or("bad gear pair contact state")?;
-        sim.events = take_u64(bytes)?;
+        (sim.phase, sim.contact, sim.events) = (saved.phase, saved.contact, saved.events);
         Ok(sim)
     }
 }
@@ -473,6 +460,10 @@ mod tests {
         assert!((sim.phase - phase).abs() < 1e-12, "{} {}", sim.phase, phase);
         let mut bytes = Vec::new();
         sim.save(&mut bytes);
+        // The contact and the event count (a varint) end the state.
+        let mut tail = Vec::new();
+        codec::put(&mut tail, &(sim.contact, sim.events));
+        assert!(bytes.ends_with(&tail));
         let mut b = &bytes[..];
         let mut copy = GearPairSim::load(&mut b).unwrap();
         assert!(b.is_empty());
@@ -489,7 +480,7 @@ mod tests {
             assert!(GearPairSim::load(&mut &bytes[..cut]).is_err());
         }
         let mut bad = bytes.clone();
-        let contact = bytes.len() - 9; // the contact code, before the u64 event count
+        let contact = bytes.len() - tail.len(); // the contact's variant, one byte (0 to 2)
         bad[contact] = 7;
         assert!(GearPairSim::load(&mut &bad[..]).is_err());
     }

@@ -34,10 +34,11 @@
 //! setpoint that changes while a move runs is queued: the running move finishes at its
 //! target, and the move to the newest setpoint starts when it ends.
 
-use crate::ode::codec::{take_f64, take_u64, take_u8};
+use crate::ode::codec;
 use crate::ode::trajectory::Method;
 use crate::ode::trajectory::Trajectory;
 use crate::ode::{FailureCause, Nominal, OdeSystem, Settings, StepFailure};
+use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 
 /// Which profile a move follows.
@@ -338,7 +339,7 @@ pub struct Inputs {
 }
 
 /// What the loops put out at one evaluation.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct LoopOutput {
     /// Reference minus fed-back position \[m\].
     pub tracking_error: f64,
@@ -413,6 +414,10 @@ pub struct Controller {
     /// Outputs of the last sample taken (sampled mode).
     pub held: LoopOutput,
 }
+
+/// A controller's saved state: the trajectory; the start time and the move's start time and
+/// ends; the outputs of the last sample; the next sample's index.
+type Saved = (Trajectory, [f64; 4], LoopOutput, u64);
 
 /// The integrator's equation over a step with held inputs (continuous mode).
 struct Loop<'a> {
@@ -611,47 +616,40 @@ impl Controller {
         Ok(())
     }
 
-    /// Appends the state (the trajectory: time, integrator and the step control; the start
-    /// time, the move, the sampling state).
+    /// Appends the state (the codec's format): the trajectory (time, integrator and the step
+    /// control), the start time, the move's start and ends, the sampling state. The move's
+    /// profile is planned again from its ends at a restore.
     pub fn save(&self, out: &mut Vec<u8>) {
-        self.traj.save(out);
-        let h = &self.held;
-        for x in [
-            self.start_time,
-            self.plan.start_time,
-            self.plan.from,
-            self.plan.to,
+        let m = &self.plan;
+        // The layout of `Saved` (a reference encodes as its value).
+        let saved = (
+            &self.traj,
+            [self.start_time, m.start_time, m.from, m.to],
+            &self.held,
+            self.next_sample,
+        );
+        codec::put(out, &saved);
+    }
+
+    /// A state written by [`Controller::save`], with the run's parameters (the move is
+    /// planned again from its ends: the same arithmetic, the same bits), checked: the
+    /// trajectory's dimension and step control, finite values.
+    pub fn load(params: Parameters, bytes: &mut &[u8]) -> Result<Controller, String> {
+        let (saved, times, held, next_sample): Saved = codec::take(bytes)?;
+        let mut traj = Trajectory::new(1, Method::Dopri5, SETTINGS);
+        traj.restore(saved)?;
+        let h = &held;
+        let values = [
             h.tracking_error,
             h.speed_command,
             h.speed_error,
             h.torque_unlimited,
             h.torque_command,
-        ] {
-            out.extend_from_slice(&x.to_bits().to_le_bytes());
-        }
-        out.push(h.saturated as u8);
-        out.extend_from_slice(&self.next_sample.to_le_bytes());
-    }
-
-    /// A state written by [`Controller::save`], with the run's parameters (the move is
-    /// planned again from its ends: the same arithmetic, the same bits).
-    pub fn load(params: Parameters, bytes: &mut &[u8]) -> Result<Controller, String> {
-        let mut traj = Trajectory::new(1, Method::Dopri5, SETTINGS);
-        traj.load(bytes)?;
-        let mut v = [0.0; 9];
-        for x in v.iter_mut() {
-            *x = take_f64(bytes)?;
-        }
-        if !v.iter().all(|x| x.is_finite()) {
+        ];
+        if !times.iter().chain(&values).all(|x| x.is_finite()) {
             return Err("controller state holds invalid values".into());
         }
-        let saturated = match take_u8(bytes)? {
-            0 => false,
-            1 => true,
-            b => return Err(format!("bad saturation flag {b}")),
-        };
-        let next_sample = take_u64(bytes)?;
-        let [start_time, m_start, from, to, te, sc, se, tu, tc] = v;
+        let [start_time, m_start, from, to] = times;
         let plan = if from == to {
             Move::rest(to, m_start)
         } else {
@@ -663,14 +661,7 @@ impl Controller {
             start_time,
             plan,
             next_sample,
-            held: LoopOutput {
-                tracking_error: te,
-                speed_command: sc,
-                speed_error: se,
-                torque_unlimited: tu,
-                torque_command: tc,
-                saturated,
-            },
+            held,
         })
     }
 

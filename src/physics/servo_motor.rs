@@ -62,10 +62,11 @@
 //! One call of [`ServoMotorSim::step`]: inputs held, Dormand-Prince 5(4) with error control
 //! from the current time to exactly `t_end` ([`crate::ode`]).
 
-use crate::ode::codec::{take_f64, take_u8};
+use crate::ode::codec;
 use crate::ode::trajectory::Method;
 use crate::ode::trajectory::Trajectory;
 use crate::ode::{Counters, Nominal, OdeSystem, StepFailure};
+use serde::{Deserialize, Serialize};
 
 /// The motor shaft's causality and the parameters of its mechanical part.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -218,7 +219,7 @@ impl Parameters {
 }
 
 /// The inputs, held over a call.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Inputs {
     /// Torque command \[N m\] (unless the command is a current).
     pub torque_command: f64,
@@ -468,7 +469,7 @@ impl Nominal for Equations<'_> {
 }
 
 /// The motor's state and its integrator.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ServoMotorSim {
     /// Time and state vector, with the integrator.
     traj: Trajectory,
@@ -603,54 +604,39 @@ impl ServoMotorSim {
         self.traj.advance(&sys, t_end, &mut |_, _| {}).map(|_| ())
     }
 
-    /// Appends the state (time, state vector, held inputs, the integrator's step control).
+    /// Appends the state (the codec's format: the trajectory, the causality code, the held
+    /// inputs, the stored energy at the start).
     pub fn save(&self, out: &mut Vec<u8>) {
-        out.push(self.mechanics);
-        self.traj.save(out);
-        let h = &self.held;
-        for x in [
+        codec::put(out, self);
+    }
+
+    /// A state written by [`ServoMotorSim::save`], checked: a causality code in range, the
+    /// trajectory's dimension and step control, finite values.
+    pub fn load(bytes: &mut &[u8]) -> Result<ServoMotorSim, String> {
+        let saved: ServoMotorSim = codec::take(bytes)?;
+        if saved.mechanics > 2 {
+            return Err(format!(
+                "bad servo motor causality code {}",
+                saved.mechanics
+            ));
+        }
+        let mut traj = Trajectory::new(DIM, Method::Dopri5, Settings::default().integrator());
+        traj.restore(saved.traj)?;
+        let h = &saved.held;
+        let r = [
             h.torque_command,
             h.current_command,
             h.speed,
             h.angle,
             h.load_torque,
-            self.held_angle,
-            self.held_time,
-            self.stored_at_start,
-        ] {
-            out.extend_from_slice(&x.to_bits().to_le_bytes());
-        }
-    }
-
-    /// A state written by [`ServoMotorSim::save`].
-    pub fn load(bytes: &mut &[u8]) -> Result<ServoMotorSim, String> {
-        let mechanics = take_u8(bytes)?;
-        if mechanics > 2 {
-            return Err(format!("bad servo motor causality code {mechanics}"));
-        }
-        let mut traj = Trajectory::new(DIM, Method::Dopri5, Settings::default().integrator());
-        traj.load(bytes)?;
-        let mut r = [0.0; 8];
-        for x in r.iter_mut() {
-            *x = take_f64(bytes)?;
-        }
+            saved.held_angle,
+            saved.held_time,
+            saved.stored_at_start,
+        ];
         if !r.iter().all(|x| x.is_finite()) {
             return Err("servo motor state holds invalid values".into());
         }
-        Ok(ServoMotorSim {
-            traj,
-            mechanics,
-            held: Inputs {
-                torque_command: r[0],
-                current_command: r[1],
-                speed: r[2],
-                angle: r[3],
-                load_torque: r[4],
-            },
-            held_angle: r[5],
-            held_time: r[6],
-            stored_at_start: r[7],
-        })
+        Ok(ServoMotorSim { traj, ..saved })
     }
 }
 

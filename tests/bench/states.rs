@@ -270,7 +270,12 @@ fn bench(e: &'static FmuEntry, model: i32, method: i32) {
     let mut ga = Vec::new();
     for _ in 0..REPS {
         g3.push(per_call(200_000, || unsafe {
-            black_box(fmi2GetReal(c, three.as_ptr(), three.len(), out.as_mut_ptr()));
+            black_box(fmi2GetReal(
+                c,
+                three.as_ptr(),
+                three.len(),
+                out.as_mut_ptr(),
+            ));
         }));
         ga.push(per_call(50_000, || unsafe {
             black_box(fmi2GetReal(c, all.as_ptr(), all.len(), out.as_mut_ptr()));

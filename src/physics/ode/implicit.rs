@@ -51,6 +51,7 @@ use crate::ode::{
     FixedMethod, Integrator, Nominal, OdeSystem, Settings, StepControl, StepFailure, Tolerance,
     Tried,
 };
+use serde::{Deserialize, Serialize};
 
 /// Newton iterations per stage of the fixed-step implicit profile.
 pub const FIXED_NEWTON_ITERATIONS: u32 = 2;
@@ -80,7 +81,7 @@ const FIXED_SLOW_RATE: f64 = 0.2;
 const MAX_BLOCK: usize = 64;
 
 /// Which ESDIRK method.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Tableau {
     /// TR-BDF2, order 2.
     TrBdf2,
@@ -331,12 +332,15 @@ impl Structure {
 /// A Jacobian (or an iteration matrix I - c J) in the block-bordered layout of a
 /// [`Structure`]: for each block its rows [A_k | B_k] (block columns, then border columns),
 /// then the border's rows over all columns in state order [C | D].
-#[derive(Clone, Debug, Default, PartialEq)]
+/// Saved: the values only; the layout follows from the structure at the next step.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub(crate) struct Arrow {
     pub values: Vec<f64>,
     /// Offset of each block's rows in `values`.
+    #[serde(skip)]
     offsets: Vec<usize>,
     /// Offset of the border's rows.
+    #[serde(skip)]
     border_offset: usize,
 }
 
@@ -531,7 +535,9 @@ fn store_column(
 /// An ESDIRK integrator: the tableau, what carries over between calls (step control, the
 /// Jacobian and the step it was factored at), and scratch. A clone copies the first two and
 /// rebuilds the factorization from them when it next steps.
-#[derive(Debug)]
+/// Saved (serde): the tableau, the step control, the Jacobian's values, the Newton memory and
+/// the counts; the rest is scratch or lives within a call ([`Esdirk::restored`] rebuilds it).
+#[derive(Debug, Serialize, Deserialize)]
 pub(crate) struct Esdirk {
     tableau: Tableau,
     /// Proposed next step (0: not started); part of the state.
@@ -545,6 +551,7 @@ pub(crate) struct Esdirk {
     pub factorizations: u64,
     /// The Jacobian (empty: none yet), its structure, and whether the next step must
     /// evaluate it anew (Newton converged slowly with it).
+    #[serde(skip)]
     structure: Structure,
     /// The declared structure turned out coupled: dense from then on.
     dense: bool,
@@ -557,27 +564,43 @@ pub(crate) struct Esdirk {
     /// last call (part of the state: it decides the next call's Jacobian) and over the call
     /// before (at or above 1 in both: the fixed count does not converge).
     pub unconverged: f64,
+    #[serde(skip)]
     pub previous_unconverged: f64,
     /// Within a call: the Jacobian is fresh (evaluated since the last accepted step), the
     /// step before was rejected, the cap on h after a Newton failure at a fresh Jacobian, the
     /// error norm and Newton rate of the step tried last, and the evaluations at the call's
     /// start.
+    #[serde(skip)]
     fresh: bool,
+    #[serde(skip)]
     rejected_last: bool,
+    #[serde(skip)]
     newton_limit: f64,
+    #[serde(skip)]
     tried: (f64, f64),
+    #[serde(skip)]
     evaluations_at_start: u64,
     // Scratch.
+    #[serde(skip)]
     lu: BlockLu,
+    #[serde(skip)]
     lu_valid: bool,
+    #[serde(skip)]
     k: Vec<Vec<f64>>,
+    #[serde(skip)]
     z: Vec<f64>,
+    #[serde(skip)]
     base: Vec<f64>,
+    #[serde(skip)]
     delta: Vec<f64>,
+    #[serde(skip)]
     f: Vec<f64>,
+    #[serde(skip)]
     f0: Vec<f64>,
+    #[serde(skip)]
     work: Vec<f64>,
     /// Each state's error scale (Nominal), read once per call.
+    #[serde(skip)]
     nominal: Vec<f64>,
 }
 
@@ -644,6 +667,11 @@ impl Esdirk {
             work: Vec::new(),
             nominal: Vec::new(),
         }
+    }
+
+    /// The method's tableau.
+    pub(crate) fn tableau(&self) -> Tableau {
+        self.tableau
     }
 
     fn with_control_of(mut self, o: &Esdirk) -> Esdirk {
@@ -781,78 +809,39 @@ impl Esdirk {
         self.lu_valid
     }
 
-    /// Appends what carries over besides [`Esdirk::control`]: the last accepted step, the
-    /// Jacobian and its structure, the factorization's step, the Newton rate, the counts.
-    pub fn save(&self, out: &mut Vec<u8>) {
-        for x in [
-            self.last_step,
-            self.last_error,
-            self.factored,
-            self.rate,
-            self.unconverged,
-        ] {
-            out.extend_from_slice(&x.to_bits().to_le_bytes());
+    /// A deserialized [`Esdirk`] checked and made a working one of `tableau`: the step
+    /// control, the Jacobian's values (the structure follows at the next step from the
+    /// system; a Jacobian whose size does not fit it is evaluated anew), the Newton memory and
+    /// the counts from `saved`, the rest as [`Esdirk::new`] has it. Err for another tableau or
+    /// invalid values.
+    pub(crate) fn restored(saved: &Esdirk, tableau: Tableau) -> Result<Esdirk, String> {
+        if saved.tableau != tableau {
+            return Err(format!(
+                "state was saved by {:?}, this model integrates with {tableau:?}",
+                saved.tableau
+            ));
         }
-        for x in [self.jacobians, self.factorizations] {
-            out.extend_from_slice(&x.to_le_bytes());
-        }
-        out.push(self.jac_stale as u8);
-        out.push(self.dense as u8);
-        out.extend_from_slice(&(self.jac.values.len() as u64).to_le_bytes());
-        for x in &self.jac.values {
-            out.extend_from_slice(&x.to_bits().to_le_bytes());
-        }
-    }
-
-    /// Restores what [`Esdirk::save`] wrote (the structure follows at the next step from the
-    /// system; a Jacobian whose size does not fit it is evaluated anew); on error `self` is
-    /// unchanged.
-    pub fn load(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
-        use crate::ode::codec::{take_f64, take_u64, take_u8};
-        let [last_step, last_error, factored, rate, unconverged] = [
-            take_f64(bytes)?,
-            take_f64(bytes)?,
-            take_f64(bytes)?,
-            take_f64(bytes)?,
-            take_f64(bytes)?,
-        ];
-        let (jacobians, factorizations) = (take_u64(bytes)?, take_u64(bytes)?);
-        let (stale, dense) = (take_u8(bytes)?, take_u8(bytes)?);
-        let len = take_u64(bytes)? as usize;
-        if len > bytes.len() / 8 {
-            return Err("state holds a truncated Jacobian".into());
-        }
-        let mut values = Vec::with_capacity(len);
-        for _ in 0..len {
-            values.push(take_f64(bytes)?);
-        }
-        let valid = last_step.is_finite()
-            && last_step >= 0.0
-            && last_error.is_finite()
-            && last_error >= 0.0
-            && (factored.is_nan() || factored.is_finite())
-            && rate.is_finite()
-            && rate >= 0.0
-            && unconverged.is_finite()
-            && unconverged >= 0.0
-            && stale <= 1
-            && dense <= 1
-            && values.iter().all(|v| v.is_finite());
+        let valid = saved.step.is_finite()
+            && saved.step >= 0.0
+            && saved.last_step.is_finite()
+            && saved.last_step >= 0.0
+            && saved.last_error.is_finite()
+            && saved.last_error >= 0.0
+            && (saved.factored.is_nan() || saved.factored.is_finite())
+            && saved.rate.is_finite()
+            && saved.rate >= 0.0
+            && saved.unconverged.is_finite()
+            && saved.unconverged >= 0.0
+            && saved.jac.values.iter().all(|v| v.is_finite());
         if !valid {
             return Err("state holds an invalid implicit-solver state".into());
         }
-        (self.last_step, self.last_error, self.factored, self.rate) =
-            (last_step, last_error, factored, rate);
-        self.unconverged = unconverged;
-        (self.jacobians, self.factorizations) = (jacobians, factorizations);
-        (self.jac_stale, self.dense) = (stale == 1, dense == 1);
-        self.structure = Structure::default();
-        self.jac = Arrow {
-            values,
+        let mut e = Esdirk::new(tableau).with_control_of(saved);
+        e.jac = Arrow {
+            values: saved.jac.values.clone(),
             ..Arrow::default()
         };
-        self.lu_valid = false;
-        Ok(())
+        Ok(e)
     }
 
     /// Solves z = base + hg f(t, z) by modified Newton from the z in place, with at most
@@ -1271,19 +1260,11 @@ impl Integrator for Esdirk {
     fn linear_algebra(&self) -> (u64, u64) {
         (self.jacobians, self.factorizations)
     }
-
-    fn save_memory(&self, out: &mut Vec<u8>) {
-        self.save(out)
-    }
-
-    fn load_memory(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
-        self.load(bytes)
-    }
 }
 
 /// The fixed-step implicit profile: TR-BDF2 in equal substeps with
 /// [`FIXED_NEWTON_ITERATIONS`] Newton iterations per stage ([`Esdirk::fixed`]).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub(crate) struct FixedImplicit(pub(crate) Esdirk);
 
 impl Integrator for FixedImplicit {
@@ -1314,14 +1295,6 @@ impl Integrator for FixedImplicit {
 
     fn linear_algebra(&self) -> (u64, u64) {
         self.0.linear_algebra()
-    }
-
-    fn save_memory(&self, out: &mut Vec<u8>) {
-        self.0.save(out)
-    }
-
-    fn load_memory(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
-        self.0.load(bytes)
     }
 
     /// The substep bound, the counters of the substeps.

@@ -22,6 +22,8 @@ pub mod codec;
 pub mod implicit;
 pub mod trajectory;
 
+use serde::{Deserialize, Serialize};
+
 /// Largest state dimension any model in this crate uses.
 pub const MAX_DIM: usize = 512;
 
@@ -157,13 +159,19 @@ pub struct StepFailure {
 
 /// Fixed-substep RK4 with its scratch (sized to the system on first use; a clone starts
 /// with none, so FMU-state snapshots do not copy it).
-#[derive(Debug, Default)]
+#[derive(Debug, Default, Serialize, Deserialize)]
 pub(crate) struct Rk4 {
+    #[serde(skip)]
     k1: Vec<f64>,
+    #[serde(skip)]
     k2: Vec<f64>,
+    #[serde(skip)]
     k3: Vec<f64>,
+    #[serde(skip)]
     k4: Vec<f64>,
+    #[serde(skip)]
     tmp: Vec<f64>,
+    #[serde(skip)]
     start: Vec<f64>,
     /// Evaluations of the right-hand side since the start: four per completed substep and
     /// those of the stability estimates ([`Rk4::fastest_mode`]); part of the state.
@@ -486,12 +494,6 @@ pub(crate) trait Integrator {
     fn linear_algebra(&self) -> (u64, u64) {
         (0, 0)
     }
-    /// Appends what carries over between calls besides [`Control`] (none by default).
-    fn save_memory(&self, _out: &mut Vec<u8>) {}
-    /// Restores what [`Integrator::save_memory`] wrote.
-    fn load_memory(&mut self, _bytes: &mut &[u8]) -> Result<(), String> {
-        Ok(())
-    }
     /// The current step size \[s\]: the proposal of the adaptive methods, the substep bound of
     /// the fixed-step ones.
     fn step_size(&self, _settings: &Settings) -> f64 {
@@ -664,7 +666,7 @@ impl Default for Tolerance {
 }
 
 /// Counters of an adaptive integration.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Counters {
     /// Accepted steps \[-\].
     pub accepted: u64,
@@ -739,11 +741,15 @@ pub(crate) trait Nominal {
 
 /// Adaptive Dormand-Prince 5(4) with its step-size control state and its scratch (sized to
 /// the system on first use; a clone copies the control state only).
-#[derive(Debug)]
+#[derive(Debug, Serialize, Deserialize)]
 pub(crate) struct Dopri5 {
+    #[serde(skip)]
     k: [Vec<f64>; 7],
+    #[serde(skip)]
     tmp: Vec<f64>,
+    #[serde(skip)]
     y_new: Vec<f64>,
+    #[serde(skip)]
     err: Vec<f64>,
     /// Proposed next step (0: not started). Part of the state: a restore continues with it.
     pub step: f64,
@@ -752,7 +758,9 @@ pub(crate) struct Dopri5 {
     pub counters: Counters,
     /// Within a call: the error norm of the step tried last, and whether the step before
     /// it was rejected (the PI control's memory of a rejection).
+    #[serde(skip)]
     tried_error: f64,
+    #[serde(skip)]
     rejected_last: bool,
 }
 

@@ -3,13 +3,14 @@
 //! the chosen [`Method`], counts the steps, and saves and restores all of it (the solver's
 //! step control included, its scratch not).
 
-use crate::ode::codec::{take_f64, take_u32, take_u64};
+use crate::ode::codec;
 use crate::ode::implicit::{Esdirk, FixedImplicit, Tableau};
-use crate::ode::{Control, Counters, Dopri5, FailureCause, Integrator, Nominal};
+use crate::ode::{Counters, Dopri5, FailureCause, Integrator, Nominal};
 use crate::ode::{OdeSystem, Rk4, Settings, StepFailure};
+use serde::{Deserialize, Serialize};
 
 /// The integration method.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Method {
     /// Adaptive Dormand-Prince 5(4).
     Dopri5,
@@ -26,7 +27,7 @@ pub enum Method {
 }
 
 /// The chosen integrator, whose step control state is part of the simulation state.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 enum Solver {
     Dopri5(Dopri5),
     Rk4(Rk4),
@@ -76,17 +77,34 @@ pub(crate) trait Switched {
     fn switch(&mut self, t: f64, y: &[f64]);
 }
 
-/// The state of a plant over time, with its solver.
-#[derive(Clone, Debug)]
+/// The state of a plant over time, with its solver. Saved (serde): the state vector, time,
+/// steps, method and the solver's memory; the settings (the plant's, set at every call) and
+/// the last call's stability figure are not, [`Trajectory::restore`] keeps the target's.
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Trajectory {
     y: Vec<f64>,
     time: f64,
     steps: u64,
     method: Method,
     solver: Solver,
+    #[serde(skip, default = "not_saved")]
     settings: Settings,
     /// RK4: h |lambda| of the fastest mode at the start of the last call (0: not RK4).
+    #[serde(skip)]
     stability: f64,
+}
+
+/// The settings of a deserialized [`Trajectory`], never used: [`Trajectory::restore`] keeps
+/// the target's (a step of zero size, no steps allowed).
+fn not_saved() -> Settings {
+    Settings {
+        relative_tolerance: 0.0,
+        max_step: 0.0,
+        fixed_step: 0.0,
+        min_step: 0.0,
+        max_steps: 0,
+        max_wall_time: 0.0,
+    }
 }
 
 impl Trajectory {
@@ -247,25 +265,10 @@ impl Trajectory {
         }
     }
 
-    /// Appends the trajectory: dimension, state, time, steps, the solver's step control.
+    /// Appends the trajectory (the codec's format): state, time, steps, method, the solver's
+    /// memory.
     pub fn save(&self, out: &mut Vec<u8>) {
-        out.extend_from_slice(&(self.y.len() as u32).to_le_bytes());
-        for x in self.y.iter().chain([self.time].iter()) {
-            out.extend_from_slice(&x.to_bits().to_le_bytes());
-        }
-        out.extend_from_slice(&self.steps.to_le_bytes());
-        let c = each!(&self.solver, s => s.control());
-        for x in [c.step, c.last_error] {
-            out.extend_from_slice(&x.to_bits().to_le_bytes());
-        }
-        for x in [
-            c.counters.accepted,
-            c.counters.rejected,
-            c.counters.rhs_evaluations,
-        ] {
-            out.extend_from_slice(&x.to_le_bytes());
-        }
-        each!(&self.solver, s => s.save_memory(out));
+        codec::put(out, self);
     }
 
     /// RK4: h |lambda| of the fastest mode at the start of the last call, against
@@ -286,47 +289,63 @@ impl Trajectory {
         each!(&self.solver, s => s.linear_algebra())
     }
 
-    /// Restores what [`Trajectory::save`] wrote for a plant of the same dimension; on error
-    /// `self` is unchanged.
+    /// Restores what [`Trajectory::save`] wrote for a plant of the same dimension and
+    /// method; on error `self` is unchanged.
     pub fn load(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
-        let dim = take_u32(bytes)? as usize;
-        if dim != self.y.len() {
+        self.restore(codec::take(bytes)?)
+    }
+
+    /// Takes the state of a deserialized trajectory (a plant's saved state holds one) after
+    /// checking it: the same dimension and method, finite values, a valid step control. The
+    /// solver is a new one of the method with the saved memory (its scratch rebuilt on first
+    /// use); the settings and the stability figure stay `self`'s. On error `self` is
+    /// unchanged.
+    pub fn restore(&mut self, saved: Trajectory) -> Result<(), String> {
+        if saved.y.len() != self.y.len() {
             return Err(format!(
-                "state holds {dim} model states, this model has {}",
+                "state holds {} model states, this model has {}",
+                saved.y.len(),
                 self.y.len()
             ));
         }
-        let mut y = vec![0.0; dim];
-        for x in y.iter_mut() {
-            *x = take_f64(bytes)?;
+        if saved.method != self.method {
+            return Err(format!(
+                "state was saved with {:?}, this model integrates with {:?}",
+                saved.method, self.method
+            ));
         }
-        let time = take_f64(bytes)?;
-        if !y.iter().chain([time].iter()).all(|x| x.is_finite()) {
+        if !saved
+            .y
+            .iter()
+            .chain([saved.time].iter())
+            .all(|x| x.is_finite())
+        {
             return Err("state holds non-finite values".into());
         }
-        let steps = take_u64(bytes)?;
-        let (step, last_error) = (take_f64(bytes)?, take_f64(bytes)?);
-        if !(step.is_finite() && step >= 0.0) {
-            return Err("state holds an invalid step size".into());
-        }
-        if !(last_error.is_finite() && last_error > 0.0) {
-            return Err("state holds an invalid step-control error".into());
-        }
-        let counters = Counters {
-            accepted: take_u64(bytes)?,
-            rejected: take_u64(bytes)?,
-            rhs_evaluations: take_u64(bytes)?,
+        let solver = match (Solver::new(self.method), &saved.solver) {
+            (Solver::Dopri5(mut s), Solver::Dopri5(d)) => {
+                if !(d.step.is_finite() && d.step >= 0.0) {
+                    return Err("state holds an invalid step size".into());
+                }
+                if !(d.last_error.is_finite() && d.last_error > 0.0) {
+                    return Err("state holds an invalid step-control error".into());
+                }
+                s.set_control(d.control());
+                Solver::Dopri5(s)
+            }
+            (Solver::Rk4(mut s), Solver::Rk4(r)) => {
+                s.set_control(r.control());
+                Solver::Rk4(s)
+            }
+            (Solver::Implicit(e), Solver::Implicit(d)) => {
+                Solver::Implicit(Esdirk::restored(d, e.tableau())?)
+            }
+            (Solver::ImplicitFixed(e), Solver::ImplicitFixed(d)) => {
+                Solver::ImplicitFixed(FixedImplicit(Esdirk::restored(&d.0, e.0.tableau())?))
+            }
+            _ => return Err("state's solver is not its method's".into()),
         };
-        let mut solver = self.solver.clone();
-        let control = Control {
-            step,
-            last_error,
-            counters,
-        };
-        each!(&mut solver, s => s.set_control(control));
-        each!(&mut solver, s => s.load_memory(bytes))?;
-        self.y = y;
-        (self.time, self.steps) = (time, steps);
+        (self.y, self.time, self.steps) = (saved.y, saved.time, saved.steps);
         self.solver = solver;
         Ok(())
     }
