@@ -6,6 +6,7 @@
 
 use crate::roller_screw::design::StageDesign;
 use crate::roller_screw::threads::{Segment, StageElastic};
+use serde::{Deserialize, Serialize};
 
 /// The two end stops of the translating member against the fixed frame: a penalty contact
 /// (linear spring and damper, the force never pulling) at each end of the stroke.
@@ -237,7 +238,7 @@ pub fn rating_life(dynamic_rating: f64, mean_load: f64) -> f64 {
 /// The cubic mean load over the drive revolutions, F_m = (int |F|^3 dn / int dn)^(1/3)
 /// (ISO 3408-5 7.1, ISO 281 for varying load), accumulated from every accepted integrator
 /// step by the trapezoidal rule in the drive angle.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct LoadStats {
     /// Integral of |F|^3 over the drive revolutions \[N^3 rev\].
     pub integral: f64,
@@ -307,20 +308,15 @@ impl LoadStats {
         ]
     }
 
-    /// From saved values; Err for non-finite ones (the hit times may be NaN: no contact).
-    pub fn from_values(v: [f64; 8]) -> Result<LoadStats, String> {
+    /// A deserialized state checked; Err for non-finite values (the hit times may be NaN: no
+    /// contact).
+    pub fn checked(self) -> Result<LoadStats, String> {
+        let v = self.values();
         let finite = v[..4].iter().chain(&v[6..]).all(|x| x.is_finite());
         if !finite || v[4] == f64::INFINITY || v[5] == f64::INFINITY {
             return Err("state holds non-finite load statistics".into());
         }
-        Ok(LoadStats {
-            integral: v[0],
-            revolutions: v[1],
-            last_angle: v[2],
-            last_cube: v[3],
-            hit_time: [v[4], v[5]],
-            hit_position: [v[6], v[7]],
-        })
+        Ok(self)
     }
 }
 
@@ -611,7 +607,16 @@ pub(crate) mod tests {
         let mut b = LoadStats::start(0.0, 500.0);
         b.add(-3.0, 500.0);
         assert_relative_eq!(b.mean_load(), 500.0, max_relative = 1e-12);
-        let restored = LoadStats::from_values(b.values()).unwrap();
+        let mut bytes = Vec::new();
+        crate::ode::codec::put(&mut bytes, &b);
+        let saved: LoadStats = crate::ode::codec::take(&mut &bytes[..]).unwrap();
+        let restored = saved.checked().unwrap();
+        assert!(LoadStats {
+            revolutions: f64::INFINITY,
+            ..b
+        }
+        .checked()
+        .is_err());
         assert_eq!(
             restored.values().map(f64::to_bits),
             b.values().map(f64::to_bits)

@@ -33,10 +33,11 @@ use crate::roller_screw::rollers::{
 };
 use crate::roller_screw::spectrum::{self, Spectrum};
 use crate::roller_screw::threads::{SpringCurve, StageElastic};
+use serde::{Deserialize, Serialize};
 use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
 
-use crate::ode::codec::{take_f64, take_u64};
+use crate::ode::codec;
 use crate::ode::trajectory::{Method, Trajectory};
 
 /// Which equations of motion run.
@@ -328,7 +329,7 @@ impl Built {
 
 /// Transmission-error statistics over the accepted integrator steps after the ramp, and the
 /// work done when the window opened (efficiency over the window).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 struct TeStats {
     count: u64,
     min: f64,
@@ -1083,70 +1084,48 @@ impl Simulation {
         }
     }
 
-    /// Appends the simulation state (not the built plant, which follows from the assembly).
+    /// Appends the simulation state (the codec's format: the trajectory, start time, stored
+    /// energy, the statistics, the spectrum; not the built plant, which follows from the
+    /// assembly).
     pub fn save(&self, out: &mut Vec<u8>) {
-        self.traj.save(out);
-        for x in [self.start_time, self.stored_at_start] {
-            out.extend_from_slice(&x.to_bits().to_le_bytes());
-        }
-        out.extend_from_slice(&self.te.count.to_le_bytes());
-        for x in self.te.values() {
-            out.extend_from_slice(&x.to_bits().to_le_bytes());
-        }
-        for x in self.load.values() {
-            out.extend_from_slice(&x.to_bits().to_le_bytes());
-        }
-        for x in self.spectrum.values() {
-            out.extend_from_slice(&x.to_bits().to_le_bytes());
-        }
+        // The layout of `Saved` (a reference encodes as its value).
+        let saved = (
+            &self.traj,
+            [self.start_time, self.stored_at_start],
+            &self.te,
+            &self.load,
+            &self.spectrum,
+        );
+        codec::put(out, &saved);
     }
 
-    /// Restores a state written by [`Simulation::save`] for the same assembly; on error
-    /// `self` is unchanged.
+    /// Restores a state written by [`Simulation::save`] for the same assembly, checked (the
+    /// trajectory's dimension, method and step control; finite values); on error `self` is
+    /// unchanged.
     pub fn load(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
+        let (saved, [start_time, stored], te, load, spectrum): Saved = codec::take(bytes)?;
         let mut traj = self.traj.clone();
-        traj.load(bytes)?;
-        let (start_time, stored) = (take_f64(bytes)?, take_f64(bytes)?);
+        traj.restore(saved)?;
         if !(start_time.is_finite() && stored.is_finite()) {
             return Err("state holds non-finite values".into());
         }
-        let count = take_u64(bytes)?;
-        let mut v = [0.0; 8];
-        for x in v.iter_mut() {
-            *x = take_f64(bytes)?;
-        }
-        if !v.iter().all(|x| x.is_finite()) {
+        if !te.values().iter().all(|x| x.is_finite()) {
             return Err("state holds non-finite statistics".into());
         }
-        let [min, max, integral, span, last_time, last_value, drive_work0, load_work0] = v;
-        let mut w = [0.0; 8];
-        for x in w.iter_mut() {
-            *x = take_f64(bytes)?;
-        }
-        let load = LoadStats::from_values(w)?;
-        let mut sv = [0.0; Spectrum::VALUES];
-        for x in sv.iter_mut() {
-            *x = take_f64(bytes)?;
-        }
-        let spectrum = Spectrum::from_values(self.spectrum.orders(), &sv)?;
+        let load = load.checked()?;
+        let spectrum = spectrum.restored(self.spectrum.orders())?;
         self.traj = traj;
         self.spectrum = spectrum;
         self.load = load;
         (self.start_time, self.stored_at_start) = (start_time, stored);
-        self.te = TeStats {
-            count,
-            min,
-            max,
-            integral,
-            span,
-            last_time,
-            last_value,
-            drive_work0,
-            load_work0,
-        };
+        self.te = te;
         Ok(())
     }
 }
+
+/// A simulation's saved state: the trajectory; start time and stored energy at the start;
+/// the transmission-error and load statistics; the spectrum's sums.
+type Saved = (Trajectory, [f64; 2], TeStats, LoadStats, Spectrum);
 
 /// The lumped drive train of `built` over a step with the held inputs.
 fn drive_view<'a>(built: &'a Built, start_time: f64, held: &Held) -> DriveTrain<'a> {

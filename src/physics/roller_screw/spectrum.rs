@@ -14,6 +14,7 @@
 
 use crate::roller_screw::design::StageDesign;
 use crate::roller_screw::rollers::RollerLayout;
+use serde::{Deserialize, Serialize};
 
 /// How many orders are tracked: drive (1x), orbit, roller pass, roller spin, gear mesh, the
 /// stage's thread engagement.
@@ -104,9 +105,11 @@ pub fn angles(s: &StageDesign, layout: &RollerLayout) -> Angles {
     }
 }
 
-/// The running Fourier sums of one window.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// The running Fourier sums of one window. Saved (serde): the sums; the orders follow from
+/// the design ([`Spectrum::restored`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Spectrum {
+    #[serde(skip)]
     orders: [f64; ORDERS],
     /// Integral of e exp(-i theta_k) dphi: real and imaginary parts.
     re: [f64; ORDERS],
@@ -208,7 +211,7 @@ impl Spectrum {
         })
     }
 
-    /// The sums as numbers, for saving an FMU state (the orders follow from the design).
+    /// The sums as numbers (the orders not), for checking a restored state.
     pub fn values(&self) -> Vec<f64> {
         let mut v = Vec::with_capacity(Self::VALUES);
         for a in [
@@ -235,38 +238,16 @@ impl Spectrum {
         v
     }
 
-    /// Number of values [`Spectrum::values`] writes.
+    /// Number of values [`Spectrum::values`] gives.
     pub const VALUES: usize = 7 * ORDERS + 8;
 
-    /// Restores the sums from [`Spectrum::values`] for these orders; Err if a value is not
-    /// finite or the flag is not 0 or 1.
-    pub fn from_values(orders: [f64; ORDERS], v: &[f64]) -> Result<Spectrum, String> {
-        if v.len() != Self::VALUES || !v.iter().all(|x| x.is_finite()) {
+    /// A deserialized window checked and given its orders (they follow from the design);
+    /// Err if a sum is not finite.
+    pub fn restored(self, orders: [f64; ORDERS]) -> Result<Spectrum, String> {
+        if !self.values().iter().all(|x| x.is_finite()) {
             return Err("state holds a corrupt transmission-error spectrum".into());
         }
-        let take = |i: usize| -> [f64; ORDERS] { std::array::from_fn(|k| v[i * ORDERS + k]) };
-        let r = &v[7 * ORDERS..];
-        if r[7] != 0.0 && r[7] != 1.0 {
-            return Err("state holds a corrupt transmission-error spectrum".into());
-        }
-        Ok(Spectrum {
-            orders,
-            re: take(0),
-            im: take(1),
-            unit_re: take(2),
-            unit_im: take(3),
-            ramp_re: take(4),
-            ramp_im: take(5),
-            last_angles: take(6),
-            integral: r[0],
-            integral_pe: r[1],
-            integral_p2: r[2],
-            span: r[3],
-            start: r[4],
-            last_angle: r[5],
-            last_value: r[6],
-            started: r[7] == 1.0,
-        })
+        Ok(Spectrum { orders, ..self })
     }
 }
 
@@ -325,10 +306,15 @@ mod tests {
             );
             assert!(amp[k] < 0.1 * b);
         }
-        let back = Spectrum::from_values(orders, &s.values()).unwrap();
-        assert_eq!(back, s);
-        let mut bad = s.values();
-        bad[3] = f64::NAN;
-        assert!(Spectrum::from_values(orders, &bad).is_err());
+        // Through the state codec and back: the same sums; a NaN sum is refused.
+        let mut bytes = Vec::new();
+        crate::ode::codec::put(&mut bytes, &s);
+        let saved: Spectrum = crate::ode::codec::take(&mut &bytes[..]).unwrap();
+        assert_eq!(saved.restored(orders).unwrap(), s);
+        let bad = Spectrum {
+            unit_re: [f64::NAN; ORDERS],
+            ..s
+        };
+        assert!(bad.restored(orders).is_err());
     }
 }
