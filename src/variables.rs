@@ -1,6 +1,9 @@
 //! Runtime view of the variable tables: metadata for every variable and the `Store` trait
 //! that the generated `Values` structs implement (value reference -> field).
 
+use physics::ode::codec;
+use serde::{Deserialize, Serialize};
+
 /// FMI base type of a variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum VarType {
@@ -52,8 +55,8 @@ pub struct DefaultExperiment {
     pub step: f64,
 }
 
-/// One variable's value, as [`Store::visit`] hands it over.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// One variable's value, as [`Store::visit`] hands it over (and as an FMU state holds it).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Value {
     Real(f64),
     Integer(i32),
@@ -121,14 +124,25 @@ pub fn check_finite<V: Store>(values: &V) -> Result<(), String> {
     }
 }
 
-/// Appends the values of `v` that differ from their start values (`V::default()`): the
-/// number of variables, a bitmap over the table, then those values in table order. The FMU
-/// state of every binding begins with it; [`load_values`] reads it back.
+/// The variable values of an FMU state: the table's length, a bitmap over the table (bit k
+/// of byte k / 8: variable k differs from its start value), those values in table order.
+#[derive(Serialize, Deserialize)]
+struct SavedValues {
+    variables: u32,
+    changed: Vec<u8>,
+    values: Vec<Value>,
+}
+
+/// Appends the values of `v` that differ from their start values (`V::default()`), in the
+/// codec's format (`SavedValues`). The FMU state of every binding begins with it;
+/// [`load_values`] reads it back.
 pub fn save_values<V: Store + Default>(v: &V, out: &mut Vec<u8>) {
     let n = V::variables().len();
-    out.extend_from_slice(&(n as u32).to_le_bytes());
-    let map = out.len();
-    out.resize(map + n.div_ceil(8), 0);
+    let mut saved = SavedValues {
+        variables: n as u32,
+        changed: vec![0; n.div_ceil(8)],
+        values: Vec::new(),
+    };
     let mut start = Vec::with_capacity(n);
     V::default().visit(|x, _| start.push(x));
     let mut k = 0;
@@ -138,38 +152,37 @@ pub fn save_values<V: Store + Default>(v: &V, out: &mut Vec<u8>) {
             (a, b) => a != b,
         };
         if differs {
-            match x {
-                Value::Real(a) => out.extend_from_slice(&a.to_bits().to_le_bytes()),
-                Value::Integer(i) => out.extend_from_slice(&i.to_le_bytes()),
-                Value::Boolean(b) => out.push(b as u8),
-            }
-            out[map + k / 8] |= 1 << (k % 8);
+            saved.values.push(x);
+            saved.changed[k / 8] |= 1 << (k % 8);
         }
         k += 1;
     });
+    codec::put(out, &saved);
 }
 
 /// Reads what [`save_values`] wrote into `v`, which holds the start values of the variables
 /// the state leaves out (a new model's). Refuses a state of another table, a truncated or
-/// corrupt one.
+/// corrupt one (a map whose count of values is not the state's, a value of another kind than
+/// its variable's).
 pub fn load_values<V: Store>(v: &mut V, bytes: &mut &[u8]) -> Result<(), String> {
-    use physics::ode::codec::{take_f64, take_u32, take_u8};
     let vars = V::variables();
-    let n = take_u32(bytes)? as usize;
+    let saved: SavedValues = codec::take(bytes)?;
+    let n = saved.variables as usize;
     if n != vars.len() {
         return Err(format!(
             "state holds {n} variables, this FMU has {}",
             vars.len()
         ));
     }
-    if bytes.len() < n.div_ceil(8) {
-        return Err("state is truncated".into());
-    }
-    let (map, rest) = bytes.split_at(n.div_ceil(8));
-    *bytes = rest;
-    if !n.is_multiple_of(8) && map[n / 8] >> (n % 8) != 0 {
+    let map = &saved.changed;
+    let marked: u32 = map.iter().map(|b| b.count_ones()).sum();
+    if map.len() != n.div_ceil(8)
+        || (!n.is_multiple_of(8) && map[n / 8] >> (n % 8) != 0)
+        || marked as usize != saved.values.len()
+    {
         return Err("state's variable map is corrupt".into());
     }
+    let mut values = saved.values.iter();
     let mut k = 0;
     let mut failed = None;
     v.visit_mut(|slot| {
@@ -178,18 +191,17 @@ pub fn load_values<V: Store>(v: &mut V, bytes: &mut &[u8]) -> Result<(), String>
         if !present || failed.is_some() {
             return;
         }
-        let r = match slot {
-            Slot::Real(p) => take_f64(bytes).map(|x| *p = x),
-            Slot::Integer(p) => take_u32(bytes).map(|x| *p = x as i32),
-            Slot::Boolean(p) => take_u8(bytes).and_then(|b| match b {
-                0 | 1 => {
-                    *p = b == 1;
-                    Ok(())
-                }
-                _ => Err(format!("bad boolean {b} for {}", vars[k - 1].name)),
-            }),
-        };
-        failed = r.err();
+        match (slot, values.next()) {
+            (Slot::Real(p), Some(&Value::Real(x))) => *p = x,
+            (Slot::Integer(p), Some(&Value::Integer(x))) => *p = x,
+            (Slot::Boolean(p), Some(&Value::Boolean(x))) => *p = x,
+            _ => {
+                failed = Some(format!(
+                    "state holds a value of another kind for {}",
+                    vars[k - 1].name
+                ))
+            }
+        }
     });
     match failed {
         Some(e) => Err(e),

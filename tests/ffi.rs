@@ -1647,9 +1647,13 @@ fn fmu_state_deserializes_into_a_new_instance_and_its_parameters_win() {
     // A variable map claiming one value more or one fewer, resealed with a valid
     // checksum: refused with a message.
     let glen = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
-    // magic, version, GUID, phase, stop flag, stop, start, payload length, table length.
-    let map = 16 + glen + 1 + 1 + 8 + 8 + 8 + 4;
     let n = inverted().vars.len();
+    // The values' table length and bitmap length (varints of the state codec).
+    let mut prefix = Vec::new();
+    physics::ode::codec::put(&mut prefix, &(n as u32, n.div_ceil(8)));
+    // magic, version, GUID, phase, stop flag, stop, start, payload length, the two lengths.
+    let map = 16 + glen + 1 + 1 + 8 + 8 + 8 + prefix.len();
+    assert_eq!(bytes[map - prefix.len()..map], prefix[..]);
     for set in [true, false] {
         let mut body = bytes[..bytes.len() - 8].to_vec();
         let k = (0..n)

@@ -8,7 +8,7 @@ use crate::fmi::adapter::{Discard, FmuModel, Note, SolverNames};
 use crate::generated::gear_pair::Values;
 use crate::variables::{load_values, save_values};
 use physics::gear_pair::{GearPairSim, Parameters, Settings};
-use physics::ode::codec::take_u8;
+use physics::ode::codec;
 
 /// The settings that set the integrator's limits, for a discard's message.
 const SOLVER_NAMES: SolverNames = SolverNames {
@@ -128,7 +128,7 @@ impl FmuModel for GearPairModel {
 
     fn save(&self, out: &mut Vec<u8>) {
         save_values(&self.values, out);
-        out.push(self.sim.is_some() as u8);
+        codec::put(out, &self.sim.is_some());
         if let Some(s) = &self.sim {
             s.save(out);
         }
@@ -144,10 +144,9 @@ impl GearPairModel {
         load_values(&mut m.values, bytes)?;
         m.validate()
             .map_err(|e| format!("restored parameters are invalid: {e}"))?;
-        m.sim = match take_u8(bytes)? {
-            0 => None,
-            1 => Some(GearPairSim::load(bytes)?),
-            b => return Err(format!("bad initialized flag {b}")),
+        m.sim = match codec::take::<bool>(bytes)? {
+            false => None,
+            true => Some(GearPairSim::load(bytes)?),
         };
         Ok(m)
     }

@@ -8,7 +8,7 @@ use crate::fmi::adapter::{Discard, FmuModel, Note};
 use crate::generated::load_profile::Values;
 use crate::variables::{load_values, save_values};
 use physics::load_profile::{ForceProfile, MAX_POINTS};
-use physics::ode::codec::{take_f64, take_u8};
+use physics::ode::codec;
 
 /// A new model of the `LoadProfile` FMU at the start values of its table.
 pub fn instantiate() -> Box<dyn FmuModel> {
@@ -78,10 +78,8 @@ impl FmuModel for LoadProfileModel {
 
     fn save(&self, out: &mut Vec<u8>) {
         save_values(&self.values, out);
-        out.push(self.sim.is_some() as u8);
-        if let Some((_, t)) = &self.sim {
-            out.extend_from_slice(&t.to_bits().to_le_bytes());
-        }
+        // The profile follows from the parameters; the time is the state.
+        codec::put(out, &self.sim.as_ref().map(|(_, t)| *t));
     }
 
     crate::fmi::adapter::self_contained_state!();
@@ -94,16 +92,14 @@ impl LoadProfileModel {
         load_values(&mut m.values, bytes)?;
         m.validate()
             .map_err(|e| format!("restored parameters are invalid: {e}"))?;
-        m.sim = match take_u8(bytes)? {
-            0 => None,
-            1 => {
-                let t = take_f64(bytes)?;
+        m.sim = match codec::take::<Option<f64>>(bytes)? {
+            None => None,
+            Some(t) => {
                 if !t.is_finite() {
                     return Err("load profile state holds a non-finite time".into());
                 }
                 Some((m.profile()?, t))
             }
-            b => return Err(format!("bad initialized flag {b}")),
         };
         Ok(m)
     }

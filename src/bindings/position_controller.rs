@@ -14,7 +14,7 @@ use crate::variables::{load_values, save_values};
 use physics::position_controller::{
     Controller, FeedbackSource, Inputs, Limits, Parameters, ProfileType,
 };
-use physics::ode::codec::take_u8;
+use physics::ode::codec;
 
 /// The settings that set the integrator's limits, for a discard's message.
 const SOLVER_NAMES: SolverNames = SolverNames {
@@ -198,7 +198,7 @@ impl FmuModel for PositionControllerModel {
 
     fn save(&self, out: &mut Vec<u8>) {
         save_values(&self.values, out);
-        out.push(self.sim.is_some() as u8);
+        codec::put(out, &self.sim.is_some());
         if let Some(s) = &self.sim {
             s.save(out);
         }
@@ -214,10 +214,9 @@ impl PositionControllerModel {
         load_values(&mut m.values, bytes)?;
         m.validate()
             .map_err(|e| format!("restored parameters are invalid: {e}"))?;
-        m.sim = match take_u8(bytes)? {
-            0 => None,
-            1 => Some(Controller::load(m.parameters(), bytes)?),
-            b => return Err(format!("bad initialized flag {b}")),
+        m.sim = match codec::take::<bool>(bytes)? {
+            false => None,
+            true => Some(Controller::load(m.parameters(), bytes)?),
         };
         Ok(m)
     }

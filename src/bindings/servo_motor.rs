@@ -10,7 +10,7 @@ use crate::fmi::adapter::{Discard, FmuModel, Note, SolverNames};
 use crate::generated::servo_motor::Values;
 use crate::variables::{load_values, save_values};
 use physics::servo_motor::{Inputs, Mechanics, Parameters, ServoMotorSim, Settings};
-use physics::ode::codec::take_u8;
+use physics::ode::codec;
 
 /// The settings that set the integrator's limits, for a discard's message.
 const SOLVER_NAMES: SolverNames = SolverNames {
@@ -270,7 +270,7 @@ impl FmuModel for ServoMotorModel {
 
     fn save(&self, out: &mut Vec<u8>) {
         save_values(&self.values, out);
-        out.push(self.sim.is_some() as u8);
+        codec::put(out, &self.sim.is_some());
         if let Some(s) = &self.sim {
             s.save(out);
         }
@@ -288,16 +288,15 @@ impl ServoMotorModel {
         m.validate()
             .map_err(|e| format!("restored parameters are invalid: {e}"))?;
         m.update_calculated();
-        m.sim = match take_u8(bytes)? {
-            0 => None,
-            1 => {
+        m.sim = match codec::take::<bool>(bytes)? {
+            false => None,
+            true => {
                 let s = ServoMotorSim::load(bytes)?;
                 if !s.built_for(&m.parameters()) {
                     return Err("restored motor state does not match its shaft causality".into());
                 }
                 Some(s)
             }
-            b => return Err(format!("bad initialized flag {b}")),
         };
         Ok(m)
     }

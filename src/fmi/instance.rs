@@ -18,7 +18,9 @@ const SERIAL_MAGIC: &[u8; 8] = b"PRSMSTAT";
 // state vector, one solver's control state).
 // 4: the model payload holds only the variables that differ from their start values (a
 // bitmap over the variable table, then those values); the checksum goes a word at a time.
-const SERIAL_VERSION: u32 = 5;
+// 6: the model payload is encoded by the state codec (serde + postcard: varint integers and
+// lengths, tagged values and enum variants; physics/ode/codec.rs).
+const SERIAL_VERSION: u32 = 6;
 
 /// States of the FMI 2.0 Co-Simulation state machine (the standard's 4.2.4), as far as a
 /// synchronous slave reaches them.

@@ -23,7 +23,7 @@ use crate::generated::groups;
 use crate::variables::{load_values, save_values, Causality, Store, Value};
 use drivetrain::{Snapshot, MAX_STAGES};
 use kinematics::RollerSpeeds;
-use physics::ode::codec::take_u8;
+use physics::ode::codec;
 use physics::ode::trajectory::Method;
 use physics::ode::{Settings, StepFailure};
 use physics::roller_screw::envelope::{self, EndStops};
@@ -1530,10 +1530,7 @@ impl<V: Mechanism> Model<V> {
     /// values a new model has), the warnings, the simulation.
     pub fn save(&self, out: &mut Vec<u8>) {
         save_values(&self.values, out);
-        out.push(self.sim.is_some() as u8);
-        for w in self.warned {
-            out.push(w as u8);
-        }
+        codec::put(out, &(self.sim.is_some(), self.warned));
         if let Some(sim) = &self.sim {
             sim.save(out);
         }
@@ -1571,17 +1568,8 @@ impl<V: Mechanism> Model<V> {
     pub fn restored(&self, bytes: &mut &[u8]) -> Result<Self, String> {
         let mut m = Self::new();
         load_values(&mut m.values, bytes)?;
-        let mut flag = |name: &str| -> Result<bool, String> {
-            match take_u8(bytes)? {
-                0 => Ok(false),
-                1 => Ok(true),
-                b => Err(format!("bad {name} flag {b}")),
-            }
-        };
-        let initialized = flag("initialized")?;
-        for w in 0..WARNINGS {
-            m.warned[w] = flag("warning")?;
-        }
+        let (initialized, warned): (bool, [bool; WARNINGS]) = codec::take(bytes)?;
+        m.warned = warned;
         if initialized {
             let invalid = |e: String| format!("restored parameters are invalid: {e}");
             let settings = Self::settings(&m.values);

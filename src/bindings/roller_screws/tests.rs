@@ -1545,7 +1545,12 @@ fn restored_states_share_the_plant_only_with_the_same_parameters() {
 
     // A state whose variable map claims one more value is refused (it runs out of bytes),
     // as is one that claims one fewer (bytes left over or misread flags).
-    let map = 4; // after the table length
+    // The bitmap's bytes follow the table length and the bitmap's length (varints).
+    let n = inv::VARIABLES.len();
+    let mut prefix = Vec::new();
+    physics::ode::codec::put(&mut prefix, &(n as u32, n.div_ceil(8)));
+    let map = prefix.len();
+    assert_eq!(bytes[..map], prefix[..]);
     let mut more = bytes.clone();
     let k = (0..inv::VARIABLES.len())
         .find(|&k| more[map + k / 8] & (1 << (k % 8)) == 0)

@@ -60,38 +60,3 @@ mod tests {
         assert!(take::<([f64; 7], u64, bool)>(&mut &bad[..]).is_err());
     }
 }
-
-// The little-endian readers the bindings' wrappers still use (removed with them).
-
-fn take_bytes<'a>(bytes: &mut &'a [u8], n: usize) -> Result<&'a [u8], String> {
-    if bytes.len() < n {
-        return Err("state is truncated".into());
-    }
-    let (a, b) = bytes.split_at(n);
-    *bytes = b;
-    Ok(a)
-}
-
-/// Reads a little-endian u32 from the front of `bytes`.
-pub fn take_u32(bytes: &mut &[u8]) -> Result<u32, String> {
-    Ok(u32::from_le_bytes(
-        take_bytes(bytes, 4)?.try_into().unwrap(),
-    ))
-}
-
-/// Reads a little-endian u64 from the front of `bytes`.
-pub fn take_u64(bytes: &mut &[u8]) -> Result<u64, String> {
-    Ok(u64::from_le_bytes(
-        take_bytes(bytes, 8)?.try_into().unwrap(),
-    ))
-}
-
-/// Reads a little-endian f64 from the front of `bytes`.
-pub fn take_f64(bytes: &mut &[u8]) -> Result<f64, String> {
-    Ok(f64::from_bits(take_u64(bytes)?))
-}
-
-/// Reads one byte from the front of `bytes`.
-pub fn take_u8(bytes: &mut &[u8]) -> Result<u8, String> {
-    Ok(take_bytes(bytes, 1)?[0])
-}
