@@ -1564,6 +1564,22 @@ fn restored_states_share_the_plant_only_with_the_same_parameters() {
     fewer[map + k / 8] &= !(1 << (k % 8));
     let mut rest = fewer.as_slice();
     assert!(a.restored(&mut rest).is_err() || !rest.is_empty());
+
+    // A value of another kind than its variable's (a Real saved as an Integer, the map and
+    // count intact) is refused, naming the variable.
+    use physics::ode::codec;
+    let mut rest = bytes.as_slice();
+    let (len, changed, mut values): (u32, Vec<u8>, Vec<Value>) = codec::take(&mut rest).unwrap();
+    let first = values
+        .iter()
+        .position(|v| matches!(v, Value::Real(_)))
+        .unwrap();
+    values[first] = Value::Integer(0);
+    let mut kind = Vec::new();
+    codec::put(&mut kind, &(len, changed, values));
+    kind.extend_from_slice(rest);
+    let e = a.restored(&mut kind.as_slice()).err().unwrap();
+    assert!(e.contains("a value of another kind for "), "{e}");
 }
 
 #[test]
