@@ -55,8 +55,8 @@ pub struct DefaultExperiment {
     pub step: f64,
 }
 
-/// One variable's value, as [`Store::visit`] hands it over (and as an FMU state holds it).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+/// One variable's value, as [`Store::visit`] hands it over.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Value {
     Real(f64),
     Integer(i32),
@@ -125,12 +125,15 @@ pub fn check_finite<V: Store>(values: &V) -> Result<(), String> {
 }
 
 /// The variable values of an FMU state: the table's length, a bitmap over the table (bit k
-/// of byte k / 8: variable k differs from its start value), those values in table order.
+/// of byte k / 8: variable k differs from its start value), those values in table order, one
+/// sequence per kind (no tag per value: the table says each variable's kind).
 #[derive(Serialize, Deserialize)]
 struct SavedValues {
     variables: u32,
     changed: Vec<u8>,
-    values: Vec<Value>,
+    reals: Vec<f64>,
+    integers: Vec<i32>,
+    booleans: Vec<bool>,
 }
 
 /// Appends the values of `v` that differ from their start values (`V::default()`), in the
@@ -141,7 +144,9 @@ pub fn save_values<V: Store + Default>(v: &V, out: &mut Vec<u8>) {
     let mut saved = SavedValues {
         variables: n as u32,
         changed: vec![0; n.div_ceil(8)],
-        values: Vec::new(),
+        reals: Vec::with_capacity(n),
+        integers: Vec::new(),
+        booleans: Vec::new(),
     };
     let mut start = Vec::with_capacity(n);
     V::default().visit(|x, _| start.push(x));
@@ -152,7 +157,11 @@ pub fn save_values<V: Store + Default>(v: &V, out: &mut Vec<u8>) {
             (a, b) => a != b,
         };
         if differs {
-            saved.values.push(x);
+            match x {
+                Value::Real(a) => saved.reals.push(a),
+                Value::Integer(i) => saved.integers.push(i),
+                Value::Boolean(b) => saved.booleans.push(b),
+            }
             saved.changed[k / 8] |= 1 << (k % 8);
         }
         k += 1;
@@ -162,8 +171,7 @@ pub fn save_values<V: Store + Default>(v: &V, out: &mut Vec<u8>) {
 
 /// Reads what [`save_values`] wrote into `v`, which holds the start values of the variables
 /// the state leaves out (a new model's). Refuses a state of another table, a truncated or
-/// corrupt one (a map whose count of values is not the state's, a value of another kind than
-/// its variable's).
+/// corrupt one (a map whose count of values of a kind is not the state's).
 pub fn load_values<V: Store>(v: &mut V, bytes: &mut &[u8]) -> Result<(), String> {
     let vars = V::variables();
     let saved: SavedValues = codec::take(bytes)?;
@@ -175,36 +183,35 @@ pub fn load_values<V: Store>(v: &mut V, bytes: &mut &[u8]) -> Result<(), String>
         ));
     }
     let map = &saved.changed;
+    let corrupt = || Err("state's variable map is corrupt".into());
     let marked: u32 = map.iter().map(|b| b.count_ones()).sum();
+    let held = saved.reals.len() + saved.integers.len() + saved.booleans.len();
     if map.len() != n.div_ceil(8)
         || (!n.is_multiple_of(8) && map[n / 8] >> (n % 8) != 0)
-        || marked as usize != saved.values.len()
+        || marked as usize != held
     {
-        return Err("state's variable map is corrupt".into());
+        return corrupt();
     }
-    let mut values = saved.values.iter();
+    let (mut reals, mut integers) = (saved.reals.iter(), saved.integers.iter());
+    let mut booleans = saved.booleans.iter();
     let mut k = 0;
-    let mut failed = None;
+    let mut short = false;
     v.visit_mut(|slot| {
         let present = map[k / 8] & (1 << (k % 8)) != 0;
         k += 1;
-        if !present || failed.is_some() {
+        if !present || short {
             return;
         }
-        match (slot, values.next()) {
-            (Slot::Real(p), Some(&Value::Real(x))) => *p = x,
-            (Slot::Integer(p), Some(&Value::Integer(x))) => *p = x,
-            (Slot::Boolean(p), Some(&Value::Boolean(x))) => *p = x,
-            _ => {
-                failed = Some(format!(
-                    "state holds a value of another kind for {}",
-                    vars[k - 1].name
-                ))
-            }
+        short = match slot {
+            Slot::Real(p) => reals.next().map(|x| *p = *x),
+            Slot::Integer(p) => integers.next().map(|x| *p = *x),
+            Slot::Boolean(p) => booleans.next().map(|x| *p = *x),
         }
+        .is_none();
     });
-    match failed {
-        Some(e) => Err(e),
-        None => Ok(()),
+    // With the total matching, a kind run short means another one has values left over.
+    if short {
+        return corrupt();
     }
+    Ok(())
 }

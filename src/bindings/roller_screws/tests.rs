@@ -1565,21 +1565,19 @@ fn restored_states_share_the_plant_only_with_the_same_parameters() {
     let mut rest = fewer.as_slice();
     assert!(a.restored(&mut rest).is_err() || !rest.is_empty());
 
-    // A value of another kind than its variable's (a Real saved as an Integer, the map and
-    // count intact) is refused, naming the variable.
+    // A value moved to another kind's sequence (a Real saved as an Integer, the map and the
+    // total count intact) is refused.
     use physics::ode::codec;
+    type Saved = (u32, Vec<u8>, Vec<f64>, Vec<i32>, Vec<bool>);
     let mut rest = bytes.as_slice();
-    let (len, changed, mut values): (u32, Vec<u8>, Vec<Value>) = codec::take(&mut rest).unwrap();
-    let first = values
-        .iter()
-        .position(|v| matches!(v, Value::Real(_)))
-        .unwrap();
-    values[first] = Value::Integer(0);
+    let (len, changed, mut reals, mut integers, booleans): Saved = codec::take(&mut rest).unwrap();
+    reals.pop().unwrap();
+    integers.push(0);
     let mut kind = Vec::new();
-    codec::put(&mut kind, &(len, changed, values));
+    codec::put(&mut kind, &(len, changed, reals, integers, booleans));
     kind.extend_from_slice(rest);
     let e = a.restored(&mut kind.as_slice()).err().unwrap();
-    assert!(e.contains("a value of another kind for "), "{e}");
+    assert!(e.contains("variable map is corrupt"), "{e}");
 }
 
 #[test]
