@@ -1545,7 +1545,12 @@ fn restored_states_share_the_plant_only_with_the_same_parameters() {
 
     // A state whose variable map claims one more value is refused (it runs out of bytes),
     // as is one that claims one fewer (bytes left over or misread flags).
-    let map = 4; // after the table length
+    // The bitmap's bytes follow the table length and the bitmap's length (varints).
+    let n = inv::VARIABLES.len();
+    let mut prefix = Vec::new();
+    physics::ode::codec::put(&mut prefix, &(n as u32, n.div_ceil(8)));
+    let map = prefix.len();
+    assert_eq!(bytes[..map], prefix[..]);
     let mut more = bytes.clone();
     let k = (0..inv::VARIABLES.len())
         .find(|&k| more[map + k / 8] & (1 << (k % 8)) == 0)
@@ -1559,6 +1564,20 @@ fn restored_states_share_the_plant_only_with_the_same_parameters() {
     fewer[map + k / 8] &= !(1 << (k % 8));
     let mut rest = fewer.as_slice();
     assert!(a.restored(&mut rest).is_err() || !rest.is_empty());
+
+    // A value moved to another kind's sequence (a Real saved as an Integer, the map and the
+    // total count intact) is refused.
+    use physics::ode::codec;
+    type Saved = (u32, Vec<u8>, Vec<f64>, Vec<i32>, Vec<bool>);
+    let mut rest = bytes.as_slice();
+    let (len, changed, mut reals, mut integers, booleans): Saved = codec::take(&mut rest).unwrap();
+    reals.pop().unwrap();
+    integers.push(0);
+    let mut kind = Vec::new();
+    codec::put(&mut kind, &(len, changed, reals, integers, booleans));
+    kind.extend_from_slice(rest);
+    let e = a.restored(&mut kind.as_slice()).err().unwrap();
+    assert!(e.contains("variable map is corrupt"), "{e}");
 }
 
 #[test]
