@@ -354,7 +354,7 @@ impl Trajectory {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ode::tests::Osc;
+    use crate::ode::explicit::tests::Osc;
 
     const METHODS: [Method; 6] = [
         Method::Dopri5,
