@@ -305,6 +305,38 @@ pub(crate) trait AdaptiveMethod<S: OdeSystem + Nominal> {
     ) -> Result<Tried, StepFailure>;
     /// The state at the end of the step that passed last.
     fn reached(&self) -> &[f64];
+    /// Advances `y` from `t0` to exactly `t1` with local error control, calling
+    /// `observe(t, y)` after every accepted step ([`run_adaptive`] with this method's step);
+    /// returns the steps accepted.
+    fn advance_observed(
+        &mut self,
+        sys: &S,
+        t0: f64,
+        t1: f64,
+        y: &mut [f64],
+        tol: Tolerance,
+        observe: &mut dyn FnMut(f64, &[f64]),
+    ) -> Result<u64, StepFailure>
+    where
+        Self: Sized,
+    {
+        run_adaptive(self, sys, t0, t1, y, tol, observe, None).map(|(_, _, accepted)| accepted)
+    }
+    /// [`AdaptiveMethod::advance_observed`] without an observer: the tests' entry.
+    #[cfg(test)]
+    fn advance(
+        &mut self,
+        sys: &S,
+        t0: f64,
+        t1: f64,
+        y: &mut [f64],
+        tol: Tolerance,
+    ) -> Result<u64, StepFailure>
+    where
+        Self: Sized,
+    {
+        self.advance_observed(sys, t0, t1, y, tol, &mut |_, _| {})
+    }
     /// Book-keeping of the passed step h (`last`: it ends the call): the next step to try.
     fn accept(&mut self, h: f64, last: bool) -> f64;
     /// Where `guard` turns negative within the step just passed from (t, y) with h (ending at

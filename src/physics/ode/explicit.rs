@@ -426,34 +426,6 @@ const PI_BETA: f64 = 0.04;
 const DOPRI5_CONTROL: StepControl = StepControl { exponent: 0.2 };
 
 impl Dopri5 {
-    /// Advance `y` from `t0` to exactly `t1` with local error control.
-    /// Without an observer: the tests' entry.
-    #[cfg(test)]
-    pub fn advance<S: OdeSystem + Nominal>(
-        &mut self,
-        sys: &S,
-        t0: f64,
-        t1: f64,
-        y: &mut [f64],
-        tol: Tolerance,
-    ) -> Result<u64, StepFailure> {
-        self.advance_observed(sys, t0, t1, y, tol, &mut |_, _| {})
-    }
-
-    /// Advances `y` from `t0` to exactly `t1` with local error control, calling
-    /// `observe(t, y)` after every accepted step.
-    pub fn advance_observed<S: OdeSystem + Nominal>(
-        &mut self,
-        sys: &S,
-        t0: f64,
-        t1: f64,
-        y: &mut [f64],
-        tol: Tolerance,
-        observe: &mut dyn FnMut(f64, &[f64]),
-    ) -> Result<u64, StepFailure> {
-        run_adaptive(self, sys, t0, t1, y, tol, observe, None).map(|(_, _, accepted)| accepted)
-    }
-
     /// Sizes the scratch to the system.
     fn fit_scratch(&mut self, n: usize) {
         let [k0, k1, k2, k3, k4, k5, k6] = &mut self.k;

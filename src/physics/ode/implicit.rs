@@ -48,9 +48,8 @@
 
 use super::block_lu::{store_column, Arrow, BlockLu, Structure};
 use crate::ode::{
-    run_adaptive, run_fixed, AdaptiveMethod, Control, Counters, FailureCause, FixedLimits,
-    FixedMethod, Integrator, Nominal, OdeSystem, Settings, StepControl, StepFailure, Tolerance,
-    Tried,
+    run_fixed, AdaptiveMethod, Control, Counters, FailureCause, FixedLimits, FixedMethod,
+    Integrator, Nominal, OdeSystem, Settings, StepControl, StepFailure, Tolerance, Tried,
 };
 use serde::{Deserialize, Serialize};
 
@@ -649,33 +648,6 @@ impl Esdirk {
             if err.is_finite() { err } else { f64::INFINITY },
             worst_rate,
         ))
-    }
-
-    /// Advance `y` from `t0` to exactly `t1` with local error control (the tests' entry).
-    #[cfg(test)]
-    pub fn advance<S: OdeSystem + Nominal>(
-        &mut self,
-        sys: &S,
-        t0: f64,
-        t1: f64,
-        y: &mut [f64],
-        tol: Tolerance,
-    ) -> Result<u64, StepFailure> {
-        self.advance_observed(sys, t0, t1, y, tol, &mut |_, _| {})
-    }
-
-    /// Advances `y` from `t0` to exactly `t1` with local error control, calling
-    /// `observe(t, y)` after every accepted step ([`run_adaptive`] with this method's step).
-    pub fn advance_observed<S: OdeSystem + Nominal>(
-        &mut self,
-        sys: &S,
-        t0: f64,
-        t1: f64,
-        y: &mut [f64],
-        tol: Tolerance,
-        observe: &mut dyn FnMut(f64, &[f64]),
-    ) -> Result<u64, StepFailure> {
-        run_adaptive(self, sys, t0, t1, y, tol, observe, None).map(|(_, _, accepted)| accepted)
     }
 
     /// Advances `y` from `t0` to exactly `t1` in equal substeps no longer than `max_step`,
