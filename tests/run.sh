@@ -17,6 +17,19 @@ if ! dpkg -s libclang-dev >/dev/null 2>&1; then
 fi
 # An existing .venv from before pytest-xdist or the analysis packages were listed: complete it.
 "$PY" -c "import xdist, pandas, pyarrow, tqdm, distributed" 2>/dev/null || "$PY" -m pip install --quiet -r tests/requirements.txt
+# The second importer (tests/fmi-crate-importer, a cargo project of its own, built in the dev
+# profile into its own target folder) has nothing to wait for: it builds in the background,
+# at low priority, filling the cores the steps below leave idle (rustdoc and the big crates'
+# front ends run on one core, the last long unit tests too). Its test's fixture runs the same
+# cargo build, which waits for this one's lock and then finds it done.
+IMPORTER_LOG="$ROOT/target/fmi-crate-importer-build.log"
+mkdir -p "$ROOT/target"
+echo "building the fmi crate importer in the background (log: target/fmi-crate-importer-build.log)"
+CARGO_TARGET_DIR="$ROOT/tests/fmi-crate-importer/target" nice -n 10 \
+    cargo build -q --manifest-path tests/fmi-crate-importer/Cargo.toml >"$IMPORTER_LOG" 2>&1 &
+IMPORTER_BUILD=$!
+# A step below that fails ends this script: end the background build with it.
+trap 'kill "$IMPORTER_BUILD" 2>/dev/null || true' EXIT
 # Lint gates, before the tests: formatting, clippy's lints and rustdoc's (broken intra-doc
 # links) are errors. Release profile, as the build below, so clippy and rustdoc reuse its
 # build scripts' runs (the generated variable tables) and proc macros.
@@ -36,3 +49,5 @@ cargo run --release -q -p fmu-pack -- "$FMU_DIR"
 # Two workers (the fmi crate importer's build on one overlaps the simulations on the other);
 # tests that share a module fixture carry an xdist_group, so it runs once.
 "$PY" -m pytest tests -q -n 2 --dist loadgroup --durations=10
+# The background build ended before its test ran (the fixture waited for it); collect it.
+wait "$IMPORTER_BUILD" || true
