@@ -4,8 +4,9 @@ ranges over the runs into fmu-pack/doc/benchmarks.md (with every raw output) and
 README block `performance`. With --commands it first times the README's two set-up commands,
 each with a fresh cargo target folder (a build from scratch), into the block `command-times`.
 
-usage: python fmu-pack/bench.py [--runs N] [--commands | --commands-only]
-    (--commands-only: time the two commands and rewrite their block only)
+usage: python fmu-pack/bench.py [--runs N] [--commands | --commands-only [--tests-only]]
+    (--commands-only: time the two commands and rewrite their block only; with --tests-only
+    the test command alone, the experiments' figure kept from the last timing)
     (build the FMUs first: cargo run --release -q -p fmu-pack -- dist)
 """
 
@@ -121,9 +122,13 @@ def main():
     data = json.loads(JSON.read_text()) if JSON.exists() else {}
     data["machine"] = machine()
     if "--commands" in sys.argv or "--commands-only" in sys.argv:
-        times = {}
-        for name, cmd in (("experiments", ["bash", "fmu-pack/run-experiments.sh", tempfile.mkdtemp()]),
-                          ("tests", ["bash", "tests/run.sh"])):
+        # --tests-only: time the test command alone and keep the experiments' figure measured
+        # before (it takes three times as long).
+        only_tests = "--tests-only" in sys.argv
+        times = dict(data["commands"]["seconds"]) if only_tests else {}
+        commands = (("experiments", ["bash", "fmu-pack/run-experiments.sh", tempfile.mkdtemp()]),
+                    ("tests", ["bash", "tests/run.sh"]))
+        for name, cmd in commands[1:] if only_tests else commands:
             with tempfile.TemporaryDirectory() as target:
                 env = dict(os.environ, CARGO_TARGET_DIR=target)
                 print(f"timing {' '.join(cmd)} with a fresh cargo target folder ...", flush=True)
