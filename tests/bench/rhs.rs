@@ -11,7 +11,7 @@
 //!
 //! Cases: InvertedRollerScrew at dynamics.model 0 (lumped, stepped with RK4 as the
 //! real-time profile), 1 (one representative roller, default) and 2 (every roller);
-//! RollerScrew and TwoStageRollerScrew at model 1.
+//! RollerScrew and TwoStageRollerScrew at model 1 and 2.
 //!
 //! Environment (optional):
 //! - `RHS_BENCH_CASES=inv0,inv1,...`: only these cases;
@@ -206,7 +206,7 @@ fn main() {
         "case", "FMU", "model", "dim", "evals", "min ns", "median ns", "max ns"
     );
     type Runner = fn(&str, i32, i32) -> Figures;
-    let cases: [(&str, &str, i32, i32, Runner); 5] = [
+    let cases: [(&str, &str, i32, i32, Runner); 7] = [
         ("inv0", inv::MODEL_IDENTIFIER, 0, 1, case::<inv::Values>),
         ("inv1", inv::MODEL_IDENTIFIER, 1, 0, case::<inv::Values>),
         ("inv2", inv::MODEL_IDENTIFIER, 2, 0, case::<inv::Values>),
@@ -217,7 +217,15 @@ fn main() {
             0,
             case::<std_rs::Values>,
         ),
+        (
+            "std2",
+            std_rs::MODEL_IDENTIFIER,
+            2,
+            0,
+            case::<std_rs::Values>,
+        ),
         ("two1", two::MODEL_IDENTIFIER, 1, 0, case::<two::Values>),
+        ("two2", two::MODEL_IDENTIFIER, 2, 0, case::<two::Values>),
     ];
     for (key, fmu, model, method, run) in cases {
         if only.as_ref().is_some_and(|o| !o.iter().any(|c| c == key)) {

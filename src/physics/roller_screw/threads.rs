@@ -29,10 +29,12 @@ pub struct SpringCurve {
     buckets: Vec<u16>,
     /// BUCKETS / u_last: the bucket of a deflection by one product \[1/m\].
     bucket_scale: f64,
-    /// The points (u, f, s, e) side by side, what an evaluation reads (one cache line and one
-    /// bounds check per segment instead of eight); built once from the fields above, which
-    /// are the curve's definition and are not changed after it is built.
-    nodes: Vec<Node>,
+    /// The segments in power form, what an evaluation reads (one bounds check and one
+    /// Horner scheme per segment instead of the Hermite basis); built once from the fields
+    /// above, which are the curve's definition and are not changed after it is built.
+    segments: Vec<CurveSegment>,
+    /// The last point, from which the curve goes on linearly.
+    end: Node,
 }
 
 /// One point of a [`SpringCurve`]: deflection, force, tangent stiffness, energy.
@@ -44,6 +46,66 @@ struct Node {
     e: f64,
 }
 
+/// One segment [u0, u1) of a [`SpringCurve`], its Hermite cubic and the cubic's integral
+/// multiplied out in powers of t = (x - u0) / h (h = u1 - u0; the same polynomials as the
+/// Hermite basis, rounded differently):
+///   F(t) = f0 + t (f1 + t (f2 + t f3)),    F'(x) = d0 + t (d1 + t d2),
+///   E(t) = e0 + t (e1 + t (e2 + t (e3 + t e4))),
+/// with, from the end points (f_p, s_p), (f_q, s_q),
+///   f0 = f_p, f1 = h s_p, f2 = 3 (f_q - f_p) - h (2 s_p + s_q), f3 = 2 (f_p - f_q) + h (s_p + s_q),
+///   d = (f1, 2 f2, 3 f3) / h, e_k = h f_(k-1) / k for k = 1..4 (the integral over x = u0 + h t).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct CurveSegment {
+    u0: f64,
+    u1: f64,
+    h: f64,
+    f: [f64; 4],
+    d: [f64; 3],
+    e: [f64; 5],
+}
+
+impl CurveSegment {
+    fn new(p: Node, q: Node) -> CurveSegment {
+        let h = q.u - p.u;
+        let f0 = p.f;
+        let f1 = h * p.s;
+        let f2 = 3.0 * (q.f - p.f) - h * (2.0 * p.s + q.s);
+        let f3 = 2.0 * (p.f - q.f) + h * (p.s + q.s);
+        CurveSegment {
+            u0: p.u,
+            u1: q.u,
+            h,
+            f: [f0, f1, f2, f3],
+            d: [f1 / h, 2.0 * f2 / h, 3.0 * f3 / h],
+            e: [p.e, h * f0, 0.5 * h * f1, h * f2 / 3.0, 0.25 * h * f3],
+        }
+    }
+
+    /// t of deflection a in the segment.
+    #[inline(always)]
+    fn t(&self, a: f64) -> f64 {
+        (a - self.u0) / self.h
+    }
+
+    #[inline(always)]
+    fn force(&self, t: f64) -> f64 {
+        let f = &self.f;
+        f[0] + t * (f[1] + t * (f[2] + t * f[3]))
+    }
+
+    #[inline(always)]
+    fn stiffness(&self, t: f64) -> f64 {
+        let d = &self.d;
+        d[0] + t * (d[1] + t * d[2])
+    }
+
+    #[inline(always)]
+    fn energy(&self, t: f64) -> f64 {
+        let e = &self.e;
+        e[0] + t * (e[1] + t * (e[2] + t * (e[3] + t * e[4])))
+    }
+}
+
 const BUCKETS: usize = 256;
 
 impl SpringCurve {
@@ -53,13 +115,17 @@ impl SpringCurve {
     }
 
     fn indexed(u: Vec<f64>, f: Vec<f64>, s: Vec<f64>, e: Vec<f64>) -> SpringCurve {
-        let nodes = (0..u.len())
+        let nodes: Vec<Node> = (0..u.len())
             .map(|k| Node {
                 u: u[k],
                 f: f[k],
                 s: s[k],
                 e: e[k],
             })
+            .collect();
+        let segments = nodes
+            .windows(2)
+            .map(|w| CurveSegment::new(w[0], w[1]))
             .collect();
         let mut c = SpringCurve {
             u,
@@ -68,7 +134,8 @@ impl SpringCurve {
             e,
             buckets: Vec::new(),
             bucket_scale: 0.0,
-            nodes,
+            segments,
+            end: nodes[nodes.len() - 1],
         };
         let last = *c.u.last().unwrap();
         c.buckets = (0..BUCKETS)
@@ -91,14 +158,16 @@ impl SpringCurve {
     /// Segment k with u\[k\] <= x < u[k+1] (0 <= x < u_last) from the bucket index.
     #[inline(always)]
     fn segment(&self, x: f64) -> usize {
-        let nodes = &self.nodes[..];
-        let b = (x * self.bucket_scale) as usize;
+        let segments = &self.segments[..];
+        // 0 <= x < u_last: the product lies in [0, BUCKETS] (a u32 conversion, cheaper than
+        // the saturating one to usize).
+        let b = (x * self.bucket_scale) as u32 as usize;
         let mut k = self.buckets[b.min(BUCKETS - 1)] as usize;
         // The product may round across a bucket's edge: step back, then on.
-        while k > 0 && nodes[k].u > x {
+        while k > 0 && segments[k].u0 > x {
             k -= 1;
         }
-        while k + 2 < nodes.len() && nodes[k + 1].u <= x {
+        while k + 1 < segments.len() && segments[k].u1 <= x {
             k += 1;
         }
         k
@@ -114,44 +183,23 @@ impl SpringCurve {
         }
     }
 
-    /// The segment's two points for 0 <= x < u_last (see [`SpringCurve::segment`]).
+    /// The segment of 0 <= x < u_last (see [`SpringCurve::segment`]).
     #[inline(always)]
-    fn points(&self, x: f64) -> (Node, Node) {
-        let k = self.segment(x);
-        match self.nodes[k..] {
-            [p, q, ..] => (p, q),
-            _ => unreachable!("a curve has at least two points"),
-        }
-    }
-
-    /// The last point.
-    #[inline(always)]
-    fn end(&self) -> Node {
-        self.nodes[self.nodes.len() - 1]
+    fn segment_of(&self, x: f64) -> &CurveSegment {
+        &self.segments[self.segment(x)]
     }
 
     /// Force and tangent stiffness at deflection `x`.
     #[inline]
     pub fn force(&self, x: f64) -> (f64, f64) {
         let a = x.abs();
-        let end = self.end();
+        let end = self.end;
         let (f, s) = if a >= end.u {
             (end.f + end.s * (a - end.u), end.s)
         } else {
-            let (p, q) = self.points(a);
-            let h = q.u - p.u;
-            let t = (a - p.u) / h;
-            let (t2, t3) = (t * t, t * t * t);
-            let f = (2.0 * t3 - 3.0 * t2 + 1.0) * p.f
-                + (t3 - 2.0 * t2 + t) * h * p.s
-                + (-2.0 * t3 + 3.0 * t2) * q.f
-                + (t3 - t2) * h * q.s;
-            let df = ((6.0 * t2 - 6.0 * t) * p.f
-                + (3.0 * t2 - 4.0 * t + 1.0) * h * p.s
-                + (-6.0 * t2 + 6.0 * t) * q.f
-                + (3.0 * t2 - 2.0 * t) * h * q.s)
-                / h;
-            (f, df)
+            let g = self.segment_of(a);
+            let t = g.t(a);
+            (g.force(t), g.stiffness(t))
         };
         (f.copysign(x), s)
     }
@@ -160,20 +208,13 @@ impl SpringCurve {
     #[inline]
     pub fn energy(&self, x: f64) -> f64 {
         let a = x.abs();
-        let end = self.end();
+        let end = self.end;
         if a >= end.u {
             let d = a - end.u;
             return end.e + end.f * d + 0.5 * end.s * d * d;
         }
-        let (p, q) = self.points(a);
-        let h = q.u - p.u;
-        let t = (a - p.u) / h;
-        let (t2, t3, t4) = (t * t, t * t * t, t * t * t * t);
-        p.e + h
-            * ((t - t3 + 0.5 * t4) * p.f
-                + (0.5 * t2 - 2.0 / 3.0 * t3 + 0.25 * t4) * h * p.s
-                + (t3 - 0.5 * t4) * q.f
-                + (-t3 / 3.0 + 0.25 * t4) * h * q.s)
+        let g = self.segment_of(a);
+        g.energy(g.t(a))
     }
 
     /// [`SpringCurve::force`]'s force and [`SpringCurve::energy`] at deflection `x` from one
@@ -181,26 +222,15 @@ impl SpringCurve {
     #[inline]
     pub fn force_energy(&self, x: f64) -> (f64, f64) {
         let a = x.abs();
-        let end = self.end();
+        let end = self.end;
         if a >= end.u {
             let d = a - end.u;
             let f = end.f + end.s * d;
             return (f.copysign(x), end.e + end.f * d + 0.5 * end.s * d * d);
         }
-        let (p, q) = self.points(a);
-        let h = q.u - p.u;
-        let t = (a - p.u) / h;
-        let (t2, t3, t4) = (t * t, t * t * t, t * t * t * t);
-        let f = (2.0 * t3 - 3.0 * t2 + 1.0) * p.f
-            + (t3 - 2.0 * t2 + t) * h * p.s
-            + (-2.0 * t3 + 3.0 * t2) * q.f
-            + (t3 - t2) * h * q.s;
-        let e = p.e
-            + h * ((t - t3 + 0.5 * t4) * p.f
-                + (0.5 * t2 - 2.0 / 3.0 * t3 + 0.25 * t4) * h * p.s
-                + (t3 - 0.5 * t4) * q.f
-                + (-t3 / 3.0 + 0.25 * t4) * h * q.s);
-        (f.copysign(x), e)
+        let g = self.segment_of(a);
+        let t = g.t(a);
+        (g.force(t).copysign(x), g.energy(t))
     }
 
     /// Deflection at force `f` (inverse of [`SpringCurve::force`]).
@@ -888,6 +918,44 @@ mod tests {
             let (f, e) = c.force_energy(x);
             assert_eq!(f.to_bits(), c.force(x).0.to_bits(), "x = {x}");
             assert_eq!(e.to_bits(), c.energy(x).to_bits(), "x = {x}");
+        }
+    }
+
+    #[test]
+    fn power_form_is_the_hermite_basis_to_rounding() {
+        // The Hermite basis written out (the curve's definition) against the power form.
+        let u: Vec<f64> = (0..33)
+            .map(|j| (j as f64 / 32.0).powf(4.0 / 3.0) * 3e-5)
+            .collect();
+        let f: Vec<f64> = u.iter().map(|x| 1e10 * x.powf(1.5)).collect();
+        let s: Vec<f64> = u.iter().map(|x| 1.5e10 * x.sqrt()).collect();
+        let c = SpringCurve::with_energy(u.clone(), f.clone(), s.clone());
+        let (f_max, e_max) = (f[32], c.e[32]);
+        for i in 0..4000 {
+            let x = 3e-5 * i as f64 / 4000.0;
+            let k = c.search(x);
+            let h = u[k + 1] - u[k];
+            let t = (x - u[k]) / h;
+            let (t2, t3, t4) = (t * t, t * t * t, t * t * t * t);
+            let fh = (2.0 * t3 - 3.0 * t2 + 1.0) * f[k]
+                + (t3 - 2.0 * t2 + t) * h * s[k]
+                + (-2.0 * t3 + 3.0 * t2) * f[k + 1]
+                + (t3 - t2) * h * s[k + 1];
+            let sh = ((6.0 * t2 - 6.0 * t) * f[k]
+                + (3.0 * t2 - 4.0 * t + 1.0) * h * s[k]
+                + (-6.0 * t2 + 6.0 * t) * f[k + 1]
+                + (3.0 * t2 - 2.0 * t) * h * s[k + 1])
+                / h;
+            let eh = c.e[k]
+                + h * ((t - t3 + 0.5 * t4) * f[k]
+                    + (0.5 * t2 - 2.0 / 3.0 * t3 + 0.25 * t4) * h * s[k]
+                    + (t3 - 0.5 * t4) * f[k + 1]
+                    + (-t3 / 3.0 + 0.25 * t4) * h * s[k + 1]);
+            let (fp, sp) = c.force(x);
+            assert!((fp - fh).abs() <= 1e-14 * f_max, "x = {x}: {fp} vs {fh}");
+            assert!((sp - sh).abs() <= 1e-13 * s[32], "x = {x}: {sp} vs {sh}");
+            let ep = c.energy(x);
+            assert!((ep - eh).abs() <= 1e-14 * e_max, "x = {x}: {ep} vs {eh}");
         }
     }
 

@@ -84,6 +84,17 @@ impl Pose {
     }
 }
 
+/// What a thread side of one roller is evaluated at: the roller's index, the frame, its pose,
+/// the state (for the creep states), whether the energy and the outputs are asked for.
+struct SideInputs<'a> {
+    j: usize,
+    frame: &'a Frame,
+    pose: &'a Pose,
+    y: &'a [f64],
+    energy: bool,
+    record: bool,
+}
+
 /// What the rollers of a stage touch: screw, nut, the cage's state.
 #[derive(Clone, Copy)]
 struct Frame {
@@ -131,6 +142,8 @@ impl RollerTrain<'_> {
             dissipation: 0.0,
             potential: 0.0,
         };
+        // The per-roller outputs are formed only when asked for.
+        let record = forces.is_some();
         for (i, st) in self.stages.iter().enumerate() {
             let c0 = self.stage_offset(i);
             let mut frame = Frame {
@@ -155,23 +168,27 @@ impl RollerTrain<'_> {
                 let p = Pose::read(y, o, st.home_angle(j));
                 let mut q = RollerLoad::default();
                 let mut out = RollerForces::default();
-                for side in &sides {
-                    let k0 = o + [roller::SCREW_CREEP, roller::NUT_CREEP][side.index];
-                    let creep_rates = self.thread_side(
-                        side,
-                        j,
-                        &frame,
-                        &p,
-                        [y[k0], y[k0 + 1]],
-                        energy,
-                        &mut q,
-                        &mut load,
-                        &mut out,
-                    );
-                    if let Some(a) = acc.as_deref_mut() {
-                        a.dy[k0] = creep_rates[0];
-                        a.dy[k0 + 1] = creep_rates[1];
-                    }
+                // The two sides written out, not a loop: each call then sees its side's
+                // index, signs and inner body as constants.
+                let at = SideInputs {
+                    j,
+                    frame: &frame,
+                    pose: &p,
+                    y,
+                    energy,
+                    record,
+                };
+                let k0 = o + roller::SCREW_CREEP;
+                let rates = self.thread_side(&sides[SCREW], &at, k0, &mut q, &mut load, &mut out);
+                if let Some(a) = acc.as_deref_mut() {
+                    a.dy[k0] = rates[0];
+                    a.dy[k0 + 1] = rates[1];
+                }
+                let k0 = o + roller::NUT_CREEP;
+                let rates = self.thread_side(&sides[NUT], &at, k0, &mut q, &mut load, &mut out);
+                if let Some(a) = acc.as_deref_mut() {
+                    a.dy[k0] = rates[0];
+                    a.dy[k0 + 1] = rates[1];
                 }
                 gear_meshes(st, j, &frame, &p, &mut q, &mut load, &mut out);
                 journals(st, &self.laws, &frame, &p, &mut q, &mut load, &mut out);
@@ -266,20 +283,18 @@ impl RollerTrain<'_> {
     /// kappa(phase) (engagement.rs, [`engagement_factor`], [`add_engagement`]); then the creep
     /// friction at the side's load centre ([`RollerTrain::thread_friction`]). Returns the
     /// creep state's rates.
-    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn thread_side(
         &self,
         side: &ThreadSide,
-        j: usize,
-        f: &Frame,
-        p: &Pose,
-        creep_state: [f64; 2],
-        energy: bool,
+        at: &SideInputs,
+        k0: usize,
         q: &mut RollerLoad,
         load: &mut StageLoad,
         out: &mut RollerForces,
     ) -> [f64; 2] {
+        let (j, f, p, energy) = (at.j, at.frame, at.pose, at.energy);
+        let creep_state = [at.y[k0], at.y[k0 + 1]];
         let st = side.stage;
         let m = f.member(side.index);
         // The roller's own errors (design.rs RollerError), physics.md, Manufacturing errors.
@@ -314,26 +329,34 @@ impl RollerTrain<'_> {
         }
         let centre = sums.centre(side);
         let fr = self.thread_friction(side, &m, p, &centre, creep_state, q, load);
-        let detail = ThreadSideForces {
-            normal: centre.normal,
-            flanks: [
-                sums.flank_normal[0] / side.axial_to_normal,
-                sums.flank_normal[1] / side.axial_to_normal,
-            ],
-            friction: fr.components,
-            spin_moment: fr.spin_moment,
-            slip: fr.slip,
-        };
-        // The axial force on the roller: +sum over the screw side's flanks, - the nut side's
-        // (du/dz = -1, +1).
-        record_side(
-            out,
-            side.index,
-            centre.normal,
-            side.sign * sums.axial,
-            norm2(fr.f1, fr.f2),
-            detail,
-        );
+        if at.record {
+            let (f1, f2, rows) = (fr.f1, fr.f2, &fr.rows);
+            let on_roller = |c: fn(&SlipRow) -> f64| -(f1 * c(&rows[0]) + f2 * c(&rows[1]));
+            let detail = ThreadSideForces {
+                normal: centre.normal,
+                flanks: [
+                    sums.flank_normal[0] / side.axial_to_normal,
+                    sums.flank_normal[1] / side.axial_to_normal,
+                ],
+                friction: [
+                    on_roller(|r| r.float),
+                    on_roller(|r| r.orbit) / st.orbit_radius(),
+                    on_roller(|r| r.axial),
+                ],
+                spin_moment: fr.spin_moment,
+                slip: fr.slip,
+            };
+            // The axial force on the roller: +sum over the screw side's flanks, - the nut
+            // side's (du/dz = -1, +1).
+            record_side(
+                out,
+                side.index,
+                centre.normal,
+                side.sign * sums.axial,
+                norm2(fr.f1, fr.f2),
+                detail,
+            );
+        }
         fr.rates
     }
 
@@ -415,15 +438,10 @@ impl RollerTrain<'_> {
         let member_axial = -(f1 * rows[0].member_axial + f2 * rows[1].member_axial);
         load.member_rotation[side.index] += member_rotation;
         load.member_axial[side.index] += member_axial;
-        let on_roller = |c: fn(&SlipRow) -> f64| -(f1 * c(&rows[0]) + f2 * c(&rows[1]));
         SideFriction {
             f1,
             f2,
-            components: [
-                on_roller(|r| r.float),
-                on_roller(|r| r.orbit) / r_orb,
-                on_roller(|r| r.axial),
-            ],
+            rows,
             spin_moment: moment,
             slip: norm2(v1, v2),
             rates: [zd1, zd2],
@@ -486,6 +504,7 @@ impl<'s> ThreadSide<'s> {
     ///   screw side: u_s = z_S - z + [L_s (a - th_S) - P_r (a - psi)] / 2pi,
     ///   nut side:   u_n = z - z_N + [P_r (a - psi) - L_n (a - th_N)] / 2pi,
     /// and its partial derivatives.
+    #[inline(always)]
     fn of(
         st: &'s Stage,
         index: usize,
@@ -870,13 +889,13 @@ fn record_side(
     *d = detail;
 }
 
-/// What a thread side's friction returns: the creep forces along t1, t2 \[N\], the friction
-/// force on the roller in (radial, tangential, axial) \[N\], the spin moment \[N m\], the sliding
-/// speed \[m/s\], the creep state's rates.
+/// What a thread side's friction returns: the creep forces along t1, t2 \[N\], the blended
+/// slip rows they act through (for the friction force on the roller in the outputs), the spin
+/// moment \[N m\], the sliding speed \[m/s\], the creep state's rates.
 struct SideFriction {
     f1: f64,
     f2: f64,
-    components: [f64; 3],
+    rows: [SlipRow; 2],
     spin_moment: f64,
     slip: f64,
     rates: [f64; 2],
