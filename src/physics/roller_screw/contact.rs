@@ -210,6 +210,38 @@ pub fn sliding(f: &Friction, n: f64, v1: f64, v2: f64) -> (f64, f64) {
     (mu * n * v1 / speed, mu * n * v2 / speed)
 }
 
+/// The cube root of x, within 0.667 ulp (FreeBSD's s_cbrt.c, Bruce D. Evans, after Sun
+/// Microsystems' fdlibm 1993): a first guess to 5 bits from the exponent bits divided by three
+/// (with its bias B1), a polynomial to 23 bits (|1/cbrt(x) - p(x)| < 2^-23.5), rounded to 22
+/// bits so that the square is exact, and one Newton step to 53 bits. For normal finite x;
+/// zero, subnormal and non-finite arguments go to the library, whose correctly rounded cube
+/// root costs about four times as much (the thread friction's contact radius takes one per
+/// thread side and evaluation).
+#[inline(always)]
+pub(crate) fn cbrt(x: f64) -> f64 {
+    const B1: u32 = 715_094_163;
+    const P0: f64 = 1.875_951_824_271_770_096_43;
+    const P1: f64 = -1.884_979_795_433_771_698_75;
+    const P2: f64 = 1.621_429_720_105_354_466_14;
+    const P3: f64 = -0.758_397_934_778_766_047_437;
+    const P4: f64 = 0.145_996_192_886_612_446_982;
+    let bits = x.to_bits();
+    let hx = (bits >> 32) as u32 & 0x7fff_ffff;
+    if !(0x0010_0000..0x7ff0_0000).contains(&hx) {
+        return x.cbrt();
+    }
+    let sign = bits & (1 << 63);
+    let t = f64::from_bits(sign | (u64::from(hx / 3 + B1) << 32));
+    let r = (t * t) * (t / x);
+    let t = t * ((P0 + r * (P1 + r * P2)) + ((r * r) * r) * (P3 + r * P4));
+    // Rounded away from zero to 22 bits: t * t is exact, and t is larger than the root.
+    let t = f64::from_bits((t.to_bits() + 0x8000_0000) & 0xffff_ffff_c000_0000);
+    let s = t * t;
+    let r = x / s;
+    let r = (r - t) / ((t + t) + r);
+    t + t * r
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -298,5 +330,29 @@ mod tests {
             let h = 1e-9;
             assert!((f.coefficient(v + h) - f.coefficient(v - h)).abs() < 1e-3);
         }
+    }
+
+    #[test]
+    fn cbrt_is_the_library_to_an_ulp() {
+        let mut worst = 0.0f64;
+        let mut x = 1e-300;
+        while x < 1e300 {
+            for y in [x, x * 1.000_000_3, x * 0.999_999_7, -x, 1.37 * x] {
+                let (a, b) = (cbrt(y), y.cbrt());
+                worst = worst.max((a - b).abs() / (b.abs() * f64::EPSILON));
+            }
+            x *= 1.013;
+        }
+        // The dense sweep of the contact's loads (N): a few decades either side.
+        for i in 1..100_000 {
+            let y = i as f64 * 0.173;
+            let (a, b) = (cbrt(y), y.cbrt());
+            worst = worst.max((a - b).abs() / (b.abs() * f64::EPSILON));
+        }
+        assert!(worst <= 1.0, "{worst} ulp");
+        for y in [0.0, -0.0, 5e-324, -1e-310, f64::INFINITY, f64::NEG_INFINITY] {
+            assert_eq!(cbrt(y).to_bits(), y.cbrt().to_bits(), "{y}");
+        }
+        assert!(cbrt(f64::NAN).is_nan());
     }
 }

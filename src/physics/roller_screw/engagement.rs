@@ -74,6 +74,62 @@ pub(crate) fn rem_euclid(x: f64, p: f64) -> f64 {
     }
 }
 
+/// sin and cos of theta = pi e / c on a ramp of length c, 0 < e < c, from e and c - e: the
+/// angle reduced to |r| <= pi / 4 about 0, pi / 2 or pi (theta = r, pi / 2 + r, pi - r), where
+/// the polynomial kernels hold ([`sin_cos_kernel`]); the library's sin_cos reduces any
+/// argument and costs about three times as much.
+#[inline(always)]
+fn ramp_sin_cos(e: f64, rest: f64, c: f64) -> (f64, f64) {
+    if e <= 0.25 * c {
+        sin_cos_kernel(PI * e / c)
+    } else if rest <= 0.25 * c {
+        let (s, k) = sin_cos_kernel(PI * rest / c);
+        (s, -k)
+    } else {
+        let (s, k) = sin_cos_kernel(PI * (e - 0.5 * c) / c);
+        (k, -s)
+    }
+}
+
+/// sin x and cos x for |x| <= pi / 4: fdlibm's kernels __kernel_sin and __kernel_cos (Sun
+/// Microsystems 1993, k_sin.c and k_cos.c, the tail y = 0), minimax polynomials of degree 13
+/// and 14 with a relative error below 2^-58 on the interval; the results are within an ulp.
+#[inline(always)]
+fn sin_cos_kernel(x: f64) -> (f64, f64) {
+    const S1: f64 = -1.666_666_666_666_663_243_48e-1;
+    const S2: f64 = 8.333_333_333_322_489_461_24e-3;
+    const S3: f64 = -1.984_126_982_985_794_931_34e-4;
+    const S4: f64 = 2.755_731_370_707_006_767_89e-6;
+    const S5: f64 = -2.505_076_025_340_686_341_95e-8;
+    const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+    const C1: f64 = 4.166_666_666_666_660_190_37e-2;
+    const C2: f64 = -1.388_888_888_887_410_957_49e-3;
+    const C3: f64 = 2.480_158_728_947_672_941_78e-5;
+    const C4: f64 = -2.755_731_435_139_066_330_35e-7;
+    const C5: f64 = 2.087_572_321_298_174_827_90e-9;
+    const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+    let z = x * x;
+    let w = z * z;
+    let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    let sin = x + z * x * (S1 + z * r);
+    let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    // cos = 1 - z/2 + z r, the leading terms summed so that 1 - z/2 keeps its rounding error.
+    let hz = 0.5 * z;
+    let one = 1.0 - hz;
+    let cos = one + (((1.0 - one) - hz) + z * r);
+    (sin, cos)
+}
+
+/// The edges of an engagement window in whole pitches: flat part |xi| <= n_flat P + r_flat,
+/// window |xi| < n_half P + r_half (0 <= r < P up to rounding) ([`Engagement::bounds`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RidgeBounds {
+    n_flat: f64,
+    r_flat: f64,
+    n_half: f64,
+    r_half: f64,
+}
+
 /// The engagement window of one roller side.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Engagement {
@@ -109,7 +165,7 @@ impl Engagement {
         } else if a >= half {
             (0.0, 0.0)
         } else {
-            let (s, c) = (PI * (a - flat) / self.chamfer).sin_cos();
+            let (s, c) = ramp_sin_cos(a - flat, half - a, self.chamfer);
             (0.5 * (1.0 + c), -0.5 * PI * s / self.chamfer * xi.signum())
         }
     }
@@ -118,6 +174,29 @@ impl Engagement {
     /// phase \[1/m\].
     #[inline(always)]
     pub fn ridges(&self, phase: f64) -> (f64, f64) {
+        self.ridges_within(phase, &self.bounds())
+    }
+
+    /// The window's edges in whole pitches and remainders ([`RidgeBounds`]), what
+    /// [`Engagement::ridges_within`] needs to place the ridges without a division.
+    pub fn bounds(&self) -> RidgeBounds {
+        let p = self.pitch;
+        let half = 0.5 * self.length;
+        let flat = half - self.chamfer;
+        let n_flat = exact::floor(flat / p);
+        let n_half = exact::floor(half / p);
+        RidgeBounds {
+            n_flat,
+            r_flat: flat - n_flat * p,
+            n_half,
+            r_half: half - n_half * p,
+        }
+    }
+
+    /// [`Engagement::ridges`] with the window's edges `b` from [`Engagement::bounds`] (formed
+    /// once where many phases share the window).
+    #[inline(always)]
+    pub fn ridges_within(&self, phase: f64, b: &RidgeBounds) -> (f64, f64) {
         let p = self.pitch;
         if !phase.is_finite() {
             // A diverged state: no count (the integrator rejects the step).
@@ -126,15 +205,29 @@ impl Engagement {
         // Exact remainder in [0, P) for any finite phase, so that the loops below run over
         // the few ridges on the ramps only.
         let phi = rem_euclid(phase, p);
-        let half = 0.5 * self.length;
-        let flat = half - self.chamfer;
         // The ridges on the flat part count one each; only those on the two ramps are
-        // evaluated: k in [k0, k1) on the left ramp, (k2, k3] on the right.
-        let first_flat = exact::ceil((-flat - phi) / p);
-        let last_flat = exact::floor((flat - phi) / p);
+        // evaluated: k in [k0, k1) on the left ramp, (k2, k3] on the right. With the edges
+        // e = n P + r (n whole, 0 <= r < P) and 0 <= phi < P, the bounds
+        //   floor((e - phi) / P) = n - [phi > r],  ceil((-e - phi) / P) = -n - [phi + r >= P]
+        // (the window is continuous with its slope at both edges, so a ridge that rounding
+        // puts on the other side of an edge changes the sums only by rounding).
+        let last_flat = if phi <= b.r_flat {
+            b.n_flat
+        } else {
+            b.n_flat - 1.0
+        };
+        let first_flat = if phi + b.r_flat >= p {
+            -b.n_flat - 1.0
+        } else {
+            -b.n_flat
+        };
         let mut n = (last_flat - first_flat + 1.0).max(0.0);
         let mut dn = 0.0;
-        let mut k = exact::ceil((-half - phi) / p);
+        let mut k = if phi + b.r_half >= p {
+            -b.n_half - 1.0
+        } else {
+            -b.n_half
+        };
         while k < first_flat {
             let (w, dw) = self.window(phi + k * p);
             n += w;
@@ -142,7 +235,11 @@ impl Engagement {
             k += 1.0;
         }
         let mut k = last_flat + 1.0;
-        let end = exact::floor((half - phi) / p);
+        let end = if phi <= b.r_half {
+            b.n_half
+        } else {
+            b.n_half - 1.0
+        };
         while k <= end {
             let (w, dw) = self.window(phi + k * p);
             n += w;
@@ -160,10 +257,16 @@ impl Engagement {
     /// kappa = N_eff / N_mean and d kappa / d phase \[1/m\] (1 and 0 when off).
     #[inline(always)]
     pub fn factor(&self, phase: f64) -> (f64, f64) {
+        self.factor_within(phase, &self.bounds())
+    }
+
+    /// [`Engagement::factor`] with the window's edges from [`Engagement::bounds`].
+    #[inline(always)]
+    fn factor_within(&self, phase: f64, b: &RidgeBounds) -> (f64, f64) {
         if !self.on {
             return (1.0, 0.0);
         }
-        let (n, dn) = self.ridges(phase);
+        let (n, dn) = self.ridges_within(phase, b);
         let m = self.mean();
         (n / m, dn / m)
     }
@@ -171,15 +274,21 @@ impl Engagement {
     /// The mean of kappa over the phase offsets `offsets` \[m\] and its derivative.
     #[inline(always)]
     pub fn mean_factor(&self, phase: f64, offsets: &[f64]) -> (f64, f64) {
+        self.mean_factor_within(phase, offsets, &self.bounds())
+    }
+
+    /// [`Engagement::mean_factor`] with the window's edges from [`Engagement::bounds`].
+    #[inline(always)]
+    pub fn mean_factor_within(&self, phase: f64, offsets: &[f64], b: &RidgeBounds) -> (f64, f64) {
         if !self.on {
             return (1.0, 0.0);
         }
         if offsets.len() == 1 {
-            return self.factor(phase + offsets[0]);
+            return self.factor_within(phase + offsets[0], b);
         }
         let (mut k, mut dk) = (0.0, 0.0);
         for &o in offsets {
-            let (a, b) = self.factor(phase + o);
+            let (a, b) = self.factor_within(phase + o, b);
             k += a;
             dk += b;
         }
@@ -222,6 +331,35 @@ pub fn phase_groups(rollers: u64, screw_starts: u64, nut_starts: u64, mating_tee
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ramp_sin_cos_is_the_library_to_an_ulp() {
+        for c in [0.3e-3, 0.45e-3, 1.0, 7.0] {
+            for i in 1..20_000 {
+                let e = c * i as f64 / 20_000.0;
+                let (s, k) = ramp_sin_cos(e, c - e, c);
+                let (s0, k0) = (PI * e / c).sin_cos();
+                // Within a few ulp of one (the argument's own rounding is of that size).
+                assert!(
+                    (s - s0).abs() <= 4.0 * f64::EPSILON,
+                    "sin at {e}/{c}: {s} vs {s0}"
+                );
+                assert!(
+                    (k - k0).abs() <= 4.0 * f64::EPSILON,
+                    "cos at {e}/{c}: {k} vs {k0}"
+                );
+            }
+        }
+        let mut worst = 0.0f64;
+        for i in -10_000..=10_000 {
+            let x = std::f64::consts::FRAC_PI_4 * i as f64 / 10_000.0;
+            let (s, k) = sin_cos_kernel(x);
+            let (s0, k0) = x.sin_cos();
+            worst = worst.max((s - s0).abs() / s0.abs().max(f64::MIN_POSITIVE) / f64::EPSILON);
+            worst = worst.max((k - k0).abs() / k0 / f64::EPSILON);
+        }
+        assert!(worst <= 1.0, "{worst} ulp");
+    }
 
     #[test]
     fn rem_euclid_is_the_library_bit_for_bit() {

@@ -14,7 +14,8 @@ use super::{
     body, roller, Acc, MemberState, RollerForces, RollerTrain, Stage, DRIVE_SLOT, NO_SLOT, TAU,
 };
 use super::{GearMesh, ThreadSideForces};
-use crate::roller_screw::contact::{creep, norm2, penalty_energy, sliding, Laws};
+use crate::roller_screw::contact::{cbrt, creep, norm2, penalty_energy, sliding, Laws};
+use crate::roller_screw::engagement::RidgeBounds;
 use crate::roller_screw::flank::{SlipRow, SpinSlide};
 use crate::roller_screw::plant::{v, x, PHI};
 use crate::roller_screw::threads::SpringCurve;
@@ -416,7 +417,7 @@ impl RollerTrain<'_> {
         );
         // Slide and spin share the patch: one contact's radius at the mean load per thread.
         let spin = n_z * (p.psd - m.omega);
-        let a = st.spin_radius[side.index] * n_side.max(0.0).cbrt();
+        let a = st.spin_radius[side.index] * cbrt(n_side.max(0.0));
         let vs = self.laws.friction.static_velocity;
         let kappa = spin.abs() * a / (norm2(v1, v2) + vs);
         let (phi_f, phi_m) = SpinSlide::get().at(kappa);
@@ -486,6 +487,8 @@ struct ThreadSide<'s> {
     curve: &'s SpringCurve,
     /// The side's two stations: (share of the side's load, axial station xi \[m\]).
     stations: &'s [(f64, f64); 2],
+    /// The engagement window's edges (engagement.rs), formed once per stage evaluation.
+    bounds: RidgeBounds,
 }
 
 /// Partial derivatives of a thread side's approach u along the roller's orbit angle alpha,
@@ -542,6 +545,7 @@ impl<'s> ThreadSide<'s> {
             du,
             curve,
             stations,
+            bounds: st.engagement.bounds(),
         }
     }
 }
@@ -684,7 +688,7 @@ fn engagement_factor(side: &ThreadSide, m: &MemberState, p: &Pose) -> (f64, f64)
     let eng = &st.engagement;
     if eng.on {
         let phase = m.z - p.z + lm * (p.home + p.al - m.theta) / TAU;
-        eng.mean_factor(phase, &st.phase_offsets[side.index])
+        eng.mean_factor_within(phase, &st.phase_offsets[side.index], &side.bounds)
     } else {
         (1.0, 0.0)
     }
