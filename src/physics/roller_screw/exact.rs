@@ -21,7 +21,10 @@ pub(crate) fn floor(x: f64) -> f64 {
     r.copysign(x)
 }
 
-/// The smallest integer not below `x` (bit for bit `x.ceil()`).
+/// The smallest integer not below `x` (bit for bit `x.ceil()`). No caller at the moment (the
+/// engagement windows place their ridges without rounding since they take the window's
+/// edges in whole pitches); kept, tested, beside [`floor`].
+#[allow(dead_code)]
 #[inline(always)]
 pub(crate) fn ceil(x: f64) -> f64 {
     if x.abs() >= INTEGRAL || x.is_nan() {

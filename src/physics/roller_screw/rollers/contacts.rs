@@ -15,6 +15,7 @@ use super::{
 };
 use super::{GearMesh, ThreadSideForces};
 use crate::roller_screw::contact::{cbrt, creep, norm2, penalty_energy, sliding, Laws};
+use crate::roller_screw::design::{LeadError, RadialRunout};
 use crate::roller_screw::engagement::RidgeBounds;
 use crate::roller_screw::flank::{SlipRow, SpinSlide};
 use crate::roller_screw::plant::{v, x, PHI};
@@ -420,7 +421,7 @@ impl RollerTrain<'_> {
         let a = st.spin_radius[side.index] * cbrt(n_side.max(0.0));
         let vs = self.laws.friction.static_velocity;
         let kappa = spin.abs() * a / (norm2(v1, v2) + vs);
-        let (phi_f, phi_m) = SpinSlide::get().at(kappa);
+        let (phi_f, phi_m) = side.spin_slide.at(kappa);
         let (f1, f2) = (c1 * phi_f, c2 * phi_f);
         let moment = self.laws.friction.coefficient(spin * a) * n_side * a * phi_m;
         load.dissipation += f1 * v1 + f2 * v2 + moment * spin;
@@ -489,6 +490,12 @@ struct ThreadSide<'s> {
     stations: &'s [(f64, f64); 2],
     /// The engagement window's edges (engagement.rs), formed once per stage evaluation.
     bounds: RidgeBounds,
+    /// The member's lead error and run-out on this side, None where they are zero (checked
+    /// once per stage evaluation, not per station).
+    lead_error: Option<LeadError>,
+    runout: Option<RadialRunout>,
+    /// The slide and spin table (flank.rs), looked up once per stage evaluation.
+    spin_slide: &'static SpinSlide,
 }
 
 /// Partial derivatives of a thread side's approach u along the roller's orbit angle alpha,
@@ -546,6 +553,9 @@ impl<'s> ThreadSide<'s> {
             curve,
             stations,
             bounds: st.engagement.bounds(),
+            lead_error: Some(st.lead_errors[index]).filter(|e| !e.is_zero()),
+            runout: Some(st.runouts[index]).filter(|r| !r.is_zero()),
+            spin_slide: SpinSlide::get(),
         }
     }
 }
@@ -621,11 +631,8 @@ fn station_geometry(
     // Lead errors of the member's thread (design.rs LeadError): the flank lies off by
     // e(chi, zeta) at the contact's material angle chi = a - th_m and axial position
     // zeta = z + xi - z_m; the screw's enters u_s as +e, the nut's u_n as -e.
-    let err = &st.lead_errors[side.index];
     let d = side.du;
-    let (u, ud, du) = if err.is_zero() {
-        (u, ud, d)
-    } else {
+    let (u, ud, du) = if let Some(err) = &side.lead_error {
         let sigma = side.sign;
         let (e, e_chi, e_zeta) = err.at(p.home + a - m.theta, p.z + xi - m.z);
         (
@@ -639,6 +646,8 @@ fn station_geometry(
                 member_axial: d.member_axial - sigma * e_zeta,
             },
         )
+    } else {
+        (u, ud, d)
     };
     // Pitch deviation of the roller: its flank at station xi lies axially off by
     // eps xi, which enters u_s as -eps xi and u_n as +eps xi (like the roller's z).
@@ -649,16 +658,15 @@ fn station_geometry(
     // the member surface's run-out towards the roller (design.rs RadialRunout), +delta_r for
     // the screw, -delta_r for the nut, at the contact's material angle chi = home + a - th_m;
     // each closes both flanks by its radial amount times tan(beta), as the float e does.
-    let runout = &st.runouts[side.index];
-    let (rho, rhod, drho_da, drho_dm) = if runout.is_zero() {
-        let c = tb * 0.5 * rerr.pitch_diameter_deviation;
-        (rho - c, rhod, 0.0, 0.0)
-    } else {
+    let (rho, rhod, drho_da, drho_dm) = if let Some(runout) = &side.runout {
         let (dr, dr_chi) = runout.at(p.home + a - m.theta);
         let c = tb * (0.5 * rerr.pitch_diameter_deviation + rho_sign * dr);
         // d rho / d chi; chi grows with a and falls with th_m.
         let k = -tb * rho_sign * dr_chi;
         (rho - c, rhod + k * (ad - m.omega), k, -k)
+    } else {
+        let c = tb * 0.5 * rerr.pitch_diameter_deviation;
+        (rho - c, rhod, 0.0, 0.0)
     };
     let half_c = 0.5 * st.thread_clearance;
     StationGeometry {
