@@ -186,12 +186,27 @@ impl MeshErrors {
     /// e \[m\] and de/dphase \[m per mesh period\] at mesh phase `phase` (mesh periods), contact
     /// ratio `contact_ratio`, transitions `width` wide (mesh periods), for a roller whose pair 0
     /// meets the mating gear's tooth `mating_offset`.
+    /// Inlined for its first test: the perfect gears' zeros cost no call (and no spilling of
+    /// the caller's registers around one).
+    #[inline(always)]
     pub fn at(&self, phase: f64, contact_ratio: f64, width: f64, mating_offset: i64) -> (f64, f64) {
         if self.profile_amplitude == 0.0 && self.roller_pitch == 0.0 && self.mating_pitch == 0.0 {
             // Perfect gears (grade 0, the default): no sine to evaluate (A sin, A cos would be
             // zeros; only their signs could differ, which no sum they enter can tell).
             return (0.0, 0.0);
         }
+        self.at_imperfect(phase, contact_ratio, width, mating_offset)
+    }
+
+    /// [`MeshErrors::at`] for gears with errors.
+    #[inline(never)]
+    fn at_imperfect(
+        &self,
+        phase: f64,
+        contact_ratio: f64,
+        width: f64,
+        mating_offset: i64,
+    ) -> (f64, f64) {
         let (s, c) = (2.0 * PI * phase).sin_cos();
         let mut e = self.profile_amplitude * s;
         let mut de = 2.0 * PI * self.profile_amplitude * c;
