@@ -22,7 +22,8 @@
 //!   (bit for bit; written when absent) and the last column says how they differ;
 //! - `RHS_BENCH_EVALS=<n>`: n evaluations per repeat instead of about 0.2 s (instruction
 //!   counts: `valgrind --tool=callgrind --toggle-collect='*rhs_loop*'` on the bench binary
-//!   built with symbols, `CARGO_PROFILE_BENCH_STRIP=none`, then Ir / n);
+//!   built with symbols, `CARGO_PROFILE_BENCH_STRIP=none`, then Ir / n;
+//!   tests/bench/instructions.sh does this for each case, from the difference of two n);
 //! - `RHS_BENCH_REPEATS=<k>`: k repeats (default 5).
 
 #[path = "machine.rs"]
