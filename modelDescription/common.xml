@@ -139,6 +139,12 @@
          description="Jacobian evaluations of the implicit methods since initialization (finite differences: one evaluation of the equations per state each, counted in rhsEvaluations); 0 for the explicit methods"/>
     <Var name="factorizations" type="Integer" causality="output" variability="discrete" inputs="" initial=""
          description="LU factorizations of the implicit methods' iteration matrix since initialization; 0 for the explicit methods"/>
+    <Var name="equilibriumSolves" type="Integer" causality="output" variability="discrete" inputs="" initial=""
+         description="Quasi-static roller level (dynamics.model 3 and 4): solves of the rollers' equilibrium since initialization, one per evaluation of the equations (counted in rhsEvaluations) and per output evaluation; 0 for the other models"/>
+    <Var name="equilibriumIterations" type="Integer" causality="output" variability="discrete" inputs="" initial=""
+         description="Quasi-static roller level: Newton iterations of the equilibrium solves since initialization, each one evaluation of every contact (so that the contacts were evaluated equilibriumIterations plus the Jacobians' evaluations times); 0 for the other models"/>
+    <Var name="equilibriumJacobians" type="Integer" causality="output" variability="discrete" inputs="" initial=""
+         description="Quasi-static roller level: Jacobians of the equilibrium formed since initialization (by differences, 7 evaluations of one roller's contacts per roller, one of a stage's per compliant member); 0 for the other models"/>
   </Group>
 
   <Group name="Transmission" doc="Transmission error of the translating member.">
@@ -206,8 +212,8 @@
   </Group>
 
   <Group name="Dynamics" doc="Roller-level dynamics (seeds 000, 001/002): which model runs, and the contact and friction laws of seed 001/002 Table 2 used by the journal-cage and cage-washer contacts (penalty law) and by all friction (velocity-dependent coefficient).">
-    <Var name="model" type="Integer" causality="parameter" variability="fixed" min="0" max="2" start="1"
-         description="0: lumped stage springs (the elastic thread force-deflection curve of each stage, no roller states: the cheapest, for hardware in the loop); 1: roller level with one representative roller per stage standing for all (default; exact when the rollers are identical and the mating gear's teeth are a multiple of the roller count, as in every default design); 2: roller level with every roller (needed when the rollers mesh out of phase; about 8 times the cost)"/>
+    <Var name="model" type="Integer" causality="parameter" variability="fixed" min="0" max="4" start="1"
+         description="0: lumped stage springs (the elastic thread force-deflection curve of each stage, no roller states: the cheapest, for hardware in the loop); 1: roller level with one representative roller per stage standing for all (default; exact when the rollers are identical and the mating gear's teeth are a multiple of the roller count, as in every default design); 2: roller level with every roller (needed when the rollers mesh out of phase; about 8 times the cost); 3: quasi-static roller level, the rollers of model 1 massless and held in equilibrium at every evaluation (see the documentation, Quasi-static roller level); 4: the same for every roller (of model 2)"/>
     <Var name="contactStiffness" type="Real" unit="N/m2" displayUnit="N/mm2" causality="parameter" variability="fixed" min="0"
          start="1e5 N/mm2" description="Penalty stiffness k of f = k d^m1 + c d' |d'|^m2 d^m3 (seed 001 Table 2: 100,000 with m1 = 2, read as N/mm^2)"/>
     <Var name="contactDamping" type="Real" unit="1" causality="parameter" variability="fixed" min="0"

@@ -20,7 +20,9 @@ const SERIAL_MAGIC: &[u8; 8] = b"PRSMSTAT";
 // bitmap over the variable table, then those values); the checksum goes a word at a time.
 // 6: the model payload is encoded by the state codec (serde + postcard: varint integers and
 // lengths, tagged values and enum variants; physics/ode/codec.rs).
-const SERIAL_VERSION: u32 = 6;
+// 7: the roller screws' simulation state holds the quasi-static level's equilibria and
+// whether it holds the rollers (dynamics.model 3 and 4).
+const SERIAL_VERSION: u32 = 7;
 
 /// States of the FMI 2.0 Co-Simulation state machine (the standard's 4.2.4), as far as a
 /// synchronous slave reaches them.

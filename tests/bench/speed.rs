@@ -13,6 +13,8 @@
 //!   (g) dynamics.model 0 with TR-BDF2 at rtol 1e-4,
 //!   (h) dynamics.model 0 with the fixed-step implicit profile (solver.method 5) at one 1 ms
 //!   substep per call (stable if within 0.05 um of (c) everywhere);
+//!   (i), (j) dynamics.model 3 and 4, adaptive DOPRI5 (the quasi-static roller level), with
+//!   their equilibrium solves, Newton iterations and Jacobians;
 //! - every other FMU of the registry (`rollerscrew::registry::FMUS`) at its default
 //!   experiment, model 1 adaptive, through the object-safe `FmuModel` the exports drive.
 //!
@@ -39,6 +41,10 @@ struct Run {
     /// Transmission error at every communication point \[m\].
     trace: Vec<f64>,
     jacobians: i32,
+    /// The quasi-static level's equilibrium solves, Newton iterations and Jacobians.
+    solves: i32,
+    iterations: i32,
+    equilibrium_jacobians: i32,
     rhs: i32,
     steps: i32,
     rejected: i32,
@@ -70,6 +76,11 @@ fn run_once<V: Mechanism>(stop: f64, setup: &dyn Fn(&mut V)) -> Run {
     let wall = t0.elapsed().as_secs_f64();
     let sv = m.values.solver();
     let jacobians = sv.jacobian_evaluations;
+    let (solves, iterations, equilibrium_jacobians) = (
+        sv.equilibrium_solves,
+        sv.equilibrium_iterations,
+        sv.equilibrium_jacobians,
+    );
     let (rhs, steps, rejected) = (sv.rhs_evaluations, sv.step_count, sv.rejected_steps);
     let te_mean = m.values.transmission_mut().transmission_error_mean;
     Run {
@@ -77,6 +88,9 @@ fn run_once<V: Mechanism>(stop: f64, setup: &dyn Fn(&mut V)) -> Run {
         step_times,
         trace,
         jacobians,
+        solves,
+        iterations,
+        equilibrium_jacobians,
         rhs,
         steps,
         rejected,
@@ -121,6 +135,9 @@ fn run_once_dyn(e: &FmuEntry, stop: f64, model: i32, method: i32) -> Run {
         step_times,
         trace: Vec::new(),
         jacobians: int("solver.jacobianEvaluations"),
+        solves: 0,
+        iterations: 0,
+        equilibrium_jacobians: 0,
         rhs: int("solver.rhsEvaluations"),
         steps: int("solver.stepCount"),
         rejected: int("solver.rejectedSteps"),
@@ -214,6 +231,24 @@ fn main() {
     row("(a)", "InvertedRollerScrew", 1, "DOPRI5", t_inv, &a);
     let b = bench::<inv::Values>(t_inv, &|v| configure(v, 2, 0, None));
     row("(b)", "InvertedRollerScrew", 2, "DOPRI5", t_inv, &b);
+    // The quasi-static roller level (rollers held in equilibrium), models 3 and 4, and its
+    // equilibrium work: Newton iterations (each one evaluation of every contact) per run.
+    let q3 = bench::<inv::Values>(t_inv, &|v| configure(v, 3, 0, None));
+    row("(i)", "InvertedRollerScrew", 3, "DOPRI5", t_inv, &q3);
+    let q4 = bench::<inv::Values>(t_inv, &|v| configure(v, 4, 0, None));
+    row("(j)", "InvertedRollerScrew", 4, "DOPRI5", t_inv, &q4);
+    for (name, q) in [("(i)", &q3), ("(j)", &q4)] {
+        println!(
+            "{name}: {} equilibrium solves, {} Newton iterations, {} Jacobians; TE mean {:+.4} um \
+             against (a)/(b)'s {:+.4}/{:+.4} um",
+            q.best.solves,
+            q.best.iterations,
+            q.best.equilibrium_jacobians,
+            q.best.te_mean * 1e6,
+            a.best.te_mean * 1e6,
+            b.best.te_mean * 1e6
+        );
+    }
     let c = bench::<inv::Values>(t_inv, &|v| configure(v, 0, 1, None));
     let fixed_c = {
         let v = inv::Values::default();

@@ -1185,6 +1185,10 @@ impl<V: Mechanism> Model<V> {
         sv.step_size = out.step_size;
         sv.jacobian_evaluations = out.linear_algebra.0.min(i32::MAX as u64) as i32;
         sv.factorizations = out.linear_algebra.1.min(i32::MAX as u64) as i32;
+        let eq = &out.equilibrium;
+        sv.equilibrium_solves = eq.solves.min(i32::MAX as u64) as i32;
+        sv.equilibrium_iterations = eq.iterations.min(i32::MAX as u64) as i32;
+        sv.equilibrium_jacobians = eq.jacobians.min(i32::MAX as u64) as i32;
         let t = v.transmission_mut();
         t.rigid_position = s.rigid_position;
         t.transmission_error = out.transmission_error;
@@ -1539,12 +1543,14 @@ fn thread_message(e: &threads::ThreadError) -> String {
     }
 }
 
-/// The model of the `dynamics.model` code (0 to 2).
+/// The model of the `dynamics.model` code (0 to 4).
 pub fn model_of(code: i32) -> Option<ModelKind> {
     match code {
         0 => Some(ModelKind::Lumped),
         1 => Some(ModelKind::RepresentativeRoller),
         2 => Some(ModelKind::EveryRoller),
+        3 => Some(ModelKind::QuasiStaticRepresentative),
+        4 => Some(ModelKind::QuasiStaticEvery),
         _ => None,
     }
 }
@@ -1667,6 +1673,8 @@ impl<V: Mechanism> FmuModel for Model<V> {
 
 #[cfg(test)]
 mod error_tests;
+#[cfg(test)]
+mod quasi_static_tests;
 #[cfg(test)]
 mod tests;
 #[cfg(test)]

@@ -3330,3 +3330,63 @@ fn every_roller_reports_its_own_gear_dte() {
     assert!(levels[0] > 20 && levels[1] > 20, "{levels:?}");
     assert!(worst < 0.01, "{worst}");
 }
+
+fn qs_debug_on<V: Mechanism>() {
+    let model: i32 = std::env::var("QS_MODEL")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(3);
+    let method: i32 = std::env::var("QS_METHOD")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0);
+    let t_end: f64 = std::env::var("QS_END")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(2e-3);
+    let mut m = roller::<V>(model);
+    m.values.solver_mut().method = method;
+    if let Some(r) = std::env::var("QS_TOL").ok().and_then(|s| s.parse().ok()) {
+        m.values.solver_mut().relative_tolerance = r;
+    }
+    if let Some(r) = std::env::var("QS_RAMP").ok().and_then(|s| s.parse().ok()) {
+        m.values.ramp_mut().duration = r;
+    }
+    m.initialize(0.0).unwrap();
+    let mut k = 0;
+    while m.time() < t_end - 1e-12 {
+        k += 1;
+        let t = k as f64 * 1e-4;
+        let r = m.step(t);
+        let te = m.values.transmission_mut().transmission_error;
+        let s = m.values.solver();
+        eprintln!(
+            "t {:.4} te {:+.4e} screw {:.1} nut {:.1} gear {:.2} steps {} rej {} rhs {} solves {} it {} jac {} {:?}",
+            m.time(),
+            te,
+            m.values.stage(0).screw_contact_force,
+            m.values.stage(0).nut_contact_force,
+            m.values.stage(0).gear_force_left,
+            s.step_count,
+            s.rejected_steps,
+            s.rhs_evaluations,
+            s.equilibrium_solves,
+            s.equilibrium_iterations,
+            s.equilibrium_jacobians,
+            r.err()
+        );
+        if r.is_err() {
+            break;
+        }
+    }
+}
+
+#[test]
+#[ignore]
+fn qs_debug() {
+    match std::env::var("QS_FMU").as_deref() {
+        Ok("std") => qs_debug_on::<std_::Values>(),
+        Ok("two") => qs_debug_on::<two::Values>(),
+        _ => qs_debug_on::<inv::Values>(),
+    }
+}

@@ -40,6 +40,8 @@ use std::sync::Arc;
 
 use crate::ode::codec;
 use crate::ode::trajectory::{Method, Trajectory};
+use crate::roller_screw::rollers::quasi_static::{Equilibria, EquilibriumCounters, QuasiStatic};
+use std::cell::RefCell;
 
 /// Which equations of motion run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -50,6 +52,26 @@ pub enum ModelKind {
     RepresentativeRoller,
     /// Roller level with every roller.
     EveryRoller,
+    /// Quasi-static roller level (rollers in equilibrium, rollers/quasi_static.rs) with one
+    /// representative roller per phase group.
+    QuasiStaticRepresentative,
+    /// Quasi-static roller level with every roller.
+    QuasiStaticEvery,
+}
+
+impl ModelKind {
+    /// Whether the rollers are held in equilibrium (rollers/quasi_static.rs).
+    pub fn quasi_static(self) -> bool {
+        matches!(
+            self,
+            ModelKind::QuasiStaticRepresentative | ModelKind::QuasiStaticEvery
+        )
+    }
+
+    /// Whether every roller is simulated.
+    pub fn every_roller(self) -> bool {
+        matches!(self, ModelKind::EveryRoller | ModelKind::QuasiStaticEvery)
+    }
 }
 
 /// One stage of an assembly: its design, how it sits, its lead and the mass it moves.
@@ -437,6 +459,8 @@ pub struct Outputs {
     pub step_size: f64,
     /// Jacobian evaluations and factorizations of the iteration matrix (implicit methods).
     pub linear_algebra: (u64, u64),
+    /// The quasi-static level's equilibrium solves (zero for the other models).
+    pub equilibrium: EquilibriumCounters,
     /// Roller level: per stage.
     pub rollers: Option<[StageRollerOutputs; MAX_STAGES]>,
     /// Two-stage roller level: thrust bearing force \[N\] and hexagon torque \[N m\].
@@ -466,6 +490,14 @@ pub struct Simulation {
     /// Every simulated roller's forces at the last output evaluation: output scratch, not
     /// state (a clone starts empty; [`Simulation::outputs`] sizes it again).
     forces: Vec<Vec<RollerForces>>,
+    /// The quasi-static level's roller equilibria (warm start, Jacobian, counters): state.
+    equilibria: RefCell<Equilibria>,
+    /// The quasi-static models: whether the rollers are held in equilibrium yet (the dynamic
+    /// equations run until the load reaches [`quasi_static_load`]): state.
+    quasi_active: bool,
+    /// The quasi-static level's full state (the rollers in equilibrium) at the last output
+    /// evaluation: output scratch like `forces`.
+    shown: Vec<f64>,
 }
 
 /// A clone shares the built plant and copies the state; the output scratch (`forces`) is
@@ -481,6 +513,9 @@ impl Clone for Simulation {
             spectrum: self.spectrum,
             load: self.load,
             forces: Vec::new(),
+            equilibria: self.equilibria.clone(),
+            quasi_active: self.quasi_active,
+            shown: Vec::new(),
         }
     }
 }
@@ -502,14 +537,13 @@ impl Simulation {
         let rollers = if assembly.model == ModelKind::Lumped {
             Vec::new()
         } else {
-            roller_stages(
-                &assembly,
-                &elastic,
-                assembly.model == ModelKind::EveryRoller,
-            )
+            roller_stages(&assembly, &elastic, assembly.model.every_roller())
         };
         // The representative-roller model's stages already are what the lossy gear needs.
-        let friction = if assembly.model == ModelKind::RepresentativeRoller {
+        let friction = if matches!(
+            assembly.model,
+            ModelKind::RepresentativeRoller | ModelKind::QuasiStaticRepresentative
+        ) {
             rollers.clone()
         } else {
             roller_stages(&assembly, &elastic, false)
@@ -587,7 +621,39 @@ impl Simulation {
             spectrum: Spectrum::new(orders),
             load: LoadStats::start(0.0, 0.0),
             forces: Self::force_buffers(&built),
+            equilibria: RefCell::new(Equilibria::default()),
+            quasi_active: false,
+            shown: Vec::new(),
             built,
+        }
+    }
+
+    /// Whether the rollers are held in equilibrium now (a quasi-static model above its
+    /// switching load).
+    fn quasi_static(&self) -> bool {
+        self.built.assembly.model.quasi_static() && self.quasi_active
+    }
+
+    /// Whether the quasi-static level holds the rollers (for tests and diagnostics).
+    pub fn quasi_static_active(&self) -> bool {
+        self.quasi_static()
+    }
+
+    /// The quasi-static level over a step with the held inputs.
+    fn quasi_view(&self, held: &Held) -> QuasiStatic<'_> {
+        QuasiStatic {
+            train: roller_view(&self.built, self.start_time, held),
+            equilibria: &self.equilibria,
+        }
+    }
+
+    /// The state the outputs read: the quasi-static level's full state with the rollers in
+    /// equilibrium (as last formed by [`Simulation::outputs`]), else the integrated one.
+    fn shown_state(&self) -> &[f64] {
+        if self.quasi_static() && self.shown.len() == self.traj.state().len() {
+            &self.shown
+        } else {
+            self.traj.state()
         }
     }
 
@@ -762,7 +828,11 @@ impl Simulation {
         states: &[(f64, Vec<f64>)],
         evaluations: usize,
     ) -> Vec<f64> {
-        fn run<P: Plant>(p: &P, states: &[(f64, Vec<f64>)], evaluations: usize) -> Vec<f64> {
+        fn run<P: crate::ode::OdeSystem>(
+            p: &P,
+            states: &[(f64, Vec<f64>)],
+            evaluations: usize,
+        ) -> Vec<f64> {
             let n = p.dim();
             assert!(states.iter().all(|(_, y)| y.len() == n), "state dimension");
             let mut dy = vec![0.0; n];
@@ -773,7 +843,9 @@ impl Simulation {
             }
             dy
         }
-        if self.roller_level() {
+        if self.quasi_static() {
+            run(&self.quasi_view(held), states, evaluations)
+        } else if self.roller_level() {
             run(&self.roller_train(held), states, evaluations)
         } else {
             run(&self.drive_train(held), states, evaluations)
@@ -793,7 +865,26 @@ impl Simulation {
         self.te = TeStats::default();
         self.spectrum = Spectrum::new(self.spectrum.orders());
         let stops = self.built.assembly.stops;
-        self.stored_at_start = if self.roller_level() {
+        self.quasi_active = false;
+        *self.equilibria.borrow_mut() = Equilibria::default();
+        self.stored_at_start = if self.built.assembly.model.quasi_static()
+            && switch_time(&self.built, held, start_time, start_time) == Some(start_time)
+        {
+            self.quasi_active = true;
+            let d = roller_view(&self.built, start_time, held);
+            d.initial(start_time, self.traj.state_mut());
+            *self.equilibria.borrow_mut() = Equilibria::start(&d);
+            let q = self.quasi_view(held);
+            q.settle(start_time, self.traj.state());
+            let y = self.traj.state();
+            let full = q.expand(start_time, y).unwrap_or_else(|| y.to_vec());
+            RollerTrain {
+                quasi: Some(y),
+                ..q.train.clone()
+            }
+            .outputs(start_time, &full, None)
+            .stored_energy
+        } else if self.roller_level() {
             let d = roller_view(&self.built, start_time, held);
             d.initial(start_time, self.traj.state_mut());
             d.outputs(start_time, self.traj.state(), None).stored_energy
@@ -868,7 +959,46 @@ impl Simulation {
                 }
             }
         };
-        if built.rollers.is_empty() {
+        if built.assembly.model.quasi_static() {
+            // The dynamic equations until the load reaches the switching load, then the
+            // quasi-static ones (physics.md, Quasi-static roller level).
+            if !self.quasi_active {
+                let t_switch = switch_time(built, held, self.traj.time(), t_end);
+                let t_dynamic = t_switch.unwrap_or(t_end);
+                self.traj
+                    .advance(&roller_view(built, start, held), t_dynamic, &mut observe)?;
+                if let Some(t) = t_switch {
+                    let train = roller_view(built, start, held);
+                    let before = train.outputs(t, self.traj.state(), None).stored_energy;
+                    enter_quasi_static(&train, self.traj.state_mut());
+                    *self.equilibria.borrow_mut() = Equilibria::start(&train);
+                    let q = QuasiStatic {
+                        train,
+                        equilibria: &self.equilibria,
+                    };
+                    q.settle(t, self.traj.state());
+                    let y = self.traj.state();
+                    let full = q.expand(t, y).unwrap_or_else(|| y.to_vec());
+                    let after = RollerTrain {
+                        quasi: Some(y),
+                        ..q.train.clone()
+                    }
+                    .outputs(t, &full, None)
+                    .stored_energy;
+                    // The rollers' kinetic energy and the settling of their elastic energy
+                    // leave the balance at the switch.
+                    self.stored_at_start += after - before;
+                    self.quasi_active = true;
+                }
+            }
+            if self.quasi_active {
+                let q = QuasiStatic {
+                    train: roller_view(built, start, held),
+                    equilibria: &self.equilibria,
+                };
+                self.traj.advance(&q, t_end, &mut observe)?;
+            }
+        } else if built.rollers.is_empty() {
             self.traj
                 .advance(&drive_view(built, start, held), t_end, &mut observe)?;
         } else {
@@ -886,7 +1016,24 @@ impl Simulation {
             forces = Self::force_buffers(&self.built);
         }
         let (t, y) = (self.traj.time(), self.traj.state());
-        let (snapshot, rollers, coupling) = if self.roller_level() {
+        let (snapshot, rollers, coupling) = if self.quasi_static() {
+            let q = self.quasi_view(held);
+            // Outputs of the rollers in equilibrium (a solve that fails shows the integrated
+            // state's slots; the step that reached it converged).
+            let full = q.expand(t, y).unwrap_or_else(|| y.to_vec());
+            let d = RollerTrain {
+                quasi: Some(y),
+                ..q.train.clone()
+            };
+            let s = d.outputs(t, &full, Some(&mut forces));
+            let out = (
+                s,
+                Some(d.stage_outputs(&full, &forces)),
+                d.coupling_forces(&full, s.drive_speed),
+            );
+            self.shown = full;
+            out
+        } else if self.roller_level() {
             let d = self.roller_train(held);
             let s = d.outputs(t, y, Some(&mut forces));
             (
@@ -954,6 +1101,7 @@ impl Simulation {
             0.0
         };
         (out.counters, out.step_size) = self.traj.counters();
+        out.equilibrium = self.equilibria.borrow().counters;
         out.linear_algebra = self.traj.linear_algebra();
         out
     }
@@ -1020,7 +1168,7 @@ impl Simulation {
         }
         let o = self.built.layout.roller_offset(i, j);
         let sign = st.spin_sign();
-        let y = self.traj.state();
+        let y = self.shown_state();
         (
             f[j].screw_contact,
             f[j].nut_contact,
@@ -1037,7 +1185,7 @@ impl Simulation {
             return None;
         }
         let o = self.built.layout.roller_offset(i, j);
-        self.traj.state().get(o..o + roller::LEN)
+        self.shown_state().get(o..o + roller::LEN)
     }
 
     /// The gear meshes of stage i, roller k at the last output evaluation (a representative
@@ -1066,6 +1214,7 @@ impl Simulation {
             &self.te,
             &self.load,
             &self.spectrum,
+            (&*self.equilibria.borrow(), self.quasi_active),
         );
         codec::put(out, &saved);
     }
@@ -1074,7 +1223,13 @@ impl Simulation {
     /// trajectory's dimension, method and step control; finite values); on error `self` is
     /// unchanged.
     pub fn load(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
-        let (saved, [start_time, stored], te, load, spectrum): Saved = codec::take(bytes)?;
+        let (saved, [start_time, stored], te, load, spectrum, (equilibria, quasi_active)): Saved =
+            codec::take(bytes)?;
+        if quasi_active && self.built.assembly.model.quasi_static() {
+            equilibria.check(&self.built.rollers)?;
+        } else if quasi_active || equilibria != Equilibria::default() {
+            return Err("state holds roller equilibria the model does not have".into());
+        }
         let mut traj = self.traj.clone();
         traj.restore(saved)?;
         if !(start_time.is_finite() && stored.is_finite()) {
@@ -1090,13 +1245,74 @@ impl Simulation {
         self.load = load;
         (self.start_time, self.stored_at_start) = (start_time, stored);
         self.te = te;
+        *self.equilibria.borrow_mut() = equilibria;
+        self.quasi_active = quasi_active;
+        self.shown.clear();
         Ok(())
     }
 }
 
 /// A simulation's saved state: the trajectory; start time and stored energy at the start;
 /// the transmission-error and load statistics; the spectrum's sums.
-type Saved = (Trajectory, [f64; 2], TeStats, LoadStats, Spectrum);
+type Saved = (
+    Trajectory,
+    [f64; 2],
+    TeStats,
+    LoadStats,
+    Spectrum,
+    (Equilibria, bool),
+);
+
+/// Share of the first stage's static load capacity from which the quasi-static models hold
+/// the rollers in equilibrium: below it (a ramp from no load, a light load) a massless
+/// roller is barely held in its thread clearance and the dynamic equations run.
+pub const QUASI_STATIC_LOAD_SHARE: f64 = 0.01;
+
+/// The axial load from which the quasi-static models hold the rollers in equilibrium \[N\].
+pub fn quasi_static_load(static_capacity: f64) -> f64 {
+    QUASI_STATIC_LOAD_SHARE * static_capacity
+}
+
+/// The first time in [t0, t1] at which the ramped external force reaches the switching load
+/// (the ramp is monotonic, so by bisection); None when it does not within the step.
+fn switch_time(built: &Built, held: &Held, t0: f64, t1: f64) -> Option<f64> {
+    let threshold = quasi_static_load(built.static_capacity.first().copied().unwrap_or(0.0));
+    let reached = |t: f64| held.ramp(t) * held.external_force.abs() >= threshold;
+    if reached(t0) {
+        return Some(t0);
+    }
+    if !reached(t1) {
+        return None;
+    }
+    let (mut a, mut b) = (t0, t1);
+    for _ in 0..60 {
+        let m = 0.5 * (a + b);
+        if m <= a || m >= b {
+            break;
+        }
+        if reached(m) {
+            b = m;
+        } else {
+            a = m;
+        }
+    }
+    Some(b)
+}
+
+/// The dynamic models' state `y` as the quasi-static level's at the same instant: the
+/// rollers' positions become their references (no displacement), every creep s its anchor
+/// -s (so that s = g(0) - anchor holds on).
+fn enter_quasi_static(train: &RollerTrain, y: &mut [f64]) {
+    for (i, st) in train.stages.iter().enumerate() {
+        for j in 0..st.simulated {
+            let o = train.roller_offset(i, j);
+            for k in [roller::SCREW_CREEP, roller::NUT_CREEP] {
+                y[o + k] = -y[o + k];
+                y[o + k + 1] = -y[o + k + 1];
+            }
+        }
+    }
+}
 
 /// The lumped drive train of `built` over a step with the held inputs.
 fn drive_view<'a>(built: &'a Built, start_time: f64, held: &Held) -> DriveTrain<'a> {
@@ -1178,5 +1394,6 @@ fn roller_view<'a>(built: &'a Built, start_time: f64, held: &Held) -> RollerTrai
         stops: a.stops,
         member_springs: std::array::from_fn(|i| a.stages.get(i).and_then(|st| st.member)),
         only: None,
+        quasi: None,
     }
 }

@@ -61,6 +61,25 @@ struct Pose {
     ed: f64,
     gr: f64,
     grd: f64,
+    /// Quasi-static level (quasi_static.rs): the roller's displacements from its reference
+    /// motion, orbit, spin, axial, skew, float, tilt (zero in the dynamic models), which
+    /// stretch the creep from its anchor.
+    dev: [f64; 6],
+    /// Quasi-static level: the penetration over which a contact's damping sets in \[m\] (0: at
+    /// once, the dynamic models), so that the forces are continuous in the roller's position.
+    onset: f64,
+}
+
+/// The share of a contact's damping at penetration `pen` with onset `onset` (1 at once when
+/// `onset` is 0): a smoothstep up to `onset`.
+#[inline(always)]
+fn onset_share(pen: f64, onset: f64) -> f64 {
+    if onset > 0.0 && pen < onset {
+        let s = pen / onset;
+        s * s * (3.0 - 2.0 * s)
+    } else {
+        1.0
+    }
 }
 
 impl Pose {
@@ -80,8 +99,22 @@ impl Pose {
             ed: y[o + roller::FLOAT_RATE],
             gr: y[o + roller::TILT],
             grd: y[o + roller::TILT_RATE],
+            dev: [0.0; 6],
+            onset: 0.0,
         }
     }
+}
+
+/// How a thread side's creep state enters (quasi_static.rs): the dynamic models integrate
+/// the creep s itself; the quasi-static level holds its anchor, s = g - anchor with g the
+/// tangential displacement the roller's deviations from its reference motion make at the
+/// contact (so that the creep spring holds the massless roller).
+#[derive(Clone, Copy, PartialEq)]
+pub(super) enum CreepMode {
+    /// The slots hold s; their rates are s'.
+    Dynamic,
+    /// The slots hold the anchor; their rates are the anchor's, -s' at the reference rates.
+    Anchored,
 }
 
 /// What the rollers of a stage touch: screw, nut, the cage's state.
@@ -142,17 +175,26 @@ impl RollerTrain<'_> {
                 self.member_spring(i, m, y, &mut frame, acc.as_deref_mut(), &mut sums);
             }
             let (curve_s, curve_n) = self.curves[i];
-            let sides = [
+            let mut sides = [
                 ThreadSide::of(st, SCREW, curve_s, &self.halves[i].0),
                 ThreadSide::of(st, NUT, curve_n, &self.halves[i].1),
             ];
+            if self.quasi.is_some() {
+                for side in sides.iter_mut() {
+                    side.creep = CreepMode::Anchored;
+                }
+            }
             let mut load = StageLoad::default();
             for j in 0..st.simulated {
                 if self.only.is_some_and(|only| only != (i, j)) {
                     continue;
                 }
                 let o = self.roller_offset(i, j);
-                let p = Pose::read(y, o, st.home_angle(j));
+                let mut p = Pose::read(y, o, st.home_angle(j));
+                if let Some(reference) = self.quasi {
+                    p.dev = super::quasi_static::deviations(y, reference, o);
+                    p.onset = super::quasi_static::DAMPING_ONSET;
+                }
                 let mut q = RollerLoad::default();
                 let mut out = RollerForces::default();
                 for side in &sides {
@@ -297,9 +339,16 @@ impl RollerTrain<'_> {
             let g = station_geometry(side, &m, p, &rerr, xi);
             out.deflection += wh0 * g.u;
             let c_h = wh * st.thread_damping;
-            let flanks = g
-                .gaps
-                .map(|[x, xd]| flank_force(side.curve, wh, c_h, x, xd, with_energy));
+            let flanks = g.gaps.map(|[x, xd]| {
+                flank_force(
+                    side.curve,
+                    wh,
+                    c_h * onset_share(x, p.onset),
+                    x,
+                    xd,
+                    with_energy,
+                )
+            });
             let weights = StationWeights {
                 wh,
                 wh0,
@@ -382,15 +431,38 @@ impl RollerTrain<'_> {
         };
         let (v1, v2) = (slip(&rows[0]), slip(&rows[1]));
         let roll = 0.5 * ((rm * (m.omega - p.ald)).abs() + (rr * (p.psd - p.ald)).abs());
-        let (c1, c2, zd1, zd2) = creep(
-            &self.laws,
-            n_side,
-            creep_state[0],
-            creep_state[1],
-            v1,
-            v2,
-            roll,
-        );
+        let (c1, c2, zd1, zd2) = match side.creep {
+            CreepMode::Dynamic => creep(
+                &self.laws,
+                n_side,
+                creep_state[0],
+                creep_state[1],
+                v1,
+                v2,
+                roll,
+            ),
+            CreepMode::Anchored => {
+                // s = g - anchor, g the tangential displacement of the roller's deviations
+                // from its reference motion along the slip rows (the rows' rates applied to
+                // the deviations, at the load centre xs); the anchor moves at -s'.
+                // Along the loaded flank's rows (not the blend): the displacement must not
+                // move with the flanks' load shares, which the deviations would amplify.
+                let loaded = if weight >= 0.5 { &k[0] } else { &k[1] };
+                let [d_orbit, d_spin, d_axial, d_skew, d_float, d_tilt] = p.dev;
+                let g = |r: &SlipRow| {
+                    r.float * (d_float + d_tilt * xs)
+                        + r.orbit * (d_orbit + d_skew * xs / r_orb)
+                        + r.spin * d_spin
+                        + r.axial * d_axial
+                };
+                let (s1, s2) = (
+                    g(&loaded.rows[0]) - creep_state[0],
+                    g(&loaded.rows[1]) - creep_state[1],
+                );
+                let (c1, c2, zd1, zd2) = creep(&self.laws, n_side, s1, s2, v1, v2, roll);
+                (c1, c2, -zd1, -zd2)
+            }
+        };
         // Slide and spin share the patch: one contact's radius at the mean load per thread.
         let spin = n_z * (p.psd - m.omega);
         let a = st.spin_radius[side.index] * n_side.max(0.0).cbrt();
@@ -468,6 +540,8 @@ struct ThreadSide<'s> {
     curve: &'s SpringCurve,
     /// The side's two stations: (share of the side's load, axial station xi \[m\]).
     stations: &'s [(f64, f64); 2],
+    /// How its creep state enters.
+    creep: CreepMode,
 }
 
 /// Partial derivatives of a thread side's approach u along the roller's orbit angle alpha,
@@ -523,6 +597,7 @@ impl<'s> ThreadSide<'s> {
             du,
             curve,
             stations,
+            creep: CreepMode::Dynamic,
         }
     }
 }
@@ -1015,7 +1090,7 @@ fn gear_meshes(
                 continue;
             }
             let pend = sd * dd - bd;
-            let damp = g.damping * pend;
+            let damp = onset_share(pen, p.onset) * g.damping * pend;
             let impact = if g.impact_peak > 0.0 || g.impact_peak_per_rate > 0.0 {
                 let rate = phase_rate.abs();
                 let tau = (phase - crate::roller_screw::exact::floor(phase)) / rate.max(1e-300);
@@ -1217,6 +1292,8 @@ mod tests {
             ed: 3e-5,
             gr: 2e-4,
             grd: -1e-3,
+            dev: [0.0; 6],
+            onset: 0.0,
         }
     }
 
@@ -1250,6 +1327,8 @@ mod tests {
             ed: 0.0,
             gr: 0.0,
             grd: 0.0,
+            dev: [0.0; 6],
+            onset: 0.0,
         };
         let fixed = MemberState::default();
         let perfect = RollerError::default();

@@ -46,6 +46,7 @@
 mod build;
 mod contacts;
 mod outputs;
+pub(crate) mod quasi_static;
 
 pub use build::{flank_pair, roller_inertia, RigidRatios, RollerLayout};
 pub use outputs::StageRollerOutputs;
@@ -348,6 +349,11 @@ pub(crate) struct RollerTrain<'a> {
     /// Evaluate only this simulated roller's contacts (stage, roller), the others' left out:
     /// what [`OdeSystem::rhs_block`] differentiates (None: every roller).
     pub only: Option<(usize, usize)>,
+    /// The quasi-static level (quasi_static.rs): its state, which holds the rollers' reference
+    /// motion and the rolling sides' creep anchors, while `y` holds the rollers in
+    /// equilibrium; the rollers and the engagement bodies are massless (None: the dynamic
+    /// models).
+    pub quasi: Option<&'a [f64]>,
 }
 
 /// Where each body's states sit in the state vector, computed once from the stages: the
@@ -622,7 +628,13 @@ impl RollerTrain<'_> {
             e += 0.5 * st.cage_inertia * y[c0 + body::SPEED].powi(2)
                 + 0.5 * st.cage_mass * y[c0 + body::VELOCITY].powi(2);
             let mut er = 0.0;
-            for j in 0..st.simulated {
+            // Massless rollers at the quasi-static level.
+            let simulated = if self.quasi.is_some() {
+                0
+            } else {
+                st.simulated
+            };
+            for j in 0..simulated {
                 let o = self.roller_offset(i, j);
                 let ro = r + y[o + roller::FLOAT];
                 er += 0.5
@@ -646,7 +658,7 @@ impl RollerTrain<'_> {
                 + 0.5 * cp.screw_mass * y[c + body::VELOCITY].powi(2);
         }
         for (i, m) in self.member_springs.iter().enumerate() {
-            if let Some(m) = m {
+            if let (Some(m), None) = (m, self.quasi) {
                 e += 0.5 * m.mass * y[self.layout.engagement[i] + 1].powi(2);
             }
         }
@@ -830,15 +842,40 @@ impl OdeSystem for RollerTrain<'_> {
     }
 
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let (drive_q, dissipation) = self.generalized_forces(t, y, dy);
+        self.accelerations(t, y, dy, drive_q, dissipation);
+    }
+}
+
+impl RollerTrain<'_> {
+    /// Step 1 to 3 of the module documentation: dy zeroed, then every contact's generalized
+    /// forces in the rate slots and the creep rates; returns the drive's generalized force
+    /// and the dissipated power.
+    pub(crate) fn generalized_forces(&self, t: f64, y: &[f64], dy: &mut [f64]) -> (f64, f64) {
         let n = self.dim();
         dy[..n].iter_mut().for_each(|e| *e = 0.0);
+        let omega = self.drive_speed(t, y);
+        let mut acc = Acc { dy: &mut *dy };
+        let sums = self.contacts(y, omega, Some(&mut acc), None, false);
+        (sums.drive_q, sums.dissipation)
+    }
+
+    /// The equations of motion from the generalized forces in dy: accelerations, the
+    /// kinematic rates, the drive and the energy integrals. At the quasi-static level the
+    /// rollers' and the engagement bodies' slots keep their generalized forces (their
+    /// equilibrium's residuals; quasi_static.rs sets their rates).
+    pub(crate) fn accelerations(
+        &self,
+        t: f64,
+        y: &[f64],
+        dy: &mut [f64],
+        drive_q: f64,
+        dissipation: f64,
+    ) {
+        let mut dissipation = dissipation;
         let r = self.ramp(t);
         let omega = self.drive_speed(t, y);
-        let (drive_q, mut dissipation) = {
-            let mut acc = Acc { dy: &mut *dy };
-            let sums = self.contacts(y, omega, Some(&mut acc), None, false);
-            (sums.drive_q, sums.dissipation)
-        };
+        let massless = self.quasi.is_some();
         // Accelerations from generalized forces (stored in the rate slots).
         for k in 0..self.members {
             let mut f = dy[v(k)];
@@ -860,7 +897,8 @@ impl OdeSystem for RollerTrain<'_> {
             dy[c0 + body::POSITION] = y[c0 + body::VELOCITY];
             dy[c0 + body::VELOCITY] /= st.cage_mass;
             let r_orb = st.orbit_radius();
-            for j in 0..st.simulated {
+            let simulated = if massless { 0 } else { st.simulated };
+            for j in 0..simulated {
                 let o = self.roller_offset(i, j);
                 // Orbit and radial float (Lagrange with T = m ((R + e)^2 a'^2 + e'^2) / 2):
                 // d/dt (m (R + e)^2 a') = Q_a,  m e'' = Q_e + m (R + e) a'^2.
@@ -892,7 +930,7 @@ impl OdeSystem for RollerTrain<'_> {
             dy[c + body::VELOCITY] /= cp.screw_mass;
         }
         for (i, m) in self.member_springs.iter().enumerate() {
-            if let Some(m) = m {
+            if let (Some(m), false) = (m, massless) {
                 let e = self.layout.engagement[i];
                 dy[e] = y[e + 1];
                 dy[e + 1] /= m.mass;

@@ -1,0 +1,126 @@
+//! The quasi-static roller level (dynamics.model 3 and 4) against the dynamic models it
+//! reduces (1 and 2) over the default experiments: transmission error, thread contact forces,
+//! efficiency and the energy balance at every 1 ms communication point (physics.md,
+//! Quasi-static roller level); its state round trip.
+
+use super::tests::{energy_residual, run};
+use super::*;
+use crate::generated::{inverted_roller_screw as inv, roller_screw as std_};
+
+/// One run's record at every communication point.
+struct Record {
+    te: Vec<f64>,
+    screw: Vec<f64>,
+    nut: Vec<f64>,
+    gear: Vec<f64>,
+    te_mean: f64,
+    efficiency: f64,
+    residual: f64,
+    rhs: i32,
+    steps: i32,
+    iterations: i32,
+}
+
+fn record<V: Mechanism>(model: i32, rtol: f64, stop: f64) -> Record {
+    let mut m = Model::<V>::new();
+    m.values.dynamics_mut().model = model;
+    m.values.solver_mut().relative_tolerance = rtol;
+    m.initialize(0.0).unwrap();
+    let h = 1e-3;
+    let mut r = Record {
+        te: Vec::new(),
+        screw: Vec::new(),
+        nut: Vec::new(),
+        gear: Vec::new(),
+        te_mean: 0.0,
+        efficiency: 0.0,
+        residual: 0.0,
+        rhs: 0,
+        steps: 0,
+        iterations: 0,
+    };
+    let n = (stop / h).round() as usize;
+    for k in 1..=n {
+        m.step(k as f64 * h).unwrap();
+        r.te.push(m.values.transmission_mut().transmission_error);
+        let st = m.values.stage(0);
+        r.screw.push(st.screw_contact_force);
+        r.nut.push(st.nut_contact_force);
+        r.gear.push(st.gear_force_left + st.gear_force_right);
+    }
+    r.te_mean = m.values.transmission_mut().transmission_error_mean;
+    r.efficiency = m.values.energy_mut().efficiency;
+    r.residual = energy_residual(&mut m);
+    let s = m.values.solver();
+    (r.rhs, r.steps, r.iterations) = (s.rhs_evaluations, s.step_count, s.equilibrium_iterations);
+    r
+}
+
+/// Largest deviation of `a` from `b`, absolute and relative to the largest |b|.
+fn deviation(a: &[f64], b: &[f64]) -> (f64, f64) {
+    let d = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    let scale = b.iter().fold(0.0f64, |m, y| m.max(y.abs()));
+    (d, d / scale.max(1e-300))
+}
+
+fn compare<V: Mechanism>(name: &str, quasi: i32, dynamic: i32, stop: f64) -> (Record, Record) {
+    let q = record::<V>(quasi, 1e-6, stop);
+    let d = record::<V>(dynamic, 1e-9, stop);
+    let (te, _) = deviation(&q.te, &d.te);
+    let (_, screw) = deviation(&q.screw, &d.screw);
+    let (_, nut) = deviation(&q.nut, &d.nut);
+    let (_, gear) = deviation(&q.gear, &d.gear);
+    eprintln!(
+        "{name}: model {quasi} (DOPRI5 1e-6) against model {dynamic} (DOPRI5 1e-9): TE {:.2} nm \
+         at worst, mean {:+.3} vs {:+.3} um; thread forces {:.1e} / {:.1e} relative; gear \
+         forces (left + right) {:.1} % of their largest; efficiency {:.5} vs {:.5}; energy \
+         residual {:.1e} vs {:.1e}; {} vs {} steps, {} vs {} evaluations ({} Newton \
+         iterations)",
+        te * 1e9,
+        q.te_mean * 1e6,
+        d.te_mean * 1e6,
+        screw,
+        nut,
+        100.0 * gear,
+        q.efficiency,
+        d.efficiency,
+        q.residual,
+        d.residual,
+        q.steps,
+        d.steps,
+        q.rhs,
+        d.rhs,
+        q.iterations
+    );
+    (q, d)
+}
+
+#[test]
+#[ignore]
+fn quasi_static_figures() {
+    compare::<inv::Values>("InvertedRollerScrew", 3, 1, 0.2);
+    compare::<std_::Values>("RollerScrew", 3, 1, 0.2);
+}
+
+#[test]
+fn quasi_static_level_restores_bit_identically() {
+    let mut m = Model::<inv::Values>::new();
+    m.values.dynamics_mut().model = 3;
+    m.initialize(0.0).unwrap();
+    // Past the switch to the quasi-static equations (1 % of the static capacity, about
+    // 30 ms into the ramp).
+    run(&mut m, 0.04, 1e-3);
+    assert!(m.simulation().is_some_and(|s| s.quasi_static_active()));
+    let mut saved = Vec::new();
+    m.save(&mut saved);
+    let mut again = Model::<inv::Values>::new();
+    again.load(&mut saved.as_slice()).unwrap();
+    run(&mut m, 0.05, 1e-3);
+    run(&mut again, 0.05, 1e-3);
+    assert_eq!(m.values, again.values);
+    assert!(again.load(&mut &saved[..saved.len() - 3]).is_err());
+}

@@ -1,0 +1,753 @@
+//! The quasi-static roller level (`dynamics.model` 3: one representative roller per phase
+//! group, 4: every roller): the roller-level equations of [`RollerTrain`] with massless
+//! rollers and engagement bodies, each held in equilibrium under its thread, gear, journal and
+//! washer forces at every evaluation of the equations (a singular perturbation of the dynamic
+//! models 1 and 2: the rollers' own modes, 20 to 60 kHz and overdamped ones up to 6e5 1/s,
+//! are taken as infinitely fast, so that only the members, the cages, the drive and the
+//! friction memory are integrated).
+//!
+//! State: the dynamic models' layout, so that every reader of the state works unchanged, with
+//! the rollers' slots holding their reference motion: the orbit angle, spin angle and axial
+//! position of a roller's reference (differential), its skew, float, tilt and every rate slot
+//! constant (unused), and each thread contact's creep anchor. The reference moves with the
+//! rigid kinematics (orbit (r_s w_s + r_n w_n) / 2R, spin by the gears, axial with the member
+//! the rollers travel with) plus its displacement over [`RELAXATION`], so that it follows the
+//! roller's mean motion (the orbit's creep lag, a drifting spin or axial walk).
+//!
+//! Unknowns per roller, u = (da, dpsi, dz, gamma_t, e, gamma_r): the roller's displacements
+//! from its reference in orbit, spin and axial position, its skew, float and tilt. The rates
+//! of the full state are the reference's (the displacements' own rates are neglected:
+//! quasi-static); the equations are the six generalized forces (orbit, spin, axial, skew,
+//! float, tilt) at zero. Per stage with a compliant long member, the engagement body's
+//! displacement from its reference (at the support's velocity) is one more unknown, its
+//! equation the body's force balance. Kinetic energy: the members', the cages' and the drive's
+//! (massless rollers).
+//!
+//! Friction (contacts.rs [`super::contacts::CreepMode`]): every thread contact's creep s is
+//! s = g(u) - anchor, g the tangential displacement the roller's displacements make along the
+//! contact's slip rows, and the anchor moves at -s' (s' the creep law's at the reference
+//! rates: exactly the dynamic models' s' = v - rate s when the displacements do not move).
+//! The creep spring N / s0 so holds the roller tangentially (stick, at any speed, and the
+//! rolling contact's creepage), the anchor carries the slip.
+//!
+//! Solve: Newton on each stage's unknowns, warm-started from the last solution, with a
+//! Jacobian by finite differences (each roller's 6 x 6 block from its own contacts only, the
+//! engagement body as the border of an arrowhead matrix, solved by its Schur complement) kept
+//! until the iteration slows; converged when the scaled increment is below [`TOLERANCE`].
+//! The solutions and the Jacobian are part of the simulation's state (saved with it), so a
+//! restored state continues bit for bit.
+
+use super::{roller, RollerTrain};
+use crate::ode::{Nominal, OdeSystem, MAX_DIM};
+use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
+
+/// Unknowns per roller.
+const UNKNOWNS: usize = 6;
+/// The skew unknown, held at zero.
+const SKEW: usize = 3;
+/// The generalized force (residual) slot of each unknown.
+const ROWS: [usize; UNKNOWNS] = [
+    roller::ORBIT_RATE,
+    roller::SPIN_RATE,
+    roller::AXIAL_RATE,
+    roller::SKEW_RATE,
+    roller::FLOAT_RATE,
+    roller::TILT_RATE,
+];
+/// Scale of each unknown for the convergence test and the difference steps: 1 urad, 1 urad,
+/// 0.1 um, 1 urad, 0.1 um, 1 urad; the engagement body 0.1 um.
+const SCALE: [f64; UNKNOWNS] = [1e-6, 1e-6, 1e-7, 1e-6, 1e-7, 1e-6];
+/// Time over which a roller's reference motion takes up its displacement \[s\]: slow against
+/// the roller's modes (it adds a rate of displacement / RELAXATION to the reference's, well
+/// below the creep's sliding threshold), fast against the run.
+pub const RELAXATION: f64 = 1e-3;
+const ENGAGEMENT_SCALE: f64 = 1e-7;
+/// Converged when the largest scaled Newton increment is below this: 1e-16 m on the axial
+/// displacement, 1e-7 N on a thread force, far below what the integrators resolve.
+pub const TOLERANCE: f64 = 1e-6;
+/// Residual forces (and moments over the roller's pitch radius) below which an equilibrium
+/// is converged whatever its increment, relative to the held external force (at least 1 N).
+const FORCE_FLOOR: f64 = 1e-6;
+/// Newton iterations per solve (the Jacobian is refreshed once when they slow).
+const MAX_ITERATIONS: usize = 24;
+/// Largest Newton step in scaled units (0.1 mm axially, 1 mrad).
+const MAX_STEP: f64 = 1e3;
+/// Difference step of the Jacobian, times the unknown's scale.
+const DIFFERENCE: f64 = 1e-4;
+/// Penetration over which the thread flanks' and the gears' damping sets in at the
+/// quasi-static level \[m\]: the dynamic models switch it on at contact, a jump in force that
+/// no equilibrium could straddle; over 1 nm it changes the forces by less than the damping of
+/// a 1 nm approach.
+pub const DAMPING_ONSET: f64 = 1e-9;
+/// Levenberg-Marquardt parameter relative to a block's largest scaled entry, and its floor
+/// for a roller without any contact (N per scaled unit: 10 N/m axially).
+const LEVENBERG: f64 = 1e-9;
+const LEVENBERG_FLOOR: f64 = 1e-6;
+
+/// The roller's displacements from its reference motion in the state `y` of the equilibrium
+/// against the quasi-static state `reference`: orbit, spin, axial, skew, float, tilt.
+#[inline(always)]
+pub(super) fn deviations(y: &[f64], reference: &[f64], o: usize) -> [f64; 6] {
+    [
+        roller::ORBIT,
+        roller::SPIN,
+        roller::AXIAL,
+        roller::SKEW,
+        roller::FLOAT,
+        roller::TILT,
+    ]
+    .map(|k| y[o + k] - reference[o + k])
+}
+
+/// Work counters of the equilibrium solves.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct EquilibriumCounters {
+    /// Equilibrium solves (one per evaluation of the equations) \[-\].
+    pub solves: u64,
+    /// Newton iterations, each one evaluation of every contact \[-\].
+    pub iterations: u64,
+    /// Jacobians formed \[-\].
+    pub jacobians: u64,
+    /// Evaluations of the contacts for the Jacobians, one roller's (or one stage's) each \[-\].
+    pub jacobian_evaluations: u64,
+    /// Solves that did not converge (the evaluation returned non-finite rates) \[-\].
+    pub failures: u64,
+}
+
+/// One stage's unknowns and its arrowhead Jacobian.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+struct StageSolve {
+    /// Per roller (alpha', dpsi, dz, gamma_t, e, gamma_r), then the engagement body's
+    /// displacement (0 without a compliant member).
+    u: Vec<f64>,
+    /// Per roller the inverse of its 6 x 6 block D_j, row-major. The Jacobian is by the scaled
+    /// unknowns (u / [`SCALE`], the engagement's by [`ENGAGEMENT_SCALE`]).
+    inverse: Vec<f64>,
+    /// Per roller dR_j / du_e (the border column) and D_j^-1 of it.
+    column: Vec<f64>,
+    /// Per roller dR_e / du_j (the border row).
+    row: Vec<f64>,
+    /// D_j^-1 dR_j / du_e.
+    solved_column: Vec<f64>,
+    /// Schur complement of the engagement unknown, dR_e/du_e - sum row . solved_column.
+    schur: f64,
+}
+
+/// Every stage's equilibrium: the last solution (the next solve's start), the Jacobian, the
+/// counters. Part of the simulation state.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Equilibria {
+    stages: Vec<StageSolve>,
+    /// Whether `stages` hold a Jacobian.
+    valid: bool,
+    /// Work counters.
+    pub counters: EquilibriumCounters,
+    /// Newton increments (scratch).
+    #[serde(skip)]
+    step: Vec<Vec<f64>>,
+    /// The solution a failed solve returns to (scratch).
+    #[serde(skip)]
+    start: Vec<Vec<f64>>,
+    /// The last Newton iterate and the increment taken from it (scratch).
+    #[serde(skip)]
+    back: Vec<Vec<f64>>,
+    #[serde(skip)]
+    last_step: Vec<Vec<f64>>,
+}
+
+impl Equilibria {
+    /// The start of a run: each roller at its reference (the dynamic models' start state,
+    /// [`RollerTrain::initial`]), no Jacobian.
+    pub(crate) fn start(train: &RollerTrain) -> Equilibria {
+        let stages = train
+            .stages
+            .iter()
+            .map(|st| StageSolve {
+                u: vec![0.0; UNKNOWNS * st.simulated + 1],
+                inverse: vec![0.0; UNKNOWNS * UNKNOWNS * st.simulated],
+                column: vec![0.0; UNKNOWNS * st.simulated],
+                row: vec![0.0; UNKNOWNS * st.simulated],
+                solved_column: vec![0.0; UNKNOWNS * st.simulated],
+                schur: 0.0,
+            })
+            .collect();
+        Equilibria {
+            stages,
+            ..Default::default()
+        }
+    }
+
+    /// Whether a restored value fits the plant of `train` and holds finite numbers.
+    pub(crate) fn check(&self, stages: &[super::Stage]) -> Result<(), String> {
+        let fits = self.stages.len() == stages.len()
+            && self.stages.iter().zip(stages).all(|(s, st)| {
+                let n = UNKNOWNS * st.simulated;
+                s.u.len() == n + 1
+                    && s.inverse.len() == UNKNOWNS * n
+                    && [&s.column, &s.row, &s.solved_column]
+                        .iter()
+                        .all(|v| v.len() == n)
+            });
+        if !fits {
+            return Err("the roller equilibria do not fit the plant".into());
+        }
+        let finite = self.stages.iter().all(|s| {
+            s.schur.is_finite()
+                && [&s.u, &s.inverse, &s.column, &s.row, &s.solved_column]
+                    .iter()
+                    .all(|v| v.iter().all(|x| x.is_finite()))
+        });
+        if !finite {
+            return Err("the roller equilibria hold non-finite values".into());
+        }
+        Ok(())
+    }
+
+    /// Sizes the scratch (after a restore, which leaves it empty).
+    fn scratch(&mut self) {
+        if self.step.len() != self.stages.len() {
+            self.step = self.stages.iter().map(|s| vec![0.0; s.u.len()]).collect();
+            self.start = self.step.clone();
+            self.back = self.step.clone();
+            self.last_step = self.step.clone();
+        }
+    }
+}
+
+/// What a stage's reference motion takes from the members at one evaluation.
+#[derive(Clone, Copy, Default)]
+struct References {
+    /// Rigid-body orbit rate, rolling at both pitch points \[rad/s\].
+    orbit_rate: f64,
+    /// Angular velocity of the mating gear's member \[rad/s\].
+    mate_speed: f64,
+    /// Axial velocity of the member the rollers travel with \[m/s\].
+    carrier_velocity: f64,
+    /// Axial velocity of the compliant member's support \[m/s\].
+    support_velocity: f64,
+}
+
+/// The quasi-static roller level over one communication step: the roller train's equations
+/// with the rollers in equilibrium ([`OdeSystem`] of the quasi-static state).
+pub(crate) struct QuasiStatic<'a> {
+    /// The roller train (its `quasi` is set per evaluation).
+    pub train: RollerTrain<'a>,
+    /// The equilibria, warm start and Jacobian, updated by every evaluation.
+    pub equilibria: &'a RefCell<Equilibria>,
+}
+
+impl QuasiStatic<'_> {
+    fn references(train: &RollerTrain, y: &[f64], omega: f64) -> [References; 2] {
+        let mut r = [References::default(); 2];
+        for (i, st) in train.stages.iter().enumerate() {
+            let mate = if st.gears.internal {
+                &st.nut
+            } else {
+                &st.screw
+            };
+            let (carrier, support) = if st.carrier_is_nut {
+                (&st.nut, &st.screw)
+            } else {
+                (&st.screw, &st.nut)
+            };
+            let (ws, wn) = (
+                train.member(&st.screw, y, omega).omega,
+                train.member(&st.nut, y, omega).omega,
+            );
+            r[i] = References {
+                orbit_rate: (st.screw_radius * ws + st.nut_radius * wn) / (2.0 * st.orbit_radius()),
+                mate_speed: train.member(mate, y, omega).omega,
+                carrier_velocity: train.member(carrier, y, omega).vz,
+                support_velocity: train.member(support, y, omega).vz,
+            };
+        }
+        r
+    }
+
+    /// The gears' kinematic spin rate at orbit rate `orbit` (contacts.rs mesh_end: the mesh
+    /// displacement r_bG (th_G - a) + kappa r_br (psi - a) held constant).
+    fn spin_rate(st: &super::Stage, orbit: f64, mate_speed: f64) -> f64 {
+        let g = &st.gears;
+        let kappa = if g.internal { -1.0 } else { 1.0 };
+        orbit - g.mating_base_radius * (mate_speed - orbit) / (kappa * g.roller_base_radius)
+    }
+
+    /// The full state of the equilibrium `eq` at the quasi-static state `y`.
+    fn write_full(
+        train: &RollerTrain,
+        refs: &[References; 2],
+        y: &[f64],
+        eq: &Equilibria,
+        full: &mut [f64],
+    ) {
+        let n = train.dim();
+        full[..n].copy_from_slice(&y[..n]);
+        for (i, st) in train.stages.iter().enumerate() {
+            let u = &eq.stages[i].u;
+            let r = &refs[i];
+            for j in 0..st.simulated {
+                let o = train.roller_offset(i, j);
+                let uj = &u[UNKNOWNS * j..UNKNOWNS * (j + 1)];
+                let orbit_rate = r.orbit_rate + uj[0] / RELAXATION;
+                full[o + roller::ORBIT] = y[o + roller::ORBIT] + uj[0];
+                full[o + roller::ORBIT_RATE] = orbit_rate;
+                full[o + roller::SPIN] = y[o + roller::SPIN] + uj[1];
+                full[o + roller::SPIN_RATE] =
+                    Self::spin_rate(st, orbit_rate, r.mate_speed) + uj[1] / RELAXATION;
+                full[o + roller::AXIAL] = y[o + roller::AXIAL] + uj[2];
+                full[o + roller::AXIAL_RATE] = r.carrier_velocity;
+                full[o + roller::SKEW] = y[o + roller::SKEW] + uj[3];
+                full[o + roller::SKEW_RATE] = 0.0;
+                full[o + roller::FLOAT] = y[o + roller::FLOAT] + uj[4];
+                full[o + roller::FLOAT_RATE] = 0.0;
+                full[o + roller::TILT] = y[o + roller::TILT] + uj[5];
+                full[o + roller::TILT_RATE] = 0.0;
+            }
+            let e = train.layout.engagement[i];
+            if e != super::NO_SLOT {
+                full[e] = y[e] + u[UNKNOWNS * st.simulated];
+                full[e + 1] = r.support_velocity;
+            }
+        }
+    }
+
+    /// The equilibrium at the quasi-static state (t, y): the full state into `full`, its
+    /// generalized forces into `dy`; returns the drive's generalized force and the dissipated
+    /// power, None when Newton does not converge (`eq` then keeps its start).
+    pub(crate) fn solve(
+        &self,
+        t: f64,
+        y: &[f64],
+        full: &mut [f64],
+        dy: &mut [f64],
+        eq: &mut Equilibria,
+    ) -> Option<(f64, f64)> {
+        if !y[..self.train.dim()].iter().all(|x| x.is_finite()) {
+            return None;
+        }
+        let train = RollerTrain {
+            quasi: Some(y),
+            ..self.train.clone()
+        };
+        let omega = train.drive_speed(t, y);
+        let refs = Self::references(&train, y, omega);
+        eq.scratch();
+        for (s, st) in eq.start.iter_mut().zip(&eq.stages) {
+            s.copy_from_slice(&st.u);
+        }
+        eq.counters.solves += 1;
+        // Damped Newton with the natural monotonicity test (Deuflhard): a trial point is
+        // taken when its Newton increment (with the same Jacobian) is smaller than the last;
+        // else the Jacobian is refreshed once, then the step halved.
+        let mut refreshed = false;
+        let mut last = f64::INFINITY;
+        let mut damping = 1.0;
+        for _ in 0..MAX_ITERATIONS {
+            Self::write_full(&train, &refs, y, eq, full);
+            let sums = train.generalized_forces(t, full, dy);
+            eq.counters.iterations += 1;
+            if !eq.valid {
+                Self::jacobian(&train, &refs, t, y, eq, full, dy);
+                refreshed = true;
+            }
+            let norm = Self::newton_step(&train, eq, dy);
+            // Converged: the increment below the tolerance, or every residual force below
+            // FORCE_FLOOR (at almost no load, where a nearly free roller's float and tilt are
+            // barely held and their increments meaningless).
+            let floor = FORCE_FLOOR * train.held.external_force.abs().max(1.0);
+            if norm < TOLERANCE || Self::residual(&train, dy) < floor {
+                return Some(sums);
+            }
+            if !(norm < last) {
+                if last.is_finite() && !refreshed {
+                    // Back to the last point with a fresh Jacobian.
+                    eq.valid = false;
+                    last = f64::INFINITY;
+                    Self::retreat(eq, 0.0);
+                    continue;
+                }
+                if last.is_finite() && damping > 1.0 / 64.0 {
+                    damping *= 0.5;
+                    Self::retreat(eq, damping);
+                    continue;
+                }
+                if !norm.is_finite() || last.is_finite() {
+                    break;
+                }
+            } else if norm > 0.5 * last && !refreshed {
+                // Slow: a fresh Jacobian here.
+                eq.valid = false;
+                last = f64::INFINITY;
+                continue;
+            }
+            // Take the step (at most MAX_STEP scaled units), remembering where from.
+            damping = (MAX_STEP / norm).min(1.0);
+            for k in 0..eq.stages.len() {
+                eq.back[k].copy_from_slice(&eq.stages[k].u);
+                eq.last_step[k].copy_from_slice(&eq.step[k]);
+                for (u, d) in eq.stages[k].u.iter_mut().zip(&eq.step[k]) {
+                    *u += damping * d;
+                }
+            }
+            last = norm;
+        }
+        for (s, st) in eq.start.iter().zip(eq.stages.iter_mut()) {
+            st.u.copy_from_slice(s);
+        }
+        eq.valid = false;
+        eq.counters.failures += 1;
+        None
+    }
+
+    /// The largest residual force of the equilibrium in `dy` \[N\] (moments over the roller's
+    /// pitch radius).
+    fn residual(train: &RollerTrain, dy: &[f64]) -> f64 {
+        let mut r: f64 = 0.0;
+        for (i, st) in train.stages.iter().enumerate() {
+            let moment = 1.0 / st.roller_radius;
+            for j in 0..st.simulated {
+                let o = train.roller_offset(i, j);
+                for (k, row) in ROWS.iter().enumerate() {
+                    if k == SKEW {
+                        continue;
+                    }
+                    // Orbit, spin and tilt are moments.
+                    let s = if matches!(k, 0 | 1 | 3 | 5) {
+                        moment
+                    } else {
+                        1.0
+                    };
+                    let f = (dy[o + row] * s).abs();
+                    // NaN compares false: it must not pass as small.
+                    r = if f <= r { r } else { f };
+                }
+            }
+            let e = train.layout.engagement[i];
+            if e != super::NO_SLOT {
+                let f = dy[e + 1].abs();
+                r = if f <= r { r } else { f };
+            }
+        }
+        if r.is_nan() {
+            f64::INFINITY
+        } else {
+            r
+        }
+    }
+
+    /// Back to the last Newton iterate plus `fraction` of the increment taken from it.
+    fn retreat(eq: &mut Equilibria, fraction: f64) {
+        for k in 0..eq.stages.len() {
+            for ((u, b), d) in eq.stages[k]
+                .u
+                .iter_mut()
+                .zip(&eq.back[k])
+                .zip(&eq.last_step[k])
+            {
+                *u = b + fraction * d;
+            }
+        }
+    }
+
+    /// The Newton increments of every stage into `eq.step` from the residuals in `dy`;
+    /// returns the largest scaled increment.
+    fn newton_step(train: &RollerTrain, eq: &mut Equilibria, dy: &[f64]) -> f64 {
+        let mut norm: f64 = 0.0;
+        for (i, st) in train.stages.iter().enumerate() {
+            let s = &eq.stages[i];
+            let step = &mut eq.step[i];
+            let e = train.layout.engagement[i];
+            let g = st.simulated;
+            // x_j = D_j^-1 R_j.
+            for j in 0..g {
+                let o = train.roller_offset(i, j);
+                let mut r: [f64; UNKNOWNS] = std::array::from_fn(|k| dy[o + ROWS[k]]);
+                r[SKEW] = -s.u[UNKNOWNS * j + SKEW] / SCALE[SKEW];
+                let inv = &s.inverse[UNKNOWNS * UNKNOWNS * j..UNKNOWNS * UNKNOWNS * (j + 1)];
+                for k in 0..UNKNOWNS {
+                    step[UNKNOWNS * j + k] =
+                        (0..UNKNOWNS).map(|l| inv[UNKNOWNS * k + l] * r[l]).sum();
+                }
+            }
+            let de = if e != super::NO_SLOT {
+                let coupled: f64 = (0..UNKNOWNS * g).map(|k| s.row[k] * step[k]).sum();
+                -(dy[e + 1] - coupled) / s.schur
+            } else {
+                0.0
+            };
+            // NaN compares false: an unusable Jacobian or residual ends the solve.
+            let mut usable = de.is_finite();
+            // In the scaled unknowns, then back.
+            for k in 0..UNKNOWNS * g {
+                step[k] = -step[k] - s.solved_column[k] * de;
+                usable &= step[k].is_finite();
+                norm = norm.max(step[k].abs());
+                step[k] *= SCALE[k % UNKNOWNS];
+            }
+            norm = norm.max(de.abs());
+            step[UNKNOWNS * g] = de * ENGAGEMENT_SCALE;
+            if !usable {
+                return f64::INFINITY;
+            }
+        }
+        norm
+    }
+
+    /// The Jacobian of every stage's residuals by forward differences at `eq`'s solution,
+    /// whose residuals `dy` holds (and keeps): each roller's block from its own contacts, the
+    /// engagement column from the stage's.
+    #[allow(clippy::too_many_arguments)]
+    fn jacobian(
+        train: &RollerTrain,
+        refs: &[References; 2],
+        t: f64,
+        y: &[f64],
+        eq: &mut Equilibria,
+        full: &mut [f64],
+        dy: &[f64],
+    ) {
+        let n = train.dim();
+        let mut base = [0.0; MAX_DIM];
+        let mut probe = [0.0; MAX_DIM];
+        eq.counters.jacobians += 1;
+        for i in 0..train.stages.len() {
+            let g = train.stages[i].simulated;
+            let e = train.layout.engagement[i];
+            for j in 0..g {
+                let o = train.roller_offset(i, j);
+                let masked = RollerTrain {
+                    only: Some((i, j)),
+                    ..train.clone()
+                };
+                Self::write_full(train, refs, y, eq, full);
+                masked.generalized_forces(t, full, &mut base[..n]);
+                let mut block = [0.0; UNKNOWNS * UNKNOWNS];
+                for k in 0..UNKNOWNS {
+                    let h = DIFFERENCE * SCALE[k];
+                    eq.stages[i].u[UNKNOWNS * j + k] += h;
+                    Self::write_full(train, refs, y, eq, full);
+                    masked.generalized_forces(t, full, &mut probe[..n]);
+                    eq.stages[i].u[UNKNOWNS * j + k] -= h;
+                    // Derivatives by the scaled unknowns u / SCALE.
+                    for l in 0..UNKNOWNS {
+                        block[UNKNOWNS * l + k] =
+                            (probe[o + ROWS[l]] - base[o + ROWS[l]]) / DIFFERENCE;
+                    }
+                    if e != super::NO_SLOT {
+                        eq.stages[i].row[UNKNOWNS * j + k] =
+                            (probe[e + 1] - base[e + 1]) / DIFFERENCE;
+                    }
+                }
+                eq.counters.jacobian_evaluations += 1 + UNKNOWNS as u64;
+                // Levenberg-Marquardt: a roller free in some direction (in the thread
+                // clearance at no load, its orbit without friction) has a singular block;
+                // lambda keeps it at its last position there, and changes neither the solution
+                // nor, at 1e-9 of the largest entry, the convergence where the block is regular.
+                // The skew is held at zero (its moment goes to the cage): its row the identity.
+                for k in 0..UNKNOWNS {
+                    block[UNKNOWNS * SKEW + k] = if k == SKEW { -1.0 } else { 0.0 };
+                }
+                if e != super::NO_SLOT {
+                    eq.stages[i].row[UNKNOWNS * j + SKEW] = 0.0;
+                }
+                let lambda = (LEVENBERG * block.iter().fold(0.0f64, |m, x| m.max(x.abs())))
+                    .max(LEVENBERG_FLOOR);
+                for k in 0..UNKNOWNS {
+                    block[UNKNOWNS * k + k] -= lambda;
+                }
+                let inverse = invert(block).unwrap_or([f64::NAN; UNKNOWNS * UNKNOWNS]);
+                eq.stages[i].inverse[UNKNOWNS * UNKNOWNS * j..UNKNOWNS * UNKNOWNS * (j + 1)]
+                    .copy_from_slice(&inverse);
+            }
+            if e != super::NO_SLOT {
+                let h = DIFFERENCE * ENGAGEMENT_SCALE;
+                eq.stages[i].u[UNKNOWNS * g] += h;
+                Self::write_full(train, refs, y, eq, full);
+                train.generalized_forces(t, full, &mut probe[..n]);
+                eq.stages[i].u[UNKNOWNS * g] -= h;
+                eq.counters.jacobian_evaluations += 1;
+                let s = &mut eq.stages[i];
+                let corner = (probe[e + 1] - dy[e + 1]) / DIFFERENCE;
+                let mut schur = corner;
+                for j in 0..g {
+                    let o = train.roller_offset(i, j);
+                    for k in 0..UNKNOWNS {
+                        s.column[UNKNOWNS * j + k] = if k == SKEW {
+                            0.0
+                        } else {
+                            (probe[o + ROWS[k]] - dy[o + ROWS[k]]) / DIFFERENCE
+                        };
+                    }
+                    let inv = &s.inverse[UNKNOWNS * UNKNOWNS * j..UNKNOWNS * UNKNOWNS * (j + 1)];
+                    for k in 0..UNKNOWNS {
+                        let w: f64 = (0..UNKNOWNS)
+                            .map(|l| inv[UNKNOWNS * k + l] * s.column[UNKNOWNS * j + l])
+                            .sum();
+                        s.solved_column[UNKNOWNS * j + k] = w;
+                        schur -= s.row[UNKNOWNS * j + k] * w;
+                    }
+                }
+                s.schur = schur;
+            }
+        }
+        Self::write_full(train, refs, y, eq, full);
+        // An unusable Jacobian (a singular block, a non-finite difference) is formed again at
+        // the next solve; this one fails.
+        eq.valid = eq.stages.iter().all(|s| {
+            s.schur.is_finite()
+                && s.inverse
+                    .iter()
+                    .chain(&s.solved_column)
+                    .all(|x| x.is_finite())
+        });
+    }
+
+    /// The derivatives of the quasi-static state after a converged solve: the rest of the
+    /// equations from the generalized forces in `dy` at the full state, then the rollers' and
+    /// engagement bodies' slots: the reference motion's rates, zero for the constant slots.
+    fn rates(&self, (t, y): (f64, &[f64]), full: &[f64], dy: &mut [f64], sums: (f64, f64)) {
+        let train = RollerTrain {
+            quasi: Some(y),
+            ..self.train.clone()
+        };
+        train.accelerations(t, full, dy, sums.0, sums.1);
+        for (i, st) in train.stages.iter().enumerate() {
+            for j in 0..st.simulated {
+                let o = train.roller_offset(i, j);
+                dy[o + roller::ORBIT] = full[o + roller::ORBIT_RATE];
+                dy[o + roller::SPIN] = full[o + roller::SPIN_RATE];
+                dy[o + roller::AXIAL] = full[o + roller::AXIAL_RATE];
+                for k in [
+                    roller::ORBIT_RATE,
+                    roller::SPIN_RATE,
+                    roller::AXIAL_RATE,
+                    roller::SKEW,
+                    roller::SKEW_RATE,
+                    roller::FLOAT,
+                    roller::FLOAT_RATE,
+                    roller::TILT,
+                    roller::TILT_RATE,
+                ] {
+                    dy[o + k] = 0.0;
+                }
+            }
+            let e = train.layout.engagement[i];
+            if e != super::NO_SLOT {
+                dy[e] = full[e + 1];
+                dy[e + 1] = 0.0;
+            }
+        }
+    }
+
+    /// The full state of the equilibrium at (t, y) with a copy of the equilibria (outputs:
+    /// reading them never changes the run); None when it does not converge.
+    pub(crate) fn expand(&self, t: f64, y: &[f64]) -> Option<Vec<f64>> {
+        let mut eq = self.equilibria.borrow().clone();
+        let n = self.train.dim();
+        let mut full = vec![0.0; n];
+        let mut dy = vec![0.0; n];
+        self.solve(t, y, &mut full, &mut dy, &mut eq)?;
+        Some(full)
+    }
+
+    /// Solves the equilibrium at (t, y) into the equilibria (the start of a run).
+    pub(crate) fn settle(&self, t: f64, y: &[f64]) -> bool {
+        let n = self.train.dim();
+        let mut full = vec![0.0; n];
+        let mut dy = vec![0.0; n];
+        let mut eq = self.equilibria.borrow_mut();
+        self.solve(t, y, &mut full, &mut dy, &mut eq).is_some()
+    }
+}
+
+impl OdeSystem for QuasiStatic<'_> {
+    fn dim(&self) -> usize {
+        self.train.dim()
+    }
+
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let n = self.dim();
+        let mut full = [0.0; MAX_DIM];
+        let mut eq = self.equilibria.borrow_mut();
+        match self.solve(t, y, &mut full[..n], dy, &mut eq) {
+            Some(sums) => self.rates((t, y), &full[..n], dy, sums),
+            // Non-finite rates make the integrator reject the step and try a shorter one.
+            None => dy[..n].iter_mut().for_each(|d| *d = f64::NAN),
+        }
+    }
+}
+
+impl Nominal for QuasiStatic<'_> {
+    fn nominal(&self, i: usize) -> f64 {
+        self.train.nominal(i)
+    }
+}
+
+/// The inverse of a 6 x 6 matrix (row-major) by Gauss-Jordan elimination with partial
+/// pivoting; None when it is singular to working precision.
+fn invert(mut a: [f64; UNKNOWNS * UNKNOWNS]) -> Option<[f64; UNKNOWNS * UNKNOWNS]> {
+    const N: usize = UNKNOWNS;
+    let mut inv = [0.0; N * N];
+    for k in 0..N {
+        inv[N * k + k] = 1.0;
+    }
+    let scale = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    for c in 0..N {
+        let p = (c..N).max_by(|&r, &s| a[N * r + c].abs().total_cmp(&a[N * s + c].abs()))?;
+        if !(a[N * p + c].abs() > 1e-14 * scale) {
+            return None;
+        }
+        if p != c {
+            for k in 0..N {
+                a.swap(N * p + k, N * c + k);
+                inv.swap(N * p + k, N * c + k);
+            }
+        }
+        let d = 1.0 / a[N * c + c];
+        for k in 0..N {
+            a[N * c + k] *= d;
+            inv[N * c + k] *= d;
+        }
+        for r in 0..N {
+            if r != c {
+                let f = a[N * r + c];
+                if f != 0.0 {
+                    for k in 0..N {
+                        a[N * r + k] -= f * a[N * c + k];
+                        inv[N * r + k] -= f * inv[N * c + k];
+                    }
+                }
+            }
+        }
+    }
+    Some(inv)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn invert_gives_the_inverse_and_refuses_a_singular_matrix() {
+        let mut a = [0.0; 36];
+        for r in 0..6 {
+            for c in 0..6 {
+                a[6 * r + c] = 1.0 / (1.0 + r as f64 + c as f64) + if r == c { 2.0 } else { 0.0 };
+            }
+        }
+        a.swap(0, 6);
+        let inv = invert(a).expect("regular");
+        for r in 0..6 {
+            for c in 0..6 {
+                let p: f64 = (0..6).map(|k| a[6 * r + k] * inv[6 * k + c]).sum();
+                assert!((p - if r == c { 1.0 } else { 0.0 }).abs() < 1e-12);
+            }
+        }
+        let mut s = a;
+        for c in 0..6 {
+            s[6 * 5 + c] = 2.0 * s[6 * 4 + c];
+        }
+        assert!(invert(s).is_none());
+    }
+}
