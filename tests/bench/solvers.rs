@@ -7,7 +7,9 @@
 //! real-time factor, right-hand-side and Jacobian evaluations, steps, and the largest deviation
 //! from the reference over every communication point of the transmission error \[um\], the
 //! efficiency and the screw- and nut-side contact forces [relative to the reference's largest
-//! value]. Default: the inverted FMU, models 1 and 2 with every method at the default tolerance.
+//! value]. The quasi-static models 3 and 4 are compared with the dynamic models 1 and 2 they
+//! reduce (their tight reference). Default: the inverted FMU, models 1 and 2 with every
+//! method at the default tolerance.
 
 use rollerscrew::registry::{FmuEntry, FMUS};
 use std::time::Instant;
@@ -202,9 +204,15 @@ fn main() {
         let method: i32 = p[1].parse().unwrap();
         let rtol: f64 = p[2].parse().unwrap();
         let fixed: Option<f64> = p.get(3).map(|s| s.parse().unwrap());
+        // The quasi-static level (3, 4) against the dynamic model it reduces (1, 2).
+        let dynamic = match model {
+            3 => 1,
+            4 => 2,
+            m => m,
+        };
         let reference = references
-            .entry(model)
-            .or_insert_with(|| run(e, model, 0, 1e-9, None));
+            .entry(dynamic)
+            .or_insert_with(|| run(e, dynamic, 0, 1e-9, None));
         let runs: Vec<Run> = (0..3).map(|_| run(e, model, method, rtol, fixed)).collect();
         let worst = runs.iter().map(|r| r.worst_step).fold(0.0, f64::max);
         let best = runs

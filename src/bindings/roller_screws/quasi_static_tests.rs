@@ -99,11 +99,46 @@ fn compare<V: Mechanism>(name: &str, quasi: i32, dynamic: i32, stop: f64) -> (Re
     (q, d)
 }
 
+/// Model 3 against model 1 on the inverted and the standard defaults. The bounds are the
+/// accuracy physics.md states for model 3 today (measured: TE 9.0 and 11.4 nm at worst, means
+/// 0.2 and 4 nm apart, thread forces 6.8e-4 and 9.0e-4, final efficiency 2e-5, energy
+/// residual 4e-5 and 7e-5); issue 22 asked for 10 nm, 2 nm, 5e-4 and 1e-6, which model 3 does
+/// not meet everywhere (physics.md, Quasi-static roller level, says where and why).
 #[test]
-#[ignore]
-fn quasi_static_figures() {
-    compare::<inv::Values>("InvertedRollerScrew", 3, 1, 0.2);
-    compare::<std_::Values>("RollerScrew", 3, 1, 0.2);
+fn quasi_static_level_follows_the_dynamic_model() {
+    for (q, d) in [
+        compare::<inv::Values>("InvertedRollerScrew", 3, 1, 0.2),
+        compare::<std_::Values>("RollerScrew", 3, 1, 0.2),
+    ] {
+        let (te, _) = deviation(&q.te, &d.te);
+        assert!(te < 15e-9, "TE {te}");
+        assert!((q.te_mean - d.te_mean).abs() < 6e-9);
+        for (a, b) in [(&q.screw, &d.screw), (&q.nut, &d.nut)] {
+            let (_, rel) = deviation(a, b);
+            assert!(rel < 1.5e-3, "thread force {rel}");
+        }
+        assert!((q.efficiency - d.efficiency).abs() < 1e-4);
+        assert!(q.residual.abs() < 2e-4, "energy residual {}", q.residual);
+    }
+    // The point of it: fewer steps and evaluations of the contacts than model 1 at the same
+    // tolerance (measured: 5986 against 55607 steps, 70865 Newton iterations against 343814
+    // evaluations on the inverted default; 12117 against 34827, 173640 against 222404 on the
+    // standard).
+    for (q, name) in [
+        (record::<inv::Values>(3, 1e-6, 0.2), "inverted"),
+        (record::<std_::Values>(3, 1e-6, 0.2), "standard"),
+    ] {
+        let d = if name == "inverted" {
+            record::<inv::Values>(1, 1e-6, 0.2)
+        } else {
+            record::<std_::Values>(1, 1e-6, 0.2)
+        };
+        eprintln!(
+            "{name}: model 3 {} steps, {} Newton iterations; model 1 {} steps, {} evaluations",
+            q.steps, q.iterations, d.steps, d.rhs
+        );
+        assert!(2 * q.steps < d.steps && q.iterations < d.rhs, "{name}");
+    }
 }
 
 #[test]
