@@ -359,7 +359,8 @@ impl QuasiStatic<'_> {
             if norm < TOLERANCE || Self::residual(&train, dy) < floor {
                 return Some(sums);
             }
-            if !(norm < last) {
+            // Not smaller (NaN included).
+            if norm.partial_cmp(&last) != Some(std::cmp::Ordering::Less) {
                 if last.is_finite() && !refreshed {
                     // Back to the last point with a fresh Jacobian.
                     eq.valid = false;
@@ -695,7 +696,8 @@ fn invert(mut a: [f64; UNKNOWNS * UNKNOWNS]) -> Option<[f64; UNKNOWNS * UNKNOWNS
     let scale = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     for c in 0..N {
         let p = (c..N).max_by(|&r, &s| a[N * r + c].abs().total_cmp(&a[N * s + c].abs()))?;
-        if !(a[N * p + c].abs() > 1e-14 * scale) {
+        // Not larger (NaN included): singular.
+        if a[N * p + c].abs().partial_cmp(&(1e-14 * scale)) != Some(std::cmp::Ordering::Greater) {
             return None;
         }
         if p != c {
