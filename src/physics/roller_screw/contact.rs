@@ -173,6 +173,21 @@ pub fn creep(
     )
 }
 
+/// The creep law's steady state (s' = 0 in [`creep`]): s = v / rate, F = (N / s0) s along the
+/// slip, so mu(|v|) N in steady sliding and (N L / (s0 V_roll)) v rolling at small slip.
+/// Returns the force components against the slip (on the roller: -F); none without slip and
+/// rolling.
+pub fn creep_steady(laws: &Laws, normal: f64, v1: f64, v2: f64, rolling_speed: f64) -> (f64, f64) {
+    let speed = norm2(v1, v2);
+    let limit = laws.limit(speed);
+    let rate = speed / (limit * laws.creep_length) + rolling_speed / laws.rolling_length;
+    if !(limit > 0.0 && rate > 0.0) {
+        return (0.0, 0.0);
+    }
+    let k = normal / (laws.creep_length * rate);
+    (k * v1, k * v2)
+}
+
 /// sqrt(a^2 + b^2) without libm's hypot, which is slow and guards against overflows these
 /// magnitudes (forces, velocities, microns) never reach.
 #[inline]

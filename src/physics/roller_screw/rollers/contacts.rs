@@ -14,7 +14,7 @@ use super::{
     body, roller, Acc, MemberState, RollerForces, RollerTrain, Stage, DRIVE_SLOT, NO_SLOT, TAU,
 };
 use super::{GearMesh, ThreadSideForces};
-use crate::roller_screw::contact::{creep, norm2, penalty_energy, sliding, Laws};
+use crate::roller_screw::contact::{creep, creep_steady, norm2, penalty_energy, sliding, Laws};
 use crate::roller_screw::flank::{SlipRow, SpinSlide};
 use crate::roller_screw::plant::{v, x, PHI};
 use crate::roller_screw::threads::SpringCurve;
@@ -115,6 +115,8 @@ pub(super) enum CreepMode {
     Dynamic,
     /// The slots hold the anchor; their rates are the anchor's, -s' at the reference rates.
     Anchored,
+    /// The creep law's steady state s' = 0 (contact.rs creep_steady); the slots are unused.
+    Steady,
 }
 
 /// What the rollers of a stage touch: screw, nut, the cage's state.
@@ -180,8 +182,15 @@ impl RollerTrain<'_> {
                 ThreadSide::of(st, NUT, curve_n, &self.halves[i].1),
             ];
             if self.quasi.is_some() {
+                // The gear side rolls: its creep holds the roller (anchored); the other side
+                // slides and takes the creep law's steady state.
+                let rolling = if st.gears.internal { NUT } else { SCREW };
                 for side in sides.iter_mut() {
-                    side.creep = CreepMode::Anchored;
+                    side.creep = if side.index == rolling {
+                        CreepMode::Anchored
+                    } else {
+                        CreepMode::Steady
+                    };
                 }
             }
             let mut load = StageLoad::default();
@@ -461,6 +470,10 @@ impl RollerTrain<'_> {
                 );
                 let (c1, c2, zd1, zd2) = creep(&self.laws, n_side, s1, s2, v1, v2, roll);
                 (c1, c2, -zd1, -zd2)
+            }
+            CreepMode::Steady => {
+                let (c1, c2) = creep_steady(&self.laws, n_side, v1, v2, roll);
+                (c1, c2, 0.0, 0.0)
             }
         };
         // Slide and spin share the patch: one contact's radius at the mean load per thread.

@@ -57,7 +57,7 @@ const ROWS: [usize; UNKNOWNS] = [
 ];
 /// Scale of each unknown for the convergence test and the difference steps: 1 urad, 1 urad,
 /// 0.1 um, 1 urad, 0.1 um, 1 urad; the engagement body 0.1 um.
-const SCALE: [f64; UNKNOWNS] = [1e-6, 1e-6, 1e-7, 1e-6, 1e-7, 1e-6];
+const SCALE: [f64; UNKNOWNS] = [1e-3, 1e-6, 1e-7, 1e-6, 1e-7, 1e-6];
 /// Time over which a roller's reference motion takes up its displacement \[s\]: slow against
 /// the roller's modes (it adds a rate of displacement / RELAXATION to the reference's, well
 /// below the creep's sliding threshold), fast against the run.
@@ -289,8 +289,8 @@ impl QuasiStatic<'_> {
             for j in 0..st.simulated {
                 let o = train.roller_offset(i, j);
                 let uj = &u[UNKNOWNS * j..UNKNOWNS * (j + 1)];
-                let orbit_rate = r.orbit_rate + uj[0] / RELAXATION;
-                full[o + roller::ORBIT] = y[o + roller::ORBIT] + uj[0];
+                // The orbit is integrated at its own rate, the unknown uj[0] on the rigid one.
+                let orbit_rate = r.orbit_rate + uj[0];
                 full[o + roller::ORBIT_RATE] = orbit_rate;
                 full[o + roller::SPIN] = y[o + roller::SPIN] + uj[1];
                 full[o + roller::SPIN_RATE] =
