@@ -139,6 +139,10 @@ struct StageSolve {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Equilibria {
     stages: Vec<StageSolve>,
+    /// The solution before the last, per stage, and the times of the last two solves: the
+    /// next solve starts from their linear extrapolation.
+    previous: Vec<Vec<f64>>,
+    times: [f64; 2],
     /// Whether `stages` hold a Jacobian.
     valid: bool,
     /// Work counters.
@@ -181,6 +185,14 @@ impl Equilibria {
     /// Whether a restored value fits the plant of `train` and holds finite numbers.
     pub(crate) fn check(&self, stages: &[super::Stage]) -> Result<(), String> {
         let fits = self.stages.len() == stages.len()
+            && (self.previous.is_empty()
+                || (self.previous.len() == self.stages.len()
+                    && self
+                        .previous
+                        .iter()
+                        .zip(&self.stages)
+                        .all(|(p, s)| p.len() == s.u.len())))
+            && self.times.iter().all(|t| t.is_finite())
             && self.stages.iter().zip(stages).all(|(s, st)| {
                 let n = UNKNOWNS * st.simulated;
                 s.u.len() == n + 1
@@ -336,6 +348,7 @@ impl QuasiStatic<'_> {
         for (s, st) in eq.start.iter_mut().zip(&eq.stages) {
             s.copy_from_slice(&st.u);
         }
+        Self::extrapolate(eq, t);
         eq.counters.solves += 1;
         // Damped Newton with the natural monotonicity test (Deuflhard): a trial point is
         // taken when its Newton increment (with the same Jacobian) is smaller than the last;
@@ -357,6 +370,7 @@ impl QuasiStatic<'_> {
             // barely held and their increments meaningless).
             let floor = FORCE_FLOOR * train.held.external_force.abs().max(1.0);
             if norm < TOLERANCE || Self::residual(&train, dy) < floor {
+                Self::remember(eq, t);
                 return Some(sums);
             }
             // Not smaller (NaN included).
@@ -399,6 +413,42 @@ impl QuasiStatic<'_> {
         eq.valid = false;
         eq.counters.failures += 1;
         None
+    }
+
+    /// The start of a solve at time t: the last solution extrapolated linearly from the one
+    /// before (when t lies within twice their interval of the last; a solve at the same time,
+    /// as a finite-difference column of the integrator's, starts from the last solution).
+    fn extrapolate(eq: &mut Equilibria, t: f64) {
+        let [last, before] = eq.times;
+        let span = last - before;
+        if eq.previous.len() != eq.stages.len()
+            || !(span > 0.0)
+            || !((t - last).abs() <= 2.0 * span)
+        {
+            return;
+        }
+        let f = (t - last) / span;
+        for (s, p) in eq.stages.iter_mut().zip(&eq.previous) {
+            for (u, q) in s.u.iter_mut().zip(p) {
+                *u += f * (*u - q);
+            }
+        }
+    }
+
+    /// After a converged solve at time t: the solution it started from becomes the one before
+    /// (its start, not the extrapolated value), the times shift.
+    fn remember(eq: &mut Equilibria, t: f64) {
+        if t == eq.times[0] && eq.previous.len() == eq.stages.len() {
+            return;
+        }
+        if eq.previous.len() != eq.stages.len() {
+            eq.previous = eq.start.clone();
+        } else {
+            for (p, s) in eq.previous.iter_mut().zip(&eq.start) {
+                p.copy_from_slice(s);
+            }
+        }
+        eq.times = [t, eq.times[0]];
     }
 
     /// The largest residual force of the equilibrium in `dy` \[N\] (moments over the roller's
