@@ -181,7 +181,9 @@ pub fn creep_steady(laws: &Laws, normal: f64, v1: f64, v2: f64, rolling_speed: f
     let speed = norm2(v1, v2);
     let limit = laws.limit(speed);
     let rate = speed / (limit * laws.creep_length) + rolling_speed / laws.rolling_length;
-    if !(limit > 0.0 && rate > 0.0) {
+    // False for NaN too.
+    let resists = limit > 0.0 && rate > 0.0;
+    if !resists {
         return (0.0, 0.0);
     }
     let k = normal / (laws.creep_length * rate);

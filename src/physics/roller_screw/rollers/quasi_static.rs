@@ -421,10 +421,9 @@ impl QuasiStatic<'_> {
     fn extrapolate(eq: &mut Equilibria, t: f64) {
         let [last, before] = eq.times;
         let span = last - before;
-        if eq.previous.len() != eq.stages.len()
-            || !(span > 0.0)
-            || !((t - last).abs() <= 2.0 * span)
-        {
+        // False for NaN too.
+        let near = span > 0.0 && (t - last).abs() <= 2.0 * span;
+        if eq.previous.len() != eq.stages.len() || !near {
             return;
         }
         let f = (t - last) / span;
