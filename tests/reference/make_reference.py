@@ -12,7 +12,14 @@ every column of the files before it was reproduced bit for bit; five new outputs
 added with the gear pair FMU (`make_reference.py target/test-fmus GearPair`, the others left as they
 were), ServoMotor_ref.csv with the servo motor FMU the same way (`... ServoMotor`);
 PositionController_ref.csv and LoadProfile_ref.csv added with those FMUs
-(`make_reference.py target/test-fmus PositionController LoadProfile`); rustc 1.95.0 release profile,
+(`make_reference.py target/test-fmus PositionController LoadProfile`); the three roller screws'
+files regenerated (`make_reference.py target/test-fmus InvertedRollerScrew RollerScrew
+TwoStageRollerScrew`) when one evaluation of the roller-level equations was made 23 to 29 %
+cheaper in instructions: the derivatives changed at rounding level (at most 6e-11 of a
+component's scale at 16 stored states), which the adaptive steps amplify in the friction,
+sliding-speed and transmission-error-order columns beyond this test's tolerances, exactly as
+the model before it did under load.force x (1 + 1e-12) (tests/bench/reference_margin.py);
+rustc 1.95.0 release profile,
 Debian 12 x86_64 (2-core Xeon), Python 3.11, fmpy 0.3.32, numpy 2.4.6; then
 
     .venv/bin/python tests/reference/make_reference.py target/test-fmus
