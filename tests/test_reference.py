@@ -20,6 +20,11 @@ these tolerances such runs (load.force and drive.speedCommand x (1 + 1e-12), loa
 (1 + 1e-9)) used at most 0.41 of the allowance (stage2.gearForceRight), the single-stage FMUs
 at most 0.007. A change of 10 % in any one column fails
 (test_a_10_percent_change_in_any_column_fails).
+Measured again when the roller screws' files were regenerated (2026-12-25, see
+make_reference.py): the same perturbations now move the roller screws' friction,
+sliding-speed and transmission-error-order columns beyond these tolerances (up to about 360
+times the allowance, tests/bench/reference_margin.py), so for those columns the test guards
+the same build on the same platform, not round-off, until their tolerances are set anew.
 """
 
 import re
