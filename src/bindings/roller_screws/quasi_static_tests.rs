@@ -100,10 +100,10 @@ fn compare<V: Mechanism>(name: &str, quasi: i32, dynamic: i32, stop: f64) -> (Re
 }
 
 /// Model 3 against model 1 on the inverted and the standard defaults. The bounds are the
-/// accuracy physics.md states for model 3 today (measured: TE 9.0 and 11.4 nm at worst, means
-/// 0.2 and 4 nm apart, thread forces 6.8e-4 and 9.0e-4, final efficiency 2e-5, energy
-/// residual 4e-5 and 7e-5); issue 22 asked for 10 nm, 2 nm, 5e-4 and 1e-6, which model 3 does
-/// not meet everywhere (physics.md, Quasi-static roller level, says where and why).
+/// accuracy physics.md states for model 3 today (measured: TE 4.4 and 12.5 nm at worst, means
+/// within 0.1 and 3 nm, thread forces 5.8e-4 and 9.2e-4, final efficiency 2e-5 and 1e-5,
+/// energy residual 4e-5 and 7e-5); issue 22 asked for 10 nm, 2 nm, 5e-4 and 1e-6, which model
+/// 3 does not meet everywhere (physics.md, Quasi-static roller level, says where and why).
 #[test]
 fn quasi_static_level_follows_the_dynamic_model() {
     for (q, d) in [
@@ -121,8 +121,8 @@ fn quasi_static_level_follows_the_dynamic_model() {
         assert!(q.residual.abs() < 2e-4, "energy residual {}", q.residual);
     }
     // The point of it: fewer steps and evaluations of the contacts than model 1 at the same
-    // tolerance (measured: 5986 against 55607 steps, 70865 Newton iterations against 343814
-    // evaluations on the inverted default; 12117 against 34827, 173640 against 222404 on the
+    // tolerance (measured: 3702 against 55613 steps, 43780 Newton iterations against 344000
+    // evaluations on the inverted default; 2882 against 34819, 46609 against 222224 on the
     // standard).
     for (q, name) in [
         (record::<inv::Values>(3, 1e-6, 0.2), "inverted"),
@@ -137,7 +137,7 @@ fn quasi_static_level_follows_the_dynamic_model() {
             "{name}: model 3 {} steps, {} Newton iterations; model 1 {} steps, {} evaluations",
             q.steps, q.iterations, d.steps, d.rhs
         );
-        assert!(2 * q.steps < d.steps && q.iterations < d.rhs, "{name}");
+        assert!(5 * q.steps < d.steps && 4 * q.iterations < d.rhs, "{name}");
     }
 }
 
