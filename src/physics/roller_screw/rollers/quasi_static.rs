@@ -46,6 +46,10 @@ use std::cell::RefCell;
 const UNKNOWNS: usize = 6;
 /// The skew unknown, held at zero.
 const SKEW: usize = 3;
+/// Whether the skew is held at zero (its moment to the cage) rather than solved. Solved, the
+/// inverted default loses its equilibrium at 42.2 ms, where the gears open their backlash
+/// and the skew keeps only the journals' clearance and the friction at two load centres.
+const HOLD_SKEW: bool = true;
 /// The generalized force (residual) slot of each unknown.
 const ROWS: [usize; UNKNOWNS] = [
     roller::ORBIT_RATE,
@@ -459,7 +463,7 @@ impl QuasiStatic<'_> {
             for j in 0..st.simulated {
                 let o = train.roller_offset(i, j);
                 for (k, row) in ROWS.iter().enumerate() {
-                    if k == SKEW {
+                    if HOLD_SKEW && k == SKEW {
                         continue;
                     }
                     // Orbit, spin and tilt are moments.
@@ -513,7 +517,9 @@ impl QuasiStatic<'_> {
             for j in 0..g {
                 let o = train.roller_offset(i, j);
                 let mut r: [f64; UNKNOWNS] = std::array::from_fn(|k| dy[o + ROWS[k]]);
-                r[SKEW] = -s.u[UNKNOWNS * j + SKEW] / SCALE[SKEW];
+                if HOLD_SKEW {
+                    r[SKEW] = -s.u[UNKNOWNS * j + SKEW] / SCALE[SKEW];
+                }
                 let inv = &s.inverse[UNKNOWNS * UNKNOWNS * j..UNKNOWNS * UNKNOWNS * (j + 1)];
                 for k in 0..UNKNOWNS {
                     step[UNKNOWNS * j + k] =
@@ -595,11 +601,13 @@ impl QuasiStatic<'_> {
                 // lambda keeps it at its last position there, and changes neither the solution
                 // nor, at 1e-9 of the largest entry, the convergence where the block is regular.
                 // The skew is held at zero (its moment goes to the cage): its row the identity.
-                for k in 0..UNKNOWNS {
-                    block[UNKNOWNS * SKEW + k] = if k == SKEW { -1.0 } else { 0.0 };
-                }
-                if e != super::NO_SLOT {
-                    eq.stages[i].row[UNKNOWNS * j + SKEW] = 0.0;
+                if HOLD_SKEW {
+                    for k in 0..UNKNOWNS {
+                        block[UNKNOWNS * SKEW + k] = if k == SKEW { -1.0 } else { 0.0 };
+                    }
+                    if e != super::NO_SLOT {
+                        eq.stages[i].row[UNKNOWNS * j + SKEW] = 0.0;
+                    }
                 }
                 let lambda = (LEVENBERG * block.iter().fold(0.0f64, |m, x| m.max(x.abs())))
                     .max(LEVENBERG_FLOOR);
@@ -623,7 +631,7 @@ impl QuasiStatic<'_> {
                 for j in 0..g {
                     let o = train.roller_offset(i, j);
                     for k in 0..UNKNOWNS {
-                        s.column[UNKNOWNS * j + k] = if k == SKEW {
+                        s.column[UNKNOWNS * j + k] = if HOLD_SKEW && k == SKEW {
                             0.0
                         } else {
                             (probe[o + ROWS[k]] - dy[o + ROWS[k]]) / DIFFERENCE
