@@ -667,6 +667,19 @@ impl<V: Mechanism> Model<V> {
         if v.drive().torque_driven {
             positive("drive.inertia (torque-driven)", v.drive().inertia)?;
         }
+        // The quasi-static level with DOPRI5 only: the implicit methods' Newton iterations
+        // meet the rollers' equilibrium at states far from the trajectory, where it need not
+        // be the same one (measured: TR-BDF2 at 1e-4 off by 0.52 um in the TE on the inverted
+        // default); RK4 has not been measured with it.
+        if model_of(d.model).is_some_and(|m| m.quasi_static()) && sv.method != 0 {
+            return Err(format!(
+                "dynamics.model {} (the quasi-static roller level) runs with solver.method 0 \
+                 (DOPRI5) only, is {}: the implicit methods meet the rollers' equilibrium away \
+                 from the trajectory, where it need not be the same (see the documentation, \
+                 Quasi-static roller level)",
+                d.model, sv.method
+            ));
+        }
         self.validate_envelope()
     }
 

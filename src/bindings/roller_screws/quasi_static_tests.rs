@@ -159,3 +159,17 @@ fn quasi_static_level_restores_bit_identically() {
     assert_eq!(m.values, again.values);
     assert!(again.load(&mut &saved[..saved.len() - 3]).is_err());
 }
+
+#[test]
+fn quasi_static_level_refuses_the_other_methods() {
+    for method in 1..=5 {
+        let mut m = Model::<inv::Values>::new();
+        m.values.dynamics_mut().model = 3;
+        m.values.solver_mut().method = method;
+        let e = m.initialize(0.0).unwrap_err();
+        assert!(
+            e.contains("dynamics.model 3") && e.contains("solver.method 0"),
+            "{e}"
+        );
+    }
+}
