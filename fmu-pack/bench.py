@@ -35,10 +35,10 @@ ROW = re.compile(
 SOLVER_ROW = re.compile(r"^(\d):(\d):(\S+)\s+([\d.]+)\s+([\d.]+)\s+(\d+)\s+(\d+)\s+(\d+)\s+(\d+)\s+([\d.]+)\s+"
                         r"([\d.]+)\s+(\S+)\s+(\S+)\s+(\S+)\s+(\S+)(\s+FAILED)?$")
 SOLVER_CONFIGS = {
-    "InvertedRollerScrew": ["1:0:1e-6", "1:2:1e-3", "2:0:1e-6", "2:2:1e-3", "0:0:1e-6", "0:1:1e-6:2e-5",
-                            "0:2:1e-4", "0:5:1e-6:1e-3"],
-    "RollerScrew": ["1:0:1e-6", "1:2:1e-3", "0:2:1e-4"],
-    "TwoStageRollerScrew": ["1:0:1e-6", "1:2:1e-3", "0:2:1e-4"],
+    "InvertedRollerScrew": ["1:0:1e-6", "1:2:1e-3", "2:0:1e-6", "2:2:1e-3", "3:0:1e-6", "4:0:1e-6", "0:0:1e-6",
+                            "0:1:1e-6:2e-5", "0:2:1e-4", "0:5:1e-6:1e-3"],
+    "RollerScrew": ["1:0:1e-6", "1:2:1e-3", "3:0:1e-6", "0:2:1e-4"],
+    "TwoStageRollerScrew": ["1:0:1e-6", "1:2:1e-3", "3:0:1e-6", "0:2:1e-4"],
 }
 METHOD = {"0": "DOPRI5", "1": "RK4", "2": "TR-BDF2", "5": "fixed-step implicit"}
 
