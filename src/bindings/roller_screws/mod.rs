@@ -1625,12 +1625,20 @@ impl<V: Mechanism> Model<V> {
                     min_step: "solver.minStepSize, times relativeTolerance / 1e-6 below 1e-6",
                     max_steps: "solver.maxStepsPerCommunicationStep",
                     max_wall_time: "solver.maxWallTimePerCommunicationStep",
-                    non_finite_hint: fixed.then(|| {
-                        format!(
+                    non_finite_hint: if fixed {
+                        Some(format!(
                             "the fixed-step profile: solver.fixedStep = {} s may lie above the stability limit of the equations for RK4, which a warning names when it does (at roller level about 2e-6 s during the ramp), or beyond what the fixed-step implicit method's two Newton iterations follow (at roller level: use the adaptive solver.method = 2)",
                             solver.fixed_step
-                        )
-                    }),
+                        ))
+                    } else if self.simulation().is_some_and(|s| s.quasi_static_active()) {
+                        Some(format!(
+                            "dynamics.model {}, the quasi-static roller level: the rollers' equilibrium was not found (it does not follow a drive at rest or nearly so, where the sliding side sticks, a load near zero or a reversal across the thread clearance); dynamics.model {} follows them",
+                            self.values.dynamics().model,
+                            self.values.dynamics().model - 2
+                        ))
+                    } else {
+                        None
+                    },
                 };
                 Discard::from_integrator(&f, &names)
             }
