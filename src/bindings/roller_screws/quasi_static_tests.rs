@@ -146,8 +146,8 @@ fn quasi_static_level_restores_bit_identically() {
     let mut m = Model::<inv::Values>::new();
     m.values.dynamics_mut().model = 3;
     m.initialize(0.0).unwrap();
-    // Past the switch to the quasi-static equations (1 % of the static capacity, about
-    // 30 ms into the ramp).
+    // Past the switch to the quasi-static equations (1 % of the static capacity, 390 N, early
+    // in the 0.1 s ramp).
     run(&mut m, 0.04, 1e-3);
     assert!(m.simulation().is_some_and(|s| s.quasi_static_active()));
     let mut saved = Vec::new();
