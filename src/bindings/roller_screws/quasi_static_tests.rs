@@ -100,8 +100,8 @@ fn compare<V: Mechanism>(name: &str, quasi: i32, dynamic: i32, stop: f64) -> (Re
 }
 
 /// Model 3 against model 1 on the inverted and the standard defaults. The bounds are the
-/// accuracy physics.md states for model 3 today (measured: TE 4.4 and 12.5 nm at worst, means
-/// within 0.1 and 3 nm, thread forces 5.8e-4 and 9.2e-4, final efficiency 2e-5 and 1e-5,
+/// accuracy physics.md states for model 3 today (measured: TE 4.6 and 14.8 nm at worst, means
+/// within 0.1 and 3 nm, thread forces 6.0e-4 and 9.1e-4, final efficiency 2e-5 and 1e-5,
 /// energy residual 4e-5 and 7e-5); issue 22 asked for 10 nm, 2 nm, 5e-4 and 1e-6, which model
 /// 3 does not meet everywhere (physics.md, Quasi-static roller level, says where and why).
 #[test]
@@ -121,8 +121,8 @@ fn quasi_static_level_follows_the_dynamic_model() {
         assert!(q.residual.abs() < 2e-4, "energy residual {}", q.residual);
     }
     // The point of it: fewer steps and evaluations of the contacts than model 1 at the same
-    // tolerance (measured: 3702 against 55613 steps, 43780 Newton iterations against 344000
-    // evaluations on the inverted default; 2882 against 34819, 46609 against 222224 on the
+    // tolerance (measured: 3711 against 55613 steps, 43736 Newton iterations against 344000
+    // evaluations on the inverted default; 2863 against 34819, 45769 against 222224 on the
     // standard).
     for (q, name) in [
         (record::<inv::Values>(3, 1e-6, 0.2), "inverted"),
@@ -174,32 +174,36 @@ fn quasi_static_level_refuses_the_other_methods() {
     }
 }
 
-/// A drive at rest under load (torque-driven, the torque below what the load takes): the
-/// sliding side sticks, which the quasi-static level does not follow; the step ends in
-/// fmi2Discard naming the model that does, not with numbers.
+/// A torque-driven screw starting from rest under load: the dynamic equations while the drive
+/// is nearly at rest (the sliding side sticks), the quasi-static ones once the flanks slide;
+/// against model 1 the same way.
 #[test]
-fn quasi_static_level_says_what_it_does_not_follow() {
-    use crate::fmi::adapter::FmuModel;
-    let mut m = Model::<inv::Values>::new();
-    m.values.dynamics_mut().model = 3;
-    m.values.ramp_mut().duration = 0.0;
-    m.values.drive_mut().torque_driven = true;
-    m.values.drive_mut().torque_command = 1.0;
-    m.initialize(0.0).unwrap();
-    let mut failed = None;
-    for k in 1..=20 {
-        if let Err(d) = FmuModel::step(&mut m, k as f64 * 1e-4) {
-            failed = Some(d);
-            break;
-        }
-    }
-    match failed {
-        Some(d) => assert!(
-            d.cause.contains("quasi-static roller level") && d.cause.contains("dynamics.model 1"),
-            "{}",
-            d.cause
-        ),
-        // Should it follow one day, it must still be the dynamic model's motion.
-        None => eprintln!("the quasi-static level followed the drive at rest"),
-    }
+fn quasi_static_level_takes_over_from_rest_and_follows() {
+    let run_from_rest = |model: i32| {
+        let mut m = Model::<inv::Values>::new();
+        m.values.dynamics_mut().model = model;
+        m.values.ramp_mut().duration = 0.0;
+        m.values.drive_mut().torque_driven = true;
+        // Above the 18.25 N m the mechanism takes at 20 kN, so that it drives the load.
+        m.values.drive_mut().torque_command = 20.0;
+        m.initialize(0.0).unwrap();
+        let active_at_start = m.simulation().is_some_and(|s| s.quasi_static_active());
+        run(&mut m, 0.05, 1e-3);
+        let active = m.simulation().is_some_and(|s| s.quasi_static_active());
+        let speed = m.values.drive().speed;
+        (
+            active_at_start,
+            active,
+            speed,
+            m.values.transmission_mut().transmission_error,
+        )
+    };
+    let (at_start, active, speed, te) = run_from_rest(3);
+    let (_, _, speed1, te1) = run_from_rest(1);
+    eprintln!("from rest: model 3 speed {speed:.3} rad/s, TE {te:.4e} m; model 1 {speed1:.3} rad/s, {te1:.4e} m");
+    assert!(!at_start && active);
+    // Measured: 413.25 against 415.08 rad/s after 50 ms (0.44 %: the rollers' inertia is
+    // reflected at the rigid kinematics, without the orbit's creep lag), TE 0.1 nm apart.
+    assert!((speed - speed1).abs() < 1e-2 * speed1.abs());
+    assert!((te - te1).abs() < 5e-9);
 }

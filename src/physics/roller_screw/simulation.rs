@@ -868,7 +868,8 @@ impl Simulation {
         self.quasi_active = false;
         *self.equilibria.borrow_mut() = Equilibria::default();
         self.stored_at_start = if self.built.assembly.model.quasi_static()
-            && switch_time(&self.built, held, start_time, start_time) == Some(start_time)
+            && switch_time(&self.built, held, start_time, start_time, self.traj.state())
+                == Some(start_time)
         {
             self.quasi_active = true;
             let d = roller_view(&self.built, start_time, held);
@@ -907,6 +908,13 @@ impl Simulation {
     /// Advances from the current time to exactly `t_end` with the inputs held. On failure
     /// the state is the last good one and the time is where it was reached.
     pub fn step(&mut self, held: &Held, t_end: f64) -> Result<(), StepFailure> {
+        // The quasi-static level gives the rollers back to the dynamic equations where it no
+        // longer holds (half the switching load or sliding: no toggling at the threshold).
+        if self.quasi_static()
+            && !quasi_static_holds(&self.built, held, self.traj.time(), self.traj.state(), 0.5)
+        {
+            self.leave_quasi_static(held);
+        }
         let (built, start) = (&self.built, self.start_time);
         // Statistics over the steady window after the ramp, from every accepted step, so
         // that they do not depend on the communication (output) interval.
@@ -963,7 +971,7 @@ impl Simulation {
             // The dynamic equations until the load reaches the switching load, then the
             // quasi-static ones (physics.md, Quasi-static roller level).
             if !self.quasi_active {
-                let t_switch = switch_time(built, held, self.traj.time(), t_end);
+                let t_switch = switch_time(built, held, self.traj.time(), t_end, self.traj.state());
                 let t_dynamic = t_switch.unwrap_or(t_end);
                 self.traj
                     .advance(&roller_view(built, start, held), t_dynamic, &mut observe)?;
@@ -1006,6 +1014,40 @@ impl Simulation {
                 .advance(&roller_view(built, start, held), t_end, &mut observe)?;
         }
         Ok(())
+    }
+
+    /// The quasi-static state as the dynamic models' at the same instant: the rollers at their
+    /// equilibrium with the reference's rates, every creep at the value its force came from;
+    /// the change of stored energy (the rollers' kinetic energy) leaves the account.
+    fn leave_quasi_static(&mut self, held: &Held) {
+        let t = self.traj.time();
+        let q = self.quasi_view(held);
+        let y = self.traj.state().to_vec();
+        let Some(mut full) = q.expand(t, &y) else {
+            return;
+        };
+        let mut forces = Self::force_buffers(&self.built);
+        let train = RollerTrain {
+            quasi: Some(&y),
+            ..q.train.clone()
+        };
+        let before = train.outputs(t, &full, Some(&mut forces)).stored_energy;
+        for (i, st) in self.built.rollers.iter().enumerate() {
+            for j in 0..st.simulated {
+                let o = self.built.layout.roller_offset(i, j);
+                let f = &forces[i][j];
+                full[o + roller::SCREW_CREEP..o + roller::SCREW_CREEP + 2]
+                    .copy_from_slice(&f.screw.creep);
+                full[o + roller::NUT_CREEP..o + roller::NUT_CREEP + 2]
+                    .copy_from_slice(&f.nut.creep);
+            }
+        }
+        let after = q.train.outputs(t, &full, None).stored_energy;
+        self.traj.state_mut().copy_from_slice(&full);
+        self.stored_at_start += after - before;
+        self.quasi_active = false;
+        *self.equilibria.borrow_mut() = Equilibria::default();
+        self.shown.clear();
     }
 
     /// Outputs at the current state with the held inputs.
@@ -1273,15 +1315,34 @@ pub fn quasi_static_load(static_capacity: f64) -> f64 {
     QUASI_STATIC_LOAD_SHARE * static_capacity
 }
 
-/// The first time in [t0, t1] at which the ramped external force reaches the switching load
-/// (the ramp is monotonic, so by bisection); None when it does not within the step.
-fn switch_time(built: &Built, held: &Held, t0: f64, t1: f64) -> Option<f64> {
+/// Whether the quasi-static level holds the rollers at (t, y): the ramped external force at
+/// least `share` times the switching load, and the flanks' sliding, about lead w / (2 pi
+/// sin beta) (the member the rollers do not travel with slides along its flank at the travel
+/// speed over sin beta), at least `share` times ten times the friction law's dynamic
+/// velocity (below it the sliding side sticks, which the steady creep does not follow).
+fn quasi_static_holds(built: &Built, held: &Held, t: f64, y: &[f64], share: f64) -> bool {
     let threshold = quasi_static_load(built.static_capacity.first().copied().unwrap_or(0.0));
-    let reached = |t: f64| held.ramp(t) * held.external_force.abs() >= threshold;
+    let a = &built.assembly;
+    let sin_beta = built.rollers.first().map_or(1.0, |st| st.sin_beta);
+    let sliding = a.stages[0].lead * held.drive_speed(t, y).abs() / (TAU * sin_beta);
+    held.ramp(t) * held.external_force.abs() >= share * threshold
+        && sliding >= share * QUASI_STATIC_SLIDING * a.laws.friction.dynamic_velocity
+}
+
+/// The sliding speed, in dynamic velocities of the friction law, from which the quasi-static
+/// level holds the rollers.
+pub const QUASI_STATIC_SLIDING: f64 = 1.0;
+
+/// The first time in [t0, t1] at which the quasi-static level holds ([`quasi_static_holds`]
+/// from the state y0 at t0): by bisection when the drive is speed-driven (load and speed
+/// follow the monotonic ramp), else only at t0 (the speed is a state); None when not within
+/// the step.
+fn switch_time(built: &Built, held: &Held, t0: f64, t1: f64, y0: &[f64]) -> Option<f64> {
+    let reached = |t: f64| quasi_static_holds(built, held, t, y0, 1.0);
     if reached(t0) {
         return Some(t0);
     }
-    if !reached(t1) {
+    if held.torque_driven || !reached(t1) {
         return None;
     }
     let (mut a, mut b) = (t0, t1);

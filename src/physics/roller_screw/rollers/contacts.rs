@@ -407,6 +407,7 @@ impl RollerTrain<'_> {
                 ],
                 spin_moment: fr.spin_moment,
                 slip: fr.slip,
+                creep: fr.state,
             };
             // The axial force on the roller: +sum over the screw side's flanks, - the nut
             // side's (du/dz = -1, +1).
@@ -467,16 +468,19 @@ impl RollerTrain<'_> {
         };
         let (v1, v2) = (slip(&rows[0]), slip(&rows[1]));
         let roll = 0.5 * ((rm * (m.omega - p.ald)).abs() + (rr * (p.psd - p.ald)).abs());
-        let (c1, c2, zd1, zd2) = match side.creep {
-            CreepMode::Dynamic => creep(
-                &self.laws,
-                n_side,
-                creep_state[0],
-                creep_state[1],
-                v1,
-                v2,
-                roll,
-            ),
+        let (c1, c2, zd1, zd2, state) = match side.creep {
+            CreepMode::Dynamic => {
+                let (c1, c2, zd1, zd2) = creep(
+                    &self.laws,
+                    n_side,
+                    creep_state[0],
+                    creep_state[1],
+                    v1,
+                    v2,
+                    roll,
+                );
+                (c1, c2, zd1, zd2, creep_state)
+            }
             CreepMode::Anchored => {
                 // s = g - anchor, g the tangential displacement of the roller's deviations
                 // from its reference motion along the slip rows (the rows' rates applied to
@@ -496,11 +500,17 @@ impl RollerTrain<'_> {
                     g(&loaded.rows[1]) - creep_state[1],
                 );
                 let (c1, c2, zd1, zd2) = creep(&self.laws, n_side, s1, s2, v1, v2, roll);
-                (c1, c2, -zd1, -zd2)
+                (c1, c2, -zd1, -zd2, [s1, s2])
             }
             CreepMode::Steady => {
                 let (c1, c2) = creep_steady(&self.laws, n_side, v1, v2, roll);
-                (c1, c2, 0.0, 0.0)
+                // The steady creep itself, F s0 / N.
+                let to_s = if n_side > 0.0 {
+                    self.laws.creep_length / n_side
+                } else {
+                    0.0
+                };
+                (c1, c2, 0.0, 0.0, [c1 * to_s, c2 * to_s])
             }
         };
         // Slide and spin share the patch: one contact's radius at the mean load per thread.
@@ -534,6 +544,7 @@ impl RollerTrain<'_> {
             spin_moment: moment,
             slip: norm2(v1, v2),
             rates: [zd1, zd2],
+            state,
         }
     }
 }
@@ -1001,6 +1012,9 @@ struct SideFriction {
     spin_moment: f64,
     slip: f64,
     rates: [f64; 2],
+    /// The creep state s the force came from \[m\] (the quasi-static level's anchored or
+    /// steady one too).
+    state: [f64; 2],
 }
 
 /// The mesh phase of simulated roller j (mesh periods: z_R (psi - alpha) / 2 pi plus the

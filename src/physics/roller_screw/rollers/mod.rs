@@ -470,6 +470,9 @@ pub struct ThreadSideForces {
     pub spin_moment: f64,
     /// Sliding speed at the contact point, in the tangent plane \[m/s\].
     pub slip: f64,
+    /// The creep state s of the side's friction (two components; the quasi-static level's
+    /// anchored or steady value) \[m\].
+    pub creep: [f64; 2],
 }
 
 impl ThreadSideForces {
@@ -621,6 +624,7 @@ impl RollerTrain<'_> {
 
     /// Kinetic energy of rollers, cages, members (and the drive when torque-driven).
     fn kinetic(&self, y: &[f64], omega: f64) -> f64 {
+        let (reflected, carried) = self.carried_rollers();
         let mut e = 0.0;
         for (i, st) in self.stages.iter().enumerate() {
             let c0 = self.stage_offset(i);
@@ -650,7 +654,7 @@ impl RollerTrain<'_> {
             e += st.weight() * er;
         }
         for k in 0..self.members {
-            e += 0.5 * self.mass[k] * y[v(k)].powi(2);
+            e += 0.5 * (self.mass[k] + carried[k]) * y[v(k)].powi(2);
         }
         if let Some(cp) = &self.coupling {
             let c = self.coupling_offset();
@@ -663,7 +667,7 @@ impl RollerTrain<'_> {
             }
         }
         if self.held.torque_driven {
-            e += 0.5 * self.held.inertia * omega * omega;
+            e += 0.5 * (self.held.inertia + reflected) * omega * omega;
         }
         e
     }
@@ -848,6 +852,48 @@ impl OdeSystem for RollerTrain<'_> {
 }
 
 impl RollerTrain<'_> {
+    /// The quasi-static level's massless rollers still move with the rigid kinematics: their
+    /// inertia at the kinematic orbit and spin, reflected to the drive (a torque-driven drive
+    /// accelerates it; speed-driven, the command holds the speed) \[kg m^2\], and their mass on
+    /// the axial member they travel with \[kg\]. Zero in the dynamic models, where the rollers
+    /// carry their own inertia.
+    fn carried_rollers(&self) -> (f64, [f64; 2]) {
+        let mut reflected = 0.0;
+        let mut carried = [0.0; 2];
+        if self.quasi.is_none() {
+            return (reflected, carried);
+        }
+        let turns = |m: &Member| {
+            if m.rotation == Rotation::Fixed {
+                0.0
+            } else {
+                1.0
+            }
+        };
+        for st in self.stages {
+            let n = st.rollers as f64;
+            let (ws, wn) = (turns(&st.screw), turns(&st.nut));
+            let r_orb = st.orbit_radius();
+            // Orbit and spin per unit drive speed (quasi_static.rs, the reference motion).
+            let orbit = (st.screw_radius * ws + st.nut_radius * wn) / (2.0 * r_orb);
+            let g = &st.gears;
+            let kappa = if g.internal { -1.0 } else { 1.0 };
+            let mate = if g.internal { wn } else { ws };
+            let spin =
+                orbit - g.mating_base_radius * (mate - orbit) / (kappa * g.roller_base_radius);
+            if self.held.torque_driven {
+                reflected += n
+                    * (st.roller_mass * r_orb * r_orb * orbit * orbit
+                        + st.roller_polar_inertia * spin * spin);
+            }
+            let carrier = if st.carrier_is_nut { st.nut } else { st.screw };
+            if let Axial::Member(k) = carrier.axial {
+                carried[k] += n * st.roller_mass;
+            }
+        }
+        (reflected, carried)
+    }
+
     /// Step 1 to 3 of the module documentation: dy zeroed, then every contact's generalized
     /// forces in the rate slots and the creep rates; returns the drive's generalized force
     /// and the dissipated power.
@@ -876,6 +922,7 @@ impl RollerTrain<'_> {
         let r = self.ramp(t);
         let omega = self.drive_speed(t, y);
         let massless = self.quasi.is_some();
+        let (reflected, carried) = self.carried_rollers();
         // Accelerations from generalized forces (stored in the rate slots).
         for k in 0..self.members {
             let mut f = dy[v(k)];
@@ -888,7 +935,7 @@ impl RollerTrain<'_> {
                 }
             }
             dy[x(k)] = y[v(k)];
-            dy[v(k)] = f / self.mass[k];
+            dy[v(k)] = f / (self.mass[k] + carried[k]);
         }
         for (i, st) in self.stages.iter().enumerate() {
             let c0 = self.stage_offset(i);
@@ -940,7 +987,7 @@ impl RollerTrain<'_> {
         let m = self.members;
         let drive_power = if self.held.torque_driven {
             dy[crate::roller_screw::plant::OMEGA] =
-                (r * self.held.torque_command + drive_q) / self.held.inertia;
+                (r * self.held.torque_command + drive_q) / (self.held.inertia + reflected);
             r * self.held.torque_command * omega
         } else {
             dy[crate::roller_screw::plant::OMEGA] = 0.0;
