@@ -1033,9 +1033,8 @@ impl Simulation {
         };
         let before = train.outputs(t, &full, Some(&mut forces)).stored_energy;
         for (i, st) in self.built.rollers.iter().enumerate() {
-            for j in 0..st.simulated {
+            for (j, f) in forces[i].iter().enumerate().take(st.simulated) {
                 let o = self.built.layout.roller_offset(i, j);
-                let f = &forces[i][j];
                 full[o + roller::SCREW_CREEP..o + roller::SCREW_CREEP + 2]
                     .copy_from_slice(&f.screw.creep);
                 full[o + roller::NUT_CREEP..o + roller::NUT_CREEP + 2]
