@@ -877,14 +877,8 @@ impl Simulation {
             *self.equilibria.borrow_mut() = Equilibria::start(&d);
             let q = self.quasi_view(held);
             q.settle(start_time, self.traj.state());
-            let y = self.traj.state();
-            let full = q.expand(start_time, y).unwrap_or_else(|| y.to_vec());
-            RollerTrain {
-                quasi: Some(y),
-                ..q.train.clone()
-            }
-            .outputs(start_time, &full, None)
-            .stored_energy
+            let (full, train) = q.shown(start_time, self.traj.state());
+            train.outputs(start_time, &full, None).stored_energy
         } else if self.roller_level() {
             let d = roller_view(&self.built, start_time, held);
             d.initial(start_time, self.traj.state_mut());
@@ -985,14 +979,8 @@ impl Simulation {
                         equilibria: &self.equilibria,
                     };
                     q.settle(t, self.traj.state());
-                    let y = self.traj.state();
-                    let full = q.expand(t, y).unwrap_or_else(|| y.to_vec());
-                    let after = RollerTrain {
-                        quasi: Some(y),
-                        ..q.train.clone()
-                    }
-                    .outputs(t, &full, None)
-                    .stored_energy;
+                    let (full, train) = q.shown(t, self.traj.state());
+                    let after = train.outputs(t, &full, None).stored_energy;
                     // The rollers' kinetic energy and the settling of their elastic energy
                     // leave the balance at the switch.
                     self.stored_at_start += after - before;
@@ -1061,11 +1049,7 @@ impl Simulation {
             let q = self.quasi_view(held);
             // Outputs of the rollers in equilibrium (a solve that fails shows the integrated
             // state's slots; the step that reached it converged).
-            let full = q.expand(t, y).unwrap_or_else(|| y.to_vec());
-            let d = RollerTrain {
-                quasi: Some(y),
-                ..q.train.clone()
-            };
+            let (full, d) = q.shown(t, y);
             let s = d.outputs(t, &full, Some(&mut forces));
             let out = (
                 s,

@@ -709,6 +709,18 @@ impl QuasiStatic<'_> {
         Some(full)
     }
 
+    /// What the outputs read at (t, y): the full state of the equilibrium (the integrated one
+    /// where the solve fails: the step that reached y converged) and the roller train that
+    /// reads it against y.
+    pub(crate) fn shown<'s>(&'s self, t: f64, y: &'s [f64]) -> (Vec<f64>, RollerTrain<'s>) {
+        let full = self.expand(t, y).unwrap_or_else(|| y.to_vec());
+        let train = RollerTrain {
+            quasi: Some(y),
+            ..self.train.clone()
+        };
+        (full, train)
+    }
+
     /// Solves the equilibrium at (t, y) into the equilibria (the start of a run).
     pub(crate) fn settle(&self, t: f64, y: &[f64]) -> bool {
         let n = self.train.dim();
