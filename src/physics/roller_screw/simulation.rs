@@ -1298,17 +1298,24 @@ pub fn quasi_static_load(static_capacity: f64) -> f64 {
     QUASI_STATIC_LOAD_SHARE * static_capacity
 }
 
-/// Whether the quasi-static level holds the rollers at (t, y): the ramped external force at
-/// least `share` times the switching load, and the flanks' sliding, about lead w / (2 pi
-/// sin beta) (the member the rollers do not travel with slides along its flank at the travel
-/// speed over sin beta), at least `share` times ten times the friction law's dynamic
-/// velocity (below it the sliding side sticks, which the steady creep does not follow).
+/// Whether the quasi-static level holds the rollers at (t, y): the ramped external force
+/// resisting the travel (against the drive's direction of rotation: the screw driven, not
+/// back-driven) at least `share` times the switching load, and the flanks' sliding, about
+/// lead w / (2 pi sin beta) (the member the rollers do not travel with slides along its
+/// flank at the travel speed over sin beta), at least `share` times the friction law's
+/// dynamic velocity (below it the sliding side sticks, which the steady creep does not
+/// follow). Back-driven (a load aiding the travel) the level does not hold: measured on the
+/// inverted default with +20 kN, its thread forces drift 3 % from model 1's by 19 ms of the
+/// ramp and the equilibrium is lost at 19.4 ms (physics.md, Quasi-static roller level).
 fn quasi_static_holds(built: &Built, held: &Held, t: f64, y: &[f64], share: f64) -> bool {
     let threshold = quasi_static_load(built.static_capacity.first().copied().unwrap_or(0.0));
     let a = &built.assembly;
     let sin_beta = built.rollers.first().map_or(1.0, |st| st.sin_beta);
-    let sliding = a.stages[0].lead * held.drive_speed(t, y).abs() / (TAU * sin_beta);
-    held.ramp(t) * held.external_force.abs() >= share * threshold
+    let speed = held.drive_speed(t, y);
+    let sliding = a.stages[0].lead * speed.abs() / (TAU * sin_beta);
+    // Forward travel (+x) at a positive drive speed; a resisting load is then negative.
+    let resisting = -held.ramp(t) * held.external_force * speed.signum();
+    resisting >= share * threshold
         && sliding >= share * QUASI_STATIC_SLIDING * a.laws.friction.dynamic_velocity
 }
 
