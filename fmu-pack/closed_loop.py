@@ -9,9 +9,12 @@ One command:
 (default OUT_DIR results/, FMUs from dist/). It
 
 1. writes ServoAxis.ssp (torque coupling, the recommended one) and ServoAxisSpeedCoupled.ssp
-   (speed coupling) into OUT_DIR, validates both against the SSP 1.0 schemas, and runs
+   (speed coupling) into OUT_DIR, validates both against the SSP 1.0 schemas, runs
    ServoAxis.ssp through fmpy's simulate_ssp and through the master's Jacobi at the same
-   step (the difference is printed and kept: bit-identical is expected);
+   step (the difference is printed and kept: bit-identical is expected), and runs both
+   archives unchanged in libcosim (libcosimpy), fmpy's simulate_ssp and the master over the
+   first 0.2 s (the move's start included): every output connector compared, the bound
+   values read back from each engine;
 2. reads ServoAxis.ssp back and runs the scenario (the 20 kN load ramped in over 50 ms, the
    set point 0 -> 10 mm at 0.1 s, the move at the rated 90 mm/s, to 0.5 s) with the
    roller-level screw and the linear scale, and again with the motor encoder (semi-closed
@@ -24,8 +27,9 @@ One command:
    and compares the limits with the linear estimate: closed_loop_stability.png, .json;
 6. writes closed_loop.json (the figures the README and fmu-pack/doc/cosimulation.md quote).
 
---publish README.md rewrites the block `closed-loop` of README.md and the block
-`cosim-results` of fmu-pack/doc/cosimulation.md from that JSON, copies the two plots into
+--publish README.md rewrites the block `closed-loop` of README.md, the block `cosim-results`
+of fmu-pack/doc/cosimulation.md and the block `ssp-engines` of cosimulation.md and
+fmu-pack/doc/import.md from that JSON, copies the two plots into
 fmu-pack/doc/ and writes fmu-pack/doc/closed_loop_limits.json (the brackets the tests check).
 --from-results skips the simulations and publishes OUT_DIR's JSON files.
 """
@@ -46,6 +50,7 @@ sys.path.insert(0, str(HERE))
 
 import numpy as np  # noqa: E402
 
+from cosim import engines  # noqa: E402
 from cosim import servo_axis as SA  # noqa: E402
 from cosim import ssp, stability  # noqa: E402
 from cosim.system import build_master  # noqa: E402
@@ -156,10 +161,48 @@ def fmpy_comparison(path, stop, h):
             "fmpy_wall_s": t_fmpy}
 
 
+ENGINES_STOP = 0.2  # s: the load ramp, the hold and the move's first 0.1 s
+
+
+def engines_comparison(paths, stop=ENGINES_STOP, h=H_MAIN):
+    """Each archive run unchanged by libcosim, fmpy's simulate_ssp and the master (Jacobi,
+    propagating initialization): the largest difference of every output connector over the
+    run relative to its range, libcosim and fmpy each against the master; the bound values
+    read back from each engine after its initialization, against the archive's."""
+    from importlib.metadata import version
+
+    out = {"stop": stop, "step": h, "libcosimpy": version("libcosimpy"), "fmpy": version("fmpy")}
+    for cau, path in paths.items():
+        t0 = time.perf_counter()
+        lc, lc_bound = engines.run_libcosim(path, stop, h)
+        fp = engines.run_fmpy(path, stop, h)
+        fp_init = engines.fmpy_initial(path, stop)
+        ms, ms_init = engines.run_master(path, stop, h)
+        bound = engines.bound_values(path)
+        d_lc = engines.largest_differences(lc, ms, ms)
+        d_fp = engines.largest_differences(fp, ms, ms, slice(1, None))
+        starts = {k: float(lc[k][0]) for k in bound if k in lc.dtype.names}
+        agree = {"libcosim": sum(lc_bound.get(k, starts.get(k)) == v for k, v in bound.items()),
+                 "fmpy": sum(fp_init[k] == v for k, v in bound.items()),
+                 "master": sum(ms_init[k] == v for k, v in bound.items())}
+        k_lc, k_fp = max(d_lc, key=d_lc.get), max(d_fp, key=d_fp.get)
+        out[cau] = {"archive": Path(path).name, "connectors": len(d_lc), "rows": len(ms),
+                    "libcosim_vs_master": d_lc[k_lc], "libcosim_worst": k_lc,
+                    "fmpy_vs_master": d_fp[k_fp], "fmpy_worst": k_fp,
+                    "clock_offset": float(np.max(np.abs(lc["time"] - ms["time"]))),
+                    "bound": len(bound), "starts": len(starts), "bound_read_back_equal": agree,
+                    "wall_s": time.perf_counter() - t0}
+        log(f"  {Path(path).name} in libcosim, fmpy and the master to {stop:g} s: {len(d_lc)} output "
+            f"connectors, largest difference / range: libcosim {d_lc[k_lc]:.2g} ({k_lc}), fmpy "
+            f"{d_fp[k_fp]:.2g} ({k_fp}); {len(bound)} bound values ({len(starts)} input starts) "
+            f"read back equal: {agree}")
+    return out
+
+
 # ---- 2. the closed loop ----------------------------------------------------------------------
 def closed_loop(ssp_path, fmus):
     desc = ssp.read_ssp(ssp_path)
-    r, wall, steps = run_desc(desc, record=["controller.positionSetpoint"])
+    r, wall, steps = run_desc(desc)
     enc = SA.servo_axis(fmus, "torque", position_source=0, screw_model=1)
     r_enc, wall_enc, _ = run_desc(enc)
     ts, over = settling(r)
@@ -181,13 +224,13 @@ def closed_loop(ssp_path, fmus):
         "encoder_wall_s": wall_enc,
         "energy": energy_balance(r),
     }
-    return r, r_enc, fig
+    return r, r_enc, fig, SA.setpoint_at(desc, t)
 
 
-def write_csv(r, r_enc, path):
+def write_csv(r, r_enc, setpoint, path):
     cols = [
         ("time_s", r["time"]),
-        ("setpoint_m", r["controller.positionSetpoint"]),
+        ("setpoint_m", setpoint),
         ("reference_m", r["controller.positionReference"]),
         ("position_m", r["screw.load.position"]),
         ("velocity_m_s", r["screw.load.velocity"]),
@@ -208,7 +251,7 @@ def write_csv(r, r_enc, path):
                fmt="%.9g")
 
 
-def plot_closed_loop(r, r_enc, path, lead):
+def plot_closed_loop(r, r_enc, setpoint, path, lead):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -218,7 +261,7 @@ def plot_closed_loop(r, r_enc, path, lead):
     te = r_enc["time"] * 1e3
     fig, ax = plt.subplots(3, 2, figsize=(12, 10), sharex=True)
     a = ax[0, 0]
-    a.plot(t, r["controller.positionSetpoint"] * 1e3, "k:", label="set point")
+    a.plot(t, setpoint * 1e3, "k:", label="set point")
     a.plot(t, r["controller.positionReference"] * 1e3, "C1--", label="reference (double S)")
     a.plot(t, r["screw.load.position"] * 1e3, "C0", label="load position, linear scale")
     a.plot(te, r_enc["screw.load.position"] * 1e3, "C2", lw=0.8, label="load position, motor encoder")
@@ -297,7 +340,8 @@ VAR_NAMES = ("screw.load.position", "motor.shaft.torque", "screw.drive.speed")
 def load_step_desc(fmus):
     """Holding position (linear scale, lumped screw) while a 20 kN load comes in over 5 ms at
     20 ms, to 0.3 s: a short transient in a long quiet phase."""
-    return SA.servo_axis(fmus, "torque", position_source=1, screw_model=0, overrides=LOAD_STEP)
+    return SA.servo_axis(fmus, "torque", position_source=1, screw_model=0, overrides=LOAD_STEP,
+                         moves=None)
 
 
 def hold_signals(desc):
@@ -306,7 +350,7 @@ def hold_signals(desc):
 
 
 def fixed_run(desc, h, stop=LOAD_STEP_STOP, signals=None):
-    m = build_master(desc, signals=signals or hold_signals(desc))
+    m = build_master(desc, signals=hold_signals(desc) if signals is None else signals)
     try:
         m.initialize(0.0)
         r = m.run_fixed(stop, h)
@@ -317,7 +361,7 @@ def fixed_run(desc, h, stop=LOAD_STEP_STOP, signals=None):
 
 def variable_run(desc, rtol, h_max=4e-4, stop=LOAD_STEP_STOP, signals=None,
                  breakpoints=LOAD_STEP_BREAKS):
-    m = build_master(desc, signals=signals or hold_signals(desc), nominals=NOMINALS)
+    m = build_master(desc, signals=hold_signals(desc) if signals is None else signals, nominals=NOMINALS)
     try:
         m.initialize(0.0)
         r = m.run_variable(stop, 1e-4, rtol=rtol, h_min=1e-6, h_max=h_max,
@@ -597,6 +641,31 @@ def doc_block(res, stab):
     )
 
 
+def engines_block(res):
+    e = res["engines"]
+    rows = ["| archive | output connectors | libcosim vs master (largest difference / range) | "
+            "fmpy vs master | bound values read back equal (libcosim, fmpy, master) |",
+            "|---|---|---|---|---|"]
+    for cau in ("torque", "speed"):
+        x = e[cau]
+        a = x["bound_read_back_equal"]
+        rows.append(f"| `{x['archive']}` | {x['connectors']} | {x['libcosim_vs_master']:.1e} "
+                    f"(`{x['libcosim_worst']}`) | {x['fmpy_vs_master']:.1e} | "
+                    f"{a['libcosim']}, {a['fmpy']}, {a['master']} of {x['bound']} "
+                    f"({x['starts']} of them input starts) |")
+    return (
+        f"Run here: libcosim through libcosimpy {e['libcosimpy']} (`CosimExecution.from_ssp_file`, "
+        f"fixed step {e['step'] * 1e3:g} ms in integer nanoseconds), fmpy {e['fmpy']}'s "
+        "`simulate_ssp` (the archive's values as its `parameter_set`) and the repository's "
+        "master (Jacobi, propagating initialization), each on the archives as "
+        f"`closed_loop.py` writes them (roller-level screw, linear scale), 0 .. {e['stop']:g} s "
+        "(the load ramp, the hold and the move's first 0.1 s). Every output connector at "
+        "every communication point; the clocks differ by at most "
+        f"{max(e[c]['clock_offset'] for c in ('torque', 'speed')):.1g} s (libcosim's k h "
+        "against the accumulated t + h).\n\n" + "\n".join(rows)
+    )
+
+
 def publish(out, readme):
     res = json.loads((out / "closed_loop.json").read_text())
     stab = json.loads((out / "closed_loop_stability.json").read_text())
@@ -613,7 +682,9 @@ def publish(out, readme):
               for r in stab}
     (doc / "closed_loop_limits.json").write_text(json.dumps(limits, indent=1) + "\n")
     missing = rewrite_blocks(readme, {"closed-loop": readme_block(res, stab)})
-    missing += rewrite_blocks(doc / "cosimulation.md", {"cosim-results": doc_block(res, stab)})
+    missing += rewrite_blocks(doc / "cosimulation.md", {"cosim-results": doc_block(res, stab),
+                                                        "ssp-engines": engines_block(res)})
+    missing += rewrite_blocks(doc / "import.md", {"ssp-engines": engines_block(res)})
     if missing:
         log(f"  blocks not found: {missing}")
     log(f"  published into {readme}, fmu-pack/doc/cosimulation.md, fmu-pack/doc/closed_loop_limits.json")
@@ -640,11 +711,12 @@ def main(argv=None):
         log(f"  fmpy simulate_ssp vs the master's Jacobi over ServoAxis.ssp, {cmp_['rows']} steps of "
             f"{H_MAIN * 1e3:g} ms: largest difference of {cmp_['connectors']} connectors "
             f"{cmp_['max_abs_difference']:.3g}")
+        eng = engines_comparison(paths)
         log("== 2. closed loop (roller-level screw): linear scale, then the motor encoder")
-        r, r_enc, cl = closed_loop(paths["torque"], fmus)
-        write_csv(r, r_enc, out / "closed_loop.csv")
+        r, r_enc, cl, sp = closed_loop(paths["torque"], fmus)
+        write_csv(r, r_enc, sp, out / "closed_loop.csv")
         lead = ssp.read_ssp(paths["torque"]).components["controller"].parameters["lead"]
-        plot_closed_loop(r, r_enc, out / "closed_loop.png", lead)
+        plot_closed_loop(r, r_enc, sp, out / "closed_loop.png", lead)
         log(f"  settled within {BAND * 1e6:g} um {cl['settling_time'] * 1e3:.1f} ms after the step, "
             f"overshoot {cl['overshoot'] * 1e6:.2f} um, final error {cl['final_error'] * 1e6:+.3f} um, "
             f"peak torque {cl['peak_torque']:.2f} N m, peak q current {cl['peak_current_q']:.1f} A "
@@ -658,7 +730,7 @@ def main(argv=None):
         en = energy_study(fmus)
         log("== 4. variable step (step doubling, rollback) against fixed steps: a 20 kN load step")
         var = variable_study(fmus)
-        res = {"fmpy": cmp_, "closed_loop": cl, "energy": en, "variable_step": var}
+        res = {"fmpy": cmp_, "engines": eng, "closed_loop": cl, "energy": en, "variable_step": var}
         (out / "closed_loop.json").write_text(json.dumps(res, indent=1) + "\n")
         if not a.no_stability:
             log("== 5. communication-step stability (lumped screw)")

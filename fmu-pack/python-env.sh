@@ -3,7 +3,7 @@
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV="$ROOT/.venv"
 PY="$VENV/bin/python"
-if ! "$PY" -c "import fmpy, numpy, matplotlib, pytest, lxml, xdist, pandas, pyarrow, tqdm, distributed" 2>/dev/null; then
+if ! "$PY" -c "import fmpy, numpy, matplotlib, pytest, lxml, xdist, pandas, pyarrow, tqdm, distributed, libcosimpy" 2>/dev/null; then
     echo "setting up the Python environment in $VENV"
     python3 -m venv "$VENV"
     "$PY" -m pip install --quiet --upgrade pip

@@ -8,5 +8,5 @@
      modelName="Cascaded position and speed controller"
      description="Servo position controller: profile generator (trapezoidal or jerk-limited double S), proportional position loop with velocity feedforward, PI speed loop with acceleration feedforward, speed and torque limits, back-calculation anti-windup; continuous or sampled with zero-order hold">
   <DefaultExperiment startTime="0" stopTime="0.2" stepSize="1e-3"/>
-  <Use group="PositionController" prefix=""/>
+  <Use group="PositionController" prefix="" size="8"/>
 </Fmu>

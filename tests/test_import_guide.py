@@ -20,6 +20,7 @@ the port table's FMUs that are not among them are skipped with a message naming 
 names of the servo axis FMUs are checked as soon as those FMUs are merged.
 """
 
+import os
 import re
 import subprocess
 import sys
@@ -57,7 +58,8 @@ FMI_PLATFORMS = {"win32", "win64", "linux32", "linux64", "darwin32", "darwin64"}
 NOT_VARIABLES = FMI_PLATFORMS | {
     "modelIdentifier", "toleranceDefined", "fmuType", "fmuResourceLocation", "loggingOn",
     "allocateMemory", "freeMemory", "importFMU", "component.variable",
-    "model.system.component.variable", "fixed", "tunable", "f",
+    "model.system.component.variable", "fixed", "tunable", "f", "startElement",
+    "com.opensimulationplatform",
 } | set(COMPONENTS)
 VARIABLE = re.compile(r"^[a-z][A-Za-z0-9]*(?:\.[a-z][A-Za-z0-9]*|\[\d+\])*$")
 FILE_EXT = re.compile(r"\.(md|rs|py|xml|toml|sh|txt|html|fmu|ssp|ssd|ssv|so|dll|dylib)$")
@@ -332,8 +334,11 @@ def test_python_examples_run(block, tmp_path):
         pytest.skip(f"example {block} needs {sorted(absent)}, not on this branch")
     code = code.replace("dist/", f"{fmu_dir()}/")
     # Its own process: fmpy's logger proxy and the FMUs' extraction stay out of this one.
+    # The examples that use the repository's cosim package put "fmu-pack" (relative to the
+    # checkout's root, where the page runs them) on sys.path; here it is given absolute.
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "fmu-pack")}
     r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
-                       text=True, timeout=300)
+                       text=True, timeout=300, env=env)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip(), "the example prints its result"
     # The examples that state a comparison print it; it must hold.

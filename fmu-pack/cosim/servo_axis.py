@@ -16,14 +16,25 @@ Two causalities of the motor-screw coupling (the controller and the load are the
   torque drives the screw.
 
 The scenario (the closed-loop test): the load ramps to 20 kN resisting in 50 ms (LoadProfile's
-default), the set point steps 0 -> 10 mm at 0.1 s (a system input), the controller's
-trapezoidal profile moves at the rated 90 mm/s (1200 rpm x 4.5 mm lead), the run ends at 0.5 s.
+default), the set point steps 0 -> 10 mm at 0.1 s (the controller's move list:
+`setpoint.moves`, `setpoint.time[1]`, `setpoint.position[1]`, so that the system has no input
+an engine would have to drive), the controller's double-S profile moves at the rated 90 mm/s
+(1200 rpm x 4.5 mm lead), the run ends at 0.5 s. `moves=None` gives the layout with the set
+point as a system input instead (`positionSetpoint`, driven by `signals`), for the master's
+studies that hold the axis.
+
+Every connected input starts at the value its source outputs at the start time
+(`consistent_starts`): the master's propagating initialization, libcosim's (which iterates the
+connections during the initialization as well) and fmpy's simulate_ssp (which copies nothing
+then and starts every connection at 0 for the first step) all start from the same state.
 """
 
 from __future__ import annotations
 
 import os
 from pathlib import Path
+
+import numpy as np
 
 from .component import Component
 from .master import Connection
@@ -72,12 +83,57 @@ def initial_position(desc) -> float:
     return calculated(screw.fmu, params, ["load.position"])["load.position"]
 
 
+def setpoint_at(desc, t):
+    """The set point of the controller's move list at the times `t` (numpy array): the initial
+    fed-back position (the screw's, with the linear scale; feedback.positionOffset with the
+    encoder) before the first move, then the position of the last move reached."""
+    cp = desc.components["controller"].parameters
+    if int(cp.get("feedback.positionSource", 0)) == 0:
+        x0 = float(cp.get("feedback.positionOffset", 0.0))
+    else:
+        x0 = float(cp.get("position", 0.0))  # the input's start: the screw's initial position
+    t = np.asarray(t, dtype=float)
+    out = np.full(t.shape, x0)
+    for k in range(1, int(cp.get("setpoint.moves", 0)) + 1):
+        out[t >= cp[f"setpoint.time[{k}]"]] = cp[f"setpoint.position[{k}]"]
+    return out
+
+
+def consistent_starts(desc, rounds=4):
+    """`desc` with the start value of every connected input set to what its source outputs at
+    the start time: the master's propagating initialization run again on the starts found
+    until they no longer change (a start such as the screw's load force changes the outputs
+    of the initialization, e.g. its deflected load position); at most `rounds` times."""
+    for _ in range(rounds):
+        m = build_master(desc, signals=signals(desc))
+        try:
+            m.initialize(desc.start_time)
+            found = {(c.dst, c.input): m.y[c.src][m._out[c.src].index(c.output)]
+                     for c in desc.connections}
+        finally:
+            m.close()
+        changed = False
+        for (comp, var), value in found.items():
+            params = desc.components[comp].parameters
+            v = bool(value) if isinstance(value, (bool, np.bool_)) else float(value)
+            if params.get(var) != v:
+                params[var] = v
+                changed = True
+        if not changed:
+            return desc
+    raise RuntimeError(f"{desc.name}: the start values of the connected inputs did not settle "
+                       f"in {rounds} initializations")
+
+
 def signals(desc, initial_inputs="propagate") -> dict:
     """{"positionSetpoint": Setpoint(x0)} for `build_master`, x0 the controller's fed-back
     position at the initialization: the screw's initial load position with the linear scale,
     feedback.positionOffset (+ lead x the initial drive angle 0) with the encoder; with
     initial_inputs="zero" (fmpy's simulate_ssp) the controller initializes with its inputs'
-    start values (0), so x0 = feedback.positionOffset either way."""
+    start values (0), so x0 = feedback.positionOffset either way. Empty when the set point
+    comes from the controller's move list (no system input)."""
+    if "positionSetpoint" not in desc.inputs:
+        return {}
     cp = desc.components["controller"].parameters
     if int(cp.get("feedback.positionSource", 0)) == 0 or initial_inputs == "zero":
         x0 = float(cp.get("feedback.positionOffset", 0.0))
@@ -119,11 +175,13 @@ def calculated(fmu, parameters, names):
 
 def servo_axis(fmus: dict, causality="torque", position_source=1, screw_model=0,
                coupling_stiffness=0.0, coupling_damping=0.0, step_size=1e-4, overrides=None,
-               name=None) -> SystemDescription:
+               name=None, moves=((SETPOINT_TIME, SETPOINT),)) -> SystemDescription:
     """The servo axis as a SystemDescription. fmus: {modelIdentifier: path}. causality:
     "torque", "speed" or "split" (module docstring). position_source: 0 motor encoder
     (semi-closed loop), 1 linear scale. screw_model: the screw's dynamics.model (0 lumped,
-    1 roller level). overrides: {component: {variable: value}} applied last."""
+    1 roller level). overrides: {component: {variable: value}} applied last. moves: the
+    controller's move list ((time, position), ...), or None for the system input
+    `positionSetpoint`. The connected inputs start consistent (`consistent_starts`)."""
     if causality not in GS_ORDER:
         raise ValueError(f"causality: one of {list(GS_ORDER)}, not {causality!r}")
     if causality == "split" and not coupling_stiffness > 0:
@@ -149,6 +207,11 @@ def servo_axis(fmus: dict, causality="torque", position_source=1, screw_model=0,
     lead = calculated(screw_fmu, {"dynamics.model": int(screw_model)}, ["lead"])["lead"]
     ctrl_p = {"lead": lead, "feedback.positionSource": int(position_source),
               "profile.type": 2, "profile.maxSpeed": RATED_SPEED}
+    if moves is not None:
+        ctrl_p["setpoint.moves"] = len(moves)
+        for k, (tk, xk) in enumerate(moves, 1):
+            ctrl_p[f"setpoint.time[{k}]"] = float(tk)
+            ctrl_p[f"setpoint.position[{k}]"] = float(xk)
     load_p = {}
     params = {"controller": ctrl_p, "motor": motor_p, "screw": screw_p, "load": load_p}
     for comp, values in (overrides or {}).items():
@@ -208,10 +271,11 @@ def servo_axis(fmus: dict, causality="torque", position_source=1, screw_model=0,
         "split": "Servo axis, split inertia: motor rotor and screw nut joined by a torsional "
                  "coupling (stiffness, damping) computed in the motor",
     }
-    return SystemDescription(name=name or default[causality], components=comps, connections=conns,
-                             inputs={"positionSetpoint": ("controller.positionSetpoint", "m")},
-                             outputs=outputs, start_time=0.0, stop_time=STOP_TIME,
+    inputs = {} if moves is not None else {"positionSetpoint": ("controller.positionSetpoint", "m")}
+    desc = SystemDescription(name=name or default[causality], components=comps, connections=conns,
+                             inputs=inputs, outputs=outputs, start_time=0.0, stop_time=STOP_TIME,
                              step_size=step_size, description=descr[causality])
+    return consistent_starts(desc)
 
 
 def run(desc: SystemDescription, h=None, scheme="jacobi", stop_time=None, causality=None,

@@ -2,14 +2,19 @@
 `SystemDescription`: write, validate, read back, and run through fmpy's simulate_ssp.
 
 The archive: `SystemStructure.ssd` (one system: components of type
-application/x-fmu-sharedlibrary with their input/output connectors, the connections, the system
-input connectors, a DefaultExperiment), `resources/<Fmu>.fmu` (one copy per FMU file) and
-`resources/<System>.ssv`: one parameter set bound at the system level, with the hierarchical
-names of SSP 1.0 section 5.3 ("screw.drive.inertia": element name, dot, variable name). That is
-also the form fmpy's `simulate_ssp(parameter_set=...)` applies (it matches the names by the
-component prefix); fmpy applies no ParameterBinding by itself, so `fmpy_parameter_set` passes the
-file's set, with the values typed (fmpy's set_value turns any string, "false" included, into
-True for a Boolean).
+application/x-fmu-sharedlibrary with their input/output connectors and a ParameterBinding each,
+the connections, any system input connectors, a DefaultExperiment with the communication step
+as the Open Simulation Platform's annotation), `resources/<Fmu>.fmu` (one copy per FMU file)
+and `resources/<component>.ssv`: the values the system sets on that component, with the FMU's
+own variable names (SSP 1.0 section 5.3: a binding on the component applies its set to the
+component's variables). Each value carries a description: what the variable is and the FMU's
+default it replaces, or, for the start value of a connected input, which output it starts
+equal to. Bound per component because that is what engines apply: libcosim reads
+ParameterBindings only on components, and takes the first set of each. fmpy applies no
+ParameterBinding by itself, so `fmpy_parameter_set` passes the file's values to its
+`simulate_ssp(parameter_set=...)` with the hierarchical names that function matches
+("screw.drive.inertia"), typed (fmpy's set_value turns any string, "false" included, into True
+for a Boolean).
 """
 
 from __future__ import annotations
@@ -27,6 +32,9 @@ NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
     "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
 }
+# The Open Simulation Platform's annotation of the DefaultExperiment (libcosim's SSP parser):
+# the fixed communication step, so that libcosim runs the archive at the step it was made for.
+OSP_NS = "http://opensimulationplatform.com/SSP/OSPAnnotations"
 
 # SI base-unit exponents of the units used on connectors and parameters (SSP's ssc:Unit).
 _UNITS = {
@@ -72,7 +80,10 @@ def write_ssp(desc: SystemDescription, path) -> str:
                 src = f"resources/{name}_{fname}"
         resources[name] = src
 
-    root = E["ssd"]("SystemStructureDescription", nsmap=NS, version="1.0", name=desc.name)
+    # osp declared on the root: libcosim's parser reads every child of osp:Algorithm as an
+    # algorithm, an xmlns attribute there included
+    root = E["ssd"]("SystemStructureDescription", nsmap={**NS, "osp": OSP_NS}, version="1.0",
+                    name=desc.name)
     system = E["ssd"]("System", name=desc.name)
     if desc.description:
         system.set("description", desc.description)
@@ -97,12 +108,7 @@ def write_ssp(desc: SystemDescription, path) -> str:
             variables = {v.name: v for v in mds[comp].modelVariables}
             conns.append(connector(cname, "input", variables[var]))
         system.append(conns)
-    # one system-level parameter binding: the .ssv file
-    ssv_name = f"resources/{desc.name}.ssv"
-    pb = E["ssd"]("ParameterBindings")
-    pb.append(E["ssd"]("ParameterBinding", source=ssv_name))
-    system.append(pb)
-
+    ssv_names = {name: f"resources/{name}.ssv" for name in desc.components}
     elements = E["ssd"]("Elements")
     for name, spec in desc.components.items():
         md = mds[name]
@@ -122,6 +128,10 @@ def write_ssp(desc: SystemDescription, path) -> str:
         for n in outs:
             cs.append(connector(n, "output", vars_[n]))
         comp.append(cs)
+        if spec.parameters:
+            pb = E["ssd"]("ParameterBindings")
+            pb.append(E["ssd"]("ParameterBinding", source=ssv_names[name]))
+            comp.append(pb)
         elements.append(comp)
     system.append(elements)
 
@@ -135,32 +145,21 @@ def write_ssp(desc: SystemDescription, path) -> str:
                                     endElement=c.dst, endConnector=c.input))
     system.append(connections)
 
-    # the parameter set
-    ps = E["ssv"]("ParameterSet", nsmap={"ssv": NS["ssv"], "ssc": NS["ssc"]}, version="1.0",
-                  name=f"{desc.name} parameters")
-    params = E["ssv"]("Parameters")
-    ssv_units = set()
-    for name, spec in desc.components.items():
-        vars_ = {v.name: v for v in mds[name].modelVariables}
-        for k, value in spec.parameters.items():
-            v = vars_[k]
-            typ = {"Enumeration": "Integer"}.get(v.type, v.type)
-            p = E["ssv"]("Parameter", name=f"{name}.{k}")
-            t = E["ssv"](typ, value=_fmt(value, typ))
-            u = _unit(v) if typ == "Real" else None
-            if u in _UNITS:
-                t.set("unit", u)
-                ssv_units.add(u)
-            p.append(t)
-            params.append(p)
-    ps.append(params)
-    if ssv_units:
-        ps.append(_units_element(E, ssv_units, "ssv"))
+    # one parameter set per component
+    sources = {(c.dst, c.input): f"{c.src}.{c.output}" for c in desc.connections}
+    ssv_docs = {name: _parameter_set(E, name, spec, mds[name], sources)
+                for name, spec in desc.components.items() if spec.parameters}
 
     if units_used:
         root.append(_units_element(E, units_used))
-    root.append(E["ssd"]("DefaultExperiment", startTime=repr(desc.start_time),
-                         stopTime=repr(desc.stop_time)))
+    de = E["ssd"]("DefaultExperiment", startTime=repr(desc.start_time), stopTime=repr(desc.stop_time))
+    ann = E["ssd"]("Annotations")
+    a = E["ssc"]("Annotation", type="com.opensimulationplatform")
+    alg = etree.SubElement(a, f"{{{OSP_NS}}}Algorithm")
+    etree.SubElement(alg, f"{{{OSP_NS}}}FixedStepAlgorithm", baseStepSize=repr(desc.step_size))
+    ann.append(a)
+    de.append(ann)
+    root.append(de)
 
     path = str(path)
     Path(path).parent.mkdir(parents=True, exist_ok=True)
@@ -168,8 +167,9 @@ def write_ssp(desc: SystemDescription, path) -> str:
     with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
         zf.writestr("SystemStructure.ssd", etree.tostring(root, pretty_print=True,
                                                            xml_declaration=True, encoding="UTF-8"))
-        zf.writestr(ssv_name, etree.tostring(ps, pretty_print=True, xml_declaration=True,
-                                             encoding="UTF-8"))
+        for name, ps in ssv_docs.items():
+            zf.writestr(ssv_names[name], etree.tostring(ps, pretty_print=True, xml_declaration=True,
+                                                        encoding="UTF-8"))
         done = set()
         for name, spec in desc.components.items():
             if resources[name] not in done:
@@ -177,6 +177,41 @@ def write_ssp(desc: SystemDescription, path) -> str:
                 done.add(resources[name])
     os.replace(tmp, path)
     return path
+
+
+def _parameter_set(E, name, spec, md, sources):
+    """The ssv:ParameterSet of component `name`: its values under the FMU's variable names,
+    each described (the variable, and the FMU default it replaces or, for a connected input's
+    start value, the output it starts equal to)."""
+    vars_ = {v.name: v for v in md.modelVariables}
+    ps = E["ssv"]("ParameterSet", nsmap={"ssv": NS["ssv"], "ssc": NS["ssc"]}, version="1.0",
+                  name=f"{name} parameters",
+                  description=f"The values the system sets on component {name!r} "
+                              f"({md.coSimulation.modelIdentifier}.fmu); every other variable "
+                              "keeps the FMU's start value.")
+    params = E["ssv"]("Parameters")
+    units = set()
+    for k, value in spec.parameters.items():
+        v = vars_[k]
+        typ = {"Enumeration": "Integer"}.get(v.type, v.type)
+        if (name, k) in sources:
+            why = (f"start value of the connected input: the value of {sources[name, k]} at the "
+                   "start time (so that an importer that does not propagate outputs during the "
+                   "initialization starts from the same state)")
+        else:
+            why = f"FMU default {v.start}" if v.start is not None else "no FMU default"
+        p = E["ssv"]("Parameter", name=k, description=f"{v.description or k} [{why}]")
+        t = E["ssv"](typ, value=_fmt(value, typ))
+        u = _unit(v) if typ == "Real" else None
+        if u in _UNITS:
+            t.set("unit", u)
+            units.add(u)
+        p.append(t)
+        params.append(p)
+    ps.append(params)
+    if units:
+        ps.append(_units_element(E, units, "ssv"))
+    return ps
 
 
 def _units_element(E, names, ns="ssd"):

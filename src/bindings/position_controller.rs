@@ -12,7 +12,7 @@ use crate::fmi::adapter::{Discard, FmuModel, Note, SolverNames};
 use crate::generated::position_controller::Values;
 use crate::variables::{load_values, save_values};
 use physics::position_controller::{
-    Controller, FeedbackSource, Inputs, Limits, Parameters, ProfileType,
+    Controller, FeedbackSource, Inputs, Limits, MoveList, Parameters, ProfileType, MAX_MOVES,
 };
 use physics::ode::codec;
 
@@ -29,11 +29,13 @@ pub fn instantiate() -> Box<dyn FmuModel> {
     Box::new(PositionControllerModel::default())
 }
 
-/// The FMU's values and, once initialized, the plant.
+/// The FMU's values and, once initialized, the plant and its move list (`setpoint.moves` >
+/// 0).
 #[derive(Clone, Debug, Default)]
 pub struct PositionControllerModel {
     values: Values,
     sim: Option<Controller>,
+    moves: Option<MoveList>,
 }
 
 impl PositionControllerModel {
@@ -64,6 +66,36 @@ impl PositionControllerModel {
             feedforward_torque: c.feedforward_torque,
             torque_limit: c.torque_limit,
             sampling_period: c.sampling_period,
+        }
+    }
+
+    /// The move list of the first `setpoint.moves` entries (none for 0), or why it is none.
+    fn move_list(&self) -> Result<Option<MoveList>, String> {
+        let c = &self.values.position_controller;
+        let n = c.setpoint_moves;
+        // The table's range 0 to MAX_MOVES, which validation checks first: kept here as the
+        // guard of the slices below.
+        if !(0..=MAX_MOVES as i32).contains(&n) {
+            return Err(format!("setpoint.moves = {n} must lie in 0 .. {MAX_MOVES}"));
+        }
+        let n = n as usize;
+        if n == 0 {
+            return Ok(None);
+        }
+        MoveList::new(&c.setpoint_time[..n], &c.setpoint_position[..n])
+            .map(Some)
+            .map_err(|e| format!("setpoint.time[k], setpoint.position[k], k = 1 .. {n}: {e}"))
+    }
+
+    /// The inputs with the set point in effect: the input's, or the move list's at the
+    /// current time.
+    fn effective(&self, inp: Inputs) -> Inputs {
+        match (&self.sim, &self.moves) {
+            (Some(s), Some(m)) => Inputs {
+                setpoint: s.setpoint(&inp, Some(m)),
+                ..inp
+            },
+            _ => inp,
         }
     }
 
@@ -114,6 +146,7 @@ impl FmuModel for PositionControllerModel {
                 c.sampling_period, c.speed_loop_tracking_time
             ));
         }
+        self.move_list()?;
         Ok(Vec::new())
     }
 
@@ -126,6 +159,7 @@ impl FmuModel for PositionControllerModel {
         {
             return Err("the inputs must be finite numbers".into());
         }
+        self.moves = self.move_list()?;
         self.sim = Some(Controller::new(self.parameters(), start_time, &inp));
         self.update_outputs();
         Ok(notes)
@@ -134,7 +168,10 @@ impl FmuModel for PositionControllerModel {
     fn step(&mut self, t_end: f64) -> Result<(), Discard> {
         let inp = self.inputs();
         let sim = self.sim.as_mut().expect("step before initialize");
-        let r = sim.step(&inp, t_end);
+        let r = match &self.moves {
+            Some(m) => sim.step_moves(&inp, m, t_end),
+            None => sim.step(&inp, t_end),
+        };
         self.update_outputs();
         r.map_err(|f| Discard::from_integrator(&f, &SOLVER_NAMES))
     }
@@ -154,7 +191,7 @@ impl FmuModel for PositionControllerModel {
     }
 
     fn update_outputs(&mut self) {
-        let inp = self.inputs();
+        let inp = self.effective(self.inputs());
         let Some(s) = &self.sim else { return };
         let (r, o, m) = s.outputs(&inp);
         let integral = s.integral();
@@ -190,6 +227,7 @@ impl PositionControllerModel {
         load_values(&mut m.values, bytes)?;
         m.validate()
             .map_err(|e| format!("restored parameters are invalid: {e}"))?;
+        m.moves = m.move_list()?;
         m.sim = match codec::take::<bool>(bytes)? {
             false => None,
             true => Some(Controller::load(m.parameters(), bytes)?),
@@ -238,6 +276,9 @@ mod tests {
             ("profile.type", 3.0, "profile.type"),
             ("feedback.positionSource", 2.0, "positionSource"),
             ("feedforward.inertia", f64::NAN, "feedforward.inertia"),
+            ("setpoint.moves", 9.0, "setpoint.moves"),
+            // two moves at time 0: not increasing
+            ("setpoint.moves", 2.0, "setpoint.time[k]"),
         ] {
             let mut m = PositionControllerModel::default();
             set(&mut m, name, x);
@@ -247,6 +288,39 @@ mod tests {
         let mut m = PositionControllerModel::default();
         set(&mut m, "speed", f64::NAN);
         assert!(m.initialize(0.0).unwrap_err().contains("speed"));
+    }
+
+    /// With a move list the input positionSetpoint is ignored: the move to
+    /// setpoint.position[1] starts at setpoint.time[1] (within a communication step), the
+    /// axis holds its initial position before; the state carries on across a save.
+    #[test]
+    fn the_move_list_sets_the_target_and_the_input_is_ignored() {
+        let mut m = PositionControllerModel::default();
+        set(&mut m, "setpoint.moves", 1.0);
+        set(&mut m, "setpoint.time[1]", 0.0105);
+        set(&mut m, "setpoint.position[1]", 0.01);
+        set(&mut m, "positionSetpoint", 0.5);
+        set(&mut m, "position", 1e-3);
+        set(&mut m, "motorAngle", 0.0);
+        m.initialize(0.0).unwrap();
+        assert_eq!(get(&m, "profile.moveTime"), 0.0);
+        assert_eq!(get(&m, "positionReference"), 0.0); // encoder feedback: offset 0
+        for k in 1..=10 {
+            m.step(k as f64 * 1e-3).unwrap();
+            assert_eq!(get(&m, "positionReference"), 0.0);
+        }
+        let mut bytes = Vec::new();
+        m.save(&mut bytes);
+        let mut copy = m.restore(&mut &bytes[..]).unwrap();
+        m.step(0.011).unwrap();
+        copy.step(0.011).unwrap();
+        let t_move = 0.01 / 0.09 + 0.03 + 0.01;
+        assert_eq!(get(&m, "profile.moveStartTime"), 0.0105);
+        assert!((get(&m, "profile.moveTime") - t_move).abs() < 1e-15);
+        assert!(get(&m, "positionReference") > 0.0);
+        for name in ["profile.moveStartTime", "positionReference", "torqueCommand"] {
+            assert_eq!(get(&m, name), get(copy.as_ref(), name), "{name}");
+        }
     }
 
     #[test]

@@ -398,6 +398,65 @@ impl Parameters {
     }
 }
 
+/// Capacity of a move list (the FMU's `setpoint.time` and `setpoint.position` arrays).
+pub const MAX_MOVES: usize = 8;
+
+/// A set point given as a list of moves: from `times[k]` on the set point is `positions[k]`
+/// (the last time reached wins). Before the first time the axis holds where it stands (the
+/// controller's current target). A scenario then needs no set-point signal from outside: what
+/// an SSP engine that drives no system input can run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MoveList {
+    times: Vec<f64>,
+    positions: Vec<f64>,
+}
+
+impl MoveList {
+    /// The list of the moves (times\[k\], positions\[k\]): at most [`MAX_MOVES`], as many
+    /// times as positions, finite, the times increasing strictly.
+    pub fn new(times: &[f64], positions: &[f64]) -> Result<MoveList, String> {
+        if times.len() > MAX_MOVES || times.len() != positions.len() {
+            return Err(format!(
+                "a move list takes 0 to {MAX_MOVES} moves with one time and one position each ({} times, {} positions given)",
+                times.len(),
+                positions.len()
+            ));
+        }
+        if !times.iter().chain(positions).all(|x| x.is_finite()) {
+            return Err("the move times and positions must be finite".into());
+        }
+        if let Some(k) = (1..times.len()).find(|&k| times[k] <= times[k - 1]) {
+            return Err(format!(
+                "the move times must increase strictly: time[{}] = {} s is not after time[{k}] = {} s",
+                k + 1,
+                times[k],
+                times[k - 1]
+            ));
+        }
+        Ok(MoveList {
+            times: times.to_vec(),
+            positions: positions.to_vec(),
+        })
+    }
+
+    /// The set point \[m\] at `t` \[s\]: the position of the last move whose time is at or
+    /// before `t`, `hold` before the first.
+    pub fn setpoint(&self, t: f64, hold: f64) -> f64 {
+        match self.times.iter().rposition(|&tk| tk <= t) {
+            Some(k) => self.positions[k],
+            None => hold,
+        }
+    }
+
+    /// The move times strictly between `t` and `t_end` \[s\], in order.
+    pub fn times_within(&self, t: f64, t_end: f64) -> impl Iterator<Item = f64> + '_ {
+        self.times
+            .iter()
+            .copied()
+            .filter(move |&tk| t < tk && tk < t_end)
+    }
+}
+
 /// The controller: its integrator, its move and, sampled, its held outputs.
 #[derive(Clone, Debug)]
 pub struct Controller {
@@ -612,6 +671,33 @@ impl Controller {
             if t_end >= n.start_time {
                 self.plan = n;
             }
+        }
+        Ok(())
+    }
+
+    /// The set point at the current time: the input's, or with a move list the list's (the
+    /// current target before its first move).
+    pub fn setpoint(&self, inp: &Inputs, moves: Option<&MoveList>) -> f64 {
+        moves.map_or(inp.setpoint, |m| m.setpoint(self.time(), self.plan.to))
+    }
+
+    /// Advances to `t_end` with the measured inputs of `inp` held and the set point of
+    /// `moves`: the step is split at each move time within it, so a move starts at its time
+    /// exactly whatever the communication points (an engine's clock in integer nanoseconds
+    /// and one that accumulates t + h start it at the same instant).
+    pub fn step_moves(
+        &mut self,
+        inp: &Inputs,
+        moves: &MoveList,
+        t_end: f64,
+    ) -> Result<(), StepFailure> {
+        let cuts: Vec<f64> = moves.times_within(self.time(), t_end).collect();
+        for t1 in cuts.into_iter().chain(std::iter::once(t_end)) {
+            let held = Inputs {
+                setpoint: self.setpoint(inp, Some(moves)),
+                ..*inp
+            };
+            self.step(&held, t1)?;
         }
         Ok(())
     }
@@ -1211,5 +1297,60 @@ mod tests {
             1e-15,
             "second move time",
         );
+    }
+
+    #[test]
+    fn a_move_list_is_checked_and_gives_the_last_target_reached() {
+        let m = MoveList::new(&[0.1, 0.3], &[0.01, -0.002]).unwrap();
+        assert_eq!(m.setpoint(0.0, 7e-3), 7e-3);
+        assert_eq!(m.setpoint(0.1, 7e-3), 0.01);
+        assert_eq!(m.setpoint(0.2999, 7e-3), 0.01);
+        assert_eq!(m.setpoint(0.5, 7e-3), -0.002);
+        assert_eq!(m.times_within(0.1, 0.31).collect::<Vec<_>>(), vec![0.3]);
+        assert_eq!(m.times_within(0.05, 0.1).count(), 0);
+        for (t, x, says) in [
+            (vec![0.1, 0.1], vec![0.0, 0.0], "increase strictly"),
+            (vec![0.1], vec![0.0, 0.0], "one time and one position"),
+            (vec![f64::NAN], vec![0.0], "finite"),
+            (vec![0.0; 9], vec![0.0; 9], "0 to 8 moves"),
+        ] {
+            let e = MoveList::new(&t, &x).unwrap_err();
+            assert!(e.contains(says), "{t:?}: {e}");
+        }
+    }
+
+    /// A move of the list starts at its time exactly, inside a communication step or on its
+    /// end, whether the communication points accumulate t + h (0.1 s reached as
+    /// 0.09999999999999937 + h) or are exact multiples; before it the axis holds.
+    #[test]
+    fn a_move_of_the_list_starts_at_its_time_whatever_the_clock() {
+        let list = MoveList::new(&[0.1, 0.12], &[0.01, 0.0]).unwrap();
+        let inp = Inputs {
+            setpoint: 0.5, // ignored with a move list
+            ..Inputs::default()
+        };
+        let mut plans = Vec::new();
+        for exact in [false, true] {
+            let mut c = Controller::new(defaults(), 0.0, &inp);
+            let mut t = 0.0;
+            for k in 1..=3000 {
+                let t1 = if exact { k as f64 / 10_000.0 } else { t + 1e-4 };
+                if t1 <= 0.1 {
+                    // Held at the initial position up to the move's time.
+                    assert_eq!((c.plan.from, c.plan.to), (0.0, 0.0));
+                }
+                c.step_moves(&inp, &list, t1).unwrap();
+                t = t1;
+            }
+            plans.push((c.plan.start_time, c.plan.from, c.plan.to));
+        }
+        // The second move (back to 0 at 0.12 s) was queued after the first (0.151111 s).
+        let t_end = 0.1 + 0.01 / 0.09 + 0.03 + 0.01;
+        for p in &plans {
+            close(p.0, t_end, 1e-15, "queued move's start");
+            assert_eq!((p.1, p.2), (0.01, 0.0));
+        }
+        // The first move started at 0.1 s exactly in both: its end is the same double.
+        assert_eq!(plans[0].0, plans[1].0);
     }
 }
