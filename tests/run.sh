@@ -16,7 +16,7 @@ if ! dpkg -s libclang-dev >/dev/null 2>&1; then
     fi
 fi
 # An existing .venv from before pytest-xdist or the analysis packages were listed: complete it.
-"$PY" -c "import xdist, pandas, pyarrow, tqdm, distributed" 2>/dev/null || "$PY" -m pip install --quiet -r tests/requirements.txt
+"$PY" -c "import xdist, pandas, pyarrow, tqdm, distributed, libcosimpy" 2>/dev/null || "$PY" -m pip install --quiet -r tests/requirements.txt
 # The second importer (tests/fmi-crate-importer, a cargo project of its own, built in the dev
 # profile into its own target folder) has nothing to wait for: it builds in the background,
 # at low priority, filling the cores the steps below leave idle (rustdoc and the big crates'

@@ -23,7 +23,11 @@ sys.path.insert(0, str(ROOT / "fmu-pack"))
 from cosim import engines, ssp  # noqa: E402
 from cosim import servo_axis as SA  # noqa: E402
 
-pytest.importorskip("libcosimpy", reason="libcosimpy (tests/requirements.txt) is not installed")
+try:
+    import libcosimpy  # noqa: F401
+except ImportError:  # a failure, not a skip: the portability is what this file checks
+    pytest.fail("libcosimpy is not installed: .venv/bin/pip install -r tests/requirements.txt",
+                pytrace=False)
 
 STOP, H = 0.15, 1e-4  # the load ramp, the hold, the first 50 ms of the move (it starts at 0.1 s)
 ARCHIVES = {"torque": "ServoAxis", "speed": "ServoAxisSpeedCoupled"}

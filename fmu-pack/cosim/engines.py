@@ -94,8 +94,11 @@ def run_libcosim(path, stop_time, step_size):
     the result's row 0 instead)."""
     from libcosimpy.CosimEnums import CosimVariableType as T
     from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
 
+    # libcosim's default level logs every FMI Library call (thousands of lines per load)
+    log_output_level(CosimLogLevel.WARNING)
     n = _steps(stop_time, step_size)
     try:
         ex = CosimExecution.from_ssp_file(str(path), step_size=round(step_size * 1e9))
