@@ -146,7 +146,7 @@ def write_ssp(desc: SystemDescription, path) -> str:
     system.append(connections)
 
     # one parameter set per component
-    sources = {(c.dst, c.input): f"{c.src}.{c.output}" for c in desc.connections}
+    sources = {(c.dst, c.input): (c.src, c.output) for c in desc.connections}
     ssv_docs = {name: _parameter_set(E, name, spec, mds[name], sources)
                 for name, spec in desc.components.items() if spec.parameters}
 
@@ -195,9 +195,10 @@ def _parameter_set(E, name, spec, md, sources):
         v = vars_[k]
         typ = {"Enumeration": "Integer"}.get(v.type, v.type)
         if (name, k) in sources:
-            why = (f"start value of the connected input: the value of {sources[name, k]} at the "
-                   "start time (so that an importer that does not propagate outputs during the "
-                   "initialization starts from the same state)")
+            src, out = sources[name, k]
+            why = (f"start value of the connected input: what output {out} of component {src} "
+                   "puts out at the start time (so that an importer that does not propagate "
+                   "outputs during the initialization starts from the same state)")
         else:
             why = f"FMU default {v.start}" if v.start is not None else "no FMU default"
         p = E["ssv"]("Parameter", name=k, description=f"{v.description or k} [{why}]")
