@@ -1003,7 +1003,15 @@ impl<V: Mechanism> Model<V> {
         };
         sim.set_settings(Self::settings(&self.values));
         let t0 = sim.time();
+        let (lost, was_quasi) = (sim.equilibrium_failures(), sim.quasi_static_active());
         let result = sim.step(&held, t_end);
+        if was_quasi && result.is_ok() && sim.equilibrium_failures() > lost {
+            let model = self.values.dynamics().model - 2;
+            self.notes.push(Note::Info(format!(
+                "t = {t0} s: the quasi-static level (dynamics.model {}) found no roller equilibrium within this communication step; the dynamic equations of dynamics.model {model} took the rollers from the last good state to its end (the level takes them again where it holds)",
+                model + 2,
+            )));
+        }
         let margin = sim.rk4_stability();
         let unconverged = sim.fixed_step_unconverged();
         if margin > physics::ode::RK4_STABILITY {

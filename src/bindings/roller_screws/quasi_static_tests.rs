@@ -280,3 +280,57 @@ fn quasi_static_level_follows_the_backlash_window() {
     assert!(te < 20e-9, "TE {te}");
     assert!(screw < 2e-3 && nut < 2e-3, "{screw} {nut}");
 }
+
+/// The equilibrium counters count the whole run, over the switches out of the quasi-static
+/// level and back (a torque-driven screw whose torque is cut, so that it stops, and then
+/// given back); a state saved while the dynamic equations run restores too.
+#[test]
+fn quasi_static_counters_carry_over_the_switches() {
+    let mut m = Model::<inv::Values>::new();
+    m.values.dynamics_mut().model = 3;
+    m.values.ramp_mut().duration = 0.0;
+    m.values.drive_mut().torque_driven = true;
+    m.values.drive_mut().torque_command = 20.0;
+    m.initialize(0.0).unwrap();
+    let active = |m: &Model<inv::Values>| m.simulation().is_some_and(|s| s.quasi_static_active());
+    let solves = |m: &Model<inv::Values>| m.values.solver().equilibrium_solves;
+    run(&mut m, 0.03, 1e-3);
+    assert!(active(&m));
+    let first = solves(&m);
+    assert!(first > 0);
+    // Torque cut: the load stops the screw (and back-drives it): the dynamic equations.
+    m.values.drive_mut().torque_command = 0.0;
+    run(&mut m, 0.06, 1e-3);
+    assert!(!active(&m));
+    assert!(solves(&m) >= first, "{} < {first}", solves(&m));
+    let mut saved = Vec::new();
+    m.save(&mut saved);
+    let mut again = Model::<inv::Values>::new();
+    again.load(&mut saved.as_slice()).unwrap();
+    assert_eq!(solves(&again), solves(&m));
+    // Torque back: the screw runs forward again, the level holds again, counting on. Just
+    // after the reversal (91 to 93 ms) no equilibrium is found at the switch, so the dynamic
+    // equations go on until one is (94 ms).
+    let released = solves(&m);
+    m.values.drive_mut().torque_command = 20.0;
+    run(&mut m, 0.12, 1e-3);
+    assert!(active(&m));
+    assert!(solves(&m) > released);
+    // Against model 1 through the same inputs.
+    let mut d = Model::<inv::Values>::new();
+    d.values.dynamics_mut().model = 1;
+    d.values.ramp_mut().duration = 0.0;
+    d.values.drive_mut().torque_driven = true;
+    d.values.drive_mut().torque_command = 20.0;
+    d.initialize(0.0).unwrap();
+    for (torque, until) in [(20.0, 0.03), (0.0, 0.06), (20.0, 0.12)] {
+        d.values.drive_mut().torque_command = torque;
+        run(&mut d, until, 1e-3);
+    }
+    let (speed, speed1) = (m.values.drive().speed, d.values.drive().speed);
+    let te = m.values.transmission_mut().transmission_error;
+    let te1 = d.values.transmission_mut().transmission_error;
+    eprintln!("stop and reverse: model 3 {speed:.3} rad/s, TE {te:.4e} m; model 1 {speed1:.3} rad/s, {te1:.4e} m");
+    assert!((speed - speed1).abs() < 1e-2 * speed1.abs());
+    assert!((te - te1).abs() < 15e-9);
+}

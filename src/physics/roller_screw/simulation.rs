@@ -17,7 +17,7 @@
 //!    (drive torque, thread forces, deflections, energy) and, at roller level, every roller's
 //!    contact forces and speeds.
 
-use crate::ode::{Counters, Settings, StepFailure, MAX_DIM};
+use crate::ode::{Counters, FailureCause, Settings, StepFailure, MAX_DIM};
 use crate::roller_screw::contact::Laws;
 use crate::roller_screw::design::{Material, StageDesign};
 use crate::roller_screw::drivetrain::{
@@ -639,6 +639,11 @@ impl Simulation {
         self.quasi_static()
     }
 
+    /// Equilibrium solves of the quasi-static level that found none, since the start \[-\].
+    pub fn equilibrium_failures(&self) -> u64 {
+        self.equilibria.borrow().counters.failures
+    }
+
     /// The quasi-static level over a step with the held inputs.
     fn quasi_view(&self, held: &Held) -> QuasiStatic<'_> {
         QuasiStatic {
@@ -901,7 +906,34 @@ impl Simulation {
 
     /// Advances from the current time to exactly `t_end` with the inputs held. On failure
     /// the state is the last good one and the time is where it was reached.
+    ///
+    /// At the quasi-static level, a step whose equilibrium is lost (Newton finds none, so
+    /// that the integrator shrinks the step to nothing: a reversal's transient, say) hands the
+    /// rollers back to the dynamic equations at the last good state, which finish the call;
+    /// the level takes them again at a later call where its conditions hold.
     pub fn step(&mut self, held: &Held, t_end: f64) -> Result<(), StepFailure> {
+        let failures = self.equilibria.borrow().counters.failures;
+        match self.advance_held(held, t_end, true) {
+            Err(e)
+                if self.quasi_active
+                    && matches!(e.cause, FailureCause::NonFiniteState { .. })
+                    && self.equilibria.borrow().counters.failures > failures =>
+            {
+                self.leave_quasi_static(held);
+                self.advance_held(held, t_end, false)
+            }
+            r => r,
+        }
+    }
+
+    /// [`Simulation::step`]'s body; `may_enter`: whether the quasi-static level may take the
+    /// rollers within this call.
+    fn advance_held(
+        &mut self,
+        held: &Held,
+        t_end: f64,
+        may_enter: bool,
+    ) -> Result<(), StepFailure> {
         // The quasi-static level gives the rollers back to the dynamic equations where it no
         // longer holds (half the switching load or sliding: no toggling at the threshold).
         if self.quasi_static()
@@ -965,26 +997,35 @@ impl Simulation {
             // The dynamic equations until the load reaches the switching load, then the
             // quasi-static ones (physics.md, Quasi-static roller level).
             if !self.quasi_active {
-                let t_switch = switch_time(built, held, self.traj.time(), t_end, self.traj.state());
+                let t_switch = switch_time(built, held, self.traj.time(), t_end, self.traj.state())
+                    .filter(|_| may_enter);
                 let t_dynamic = t_switch.unwrap_or(t_end);
                 self.traj
                     .advance(&roller_view(built, start, held), t_dynamic, &mut observe)?;
                 if let Some(t) = t_switch {
-                    let train = roller_view(built, start, held);
-                    let before = train.outputs(t, self.traj.state(), None).stored_energy;
-                    enter_quasi_static(&train, self.traj.state_mut());
-                    *self.equilibria.borrow_mut() = Equilibria::start(&train);
-                    let q = QuasiStatic {
-                        train,
-                        equilibria: &self.equilibria,
-                    };
-                    q.settle(t, self.traj.state());
-                    let (full, train) = q.shown(t, self.traj.state());
-                    let after = train.outputs(t, &full, None).stored_energy;
-                    // The rollers' kinetic energy and the settling of their elastic energy
-                    // leave the balance at the switch.
-                    self.stored_at_start += after - before;
-                    self.quasi_active = true;
+                    match enter_quasi_static_at(
+                        built,
+                        (start, held),
+                        t,
+                        &mut self.traj,
+                        &self.equilibria,
+                    ) {
+                        Some(change) => {
+                            // The rollers' kinetic energy and the settling of their elastic
+                            // energy leave the balance at the switch.
+                            self.stored_at_start += change;
+                            self.quasi_active = true;
+                        }
+                        // No equilibrium there (a reversal's transient, say): the dynamic
+                        // equations on; the level is tried again at the next call.
+                        None => {
+                            self.traj.advance(
+                                &roller_view(built, start, held),
+                                t_end,
+                                &mut observe,
+                            )?;
+                        }
+                    }
                 }
             }
             if self.quasi_active {
@@ -1033,7 +1074,8 @@ impl Simulation {
         self.traj.state_mut().copy_from_slice(&full);
         self.stored_at_start += after - before;
         self.quasi_active = false;
-        *self.equilibria.borrow_mut() = Equilibria::default();
+        let released = self.equilibria.borrow().released();
+        *self.equilibria.borrow_mut() = released;
         self.shown.clear();
     }
 
@@ -1252,7 +1294,7 @@ impl Simulation {
             codec::take(bytes)?;
         if quasi_active && self.built.assembly.model.quasi_static() {
             equilibria.check(&self.built.rollers)?;
-        } else if quasi_active || equilibria != Equilibria::default() {
+        } else if quasi_active || !equilibria.is_released() {
             return Err("state holds roller equilibria the model does not have".into());
         }
         let mut traj = self.traj.clone();
@@ -1317,6 +1359,34 @@ fn quasi_static_holds(built: &Built, held: &Held, t: f64, y: &[f64], share: f64)
     let resisting = -held.ramp(t) * held.external_force * speed.signum();
     resisting >= share * threshold
         && sliding >= share * QUASI_STATIC_SLIDING * a.laws.friction.dynamic_velocity
+}
+
+/// The switch to the quasi-static level at time t of the trajectory's dynamic state (run
+/// started at `start`, held inputs `held`): the state becomes the level's, its equilibria start afresh (the work
+/// counters carried on) and are settled; returns the change of stored energy, or None, with
+/// the state and the equilibria as they were, where no equilibrium is found.
+fn enter_quasi_static_at(
+    built: &Built,
+    (start, held): (f64, &Held),
+    t: f64,
+    traj: &mut Trajectory,
+    equilibria: &RefCell<Equilibria>,
+) -> Option<f64> {
+    let train = roller_view(built, start, held);
+    let before = train.outputs(t, traj.state(), None).stored_energy;
+    let dynamic = traj.state().to_vec();
+    enter_quasi_static(&train, traj.state_mut());
+    let restarted = equilibria.borrow().restart(&train);
+    *equilibria.borrow_mut() = restarted;
+    let q = QuasiStatic { train, equilibria };
+    if !q.settle(t, traj.state()) {
+        traj.state_mut().copy_from_slice(&dynamic);
+        let released = equilibria.borrow().released();
+        *equilibria.borrow_mut() = released;
+        return None;
+    }
+    let (full, train) = q.shown(t, traj.state());
+    Some(train.outputs(t, &full, None).stored_energy - before)
 }
 
 /// The sliding speed, in dynamic velocities of the friction law, from which the quasi-static

@@ -186,6 +186,28 @@ impl Equilibria {
         }
     }
 
+    /// [`Equilibria::start`] for a new stretch of the quasi-static level, the work counters
+    /// carried on (they count the whole run, over every switch).
+    pub(crate) fn restart(&self, train: &RollerTrain) -> Equilibria {
+        Equilibria {
+            counters: self.counters,
+            ..Equilibria::start(train)
+        }
+    }
+
+    /// No equilibrium held (the dynamic equations run), only the work counters kept.
+    pub(crate) fn released(&self) -> Equilibria {
+        Equilibria {
+            counters: self.counters,
+            ..Equilibria::default()
+        }
+    }
+
+    /// Whether nothing but the work counters is held (a state of the dynamic equations).
+    pub(crate) fn is_released(&self) -> bool {
+        *self == self.released()
+    }
+
     /// Whether a restored value fits the plant of `train` and holds finite numbers.
     pub(crate) fn check(&self, stages: &[super::Stage]) -> Result<(), String> {
         let fits = self.stages.len() == stages.len()
