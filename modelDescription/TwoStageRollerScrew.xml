@@ -65,6 +65,11 @@
   <!-- Elastic threads: engaged threads = roller length / pitch (seed 003 Table 1: 160 and
        317 mm); nut outer diameters assumed; the secondary screw is hollow with the primary
        screw's pitch diameter as bore (seed 003's sigma_2). -->
+  <!-- Crest heights over the pitch line, seed 003 Table 1, the smallest of screw, roller and
+       nut: stage 1 roller (34.30 - 33.00) / 2 = 0.65 mm (screw 0.675, nut 0.775); stage 2
+       screw (150.39 - 150.00) / 2 = 0.195 mm (roller 0.90, nut 0.40), over the 4 mm pitch. -->
+  <Set name="stage1.addendumRatio" start="0.1625"/>
+  <Set name="stage2.addendumRatio" start="0.04875"/>
   <Set name="stage1.engagedThreads" start="40" max="40"/>
   <Set name="stage1.rollerThreadLength" start="160 mm"/>
   <Set name="stage1.threadChamfer" start="2 mm"/>

@@ -274,6 +274,8 @@
          description="Engaged threads per roller and side (roller thread length / pitch)"/>
     <Var name="dedendumRatio" type="Real" unit="1" causality="parameter" variability="fixed" min="0.05" max="0.45" start="0.23"
          description="Tooth height from root to pitch line over the pitch, h_f / P (seed 003 Table 1: 0.20 to 0.24); the teeth are loaded at the pitch line where they are P/2 thick"/>
+    <Var name="addendumRatio" type="Real" unit="1" causality="parameter" variability="fixed" min="0.01" max="0.45" start="0.23"
+         description="Crest height over the pitch line over the pitch, h_a / P, the smallest of screw, rollers and nut (default: the dedendum's 0.23, symmetric teeth); only the ratings' truncated-contact check uses it: the contact ellipse at the basic static rating must end before the crest, h_a / cos(flankAngle) along the flank from the pitch point (rating.truncationLoad)"/>
     <Var name="nutOuterDiameter" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
          start="60 mm" description="Outer diameter of the nut body (radial dilation of the nut teeth, nut axial compliance)"/>
     <Var name="screwBore" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
@@ -602,32 +604,44 @@
          description="Force of the end stops on the translating member, positive in +x (0 between the stops)"/>
   </Group>
 
-  <Group name="Speed" doc="Speed limits of the screw: its first critical (whirling) speed as a rotating beam on its supports, and the speed factor n d_0 against a catalogue-style limit; a warning is logged when the drive speed passes either.">
+  <Group name="Speed" doc="Speed limits of the screw: its first critical (whirling) speed as a rotating beam on its supports, the permissible speed (0.8 of it, catalogue practice, for a screw that turns) and the speed factor n d_0 against an assumed limit; a warning is logged when the drive speed passes the permissible speed or the speed-factor limit.">
     <Var name="supportFactor" type="Real" unit="1" causality="parameter" variability="fixed" min="0.1" max="100"
          start="9.8696" description="(beta_1 L)^2 of the screw's first bending mode for its supports (Blevins Table 8-1): fixed-free 3.516, simply supported (pinned-pinned) 9.870, fixed-simply supported 15.418, fixed-fixed 22.373"/>
     <Var name="speedFactorLimit" type="Real" unit="rad.m/s" displayUnit="rpm.mm" causality="parameter" variability="fixed" min="0"
-         start="150000 rpm.mm" description="Largest speed factor n d_0 (drive speed in rpm times screw pitch diameter in mm; an assumed catalogue-style figure for planetary roller screws, see the documentation)"/>
+         start="150000 rpm.mm" description="Largest speed factor n d_0 (drive speed in rpm times screw pitch diameter in mm). Our assumption, of the order roller screw catalogues quote, not a standard's value: see the documentation"/>
     <Var name="criticalSpeed" type="Real" unit="rad/s" displayUnit="rpm" causality="calculatedParameter" variability="fixed"
          inputs="" initial="supportFactor @Stage @Material"
          description="First critical (whirling) speed of the screw, omega_1 = (beta_1 L)^2 sqrt(E I / (rho A L^4)) with the root-diameter section (and bore) and L = screwLength (two-stage: the lower of both screws)"/>
+    <Var name="permissibleSpeed" type="Real" unit="rad/s" displayUnit="rpm" causality="calculatedParameter" variability="fixed"
+         inputs="" initial="supportFactor speedFactorLimit @Stage @Material"
+         description="Largest drive speed the envelope permits: 0.8 criticalSpeed for a screw that turns (catalogue practice, e.g. HIWIN's n_p = 0.8 n_k, n_k = 2.71e8 f_n d_r / l^2 rpm) and speedFactorLimit / d_0, the lower; the inverted PRSM's screw does not turn, so there the speed factor alone governs (two-stage: the lower of both stages)"/>
     <Var name="speedFactor" type="Real" unit="rad.m/s" displayUnit="rpm.mm" causality="output" variability="continuous"
          inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration @Stage"
          description="Speed factor n d_0: |drive.speed| times the screw pitch diameter (two-stage: the larger)"/>
   </Group>
 
-  <Group name="Rating" doc="Load ratings and life: static load capacity from the allowable Hertz pressure, dynamic load rating after Lundberg-Palmgren (the stage read as a thrust bearing whose balls are the rollers' flanks), and the basic rating life at the run's cubic mean load.">
+  <Group name="Rating" doc="Load ratings and life: the basic dynamic load rating from Lundberg-Palmgren's stress criterion at the flanks' own curvatures (the stage read as a thrust bearing whose rolling elements are the rollers), the basic static load rating by the standards' convention (ISO 76, ISO 3408-5: ideal geometry, equal shares, 4200 MPa), the static capacity under the model's own load distribution, the truncated-contact check, and the basic rating life at the run's cubic mean load.">
     <Var name="staticLoad" type="Real" unit="N" displayUnit="kN" causality="calculatedParameter" variability="fixed"
          inputs="" initial="@Stage @Material"
-         description="Static load capacity: the axial load at which the Hertz peak pressure of the most heavily loaded thread contact (with the load distribution) reaches material.allowablePressure (two-stage: the lower stage); a warning is logged when the thread load exceeds it"/>
+         description="Static load capacity under the model's own load distribution (not the standards' basic static rating, which is basicStaticLoad): the axial load at which the Hertz peak pressure of the most heavily loaded thread contact (the elastic model's shares) reaches material.allowablePressure (two-stage: the lower stage); a warning is logged when the thread load exceeds it"/>
+    <Var name="basicStaticLoad" type="Real" unit="N" displayUnit="kN" causality="calculatedParameter" variability="fixed"
+         inputs="" initial="@Stage @Material"
+         description="Basic static axial load rating C_0a by the standards' convention (ISO 76 thrust bearings, ISO 3408-5 ball screws): ideal geometry, every contact of every engaged thread equally loaded, the Hertz peak pressure at material.allowablePressure (4200 MPa) at the flanks' own curvatures, the lower of screw and nut side (two-stage: the lower stage). The figure to compare with a catalogue's C0a; not valid where rating.truncated"/>
     <Var name="dynamicLoad" type="Real" unit="N" displayUnit="kN" causality="calculatedParameter" variability="fixed"
          inputs="" initial="@Stage @Material"
-         description="Basic dynamic axial load rating C_a: the load for a rating life of 10^6 drive revolutions at 90 % reliability (Lundberg-Palmgren point contact adapted to the roller screw, see the documentation; two-stage: both stages in series)"/>
+         description="Basic dynamic axial load rating C_a: the load for a rating life of 10^6 drive revolutions at 90 % reliability, from Lundberg-Palmgren's stress criterion (c = 31/3, h = 7/3, e = 10/9) evaluated at the principal curvatures of each flank contact, with the elastic model's load distribution over the threads (see the documentation, Load ratings; two-stage: both stages in series)"/>
+    <Var name="truncationLoad" type="Real" unit="N" displayUnit="kN" causality="calculatedParameter" variability="fixed"
+         inputs="" initial="@Stage @Material"
+         description="Axial load (the standards' equal shares) at which a thread contact's ellipse reaches a crest: its semi-axis along the flank equals addendumRatio pitch / cos(flankAngle), the distance from the pitch point to the nearest crest (the lowest over sides and stages)"/>
+    <Var name="truncated" type="Boolean" causality="calculatedParameter" variability="fixed"
+         inputs="" initial="@Stage @Material"
+         description="true: truncationLoad is below basicStaticLoad, the contact ellipse at the rated load runs past a crest (ISO 76 excludes truncated contacts), so the ratings are not valid as standard ratings; a warning is logged at initialization"/>
     <Var name="meanLoad" type="Real" unit="N" displayUnit="kN" causality="output" variability="continuous"
          inputs="" initial=""
          description="Cubic mean axial load over the drive revolutions since the start, F_m = (int |F|^3 dn / int dn)^(1/3), F the external load plus the end stops' reaction, from every accepted integrator step (0 before the drive turns)"/>
     <Var name="life" type="Real" unit="1" causality="output" variability="continuous"
          inputs="" initial=""
-         description="Basic rating life L10 = (dynamicLoad / meanLoad)^3 10^6 drive revolutions (capped at 1e20)"/>
+         description="Basic rating life L10 = (dynamicLoad / meanLoad)^3 10^6 drive revolutions (capped at 1e20); catalogues warn that it overstates the life of short strokes (loaded stroke under about 1.5 nut lengths)"/>
     <Var name="lifeTime" type="Real" unit="s" displayUnit="h" causality="output" variability="continuous"
          inputs="" initial=""
          description="The rating life as running time at the run's mean drive speed (revolutions turned over the time since the start; capped at 1e20 s)"/>

@@ -676,16 +676,21 @@ def test_speed_driven_run_stops_at_the_stroke_end(fmus):
 
 
 def test_speed_limit_and_load_capacity_are_warned(fmus):
-    # 10000 rad/s passes the inverted screw's whirling speed (about 3100 rad/s) and its speed
-    # factor; a 60 kN load its static capacity (about 39 kN). Lumped, short runs.
+    # 10000 rad/s passes the inverted screw's speed factor (its screw does not turn, so the
+    # whirl limit does not apply, issue 23: no whirl warning though the speed is above the
+    # screw's bending frequency, about 3100 rad/s); a 60 kN load its static capacity (about
+    # 39 kN). Lumped, short runs.
     r = run_logged(fmus["InvertedRollerScrew"],
                    {"dynamics.model": 0, "drive.speedCommand": 10000.0, "ramp.duration": 0.01, "load.force": -60e3},
-                   0.008, ["speed.speedFactor", "speed.criticalSpeed", "rating.staticLoad", "rating.life"])
+                   0.008, ["speed.speedFactor", "speed.criticalSpeed", "speed.permissibleSpeed",
+                           "speed.speedFactorLimit", "rating.staticLoad", "rating.life"])
     messages = [m for _, m in r["messages"]]
-    for what in ["critical (whirling) speed", "speed factor", "exceeds the static load capacity"]:
+    for what in ["speed factor", "exceeds the static load capacity"]:
         assert sum(what in m for m in messages) == 1, (what, messages)
+    assert sum("critical (whirling) speed" in m for m in messages) == 0, messages
     f = r["final"]
     assert 2500 < f["speed.criticalSpeed"] < 3500
+    assert f["speed.permissibleSpeed"] == pytest.approx(f["speed.speedFactorLimit"] / 22.5e-3, rel=1e-12)
     assert 35e3 < f["rating.staticLoad"] < 45e3
 
 
@@ -705,7 +710,8 @@ def test_overload_runaway_and_overspeed_end_with_a_warning_in_every_fmu(fmus, na
         ({"load.force": 6 * float(start["load.force"])}, stop, ["maxLoad"]),
         ({"drive.torqueDriven": True, "drive.torqueCommand": 0.0, "stroke.startPosition": 0.005,
           "ramp.duration": 0.0}, 0.3, ["end stop reached at the backward end"]),
-        ({"drive.speedCommand": 10000.0, "ramp.duration": 0.002}, 0.004, ["critical (whirling) speed", "speed factor"]),
+        ({"drive.speedCommand": 10000.0, "ramp.duration": 0.002}, 0.004,
+         ["speed factor"] + ([] if name == "InvertedRollerScrew" else ["critical (whirling) speed"])),
     ]
     for values, t_end, expected in cases:
         r = run_logged(fmus[name], values, t_end, ["load.position", "drive.speed"], timeout=600)

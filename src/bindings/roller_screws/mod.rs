@@ -176,6 +176,7 @@ pub fn stage_design(s: &groups::Stage) -> physics::roller_screw::design::StageDe
         axial_damping: s.axial_damping,
         engaged_threads: s.engaged_threads,
         dedendum_ratio: s.dedendum_ratio,
+        addendum_ratio: s.addendum_ratio,
         nut_outer_diameter: s.nut_outer_diameter,
         screw_bore: s.screw_bore,
         screw_length: s.screw_length,
@@ -263,6 +264,10 @@ const WARN_RK4_STABILITY: usize = 8;
 /// The fixed-step implicit method's Newton count not converging, raised once per run.
 const WARN_FIXED_NEWTON: usize = 9;
 const WARNINGS: usize = 10;
+
+/// Share of the critical speed a turning screw may run at (catalogue practice: HIWIN and THK
+/// permit 0.8 of the critical speed).
+const PERMISSIBLE_SHARE: f64 = 0.8;
 
 /// A roller screw FMU's model: its values (parameters, inputs, outputs) and, once
 /// initialized, the physics simulation built from them.
@@ -571,7 +576,10 @@ impl<V: Mechanism> Model<V> {
         let length = Self::stroke_length(&self.values);
         self.values.stroke_mut().length = length;
         let critical = self.critical_speed();
-        self.values.speed_mut().critical_speed = critical;
+        let permissible = self.permissible_speed(critical);
+        let sp = self.values.speed_mut();
+        sp.critical_speed = critical;
+        sp.permissible_speed = permissible;
     }
 
     /// First critical (whirling) speed of the screw(s) \[rad/s\]: each column segment (a screw
@@ -587,15 +595,63 @@ impl<V: Mechanism> Model<V> {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// The static load capacity and dynamic load rating (calculated from the thread model).
+    /// Whether the screw of every stage turns (the whirl limit applies to a turning screw:
+    /// the inverted PRSM's screw translates without turning).
+    fn screw_turns(&self) -> bool {
+        (0..V::STAGES).all(|i| {
+            !matches!(
+                self.values.roller_layout(i).screw.rotation,
+                rollers::Rotation::Fixed
+            )
+        })
+    }
+
+    /// Permissible drive speed \[rad/s\]: 0.8 of the critical speed for a turning screw
+    /// (catalogue practice: HIWIN, Ballscrews technical information, n_p = 0.8 n_k with
+    /// n_k = 2.71e8 f_n d_r / l^2 rpm; THK, Ball Screw general catalog, the same 0.8) and the
+    /// speed-factor limit over the largest screw pitch diameter, the lower.
+    fn permissible_speed(&self, critical: f64) -> f64 {
+        let d0 = (0..V::STAGES)
+            .map(|i| self.values.stage(i).screw_pitch_diameter)
+            .fold(0.0, f64::max);
+        let by_factor = self.values.speed().speed_factor_limit / d0;
+        if self.screw_turns() {
+            (PERMISSIBLE_SHARE * critical).min(by_factor)
+        } else {
+            by_factor
+        }
+    }
+
+    /// The ratings (calculated from the thread model): static capacity under the load
+    /// distribution, basic static and dynamic ratings, and the truncated-contact check.
     fn write_ratings(&mut self, sim: &Simulation) {
         let r = self.values.rating_mut();
-        r.static_load = sim
-            .static_capacity()
-            .iter()
-            .cloned()
-            .fold(f64::INFINITY, f64::min);
+        let low = |f: &dyn Fn(&envelope::StageRating) -> f64| {
+            sim.ratings().iter().map(f).fold(f64::INFINITY, f64::min)
+        };
+        r.static_load = low(&|x| x.static_capacity);
+        r.basic_static_load = low(&|x| x.basic_static);
+        r.truncation_load = low(&|x| x.truncation_load);
+        r.truncated = sim.ratings().iter().any(|x| x.truncated());
         r.dynamic_load = envelope::combine_ratings(sim.dynamic_rating());
+    }
+
+    /// The warnings of the ratings' truncated-contact check, one per truncated stage.
+    fn truncation_notes(&self, sim: &Simulation, notes: &mut Vec<Note>) {
+        for (i, x) in sim.ratings().iter().enumerate() {
+            if x.truncated() {
+                let p = stage_prefix::<V>(i);
+                let axis = x.flank_semi_axis[0].max(x.flank_semi_axis[1]);
+                notes.push(Note::Warning(format!(
+                    "{p}the thread contact ellipse at the basic static rating ({:.4e} N) runs past the crest: its semi-axis along the flank is {:.3} mm, the crest lies {:.3} mm from the pitch point (addendumRatio pitch / cos(flankAngle)); the contact is truncated from {:.4e} N ({:.2} of the rating) on, so rating.basicStaticLoad, rating.staticLoad and rating.dynamicLoad are not valid as standard ratings (rating.truncated)",
+                    x.basic_static,
+                    axis * 1e3,
+                    x.crest_distance * 1e3,
+                    x.truncation_load,
+                    x.truncation_load / x.basic_static
+                )));
+            }
+        }
     }
 
     /// Checks every parameter and input; Err names the first bad one: first that the Reals
@@ -942,11 +998,12 @@ impl<V: Mechanism> Model<V> {
     /// Sets the state for a start at `start_time`: drive angle zero, static equilibrium under
     /// the (ramped) load, then the outputs. Call after the parameters are final.
     pub fn initialize(&mut self, start_time: f64) -> Result<Vec<Note>, String> {
-        let notes = self.validate()?;
+        let mut notes = self.validate()?;
         let mut sim = Simulation::new(Self::assembly(&self.values), Self::settings(&self.values))
             .map_err(|e| build_message(&e))?;
         self.write_column();
         self.write_ratings(&sim);
+        self.truncation_notes(&sim, &mut notes);
         self.warned = [false; WARNINGS];
         self.notes.clear();
         self.update_calculated();
@@ -1145,9 +1202,11 @@ impl<V: Mechanism> Model<V> {
             });
         }
         let critical = self.values.speed().critical_speed;
-        self.warn_latched(WARN_CRITICAL_SPEED, omega.abs() > critical, || {
+        let allowed = PERMISSIBLE_SHARE * critical;
+        let whirl = self.screw_turns() && omega.abs() > allowed;
+        self.warn_latched(WARN_CRITICAL_SPEED, whirl, || {
             format!(
-                "t = {t}: drive speed {:.1} rpm exceeds the screw's critical (whirling) speed speed.criticalSpeed {:.1} rpm",
+                "t = {t}: drive speed {:.1} rpm exceeds 0.8 of the screw's critical (whirling) speed speed.criticalSpeed {:.1} rpm, the permissible speed of catalogue practice",
                 omega.abs() * 60.0 / (2.0 * std::f64::consts::PI),
                 critical * 60.0 / (2.0 * std::f64::consts::PI)
             )

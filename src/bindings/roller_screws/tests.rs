@@ -2069,7 +2069,7 @@ fn default_runs_stay_inside_the_envelope() {
 }
 
 #[test]
-fn speed_of_10000_rad_s_passes_the_critical_speed_and_the_speed_factor_once() {
+fn speed_of_10000_rad_s_passes_the_permissible_speed_and_the_speed_factor_once() {
     fn check<V: Mechanism>() {
         let mut m = lumped::<V>();
         m.values.drive_mut().speed_command = 10_000.0;
@@ -2079,11 +2079,25 @@ fn speed_of_10000_rad_s_passes_the_critical_speed_and_the_speed_factor_once() {
         let critical = m.values.speed().critical_speed;
         assert!(critical > 100.0 && critical < 10_000.0, "{critical}");
         let notes = run_collecting(&mut m, 0.008, 2e-4);
+        // The whirl limit applies to a screw that turns: not the inverted PRSM's, whose
+        // speed factor governs (issue 23).
+        let turns = !matches!(
+            m.values.roller_layout(0).screw.rotation,
+            rollers::Rotation::Fixed
+        );
         assert_eq!(
             warnings_with(&notes, "critical (whirling) speed"),
-            1,
+            usize::from(turns),
             "{notes:?}"
         );
+        let sp = m.values.speed();
+        let by_factor = sp.speed_factor_limit / m.values.stage(V::STAGES - 1).screw_pitch_diameter;
+        let expected = if turns {
+            (0.8 * critical).min(by_factor)
+        } else {
+            by_factor
+        };
+        assert_relative_eq!(sp.permissible_speed, expected, max_relative = 1e-12);
         assert_eq!(warnings_with(&notes, "speed factor"), 1, "{notes:?}");
         assert_eq!(warnings_with(&notes, "end stop"), 0, "{notes:?}");
         let s = m.values.stage(V::STAGES - 1).screw_pitch_diameter;
@@ -3329,4 +3343,55 @@ fn every_roller_reports_its_own_gear_dte() {
     );
     assert!(levels[0] > 20 && levels[1] > 20, "{levels:?}");
     assert!(worst < 0.01, "{worst}");
+}
+
+#[test]
+fn ratings_of_the_defaults_static_above_dynamic_and_the_two_stage_truncated() {
+    // Issue 23: the basic static rating above the dynamic one (as roller screw catalogues
+    // give C0a above Ca) in the single-stage designs, their contacts inside the flanks; the
+    // two-stage contacts reach the crests (seed 003's addenda) below the rating.
+    fn ratings<V: Mechanism>() -> (groups::Rating, Vec<Note>) {
+        let mut m = lumped::<V>();
+        let notes = m.initialize(0.0).unwrap();
+        (m.values.rating_mut().clone(), notes)
+    }
+    for (name, (r, notes)) in [
+        ("inverted", ratings::<inv::Values>()),
+        ("standard", ratings::<std_::Values>()),
+    ] {
+        eprintln!(
+            "{name}: C_a {:.1} kN, C_0a {:.1} kN, static capacity {:.1} kN, truncation {:.1} kN",
+            r.dynamic_load / 1e3,
+            r.basic_static_load / 1e3,
+            r.static_load / 1e3,
+            r.truncation_load / 1e3
+        );
+        assert!(r.basic_static_load > r.dynamic_load, "{name}: {r:?}");
+        assert!(r.basic_static_load > r.static_load, "{name}: {r:?}");
+        assert!(
+            !r.truncated && r.truncation_load > r.basic_static_load,
+            "{name}: {r:?}"
+        );
+        assert_eq!(warnings_with(&notes, "runs past the crest"), 0, "{notes:?}");
+    }
+    let (r, notes) = ratings::<two::Values>();
+    eprintln!(
+        "two-stage: C_a {:.1} kN, C_0a {:.1} kN, static capacity {:.1} kN, truncation {:.1} kN",
+        r.dynamic_load / 1e3,
+        r.basic_static_load / 1e3,
+        r.static_load / 1e3,
+        r.truncation_load / 1e3
+    );
+    assert!(
+        r.truncated && r.truncation_load < r.basic_static_load,
+        "{r:?}"
+    );
+    for n in &notes {
+        eprintln!("{n:?}");
+    }
+    // Both stages carry the warning (stage 1 about 0.4 of its rating, issue 23).
+    assert_eq!(warnings_with(&notes, "runs past the crest"), 2, "{notes:?}");
+    assert!(notes
+        .iter()
+        .any(|n| matches!(n, Note::Warning(t) if t.starts_with("stage1."))));
 }

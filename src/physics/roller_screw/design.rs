@@ -34,6 +34,9 @@ pub struct StageDesign {
     pub engaged_threads: i32,
     /// Tooth height from root to pitch line over the pitch, h_f / P.
     pub dedendum_ratio: f64,
+    /// Crest height over the pitch line over the pitch, h_a / P, the smallest of screw,
+    /// rollers and nut (only the truncated-contact check of the ratings uses it).
+    pub addendum_ratio: f64,
     /// Outer diameter of the nut body \[m\].
     pub nut_outer_diameter: f64,
     /// Bore of a hollow screw (0: solid) \[m\].

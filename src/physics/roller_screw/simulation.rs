@@ -283,6 +283,8 @@ struct Built {
     static_capacity: Vec<f64>,
     /// Dynamic load rating of each stage \[N\] (envelope::dynamic_rating).
     dynamic_rating: Vec<f64>,
+    /// Each stage's ratings in full (envelope::StageRating).
+    ratings: Vec<envelope::StageRating>,
     /// The last load the stages' closed-form efficiencies were evaluated at, and them: the
     /// load is held over a communication step, so the lumped model evaluates them once per
     /// load, not once per step and output (a pure function of the load: sharing it between
@@ -563,16 +565,14 @@ impl Simulation {
         let roller_errors = lumped_roller_errors(&assembly);
         let lumped_engagement = lumped_engagements(&assembly);
         let allowable = assembly.material.allowable_pressure;
-        let static_capacity = elastic
-            .iter()
-            .map(|e| envelope::static_capacity(e, allowable))
-            .collect();
-        let dynamic_rating = assembly
+        let ratings: Vec<envelope::StageRating> = assembly
             .stages
             .iter()
             .zip(&elastic)
-            .map(|(st, e)| envelope::dynamic_rating(&st.design, e))
+            .map(|(st, e)| envelope::StageRating::of(&st.design, e, allowable))
             .collect();
+        let static_capacity = ratings.iter().map(|r| r.static_capacity).collect();
+        let dynamic_rating = ratings.iter().map(|r| r.dynamic).collect();
         let built = Arc::new(Built {
             assembly,
             elastic,
@@ -581,6 +581,7 @@ impl Simulation {
             layout,
             static_capacity,
             dynamic_rating,
+            ratings,
             efficiency_cache: std::sync::Mutex::new((f64::NAN, [(1.0, 1.0); MAX_STAGES])),
             operating_cache: std::sync::Mutex::new((f64::NAN, [(0.0, 0.0, 0.0); MAX_STAGES])),
             lumped_errors,
@@ -692,6 +693,12 @@ impl Simulation {
     /// Dynamic load rating of each stage \[N\] (10^6 drive revolutions, 90 % reliability).
     pub fn dynamic_rating(&self) -> &[f64] {
         &self.built.dynamic_rating
+    }
+
+    /// Each stage's ratings in full: dynamic and static by the standards' convention and
+    /// under the load distribution, and the truncated-contact check (envelope::StageRating).
+    pub fn ratings(&self) -> &[envelope::StageRating] {
+        &self.built.ratings
     }
 
     /// Time the simulation was initialized at \[s\].
