@@ -3353,6 +3353,30 @@ fn ratings_of_the_defaults_static_above_dynamic_and_the_two_stage_truncated() {
     fn ratings<V: Mechanism>() -> (groups::Rating, Vec<Note>) {
         let mut m = lumped::<V>();
         let notes = m.initialize(0.0).unwrap();
+        // The figures physics.md quotes (Load ratings), per stage.
+        for (i, x) in m.sim.as_ref().unwrap().ratings().iter().enumerate() {
+            let kn = |f: f64| f / 1e3;
+            eprintln!(
+                "  stage {i}: Q_c screw {:.0} N nut {:.0} N (ball-groove formula {:.0}, {:.0} N: x{:.2}, x{:.2}); C_a {:.1} kN (ball-groove {:.1}); C_0a {:.1} kN, capacity {:.1} kN; Q_0 {:.0}, {:.0} N; flank semi-axes {:.3}, {:.3} mm, crest {:.3} mm; truncation {:.1} kN ({:.2} of C_0a)",
+                x.contact_capacity[0],
+                x.contact_capacity[1],
+                x.contact_capacity_ball_groove[0],
+                x.contact_capacity_ball_groove[1],
+                x.contact_capacity_ball_groove[0] / x.contact_capacity[0],
+                x.contact_capacity_ball_groove[1] / x.contact_capacity[1],
+                kn(x.dynamic),
+                kn(x.dynamic_ball_groove),
+                kn(x.basic_static),
+                kn(x.static_capacity),
+                x.static_contact_load[0],
+                x.static_contact_load[1],
+                x.flank_semi_axis[0] * 1e3,
+                x.flank_semi_axis[1] * 1e3,
+                x.crest_distance * 1e3,
+                kn(x.truncation_load),
+                x.truncation_load / x.basic_static
+            );
+        }
         (m.values.rating_mut().clone(), notes)
     }
     for (name, (r, notes)) in [
@@ -3386,9 +3410,6 @@ fn ratings_of_the_defaults_static_above_dynamic_and_the_two_stage_truncated() {
         r.truncated && r.truncation_load < r.basic_static_load,
         "{r:?}"
     );
-    for n in &notes {
-        eprintln!("{n:?}");
-    }
     // Both stages carry the warning (stage 1 about 0.4 of its rating, issue 23).
     assert_eq!(warnings_with(&notes, "runs past the crest"), 2, "{notes:?}");
     assert!(notes

@@ -141,8 +141,8 @@ pub fn static_capacity(el: &StageElastic, allowable_pressure: f64) -> f64 {
 }
 
 /// Lundberg-Palmgren's basic dynamic capacity of one point contact of a ball bearing raceway
-/// \[N\], their closed-form fit (Lundberg and Palmgren 1947; Harris and Kotzalas, Essential
-/// Concepts of Bearing Technology, ch. 11, Q_c; the basis of ISO 281's b_m f_c): Q_c = 98.1
+/// \[N\], their closed-form fit (Lundberg and Palmgren 1947; Harris and Kotzalas 2007, fatigue
+/// life, Q_c; the basis of ISO 281's b_m f_c): Q_c = 98.1
 /// (2 f / (2 f - 1))^0.41 (1 -+ gamma)^1.39 / (1 +- gamma)^(1/3) (gamma / cos alpha)^0.3
 /// D^1.8 Z^(-1/3), N with D in mm; upper signs for the convex (inner) raceway, f = r / D the
 /// groove conformity. The factors of f and gamma are L-P's power-law fit of their stress
@@ -212,7 +212,7 @@ impl RatedContact {
     /// (sum rho)^-2.1 a*^2.8 b*^3.5 T^-3.1 zeta^0.4 l^-0.3 u^(-1/3), lengths in mm (derived
     /// in physics.md, Load ratings, from ln(1/S) ~ tau_0^c N^e z_0^-h V with c = 31/3,
     /// h = 7/3, e = 10/9, V = a z_0 l; Lundberg and Palmgren 1947; Harris and Kotzalas
-    /// ch. 11). a* across the rolling direction, b* along it; T = tau_0 / p_0 and
+    /// 2007). a* across the rolling direction, b* along it; T = tau_0 / p_0 and
     /// zeta = z_0 / b from Lundberg's orthogonal shear stress, with b / a = sqrt((t^2 - 1)
     /// (2 t - 1)): T = sqrt(2 t - 1) / (2 t (t + 1)), zeta = 1 / ((t + 1) sqrt(2 t - 1)).
     fn criterion(&self) -> f64 {
@@ -256,7 +256,7 @@ fn orthogonal_shear_t(b_over_a: f64) -> f64 {
 }
 
 /// A ball of diameter D in a groove of conformity f at gamma = D cos(alpha) / d_m, Z balls:
-/// the curvatures of Harris and Kotzalas (Essential Concepts, ch. 2: ball 2/D both ways,
+/// the curvatures of Harris and Kotzalas 2007 (contact geometry: ball 2/D both ways,
 /// raceway +-2 gamma / (D (1 -+ gamma)) along the rolling direction, -1 / (f D) across it),
 /// raceway length pi d_m (1 -+ gamma), cycles Z (1 +- gamma) / 2 (upper signs: inner ring),
 /// for a radial contact (alpha = 0, d_m = D / gamma).
