@@ -155,7 +155,15 @@
     <Var name="transmissionErrorMax" type="Real" unit="m" displayUnit="um" causality="output" variability="discrete"
          inputs="" initial="" description="Largest transmission error over every accepted integrator step after the ramp, independent of the output interval (0 before the ramp ends)"/>
     <Var name="transmissionErrorPeakToPeak" type="Real" unit="m" displayUnit="um" causality="output" variability="discrete"
-         inputs="" initial="" description="transmissionErrorMax - transmissionErrorMin (seed 001 Tables 5 and 6)"/>
+         inputs="" initial="" description="transmissionErrorMax - transmissionErrorMin (seed 001 Tables 5 and 6). With a load it includes the load-induced change of lead over the window's travel (transmissionErrorDrift), so it grows with the window: compare transmissionErrorDynamicPeakToPeak across speeds, windows and with papers' bands"/>
+    <Var name="transmissionErrorDrift" type="Real" unit="m" displayUnit="um" causality="output" variability="discrete"
+         inputs="" initial="" description="Drift of the transmission error over the window: the slope of its least-squares straight line over the travel (rigidPosition, every accepted integrator step after the ramp, weighted by travel) times the window's travel. With perfect geometry it is the load-induced change of lead, about -F L / (E A) over the travel L (see the documentation, Drift and dynamic TE)"/>
+    <Var name="transmissionErrorPer300mm" type="Real" unit="m" displayUnit="um" causality="output" variability="discrete"
+         inputs="" initial="" description="The least-squares line's slope times 300 mm: the change of lead per 300 mm of travel at the run's load (load-induced, plus any cumulative lead deviation; ISO 3408-3 states its lead deviations per 300 mm)"/>
+    <Var name="transmissionErrorDynamicPeakToPeak" type="Real" unit="m" displayUnit="um" causality="output" variability="discrete"
+         inputs="" initial="" description="Dynamic transmission error: peak to peak of the transmission error minus its least-squares line over the travel (transmissionErrorDrift taken out), over every accepted integrator step after the ramp; independent of the window's length at constant speed"/>
+    <Var name="transmissionErrorDynamicRms" type="Real" unit="m" displayUnit="um" causality="output" variability="discrete"
+         inputs="" initial="" description="RMS of the transmission error minus its least-squares line over the travel (weighted by travel, over the window after the ramp)"/>
     <Var name="transmissionErrorMean" type="Real" unit="m" displayUnit="um" causality="output" variability="discrete"
          inputs="" initial="" description="Time average (trapezoidal, over every accepted integrator step) of the transmission error after the ramp"/>
     <Var name="transmissionErrorDriveOrder" type="Real" unit="m" displayUnit="um" causality="output" variability="discrete"

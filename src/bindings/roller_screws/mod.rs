@@ -1268,6 +1268,10 @@ impl<V: Mechanism> Model<V> {
         t.transmission_error_min = te.min;
         t.transmission_error_max = te.max;
         t.transmission_error_peak_to_peak = te.max - te.min;
+        t.transmission_error_drift = te.detrend.drift;
+        t.transmission_error_per300mm = te.detrend.slope * 0.3;
+        t.transmission_error_dynamic_peak_to_peak = te.detrend.peak_to_peak;
+        t.transmission_error_dynamic_rms = te.detrend.rms;
         t.transmission_error_mean = te.mean;
         [
             t.transmission_error_drive_order,

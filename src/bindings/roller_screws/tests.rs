@@ -3416,3 +3416,73 @@ fn ratings_of_the_defaults_static_above_dynamic_and_the_two_stage_truncated() {
         .iter()
         .any(|n| matches!(n, Note::Warning(t) if t.starts_with("stage1."))));
 }
+
+#[test]
+fn dynamic_transmission_error_does_not_grow_with_the_window() {
+    // Issue 23: at constant speed and load the raw peak to peak is the load-induced change of
+    // lead over the window's travel and grows with it; the TE minus its least-squares line
+    // does not. Each FMU's default design, lumped model, two windows (the second three times
+    // as long after the ramp).
+    fn windows<V: Mechanism>(ramp_end: f64, window: f64, model: i32) {
+        let stats = |t_end: f64| {
+            let mut m = if model == 0 {
+                lumped::<V>()
+            } else {
+                roller::<V>(model)
+            };
+            m.initialize(0.0).unwrap();
+            run(&mut m, t_end, 1e-3);
+            m.values.transmission_mut().clone()
+        };
+        let short = stats(ramp_end + window);
+        let long = stats(ramp_end + 3.0 * window);
+        eprintln!(
+            "{}: raw {:.4e} / {:.4e} m, dynamic {:.4e} / {:.4e} m, rms {:.3e} / {:.3e}, drift {:.4e} / {:.4e} m, per 300 mm {:.4e} / {:.4e} m",
+            std::any::type_name::<V>(),
+            short.transmission_error_peak_to_peak,
+            long.transmission_error_peak_to_peak,
+            short.transmission_error_dynamic_peak_to_peak,
+            long.transmission_error_dynamic_peak_to_peak,
+            short.transmission_error_dynamic_rms,
+            long.transmission_error_dynamic_rms,
+            short.transmission_error_drift,
+            long.transmission_error_drift,
+            short.transmission_error_per300mm,
+            long.transmission_error_per300mm
+        );
+        // The raw figure grows with the window (the drift: about three times).
+        let raw = long.transmission_error_peak_to_peak / short.transmission_error_peak_to_peak;
+        assert!(raw > 2.0, "raw peak to peak ratio {raw}");
+        assert_relative_eq!(
+            long.transmission_error_drift / short.transmission_error_drift,
+            3.0,
+            max_relative = 0.1
+        );
+        // The dynamic one stays well below the raw one; at roller level, where it is the
+        // vibration (the lumped model's is a fraction of a nanometre, the integrator's
+        // level), it does not grow with the window.
+        assert!(
+            long.transmission_error_dynamic_peak_to_peak
+                < 0.1 * long.transmission_error_peak_to_peak,
+            "{long:?}"
+        );
+        if model != 0 {
+            let dynamic = long.transmission_error_dynamic_peak_to_peak
+                / short.transmission_error_dynamic_peak_to_peak;
+            assert!(
+                dynamic > 0.7 && dynamic < 1.4,
+                "dynamic peak to peak ratio {dynamic}"
+            );
+        }
+        // The lead change per 300 mm is the same at the same load, whatever the window.
+        assert_relative_eq!(
+            long.transmission_error_per300mm,
+            short.transmission_error_per300mm,
+            max_relative = 0.05
+        );
+    }
+    windows::<inv::Values>(0.1, 0.03, 0);
+    windows::<std_::Values>(0.1, 0.03, 0);
+    windows::<two::Values>(0.9, 0.5, 0);
+    windows::<inv::Values>(0.1, 0.03, 1);
+}

@@ -17,6 +17,7 @@
 
 pub mod contact;
 pub mod design;
+pub mod detrend;
 pub mod drivetrain;
 pub mod efficiency;
 pub mod elastic;

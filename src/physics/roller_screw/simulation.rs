@@ -20,6 +20,7 @@
 use crate::ode::{Counters, Settings, StepFailure, MAX_DIM};
 use crate::roller_screw::contact::Laws;
 use crate::roller_screw::design::{Material, StageDesign};
+use crate::roller_screw::detrend::{Detrend, DetrendSummary};
 use crate::roller_screw::drivetrain::{
     self, DriveTrain, Held, LumpedEngagement, LumpedLeadErrors, LumpedRollerErrors, Snapshot,
     MAX_STAGES,
@@ -354,7 +355,7 @@ impl Built {
 
 /// Transmission-error statistics over the accepted integrator steps after the ramp, and the
 /// work done when the window opened (efficiency over the window).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 struct TeStats {
     count: u64,
     min: f64,
@@ -367,10 +368,15 @@ struct TeStats {
     /// Drive and load work when the window opened \[J\].
     drive_work0: f64,
     load_work0: f64,
+    /// The TE's least-squares line over the travel and what is left (detrend.rs).
+    detrend: Detrend,
 }
 
 impl TeStats {
-    fn add(&mut self, t: f64, te: f64, drive_work: f64, load_work: f64) {
+    /// Adds an accepted step at time `t` with transmission error `te` at rigid-body travel
+    /// `travel` \[m\].
+    fn add(&mut self, t: f64, te: f64, travel: f64, drive_work: f64, load_work: f64) {
+        self.detrend.add(travel, te);
         if self.count == 0 {
             self.min = te;
             self.max = te;
@@ -422,6 +428,8 @@ pub struct TeSummary {
     pub mean: f64,
     /// Amplitudes at the orders of [`Simulation::spectrum_orders`] \[m\].
     pub orders: [f64; spectrum::ORDERS],
+    /// The least-squares drift over the travel and the dynamic TE left (detrend.rs).
+    pub detrend: DetrendSummary,
 }
 
 /// Outputs of a simulation at its current time.
@@ -511,7 +519,7 @@ impl Clone for Simulation {
             traj: self.traj.clone(),
             start_time: self.start_time,
             stored_at_start: self.stored_at_start,
-            te: self.te,
+            te: self.te.clone(),
             spectrum: self.spectrum,
             load: self.load,
             forces: Vec::new(),
@@ -955,6 +963,7 @@ impl Simulation {
                 te.add(
                     t,
                     e,
+                    rigid,
                     y[drivetrain::drive_work(members)],
                     y[drivetrain::load_work(members)],
                 );
@@ -1116,13 +1125,14 @@ impl Simulation {
                 Vec::new()
             };
         }
-        let te = self.te;
+        let te = &self.te;
         if te.count > 0 {
             out.te = Some(TeSummary {
                 min: te.min,
                 max: te.max,
                 mean: te.mean(),
                 orders: self.spectrum.amplitudes(),
+                detrend: te.detrend.summary(),
             });
         }
         let drive = out.drive_work - te.drive_work0;
@@ -1267,7 +1277,7 @@ impl Simulation {
         if !(start_time.is_finite() && stored.is_finite()) {
             return Err("state holds non-finite values".into());
         }
-        if !te.values().iter().all(|x| x.is_finite()) {
+        if !(te.values().iter().all(|x| x.is_finite()) && te.detrend.is_finite()) {
             return Err("state holds non-finite statistics".into());
         }
         let load = load.checked()?;
