@@ -420,6 +420,9 @@
     <Var name="axialStiffness" type="Real" unit="N/m" displayUnit="N/um" causality="output" variability="continuous"
          inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Roller @Dynamics @Material"
          description="Tangent axial stiffness of the stage's threads (all rollers, teeth, Hertz contacts and bodies) at the current thread load"/>
+    <Var name="axialSecantStiffness" type="Real" unit="N/m" displayUnit="N/um" causality="output" variability="continuous"
+         inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Roller @Dynamics @Material"
+         description="Secant axial stiffness of the stage's threads at the current thread load: |F| over the deflection of the force-deflection curve at F (from no load; the tangent axialStiffness at zero load), the figure catalogues quote at a reference load; below the tangent one, the Hertz contacts stiffening with load"/>
     <Var name="nutThreadShare" array="80" type="Real" unit="1" causality="output" variability="continuous"
          inputs="/drive.speedCommand" initial="/drive.torqueDriven /ramp.duration /load.force @Stage @Roller @Dynamics @Material"
          description="Share of a roller's load carried by this nut-side thread, counted from the nut's supported end"/>

@@ -1445,6 +1445,13 @@ impl<V: Mechanism> Model<V> {
                 &mut st.screw_thread_share[..threads],
             );
             st.axial_stiffness = ts.stiffness;
+            // Secant: F / u(F) on the curve from no load (the tangent at no load itself).
+            let u = el.curve.deflection(force);
+            st.axial_secant_stiffness = if u != 0.0 {
+                force / u
+            } else {
+                el.curve.force(0.0).1
+            };
             // Threads and member in series: 1 / k = 1 / k_threads + 1 / k_member.
             st.stage_stiffness = if st.member_stiffness > 0.0 {
                 1.0 / (1.0 / ts.stiffness + 1.0 / st.member_stiffness)

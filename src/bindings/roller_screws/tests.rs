@@ -3486,3 +3486,58 @@ fn dynamic_transmission_error_does_not_grow_with_the_window() {
     windows::<two::Values>(0.9, 0.5, 0);
     windows::<inv::Values>(0.1, 0.03, 1);
 }
+
+#[test]
+fn the_lead_class_takes_the_sign_that_adds_to_the_compliance_drift() {
+    // Issue 23: the class's cumulative deviation has the sign that adds to the members'
+    // compliance drift under the default (resisting) load, the worst case over signs, in
+    // every design; the other sign cancels part of it. Lumped model, default experiments.
+    fn p2p<V: Mechanism>(t: f64, set: impl Fn(&mut groups::Stage)) -> f64 {
+        let mut m = lumped::<V>();
+        for i in 0..V::STAGES {
+            set(m.values.stage_mut(i));
+        }
+        m.initialize(0.0).unwrap();
+        run(&mut m, t, 1e-3);
+        m.values.transmission_mut().transmission_error_peak_to_peak
+    }
+    fn check<V: Mechanism>(t: f64) {
+        let class = p2p::<V>(t, |s| s.lead_accuracy_class = 3);
+        let opposite = p2p::<V>(t, |s| {
+            // Class P3's figures by hand with the other sign: +12 um / 300 mm, 6 um per rev.
+            s.screw_lead_deviation = 12e-6 / 0.3;
+            s.nut_lead_deviation = 12e-6 / 0.3;
+            s.screw_lead_error_amplitude = 3e-6;
+            s.nut_lead_error_amplitude = 3e-6;
+        });
+        let perfect = p2p::<V>(t, |_| {});
+        eprintln!(
+            "{}: class P3 {class:.4e} m, opposite sign {opposite:.4e} m, perfect {perfect:.4e} m",
+            std::any::type_name::<V>()
+        );
+        assert!(
+            class > perfect && perfect > opposite,
+            "{class} {perfect} {opposite}"
+        );
+    }
+    check::<inv::Values>(0.2);
+    check::<std_::Values>(0.2);
+    check::<two::Values>(2.7);
+}
+
+#[test]
+fn secant_stiffness_is_below_the_tangent_under_load() {
+    // Issue 23: inverted threads at 20 kN, tangent about 914 N/um, secant about 675 N/um
+    // (the Hertz contacts stiffen with load, so the secant from no load is the lower).
+    let mut m = lumped::<inv::Values>();
+    m.values.ramp.duration = 0.0;
+    m.initialize(0.0).unwrap();
+    let st = &m.values.stage;
+    let (k, ks) = (st.axial_stiffness, st.axial_secant_stiffness);
+    eprintln!("tangent {:.1} N/um, secant {:.1} N/um", k / 1e6, ks / 1e6);
+    assert!(ks < k && ks > 0.5 * k, "{k} {ks}");
+    // By definition: the secant times the curve's deflection is the load.
+    let el = &m.sim.as_ref().unwrap().elastic()[0];
+    let f = m.values.stage.thread_axial_force;
+    assert_relative_eq!(ks * el.curve.deflection(f), f, max_relative = 1e-9);
+}

@@ -238,10 +238,16 @@ pub fn iso3408_class(class: i32) -> Option<(f64, f64)> {
 impl LeadError {
     /// The worst case a tolerance class allows (see [`iso3408_class`]): the cumulative
     /// deviation v_300p over 300 mm, and a once-per-revolution deviation of peak to peak
-    /// v_2pi p (amplitude v_2pi p / 2) at phase `phase`.
+    /// v_2pi p (amplitude v_2pi p / 2) at phase `phase`. The cumulative deviation is taken
+    /// negative (a lead short of nominal): under a resisting load that is the sign that adds
+    /// to the members' compliance drift (-F / (E A) of the travel) rather than cancelling it,
+    /// the worse of the two signs for the transmission error in every design (issue 23:
+    /// inverted default 1.398 against 0.678 um peak to peak, standard 5.49 against 3.49 um,
+    /// lumped model; tested). Under an assisting load the other sign is the worse one: set the
+    /// deviations explicitly.
     pub fn of_class(class: i32, phase: f64) -> Option<LeadError> {
         iso3408_class(class).map(|(v300, v2pi)| LeadError {
-            deviation: v300 / 0.3,
+            deviation: -v300 / 0.3,
             amplitude: 0.5 * v2pi,
             order: 1,
             phase,
