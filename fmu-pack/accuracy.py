@@ -3,7 +3,8 @@ budget (te_budget.py) and the case matrix (case_matrix.py). Every parameter is d
 FMUs' variable tables and in fmu-pack/doc/physics.md.
 
 - screw and nut lead errors of ISO 3408-3 class P3 (leadAccuracyClass = 3: 12 um per 300 mm
-  cumulative, 6 um once-per-revolution peak to peak);
+  cumulative, negative: the sign that adds to the compliance drift under the resisting load, the
+  worst case over signs since issue 23; 6 um once-per-revolution peak to peak);
 - radial run-out of screw and nut thread of 10 um total indicated run-out (eccentricity 5 um,
   P3-like after the ball screw tables cited in references.md), both at phase 0;
 - the rollers' pitch diameters spread evenly from -2 to +2 um (our assumption for a matched
@@ -11,7 +12,8 @@ FMUs' variable tables and in fmu-pack/doc/physics.md.
 - synchronizing gears of ISO 1328-1 grade 5.
 """
 
-TEXT = ("screw and nut lead errors of ISO 3408-3 class P3 (12 µm per 300 mm cumulative, 6 µm "
+TEXT = ("screw and nut lead errors of ISO 3408-3 class P3 (12 µm per 300 mm cumulative, short of nominal: "
+        "the sign that adds to the compliance drift under the resisting load; 6 µm "
         "once-per-revolution peak to peak), 10 µm total indicated radial run-out of screw and nut "
         "(eccentricity 5 µm each, phase 0), the rollers' pitch diameters spread evenly from −2 to +2 µm, "
         "ISO 1328-1 grade 5 gears")

@@ -271,11 +271,18 @@ impl Inst {
             "{:#?}",
             self.log.entries()
         );
-        assert_eq!(
-            unsafe { fmi2ExitInitializationMode(self.c) },
-            Status::Ok,
-            "{:#?}",
-            self.log.entries()
+        // The two-stage defaults warn at initialization that their thread contacts are
+        // truncated at the rated load (issue 23, seed 003's crest heights): fmi2Warning,
+        // with no other warning.
+        let status = unsafe { fmi2ExitInitializationMode(self.c) };
+        let entries = self.log.entries();
+        let truncation_only = entries
+            .iter()
+            .filter(|e| e.status == Status::Warning as c_int)
+            .all(|e| e.message.contains("runs past the crest"));
+        assert!(
+            status == Status::Ok || (status == Status::Warning && truncation_only),
+            "{status:?}: {entries:#?}"
         );
     }
 

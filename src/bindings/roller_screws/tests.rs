@@ -2476,10 +2476,11 @@ fn lead_errors_keep_the_energy_account_closed() {
 
 #[test]
 fn an_iso_3408_class_sets_the_lead_errors() {
-    // Class P3: v_300p = 12 um, so a cumulative deviation of 12 um / 300 mm on screw and nut;
+    // Class P3: v_300p = 12 um, so a cumulative deviation of -12 um / 300 mm on screw and nut
+    // (short of nominal, the sign that adds to the compliance drift under the resisting load);
     // in the inverted PRSM the rollers travel with the screw, so only the nut's counts: the
-    // transmission error grows by 4e-5 of the travel (lumped model). A class that ISO 3408-3
-    // does not have is refused.
+    // transmission error changes by -4e-5 of the travel (lumped model). A class that ISO
+    // 3408-3 does not have is refused.
     let run_with = |class: i32| {
         let mut m = lumped::<inv::Values>();
         m.values.stage.lead_accuracy_class = class;
@@ -2487,7 +2488,7 @@ fn an_iso_3408_class_sets_the_lead_errors() {
         change_after_the_ramp(&mut m)
     };
     let ((te0, _), (te, x)) = (run_with(0), run_with(3));
-    assert_relative_eq!(te - te0, 12e-6 / 0.3 * x, max_relative = 1e-2);
+    assert_relative_eq!(te - te0, -12e-6 / 0.3 * x, max_relative = 1e-2);
     let mut m = lumped::<inv::Values>();
     m.values.stage.lead_accuracy_class = 4;
     let e = m.initialize(0.0).unwrap_err();

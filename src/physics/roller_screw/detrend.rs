@@ -21,8 +21,10 @@ use serde::{Deserialize, Serialize};
 /// The running fit and hulls (state: saved with the simulation).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Detrend {
-    /// Travel of the first point, the origin of x (keeps the sums well conditioned) \[m\].
+    /// Travel and TE of the first point, the origins of x and e (keep the sums well
+    /// conditioned: the TE's static offset is thousands of times its residual) \[m\].
     origin: f64,
+    origin_e: f64,
     /// Integrals over |dx| of 1, x, x^2, e, x e, e^2 \[m\], ... .
     sums: [f64; 6],
     /// The last point (x relative to the origin, e) \[m\].
@@ -84,8 +86,9 @@ impl Detrend {
     pub fn add(&mut self, x: f64, e: f64) {
         if self.last.is_none() && self.upper.is_empty() {
             self.origin = x;
+            self.origin_e = e;
         }
-        let x = x - self.origin;
+        let (x, e) = (x - self.origin, e - self.origin_e);
         if let Some((x0, e0)) = self.last {
             let w = (x - x0).abs();
             let s = &mut self.sums;
@@ -138,6 +141,7 @@ impl Detrend {
     pub fn is_finite(&self) -> bool {
         let pts = self.upper.iter().chain(&self.lower);
         self.origin.is_finite()
+            && self.origin_e.is_finite()
             && self.sums.iter().all(|x| x.is_finite())
             && self
                 .last
@@ -161,60 +165,68 @@ mod tests {
         let s = d.summary();
         assert_relative_eq!(s.slope, -1.2e-4, max_relative = 1e-9);
         assert_relative_eq!(s.drift, -1.2e-4 * 1e-2, max_relative = 1e-9);
-        assert!(s.peak_to_peak.abs() < 1e-18 && s.rms < 1e-15, "{s:?}");
-        // The hulls of collinear points keep their ends only.
-        assert!(d.upper.len() <= 3 && d.lower.len() <= 3, "{d:?}");
+        // Zero to rounding: the residual from the sums cancels to about 1e-8 of the TE's
+        // change over the window (1.2 um here), the hulls' to 1e-16 of it.
+        assert!(s.peak_to_peak.abs() < 1e-18 && s.rms < 1e-13, "{s:?}");
+        // The hulls of collinear points keep their ends and a few points the rounding of x
+        // puts off the line.
+        assert!(d.upper.len() <= 8 && d.lower.len() <= 8, "{d:?}");
     }
 
     #[test]
     fn a_sine_on_a_drift_is_found_whatever_the_window_and_the_step_order() {
-        // e = -c x + A sin(2 pi x / L): the residual's peak to peak is 2 A to the fit's
-        // accuracy (the sine's own least-squares slope over whole periods is small), the RMS
-        // A / sqrt(2), the same over one window and over three; and by brute force over the
-        // stored points for points given in a shuffled order.
+        // e = -c x + A sin(2 pi x / L) + an offset: what is left after the line is the sine,
+        // peak to peak about 2 A and RMS about A / sqrt(2), less the tilt the line takes from the sine
+        // over a finite window (its least-squares slope over P periods is -6 A / (pi P^2 L)),
+        // whatever the window's length, while the raw peak to peak grows with it; for points
+        // given in any order the hulls' extremes are the brute-force ones.
         let (c, amp, period) = (1.5e-4, 1e-8, 1e-3);
         let run = |periods: usize, shuffle: bool| {
             let n = 400 * periods;
-            let mut idx: Vec<usize> = (0..=n).collect();
-            if shuffle {
-                // A fixed permutation (multiplicative, n + 1 points, step coprime).
-                let m = n + 1;
-                idx = (0..m).map(|k| (k * 7919) % m).collect();
-            }
+            let m = n + 1;
+            let idx: Vec<usize> = if shuffle {
+                // A fixed permutation (7919 is prime, coprime with m here).
+                (0..m).map(|k| (k * 7919) % m).collect()
+            } else {
+                (0..m).collect()
+            };
             let mut d = Detrend::default();
             let mut pts = Vec::new();
             for &k in &idx {
-                let x = k as f64 * period / 400.0;
-                let e = -c * x + amp * (2.0 * std::f64::consts::PI * x / period).sin();
+                let x = 0.05 + k as f64 * period / 400.0;
+                let e = -40e-6 - c * x + amp * (2.0 * std::f64::consts::PI * x / period).sin();
                 pts.push((x, e));
                 d.add(x, e);
             }
             (d.summary(), pts)
         };
-        let (one, _) = run(1, false);
-        let (three, _) = run(3, false);
-        assert!(
-            (one.peak_to_peak / (2.0 * amp) - 1.0).abs() < 0.1,
-            "{one:?}"
-        );
-        assert!(
-            (three.peak_to_peak / one.peak_to_peak - 1.0).abs() < 0.1,
-            "{one:?} {three:?}"
-        );
-        assert!(
-            (three.rms / (amp / 2f64.sqrt()) - 1.0).abs() < 0.02,
-            "{three:?}"
-        );
-        // The raw peak to peak grows with the window; the residual's does not.
-        let raw = |p: f64| c * p * period;
-        assert!(raw(3.0) > 100.0 * three.peak_to_peak);
-        // Shuffled order (travel going back and forth): the hull's extremes are the brute
-        // force ones for the fitted slope. (The fit differs from the ordered one, its
-        // interpolant being another path.)
+        let brute = |s: &DetrendSummary, pts: &[(f64, f64)]| {
+            let r: Vec<f64> = pts.iter().map(|p| p.1 - s.slope * p.0).collect();
+            r.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+                - r.iter().cloned().fold(f64::INFINITY, f64::min)
+        };
+        for periods in [1, 3, 10] {
+            let (s, pts) = run(periods, false);
+            let tilt = 6.0 * amp / (std::f64::consts::PI * (periods * periods) as f64 * period);
+            assert_relative_eq!(s.slope, -c - tilt, max_relative = 1e-3);
+            let p = periods as f64;
+            // The residual is the sine less a line changing by tilt P L over the window.
+            let lean = tilt * p * period;
+            assert!(
+                (s.peak_to_peak - 2.0 * amp).abs() <= lean * (1.0 + 1e-6),
+                "{periods}: {s:?}"
+            );
+            // The line takes slope^2 Var(x) of the sine's mean square A^2 / 2.
+            let pi2 = std::f64::consts::PI * std::f64::consts::PI;
+            let rms = amp * (0.5 - 3.0 / (pi2 * p * p)).sqrt();
+            assert_relative_eq!(s.rms, rms, max_relative = 1e-3);
+            assert_relative_eq!(s.peak_to_peak, brute(&s, &pts), max_relative = 1e-9);
+            // The raw peak to peak is the drift over the window, growing with it.
+            assert!(c * p * period > 5.0 * s.peak_to_peak);
+        }
+        // Travel going back and forth: another interpolant, so another fit, but the hulls
+        // still give the brute-force extremes for it.
         let (s, pts) = run(3, true);
-        let r: Vec<f64> = pts.iter().map(|p| p.1 - s.slope * p.0).collect();
-        let brute = r.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
-            - r.iter().cloned().fold(f64::INFINITY, f64::min);
-        assert_relative_eq!(s.peak_to_peak, brute, max_relative = 1e-9);
+        assert_relative_eq!(s.peak_to_peak, brute(&s, &pts), max_relative = 1e-9);
     }
 }
