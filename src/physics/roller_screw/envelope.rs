@@ -277,7 +277,7 @@ pub fn ball_groove_contact(
     }
 }
 
-/// L-P's material constant K of [`RatedContact::criterion`] for bearing steel \[N\]: the
+/// L-P's material constant K of `RatedContact::criterion` for bearing steel \[N\]: the
 /// value at which the criterion gives their fitted formula [`ball_groove_capacity`] back, as
 /// the geometric mean over ball-bearing grooves (f 0.515 to 0.54, gamma 0.1 to 0.3, inner and
 /// outer rings, alpha = 0), where the fit holds (tested: within 4 % over that range).
@@ -310,7 +310,7 @@ pub(crate) fn calibration_grid() -> Vec<(f64, f64, bool)> {
 }
 
 /// Basic dynamic capacity Q_c of one point contact \[N\] by Lundberg-Palmgren's stress
-/// criterion at the contact's own curvatures ([`RatedContact::criterion`] times the material
+/// criterion at the contact's own curvatures (`RatedContact::criterion` times the material
 /// constant of bearing steel fixed by their ball-groove formula).
 pub fn contact_capacity(c: &RatedContact) -> f64 {
     material_constant() * c.criterion()
