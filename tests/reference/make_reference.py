@@ -19,6 +19,10 @@ cheaper in instructions: the derivatives changed at rounding level (at most 6e-1
 component's scale at 16 stored states), which the adaptive steps amplify in the friction,
 sliding-speed and transmission-error-order columns beyond this test's tolerances, exactly as
 the model before it did under load.force x (1 + 1e-12) (tests/bench/reference_margin.py);
+then regenerated (`make_reference.py target/test-fmus InvertedRollerScrew RollerScrew
+TwoStageRollerScrew`) for issue 23's new outputs (transmissionErrorDrift,
+transmissionErrorPer300mm, transmissionErrorDynamicPeakToPeak, transmissionErrorDynamicRms,
+axialSecantStiffness): every column the files had before came out bit for bit the same;
 rustc 1.95.0 release profile,
 Debian 12 x86_64 (2-core Xeon), Python 3.11, fmpy 0.3.32, numpy 2.4.6; then
 
