@@ -69,7 +69,7 @@ OUTPUTS = [
     "journalForceLeft", "journalForceRight", "rollerOrbitSpeed", "rollerSpinSpeed", "cageSpeed",
     "load.velocity", "drive.torque", "drive.speed", "transmissionError",
     "transmissionErrorMin", "transmissionErrorMax", "transmissionErrorPeakToPeak",
-    "transmissionErrorMean", "transmissionErrorRollerPassOrder", "transmissionErrorSpinOrder",
+    "transmissionErrorDynamicPeakToPeak", "transmissionErrorMean", "transmissionErrorRollerPassOrder", "transmissionErrorSpinOrder",
     "transmissionErrorMeshOrder", "energy.efficiency", "energy.driveWork", "energy.loadWork",
     "energy.dissipated", "energy.stored", "ramp.factor",
 ]
@@ -147,6 +147,9 @@ def summarize(r, rpm, load_newton, ramp):
     res["te_fmu_max_um"] = float(r["transmissionErrorMax"][-1] * 1e6)
     res["te_fmu_p2p_um"] = float(r["transmissionErrorPeakToPeak"][-1] * 1e6)
     res["te_fmu_mean_um"] = float(r["transmissionErrorMean"][-1] * 1e6)
+    # the FMU's dynamic TE: its least-squares line over the travel taken out (physics.md, Drift
+    # and dynamic TE), the figure to compare with the paper's band and across speeds
+    res["te_fmu_dynamic_p2p_um"] = float(r["transmissionErrorDynamicPeakToPeak"][-1] * 1e6)
     for key, name in (("te_pass_um", "RollerPass"), ("te_spin_um", "Spin"), ("te_mesh_um", "Mesh")):
         res[key] = float(r[f"transmissionError{name}Order"][-1] * 1e6)
     res["efficiency"] = float(r["energy.efficiency"][-1])
@@ -416,7 +419,7 @@ CSV_FIELDS = [
     "gear_left", "gear_right", "gear_left_abs", "gear_right_abs",
     "journal_left", "journal_right", "torque",
     "te_min_um", "te_max_um", "te_p2p_um", "te_mean_um", "te_drift_um", "te_osc_p2p_um",
-    "te_fmu_min_um", "te_fmu_max_um", "te_fmu_p2p_um", "te_fmu_mean_um",
+    "te_fmu_min_um", "te_fmu_max_um", "te_fmu_p2p_um", "te_fmu_mean_um", "te_fmu_dynamic_p2p_um",
     "efficiency", "drive_work_J", "load_work_J", "dissipated_J", "stored_J",
     "energy_residual_J", "energy_residual_rel", "wall_s",
 ]
@@ -592,11 +595,14 @@ def markdown(cases, total_wall=None, settled=None):
               "how the paper's band around zero compares; 'drift' is the change of the TE across the "
               "window and 'p2p after cubic fit' the peak to peak of what is left after a cubic fit "
               "over the window (the vibration part); 'FMU' is the FMU's own "
-              "transmissionErrorMin/Max/PeakToPeak/Mean at the end. All in um.")
+              "transmissionErrorMin/Max/PeakToPeak/Mean at the end; 'FMU dynamic p2p' its "
+              "transmissionErrorDynamicPeakToPeak, the TE less its least-squares line over the travel "
+              "(the load-induced change of lead taken out): the figure to compare with the paper's band "
+              "and across speeds, the raw peak to peak growing with the window. All in um.")
     md.append("")
     hdr = ["case", "ours min", "ours max", "ours p2p", "ours mean", "ours min / max about mean",
            "ours drift (end - start)", "ours p2p after cubic fit",
-           "FMU min / max / p2p / mean", "paper min", "paper max", "paper p2p", "p2p ours/paper"]
+           "FMU min / max / p2p / mean", "FMU dynamic p2p", "paper min", "paper max", "paper p2p", "p2p ours/paper"]
     for title, series, paper, keyf in (("Versus nut speed at 20 kN (Table 5):", sp, PAPER_TE_SPEED, "rpm"),
                                        ("Versus screw load at 1200 rpm (Table 6):", ld, PAPER_TE_LOAD, "load_N")):
         md.append(title)
@@ -609,7 +615,7 @@ def markdown(cases, total_wall=None, settled=None):
                          f"{c['te_min_um'] - c['te_mean_um']:+.3f} / {c['te_max_um'] - c['te_mean_um']:+.3f}",
                          f"{c['te_drift_um']:+.3f}", f"{c['te_osc_p2p_um']:.4f}",
                          f"{c['te_fmu_min_um']:.3f} / {c['te_fmu_max_um']:.3f} / {c['te_fmu_p2p_um']:.3f} / "
-                         f"{c['te_fmu_mean_um']:.3f}",
+                         f"{c['te_fmu_mean_um']:.3f}", f"{c['te_fmu_dynamic_p2p_um']:.4f}",
                          f"{p[0]:.2f}", f"{p[1]:.2f}", f"{p[2]:.2f}", f"{c['te_p2p_um'] / p[2]:.3f}"])
         md.append(_table(hdr, rows))
         md.append("")
