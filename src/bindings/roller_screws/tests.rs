@@ -2069,7 +2069,7 @@ fn default_runs_stay_inside_the_envelope() {
 }
 
 #[test]
-fn speed_of_10000_rad_s_passes_the_critical_speed_and_the_speed_factor_once() {
+fn speed_of_10000_rad_s_passes_the_permissible_speed_and_the_speed_factor_once() {
     fn check<V: Mechanism>() {
         let mut m = lumped::<V>();
         m.values.drive_mut().speed_command = 10_000.0;
@@ -2079,11 +2079,25 @@ fn speed_of_10000_rad_s_passes_the_critical_speed_and_the_speed_factor_once() {
         let critical = m.values.speed().critical_speed;
         assert!(critical > 100.0 && critical < 10_000.0, "{critical}");
         let notes = run_collecting(&mut m, 0.008, 2e-4);
+        // The whirl limit applies to a screw that turns: not the inverted PRSM's, whose
+        // speed factor governs (issue 23).
+        let turns = !matches!(
+            m.values.roller_layout(0).screw.rotation,
+            rollers::Rotation::Fixed
+        );
         assert_eq!(
             warnings_with(&notes, "critical (whirling) speed"),
-            1,
+            usize::from(turns),
             "{notes:?}"
         );
+        let sp = m.values.speed();
+        let by_factor = sp.speed_factor_limit / m.values.stage(V::STAGES - 1).screw_pitch_diameter;
+        let expected = if turns {
+            (0.8 * critical).min(by_factor)
+        } else {
+            by_factor
+        };
+        assert_relative_eq!(sp.permissible_speed, expected, max_relative = 1e-12);
         assert_eq!(warnings_with(&notes, "speed factor"), 1, "{notes:?}");
         assert_eq!(warnings_with(&notes, "end stop"), 0, "{notes:?}");
         let s = m.values.stage(V::STAGES - 1).screw_pitch_diameter;
@@ -2462,10 +2476,11 @@ fn lead_errors_keep_the_energy_account_closed() {
 
 #[test]
 fn an_iso_3408_class_sets_the_lead_errors() {
-    // Class P3: v_300p = 12 um, so a cumulative deviation of 12 um / 300 mm on screw and nut;
+    // Class P3: v_300p = 12 um, so a cumulative deviation of -12 um / 300 mm on screw and nut
+    // (short of nominal, the sign that adds to the compliance drift under the resisting load);
     // in the inverted PRSM the rollers travel with the screw, so only the nut's counts: the
-    // transmission error grows by 4e-5 of the travel (lumped model). A class that ISO 3408-3
-    // does not have is refused.
+    // transmission error changes by -4e-5 of the travel (lumped model). A class that ISO
+    // 3408-3 does not have is refused.
     let run_with = |class: i32| {
         let mut m = lumped::<inv::Values>();
         m.values.stage.lead_accuracy_class = class;
@@ -2473,7 +2488,7 @@ fn an_iso_3408_class_sets_the_lead_errors() {
         change_after_the_ramp(&mut m)
     };
     let ((te0, _), (te, x)) = (run_with(0), run_with(3));
-    assert_relative_eq!(te - te0, 12e-6 / 0.3 * x, max_relative = 1e-2);
+    assert_relative_eq!(te - te0, -12e-6 / 0.3 * x, max_relative = 1e-2);
     let mut m = lumped::<inv::Values>();
     m.values.stage.lead_accuracy_class = 4;
     let e = m.initialize(0.0).unwrap_err();
@@ -3329,4 +3344,201 @@ fn every_roller_reports_its_own_gear_dte() {
     );
     assert!(levels[0] > 20 && levels[1] > 20, "{levels:?}");
     assert!(worst < 0.01, "{worst}");
+}
+
+#[test]
+fn ratings_of_the_defaults_static_above_dynamic_and_the_two_stage_truncated() {
+    // Issue 23: the basic static rating above the dynamic one (as roller screw catalogues
+    // give C0a above Ca) in the single-stage designs, their contacts inside the flanks; the
+    // two-stage contacts reach the crests (seed 003's addenda) below the rating.
+    fn ratings<V: Mechanism>() -> (groups::Rating, Vec<Note>) {
+        let mut m = lumped::<V>();
+        let notes = m.initialize(0.0).unwrap();
+        // The figures physics.md quotes (Load ratings), per stage.
+        for (i, x) in m.sim.as_ref().unwrap().ratings().iter().enumerate() {
+            let kn = |f: f64| f / 1e3;
+            eprintln!(
+                "  stage {i}: Q_c screw {:.0} N nut {:.0} N (ball-groove formula {:.0}, {:.0} N: x{:.2}, x{:.2}); C_a {:.1} kN (ball-groove {:.1}); C_0a {:.1} kN, capacity {:.1} kN; Q_0 {:.0}, {:.0} N; flank semi-axes {:.3}, {:.3} mm, crest {:.3} mm; truncation {:.1} kN ({:.2} of C_0a)",
+                x.contact_capacity[0],
+                x.contact_capacity[1],
+                x.contact_capacity_ball_groove[0],
+                x.contact_capacity_ball_groove[1],
+                x.contact_capacity_ball_groove[0] / x.contact_capacity[0],
+                x.contact_capacity_ball_groove[1] / x.contact_capacity[1],
+                kn(x.dynamic),
+                kn(x.dynamic_ball_groove),
+                kn(x.basic_static),
+                kn(x.static_capacity),
+                x.static_contact_load[0],
+                x.static_contact_load[1],
+                x.flank_semi_axis[0] * 1e3,
+                x.flank_semi_axis[1] * 1e3,
+                x.crest_distance * 1e3,
+                kn(x.truncation_load),
+                x.truncation_load / x.basic_static
+            );
+        }
+        (m.values.rating_mut().clone(), notes)
+    }
+    for (name, (r, notes)) in [
+        ("inverted", ratings::<inv::Values>()),
+        ("standard", ratings::<std_::Values>()),
+    ] {
+        eprintln!(
+            "{name}: C_a {:.1} kN, C_0a {:.1} kN, static capacity {:.1} kN, truncation {:.1} kN",
+            r.dynamic_load / 1e3,
+            r.basic_static_load / 1e3,
+            r.static_load / 1e3,
+            r.truncation_load / 1e3
+        );
+        assert!(r.basic_static_load > r.dynamic_load, "{name}: {r:?}");
+        assert!(r.basic_static_load > r.static_load, "{name}: {r:?}");
+        assert!(
+            !r.truncated && r.truncation_load > r.basic_static_load,
+            "{name}: {r:?}"
+        );
+        assert_eq!(warnings_with(&notes, "runs past the crest"), 0, "{notes:?}");
+    }
+    let (r, notes) = ratings::<two::Values>();
+    eprintln!(
+        "two-stage: C_a {:.1} kN, C_0a {:.1} kN, static capacity {:.1} kN, truncation {:.1} kN",
+        r.dynamic_load / 1e3,
+        r.basic_static_load / 1e3,
+        r.static_load / 1e3,
+        r.truncation_load / 1e3
+    );
+    assert!(
+        r.truncated && r.truncation_load < r.basic_static_load,
+        "{r:?}"
+    );
+    // Both stages carry the warning (stage 1 about 0.4 of its rating, issue 23).
+    assert_eq!(warnings_with(&notes, "runs past the crest"), 2, "{notes:?}");
+    assert!(notes
+        .iter()
+        .any(|n| matches!(n, Note::Warning(t) if t.starts_with("stage1."))));
+}
+
+#[test]
+fn dynamic_transmission_error_does_not_grow_with_the_window() {
+    // Issue 23: at constant speed and load the raw peak to peak is the load-induced change of
+    // lead over the window's travel and grows with it; the TE minus its least-squares line
+    // does not. Each FMU's default design, lumped model, two windows (the second three times
+    // as long after the ramp).
+    fn windows<V: Mechanism>(ramp_end: f64, window: f64, model: i32) {
+        let stats = |t_end: f64| {
+            let mut m = if model == 0 {
+                lumped::<V>()
+            } else {
+                roller::<V>(model)
+            };
+            m.initialize(0.0).unwrap();
+            run(&mut m, t_end, 1e-3);
+            m.values.transmission_mut().clone()
+        };
+        let short = stats(ramp_end + window);
+        let long = stats(ramp_end + 3.0 * window);
+        eprintln!(
+            "{}: raw {:.4e} / {:.4e} m, dynamic {:.4e} / {:.4e} m, rms {:.3e} / {:.3e}, drift {:.4e} / {:.4e} m, per 300 mm {:.4e} / {:.4e} m",
+            std::any::type_name::<V>(),
+            short.transmission_error_peak_to_peak,
+            long.transmission_error_peak_to_peak,
+            short.transmission_error_dynamic_peak_to_peak,
+            long.transmission_error_dynamic_peak_to_peak,
+            short.transmission_error_dynamic_rms,
+            long.transmission_error_dynamic_rms,
+            short.transmission_error_drift,
+            long.transmission_error_drift,
+            short.transmission_error_per300mm,
+            long.transmission_error_per300mm
+        );
+        // The raw figure grows with the window (the drift: about three times).
+        let raw = long.transmission_error_peak_to_peak / short.transmission_error_peak_to_peak;
+        assert!(raw > 2.0, "raw peak to peak ratio {raw}");
+        assert_relative_eq!(
+            long.transmission_error_drift / short.transmission_error_drift,
+            3.0,
+            max_relative = 0.1
+        );
+        // The dynamic one stays well below the raw one; at roller level, where it is the
+        // vibration (the lumped model's is a fraction of a nanometre, the integrator's
+        // level), it does not grow with the window.
+        assert!(
+            long.transmission_error_dynamic_peak_to_peak
+                < 0.1 * long.transmission_error_peak_to_peak,
+            "{long:?}"
+        );
+        if model != 0 {
+            let dynamic = long.transmission_error_dynamic_peak_to_peak
+                / short.transmission_error_dynamic_peak_to_peak;
+            assert!(
+                dynamic > 0.7 && dynamic < 1.4,
+                "dynamic peak to peak ratio {dynamic}"
+            );
+        }
+        // The lead change per 300 mm is the same at the same load, whatever the window.
+        assert_relative_eq!(
+            long.transmission_error_per300mm,
+            short.transmission_error_per300mm,
+            max_relative = 0.05
+        );
+    }
+    windows::<inv::Values>(0.1, 0.03, 0);
+    windows::<std_::Values>(0.1, 0.03, 0);
+    windows::<two::Values>(0.9, 0.5, 0);
+    windows::<inv::Values>(0.1, 0.03, 1);
+}
+
+#[test]
+fn the_lead_class_takes_the_sign_that_adds_to_the_compliance_drift() {
+    // Issue 23: the class's cumulative deviation has the sign that adds to the members'
+    // compliance drift under the default (resisting) load, the worst case over signs, in
+    // every design; the other sign cancels part of it. Lumped model, default experiments.
+    fn p2p<V: Mechanism>(t: f64, set: impl Fn(&mut groups::Stage)) -> f64 {
+        let mut m = lumped::<V>();
+        for i in 0..V::STAGES {
+            set(m.values.stage_mut(i));
+        }
+        m.initialize(0.0).unwrap();
+        run(&mut m, t, 1e-3);
+        m.values.transmission_mut().transmission_error_peak_to_peak
+    }
+    fn check<V: Mechanism>(t: f64) {
+        let class = p2p::<V>(t, |s| s.lead_accuracy_class = 3);
+        let opposite = p2p::<V>(t, |s| {
+            // Class P3's figures by hand with the other sign: +12 um / 300 mm, 6 um per rev.
+            s.screw_lead_deviation = 12e-6 / 0.3;
+            s.nut_lead_deviation = 12e-6 / 0.3;
+            s.screw_lead_error_amplitude = 3e-6;
+            s.nut_lead_error_amplitude = 3e-6;
+        });
+        let perfect = p2p::<V>(t, |_| {});
+        eprintln!(
+            "{}: class P3 {class:.4e} m, opposite sign {opposite:.4e} m, perfect {perfect:.4e} m",
+            std::any::type_name::<V>()
+        );
+        assert!(
+            class > perfect && perfect > opposite,
+            "{class} {perfect} {opposite}"
+        );
+    }
+    check::<inv::Values>(0.2);
+    check::<std_::Values>(0.2);
+    check::<two::Values>(2.7);
+}
+
+#[test]
+fn secant_stiffness_is_below_the_tangent_under_load() {
+    // Issue 23: inverted threads at 20 kN, tangent about 914 N/um, secant about 675 N/um
+    // (the Hertz contacts stiffen with load, so the secant from no load is the lower).
+    let mut m = lumped::<inv::Values>();
+    m.values.ramp.duration = 0.0;
+    m.initialize(0.0).unwrap();
+    let st = &m.values.stage;
+    let (k, ks) = (st.axial_stiffness, st.axial_secant_stiffness);
+    eprintln!("tangent {:.1} N/um, secant {:.1} N/um", k / 1e6, ks / 1e6);
+    assert!(ks < k && ks > 0.5 * k, "{k} {ks}");
+    // By definition: the secant times the curve's deflection is the load.
+    let el = &m.sim.as_ref().unwrap().elastic()[0];
+    let f = m.values.stage.thread_axial_force;
+    assert_relative_eq!(ks * el.curve.deflection(f), f, max_relative = 1e-9);
 }

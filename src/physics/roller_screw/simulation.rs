@@ -20,6 +20,7 @@
 use crate::ode::{Counters, FailureCause, Settings, StepFailure, MAX_DIM};
 use crate::roller_screw::contact::Laws;
 use crate::roller_screw::design::{Material, StageDesign};
+use crate::roller_screw::detrend::{Detrend, DetrendSummary};
 use crate::roller_screw::drivetrain::{
     self, DriveTrain, Held, LumpedEngagement, LumpedLeadErrors, LumpedRollerErrors, Snapshot,
     MAX_STAGES,
@@ -283,6 +284,8 @@ struct Built {
     static_capacity: Vec<f64>,
     /// Dynamic load rating of each stage \[N\] (envelope::dynamic_rating).
     dynamic_rating: Vec<f64>,
+    /// Each stage's ratings in full (envelope::StageRating).
+    ratings: Vec<envelope::StageRating>,
     /// The last load the stages' closed-form efficiencies were evaluated at, and them: the
     /// load is held over a communication step, so the lumped model evaluates them once per
     /// load, not once per step and output (a pure function of the load: sharing it between
@@ -352,7 +355,7 @@ impl Built {
 
 /// Transmission-error statistics over the accepted integrator steps after the ramp, and the
 /// work done when the window opened (efficiency over the window).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 struct TeStats {
     count: u64,
     min: f64,
@@ -365,10 +368,15 @@ struct TeStats {
     /// Drive and load work when the window opened \[J\].
     drive_work0: f64,
     load_work0: f64,
+    /// The TE's least-squares line over the travel and what is left (detrend.rs).
+    detrend: Detrend,
 }
 
 impl TeStats {
-    fn add(&mut self, t: f64, te: f64, drive_work: f64, load_work: f64) {
+    /// Adds an accepted step at time `t` with transmission error `te` at rigid-body travel
+    /// `travel` \[m\].
+    fn add(&mut self, t: f64, te: f64, travel: f64, drive_work: f64, load_work: f64) {
+        self.detrend.add(travel, te);
         if self.count == 0 {
             self.min = te;
             self.max = te;
@@ -420,6 +428,8 @@ pub struct TeSummary {
     pub mean: f64,
     /// Amplitudes at the orders of [`Simulation::spectrum_orders`] \[m\].
     pub orders: [f64; spectrum::ORDERS],
+    /// The least-squares drift over the travel and the dynamic TE left (detrend.rs).
+    pub detrend: DetrendSummary,
 }
 
 /// Outputs of a simulation at its current time.
@@ -509,7 +519,7 @@ impl Clone for Simulation {
             traj: self.traj.clone(),
             start_time: self.start_time,
             stored_at_start: self.stored_at_start,
-            te: self.te,
+            te: self.te.clone(),
             spectrum: self.spectrum,
             load: self.load,
             forces: Vec::new(),
@@ -563,16 +573,14 @@ impl Simulation {
         let roller_errors = lumped_roller_errors(&assembly);
         let lumped_engagement = lumped_engagements(&assembly);
         let allowable = assembly.material.allowable_pressure;
-        let static_capacity = elastic
-            .iter()
-            .map(|e| envelope::static_capacity(e, allowable))
-            .collect();
-        let dynamic_rating = assembly
+        let ratings: Vec<envelope::StageRating> = assembly
             .stages
             .iter()
             .zip(&elastic)
-            .map(|(st, e)| envelope::dynamic_rating(&st.design, e))
+            .map(|(st, e)| envelope::StageRating::of(&st.design, e, allowable))
             .collect();
+        let static_capacity = ratings.iter().map(|r| r.static_capacity).collect();
+        let dynamic_rating = ratings.iter().map(|r| r.dynamic).collect();
         let built = Arc::new(Built {
             assembly,
             elastic,
@@ -581,6 +589,7 @@ impl Simulation {
             layout,
             static_capacity,
             dynamic_rating,
+            ratings,
             efficiency_cache: std::sync::Mutex::new((f64::NAN, [(1.0, 1.0); MAX_STAGES])),
             operating_cache: std::sync::Mutex::new((f64::NAN, [(0.0, 0.0, 0.0); MAX_STAGES])),
             lumped_errors,
@@ -697,6 +706,12 @@ impl Simulation {
     /// Dynamic load rating of each stage \[N\] (10^6 drive revolutions, 90 % reliability).
     pub fn dynamic_rating(&self) -> &[f64] {
         &self.built.dynamic_rating
+    }
+
+    /// Each stage's ratings in full: dynamic and static by the standards' convention and
+    /// under the load distribution, and the truncated-contact check (envelope::StageRating).
+    pub fn ratings(&self) -> &[envelope::StageRating] {
+        &self.built.ratings
     }
 
     /// Time the simulation was initialized at \[s\].
@@ -980,6 +995,7 @@ impl Simulation {
                 te.add(
                     t,
                     e,
+                    rigid,
                     y[drivetrain::drive_work(members)],
                     y[drivetrain::load_work(members)],
                 );
@@ -1151,13 +1167,14 @@ impl Simulation {
                 Vec::new()
             };
         }
-        let te = self.te;
+        let te = &self.te;
         if te.count > 0 {
             out.te = Some(TeSummary {
                 min: te.min,
                 max: te.max,
                 mean: te.mean(),
                 orders: self.spectrum.amplitudes(),
+                detrend: te.detrend.summary(),
             });
         }
         let drive = out.drive_work - te.drive_work0;
@@ -1302,7 +1319,7 @@ impl Simulation {
         if !(start_time.is_finite() && stored.is_finite()) {
             return Err("state holds non-finite values".into());
         }
-        if !te.values().iter().all(|x| x.is_finite()) {
+        if !(te.values().iter().all(|x| x.is_finite()) && te.detrend.is_finite()) {
             return Err("state holds non-finite statistics".into());
         }
         let load = load.checked()?;
