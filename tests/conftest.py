@@ -42,3 +42,34 @@ def fmus():
             "first (tests/run.sh does), or point FMU_DIR at the folder holding them"
         )
     return {n: str(p) for n, p in paths.items()}
+
+
+# tests/run.sh prints, every 50 s, the tests still running (a module fixture can run for a
+# minute or two before its first test reports): each worker names its current test in a file
+# of PYTEST_RUNNING_DIR.
+_RUNNING = os.environ.get("PYTEST_RUNNING_DIR")
+
+
+def _running_file() -> Path:
+    return Path(_RUNNING) / os.environ.get("PYTEST_XDIST_WORKER", "main")
+
+
+def pytest_runtest_logstart(nodeid, location):
+    if _RUNNING and "PYTEST_XDIST_WORKER" in os.environ:
+        _running_file().write_text(nodeid + "\n")
+
+
+def pytest_runtest_logfinish(nodeid, location):
+    if _RUNNING and "PYTEST_XDIST_WORKER" in os.environ:
+        _running_file().unlink(missing_ok=True)
+
+
+def say(config, text: str) -> None:
+    """A line on the terminal now, past pytest's capture (also from an xdist worker, whose
+    stderr is the terminal's): for set-ups that take minutes."""
+    import sys
+
+    capman = config.pluginmanager.getplugin("capturemanager")
+    with capman.global_and_fixture_disabled():
+        sys.stderr.write(text + "\n")
+        sys.stderr.flush()

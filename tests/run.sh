@@ -4,7 +4,8 @@
 # through a second importer (the fmi crate). Installs what it needs: the Python environment
 # in .venv and, as root, Debian's libclang-dev for the fmi crate's bindgen.
 set -euo pipefail
-source "$(dirname "${BASH_SOURCE[0]}")/../fmu-pack/python-env.sh"
+# The Python environment is set up (if missing) while the lint gates and cargo run; pytest waits for it.
+source "$(dirname "${BASH_SOURCE[0]}")/../fmu-pack/python-env.sh" --background
 cd "$ROOT"
 if ! dpkg -s libclang-dev >/dev/null 2>&1; then
     if [ "$(id -u)" = 0 ]; then
@@ -15,8 +16,6 @@ if ! dpkg -s libclang-dev >/dev/null 2>&1; then
         exit 1
     fi
 fi
-# An existing .venv from before pytest-xdist or the analysis packages were listed: complete it.
-"$PY" -c "import xdist, pandas, pyarrow, tqdm, distributed" 2>/dev/null || "$PY" -m pip install --quiet -r tests/requirements.txt
 # The second importer (tests/fmi-crate-importer, a cargo project of its own, built in the dev
 # profile into its own target folder) has nothing to wait for: it builds in the background,
 # at low priority, filling the cores the steps below leave idle (rustdoc and the big crates'
@@ -46,8 +45,22 @@ cargo test --release --workspace
 # fmu-pack/run-experiments.sh packs) is left alone.
 export FMU_DIR="$ROOT/target/test-fmus"
 cargo run --release -q -p fmu-pack -- "$FMU_DIR"
+python_env_wait
 # Two workers (the fmi crate importer's build on one overlaps the simulations on the other);
-# tests that share a module fixture carry an xdist_group, so it runs once.
-"$PY" -m pytest tests -q -n 2 --dist loadgroup --durations=10
+# tests that share a module fixture carry an xdist_group, so it runs once. -v: a line per test
+# as it ends (the long ones take a minute or two); -rs: the reason of each skip.
+echo "pytest: $(ls tests/test_*.py | wc -l) files on 2 workers, a line per test as it ends"
+export PYTEST_RUNNING_DIR="$ROOT/target/pytest-running"
+rm -rf "$PYTEST_RUNNING_DIR" && mkdir -p "$PYTEST_RUNNING_DIR"
+# Every 50 s, the tests still running (tests/conftest.py names them), so no minute is silent.
+( n=0; while sleep 5; do
+      n=$((n + 5)); [ $((n % 50)) = 0 ] || continue
+      running=$(cat "$PYTEST_RUNNING_DIR"/* 2>/dev/null | tr '\n' ' ')
+      [ -z "$running" ] || echo "  ... still running: $running"
+  done ) &
+HEARTBEAT=$!
+trap 'kill "$IMPORTER_BUILD" "$HEARTBEAT" 2>/dev/null || true' EXIT
+"$PY" -m pytest tests -v -rs -n 2 --dist loadgroup --durations=10
+kill "$HEARTBEAT" 2>/dev/null || true
 # The background build ended before its test ran (the fixture waited for it); collect it.
 wait "$IMPORTER_BUILD" || true

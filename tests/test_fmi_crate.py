@@ -13,11 +13,12 @@ import os
 import re
 import shutil
 import subprocess
+import time
 from pathlib import Path
 
 import pytest
 
-from conftest import FMU_NAMES
+from conftest import FMU_NAMES, say
 
 ROOT = Path(__file__).resolve().parents[1]
 IMPORTER = ROOT / "tests" / "fmi-crate-importer"
@@ -35,7 +36,7 @@ def fmu_paths(fmus):
 
 
 @pytest.fixture(scope="module")
-def importer():
+def importer(pytestconfig):
     """Build the importer once (module scope: this is its only user) and return its path."""
     cargo = shutil.which("cargo")
     if cargo is None:
@@ -44,6 +45,11 @@ def importer():
     # build.target-dir say elsewhere.
     target = IMPORTER / "target"
     env = dict(os.environ, CARGO_TARGET_DIR=str(target))
+    # tests/run.sh starts this build in the background; here cargo waits for it to end, up to
+    # a few minutes on a first run.
+    say(pytestconfig, "  test_fmi_crate: building the fmi crate importer (cargo build; a first build takes "
+                      "minutes, log of tests/run.sh's build: target/fmi-crate-importer-build.log)")
+    t0 = time.monotonic()
     try:
         r = subprocess.run(
             # The dev profile: it builds in about two thirds of the release build's time, and
@@ -62,6 +68,7 @@ def importer():
         if "libclang" in r.stderr:
             hint = "\nbindgen needs libclang: apt-get install libclang-dev (tests/run.sh does)"
         pytest.fail(f"building the fmi crate importer failed:\n{_tail(r.stderr)}{hint}")
+    say(pytestconfig, f"  test_fmi_crate: the importer is built ({time.monotonic() - t0:.0f} s)")
     exe = target / "debug" / "fmi-crate-importer"
     assert exe.is_file(), f"cargo build succeeded but {exe} is missing"
     return exe
