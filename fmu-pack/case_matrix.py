@@ -839,7 +839,9 @@ def main():
     data = {"cases": cases, "settled": settled, "trends": trends(cases), "wall_s": wall,
             "p3_cases": accurate}
     other = other_mechanisms(fmu_dir, data)
-    (out / "case_matrix.md").write_text(markdown(cases, wall, settled) + "\n" + accuracy_markdown(cases, accurate)
+    # The wall time stays in the results folder (case_matrix.json, this script's output): the
+    # page is published as fmu-pack/doc/validation.md, which changes only with a model figure.
+    (out / "case_matrix.md").write_text(markdown(cases, None, settled) + "\n" + accuracy_markdown(cases, accurate)
                                         + "\n" + other)
     (out / "case_matrix.json").write_text(json.dumps(data, indent=1))
     plot(cases, out / f"{NAME}_case_matrix.png", settled)

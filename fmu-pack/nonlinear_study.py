@@ -378,12 +378,13 @@ def gear_blocks(e):
         f"[{bas['box'][0]:g}, {bas['box'][1]:g}] × [{bas['box'][2]:g}, {bas['box'][3]:g}] finds "
         f"{bas['attractors']} attractor(s) ({', '.join(bas['labels'])}) from {bas['groups']} periodic "
         f"groups; basin fractions " + ", ".join(f"{f:.3f}" for f in fr[1:]) +
-        f", and {fr[0]:.3f} of the cells leave the box; {bas['advance_calls']} advance calls in "
-        f"{bas['wall_s']:.1f} s.")
+        f", and {fr[0]:.3f} of the cells leave the box; {bas['advance_calls']} advance calls.")
     return {"nonlinear-gear-diagram": diagram, "nonlinear-gear-points": "\n".join(prow),
             "nonlinear-gear-basins": basins}
 
 
+# The blocks hold no wall time (it stays in nonlinear_study.json, in the results folder): the
+# page changes only where a model figure changed.
 def roller_block(e):
     r = e["roller"]
     return (
@@ -401,7 +402,7 @@ def roller_block(e):
         f"the sections spread over {r['dte_section_spread'][0]:.4f} to {r['dte_section_spread'][1]:.4f}, "
         f"and {100 * r['fraction_in_backlash']:.1f} % of them lie inside the backlash. "
         f"{r['counts'].get('doSteps', 0):.0f} doSteps, {r['counts'].get('solver.stepCount', 0):.0f} "
-        f"integrator steps, {r['wall_s']:.1f} s.")
+        f"integrator steps.")
 
 
 def publish(res):

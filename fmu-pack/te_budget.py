@@ -182,8 +182,9 @@ def main():
         fig.savefig(out / f"{name}_te_accuracy.png", dpi=110)
         data.setdefault("default_accuracy", {})[name] = stats(r)
     md += two_stage(fmu_dir / "TwoStageRollerScrew.fmu", data, out)
+    # The wall time stays in te_budget.json (the results folder): te_budget.md is published as
+    # fmu-pack/doc/te_budget.md, which changes only with a model figure.
     data["wall_s"] = time.perf_counter() - t0
-    md += [f"Wall time of this page: {data['wall_s']:.0f} s."]
     (out / "te_budget.md").write_text("\n".join(md) + "\n")
     (out / "te_budget.json").write_text(json.dumps(data, indent=1))
     print(f"te budget in {data['wall_s']:.0f} s -> {out / 'te_budget.md'}, {out / 'te_budget.json'}")
