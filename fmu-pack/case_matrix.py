@@ -25,10 +25,10 @@ import time
 from pathlib import Path
 
 import numpy as np
-from fmpy import simulate_fmu
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import accuracy  # noqa: E402
+from fmpy_checked import simulate_fmu  # noqa: E402  (raises on a Discard)
 
 NAME = "InvertedRollerScrew"
 

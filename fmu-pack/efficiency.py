@@ -26,7 +26,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from fmpy import read_model_description, simulate_fmu  # noqa: E402
+from fmpy import read_model_description  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from fmpy_checked import simulate_fmu  # noqa: E402  (raises on a Discard)
 
 NAMES = ["RollerScrew", "InvertedRollerScrew", "TwoStageRollerScrew"]
 LABEL = {"RollerScrew": "standard", "InvertedRollerScrew": "inverted",

@@ -22,8 +22,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from fmpy import read_model_description, simulate_fmu  # noqa: E402
-from fmpy.util import write_csv  # noqa: E402
+from fmpy import read_model_description  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from fmpy_checked import simulate_fmu, write_csv  # noqa: E402  (a Discard raises; units in the CSV header)
 
 NAMES = ["RollerScrew", "InvertedRollerScrew", "TwoStageRollerScrew"]  # and GearPair, apart
 # The companion FMUs of the closed loop, and the outputs their default-experiment plots show
@@ -268,7 +270,7 @@ def main():
         r = simulate_fmu(str(fmu), output_interval=stop / 2000,
                          output=outputs + [o for _, _, o in ORDER_OUTPUTS if o])
         wall = time.perf_counter() - t0
-        write_csv(str(out / f"{name}.csv"), r)
+        write_csv(out / f"{name}.csv", r, md)
         fig = plot(name, r)
         fig.savefig(out / f"{name}.png", dpi=110)
         plt.close(fig)
@@ -314,7 +316,7 @@ def gear_pair(fmu_dir, out):
     t0 = time.perf_counter()
     r = simulate_fmu(str(fmu), output_interval=step)
     wall = time.perf_counter() - t0
-    write_csv(str(out / f"{name}.csv"), r)
+    write_csv(out / f"{name}.csv", r, md, time_header="time (non-dimensional, tau)")
     start = {v.name: float(v.start) for v in md.modelVariables if v.causality == "parameter" and v.start is not None}
     period = 2 * math.pi / start["frequencyRatio"]
     per = round(period / step)
@@ -363,7 +365,7 @@ def companion(fmu_dir, out, name, panels):
     t0 = time.perf_counter()
     r = simulate_fmu(str(fmu), output_interval=step)
     wall = time.perf_counter() - t0
-    write_csv(str(out / f"{name}.csv"), r)
+    write_csv(out / f"{name}.csv", r, md)
     units = {v.name: v.unit or v.declaredType and v.declaredType.unit or "" for v in md.modelVariables}
     panels = [[n for n in p if n in r.dtype.names] for p in panels]
     panels = [p for p in panels if p]

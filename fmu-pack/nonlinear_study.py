@@ -234,7 +234,7 @@ def roller_study(fmu_dir, out, workers):
     """The roller gears' dynamic transmission error against the drive speed, with seed 000's
     frequency ratio omega_e = omega_s / omega and the mesh frequency over omega (the gear
     pair's Omega), omega = gearNaturalFrequency."""
-    from fmpy import simulate_fmu
+    from fmpy_checked import simulate_fmu  # raises on a Discard
 
     spec = roller_spec(fmu_dir)
     fmu = str(Path(fmu_dir) / "RollerScrew.fmu")

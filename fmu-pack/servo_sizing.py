@@ -20,8 +20,11 @@ import math
 import sys
 from pathlib import Path
 
-from fmpy import extract, read_model_description, simulate_fmu
+from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from fmpy_checked import simulate_fmu  # noqa: E402  (raises on a Discard)
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "fmu-pack" / "doc" / "ServoMotor.md"

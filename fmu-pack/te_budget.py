@@ -24,10 +24,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-from fmpy import read_model_description, simulate_fmu  # noqa: E402
+from fmpy import read_model_description  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import accuracy  # noqa: E402
+from fmpy_checked import simulate_fmu  # noqa: E402  (raises on a Discard)
 from case_matrix import _table  # noqa: E402
 import experiments  # noqa: E402
 

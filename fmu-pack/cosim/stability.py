@@ -90,7 +90,7 @@ def run_case(fmus, causality, h, scheme="jacobi", screw_model=0, coupling_stiffn
         order = GS_ORDER[causality] if scheme != "jacobi" else None
         r = m.run_fixed(stop_time, h, scheme, order)
     except CosimError as e:
-        return True, {"reason": f"failed: {str(e)[:160]}", "wall": time.perf_counter() - t0}
+        return True, {"reason": f"failed: {e}", "wall": time.perf_counter() - t0}
     finally:
         m.close()
     unstable, d = classify(r, causality)
