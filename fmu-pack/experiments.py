@@ -413,14 +413,14 @@ def fmu_table(e):
         "| FMU (`modelIdentifier`) | mechanism | default design | default experiment |",
         "|---|---|---|---|",
         "| `RollerScrew` | standard PRSM: screw driven, nut translates; ring gears in the nut | "
-        "seed 000 made consistent: d_s/d_r/d_n 27/9/45 mm (seed 000 prints 25/10/45, whose nut and "
+        "Coupled Excitation's design made consistent: d_s/d_r/d_n 27/9/45 mm (the paper prints 25/10/45, whose nut and "
         "roller helices differ), P 2.5 mm, starts 5/1/5, 45°, module 0.5 mm, gears 90/18, 10 rollers | "
         + exp(std, f"{std['drive_speed_command_rad_s'] * RPM:.0f} rpm screw") + " |",
         "| `InvertedRollerScrew` | inverted PRSM: nut driven, screw translates without rotating; gears "
-        "on the screw | seeds 001/002 Table 1: 22.5/7.5/37.5 mm, P 1.5 mm, starts 3/1/3, gears 45/15, "
+        "on the screw | Inverted Assemblies / Inverted Comprehensive Table 1: 22.5/7.5/37.5 mm, P 1.5 mm, starts 3/1/3, gears 45/15, "
         "9 rollers | " + exp(inv, f"{inv['drive_speed_command_rad_s'] * RPM:.0f} rpm nut") + " |",
         "| `TwoStageRollerScrew` | two-stage PRSM: primary screw driven, hexagon turns the secondary "
-        "hollow screw, thrust bearing, push rod | seed 003 Table 1 (both stages), 11 and 10 rollers | "
+        "hollow screw, thrust bearing, push rod | Two-Stage Table 1 (both stages), 11 and 10 rollers | "
         + exp(two, f"{math.degrees(two['drive_speed_command_rad_s']):.0f} °/s") + " |",
     ]
     g = e.get("GearPair")
@@ -431,7 +431,7 @@ def fmu_table(e):
             ", hits the back flanks" if g["x_min"] < -1 else "")
         rows.append(
             "| `GearPair` | non-dimensional gear pair with backlash and mesh-stiffness variation "
-            "(Kahraman and Singh; seed 000's roller gear subsystem), for nonlinear vibration analysis | "
+            "(Kahraman and Singh; the roller gear subsystem of Coupled Excitation), for nonlinear vibration analysis | "
             f"ζ {p['dampingRatio']:g}, ε {p['stiffnessVariation']:g}, F<sub>m</sub> {p['meanForce']:g}, "
             f"F<sub>h</sub> {p['excitationForce']:g}, Ω {p['frequencyRatio']:g}, from x = {p['x0']:g} at rest | "
             f"{g['periods']:.0f} forcing periods (τ = {g['stop']:.1f}); the response is {kind} and {contact} "
@@ -516,7 +516,7 @@ def inverted_paragraph(e, cm):
         f"The inverted default experiment: the nut ramps to {x['drive_speed_command_rad_s'] * RPM:.0f} rpm "
         f"over its first revolution and turns {x['revolutions']:.2f} revolutions in "
         f"{x['stop_s']:g} s; after the ramp the rollers orbit at {st['rollerOrbitSpeed'] / w:.4f} and spin "
-        f"at {st['rollerSpinSpeed'] / w:.4f} times the nut speed (seed 001's formulas: 0.625 and 1.875), "
+        f"at {st['rollerSpinSpeed'] / w:.4f} times the nut speed (Inverted Assemblies' formulas: 0.625 and 1.875), "
         f"the screw lags its rigid-body position by {_um(x['te_end_m'])} under "
         f"{abs(x['load_force_N']) / 1e3:.0f} kN (the elastic deflection of its threads with friction on "
         f"the flanks; {_um(lumped['te_end_m'])} in the lumped model, whose friction acts at the drive), "
@@ -531,7 +531,7 @@ def validation_summary(cm):
     five = next(c for c in cm["cases"] if c["rpm"] == 1200 and c["load_N"] == 5000.0)
     worst_res = max(abs(c["energy_residual_rel"]) for c in cm["cases"])
     rows = [
-        "| quantity | ours | paper (seeds 001/002) |",
+        "| quantity | ours | papers (Inverted Assemblies / Comprehensive) |",
         "|---|---|---|",
         f"| orbit, spin, screw speed against theory (Table 3) | {_m(100 * base['orbit_err'], '+.3f')} %, "
         f"{_m(100 * base['spin_err'], '+.3f')} %, {_m(100 * base['v_err'], '+.3f')} % | −1.2 %, −1.2 %, −0.6 % |",
@@ -556,7 +556,7 @@ def validation_summary(cm):
     paper_dev = [abs(d["paper"] - d["theory"]) / d["theory"] * 100 for d in cm["two_stage"]]
     text = (
         "\n".join(rows) + "\n\n"
-        f"The two-stage FMU against seed 003 Table 2 (at 800 °/s, means after the ramp): v_N1 "
+        f"The two-stage FMU against Two-Stage Table 2 (at 800 °/s, means after the ramp): v_N1 "
         f"{two['v_N1 [mm/s]']['ours']:.3f} and v_N2 {two['v_N2 [mm/s]']['ours']:.3f} mm/s, carrier "
         f"{two['omega_c1 [deg/s]']['ours']:.3f} °/s and roller spin {two['omega_R1 [deg/s]']['ours']:.3f} / "
         f"{two['omega_R2 [deg/s]']['ours']:.3f} °/s (stage 1 / 2), where the paper's simulation sits "
@@ -567,7 +567,7 @@ def validation_summary(cm):
         f"{base['F_rn'] - base['F_rs']:+.0f} N over both flanks of each side, "
         f"{(base['F_rn'] - base['F_rn_back']) - (base['F_rs'] - base['F_rs_back']):+.0f} N on the loaded "
         f"flanks alone, the screw side's back flank carrying {base['F_rs_back']:.0f} N (the paper: "
-        f"3846 − 3625 = +221 N; see [physics](fmu-pack/doc/physics.md#thread-contact-kinematics-where-the-flanks-touch-and-how-they-slide) "
+        f"3846 − 3625 = +221 N; see [physics](physics.md#thread-contact-kinematics-where-the-flanks-touch-and-how-they-slide) "
         f"for why a back flank carries load).")
     return text
 
@@ -575,8 +575,8 @@ def validation_summary(cm):
 def thread_table(rows):
     def f(r, k):
         return float(r[k])
-    label = {"RollerScrew": "standard (seed 000 made consistent)", "InvertedRollerScrew": "inverted (seed 001)",
-             "TwoStageRollerScrew": "two-stage (seed 003)"}
+    label = {"RollerScrew": "standard (Coupled Excitation, made consistent)", "InvertedRollerScrew": "inverted (Inverted Assemblies)",
+             "TwoStageRollerScrew": "two-stage (Two-Stage)"}
     out = ["| design | load | axial stiffness | first-thread share (nut / screw side; even share) | "
            "peak Hertz pressure | buckling safety factor |", "|---|---|---|---|---|---|"]
     for r in rows:
@@ -609,7 +609,7 @@ def efficiency_summary(eff):
                      f"(closed form {d['forward_closed_form']:.3f} / {d['back_closed_form']:.3f})")
     sweep = eff["lead_sweep"]
     lumped = max(abs(ds[0]["lumped_torque"] / ds[0]["forward_torque"] - 1) for ds in eff["designs"].values())
-    return (f"Efficiency at seed 001's friction (μ<sub>d</sub> 0.10), roller level: {'; '.join(parts)}. "
+    return (f"Efficiency at Inverted Assemblies' friction (μ<sub>d</sub> 0.10), roller level: {'; '.join(parts)}. "
             f"On the inverted design it rises with the lead from {sweep[0]['forward']:.3f} at "
             f"{sweep[0]['lead'] * 1e3:.1f} mm to {sweep[-1]['forward']:.3f} at {sweep[-1]['lead'] * 1e3:.1f} mm. "
             f"The lumped model's lossy gear gives the roller level's drive torque within "

@@ -3,7 +3,7 @@
      without rotating, gears on the screw mesh with the roller gears, a cage holds the rollers. -->
 <Fmu modelIdentifier="InvertedRollerScrew" mechanism="inverted"
      modelName="Inverted planetary roller screw"
-     description="Inverted planetary roller screw mechanism (nut driven, screw translates): rigid-body kinematics of seed 001/002's design with elastic threads (tooth deformation, Hertz contact, load distribution over the threads), strength and buckling checks, drive port in speed or torque causality, load port">
+     description="Inverted planetary roller screw mechanism (nut driven, screw translates): rigid-body kinematics of the design of the papers Inverted Assemblies and Inverted Comprehensive with elastic threads (tooth deformation, Hertz contact, load distribution over the threads), strength and buckling checks, drive port in speed or torque causality, load port">
   <DefaultExperiment startTime="0" stopTime="0.2" stepSize="1e-4"/>
   <Use group="Drive" prefix="drive."/>
   <Use group="Load" prefix="load."/>

@@ -3,7 +3,7 @@
      gears in the nut mesh with the roller gears, a carrier holds the rollers. -->
 <Fmu modelIdentifier="RollerScrew" mechanism="standard"
      modelName="Standard planetary roller screw"
-     description="Standard planetary roller screw mechanism (screw driven, nut translates): rigid-body kinematics of seed 000's design with elastic threads (tooth deformation, Hertz contact, load distribution over the threads), strength and buckling checks, drive port in speed or torque causality, load port">
+     description="Standard planetary roller screw mechanism (screw driven, nut translates): rigid-body kinematics of the paper Coupled Excitation's design (made consistent) with elastic threads (tooth deformation, Hertz contact, load distribution over the threads), strength and buckling checks, drive port in speed or torque causality, load port">
   <DefaultExperiment startTime="0" stopTime="0.2" stepSize="1e-4"/>
   <Use group="Drive" prefix="drive."/>
   <Use group="Load" prefix="load."/>

@@ -4,7 +4,7 @@
      thrust bearing; the secondary nut is fixed to the push rod (the translating member). -->
 <Fmu modelIdentifier="TwoStageRollerScrew" mechanism="two-stage"
      modelName="Two-stage planetary roller screw"
-     description="Two-stage planetary roller screw assembly (primary screw driven, push rod translates at the sum of both stages): rigid-body kinematics of seed 003's design with elastic threads per stage (tooth deformation, Hertz contact, load distribution over the threads), strength and stepped-column buckling checks, drive port in speed or torque causality, load port">
+     description="Two-stage planetary roller screw assembly (primary screw driven, push rod translates at the sum of both stages): rigid-body kinematics of the paper Two-Stage's design with elastic threads per stage (tooth deformation, Hertz contact, load distribution over the threads), strength and stepped-column buckling checks, drive port in speed or torque causality, load port">
   <DefaultExperiment startTime="0" stopTime="2.7" stepSize="1e-3"/>
   <Use group="Drive" prefix="drive."/>
   <Use group="Load" prefix="load."/>
