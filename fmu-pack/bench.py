@@ -1,12 +1,16 @@
 """The README's speed figures, measured: runs the in-process benchmark (`cargo bench --bench
 speed`) and the fmpy benchmark (`tests/bench/fmpy_speed.py`) several times each and writes the
-ranges over the runs into fmu-pack/doc/benchmarks.md (with every raw output) and into the
-README block `performance`. With --commands it first times the README's two set-up commands,
-each with a fresh cargo target folder (a build from scratch), into the block `command-times`.
+ranges over the runs into fmu-pack/doc/benchmarks.md (with every raw output). With --commands
+it first times the README's commands into its block `command-times`: the quick
+`run-experiments.sh` as a new user meets it (a fresh `git clone` of this checkout's HEAD, no
+`.venv`, no cargo target: the Python environment and the build from scratch included),
+`run-experiments.sh --full` and `tests/run.sh` each with a fresh cargo target folder and the
+Python environment in place.
 
-usage: python fmu-pack/bench.py [--runs N] [--commands | --commands-only [--tests-only]]
-    (--commands-only: time the two commands and rewrite their block only; with --tests-only
-    the test command alone, the experiments' figure kept from the last timing)
+usage: python fmu-pack/bench.py [--runs N] [--commands | --commands-only [--tests-only | --first-run-only]]
+    (--commands-only: time the commands and rewrite their block only; with --tests-only the
+    test command alone, with --first-run-only the fresh clone's quick run alone, the other
+    figures kept from their last timing)
     (build the FMUs first: cargo run --release -q -p fmu-pack -- dist)
 """
 
@@ -101,20 +105,36 @@ def rng(values, fmt):
     return format(lo, fmt) if format(lo, fmt) == format(hi, fmt) else f"{format(lo, fmt)} to {format(hi, fmt)}"
 
 
-def time_command(cmd, env):
+def time_command(cmd, env, cwd=ROOT):
     t0 = time.perf_counter()
-    subprocess.run(cmd, cwd=ROOT, env=env, check=True, stdout=subprocess.DEVNULL)
+    subprocess.run(cmd, cwd=cwd, env=env, check=True, stdout=subprocess.DEVNULL)
     return time.perf_counter() - t0
 
 
+def time_first_run():
+    """The quick run-experiments.sh in a fresh clone of HEAD: no .venv, no target folder."""
+    with tempfile.TemporaryDirectory() as tmp:
+        clone = Path(tmp) / "clone"
+        subprocess.run(["git", "clone", "-q", str(ROOT), str(clone)], check=True)
+        env = {k: v for k, v in os.environ.items() if k not in ("CARGO_TARGET_DIR", "VIRTUAL_ENV")}
+        print(f"timing bash fmu-pack/run-experiments.sh in a fresh clone ({clone}) ...", flush=True)
+        return time_command(["bash", "fmu-pack/run-experiments.sh"], env, cwd=clone)
+
+
 def command_times(cm):
-    s = cm["seconds"]
+    s, d = cm["seconds"], cm.get("dates", {})
+
+    def when(k):
+        return f" ({d[k]})" if k in d and len(set(d.values())) > 1 else ""
+
     return (
-        f"Measured by `python fmu-pack/bench.py --commands` on {cm['date']} ({cm['machine']}, shared with "
-        f"other jobs), each command with a fresh cargo target folder, i.e. building from scratch, with the "
-        f"Python environment already in place: `run-experiments.sh` {s['experiments'] / 60:.1f} min, "
-        f"`tests/run.sh` {s['tests'] / 60:.1f} min. A first run also creates `.venv` (downloads from the "
-        f"Python package index, not included in these times); later runs rebuild only what changed.")
+        f"Measured by `python fmu-pack/bench.py --commands` ({cm['machine']}, shared with other jobs, "
+        f"so the figures move with their load): the quick `run-experiments.sh` on a fresh clone, the "
+        f"Python environment (downloads) and the cargo build from scratch included, "
+        f"{s['first_run'] / 60:.1f} min{when('first_run')}; with a fresh cargo target folder and the "
+        f"Python environment in place, `run-experiments.sh --full` {s['study'] / 60:.1f} min{when('study')} "
+        f"and `tests/run.sh` {s['tests'] / 60:.1f} min{when('tests')}. Later runs rebuild only what "
+        f"changed.")
 
 
 def main():
@@ -122,20 +142,33 @@ def main():
     data = json.loads(JSON.read_text()) if JSON.exists() else {}
     data["machine"] = machine()
     if "--commands" in sys.argv or "--commands-only" in sys.argv:
-        # --tests-only: time the test command alone and keep the experiments' figure measured
-        # before (it takes three times as long).
-        only_tests = "--tests-only" in sys.argv
-        times = dict(data["commands"]["seconds"]) if only_tests else {}
-        commands = (("experiments", ["bash", "fmu-pack/run-experiments.sh", tempfile.mkdtemp()]),
+        # --tests-only / --first-run-only: time that command alone and keep the others'
+        # figures measured before (the full study takes three times as long as the tests).
+        only = "tests" if "--tests-only" in sys.argv else "first_run" if "--first-run-only" in sys.argv else None
+        old = data.get("commands", {})
+        times = dict(old.get("seconds", {})) if only else {}
+        dates = dict(old.get("dates", {k: old["date"] for k in times} if "date" in old else {})) if only else {}
+        # Before the quick run was split off, "experiments" timed the whole study (its stages
+        # are those of --full).
+        if "study" not in times and "experiments" in times:
+            times["study"] = times.pop("experiments")
+            dates["study"] = dates.pop("experiments", old.get("date"))
+        commands = (("study", ["bash", "fmu-pack/run-experiments.sh", "--full", tempfile.mkdtemp()]),
                     ("tests", ["bash", "tests/run.sh"]))
-        for name, cmd in commands[1:] if only_tests else commands:
+        for name, cmd in commands:
+            if only and name != only:
+                continue
             with tempfile.TemporaryDirectory() as target:
                 env = dict(os.environ, CARGO_TARGET_DIR=target)
                 print(f"timing {' '.join(cmd)} with a fresh cargo target folder ...", flush=True)
                 times[name] = time_command(cmd, env)
+                dates[name] = time.strftime("%Y-%m-%d")
                 print(f"  {times[name]:.0f} s", flush=True)
-        data["commands"] = {"seconds": times, "machine": data["machine"],
-                            "date": time.strftime("%Y-%m-%d")}
+        if only in (None, "first_run"):
+            times["first_run"] = time_first_run()
+            dates["first_run"] = time.strftime("%Y-%m-%d")
+            print(f"  {times['first_run']:.0f} s", flush=True)
+        data["commands"] = {"seconds": times, "machine": data["machine"], "dates": dates}
         if "--commands-only" in sys.argv:
             JSON.write_text(json.dumps(data, indent=1))
             rewrite_blocks(ROOT / "README.md", {"command-times": command_times(data["commands"])})
@@ -246,10 +279,9 @@ def main():
     doc.write_text(
         "# Benchmarks\n\nWritten by `python fmu-pack/bench.py`.\n\n" + perf + "\n\n## Raw outputs\n\n"
         + "\n".join("```\n" + r.rstrip() + "\n```\n" for r in raw) + ("\n" + kept if kept else ""))
-    blocks = {"performance": perf}
+    # The figures live in benchmarks.md; the README links to it and quotes the command times.
     if "commands" in data:
-        blocks["command-times"] = command_times(data["commands"])
-    rewrite_blocks(ROOT / "README.md", blocks)
+        rewrite_blocks(ROOT / "README.md", {"command-times": command_times(data["commands"])})
     print(perf)
 
 

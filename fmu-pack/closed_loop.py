@@ -237,15 +237,18 @@ def plot_closed_loop(r, r_enc, path, lead):
     b = a.twinx()
     b.plot(t, r["motor.current.q"], "C2", lw=0.6, alpha=0.7, label="q current")
     b.set_ylabel("q current [A]")
-    a.legend(loc="upper left", fontsize=8)
-    b.legend(loc="upper right", fontsize=8)
+    # One legend for both axes, above the panel: inside, it covered the torque peaks.
+    ha, la = a.get_legend_handles_labels()
+    hb, lb = b.get_legend_handles_labels()
+    a.legend(ha + hb, la + lb, fontsize=8, ncol=3, loc="lower left", bbox_to_anchor=(0, 1.01), frameon=False,
+             borderaxespad=0)
     a = ax[1, 1]
     a.plot(t, r["load.force"] / 1e3, "C0")
     a.set_ylabel("load force [kN]")
     a = ax[2, 0]
     a.plot(t, r["screw.transmissionError"] * 1e6, "C0", label="linear scale run")
     a.plot(te, r_enc["screw.transmissionError"] * 1e6, "C2--", lw=0.8, label="encoder run")
-    a.set_ylabel("transmission error [um]")
+    a.set_ylabel("transmission error [µm]")
     a.set_xlabel("time [ms]")
     a.legend(fontsize=8)
     a = ax[2, 1]
@@ -253,7 +256,7 @@ def plot_closed_loop(r, r_enc, path, lead):
            label="linear scale")
     a.plot(te, (r_enc["controller.positionReference"] - r_enc["screw.load.position"]) * 1e6,
            "C2", lw=0.8, label="motor encoder")
-    a.set_ylabel("reference - load position [um]")
+    a.set_ylabel("reference − load position [µm]")
     a.set_xlabel("time [ms]")
     a.set_ylim(-60, 60)
     a.legend(fontsize=8)

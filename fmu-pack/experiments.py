@@ -37,6 +37,17 @@ COMPANIONS = {
                            ["torqueCommand"]],
     "LoadProfile": [["force"]],
 }
+# Words for the companion plots' legends (the variable name follows) and y axes.
+LABELS = {
+    "current.qReference": "q current reference", "current.q": "q current", "current.d": "d current",
+    "electromagneticTorque": "air-gap torque", "shaft.torque": "shaft torque", "voltage.q": "q voltage",
+    "voltage.d": "d voltage", "electricalPower": "electrical power", "copperLoss": "copper loss",
+    "mechanicalPower": "mechanical power", "positionReference": "position reference",
+    "velocityReference": "velocity reference", "accelerationReference": "acceleration reference",
+    "torqueCommand": "torque command", "force": "force on the load",
+}
+PANEL_LABELS = {"current.qReference": "current", "electromagneticTorque": "torque", "voltage.q": "voltage",
+                "electricalPower": "power"}
 RPM = 60 / (2 * math.pi)
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "fmu-pack" / "doc"
@@ -66,51 +77,81 @@ def stage_fields(r, field):
     return [(f"stage {i} ", f"stage{i}.{field}") for i in (1, 2) if f"stage{i}.{field}" in r.dtype.names]
 
 
+def legend_above(a, ncol=3, **kw):
+    """The panel's legend above it, outside the data (tight_layout leaves room for it)."""
+    a.legend(fontsize=7, ncol=ncol, loc="lower left", bbox_to_anchor=(0, 1.01), frameon=False,
+             borderaxespad=0, handlelength=2.5, **kw)
+
+
+def stage_width(lbl):
+    """Stage 1's lines drawn wider, under stage 2's: where the two coincide both stay visible."""
+    return 2.4 if lbl.startswith("stage 1") else 1.2
+
+
+def gears_engage(r):
+    """The first time either gear of the first roller carries load (the backlash used up), or None."""
+    names = [f for side in ("Left", "Right") for _, f in stage_fields(r, f"gearForce{side}")]
+    if not names:
+        return None
+    loaded = np.any([np.abs(r[f]) > 1e-6 for f in names], axis=0)
+    return float(r["time"][np.argmax(loaded)]) if loaded.any() else None
+
+
 def plot(name, r):
     t = r["time"]
-    fig, ax = plt.subplots(4, 2, figsize=(11, 11), sharex=True)
+    fig, ax = plt.subplots(4, 2, figsize=(11, 12.5), sharex=True)
     ax = ax.ravel()
     ax[0].plot(t, r["drive.speed"] * RPM, label="drive")
     for lbl, f in stage_fields(r, "rollerOrbitSpeed"):
-        ax[0].plot(t, r[f] * RPM, label=f"{lbl}roller orbit")
+        ax[0].plot(t, r[f] * RPM, lw=stage_width(lbl), label=f"{lbl}roller orbit")
     for lbl, f in stage_fields(r, "rollerSpinSpeed"):
-        ax[0].plot(t, r[f] * RPM, "--", label=f"{lbl}roller spin")
+        ax[0].plot(t, r[f] * RPM, "--", lw=stage_width(lbl), label=f"{lbl}roller spin")
     ax[0].set_ylabel("speed [rpm]")
-    ax[0].legend(fontsize=8)
+    legend_above(ax[0])
     ax[1].plot(t, r["load.position"] * 1e3, label="load (translating member)")
     ax[1].plot(t, r["rigidPosition"] * 1e3, ":", label="rigid-body position")
     if "intermediate.position" in r.dtype.names:
         ax[1].plot(t, r["intermediate.position"] * 1e3, label="primary nut")
     ax[1].set_ylabel("position [mm]")
-    ax[1].legend(fontsize=8)
+    legend_above(ax[1], 2)
     ax[2].plot(t, r["transmissionError"] * 1e6)
     ax[2].set_ylabel("transmission error [µm]")
     for lbl, f in stage_fields(r, "threadAxialForce"):
-        ax[3].plot(t, r[f] * 1e-3, label=f"{lbl}thread axial force")
+        ax[3].plot(t, r[f] * 1e-3, lw=stage_width(lbl), label=f"{lbl}thread axial force")
     ax[3].set_ylabel("force [kN]")
-    ax[3].legend(fontsize=8)
+    legend_above(ax[3], 2)
     # Seed 001's quantities per roller: thread contact forces, gear and journal forces.
     for lbl, f in stage_fields(r, "screwContactForce"):
-        ax[4].plot(t, r[f], label=f"{lbl}screw side")
+        ax[4].plot(t, r[f], lw=stage_width(lbl), label=f"{lbl}screw side")
     for lbl, f in stage_fields(r, "nutContactForce"):
-        ax[4].plot(t, r[f], "--", label=f"{lbl}nut side")
+        ax[4].plot(t, r[f], "--", lw=stage_width(lbl), label=f"{lbl}nut side")
     ax[4].set_ylabel("thread contact force per roller [N]")
-    ax[4].legend(fontsize=8)
+    legend_above(ax[4], 2)
     for side in ("Left", "Right"):
         for lbl, f in stage_fields(r, f"gearForce{side}"):
-            ax[5].plot(t, r[f], label=f"{lbl}gear {side.lower()}")
+            ax[5].plot(t, r[f], lw=stage_width(lbl), label=f"{lbl}gear {side.lower()}")
         for lbl, f in stage_fields(r, f"journalForce{side}"):
-            ax[5].plot(t, r[f], ":", label=f"{lbl}journal {side.lower()}")
+            ax[5].plot(t, r[f], ":", lw=stage_width(lbl), label=f"{lbl}journal {side.lower()}")
     ax[5].set_ylabel("gear and journal force per roller [N]")
-    ax[5].legend(fontsize=7, ncol=2)
+    legend_above(ax[5], 2)
     ax[6].plot(t, r["drive.torque"])
     ax[6].set_ylabel("drive torque [N m]")
+    # The gears carry nothing until the rolling contacts' creep has used up their backlash;
+    # when they engage, the drive torque jumps (the spike of the inverted default at 0.045 s).
+    t_gear = gears_engage(r)
+    if t_gear is not None and t_gear > t[1]:
+        for a in (ax[5], ax[6]):
+            a.axvline(t_gear, color="k", lw=0.7, ls=":")
+        ax[6].annotate(f"gears engage (backlash used up), t = {t_gear:.3f} s", (t_gear, 0.04),
+                       xycoords=("data", "axes fraction"), xytext=(4, 0), textcoords="offset points",
+                       fontsize=7)
     ax[7].plot(t, r["energy.driveWork"], label="drive work")
     ax[7].plot(t, -r["energy.loadWork"], label="work against the load")
     ax[7].plot(t, r["energy.dissipated"], label="dissipated")
     ax[7].set_ylabel("energy [J]")
-    ax[7].legend(fontsize=8, title=f"efficiency after the ramp {r['energy.efficiency'][-1]:.3f}",
-                 title_fontsize=8)
+    legend_above(ax[7])
+    ax[7].set_title(f"efficiency after the ramp {r['energy.efficiency'][-1]:.3f}", fontsize=8, loc="right",
+                    pad=16)
     for a in ax[6:]:
         a.set_xlabel("time [s]")
     for a in ax:
@@ -120,7 +161,7 @@ def plot(name, r):
     return fig
 
 
-ORDER_OUTPUTS = [("1", "transmissionErrorDriveOrder", None), ("orbit", "transmissionErrorOrbitOrder", "orbitOrder"),
+ORDER_OUTPUTS = [("drive", "transmissionErrorDriveOrder", None), ("orbit", "transmissionErrorOrbitOrder", "orbitOrder"),
                  ("roller pass", "transmissionErrorRollerPassOrder", "rollerPassOrder"),
                  ("spin", "transmissionErrorSpinOrder", "spinOrder"), ("mesh", "transmissionErrorMeshOrder", "meshOrder"),
                  ("engagement", "transmissionErrorEngagementOrder", "engagementOrder")]
@@ -140,7 +181,7 @@ def plot_te(name, r, ramp):
     hann = np.hanning(len(e))
     amp = 2 * np.abs(np.fft.rfft(e * hann)) / hann.sum()
     order = np.fft.rfftfreq(len(e), d=(grid[1] - grid[0]) / (2 * math.pi))
-    fig, ax = plt.subplots(2, 1, figsize=(8, 6.5))
+    fig, ax = plt.subplots(2, 1, figsize=(10, 7))
     ax[0].plot(t[w], te)
     ax[0].set_xlabel("time [s]")
     ax[0].set_ylabel("transmission error [µm]")
@@ -155,8 +196,9 @@ def plot_te(name, r, ramp):
     ax[1].set_xlabel("order (per drive revolution)")
     ax[1].set_ylabel("amplitude [µm]")
     ax[1].grid(True, alpha=0.3, which="both")
-    ax[1].legend(fontsize=7)
-    fig.suptitle(f"{name}: transmission error of the default experiment and its spectrum")
+    # Outside the axes, to the right: the spectrum's peaks stay visible.
+    ax[1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1), borderaxespad=0)
+    fig.suptitle(f"{name}\ntransmission error after the ramp and its spectrum", fontsize=11)
     fig.tight_layout()
     return fig
 
@@ -284,7 +326,7 @@ def main():
         last = {f: r[f][-1] for f in ("drive.speed", "load.position", "transmissionError", "drive.torque")}
         print(
             f"  {name}: {wall:.1f} s wall, t = {r['time'][-1]:.3f} s, drive {last['drive.speed'] * RPM:.1f} rpm, "
-            f"position {last['load.position'] * 1e3:.3f} mm, TE {last['transmissionError'] * 1e6:.2f} um, "
+            f"position {last['load.position'] * 1e3:.3f} mm, TE {last['transmissionError'] * 1e6:.2f} µm, "
             f"torque {last['drive.torque']:.2f} N m -> {out / (name + '.csv')}, {out / (name + '.png')}",
             flush=True,
         )
@@ -369,15 +411,16 @@ def companion(fmu_dir, out, name, panels):
     units = {v.name: v.unit or v.declaredType and v.declaredType.unit or "" for v in md.modelVariables}
     panels = [[n for n in p if n in r.dtype.names] for p in panels]
     panels = [p for p in panels if p]
-    fig, ax = plt.subplots(len(panels), 1, figsize=(9, 2.4 * len(panels) + 0.6), sharex=True, squeeze=False)
+    fig, ax = plt.subplots(len(panels), 1, figsize=(11, 2.4 * len(panels) + 0.6), sharex=True, squeeze=False)
     for a, p in zip(ax[:, 0], panels):
         for n in p:
-            a.plot(r["time"], r[n], lw=0.9, label=n)
-        a.set_ylabel(f"[{units.get(p[0]) or '-'}]")
-        a.legend(fontsize=8, loc="best")
+            a.plot(r["time"], r[n], lw=0.9, label=f"{LABELS[n]} ({n})" if n in LABELS else n)
+        unit = (units.get(p[0]) or "-").replace(".", " ").replace("s2", "s²")  # FMI's "N.m" as "N m"
+        a.set_ylabel(f"{PANEL_LABELS.get(p[0], LABELS.get(p[0], p[0]))} [{unit}]")
+        a.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1), borderaxespad=0)
         a.grid(alpha=0.3)
     ax[-1, 0].set_xlabel("time [s]")
-    fig.suptitle(f"{name} default experiment")
+    fig.suptitle(f"{name}: default experiment")
     fig.tight_layout()
     fig.savefig(out / f"{name}.png", dpi=110)
     plt.close(fig)
