@@ -127,8 +127,9 @@ def command_times(cm):
     def when(k):
         return f" ({d[k]})" if k in d and len(set(d.values())) > 1 else ""
 
+    same = f" on {next(iter(d.values()))}" if d and len(set(d.values())) == 1 else ""
     return (
-        f"Measured by `python fmu-pack/bench.py --commands` ({cm['machine']}, shared with other jobs, "
+        f"Measured by `python fmu-pack/bench.py --commands`{same} ({cm['machine']}, shared with other jobs, "
         f"so the figures move with their load): the quick `run-experiments.sh` on a fresh clone, the "
         f"Python environment (downloads) and the cargo build from scratch included, "
         f"{s['first_run'] / 60:.1f} min{when('first_run')}; with a fresh cargo target folder and the "
