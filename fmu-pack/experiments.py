@@ -48,6 +48,7 @@ LABELS = {
 }
 PANEL_LABELS = {"current.qReference": "current", "electromagneticTorque": "torque", "voltage.q": "voltage",
                 "electricalPower": "power"}
+N_FMUS = len(NAMES) + 1 + len(COMPANIONS)  # the default experiments this script runs
 RPM = 60 / (2 * math.pi)
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "fmu-pack" / "doc"
@@ -305,7 +306,7 @@ def main():
         fmu = fmu_dir / f"{name}.fmu"
         md = read_model_description(str(fmu))
         stop = float(md.defaultExperiment.stopTime)
-        print(f"  [{k}/{len(NAMES)}] {name}: default experiment, {stop:g} s simulated ...", flush=True)
+        print(f"  [{k}/{N_FMUS}] {name}: default experiment, {stop:g} s simulated ...", flush=True)
         t0 = time.perf_counter()
         # Every output, and the calculated orders of the transmission error's spectrum.
         outputs = [v.name for v in md.modelVariables if v.causality == "output"]
@@ -354,7 +355,7 @@ def gear_pair(fmu_dir, out):
     md = read_model_description(str(fmu))
     exp = md.defaultExperiment
     step = float(exp.stepSize)
-    print(f"  [{len(NAMES) + 1}/{len(NAMES) + 1}] {name}: default experiment, tau = {float(exp.stopTime):g} ...", flush=True)
+    print(f"  [{len(NAMES) + 1}/{N_FMUS}] {name}: default experiment, tau = {float(exp.stopTime):g} ...", flush=True)
     t0 = time.perf_counter()
     r = simulate_fmu(str(fmu), output_interval=step)
     wall = time.perf_counter() - t0
@@ -403,7 +404,8 @@ def companion(fmu_dir, out, name, panels):
     md = read_model_description(str(fmu))
     exp = md.defaultExperiment
     stop, step = float(exp.stopTime), float(exp.stepSize or float(exp.stopTime) / 1000)
-    print(f"  {name}: default experiment, {stop:g} s simulated ...", flush=True)
+    k = len(NAMES) + 2 + list(COMPANIONS).index(name)
+    print(f"  [{k}/{N_FMUS}] {name}: default experiment, {stop:g} s simulated ...", flush=True)
     t0 = time.perf_counter()
     r = simulate_fmu(str(fmu), output_interval=step)
     wall = time.perf_counter() - t0

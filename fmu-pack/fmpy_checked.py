@@ -3,11 +3,13 @@
 When an FMU returns fmi2Discard (a step it cannot take: the stroke's end, a work or wall-clock
 limit, the contact law's pressure limit) and reports fmi2Terminated, fmpy's `simulate_fmu`
 stops there and returns the result so far, with no exception: only the FMU's log line says so.
-`simulate_fmu` here raises `FmuDiscard` instead, naming the time reached; `write_csv` writes a
-result with the unit of each variable in its column header.
+`simulate_fmu` here raises `FmuDiscard` instead, naming the time reached, and prints a line
+every 30 s of a long simulation; `write_csv` writes a result with the unit of each variable in
+its column header.
 """
 
 import csv
+import time
 from pathlib import Path
 
 from fmpy import read_model_description
@@ -29,12 +31,30 @@ def simulate_fmu(filename, stop_time=None, **kw):
     ends before the stop time (the model description's default experiment if not given)."""
     if stop_time is None:
         stop_time = float(read_model_description(str(filename)).defaultExperiment.stopTime)
+    if "step_finished" not in kw:
+        kw["step_finished"] = _heartbeat(Path(str(filename)).stem, stop_time)
     r = _simulate_fmu(str(filename), stop_time=stop_time, **kw)
     reached = float(r["time"][-1])
     # fmpy lands on the stop time to rounding; a discard ends a communication step or more before.
     if reached < stop_time - 1e-9 * max(1.0, abs(stop_time)):
         raise FmuDiscard(filename, reached, stop_time)
     return r
+
+
+def _heartbeat(name, stop, every=30.0):
+    """fmpy's step_finished callback: a line every `every` s of wall time while one simulation
+    runs (a roller-level case can take minutes), so that no minute passes without output."""
+    t0 = last = time.monotonic()
+
+    def step_finished(t, recorder):
+        nonlocal last
+        now = time.monotonic()
+        if now - last >= every:
+            last = now
+            print(f"    ... {name}: t = {t:.4g} s of {stop:g} s ({now - t0:.0f} s)", flush=True)
+        return True
+
+    return step_finished
 
 
 def units(md):

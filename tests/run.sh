@@ -44,7 +44,7 @@ cargo test --release --workspace
 # The FMUs under test go to their own folder: dist/ (with the documentation plots that
 # fmu-pack/run-experiments.sh packs) is left alone.
 export FMU_DIR="$ROOT/target/test-fmus"
-cargo run --release -q -p fmu-pack -- "$FMU_DIR"
+cargo run --release -p fmu-pack -- "$FMU_DIR"
 python_env_wait
 # Two workers (the fmi crate importer's build on one overlaps the simulations on the other);
 # tests that share a module fixture carry an xdist_group, so it runs once. -v: a line per test
