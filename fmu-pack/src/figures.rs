@@ -58,7 +58,7 @@ fn one<V: Mechanism>(dir: &Path, rows: &mut String) -> Result<(&'static str, Str
         ));
         writeln!(
             summary,
-            "  stage {}: at {:.1} kN: stiffness {:.0} N/um (at half load {:.0} N/um), deflection {:.2} um, first-thread share nut {:.3} screw {:.3} (even share {:.3}), peak Hertz pressure {:.0} MPa, root stress {:.0} MPa",
+            "  stage {}: at {:.1} kN: stiffness {:.0} N/µm (at half load {:.0} N/µm), deflection {:.2} µm, first-thread share nut {:.3} screw {:.3} (even share {:.3}), peak Hertz pressure {:.0} MPa, root stress {:.0} MPa",
             i + 1,
             baseline * 1e-3,
             state.stiffness * 1e-6,
@@ -110,7 +110,7 @@ fn one<V: Mechanism>(dir: &Path, rows: &mut String) -> Result<(&'static str, Str
         let s = m.values.stage(i);
         writeln!(
             summary,
-            "  stage {} screw core: seed-003 stress {:.1} MPa, von Mises {:.1} MPa, strength safety factor {:.2}",
+            "  stage {} screw core: axial stress (Two-Stage) {:.1} MPa, von Mises {:.1} MPa, strength safety factor {:.2}",
             i + 1,
             s.core_stress * 1e-6,
             s.equivalent_stress * 1e-6,
