@@ -18,7 +18,7 @@ def _ours(text):
 
 def test_the_python_example_prints_what_the_readme_shows(tmp_path):
     code = re.search(r"^```python\n(.*?)^```", README, re.S | re.M).group(1)
-    shown = re.search(r"it prints.*?^```text\n(.*?)^```", README, re.S | re.M).group(1)
+    shown = re.search(r"Saved as `example.py`.*?^```text\n(.*?)^```", README, re.S | re.M).group(1)
     (tmp_path / "dist").symlink_to(fmu_dir())
     (tmp_path / "example.py").write_text(code)
     p = subprocess.run([sys.executable, "example.py"], cwd=tmp_path, capture_output=True, text=True,
