@@ -22,8 +22,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from fmpy import read_model_description, simulate_fmu  # noqa: E402
-from fmpy.util import write_csv  # noqa: E402
+from fmpy import read_model_description  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from fmpy_checked import simulate_fmu, write_csv  # noqa: E402  (a Discard raises; units in the CSV header)
 
 NAMES = ["RollerScrew", "InvertedRollerScrew", "TwoStageRollerScrew"]  # and GearPair, apart
 # The companion FMUs of the closed loop, and the outputs their default-experiment plots show
@@ -35,6 +37,18 @@ COMPANIONS = {
                            ["torqueCommand"]],
     "LoadProfile": [["force"]],
 }
+# Words for the companion plots' legends (the variable name follows) and y axes.
+LABELS = {
+    "current.qReference": "q current reference", "current.q": "q current", "current.d": "d current",
+    "electromagneticTorque": "air-gap torque", "shaft.torque": "shaft torque", "voltage.q": "q voltage",
+    "voltage.d": "d voltage", "electricalPower": "electrical power", "copperLoss": "copper loss",
+    "mechanicalPower": "mechanical power", "positionReference": "position reference",
+    "velocityReference": "velocity reference", "accelerationReference": "acceleration reference",
+    "torqueCommand": "torque command", "force": "force on the load",
+}
+PANEL_LABELS = {"current.qReference": "current", "electromagneticTorque": "torque", "voltage.q": "voltage",
+                "electricalPower": "power"}
+N_FMUS = len(NAMES) + 1 + len(COMPANIONS)  # the default experiments this script runs
 RPM = 60 / (2 * math.pi)
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "fmu-pack" / "doc"
@@ -64,51 +78,81 @@ def stage_fields(r, field):
     return [(f"stage {i} ", f"stage{i}.{field}") for i in (1, 2) if f"stage{i}.{field}" in r.dtype.names]
 
 
+def legend_above(a, ncol=3, **kw):
+    """The panel's legend above it, outside the data (tight_layout leaves room for it)."""
+    a.legend(fontsize=7, ncol=ncol, loc="lower left", bbox_to_anchor=(0, 1.01), frameon=False,
+             borderaxespad=0, handlelength=2.5, **kw)
+
+
+def stage_width(lbl):
+    """Stage 1's lines drawn wider, under stage 2's: where the two coincide both stay visible."""
+    return 2.4 if lbl.startswith("stage 1") else 1.2
+
+
+def gears_engage(r):
+    """The first time either gear of the first roller carries load (the backlash used up), or None."""
+    names = [f for side in ("Left", "Right") for _, f in stage_fields(r, f"gearForce{side}")]
+    if not names:
+        return None
+    loaded = np.any([np.abs(r[f]) > 1e-6 for f in names], axis=0)
+    return float(r["time"][np.argmax(loaded)]) if loaded.any() else None
+
+
 def plot(name, r):
     t = r["time"]
-    fig, ax = plt.subplots(4, 2, figsize=(11, 11), sharex=True)
+    fig, ax = plt.subplots(4, 2, figsize=(11, 12.5), sharex=True)
     ax = ax.ravel()
     ax[0].plot(t, r["drive.speed"] * RPM, label="drive")
     for lbl, f in stage_fields(r, "rollerOrbitSpeed"):
-        ax[0].plot(t, r[f] * RPM, label=f"{lbl}roller orbit")
+        ax[0].plot(t, r[f] * RPM, lw=stage_width(lbl), label=f"{lbl}roller orbit")
     for lbl, f in stage_fields(r, "rollerSpinSpeed"):
-        ax[0].plot(t, r[f] * RPM, "--", label=f"{lbl}roller spin")
+        ax[0].plot(t, r[f] * RPM, "--", lw=stage_width(lbl), label=f"{lbl}roller spin")
     ax[0].set_ylabel("speed [rpm]")
-    ax[0].legend(fontsize=8)
+    legend_above(ax[0])
     ax[1].plot(t, r["load.position"] * 1e3, label="load (translating member)")
     ax[1].plot(t, r["rigidPosition"] * 1e3, ":", label="rigid-body position")
     if "intermediate.position" in r.dtype.names:
         ax[1].plot(t, r["intermediate.position"] * 1e3, label="primary nut")
     ax[1].set_ylabel("position [mm]")
-    ax[1].legend(fontsize=8)
+    legend_above(ax[1], 2)
     ax[2].plot(t, r["transmissionError"] * 1e6)
     ax[2].set_ylabel("transmission error [µm]")
     for lbl, f in stage_fields(r, "threadAxialForce"):
-        ax[3].plot(t, r[f] * 1e-3, label=f"{lbl}thread axial force")
+        ax[3].plot(t, r[f] * 1e-3, lw=stage_width(lbl), label=f"{lbl}thread axial force")
     ax[3].set_ylabel("force [kN]")
-    ax[3].legend(fontsize=8)
+    legend_above(ax[3], 2)
     # Seed 001's quantities per roller: thread contact forces, gear and journal forces.
     for lbl, f in stage_fields(r, "screwContactForce"):
-        ax[4].plot(t, r[f], label=f"{lbl}screw side")
+        ax[4].plot(t, r[f], lw=stage_width(lbl), label=f"{lbl}screw side")
     for lbl, f in stage_fields(r, "nutContactForce"):
-        ax[4].plot(t, r[f], "--", label=f"{lbl}nut side")
+        ax[4].plot(t, r[f], "--", lw=stage_width(lbl), label=f"{lbl}nut side")
     ax[4].set_ylabel("thread contact force per roller [N]")
-    ax[4].legend(fontsize=8)
+    legend_above(ax[4], 2)
     for side in ("Left", "Right"):
         for lbl, f in stage_fields(r, f"gearForce{side}"):
-            ax[5].plot(t, r[f], label=f"{lbl}gear {side.lower()}")
+            ax[5].plot(t, r[f], lw=stage_width(lbl), label=f"{lbl}gear {side.lower()}")
         for lbl, f in stage_fields(r, f"journalForce{side}"):
-            ax[5].plot(t, r[f], ":", label=f"{lbl}journal {side.lower()}")
+            ax[5].plot(t, r[f], ":", lw=stage_width(lbl), label=f"{lbl}journal {side.lower()}")
     ax[5].set_ylabel("gear and journal force per roller [N]")
-    ax[5].legend(fontsize=7, ncol=2)
+    legend_above(ax[5], 2)
     ax[6].plot(t, r["drive.torque"])
     ax[6].set_ylabel("drive torque [N m]")
+    # The gears carry nothing until the rolling contacts' creep has used up their backlash;
+    # when they engage, the drive torque jumps (the spike of the inverted default at 0.045 s).
+    t_gear = gears_engage(r)
+    if t_gear is not None and t_gear > t[1]:
+        for a in (ax[5], ax[6]):
+            a.axvline(t_gear, color="k", lw=0.7, ls=":")
+        ax[6].annotate(f"gears engage (backlash used up), t = {t_gear:.3f} s", (t_gear, 0.04),
+                       xycoords=("data", "axes fraction"), xytext=(4, 0), textcoords="offset points",
+                       fontsize=7)
     ax[7].plot(t, r["energy.driveWork"], label="drive work")
     ax[7].plot(t, -r["energy.loadWork"], label="work against the load")
     ax[7].plot(t, r["energy.dissipated"], label="dissipated")
     ax[7].set_ylabel("energy [J]")
-    ax[7].legend(fontsize=8, title=f"efficiency after the ramp {r['energy.efficiency'][-1]:.3f}",
-                 title_fontsize=8)
+    legend_above(ax[7])
+    ax[7].set_title(f"efficiency after the ramp {r['energy.efficiency'][-1]:.3f}", fontsize=8, loc="right",
+                    pad=16)
     for a in ax[6:]:
         a.set_xlabel("time [s]")
     for a in ax:
@@ -118,7 +162,7 @@ def plot(name, r):
     return fig
 
 
-ORDER_OUTPUTS = [("1", "transmissionErrorDriveOrder", None), ("orbit", "transmissionErrorOrbitOrder", "orbitOrder"),
+ORDER_OUTPUTS = [("drive", "transmissionErrorDriveOrder", None), ("orbit", "transmissionErrorOrbitOrder", "orbitOrder"),
                  ("roller pass", "transmissionErrorRollerPassOrder", "rollerPassOrder"),
                  ("spin", "transmissionErrorSpinOrder", "spinOrder"), ("mesh", "transmissionErrorMeshOrder", "meshOrder"),
                  ("engagement", "transmissionErrorEngagementOrder", "engagementOrder")]
@@ -138,7 +182,7 @@ def plot_te(name, r, ramp):
     hann = np.hanning(len(e))
     amp = 2 * np.abs(np.fft.rfft(e * hann)) / hann.sum()
     order = np.fft.rfftfreq(len(e), d=(grid[1] - grid[0]) / (2 * math.pi))
-    fig, ax = plt.subplots(2, 1, figsize=(8, 6.5))
+    fig, ax = plt.subplots(2, 1, figsize=(10, 7))
     ax[0].plot(t[w], te)
     ax[0].set_xlabel("time [s]")
     ax[0].set_ylabel("transmission error [µm]")
@@ -153,8 +197,9 @@ def plot_te(name, r, ramp):
     ax[1].set_xlabel("order (per drive revolution)")
     ax[1].set_ylabel("amplitude [µm]")
     ax[1].grid(True, alpha=0.3, which="both")
-    ax[1].legend(fontsize=7)
-    fig.suptitle(f"{name}: transmission error of the default experiment and its spectrum")
+    # Outside the axes, to the right: the spectrum's peaks stay visible.
+    ax[1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1), borderaxespad=0)
+    fig.suptitle(f"{name}\ntransmission error after the ramp and its spectrum", fontsize=11)
     fig.tight_layout()
     return fig
 
@@ -261,14 +306,14 @@ def main():
         fmu = fmu_dir / f"{name}.fmu"
         md = read_model_description(str(fmu))
         stop = float(md.defaultExperiment.stopTime)
-        print(f"  [{k}/{len(NAMES)}] {name}: default experiment, {stop:g} s simulated ...", flush=True)
+        print(f"  [{k}/{N_FMUS}] {name}: default experiment, {stop:g} s simulated ...", flush=True)
         t0 = time.perf_counter()
         # Every output, and the calculated orders of the transmission error's spectrum.
         outputs = [v.name for v in md.modelVariables if v.causality == "output"]
         r = simulate_fmu(str(fmu), output_interval=stop / 2000,
                          output=outputs + [o for _, _, o in ORDER_OUTPUTS if o])
         wall = time.perf_counter() - t0
-        write_csv(str(out / f"{name}.csv"), r)
+        write_csv(out / f"{name}.csv", r, md)
         fig = plot(name, r)
         fig.savefig(out / f"{name}.png", dpi=110)
         plt.close(fig)
@@ -282,7 +327,7 @@ def main():
         last = {f: r[f][-1] for f in ("drive.speed", "load.position", "transmissionError", "drive.torque")}
         print(
             f"  {name}: {wall:.1f} s wall, t = {r['time'][-1]:.3f} s, drive {last['drive.speed'] * RPM:.1f} rpm, "
-            f"position {last['load.position'] * 1e3:.3f} mm, TE {last['transmissionError'] * 1e6:.2f} um, "
+            f"position {last['load.position'] * 1e3:.3f} mm, TE {last['transmissionError'] * 1e6:.2f} µm, "
             f"torque {last['drive.torque']:.2f} N m -> {out / (name + '.csv')}, {out / (name + '.png')}",
             flush=True,
         )
@@ -310,11 +355,11 @@ def gear_pair(fmu_dir, out):
     md = read_model_description(str(fmu))
     exp = md.defaultExperiment
     step = float(exp.stepSize)
-    print(f"  [{len(NAMES) + 1}/{len(NAMES) + 1}] {name}: default experiment, tau = {float(exp.stopTime):g} ...", flush=True)
+    print(f"  [{len(NAMES) + 1}/{N_FMUS}] {name}: default experiment, tau = {float(exp.stopTime):g} ...", flush=True)
     t0 = time.perf_counter()
     r = simulate_fmu(str(fmu), output_interval=step)
     wall = time.perf_counter() - t0
-    write_csv(str(out / f"{name}.csv"), r)
+    write_csv(out / f"{name}.csv", r, md, time_header="time (non-dimensional, tau)")
     start = {v.name: float(v.start) for v in md.modelVariables if v.causality == "parameter" and v.start is not None}
     period = 2 * math.pi / start["frequencyRatio"]
     per = round(period / step)
@@ -359,23 +404,25 @@ def companion(fmu_dir, out, name, panels):
     md = read_model_description(str(fmu))
     exp = md.defaultExperiment
     stop, step = float(exp.stopTime), float(exp.stepSize or float(exp.stopTime) / 1000)
-    print(f"  {name}: default experiment, {stop:g} s simulated ...", flush=True)
+    k = len(NAMES) + 2 + list(COMPANIONS).index(name)
+    print(f"  [{k}/{N_FMUS}] {name}: default experiment, {stop:g} s simulated ...", flush=True)
     t0 = time.perf_counter()
     r = simulate_fmu(str(fmu), output_interval=step)
     wall = time.perf_counter() - t0
-    write_csv(str(out / f"{name}.csv"), r)
+    write_csv(out / f"{name}.csv", r, md)
     units = {v.name: v.unit or v.declaredType and v.declaredType.unit or "" for v in md.modelVariables}
     panels = [[n for n in p if n in r.dtype.names] for p in panels]
     panels = [p for p in panels if p]
-    fig, ax = plt.subplots(len(panels), 1, figsize=(9, 2.4 * len(panels) + 0.6), sharex=True, squeeze=False)
+    fig, ax = plt.subplots(len(panels), 1, figsize=(11, 2.4 * len(panels) + 0.6), sharex=True, squeeze=False)
     for a, p in zip(ax[:, 0], panels):
         for n in p:
-            a.plot(r["time"], r[n], lw=0.9, label=n)
-        a.set_ylabel(f"[{units.get(p[0]) or '-'}]")
-        a.legend(fontsize=8, loc="best")
+            a.plot(r["time"], r[n], lw=0.9, label=f"{LABELS[n]} ({n})" if n in LABELS else n)
+        unit = (units.get(p[0]) or "-").replace(".", " ").replace("s2", "s²")  # FMI's "N.m" as "N m"
+        a.set_ylabel(f"{PANEL_LABELS.get(p[0], LABELS.get(p[0], p[0]))} [{unit}]")
+        a.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1), borderaxespad=0)
         a.grid(alpha=0.3)
     ax[-1, 0].set_xlabel("time [s]")
-    fig.suptitle(f"{name} default experiment")
+    fig.suptitle(f"{name}: default experiment")
     fig.tight_layout()
     fig.savefig(out / f"{name}.png", dpi=110)
     plt.close(fig)
@@ -411,14 +458,14 @@ def fmu_table(e):
         "| FMU (`modelIdentifier`) | mechanism | default design | default experiment |",
         "|---|---|---|---|",
         "| `RollerScrew` | standard PRSM: screw driven, nut translates; ring gears in the nut | "
-        "seed 000 made consistent: d_s/d_r/d_n 27/9/45 mm (seed 000 prints 25/10/45, whose nut and "
+        "Coupled Excitation's design made consistent: d_s/d_r/d_n 27/9/45 mm (the paper prints 25/10/45, whose nut and "
         "roller helices differ), P 2.5 mm, starts 5/1/5, 45°, module 0.5 mm, gears 90/18, 10 rollers | "
         + exp(std, f"{std['drive_speed_command_rad_s'] * RPM:.0f} rpm screw") + " |",
         "| `InvertedRollerScrew` | inverted PRSM: nut driven, screw translates without rotating; gears "
-        "on the screw | seeds 001/002 Table 1: 22.5/7.5/37.5 mm, P 1.5 mm, starts 3/1/3, gears 45/15, "
+        "on the screw | Inverted Assemblies / Inverted Comprehensive Table 1: 22.5/7.5/37.5 mm, P 1.5 mm, starts 3/1/3, gears 45/15, "
         "9 rollers | " + exp(inv, f"{inv['drive_speed_command_rad_s'] * RPM:.0f} rpm nut") + " |",
         "| `TwoStageRollerScrew` | two-stage PRSM: primary screw driven, hexagon turns the secondary "
-        "hollow screw, thrust bearing, push rod | seed 003 Table 1 (both stages), 11 and 10 rollers | "
+        "hollow screw, thrust bearing, push rod | Two-Stage Table 1 (both stages), 11 and 10 rollers | "
         + exp(two, f"{math.degrees(two['drive_speed_command_rad_s']):.0f} °/s") + " |",
     ]
     g = e.get("GearPair")
@@ -429,7 +476,7 @@ def fmu_table(e):
             ", hits the back flanks" if g["x_min"] < -1 else "")
         rows.append(
             "| `GearPair` | non-dimensional gear pair with backlash and mesh-stiffness variation "
-            "(Kahraman and Singh; seed 000's roller gear subsystem), for nonlinear vibration analysis | "
+            "(Kahraman and Singh; the roller gear subsystem of Coupled Excitation), for nonlinear vibration analysis | "
             f"ζ {p['dampingRatio']:g}, ε {p['stiffnessVariation']:g}, F<sub>m</sub> {p['meanForce']:g}, "
             f"F<sub>h</sub> {p['excitationForce']:g}, Ω {p['frequencyRatio']:g}, from x = {p['x0']:g} at rest | "
             f"{g['periods']:.0f} forcing periods (τ = {g['stop']:.1f}); the response is {kind} and {contact} "
@@ -514,7 +561,7 @@ def inverted_paragraph(e, cm):
         f"The inverted default experiment: the nut ramps to {x['drive_speed_command_rad_s'] * RPM:.0f} rpm "
         f"over its first revolution and turns {x['revolutions']:.2f} revolutions in "
         f"{x['stop_s']:g} s; after the ramp the rollers orbit at {st['rollerOrbitSpeed'] / w:.4f} and spin "
-        f"at {st['rollerSpinSpeed'] / w:.4f} times the nut speed (seed 001's formulas: 0.625 and 1.875), "
+        f"at {st['rollerSpinSpeed'] / w:.4f} times the nut speed (Inverted Assemblies' formulas: 0.625 and 1.875), "
         f"the screw lags its rigid-body position by {_um(x['te_end_m'])} under "
         f"{abs(x['load_force_N']) / 1e3:.0f} kN (the elastic deflection of its threads with friction on "
         f"the flanks; {_um(lumped['te_end_m'])} in the lumped model, whose friction acts at the drive), "
@@ -529,7 +576,7 @@ def validation_summary(cm):
     five = next(c for c in cm["cases"] if c["rpm"] == 1200 and c["load_N"] == 5000.0)
     worst_res = max(abs(c["energy_residual_rel"]) for c in cm["cases"])
     rows = [
-        "| quantity | ours | paper (seeds 001/002) |",
+        "| quantity | ours | papers (Inverted Assemblies / Comprehensive) |",
         "|---|---|---|",
         f"| orbit, spin, screw speed against theory (Table 3) | {_m(100 * base['orbit_err'], '+.3f')} %, "
         f"{_m(100 * base['spin_err'], '+.3f')} %, {_m(100 * base['v_err'], '+.3f')} % | −1.2 %, −1.2 %, −0.6 % |",
@@ -554,7 +601,7 @@ def validation_summary(cm):
     paper_dev = [abs(d["paper"] - d["theory"]) / d["theory"] * 100 for d in cm["two_stage"]]
     text = (
         "\n".join(rows) + "\n\n"
-        f"The two-stage FMU against seed 003 Table 2 (at 800 °/s, means after the ramp): v_N1 "
+        f"The two-stage FMU against Two-Stage Table 2 (at 800 °/s, means after the ramp): v_N1 "
         f"{two['v_N1 [mm/s]']['ours']:.3f} and v_N2 {two['v_N2 [mm/s]']['ours']:.3f} mm/s, carrier "
         f"{two['omega_c1 [deg/s]']['ours']:.3f} °/s and roller spin {two['omega_R1 [deg/s]']['ours']:.3f} / "
         f"{two['omega_R2 [deg/s]']['ours']:.3f} °/s (stage 1 / 2), where the paper's simulation sits "
@@ -565,7 +612,7 @@ def validation_summary(cm):
         f"{base['F_rn'] - base['F_rs']:+.0f} N over both flanks of each side, "
         f"{(base['F_rn'] - base['F_rn_back']) - (base['F_rs'] - base['F_rs_back']):+.0f} N on the loaded "
         f"flanks alone, the screw side's back flank carrying {base['F_rs_back']:.0f} N (the paper: "
-        f"3846 − 3625 = +221 N; see [physics](fmu-pack/doc/physics.md#thread-contact-kinematics-where-the-flanks-touch-and-how-they-slide) "
+        f"3846 − 3625 = +221 N; see [physics](physics.md#thread-contact-kinematics-where-the-flanks-touch-and-how-they-slide) "
         f"for why a back flank carries load).")
     return text
 
@@ -573,8 +620,8 @@ def validation_summary(cm):
 def thread_table(rows):
     def f(r, k):
         return float(r[k])
-    label = {"RollerScrew": "standard (seed 000 made consistent)", "InvertedRollerScrew": "inverted (seed 001)",
-             "TwoStageRollerScrew": "two-stage (seed 003)"}
+    label = {"RollerScrew": "standard (Coupled Excitation, made consistent)", "InvertedRollerScrew": "inverted (Inverted Assemblies)",
+             "TwoStageRollerScrew": "two-stage (Two-Stage)"}
     out = ["| design | load | axial stiffness | first-thread share (nut / screw side; even share) | "
            "peak Hertz pressure | buckling safety factor |", "|---|---|---|---|---|---|"]
     for r in rows:
@@ -607,7 +654,7 @@ def efficiency_summary(eff):
                      f"(closed form {d['forward_closed_form']:.3f} / {d['back_closed_form']:.3f})")
     sweep = eff["lead_sweep"]
     lumped = max(abs(ds[0]["lumped_torque"] / ds[0]["forward_torque"] - 1) for ds in eff["designs"].values())
-    return (f"Efficiency at seed 001's friction (μ<sub>d</sub> 0.10), roller level: {'; '.join(parts)}. "
+    return (f"Efficiency at Inverted Assemblies' friction (μ<sub>d</sub> 0.10), roller level: {'; '.join(parts)}. "
             f"On the inverted design it rises with the lead from {sweep[0]['forward']:.3f} at "
             f"{sweep[0]['lead'] * 1e3:.1f} mm to {sweep[-1]['forward']:.3f} at {sweep[-1]['lead'] * 1e3:.1f} mm. "
             f"The lumped model's lossy gear gives the roller level's drive torque within "
