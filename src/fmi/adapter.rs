@@ -45,7 +45,7 @@ impl Discard {
             FailureCause::WorkLimit { .. } => format!(" ({})", names.max_steps),
             FailureCause::WallTimeLimit { .. } => format!(" ({})", names.max_wall_time),
             FailureCause::TooManyRejections { .. } => format!(" (at most {MAX_REJECTIONS})"),
-            FailureCause::NonFiniteState { .. } => names
+            FailureCause::NonFiniteState { .. } | FailureCause::Unphysical { .. } => names
                 .non_finite_hint
                 .as_ref()
                 .map_or_else(String::new, |hint| format!(" ({hint})")),

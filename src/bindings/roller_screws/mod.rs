@@ -27,6 +27,7 @@ use physics::ode::codec;
 use physics::ode::trajectory::Method;
 use physics::ode::{Settings, StepFailure};
 use physics::roller_screw::envelope::{self, EndStops};
+use physics::roller_screw::scale::Scale;
 use physics::roller_screw::simulation::{
     Assembly, BuildError, ModelKind, Outputs, Simulation, StageRollerOutputs, StageSetup,
 };
@@ -950,11 +951,108 @@ impl<V: Mechanism> Model<V> {
         self.warned = [false; WARNINGS];
         self.notes.clear();
         self.update_calculated();
-        sim.initialize(&Self::held(&self.values), start_time);
+        let held = Self::held(&self.values);
+        sim.set_scale(self.scale(&sim));
+        sim.initialize(&held, start_time);
+        self.rk4_stable(&sim, &held, start_time)?;
         self.sim = Some(sim);
         self.plant_parameters = Arc::new(Self::parameter_bits(&self.values));
         self.update_outputs();
         Ok(notes)
+    }
+
+    /// The bounds no physical run of this assembly passes (physics scale.rs), checked on
+    /// every step: the stroke with its own length as a margin at each end, each stage's
+    /// deflection within two leads plus twice its lead, pitch and radial errors plus twice the
+    /// member's stretch under the load at material.pressureLimit, the rollers' float within a
+    /// pitch plus twice their radial errors and clearances, the speeds within ten times the
+    /// critical speed or the command.
+    fn scale(&self, sim: &Simulation) -> Scale {
+        let a = sim.assembly();
+        let m = self.values.material();
+        let stops = a.stops;
+        let leads: f64 = a.stages.iter().map(|s| s.lead).sum();
+        let stroke = (stops.forward - stops.back).abs().max(leads);
+        // Hertz point contact: the peak pressure grows as F^(1/3) (Johnson, Contact
+        // Mechanics, 4.2), so the load at the pressure limit is the static capacity (at the
+        // allowable pressure) times (p_limit / p_allowable)^3.
+        let pressure = (m.pressure_limit / m.allowable_pressure).powi(3);
+        let mut scale = Scale {
+            position: (stops.back - stroke, stops.forward + stroke),
+            critical_speed: self.critical_speed(),
+            tilt: physics::roller_screw::scale::MAX_TILT,
+            ..Scale::default()
+        };
+        for (i, st) in a.stages.iter().enumerate() {
+            let d = &st.design;
+            let reach = d.screw_length + 3.0 * stroke;
+            let lead_errors: f64 = [d.screw_lead_error, d.nut_lead_error]
+                .iter()
+                .map(|e| e.amplitude.abs() + e.deviation.abs() * reach)
+                .sum();
+            let rollers = d.roller_errors.iter().fold(0.0f64, |m, r| {
+                m.max(r.pitch_deviation.abs() + r.pitch_diameter_deviation.abs())
+            });
+            let radial = d.screw_runout.eccentricity.abs()
+                + d.nut_runout.eccentricity.abs()
+                + rollers
+                + d.journal_clearance
+                + d.washer_clearance;
+            // A radial error moves the flank contact axially by up to tan of the flank angle.
+            let axial = lead_errors
+                + d.pitch_error.abs() * d.engaged_threads.max(1) as f64
+                + d.thread_clearance
+                + d.thread_relief
+                + radial * d.flank_angle.tan().abs().max(1.0);
+            let stretch = st.member.map_or(0.0, |mem| {
+                let capacity = sim.static_capacity().get(i).copied().unwrap_or(0.0);
+                capacity * pressure * (mem.origin.abs() + reach) / mem.axial_rigidity
+            });
+            scale.deflection[i] = 2.0 * (st.lead + axial + stretch);
+            scale.float[i] = d.pitch + 2.0 * radial;
+        }
+        scale
+    }
+
+    /// RK4 (solver.method = 1): Err naming the largest stable step when solver.fixedStep is
+    /// beyond RK4's stability limit for the chosen model at the start, at the start state or
+    /// at the static equilibrium under the full load (the threads stiffen over the ramp):
+    /// refused rather than changed, so that a run never integrates with a step other than
+    /// the one set, and refused rather than warned, since such a run diverges.
+    fn rk4_stable(
+        &self,
+        sim: &Simulation,
+        held: &drivetrain::Held,
+        start_time: f64,
+    ) -> Result<(), String> {
+        if method_of(self.values.solver().method) != Some(Method::Rk4) {
+            return Ok(());
+        }
+        let h = self.values.solver().fixed_step;
+        const ITERATIONS: u32 = 200;
+        let at_start = sim.fastest_mode(held, ITERATIONS);
+        let loaded = drivetrain::Held {
+            ramp_duration: 0.0,
+            ..*held
+        };
+        let mut full = sim.clone();
+        full.initialize(&loaded, start_time);
+        let at_load = full.fastest_mode(&loaded, ITERATIONS);
+        let fastest = at_start.max(at_load);
+        let limit = physics::ode::RK4_STABILITY;
+        if h * fastest <= limit {
+            return Ok(());
+        }
+        // Named to three digits, rounded down: the step named is itself stable.
+        let stable = limit / fastest;
+        let unit = 10f64.powf(stable.log10().floor() - 2.0);
+        let stable = (stable / unit).floor() * unit;
+        Err(format!(
+            "solver.fixedStep = {h} s is beyond the fixed-step Runge-Kutta 4's stability limit for dynamics.model {}: the fastest mode of the equations has |lambda| = {at_start:.4e} 1/s at the start and {at_load:.4e} 1/s at the static equilibrium under the full load, h |lambda| = {:.3} > {limit}; the largest stable step is {:.3e} s. Set solver.fixedStep to at most that, or use solver.method = 5 (fixed-step implicit, no such limit) or 0 (adaptive)",
+            self.values.dynamics().model,
+            h * fastest,
+            stable,
+        ))
     }
 
     /// The screw column's buckling figures (calculated from the parameters).
@@ -1483,8 +1581,10 @@ impl<V: Mechanism> Model<V> {
                 None => {
                     m.validate().map_err(invalid)?;
                     m.plant_parameters = Arc::new(Self::parameter_bits(&m.values));
-                    Simulation::new(Self::assembly(&m.values), settings)
-                        .map_err(|e| build_message(&e))?
+                    let mut sim = Simulation::new(Self::assembly(&m.values), settings)
+                        .map_err(|e| build_message(&e))?;
+                    sim.set_scale(m.scale(&sim));
+                    sim
                 }
             };
             sim.load(bytes)?;
@@ -1696,6 +1796,8 @@ impl<V: Mechanism> FmuModel for Model<V> {
 mod error_tests;
 #[cfg(test)]
 mod quasi_static_tests;
+#[cfg(test)]
+mod scale_tests;
 #[cfg(test)]
 mod tests;
 #[cfg(test)]

@@ -3,6 +3,8 @@
 //! with its step-size control (`StepControl`, Hairer et al. II.4) and budget (`Budget`), and
 //! the fixed-step loop (`run_fixed`: the call planned before any work, the wall clock read
 //! every 64 substeps). A method supplies only its step (`AdaptiveMethod`, `FixedMethod`).
+//! Both loops refuse a step whose state left physical scale ([`OdeSystem::physical`]) before
+//! accepting it, and end the call with the last accepted state.
 
 use super::*;
 
@@ -60,6 +62,7 @@ pub(crate) fn run_fixed<S: OdeSystem, M: FixedMethod<S>>(
     let (steps, hs) = Rk4::plan(t0, t1, limits.max_step, limits.max_substeps)?;
     m.begin(sys, t0, y);
     let clock = deadline(limits.max_wall_time);
+    let mut start = [0.0; MAX_DIM];
     for i in 0..steps {
         let t = t0 + i as f64 * hs;
         let fail = |cause| StepFailure {
@@ -73,7 +76,17 @@ pub(crate) fn run_fixed<S: OdeSystem, M: FixedMethod<S>>(
         } else {
             t0 + (i + 1) as f64 * hs
         };
+        // The substep's start, to roll back a substep that left physical scale.
+        start[..n].copy_from_slice(&y[..n]);
         m.substep(sys, i, t, t_end, y).map_err(fail)?;
+        if let Err(what) = sys.physical(t_end, &y[..n]) {
+            y[..n].copy_from_slice(&start[..n]);
+            return Err(fail(FailureCause::Unphysical {
+                what,
+                t: t_end,
+                h: t_end - t,
+            }));
+        }
         observe(t_end, &y[..n]);
     }
     Ok(steps)
@@ -397,6 +410,14 @@ pub(crate) fn run_adaptive<S: OdeSystem + Nominal, M: AdaptiveMethod<S>>(
             continue;
         }
         let t_end = if last { t1 } else { t + h };
+        // A step that passed its error test but left physical scale is refused, and the call
+        // with it: `y` stays the last accepted state.
+        sys.physical(t_end, &m.reached()[..n])
+            .map_err(|what| StepFailure {
+                last_good_time: t,
+                substeps_done: accepted,
+                cause: FailureCause::Unphysical { what, t: t_end, h },
+            })?;
         if let Some(guard) = guard {
             if guard(t_end, &m.reached()[..n]) < 0.0 {
                 let te = m.locate(sys, t, h, t_end, y, tol.relative, guard);

@@ -185,8 +185,21 @@ impl Rk4 {
     /// power iterations on finite-difference Jacobian-vector products in the states' own
     /// scales (13 evaluations of the right-hand side, counted): what limits a fixed explicit
     /// step, h |lambda| < [`RK4_STABILITY`].
-    #[allow(clippy::needless_range_loop)] // state, scale and product indexed together
     pub fn fastest_mode<S: OdeSystem + Nominal>(&mut self, sys: &S, t: f64, y: &[f64]) -> f64 {
+        self.fastest_mode_by(sys, t, y, 12)
+    }
+
+    /// [`Rk4::fastest_mode`] with `iterations` power iterations (`iterations` + 1
+    /// evaluations): more converge closer to |lambda| from a start vector that mixes the
+    /// fastest mode with slower ones of similar size.
+    #[allow(clippy::needless_range_loop)] // state, scale and product indexed together
+    pub fn fastest_mode_by<S: OdeSystem + Nominal>(
+        &mut self,
+        sys: &S,
+        t: f64,
+        y: &[f64],
+        iterations: u32,
+    ) -> f64 {
         let n = sys.dim();
         fit(
             n,
@@ -198,7 +211,7 @@ impl Rk4 {
             self.k2[i] = 1.0 + 0.37 * ((i * 7919) % 13) as f64 / 13.0;
         }
         let mut estimate = 0.0f64;
-        for _ in 0..12 {
+        for _ in 0..iterations {
             let norm = self.k2[..n].iter().map(|v| v * v).sum::<f64>().sqrt();
             if !(norm.is_finite() && norm > 0.0) {
                 break;
@@ -215,8 +228,13 @@ impl Rk4 {
             }
             let w = self.k2[..n].iter().map(|v| v * v).sum::<f64>().sqrt();
             estimate = w / norm;
+            // Rescaled to unit length past the first iterations, so that many do not
+            // overflow (the first twelve as they always ran).
+            if iterations > 12 && w.is_finite() && w > 0.0 {
+                self.k2[..n].iter_mut().for_each(|v| *v /= w);
+            }
         }
-        self.evaluations += 13;
+        self.evaluations += 1 + u64::from(iterations);
         if estimate.is_finite() {
             estimate
         } else {

@@ -56,6 +56,25 @@ pub(crate) trait OdeSystem {
     fn rhs_block(&self, _k: usize, _t: f64, _y: &[f64], _dy: &mut [f64]) -> bool {
         false
     }
+    /// Err with the quantity that left physical scale when the state `y` a step reached at
+    /// `t` lies beyond bounds no physical run of the plant reaches (a diverging fixed step, an
+    /// accepted step of nonsense): every method checks the state of every step before it
+    /// accepts it ([`FailureCause::Unphysical`]). The default has no bounds.
+    fn physical(&self, _t: f64, _y: &[f64]) -> Result<(), Unphysical> {
+        Ok(())
+    }
+}
+
+/// A state beyond physical scale: which quantity, its value and the bound it passed (in the
+/// quantity's SI unit).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Unphysical {
+    /// What left its bound, in words with its unit ("the load's position [m]", say).
+    pub quantity: &'static str,
+    /// Its value in the state.
+    pub value: f64,
+    /// The bound on its magnitude (or the edge of its range) it passed.
+    pub bound: f64,
 }
 
 /// Why an integrator gave up on a call (the step sizes are the ones tried last).
@@ -98,6 +117,16 @@ pub enum FailureCause {
         /// Step size at that point \[s\].
         h: f64,
     },
+    /// The state a step reached lies beyond physical scale ([`OdeSystem::physical`]): the
+    /// step was refused, at step size `h`.
+    Unphysical {
+        /// What left its bound.
+        what: Unphysical,
+        /// Time the refused step would have reached \[s\].
+        t: f64,
+        /// Its step size \[s\].
+        h: f64,
+    },
     /// The call ran longer than [`Settings::max_wall_time`] (read every 64 steps): the only
     /// limit that depends on the machine.
     WallTimeLimit {
@@ -127,6 +156,11 @@ impl std::fmt::Display for FailureCause {
             FailureCause::TooManyRejections { count, h } => write!(
                 f,
                 "{count} steps in a row were rejected (step size down to {h:.3e} s)"
+            ),
+            FailureCause::Unphysical { what, t, h } => write!(
+                f,
+                "the step of {h:.3e} s to t = {t} s was refused: it left physical scale, {} = {:.4e} beyond its bound {:.4e} (no physical run gets there: the integration diverged)",
+                what.quantity, what.value, what.bound
             ),
             // RK4's refusal before stepping: more substeps needed than allowed.
             FailureCause::WorkLimit {

@@ -409,6 +409,60 @@ mod tests {
         }
     }
 
+    /// The oscillator with a bound on its position, x >= -0.5 (reached at t = 2 pi / 30).
+    struct Bounded(Osc);
+    impl OdeSystem for Bounded {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+            self.0.rhs(t, y, dy)
+        }
+        fn physical(&self, _t: f64, y: &[f64]) -> Result<(), crate::ode::Unphysical> {
+            if y[0] >= -0.5 {
+                Ok(())
+            } else {
+                Err(crate::ode::Unphysical {
+                    quantity: "x [m]",
+                    value: y[0],
+                    bound: -0.5,
+                })
+            }
+        }
+    }
+    impl Nominal for Bounded {
+        fn nominal(&self, i: usize) -> f64 {
+            self.0.nominal(i)
+        }
+    }
+
+    /// Every method, through the one stepper, refuses the first step whose state leaves the
+    /// plant's physical bounds, before observing it: the call fails with that cause, the
+    /// state is the last accepted one (within the bound) at the time reported, and no
+    /// observed state passed the bound.
+    #[test]
+    fn every_method_refuses_a_step_beyond_physical_scale() {
+        let sys = Bounded(Osc(10.0));
+        for method in METHODS {
+            let mut traj = Trajectory::new(2, method, settings(0.0));
+            traj.state_mut().copy_from_slice(&[1.0, 0.0]);
+            let mut lowest = f64::INFINITY;
+            let e = traj
+                .advance(&sys, 1.0, &mut |_, y| lowest = lowest.min(y[0]))
+                .unwrap_err();
+            let FailureCause::Unphysical { what, t, h } = e.cause else {
+                panic!("{method:?}: {:?}", e.cause);
+            };
+            assert!(what.value < -0.5 && what.bound == -0.5, "{method:?}: {what:?}");
+            assert!((t - h - e.last_good_time).abs() < 1e-12, "{method:?}");
+            let crossing = 2.0 * std::f64::consts::PI / 30.0;
+            assert!(e.last_good_time <= crossing && t > crossing - 1e-3, "{method:?}: {t}");
+            assert_eq!(traj.time(), e.last_good_time, "{method:?}");
+            assert!(traj.state()[0] >= -0.5 && lowest >= -0.5, "{method:?}");
+            assert!(format!("{}", e.cause).contains("x [m] = "), "{method:?}");
+        }
+    }
+
     /// A saved trajectory restores to the same bits, and continues bit-identically, for
     /// every method (the step control and the implicit methods' Jacobian included).
     #[test]

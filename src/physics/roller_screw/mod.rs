@@ -12,6 +12,7 @@
 //! - equations of motion: [`drivetrain`] (lumped: the stage springs) and [`rollers`] (roller
 //!   level: every roller's contacts), both offering the [`plant`] interface, and [`spectrum`]
 //!   (the transmission error's orders);
+//! - [`scale`]: the bounds no physical run passes, checked on every step;
 //! - [`simulation`]: an assembly's plant on an [`crate::ode::trajectory::Trajectory`], with the
 //!   transmission-error statistics.
 
@@ -30,6 +31,7 @@ pub mod member;
 pub mod plant;
 pub mod ramp;
 pub mod rollers;
+pub mod scale;
 pub mod simulation;
 pub mod spectrum;
 pub mod threads;

@@ -41,6 +41,7 @@ use std::sync::Arc;
 use crate::ode::codec;
 use crate::ode::trajectory::{Method, Trajectory};
 use crate::roller_screw::rollers::quasi_static::{Equilibria, EquilibriumCounters, QuasiStatic};
+use crate::roller_screw::scale::{Bounded, Scale};
 use std::cell::RefCell;
 
 /// Which equations of motion run.
@@ -498,6 +499,9 @@ pub struct Simulation {
     /// The quasi-static level's full state (the rollers in equilibrium) at the last output
     /// evaluation: output scratch like `forces`.
     shown: Vec<f64>,
+    /// The bounds no physical run passes, checked on every step (scale.rs; set by the
+    /// binding, default none).
+    scale: Scale,
 }
 
 /// A clone shares the built plant and copies the state; the output scratch (`forces`) is
@@ -516,6 +520,7 @@ impl Clone for Simulation {
             equilibria: self.equilibria.clone(),
             quasi_active: self.quasi_active,
             shown: Vec::new(),
+            scale: self.scale,
         }
     }
 }
@@ -594,7 +599,19 @@ impl Simulation {
     /// was built from: the built plant is shared, nothing is rebuilt. What restoring a saved
     /// state of the same assembly needs (the plant is a function of the assembly).
     pub fn on_same_plant(&self, settings: Settings) -> Simulation {
-        Self::on_plant(Arc::clone(&self.built), self.traj.state().len(), settings)
+        let mut s = Self::on_plant(Arc::clone(&self.built), self.traj.state().len(), settings);
+        s.scale = self.scale;
+        s
+    }
+
+    /// Sets the bounds no physical run passes (scale.rs), checked on every step.
+    pub fn set_scale(&mut self, scale: Scale) {
+        self.scale = scale;
+    }
+
+    /// The bounds no physical run passes, checked on every step.
+    pub fn scale(&self) -> &Scale {
+        &self.scale
     }
 
     /// The assembly the plant was built from.
@@ -624,6 +641,7 @@ impl Simulation {
             equilibria: RefCell::new(Equilibria::default()),
             quasi_active: false,
             shown: Vec::new(),
+            scale: Scale::default(),
             built,
         }
     }
@@ -779,6 +797,22 @@ impl Simulation {
         self.traj.stability()
     }
 
+    /// |lambda| of the fastest mode of the equations at the current state with the held
+    /// inputs \[1/s\] (RK4's estimate by `iterations` power iterations,
+    /// [`crate::ode::RK4_STABILITY`] over it is the largest stable RK4 step there), whatever
+    /// the method.
+    pub fn fastest_mode(&self, held: &Held, iterations: u32) -> f64 {
+        let mut rk4 = crate::ode::Rk4::default();
+        let (t, y) = (self.traj.time(), self.traj.state());
+        if self.quasi_static() {
+            rk4.fastest_mode_by(&self.quasi_view(held), t, y, iterations)
+        } else if self.roller_level() {
+            rk4.fastest_mode_by(&self.roller_train(held), t, y, iterations)
+        } else {
+            rk4.fastest_mode_by(&self.drive_train(held), t, y, iterations)
+        }
+    }
+
     /// The integrator settings, changed for example by a tolerance from the importer.
     pub fn set_settings(&mut self, settings: Settings) {
         self.traj.set_settings(settings);
@@ -909,7 +943,7 @@ impl Simulation {
         {
             self.leave_quasi_static(held);
         }
-        let (built, start) = (&self.built, self.start_time);
+        let (built, start, scale) = (&self.built, self.start_time, &self.scale);
         // Statistics over the steady window after the ramp, from every accepted step, so
         // that they do not depend on the communication (output) interval.
         let window = start + held.ramp_duration - 1e-12;
@@ -967,8 +1001,9 @@ impl Simulation {
             if !self.quasi_active {
                 let t_switch = switch_time(built, held, self.traj.time(), t_end, self.traj.state());
                 let t_dynamic = t_switch.unwrap_or(t_end);
-                self.traj
-                    .advance(&roller_view(built, start, held), t_dynamic, &mut observe)?;
+                let view = roller_view(built, start, held);
+                let view = bounded(built, scale, held, &view, true);
+                self.traj.advance(&view, t_dynamic, &mut observe)?;
                 if let Some(t) = t_switch {
                     let train = roller_view(built, start, held);
                     let before = train.outputs(t, self.traj.state(), None).stored_energy;
@@ -992,14 +1027,17 @@ impl Simulation {
                     train: roller_view(built, start, held),
                     equilibria: &self.equilibria,
                 };
+                let q = bounded(built, scale, held, &q, false);
                 self.traj.advance(&q, t_end, &mut observe)?;
             }
         } else if built.rollers.is_empty() {
-            self.traj
-                .advance(&drive_view(built, start, held), t_end, &mut observe)?;
+            let view = drive_view(built, start, held);
+            let view = bounded(built, scale, held, &view, false);
+            self.traj.advance(&view, t_end, &mut observe)?;
         } else {
-            self.traj
-                .advance(&roller_view(built, start, held), t_end, &mut observe)?;
+            let view = roller_view(built, start, held);
+            let view = bounded(built, scale, held, &view, true);
+            self.traj.advance(&view, t_end, &mut observe)?;
         }
         Ok(())
     }
@@ -1405,6 +1443,26 @@ fn pitch_lever(e: &StageElastic, external_force: f64) -> f64 {
     let (hs, hn) = e.halves(external_force);
     let centre = |h: &[(f64, f64); 2]| h.iter().map(|(w, xi)| w * xi).sum::<f64>();
     centre(&hn) - centre(&hs)
+}
+
+/// `plant` of `built` with the run's physical scale checked on every step (scale.rs), the
+/// rollers' slots too when `rollers`.
+fn bounded<'a, P>(
+    built: &'a Built,
+    scale: &'a Scale,
+    held: &Held,
+    plant: &'a P,
+    rollers: bool,
+) -> Bounded<'a, P> {
+    let a = &built.assembly;
+    Bounded {
+        plant,
+        scale,
+        held: *held,
+        stages: a.stages.len(),
+        lead: std::array::from_fn(|i| a.stages.get(i).map_or(0.0, |s| s.lead)),
+        rollers: rollers.then_some((&built.rollers[..], &built.layout)),
+    }
 }
 
 /// The roller-level drive train of `built` over a step with the held inputs.
