@@ -95,7 +95,7 @@
   </Group>
 
   <Group name="Load" doc="Load port: the translating member and the payload that moves with it.">
-    <Var name="mass" type="Real" unit="kg" causality="parameter" variability="fixed" min="0" start="5"
+    <Var name="mass" type="Real" unit="kg" causality="parameter" variability="fixed" min="1e-3" start="5"
          description="Mass of the translating member plus payload (must be positive)"/>
     <Var name="force" type="Real" unit="N" displayUnit="kN" causality="input" variability="continuous" start="0"
          description="External axial force on the translating member, positive in +x (a load that resists forward travel is negative), multiplied by ramp.factor"/>
@@ -120,7 +120,7 @@
     <Var name="maxStep" type="Real" unit="s" causality="parameter" variability="fixed" min="1e-9" start="1e-3"
          description="Largest step of the adaptive integrator"/>
     <Var name="fixedStep" type="Real" unit="s" causality="parameter" variability="fixed" min="1e-9" start="2e-5"
-         description="Largest substep of the fixed-step methods (solver.method 1 and 5): each communication step is split into equal substeps no longer than this. The default suits RK4 on the lumped model (dynamics.model = 0). RK4 estimates its fastest mode at every communication step and logs a warning once when this step is beyond its stability limit (h |lambda| above 2.6); at roller level that limit falls to about 2e-6 s during the ramp. The fixed-step implicit method (5) has no such limit: one substep of 1e-3 s per communication step holds the lumped model's transmission error within 0.03 um of a tight run"/>
+         description="Largest substep of the fixed-step methods (solver.method 1 and 5): each communication step is split into equal substeps no longer than this. The default suits RK4 on the lumped model (dynamics.model = 0). RK4 refuses, at fmi2ExitInitializationMode, a step beyond its stability limit (h |lambda| above 2.6) at the start or at the full load, naming the largest stable step (at roller level a few microseconds), and estimates its fastest mode again at every communication step, logging a warning once when the step is beyond the limit there. The fixed-step implicit method (5) has no such limit: one substep of 1e-3 s per communication step holds the lumped model's transmission error within 0.03 um of a tight run"/>
     <Var name="minStepSize" type="Real" unit="s" causality="parameter" variability="tunable" min="0" max="1e-3" start="1e-11"
          description="Floor of the adaptive integrators' step size at relativeTolerance 1e-6 and above, proportionally lower at tighter tolerances (must stay below maxStep): when the step the control proposes falls below it (or below 1e-15 t, where t + h rounds to t), fmi2DoStep returns fmi2Discard with a message naming the cause, time, step size, load, speed and contact pressure. Default 1e-11 s: the default experiments and 150 kN overloads still run with 1e-8 s; the steps across a contact kink shrink with the tolerance (below 1e-11 s at 1e-10), hence the scaling; 0 leaves only the relative floor"/>
     <Var name="maxStepsPerCommunicationStep" type="Integer" causality="parameter" variability="tunable" min="1" start="500000"
@@ -242,13 +242,13 @@
          start="0.05" description="Width of the single/double tooth-pair stiffness transitions, in mesh periods (a smooth square wave, so the mesh force is the gradient of its energy)"/>
   </Group>
   <Group name="Stage" doc="One roller screw stage: thread and gear geometry, lumped axial compliance, and the per-stage outputs.">
-    <Var name="screwPitchDiameter" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
+    <Var name="screwPitchDiameter" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="1e-3"
          start="25 mm" description="Screw thread pitch diameter d_s"/>
-    <Var name="rollerPitchDiameter" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
+    <Var name="rollerPitchDiameter" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="1e-3"
          start="10 mm" description="Roller thread pitch diameter d_r"/>
     <Var name="nutPitchDiameter" type="Real" unit="m" displayUnit="mm" causality="calculatedParameter" variability="fixed" description="Nut thread pitch diameter d_n = d_s + 2 d_r (assembly condition)"
          inputs="" initial="screwPitchDiameter rollerPitchDiameter"/>
-    <Var name="pitch" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
+    <Var name="pitch" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="1e-5"
          start="2.5 mm" description="Thread pitch P, common to screw, rollers and nut"/>
     <Var name="screwStarts" type="Integer" causality="parameter" variability="fixed" min="1" start="5"
          description="Number of screw thread starts n_s"/>
@@ -256,11 +256,11 @@
          description="Number of roller thread starts n_r (1 for all PRSM designs)"/>
     <Var name="nutStarts" type="Integer" causality="parameter" variability="fixed" min="1" start="5"
          description="Number of nut thread starts n_n"/>
-    <Var name="flankAngle" type="Real" unit="rad" displayUnit="deg" causality="parameter" variability="fixed" min="0" max="1.5"
+    <Var name="flankAngle" type="Real" unit="rad" displayUnit="deg" causality="parameter" variability="fixed" min="0.05" max="1.45"
          start="45 deg" description="Thread flank angle beta, from the radial plane (45 deg for the 90 deg PRSM profile)"/>
     <Var name="rollerCount" type="Integer" causality="parameter" variability="fixed" min="1" max="40" start="9"
          description="Number of rollers (see the documentation for how the default follows from the fit and assembly conditions)"/>
-    <Var name="gearModule" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
+    <Var name="gearModule" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="1e-5"
          start="0.5 mm" description="Module of the synchronizing gears"/>
     <Var name="rollerGearTeeth" type="Integer" causality="parameter" variability="fixed" min="1" start="20"
          description="Teeth of each roller gear"/>
@@ -274,11 +274,11 @@
          description="Engaged threads per roller and side (roller thread length / pitch)"/>
     <Var name="dedendumRatio" type="Real" unit="1" causality="parameter" variability="fixed" min="0.05" max="0.45" start="0.23"
          description="Tooth height from root to pitch line over the pitch, h_f / P (seed 003 Table 1: 0.20 to 0.24); the teeth are loaded at the pitch line where they are P/2 thick"/>
-    <Var name="nutOuterDiameter" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
+    <Var name="nutOuterDiameter" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="1e-3"
          start="60 mm" description="Outer diameter of the nut body (radial dilation of the nut teeth, nut axial compliance)"/>
     <Var name="screwBore" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
          start="0 mm" description="Bore of a hollow screw (0: solid)"/>
-    <Var name="screwLength" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
+    <Var name="screwLength" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="1e-3"
          start="500 mm" description="Length of the screw: its threaded length (the stroke of a standard PRSM), its length as a column (buckling) and its span as a rotating shaft (whirling speed)"/>
     <Var name="nutLength" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
          start="60 mm" description="Length of the nut. Standard PRSM: the nut with its rollers travels along the screw, stroke screwLength - nutLength. Inverted PRSM: the nut's threaded length, along which the rollers (engagedThreads pitch + 2 gearFaceWidth long) travel with the screw, stroke nutLength - roller length"/>
@@ -296,7 +296,7 @@
          start="0 um" description="Extra axial clearance of this screw-side thread contact, from the nut's supported end"/>
     <Var name="threadClearance" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="0" max="1e-3"
          start="0 um" description="Axial play of each roller thread contact between its two flanks (roller level; 0: both flanks just touch unloaded, as the elastic thread curves assume; see the documentation, Elastic threads)"/>
-    <Var name="gearFaceWidth" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
+    <Var name="gearFaceWidth" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="1e-5"
          start="3 mm" description="Face width of each synchronizing gear (one at each roller end)"/>
     <Var name="gearPressureAngle" type="Real" unit="rad" displayUnit="deg" causality="parameter" variability="fixed" min="0.17" max="0.61"
          start="20 deg" description="Pressure angle of the synchronizing gears"/>
@@ -327,15 +327,15 @@
     <Var name="gearImpactVelocityPerMeshRate" type="Real" unit="m" displayUnit="um" causality="calculatedParameter" variability="fixed"
          inputs="" initial="gearAccuracyGrade gearModule rollerGearTeeth matingGearTeeth gearPressureAngle"
          description="Seed 000's meshing-impact velocity v_m per tooth mesh per second (m/s per 1/s) at gearAccuracyGrade: the normal relative velocity of the flanks where a pair engages early, ahead of the line of action, because the next flank leads by (f_pt,roller + f_pt,mating) cos(alpha); v_m = this times the current mesh rate (0 for grade 0: then gearImpactVelocity applies)"/>
-    <Var name="journalDiameter" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0"
+    <Var name="journalDiameter" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="1e-5"
          start="5 mm" description="Diameter of the roller journals running in the cage holes"/>
     <Var name="journalClearance" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="0" max="1e-3"
          start="5 um" description="Radial clearance of a journal in its cage hole (seeds give none; an H7/g6 fit on a 5 mm journal gives 2 to 12 um)"/>
     <Var name="washerClearance" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="0" max="1e-2"
          start="50 um" description="Axial clearance of the cage between the washers (spacers) on the member the rollers travel with, each side"/>
-    <Var name="cageMass" type="Real" unit="kg" causality="parameter" variability="fixed" min="0"
+    <Var name="cageMass" type="Real" unit="kg" causality="parameter" variability="fixed" min="1e-6"
          start="0.03" description="Mass of the cage (carrier) of this stage (must be positive)"/>
-    <Var name="cageInertia" type="Real" unit="kg.m2" causality="parameter" variability="fixed" min="0"
+    <Var name="cageInertia" type="Real" unit="kg.m2" causality="parameter" variability="fixed" min="1e-12"
          start="7e-6" description="Rotational inertia of the cage about the screw axis (must be positive)"/>
     <Var name="rollerMass" type="Real" unit="kg" causality="calculatedParameter" variability="fixed"
          inputs="" initial="rollerPitchDiameter pitch engagedThreads gearFaceWidth journalDiameter /material.density"
@@ -343,7 +343,7 @@
     <Var name="gearNaturalFrequency" type="Real" unit="rad/s" displayUnit="rpm" causality="calculatedParameter" variability="fixed"
          inputs="" initial="rollerPitchDiameter pitch engagedThreads gearFaceWidth journalDiameter gearModule rollerGearTeeth matingGearTeeth gearPressureAngle gearToothStiffness /material.density"
          description="Seed 000's characteristic frequency of the roller gear mesh, omega = sqrt(k_m (1/m_q + 1/m_n)): k_m the mean mesh stiffness (gearToothStiffness gearFaceWidth times the contact ratio), m_q = I_r / r_b^2 the roller's polar inertia on the roller gear's base circle, 1/m_n = 0 for the mating gear, whose member does not turn against the rollers' drive. Seed 000's frequency ratio is omega_e = drive speed / this; the mesh frequency over it is the gear pair's Omega"/>
-    <Var name="maxLoad" type="Real" unit="N" displayUnit="kN" causality="parameter" variability="fixed" min="0"
+    <Var name="maxLoad" type="Real" unit="N" displayUnit="kN" causality="parameter" variability="fixed" min="1"
          start="60 kN" description="Largest stage load of the precomputed force-deflection curve; beyond it the curve is extended with its last tangent stiffness (a warning is logged)"/>
     <Var name="leadAccuracyClass" type="Integer" causality="parameter" variability="fixed" min="0" max="10"
          start="0" description="ISO 3408-3 tolerance class of screw and nut threads: 0 uses the lead-error parameters below as set (default: perfect threads); 1, 3, 5 (positioning classes P1, P3, P5) or 7, 9, 10 (transport classes T7, T9, T10) set both members to the class's worst case: a cumulative deviation of v_300p per 300 mm and, for P classes, a once-per-revolution deviation of peak to peak v_2pi p (see the documentation, Lead errors)"/>
@@ -605,7 +605,7 @@
   <Group name="Speed" doc="Speed limits of the screw: its first critical (whirling) speed as a rotating beam on its supports, and the speed factor n d_0 against a catalogue-style limit; a warning is logged when the drive speed passes either.">
     <Var name="supportFactor" type="Real" unit="1" causality="parameter" variability="fixed" min="0.1" max="100"
          start="9.8696" description="(beta_1 L)^2 of the screw's first bending mode for its supports (Blevins Table 8-1): fixed-free 3.516, simply supported (pinned-pinned) 9.870, fixed-simply supported 15.418, fixed-fixed 22.373"/>
-    <Var name="speedFactorLimit" type="Real" unit="rad.m/s" displayUnit="rpm.mm" causality="parameter" variability="fixed" min="0"
+    <Var name="speedFactorLimit" type="Real" unit="rad.m/s" displayUnit="rpm.mm" causality="parameter" variability="fixed" min="1e-6"
          start="150000 rpm.mm" description="Largest speed factor n d_0 (drive speed in rpm times screw pitch diameter in mm; an assumed catalogue-style figure for planetary roller screws, see the documentation)"/>
     <Var name="criticalSpeed" type="Real" unit="rad/s" displayUnit="rpm" causality="calculatedParameter" variability="fixed"
          inputs="" initial="supportFactor @Stage @Material"
@@ -650,11 +650,11 @@
   </Group>
 
   <Group name="Intermediate" doc="Two-stage PRSM: primary nut, sleeve, thrust bearing and secondary hollow screw, translating together.">
-    <Var name="mass" type="Real" unit="kg" causality="parameter" variability="fixed" min="0" start="150"
+    <Var name="mass" type="Real" unit="kg" causality="parameter" variability="fixed" min="1e-3" start="150"
          description="Mass of the primary nut, sleeve and secondary hollow screw (must be positive)"/>
-    <Var name="secondaryScrewMass" type="Real" unit="kg" causality="parameter" variability="fixed" min="0"
+    <Var name="secondaryScrewMass" type="Real" unit="kg" causality="parameter" variability="fixed" min="1e-4"
          start="120" description="Part of intermediate.mass that is the secondary hollow screw, which the compliant thrust bearing separates from the primary nut and sleeve (roller level; must be smaller than intermediate.mass)"/>
-    <Var name="secondaryScrewInertia" type="Real" unit="kg.m2" causality="parameter" variability="fixed" min="0"
+    <Var name="secondaryScrewInertia" type="Real" unit="kg.m2" causality="parameter" variability="fixed" min="1e-9"
          start="0.48" description="Rotational inertia of the secondary hollow screw about its axis (roller level, compliant hexagon)"/>
     <Var name="bearingStiffness" type="Real" unit="N/m" displayUnit="N/um" causality="parameter" variability="fixed" min="0"
          start="2000 N/um" description="Axial stiffness of the thrust bearing through which the primary nut pushes the secondary screw (roller level; 0 with hexagonStiffness 0: rigid couplings; seed 003 gives no value)"/>
@@ -690,15 +690,15 @@
     <Var name="fluxLinkage" type="Real" unit="Wb" causality="calculatedParameter" variability="fixed"
          inputs="" initial="polePairs torqueConstant"
          description="Permanent-magnet flux linkage psi = 2 K_t / (3 p)"/>
-    <Var name="resistance" type="Real" unit="Ohm" causality="parameter" variability="fixed" min="0" max="1000" start="0.55"
+    <Var name="resistance" type="Real" unit="Ohm" causality="parameter" variability="fixed" min="1e-4" max="1000" start="0.55"
          description="Phase resistance R (must be positive)"/>
-    <Var name="inductanceD" type="Real" unit="H" displayUnit="mH" causality="parameter" variability="fixed" min="0" max="10" start="6e-3"
+    <Var name="inductanceD" type="Real" unit="H" displayUnit="mH" causality="parameter" variability="fixed" min="1e-7" max="10" start="6e-3"
          description="d-axis inductance L_d (must be positive)"/>
-    <Var name="inductanceQ" type="Real" unit="H" displayUnit="mH" causality="parameter" variability="fixed" min="0" max="10" start="6e-3"
+    <Var name="inductanceQ" type="Real" unit="H" displayUnit="mH" causality="parameter" variability="fixed" min="1e-7" max="10" start="6e-3"
          description="q-axis inductance L_q (must be positive; L_q &gt; L_d: an interior-magnet machine with reluctance torque)"/>
-    <Var name="currentLimit" type="Real" unit="A" causality="parameter" variability="fixed" min="0" max="1e5" start="35"
+    <Var name="currentLimit" type="Real" unit="A" causality="parameter" variability="fixed" min="1e-3" max="1e5" start="35"
          description="Limit of the q-current reference |i_q,ref| (must be positive): the peak torque is torqueConstant x currentLimit (56 N m by default)"/>
-    <Var name="dcLinkVoltage" type="Real" unit="V" causality="parameter" variability="fixed" min="0" max="1e5" start="560"
+    <Var name="dcLinkVoltage" type="Real" unit="V" causality="parameter" variability="fixed" min="1" max="1e5" start="560"
          description="DC-link voltage V_dc of the inverter (must be positive; 560 V: a rectified 400 V three-phase supply)"/>
     <Var name="voltageLimit" type="Real" unit="V" causality="calculatedParameter" variability="fixed"
          inputs="" initial="dcLinkVoltage"
@@ -787,7 +787,7 @@
   </Group>
 
   <Group name="ServoCurrentLoop" doc="Continuous-time PI current controllers in the dq frame, designed by pole-zero cancellation (K_p = L w_c, K_i = R w_c: with decoupling the closed loop is w_c / (s + w_c)), with back-calculation anti-windup of tracking time 1 / w_c at the voltage limit.">
-    <Var name="bandwidth" type="Real" unit="rad/s" causality="parameter" variability="fixed" min="0" max="1e7" start="6283.185307179586"
+    <Var name="bandwidth" type="Real" unit="rad/s" causality="parameter" variability="fixed" min="1" max="1e7" start="6283.185307179586"
          description="Closed-loop bandwidth w_c of the current loops [rad/s] (must be positive; default 2 pi 1000)"/>
     <Var name="decoupling" type="Boolean" causality="parameter" variability="fixed" start="true"
          description="Feedforward of the speed voltages: -w_e L_q i_q on d, w_e (L_d i_d + psi) on q"/>
@@ -891,33 +891,33 @@
          description="Position feedback: 0 the motor encoder (semi-closed loop, position = feedback.positionOffset + motorAngle lead / 2 pi), 1 the linear scale (the position input)"/>
     <Var name="feedback.positionOffset" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="-100" max="100" start="0"
          description="Load position at motor angle 0 (encoder feedback only), e.g. the screw's stroke.startPosition to work in its absolute positions"/>
-    <Var name="lead" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="0" max="10" start="4.5 mm"
+    <Var name="lead" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="1e-5" max="10" start="4.5 mm"
          description="Load travel per motor revolution (1:1 drive; the inverted screw's lead); must be positive"/>
     <Var name="profile.type" type="Integer" causality="parameter" variability="fixed" min="0" max="2" start="2"
          description="Profile generator: 0 none (the reference is the setpoint), 1 trapezoidal velocity (acceleration limited), 2 double S (jerk limited, 7 segments)"/>
-    <Var name="profile.maxSpeed" type="Real" unit="m/s" displayUnit="mm/s" causality="parameter" variability="fixed" min="0" max="100" start="90 mm/s"
+    <Var name="profile.maxSpeed" type="Real" unit="m/s" displayUnit="mm/s" causality="parameter" variability="fixed" min="1e-6" max="100" start="90 mm/s"
          description="Largest reference speed of a move (default: the inverted screw's rated 1200 rpm x 4.5 mm); must be positive"/>
-    <Var name="profile.maxAcceleration" type="Real" unit="m/s2" causality="parameter" variability="fixed" min="0" max="1e5" start="3"
+    <Var name="profile.maxAcceleration" type="Real" unit="m/s2" causality="parameter" variability="fixed" min="1e-6" max="1e5" start="3"
          description="Largest reference acceleration of a move; must be positive"/>
-    <Var name="profile.maxJerk" type="Real" unit="m/s3" causality="parameter" variability="fixed" min="0" max="1e8" start="300"
+    <Var name="profile.maxJerk" type="Real" unit="m/s3" causality="parameter" variability="fixed" min="1e-6" max="1e8" start="300"
          description="Largest reference jerk of a double-S move (profile.type = 2); must be positive"/>
-    <Var name="positionLoop.gain" type="Real" unit="1/s" causality="parameter" variability="fixed" min="0" max="1e5" start="157.07963267948966"
+    <Var name="positionLoop.gain" type="Real" unit="1/s" causality="parameter" variability="fixed" min="1e-6" max="1e5" start="157.07963267948966"
          description="Position loop gain Kv: speed command (load speed) = Kv x tracking error + feedforward; default w_s / 4 with the speed loop's crossover w_s = 2 pi 100 rad/s; must be positive"/>
     <Var name="speedLoop.velocityFeedforward" type="Real" unit="1" causality="parameter" variability="fixed" min="0" max="1" start="1"
          description="Share of the reference velocity fed forward to the speed command (1: full feedforward, no following error at constant speed)"/>
-    <Var name="speedLoop.speedLimit" type="Real" unit="rad/s" displayUnit="rpm" causality="parameter" variability="fixed" min="0" max="1e5" start="1440 rpm"
+    <Var name="speedLoop.speedLimit" type="Real" unit="rad/s" displayUnit="rpm" causality="parameter" variability="fixed" min="1e-3" max="1e5" start="1440 rpm"
          description="Limit of the motor speed command, symmetric (default 1.2 x the rated 1200 rpm); must be positive"/>
-    <Var name="speedLoop.gain" type="Real" unit="N.m.s/rad" causality="parameter" variability="fixed" min="0" max="1e6" start="0.8796459430051421"
+    <Var name="speedLoop.gain" type="Real" unit="N.m.s/rad" causality="parameter" variability="fixed" min="1e-9" max="1e6" start="0.8796459430051421"
          description="Proportional gain Kp of the speed PI: default J w_s with J = 1.4e-3 kg m2 and the crossover w_s = 2 pi 100 rad/s; must be positive"/>
-    <Var name="speedLoop.integralTime" type="Real" unit="s" causality="parameter" variability="fixed" min="0" max="1e4" start="6.366197723675814e-3"
+    <Var name="speedLoop.integralTime" type="Real" unit="s" causality="parameter" variability="fixed" min="1e-6" max="1e4" start="6.366197723675814e-3"
          description="Integral time Ti of the speed PI, Kp (1 + 1 / (Ti s)): default 4 / w_s, the PI zero two octaves below the crossover; must be positive"/>
-    <Var name="speedLoop.trackingTime" type="Real" unit="s" causality="parameter" variability="fixed" min="0" max="1e4" start="6.366197723675814e-3"
+    <Var name="speedLoop.trackingTime" type="Real" unit="s" causality="parameter" variability="fixed" min="1e-6" max="1e4" start="6.366197723675814e-3"
          description="Back-calculation anti-windup time constant Tt: the integrator is driven by (saturated - unsaturated torque) / Tt as well (default Ti); must be positive and, when sampled, at least samplingPeriod"/>
     <Var name="feedforward.inertia" type="Real" unit="kg.m2" causality="parameter" variability="fixed" min="0" max="1e3" start="1.4e-3"
          description="Inertia of the acceleration feedforward: torque += inertia x motor angular acceleration of the reference (default: rotor 1.2e-3 + nut 2e-4 kg m2); 0 switches it off"/>
     <Var name="feedforward.torque" type="Real" unit="N.m" causality="parameter" variability="fixed" min="-1e4" max="1e4" start="0"
          description="Constant torque feedforward (e.g. a known load torque), added before the limit"/>
-    <Var name="torqueLimit" type="Real" unit="N.m" causality="parameter" variability="fixed" min="0" max="1e6" start="50"
+    <Var name="torqueLimit" type="Real" unit="N.m" causality="parameter" variability="fixed" min="1e-6" max="1e6" start="50"
          description="Limit of the torque command, symmetric; must be positive"/>
     <Var name="samplingPeriod" type="Real" unit="s" displayUnit="ms" causality="parameter" variability="fixed" min="0" max="10" start="0"
          description="0: continuous controller (integrated within each communication step with the inputs held); above 0: sampled at startTime + k samplingPeriod with the outputs held between samples"/>

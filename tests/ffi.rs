@@ -2291,36 +2291,36 @@ fn limits_that_would_stop_every_step_are_refused() {
 }
 
 #[test]
-fn rk4_above_the_roller_levels_stability_limit_is_discarded_with_a_hint() {
+fn rk4_above_the_roller_levels_stability_limit_is_refused_naming_the_stable_step() {
     // The fixed-step profile's default substep (2e-5 s) suits the lumped model; at roller
-    // level the explicit method diverges within a few substeps and the state overflows.
+    // level the explicit method would diverge within a few substeps: fmi2ExitInitializationMode
+    // refuses it, naming the largest stable step.
     let inst = Inst::new(inverted());
     assert_eq!(inst.setup(None), Status::Ok);
     assert_eq!(unsafe { fmi2EnterInitializationMode(inst.c) }, Status::Ok);
     assert_eq!(inst.set_integer("solver.method", 1), Status::Ok);
-    assert!(matches!(
+    assert_eq!(
         unsafe { fmi2ExitInitializationMode(inst.c) },
-        Status::Ok | Status::Warning
-    ));
-    let mut k = 0;
-    let status = loop {
-        let s = inst.step(k as f64 * 1e-4, 1e-4);
-        k += 1;
-        if s != Status::Ok && s != Status::Warning || k == 100 {
-            break s;
-        }
-    };
-    assert_eq!(status, Status::Discard, "{:#?}", inst.log.entries());
+        Status::Error
+    );
     inst.log.expect(
-        Status::Discard,
-        "logStatusDiscard",
+        Status::Error,
+        "logStatusError",
         &[
-            "turned non-finite (NaN or infinite), at the step size 2.000e-5 s tried last",
-            "solver.fixedStep = 0.00002 s may lie above the stability limit",
+            "solver.fixedStep = 0.00002 s is beyond the fixed-step Runge-Kutta 4's stability limit for dynamics.model 1",
+            "the largest stable step is 4.440e-6 s",
         ],
     );
-    assert!(inst.time() < 1e-3);
-    // With the stable substep it runs.
+    // At the named step it initializes and runs.
+    let inst = Inst::new(inverted());
+    assert_eq!(inst.setup(None), Status::Ok);
+    assert_eq!(unsafe { fmi2EnterInitializationMode(inst.c) }, Status::Ok);
+    assert_eq!(inst.set_integer("solver.method", 1), Status::Ok);
+    assert_eq!(inst.set_real("solver.fixedStep", 4.44e-6), Status::Ok);
+    assert_eq!(unsafe { fmi2ExitInitializationMode(inst.c) }, Status::Ok);
+    inst.run(0.0, 100, 1e-4);
+    assert!(inst.time() > 0.0099);
+    // With a smaller substep it runs too.
     let inst = to_20ms(false, 1);
     assert!(inst.time() > 0.0199);
 }

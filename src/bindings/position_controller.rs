@@ -90,8 +90,8 @@ impl FmuModel for PositionControllerModel {
         // feedback.positionSource to their codes.
         crate::variables::check_ranges(&self.values)?;
         let c = &self.values.position_controller;
-        // The table declares min="0" for these, but 0 itself is refused (no lead, no motion,
-        // no loop): an exclusive bound the XML cannot express.
+        // 0 is refused (no lead, no motion, no loop): behind the table's small positive
+        // minimums, an exclusive bound the XML cannot express.
         for (name, x) in [
             ("lead", c.lead),
             ("profile.maxSpeed", c.profile_max_speed),

@@ -133,8 +133,8 @@ impl FmuModel for ServoMotorModel {
         crate::variables::check_ranges(&self.values)?;
         let v = &self.values;
         let m = &v.servo_motor;
-        // The table declares min="0" for these, but 0 itself is refused (no winding, no
-        // supply, no loop): an exclusive bound the XML cannot express.
+        // 0 is refused (no winding, no supply, no loop): behind the table's small positive
+        // minimums, an exclusive bound the XML cannot express.
         let positive = [
             ("resistance", m.resistance),
             ("inductanceD", m.inductance_d),

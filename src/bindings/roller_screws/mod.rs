@@ -862,8 +862,15 @@ impl<V: Mechanism> Model<V> {
         };
         let eps = pair.contact_ratio();
         if !(eps.is_finite() && eps >= 1.0) {
+            // NaN: a tip circle inside its base circle (an internal gear of few teeth at a
+            // small pressure angle), where the involute does not exist.
+            let why = if eps.is_nan() {
+                "they have no contact ratio: a gear's tip circle lies inside its base circle, where it has no involute flank".to_string()
+            } else {
+                format!("they give a contact ratio of {eps}; below 1 the synchronizing gears cannot run")
+            };
             return Err(format!(
-                "inconsistent geometry: {p}gear teeth {} / {} at module {} m and pressure angle {} rad give a contact ratio of {eps}; below 1 the synchronizing gears cannot run",
+                "inconsistent geometry: {p}rollerGearTeeth {} / {p}matingGearTeeth {} at {p}gearModule {} m and {p}gearPressureAngle {} rad: {why}",
                 s.roller_gear_teeth, s.mating_gear_teeth, s.gear_module, s.gear_pressure_angle
             ));
         }
@@ -873,8 +880,8 @@ impl<V: Mechanism> Model<V> {
                 s.journal_diameter, s.roller_pitch_diameter
             ));
         }
-        // The table declares [0, 1.5]; both ends are refused (no thread, or one at right
-        // angles), exclusive bounds the XML cannot express.
+        // No thread, or one at right angles: the open interval behind the table's
+        // [0.05, 1.45] (the XML cannot express exclusive bounds).
         if !(s.flank_angle > 0.0 && s.flank_angle < 1.5) {
             return Err(format!(
                 "{p}flankAngle must lie in (0, 1.5) rad, is {}",
@@ -903,7 +910,7 @@ impl<V: Mechanism> Model<V> {
             s.gear_module,
         ) {
             return Err(format!(
-                "inconsistent geometry: {} rollers do not fit on the orbit of diameter {} m (roller gear tip circles of diameter {} m overlap)",
+                "inconsistent geometry: {p}rollerCount {} rollers do not fit on the orbit of diameter {} m ({p}screwPitchDiameter + {p}rollerPitchDiameter; roller gear tip circles of diameter {} m, with {p}gearModule, overlap)",
                 s.roller_count,
                 s.screw_pitch_diameter + s.roller_pitch_diameter,
                 s.roller_pitch_diameter + 2.0 * s.gear_module

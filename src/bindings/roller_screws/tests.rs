@@ -960,6 +960,8 @@ fn implicit_roller_level_restores_bit_identically_with_its_jacobian() {
 /// its default 2e-5 s stays within it over the whole default experiment, the roller level at
 /// 1e-5 s does not (its fastest modes, the rollers' contact-damped axial and radial motion,
 /// near 7e5 1/s, allow about 4e-6 s) and is warned about once, naming the step and the limit.
+/// (Such a step is refused at initialization, scale_tests.rs: here it is set after
+/// initializing at a stable one, in process, to reach the warning of a later call.)
 #[test]
 fn rk4_warns_once_beyond_its_stability_limit() {
     let mut m = lumped::<inv::Values>();
@@ -967,10 +969,15 @@ fn rk4_warns_once_beyond_its_stability_limit() {
     m.initialize(0.0).unwrap();
     let notes = run_collecting(&mut m, 0.2, 1e-3);
     assert_eq!(warnings_with(&notes, "stability limit"), 0, "{notes:?}");
-    let mut m = roller::<inv::Values>(1);
-    m.values.solver.method = 1;
-    m.values.solver.fixed_step = 1e-5;
-    m.initialize(0.0).unwrap();
+    let rk4_at = |h: f64| {
+        let mut m = roller::<inv::Values>(1);
+        m.values.solver.method = 1;
+        m.values.solver.fixed_step = h.min(4e-6);
+        m.initialize(0.0).unwrap();
+        m.values.solver.fixed_step = h;
+        m
+    };
+    let mut m = rk4_at(1e-5);
     let mut notes = Vec::new();
     for k in 1..=30 {
         let r = m.step(k as f64 * 1e-3);
@@ -1003,10 +1010,7 @@ fn rk4_warns_once_beyond_its_stability_limit() {
     // power iteration on a non-normal Jacobian may err high, so the warning errs on the safe
     // side).
     for (h, warnings) in [(5e-6, 1), (1e-6, 0)] {
-        let mut m = roller::<inv::Values>(1);
-        m.values.solver.method = 1;
-        m.values.solver.fixed_step = h;
-        m.initialize(0.0).unwrap();
+        let mut m = rk4_at(h);
         let mut notes = Vec::new();
         for k in 1..=120 {
             let r = m.step(k as f64 * 1e-3);

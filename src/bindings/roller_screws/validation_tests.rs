@@ -51,26 +51,30 @@ fn the_tables_ranges_are_refused_with_the_variable_its_value_and_the_bound() {
 
 #[test]
 fn bounds_the_tables_cannot_exclude_are_refused_by_hand() {
-    // min="0" in the table: below it the table's message, at it the hand-written one.
+    // A bound that is never valid is not declared (issue 25): the tables' minimum of a
+    // quantity that must be positive is a small positive value, so zero is refused with the
+    // table's message; the hand-written checks stay behind it.
     assert_eq!(
         refusal::<std_::Values>(|v| v.stage.screw_pitch_diameter = -1e-3),
-        "screwPitchDiameter = -0.001 is below its minimum 0"
+        "screwPitchDiameter = -0.001 is below its minimum 0.001"
     );
     assert_eq!(
         refusal::<std_::Values>(|v| v.stage.screw_pitch_diameter = 0.0),
-        "screwPitchDiameter must be positive and finite, is 0"
+        "screwPitchDiameter = 0 is below its minimum 0.001"
     );
     assert_eq!(
         refusal::<std_::Values>(|v| v.load.mass = 0.0),
-        "load.mass must be positive and finite, is 0"
+        "load.mass = 0 is below its minimum 0.001"
     );
-    // [0, 1.5] in the table, both ends refused.
-    for beta in [0.0, 1.5] {
-        assert_eq!(
-            refusal::<inv::Values>(|v| v.stage.flank_angle = beta),
-            format!("flankAngle must lie in (0, 1.5) rad, is {beta}")
-        );
-    }
+    // (0, 1.5) refused by hand, [0.05, 1.45] in the table.
+    assert_eq!(
+        refusal::<inv::Values>(|v| v.stage.flank_angle = 0.0),
+        "flankAngle = 0 is below its minimum 0.05"
+    );
+    assert_eq!(
+        refusal::<inv::Values>(|v| v.stage.flank_angle = 1.5),
+        "flankAngle = 1.5 is above its maximum 1.45"
+    );
 }
 
 /// The model indexes its per-thread arrays (shares, thread modifications) up to
