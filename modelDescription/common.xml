@@ -232,8 +232,8 @@
          start="1 mm/s" description="Static threshold velocity v_s (seed 001 Table 2)"/>
     <Var name="dynamicVelocity" type="Real" unit="m/s" displayUnit="mm/s" causality="parameter" variability="fixed" min="1e-9"
          start="1.5 mm/s" description="Dynamic threshold velocity v_d, above which mu = mu_d (seed 001 Table 2); must exceed staticVelocity"/>
-    <Var name="creepLength" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="1e-9"
-         start="10 um" description="Presliding length s0 of the thread contacts' friction: below sliding they act as a tangential spring of stiffness N / s0 (LuGre form with seed 001's mu(v) as the sliding limit)"/>
+    <Var name="creepLength" type="Real" unit="m" displayUnit="um" causality="parameter" variability="fixed" min="1e-7"
+         start="10 um" description="Presliding length s0 of the thread contacts' friction: below sliding they act as a tangential spring of stiffness N / s0 (LuGre form with seed 001's mu(v) as the sliding limit). At least 0.1 um: the stiffness grows as 1 / s0 and the adaptive steps shrink with it (the inverted default experiment's first 0.1 s took 3 s at 10 um, 12 s at 0.1 um, 92 s at 0.01 um)"/>
     <Var name="rollingLength" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="1e-6"
          start="0.5 mm" description="Rolling length over which a thread contact's creep relaxes (about the Hertz contact width at the rated load): a rolling contact renews its surface, so its friction follows the creepage slip / rolling speed (Kalker) instead of sticking"/>
     <Var name="creepDamping" type="Real" unit="s" causality="parameter" variability="fixed" min="0"

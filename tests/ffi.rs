@@ -2299,10 +2299,7 @@ fn rk4_above_the_roller_levels_stability_limit_is_refused_naming_the_stable_step
     assert_eq!(inst.setup(None), Status::Ok);
     assert_eq!(unsafe { fmi2EnterInitializationMode(inst.c) }, Status::Ok);
     assert_eq!(inst.set_integer("solver.method", 1), Status::Ok);
-    assert_eq!(
-        unsafe { fmi2ExitInitializationMode(inst.c) },
-        Status::Error
-    );
+    assert_eq!(unsafe { fmi2ExitInitializationMode(inst.c) }, Status::Error);
     inst.log.expect(
         Status::Error,
         "logStatusError",

@@ -691,9 +691,22 @@ impl<V: Mechanism> Model<V> {
             let stroke = v.stage_stroke(i);
             if stroke.is_nan() || stroke <= 0.0 {
                 let p = stage_prefix::<V>(i);
+                // The rule's variables by their names in this FMU (stage1.screwLength, ...).
+                let rule = v
+                    .stroke_rule()
+                    .split(' ')
+                    .map(|w| {
+                        let name = w.trim_start_matches('(');
+                        if name.starts_with(|c: char| c.is_ascii_lowercase()) {
+                            format!("{}{p}{name}", &w[..w.len() - name.len()])
+                        } else {
+                            w.to_string()
+                        }
+                    })
+                    .collect::<Vec<_>>()
+                    .join(" ");
                 return Err(format!(
-                    "inconsistent geometry: {p}stroke {} = {stroke} m is not positive",
-                    v.stroke_rule()
+                    "inconsistent geometry: {p}stroke {rule} = {stroke} m is not positive"
                 ));
             }
         }
@@ -751,7 +764,14 @@ impl<V: Mechanism> Model<V> {
         positive(&format!("{p}maxLoad"), s.max_load)?;
         positive(&format!("{p}nutOuterDiameter"), s.nut_outer_diameter)?;
         positive(&format!("{p}screwLength"), s.screw_length)?;
-        positive(&format!("{p}mass moved by this stage"), v.stage_mass(i))?;
+        // The mass a stage moves is a parameter or, on the two-stage's compliant coupling,
+        // intermediate.mass less intermediate.secondaryScrewMass: named by what sets it.
+        let moved = if V::STAGES > 1 && i == 0 {
+            "the mass stage1 moves (intermediate.mass, less intermediate.secondaryScrewMass at roller level)".to_string()
+        } else {
+            format!("{p}mass moved by this stage (load.mass)")
+        };
+        positive(&moved, v.stage_mass(i))?;
         positive(&format!("{p}gearFaceWidth"), s.gear_face_width)?;
         positive(&format!("{p}journalDiameter"), s.journal_diameter)?;
         positive(&format!("{p}cageMass"), s.cage_mass)?;
@@ -1614,16 +1634,16 @@ pub fn method_of(code: i32) -> Option<Method> {
     }
 }
 
-/// A simulation that cannot be built, in the FMU's terms: the stage named as its variables'
-/// prefix (`stage1:`, ... on the two-stage screw), the model by its parameter.
+/// A simulation that cannot be built, in the FMU's terms: the stage's parameters by their
+/// names (`stage1.dedendumRatio`, ... on the two-stage screw), the model by its parameter.
 fn build_message(e: &BuildError) -> String {
     match e {
         BuildError::Stage {
             index,
             stages,
             error,
-        } if *stages > 1 => format!("stage{}: {}", index + 1, thread_message(error)),
-        BuildError::Stage { error, .. } => thread_message(error),
+        } if *stages > 1 => thread_message(error, &format!("stage{}.", index + 1)),
+        BuildError::Stage { error, .. } => thread_message(error, ""),
         BuildError::TooManyStates { dim } => format!(
             "the roller-level model needs {dim} states, more than the {} this build holds: use fewer rollers or dynamics.model = 1",
             physics::ode::MAX_DIM
@@ -1633,8 +1653,8 @@ fn build_message(e: &BuildError) -> String {
 
 /// A thread model the physics refuses, in the FMU's terms: the stage parameter that sets the
 /// quantity at fault (dedendumRatio for the tooth root, screwBore, nutOuterDiameter, maxLoad),
-/// with the values.
-fn thread_message(e: &threads::ThreadError) -> String {
+/// with the values; `p` the stage's prefix of the parameter names.
+fn thread_message(e: &threads::ThreadError, p: &str) -> String {
     use threads::ThreadError as E;
     match e {
         E::ToothRootTooThick {
@@ -1642,22 +1662,22 @@ fn thread_message(e: &threads::ThreadError) -> String {
             root,
             pitch,
         } => format!(
-            "dedendumRatio {dedendum_ratio} makes the tooth root {root:.3e} m thicker than the pitch {pitch} m"
+            "{p}dedendumRatio {dedendum_ratio} makes the tooth root {root:.3e} m (at {p}flankAngle) thicker than {p}pitch {pitch} m"
         ),
         E::BoreTooLarge {
             bore,
             root_diameter,
         } => format!(
-            "screwBore {bore} m is not smaller than the screw root diameter {root_diameter} m"
+            "{p}screwBore {bore} m is not smaller than the screw root diameter {root_diameter} m"
         ),
         E::NutTooThin {
             outer_diameter,
             root_diameter,
         } => format!(
-            "nutOuterDiameter {outer_diameter} m is not larger than the nut root diameter {root_diameter} m"
+            "{p}nutOuterDiameter {outer_diameter} m is not larger than the nut root diameter {root_diameter} m"
         ),
         E::MaxLoadNotPositive { max_load } => {
-            format!("maxLoad must be positive, is {max_load}")
+            format!("{p}maxLoad must be positive, is {max_load}")
         }
         E::LoadDistribution(cause) => cause.clone(),
     }

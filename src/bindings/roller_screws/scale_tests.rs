@@ -44,7 +44,8 @@ fn rk4_run<V: Mechanism>(model: i32, h: f64, t_end: f64) -> (Option<f64>, f64, O
             assert!(e.contains("solver.fixedStep = "), "{e}");
             let s = stable_step(&e);
             m.values.solver_mut().fixed_step = s;
-            m.initialize(0.0).unwrap_or_else(|e| panic!("at the stable step {s}: {e}"));
+            m.initialize(0.0)
+                .unwrap_or_else(|e| panic!("at the stable step {s}: {e}"));
             Some(s)
         }
     };
@@ -161,7 +162,10 @@ fn default_runs_stay_within_physical_scale() {
             m.initialize(0.0).unwrap();
             let s = m.sim.as_ref().unwrap();
             let scale = s.scale();
-            assert!(scale.deflection[0] > 0.0 && scale.deflection[0] < 1.0, "{scale:?}");
+            assert!(
+                scale.deflection[0] > 0.0 && scale.deflection[0] < 1.0,
+                "{scale:?}"
+            );
             assert!(scale.critical_speed.is_finite(), "{scale:?}");
             for k in 1..=50 {
                 m.step(k as f64 * 1e-3)

@@ -148,7 +148,7 @@ fn thread_model_refusals_name_the_parameter() {
     assert_eq!(
         initialize(&mut m),
         format!(
-            "dedendumRatio 0.3 makes the tooth root {root:.3e} m thicker than the pitch {} m",
+            "dedendumRatio 0.3 makes the tooth root {root:.3e} m (at flankAngle) thicker than pitch {} m",
             s.pitch
         )
     );
@@ -160,19 +160,23 @@ fn thread_model_refusals_name_the_parameter() {
     m.values.stage2.screw_bore = d;
     let e = m.initialize(0.0).unwrap_err();
     assert!(
-        e.starts_with(&format!("stage2: screwBore {d} m is not smaller than")),
+        e.starts_with(&format!("stage2.screwBore {d} m is not smaller than")),
         "{e}"
     );
 
     // Refusals validation forestalls (maxLoad) or that come from the solver, worded alike.
     assert_eq!(
-        thread_message(&threads::ThreadError::MaxLoadNotPositive { max_load: 0.0 }),
+        thread_message(
+            &threads::ThreadError::MaxLoadNotPositive { max_load: 0.0 },
+            ""
+        ),
         "maxLoad must be positive, is 0"
     );
     assert_eq!(
-        thread_message(&threads::ThreadError::LoadDistribution(
-            "singular thread stiffness matrix".into()
-        )),
+        thread_message(
+            &threads::ThreadError::LoadDistribution("singular thread stiffness matrix".into()),
+            ""
+        ),
         "singular thread stiffness matrix"
     );
 }

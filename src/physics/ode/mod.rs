@@ -69,7 +69,7 @@ pub(crate) trait OdeSystem {
 /// quantity's SI unit).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Unphysical {
-    /// What left its bound, in words with its unit ("the load's position [m]", say).
+    /// What left its bound, in words with its unit ("the load's position \[m\]", say).
     pub quantity: &'static str,
     /// Its value in the state.
     pub value: f64,
@@ -117,7 +117,7 @@ pub enum FailureCause {
         /// Step size at that point \[s\].
         h: f64,
     },
-    /// The state a step reached lies beyond physical scale ([`OdeSystem::physical`]): the
+    /// The state a step reached lies beyond physical scale (the plant's bounds): the
     /// step was refused, at step size `h`.
     Unphysical {
         /// What left its bound.

@@ -453,10 +453,16 @@ mod tests {
             let FailureCause::Unphysical { what, t, h } = e.cause else {
                 panic!("{method:?}: {:?}", e.cause);
             };
-            assert!(what.value < -0.5 && what.bound == -0.5, "{method:?}: {what:?}");
+            assert!(
+                what.value < -0.5 && what.bound == -0.5,
+                "{method:?}: {what:?}"
+            );
             assert!((t - h - e.last_good_time).abs() < 1e-12, "{method:?}");
             let crossing = 2.0 * std::f64::consts::PI / 30.0;
-            assert!(e.last_good_time <= crossing && t > crossing - 1e-3, "{method:?}: {t}");
+            assert!(
+                e.last_good_time <= crossing && t > crossing - 1e-3,
+                "{method:?}: {t}"
+            );
             assert_eq!(traj.time(), e.last_good_time, "{method:?}");
             assert!(traj.state()[0] >= -0.5 && lowest >= -0.5, "{method:?}");
             assert!(format!("{}", e.cause).contains("x [m] = "), "{method:?}");

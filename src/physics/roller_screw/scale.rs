@@ -1,6 +1,6 @@
 //! The physical scale of a roller screw run: bounds on its state that no physical run
 //! reaches, checked on the state of every step before the integrator accepts it
-//! ([`crate::ode::OdeSystem::physical`]). A fixed step beyond its stability limit grows the
+//! (the equations' `physical` check in the stepping loops). A fixed step beyond its stability limit grows the
 //! state by orders of magnitude per step long before it turns non-finite (RK4 at its default
 //! step at roller level had the screw at -7.6e29 m when it did); such a step is refused at
 //! the first state beyond these bounds, and the run keeps the last physical one.
@@ -135,9 +135,21 @@ impl Scale {
             )?;
             for j in 0..st.simulated {
                 let o = layout.roller_offset(i, j);
-                within("a roller's orbit rate [rad/s]", y[o + roller::ORBIT_RATE], rate)?;
-                within("a roller's spin rate [rad/s]", y[o + roller::SPIN_RATE], rate)?;
-                within("a roller's radial float [m]", y[o + roller::FLOAT], self.float[i])?;
+                within(
+                    "a roller's orbit rate [rad/s]",
+                    y[o + roller::ORBIT_RATE],
+                    rate,
+                )?;
+                within(
+                    "a roller's spin rate [rad/s]",
+                    y[o + roller::SPIN_RATE],
+                    rate,
+                )?;
+                within(
+                    "a roller's radial float [m]",
+                    y[o + roller::FLOAT],
+                    self.float[i],
+                )?;
                 within("a roller's skew [rad]", y[o + roller::SKEW], self.tilt)?;
                 within("a roller's tilt [rad]", y[o + roller::TILT], self.tilt)?;
             }
