@@ -2308,14 +2308,19 @@ fn rk4_above_the_roller_levels_stability_limit_is_refused_naming_the_stable_step
             "the largest stable step is 4.440e-6 s",
         ],
     );
-    // At the named step it initializes and runs.
+    // At the named step it initializes and runs (the per-step estimate may warn: the states
+    // early in the ramp are stiffer than the start's and the full load's, physics.md,
+    // Physical scale).
     let inst = Inst::new(inverted());
     assert_eq!(inst.setup(None), Status::Ok);
     assert_eq!(unsafe { fmi2EnterInitializationMode(inst.c) }, Status::Ok);
     assert_eq!(inst.set_integer("solver.method", 1), Status::Ok);
     assert_eq!(inst.set_real("solver.fixedStep", 4.44e-6), Status::Ok);
     assert_eq!(unsafe { fmi2ExitInitializationMode(inst.c) }, Status::Ok);
-    inst.run(0.0, 100, 1e-4);
+    for k in 0..100 {
+        let s = inst.step(k as f64 * 1e-4, 1e-4);
+        assert!(matches!(s, Status::Ok | Status::Warning), "step {k}: {s:?}");
+    }
     assert!(inst.time() > 0.0099);
     // With a smaller substep it runs too.
     let inst = to_20ms(false, 1);
