@@ -26,8 +26,10 @@ def candidates(v):
     lo = float(v.min) if v.min is not None else -math.inf
     hi = float(v.max) if v.max is not None else math.inf
     if v.type == "Integer":
+        # Two steps too: solver.method 1 (RK4 at the default fixedStep) is refused at roller
+        # level, naming its stable step; 2 is accepted.
         x = int(v.start)
-        return [y for y in (x + 1, x - 1) if lo <= y <= hi]
+        return [y for y in (x + 1, x - 1, x + 2, x - 2) if lo <= y <= hi]
     x = float(v.start)
     ys = (x * 1.01, x * 0.99) if x != 0 else (1e-6, -1e-6)
     return [y for y in ys if lo <= y <= hi]
