@@ -86,10 +86,12 @@ def test_bad_parameters_are_refused(fmus, name, values, says, capfd):
     s.instantiate()
     try:
         s.setupExperiment(startTime=0.0)
-        for k, x in values.items():
-            (s.setInteger if vr[k].type == "Integer" else s.setReal)([vr[k].valueReference], [x])
-        s.enterInitializationMode()
+        # Refused at fmi2SetReal when the table's range excludes the value (zero gains and
+        # times: their minimums are small positive values), else at initialization.
         with pytest.raises(Exception):
+            for k, x in values.items():
+                (s.setInteger if vr[k].type == "Integer" else s.setReal)([vr[k].valueReference], [x])
+            s.enterInitializationMode()
             s.exitInitializationMode()
     finally:
         s.freeInstance()
