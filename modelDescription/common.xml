@@ -248,7 +248,7 @@
          start="10 mm" description="Roller thread pitch diameter d_r"/>
     <Var name="nutPitchDiameter" type="Real" unit="m" displayUnit="mm" causality="calculatedParameter" variability="fixed" description="Nut thread pitch diameter d_n = d_s + 2 d_r (assembly condition)"
          inputs="" initial="screwPitchDiameter rollerPitchDiameter"/>
-    <Var name="pitch" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="1e-5"
+    <Var name="pitch" type="Real" unit="m" displayUnit="mm" causality="parameter" variability="fixed" min="1e-4"
          start="2.5 mm" description="Thread pitch P, common to screw, rollers and nut"/>
     <Var name="screwStarts" type="Integer" causality="parameter" variability="fixed" min="1" start="5"
          description="Number of screw thread starts n_s"/>

@@ -1679,7 +1679,10 @@ fn thread_message(e: &threads::ThreadError, p: &str) -> String {
         E::MaxLoadNotPositive { max_load } => {
             format!("{p}maxLoad must be positive, is {max_load}")
         }
-        E::LoadDistribution(cause) => cause.clone(),
+        // The load distribution's solve failing is the stage's thread design as a whole.
+        E::LoadDistribution(cause) => format!(
+            "the thread model of {p}pitch, {p}engagedThreads, {p}flankAngle and the diameters: {cause}"
+        ),
     }
 }
 

@@ -177,6 +177,6 @@ fn thread_model_refusals_name_the_parameter() {
             &threads::ThreadError::LoadDistribution("singular thread stiffness matrix".into()),
             ""
         ),
-        "singular thread stiffness matrix"
+        "the thread model of pitch, engagedThreads, flankAngle and the diameters: singular thread stiffness matrix"
     );
 }
