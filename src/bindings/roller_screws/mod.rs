@@ -27,6 +27,7 @@ use physics::ode::codec;
 use physics::ode::trajectory::Method;
 use physics::ode::{Settings, StepFailure};
 use physics::roller_screw::envelope::{self, EndStops};
+use physics::roller_screw::scale::Scale;
 use physics::roller_screw::simulation::{
     Assembly, BuildError, ModelKind, Outputs, Simulation, StageRollerOutputs, StageSetup,
 };
@@ -746,9 +747,22 @@ impl<V: Mechanism> Model<V> {
             let stroke = v.stage_stroke(i);
             if stroke.is_nan() || stroke <= 0.0 {
                 let p = stage_prefix::<V>(i);
+                // The rule's variables by their names in this FMU (stage1.screwLength, ...).
+                let rule = v
+                    .stroke_rule()
+                    .split(' ')
+                    .map(|w| {
+                        let name = w.trim_start_matches('(');
+                        if name.starts_with(|c: char| c.is_ascii_lowercase()) {
+                            format!("{}{p}{name}", &w[..w.len() - name.len()])
+                        } else {
+                            w.to_string()
+                        }
+                    })
+                    .collect::<Vec<_>>()
+                    .join(" ");
                 return Err(format!(
-                    "inconsistent geometry: {p}stroke {} = {stroke} m is not positive",
-                    v.stroke_rule()
+                    "inconsistent geometry: {p}stroke {rule} = {stroke} m is not positive"
                 ));
             }
         }
@@ -806,7 +820,14 @@ impl<V: Mechanism> Model<V> {
         positive(&format!("{p}maxLoad"), s.max_load)?;
         positive(&format!("{p}nutOuterDiameter"), s.nut_outer_diameter)?;
         positive(&format!("{p}screwLength"), s.screw_length)?;
-        positive(&format!("{p}mass moved by this stage"), v.stage_mass(i))?;
+        // The mass a stage moves is a parameter or, on the two-stage's compliant coupling,
+        // intermediate.mass less intermediate.secondaryScrewMass: named by what sets it.
+        let moved = if V::STAGES > 1 && i == 0 {
+            "the mass stage1 moves (intermediate.mass, less intermediate.secondaryScrewMass at roller level)".to_string()
+        } else {
+            format!("{p}mass moved by this stage (load.mass)")
+        };
+        positive(&moved, v.stage_mass(i))?;
         positive(&format!("{p}gearFaceWidth"), s.gear_face_width)?;
         positive(&format!("{p}journalDiameter"), s.journal_diameter)?;
         positive(&format!("{p}cageMass"), s.cage_mass)?;
@@ -917,8 +938,15 @@ impl<V: Mechanism> Model<V> {
         };
         let eps = pair.contact_ratio();
         if !(eps.is_finite() && eps >= 1.0) {
+            // NaN: a tip circle inside its base circle (an internal gear of few teeth at a
+            // small pressure angle), where the involute does not exist.
+            let why = if eps.is_nan() {
+                "they have no contact ratio: a gear's tip circle lies inside its base circle, where it has no involute flank".to_string()
+            } else {
+                format!("they give a contact ratio of {eps}; below 1 the synchronizing gears cannot run")
+            };
             return Err(format!(
-                "inconsistent geometry: {p}gear teeth {} / {} at module {} m and pressure angle {} rad give a contact ratio of {eps}; below 1 the synchronizing gears cannot run",
+                "inconsistent geometry: {p}rollerGearTeeth {} / {p}matingGearTeeth {} at {p}gearModule {} m and {p}gearPressureAngle {} rad: {why}",
                 s.roller_gear_teeth, s.mating_gear_teeth, s.gear_module, s.gear_pressure_angle
             ));
         }
@@ -928,8 +956,8 @@ impl<V: Mechanism> Model<V> {
                 s.journal_diameter, s.roller_pitch_diameter
             ));
         }
-        // The table declares [0, 1.5]; both ends are refused (no thread, or one at right
-        // angles), exclusive bounds the XML cannot express.
+        // No thread, or one at right angles: the open interval behind the table's
+        // [0.05, 1.45] (the XML cannot express exclusive bounds).
         if !(s.flank_angle > 0.0 && s.flank_angle < 1.5) {
             return Err(format!(
                 "{p}flankAngle must lie in (0, 1.5) rad, is {}",
@@ -958,7 +986,7 @@ impl<V: Mechanism> Model<V> {
             s.gear_module,
         ) {
             return Err(format!(
-                "inconsistent geometry: {} rollers do not fit on the orbit of diameter {} m (roller gear tip circles of diameter {} m overlap)",
+                "inconsistent geometry: {p}rollerCount {} rollers do not fit on the orbit of diameter {} m ({p}screwPitchDiameter + {p}rollerPitchDiameter; roller gear tip circles of diameter {} m, with {p}gearModule, overlap)",
                 s.roller_count,
                 s.screw_pitch_diameter + s.roller_pitch_diameter,
                 s.roller_pitch_diameter + 2.0 * s.gear_module
@@ -1007,11 +1035,108 @@ impl<V: Mechanism> Model<V> {
         self.warned = [false; WARNINGS];
         self.notes.clear();
         self.update_calculated();
-        sim.initialize(&Self::held(&self.values), start_time);
+        let held = Self::held(&self.values);
+        sim.set_scale(self.scale(&sim));
+        sim.initialize(&held, start_time);
+        self.rk4_stable(&sim, &held, start_time)?;
         self.sim = Some(sim);
         self.plant_parameters = Arc::new(Self::parameter_bits(&self.values));
         self.update_outputs();
         Ok(notes)
+    }
+
+    /// The bounds no physical run of this assembly passes (physics scale.rs), checked on
+    /// every step: the stroke with its own length as a margin at each end, each stage's
+    /// deflection within two leads plus twice its lead, pitch and radial errors plus twice the
+    /// member's stretch under the load at material.pressureLimit, the rollers' float within a
+    /// pitch plus twice their radial errors and clearances, the speeds within ten times the
+    /// critical speed or the command.
+    fn scale(&self, sim: &Simulation) -> Scale {
+        let a = sim.assembly();
+        let m = self.values.material();
+        let stops = a.stops;
+        let leads: f64 = a.stages.iter().map(|s| s.lead).sum();
+        let stroke = (stops.forward - stops.back).abs().max(leads);
+        // Hertz point contact: the peak pressure grows as F^(1/3) (Johnson, Contact
+        // Mechanics, 4.2), so the load at the pressure limit is the static capacity (at the
+        // allowable pressure) times (p_limit / p_allowable)^3.
+        let pressure = (m.pressure_limit / m.allowable_pressure).powi(3);
+        let mut scale = Scale {
+            position: (stops.back - stroke, stops.forward + stroke),
+            critical_speed: self.critical_speed(),
+            tilt: physics::roller_screw::scale::MAX_TILT,
+            ..Scale::default()
+        };
+        for (i, st) in a.stages.iter().enumerate() {
+            let d = &st.design;
+            let reach = d.screw_length + 3.0 * stroke;
+            let lead_errors: f64 = [d.screw_lead_error, d.nut_lead_error]
+                .iter()
+                .map(|e| e.amplitude.abs() + e.deviation.abs() * reach)
+                .sum();
+            let rollers = d.roller_errors.iter().fold(0.0f64, |m, r| {
+                m.max(r.pitch_deviation.abs() + r.pitch_diameter_deviation.abs())
+            });
+            let radial = d.screw_runout.eccentricity.abs()
+                + d.nut_runout.eccentricity.abs()
+                + rollers
+                + d.journal_clearance
+                + d.washer_clearance;
+            // A radial error moves the flank contact axially by up to tan of the flank angle.
+            let axial = lead_errors
+                + d.pitch_error.abs() * d.engaged_threads.max(1) as f64
+                + d.thread_clearance
+                + d.thread_relief
+                + radial * d.flank_angle.tan().abs().max(1.0);
+            let stretch = st.member.map_or(0.0, |mem| {
+                let capacity = sim.static_capacity().get(i).copied().unwrap_or(0.0);
+                capacity * pressure * (mem.origin.abs() + reach) / mem.axial_rigidity
+            });
+            scale.deflection[i] = 2.0 * (st.lead + axial + stretch);
+            scale.float[i] = d.pitch + 2.0 * radial;
+        }
+        scale
+    }
+
+    /// RK4 (solver.method = 1): Err naming the largest stable step when solver.fixedStep is
+    /// beyond RK4's stability limit for the chosen model at the start, at the start state or
+    /// at the static equilibrium under the full load (the threads stiffen over the ramp):
+    /// refused rather than changed, so that a run never integrates with a step other than
+    /// the one set, and refused rather than warned, since such a run diverges.
+    fn rk4_stable(
+        &self,
+        sim: &Simulation,
+        held: &drivetrain::Held,
+        start_time: f64,
+    ) -> Result<(), String> {
+        if method_of(self.values.solver().method) != Some(Method::Rk4) {
+            return Ok(());
+        }
+        let h = self.values.solver().fixed_step;
+        const ITERATIONS: u32 = 200;
+        let at_start = sim.fastest_mode(held, ITERATIONS);
+        let loaded = drivetrain::Held {
+            ramp_duration: 0.0,
+            ..*held
+        };
+        let mut full = sim.clone();
+        full.initialize(&loaded, start_time);
+        let at_load = full.fastest_mode(&loaded, ITERATIONS);
+        let fastest = at_start.max(at_load);
+        let limit = physics::ode::RK4_STABILITY;
+        if h * fastest <= limit {
+            return Ok(());
+        }
+        // Named to three digits, rounded down: the step named is itself stable.
+        let stable = limit / fastest;
+        let unit = 10f64.powf(stable.log10().floor() - 2.0);
+        let stable = (stable / unit).floor() * unit;
+        Err(format!(
+            "solver.fixedStep = {h} s is beyond the fixed-step Runge-Kutta 4's stability limit for dynamics.model {}: the fastest mode of the equations has |lambda| = {at_start:.4e} 1/s at the start and {at_load:.4e} 1/s at the static equilibrium under the full load, h |lambda| = {:.3} > {limit}; the largest stable step is {:.3e} s. Set solver.fixedStep to at most that, or use solver.method = 5 (fixed-step implicit, no such limit) or 0 (adaptive)",
+            self.values.dynamics().model,
+            h * fastest,
+            stable,
+        ))
     }
 
     /// The screw column's buckling figures (calculated from the parameters).
@@ -1561,8 +1686,10 @@ impl<V: Mechanism> Model<V> {
                 None => {
                     m.validate().map_err(invalid)?;
                     m.plant_parameters = Arc::new(Self::parameter_bits(&m.values));
-                    Simulation::new(Self::assembly(&m.values), settings)
-                        .map_err(|e| build_message(&e))?
+                    let mut sim = Simulation::new(Self::assembly(&m.values), settings)
+                        .map_err(|e| build_message(&e))?;
+                    sim.set_scale(m.scale(&sim));
+                    sim
                 }
             };
             sim.load(bytes)?;
@@ -1585,16 +1712,16 @@ pub fn method_of(code: i32) -> Option<Method> {
     }
 }
 
-/// A simulation that cannot be built, in the FMU's terms: the stage named as its variables'
-/// prefix (`stage1:`, ... on the two-stage screw), the model by its parameter.
+/// A simulation that cannot be built, in the FMU's terms: the stage's parameters by their
+/// names (`stage1.dedendumRatio`, ... on the two-stage screw), the model by its parameter.
 fn build_message(e: &BuildError) -> String {
     match e {
         BuildError::Stage {
             index,
             stages,
             error,
-        } if *stages > 1 => format!("stage{}: {}", index + 1, thread_message(error)),
-        BuildError::Stage { error, .. } => thread_message(error),
+        } if *stages > 1 => thread_message(error, &format!("stage{}.", index + 1)),
+        BuildError::Stage { error, .. } => thread_message(error, ""),
         BuildError::TooManyStates { dim } => format!(
             "the roller-level model needs {dim} states, more than the {} this build holds: use fewer rollers or dynamics.model = 1",
             physics::ode::MAX_DIM
@@ -1604,8 +1731,8 @@ fn build_message(e: &BuildError) -> String {
 
 /// A thread model the physics refuses, in the FMU's terms: the stage parameter that sets the
 /// quantity at fault (dedendumRatio for the tooth root, screwBore, nutOuterDiameter, maxLoad),
-/// with the values.
-fn thread_message(e: &threads::ThreadError) -> String {
+/// with the values; `p` the stage's prefix of the parameter names.
+fn thread_message(e: &threads::ThreadError, p: &str) -> String {
     use threads::ThreadError as E;
     match e {
         E::ToothRootTooThick {
@@ -1613,24 +1740,27 @@ fn thread_message(e: &threads::ThreadError) -> String {
             root,
             pitch,
         } => format!(
-            "dedendumRatio {dedendum_ratio} makes the tooth root {root:.3e} m thicker than the pitch {pitch} m"
+            "{p}dedendumRatio {dedendum_ratio} makes the tooth root {root:.3e} m (at {p}flankAngle) thicker than {p}pitch {pitch} m"
         ),
         E::BoreTooLarge {
             bore,
             root_diameter,
         } => format!(
-            "screwBore {bore} m is not smaller than the screw root diameter {root_diameter} m"
+            "{p}screwBore {bore} m is not smaller than the screw root diameter {root_diameter} m"
         ),
         E::NutTooThin {
             outer_diameter,
             root_diameter,
         } => format!(
-            "nutOuterDiameter {outer_diameter} m is not larger than the nut root diameter {root_diameter} m"
+            "{p}nutOuterDiameter {outer_diameter} m is not larger than the nut root diameter {root_diameter} m"
         ),
         E::MaxLoadNotPositive { max_load } => {
-            format!("maxLoad must be positive, is {max_load}")
+            format!("{p}maxLoad must be positive, is {max_load}")
         }
-        E::LoadDistribution(cause) => cause.clone(),
+        // The load distribution's solve failing is the stage's thread design as a whole.
+        E::LoadDistribution(cause) => format!(
+            "the thread model of {p}pitch, {p}engagedThreads, {p}flankAngle and the diameters: {cause}"
+        ),
     }
 }
 
@@ -1774,6 +1904,8 @@ impl<V: Mechanism> FmuModel for Model<V> {
 mod error_tests;
 #[cfg(test)]
 mod quasi_static_tests;
+#[cfg(test)]
+mod scale_tests;
 #[cfg(test)]
 mod tests;
 #[cfg(test)]
