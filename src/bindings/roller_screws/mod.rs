@@ -1023,6 +1023,30 @@ impl<V: Mechanism> Model<V> {
         v.kinematic_notes(i, notes);
     }
 
+    /// A load that aids the commanded travel (positive load.force with a forward command):
+    /// said once, since a resisting load is negative and +50 kN meant as 50 kN resisting is
+    /// an easy slip. The travel's direction is the command's sign (forward, +x, at a positive
+    /// drive speed or torque).
+    fn assisting_load_note(&self, notes: &mut Vec<Note>) {
+        let (d, force) = (self.values.drive(), self.values.load().force);
+        let command = if d.torque_driven {
+            d.torque_command
+        } else {
+            d.speed_command
+        };
+        if force * command > 0.0 {
+            let what = if d.torque_driven {
+                "drive.torqueCommand"
+            } else {
+                "drive.speedCommand"
+            };
+            notes.push(Note::Info(format!(
+                "load.force = {force} N aids the travel {what} = {command} commands (a resisting load is negative): the load back-drives the screw and the drive brakes it; if a resisting load was meant, give load.force = {} N",
+                -force
+            )));
+        }
+    }
+
     /// Sets the state for a start at `start_time`: drive angle zero, static equilibrium under
     /// the (ramped) load, then the outputs. Call after the parameters are final.
     pub fn initialize(&mut self, start_time: f64) -> Result<Vec<Note>, String> {
@@ -1032,6 +1056,7 @@ impl<V: Mechanism> Model<V> {
         self.write_column();
         self.write_ratings(&sim);
         self.truncation_notes(&sim, &mut notes);
+        self.assisting_load_note(&mut notes);
         self.warned = [false; WARNINGS];
         self.notes.clear();
         self.update_calculated();

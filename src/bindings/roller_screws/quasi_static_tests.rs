@@ -334,3 +334,21 @@ fn quasi_static_counters_carry_over_the_switches() {
     assert!((speed - speed1).abs() < 1e-2 * speed1.abs());
     assert!((te - te1).abs() < 15e-9);
 }
+
+/// A load that aids the commanded travel is said once at initialization (a resisting load is
+/// negative); the default resisting load is not.
+#[test]
+fn an_assisting_load_is_said_at_initialization() {
+    let says = |force: f64, torque_driven: bool| {
+        let mut m = Model::<inv::Values>::new();
+        m.values.load_mut().force = force;
+        m.values.drive_mut().torque_driven = torque_driven;
+        m.values.drive_mut().torque_command = 20.0;
+        let notes = m.initialize(0.0).unwrap();
+        notes
+            .iter()
+            .any(|n| matches!(n, Note::Info(t) if t.contains("aids the travel")))
+    };
+    assert!(says(20e3, false) && says(20e3, true));
+    assert!(!says(-20e3, false) && !says(-20e3, true));
+}
