@@ -15,8 +15,10 @@
 //!   substep per call (stable if within 0.05 um of (c) everywhere);
 //!   (i), (j) dynamics.model 3 and 4, adaptive DOPRI5 (the quasi-static roller level), with
 //!   their equilibrium solves, Newton iterations and Jacobians;
-//! - every other FMU of the registry (`rollerscrew::registry::FMUS`) at its default
-//!   experiment, model 1 adaptive, through the object-safe `FmuModel` the exports drive.
+//! - the other roller screw FMUs of the registry (`rollerscrew::registry::FMUS`, those with
+//!   a `dynamics.model`) at their default experiments, model 1 adaptive, through the
+//!   object-safe `FmuModel` the exports drive (the companion FMUs have no roller level nor
+//!   transmission error; `cargo bench --bench states` times their calls).
 //!
 //! For each: wall time of the stepping loop (best of 3 and median; initialization excluded),
 //! real-time factor (simulated time / best wall time), right-hand-side evaluations, accepted
@@ -278,6 +280,9 @@ fn main() {
     for e in FMUS {
         if e.model_identifier == inv::MODEL_IDENTIFIER {
             continue; // its defaults are case (a)
+        }
+        if !e.variables.iter().any(|v| v.name == "dynamics.model") {
+            continue; // a companion FMU
         }
         let t = e.default_experiment.stop;
         let f = figures((0..RUNS).map(|_| run_once_dyn(e, t, 1, 0)).collect());
