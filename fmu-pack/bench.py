@@ -213,6 +213,14 @@ def main():
         f"| InvertedRollerScrew, roller level, every roller (9), adaptive | {c(inv + ' 2 DOPRI5', 'rt', '.2f')}× | "
         f"{c(inv + ' 2 DOPRI5', 'ns_rhs', '.0f')} | {c(inv + ' 2 DOPRI5', 'worst_ms', '.2f')} ms |",
     ]
+    # The quasi-static roller level (experimental), its rows when the benchmark has them.
+    for model, what in (("3", "1 roller"), ("4", "every roller (9)")):
+        key = f"{inv} {model} DOPRI5"
+        if all(key in r for r in cargo):
+            lines.append(
+                f"| InvertedRollerScrew, quasi-static roller level ({model}), {what}, adaptive | "
+                f"{c(key, 'rt', '.2f')}× ({c(key, 'rhs', 'd')} evaluations, {c(key, 'steps', 'd')} steps) | "
+                f"{c(key, 'ns_rhs', '.0f')} | {c(key, 'worst_ms', '.2f')} ms |")
     rk4_1 = next(k for k in cargo[0] if k.startswith(inv + " 1 RK4"))
     rk4_0 = next(k for k in cargo[0] if k.startswith(inv + " 0 RK4"))
     # A run whose step failed (fmi2Discard) has no real-time factor: say so instead.
