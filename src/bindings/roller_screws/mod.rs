@@ -1604,7 +1604,7 @@ impl<V: Mechanism> Model<V> {
             );
             st.axial_stiffness = ts.stiffness;
             // Secant: F / u(F) on the curve from no load (the tangent at no load itself).
-            let u = el.curve.deflection(force);
+            let u = el.curve.deflection_newton(force);
             st.axial_secant_stiffness = if u != 0.0 {
                 force / u
             } else {

@@ -255,6 +255,54 @@ impl SpringCurve {
         (0.5 * (lo + hi)).copysign(f)
     }
 
+    /// [`SpringCurve::deflection`] by Newton's method on the curve's own tangent inside the
+    /// knot interval that holds the force (bisection where a step would leave it), a few
+    /// evaluations instead of the bisection's sixty: for outputs at every communication
+    /// step (the secant stiffness). The same root to rounding (tested); the start states
+    /// keep the bisection, whose figures the reference trajectories hold bit for bit.
+    pub fn deflection_newton(&self, f: f64) -> f64 {
+        let a = f.abs();
+        let last = self.f.len() - 1;
+        if a >= self.f[last] || last == 0 {
+            return self.deflection(f);
+        }
+        let k = self
+            .f
+            .partition_point(|&fk| fk <= a)
+            .saturating_sub(1)
+            .min(last - 1);
+        let (mut lo, mut hi) = (self.u[k], self.u[k + 1]);
+        if !(self.force(lo).0 <= a && self.force(hi).0 >= a) {
+            return self.deflection(f);
+        }
+        let span = self.f[k + 1] - self.f[k];
+        let mut x = if span > 0.0 {
+            lo + (hi - lo) * (a - self.f[k]) / span
+        } else {
+            lo
+        };
+        for _ in 0..100 {
+            let (fx, stiffness) = self.force(x);
+            if fx < a {
+                lo = x;
+            } else {
+                hi = x;
+            }
+            let newton = x - (fx - a) / stiffness;
+            let next = if newton > lo && newton < hi {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
+            let done = (next - x).abs() <= 1e-15 * x.abs().max(1e-30) || hi - lo <= 1e-16 * hi;
+            x = next;
+            if done {
+                break;
+            }
+        }
+        x.copysign(f)
+    }
+
     /// Force at the last curve point, the end of the solved range \[N\].
     pub fn max_force(&self) -> f64 {
         *self.f.last().unwrap()
@@ -982,6 +1030,11 @@ mod tests {
                 max_relative = 1e-6
             );
             assert_relative_eq!(c.deflection(f), x, max_relative = 1e-9);
+            assert_relative_eq!(
+                c.deflection_newton(f),
+                c.deflection(f),
+                max_relative = 1e-12
+            );
         }
         assert_relative_eq!(c.energy(0.0), 0.0);
     }
