@@ -281,17 +281,24 @@ fn quasi_static_level_follows_the_backlash_window() {
     assert!(screw < 2e-3 && nut < 2e-3, "{screw} {nut}");
 }
 
+/// The inverted default torque-driven at `torque` \[N m\] from rest under its full load (no
+/// ramp), initialized.
+fn torque_driven_from_rest(model: i32, torque: f64) -> Model<inv::Values> {
+    let mut m = Model::<inv::Values>::new();
+    m.values.dynamics_mut().model = model;
+    m.values.ramp_mut().duration = 0.0;
+    m.values.drive_mut().torque_driven = true;
+    m.values.drive_mut().torque_command = torque;
+    m.initialize(0.0).unwrap();
+    m
+}
+
 /// The equilibrium counters count the whole run, over the switches out of the quasi-static
 /// level and back (a torque-driven screw whose torque is cut, so that it stops, and then
 /// given back); a state saved while the dynamic equations run restores too.
 #[test]
 fn quasi_static_counters_carry_over_the_switches() {
-    let mut m = Model::<inv::Values>::new();
-    m.values.dynamics_mut().model = 3;
-    m.values.ramp_mut().duration = 0.0;
-    m.values.drive_mut().torque_driven = true;
-    m.values.drive_mut().torque_command = 20.0;
-    m.initialize(0.0).unwrap();
+    let mut m = torque_driven_from_rest(3, 20.0);
     let active = |m: &Model<inv::Values>| m.simulation().is_some_and(|s| s.quasi_static_active());
     let solves = |m: &Model<inv::Values>| m.values.solver().equilibrium_solves;
     run(&mut m, 0.03, 1e-3);
@@ -317,12 +324,7 @@ fn quasi_static_counters_carry_over_the_switches() {
     assert!(active(&m));
     assert!(solves(&m) > released);
     // Against model 1 through the same inputs.
-    let mut d = Model::<inv::Values>::new();
-    d.values.dynamics_mut().model = 1;
-    d.values.ramp_mut().duration = 0.0;
-    d.values.drive_mut().torque_driven = true;
-    d.values.drive_mut().torque_command = 20.0;
-    d.initialize(0.0).unwrap();
+    let mut d = torque_driven_from_rest(1, 20.0);
     for (torque, until) in [(20.0, 0.03), (0.0, 0.06), (20.0, 0.12)] {
         d.values.drive_mut().torque_command = torque;
         run(&mut d, until, 1e-3);
