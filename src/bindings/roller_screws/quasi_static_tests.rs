@@ -228,19 +228,28 @@ fn quasi_static_level_takes_over_from_rest_and_follows() {
 /// that the load drives the screw and the speed-driven drive brakes it. The quasi-static
 /// level does not hold there (its thread forces drifted 3 % from model 1's by 19 ms and the
 /// equilibrium was lost at 19.4 ms, before the switching criterion excluded it): model 3
-/// runs the dynamic equations throughout and so follows model 1; the reversed torque-driven
-/// case (the load lowering itself against too small a torque) the same way.
+/// runs the dynamic equations throughout (no equilibrium solved) and so follows model 1, to
+/// the accuracy the issue asks of the level (TE within 10 nm, thread forces 5e-4, against
+/// model 1 at 1e-9); the reversed torque-driven case (the load lowering itself against too
+/// small a torque) the same way. Model 3's dynamic stretches choose DOPRI5 or ESDIRK4 call by
+/// call (stretch.rs), so they are not model 1's run bit for bit.
 #[test]
 fn quasi_static_level_leaves_a_back_driven_screw_to_the_dynamic_equations() {
     let aiding = |m: &mut Model<inv::Values>| m.values.load_mut().force = 20e3;
     let q = record_case::<inv::Values>(3, 1e-6, 0.2, 1e-3, &aiding);
-    let d = record_case::<inv::Values>(1, 1e-6, 0.2, 1e-3, &aiding);
+    let d = record_case::<inv::Values>(1, 1e-9, 0.2, 1e-3, &aiding);
+    let (te, _) = deviation(&q.te, &d.te);
+    let (_, screw) = deviation(&q.screw, &d.screw);
     eprintln!(
-        "back-driven: model 3 {} steps, {} Newton iterations; model 1 {} steps",
-        q.steps, q.iterations, d.steps
+        "back-driven: model 3 {} steps, {} evaluations, {} Newton iterations; TE {:.2} nm, \
+         screw forces {screw:.1e} from model 1 at 1e-9",
+        q.steps,
+        q.rhs,
+        q.iterations,
+        te * 1e9
     );
     assert_eq!(q.iterations, 0);
-    assert_eq!((q.te, q.screw, q.steps), (d.te, d.screw, d.steps));
+    assert!(te < 10e-9 && screw < 5e-4, "{te} {screw}");
     let lowering = |m: &mut Model<inv::Values>| {
         m.values.ramp_mut().duration = 0.0;
         m.values.drive_mut().torque_driven = true;
@@ -249,11 +258,16 @@ fn quasi_static_level_leaves_a_back_driven_screw_to_the_dynamic_equations() {
         m.values.drive_mut().torque_command = 5.0;
     };
     let q = record_case::<inv::Values>(3, 1e-6, 0.02, 1e-3, &lowering);
-    let d = record_case::<inv::Values>(1, 1e-6, 0.02, 1e-3, &lowering);
-    eprintln!("lowering: drive speed {:.3} rad/s after 20 ms", d.speed);
+    let d = record_case::<inv::Values>(1, 1e-9, 0.02, 1e-3, &lowering);
+    let (te, _) = deviation(&q.te, &d.te);
+    eprintln!(
+        "lowering: drive speed {:.3} rad/s after 20 ms; TE {:.2} nm from model 1",
+        d.speed,
+        te * 1e9
+    );
     assert!(d.speed < 0.0, "{}", d.speed);
     assert_eq!(q.iterations, 0);
-    assert_eq!(q.te, d.te);
+    assert!(te < 10e-9, "{te}");
 }
 
 /// The inverted default's gear backlash window (the gears open and rattle at about 42.7 to

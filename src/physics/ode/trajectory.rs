@@ -1,7 +1,9 @@
 //! Time, state and solver of a plant: what every simulation owns, whatever its equations.
 //! A [`Trajectory`] advances a plant's state from its time to exactly a given end time with
 //! the chosen [`Method`], counts the steps, and saves and restores all of it (the solver's
-//! step control included, its scratch not).
+//! step control included, its scratch not). A plant whose equations change character over a
+//! run (the quasi-static roller models' dynamic stretches) may carry a second integrator and
+//! choose, call by call, which one advances ([`Trajectory::set_second`], [`Stepper`]).
 
 use crate::ode::codec;
 use crate::ode::implicit::{Esdirk, FixedImplicit, Tableau};
@@ -62,6 +64,16 @@ impl Solver {
     }
 }
 
+/// Which of a trajectory's integrators advances a call: the plant's [`Method`] or the second
+/// one ([`Trajectory::set_second`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stepper {
+    /// The trajectory's method.
+    Main,
+    /// The second integrator (the main one where there is none).
+    Second,
+}
+
 /// A piecewise-smooth plant: smooth equations between events, a switch of its discrete
 /// state at each ([`Trajectory::advance_switched`]; the gear pair's contact states).
 pub(crate) trait Switched {
@@ -87,6 +99,9 @@ pub struct Trajectory {
     steps: u64,
     method: Method,
     solver: Solver,
+    /// The second integrator and its method, if the plant has one: its step control, memory
+    /// and counts are saved with the main one's.
+    second: Option<(Method, Solver)>,
     #[serde(skip, default = "not_saved")]
     settings: Settings,
     /// RK4: h |lambda| of the fastest mode at the start of the last call (0: not RK4).
@@ -116,9 +131,16 @@ impl Trajectory {
             steps: 0,
             method,
             solver: Solver::new(method),
+            second: None,
             settings,
             stability: 0.0,
         }
+    }
+
+    /// Gives the trajectory a second integrator of `method` (None: takes it away), for the
+    /// calls that ask for [`Stepper::Second`]; its control starts afresh.
+    pub fn set_second(&mut self, method: Option<Method>) {
+        self.second = method.map(|m| (m, Solver::new(m)));
     }
 
     /// Starts afresh at `t0`: state zero, no steps, the solver's control reset.
@@ -126,6 +148,7 @@ impl Trajectory {
         self.time = t0;
         self.steps = 0;
         self.solver = Solver::new(self.method);
+        self.set_second(self.second.as_ref().map(|(m, _)| *m));
         self.y.iter_mut().for_each(|x| *x = 0.0);
     }
 
@@ -159,11 +182,26 @@ impl Trajectory {
         t_end: f64,
         observe: &mut dyn FnMut(f64, &[f64]),
     ) -> Result<bool, StepFailure> {
+        self.advance_with(Stepper::Main, sys, t_end, observe)
+    }
+
+    /// [`Trajectory::advance`] with the integrator `stepper` names.
+    pub(crate) fn advance_with<S: OdeSystem + Nominal>(
+        &mut self,
+        stepper: Stepper,
+        sys: &S,
+        t_end: f64,
+        observe: &mut dyn FnMut(f64, &[f64]),
+    ) -> Result<bool, StepFailure> {
         if t_end.partial_cmp(&self.time) != Some(std::cmp::Ordering::Greater) {
             return Ok(false);
         }
         let settings = self.settings;
-        if let Solver::Rk4(s) = &mut self.solver {
+        let solver = match (stepper, &mut self.second) {
+            (Stepper::Second, Some((_, s))) => s,
+            _ => &mut self.solver,
+        };
+        if let Solver::Rk4(s) = solver {
             // The fixed explicit step against its stability limit at every call (the thread
             // curves stiffen by orders of magnitude over the ramp); 13 evaluations more.
             let fastest = s.fastest_mode(sys, self.time, &self.y);
@@ -172,7 +210,7 @@ impl Trajectory {
             self.stability = h * fastest;
         }
         let (t0, y) = (self.time, &mut self.y);
-        match each!(&mut self.solver, s => s.advance_to(sys, t0, t_end, y, &settings, observe)) {
+        match each!(solver, s => s.advance_to(sys, t0, t_end, y, &settings, observe)) {
             Ok(n) => {
                 self.steps += n;
                 self.time = t_end;
@@ -188,8 +226,14 @@ impl Trajectory {
 
     /// Steps taken since the start (RK4: substeps), rejected steps and right-hand-side
     /// evaluations, and the current step size \[s\] (the fixed-step methods: the substep bound).
+    /// Both integrators' counts together where there are two; the step size is the main one's.
     pub fn counters(&self) -> (Counters, f64) {
         let mut c = each!(&self.solver, s => s.control()).counters;
+        if let Some((_, second)) = &self.second {
+            let d = each!(second, s => s.control()).counters;
+            c.rejected += d.rejected;
+            c.rhs_evaluations += d.rhs_evaluations;
+        }
         c.accepted = self.steps;
         (c, each!(&self.solver, s => s.step_size(&self.settings)))
     }
@@ -286,7 +330,21 @@ impl Trajectory {
 
     /// Jacobian evaluations and factorizations of the implicit methods since the start.
     pub fn linear_algebra(&self) -> (u64, u64) {
-        each!(&self.solver, s => s.linear_algebra())
+        let (j, f) = each!(&self.solver, s => s.linear_algebra());
+        let (j2, f2) = self
+            .second
+            .as_ref()
+            .map_or((0, 0), |(_, s)| each!(s, s => s.linear_algebra()));
+        (j + j2, f + f2)
+    }
+
+    /// Counts of the integrator `stepper` names alone: steps accepted and rejected and
+    /// right-hand-side evaluations (Jacobians' included).
+    pub fn counters_of(&self, stepper: Stepper) -> Counters {
+        match (stepper, &self.second) {
+            (Stepper::Second, Some((_, s))) => each!(s, s => s.control()).counters,
+            _ => each!(&self.solver, s => s.control()).counters,
+        }
     }
 
     /// Restores what [`Trajectory::save`] wrote for a plant of the same dimension and
@@ -322,33 +380,44 @@ impl Trajectory {
         {
             return Err("state holds non-finite values".into());
         }
-        let solver = match (Solver::new(self.method), &saved.solver) {
-            (Solver::Dopri5(mut s), Solver::Dopri5(d)) => {
-                if !(d.step.is_finite() && d.step >= 0.0) {
-                    return Err("state holds an invalid step size".into());
-                }
-                if !(d.last_error.is_finite() && d.last_error > 0.0) {
-                    return Err("state holds an invalid step-control error".into());
-                }
-                s.set_control(d.control());
-                Solver::Dopri5(s)
-            }
-            (Solver::Rk4(mut s), Solver::Rk4(r)) => {
-                s.set_control(r.control());
-                Solver::Rk4(s)
-            }
-            (Solver::Implicit(e), Solver::Implicit(d)) => {
-                Solver::Implicit(Esdirk::restored(d, e.tableau())?)
-            }
-            (Solver::ImplicitFixed(e), Solver::ImplicitFixed(d)) => {
-                Solver::ImplicitFixed(FixedImplicit(Esdirk::restored(&d.0, e.0.tableau())?))
-            }
-            _ => return Err("state's solver is not its method's".into()),
+        let solver = restored(self.method, &saved.solver)?;
+        let second = match (&self.second, &saved.second) {
+            (None, None) => None,
+            (Some((m, _)), Some((n, d))) if m == n => Some((*m, restored(*m, d)?)),
+            _ => return Err("state's second solver is not this model's".into()),
         };
         (self.y, self.time, self.steps) = (saved.y, saved.time, saved.steps);
         self.solver = solver;
+        self.second = second;
         Ok(())
     }
+}
+
+/// A new integrator of `method` with the memory of the deserialized `saved`, checked.
+fn restored(method: Method, saved: &Solver) -> Result<Solver, String> {
+    Ok(match (Solver::new(method), saved) {
+        (Solver::Dopri5(mut s), Solver::Dopri5(d)) => {
+            if !(d.step.is_finite() && d.step >= 0.0) {
+                return Err("state holds an invalid step size".into());
+            }
+            if !(d.last_error.is_finite() && d.last_error > 0.0) {
+                return Err("state holds an invalid step-control error".into());
+            }
+            s.set_control(d.control());
+            Solver::Dopri5(s)
+        }
+        (Solver::Rk4(mut s), Solver::Rk4(r)) => {
+            s.set_control(r.control());
+            Solver::Rk4(s)
+        }
+        (Solver::Implicit(e), Solver::Implicit(d)) => {
+            Solver::Implicit(Esdirk::restored(d, e.tableau())?)
+        }
+        (Solver::ImplicitFixed(e), Solver::ImplicitFixed(d)) => {
+            Solver::ImplicitFixed(FixedImplicit(Esdirk::restored(&d.0, e.0.tableau())?))
+        }
+        _ => return Err("state's solver is not its method's".into()),
+    })
 }
 
 #[cfg(test)]
@@ -467,6 +536,60 @@ mod tests {
             assert!(traj.state()[0] >= -0.5 && lowest >= -0.5, "{method:?}");
             assert!(format!("{}", e.cause).contains("x [m] = "), "{method:?}");
         }
+    }
+
+    /// With a second integrator: calls alternate between the two, each keeps its own step
+    /// control, the counts add up, and the whole restores bit for bit; a state saved
+    /// without the second integrator (or with another method) is refused.
+    #[test]
+    fn a_second_integrator_alternates_counts_and_restores() {
+        let sys = Osc(10.0);
+        let with_second = || {
+            let mut t = Trajectory::new(2, Method::Dopri5, settings(0.0));
+            t.set_second(Some(Method::Esdirk4));
+            t.state_mut().copy_from_slice(&[1.0, 0.0]);
+            t
+        };
+        let mut traj = with_second();
+        for (k, stepper) in [Stepper::Main, Stepper::Second, Stepper::Main]
+            .into_iter()
+            .enumerate()
+        {
+            traj.advance_with(stepper, &sys, 0.1 * (k + 1) as f64, &mut |_, _| {})
+                .unwrap();
+        }
+        let (main, second) = (
+            traj.counters_of(Stepper::Main),
+            traj.counters_of(Stepper::Second),
+        );
+        assert!(main.rhs_evaluations > 0 && second.rhs_evaluations > 0);
+        let (all, _) = traj.counters();
+        assert_eq!(
+            all.rhs_evaluations,
+            main.rhs_evaluations + second.rhs_evaluations
+        );
+        assert_eq!(all.accepted, main.accepted + second.accepted);
+        assert!(traj.linear_algebra().0 > 0);
+        // The solution is the oscillator's to both methods' accuracy.
+        assert!((traj.state()[0] - 3.0f64.cos()).abs() < 1e-4);
+        let mut bytes = Vec::new();
+        traj.save(&mut bytes);
+        let mut copy = with_second();
+        copy.load(&mut &bytes[..]).unwrap();
+        for t in [&mut traj, &mut copy] {
+            t.advance_with(Stepper::Second, &sys, 0.5, &mut |_, _| {})
+                .unwrap();
+        }
+        assert_eq!(traj.state(), copy.state());
+        assert_eq!(traj.counters(), copy.counters());
+        let mut plain = Trajectory::new(2, Method::Dopri5, settings(0.0));
+        assert!(plain.load(&mut &bytes[..]).is_err());
+        let mut other = Trajectory::new(2, Method::Dopri5, settings(0.0));
+        other.set_second(Some(Method::TrBdf2));
+        assert!(other.load(&mut &bytes[..]).is_err());
+        let mut saved_plain = Vec::new();
+        plain.save(&mut saved_plain);
+        assert!(with_second().load(&mut &saved_plain[..]).is_err());
     }
 
     /// A saved trajectory restores to the same bits, and continues bit-identically, for

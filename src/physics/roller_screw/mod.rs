@@ -35,4 +35,5 @@ pub mod rollers;
 pub mod scale;
 pub mod simulation;
 pub mod spectrum;
+pub mod stretch;
 pub mod threads;

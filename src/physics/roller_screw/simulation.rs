@@ -43,6 +43,7 @@ use crate::ode::codec;
 use crate::ode::trajectory::{Method, Trajectory};
 use crate::roller_screw::rollers::quasi_static::{Equilibria, EquilibriumCounters, QuasiStatic};
 use crate::roller_screw::scale::{Bounded, Scale};
+use crate::roller_screw::stretch::StretchChoice;
 use std::cell::RefCell;
 
 /// Which equations of motion run.
@@ -506,6 +507,9 @@ pub struct Simulation {
     /// The quasi-static models: whether the rollers are held in equilibrium yet (the dynamic
     /// equations run until the load reaches [`quasi_static_load`]): state.
     quasi_active: bool,
+    /// The quasi-static models: which integrator advances their dynamic stretches
+    /// (stretch.rs): state.
+    stretch: StretchChoice,
     /// The quasi-static level's full state (the rollers in equilibrium) at the last output
     /// evaluation: output scratch like `forces`.
     shown: Vec<f64>,
@@ -529,6 +533,7 @@ impl Clone for Simulation {
             forces: Vec::new(),
             equilibria: self.equilibria.clone(),
             quasi_active: self.quasi_active,
+            stretch: self.stretch,
             shown: Vec::new(),
             scale: self.scale,
         }
@@ -639,8 +644,13 @@ impl Simulation {
         // The orders of the first stage (the two-stage's stages share their kinematics).
         let orders = spectrum::orders(&a.stages[0].design, &a.stages[0].layout);
         let method = a.method;
+        let mut traj = Trajectory::new(dim, method, settings);
+        if a.model.quasi_static() {
+            // The dynamic stretches' implicit integrator (stretch.rs).
+            traj.set_second(Some(Method::Esdirk4));
+        }
         Simulation {
-            traj: Trajectory::new(dim, method, settings),
+            traj,
             start_time: 0.0,
             stored_at_start: 0.0,
             te: TeStats::default(),
@@ -649,6 +659,7 @@ impl Simulation {
             forces: Self::force_buffers(&built),
             equilibria: RefCell::new(Equilibria::default()),
             quasi_active: false,
+            stretch: StretchChoice::default(),
             shown: Vec::new(),
             scale: Scale::default(),
             built,
@@ -920,6 +931,7 @@ impl Simulation {
         self.spectrum = Spectrum::new(self.spectrum.orders());
         let stops = self.built.assembly.stops;
         self.quasi_active = false;
+        self.stretch = StretchChoice::default();
         *self.equilibria.borrow_mut() = Equilibria::default();
         self.stored_at_start = if self.built.assembly.model.quasi_static()
             && switch_time(&self.built, held, start_time, start_time, self.traj.state())
@@ -991,58 +1003,17 @@ impl Simulation {
             self.leave_quasi_static(held);
         }
         let (built, start, scale) = (&self.built, self.start_time, &self.scale);
-        // Statistics over the steady window after the ramp, from every accepted step, so
-        // that they do not depend on the communication (output) interval.
-        let window = start + held.ramp_duration - 1e-12;
-        let members = built.assembly.stages.len();
-        let leads: f64 = built.assembly.stages.iter().map(|s| s.lead).sum();
-        let te = &mut self.te;
-        let spectrum = &mut self.spectrum;
-        // At roller level the orders follow the first roller's orbit and spin (spectrum.rs).
-        let roller0 = (!built.rollers.is_empty()).then(|| {
-            let a = &built.assembly.stages[0];
-            (
-                built.layout.roller_offset(0, 0),
-                spectrum::angles(&a.design, &a.layout),
-            )
-        });
-        let load = &mut self.load;
-        let stops = built.assembly.stops;
         let held_now = Held {
             start_time: start,
             ..*held
         };
-        let mut observe = |t: f64, y: &[f64]| {
-            // The axial load the screw carries (quasi-static: the external force plus the end
-            // stops' reaction; see physics.md, Operating envelope) over the drive angle.
-            let (xm, vm) = (y[drivetrain::x(members - 1)], y[drivetrain::v(members - 1)]);
-            let contact = stops.contact(xm, vm);
-            let axial =
-                held_now.ramp(t) * held_now.external_force + contact.map_or(0.0, |c| c.force);
-            load.add(y[drivetrain::PHI], axial);
-            if let Some(c) = contact {
-                load.touch(&c, t, xm);
-            }
-            if t >= window {
-                let rigid = leads * y[drivetrain::PHI] / (2.0 * PI);
-                let e = y[drivetrain::x(members - 1)] - rigid;
-                te.add(
-                    t,
-                    e,
-                    rigid,
-                    y[drivetrain::drive_work(members)],
-                    y[drivetrain::load_work(members)],
-                );
-                let phi = y[drivetrain::PHI];
-                match roller0 {
-                    Some((o, basis)) => {
-                        let angles = basis.at(phi, y[o + roller::ORBIT], y[o + roller::SPIN]);
-                        spectrum.add_at(phi, angles, e)
-                    }
-                    None => spectrum.add(phi, e),
-                }
-            }
-        };
+        let mut observe = observer(
+            built,
+            held_now,
+            &mut self.te,
+            &mut self.spectrum,
+            &mut self.load,
+        );
         if built.assembly.model.quasi_static() {
             // The dynamic equations until the load reaches the switching load, then the
             // quasi-static ones (physics.md, Quasi-static roller level).
@@ -1052,7 +1023,13 @@ impl Simulation {
                 let t_dynamic = t_switch.unwrap_or(t_end);
                 let view = roller_view(built, start, held);
                 let view = bounded(built, scale, held, &view, true);
-                self.traj.advance(&view, t_dynamic, &mut observe)?;
+                dynamic_stretch(
+                    &mut self.traj,
+                    &mut self.stretch,
+                    &view,
+                    t_dynamic,
+                    &mut observe,
+                )?;
                 if let Some(t) = t_switch {
                     match enter_quasi_static_at(
                         built,
@@ -1070,8 +1047,12 @@ impl Simulation {
                         // No equilibrium there (a reversal's transient, say): the dynamic
                         // equations on; the level is tried again at the next call.
                         None => {
-                            self.traj.advance(
-                                &roller_view(built, start, held),
+                            let view = roller_view(built, start, held);
+                            let view = bounded(built, scale, held, &view, true);
+                            dynamic_stretch(
+                                &mut self.traj,
+                                &mut self.stretch,
+                                &view,
                                 t_end,
                                 &mut observe,
                             )?;
@@ -1337,6 +1318,7 @@ impl Simulation {
             &self.load,
             &self.spectrum,
             (&*self.equilibria.borrow(), self.quasi_active),
+            &self.stretch,
         );
         codec::put(out, &saved);
     }
@@ -1345,8 +1327,9 @@ impl Simulation {
     /// trajectory's dimension, method and step control; finite values); on error `self` is
     /// unchanged.
     pub fn load(&mut self, bytes: &mut &[u8]) -> Result<(), String> {
-        let (saved, [start_time, stored], te, load, spectrum, (equilibria, quasi_active)): Saved =
+        let (saved, [start_time, stored], te, load, spectrum, (equilibria, quasi_active), stretch): Saved =
             codec::take(bytes)?;
+        let stretch = stretch.checked()?;
         if quasi_active && self.built.assembly.model.quasi_static() {
             equilibria.check(&self.built.rollers)?;
         } else if quasi_active || !equilibria.is_released() {
@@ -1369,6 +1352,7 @@ impl Simulation {
         self.te = te;
         *self.equilibria.borrow_mut() = equilibria;
         self.quasi_active = quasi_active;
+        self.stretch = stretch;
         self.shown.clear();
         Ok(())
     }
@@ -1383,6 +1367,7 @@ type Saved = (
     LoadStats,
     Spectrum,
     (Equilibria, bool),
+    StretchChoice,
 );
 
 /// Share of the first stage's static load capacity from which the quasi-static models hold
@@ -1442,6 +1427,78 @@ fn enter_quasi_static_at(
     }
     let (full, train) = q.shown(t, traj.state());
     Some(train.outputs(t, &full, None).stored_energy - before)
+}
+
+/// The observer of every accepted step of a call with the held inputs `held_now` (its start
+/// time the run's): the load statistics over the drive angle, and over the steady window
+/// after the ramp the transmission-error statistics and spectrum, from every accepted step so
+/// that they do not depend on the communication (output) interval.
+fn observer<'a>(
+    built: &'a Built,
+    held_now: Held,
+    te: &'a mut TeStats,
+    spectrum: &'a mut Spectrum,
+    load: &'a mut LoadStats,
+) -> impl FnMut(f64, &[f64]) + 'a {
+    let window = held_now.start_time + held_now.ramp_duration - 1e-12;
+    let members = built.assembly.stages.len();
+    let leads: f64 = built.assembly.stages.iter().map(|s| s.lead).sum();
+    // At roller level the orders follow the first roller's orbit and spin (spectrum.rs).
+    let roller0 = (!built.rollers.is_empty()).then(|| {
+        let a = &built.assembly.stages[0];
+        (
+            built.layout.roller_offset(0, 0),
+            spectrum::angles(&a.design, &a.layout),
+        )
+    });
+    let stops = built.assembly.stops;
+    move |t: f64, y: &[f64]| {
+        // The axial load the screw carries (quasi-static: the external force plus the end
+        // stops' reaction; see physics.md, Operating envelope) over the drive angle.
+        let (xm, vm) = (y[drivetrain::x(members - 1)], y[drivetrain::v(members - 1)]);
+        let contact = stops.contact(xm, vm);
+        let axial = held_now.ramp(t) * held_now.external_force + contact.map_or(0.0, |c| c.force);
+        load.add(y[drivetrain::PHI], axial);
+        if let Some(c) = contact {
+            load.touch(&c, t, xm);
+        }
+        if t >= window {
+            let rigid = leads * y[drivetrain::PHI] / (2.0 * PI);
+            let e = y[drivetrain::x(members - 1)] - rigid;
+            te.add(
+                t,
+                e,
+                rigid,
+                y[drivetrain::drive_work(members)],
+                y[drivetrain::load_work(members)],
+            );
+            let phi = y[drivetrain::PHI];
+            match roller0 {
+                Some((o, basis)) => {
+                    let angles = basis.at(phi, y[o + roller::ORBIT], y[o + roller::SPIN]);
+                    spectrum.add_at(phi, angles, e)
+                }
+                None => spectrum.add(phi, e),
+            }
+        }
+    }
+}
+
+/// Advances a quasi-static model's dynamic stretch to `t_end` with the integrator `choice`
+/// picks, and records what the call cost (stretch.rs).
+fn dynamic_stretch<S: crate::ode::OdeSystem + crate::ode::Nominal>(
+    traj: &mut Trajectory,
+    choice: &mut StretchChoice,
+    sys: &S,
+    t_end: f64,
+    observe: &mut dyn FnMut(f64, &[f64]),
+) -> Result<bool, StepFailure> {
+    let stepper = choice.pick();
+    let (t0, before) = (traj.time(), traj.counters_of(stepper).rhs_evaluations);
+    let r = traj.advance_with(stepper, sys, t_end, observe);
+    let spent = traj.counters_of(stepper).rhs_evaluations - before;
+    choice.record(stepper, spent, traj.time() - t0);
+    r
 }
 
 /// The sliding speed, in dynamic velocities of the friction law, from which the quasi-static
