@@ -157,6 +157,28 @@ def test_semi_closed_loop_error_is_the_transmission_error(roller_runs):
     assert lin["screw.transmissionError"][-1] == pytest.approx(te_enc, abs=1e-6)
 
 
+@pytest.mark.xdist_group("cosim_roller")
+def test_quasi_static_screw_comes_to_rest_after_the_move(roller_runs, fmus):
+    """The same loop with the quasi-static roller level (screw dynamics.model 3): it takes the
+    rollers during the move and hands them back to the dynamic equations as the drive stops.
+    Handed back with the skew it held since it took them (-1.10e-4 rad against the -2.83e-5
+    of its equilibrium there), the drive at rest drifted at a growing speed, -4e-4 to -1e-3
+    rad/s from 275 to 500 ms, and the load ended 41 nm past the target; handed back at the
+    skew's equilibrium it comes to rest like model 1's (2.4e-5 rad/s at 0.5 s). Its final
+    transmission error differs from model 1's by what the stop leaves on the rollers' gears
+    and friction (measured 0.33 um; physics.md, Quasi-static roller level), printed here."""
+    desc = SA.servo_axis(fmus, "torque", position_source=1, screw_model=3)
+    r = run(desc, 1e-4)
+    t, v, x = r["time"], r["screw.drive.speed"], r["screw.load.position"]
+    late = t >= 0.4
+    assert np.max(np.abs(v[late])) < 2e-4
+    assert abs(v[-1]) < 1e-4
+    assert abs(x[-1] - 0.010) < 10e-9
+    te3, te1 = r["screw.transmissionError"][-1], roller_runs[1]["screw.transmissionError"][-1]
+    print(f"model 3 at rest: speed {v[-1]:+.2e} rad/s, load {x[-1] * 1e3:.7f} mm, TE "
+          f"{te3 * 1e6:+.4f} um against model 1's {te1 * 1e6:+.4f} um")
+
+
 # ---- energy ----------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def energy_runs(fmus):

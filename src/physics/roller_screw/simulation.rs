@@ -1087,15 +1087,19 @@ impl Simulation {
         let t = self.traj.time();
         let q = self.quasi_view(held);
         let y = self.traj.state().to_vec();
-        let Some(mut full) = q.expand(t, &y) else {
+        let Some(held_skew) = q.expand(t, &y) else {
             return;
         };
-        let mut forces = Self::force_buffers(&self.built);
         let train = RollerTrain {
             quasi: Some(&y),
             ..q.train.clone()
         };
-        let before = train.outputs(t, &full, Some(&mut forces)).stored_energy;
+        let before = train.outputs(t, &held_skew, None).stored_energy;
+        // The dynamic equations take the rollers with their skew in equilibrium (the level
+        // holds it at zero; quasi_static.rs, expand_free_skew), where it is found.
+        let mut full = q.expand_free_skew(t, &y).unwrap_or(held_skew);
+        let mut forces = Self::force_buffers(&self.built);
+        train.outputs(t, &full, Some(&mut forces));
         for (i, st) in self.built.rollers.iter().enumerate() {
             for (j, f) in forces[i].iter().enumerate().take(st.simulated) {
                 let o = self.built.layout.roller_offset(i, j);

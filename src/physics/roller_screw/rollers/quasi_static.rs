@@ -162,6 +162,10 @@ pub struct Equilibria {
     back: Vec<Vec<f64>>,
     #[serde(skip)]
     last_step: Vec<Vec<f64>>,
+    /// The skew solved instead of held (a copy's, for the hand-over to the dynamic equations:
+    /// [`QuasiStatic::expand_free_skew`]).
+    #[serde(skip)]
+    free_skew: bool,
 }
 
 impl Equilibria {
@@ -395,7 +399,7 @@ impl QuasiStatic<'_> {
             // FORCE_FLOOR (at almost no load, where a nearly free roller's float and tilt are
             // barely held and their increments meaningless).
             let floor = FORCE_FLOOR * train.held.external_force.abs().max(1.0);
-            if norm < TOLERANCE || Self::residual(&train, dy) < floor {
+            if norm < TOLERANCE || Self::residual(&train, dy, HOLD_SKEW && !eq.free_skew) < floor {
                 Self::remember(eq, t);
                 return Some(sums);
             }
@@ -478,14 +482,14 @@ impl QuasiStatic<'_> {
 
     /// The largest residual force of the equilibrium in `dy` \[N\] (moments over the roller's
     /// pitch radius).
-    fn residual(train: &RollerTrain, dy: &[f64]) -> f64 {
+    fn residual(train: &RollerTrain, dy: &[f64], hold_skew: bool) -> f64 {
         let mut r: f64 = 0.0;
         for (i, st) in train.stages.iter().enumerate() {
             let moment = 1.0 / st.roller_radius;
             for j in 0..st.simulated {
                 let o = train.roller_offset(i, j);
                 for (k, row) in ROWS.iter().enumerate() {
-                    if HOLD_SKEW && k == SKEW {
+                    if hold_skew && k == SKEW {
                         continue;
                     }
                     // Orbit, spin and tilt are moments.
@@ -529,6 +533,7 @@ impl QuasiStatic<'_> {
     /// The Newton increments of every stage into `eq.step` from the residuals in `dy`;
     /// returns the largest scaled increment.
     fn newton_step(train: &RollerTrain, eq: &mut Equilibria, dy: &[f64]) -> f64 {
+        let hold_skew = HOLD_SKEW && !eq.free_skew;
         let mut norm: f64 = 0.0;
         for (i, st) in train.stages.iter().enumerate() {
             let s = &eq.stages[i];
@@ -539,7 +544,7 @@ impl QuasiStatic<'_> {
             for j in 0..g {
                 let o = train.roller_offset(i, j);
                 let mut r: [f64; UNKNOWNS] = std::array::from_fn(|k| dy[o + ROWS[k]]);
-                if HOLD_SKEW {
+                if hold_skew {
                     r[SKEW] = -s.u[UNKNOWNS * j + SKEW] / SCALE[SKEW];
                 }
                 let inv = &s.inverse[UNKNOWNS * UNKNOWNS * j..UNKNOWNS * UNKNOWNS * (j + 1)];
@@ -586,6 +591,7 @@ impl QuasiStatic<'_> {
         dy: &[f64],
     ) {
         let n = train.dim();
+        let hold_skew = HOLD_SKEW && !eq.free_skew;
         let mut base = [0.0; MAX_DIM];
         let mut probe = [0.0; MAX_DIM];
         eq.counters.jacobians += 1;
@@ -623,7 +629,7 @@ impl QuasiStatic<'_> {
                 // lambda keeps it at its last position there, and changes neither the solution
                 // nor, at 1e-9 of the largest entry, the convergence where the block is regular.
                 // The skew is held at zero (its moment goes to the cage): its row the identity.
-                if HOLD_SKEW {
+                if hold_skew {
                     for k in 0..UNKNOWNS {
                         block[UNKNOWNS * SKEW + k] = if k == SKEW { -1.0 } else { 0.0 };
                     }
@@ -653,7 +659,7 @@ impl QuasiStatic<'_> {
                 for j in 0..g {
                     let o = train.roller_offset(i, j);
                     for k in 0..UNKNOWNS {
-                        s.column[UNKNOWNS * j + k] = if HOLD_SKEW && k == SKEW {
+                        s.column[UNKNOWNS * j + k] = if hold_skew && k == SKEW {
                             0.0
                         } else {
                             (probe[o + ROWS[k]] - dy[o + ROWS[k]]) / DIFFERENCE
@@ -724,6 +730,24 @@ impl QuasiStatic<'_> {
     /// reading them never changes the run); None when it does not converge.
     pub(crate) fn expand(&self, t: f64, y: &[f64]) -> Option<Vec<f64>> {
         let mut eq = self.equilibria.borrow().clone();
+        let n = self.train.dim();
+        let mut full = vec![0.0; n];
+        let mut dy = vec![0.0; n];
+        self.solve(t, y, &mut full, &mut dy, &mut eq)?;
+        Some(full)
+    }
+
+    /// [`QuasiStatic::expand`] with the skew solved rather than held, from a fresh Jacobian:
+    /// the state handed to the dynamic equations. Held (at its value when the level took the
+    /// rollers, its moment to the cage), it was -1.10e-4 rad at the servo axis's stop where
+    /// its equilibrium is -2.83e-5 rad; handed over so, the dynamic equations went on to a
+    /// drive at rest that drifted at a growing speed, to -1e-3 rad/s after 250 ms (model 1:
+    /// at rest); handed over at its equilibrium, the drive comes to rest. None where that
+    /// equilibrium is not found.
+    pub(crate) fn expand_free_skew(&self, t: f64, y: &[f64]) -> Option<Vec<f64>> {
+        let mut eq = self.equilibria.borrow().clone();
+        eq.free_skew = true;
+        eq.valid = false;
         let n = self.train.dim();
         let mut full = vec![0.0; n];
         let mut dy = vec![0.0; n];
