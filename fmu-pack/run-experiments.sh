@@ -29,7 +29,7 @@ if [ "${1:-}" = "--full" ]; then FULL=1; shift; fi
 source "$(dirname "${BASH_SOURCE[0]}")/python-env.sh" --background
 cd "$ROOT"
 RESULTS="${1:-results}"
-N=$([ "$FULL" = 1 ] && echo 10 || echo 4)
+N=$([ "$FULL" = 1 ] && echo 11 || echo 5)
 stage() { echo "== [$1/$N] $2 ($SECONDS s so far)"; }
 stage 1 "building the library and packing dist/*.fmu (cargo; a first build takes a few minutes)"
 cargo run --release -p fmu-pack -- dist
@@ -38,6 +38,10 @@ cargo run --release -q -p fmu-pack -- figures "$RESULTS"
 python_env_wait
 stage 3 "default experiment of each FMU through fmpy -> $RESULTS"
 "$PY" fmu-pack/experiments.py dist "$RESULTS"
+if [ "$FULL" = 0 ]; then
+    stage 4 "accuracy classes P1/P3/P5 as a tolerance analysis, a small Monte Carlo (8 lumped and 1 roller-level draw per class; --full: 200 and 5)"
+    "$PY" fmu-pack/tolerance.py dist "$RESULTS" --draws 8 --roller-draws 1
+fi
 if [ "$FULL" = 1 ]; then
     stage 4 "the Inverted Comprehensive paper's case matrix and the other mechanisms' kinematics"
     "$PY" fmu-pack/case_matrix.py dist "$RESULTS"
@@ -45,13 +49,16 @@ if [ "$FULL" = 1 ]; then
     "$PY" fmu-pack/efficiency.py dist "$RESULTS"
     stage 6 "transmission-error budget: each source, both geometries, 300/1200 rpm, 5/20 kN"
     "$PY" fmu-pack/te_budget.py dist "$RESULTS"
-    stage 7 "the Coupled Excitation paper's nonlinear study: GearPair bifurcation, responses, basins; roller gear DTE of the standard FMU"
+    stage 7 "accuracy classes P1/P3/P5 as a tolerance analysis: a Monte Carlo of 200 lumped and 5 roller-level draws per class, both designs, on two worker processes"
+    "$PY" fmu-pack/tolerance.py dist "$RESULTS"
+    stage 8 "the Coupled Excitation paper's nonlinear study: GearPair bifurcation, responses, basins; roller gear DTE of the standard FMU"
     "$PY" fmu-pack/nonlinear_study.py dist "$RESULTS"
-    stage 8 "closed-loop co-simulation: the servo motor's sizing, the servo axis through its SSP (fmpy and the master), energy balance, variable step, step limits"
+    stage 9 "closed-loop co-simulation: the servo motor's sizing, the servo axis through its SSP (fmpy and the master), energy balance, variable step, step limits"
     "$PY" fmu-pack/servo_sizing.py dist "$RESULTS"
     "$PY" fmu-pack/closed_loop.py "$RESULTS" --fmu-dir dist
-    stage 9 "publishing the run into README.md and fmu-pack/doc/"
+    stage 10 "publishing the run into README.md and fmu-pack/doc/"
     "$PY" fmu-pack/experiments.py --publish "$RESULTS"
+    "$PY" fmu-pack/tolerance.py --publish "$RESULTS"
     "$PY" fmu-pack/nonlinear_study.py --publish "$RESULTS"
     "$PY" fmu-pack/servo_sizing.py dist "$RESULTS" --publish
     "$PY" fmu-pack/closed_loop.py "$RESULTS" --fmu-dir dist --from-results --publish README.md

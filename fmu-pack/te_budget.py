@@ -183,6 +183,9 @@ def main():
         fig.savefig(out / f"{name}_te_accuracy.png", dpi=110)
         data.setdefault("default_accuracy", {})[name] = stats(r)
     md += two_stage(fmu_dir / "TwoStageRollerScrew.fmu", data, out)
+    # The Monte Carlo of the accuracy classes: fmu-pack/tolerance.py --publish fills the block.
+    md += ["## Accuracy classes as a tolerance analysis", "", "<!-- generated:begin tolerance -->",
+           "(written by `python fmu-pack/tolerance.py --publish RESULTS`)", "<!-- generated:end tolerance -->", ""]
     # The wall time stays in te_budget.json (the results folder): te_budget.md is published as
     # fmu-pack/doc/te_budget.md, which changes only with a model figure.
     data["wall_s"] = time.perf_counter() - t0
