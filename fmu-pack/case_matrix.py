@@ -824,7 +824,32 @@ def other_mechanisms(fmu_dir, data=None):
            _table(["quantity", "theory", "ours"], rows), "",
            f"Thread forces per roller, screw / nut side: {r['screwContactForce'][-1]:.0f} / "
            f"{r['nutContactForce'][-1]:.0f} N; efficiency {r['energy.efficiency'][-1]:.4f}.", ""]
-    return "\n".join(md)
+    return "\n".join(md + catalogue_section())
+
+
+def catalogue_section():
+    """The comparison with catalogues: the text, and the markers of the block that
+    fmu-pack/catalogue.py --publish fills with the FMUs' figures."""
+    return ["## (i) Ratings, stiffness and life against roller screw catalogues", "",
+            "The figures a catalogue lists for a size, from the two single-stage FMUs:", "",
+            "<!-- generated:begin catalogue -->", "(written by `python fmu-pack/catalogue.py --publish RESULTS`)",
+            "<!-- generated:end catalogue -->", "",
+            "**What we can cite from catalogues: the definitions.** Creative Motion Control's roller screw "
+            "selection page (references.md) defines the dynamic load rating as the constant axial load for an "
+            "L10 life of 10^6 revolutions at 90 % reliability, as `rating.dynamicLoad` is defined, and the static "
+            "load rating by a permanent deformation of 0.0001 of the rolling element's curvature diameter at the "
+            "most heavily loaded contact, the ISO 76 convention `rating.basicStaticLoad` follows (4200 MPa, "
+            "physics.md, Load ratings); it warns that a loaded stroke under 1.5 nut lengths shortens the life, as "
+            "the FMU's `rating.life` description does. HIWIN and THK permit 0.8 of the critical speed, as "
+            "`speed.permissibleSpeed` (physics.md, Operating envelope).", "",
+            "**What is missing: a catalogue's numbers for a comparable size.** SKF's *Roller screws* catalogue "
+            "(PUB MT/P1 14489 EN, 2014) tabulates C_a, C0a and the nut's stiffness per size, but the copies "
+            "reachable to us when this page was written (searched 2026-12-25) showed only its cover and contents; "
+            "the Rollvis and Exlar pages we found describe their screws without size tables. We therefore quote no "
+            "catalogue figure: the number-by-number comparison of C_a, C0a, stiffness and life with a cited size "
+            "of similar diameter, lead and roller count (the table's first rows give what to look up) is still "
+            "open. The FMUs' C0a lies above their C_a in both designs (the table's ratio row), the relation issue "
+            "23 expected from catalogues, which we could not check against a table.", ""]
 
 
 def main():

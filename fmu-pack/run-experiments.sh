@@ -11,7 +11,8 @@
 #   bash fmu-pack/run-experiments.sh --full [RESULTS]   # the whole study, about 20 min
 #
 # --full adds, after the default experiments: the case matrix of the inverted screw from the
-# Inverted Comprehensive paper's Table 4 (case_matrix.csv/.md, InvertedRollerScrew_case_matrix.png;
+# Inverted Comprehensive paper's Table 4 (case_matrix.csv/.md, InvertedRollerScrew_case_matrix.png,
+# and the ratings, stiffness and life a catalogue lists, catalogue.md/.json;
 # the papers' short names: fmu-pack/doc/references.md), the efficiency study (efficiency.md/.json,
 # efficiency_lead.png), the transmission-error budget (te_budget.md/.json, <id>_te_accuracy.png),
 # the Coupled Excitation paper's nonlinear study on the GearPair and standard FMUs (nonlinear_study.json,
@@ -43,8 +44,9 @@ if [ "$FULL" = 0 ]; then
     "$PY" fmu-pack/tolerance.py dist "$RESULTS" --draws 8 --roller-draws 1
 fi
 if [ "$FULL" = 1 ]; then
-    stage 4 "the Inverted Comprehensive paper's case matrix and the other mechanisms' kinematics"
+    stage 4 "the Inverted Comprehensive paper's case matrix, the other mechanisms' kinematics, the figures a catalogue lists"
     "$PY" fmu-pack/case_matrix.py dist "$RESULTS"
+    "$PY" fmu-pack/catalogue.py dist "$RESULTS"
     stage 5 "efficiency of the three designs from the flank friction, and a lead sweep"
     "$PY" fmu-pack/efficiency.py dist "$RESULTS"
     stage 6 "transmission-error budget: each source, both geometries, 300/1200 rpm, 5/20 kN"
@@ -59,6 +61,7 @@ if [ "$FULL" = 1 ]; then
     stage 10 "publishing the run into README.md and fmu-pack/doc/"
     "$PY" fmu-pack/experiments.py --publish "$RESULTS"
     "$PY" fmu-pack/tolerance.py --publish "$RESULTS"
+    "$PY" fmu-pack/catalogue.py --publish "$RESULTS"
     "$PY" fmu-pack/nonlinear_study.py --publish "$RESULTS"
     "$PY" fmu-pack/servo_sizing.py dist "$RESULTS" --publish
     "$PY" fmu-pack/closed_loop.py "$RESULTS" --fmu-dir dist --from-results --publish README.md
