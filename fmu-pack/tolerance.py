@@ -273,7 +273,9 @@ def markdown(data):
             "flank errors, run-out and rollers alone leave. The roller-level rows rerun the first draws of each "
             "class with every error and the class's gear grade (one representative roller per phase group, whose "
             "dynamics sees the mean of its group's errors; the load-sharing factor from the rollers solved in "
-            "parallel).", ""]
+            "parallel). The two-stage FMU is not drawn: its stage 2 turns at a speed of its own, and the "
+            "assembled travel variation of that stage would need the angle of its rotating member, which the FMU "
+            "does not output (and its lumped runs cost about twice the single-stage ones).", ""]
     cdf = ["![Monte Carlo: dynamic TE peak to peak and load-sharing factor per class](te_budget_tolerance.png)", "",
            "*The distribution over the lumped-model draws of the dynamic TE peak to peak (with the assembled "
            "travel variation) and of the load-sharing factor, per class.*"]
@@ -305,9 +307,13 @@ def analyse(fmu_dir, out, draws, roller_draws, seed, workers):
 
 
 def publish(out):
+    """The page's block from the run's tolerance.json (rendered again, so the text is this
+    script's; the numbers are the run's), and the plot."""
     import experiments
 
     doc = experiments.DOC
+    data = json.loads((out / "tolerance.json").read_text())
+    (out / "tolerance.md").write_text(markdown(data))
     missing = experiments.rewrite_blocks(doc / "te_budget.md", {"tolerance": (out / "tolerance.md").read_text()})
     if missing:
         sys.exit(f"{doc / 'te_budget.md'} has no block `tolerance` (te_budget.py writes its markers)")
