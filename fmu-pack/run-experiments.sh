@@ -8,7 +8,7 @@
 # cargo builds, if it is missing. A few minutes on a fresh clone; nothing tracked is written.
 #
 #   bash fmu-pack/run-experiments.sh [RESULTS]          # the quick run above
-#   bash fmu-pack/run-experiments.sh --full [RESULTS]   # the whole study, about 20 min
+#   bash fmu-pack/run-experiments.sh --full [RESULTS]   # the whole study, about 30 min
 #
 # --full adds, after the default experiments: the case matrix of the inverted screw from the
 # Inverted Comprehensive paper's Table 4 (case_matrix.csv/.md, InvertedRollerScrew_case_matrix.png,
@@ -40,8 +40,8 @@ python_env_wait
 stage 3 "default experiment of each FMU through fmpy -> $RESULTS"
 "$PY" fmu-pack/experiments.py dist "$RESULTS"
 if [ "$FULL" = 0 ]; then
-    stage 4 "accuracy classes P1/P3/P5 as a tolerance analysis, a small Monte Carlo (8 lumped and 1 roller-level draw per class; --full: 200 and 5)"
-    "$PY" fmu-pack/tolerance.py dist "$RESULTS" --draws 8 --roller-draws 1
+    stage 4 "accuracy classes P1/P3/P5 as a tolerance analysis, a small Monte Carlo (6 lumped draws per class; --full: 200, and 5 at roller level)"
+    "$PY" fmu-pack/tolerance.py dist "$RESULTS" --draws 6 --roller-draws 0
 fi
 if [ "$FULL" = 1 ]; then
     stage 4 "the Inverted Comprehensive paper's case matrix, the other mechanisms' kinematics, the figures a catalogue lists"
