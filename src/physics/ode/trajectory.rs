@@ -144,6 +144,11 @@ impl Trajectory {
         self.time
     }
 
+    /// The integrator settings.
+    pub fn settings(&self) -> Settings {
+        self.settings
+    }
+
     /// The integrator settings (a tolerance from the importer, say).
     pub fn set_settings(&mut self, settings: Settings) {
         self.settings = settings;

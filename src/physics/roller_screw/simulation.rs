@@ -17,7 +17,7 @@
 //!    (drive torque, thread forces, deflections, energy) and, at roller level, every roller's
 //!    contact forces and speeds.
 
-use crate::ode::{Counters, FailureCause, Settings, StepFailure, MAX_DIM};
+use crate::ode::{Counters, FailureCause, Nominal, OdeSystem, Settings, StepFailure, MAX_DIM};
 use crate::roller_screw::contact::Laws;
 use crate::roller_screw::design::{Material, StageDesign};
 use crate::roller_screw::detrend::{Detrend, DetrendSummary};
@@ -1084,8 +1084,8 @@ impl Simulation {
                     train: roller_view(built, start, held),
                     equilibria: &self.equilibria,
                 };
-                let q = bounded(built, scale, held, &q, false);
-                self.traj.advance(&q, t_end, &mut observe)?;
+                let sys = bounded(built, scale, held, &q, false);
+                advance_on_mesh_breakpoints(&mut self.traj, &q, &sys, t_end, &mut observe)?;
             }
         } else if built.rollers.is_empty() {
             let view = drive_view(built, start, held);
@@ -1537,6 +1537,85 @@ fn pitch_lever(e: &StageElastic, external_force: f64) -> f64 {
     let (hs, hn) = e.halves(external_force);
     let centre = |h: &[(f64, f64); 2]| h.iter().map(|(w, xi)| w * xi).sum::<f64>();
     centre(&hn) - centre(&hs)
+}
+
+/// A breakpoint closer to the call's end than this share of the step size is not taken: the
+/// call's last step straddles it near its own end, where the jump of the stiffness's second
+/// derivative costs little, and no sliver of a step follows.
+const BREAKPOINT_SLIVER: f64 = 0.1;
+
+/// The quasi-static level from the trajectory's time to exactly `t_end`: DOPRI5 in segments
+/// that end where a simulated roller's mesh phase reaches a breakpoint of its mesh stiffness,
+/// the edges and middles of the single/double pair transitions
+/// ([`QuasiStatic::next_mesh_breakpoint`], predicted from the state at each segment's start).
+/// The stiffness is C1 at the edges, its second derivative jumps: a step across an edge fails
+/// its error test far more often than one that ends on it (physics.md, Quasi-static roller
+/// level, with the counts). The step size carries across the segment ends (a call's clipped
+/// last step keeps its proposal); each segment's first stage is evaluated afresh (one
+/// evaluation per segment, the price of the breakpoints). The call's work and wall-clock
+/// limits bound the whole call, as for one segment; the state saved at a communication point
+/// decides the segments that follow it (restored, a run continues bit for bit).
+fn advance_on_mesh_breakpoints<S: OdeSystem + Nominal>(
+    traj: &mut Trajectory,
+    q: &QuasiStatic,
+    sys: &S,
+    t_end: f64,
+    observe: &mut dyn FnMut(f64, &[f64]),
+) -> Result<(), StepFailure> {
+    let settings = traj.settings();
+    let (at_start, _) = traj.counters();
+    let clock = std::time::Instant::now();
+    while traj.time() < t_end {
+        let (c, h) = traj.counters();
+        let steps = (c.accepted - at_start.accepted) + (c.rejected - at_start.rejected);
+        let rhs_evaluations = c.rhs_evaluations - at_start.rhs_evaluations;
+        let elapsed = clock.elapsed().as_secs_f64();
+        let cause = if steps >= settings.max_steps {
+            Some(FailureCause::WorkLimit {
+                steps,
+                rhs_evaluations,
+                limit: settings.max_steps,
+                h,
+            })
+        } else if settings.max_wall_time > 0.0 && elapsed >= settings.max_wall_time {
+            Some(FailureCause::WallTimeLimit {
+                seconds: settings.max_wall_time,
+                steps,
+                rhs_evaluations,
+                h,
+            })
+        } else {
+            None
+        };
+        if let Some(cause) = cause {
+            return Err(StepFailure {
+                last_good_time: traj.time(),
+                substeps_done: 0,
+                cause,
+            });
+        }
+        let t = traj.time();
+        let at = q.next_mesh_breakpoint(t, traj.state(), t_end, h);
+        // A breakpoint that does not move the time (a rate too slow to tell) is not taken.
+        let t_next = if t_end - at < BREAKPOINT_SLIVER * h || at <= t {
+            t_end
+        } else {
+            at
+        };
+        traj.set_settings(Settings {
+            max_steps: settings.max_steps - steps,
+            max_wall_time: if settings.max_wall_time > 0.0 {
+                settings.max_wall_time - elapsed
+            } else {
+                settings.max_wall_time
+            },
+            ..settings
+        });
+        let r = traj.advance(sys, t_next, observe);
+        traj.set_settings(settings);
+        r?;
+    }
+    Ok(())
 }
 
 /// `plant` of `built` with the run's physical scale checked on every step (scale.rs), the

@@ -751,6 +751,137 @@ impl QuasiStatic<'_> {
         let mut eq = self.equilibria.borrow_mut();
         self.solve(t, y, &mut full, &mut dy, &mut eq).is_some()
     }
+
+    /// The mesh phase of every simulated roller at the quasi-static state y, and its rate at
+    /// time t, into `each(stage, phase, rate)`: contacts.rs mesh_phase, z_R (psi - alpha) / 2
+    /// pi plus the roller's offset (mesh periods), psi the reference spin plus the last
+    /// equilibrium's displacement; the rate from the reference motion's rates (`write_full`)
+    /// with the drive speed at t (the ramp), the other members' at y \[periods/s\].
+    fn mesh_phases(&self, t: f64, y: &[f64], each: &mut dyn FnMut(&super::Stage, f64, f64)) {
+        let train = RollerTrain {
+            quasi: Some(y),
+            ..self.train.clone()
+        };
+        let omega = train.drive_speed(t, y);
+        let refs = Self::references(&train, y, omega);
+        let eq = self.equilibria.borrow();
+        for (i, st) in train.stages.iter().enumerate() {
+            let Some(u) = eq.stages.get(i).map(|s| &s.u) else {
+                continue;
+            };
+            let z = st.gears.roller_teeth / std::f64::consts::TAU;
+            for j in 0..st.simulated {
+                let o = train.roller_offset(i, j);
+                let uj = &u[UNKNOWNS * j..UNKNOWNS * (j + 1)];
+                let alpha = y[o + roller::ORBIT] - st.home_angle(j);
+                let psi = y[o + roller::SPIN] + uj[1];
+                let orbit_rate = refs[i].orbit_rate + uj[0];
+                let spin_rate =
+                    Self::spin_rate(st, orbit_rate, refs[i].mate_speed) + uj[1] / RELAXATION;
+                let phase = z * (psi - alpha) + st.mesh_offset(j);
+                each(st, phase, z * (spin_rate - orbit_rate));
+            }
+        }
+    }
+
+    /// The first time after t, before `t_end`, at which a simulated roller's mesh phase
+    /// reaches a breakpoint of its mesh stiffness ([`phase_to_breakpoint`]: the edges and the
+    /// middle of each single/double pair transition), for a roller whose step `h` spans at
+    /// least a whole transition; `t_end` when none comes first. Predicted from the phase and
+    /// its rate at t and at that first prediction (the drive's ramp), with the mean rate
+    /// (trapezoidal); the prediction's error (the members' accelerations, the equilibrium's
+    /// drift) lands a segment a little off the breakpoint, which costs little where the step
+    /// is that close to it.
+    pub(crate) fn next_mesh_breakpoint(&self, t: f64, y: &[f64], t_end: f64, h: f64) -> f64 {
+        // (phase to the breakpoint, rate at t) of every simulated roller, in the order
+        // `mesh_phases` visits them (bounded: model 4 with more rollers than this follows the
+        // first ones; their rates are the stage's).
+        let mut ahead = [(f64::INFINITY, 0.0f64); MAX_FOLLOWED];
+        let mut k = 0usize;
+        let mut first = f64::INFINITY;
+        self.mesh_phases(t, y, &mut |st, phase, rate| {
+            if k < MAX_FOLLOWED {
+                let d = phase_to_breakpoint(&st.gears, phase, rate, h);
+                ahead[k] = (d, rate);
+                first = first.min(d / rate.abs());
+            }
+            k += 1;
+        });
+        if !(first < t_end - t) {
+            return t_end;
+        }
+        let mut k = 0usize;
+        let mut best = f64::INFINITY;
+        self.mesh_phases(t + first, y, &mut |_, _, rate| {
+            if let Some(&(d, rate0)) = ahead.get(k) {
+                let mean = 0.5 * (rate0.abs() + rate.abs());
+                if d.is_finite() && mean > 0.0 {
+                    best = best.min(d / mean);
+                }
+            }
+            k += 1;
+        });
+        let dt = if best.is_finite() { best } else { first };
+        if t + dt < t_end {
+            t + dt
+        } else {
+            t_end
+        }
+    }
+}
+
+/// The simulated rollers [`QuasiStatic::next_mesh_breakpoint`] follows.
+const MAX_FOLLOWED: usize = 64;
+
+/// A breakpoint this close ahead (in transition widths) counts as reached: a prediction lands
+/// within it, and no sliver of a segment follows.
+const BREAKPOINT_MARGIN: f64 = 0.02;
+
+/// A roller's stiffness breakpoints are followed only where the step spans at least this many
+/// transition widths of its mesh phase: with shorter steps the error test resolves the
+/// transitions unaided (the two-stage default: steps of 0.35 widths, 18 of 98 rejections
+/// across an edge), and ending segments there only costs evaluations (physics.md,
+/// Quasi-static roller level).
+const SPAN_MIN: f64 = 1.0;
+
+/// The mesh phase from `phase` to the next breakpoint of the stiffness in the direction of
+/// `rate` (mesh periods, positive), infinite for a constant stiffness, no motion, or a step
+/// `h` \[s\] shorter than [`SPAN_MIN`] transitions. The breakpoints of
+/// `MeshStiffness::smooth` (gear.rs) in every period: the edges of its C1 cubics, -w/2, w/2
+/// (a pair engages) and x - w/2, x + w/2 (one leaves), x = eps - floor(eps), w the width it
+/// uses, where its second derivative jumps, and the middles 0 and x, which split a
+/// transition into two steps (one step across the whole of it was rejected at the falling
+/// transition of the inverted default, 0.58 to 0.63, in every mesh period).
+fn phase_to_breakpoint(g: &super::Gears, phase: f64, rate: f64, h: f64) -> f64 {
+    let eps = g.stiffness.contact_ratio;
+    let extra = eps - crate::roller_screw::exact::floor(eps);
+    let w = g.transition.min(0.5 * extra).min(0.5 * (1.0 - extra));
+    if !(extra > 0.0 && w > 0.0 && phase.is_finite() && h * rate.abs() >= SPAN_MIN * w) {
+        return f64::INFINITY;
+    }
+    let margin = BREAKPOINT_MARGIN * w;
+    let points = [
+        -0.5 * w,
+        0.0,
+        0.5 * w,
+        extra - 0.5 * w,
+        extra,
+        extra + 0.5 * w,
+    ];
+    // Forward in the direction of motion: a falling phase mirrored.
+    let sign = rate.signum();
+    let p = sign * phase;
+    let base = crate::roller_screw::exact::floor(p);
+    let mut best = f64::INFINITY;
+    for period in [-1.0, 0.0, 1.0, 2.0] {
+        for b in points {
+            let d = base + period + sign * b - p;
+            if d > margin {
+                best = best.min(d);
+            }
+        }
+    }
+    best
 }
 
 impl OdeSystem for QuasiStatic<'_> {
