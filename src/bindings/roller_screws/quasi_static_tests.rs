@@ -21,6 +21,7 @@ struct Record {
     rhs: i32,
     steps: i32,
     iterations: i32,
+    jacobians: i32,
 }
 
 fn record<V: Mechanism>(model: i32, rtol: f64, stop: f64) -> Record {
@@ -53,6 +54,7 @@ fn record_case<V: Mechanism>(
         rhs: 0,
         steps: 0,
         iterations: 0,
+        jacobians: 0,
     };
     let n = (stop / h).round() as usize;
     for k in 1..=n {
@@ -69,6 +71,7 @@ fn record_case<V: Mechanism>(
     r.residual = energy_residual(&mut m);
     let s = m.values.solver();
     (r.rhs, r.steps, r.iterations) = (s.rhs_evaluations, s.step_count, s.equilibrium_iterations);
+    r.jacobians = s.equilibrium_jacobians;
     r
 }
 
@@ -137,9 +140,10 @@ fn quasi_static_level_follows_the_dynamic_model() {
         assert!(q.residual.abs() < 2e-4, "energy residual {}", q.residual);
     }
     // The point of it: fewer steps and evaluations of the contacts than model 1 at the same
-    // tolerance (measured: 3711 against 55613 steps, 43736 Newton iterations against 344000
-    // evaluations on the inverted default; 2863 against 34819, 45769 against 222224 on the
-    // standard).
+    // tolerance (measured with the steps on the mesh-stiffness breakpoints: 3756 against 55613
+    // steps, 38551 Newton iterations against 344000 evaluations on the inverted default; 2788
+    // against 34819, 32679 against 222224 on the standard; without them 43736 and 45769
+    // iterations, which the factor 6 would not pass on the standard).
     for (q, name) in [
         (record::<inv::Values>(3, 1e-6, 0.2), "inverted"),
         (record::<std_::Values>(3, 1e-6, 0.2), "standard"),
@@ -150,10 +154,11 @@ fn quasi_static_level_follows_the_dynamic_model() {
             record::<std_::Values>(1, 1e-6, 0.2)
         };
         eprintln!(
-            "{name}: model 3 {} steps, {} Newton iterations; model 1 {} steps, {} evaluations",
-            q.steps, q.iterations, d.steps, d.rhs
+            "{name}: model 3 {} steps, {} evaluations, {} Newton iterations, {} Jacobians; \
+             model 1 {} steps, {} evaluations",
+            q.steps, q.rhs, q.iterations, q.jacobians, d.steps, d.rhs
         );
-        assert!(5 * q.steps < d.steps && 4 * q.iterations < d.rhs, "{name}");
+        assert!(5 * q.steps < d.steps && 6 * q.iterations < d.rhs, "{name}");
     }
 }
 

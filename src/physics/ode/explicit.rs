@@ -408,6 +408,12 @@ pub(crate) struct Dopri5 {
     tried_error: f64,
     #[serde(skip)]
     rejected_last: bool,
+    /// Whether the next call continues the last one, with the same equations, from where it
+    /// ended: its first stage is then the last call's final derivative, already in `k[0]`
+    /// (first same as last across the calls), not evaluated again. Set by
+    /// [`Dopri5::continue_last_call`], cleared by the call.
+    #[serde(skip)]
+    continues: bool,
 }
 
 impl Default for Dopri5 {
@@ -422,6 +428,7 @@ impl Default for Dopri5 {
             counters: Counters::default(),
             tried_error: 0.0,
             rejected_last: false,
+            continues: false,
         }
     }
 }
@@ -444,6 +451,13 @@ const PI_BETA: f64 = 0.04;
 const DOPRI5_CONTROL: StepControl = StepControl { exponent: 0.2 };
 
 impl Dopri5 {
+    /// The next call continues the last one, which ended with an accepted step where the
+    /// next starts, with the same equations (held inputs): it takes that step's final
+    /// derivative as its first stage instead of evaluating it again.
+    pub(crate) fn continue_last_call(&mut self) {
+        self.continues = true;
+    }
+
     /// Sizes the scratch to the system.
     fn fit_scratch(&mut self, n: usize) {
         let [k0, k1, k2, k3, k4, k5, k6] = &mut self.k;
@@ -599,11 +613,14 @@ impl Dopri5 {
 impl<S: OdeSystem + Nominal> AdaptiveMethod<S> for Dopri5 {
     fn begin(&mut self, sys: &S, t0: f64, y: &[f64]) {
         let n = sys.dim();
+        self.rejected_last = false;
+        if std::mem::take(&mut self.continues) && self.k[0].len() == n {
+            return;
+        }
         self.fit_scratch(n);
         // First same as last: stage 7 of an accepted step is stage 1 of the next.
         sys.rhs(t0, &y[..n], &mut self.k[0][..n]);
         self.counters.rhs_evaluations += 1;
-        self.rejected_last = false;
     }
 
     fn counters(&self) -> Counters {

@@ -191,6 +191,23 @@ impl Trajectory {
         }
     }
 
+    /// [`Trajectory::advance`] continuing the last call, which returned Ok(true), with the
+    /// same equations (the same held inputs): DOPRI5 takes that call's final derivative as
+    /// its first stage (first same as last) instead of evaluating it again; the other methods
+    /// as [`Trajectory::advance`]. The quasi-static level's segments within one
+    /// communication step (simulation.rs, advance_on_mesh_breakpoints).
+    pub(crate) fn advance_continuing<S: OdeSystem + Nominal>(
+        &mut self,
+        sys: &S,
+        t_end: f64,
+        observe: &mut dyn FnMut(f64, &[f64]),
+    ) -> Result<bool, StepFailure> {
+        if let (Solver::Dopri5(s), true) = (&mut self.solver, t_end > self.time) {
+            s.continue_last_call();
+        }
+        self.advance(sys, t_end, observe)
+    }
+
     /// Steps taken since the start (RK4: substeps), rejected steps and right-hand-side
     /// evaluations, and the current step size \[s\] (the fixed-step methods: the substep bound).
     pub fn counters(&self) -> (Counters, f64) {

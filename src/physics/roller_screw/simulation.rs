@@ -1551,8 +1551,9 @@ const BREAKPOINT_SLIVER: f64 = 0.1;
 /// The stiffness is C1 at the edges, its second derivative jumps: a step across an edge fails
 /// its error test far more often than one that ends on it (physics.md, Quasi-static roller
 /// level, with the counts). The step size carries across the segment ends (a call's clipped
-/// last step keeps its proposal); each segment's first stage is evaluated afresh (one
-/// evaluation per segment, the price of the breakpoints). The call's work and wall-clock
+/// last step keeps its proposal), and so does DOPRI5's first same as last stage (the
+/// equations are the same within the call, the stiffness C1 at the breakpoints: no
+/// evaluation is spent on a segment's start). The call's work and wall-clock
 /// limits bound the whole call, as for one segment; the state saved at a communication point
 /// decides the segments that follow it (restored, a run continues bit for bit).
 fn advance_on_mesh_breakpoints<S: OdeSystem + Nominal>(
@@ -1565,6 +1566,7 @@ fn advance_on_mesh_breakpoints<S: OdeSystem + Nominal>(
     let settings = traj.settings();
     let (at_start, _) = traj.counters();
     let clock = std::time::Instant::now();
+    let mut first = true;
     while traj.time() < t_end {
         let (c, h) = traj.counters();
         let steps = (c.accepted - at_start.accepted) + (c.rejected - at_start.rejected);
@@ -1611,7 +1613,14 @@ fn advance_on_mesh_breakpoints<S: OdeSystem + Nominal>(
             },
             ..settings
         });
-        let r = traj.advance(sys, t_next, observe);
+        // The first segment evaluates its first stage (the inputs held from this call on);
+        // the others continue the last with its final derivative.
+        let r = if first {
+            traj.advance(sys, t_next, observe)
+        } else {
+            traj.advance_continuing(sys, t_next, observe)
+        };
+        first = false;
         traj.set_settings(settings);
         r?;
     }

@@ -952,6 +952,85 @@ fn invert(mut a: [f64; UNKNOWNS * UNKNOWNS]) -> Option<[f64; UNKNOWNS * UNKNOWNS
 mod tests {
     use super::*;
 
+    /// The breakpoints of a mesh with contact ratio 1.6 and transitions 0.05 wide: the edges
+    /// and middles of the transitions at 0 and 0.6 of each period, ahead in the direction of
+    /// motion, the one just reached (within the margin) passed over; none for a step shorter
+    /// than a transition or a constant stiffness; each one a point where the stiffness's
+    /// second derivative jumps (an edge: flat on one side) or the middle of a transition.
+    #[test]
+    fn mesh_breakpoints_are_the_transitions_edges_and_middles() {
+        let stiffness = crate::roller_screw::gear::MeshStiffness {
+            single_pair: 1e8,
+            contact_ratio: 1.6,
+        };
+        let g = super::super::Gears {
+            internal: false,
+            mating_base_radius: 0.01,
+            roller_base_radius: 0.004,
+            roller_teeth: 20.0,
+            mating_teeth: 50.0,
+            half_backlash: 1e-5,
+            stiffness,
+            transition: 0.05,
+            damping: 0.0,
+            sin_pressure_angle: 0.5,
+            station: 0.01,
+            impact_peak: 0.0,
+            impact_duration: 0.0,
+            impact_peak_per_rate: 0.0,
+            errors: Default::default(),
+        };
+        let h = 1.0; // a step of one period at a rate of 1 period/s: every breakpoint taken
+        let near = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        assert!(near(phase_to_breakpoint(&g, 0.1, 1.0, h), 0.475));
+        assert!(near(phase_to_breakpoint(&g, 0.575, 1.0, h), 0.025));
+        assert!(near(phase_to_breakpoint(&g, 0.5755, 1.0, h), 0.0245));
+        assert!(near(phase_to_breakpoint(&g, 3.99, 1.0, h), 0.01));
+        assert!(near(phase_to_breakpoint(&g, -2.3, 1.0, h), 0.275));
+        // Falling: 0.7 of a period down to the falling transition's far edge 0.625.
+        assert!(near(phase_to_breakpoint(&g, -0.3, -1.0, h), 0.075));
+        assert!(near(phase_to_breakpoint(&g, 0.02, -1.0, h), 0.02));
+        // A step shorter than a transition, no motion, a constant stiffness: none.
+        assert_eq!(phase_to_breakpoint(&g, 0.1, 1.0, 0.04), f64::INFINITY);
+        assert_eq!(phase_to_breakpoint(&g, 0.1, 0.0, h), f64::INFINITY);
+        let whole = super::super::Gears {
+            stiffness: crate::roller_screw::gear::MeshStiffness {
+                contact_ratio: 2.0,
+                ..stiffness
+            },
+            ..g
+        };
+        assert_eq!(phase_to_breakpoint(&whole, 0.1, 1.0, h), f64::INFINITY);
+        // Against the stiffness itself: from 400 phases over two periods, forward and
+        // backward, the breakpoint is an edge (the slope zero on one side, not on the other)
+        // or a middle (the slope at its extreme, 1.5 pairs over the width), and the slope
+        // changes smoothly on the way to it (no edge passed).
+        let slope = |p: f64| stiffness.smooth(p, 0.05).1;
+        let steepest = 1.5 * 1e8 / 0.05;
+        for i in 0..400 {
+            let p = -1.0 + i as f64 / 200.0;
+            for dir in [1.0, -1.0] {
+                let d = phase_to_breakpoint(&g, p, dir, h);
+                assert!(d > 0.0 && d <= 0.55 + 1e-12, "{p} {dir}: {d}");
+                let b = p + dir * d;
+                let (before, after) = (slope(b - 1e-6), slope(b + 1e-6));
+                let edge = (before == 0.0) != (after == 0.0);
+                let middle = (slope(b).abs() - steepest).abs() < 1e-6 * steepest;
+                assert!(edge || middle, "{p} {dir}: {b}");
+                // No edge between: the slope is zero either nowhere or everywhere on the way
+                // (sampled), except at the margin's end.
+                let samples: Vec<f64> = (1..50)
+                    .map(|k| slope(p + dir * d * k as f64 / 50.0))
+                    .collect();
+                let zeros = samples.iter().filter(|s| **s == 0.0).count();
+                assert!(
+                    zeros == 0 || zeros == samples.len() || d < 0.02,
+                    "{p} {dir}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn invert_gives_the_inverse_and_refuses_a_singular_matrix() {
         let mut a = [0.0; 36];
