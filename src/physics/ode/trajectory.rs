@@ -195,7 +195,7 @@ impl Trajectory {
     /// same equations (the same held inputs): DOPRI5 takes that call's final derivative as
     /// its first stage (first same as last) instead of evaluating it again; the other methods
     /// as [`Trajectory::advance`]. The quasi-static level's segments within one
-    /// communication step (simulation.rs, advance_on_mesh_breakpoints).
+    /// communication step (simulation.rs, mesh_segments).
     pub(crate) fn advance_continuing<S: OdeSystem + Nominal>(
         &mut self,
         sys: &S,

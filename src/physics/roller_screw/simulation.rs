@@ -17,7 +17,7 @@
 //!    (drive torque, thread forces, deflections, energy) and, at roller level, every roller's
 //!    contact forces and speeds.
 
-use crate::ode::{Counters, FailureCause, Nominal, OdeSystem, Settings, StepFailure, MAX_DIM};
+use crate::ode::{Counters, FailureCause, Settings, StepFailure, MAX_DIM};
 use crate::roller_screw::contact::Laws;
 use crate::roller_screw::design::{Material, StageDesign};
 use crate::roller_screw::detrend::{Detrend, DetrendSummary};
@@ -1080,12 +1080,8 @@ impl Simulation {
                 }
             }
             if self.quasi_active {
-                let q = QuasiStatic {
-                    train: roller_view(built, start, held),
-                    equilibria: &self.equilibria,
-                };
-                let sys = bounded(built, scale, held, &q, false);
-                advance_on_mesh_breakpoints(&mut self.traj, &q, &sys, t_end, &mut observe)?;
+                let plant = (&**built, start, scale, held);
+                mesh_segments(&mut self.traj, &self.equilibria, plant, t_end, &mut observe)?;
             }
         } else if built.rollers.is_empty() {
             let view = drive_view(built, start, held);
@@ -1544,8 +1540,9 @@ fn pitch_lever(e: &StageElastic, external_force: f64) -> f64 {
 /// derivative costs little, and no sliver of a step follows.
 const BREAKPOINT_SLIVER: f64 = 0.1;
 
-/// The quasi-static level from the trajectory's time to exactly `t_end`: DOPRI5 in segments
-/// that end where a simulated roller's mesh phase reaches a breakpoint of its mesh stiffness,
+/// The quasi-static level (its `equilibria`; the plant built from `start` with the `held`
+/// inputs, within its `scale`) from the trajectory's time to exactly `t_end`: DOPRI5 in
+/// segments that end where a simulated roller's mesh phase reaches a breakpoint of its mesh stiffness,
 /// the edges and middles of the single/double pair transitions
 /// ([`QuasiStatic::next_mesh_breakpoint`], predicted from the state at each segment's start).
 /// The stiffness is C1 at the edges, its second derivative jumps: a step across an edge fails
@@ -1556,13 +1553,18 @@ const BREAKPOINT_SLIVER: f64 = 0.1;
 /// evaluation is spent on a segment's start). The call's work and wall-clock
 /// limits bound the whole call, as for one segment; the state saved at a communication point
 /// decides the segments that follow it (restored, a run continues bit for bit).
-fn advance_on_mesh_breakpoints<S: OdeSystem + Nominal>(
+fn mesh_segments(
     traj: &mut Trajectory,
-    q: &QuasiStatic,
-    sys: &S,
+    equilibria: &RefCell<Equilibria>,
+    (built, start, scale, held): (&Built, f64, &Scale, &Held),
     t_end: f64,
     observe: &mut dyn FnMut(f64, &[f64]),
 ) -> Result<(), StepFailure> {
+    let q = &QuasiStatic {
+        train: roller_view(built, start, held),
+        equilibria,
+    };
+    let sys = &bounded(built, scale, held, q, false);
     let settings = traj.settings();
     let (at_start, _) = traj.counters();
     let clock = std::time::Instant::now();

@@ -807,7 +807,7 @@ impl QuasiStatic<'_> {
             }
             k += 1;
         });
-        if !(first < t_end - t) {
+        if first.is_nan() || first >= t_end - t {
             return t_end;
         }
         let mut k = 0usize;
