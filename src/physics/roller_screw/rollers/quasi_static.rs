@@ -839,9 +839,10 @@ const BREAKPOINT_MARGIN: f64 = 0.02;
 
 /// A roller's stiffness breakpoints are followed only where the step spans at least this many
 /// transition widths of its mesh phase: with shorter steps the error test resolves the
-/// transitions unaided (the two-stage default: steps of 0.35 widths, 18 of 98 rejections
-/// across an edge), and ending segments there only costs evaluations (physics.md,
-/// Quasi-static roller level).
+/// transitions unaided, and ending segments there only costs steps (the two-stage default's
+/// first 0.5 s: steps of 0.35 widths, 18 of its 98 rejections across an edge; 0.25 and 0.5
+/// cost it 1.4 and 0.4 % more evaluations, 1 and 2 none; on the inverted and standard
+/// defaults 1 saved the most, 2 less; physics.md, Quasi-static roller level).
 const SPAN_MIN: f64 = 1.0;
 
 /// The mesh phase from `phase` to the next breakpoint of the stiffness in the direction of
