@@ -181,6 +181,67 @@ fn quasi_static_level_restores_bit_identically() {
     assert!(again.load(&mut &saved[..saved.len() - 3]).is_err());
 }
 
+/// At full speed (0.15 s: the steps span whole mesh transitions, so the level ends its
+/// integration segments on the mesh-stiffness breakpoints, several per communication step) a
+/// saved state continues bit for bit, and solver.maxStepsPerCommunicationStep bounds the
+/// whole communication step, not each segment: the steps (accepted and rejected) the step
+/// to 0.161 s takes pass, one fewer ends it at the work limit with the last good state.
+#[test]
+fn quasi_static_breakpoints_restore_and_keep_the_work_limit() {
+    let mut m = Model::<inv::Values>::new();
+    m.values.dynamics_mut().model = 3;
+    m.initialize(0.0).unwrap();
+    run(&mut m, 0.15, 1e-3);
+    assert!(m.simulation().is_some_and(|s| s.quasi_static_active()));
+    let mut saved = Vec::new();
+    m.save(&mut saved);
+    let restored = || {
+        let mut again = Model::<inv::Values>::new();
+        again.load(&mut saved.as_slice()).unwrap();
+        again
+    };
+    let mut again = restored();
+    run(&mut m, 0.16, 1e-3);
+    run(&mut again, 0.16, 1e-3);
+    assert_eq!(m.values, again.values);
+    let tries = |m: &mut Model<inv::Values>| {
+        let s = m.values.solver();
+        s.step_count as i64 + s.rejected_steps as i64
+    };
+    let start = tries(&mut m);
+    m.step(0.161).unwrap();
+    let needed = tries(&mut m) - start;
+    // Ten or so steps in a 1 ms step, over more than one segment (0.56 mesh periods per ms,
+    // six breakpoints per period).
+    assert!(needed > 5, "{needed}");
+    for (limit, passes) in [(needed, true), (needed - 1, false)] {
+        let mut again = restored();
+        run(&mut again, 0.16, 1e-3);
+        again.values.solver_mut().max_steps_per_communication_step = limit as i32;
+        let r = again.step(0.161);
+        assert_eq!(r.is_ok(), passes, "limit {limit}: {r:?}");
+        if let Err(e) = r {
+            assert!(
+                matches!(
+                    e,
+                    StepError::Integrator(StepFailure {
+                        cause: physics::ode::FailureCause::WorkLimit { .. },
+                        ..
+                    })
+                ),
+                "{e:?}"
+            );
+            let t = again.simulation().map_or(0.0, |s| s.time());
+            assert!(t > 0.16 && t < 0.161, "{t}");
+        } else {
+            // The same step as without the limit, bit for bit (the limit itself aside).
+            again.values.solver_mut().max_steps_per_communication_step =
+                m.values.solver().max_steps_per_communication_step;
+            assert!(again.values == m.values, "limit {limit}");
+        }
+    }
+}
+
 #[test]
 fn quasi_static_level_refuses_the_other_methods() {
     for method in 1..=5 {
