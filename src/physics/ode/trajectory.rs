@@ -491,6 +491,32 @@ mod tests {
         }
     }
 
+    /// DOPRI5 continuing a call takes its final derivative as the next call's first stage:
+    /// the same state to the bit as a fresh call (the oscillator does not depend on t), one
+    /// evaluation fewer; the other methods as a fresh call.
+    #[test]
+    fn a_continued_call_reuses_the_last_derivative() {
+        let sys = Osc(10.0);
+        for method in METHODS {
+            let run = |continued: bool| {
+                let mut traj = Trajectory::new(2, method, settings(0.0));
+                traj.state_mut().copy_from_slice(&[1.0, 0.0]);
+                traj.advance(&sys, 0.3, &mut |_, _| {}).unwrap();
+                if continued {
+                    traj.advance_continuing(&sys, 0.7, &mut |_, _| {}).unwrap();
+                } else {
+                    traj.advance(&sys, 0.7, &mut |_, _| {}).unwrap();
+                }
+                let bits: Vec<u64> = traj.state().iter().map(|x| x.to_bits()).collect();
+                (bits, traj.counters().0.rhs_evaluations)
+            };
+            let (fresh, continued) = (run(false), run(true));
+            assert_eq!(fresh.0, continued.0, "{method:?}");
+            let saved = u64::from(method == Method::Dopri5);
+            assert_eq!(fresh.1, continued.1 + saved, "{method:?}");
+        }
+    }
+
     /// A saved trajectory restores to the same bits, and continues bit-identically, for
     /// every method (the step control and the implicit methods' Jacobian included).
     #[test]
