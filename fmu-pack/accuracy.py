@@ -3,8 +3,8 @@ budget (te_budget.py) and the case matrix (case_matrix.py). Every parameter is d
 FMUs' variable tables and in fmu-pack/doc/physics.md.
 
 - screw and nut lead errors of ISO 3408-3 class P3 (leadAccuracyClass = 3: 12 um per 300 mm
-  cumulative, negative: the sign that adds to the compliance drift under the resisting load, the
-  worst case over signs since issue 23; 6 um once-per-revolution peak to peak);
+  cumulative, negative: the sign that adds to the compliance drift under the resisting load,
+  the worst case over signs; 6 um once-per-revolution peak to peak);
 - radial run-out of screw and nut thread of 10 um total indicated run-out (eccentricity 5 um,
   P3-like after the ball screw tables cited in references.md), both at phase 0;
 - the rollers' pitch diameters spread evenly from -2 to +2 um (our assumption for a matched

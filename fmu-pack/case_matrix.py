@@ -848,8 +848,8 @@ def catalogue_section():
             "the Rollvis and Exlar pages we found describe their screws without size tables. We therefore quote no "
             "catalogue figure: the number-by-number comparison of C_a, C0a, stiffness and life with a cited size "
             "of similar diameter, lead and roller count (the table's first rows give what to look up) is still "
-            "open. The FMUs' C0a lies above their C_a in both designs (the table's ratio row), the relation issue "
-            "23 expected from catalogues, which we could not check against a table.", ""]
+            "open. The FMUs' C0a lies above their C_a in both designs (the table's ratio row), the relation "
+            "roller screw catalogues are said to show, which we could not check against a table.", ""]
 
 
 def main():

@@ -21,6 +21,7 @@ struct Record {
     rhs: i32,
     steps: i32,
     iterations: i32,
+    jacobians: i32,
 }
 
 fn record<V: Mechanism>(model: i32, rtol: f64, stop: f64) -> Record {
@@ -53,6 +54,7 @@ fn record_case<V: Mechanism>(
         rhs: 0,
         steps: 0,
         iterations: 0,
+        jacobians: 0,
     };
     let n = (stop / h).round() as usize;
     for k in 1..=n {
@@ -69,6 +71,7 @@ fn record_case<V: Mechanism>(
     r.residual = energy_residual(&mut m);
     let s = m.values.solver();
     (r.rhs, r.steps, r.iterations) = (s.rhs_evaluations, s.step_count, s.equilibrium_iterations);
+    r.jacobians = s.equilibrium_jacobians;
     r
 }
 
@@ -137,9 +140,10 @@ fn quasi_static_level_follows_the_dynamic_model() {
         assert!(q.residual.abs() < 2e-4, "energy residual {}", q.residual);
     }
     // The point of it: fewer steps and evaluations of the contacts than model 1 at the same
-    // tolerance (measured: 3711 against 55613 steps, 43736 Newton iterations against 344000
-    // evaluations on the inverted default; 2863 against 34819, 45769 against 222224 on the
-    // standard).
+    // tolerance (measured with the steps on the mesh-stiffness breakpoints: 3756 against 55613
+    // steps, 38551 Newton iterations against 344000 evaluations on the inverted default; 2788
+    // against 34819, 32679 against 222224 on the standard; without them 43736 and 45769
+    // iterations, which the factor 6 would not pass on the standard).
     for (q, name) in [
         (record::<inv::Values>(3, 1e-6, 0.2), "inverted"),
         (record::<std_::Values>(3, 1e-6, 0.2), "standard"),
@@ -150,10 +154,11 @@ fn quasi_static_level_follows_the_dynamic_model() {
             record::<std_::Values>(1, 1e-6, 0.2)
         };
         eprintln!(
-            "{name}: model 3 {} steps, {} Newton iterations; model 1 {} steps, {} evaluations",
-            q.steps, q.iterations, d.steps, d.rhs
+            "{name}: model 3 {} steps, {} evaluations, {} Newton iterations, {} Jacobians; \
+             model 1 {} steps, {} evaluations",
+            q.steps, q.rhs, q.iterations, q.jacobians, d.steps, d.rhs
         );
-        assert!(5 * q.steps < d.steps && 4 * q.iterations < d.rhs, "{name}");
+        assert!(5 * q.steps < d.steps && 6 * q.iterations < d.rhs, "{name}");
     }
 }
 
@@ -174,6 +179,67 @@ fn quasi_static_level_restores_bit_identically() {
     run(&mut again, 0.05, 1e-3);
     assert_eq!(m.values, again.values);
     assert!(again.load(&mut &saved[..saved.len() - 3]).is_err());
+}
+
+/// At full speed (0.15 s: the steps span whole mesh transitions, so the level ends its
+/// integration segments on the mesh-stiffness breakpoints, several per communication step) a
+/// saved state continues bit for bit, and solver.maxStepsPerCommunicationStep bounds the
+/// whole communication step, not each segment: the steps (accepted and rejected) the step
+/// to 0.161 s takes pass, one fewer ends it at the work limit with the last good state.
+#[test]
+fn quasi_static_breakpoints_restore_and_keep_the_work_limit() {
+    let mut m = Model::<inv::Values>::new();
+    m.values.dynamics_mut().model = 3;
+    m.initialize(0.0).unwrap();
+    run(&mut m, 0.15, 1e-3);
+    assert!(m.simulation().is_some_and(|s| s.quasi_static_active()));
+    let mut saved = Vec::new();
+    m.save(&mut saved);
+    let restored = || {
+        let mut again = Model::<inv::Values>::new();
+        again.load(&mut saved.as_slice()).unwrap();
+        again
+    };
+    let mut again = restored();
+    run(&mut m, 0.16, 1e-3);
+    run(&mut again, 0.16, 1e-3);
+    assert_eq!(m.values, again.values);
+    let tries = |m: &mut Model<inv::Values>| {
+        let s = m.values.solver();
+        s.step_count as i64 + s.rejected_steps as i64
+    };
+    let start = tries(&mut m);
+    m.step(0.161).unwrap();
+    let needed = tries(&mut m) - start;
+    // Ten or so steps in a 1 ms step, over more than one segment (0.56 mesh periods per ms,
+    // six breakpoints per period).
+    assert!(needed > 5, "{needed}");
+    for (limit, passes) in [(needed, true), (needed - 1, false)] {
+        let mut again = restored();
+        run(&mut again, 0.16, 1e-3);
+        again.values.solver_mut().max_steps_per_communication_step = limit as i32;
+        let r = again.step(0.161);
+        assert_eq!(r.is_ok(), passes, "limit {limit}: {r:?}");
+        if let Err(e) = r {
+            assert!(
+                matches!(
+                    e,
+                    StepError::Integrator(StepFailure {
+                        cause: physics::ode::FailureCause::WorkLimit { .. },
+                        ..
+                    })
+                ),
+                "{e:?}"
+            );
+            let t = again.simulation().map_or(0.0, |s| s.time());
+            assert!(t > 0.16 && t < 0.161, "{t}");
+        } else {
+            // The same step as without the limit, bit for bit (the limit itself aside).
+            again.values.solver_mut().max_steps_per_communication_step =
+                m.values.solver().max_steps_per_communication_step;
+            assert!(again.values == m.values, "limit {limit}");
+        }
+    }
 }
 
 #[test]

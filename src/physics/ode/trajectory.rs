@@ -167,6 +167,11 @@ impl Trajectory {
         self.time
     }
 
+    /// The integrator settings.
+    pub fn settings(&self) -> Settings {
+        self.settings
+    }
+
     /// The integrator settings (a tolerance from the importer, say).
     pub fn set_settings(&mut self, settings: Settings) {
         self.settings = settings;
@@ -222,6 +227,23 @@ impl Trajectory {
                 Err(e)
             }
         }
+    }
+
+    /// [`Trajectory::advance`] continuing the last call, which returned Ok(true), with the
+    /// same equations (the same held inputs): DOPRI5 takes that call's final derivative as
+    /// its first stage (first same as last) instead of evaluating it again; the other methods
+    /// as [`Trajectory::advance`]. The quasi-static level's segments within one
+    /// communication step (simulation.rs, mesh_segments).
+    pub(crate) fn advance_continuing<S: OdeSystem + Nominal>(
+        &mut self,
+        sys: &S,
+        t_end: f64,
+        observe: &mut dyn FnMut(f64, &[f64]),
+    ) -> Result<bool, StepFailure> {
+        if let (Solver::Dopri5(s), true) = (&mut self.solver, t_end > self.time) {
+            s.continue_last_call();
+        }
+        self.advance(sys, t_end, observe)
     }
 
     /// Steps taken since the start (RK4: substeps), rejected steps and right-hand-side
@@ -590,6 +612,32 @@ mod tests {
         let mut saved_plain = Vec::new();
         plain.save(&mut saved_plain);
         assert!(with_second().load(&mut &saved_plain[..]).is_err());
+    }
+
+    /// DOPRI5 continuing a call takes its final derivative as the next call's first stage:
+    /// the same state to the bit as a fresh call (the oscillator does not depend on t), one
+    /// evaluation fewer; the other methods as a fresh call.
+    #[test]
+    fn a_continued_call_reuses_the_last_derivative() {
+        let sys = Osc(10.0);
+        for method in METHODS {
+            let run = |continued: bool| {
+                let mut traj = Trajectory::new(2, method, settings(0.0));
+                traj.state_mut().copy_from_slice(&[1.0, 0.0]);
+                traj.advance(&sys, 0.3, &mut |_, _| {}).unwrap();
+                if continued {
+                    traj.advance_continuing(&sys, 0.7, &mut |_, _| {}).unwrap();
+                } else {
+                    traj.advance(&sys, 0.7, &mut |_, _| {}).unwrap();
+                }
+                let bits: Vec<u64> = traj.state().iter().map(|x| x.to_bits()).collect();
+                (bits, traj.counters().0.rhs_evaluations)
+            };
+            let (fresh, continued) = (run(false), run(true));
+            assert_eq!(fresh.0, continued.0, "{method:?}");
+            let saved = u64::from(method == Method::Dopri5);
+            assert_eq!(fresh.1, continued.1 + saved, "{method:?}");
+        }
     }
 
     /// A saved trajectory restores to the same bits, and continues bit-identically, for

@@ -775,6 +775,138 @@ impl QuasiStatic<'_> {
         let mut eq = self.equilibria.borrow_mut();
         self.solve(t, y, &mut full, &mut dy, &mut eq).is_some()
     }
+
+    /// The mesh phase of every simulated roller at the quasi-static state y, and its rate at
+    /// time t, into `each(stage, phase, rate)`: contacts.rs mesh_phase, z_R (psi - alpha) / 2
+    /// pi plus the roller's offset (mesh periods), psi the reference spin plus the last
+    /// equilibrium's displacement; the rate from the reference motion's rates (`write_full`)
+    /// with the drive speed at t (the ramp), the other members' at y \[periods/s\].
+    fn mesh_phases(&self, t: f64, y: &[f64], each: &mut dyn FnMut(&super::Stage, f64, f64)) {
+        let train = RollerTrain {
+            quasi: Some(y),
+            ..self.train.clone()
+        };
+        let omega = train.drive_speed(t, y);
+        let refs = Self::references(&train, y, omega);
+        let eq = self.equilibria.borrow();
+        for (i, st) in train.stages.iter().enumerate() {
+            let Some(u) = eq.stages.get(i).map(|s| &s.u) else {
+                continue;
+            };
+            let z = st.gears.roller_teeth / std::f64::consts::TAU;
+            for j in 0..st.simulated {
+                let o = train.roller_offset(i, j);
+                let uj = &u[UNKNOWNS * j..UNKNOWNS * (j + 1)];
+                let alpha = y[o + roller::ORBIT] - st.home_angle(j);
+                let psi = y[o + roller::SPIN] + uj[1];
+                let orbit_rate = refs[i].orbit_rate + uj[0];
+                let spin_rate =
+                    Self::spin_rate(st, orbit_rate, refs[i].mate_speed) + uj[1] / RELAXATION;
+                let phase = z * (psi - alpha) + st.mesh_offset(j);
+                each(st, phase, z * (spin_rate - orbit_rate));
+            }
+        }
+    }
+
+    /// The first time after t, before `t_end`, at which a simulated roller's mesh phase
+    /// reaches a breakpoint of its mesh stiffness ([`phase_to_breakpoint`]: the edges and the
+    /// middle of each single/double pair transition), for a roller whose step `h` spans at
+    /// least a whole transition; `t_end` when none comes first. Predicted from the phase and
+    /// its rate at t and at that first prediction (the drive's ramp), with the mean rate
+    /// (trapezoidal); the prediction's error (the members' accelerations, the equilibrium's
+    /// drift) lands a segment a little off the breakpoint, which costs little where the step
+    /// is that close to it.
+    pub(crate) fn next_mesh_breakpoint(&self, t: f64, y: &[f64], t_end: f64, h: f64) -> f64 {
+        // (phase to the breakpoint, rate at t) of every simulated roller, in the order
+        // `mesh_phases` visits them (bounded: model 4 with more rollers than this follows the
+        // first ones; their rates are the stage's).
+        let mut ahead = [(f64::INFINITY, 0.0f64); MAX_FOLLOWED];
+        let mut k = 0usize;
+        let mut first = f64::INFINITY;
+        self.mesh_phases(t, y, &mut |st, phase, rate| {
+            if k < MAX_FOLLOWED {
+                let d = phase_to_breakpoint(&st.gears, phase, rate, h);
+                ahead[k] = (d, rate);
+                first = first.min(d / rate.abs());
+            }
+            k += 1;
+        });
+        if first.is_nan() || first >= t_end - t {
+            return t_end;
+        }
+        let mut k = 0usize;
+        let mut best = f64::INFINITY;
+        self.mesh_phases(t + first, y, &mut |_, _, rate| {
+            if let Some(&(d, rate0)) = ahead.get(k) {
+                let mean = 0.5 * (rate0.abs() + rate.abs());
+                if d.is_finite() && mean > 0.0 {
+                    best = best.min(d / mean);
+                }
+            }
+            k += 1;
+        });
+        let dt = if best.is_finite() { best } else { first };
+        if t + dt < t_end {
+            t + dt
+        } else {
+            t_end
+        }
+    }
+}
+
+/// The simulated rollers [`QuasiStatic::next_mesh_breakpoint`] follows.
+const MAX_FOLLOWED: usize = 64;
+
+/// A breakpoint this close ahead (in transition widths) counts as reached: a prediction lands
+/// within it, and no sliver of a segment follows.
+const BREAKPOINT_MARGIN: f64 = 0.02;
+
+/// A roller's stiffness breakpoints are followed only where the step spans at least this many
+/// transition widths of its mesh phase: with shorter steps the error test resolves the
+/// transitions unaided, and ending segments there only costs steps (the two-stage default's
+/// first 0.5 s: steps of 0.35 widths, 18 of its 98 rejections across an edge; 0.25 and 0.5
+/// cost it 1.4 and 0.4 % more evaluations, 1 and 2 none; on the inverted and standard
+/// defaults 1 saved the most, 2 less; physics.md, Quasi-static roller level).
+const SPAN_MIN: f64 = 1.0;
+
+/// The mesh phase from `phase` to the next breakpoint of the stiffness in the direction of
+/// `rate` (mesh periods, positive), infinite for a constant stiffness, no motion, or a step
+/// `h` \[s\] shorter than [`SPAN_MIN`] transitions. The breakpoints of
+/// `MeshStiffness::smooth` (gear.rs) in every period: the edges of its C1 cubics, -w/2, w/2
+/// (a pair engages) and x - w/2, x + w/2 (one leaves), x = eps - floor(eps), w the width it
+/// uses, where its second derivative jumps, and the middles 0 and x, which split a
+/// transition into two steps (one step across the whole of it was rejected at the falling
+/// transition of the inverted default, 0.58 to 0.63, in every mesh period).
+fn phase_to_breakpoint(g: &super::Gears, phase: f64, rate: f64, h: f64) -> f64 {
+    let eps = g.stiffness.contact_ratio;
+    let extra = eps - crate::roller_screw::exact::floor(eps);
+    let w = g.transition.min(0.5 * extra).min(0.5 * (1.0 - extra));
+    if !(extra > 0.0 && w > 0.0 && phase.is_finite() && h * rate.abs() >= SPAN_MIN * w) {
+        return f64::INFINITY;
+    }
+    let margin = BREAKPOINT_MARGIN * w;
+    let points = [
+        -0.5 * w,
+        0.0,
+        0.5 * w,
+        extra - 0.5 * w,
+        extra,
+        extra + 0.5 * w,
+    ];
+    // Forward in the direction of motion: a falling phase mirrored.
+    let sign = rate.signum();
+    let p = sign * phase;
+    let base = crate::roller_screw::exact::floor(p);
+    let mut best = f64::INFINITY;
+    for period in [-1.0, 0.0, 1.0, 2.0] {
+        for b in points {
+            let d = base + period + sign * b - p;
+            if d > margin {
+                best = best.min(d);
+            }
+        }
+    }
+    best
 }
 
 impl OdeSystem for QuasiStatic<'_> {
@@ -844,6 +976,85 @@ fn invert(mut a: [f64; UNKNOWNS * UNKNOWNS]) -> Option<[f64; UNKNOWNS * UNKNOWNS
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The breakpoints of a mesh with contact ratio 1.6 and transitions 0.05 wide: the edges
+    /// and middles of the transitions at 0 and 0.6 of each period, ahead in the direction of
+    /// motion, the one just reached (within the margin) passed over; none for a step shorter
+    /// than a transition or a constant stiffness; each one a point where the stiffness's
+    /// second derivative jumps (an edge: flat on one side) or the middle of a transition.
+    #[test]
+    fn mesh_breakpoints_are_the_transitions_edges_and_middles() {
+        let stiffness = crate::roller_screw::gear::MeshStiffness {
+            single_pair: 1e8,
+            contact_ratio: 1.6,
+        };
+        let g = super::super::Gears {
+            internal: false,
+            mating_base_radius: 0.01,
+            roller_base_radius: 0.004,
+            roller_teeth: 20.0,
+            mating_teeth: 50.0,
+            half_backlash: 1e-5,
+            stiffness,
+            transition: 0.05,
+            damping: 0.0,
+            sin_pressure_angle: 0.5,
+            station: 0.01,
+            impact_peak: 0.0,
+            impact_duration: 0.0,
+            impact_peak_per_rate: 0.0,
+            errors: Default::default(),
+        };
+        let h = 1.0; // a step of one period at a rate of 1 period/s: every breakpoint taken
+        let near = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        assert!(near(phase_to_breakpoint(&g, 0.1, 1.0, h), 0.475));
+        assert!(near(phase_to_breakpoint(&g, 0.575, 1.0, h), 0.025));
+        assert!(near(phase_to_breakpoint(&g, 0.5755, 1.0, h), 0.0245));
+        assert!(near(phase_to_breakpoint(&g, 3.99, 1.0, h), 0.01));
+        assert!(near(phase_to_breakpoint(&g, -2.3, 1.0, h), 0.275));
+        // Falling: 0.7 of a period down to the falling transition's far edge 0.625.
+        assert!(near(phase_to_breakpoint(&g, -0.3, -1.0, h), 0.075));
+        assert!(near(phase_to_breakpoint(&g, 0.02, -1.0, h), 0.02));
+        // A step shorter than a transition, no motion, a constant stiffness: none.
+        assert_eq!(phase_to_breakpoint(&g, 0.1, 1.0, 0.04), f64::INFINITY);
+        assert_eq!(phase_to_breakpoint(&g, 0.1, 0.0, h), f64::INFINITY);
+        let whole = super::super::Gears {
+            stiffness: crate::roller_screw::gear::MeshStiffness {
+                contact_ratio: 2.0,
+                ..stiffness
+            },
+            ..g
+        };
+        assert_eq!(phase_to_breakpoint(&whole, 0.1, 1.0, h), f64::INFINITY);
+        // Against the stiffness itself: from 400 phases over two periods, forward and
+        // backward, the breakpoint is an edge (the slope zero on one side, not on the other)
+        // or a middle (the slope at its extreme, 1.5 pairs over the width), and the slope
+        // changes smoothly on the way to it (no edge passed).
+        let slope = |p: f64| stiffness.smooth(p, 0.05).1;
+        let steepest = 1.5 * 1e8 / 0.05;
+        for i in 0..400 {
+            let p = -1.0 + i as f64 / 200.0;
+            for dir in [1.0, -1.0] {
+                let d = phase_to_breakpoint(&g, p, dir, h);
+                assert!(d > 0.0 && d <= 0.55 + 1e-12, "{p} {dir}: {d}");
+                let b = p + dir * d;
+                let (before, after) = (slope(b - 1e-6), slope(b + 1e-6));
+                let edge = (before == 0.0) != (after == 0.0);
+                let middle = (slope(b).abs() - steepest).abs() < 1e-6 * steepest;
+                assert!(edge || middle, "{p} {dir}: {b}");
+                // No edge between: the slope is zero either nowhere or everywhere on the way
+                // (sampled), except at the margin's end.
+                let samples: Vec<f64> = (1..50)
+                    .map(|k| slope(p + dir * d * k as f64 / 50.0))
+                    .collect();
+                let zeros = samples.iter().filter(|s| **s == 0.0).count();
+                assert!(
+                    zeros == 0 || zeros == samples.len() || d < 0.02,
+                    "{p} {dir}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn invert_gives_the_inverse_and_refuses_a_singular_matrix() {
