@@ -8,7 +8,7 @@
 # cargo builds, if it is missing. A few minutes on a fresh clone; nothing tracked is written.
 #
 #   bash fmu-pack/run-experiments.sh [RESULTS]          # the quick run above
-#   bash fmu-pack/run-experiments.sh --full [RESULTS]   # the whole study, about 30 min
+#   bash fmu-pack/run-experiments.sh --full [RESULTS]   # the whole study, about 20 min
 #
 # --full adds, after the default experiments: the case matrix of the inverted screw from the
 # Inverted Comprehensive paper's Table 4 (case_matrix.csv/.md, InvertedRollerScrew_case_matrix.png,
