@@ -162,11 +162,32 @@ fn quasi_static_level_follows_the_dynamic_model() {
     }
 }
 
+/// Saved within the dynamic start (4 ms: before the switch at 8.1 ms, ESDIRK4 advancing with
+/// its Jacobian and the integrator choice in the state) and within the level (40 ms), a state
+/// continues bit for bit, across the switch from the first; a truncated one is refused.
 #[test]
 fn quasi_static_level_restores_bit_identically() {
     let mut m = Model::<inv::Values>::new();
     m.values.dynamics_mut().model = 3;
     m.initialize(0.0).unwrap();
+    run(&mut m, 0.004, 1e-3);
+    assert!(m.simulation().is_some_and(|s| !s.quasi_static_active()));
+    assert!(m.values.solver().jacobian_evaluations > 0);
+    let mut early = Vec::new();
+    m.save(&mut early);
+    let mut again = Model::<inv::Values>::new();
+    again.load(&mut early.as_slice()).unwrap();
+    let mut copy = Model::<inv::Values>::new();
+    copy.values.dynamics_mut().model = 3;
+    copy.initialize(0.0).unwrap();
+    copy.load(&mut early.as_slice()).unwrap();
+    for x in [&mut again, &mut copy] {
+        run(x, 0.012, 1e-3);
+    }
+    run(&mut m, 0.012, 1e-3);
+    assert!(m.simulation().is_some_and(|s| s.quasi_static_active()));
+    assert_eq!(m.values, again.values);
+    assert_eq!(m.values, copy.values);
     // Past the switch to the quasi-static equations (1 % of the static capacity, 390 N, early
     // in the 0.1 s ramp).
     run(&mut m, 0.04, 1e-3);
