@@ -16,11 +16,19 @@
 //!   Newton iterations).
 //!
 //! No a-priori criterion separates these, so the choice measures: each call in a dynamic
-//! stretch runs the integrator with the lower measured cost; the other one is tried again,
-//! for [`TRY_CALLS`] calls, after [`PROBE_FIRST`] calls, and the interval doubles (to [`PROBE_LAST`]) each time the try
-//! confirms the choice; a try comes at once when the cost in use has risen to [`RISE`] times
-//! its value when chosen. ESDIRK4 is tried first. The choice is part of the simulation state,
-//! so that a restored state continues bit for bit.
+//! stretch runs the integrator with the lower measured cost; the other one is tried again
+//! after [`PROBE_FIRST`] calls (ESDIRK4 for [`TRY_CALLS`] calls, DOPRI5 for one), and the
+//! interval doubles (to [`PROBE_LAST`]) each time the try confirms the choice; a try comes at
+//! once when the cost in use has risen to [`RISE`] times its value when chosen. ESDIRK4 is
+//! tried first. The choice is part of the simulation state, so that a restored state
+//! continues bit for bit.
+//!
+//! The cost counts evaluations, not ESDIRK4's linear algebra: a back-substitution per Newton
+//! iteration with the 64 states' factors (inverted, model 3) costs about as much again, and a
+//! factorization at a new step size more. So where the evaluations are close the wall time
+//! is not: on the inverted default's start (1 749 DOPRI5 steps against 568 of ESDIRK4, 10 820
+//! evaluations against 7 841) the wall time did not change within the noise, where at rest
+//! (a tenth of the evaluations) it falls with them.
 
 use crate::ode::trajectory::Stepper;
 use serde::{Deserialize, Serialize};
