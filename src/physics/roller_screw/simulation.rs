@@ -1047,8 +1047,6 @@ impl Simulation {
                         // No equilibrium there (a reversal's transient, say): the dynamic
                         // equations on; the level is tried again at the next call.
                         None => {
-                            let view = roller_view(built, start, held);
-                            let view = bounded(built, scale, held, &view, true);
                             dynamic_stretch(
                                 &mut self.traj,
                                 &mut self.stretch,
