@@ -1,5 +1,6 @@
 """The README's speed figures, measured: runs the in-process benchmark (`cargo bench --bench
-speed`) and the fmpy benchmark (`tests/bench/fmpy_speed.py`) several times each and writes the
+speed`), the fmpy benchmark (`tests/bench/fmpy_speed.py`) and the servo axis's closed loop
+(`tests/bench/closed_loop_share.py`, screw models 1 and 3) several times each and writes the
 ranges over the runs into fmu-pack/doc/benchmarks.md (with every raw output). With --commands
 it first times the README's commands into its block `command-times`: the quick
 `run-experiments.sh` as a new user meets it (a fresh `git clone` of this checkout's HEAD, no
@@ -100,6 +101,30 @@ def through_fmpy():
     return out, rows
 
 
+# `tests/bench/closed_loop_share.py` rows: the servo axis's closed loop, per screw model
+LOOP_ROW = re.compile(r"^screw model (\d) run \d+: loop ([\d.]+) s for ([\d.]+) s .*? screw ([\d.]+) s "
+                      r"\(.*?\); master's own ([\d.]+) s \(\d+%\); screw counters (\{.*\})$")
+
+
+def closed_loop():
+    """The servo axis's closed loop (0.5 s at 0.1 ms), screw models 1 and 3: the time inside
+    the screw's fmi2DoStep, the master's own, and the screw's counts."""
+    out = subprocess.run([sys.executable, str(ROOT / "tests" / "bench" / "closed_loop_share.py"),
+                          "--fmu-dir", str(ROOT / "dist"), "--runs", "1", "--models", "1", "3"],
+                         capture_output=True, text=True, check=True).stdout
+    rows = {}
+    for line in out.splitlines():
+        m = LOOP_ROW.match(line.strip())
+        if m:
+            counts = json.loads(m.group(6).replace("'", '"'))
+            rows[f"model {m.group(1)}"] = {"loop": float(m.group(2)), "sim": float(m.group(3)),
+                                           "screw": float(m.group(4)), "master": float(m.group(5)),
+                                           "steps": int(counts["solver.stepCount"]),
+                                           "rhs": int(counts["solver.rhsEvaluations"]),
+                                           "iterations": int(counts["solver.equilibriumIterations"])}
+    return out, rows
+
+
 def rng(values, fmt):
     lo, hi = min(values), max(values)
     return format(lo, fmt) if format(lo, fmt) == format(hi, fmt) else f"{format(lo, fmt)} to {format(hi, fmt)}"
@@ -174,7 +199,7 @@ def main():
             JSON.write_text(json.dumps(data, indent=1))
             rewrite_blocks(ROOT / "README.md", {"command-times": command_times(data["commands"])})
             return
-    raw, cargo, fmpy = [], [], []
+    raw, cargo, fmpy, loop = [], [], [], []
     for k in range(runs):
         print(f"in-process benchmark, run {k + 1}/{runs} (cargo bench --bench speed) ...", flush=True)
         out, rows = in_process()
@@ -184,11 +209,15 @@ def main():
         out, rows = through_fmpy()
         raw.append(out)
         fmpy.append(rows)
+        print(f"closed loop, run {k + 1}/{runs} (tests/bench/closed_loop_share.py) ...", flush=True)
+        out, rows = closed_loop()
+        raw.append(out)
+        loop.append(rows)
     print("solver accuracy (cargo bench --bench solvers) ...", flush=True)
     solver_raw, accuracy = solver_accuracy()
     raw += solver_raw
     data["runs"] = runs
-    data["cargo"], data["fmpy"], data["accuracy"] = cargo, fmpy, accuracy
+    data["cargo"], data["fmpy"], data["accuracy"], data["loop"] = cargo, fmpy, accuracy, loop
     data["date"] = time.strftime("%Y-%m-%d")
     JSON.write_text(json.dumps(data, indent=1))
 
@@ -258,6 +287,23 @@ def main():
         f"| 2 (every roller) | {f('model 2')}× | {rng([r['model 2']['best_ms'] for r in fmpy], '.0f')} ms |",
         f"| 0 (lumped: what fmpy itself costs) | {f('model 0')}× | {rng([r['model 0']['best_ms'] for r in fmpy], '.0f')} ms |",
     ]
+    lines += [
+        "",
+        "The servo axis's closed loop (`tests/bench/closed_loop_share.py`: PositionController, ServoMotor, "
+        "InvertedRollerScrew and LoadProfile through fmpy's FMI calls, the project's master, Jacobi, the 10 mm move "
+        "against 20 kN, 0.5 s at the 0.1 ms communication step; one run per model and benchmark run):",
+        "",
+        "| screw `dynamics.model` | inside the screw's `fmi2DoStep` | real-time factor there | master's own | "
+        "screw steps / evaluations / equilibrium iterations |",
+        "|---|---|---|---|---|",
+    ]
+    for model in ("model 1", "model 3"):
+        if all(model in r for r in loop):
+            v = [r[model] for r in loop]
+            lines.append(
+                f"| {model.split()[1]} | {rng([x['screw'] for x in v], '.2f')} s | "
+                f"{rng([x['sim'] / x['screw'] for x in v], '.2f')}× | {rng([x['master'] for x in v], '.2f')} s | "
+                f"{v[0]['steps']} / {v[0]['rhs']} / {v[0]['iterations']} |")
     lines += [
         "",
         "Accuracy and counts (`cargo bench --bench solvers`: each FMU's default experiment, 1 ms communication "
