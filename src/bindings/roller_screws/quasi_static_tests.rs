@@ -162,6 +162,15 @@ fn quasi_static_level_follows_the_dynamic_model() {
     }
 }
 
+/// `m`'s state saved, and a fresh model restored from it.
+fn saved_and_restored(m: &Model<inv::Values>) -> (Vec<u8>, Model<inv::Values>) {
+    let mut saved = Vec::new();
+    m.save(&mut saved);
+    let mut again = Model::<inv::Values>::new();
+    again.load(&mut saved.as_slice()).unwrap();
+    (saved, again)
+}
+
 /// Saved within the dynamic start (4 ms: before the switch at 8.1 ms, ESDIRK4 advancing with
 /// its Jacobian and the integrator choice in the state) and within the level (40 ms), a state
 /// continues bit for bit, across the switch from the first; a truncated one is refused.
@@ -173,10 +182,7 @@ fn quasi_static_level_restores_bit_identically() {
     run(&mut m, 0.004, 1e-3);
     assert!(m.simulation().is_some_and(|s| !s.quasi_static_active()));
     assert!(m.values.solver().jacobian_evaluations > 0);
-    let mut early = Vec::new();
-    m.save(&mut early);
-    let mut again = Model::<inv::Values>::new();
-    again.load(&mut early.as_slice()).unwrap();
+    let (early, mut again) = saved_and_restored(&m);
     let mut copy = Model::<inv::Values>::new();
     copy.values.dynamics_mut().model = 3;
     copy.initialize(0.0).unwrap();
@@ -192,10 +198,7 @@ fn quasi_static_level_restores_bit_identically() {
     // in the 0.1 s ramp).
     run(&mut m, 0.04, 1e-3);
     assert!(m.simulation().is_some_and(|s| s.quasi_static_active()));
-    let mut saved = Vec::new();
-    m.save(&mut saved);
-    let mut again = Model::<inv::Values>::new();
-    again.load(&mut saved.as_slice()).unwrap();
+    let (saved, mut again) = saved_and_restored(&m);
     run(&mut m, 0.05, 1e-3);
     run(&mut again, 0.05, 1e-3);
     assert_eq!(m.values, again.values);
