@@ -24,7 +24,7 @@ const SERIAL_MAGIC: &[u8; 8] = b"PRSMSTAT";
 // whether it holds the rollers (dynamics.model 3 and 4).
 // 8: the trajectory holds a second integrator where the plant has one, and the roller
 // screws' state which of the two advances the quasi-static models' dynamic stretches.
-const SERIAL_VERSION: u32 = 8;
+const SERIAL_VERSION: u32 = 9;
 
 /// States of the FMI 2.0 Co-Simulation state machine (the standard's 4.2.4), as far as a
 /// synchronous slave reaches them.

@@ -172,8 +172,10 @@ fn saved_and_restored(m: &Model<inv::Values>) -> (Vec<u8>, Model<inv::Values>) {
 }
 
 /// Saved within the dynamic start (4 ms: before the switch at 8.1 ms, ESDIRK4 advancing with
-/// its Jacobian and the integrator choice in the state) and within the level (40 ms), a state
-/// continues bit for bit, across the switch from the first; a truncated one is refused.
+/// its Jacobian and the integrator choice in the state), within the level while its sliding
+/// sides stick (12 ms) and after they slide (40 ms), a state continues bit for bit, across
+/// the switch to the level from the first and across the sliding sides' switch from the
+/// second; a truncated one is refused.
 #[test]
 fn quasi_static_level_restores_bit_identically() {
     let mut m = Model::<inv::Values>::new();
@@ -191,12 +193,17 @@ fn quasi_static_level_restores_bit_identically() {
         run(x, 0.012, 1e-3);
     }
     run(&mut m, 0.012, 1e-3);
-    assert!(m.simulation().is_some_and(|s| s.quasi_static_active()));
+    assert!(m.simulation().is_some_and(|s| s.quasi_static_sticking()));
     assert_eq!(m.values, again.values);
     assert_eq!(m.values, copy.values);
+    let (_, mut again) = saved_and_restored(&m);
+    for x in [&mut m, &mut again] {
+        run(x, 0.04, 1e-3);
+    }
+    assert!(m.simulation().is_some_and(|s| !s.quasi_static_sticking()));
+    assert_eq!(m.values, again.values);
     // Past the switch to the quasi-static equations (1 % of the static capacity, 390 N, early
     // in the 0.1 s ramp).
-    run(&mut m, 0.04, 1e-3);
     assert!(m.simulation().is_some_and(|s| s.quasi_static_active()));
     let (saved, mut again) = saved_and_restored(&m);
     run(&mut m, 0.05, 1e-3);
@@ -457,4 +464,44 @@ fn an_assisting_load_is_said_at_initialization() {
     };
     assert!(says(20e3, false) && says(20e3, true));
     assert!(!says(-20e3, false) && !says(-20e3, true));
+}
+
+/// The sliding sides stick from the level's switch at 8.1 ms of the inverted default's ramp
+/// until the sliding speed reaches [`SLIDE_FROM`] dynamic velocities, and slide from then on:
+/// one switch, at which the outputs move no more than over the communication steps around
+/// it (the rollers stay where they are, each creep at the value its force came from).
+#[test]
+fn quasi_static_sliding_sides_stick_then_slide() {
+    use physics::roller_screw::simulation::SLIDE_FROM;
+    let mut m = Model::<inv::Values>::new();
+    m.values.dynamics_mut().model = 3;
+    m.initialize(0.0).unwrap();
+    let (mut modes, mut forces, mut te) = (Vec::new(), Vec::new(), Vec::new());
+    for k in 1..=40 {
+        m.step(k as f64 * 1e-3).unwrap();
+        let s = m.simulation().unwrap();
+        modes.push((s.quasi_static_active(), s.quasi_static_sticking()));
+        forces.push(m.values.stage(0).screw_contact_force);
+        te.push(m.values.transmission_mut().transmission_error);
+    }
+    let entered = modes.iter().position(|m| m.0).unwrap();
+    let slides = modes.iter().position(|m| m.0 && !m.1).unwrap();
+    eprintln!(
+        "level from {} ms, sliding from {} ms (SLIDE_FROM {SLIDE_FROM})",
+        entered + 1,
+        slides + 1
+    );
+    assert_eq!(entered + 1, 9, "the level takes the rollers at 8.1 ms");
+    assert!(modes[entered].1 && slides > entered + 2);
+    assert!(modes[slides..].iter().all(|m| m.0 && !m.1), "one switch");
+    // The steps of the outputs over the switch against those just before and after.
+    for (name, x, floor) in [("screw force", &forces, 1e-3), ("TE", &te, 1e-12)] {
+        let d = |k: usize| (x[k] - x[k - 1]).abs();
+        let around = d(slides - 1).max(d(slides + 1)).max(floor);
+        eprintln!(
+            "{name}: {:.4e} over the switch, {around:.4e} around it",
+            d(slides)
+        );
+        assert!(d(slides) < 3.0 * around, "{name}");
+    }
 }

@@ -677,6 +677,12 @@ impl Simulation {
         self.quasi_static()
     }
 
+    /// Whether the quasi-static level holds the rollers with their sliding sides sticking
+    /// ([`STICK_BELOW`]; for tests and diagnostics).
+    pub fn quasi_static_sticking(&self) -> bool {
+        self.quasi_static() && self.equilibria.borrow().stick
+    }
+
     /// Equilibrium solves of the quasi-static level that found none, since the start \[-\].
     pub fn equilibrium_failures(&self) -> u64 {
         self.equilibria.borrow().counters.failures
@@ -933,19 +939,7 @@ impl Simulation {
         self.quasi_active = false;
         self.stretch = StretchChoice::default();
         *self.equilibria.borrow_mut() = Equilibria::default();
-        self.stored_at_start = if self.built.assembly.model.quasi_static()
-            && switch_time(&self.built, held, start_time, start_time, self.traj.state())
-                == Some(start_time)
-        {
-            self.quasi_active = true;
-            let d = roller_view(&self.built, start_time, held);
-            d.initial(start_time, self.traj.state_mut());
-            *self.equilibria.borrow_mut() = Equilibria::start(&d);
-            let q = self.quasi_view(held);
-            q.settle(start_time, self.traj.state());
-            let (full, train) = q.shown(start_time, self.traj.state());
-            train.outputs(start_time, &full, None).stored_energy
-        } else if self.roller_level() {
+        self.stored_at_start = if self.roller_level() {
             let d = roller_view(&self.built, start_time, held);
             d.initial(start_time, self.traj.state_mut());
             d.outputs(start_time, self.traj.state(), None).stored_energy
@@ -954,6 +948,25 @@ impl Simulation {
             d.initial(start_time, self.traj.state_mut());
             d.outputs(start_time, self.traj.state(), None).stored_energy
         };
+        // A quasi-static model whose level holds at the start takes the rollers there, where
+        // their equilibrium is found.
+        if self.built.assembly.model.quasi_static()
+            && switch_time(&self.built, held, start_time, start_time, self.traj.state())
+                == Some(start_time)
+        {
+            let (built, equilibria) = (&self.built, &self.equilibria);
+            let entered = enter_quasi_static_at(
+                built,
+                (start_time, held),
+                start_time,
+                &mut self.traj,
+                equilibria,
+            );
+            if let Some(change) = entered {
+                self.stored_at_start += change;
+                self.quasi_active = true;
+            }
+        }
         let (t, y) = (start_time, self.traj.state());
         let last = self.built.assembly.stages.len() - 1;
         let (xm, vm) = (y[drivetrain::x(last)], y[drivetrain::v(last)]);
@@ -1060,6 +1073,25 @@ impl Simulation {
             }
             if self.quasi_active {
                 let plant = (&**built, start, scale, held);
+                let (t0, y0) = (self.traj.time(), self.traj.state().to_vec());
+                // The sliding sides' mode at the call's start (STICK_BELOW, SLIDE_FROM).
+                let stick = self.equilibria.borrow().stick;
+                let limit = if stick { SLIDE_FROM } else { STICK_BELOW };
+                if (sliding_speed(built, held, t0, &y0) < limit) != stick {
+                    let change = switch_sticking(plant, &mut self.traj, &self.equilibria, !stick);
+                    self.stored_at_start += change.unwrap_or(0.0);
+                }
+                // Speed-driven, the ramp takes the sticking sides to sliding at an instant
+                // the communication step does not move.
+                let reaches = |t: f64| sliding_speed(built, held, t, &y0) >= SLIDE_FROM;
+                let t_slide = (self.equilibria.borrow().stick && !held.torque_driven)
+                    .then(|| first_time(t0, t_end, reaches))
+                    .flatten();
+                if let Some(t) = t_slide {
+                    mesh_segments(&mut self.traj, &self.equilibria, plant, t, &mut observe)?;
+                    let change = switch_sticking(plant, &mut self.traj, &self.equilibria, false);
+                    self.stored_at_start += change.unwrap_or(0.0);
+                }
                 mesh_segments(&mut self.traj, &self.equilibria, plant, t_end, &mut observe)?;
             }
         } else if built.rollers.is_empty() {
@@ -1086,6 +1118,7 @@ impl Simulation {
         };
         let train = RollerTrain {
             quasi: Some(&y),
+            sticking: q.sticking(),
             ..q.train.clone()
         };
         let before = train.outputs(t, &held_skew, None).stored_energy;
@@ -1380,24 +1413,57 @@ pub fn quasi_static_load(static_capacity: f64) -> f64 {
 
 /// Whether the quasi-static level holds the rollers at (t, y): the ramped external force
 /// resisting the travel (against the drive's direction of rotation: the screw driven, not
-/// back-driven) at least `share` times the switching load, and the flanks' sliding, about
-/// lead w / (2 pi sin beta) (the member the rollers do not travel with slides along its
-/// flank at the travel speed over sin beta), at least `share` times the friction law's
-/// dynamic velocity (below it the sliding side sticks, which the steady creep does not
-/// follow). Back-driven (a load aiding the travel) the level does not hold: measured on the
-/// inverted default with +20 kN, its thread forces drift 3 % from model 1's by 19 ms of the
-/// ramp and the equilibrium is lost at 19.4 ms (physics.md, Quasi-static roller level).
+/// back-driven) at least `share` times the switching load, and the flanks sliding at least
+/// `share` times [`QUASI_STATIC_SLIDING`]. Back-driven (a load aiding the travel) the level does not hold:
+/// measured on the inverted default with +20 kN, its thread forces drift 3 % from model 1's
+/// by 19 ms of the ramp and the equilibrium is lost at 19.4 ms (physics.md, Quasi-static
+/// roller level).
 fn quasi_static_holds(built: &Built, held: &Held, t: f64, y: &[f64], share: f64) -> bool {
     let threshold = quasi_static_load(built.static_capacity.first().copied().unwrap_or(0.0));
-    let a = &built.assembly;
-    let sin_beta = built.rollers.first().map_or(1.0, |st| st.sin_beta);
     let speed = held.drive_speed(t, y);
-    let sliding = a.stages[0].lead * speed.abs() / (TAU * sin_beta);
     // Forward travel (+x) at a positive drive speed; a resisting load is then negative.
     let resisting = -held.ramp(t) * held.external_force * speed.signum();
     resisting >= share * threshold
-        && sliding >= share * QUASI_STATIC_SLIDING * a.laws.friction.dynamic_velocity
+        && sliding_speed(built, held, t, y) >= share * QUASI_STATIC_SLIDING
 }
+
+/// The sliding speed, in dynamic velocities of the friction law, from which the quasi-static
+/// level holds the rollers; it gives them back below half of it. Below it the rollers'
+/// displacements move about as fast as the reference motion, whose rates alone the level
+/// keeps: measured on the servo axis's closed loop (model 3 against model 1, 0.5 s at
+/// 0.1 ms), the level taken from 0.5 and 0.25 dynamic velocities left the load position 0.94
+/// and 3.2 um from model 1's while the axis creeps before the move, against 0.32 um from 1,
+/// for 23 % and 47 % fewer evaluations. At rest its steps are held besides by the cage's
+/// axial motion on the journals' friction (0.03 kg on the steep friction law below its
+/// static velocity): about 15 000 evaluations per 25 ms, where the dynamic equations on the
+/// implicit integrator take one step per call (about 3 300).
+pub const QUASI_STATIC_SLIDING: f64 = 1.0;
+
+/// The flanks' sliding speed at (t, y) in dynamic velocities of the friction law: about lead
+/// w / (2 pi sin beta) (the member the rollers do not travel with slides along its flank at
+/// the travel speed over sin beta), the first stage's.
+fn sliding_speed(built: &Built, held: &Held, t: f64, y: &[f64]) -> f64 {
+    let a = &built.assembly;
+    let sin_beta = built.rollers.first().map_or(1.0, |st| st.sin_beta);
+    let sliding = a.stages[0].lead * held.drive_speed(t, y).abs() / (TAU * sin_beta);
+    sliding / a.laws.friction.dynamic_velocity
+}
+
+/// The sliding speed, in dynamic velocities of the friction law, below which the quasi-static
+/// level's sliding sides stick (their creep anchored, with its memory)
+/// and from which they take the creep law's steady state; the band between keeps the mode it
+/// has (no toggling). Anchored, a sliding side relaxes at |v| / (mu s0) plus the rolling
+/// speed over the rolling length, 1 500 1/s at the dynamic velocity with the defaults
+/// (0.1, 10 um), about 1.2e4 1/s at 8 of them: the steps the level takes (about 0.1 ms) do
+/// not feel it there; steady, it is taken as infinitely fast, which at 1.3e5 1/s (the inverted
+/// default at speed) it nearly is, and which near the dynamic velocity it is not: on the servo
+/// axis's closed loop (model 3 against model 1) the steady sliding sides from the level's
+/// entry at 1 dynamic velocity left the load position up to 1.6 um from model 1's before
+/// the move and the transmission error at rest 0.33 um, the sticking ones 0.32 um and 10 nm,
+/// for the same evaluations.
+pub const STICK_BELOW: f64 = 4.0;
+/// See [`STICK_BELOW`].
+pub const SLIDE_FROM: f64 = 8.0;
 
 /// The switch to the quasi-static level at time t of the trajectory's dynamic state (run
 /// started at `start`, held inputs `held`): the state becomes the level's, its equilibria start afresh (the work
@@ -1414,7 +1480,10 @@ fn enter_quasi_static_at(
     let before = train.outputs(t, traj.state(), None).stored_energy;
     let dynamic = traj.state().to_vec();
     enter_quasi_static(&train, traj.state_mut());
-    let restarted = equilibria.borrow().restart(&train);
+    let mut restarted = equilibria.borrow().restart(&train);
+    // The dynamic creep becomes every side's anchor (enter_quasi_static), so a sticking
+    // sliding side takes it up as it is.
+    restarted.stick = sliding_speed(built, held, t, traj.state()) < SLIDE_FROM;
     *equilibria.borrow_mut() = restarted;
     let q = QuasiStatic { train, equilibria };
     if !q.settle(t, traj.state()) {
@@ -1499,10 +1568,6 @@ fn dynamic_stretch<S: crate::ode::OdeSystem + crate::ode::Nominal>(
     r
 }
 
-/// The sliding speed, in dynamic velocities of the friction law, from which the quasi-static
-/// level holds the rollers.
-pub const QUASI_STATIC_SLIDING: f64 = 1.0;
-
 /// The first time in [t0, t1] at which the quasi-static level holds ([`quasi_static_holds`]
 /// from the state y0 at t0): by bisection when the drive is speed-driven (load and speed
 /// follow the monotonic ramp), else only at t0 (the speed is a state); None when not within
@@ -1512,7 +1577,16 @@ fn switch_time(built: &Built, held: &Held, t0: f64, t1: f64, y0: &[f64]) -> Opti
     if reached(t0) {
         return Some(t0);
     }
-    if held.torque_driven || !reached(t1) {
+    if held.torque_driven {
+        return None;
+    }
+    first_time(t0, t1, reached)
+}
+
+/// The first time in [t0, t1] at which `reached` (false at t0, monotonic over the interval)
+/// holds, by bisection to the resolution of the time; None when not at t1.
+fn first_time(t0: f64, t1: f64, reached: impl Fn(f64) -> bool) -> Option<f64> {
+    if !reached(t1) {
         return None;
     }
     let (mut a, mut b) = (t0, t1);
@@ -1528,6 +1602,31 @@ fn switch_time(built: &Built, held: &Held, t0: f64, t1: f64, y0: &[f64]) -> Opti
         }
     }
     Some(b)
+}
+
+/// The quasi-static level's sliding sides switched to `stick` at the trajectory's time
+/// ([`QuasiStatic::set_sticking`]); returns the change of stored energy, None (nothing
+/// changed) where no equilibrium is found in the new mode.
+fn switch_sticking(
+    (built, start, _, held): (&Built, f64, &Scale, &Held),
+    traj: &mut Trajectory,
+    equilibria: &RefCell<Equilibria>,
+    stick: bool,
+) -> Option<f64> {
+    let q = QuasiStatic {
+        train: roller_view(built, start, held),
+        equilibria,
+    };
+    let t = traj.time();
+    let stored = |y: &[f64]| {
+        let (full, train) = q.shown(t, y);
+        train.outputs(t, &full, None).stored_energy
+    };
+    let before = stored(traj.state());
+    if !q.set_sticking(t, traj.state_mut(), stick) {
+        return None;
+    }
+    Some(stored(traj.state()) - before)
 }
 
 /// The dynamic models' state `y` as the quasi-static level's at the same instant: the
@@ -1740,5 +1839,6 @@ fn roller_view<'a>(built: &'a Built, start_time: f64, held: &Held) -> RollerTrai
         member_springs: std::array::from_fn(|i| a.stages.get(i).and_then(|st| st.member)),
         only: None,
         quasi: None,
+        sticking: false,
     }
 }

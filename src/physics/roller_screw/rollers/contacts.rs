@@ -200,10 +200,11 @@ impl RollerTrain<'_> {
             ];
             if self.quasi.is_some() {
                 // The gear side rolls: its creep holds the roller (anchored); the other side
-                // slides and takes the creep law's steady state.
+                // slides and takes the creep law's steady state, or sticks (slow sliding:
+                // anchored too, the orbit held as a displacement).
                 let rolling = if st.gears.internal { NUT } else { SCREW };
                 for side in sides.iter_mut() {
-                    side.creep = if side.index == rolling {
+                    side.creep = if side.index == rolling || self.sticking {
                         CreepMode::Anchored
                     } else {
                         CreepMode::Steady

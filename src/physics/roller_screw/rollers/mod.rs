@@ -354,6 +354,10 @@ pub(crate) struct RollerTrain<'a> {
     /// equilibrium; the rollers and the engagement bodies are massless (None: the dynamic
     /// models).
     pub quasi: Option<&'a [f64]>,
+    /// At the quasi-static level: whether the sliding sides stick (their creep anchored like
+    /// the rolling sides', the orbit held as a displacement) rather than slide at the creep
+    /// law's steady state (quasi_static.rs, [`super::quasi_static::Equilibria`]).
+    pub sticking: bool,
 }
 
 /// Where each body's states sit in the state vector, computed once from the stages: the

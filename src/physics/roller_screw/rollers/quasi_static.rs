@@ -37,8 +37,9 @@
 //! The solutions and the Jacobian are part of the simulation's state (saved with it), so a
 //! restored state continues bit for bit.
 
-use super::{roller, RollerTrain};
+use super::{roller, RollerForces, RollerTrain};
 use crate::ode::{Nominal, OdeSystem, MAX_DIM};
+use crate::roller_screw::plant::Plant;
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 
@@ -62,6 +63,18 @@ const ROWS: [usize; UNKNOWNS] = [
 /// Scale of each unknown for the convergence test and the difference steps: 1 urad, 1 urad,
 /// 0.1 um, 1 urad, 0.1 um, 1 urad; the engagement body 0.1 um.
 const SCALE: [f64; UNKNOWNS] = [1e-3, 1e-6, 1e-7, 1e-6, 1e-7, 1e-6];
+/// Scale of the orbit unknown where the sliding sides stick: the orbit displacement, 1 urad.
+const STICK_ORBIT_SCALE: f64 = 1e-6;
+
+/// Scale of unknown `k` (its slot within a roller's six) in the mode `stick`.
+#[inline(always)]
+fn scale(stick: bool, k: usize) -> f64 {
+    if stick && k == 0 {
+        STICK_ORBIT_SCALE
+    } else {
+        SCALE[k]
+    }
+}
 /// Time over which a roller's reference motion takes up its displacement \[s\]: slow against
 /// the roller's modes (it adds a rate of displacement / RELAXATION to the reference's, well
 /// below the creep's sliding threshold), fast against the run.
@@ -166,6 +179,12 @@ pub struct Equilibria {
     /// [`QuasiStatic::expand_free_skew`]).
     #[serde(skip)]
     free_skew: bool,
+    /// Whether the sliding sides stick: their creep anchored like the rolling sides' (the
+    /// creep law with its memory, the orbit held by the creep springs of both sides, so the
+    /// orbit unknown is the orbit's displacement from its reference), rather than at the creep
+    /// law's steady state (the orbit unknown its rate). Set by the sliding speed
+    /// ([`QuasiStatic::set_sticking`]).
+    pub stick: bool,
 }
 
 impl Equilibria {
@@ -331,8 +350,15 @@ impl QuasiStatic<'_> {
             for j in 0..st.simulated {
                 let o = train.roller_offset(i, j);
                 let uj = &u[UNKNOWNS * j..UNKNOWNS * (j + 1)];
-                // The orbit is integrated at its own rate, the unknown uj[0] on the rigid one.
-                let orbit_rate = r.orbit_rate + uj[0];
+                // Sliding: the orbit is integrated at its own rate, the unknown uj[0] on the
+                // rigid one. Sticking: uj[0] is the orbit's displacement from its reference,
+                // which takes it up over RELAXATION as the spin's does.
+                let orbit_rate = if eq.stick {
+                    full[o + roller::ORBIT] = y[o + roller::ORBIT] + uj[0];
+                    r.orbit_rate + uj[0] / RELAXATION
+                } else {
+                    r.orbit_rate + uj[0]
+                };
                 full[o + roller::ORBIT_RATE] = orbit_rate;
                 full[o + roller::SPIN] = y[o + roller::SPIN] + uj[1];
                 full[o + roller::SPIN_RATE] =
@@ -370,6 +396,7 @@ impl QuasiStatic<'_> {
         }
         let train = RollerTrain {
             quasi: Some(y),
+            sticking: eq.stick,
             ..self.train.clone()
         };
         let omega = train.drive_speed(t, y);
@@ -545,7 +572,7 @@ impl QuasiStatic<'_> {
                 let o = train.roller_offset(i, j);
                 let mut r: [f64; UNKNOWNS] = std::array::from_fn(|k| dy[o + ROWS[k]]);
                 if hold_skew {
-                    r[SKEW] = -s.u[UNKNOWNS * j + SKEW] / SCALE[SKEW];
+                    r[SKEW] = -s.u[UNKNOWNS * j + SKEW] / scale(eq.stick, SKEW);
                 }
                 let inv = &s.inverse[UNKNOWNS * UNKNOWNS * j..UNKNOWNS * UNKNOWNS * (j + 1)];
                 for k in 0..UNKNOWNS {
@@ -562,11 +589,11 @@ impl QuasiStatic<'_> {
             // NaN compares false: an unusable Jacobian or residual ends the solve.
             let mut usable = de.is_finite();
             // In the scaled unknowns, then back.
-            for k in 0..UNKNOWNS * g {
-                step[k] = -step[k] - s.solved_column[k] * de;
-                usable &= step[k].is_finite();
-                norm = norm.max(step[k].abs());
-                step[k] *= SCALE[k % UNKNOWNS];
+            for (k, (x, c)) in step.iter_mut().zip(&s.solved_column).enumerate() {
+                *x = -*x - c * de;
+                usable &= x.is_finite();
+                norm = norm.max(x.abs());
+                *x *= scale(eq.stick, k % UNKNOWNS);
             }
             norm = norm.max(de.abs());
             step[UNKNOWNS * g] = de * ENGAGEMENT_SCALE;
@@ -608,7 +635,7 @@ impl QuasiStatic<'_> {
                 masked.generalized_forces(t, full, &mut base[..n]);
                 let mut block = [0.0; UNKNOWNS * UNKNOWNS];
                 for k in 0..UNKNOWNS {
-                    let h = DIFFERENCE * SCALE[k];
+                    let h = DIFFERENCE * scale(eq.stick, k);
                     eq.stages[i].u[UNKNOWNS * j + k] += h;
                     Self::write_full(train, refs, y, eq, full);
                     masked.generalized_forces(t, full, &mut probe[..n]);
@@ -692,9 +719,16 @@ impl QuasiStatic<'_> {
     /// The derivatives of the quasi-static state after a converged solve: the rest of the
     /// equations from the generalized forces in `dy` at the full state, then the rollers' and
     /// engagement bodies' slots: the reference motion's rates, zero for the constant slots.
-    fn rates(&self, (t, y): (f64, &[f64]), full: &[f64], dy: &mut [f64], sums: (f64, f64)) {
+    fn rates(
+        &self,
+        (t, y, stick): (f64, &[f64], bool),
+        full: &[f64],
+        dy: &mut [f64],
+        sums: (f64, f64),
+    ) {
         let train = RollerTrain {
             quasi: Some(y),
+            sticking: stick,
             ..self.train.clone()
         };
         train.accelerations(t, full, dy, sums.0, sums.1);
@@ -762,9 +796,119 @@ impl QuasiStatic<'_> {
         let full = self.expand(t, y).unwrap_or_else(|| y.to_vec());
         let train = RollerTrain {
             quasi: Some(y),
+            sticking: self.sticking(),
             ..self.train.clone()
         };
         (full, train)
+    }
+
+    /// Whether the sliding sides stick ([`Equilibria::stick`]).
+    pub(crate) fn sticking(&self) -> bool {
+        self.equilibria.borrow().stick
+    }
+
+    /// Each simulated roller's sliding-side creep (per stage, the value its force came from)
+    /// at the full state the equilibria's unknowns make at (t, y), solved first when `solve`;
+    /// None where that solve fails.
+    fn sliding_creeps(&self, t: f64, y: &[f64], solve: bool) -> Option<Vec<Vec<[f64; 2]>>> {
+        let full = if solve {
+            self.expand(t, y)?
+        } else {
+            let train = RollerTrain {
+                quasi: Some(y),
+                ..self.train.clone()
+            };
+            let refs = Self::references(&train, y, train.drive_speed(t, y));
+            let mut full = vec![0.0; train.dim()];
+            Self::write_full(&train, &refs, y, &self.equilibria.borrow(), &mut full);
+            full
+        };
+        let train = RollerTrain {
+            quasi: Some(y),
+            sticking: self.sticking(),
+            ..self.train.clone()
+        };
+        let mut forces: Vec<Vec<RollerForces>> = (train.stages.iter())
+            .map(|st| vec![RollerForces::default(); st.simulated])
+            .collect();
+        train.outputs(t, &full, Some(&mut forces));
+        let creeps = (train.stages.iter().zip(&forces))
+            .map(|(st, f)| {
+                let sliding = |r: &RollerForces| {
+                    if st.gears.internal {
+                        r.screw.creep
+                    } else {
+                        r.nut.creep
+                    }
+                };
+                f.iter().take(st.simulated).map(sliding).collect()
+            })
+            .collect();
+        Some(creeps)
+    }
+
+    /// Changes the sliding sides' mode at the level's state (t, y) to `stick`, each roller
+    /// left where it is, at its orbit rate, with its sliding side's creep at the value its
+    /// force came from: sticking, the orbit's rate departure eps becomes the displacement eps
+    /// RELAXATION (the reference moved back by it) and the sliding side's anchor g - s (g of
+    /// the new unknowns, contacts.rs CreepMode::Anchored); sliding, the displacement goes into
+    /// the reference and its rate into the unknown, the creep takes its steady value. Then the
+    /// equilibrium in the new mode from a fresh Jacobian. False, with y and the equilibria as
+    /// they were, where either equilibrium is not found.
+    pub(crate) fn set_sticking(&self, t: f64, y: &mut [f64], stick: bool) -> bool {
+        if self.sticking() == stick {
+            return true;
+        }
+        let (saved_y, saved) = (y.to_vec(), self.equilibria.borrow().clone());
+        let Some(creep) = self.sliding_creeps(t, y, true) else {
+            return false;
+        };
+        let slots: Vec<usize> = (self.train.stages.iter())
+            .map(|st| {
+                if st.gears.internal {
+                    roller::SCREW_CREEP
+                } else {
+                    roller::NUT_CREEP
+                }
+            })
+            .collect();
+        {
+            let mut eq = self.equilibria.borrow_mut();
+            for (i, st) in self.train.stages.iter().enumerate() {
+                for j in 0..st.simulated {
+                    let o = self.train.roller_offset(i, j);
+                    let u = &mut eq.stages[i].u[UNKNOWNS * j];
+                    if stick {
+                        *u *= RELAXATION;
+                        y[o + roller::ORBIT] -= *u;
+                    } else {
+                        y[o + roller::ORBIT] += *u;
+                        *u /= RELAXATION;
+                    }
+                    y[o + slots[i]..o + slots[i] + 2].fill(0.0);
+                }
+            }
+            eq.stick = stick;
+            eq.valid = false;
+            eq.previous.clear();
+        }
+        if stick {
+            // With the anchors at zero the creep the contacts report is g itself.
+            let g = self.sliding_creeps(t, y, false).unwrap_or_default();
+            for (i, st) in self.train.stages.iter().enumerate() {
+                for j in 0..st.simulated {
+                    let o = self.train.roller_offset(i, j) + slots[i];
+                    y[o] = g[i][j][0] - creep[i][j][0];
+                    y[o + 1] = g[i][j][1] - creep[i][j][1];
+                }
+            }
+        }
+        if self.settle(t, y) {
+            return true;
+        }
+        y.copy_from_slice(&saved_y);
+        *self.equilibria.borrow_mut() = saved;
+        false
     }
 
     /// Solves the equilibrium at (t, y) into the equilibria (the start of a run).
@@ -784,6 +928,7 @@ impl QuasiStatic<'_> {
     fn mesh_phases(&self, t: f64, y: &[f64], each: &mut dyn FnMut(&super::Stage, f64, f64)) {
         let train = RollerTrain {
             quasi: Some(y),
+            sticking: self.sticking(),
             ..self.train.clone()
         };
         let omega = train.drive_speed(t, y);
@@ -799,7 +944,11 @@ impl QuasiStatic<'_> {
                 let uj = &u[UNKNOWNS * j..UNKNOWNS * (j + 1)];
                 let alpha = y[o + roller::ORBIT] - st.home_angle(j);
                 let psi = y[o + roller::SPIN] + uj[1];
-                let orbit_rate = refs[i].orbit_rate + uj[0];
+                let (alpha, orbit_rate) = if eq.stick {
+                    (alpha + uj[0], refs[i].orbit_rate + uj[0] / RELAXATION)
+                } else {
+                    (alpha, refs[i].orbit_rate + uj[0])
+                };
                 let spin_rate =
                     Self::spin_rate(st, orbit_rate, refs[i].mate_speed) + uj[1] / RELAXATION;
                 let phase = z * (psi - alpha) + st.mesh_offset(j);
@@ -919,7 +1068,7 @@ impl OdeSystem for QuasiStatic<'_> {
         let mut full = [0.0; MAX_DIM];
         let mut eq = self.equilibria.borrow_mut();
         match self.solve(t, y, &mut full[..n], dy, &mut eq) {
-            Some(sums) => self.rates((t, y), &full[..n], dy, sums),
+            Some(sums) => self.rates((t, y, eq.stick), &full[..n], dy, sums),
             // Non-finite rates make the integrator reject the step and try a shorter one.
             None => dy[..n].iter_mut().for_each(|d| *d = f64::NAN),
         }
