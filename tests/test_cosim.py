@@ -164,19 +164,30 @@ def test_quasi_static_screw_comes_to_rest_after_the_move(roller_runs, fmus):
     Handed back with the skew it held since it took them (-1.10e-4 rad against the -2.83e-5
     of its equilibrium there), the drive at rest drifted at a growing speed, -4e-4 to -1e-3
     rad/s from 275 to 500 ms, and the load ended 41 nm past the target; handed back at the
-    skew's equilibrium it comes to rest like model 1's (2.4e-5 rad/s at 0.5 s). Its final
-    transmission error differs from model 1's by what the stop leaves on the rollers' gears
-    and friction (measured 0.33 um; physics.md, Quasi-static roller level), printed here."""
+    skew's equilibrium it comes to rest like model 1's (2.4e-5 rad/s at 0.5 s). With the
+    level's sliding sides sliding at the creep law's steady state from the dynamic velocity on,
+    the load position ran up to 1.6 um from model 1's while the axis creeps before the move
+    and the final transmission error 0.33 um from it; with them sticking (their creep
+    anchored) up to 8 dynamic velocities, 0.32 um and 10 nm (physics.md, Quasi-static roller
+    level)."""
     desc = SA.servo_axis(fmus, "torque", position_source=1, screw_model=3)
     r = run(desc, 1e-4)
     t, v, x = r["time"], r["screw.drive.speed"], r["screw.load.position"]
+    # Model 1's drive still turns at 5.0e-4 rad/s at 0.4 s, 2.4e-5 at 0.5 s: model 3 comes to
+    # rest with it (the drift it had grew from -4e-4 to -1e-3 rad/s over that time).
     late = t >= 0.4
-    assert np.max(np.abs(v[late])) < 2e-4
+    v1 = roller_runs[1]["screw.drive.speed"]
+    assert np.max(np.abs(v[late] - v1[late])) < 1e-4
     assert abs(v[-1]) < 1e-4
     assert abs(x[-1] - 0.010) < 10e-9
     te3, te1 = r["screw.transmissionError"][-1], roller_runs[1]["screw.transmissionError"][-1]
+    x1 = roller_runs[1]["screw.load.position"]
+    gap = np.max(np.abs(x - x1))
     print(f"model 3 at rest: speed {v[-1]:+.2e} rad/s, load {x[-1] * 1e3:.7f} mm, TE "
-          f"{te3 * 1e6:+.4f} um against model 1's {te1 * 1e6:+.4f} um")
+          f"{te3 * 1e6:+.4f} um against model 1's {te1 * 1e6:+.4f} um; load position at "
+          f"worst {gap * 1e9:.0f} nm from model 1's")
+    assert abs(te3 - te1) < 30e-9
+    assert gap < 0.5e-6
 
 
 # ---- energy ----------------------------------------------------------------------------------
