@@ -1074,6 +1074,8 @@ impl Simulation {
             if self.quasi_active {
                 let plant = (&**built, start, scale, held);
                 let (t0, y0) = (self.traj.time(), self.traj.state().to_vec());
+                // The call's work and wall-clock limits over all its segments.
+                let budget = (self.traj.counters().0, std::time::Instant::now());
                 // The sliding sides' mode at the call's start (STICK_BELOW, SLIDE_FROM).
                 let stick = self.equilibria.borrow().stick;
                 let limit = if stick { SLIDE_FROM } else { STICK_BELOW };
@@ -1088,11 +1090,25 @@ impl Simulation {
                     .then(|| first_time(t0, t_end, reaches))
                     .flatten();
                 if let Some(t) = t_slide {
-                    mesh_segments(&mut self.traj, &self.equilibria, plant, t, &mut observe)?;
+                    mesh_segments(
+                        &mut self.traj,
+                        &self.equilibria,
+                        plant,
+                        t,
+                        &mut observe,
+                        budget,
+                    )?;
                     let change = switch_sticking(plant, &mut self.traj, &self.equilibria, false);
                     self.stored_at_start += change.unwrap_or(0.0);
                 }
-                mesh_segments(&mut self.traj, &self.equilibria, plant, t_end, &mut observe)?;
+                mesh_segments(
+                    &mut self.traj,
+                    &self.equilibria,
+                    plant,
+                    t_end,
+                    &mut observe,
+                    budget,
+                )?;
             }
         } else if built.rollers.is_empty() {
             let view = drive_view(built, start, held);
@@ -1708,8 +1724,10 @@ const BREAKPOINT_SLIVER: f64 = 0.1;
 /// level, with the counts). The step size carries across the segment ends (a call's clipped
 /// last step keeps its proposal), and so does DOPRI5's first same as last stage (the
 /// equations are the same within the call, the stiffness C1 at the breakpoints: no
-/// evaluation is spent on a segment's start). The call's work and wall-clock
-/// limits bound the whole call, as for one segment; the state saved at a communication point
+/// evaluation is spent on a segment's start). The call's work and wall-clock limits bound
+/// the whole call, as for one segment, counted from `budget` (the counters and the clock at
+/// the call's start: a call that switches the sliding sides' mode runs this twice); the state
+/// saved at a communication point
 /// decides the segments that follow it (restored, a run continues bit for bit).
 fn mesh_segments(
     traj: &mut Trajectory,
@@ -1717,15 +1735,15 @@ fn mesh_segments(
     (built, start, scale, held): (&Built, f64, &Scale, &Held),
     t_end: f64,
     observe: &mut dyn FnMut(f64, &[f64]),
+    budget: (Counters, std::time::Instant),
 ) -> Result<(), StepFailure> {
+    let (at_start, clock) = budget;
     let q = &QuasiStatic {
         train: roller_view(built, start, held),
         equilibria,
     };
     let sys = &bounded(built, scale, held, q, false);
     let settings = traj.settings();
-    let (at_start, _) = traj.counters();
-    let clock = std::time::Instant::now();
     let mut first = true;
     while traj.time() < t_end {
         let (c, h) = traj.counters();
