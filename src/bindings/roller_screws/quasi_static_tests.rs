@@ -119,8 +119,10 @@ fn compare<V: Mechanism>(name: &str, quasi: i32, dynamic: i32, stop: f64) -> (Re
 }
 
 /// Model 3 against model 1 on the inverted and the standard defaults. The bounds are the
-/// accuracy physics.md states for model 3 today (measured: TE 4.6 and 15.0 nm at worst, the
-/// latter 14.8 before the mesh breakpoints and the ESDIRK4 start; means within 0.1 and 3 nm, thread forces 6.0e-4 and 9.1e-4, final efficiency 2e-5 and 1e-5,
+/// accuracy physics.md states for model 3 today (measured: TE 4.8 and 14.7 nm at worst, 4.6
+/// and 15.0 with the sliding sides at their steady state from the switch on, 14.8 on the
+/// standard before the mesh breakpoints and the ESDIRK4 start; means within 0.1 and 3 nm,
+/// thread forces 5.9e-4 and 8.9e-4, final efficiency 2e-5 and 1e-5,
 /// energy residual 4e-5 and 7e-5); issue 22 asked for 10 nm, 2 nm, 5e-4 and 1e-6, which model
 /// 3 does not meet everywhere (physics.md, Quasi-static roller level, says where and why).
 #[test]
