@@ -1158,6 +1158,8 @@ impl Simulation {
         self.quasi_active = false;
         let released = self.equilibria.borrow().released();
         *self.equilibria.borrow_mut() = released;
+        // What the dynamic stretches cost before the level took the rollers was another motion.
+        self.stretch = StretchChoice::default();
         self.shown.clear();
     }
 

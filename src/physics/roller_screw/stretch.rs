@@ -20,7 +20,11 @@
 //! after [`PROBE_FIRST`] calls (ESDIRK4 for [`TRY_CALLS`] calls, DOPRI5 for one), and the
 //! interval doubles (to [`PROBE_LAST`]) each time the try confirms the choice; a try comes at
 //! once when the cost in use has risen to [`RISE`] times its value when chosen. ESDIRK4 is
-//! tried first. The choice is part of the simulation state, so that a restored state
+//! tried first, and again after each stretch of the quasi-static level (the costs measured
+//! before it were another motion: on the servo axis's closed loop, the stop after the move
+//! then kept DOPRI5 from 255 to 425 ms on the creep before the move's figures, about 5 700
+//! evaluations per 25 ms against ESDIRK4's 3 200; reset, the loop takes 217 086 evaluations
+//! instead of 225 318). The choice is part of the simulation state, so that a restored state
 //! continues bit for bit.
 //!
 //! The cost counts evaluations, not ESDIRK4's linear algebra: a back-substitution per Newton
