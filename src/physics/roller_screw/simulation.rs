@@ -1446,12 +1446,17 @@ fn quasi_static_holds(built: &Built, held: &Held, t: f64, y: &[f64], share: f64)
 }
 
 /// The sliding speed, in dynamic velocities of the friction law, from which the quasi-static
-/// level holds the rollers; it gives them back below half of it. Below it the rollers'
-/// displacements move about as fast as the reference motion, whose rates alone the level
-/// keeps: measured on the servo axis's closed loop (model 3 against model 1, 0.5 s at
-/// 0.1 ms), the level taken from 0.5 and 0.25 dynamic velocities left the load position 0.94
-/// and 3.2 um from model 1's while the axis creeps before the move, against 0.32 um from 1,
-/// for 23 % and 47 % fewer evaluations. At rest its steps are held besides by the cage's
+/// level holds the rollers; it gives them back below half of it. Below it the flanks slide on
+/// the friction law's steep branches (the limit rising to its static value at the static
+/// velocity, falling to the dynamic one at the dynamic velocity), where the dynamic model's
+/// rollers stick and slip (its steps there are a few us whatever the integrator) and the
+/// massless rollers of the level, sliding smoothly, take less friction: measured on the servo
+/// axis's closed loop (model 3 against model 1, 0.5 s at 0.1 ms), the level taken from 0.25
+/// dynamic velocities drove the axis creeping before the move 12 % faster (0.659 against
+/// 0.588 rad/s at 13 ms) and left the load position 3.2 um from model 1's (from 0.5: 0.94 um),
+/// against 0.32 um from 1, for 47 % (23 %) fewer evaluations; the rollers' axial, float and
+/// tilt displacements taken up by their references over `RELAXATION` too (so that their
+/// rates enter the slip) made it 4.3 um. At rest its steps are held besides by the cage's
 /// axial motion on the journals' friction (0.03 kg on the steep friction law below its
 /// static velocity): about 15 000 evaluations per 25 ms, where the dynamic equations on the
 /// implicit integrator take one step per call (about 3 300).
