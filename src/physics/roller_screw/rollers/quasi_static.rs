@@ -23,12 +23,15 @@
 //! equation the body's force balance. Kinetic energy: the members', the cages' and the drive's
 //! (massless rollers).
 //!
-//! Friction (contacts.rs [`super::contacts::CreepMode`]): every thread contact's creep s is
+//! Friction (contacts.rs [`super::contacts::CreepMode`]): a rolling (gear) side's creep s is
 //! s = g(u) - anchor, g the tangential displacement the roller's displacements make along the
 //! contact's slip rows, and the anchor moves at -s' (s' the creep law's at the reference
 //! rates: exactly the dynamic models' s' = v - rate s when the displacements do not move).
 //! The creep spring N / s0 so holds the roller tangentially (stick, at any speed, and the
-//! rolling contact's creepage), the anchor carries the slip.
+//! rolling contact's creepage), the anchor carries the slip. A sliding side does the same
+//! while it slides slowly ([`Equilibria::stick`], simulation.rs STICK_BELOW / SLIDE_FROM:
+//! the orbit unknown is then the orbit's displacement, held by both sides' creep springs);
+//! faster it takes the creep law's steady state, and the orbit unknown is its rate.
 //!
 //! Solve: Newton on each stage's unknowns, warm-started from the last solution, with a
 //! Jacobian by finite differences (each roller's 6 x 6 block from its own contacts only, the
@@ -892,9 +895,13 @@ impl QuasiStatic<'_> {
             eq.valid = false;
             eq.previous.clear();
         }
-        if stick {
-            // With the anchors at zero the creep the contacts report is g itself.
-            let g = self.sliding_creeps(t, y, false).unwrap_or_default();
+        // With the anchors at zero the creep the contacts report is g itself.
+        let g = if stick {
+            self.sliding_creeps(t, y, false)
+        } else {
+            Some(Vec::new())
+        };
+        if let (true, Some(g)) = (stick, &g) {
             for (i, st) in self.train.stages.iter().enumerate() {
                 for j in 0..st.simulated {
                     let o = self.train.roller_offset(i, j) + slots[i];
@@ -903,7 +910,7 @@ impl QuasiStatic<'_> {
                 }
             }
         }
-        if self.settle(t, y) {
+        if g.is_some() && self.settle(t, y) {
             return true;
         }
         y.copy_from_slice(&saved_y);
