@@ -1073,19 +1073,22 @@ impl Simulation {
             }
             if self.quasi_active {
                 let plant = (&**built, start, scale, held);
-                let (t0, y0) = (self.traj.time(), self.traj.state().to_vec());
+                let t0 = self.traj.time();
+                let speed0 = held.drive_speed(t0, self.traj.state());
                 // The call's work and wall-clock limits over all its segments.
                 let budget = (self.traj.counters().0, std::time::Instant::now());
                 // The sliding sides' mode at the call's start (STICK_BELOW, SLIDE_FROM).
                 let stick = self.equilibria.borrow().stick;
                 let limit = if stick { SLIDE_FROM } else { STICK_BELOW };
-                if (sliding_speed(built, held, t0, &y0) < limit) != stick {
+                if (sliding_at(built, speed0) < limit) != stick {
                     let change = switch_sticking(plant, &mut self.traj, &self.equilibria, !stick);
                     self.stored_at_start += change.unwrap_or(0.0);
                 }
                 // Speed-driven, the ramp takes the sticking sides to sliding at an instant
                 // the communication step does not move.
-                let reaches = |t: f64| sliding_speed(built, held, t, &y0) >= SLIDE_FROM;
+                // (Speed-driven, the drive speed is the ramped command: no state.)
+                let reaches =
+                    |t: f64| sliding_at(built, held.ramp(t) * held.speed_command) >= SLIDE_FROM;
                 let t_slide = (self.equilibria.borrow().stick && !held.torque_driven)
                     .then(|| first_time(t0, t_end, reaches))
                     .flatten();
@@ -1466,9 +1469,14 @@ pub const QUASI_STATIC_SLIDING: f64 = 1.0;
 /// w / (2 pi sin beta) (the member the rollers do not travel with slides along its flank at
 /// the travel speed over sin beta), the first stage's.
 fn sliding_speed(built: &Built, held: &Held, t: f64, y: &[f64]) -> f64 {
+    sliding_at(built, held.drive_speed(t, y))
+}
+
+/// [`sliding_speed`] at the drive speed `omega` \[rad/s\].
+fn sliding_at(built: &Built, omega: f64) -> f64 {
     let a = &built.assembly;
     let sin_beta = built.rollers.first().map_or(1.0, |st| st.sin_beta);
-    let sliding = a.stages[0].lead * held.drive_speed(t, y).abs() / (TAU * sin_beta);
+    let sliding = a.stages[0].lead * omega.abs() / (TAU * sin_beta);
     sliding / a.laws.friction.dynamic_velocity
 }
 
