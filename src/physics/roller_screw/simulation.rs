@@ -1073,45 +1073,9 @@ impl Simulation {
             }
             if self.quasi_active {
                 let plant = (&**built, start, scale, held);
-                let t0 = self.traj.time();
-                let speed0 = held.drive_speed(t0, self.traj.state());
-                // The call's work and wall-clock limits over all its segments.
-                let budget = (self.traj.counters().0, std::time::Instant::now());
-                // The sliding sides' mode at the call's start (STICK_BELOW, SLIDE_FROM).
-                let stick = self.equilibria.borrow().stick;
-                let limit = if stick { SLIDE_FROM } else { STICK_BELOW };
-                if (sliding_at(built, speed0) < limit) != stick {
-                    let change = switch_sticking(plant, &mut self.traj, &self.equilibria, !stick);
-                    self.stored_at_start += change.unwrap_or(0.0);
-                }
-                // Speed-driven, the ramp takes the sticking sides to sliding at an instant
-                // the communication step does not move.
-                // (Speed-driven, the drive speed is the ramped command: no state.)
-                let reaches =
-                    |t: f64| sliding_at(built, held.ramp(t) * held.speed_command) >= SLIDE_FROM;
-                let t_slide = (self.equilibria.borrow().stick && !held.torque_driven)
-                    .then(|| first_time(t0, t_end, reaches))
-                    .flatten();
-                if let Some(t) = t_slide {
-                    mesh_segments(
-                        &mut self.traj,
-                        &self.equilibria,
-                        plant,
-                        t,
-                        &mut observe,
-                        budget,
-                    )?;
-                    let change = switch_sticking(plant, &mut self.traj, &self.equilibria, false);
-                    self.stored_at_start += change.unwrap_or(0.0);
-                }
-                mesh_segments(
-                    &mut self.traj,
-                    &self.equilibria,
-                    plant,
-                    t_end,
-                    &mut observe,
-                    budget,
-                )?;
+                let (traj, equilibria) = (&mut self.traj, &self.equilibria);
+                let stored = &mut self.stored_at_start;
+                level_call(traj, equilibria, plant, (t_end, stored), &mut observe)?;
             }
         } else if built.rollers.is_empty() {
             let view = drive_view(built, start, held);
@@ -1633,6 +1597,41 @@ fn first_time(t0: f64, t1: f64, reached: impl Fn(f64) -> bool) -> Option<f64> {
         }
     }
     Some(b)
+}
+
+/// One call of the quasi-static level (its `equilibria`; the plant of `built` from `start`
+/// with the `held` inputs, within its `scale`) to exactly `t_end`: the sliding sides' mode
+/// set at the call's start ([`STICK_BELOW`], [`SLIDE_FROM`]) and, speed-driven, switched to
+/// sliding at the instant the ramp reaches [`SLIDE_FROM`] (the communication step does not
+/// move it), the segments of [`mesh_segments`] between, within the call's one work and
+/// wall-clock budget. The switches' change of stored energy leaves the account (`stored`, the
+/// stored energy at the start), also where a later segment fails.
+fn level_call(
+    traj: &mut Trajectory,
+    equilibria: &RefCell<Equilibria>,
+    plant: (&Built, f64, &Scale, &Held),
+    (t_end, stored): (f64, &mut f64),
+    observe: &mut dyn FnMut(f64, &[f64]),
+) -> Result<(), StepFailure> {
+    let (built, _, _, held) = plant;
+    let t0 = traj.time();
+    let speed0 = held.drive_speed(t0, traj.state());
+    let budget = (traj.counters().0, std::time::Instant::now());
+    let stick = equilibria.borrow().stick;
+    let limit = if stick { SLIDE_FROM } else { STICK_BELOW };
+    if (sliding_at(built, speed0) < limit) != stick {
+        *stored += switch_sticking(plant, traj, equilibria, !stick).unwrap_or(0.0);
+    }
+    // Speed-driven, the drive speed is the ramped command (no state).
+    let reaches = |t: f64| sliding_at(built, held.ramp(t) * held.speed_command) >= SLIDE_FROM;
+    let t_slide = (equilibria.borrow().stick && !held.torque_driven)
+        .then(|| first_time(t0, t_end, reaches))
+        .flatten();
+    if let Some(t) = t_slide {
+        mesh_segments(traj, equilibria, plant, t, observe, budget)?;
+        *stored += switch_sticking(plant, traj, equilibria, false).unwrap_or(0.0);
+    }
+    mesh_segments(traj, equilibria, plant, t_end, observe, budget)
 }
 
 /// The quasi-static level's sliding sides switched to `stick` at the trajectory's time
