@@ -145,6 +145,8 @@
          description="Quasi-static roller level: Newton iterations of the equilibrium solves since initialization, each one evaluation of every contact (so that the contacts were evaluated equilibriumIterations plus the Jacobians' evaluations times); 0 for the other models"/>
     <Var name="equilibriumJacobians" type="Integer" causality="output" variability="discrete" inputs="" initial=""
          description="Quasi-static roller level: Jacobians of the equilibrium formed since initialization (by differences, 7 evaluations of one roller's contacts per roller, one of a stage's per compliant member); 0 for the other models"/>
+    <Var name="quasiStaticLevel" type="Integer" causality="output" variability="discrete" inputs="" initial=""
+         description="Quasi-static roller level (dynamics.model 3 and 4): what holds the rollers at this communication point: 0 the dynamic equations of model 1 (2), below the switching load or the friction law's dynamic velocity or back-driven; 1 the level, the flanks' sliding sides at the creep law's steady state; 2 the level, the sliding sides sticking (their creep anchored, below 8 dynamic velocities); 0 for the other models"/>
   </Group>
 
   <Group name="Transmission" doc="Transmission error of the translating member.">

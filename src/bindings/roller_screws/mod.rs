@@ -1290,8 +1290,14 @@ impl<V: Mechanism> Model<V> {
         let Some(sim) = self.sim.as_mut() else {
             return;
         };
+        let level = match (sim.quasi_static_active(), sim.quasi_static_sticking()) {
+            (false, _) => 0,
+            (true, false) => 1,
+            (true, true) => 2,
+        };
         let out = sim.outputs(&held);
         self.write_common(&out);
+        self.values.solver_mut().quasi_static_level = level;
         self.write_stages(&out);
         self.values.write_members(&out);
         match &out.rollers {

@@ -472,6 +472,8 @@ fn an_assisting_load_is_said_at_initialization() {
 /// until the sliding speed reaches [`SLIDE_FROM`] dynamic velocities, and slide from then on:
 /// one switch, at which the outputs move no more than over the communication steps around
 /// it (the rollers stay where they are, each creep at the value its force came from).
+/// `solver.quasiStaticLevel` says which (0 the dynamic equations, 2 sticking, 1 sliding; 0
+/// for model 1).
 #[test]
 fn quasi_static_sliding_sides_stick_then_slide() {
     use physics::roller_screw::simulation::SLIDE_FROM;
@@ -482,7 +484,14 @@ fn quasi_static_sliding_sides_stick_then_slide() {
     for k in 1..=40 {
         m.step(k as f64 * 1e-3).unwrap();
         let s = m.simulation().unwrap();
-        modes.push((s.quasi_static_active(), s.quasi_static_sticking()));
+        let mode = (s.quasi_static_active(), s.quasi_static_sticking());
+        let level = m.values.solver().quasi_static_level;
+        assert_eq!(
+            level,
+            [0, 0, 1, 2][2 * mode.0 as usize + mode.1 as usize],
+            "{k} ms"
+        );
+        modes.push(mode);
         forces.push(m.values.stage(0).screw_contact_force);
         te.push(m.values.transmission_mut().transmission_error);
     }
@@ -496,6 +505,11 @@ fn quasi_static_sliding_sides_stick_then_slide() {
     assert_eq!(entered + 1, 9, "the level takes the rollers at 8.1 ms");
     assert!(modes[entered].1 && slides > entered + 2);
     assert!(modes[slides..].iter().all(|m| m.0 && !m.1), "one switch");
+    let mut dynamic = Model::<inv::Values>::new();
+    dynamic.values.dynamics_mut().model = 1;
+    dynamic.initialize(0.0).unwrap();
+    run(&mut dynamic, 0.012, 1e-3);
+    assert_eq!(dynamic.values.solver().quasi_static_level, 0);
     // The steps of the outputs over the switch against those just before and after.
     for (name, x, floor) in [("screw force", &forces, 1e-3), ("TE", &te, 1e-12)] {
         let d = |k: usize| (x[k] - x[k - 1]).abs();
