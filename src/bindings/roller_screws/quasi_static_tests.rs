@@ -164,6 +164,14 @@ fn quasi_static_level_follows_the_dynamic_model() {
     }
 }
 
+/// The inverted default with `dynamics.model` = `model`, initialized at 0.
+fn inverted_default(model: i32) -> Model<inv::Values> {
+    let mut m = Model::<inv::Values>::new();
+    m.values.dynamics_mut().model = model;
+    m.initialize(0.0).unwrap();
+    m
+}
+
 /// `m`'s state saved, and a fresh model restored from it.
 fn saved_and_restored(m: &Model<inv::Values>) -> (Vec<u8>, Model<inv::Values>) {
     let mut saved = Vec::new();
@@ -180,9 +188,7 @@ fn saved_and_restored(m: &Model<inv::Values>) -> (Vec<u8>, Model<inv::Values>) {
 /// second; a truncated one is refused.
 #[test]
 fn quasi_static_level_restores_bit_identically() {
-    let mut m = Model::<inv::Values>::new();
-    m.values.dynamics_mut().model = 3;
-    m.initialize(0.0).unwrap();
+    let mut m = inverted_default(3);
     run(&mut m, 0.004, 1e-3);
     assert!(m.simulation().is_some_and(|s| !s.quasi_static_active()));
     assert!(m.values.solver().jacobian_evaluations > 0);
@@ -221,9 +227,7 @@ fn quasi_static_level_restores_bit_identically() {
 /// to 0.161 s takes pass, one fewer ends it at the work limit with the last good state.
 #[test]
 fn quasi_static_breakpoints_restore_and_keep_the_work_limit() {
-    let mut m = Model::<inv::Values>::new();
-    m.values.dynamics_mut().model = 3;
-    m.initialize(0.0).unwrap();
+    let mut m = inverted_default(3);
     run(&mut m, 0.15, 1e-3);
     assert!(m.simulation().is_some_and(|s| s.quasi_static_active()));
     let mut saved = Vec::new();
@@ -477,9 +481,7 @@ fn an_assisting_load_is_said_at_initialization() {
 #[test]
 fn quasi_static_sliding_sides_stick_then_slide() {
     use physics::roller_screw::simulation::SLIDE_FROM;
-    let mut m = Model::<inv::Values>::new();
-    m.values.dynamics_mut().model = 3;
-    m.initialize(0.0).unwrap();
+    let mut m = inverted_default(3);
     let (mut modes, mut forces, mut te) = (Vec::new(), Vec::new(), Vec::new());
     for k in 1..=40 {
         m.step(k as f64 * 1e-3).unwrap();
@@ -505,9 +507,7 @@ fn quasi_static_sliding_sides_stick_then_slide() {
     assert_eq!(entered + 1, 9, "the level takes the rollers at 8.1 ms");
     assert!(modes[entered].1 && slides > entered + 2);
     assert!(modes[slides..].iter().all(|m| m.0 && !m.1), "one switch");
-    let mut dynamic = Model::<inv::Values>::new();
-    dynamic.values.dynamics_mut().model = 1;
-    dynamic.initialize(0.0).unwrap();
+    let mut dynamic = inverted_default(1);
     run(&mut dynamic, 0.012, 1e-3);
     assert_eq!(dynamic.values.solver().quasi_static_level, 0);
     // The steps of the outputs over the switch against those just before and after.
